@@ -1,0 +1,457 @@
+"""Vectorized, outward-rounded interval arithmetic over numpy arrays.
+
+An :class:`IntervalArray` is a numpy-shaped array of closed real intervals, stored as two
+float64 arrays ``lo`` and ``hi`` of the same shape. It broadcasts, indexes and reshapes
+like a numpy array.
+
+Guarantee
+---------
+Every operation returns, element by element, an interval that contains the exact real
+result set ``{f(x, y) : x in X, y in Y}`` (its hull, for sets that are not intervals,
+such as division by an interval containing 0). Operands that are floats are taken as the
+doubles they are. The elementary kernels come from :mod:`fuzzloc._kernels`: correctly
+rounded CORE-MATH kernels (``crival``), tightest possible, where available; otherwise
+numpy with every bound moved outward by ``nextafter`` (1 ulp for ``+ - * / sqrt``, 3 ulps
+for the libm functions, 4 for ``atan2``). ``minimum``, ``maximum``, ``abs``, negation,
+``intersect`` and ``hull`` are exact in floating point and need no rounding.
+
+Conventions follow IEEE 1788: the empty interval is ``[nan, nan]``; ``-inf`` / ``+inf``
+are allowed as bounds (the interval is then unbounded, never containing infinity itself);
+``IntervalArray(lo, hi)`` is empty where ``lo > hi`` or either bound is nan.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels
+from ._kernels import PI_HI, PI_LO
+
+__all__ = [
+    "IntervalArray",
+    "interval",
+    "empty",
+    "entire",
+    "stack",
+    "concatenate",
+    "sqr",
+    "sqrt",
+    "exp",
+    "log",
+    "sin",
+    "cos",
+    "tan",
+    "asin",
+    "acos",
+    "atan2",
+    "abs",
+    "minimum",
+    "maximum",
+    "intersect",
+    "hull",
+    "width",
+    "midpoint",
+    "radius",
+    "magnitude",
+    "contains",
+    "is_empty",
+    "is_subset",
+    "PI",
+    "TWO_PI",
+    "HALF_PI",
+    "BACKEND",
+]
+
+BACKEND = _kernels.BACKEND_NAME
+_K = _kernels.backend
+
+
+def _f64(v):
+    return np.asarray(v, dtype=np.float64)
+
+
+class IntervalArray:
+    """An array of closed intervals ``[lo, hi]`` with numpy shapes and broadcasting.
+
+    Parameters
+    ----------
+    lo, hi : array_like
+        Broadcastable arrays of bounds. ``hi`` defaults to ``lo`` (degenerate
+        intervals). Entries with ``lo > hi``, a nan bound, ``lo = +inf`` or
+        ``hi = -inf`` are empty.
+
+    Examples
+    --------
+    >>> x = IntervalArray([1.0, -2.0], [2.0, 3.0])
+    >>> (x * x).lo
+    array([ 1., -6.])
+    """
+
+    __slots__ = ("lo", "hi")
+    __array_priority__ = 1000  # numpy arrays defer binary operators to us
+
+    def __init__(self, lo, hi=None):
+        lo = _f64(lo)
+        hi = lo if hi is None else _f64(hi)
+        lo, hi = np.broadcast_arrays(lo, hi)
+        with np.errstate(invalid="ignore"):
+            bad = ~(lo <= hi) | (lo == np.inf) | (hi == -np.inf)
+        if bad.any():
+            lo = np.where(bad, np.nan, lo)
+            hi = np.where(bad, np.nan, hi)
+        else:
+            lo, hi = lo.copy(), hi.copy()
+        self.lo = lo
+        self.hi = hi
+
+    @classmethod
+    def _make(cls, lo, hi):
+        """Wrap bounds already known to be canonical (no checks, no copies)."""
+        obj = cls.__new__(cls)
+        obj.lo = lo
+        obj.hi = hi
+        return obj
+
+    # ------------------------------------------------------------ array protocol
+    @property
+    def shape(self):
+        return self.lo.shape
+
+    @property
+    def ndim(self):
+        return self.lo.ndim
+
+    @property
+    def size(self):
+        return self.lo.size
+
+    def __len__(self):
+        return len(self.lo)
+
+    def __getitem__(self, index):
+        return IntervalArray._make(np.asarray(self.lo[index]), np.asarray(self.hi[index]))
+
+    def __setitem__(self, index, value):
+        v = as_interval(value)
+        self.lo[index] = v.lo
+        self.hi[index] = v.hi
+
+    def copy(self):
+        return IntervalArray._make(self.lo.copy(), self.hi.copy())
+
+    def reshape(self, *shape):
+        return IntervalArray._make(self.lo.reshape(*shape), self.hi.reshape(*shape))
+
+    def transpose(self, *axes):
+        return IntervalArray._make(self.lo.transpose(*axes), self.hi.transpose(*axes))
+
+    def swapaxes(self, a, b):
+        return IntervalArray._make(self.lo.swapaxes(a, b), self.hi.swapaxes(a, b))
+
+    @property
+    def T(self):
+        return self.transpose()
+
+    def broadcast_to(self, shape):
+        return IntervalArray._make(np.broadcast_to(self.lo, shape), np.broadcast_to(self.hi, shape))
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self[i]
+
+    def __repr__(self):
+        if self.ndim == 0:
+            return f"IntervalArray({float(self.lo)!r}, {float(self.hi)!r})"
+        return f"IntervalArray(lo={self.lo!r}, hi={self.hi!r})"
+
+    def tolist(self):
+        """Nested lists of ``(lo, hi)`` tuples (empty as ``(nan, nan)``)."""
+        return np.stack([self.lo, self.hi], axis=-1).tolist()
+
+    # ------------------------------------------------------------ predicates and measures
+    def is_empty(self):
+        return np.isnan(self.lo)
+
+    def contains(self, value):
+        return contains(self, value)
+
+    @property
+    def width(self):
+        return width(self)
+
+    @property
+    def mid(self):
+        return midpoint(self)
+
+    # ------------------------------------------------------------ arithmetic
+    def __neg__(self):
+        return IntervalArray._make(-self.hi, -self.lo)
+
+    def __pos__(self):
+        return self
+
+    def __add__(self, other):
+        return _binary(_K.add, self, other)
+
+    def __radd__(self, other):
+        return _binary(_K.add, other, self)
+
+    def __sub__(self, other):
+        return _binary(_K.sub, self, other)
+
+    def __rsub__(self, other):
+        return _binary(_K.sub, other, self)
+
+    def __mul__(self, other):
+        return _binary(_K.mul, self, other)
+
+    def __rmul__(self, other):
+        return _binary(_K.mul, other, self)
+
+    def __truediv__(self, other):
+        return _binary(_K.div, self, other)
+
+    def __rtruediv__(self, other):
+        return _binary(_K.div, other, self)
+
+    def __and__(self, other):
+        return intersect(self, other)
+
+    def __rand__(self, other):
+        return intersect(other, self)
+
+    def __or__(self, other):
+        return hull(self, other)
+
+    def __ror__(self, other):
+        return hull(other, self)
+
+    def __abs__(self):
+        return abs(self)
+
+    def __eq__(self, other):  # elementwise set equality, nan-aware for empties
+        o = as_interval(other)
+        both_empty = np.isnan(self.lo) & np.isnan(o.lo)
+        return both_empty | ((self.lo == o.lo) & (self.hi == o.hi))
+
+    __hash__ = None
+
+
+def as_interval(value) -> IntervalArray:
+    """An :class:`IntervalArray` from an interval array, or degenerate intervals from numbers."""
+    if isinstance(value, IntervalArray):
+        return value
+    v = _f64(value)
+    return IntervalArray(v, v)
+
+
+def interval(lo, hi=None) -> IntervalArray:
+    """Shorthand for :class:`IntervalArray`."""
+    return IntervalArray(lo, hi)
+
+
+def empty(shape=()) -> IntervalArray:
+    """An array of empty intervals."""
+    return IntervalArray._make(np.full(shape, np.nan), np.full(shape, np.nan))
+
+
+def entire(shape=()) -> IntervalArray:
+    """An array of ``[-inf, inf]``."""
+    return IntervalArray._make(np.full(shape, -np.inf), np.full(shape, np.inf))
+
+
+def stack(arrays, axis=0) -> IntervalArray:
+    arrays = [as_interval(a) for a in arrays]
+    return IntervalArray._make(
+        np.stack([a.lo for a in arrays], axis=axis), np.stack([a.hi for a in arrays], axis=axis)
+    )
+
+
+def concatenate(arrays, axis=0) -> IntervalArray:
+    arrays = [as_interval(a) for a in arrays]
+    return IntervalArray._make(
+        np.concatenate([a.lo for a in arrays], axis=axis), np.concatenate([a.hi for a in arrays], axis=axis)
+    )
+
+
+def _binary(kernel, a, b):
+    a, b = as_interval(a), as_interval(b)
+    lo, hi = kernel(a.lo, a.hi, b.lo, b.hi)
+    return IntervalArray._make(np.asarray(lo), np.asarray(hi))
+
+
+def _unary(kernel, x):
+    x = as_interval(x)
+    lo, hi = kernel(x.lo, x.hi)
+    return IntervalArray._make(np.asarray(lo), np.asarray(hi))
+
+
+# ---------------------------------------------------------------- elementary functions
+
+
+def sqr(x):
+    """Enclosure of ``{x**2 : x in X}``."""
+    return _unary(_K.sqr, x)
+
+
+def sqrt(x):
+    """Enclosure of ``{sqrt(x) : x in X, x >= 0}`` (empty if ``X < 0``)."""
+    return _unary(_K.sqrt, x)
+
+
+def exp(x):
+    """Enclosure of ``{exp(x) : x in X}``."""
+    return _unary(_K.exp, x)
+
+
+def log(x):
+    """Enclosure of ``{log(x) : x in X, x > 0}``."""
+    return _unary(_K.log, x)
+
+
+def sin(x):
+    """Enclosure of ``{sin(x) : x in X}``."""
+    return _unary(_K.sin, x)
+
+
+def cos(x):
+    """Enclosure of ``{cos(x) : x in X}``."""
+    return _unary(_K.cos, x)
+
+
+def tan(x):
+    """Enclosure of ``{tan(x) : x in X, cos(x) != 0}`` (the line when a pole is inside)."""
+    return _unary(_K.tan, x)
+
+
+def asin(x):
+    """Enclosure of ``{asin(x) : x in X, |x| <= 1}``."""
+    return _unary(_K.asin, x)
+
+
+def acos(x):
+    """Enclosure of ``{acos(x) : x in X, |x| <= 1}``."""
+    return _unary(_K.acos, x)
+
+
+def atan2(y, x):
+    """Enclosure of ``{atan2(y, x) : y in Y, x in X, (x, y) != (0, 0)}``, within ``[-pi, pi]``.
+
+    The hull is ``[-pi, pi]`` when the box meets the origin or straddles the negative
+    x half-axis (the branch cut).
+    """
+    return _binary(_K.atan2, y, x)
+
+
+def abs(x):  # noqa: A001 - the interval extension of abs, as in numpy
+    """``{|x| : x in X}`` (exact)."""
+    x = as_interval(x)
+    lo = np.where(x.lo >= 0, x.lo, np.where(x.hi <= 0, -x.hi, 0.0))
+    hi = np.maximum(-x.lo, x.hi)
+    lo = np.where(np.isnan(x.lo), np.nan, lo)
+    return IntervalArray._make(lo, hi)
+
+
+def minimum(a, b):
+    """``{min(x, y) : x in A, y in B}`` (exact)."""
+    a, b = as_interval(a), as_interval(b)
+    return IntervalArray._make(np.minimum(a.lo, b.lo), np.minimum(a.hi, b.hi))
+
+
+def maximum(a, b):
+    """``{max(x, y) : x in A, y in B}`` (exact)."""
+    a, b = as_interval(a), as_interval(b)
+    return IntervalArray._make(np.maximum(a.lo, b.lo), np.maximum(a.hi, b.hi))
+
+
+# ---------------------------------------------------------------- set operations
+
+
+def intersect(a, b):
+    """``A ∩ B`` (exact); empty where they are disjoint."""
+    a, b = as_interval(a), as_interval(b)
+    lo = np.maximum(a.lo, b.lo)  # nan (empty) propagates
+    hi = np.minimum(a.hi, b.hi)
+    with np.errstate(invalid="ignore"):
+        disjoint = lo > hi
+    if disjoint.any():
+        lo = np.where(disjoint, np.nan, lo)
+        hi = np.where(disjoint, np.nan, hi)
+    return IntervalArray._make(lo, hi)
+
+
+def hull(a, b):
+    """The smallest interval containing ``A ∪ B`` (exact); empties are ignored."""
+    a, b = as_interval(a), as_interval(b)
+    return IntervalArray._make(np.fmin(a.lo, b.lo), np.fmax(a.hi, b.hi))
+
+
+def width(x):
+    """``hi - lo`` rounded up (exact when representable); nan for empty, inf for unbounded."""
+    x = as_interval(x)
+    with np.errstate(invalid="ignore", over="ignore"):
+        a, b = x.hi, -x.lo
+        s = a + b
+        # Knuth's TwoSum: the exact rounding error of s, to round up only when needed.
+        bb = s - a
+        err = (a - (s - bb)) + (b - bb)
+        return np.where(err > 0, np.nextafter(s, np.inf), s)
+
+
+def midpoint(x):
+    """A point of each interval: ``(lo + hi) / 2``, 0 for the line, ±max float for half-lines.
+
+    nan for empty intervals.
+    """
+    x = as_interval(x)
+    big = np.finfo(np.float64).max
+    with np.errstate(invalid="ignore", over="ignore"):
+        m = 0.5 * x.lo + 0.5 * x.hi
+    m = np.where(np.isneginf(x.lo) & np.isposinf(x.hi), 0.0, m)
+    m = np.where(np.isneginf(x.lo) & np.isfinite(x.hi), -big, m)
+    m = np.where(np.isfinite(x.lo) & np.isposinf(x.hi), big, m)
+    return m
+
+
+def radius(x):
+    """An upper bound of half the width."""
+    return width(x) / 2
+
+
+def magnitude(x):
+    """``max |x|`` over each interval (exact)."""
+    x = as_interval(x)
+    return np.maximum(np.abs(x.lo), np.abs(x.hi))
+
+
+def contains(x, value):
+    """Whether each interval contains ``value`` (a number or array; False for empty)."""
+    x = as_interval(x)
+    v = _f64(value)
+    return (x.lo <= v) & (v <= x.hi)
+
+
+def is_empty(x):
+    return np.isnan(as_interval(x).lo)
+
+
+def is_subset(a, b):
+    """Whether ``A ⊆ B`` elementwise (the empty set is a subset of every set)."""
+    a, b = as_interval(a), as_interval(b)
+    return np.isnan(a.lo) | ((b.lo <= a.lo) & (a.hi <= b.hi))
+
+
+PI = IntervalArray._make(np.asarray(PI_LO), np.asarray(PI_HI))
+HALF_PI = IntervalArray._make(np.asarray(PI_LO / 2), np.asarray(PI_HI / 2))
+TWO_PI = IntervalArray._make(np.asarray(2 * PI_LO), np.asarray(2 * PI_HI))
+
+
+def __getattr__(name):
+    # The backward projections live in fuzzloc.reverse (one layer up); they are reachable
+    # from here too, lazily, so that `fuzzloc.intervals.bwd_add` works.
+    if name.startswith("bwd_"):
+        from . import reverse
+
+        return getattr(reverse, name)
+    raise AttributeError(f"module 'fuzzloc.intervals' has no attribute {name!r}")
+

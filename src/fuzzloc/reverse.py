@@ -1,0 +1,269 @@
+"""Backward (reverse) projections of the elementary operations, for forward-backward contraction.
+
+Each function contracts the arguments of one primitive constraint ``z = f(x, y)`` and
+returns the contracted arguments. Its docstring states the set whose hull it returns;
+the hull is enclosed with outward rounding (it may be a few ulps wider, never narrower).
+All functions act elementwise on broadcastable :class:`~fuzzloc.intervals.IntervalArray`
+operands; none loops over elements.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import intervals as I
+from ._kernels import PI_HI, TWO_PI_LO
+from .intervals import IntervalArray, as_interval
+
+__all__ = [
+    "bwd_add",
+    "bwd_sub",
+    "bwd_mul",
+    "bwd_div",
+    "bwd_neg",
+    "bwd_sqr",
+    "bwd_sqrt",
+    "bwd_exp",
+    "bwd_log",
+    "bwd_abs",
+    "bwd_sin",
+    "bwd_cos",
+    "bwd_atan2",
+    "bwd_minimum",
+    "bwd_maximum",
+    "mul_rev",
+    "hull_in_periodic",
+]
+
+_NONNEG = IntervalArray._make(np.asarray(0.0), np.asarray(np.inf))
+_NONPOS = IntervalArray._make(np.asarray(-np.inf), np.asarray(0.0))
+# Beyond this magnitude the period index of a bound is not computed reliably: no contraction.
+_PERIODIC_SAFE_MAX = 2.0**40
+
+
+def bwd_add(z, x, y):
+    """Contract ``z = x + y``: the hulls of ``{x in X : ∃y in Y, x + y in Z}`` and of
+    ``{y in Y : ∃x in X', x + y in Z}``."""
+    x = I.intersect(x, as_interval(z) - y)
+    y = I.intersect(y, as_interval(z) - x)
+    return x, y
+
+
+def bwd_sub(z, x, y):
+    """Contract ``z = x - y``: the hulls of ``{x in X : ∃y in Y, x - y in Z}`` and of
+    ``{y in Y : ∃x in X', x - y in Z}``."""
+    x = I.intersect(x, as_interval(z) + y)
+    y = I.intersect(y, as_interval(x) - z)
+    return x, y
+
+
+def bwd_neg(z, x):
+    """Contract ``z = -x``: ``{x in X : -x in Z}``."""
+    return I.intersect(x, -as_interval(z))
+
+
+def mul_rev(y, z, x):
+    """The hull of ``{x in X : ∃y in Y, x * y in Z}``.
+
+    Division by a ``Y`` that straddles 0 splits into the two half-intervals, so that the
+    gap between the two branches of ``Z / Y`` is not kept.
+    """
+    x, y, z = as_interval(x), as_interval(y), as_interval(z)
+    neg = I.intersect(x, z / I.intersect(y, _NONPOS))
+    pos = I.intersect(x, z / I.intersect(y, _NONNEG))
+    out = I.hull(neg, pos)
+    # y = 0 is allowed when 0 is in Z: then every x is consistent.
+    free = I.contains(y, 0.0) & I.contains(z, 0.0)
+    if free.any():
+        out = _where(free, x, out)
+    return out
+
+
+def bwd_mul(z, x, y):
+    """Contract ``z = x * y``: the hulls of ``{x in X : ∃y in Y, x y in Z}`` and of
+    ``{y in Y : ∃x in X', x y in Z}``."""
+    x = mul_rev(y, z, x)
+    y = mul_rev(x, z, y)
+    return x, y
+
+
+def bwd_div(z, x, y):
+    """Contract ``z = x / y`` (``y != 0``): the hulls of ``{x in X : ∃y in Y, x / y in Z}``
+    and of ``{y in Y : ∃x in X', x / y in Z}``."""
+    x = I.intersect(x, as_interval(z) * y)
+    y = mul_rev(z, x, y)  # x = z * y
+    return x, y
+
+
+def bwd_sqr(z, x):
+    """Contract ``z = x**2``: the hull of ``{x in X : x**2 in Z}``."""
+    r = I.sqrt(z)
+    return I.hull(I.intersect(x, r), I.intersect(x, -r))
+
+
+def bwd_sqrt(z, x):
+    """Contract ``z = sqrt(x)``: the hull of ``{x in X : x >= 0, sqrt(x) in Z}``."""
+    return I.intersect(x, I.sqr(I.intersect(z, _NONNEG)))
+
+
+def bwd_exp(z, x):
+    """Contract ``z = exp(x)``: ``{x in X : exp(x) in Z}``."""
+    return I.intersect(x, I.log(z))
+
+
+def bwd_log(z, x):
+    """Contract ``z = log(x)``: ``{x in X : x > 0, log(x) in Z}``."""
+    return I.intersect(x, I.exp(z))
+
+
+def bwd_abs(z, x):
+    """Contract ``z = |x|``: the hull of ``{x in X : |x| in Z}``."""
+    zp = I.intersect(z, _NONNEG)
+    return I.hull(I.intersect(x, zp), I.intersect(x, -zp))
+
+
+def bwd_minimum(z, x, y):
+    """Contract ``z = min(x, y)``: the hulls of ``{x in X : ∃y in Y, min(x, y) in Z}`` and
+    of ``{y in Y : ∃x in X', min(x, y) in Z}``."""
+    x, y, z = as_interval(x), as_interval(y), as_interval(z)
+    x = _bwd_min_one(z, x, y)
+    y = _bwd_min_one(z, y, x)
+    return x, y
+
+
+def _bwd_min_one(z, x, y):
+    # min(x, y) >= z.lo forces x >= z.lo; if y cannot reach down to Z, x is the minimum.
+    x = I.intersect(x, IntervalArray._make(z.lo, np.full_like(z.lo, np.inf)))
+    forced = y.lo > z.hi
+    return _where(forced, I.intersect(x, z), x) if forced.any() else x
+
+
+def bwd_maximum(z, x, y):
+    """Contract ``z = max(x, y)``: the hulls of ``{x in X : ∃y in Y, max(x, y) in Z}`` and
+    of ``{y in Y : ∃x in X', max(x, y) in Z}``."""
+    x, y = bwd_minimum(-as_interval(z), -as_interval(x), -as_interval(y))
+    return -x, -y
+
+
+# ---------------------------------------------------------------- periodic functions
+
+
+def hull_in_periodic(x, p_lo, q_hi):
+    """The hull of ``X ∩ ⋃_k [p + 2kπ, q + 2kπ]``, for bounds ``p_lo <= p`` and ``q_hi >= q``.
+
+    The family is taken as ``[p_lo + 2kπ, q_hi + 2kπ]`` with outward rounding, which only
+    enlarges it: the result always contains the exact hull. nan bounds mean an empty family.
+    """
+    x = as_interval(x)
+    p_lo, q_hi = np.broadcast_arrays(np.asarray(p_lo, float), np.asarray(q_hi, float))
+    shape = np.broadcast_shapes(x.shape, p_lo.shape)
+    xl, xh = np.broadcast_to(x.lo, shape), np.broadcast_to(x.hi, shape)
+    p_lo, q_hi = np.broadcast_to(p_lo, shape), np.broadcast_to(q_hi, shape)
+    with np.errstate(invalid="ignore", over="ignore"):
+        no_family = np.isnan(p_lo) | np.isnan(q_hi) | (p_lo > q_hi)
+        covers = (q_hi - p_lo) >= TWO_PI_LO
+        huge = np.maximum(np.abs(xl), np.abs(xh)) > _PERIODIC_SAFE_MAX
+        new_lo = _first_member(xl, p_lo, q_hi)
+        new_hi = -_first_member(-xh, -q_hi, -p_lo)
+        keep = covers | (huge & ~no_family)
+        new_lo = np.where(keep, xl, new_lo)
+        new_hi = np.where(keep, xh, new_hi)
+        new_lo = np.maximum(new_lo, xl)
+        new_hi = np.minimum(new_hi, xh)
+        bad = no_family | ~(new_lo <= new_hi)
+    return IntervalArray._make(np.where(bad, np.nan, new_lo), np.where(bad, np.nan, new_hi))
+
+
+def _first_member(xl, p_lo, q_hi):
+    """The smallest point >= xl of ⋃_k [p_lo + 2kπ, q_hi + 2kπ] (outward), or -inf if xl is."""
+    finite = np.isfinite(xl) & np.isfinite(p_lo)
+    base = np.where(finite, xl - np.where(np.isfinite(p_lo), p_lo, 0.0), 0.0)
+    k0 = np.floor(base / TWO_PI_LO)
+    ks = k0[None] + np.array([-1.0, 0.0, 1.0, 2.0]).reshape((4,) + (1,) * k0.ndim)
+    shift = as_interval(ks) * I.TWO_PI  # k * [2π], rounded outward
+    start = (shift + p_lo).lo
+    end = (shift + q_hi).hi
+    cand = np.where((start <= xl) & (xl <= end), xl, np.where(start > xl, start, np.inf))
+    first = cand.min(axis=0)
+    return np.where(np.isneginf(xl), -np.inf, first)
+
+
+def bwd_sin(z, x):
+    """Contract ``z = sin(x)``: the hull of ``{x in X : sin(x) in Z}``, over every period."""
+    z = I.intersect(z, IntervalArray._make(np.asarray(-1.0), np.asarray(1.0)))
+    a_lo, a_hi = I.asin(IntervalArray._make(z.lo, z.lo)), I.asin(IntervalArray._make(z.hi, z.hi))
+    # sin x in Z  <=>  x in [asin zl, asin zh] + 2kπ  or  x in [π - asin zh, π - asin zl] + 2kπ
+    pi = I.PI
+    first = hull_in_periodic(x, a_lo.lo, a_hi.hi)
+    second = hull_in_periodic(x, (pi - a_hi).lo, (pi - a_lo).hi)
+    return I.hull(first, second)
+
+
+def bwd_cos(z, x):
+    """Contract ``z = cos(x)``: the hull of ``{x in X : cos(x) in Z}``, over every period."""
+    z = I.intersect(z, IntervalArray._make(np.asarray(-1.0), np.asarray(1.0)))
+    c_lo, c_hi = I.acos(IntervalArray._make(z.lo, z.lo)), I.acos(IntervalArray._make(z.hi, z.hi))
+    # cos x in Z  <=>  x in [acos zh, acos zl] + 2kπ  or  x in [-acos zl, -acos zh] + 2kπ
+    first = hull_in_periodic(x, c_hi.lo, c_lo.hi)
+    second = hull_in_periodic(x, -c_lo.hi, -c_hi.lo)
+    return I.hull(first, second)
+
+
+# ---------------------------------------------------------------- atan2
+
+_Q = np.pi / 4
+# Sector bounds, rounded outward so that the sectors overlap and cover [-π, π].
+_E = (np.nextafter(-_Q, -np.inf), np.nextafter(_Q, np.inf))
+_N = (np.nextafter(_Q, -np.inf), np.nextafter(3 * _Q, np.inf))
+_S = (np.nextafter(-3 * _Q, -np.inf), np.nextafter(-_Q, np.inf))
+_W1 = (np.nextafter(3 * _Q, -np.inf), PI_HI)
+_W2 = (-PI_HI, np.nextafter(-3 * _Q, np.inf))
+
+
+def _sector(z, bounds):
+    return I.intersect(z, IntervalArray._make(np.asarray(bounds[0]), np.asarray(bounds[1])))
+
+
+def _slope_piece(t, free, bound):
+    """Project ``bound = free * t`` over ``free``'s sign-restricted box: (free', bound')."""
+    bound = I.intersect(bound, free * t)
+    free = mul_rev(t, bound, free)
+    dead = I.is_empty(free) | I.is_empty(bound)
+    return _where(dead, I.empty(), free), _where(dead, I.empty(), bound)
+
+
+def bwd_atan2(z, y, x):
+    """Contract ``z = atan2(y, x)``: the hulls of ``{y in Y : ∃x in X, atan2(y, x) in Z}``
+    and of ``{x in X : ∃y in Y, atan2(y, x) in Z}``. Returns ``(y', x')``.
+
+    ``Z`` is read within ``[-π, π]``. The origin, where atan2 is undefined, is kept
+    whenever the box holds it. The angle range is cut into the sectors around the four
+    half-axes; in each the constraint is ``y = x tan θ`` (east, west) or ``x = y cot θ``
+    (north, south) with a fixed sign of ``x`` or ``y``, whose projections are exact.
+    """
+    z, y, x = as_interval(z), as_interval(y), as_interval(x)
+    shape = np.broadcast_shapes(z.shape, y.shape, x.shape)
+    z, y, x = z.broadcast_to(shape), y.broadcast_to(shape), x.broadcast_to(shape)
+    x_pos, x_neg = I.intersect(x, _NONNEG), I.intersect(x, _NONPOS)
+    y_pos, y_neg = I.intersect(y, _NONNEG), I.intersect(y, _NONPOS)
+    half_pi = I.HALF_PI
+    out_y, out_x = I.empty(shape), I.empty(shape)
+    for bounds, use_tan, free_x, free_y in (
+        (_E, True, x_pos, y),
+        (_W1, True, x_neg, y),
+        (_W2, True, x_neg, y),
+        (_N, False, x, y_pos),
+        (_S, False, x, y_neg),
+    ):
+        theta = _sector(z, bounds)
+        if use_tan:  # y = x tan θ
+            fx, fy = _slope_piece(I.tan(theta), free_x, free_y)
+        else:  # x = y cot θ, cot θ = tan(π/2 - θ)
+            fy, fx = _slope_piece(I.tan(half_pi - theta), free_y, free_x)
+        out_y, out_x = I.hull(out_y, fy), I.hull(out_x, fx)
+    return out_y, out_x
+
+
+def _where(mask, a, b):
+    a, b = as_interval(a), as_interval(b)
+    return IntervalArray._make(np.where(mask, a.lo, b.lo), np.where(mask, a.hi, b.hi))
