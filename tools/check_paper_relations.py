@@ -145,9 +145,10 @@ def rel_corrected():
     R = []
     R.append(("az      a_ji ~ a_ij + pi  (eq31.1; 31.2-3 implied)", 2, "mod",
               lambda c, i, j: (c.A[j, i], c.A[i, j] + PI)))
-    R.append(("dist    d_ij = d_ji, d_ij <= d_ik + d_kj  (eq35)", 3, "le",
-              lambda c, i, j, k: (c.D[i, j] + abs(c.D[i, j] - c.D[j, i]),
-                                  c.D[i, k] + c.D[k, j])))
+    R.append(("dist    d_ij = d_ji  (eq35.1)", 2, "eq",
+              lambda c, i, j: (c.D[i, j], c.D[j, i])))
+    R.append(("dist    d_ij <= d_ik + d_kj  (eq35.2)", 3, "le",
+              lambda c, i, j, k: (c.D[i, j], c.D[i, k] + c.D[k, j])))
     R.append(("azdist  sin(a_ik-a_ij) d_ij = sin(a_kj-a_ki) d_kj", 3, "eq",
               lambda c, i, j, k: (math.sin(c.A[i, k] - c.A[i, j]) * c.D[i, j],
                                   math.sin(c.A[k, j] - c.A[k, i]) * c.D[k, j])))
@@ -298,6 +299,11 @@ def fmt(x, d=4):
     return f"{x:.{d}f}"
 
 
+def fp(x, d=4):
+    """fmt, with parentheses around negative numbers (for printed formulas)."""
+    return f"({x:.{d}f})" if x < 0 else f"{x:.{d}f}"
+
+
 def describe_config(c, label):
     print(f"   {label}: n = {c.n} robots (1-based indices below)")
     for i in range(c.n):
@@ -325,9 +331,9 @@ def counter_examples(ce):
     rhs = math.sin(ce.A[k, i] - ce.A[k, j]) * ce.D[k, j]
     cor = math.sin(ce.A[k, j] - ce.A[k, i]) * ce.D[k, j]
     print("   eq. 37: sin(a_13 - a_12) d_12 = "
-          f"sin({fmt(ce.A[i, k])} - {fmt(ce.A[i, j])}) * {fmt(ce.D[i, j])} = {fmt(lhs)}")
+          f"sin({fmt(ce.A[i, k])} - {fp(ce.A[i, j])}) * {fmt(ce.D[i, j])} = {fmt(lhs)}")
     print("           sin(a_31 - a_32) d_32 = "
-          f"sin({fmt(ce.A[k, i])} - {fmt(ce.A[k, j])}) * {fmt(ce.D[k, j])} = {fmt(rhs)}"
+          f"sin({fmt(ce.A[k, i])} - {fp(ce.A[k, j])}) * {fmt(ce.D[k, j])} = {fmt(rhs)}"
           f"   (printed: FAILS, |lhs - rhs| = {fmt(abs(lhs - rhs))})")
     print(f"           corrected rhs sin(a_32 - a_31) d_32 = {fmt(cor)}"
           f"   (|lhs - rhs| = {abs(lhs - cor):.1e})")
@@ -337,9 +343,9 @@ def counter_examples(ce):
     rhs = math.sin(ce.B[k, i] - ce.B[k, j]) * ce.D[k, j]
     cor = math.sin(ce.B[k, j] - ce.B[k, i]) * ce.D[k, j]
     print("   eq. 40: sin(b_13 - b_12) d_12 = "
-          f"sin({fmt(ce.B[i, k])} - {fmt(ce.B[i, j])}) * {fmt(ce.D[i, j])} = {fmt(lhs)}")
+          f"sin({fmt(ce.B[i, k])} - {fp(ce.B[i, j])}) * {fmt(ce.D[i, j])} = {fmt(lhs)}")
     print("           sin(b_31 - b_32) d_32 = "
-          f"sin({fmt(ce.B[k, i])} - {fmt(ce.B[k, j])}) * {fmt(ce.D[k, j])} = {fmt(rhs)}"
+          f"sin({fmt(ce.B[k, i])} - {fp(ce.B[k, j])}) * {fmt(ce.D[k, j])} = {fmt(rhs)}"
           f"   (printed: FAILS, |lhs - rhs| = {fmt(abs(lhs - rhs))})")
     print(f"           corrected rhs sin(b_32 - b_31) d_32 = {fmt(cor)}"
           f"   (|lhs - rhs| = {abs(lhs - cor):.1e})")
@@ -348,9 +354,9 @@ def counter_examples(ce):
     lhs = ce.B[i, j] - ce.B[k, i]
     rhs = (ce.B[j, i] - ce.B[j, k]) + (ce.B[k, j] - ce.B[k, i])
     print("   eq. 39.2: b_12 - b_31 = "
-          f"{fmt(ce.B[i, j])} - ({fmt(ce.B[k, i])}) = {fmt(lhs)}")
+          f"{fmt(ce.B[i, j])} - {fp(ce.B[k, i])} = {fmt(lhs)}")
     print("             (b_21 - b_23) + (b_32 - b_31) = "
-          f"({fmt(ce.B[j, i])} - ({fmt(ce.B[j, k])})) + ({fmt(ce.B[k, j])} - ({fmt(ce.B[k, i])}))"
+          f"({fmt(ce.B[j, i])} - {fp(ce.B[j, k])}) + ({fmt(ce.B[k, j])} - {fp(ce.B[k, i])})"
           f" = {fmt(rhs)}")
     print(f"             wrap(lhs - rhs) = {fmt(float(wrap(lhs - rhs)))};"
           f" wrap(theta_3 - theta_1) = {fmt(float(wrap(ce.theta[k] - ce.theta[i])))}"
@@ -390,6 +396,7 @@ def check_eq32_33(rng, m=20000):
     # tangency of cos at the solution: the tolerance on cos turns into sqrt(2 eps) on the angle
     for tol in (1e-6, 1e-12):
         print(f"   note: |cos(a-b) - 1| <= {tol:.0e} accepts |wrap(a-b)| up to {math.sqrt(2 * tol):.1e}")
+    return [name for name, bad in (("eq32", f32p + f32n), ("eq33", f33p + f33n)) if bad]
 
 
 def check_redundancy(rng, trials=2000):
@@ -445,7 +452,11 @@ def check_degenerate():
     clos = np.linalg.norm(D[i, j] * u_az(c.A[i, j]) + D[j, k] * u_az(c.A[j, k]) + D[k, i] * u_az(c.A[k, i]))
     print(f"   corrected azdist, all 6 ordered triples: max residual {worst:.1e} (satisfied)")
     print(f"   closure S4 on (1, 2, 3): residual {fmt(clos)} (violated)")
-    print(f"   eq31 lines 1-3 are unaffected by collinearity (they hold for any distinct positions)")
+    w = {}
+    for name, arity, kind, f in rel_printed()[:3] + rel_stronger()[:2]:
+        w[name.split()[0]] = max(residual(kind, *f(c, *t)) for t in tuples(3, arity))
+    print("   on the same collinear robots: max residual " +
+          ", ".join(f"{k} {v:.1e}" for k, v in w.items()) + " (all hold; S1 only as 0 = 0)")
 
 
 def check_tetrahedron():
@@ -515,8 +526,10 @@ def table2():
         c31p = (c31[0] + PI, c31[1] + PI)
         inter = (max(c13[0], c31p[0]), min(c13[1], c31p[1]))
         pc = f"[{fmt(p_con[0])}, {fmt(p_con[1])}]" if p_con else "---             "
+        it = (f"[{fmt(inter[0])}, {fmt(inter[1])}]" if inter[0] <= inter[1] else
+              f"empty ({fmt(c31p[0])} > {fmt(c13[1])})")
         print(f"   {r:.1f}  [{fmt(p_cut[0])}, {fmt(p_cut[1])}]  [{fmt(c13[0])}, {fmt(c13[1])}]"
-              f"  {pc}  [{fmt(inter[0])}, {fmt(inter[1])}]")
+              f"  {pc}  {it}")
     # unrounded parameters implied by the printed Table 2 (least squares on r = 0.2..0.8)
     rs = [0.2, 0.4, 0.6, 0.8]
     w = np.array([math.sqrt(-2 * math.log(r)) for r in rs])
@@ -535,6 +548,17 @@ def table2():
     print(f"     max fit residual {max(abs(X @ [a_lo, m_lo] - lo).max(), abs(X @ [a_hi, m_hi] - hi).max(), abs(X @ [a_c, m_c] - clo).max()):.1e}"
           " (i.e. the table is exactly GFN cuts with these unrounded parameters)")
 
+    # line 1 on the printed peaks: a_ij - a_ji = +-3.14, not pi -> empty near r = 1
+    print("   eq31.1 on the printed matrix: largest r at which a_ij,r and (a_ji,r + pi) still meet:")
+    for i, j in itertools.combinations(range(4), 2):
+        g1, g2 = EX2[i][j], EX2[j][i]
+        p2 = g2[0] + PI
+        p2 -= TWO_PI * round((p2 - g1[0]) / TWO_PI)
+        delta = p2 - g1[0]
+        wmin = delta / (g2[1] + g1[2]) if delta > 0 else -delta / (g1[1] + g2[2])
+        rmax = math.exp(-wmin * wmin / 2.0)
+        print(f"     ({i + 1},{j + 1}): a_{i + 1}{j + 1} - a_{j + 1}{i + 1} = {fmt(g1[0] - g2[0], 2)},"
+              f" peak gap {delta:+.4f}, meet for r <= {rmax:.6f}")
     # can lines 2 and 3 of eq. 31 contract alpha_13 further? one forward pass after line 1:
     n = 4
     for r in (0.2, 0.8):
@@ -613,7 +637,7 @@ def main(argv=None):
 
     ce = Config.random(np.random.default_rng(args.seed + 1), 3, min_sep=2.0, min_heading_gap=0.5)
     counter_examples(ce)
-    check_eq32_33(np.random.default_rng(args.seed + 2))
+    failing_tests = check_eq32_33(np.random.default_rng(args.seed + 2))
     check_redundancy(np.random.default_rng(args.seed + 3))
     check_heading_relation(configs)
     check_degenerate()
@@ -625,7 +649,8 @@ def main(argv=None):
     bad = [name for name, *_ in corrected + stronger
            if (res_c.get(name) or res_s.get(name))[0] > TOL]
     print("\n== Summary")
-    print("   printed relations that fail: " + ", ".join(n.split()[0] for n in failing) + ", eq33")
+    print("   printed relations that fail: "
+          + ", ".join([n.split()[0] for n in failing] + failing_tests))
     print("   corrected/stronger relations that fail: " + (", ".join(bad) if bad else "none"))
     return 1 if bad else 0
 

@@ -1,6 +1,43 @@
-"""fuzzloc: guaranteed localization of groups of robots by fuzzy matrix contractors."""
+"""fuzzloc: guaranteed localization of groups of robots by fuzzy matrix contractors.
 
+The public API, re-exported names only::
+
+    import fuzzloc
+    sc = fuzzloc.load_scenario("scenario.json")
+    res = fuzzloc.contract(sc, constraints=("az", "dist", "azdist"), levels=(0.2, 0.4, 0.6, 0.8, 1.0))
+    res.to_dict()
+"""
+
+from .contractors import Contractor, FunctionContractor, Fixpoint, compose, fixpoint, lift
+from .fuzzy import FuzzyArray, crisp, from_cuts, gfn, interval_fn, tfn, trap
 from .intervals import IntervalArray
+from .result import Result
+from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
+from .simulate import simulate
+from .solve import CONSTRAINTS, contract
 
-__all__ = ["IntervalArray"]
+__all__ = [
+    "IntervalArray",
+    "FuzzyArray",
+    "tfn",
+    "gfn",
+    "trap",
+    "crisp",
+    "interval_fn",
+    "from_cuts",
+    "Contractor",
+    "FunctionContractor",
+    "Fixpoint",
+    "compose",
+    "fixpoint",
+    "lift",
+    "Scenario",
+    "ScenarioError",
+    "load_scenario",
+    "save_scenario",
+    "simulate",
+    "contract",
+    "CONSTRAINTS",
+    "Result",
+]
 __version__ = "0.1.0"

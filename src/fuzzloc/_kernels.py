@@ -227,9 +227,9 @@ def _np_atan2(yl, yh, xl, xh):
     with np.errstate(all="ignore"):
         yl, yh, xl, xh = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (yl, yh, xl, xh)))
         empty = _empty_mask(yl, xl)
-        # -0.0 + 0.0 is +0.0: a lower bound 0 means y >= 0, whose angle on the cut is +pi.
-        yl0, xl0 = yl + 0.0, xl + 0.0
-        corners = [np.arctan2(y, x) for y in (yl0, yh) for x in (xl0, xh)]
+        # -0.0 + 0.0 is +0.0: a bound y = 0 (of either sign) has the angle +pi on the cut.
+        yl0, yh0, xl0 = yl + 0.0, yh + 0.0, xl + 0.0
+        corners = [np.arctan2(y, x) for y in (yl0, yh0) for x in (xl0, xh)]
         lo = np.minimum(np.minimum(corners[0], corners[1]), np.minimum(corners[2], corners[3]))
         hi = np.maximum(np.maximum(corners[0], corners[1]), np.maximum(corners[2], corners[3]))
         lo = np.maximum(_down(lo, ATAN2_ULPS), -PI_HI)
@@ -274,7 +274,7 @@ def _make_crival_backend():
     def wrap1(f):
         def kernel(al, ah):
             r = f(Interval(np.asarray(al, dtype=float), np.asarray(ah, dtype=float)))
-            return np.asarray(r.inf, dtype=float), np.asarray(r.sup, dtype=float)
+            return np.asarray(r.lo, dtype=float), np.asarray(r.hi, dtype=float)
 
         return kernel
 
@@ -283,7 +283,7 @@ def _make_crival_backend():
             a = Interval(np.asarray(al, dtype=float), np.asarray(ah, dtype=float))
             b = Interval(np.asarray(bl, dtype=float), np.asarray(bh, dtype=float))
             r = f(a, b)
-            return np.asarray(r.inf, dtype=float), np.asarray(r.sup, dtype=float)
+            return np.asarray(r.lo, dtype=float), np.asarray(r.hi, dtype=float)
 
         return kernel
 

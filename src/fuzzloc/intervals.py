@@ -407,6 +407,8 @@ def midpoint(x):
     big = np.finfo(np.float64).max
     with np.errstate(invalid="ignore", over="ignore"):
         m = 0.5 * x.lo + 0.5 * x.hi
+        # Halving a subnormal rounds (0.5 * 5e-324 is 0): keep m inside [lo, hi].
+        m = np.minimum(np.maximum(m, x.lo), x.hi)
     m = np.where(np.isneginf(x.lo) & np.isposinf(x.hi), 0.0, m)
     m = np.where(np.isneginf(x.lo) & np.isfinite(x.hi), -big, m)
     m = np.where(np.isfinite(x.lo) & np.isposinf(x.hi), big, m)
@@ -428,7 +430,8 @@ def contains(x, value):
     """Whether each interval contains ``value`` (a number or array; False for empty)."""
     x = as_interval(x)
     v = _f64(value)
-    return (x.lo <= v) & (v <= x.hi)
+    # An unbounded interval never contains an infinity (IEEE 1788 isMember).
+    return (x.lo <= v) & (v <= x.hi) & np.isfinite(v)
 
 
 def is_empty(x):

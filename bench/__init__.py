@@ -1,0 +1,1 @@
+"""fuzzloc benchmarks (`make bench`): measured figures written to docs/benchmarks.md."""

@@ -1,0 +1,57 @@
+"""Timing helpers and the machine description shared by the benchmarks."""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import time
+
+import numpy as np
+
+
+def best_time(fn, repeat=7, number=1):
+    """The best wall time of ``number`` calls over ``repeat`` runs, in seconds per call."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / number)
+    return best
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    mem = ""
+    try:
+        with open("/proc/meminfo") as fh:
+            kb = int(fh.readline().split()[1])
+            mem = f", {kb / 2**20:.0f} GiB RAM"
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        import fuzzloc.intervals as I
+
+        kernels = I.BACKEND
+    except ImportError:
+        kernels = "?"
+    return (
+        f"{cpu}, {os.cpu_count()} cores{mem}; Python {platform.python_version()}, numpy {np.__version__}; "
+        f"fuzzloc kernels: {kernels}"
+    )
+
+
+def git_rev() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"

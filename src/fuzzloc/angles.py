@@ -1,0 +1,73 @@
+"""Angles modulo 2π as intervals with an arbitrary representative.
+
+An angle interval ``[a]`` stands for the arc ``{a + 2kπ : a in [a], k integer}``; any
+representative may be used, and the contractors below never assume a branch. The
+central operation is the contractor of ``α ~ β`` (α ≡ β mod 2π, the paper's eq. 32).
+
+Why not eq. 33: ``sin(α - β) = 0`` holds for ``α ≡ β`` *and* for ``α ≡ β + π``; as a
+constraint it keeps a spurious branch half a turn away, so it is not used here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import intervals as I
+from ._kernels import TWO_PI_LO
+from .intervals import IntervalArray, as_interval
+from .reverse import hull_in_periodic
+
+__all__ = ["wrap", "normalize", "same_angle", "contract_same_angle", "arc_width", "nearest_branch"]
+
+
+def wrap(theta):
+    """Float angles mapped into ``[-π, π)`` (plain floating point, for display and data)."""
+    t = np.asarray(theta, dtype=float)
+    return (t + np.pi) % (2 * np.pi) - np.pi
+
+
+def nearest_branch(a, reference):
+    """The representative ``a + 2kπ`` of each angle interval whose midpoint is nearest ``reference``.
+
+    The shift by ``2kπ`` is done in interval arithmetic, so the result encloses the
+    exactly shifted arc.
+    """
+    a = as_interval(a)
+    ref = np.asarray(reference, dtype=float)
+    with np.errstate(invalid="ignore"):
+        k = np.round((I.midpoint(a) - ref) / TWO_PI_LO)
+    k = np.where(np.isfinite(k), k, 0.0)
+    out = a - as_interval(k) * I.TWO_PI
+    return _where_zero_shift(k, a, out)
+
+
+def normalize(a, center=0.0):
+    """The representative of each arc whose midpoint lies within π of ``center``."""
+    return nearest_branch(a, center)
+
+
+def _where_zero_shift(k, a, shifted):
+    # Keep the exact input where no shift was needed (avoids needless outward rounding).
+    same = k == 0
+    return IntervalArray._make(np.where(same, a.lo, shifted.lo), np.where(same, a.hi, shifted.hi))
+
+
+def arc_width(a):
+    """Width of each arc, capped at 2π (an arc of width >= 2π is the whole circle)."""
+    return np.minimum(I.width(a), 2 * np.pi)
+
+
+def same_angle(a, b):
+    """Contract ``α ~ β``: the hull of ``{α in A : ∃β in B, α ≡ β mod 2π}``.
+
+    Minimal for arcs of width at most π (then ``A`` meets at most one translate
+    ``B + 2kπ`` but for a single touching point), and valid for any width.
+    """
+    b = as_interval(b)
+    return hull_in_periodic(a, b.lo, b.hi)
+
+
+def contract_same_angle(a, b):
+    """Contract both sides of ``α ~ β``; returns ``(A', B')``."""
+    a2 = same_angle(a, b)
+    return a2, same_angle(b, a2)

@@ -1,0 +1,53 @@
+"""C_br (the paper's eq. 39, corrected): bearing matrices.
+
+Line 1, ``(β_ij − β_ik) + (β_jk − β_ji) + (β_ki − β_kj) ~ π``, holds: within one robot
+the heading cancels, and the three differences are the triangle's signed interior angles.
+Line 2 is false for bearings (it is eq. 31's line 3, which needs ``β_ji ~ β_ij + π``,
+true only when ``θ_i ~ θ_j``): it is dropped. See ``docs/paper-notes.md``.
+"""
+
+from __future__ import annotations
+
+from .. import intervals as I
+from ..angles import same_angle
+from ..contractors import Contractor
+from ..reverse import bwd_add, bwd_sub
+from .triples import DEFAULT_BUDGET, TripleSweep
+
+
+def angle_sum_chunk(get, sl):
+    """Forward-backward contraction of eq. 39's first line on one chunk of triples."""
+    b_ij, b_ik, b_jk, b_ji, b_ki, b_kj = (get("bearing", r) for r in ("ij", "ik", "jk", "ji", "ki", "kj"))
+    e1, e2, e3 = b_ij - b_ik, b_jk - b_ji, b_ki - b_kj
+    e12 = e1 + e2
+    s = same_angle(e12 + e3, I.PI)
+    e12, e3 = bwd_add(s, e12, e3)
+    e1, e2 = bwd_add(e12, e1, e2)
+    b_ij, b_ik = bwd_sub(e1, b_ij, b_ik)
+    b_jk, b_ji = bwd_sub(e2, b_jk, b_ji)
+    b_ki, b_kj = bwd_sub(e3, b_ki, b_kj)
+    return {
+        ("bearing", "ij"): b_ij,
+        ("bearing", "ik"): b_ik,
+        ("bearing", "jk"): b_jk,
+        ("bearing", "ji"): b_ji,
+        ("bearing", "ki"): b_ki,
+        ("bearing", "kj"): b_kj,
+    }
+
+
+class Bearing(Contractor):
+    """``br(B)``: the signed interior angles of every triangle of robots sum to π (mod 2π)."""
+
+    variables = ("bearing",)
+
+    def __init__(self, budget: int = DEFAULT_BUDGET):
+        self.budget = budget
+
+    def contract(self, box):
+        out = dict(box)
+        out["bearing"] = TripleSweep({"bearing": box["bearing"]}, self.budget).run(angle_sum_chunk)["bearing"]
+        return out
+
+    def __repr__(self):
+        return "Bearing()"

@@ -1,0 +1,52 @@
+"""C_dist (the paper's eq. 35): symmetry and the triangle inequality, over all triples."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import intervals as I
+from ..contractors import Contractor
+from ..intervals import IntervalArray
+from .triples import DEFAULT_BUDGET, TripleSweep
+
+
+def _below(bound):
+    return IntervalArray._make(np.full_like(bound, -np.inf), bound)
+
+
+def _above(bound):
+    return IntervalArray._make(bound, np.full_like(bound, np.inf))
+
+
+def triangle_chunk(get, sl):
+    """Contract ``d_ij <= d_ik + d_kj`` on one chunk of triples.
+
+    Returns the hulls of ``{d_ij : d_ij <= d_ik + d_kj}`` (an upper bound),
+    ``{d_ik : d_ik >= d_ij - d_kj}`` and ``{d_kj : d_kj >= d_ij - d_ik}`` (lower bounds),
+    each over the other two in their intervals; sums and differences rounded outward.
+    """
+    d_ij, d_ik, d_kj = get("distance", "ij"), get("distance", "ik"), get("distance", "kj")
+    return {
+        ("distance", "ij"): _below((d_ik + d_kj).hi),
+        ("distance", "ik"): _above((d_ij - d_kj).lo),
+        ("distance", "kj"): _above((d_ij - d_ik).lo),
+    }
+
+
+class Distance(Contractor):
+    """``dist(D)``: ``d_ij = d_ji``, ``d_ij >= 0`` and ``d_ij <= d_ik + d_kj`` for all triples."""
+
+    variables = ("distance",)
+
+    def __init__(self, budget: int = DEFAULT_BUDGET):
+        self.budget = budget
+
+    def contract(self, box):
+        D = box["distance"]
+        D = I.intersect(I.intersect(D, D.swapaxes(-1, -2)), IntervalArray(0.0, np.inf))
+        out = dict(box)
+        out["distance"] = TripleSweep({"distance": D}, self.budget).run(triangle_chunk)["distance"]
+        return out
+
+    def __repr__(self):
+        return "Distance()"

@@ -1,0 +1,66 @@
+"""C_azdist and C_brdist (the paper's eqs. 37 and 40, corrected): the signed law of sines.
+
+Printed:   sin(α_ik − α_ij) d_ij =  sin(α_ki − α_kj) d_kj   (false: a sign error)
+Used:      sin(α_ik − α_ij) d_ij =  sin(α_kj − α_ki) d_kj   (both sides are 2S / d_ik)
+
+with ``S`` the signed area of the triangle ``(i, j, k)``. Bearing differences within one
+robot are minus the azimuth differences, so the same corrected form holds for bearings
+(eq. 40). Derivation and counter-examples: ``docs/paper-notes.md``.
+"""
+
+from __future__ import annotations
+
+from .. import intervals as I
+from ..contractors import Contractor
+from ..reverse import bwd_mul, bwd_sin, bwd_sub
+from .triples import DEFAULT_BUDGET, TripleSweep
+
+
+def law_of_sines_chunk(angle: str):
+    """The forward-backward contractor of the corrected law of sines on one chunk of triples.
+
+    Contracts each of ``α_ik, α_ij, d_ij, α_kj, α_ki, d_kj`` to the hull of its values
+    consistent with ``sin(α_ik − α_ij) d_ij = sin(α_kj − α_ki) d_kj`` and the other
+    five intervals (through the expression tree; exact for each single occurrence).
+    """
+
+    def chunk(get, sl):
+        a_ik, a_ij, a_kj, a_ki = (get(angle, r) for r in ("ik", "ij", "kj", "ki"))
+        d_ij, d_kj = get("distance", "ij"), get("distance", "kj")
+        s1, s2 = a_ik - a_ij, a_kj - a_ki
+        t1, t2 = I.sin(s1), I.sin(s2)
+        q = I.intersect(t1 * d_ij, t2 * d_kj)
+        t1, d_ij = bwd_mul(q, t1, d_ij)
+        t2, d_kj = bwd_mul(q, t2, d_kj)
+        s1, s2 = bwd_sin(t1, s1), bwd_sin(t2, s2)
+        a_ik, a_ij = bwd_sub(s1, a_ik, a_ij)
+        a_kj, a_ki = bwd_sub(s2, a_kj, a_ki)
+        return {
+            (angle, "ik"): a_ik,
+            (angle, "ij"): a_ij,
+            (angle, "kj"): a_kj,
+            (angle, "ki"): a_ki,
+            ("distance", "ij"): d_ij,
+            ("distance", "kj"): d_kj,
+        }
+
+    return chunk
+
+
+class LawOfSines(Contractor):
+    """``azdist(A, D)`` (angle ``"azimuth"``) or ``brdist(B, D)`` (angle ``"bearing"``)."""
+
+    def __init__(self, angle: str = "azimuth", budget: int = DEFAULT_BUDGET):
+        self.angle = angle
+        self.variables = (angle, "distance")
+        self.budget = budget
+        self._chunk = law_of_sines_chunk(angle)
+
+    def contract(self, box):
+        mats = {self.angle: box[self.angle], "distance": box["distance"]}
+        out = dict(box)
+        out.update(TripleSweep(mats, self.budget).run(self._chunk))
+        return out
+
+    def __repr__(self):
+        return f"LawOfSines({self.angle!r})"

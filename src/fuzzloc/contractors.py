@@ -1,0 +1,288 @@
+"""Contractors: the protocol, composition, ``&``, the fixed point, and lifting to fuzzy domains.
+
+A *box* is a mapping from variable names to :class:`~fuzzloc.intervals.IntervalArray`
+(for instance ``{"azimuth": A, "distance": D}``, each of shape ``(L, n, n)``: one r-cut
+per level on the leading axis). A *contractor* maps a box to a sub-box and never removes
+a point of the box that satisfies its constraint (contraction and completeness, the
+paper's eqs. 20a-20b). Contractors here are vectorized: one call contracts every level
+and every entry at once.
+
+Vocabulary as in Codac: ``C1 & C2`` contracts with ``C1`` then ``C2`` (an enclosure of
+the intersection of both constraints, tighter than intersecting the two results);
+``compose(C1, C2)`` is ``C1 ∘ C2`` (eq. 24); ``fixpoint`` iterates to a fixed point
+(eqs. 25-26), stopping on per-component width changes, not on volume (a degenerate
+component makes the volume zero and would stop it at once).
+"""
+
+from __future__ import annotations
+
+import abc
+import time
+from dataclasses import dataclass
+from typing import Callable, Mapping
+
+import numpy as np
+
+from . import intervals as I
+from .intervals import IntervalArray
+
+__all__ = [
+    "Box",
+    "Contractor",
+    "FunctionContractor",
+    "Sequence",
+    "compose",
+    "Fixpoint",
+    "FixpointInfo",
+    "fixpoint",
+    "empty_levels",
+    "empty_out_levels",
+    "widths_changed",
+    "FuzzyContractor",
+    "lift",
+]
+
+Box = Mapping[str, IntervalArray]
+
+
+class Contractor(abc.ABC):
+    """A map ``box -> sub-box`` that keeps every solution of its constraint.
+
+    Subclasses implement :meth:`contract`, which must return a new mapping (it may
+    share unchanged arrays with the input, and must not modify the input in place).
+    """
+
+    #: names of the box entries the contractor reads and narrows
+    variables: tuple[str, ...] = ()
+
+    @abc.abstractmethod
+    def contract(self, box: Box) -> dict[str, IntervalArray]:
+        """Contract ``box``; return the contracted box."""
+
+    def __call__(self, box: Box) -> dict[str, IntervalArray]:
+        return self.contract(box)
+
+    def __and__(self, other: "Contractor") -> "Sequence":
+        return Sequence(self, other)
+
+    def __repr__(self):
+        return f"{type(self).__name__}()"
+
+
+class FunctionContractor(Contractor):
+    """A contractor from a function ``box -> dict of contracted entries``.
+
+    ``fn`` receives the box and returns only the entries it narrowed; they are
+    intersected with the box, so a sloppy ``fn`` can never enlarge a domain.
+    """
+
+    def __init__(self, fn: Callable[[Box], Mapping[str, IntervalArray]], variables=(), name=None):
+        self.fn = fn
+        self.variables = tuple(variables)
+        self.name = name or getattr(fn, "__name__", "contractor")
+
+    def contract(self, box):
+        out = dict(box)
+        for key, value in self.fn(box).items():
+            out[key] = I.intersect(box[key], value)
+        return out
+
+    def __repr__(self):
+        return f"FunctionContractor({self.name})"
+
+
+class Sequence(Contractor):
+    """``C1 & C2 & ...``: contract with each in turn (Codac's CtcInter)."""
+
+    def __init__(self, *contractors: Contractor):
+        flat = []
+        for c in contractors:
+            flat.extend(c.contractors if isinstance(c, Sequence) else [c])
+        self.contractors = tuple(flat)
+        self.variables = tuple(dict.fromkeys(v for c in flat for v in c.variables))
+
+    def contract(self, box):
+        for c in self.contractors:
+            box = c.contract(box)
+        return dict(box)
+
+    def __repr__(self):
+        return " & ".join(repr(c) for c in self.contractors)
+
+
+def compose(outer: Contractor, inner: Contractor) -> Sequence:
+    """``outer ∘ inner`` (eq. 24): contract with ``inner``, then with ``outer``."""
+    return Sequence(inner, outer)
+
+
+@dataclass
+class FixpointInfo:
+    """What a fixed-point iteration did."""
+
+    sweeps: int = 0
+    converged: bool = False
+    seconds: float = 0.0
+
+
+def widths_changed(old: Box, new: Box, rtol: float, atol: float) -> bool:
+    """Whether any component's width shrank by more than ``atol + rtol * old width``.
+
+    Per component, not per volume. A bound that became finite, and a component that
+    became empty, count as changes; unbounded-to-unbounded does not, nor does a move of
+    at most 4 ulps of the bound (outward rounding can creep by ulps for ever).
+    """
+    for key, a in old.items():
+        b = new[key]
+        if a is b:
+            continue
+        wa, wb = I.width(a), I.width(b)
+        emptied = ~np.isnan(wa) & np.isnan(wb)
+        if emptied.any():
+            return True
+        with np.errstate(invalid="ignore"):
+            # Each bound moved by more than the tolerance (inf - inf is nan: no change).
+            moved_lo = b.lo - a.lo
+            moved_hi = a.hi - b.hi
+            scale = np.where(np.isfinite(wa), wa, 0.0)
+            # A few ulps of the bounds never count: outward rounding may creep by ulps forever.
+            mag = np.fmax(np.abs(np.where(np.isfinite(a.lo), a.lo, 0.0)), np.abs(np.where(np.isfinite(a.hi), a.hi, 0.0)))
+            tol = atol + rtol * scale + 4 * np.spacing(mag)
+            changed = (moved_lo > tol) | (moved_hi > tol)
+        if changed.any():
+            return True
+    return False
+
+
+def empty_levels(box: Box) -> np.ndarray:
+    """A boolean per level (leading axis): True where some component is empty there.
+
+    A 0-d component has no level axis: its emptiness counts for every level.
+    """
+    per = [np.isnan(v.lo).reshape(v.shape[0], -1).any(axis=1) if v.ndim else np.isnan(v.lo).reshape(1) for v in box.values()]
+    size = max(len(p) for p in per)
+    mask = np.zeros(size, dtype=bool)
+    for p in per:
+        mask |= p if len(p) == size else p.any()
+    return mask
+
+
+def empty_out_levels(box: Box, mask: np.ndarray) -> dict[str, IntervalArray]:
+    """Make every component empty at the levels where ``mask`` is True.
+
+    A constraint system with one empty variable has no solution at that level: the
+    whole level's box is then the empty set.
+    """
+    if not mask.any():
+        return dict(box)
+    out = {}
+    for k, v in box.items():
+        m = mask.reshape((-1,) + (1,) * (v.ndim - 1)) if v.ndim and v.shape[0] == len(mask) else mask.any()
+        out[k] = IntervalArray._make(np.where(m, np.nan, v.lo), np.where(m, np.nan, v.hi))
+    return out
+
+
+def fixpoint(
+    contractor: Contractor,
+    box: Box,
+    rtol: float = 1e-9,
+    atol: float = 0.0,
+    max_sweeps: int = 1000,
+    per_level_empty: bool = True,
+    progress: Callable[[int, Box], None] | None = None,
+) -> tuple[dict[str, IntervalArray], FixpointInfo]:
+    """Apply ``contractor`` until no component's width changes by more than the tolerance.
+
+    Parameters
+    ----------
+    contractor : Contractor
+    box : mapping of name -> IntervalArray
+        With ``per_level_empty``, every array has the level axis first.
+    rtol, atol : float
+        A sweep that moves no bound by more than ``atol + rtol * width`` ends the
+        iteration (eq. 26's decreasing sequence has then reached its limit within the
+        tolerance).
+    max_sweeps : int
+        Upper bound on the number of sweeps.
+    per_level_empty : bool
+        Empty every component of a level as soon as one is empty there.
+    progress : callable, optional
+        Called as ``progress(sweep, box)`` after each sweep.
+
+    Returns
+    -------
+    box, FixpointInfo
+    """
+    t0 = time.perf_counter()
+    info = FixpointInfo()
+    current = dict(box)
+    for sweep in range(1, max_sweeps + 1):
+        new = contractor.contract(current)
+        if per_level_empty:
+            new = empty_out_levels(new, empty_levels(new))
+        info.sweeps = sweep
+        if progress is not None:
+            progress(sweep, new)
+        changed = widths_changed(current, new, rtol, atol)
+        current = new
+        if not changed:
+            info.converged = True
+            break
+    info.seconds = time.perf_counter() - t0
+    return current, info
+
+
+class Fixpoint(Contractor):
+    """The fixed point of a contractor as a contractor; ``.info`` holds the last run's figures."""
+
+    def __init__(self, contractor: Contractor, rtol=1e-9, atol=0.0, max_sweeps=1000):
+        self.contractor = contractor
+        self.variables = contractor.variables
+        self.rtol, self.atol, self.max_sweeps = rtol, atol, max_sweeps
+        self.info = FixpointInfo()
+
+    def contract(self, box):
+        out, self.info = fixpoint(self.contractor, box, self.rtol, self.atol, self.max_sweeps, per_level_empty=False)
+        return out
+
+    def __repr__(self):
+        return f"Fixpoint({self.contractor!r})"
+
+
+class FuzzyContractor:
+    """An r-cut contractor lifted to fuzzy domains (eqs. 21-23).
+
+    It takes a mapping of :class:`~fuzzloc.fuzzy.FuzzyArray` sharing one vector of
+    levels, contracts the stacked cuts of all levels in one call of the r-cut contractor
+    (to a fixed point if ``fixpoint_kwargs`` is given), then empties each inconsistent
+    level and restores nestedness by intersecting every cut with the cuts below it, which
+    keeps any value that lies in the contracted cuts at its own level and all lower ones.
+    """
+
+    def __init__(self, contractor: Contractor, **fixpoint_kwargs):
+        self.contractor = contractor
+        self.fixpoint_kwargs = fixpoint_kwargs
+        self.info = FixpointInfo()
+
+    def contract(self, fuzzy_box):
+        from .fuzzy import FuzzyArray  # one layer down; imported here to keep this module light
+
+        levels = None
+        for f in fuzzy_box.values():
+            if levels is None:
+                levels = np.asarray(f.levels)
+            elif not np.array_equal(levels, f.levels):
+                raise ValueError("all fuzzy arrays of a fuzzy contractor need the same levels")
+        box = {k: f.cuts for k, f in fuzzy_box.items()}
+        if self.fixpoint_kwargs:
+            box, self.info = fixpoint(self.contractor, box, **self.fixpoint_kwargs)
+        else:
+            box = self.contractor.contract(box)
+            box = empty_out_levels(box, empty_levels(box))
+        return {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}
+
+    __call__ = contract
+
+
+def lift(contractor: Contractor, **fixpoint_kwargs) -> FuzzyContractor:
+    """The fuzzy contractor of an r-cut contractor (see :class:`FuzzyContractor`)."""
+    return FuzzyContractor(contractor, **fixpoint_kwargs)

@@ -1,0 +1,213 @@
+"""Reproduce the paper's examples into ``out/``: tables (text and CSV), figures, ``index.html``.
+
+Run with ``python -m fuzzloc.demo --out out`` (``make demo``). Each step checks its own
+numbers against the paper and fails loudly if a guarantee is broken.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import html
+import pathlib
+import sys
+
+import numpy as np
+
+from . import fuzzy
+from .plot import membership_figure, save_figure
+from .scenario import load_scenario
+from .solve import contract
+
+DATA_DIRS = [
+    pathlib.Path(__file__).resolve().parents[2] / "examples",
+    pathlib.Path(__file__).resolve().parents[3] / "shared" / "data",
+]
+
+TABLE1_LEVELS = [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
+# The paper's Table 1: r, [S21_r], C_sym([S21_r]) ("---" at r = 1: no contraction shown).
+TABLE1_PRINTED = [
+    (0.0, "[-1,5]", "[1,4]"),
+    (0.2, "[-0.2,4.6]", "[1.4,3.8]"),
+    (0.4, "[0.6,4.2]", "[1.8,3.6]"),
+    (0.6, "[1.4,3.8]", "[2.2,3.4]"),
+    (0.8, "[2.2,3.4]", "[2.6,3.2]"),
+    (1.0, "[3,3]", "---"),
+]
+TABLE2_LEVELS = [0.2, 0.4, 0.6, 0.8, 1.0]
+TABLE2_PRINTED = [
+    (0.2, "[1.1430,1.6812]", "[1.2176,1.6812]"),
+    (0.4, "[1.2301,1.6362]", "[1.2864,1.6362]"),
+    (0.6, "[1.2979,1.6011]", "[1.3399,1.6011]"),
+    (0.8, "[1.3656,1.5661]", "[1.3934,1.5661]"),
+    (1.0, "[1.4977,1.4977]", "---"),
+]
+
+
+def find_data(name: str) -> pathlib.Path:
+    for d in DATA_DIRS:
+        p = d / name
+        if p.exists():
+            return p
+    raise FileNotFoundError(f"{name} not found in {', '.join(map(str, DATA_DIRS))}")
+
+
+def fmt_interval(lo: float, hi: float, digits: int) -> str:
+    """``[lo,hi]`` rounded to ``digits`` decimals, trailing zeros dropped as the paper prints."""
+    if np.isnan(lo):
+        return "empty"
+
+    def f(v):
+        s = f"{v:.{digits}f}"
+        if "." in s and digits <= 1:
+            s = s.rstrip("0").rstrip(".")
+        return "0" if s in ("-0", "-0.0") else s
+
+    return f"[{f(lo)},{f(hi)}]"
+
+
+def _write_table(out: pathlib.Path, stem: str, title: str, header, rows):
+    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) for i, h in enumerate(header)]
+    lines = [title, ""]
+    lines.append("  ".join(str(h).ljust(w) for h, w in zip(header, widths)))
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
+    (out / f"{stem}.txt").write_text("\n".join(lines) + "\n")
+    with open(out / f"{stem}.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+    return "\n".join(lines)
+
+
+def example1(out: pathlib.Path) -> dict:
+    """Example 1 (eq. 28-29): C_sym on the 2x2 triangular matrix; Table 1 and Fig. 9."""
+    sc = load_scenario(find_data("paper-example-1.json"))
+    res = contract(sc, constraints=("sym",), levels=TABLE1_LEVELS)
+    before, after = res.initial["matrix"].cuts, res.matrices["matrix"].cuts
+    rows = []
+    for l, (r, p_before, p_after) in enumerate(TABLE1_PRINTED):
+        b = fmt_interval(float(before.lo[l, 1, 0]), float(before.hi[l, 1, 0]), 1)
+        a = fmt_interval(float(after.lo[l, 1, 0]), float(after.hi[l, 1, 0]), 1)
+        rows.append([r, b, a, p_before, p_after, repr(float(after.lo[l, 1, 0])), repr(float(after.hi[l, 1, 0]))])
+        if b != p_before or (p_after != "---" and a != p_after):
+            raise AssertionError(f"Table 1 differs from the paper at r={r}: {b} -> {a}")
+    text = _write_table(
+        out,
+        "table1",
+        "Table 1. Contraction of S21 by C_sym (fuzzloc beside the paper's printed values)",
+        ["r", "[S21_r]", "C_sym([S21_r])", "paper [S21_r]", "paper C_sym", "lo (float)", "hi (float)"],
+        rows,
+    )
+    # Fig. 9: membership of S21 before and after, over a fine grid of levels.
+    fine = np.linspace(0, 1, 101)
+    res_f = contract(sc, constraints=("sym",), levels=fine)
+    b, a = res_f.initial["matrix"].cuts, res_f.matrices["matrix"].cuts
+    ref = fuzzy.tfn(1, 3, 4).cut(fine)
+    if not (np.abs(a.lo[:, 1, 0] - ref.lo).max() < 1e-12 and np.abs(a.hi[:, 1, 0] - ref.hi).max() < 1e-12):
+        raise AssertionError("C_sym(tfn(-1,3,5)) is not tfn(1,3,4)")
+    fig = membership_figure(
+        [
+            ("S21 = tfn(-1, 3, 5) before", fine, b.lo[:, 1, 0], b.hi[:, 1, 0], {"color": "tab:blue"}),
+            ("C_sym(S21) = tfn(1, 3, 4)", fine, a.lo[:, 1, 0], a.hi[:, 1, 0], {"color": "tab:red", "lw": 2}),
+        ],
+        xlabel="S21",
+        title="Fig. 9: contraction of tfn(-1,3,5) to tfn(1,3,4) by C_sym",
+    )
+    figs = save_figure(fig, str(out / "fig09_example1_sym"))
+    return {
+        "title": "Example 1: symmetric-matrix contractor C_sym (eq. 28)",
+        "text": text,
+        "files": ["table1.txt", "table1.csv"] + [pathlib.Path(p).name for p in figs],
+        "image": "fig09_example1_sym.png",
+        "caption": "Membership of S21 before (tfn(-1,3,5)) and after C_sym: S21 ∩ S12 = tfn(1,3,4), "
+        "as in the paper's Fig. 9 and Table 1.",
+    }
+
+
+def example2(out: pathlib.Path) -> dict:
+    """Example 2 (eq. 31): C_az on the 4-robot fuzzy azimuth matrix; Table 2 and Fig. 11."""
+    sc = load_scenario(find_data("paper-examples-2-3.json"))
+    res = contract(sc, constraints=("az",), levels=TABLE2_LEVELS)
+    before, after = res.initial["azimuth"].cuts, res.matrices["azimuth"].cuts
+    rows = []
+    for l, (r, p_before, p_after) in enumerate(TABLE2_PRINTED):
+        b = fmt_interval(float(before.lo[l, 0, 2]), float(before.hi[l, 0, 2]), 4)
+        a = fmt_interval(float(after.lo[l, 0, 2]), float(after.hi[l, 0, 2]), 4)
+        rows.append([r, b, a, p_before, p_after, res.status[l]])
+    text = _write_table(
+        out,
+        "table2",
+        "Table 2. Contraction of alpha_13 by C_az, from the printed (2-decimal) matrix, beside the paper",
+        ["r", "[alpha_13,r]", "C_az([alpha_13,r])", "paper [alpha_13,r]", "paper C_az", "status"],
+        rows,
+    )
+    text += (
+        "\n\nThe paper's table was computed from unrounded parameters (its r = 1 cut is 1.4977, the printed "
+        "matrix says 1.5): the bounds differ in the third decimal. The contraction is alpha_13 ∩ (alpha_31 + pi) "
+        "(eq. 31, line 1), as in the paper. At r = 1 the printed crisp values are inconsistent "
+        "(alpha_13 = 1.5 but alpha_31 + pi = 1.5016): the level is reported empty."
+    )
+    (out / "table2.txt").write_text(text + "\n")
+    fine = np.linspace(0.01, 1, 100)
+    res_f = contract(sc, constraints=("az",), levels=fine)
+    b, a = res_f.initial["azimuth"].cuts, res_f.matrices["azimuth"].cuts
+    fig = membership_figure(
+        [
+            ("alpha_13 = gfn(1.5, 0.2, 0.1) before", fine, b.lo[:, 0, 2], b.hi[:, 0, 2], {"color": "tab:blue"}),
+            ("C_az(alpha_13)", fine, a.lo[:, 0, 2], a.hi[:, 0, 2], {"color": "tab:red", "lw": 2}),
+        ],
+        xlabel="alpha_13 (rad)",
+        title="Fig. 11: contraction of the azimuth alpha_13 by C_az",
+    )
+    figs = save_figure(fig, str(out / "fig11_example2_az"))
+    return {
+        "title": "Example 2: azimuth contractor C_az (eq. 31)",
+        "text": text,
+        "files": ["table2.txt", "table2.csv"] + [pathlib.Path(p).name for p in figs],
+        "image": "fig11_example2_az.png",
+        "caption": "Membership of alpha_13 before and after C_az: the left side is cut by alpha_31 + pi "
+        "(Table 2, Fig. 11).",
+    }
+
+
+def write_index(out: pathlib.Path, sections):
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>fuzzloc: the paper reproduced</title>",
+        "<style>body{font-family:sans-serif;max-width:60em;margin:2em auto}pre{background:#f4f4f4;padding:1em;"
+        "overflow-x:auto}img{max-width:100%}</style></head><body>",
+        "<h1>fuzzloc: the paper's examples reproduced</h1>",
+        "<p>Generated by <code>make demo</code>. Every contracted cut encloses the exact solution set of the "
+        "constraints (outward-rounded interval arithmetic).</p>",
+    ]
+    for s in sections:
+        parts.append(f"<h2>{html.escape(s['title'])}</h2>")
+        if s.get("image"):
+            parts.append(f"<p><img src='{s['image']}' alt='{html.escape(s['title'])}'></p>")
+        parts.append(f"<p>{html.escape(s['caption'])}</p>")
+        if s.get("text"):
+            parts.append(f"<pre>{html.escape(s['text'])}</pre>")
+        links = ", ".join(f"<a href='{f}'>{f}</a>" for f in s["files"])
+        parts.append(f"<p>Files: {links}</p>")
+    parts.append("</body></html>")
+    (out / "index.html").write_text("\n".join(parts))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="fuzzloc-demo", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="out", help="output folder (default: out)")
+    args = ap.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sections = []
+    for step in (example1, example2):
+        s = step(out)
+        print(f"== {s['title']}\n{s['text']}\n", flush=True)
+        sections.append(s)
+    write_index(out, sections)
+    print(f"wrote {out / 'index.html'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

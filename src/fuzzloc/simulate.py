@@ -1,0 +1,538 @@
+"""Simulated robot groups: random poses, exact measurements and fuzzy measurement scenarios.
+
+The simulated fuzzy measurements are built so that the ground truth is **guaranteed** to
+lie in every cut up to a chosen level: each off-diagonal entry is a fuzzy number whose
+peak is the exact value plus noise, and the noise is drawn so that the membership of the
+exact value is at least ``truth_level`` (by construction, not by rejection). Hence every
+``r``-cut with ``r <= truth_level`` contains the truth, and a guaranteed contractor must
+keep it there. :func:`truth_contained` is the check the guarantee tests use.
+
+Conventions (``docs/conventions.md``):
+
+* azimuth ``alpha_ij = atan2(x_j - x_i, y_j - y_i)`` (clockwise from north);
+* heading ``theta_i`` counterclockwise from the x axis;
+* bearing ``beta_ij = atan2(y_j - y_i, x_j - x_i) - theta_i``, reported in ``[-pi, pi)``;
+* distance ``d_ij = ||p_j - p_i||``;
+* the diagonal is 0 (``None`` in a scenario's object arrays).
+
+Examples
+--------
+>>> from fuzzloc.simulate import simulate
+>>> sc = simulate(4, seed=1)
+>>> sc.name
+'simulated-n4-seed1'
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .intervals import IntervalArray
+from .scenario import MATRIX_KEYS, Scenario, Truth
+
+__all__ = [
+    "MEASUREMENTS",
+    "ANGLE_TOLERANCE",
+    "TFN_SUPPORT_FACTOR",
+    "random_poses",
+    "exact_measurements",
+    "simulate",
+    "scenario_for",
+    "measurement_cuts",
+    "truth_inside",
+    "truth_contained",
+]
+
+MEASUREMENTS = ("azimuth", "distance", "bearing")
+"""The measurement matrices :func:`simulate` can produce."""
+
+ANGLE_TOLERANCE = 1e-12
+"""Absolute slack of the angle test in :func:`truth_contained` (per turn of shift, see there)."""
+
+TFN_SUPPORT_FACTOR = 3.0
+"""For ``family="tfn"``, the half-supports are this many times the spreads.
+
+With a spread ``s``, ``gfn(a, s, s)`` has its cut at ``r = 0.011`` of half-width about
+``3 s``; ``tfn(a - 3 s, a, a + 3 s)`` has the same support, so the two families have
+comparable widths.
+"""
+
+_TWO_PI = 2.0 * math.pi
+# Relative shrink of the largest admissible noise, so that rounding in the peak (a = exact
+# + noise, a wrap by 2 pi) can never push the exact value out of the cut at truth_level.
+_NOISE_SHRINK = 1.0 - 1e-6
+# Angle cuts at min_level are clipped to at most pi times this (outward rounding of the
+# cut then still leaves it at most pi wide).
+_ANGLE_WIDTH_CAP = math.pi * (1.0 - 1e-9)
+# Child streams of the seed, by purpose: changing `measure`, `drop` or `sensing_range`
+# does not change the poses or the other matrices' peaks.
+_STREAMS = {"poses": 0, "azimuth": 1, "distance": 2, "bearing": 3,
+            "drop-azimuth": 4, "drop-distance": 5, "drop-bearing": 6}
+
+
+def _wrap_once(t):
+    """Angles in ``(-3 pi, 3 pi)`` mapped into ``[-pi, pi)`` by at most one shift of 2 pi.
+
+    Values already in ``[-pi, pi)`` are returned unchanged (bit for bit), unlike a modulo.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    t = np.where(t >= math.pi, t - _TWO_PI, np.where(t < -math.pi, t + _TWO_PI, t))
+    # A shift can round onto the excluded end point pi.
+    return np.where(t >= math.pi, t - _TWO_PI, t)
+
+
+def _circular_distance(a, b):
+    """``|a - b|`` modulo 2 pi, in ``[0, pi]``."""
+    d = np.mod(np.asarray(a) - np.asarray(b), _TWO_PI)
+    return np.minimum(d, _TWO_PI - d)
+
+
+def _as_rng(rng):
+    if isinstance(rng, np.random.Generator):
+        return rng
+    return np.random.default_rng(rng)
+
+
+def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separation=None, max_rounds=1000):
+    """Random, pairwise distinct poses of ``n`` robots.
+
+    Parameters
+    ----------
+    n : int
+        Number of robots (at least 1).
+    rng : numpy.random.Generator or int or None
+        Random generator, or a seed for :func:`numpy.random.default_rng`.
+    size : float
+        Positions are uniform in the square ``[0, size]^2``.
+    min_separation : float, optional
+        Minimal distance between two robots. Robots closer than this to an earlier robot
+        are redrawn. Default ``size / (10 sqrt(n))``.
+    heading_separation : float, optional
+        Minimal difference (modulo 2 pi) between two headings. Default ``pi / (10 n)``.
+    max_rounds : int
+        Maximum number of redraw rounds before giving up.
+
+    Returns
+    -------
+    Truth
+        Positions ``x``, ``y`` and headings ``heading`` uniform in ``[-pi, pi)``.
+
+    Raises
+    ------
+    ValueError
+        If the arguments are invalid or no configuration was found within ``max_rounds``
+        redraw rounds (the separations are too large for ``n`` robots).
+    """
+    n = _check_n(n)
+    rng = _as_rng(rng)
+    size = float(size)
+    if not (size > 0 and math.isfinite(size)):
+        raise ValueError(f"size must be a positive finite number, got {size!r}")
+    if min_separation is None:
+        min_separation = size / (10.0 * math.sqrt(n))
+    if heading_separation is None:
+        heading_separation = math.pi / (10.0 * n)
+    if min_separation < 0 or heading_separation < 0:
+        raise ValueError("separations must not be negative")
+
+    x = rng.uniform(0.0, size, n)
+    y = rng.uniform(0.0, size, n)
+    earlier = np.triu(np.ones((n, n), dtype=bool), 1)  # [i, j]: i < j
+    for _ in range(max_rounds):
+        close = earlier & (np.hypot(x[None, :] - x[:, None], y[None, :] - y[:, None]) < min_separation)
+        bad = close.any(axis=0)  # robot j is too close to an earlier robot: redraw j
+        if not bad.any():
+            break
+        k = int(bad.sum())
+        x[bad] = rng.uniform(0.0, size, k)
+        y[bad] = rng.uniform(0.0, size, k)
+    else:
+        raise ValueError(f"no positions of {n} robots at least {min_separation:g} apart found in a square of side {size:g}")
+
+    theta = rng.uniform(-math.pi, math.pi, n)
+    for _ in range(max_rounds):
+        close = earlier & (_circular_distance(theta[None, :], theta[:, None]) < heading_separation)
+        bad = close.any(axis=0)
+        if not bad.any():
+            break
+        theta[bad] = rng.uniform(-math.pi, math.pi, int(bad.sum()))
+    else:
+        raise ValueError(f"no headings of {n} robots at least {heading_separation:g} apart found")
+    return Truth(x=x, y=y, heading=theta)
+
+
+def exact_measurements(truth):
+    """The exact azimuth, distance and bearing matrices of a configuration.
+
+    Parameters
+    ----------
+    truth : Truth
+        Positions ``x``, ``y`` (and headings ``heading``, for the bearings).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``"azimuth"``, ``"distance"`` and (if ``truth.heading`` is set) ``"bearing"``:
+        float ``n x n`` arrays, entry ``[i, j]`` from robot ``i`` towards robot ``j``, with
+        a zero diagonal. Azimuths are ``atan2(x_j - x_i, y_j - y_i)`` in ``[-pi, pi]``;
+        bearings ``atan2(y_j - y_i, x_j - x_i) - theta_i`` wrapped into ``[-pi, pi)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> m = exact_measurements(Truth(np.array([0.0, 0.0]), np.array([0.0, 1.0]), np.array([0.0, 0.0])))
+    >>> float(m["azimuth"][0, 1]), float(m["bearing"][0, 1]) == np.pi / 2
+    (0.0, True)
+    """
+    x = np.asarray(truth.x, dtype=np.float64)
+    y = np.asarray(truth.y, dtype=np.float64)
+    dx = x[None, :] - x[:, None]  # [i, j] = x_j - x_i
+    dy = y[None, :] - y[:, None]
+    diag = np.eye(x.size, dtype=bool)
+    out = {
+        "azimuth": np.where(diag, 0.0, np.arctan2(dx, dy)),
+        "distance": np.where(diag, 0.0, np.hypot(dx, dy)),
+    }
+    if truth.heading is not None:
+        theta = np.asarray(truth.heading, dtype=np.float64)
+        out["bearing"] = np.where(diag, 0.0, _wrap_once(np.arctan2(dy, dx) - theta[:, None]))
+    return out
+
+
+def _check_n(n):
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n must be a positive integer, got {n!r}")
+    return int(n)
+
+
+def _cut_half_width(family, level):
+    """Half-width factor of a cut at ``level``: cut = [a - s1 f, a + s2 f]."""
+    if family == "gfn":
+        return math.sqrt(-2.0 * math.log(level))
+    return TFN_SUPPORT_FACTOR * (1.0 - level)
+
+
+def _fuzzy_entries(exact, scale, rng, family, truth_level, asymmetry, noise, angle, min_level):
+    """Peaks and spreads (n x n) of one simulated matrix; vectorized over all entries."""
+    shape = exact.shape
+    s1 = scale * rng.uniform(1.0 - asymmetry, 1.0 + asymmetry, shape)
+    s2 = scale * rng.uniform(1.0 - asymmetry, 1.0 + asymmetry, shape)
+    if angle:
+        # Clip so that the cut at min_level is at most pi wide.
+        width = (s1 + s2) * _cut_half_width(family, min_level)
+        shrink = np.minimum(1.0, _ANGLE_WIDTH_CAP / width)
+        s1, s2 = s1 * shrink, s2 * shrink
+    # Membership of the exact value, uniform in [truth_level, 1] (1 without noise).
+    u = rng.uniform(0.0, 1.0, shape)
+    upper = rng.uniform(0.0, 1.0, shape) < 0.5  # peak above the exact value
+    mu = truth_level + (1.0 - truth_level) * u if noise else np.ones(shape)
+    side = np.where(upper, s1, s2)  # exact below the peak: the left spread applies
+    if family == "gfn":
+        magnitude = side * np.sqrt(-2.0 * np.log(mu))
+    else:
+        magnitude = TFN_SUPPORT_FACTOR * side * (1.0 - mu)
+    magnitude = magnitude * _NOISE_SHRINK
+    peak = exact + np.where(upper, magnitude, -magnitude)
+    if angle:
+        peak = _wrap_once(peak)
+    else:
+        # A distance peak must not be negative; raising it towards the exact value keeps it inside.
+        peak = np.maximum(peak, 0.0)
+    return peak, s1, s2
+
+
+def simulate(
+    n,
+    seed=0,
+    measure=MEASUREMENTS,
+    family="gfn",
+    angle_spread=0.05,
+    distance_spread=0.05,
+    distance_floor=0.1,
+    truth_level=0.5,
+    asymmetry=0.5,
+    sensing_range=None,
+    drop=0.0,
+    size=100.0,
+    noise=True,
+    min_level=0.01,
+    min_separation=None,
+    heading_separation=None,
+):
+    """A simulated scenario with fuzzy measurements that contain the truth up to ``truth_level``.
+
+    Every off-diagonal measured entry ``[i, j]`` is ``gfn(a, s1, s2)`` (cut
+    ``[a - s1 w, a + s2 w]``, ``w = sqrt(-2 ln r)``) or ``tfn(a - l, a, a + u)`` with
+    ``l = 3 s1``, ``u = 3 s2`` (see :data:`TFN_SUPPORT_FACTOR`). The spreads are random:
+    ``s1``, ``s2`` are independently uniform in ``[(1 - asymmetry) s, (1 + asymmetry) s]``
+    around the spread scale ``s`` (``angle_spread`` for angles,
+    ``distance_spread * d_ij + distance_floor`` for distances), so entries are asymmetric.
+    The peak ``a`` is the exact value plus noise drawn so that the membership of the exact
+    value is uniform in ``[truth_level, 1]``: **every cut at a level** ``r <= truth_level``
+    **contains the exact value**, by construction. Angle peaks are wrapped into
+    ``[-pi, pi)``; the exact angle then lies in the cut up to a multiple of 2 pi (see
+    :func:`truth_contained`). Distance peaks are at least 0.
+
+    Parameters
+    ----------
+    n : int
+        Number of robots.
+    seed : int
+        Seed of everything random. Poses, each matrix's noise and each matrix's drops come
+        from separate streams, so e.g. changing ``measure`` or ``drop`` leaves the poses and
+        the surviving entries unchanged.
+    measure : iterable of str
+        Matrices to produce, among ``"azimuth"``, ``"distance"``, ``"bearing"``.
+    family : {"gfn", "tfn"}
+        Fuzzy number family.
+    angle_spread : float
+        Spread scale of the angles (radians), > 0. Angle spreads must be small enough for
+        the contractors (an angle cut at most pi wide): each entry's spreads are clipped
+        so that its cut at ``min_level`` is at most pi wide (for ``gfn``, ``s1 + s2 <=
+        pi / sqrt(-2 ln min_level)``, about 1.035 at ``min_level = 0.01``).
+    distance_spread : float
+        Distance spread scale relative to the distance, >= 0.
+    distance_floor : float
+        Absolute part of the distance spread scale; ``distance_spread * d + distance_floor``
+        must be > 0.
+    truth_level : float
+        The exact value has membership at least this, in ``(0, 1]`` (``[0, 1]`` for tfn).
+        ``1`` puts every peak on the exact value.
+    asymmetry : float
+        Relative spread randomness, in ``[0, 1)``; 0 gives symmetric numbers.
+    sensing_range : float, optional
+        Pairs farther apart than this are missing (``None``) in every matrix.
+    drop : float
+        Probability, in ``[0, 1]``, that a remaining ordered pair is missing; drawn
+        independently per entry and per matrix.
+    size : float
+        Side of the square the robots are placed in (see :func:`random_poses`).
+    noise : bool
+        If false, peaks are the exact values (membership 1).
+    min_level : float
+        Lowest level the cuts will be used at, for the angle-width clipping, in ``(0, 1)``.
+    min_separation, heading_separation : float, optional
+        Passed to :func:`random_poses`.
+
+    Returns
+    -------
+    Scenario
+        Named ``"simulated-n{n}-seed{seed}"``, with ``truth`` set, the requested matrices
+        as ``n x n`` object arrays of fuzzy numbers and ``None`` (diagonal, missing), and
+        the parameters in ``meta["meta"]``.
+
+    Raises
+    ------
+    ValueError
+        On an invalid argument.
+    """
+    from . import fuzzy  # the fuzzy numbers; imported late (fuzzy is not needed for poses)
+
+    n = _check_n(n)
+    measure = tuple(measure)
+    unknown = [m for m in measure if m not in MEASUREMENTS]
+    if unknown or len(set(measure)) != len(measure):
+        raise ValueError(f"measure must be distinct names among {MEASUREMENTS}, got {measure!r}")
+    if family not in ("gfn", "tfn"):
+        raise ValueError(f"family must be 'gfn' or 'tfn', got {family!r}")
+    if not (0.0 <= truth_level <= 1.0) or (family == "gfn" and truth_level == 0.0):
+        raise ValueError(f"truth_level must be in {'[0, 1]' if family == 'tfn' else '(0, 1]'}, got {truth_level!r}")
+    if not (0.0 < min_level < 1.0):
+        raise ValueError(f"min_level must be in (0, 1), got {min_level!r}")
+    if not (angle_spread > 0 and math.isfinite(angle_spread)):
+        raise ValueError(f"angle_spread must be a positive finite number, got {angle_spread!r}")
+    if not (distance_spread >= 0 and distance_floor >= 0 and distance_spread + distance_floor > 0):
+        raise ValueError("distance_spread and distance_floor must be >= 0, and not both 0")
+    if not math.isfinite(distance_spread) or not math.isfinite(distance_floor):
+        raise ValueError("distance_spread and distance_floor must be finite")
+    if not (0.0 <= asymmetry < 1.0):
+        raise ValueError(f"asymmetry must be in [0, 1), got {asymmetry!r}")
+    if not (0.0 <= drop <= 1.0):
+        raise ValueError(f"drop must be in [0, 1], got {drop!r}")
+    if sensing_range is not None and not sensing_range >= 0:
+        raise ValueError(f"sensing_range must be >= 0, got {sensing_range!r}")
+
+    streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(_STREAMS))]
+    truth = random_poses(n, streams[_STREAMS["poses"]], size=size, min_separation=min_separation,
+                         heading_separation=heading_separation)
+    exact = exact_measurements(truth)
+
+    offdiag = ~np.eye(n, dtype=bool)
+    in_range = offdiag if sensing_range is None else offdiag & (exact["distance"] <= sensing_range)
+    maker = fuzzy.gfn if family == "gfn" else fuzzy.tfn
+    matrices = {}
+    for name in measure:
+        angle = name != "distance"
+        scale = angle_spread if angle else distance_spread * exact["distance"] + distance_floor
+        peak, s1, s2 = _fuzzy_entries(exact[name], scale, streams[_STREAMS[name]], family, float(truth_level),
+                                      float(asymmetry), noise, angle, float(min_level))
+        kept = in_range & ~(streams[_STREAMS["drop-" + name]].uniform(0.0, 1.0, (n, n)) < drop)
+        out = np.full((n, n), None, dtype=object)
+        for i, j in zip(*np.nonzero(kept)):  # building the object array is I/O
+            a, l, u = float(peak[i, j]), float(s1[i, j]), float(s2[i, j])
+            if family == "gfn":
+                out[i, j] = maker(a, l, u)
+            else:
+                out[i, j] = maker(a - TFN_SUPPORT_FACTOR * l, a, a + TFN_SUPPORT_FACTOR * u)
+        matrices[name] = out
+
+    params = dict(n=n, seed=seed, measure=list(measure), family=family, angle_spread=angle_spread,
+                  distance_spread=distance_spread, distance_floor=distance_floor, truth_level=truth_level,
+                  asymmetry=asymmetry, sensing_range=sensing_range, drop=drop, size=size, noise=noise,
+                  min_level=min_level)
+    description = (f"simulated: {n} robots in a {size:g} x {size:g} square, {family} measurements "
+                   f"({', '.join(measure)}) containing the truth up to level {truth_level:g}")
+    return scenario_for(truth, matrices, name=f"simulated-n{n}-seed{seed}",
+                        meta={"description": description, "meta": params})
+
+
+def scenario_for(truth, measurements, name="", meta=None):
+    """A :class:`~fuzzloc.scenario.Scenario` from a ground truth and fuzzy object arrays.
+
+    Parameters
+    ----------
+    truth : Truth
+        The ground truth (its length gives ``n``).
+    measurements : dict of str to numpy.ndarray
+        ``n x n`` object arrays of fuzzy numbers or ``None``, by matrix name
+        (``"azimuth"``, ``"distance"``, ``"bearing"``, ``"matrix"``).
+    name : str
+        Scenario name.
+    meta : dict, optional
+        Scenario metadata.
+
+    Returns
+    -------
+    Scenario
+    """
+    n = len(np.asarray(truth.x))
+    kwargs = {}
+    for key, m in measurements.items():
+        if key not in MATRIX_KEYS:
+            raise ValueError(f"unknown matrix {key!r} (known: {', '.join(MATRIX_KEYS)})")
+        m = np.asarray(m, dtype=object)
+        if m.shape != (n, n):
+            raise ValueError(f"{key} has shape {m.shape}, but the truth has n = {n} robots")
+        kwargs[key] = m
+    return Scenario(n=n, name=name, truth=truth, source=name or "<simulated>", meta=dict(meta or {}), **kwargs)
+
+
+def measurement_cuts(scenario, levels, names=None):
+    """The cuts of a scenario's measurement matrices, as the solver sees them.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    levels : array_like
+        Increasing levels, shape ``(L,)``.
+    names : iterable of str, optional
+        Matrices to return; default those present among azimuth, distance, bearing.
+
+    Returns
+    -------
+    dict of str to IntervalArray
+        Shape ``(L, n, n)`` each (see :func:`fuzzloc.measurements.measurement_matrices`).
+    """
+    from .measurements import measurement_matrices
+
+    if names is None:
+        names = [k for k in MEASUREMENTS if getattr(scenario, k) is not None]
+    return {k: f.cuts for k, f in measurement_matrices(scenario, levels, list(names)).items()}
+
+
+def _exact_of(truth):
+    if isinstance(truth, dict):
+        return {k: np.asarray(v, dtype=np.float64) for k, v in truth.items()}
+    return exact_measurements(truth)
+
+
+def truth_inside(truth, cuts):
+    """Entry by entry, whether the exact value lies in its cut.
+
+    Parameters
+    ----------
+    truth : Truth or dict
+        The ground truth, or its exact measurements (as from :func:`exact_measurements`).
+    cuts : dict of str to IntervalArray
+        Cuts by matrix name (``"azimuth"``, ``"distance"``, ``"bearing"``), each of shape
+        ``(L, n, n)`` (or ``(n, n)`` for one level). A :class:`~fuzzloc.fuzzy.FuzzyArray`
+        (anything with a ``cuts`` attribute) is accepted too.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Boolean arrays of shape ``(L, n, n)``.
+
+    Notes
+    -----
+    The diagonal's exact value is 0. A distance ``d`` is inside ``[lo, hi]`` iff
+    ``lo <= d <= hi`` (no tolerance). An angle ``a`` is inside ``[lo, hi]`` iff some
+    ``a + 2 k pi`` lies in it: any cut at least 2 pi wide (or unbounded) contains every
+    angle; otherwise ``k`` is the smallest integer with ``a + 2 k pi >= lo - tol``
+    (computed with ``ceil``) and the test is ``a + 2 k pi <= hi + tol``. The tolerance
+    ``tol = ANGLE_TOLERANCE * (1 + |k|)`` (``1e-12`` per turn) covers the floating-point
+    rounding of the shift and of ``pi``; it is applied only to angles. An empty cut
+    (``nan`` bounds) contains nothing.
+    """
+    exact = _exact_of(truth)
+    out = {}
+    for name, c in cuts.items():
+        if name not in exact:
+            raise ValueError(f"no exact values for {name!r} (have: {', '.join(exact)})")
+        c = getattr(c, "cuts", c)
+        lo, hi = np.asarray(c.lo, dtype=np.float64), np.asarray(c.hi, dtype=np.float64)
+        e = exact[name]
+        if lo.shape[-2:] != e.shape:
+            raise ValueError(f"{name} cuts have shape {lo.shape}, expected (L, {e.shape[0]}, {e.shape[1]})")
+        if lo.ndim == 2:
+            lo, hi = lo[None], hi[None]
+        if name == "distance":
+            out[name] = (lo <= e) & (e <= hi)
+            continue
+        with np.errstate(invalid="ignore", over="ignore"):
+            whole = (hi - lo) >= _TWO_PI  # also unbounded cuts; False for empty ones
+            finite = np.isfinite(lo) & np.isfinite(hi)
+            base = np.where(finite, lo, 0.0) - e
+            tol = ANGLE_TOLERANCE * (1.0 + np.abs(np.ceil(base / _TWO_PI)))
+            k = np.ceil((base - tol) / _TWO_PI)
+            shifted = e + k * _TWO_PI
+            out[name] = whole | (finite & (shifted >= lo - tol) & (shifted <= hi + tol))
+    return out
+
+
+def truth_contained(truth, cuts, levels=None, by_name=False):
+    """Per level, whether every exact value lies in its cut.
+
+    Parameters
+    ----------
+    truth : Truth or dict
+        The ground truth, or its exact measurements.
+    cuts : dict of str to IntervalArray
+        Cuts of shape ``(L, n, n)`` by matrix name (see :func:`truth_inside`, which
+        describes the exact test, modulo 2 pi with a ``1e-12`` slack for angles).
+    levels : array_like, optional
+        The L levels; only checked against the cuts' leading axis.
+    by_name : bool
+        Return one array per matrix instead of their conjunction.
+
+    Returns
+    -------
+    numpy.ndarray or dict of str to numpy.ndarray
+        Boolean array of shape ``(L,)``: level ``l`` is true iff every entry (diagonal
+        included, as 0) of every matrix contains its exact value at that level. With
+        ``by_name``, a dict of such arrays.
+    """
+    inside = truth_inside(truth, cuts)
+    per = {k: v.reshape(v.shape[0], -1).all(axis=1) for k, v in inside.items()}
+    if levels is not None:
+        L = np.asarray(levels).reshape(-1).size
+        for k, v in per.items():
+            if v.shape[0] != L:
+                raise ValueError(f"{k} cuts have {v.shape[0]} levels, but {L} levels were given")
+    if by_name:
+        return per
+    if not per:
+        return np.ones(0 if levels is None else np.asarray(levels).reshape(-1).size, dtype=bool)
+    return np.logical_and.reduce(list(per.values()))
