@@ -7,7 +7,7 @@ import datetime
 import pathlib
 import sys
 
-from . import intervals_throughput
+from . import fixpoint_scaling, intervals_throughput
 from .common import git_rev, machine
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -30,6 +30,20 @@ def main(argv=None):
         "Command: `make bench` (section `bench/intervals_throughput.py`). Best of 5 runs, 10^6 elements, "
         "intervals of width up to 0.1; the slowdown column compares the fastest interval backend with plain "
         "float numpy doing the same operation once.\n\n" + intervals_throughput.markdown(rows)
+    )
+    print("fixed point scaling ...", flush=True)
+    frows = fixpoint_scaling.run()
+    with open(results / "fixpoint_scaling.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(frows[0]))
+        w.writeheader()
+        w.writerows(frows)
+    sections.append(
+        "## Fixed point of the matrix contractors\n\n"
+        "Command: `make bench` (section `bench/fixpoint_scaling.py`; one case: "
+        "`python -m bench.fixpoint_case N az,dist,azdist 10`). Simulated groups (`simulate(n, seed=n)`, "
+        "cuts holding the truth up to r = 0.5), 10 levels r = 0.1, ..., 1, tolerance rtol = 1e-6 per bound, "
+        "at most 200 sweeps; each case in its own process (peak RSS of that process). Width is the sum of "
+        "the finite cut widths over all entries and levels.\n\n" + fixpoint_scaling.markdown(frows)
     )
     today = datetime.date.today().isoformat()
     text = (

@@ -20,7 +20,9 @@ Two backends implement the same functions:
     not correctly rounded. Trigonometric functions give ``[-1, 1]`` beyond
     ``|x| > 2**30`` where the location of extrema would no longer be certain.
 
-The ``crival`` backend is used where the package imports (its wheels exist for Linux
+The ``crival`` backend calls libival's C functions directly on contiguous float64 arrays
+(one call per operation over the whole array; our bounds are already canonical, so the
+binding's per-call validation is skipped). The ``crival`` backend is used where the package imports (its wheels exist for Linux
 x86-64 / aarch64 and macOS arm64); set ``FUZZLOC_KERNELS=numpy`` to force the fallback.
 Both are checked by the same rigor suite (``tests/test_intervals_rigor.py``).
 """
@@ -267,8 +269,63 @@ numpy_backend = SimpleNamespace(
 
 
 def _make_crival_backend():
+    import ctypes
+
     import ival  # crival's module
 
+    lib = getattr(ival, "_lib", None)
+    if lib is None:  # a crival without the C handle: go through its public API
+        return _make_crival_public_backend(ival)
+    size_t, ptr = ctypes.c_size_t, ctypes.c_void_p
+
+    def arrays(*bounds):
+        # One C call over contiguous float64 arrays of one broadcast shape: no per-call
+        # validation (our bounds are canonical already), no Interval objects.
+        return [np.require(b, np.float64, "C") for b in np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in bounds))]
+
+    def unary(name):
+        cf = getattr(lib, "ival_" + name)
+
+        def kernel(al, ah):
+            al, ah = arrays(al, ah)
+            zl, zh = np.empty(al.shape), np.empty(al.shape)
+            cf(ptr(al.ctypes.data), ptr(ah.ctypes.data), ptr(zl.ctypes.data), ptr(zh.ctypes.data), size_t(al.size))
+            return zl, zh
+
+        return kernel
+
+    def binary(name):
+        cf = getattr(lib, "ival_" + name)
+
+        def kernel(al, ah, bl, bh):
+            al, ah, bl, bh = arrays(al, ah, bl, bh)
+            zl, zh = np.empty(al.shape), np.empty(al.shape)
+            cf(*(ptr(a.ctypes.data) for a in (al, ah, bl, bh, zl, zh)), size_t(al.size))
+            return zl, zh
+
+        return kernel
+
+    return SimpleNamespace(
+        name="crival",
+        add=binary("add"),
+        sub=binary("sub"),
+        mul=binary("mul"),
+        # IEEE 1788 division is the hull of {a / b : b != 0}, empty for b = [0, 0].
+        div=binary("div"),
+        sqr=unary("sqr"),
+        sqrt=unary("sqrt"),
+        exp=unary("exp"),
+        log=unary("log"),
+        sin=unary("sin"),
+        cos=unary("cos"),
+        tan=unary("tan"),
+        asin=unary("asin"),
+        acos=unary("acos"),
+        atan2=binary("atan2"),
+    )
+
+
+def _make_crival_public_backend(ival):
     Interval = ival.Interval
 
     def wrap1(f):
@@ -287,16 +344,12 @@ def _make_crival_backend():
 
         return kernel
 
-    def crival_div(al, ah, bl, bh):
-        # IEEE 1788 division is the hull of {a / b : b != 0}, empty for b = [0, 0].
-        return wrap2(lambda a, b: a / b)(al, ah, bl, bh)
-
     return SimpleNamespace(
         name="crival",
         add=wrap2(lambda a, b: a + b),
         sub=wrap2(lambda a, b: a - b),
         mul=wrap2(lambda a, b: a * b),
-        div=crival_div,
+        div=wrap2(lambda a, b: a / b),
         sqr=wrap1(ival.sqr),
         sqrt=wrap1(ival.sqrt),
         exp=wrap1(ival.exp),

@@ -184,7 +184,7 @@ def empty_out_levels(box: Box, mask: np.ndarray) -> dict[str, IntervalArray]:
 def fixpoint(
     contractor: Contractor,
     box: Box,
-    rtol: float = 1e-9,
+    rtol: float = 1e-6,
     atol: float = 0.0,
     max_sweeps: int = 1000,
     per_level_empty: bool = True,

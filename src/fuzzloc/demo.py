@@ -171,6 +171,117 @@ def example2(out: pathlib.Path) -> dict:
     }
 
 
+def _mean_widths(f):
+    """Mean finite cut width per level over the off-diagonal entries of a fuzzy matrix."""
+    w = f.cuts.hi - f.cuts.lo
+    n = w.shape[-1]
+    off = ~np.eye(n, dtype=bool)
+    w = np.where(np.isfinite(w), w, np.nan)[:, off]
+    with np.errstate(invalid="ignore"):
+        return [float(np.nanmean(row)) if np.isfinite(row).any() else float("nan") for row in w]
+
+
+def _width_table(out, stem, title, sc, runs, levels):
+    """Rows: level, then per run and matrix the mean width before -> after, and the status."""
+    header = ["r"]
+    cols = []
+    for constraints in runs:
+        res = contract(sc, constraints=constraints, levels=levels)
+        for m in sorted(res.matrices):
+            header.append(f"{m} {'+'.join(constraints)}")
+            cols.append((_mean_widths(res.initial[m]), _mean_widths(res.matrices[m]), res.status))
+        header.append(f"status {'+'.join(constraints)}")
+        cols.append((None, None, res.status))
+    rows = []
+    for l, r in enumerate(levels):
+        row = [r]
+        for before, after, status in cols:
+            if before is None:
+                row.append(status[l])
+            else:
+                row.append(f"{before[l]:.4g} -> {after[l]:.4g}" if status[l] == "ok" else f"{before[l]:.4g} -> empty")
+        rows.append(row)
+    return _write_table(out, stem, title, header, rows)
+
+
+def example3(out: pathlib.Path) -> dict:
+    """Example 3 (eq. 35) and the azimuth-distance case (eq. 37, corrected) on the 4 robots."""
+    sc = load_scenario(find_data("paper-examples-2-3.json"))
+    levels = [0.2, 0.4, 0.6, 0.8, 1.0]
+    text = _width_table(
+        out,
+        "table_examples_2_3",
+        "Examples 2-3: mean cut width of the off-diagonal entries, before -> after, per constraint set",
+        sc,
+        [("az",), ("dist",), ("az", "dist", "azdist")],
+        levels,
+    )
+    fine = np.linspace(0.01, 1, 100)
+    rd = contract(sc, constraints=("dist",), levels=fine)
+    rad = contract(sc, constraints=("az", "dist", "azdist"), levels=fine)
+    b = rd.initial["distance"].cuts
+    fig = membership_figure(
+        [
+            ("d_13 = gfn(13.7, 3.7, 1.3) before", fine, b.lo[:, 0, 2], b.hi[:, 0, 2], {"color": "tab:blue"}),
+            ("C_dist(d_13)", fine, rd.matrices["distance"].cuts.lo[:, 0, 2], rd.matrices["distance"].cuts.hi[:, 0, 2],
+             {"color": "tab:orange", "lw": 2}),
+            ("C_az & C_dist & C_azdist (d_13)", fine, rad.matrices["distance"].cuts.lo[:, 0, 2],
+             rad.matrices["distance"].cuts.hi[:, 0, 2], {"color": "tab:red", "lw": 2}),
+        ],
+        xlabel="d_13",
+        title="Examples 2-3: contraction of the distance d_13",
+    )
+    figs = save_figure(fig, str(out / "fig_examples_2_3_distance"))
+    return {
+        "title": "Examples 2-3: distance contractor C_dist (eq. 35) and azimuth-distance C_azdist (eq. 37, corrected)",
+        "text": text,
+        "files": ["table_examples_2_3.txt", "table_examples_2_3.csv"] + [pathlib.Path(p).name for p in figs],
+        "image": "fig_examples_2_3_distance.png",
+        "caption": "Membership of d_13 before and after C_dist, and after the joint fixed point with the azimuths. "
+        "r = 1 is empty for the azimuth sets: the printed (rounded) crisp azimuths are inconsistent.",
+    }
+
+
+def example4(out: pathlib.Path) -> dict:
+    """Example 4: 14 robots, az alone, then with dist and azdist (scenario shipped in examples/)."""
+    sc = load_scenario(find_data("paper-example-4.json"))
+    text = _width_table(
+        out,
+        "table_example4",
+        "Example 4 (14 robots): mean cut width of the off-diagonal entries, before -> after",
+        sc,
+        [("az",), ("az", "dist", "azdist")],
+        [0.2, 0.4, 0.6, 0.8, 1.0],
+    )
+    return {
+        "title": "Example 4: 14 robots, C_az then C_dist and C_azdist",
+        "text": text,
+        "files": ["table_example4.txt", "table_example4.csv"],
+        "caption": "Simulated 14-robot group (examples/paper-example-4.json, peaks at the true values). The joint "
+        "fixed point narrows the distances of far robots through near ones; at r = 1 the crisp float values "
+        "are inconsistent by rounding and the level is reported empty.",
+    }
+
+
+def example5(out: pathlib.Path) -> dict:
+    """Example 5: 10 robots, br alone, then with dist and brdist."""
+    sc = load_scenario(find_data("paper-example-5.json"))
+    text = _width_table(
+        out,
+        "table_example5",
+        "Example 5 (10 robots): mean cut width of the off-diagonal entries, before -> after",
+        sc,
+        [("br",), ("br", "dist", "brdist")],
+        [0.2, 0.4, 0.6, 0.8, 1.0],
+    )
+    return {
+        "title": "Example 5: 10 robots, C_br then C_dist and C_brdist (eqs. 39-40, corrected)",
+        "text": text,
+        "files": ["table_example5.txt", "table_example5.csv"],
+        "caption": "Simulated 10-robot group (examples/paper-example-5.json) with bearings and distances only.",
+    }
+
+
 def write_index(out: pathlib.Path, sections):
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>fuzzloc: the paper reproduced</title>",
@@ -200,7 +311,7 @@ def main(argv=None) -> int:
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     sections = []
-    for step in (example1, example2):
+    for step in (example1, example2, example3, example4, example5):
         s = step(out)
         print(f"== {s['title']}\n{s['text']}\n", flush=True)
         sections.append(s)

@@ -179,13 +179,20 @@ def _first_member(xl, p_lo, q_hi):
     finite = np.isfinite(xl) & np.isfinite(p_lo)
     base = np.where(finite, xl - np.where(np.isfinite(p_lo), p_lo, 0.0), 0.0)
     k0 = np.floor(base / TWO_PI_LO)
-    ks = k0[None] + np.array([-1.0, 0.0, 1.0, 2.0]).reshape((4,) + (1,) * k0.ndim)
-    shift = as_interval(ks) * I.TWO_PI  # k * [2π], rounded outward
-    start = (shift + p_lo).lo
-    end = (shift + q_hi).hi
+    # The first member lies in period k0 or k0 + 1; k0 may be off by one near a boundary.
+    ks = k0[None] + _CANDIDATES.reshape((4,) + (1,) * k0.ndim)
+    shift = ks * TWO_PI_LO
+    # Rigorous slack, in plain floats: |2π - TWO_PI_LO| < 2.5e-16 (4e-17 relative) and each
+    # product and sum rounds by half an ulp (2^-53 relative): 2^-50 of the magnitudes bounds all.
+    slack = (np.abs(shift) + np.abs(p_lo) + np.abs(q_hi) + 1e-300) * 2.0**-50
+    start = (p_lo + shift) - slack
+    end = (q_hi + shift) + slack
     cand = np.where((start <= xl) & (xl <= end), xl, np.where(start > xl, start, np.inf))
     first = cand.min(axis=0)
     return np.where(np.isneginf(xl), -np.inf, first)
+
+
+_CANDIDATES = np.array([-1.0, 0.0, 1.0, 2.0])
 
 
 def bwd_sin(z, x):

@@ -11,7 +11,7 @@ from .contractors import Contractor, Sequence, empty_levels, fixpoint
 from .fuzzy import FuzzyArray
 from .measurements import measurement_matrices
 from .result import Result
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 
 __all__ = ["contract", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS"]
 
@@ -39,11 +39,32 @@ def build_contractor(constraints: Iterable[str], n: int) -> Contractor:
     return Sequence(*parts)
 
 
+def _check_inputs(scenario: Scenario, constraints, levels):
+    """Reject what cannot be contracted, naming the scenario entry and the reason."""
+    if levels.size == 0:
+        raise ValueError("no level given")
+    if levels[0] < 0 or levels[-1] > 1 or np.isnan(levels).any():
+        raise ValueError(f"levels must lie in [0, 1], got {levels.tolist()}")
+    if len(np.unique(levels)) != len(levels):
+        raise ValueError(f"levels must be distinct, got {levels.tolist()}")
+    for name in constraints:
+        for m in CONSTRAINTS[name][0]:
+            if getattr(scenario, m) is None:
+                raise ScenarioError(scenario.source, m, f"constraint {name!r} needs the {m!r} matrix, which the scenario lacks")
+    if levels[0] <= 0:
+        for m, numbers in scenario.matrices().items():
+            for (i, j), num in np.ndenumerate(numbers):
+                if num is not None and not num.bounded:
+                    raise ScenarioError(
+                        scenario.source, f"{m}[{i}][{j}]", f"{num!r} has an unbounded support: its levels must be > 0, got r = {levels[0]:g}"
+                    )
+
+
 def contract(
     scenario: Scenario,
     constraints: Iterable[str] = ("az", "dist", "azdist"),
     levels: Iterable[float] = DEFAULT_LEVELS,
-    rtol: float = 1e-9,
+    rtol: float = 1e-6,
     max_sweeps: int = 1000,
     progress=None,
 ) -> Result:
@@ -55,6 +76,7 @@ def contract(
     levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
     needed = sorted({m for c in constraints for m in CONSTRAINTS.get(c, ((), None))[0]})
     ctc = build_contractor(constraints, scenario.n)
+    _check_inputs(scenario, constraints, levels)
     initial = measurement_matrices(scenario, levels, needed)
     box, info = fixpoint(ctc, {k: f.cuts for k, f in initial.items()}, rtol=rtol, max_sweeps=max_sweeps, progress=progress)
     matrices = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}

@@ -16,6 +16,20 @@ from ..reverse import bwd_mul, bwd_sin, bwd_sub
 from .triples import DEFAULT_BUDGET, TripleSweep
 
 
+def _bwd_sin_where_changed(t, forward, s):
+    """``bwd_sin(t, s)``, computed only where ``t`` is narrower than ``sin(s)`` was.
+
+    Where the backward value equals the forward one, ``{s : sin s in sin(S)} ∩ S = S``:
+    nothing to contract, and the periodic projection is the costly step.
+    """
+    changed = (t.lo != forward.lo) | (t.hi != forward.hi)
+    if not changed.any():
+        return s
+    s = s.broadcast_to(changed.shape).copy()
+    s[changed] = bwd_sin(t[changed], s[changed])
+    return s
+
+
 def law_of_sines_chunk(angle: str):
     """The forward-backward contractor of the corrected law of sines on one chunk of triples.
 
@@ -28,11 +42,11 @@ def law_of_sines_chunk(angle: str):
         a_ik, a_ij, a_kj, a_ki = (get(angle, r) for r in ("ik", "ij", "kj", "ki"))
         d_ij, d_kj = get("distance", "ij"), get("distance", "kj")
         s1, s2 = a_ik - a_ij, a_kj - a_ki
-        t1, t2 = I.sin(s1), I.sin(s2)
-        q = I.intersect(t1 * d_ij, t2 * d_kj)
-        t1, d_ij = bwd_mul(q, t1, d_ij)
-        t2, d_kj = bwd_mul(q, t2, d_kj)
-        s1, s2 = bwd_sin(t1, s1), bwd_sin(t2, s2)
+        f1, f2 = I.sin(s1), I.sin(s2)
+        q = I.intersect(f1 * d_ij, f2 * d_kj)
+        t1, d_ij = bwd_mul(q, f1, d_ij)
+        t2, d_kj = bwd_mul(q, f2, d_kj)
+        s1, s2 = _bwd_sin_where_changed(t1, f1, s1), _bwd_sin_where_changed(t2, f2, s2)
         a_ik, a_ij = bwd_sub(s1, a_ik, a_ij)
         a_kj, a_ki = bwd_sub(s2, a_kj, a_ki)
         return {
