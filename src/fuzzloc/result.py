@@ -46,6 +46,40 @@ class Result:
     sweeps: int = 0
     seconds: float = 0.0
     converged: bool = True
+    poses: dict = field(default_factory=dict)
+    reference: int | None = None
+    frame: str | None = None
+    truth: object = None
+
+    def truth_in_frame(self):
+        """The true poses in the result's relative frame (``None`` without a truth)."""
+        t = self.truth
+        if t is None or self.reference is None:
+            return None
+        r = self.reference
+        dx, dy = np.asarray(t.x) - t.x[r], np.asarray(t.y) - t.y[r]
+        if self.frame == "world":
+            return {"x": dx, "y": dy, "heading": None if t.heading is None else np.asarray(t.heading)}
+        th = t.heading[r]
+        c, s = np.cos(th), np.sin(th)
+        head = None if t.heading is None else np.asarray(t.heading) - th
+        return {"x": c * dx + s * dy, "y": -s * dx + c * dy, "heading": head}
+
+    def membership(self, robot: int, x, y):
+        """The membership of points ``(x, y)`` in the fuzzy region of ``robot``.
+
+        The highest level whose position box of the robot holds the point (0 if none);
+        an outer approximation of the exact region's membership from above, since each
+        box encloses its level's region.
+        """
+        if "x" not in self.poses:
+            raise ValueError("this result has no poses: use fuzzloc.localize")
+        X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        inside = (X.lo.reshape((-1,) + (1,) * x.ndim) <= x) & (x <= X.hi.reshape((-1,) + (1,) * x.ndim))
+        inside &= (Y.lo.reshape((-1,) + (1,) * y.ndim) <= y) & (y <= Y.hi.reshape((-1,) + (1,) * y.ndim))
+        lv = self.levels.reshape((-1,) + (1,) * x.ndim)
+        return np.max(np.where(inside, lv, 0.0), axis=0)
 
     @property
     def consistency(self) -> float | None:
@@ -69,21 +103,32 @@ class Result:
             "matrices": {
                 k: {"lo": _bounds_to_json(f.cuts.lo), "hi": _bounds_to_json(f.cuts.hi)} for k, f in self.matrices.items()
             },
+            **({"poses": self._poses_dict()} if self.poses else {}),
         }
+
+    def _poses_dict(self):
+        d = {"reference": self.reference, "frame": self.frame}
+        for k in ("x", "y", "heading"):
+            if k in self.poses:
+                c = self.poses[k].cuts
+                d[k] = {"lo": _bounds_to_json(c.lo), "hi": _bounds_to_json(c.hi)}
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "Result":
         levels = np.asarray(d["levels"], dtype=float)
         status = list(d["status"])
-        mats = {}
-        for k, m in d["matrices"].items():
+        mats, poses = {}, {}
+        items = list(d["matrices"].items())
+        items += [(k, v) for k, v in d.get("poses", {}).items() if k in ("x", "y", "heading")]
+        for k, m in items:
             lo = np.array(m["lo"], dtype=float)  # None -> nan
             hi = np.array(m["hi"], dtype=float)
             # null is an unbounded endpoint, except on a level reported empty.
             ok = np.array([s == "ok" for s in status]).reshape((-1,) + (1,) * (lo.ndim - 1))
             lo = np.where(np.isnan(lo) & ok, -math.inf, lo)
             hi = np.where(np.isnan(hi) & ok, math.inf, hi)
-            mats[k] = FuzzyArray(levels, IntervalArray(lo, hi))
+            (poses if k in ("x", "y", "heading") else mats)[k] = FuzzyArray(levels, IntervalArray(lo, hi))
         return cls(
             levels=levels,
             constraints=tuple(d["constraints"]),
@@ -91,4 +136,7 @@ class Result:
             status=status,
             sweeps=int(d.get("sweeps", 0)),
             seconds=float(d.get("seconds", 0.0)),
+            poses=poses,
+            reference=d.get("poses", {}).get("reference"),
+            frame=d.get("poses", {}).get("frame"),
         )

@@ -10,10 +10,11 @@ from .constraints import Azimuth, Bearing, Distance, LawOfSines, Symmetric
 from .contractors import Contractor, Sequence, empty_levels, fixpoint
 from .fuzzy import FuzzyArray
 from .measurements import measurement_matrices
+from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["contract", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS"]
+__all__ = ["contract", "localize", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS"]
 
 DEFAULT_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0)
 
@@ -67,10 +68,32 @@ def contract(
     rtol: float = 1e-6,
     max_sweeps: int = 1000,
     progress=None,
+    poses: bool = False,
+    reference: int = 0,
 ) -> Result:
     """Contract the scenario's fuzzy matrices to the common fixed point of ``constraints``.
 
-    Every level is contracted at once; inconsistent levels are reported ``"empty"``.
+    Parameters
+    ----------
+    scenario : Scenario
+    constraints : iterable of str
+        Names from :data:`CONSTRAINTS` (``sym``, ``az``, ``dist``, ``azdist``, ``br``, ``brdist``).
+    levels : iterable of float
+        The r-levels, all contracted at once (in one array operation per contractor).
+    rtol : float
+        Stop when no bound moves by more than ``rtol`` times its interval's width in a sweep.
+    max_sweeps : int
+    progress : callable, optional
+        ``progress(sweep, box)`` after each sweep.
+    poses : bool
+        Also localize the robots (see :func:`localize`), jointly with the matrices.
+    reference : int
+        The robot at the origin of the relative frame.
+
+    Returns
+    -------
+    Result
+        Inconsistent levels are reported ``"empty"`` in ``result.status``.
     """
     constraints = tuple(constraints)
     levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
@@ -78,16 +101,42 @@ def contract(
     ctc = build_contractor(constraints, scenario.n)
     _check_inputs(scenario, constraints, levels)
     initial = measurement_matrices(scenario, levels, needed)
-    box, info = fixpoint(ctc, {k: f.cuts for k, f in initial.items()}, rtol=rtol, max_sweeps=max_sweeps, progress=progress)
-    matrices = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}
-    empty = empty_levels({k: f.cuts for k, f in matrices.items()})
+    box = {k: f.cuts for k, f in initial.items()}
+    frame = None
+    if poses:
+        if not 0 <= reference < scenario.n:
+            raise ValueError(f"reference robot {reference} is not in 0..{scenario.n - 1}")
+        measured = [m for m in ("azimuth", "bearing", "distance") if m in box]
+        if not measured:
+            raise ValueError(f"constraints {constraints} use no azimuth, bearing or distance matrix: nothing to localize")
+        frame = pose_frame(box)
+        box.update(initial_poses(scenario.n, len(levels), reference, "bearing" in box, frame))
+        ctc = Sequence(ctc, PoseContractor(measured))
+    box, info = fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress)
+    fuzzy = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}
+    empty = empty_levels({k: f.cuts for k, f in fuzzy.items()})
+    pose_names = ("x", "y", "heading")
     return Result(
         levels=levels,
         constraints=constraints,
-        matrices=matrices,
+        matrices={k: f for k, f in fuzzy.items() if k not in pose_names},
         initial=initial,
         status=["empty" if e else "ok" for e in empty],
         sweeps=info.sweeps,
         seconds=info.seconds,
         converged=info.converged,
+        poses={k: f for k, f in fuzzy.items() if k in pose_names},
+        reference=reference if poses else None,
+        frame=frame,
+        truth=scenario.truth,
     )
+
+
+def localize(scenario: Scenario, constraints: Iterable[str] = ("az", "dist", "azdist"), levels=DEFAULT_LEVELS, reference=0, **kw) -> Result:
+    """Contract the matrices and every robot's pose jointly, in the frame of ``reference``.
+
+    With azimuths the frame's axes are the world's (east, north); with bearings only the
+    x axis is the reference robot's heading. ``result.poses`` holds fuzzy arrays ``x``,
+    ``y`` (and ``heading`` with bearings) of shape ``(n,)`` per level.
+    """
+    return contract(scenario, constraints, levels, poses=True, reference=reference, **kw)

@@ -1,0 +1,195 @@
+"""Position and heading contractors linking robot poses to the measurement matrices.
+
+Unknowns, with the level axis first: ``x``, ``y`` of shape ``(L, n)`` and, with bearings,
+``heading`` (θ, counterclockwise from the x axis). The frame is relative to a reference
+robot ``r``: ``x_r = y_r = 0``; with azimuths the axes are the world's (east, north);
+with bearings only, the x axis is the reference robot's heading (``θ_r = 0``).
+
+Pair relations, for every ordered pair ``(i, j)`` and every level at once, with
+``dx = x_j − x_i`` and ``dy = y_j − y_i``:
+
+* azimuth:   ``dx = d_ij sin α_ij``, ``dy = d_ij cos α_ij`` and ``α_ij ~ atan2(dx, dy)``;
+* bearing:   ``dx = d_ij cos φ_ij``, ``dy = d_ij sin φ_ij``, ``φ_ij ~ atan2(dy, dx)`` with
+  ``φ_ij = β_ij + θ_i``;
+* distance:  ``dx² + dy² = d_ij²``;
+* azimuth and bearing together: ``β_ij + θ_i ~ π/2 − α_ij``.
+
+Each is contracted forward-backward; a variable shared by several pairs gets the
+intersection of all its pairs' contractions. Positions and matrices tighten each other:
+a distant robot is located through the near ones, and its matrix entries shrink to what
+the located positions allow.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import intervals as I
+from ._kernels import PI_HI
+from .angles import same_angle
+from .contractors import Contractor
+from .intervals import IntervalArray
+from .reverse import bwd_add, bwd_atan2, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub
+
+__all__ = ["PoseContractor", "initial_poses", "pose_frame"]
+
+_TURN = IntervalArray(-PI_HI, PI_HI)
+
+
+def pose_frame(matrices) -> str:
+    """``"world"`` when azimuths fix the axes, else ``"reference"`` (the reference's heading)."""
+    return "world" if "azimuth" in matrices else "reference"
+
+
+def initial_poses(n: int, L: int, reference: int, with_heading: bool, frame: str) -> dict:
+    """Pose domains before contraction: the reference at the origin, the others anywhere."""
+    x = np.full((L, n), -np.inf), np.full((L, n), np.inf)
+    x[0][:, reference] = 0.0
+    x[1][:, reference] = 0.0
+    poses = {"x": IntervalArray(*x), "y": IntervalArray(x[0].copy(), x[1].copy())}
+    if with_heading:
+        lo, hi = np.full((L, n), -PI_HI), np.full((L, n), PI_HI)
+        if frame == "reference":
+            lo[:, reference] = 0.0
+            hi[:, reference] = 0.0
+        poses["heading"] = IntervalArray(lo, hi)
+    return poses
+
+
+def _pairs(v: IntervalArray):
+    """Views of a (L, n) pose variable as the i (row) and j (column) ends of (L, n, n) pairs."""
+    return v[:, :, None], v[:, None, :]
+
+
+def _reduce_i(t: IntervalArray, off) -> IntervalArray:
+    """Intersection over j of the (L, n, n) contractions of the i end: shape (L, n)."""
+    lo = np.where(off, t.lo, -np.inf).max(axis=2)
+    hi = np.where(off, t.hi, np.inf).min(axis=2)
+    return IntervalArray._make(lo, hi)
+
+
+def _reduce_j(t: IntervalArray, off) -> IntervalArray:
+    lo = np.where(off, t.lo, -np.inf).max(axis=1)
+    hi = np.where(off, t.hi, np.inf).min(axis=1)
+    return IntervalArray._make(lo, hi)
+
+
+def _off_diagonal(M: IntervalArray, new: IntervalArray, off) -> IntervalArray:
+    return I.intersect(M, IntervalArray._make(np.where(off, new.lo, M.lo), np.where(off, new.hi, M.hi)))
+
+
+def _polar(dx, dy, d, first, second):
+    """Contract ``dx = d * first`` and ``dy = d * second`` (``first``, ``second``: sin / cos of the direction)."""
+    dx = I.intersect(dx, d * first)
+    dy = I.intersect(dy, d * second)
+    d, first = bwd_mul(dx, d, first)
+    d, second = bwd_mul(dy, d, second)
+    return dx, dy, d, first, second
+
+
+class PoseContractor(Contractor):
+    """The pair relations between poses ``x, y (, heading)`` and the measurement matrices.
+
+    Parameters
+    ----------
+    matrices : iterable of str
+        Which of ``"azimuth"``, ``"bearing"``, ``"distance"`` the box holds.
+    """
+
+    def __init__(self, matrices):
+        self.matrices = tuple(matrices)
+        self.with_heading = "bearing" in self.matrices
+        self.variables = self.matrices + ("x", "y") + (("heading",) if self.with_heading else ())
+
+    def contract(self, box):
+        out = dict(box)
+        n = box["x"].shape[1]
+        off = ~np.eye(n, dtype=bool)
+        xi, xj = _pairs(box["x"])
+        yi, yj = _pairs(box["y"])
+        dx = xj - xi
+        dy = yj - yi
+        D = box.get("distance")
+        d = D if D is not None else IntervalArray(0.0, np.inf)
+        upd = {}
+
+        if "azimuth" in box:
+            A = box["azimuth"]
+            # α ~ atan2(dx, dy): the direction cone (the azimuth's atan2 takes (east, north)).
+            dx, dy, A = _cone(dx, dy, A, east_first=True)
+            s, c = I.sin(A), I.cos(A)
+            dx, dy, d, s, c = _polar(dx, dy, d, s, c)
+            A = I.intersect(bwd_sin(s, A), bwd_cos(c, A))
+            upd["azimuth"] = A
+        if "bearing" in box:
+            B = box["bearing"]
+            th_i, _ = _pairs(box["heading"])
+            phi = B + th_i
+            dx, dy, phi = _cone(dx, dy, phi, east_first=False)
+            c, s = I.cos(phi), I.sin(phi)
+            dx, dy, d, c, s = _polar(dx, dy, d, c, s)
+            phi = I.intersect(bwd_cos(c, phi), bwd_sin(s, phi))
+            if "azimuth" in box:
+                # β_ij + θ_i ~ π/2 − α_ij: the compass links headings to the azimuths.
+                phi_az = I.HALF_PI - upd["azimuth"]
+                phi = same_angle(phi, phi_az)
+                # same_angle keeps each side in its own representative: safe to map back.
+                upd["azimuth"] = I.intersect(upd["azimuth"], I.HALF_PI - same_angle(phi_az, phi))
+            B2, th_pairs = bwd_add(phi, B, th_i)
+            upd["bearing"] = B2
+            out["heading"] = I.intersect(box["heading"], _reduce_i(th_pairs, off))
+        if D is not None:
+            # dx² + dy² = d²
+            sx, sy, s2 = I.sqr(dx), I.sqr(dy), I.sqr(d)
+            t = I.intersect(sx + sy, s2)
+            sx, sy = bwd_add(t, sx, sy)
+            d = bwd_sqr(t, d)
+            dx, dy = bwd_sqr(sx, dx), bwd_sqr(sy, dy)
+            upd["distance"] = d
+        # Back to the positions: x_j - x_i = dx, y_j - y_i = dy.
+        xj2, xi2 = bwd_sub(dx, xj, xi)
+        yj2, yi2 = bwd_sub(dy, yj, yi)
+        out["x"] = I.intersect(I.intersect(box["x"], _reduce_i(xi2, off)), _reduce_j(xj2, off))
+        out["y"] = I.intersect(I.intersect(box["y"], _reduce_i(yi2, off)), _reduce_j(yj2, off))
+        for name, M in upd.items():
+            if name in box:
+                out[name] = _off_diagonal(box[name], M, off)
+        return out
+
+    def __repr__(self):
+        return f"PoseContractor({', '.join(self.matrices)})"
+
+
+def _cone(dx, dy, angle, east_first):
+    """Contract ``angle ~ atan2(dx, dy)`` (azimuth) or ``angle ~ atan2(dy, dx)`` (CCW angle).
+
+    ``bwd_atan2`` reads its angle within ``[-π, π]``: the arc is moved to the branch whose
+    midpoint is nearest 0, cut into the three turns it may overlap, and the results are
+    joined and moved back. An arc of width >= 2π constrains nothing.
+    """
+    first, second = (dx, dy) if east_first else (dy, dx)  # atan2(first, second)
+    k = _branch_index(angle)
+    shift = as_turns(k)
+    near = angle - shift
+    f_out, s_out, ang_out = I.empty(()), I.empty(()), I.empty(())
+    for turns in (0.0, 1.0, -1.0):
+        z = I.intersect(near - turns * I.TWO_PI if turns else near, _TURN)
+        f2, s2 = bwd_atan2(z, first, second)
+        f_out, s_out = I.hull(f_out, f2), I.hull(s_out, s2)
+        fwd = I.intersect(z, I.atan2(f2, s2))
+        ang_out = I.hull(ang_out, fwd + turns * I.TWO_PI if turns else fwd)
+    ang_out = I.intersect(angle, ang_out + shift)
+    if east_first:
+        return f_out, s_out, ang_out
+    return s_out, f_out, ang_out
+
+
+def _branch_index(angle):
+    with np.errstate(invalid="ignore", over="ignore"):
+        k = np.round(I.midpoint(angle) / (2 * np.pi))
+    return np.where(np.isfinite(k), k, 0.0)
+
+
+def as_turns(k):
+    """``2πk`` as an enclosing interval array."""
+    return I.as_interval(k) * I.TWO_PI
