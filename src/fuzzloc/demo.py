@@ -15,9 +15,36 @@ import sys
 import numpy as np
 
 from . import fuzzy
-from .plot import membership_figure, save_figure
+from .plot import localization_figure, membership_figure, save_figure
 from .scenario import load_scenario
-from .solve import contract
+from .solve import contract, localize
+
+PAVING_DEPTH = 6  # bisections per region in the figures (finer shapes cost more)
+
+
+def _localization(out, stem, sc, constraints, levels, title, pose_matrices=None, level_subset=None):
+    """Localize, check the truth is inside every consistent level, save the figure; returns (png, text)."""
+    res = localize(sc, constraints, levels=levels, pose_matrices=pose_matrices)
+    truth = res.truth_in_frame()
+    lines = [f"{title}: {res.sweeps} sweeps, {res.seconds:.2f} s"]
+    X, Y = res.poses["x"].cuts, res.poses["y"].cuts
+    for l, r in enumerate(res.levels):
+        if res.status[l] != "ok":
+            lines.append(f"  r = {r:g}: empty")
+            continue
+        w = np.where(np.isfinite(X.hi[l] - X.lo[l]), X.hi[l] - X.lo[l], np.nan)
+        h = np.where(np.isfinite(Y.hi[l] - Y.lo[l]), Y.hi[l] - Y.lo[l], np.nan)
+        line = f"  r = {r:g}: mean position box {np.nanmean(w):.3g} x {np.nanmean(h):.3g}"
+        if truth is not None:
+            inside = (X.lo[l] <= truth["x"]) & (truth["x"] <= X.hi[l]) & (Y.lo[l] <= truth["y"]) & (truth["y"] <= Y.hi[l])
+            if not inside.all():
+                raise AssertionError(f"{title}: the true position of robot(s) {np.flatnonzero(~inside) + 1} is lost at r = {r}")
+            line += ", every true position inside"
+        lines.append(line)
+    sub = level_subset if level_subset is not None else None
+    fig = localization_figure(res, levels=sub, paving_depth=PAVING_DEPTH, title=title)
+    save_figure(fig, str(out / stem))
+    return f"{stem}.png", "\n".join(lines)
 
 DATA_DIRS = [
     pathlib.Path(__file__).resolve().parents[2] / "examples",
@@ -161,11 +188,16 @@ def example2(out: pathlib.Path) -> dict:
         title="Fig. 11: contraction of the azimuth alpha_13 by C_az",
     )
     figs = save_figure(fig, str(out / "fig11_example2_az"))
+    png, loc = _localization(out, "fig12_example2_localized", sc, ("az",), [0.2, 0.4, 0.6, 0.8],
+                             "Fig. 12: 4 robots, azimuths contracted by C_az (distances of Example 3 fix the scale)",
+                             pose_matrices=("azimuth", "distance"))
     return {
         "title": "Example 2: azimuth contractor C_az (eq. 31)",
-        "text": text,
-        "files": ["table2.txt", "table2.csv"] + [pathlib.Path(p).name for p in figs],
+        "text": text + "\n\n" + loc,
+        "files": ["table2.txt", "table2.csv"] + [pathlib.Path(p).name for p in figs] + [png],
         "image": "fig11_example2_az.png",
+        "images": [(png, "The 4 robots localized from the C_az-contracted azimuths, nested regions by level "
+                    "(guaranteed pavings); the printed data hold no ground truth.")],
         "caption": "Membership of alpha_13 before and after C_az: the left side is cut by alpha_31 + pi "
         "(Table 2, Fig. 11).",
     }
@@ -232,7 +264,16 @@ def example3(out: pathlib.Path) -> dict:
         title="Examples 2-3: contraction of the distance d_13",
     )
     figs = save_figure(fig, str(out / "fig_examples_2_3_distance"))
+    png13, loc13 = _localization(out, "fig13_example3_dist", sc, ("dist",), [0.2, 0.4, 0.6, 0.8],
+                                 "Fig. 13: 4 robots localized by C_dist (distances only: rings around R1)")
+    png14, loc14 = _localization(out, "fig14_examples_2_3_azdist", sc, ("az", "dist", "azdist"), [0.2, 0.4, 0.6, 0.8],
+                                 "Fig. 14: 4 robots localized by C_az, C_dist and C_azdist")
+    text = text + "\n\n" + loc13 + "\n" + loc14
+    figs = list(figs) + [png13, png14]
     return {
+        "images": [(png13, "Distances only: each robot lies in a ring around the reference R1 (the frame's rotation "
+                    "is free, so the regions are whole rings)."),
+                   (png14, "Azimuths and distances jointly: bounded regions that shrink with r.")],
         "title": "Examples 2-3: distance contractor C_dist (eq. 35) and azimuth-distance C_azdist (eq. 37, corrected)",
         "text": text,
         "files": ["table_examples_2_3.txt", "table_examples_2_3.csv"] + [pathlib.Path(p).name for p in figs],
@@ -253,10 +294,14 @@ def example4(out: pathlib.Path) -> dict:
         [("az",), ("az", "dist", "azdist")],
         [0.2, 0.4, 0.6, 0.8, 1.0],
     )
+    png, loc = _localization(out, "fig16_17_example4", sc, ("az", "dist", "azdist"), [0.2, 0.4, 0.6, 0.8],
+                             "Figs. 16-17: 14 robots localized by C_az, C_dist and C_azdist")
+    text += "\n\n" + loc
     return {
+        "images": [(png, "14 robots, nested regions for r = 0.2 ... 0.8; red crosses are the true positions.")],
         "title": "Example 4: 14 robots, C_az then C_dist and C_azdist",
         "text": text,
-        "files": ["table_example4.txt", "table_example4.csv"],
+        "files": ["table_example4.txt", "table_example4.csv", png],
         "caption": "Simulated 14-robot group (examples/paper-example-4.json, peaks at the true values). The joint "
         "fixed point narrows the distances of far robots through near ones; at r = 1 the crisp float values "
         "are inconsistent by rounding and the level is reported empty.",
@@ -274,10 +319,15 @@ def example5(out: pathlib.Path) -> dict:
         [("br",), ("br", "dist", "brdist")],
         [0.2, 0.4, 0.6, 0.8, 1.0],
     )
+    png, loc = _localization(out, "fig20_21_example5", sc, ("br", "dist", "brdist"), [0.2, 0.4, 0.6, 0.8],
+                             "Figs. 20-21: 10 robots localized by C_br, C_dist and C_brdist (frame of R1)")
+    text += "\n\n" + loc
     return {
+        "images": [(png, "10 robots without compass: positions in R1's frame (x along R1's heading), headings as "
+                    "orange arcs at the lowest level.")],
         "title": "Example 5: 10 robots, C_br then C_dist and C_brdist (eqs. 39-40, corrected)",
         "text": text,
-        "files": ["table_example5.txt", "table_example5.csv"],
+        "files": ["table_example5.txt", "table_example5.csv", png],
         "caption": "Simulated 10-robot group (examples/paper-example-5.json) with bearings and distances only.",
     }
 
@@ -296,6 +346,8 @@ def write_index(out: pathlib.Path, sections):
         if s.get("image"):
             parts.append(f"<p><img src='{s['image']}' alt='{html.escape(s['title'])}'></p>")
         parts.append(f"<p>{html.escape(s['caption'])}</p>")
+        for img, cap in s.get("images", []):
+            parts.append(f"<p><img src='{img}' alt='{html.escape(cap)}'><br>{html.escape(cap)}</p>")
         if s.get("text"):
             parts.append(f"<pre>{html.escape(s['text'])}</pre>")
         links = ", ".join(f"<a href='{f}'>{f}</a>" for f in s["files"])

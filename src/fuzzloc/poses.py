@@ -37,8 +37,22 @@ _TURN = IntervalArray(-PI_HI, PI_HI)
 
 
 def pose_frame(matrices) -> str:
-    """``"world"`` when azimuths fix the axes, else ``"reference"`` (the reference's heading)."""
-    return "world" if "azimuth" in matrices else "reference"
+    """The relative frame the measurements define.
+
+    ``"world"``: azimuths fix the axes (east, north). ``"reference"``: bearings, the x axis
+    is the reference robot's heading. ``"distances"``: distances only fix neither rotation
+    nor reflection; the frame puts the next robot on the positive x axis and the one after
+    it on the side ``y >= 0`` (a choice of frame, which removes no configuration).
+    """
+    if "azimuth" in matrices:
+        return "world"
+    return "reference" if "bearing" in matrices else "distances"
+
+
+def gauge_robots(n: int, reference: int):
+    """The robots that fix the ``"distances"`` frame: (on the x axis, on the y >= 0 side)."""
+    others = [i for i in range(n) if i != reference]
+    return others[0] if others else None, others[1] if len(others) > 1 else None
 
 
 def initial_poses(n: int, L: int, reference: int, with_heading: bool, frame: str) -> dict:
@@ -46,7 +60,15 @@ def initial_poses(n: int, L: int, reference: int, with_heading: bool, frame: str
     x = np.full((L, n), -np.inf), np.full((L, n), np.inf)
     x[0][:, reference] = 0.0
     x[1][:, reference] = 0.0
-    poses = {"x": IntervalArray(*x), "y": IntervalArray(x[0].copy(), x[1].copy())}
+    y = x[0].copy(), x[1].copy()
+    if frame == "distances":
+        on_axis, upper = gauge_robots(n, reference)
+        if on_axis is not None:
+            x[0][:, on_axis] = 0.0
+            y[0][:, on_axis] = y[1][:, on_axis] = 0.0
+        if upper is not None:
+            y[0][:, upper] = 0.0
+    poses = {"x": IntervalArray(*x), "y": IntervalArray(*y)}
     if with_heading:
         lo, hi = np.full((L, n), -PI_HI), np.full((L, n), PI_HI)
         if frame == "reference":

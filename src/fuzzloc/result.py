@@ -60,20 +60,37 @@ class Result:
         dx, dy = np.asarray(t.x) - t.x[r], np.asarray(t.y) - t.y[r]
         if self.frame == "world":
             return {"x": dx, "y": dy, "heading": None if t.heading is None else np.asarray(t.heading)}
+        if self.frame == "distances":
+            from .poses import gauge_robots
+
+            a, b = gauge_robots(len(dx), r)
+            th = np.arctan2(dy[a], dx[a]) if a is not None else 0.0
+            c, s = np.cos(th), np.sin(th)
+            px, py = c * dx + s * dy, -s * dx + c * dy
+            if b is not None and py[b] < 0:
+                py = -py  # the mirror image: the frame keeps the third robot on the y >= 0 side
+            if a is not None:
+                py[a] = 0.0  # on the axis by definition (the rotation above rounds)
+            return {"x": px, "y": py, "heading": None}
         th = t.heading[r]
         c, s = np.cos(th), np.sin(th)
         head = None if t.heading is None else np.asarray(t.heading) - th
         return {"x": c * dx + s * dy, "y": -s * dx + c * dy, "heading": head}
 
-    def membership(self, robot: int, x, y):
+    def membership(self, robot: int, x, y, refine: bool = True):
         """The membership of points ``(x, y)`` in the fuzzy region of ``robot``.
 
-        The highest level whose position box of the robot holds the point (0 if none);
-        an outer approximation of the exact region's membership from above, since each
-        box encloses its level's region.
+        The highest level at which the point may be the robot's position (0 if none): it
+        lies in the robot's position box and, with ``refine``, passes the pair relations
+        with every other robot. It is never below the exact membership (only impossible
+        positions are excluded).
         """
         if "x" not in self.poses:
             raise ValueError("this result has no poses: use fuzzloc.localize")
+        if refine:
+            from .regions import point_membership  # one layer up; regions depend on results
+
+            return np.minimum(point_membership(self, robot, x, y), self.membership(robot, x, y, refine=False))
         X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]
         x, y = np.asarray(x, float), np.asarray(y, float)
         inside = (X.lo.reshape((-1,) + (1,) * x.ndim) <= x) & (x <= X.hi.reshape((-1,) + (1,) * x.ndim))

@@ -70,6 +70,7 @@ def contract(
     progress=None,
     poses: bool = False,
     reference: int = 0,
+    pose_matrices: Iterable[str] | None = None,
 ) -> Result:
     """Contract the scenario's fuzzy matrices to the common fixed point of ``constraints``.
 
@@ -89,6 +90,10 @@ def contract(
         Also localize the robots (see :func:`localize`), jointly with the matrices.
     reference : int
         The robot at the origin of the relative frame.
+    pose_matrices : iterable of str, optional
+        The measurement matrices the pose relations use (default: those of the
+        constraints). A matrix named here but in no constraint is contracted by the pose
+        relations only.
 
     Returns
     -------
@@ -97,7 +102,16 @@ def contract(
     """
     constraints = tuple(constraints)
     levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
-    needed = sorted({m for c in constraints for m in CONSTRAINTS.get(c, ((), None))[0]})
+    needed = {m for c in constraints for m in CONSTRAINTS.get(c, ((), None))[0]}
+    if poses and pose_matrices is not None:
+        pose_matrices = tuple(pose_matrices)
+        for m in pose_matrices:
+            if m not in ("azimuth", "bearing", "distance"):
+                raise ValueError(f"pose_matrices: {m!r} is not one of azimuth, bearing, distance")
+            if getattr(scenario, m) is None:
+                raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
+        needed |= set(pose_matrices)
+    needed = sorted(needed)
     ctc = build_contractor(constraints, scenario.n)
     _check_inputs(scenario, constraints, levels)
     initial = measurement_matrices(scenario, levels, needed)
@@ -106,10 +120,11 @@ def contract(
     if poses:
         if not 0 <= reference < scenario.n:
             raise ValueError(f"reference robot {reference} is not in 0..{scenario.n - 1}")
-        measured = [m for m in ("azimuth", "bearing", "distance") if m in box]
+        use = pose_matrices if pose_matrices is not None else tuple(box)
+        measured = [m for m in ("azimuth", "bearing", "distance") if m in box and m in use]
         if not measured:
             raise ValueError(f"constraints {constraints} use no azimuth, bearing or distance matrix: nothing to localize")
-        frame = pose_frame(box)
+        frame = pose_frame(measured)
         box.update(initial_poses(scenario.n, len(levels), reference, "bearing" in box, frame))
         ctc = Sequence(ctc, PoseContractor(measured))
     box, info = fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress)
