@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 
 import click
+import numpy as np
 
 from .scenario import ScenarioError, load_scenario, save_scenario
 
@@ -52,6 +54,58 @@ def main():
     """Guaranteed localization of robot groups by fuzzy matrix contractors."""
 
 
+class _Progress:
+    """A one-line progress report on stderr, shown once a run has lasted half a second."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.t0 = time.perf_counter()
+        self.shown = False
+
+    def __call__(self, sweep, box):
+        if self.quiet or time.perf_counter() - self.t0 < 0.5:
+            return
+        total = 0.0
+        for v in box.values():
+            w = v.hi - v.lo
+            total += float(np.sum(w[np.isfinite(w)]))
+        click.echo(f"\r  sweep {sweep}: total width {total:.6g}   ", err=True, nl=False)
+        self.shown = True
+
+    def close(self):
+        if self.shown:
+            click.echo("", err=True)
+
+
+def _write_json(d, out_path):
+    try:
+        with open(out_path, "w", encoding="utf-8") as fh:
+            json.dump(d, fh)
+            fh.write("\n")
+    except OSError as exc:
+        _fail(f"{out_path}: cannot write ({exc.strerror})")
+
+
+def _report(sc, scenario, names, lv, res, out_path):
+    click.echo(f"{sc.name or scenario}: {', '.join(names)} on {sc.n} robots, {len(lv)} levels")
+    click.echo(f"  sweeps {res.sweeps} ({'converged' if res.converged else 'sweep limit'}), {res.seconds:.3f} s")
+    for l, (r, st) in enumerate(zip(res.levels, res.status)):
+        line = f"  r = {r:g}: {st}"
+        if st == "ok" and res.poses:
+            X, Y = res.poses["x"].cuts, res.poses["y"].cuts
+            w = (X.hi[l] - X.lo[l]) + (Y.hi[l] - Y.lo[l])
+            fin = np.isfinite(w)
+            line += f", mean position box half-perimeter {np.mean(w[fin]):.4g}" if fin.any() else ""
+            if (~fin).any():
+                line += f", {int((~fin).sum())} robot(s) unbounded"
+        click.echo(line)
+    if res.any_empty:
+        c = res.consistency
+        click.echo(f"  measurements consistent up to r = {c:g}" if c is not None else "  inconsistent at every level")
+    if out_path:
+        click.echo(f"  wrote {out_path}")
+
+
 @main.command("contract")
 @click.argument("scenario", type=click.Path(dir_okay=False))
 @click.option("--constraints", default="az,dist,azdist", show_default=True, help="comma-separated constraint names")
@@ -65,30 +119,110 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, quiet):
 
     names = _names(constraints, list(CONSTRAINTS), "--constraints")
     lv = _levels(levels)
+    progress = _Progress(quiet)
     try:
         sc = load_scenario(scenario)
-        res = contract(sc, constraints=names, levels=lv, max_sweeps=max_sweeps)
-    except ScenarioError as exc:
+        res = contract(sc, constraints=names, levels=lv, max_sweeps=max_sweeps, progress=progress)
+    except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
-    d = res.to_dict()
+    finally:
+        progress.close()
     if out_path:
-        try:
-            with open(out_path, "w", encoding="utf-8") as fh:
-                json.dump(d, fh)
-                fh.write("\n")
-        except OSError as exc:
-            _fail(f"{out_path}: cannot write ({exc.strerror})")
+        _write_json(res.to_dict(), out_path)
     if not quiet:
-        click.echo(f"{sc.name or scenario}: {', '.join(names)} on {sc.n} robots, {len(lv)} levels")
-        click.echo(f"  sweeps {res.sweeps} ({'converged' if res.converged else 'sweep limit'}), {res.seconds:.3f} s")
-        for r, s in zip(res.levels, res.status):
-            click.echo(f"  r = {r:g}: {s}")
-        if res.any_empty:
-            c = res.consistency
-            click.echo(f"  measurements consistent up to r = {c:g}" if c is not None else "  inconsistent at every level")
-        if out_path:
-            click.echo(f"  wrote {out_path}")
+        _report(sc, scenario, names, lv, res, out_path)
     sys.exit(EXIT_EMPTY if res.any_empty else EXIT_OK)
+
+
+@main.command("localize")
+@click.argument("scenario", type=click.Path(dir_okay=False))
+@click.option("--constraints", default="az,dist,azdist", show_default=True, help="comma-separated constraint names")
+@click.option("--levels", default="0.2,0.4,0.6,0.8,1", show_default=True, help="comma-separated r-levels")
+@click.option("--reference", default=0, show_default=True, type=int, help="index of the robot at the origin (0-based, as in files)")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the result JSON (with poses) here")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="save the localization figure (.png or .svg)")
+@click.option("--paving-depth", default=6, show_default=True, type=click.IntRange(0, 14), help="bisections per region in the figure")
+@click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1))
+@click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
+def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, quiet):
+    """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
+    from .solve import CONSTRAINTS, localize
+
+    names = _names(constraints, list(CONSTRAINTS), "--constraints")
+    lv = _levels(levels)
+    progress = _Progress(quiet)
+    try:
+        sc = load_scenario(scenario)
+        if not 0 <= reference < sc.n:
+            _fail(f"--reference: robot {reference} is not in 0..{sc.n - 1}")
+        res = localize(sc, constraints=names, levels=lv, reference=reference, max_sweeps=max_sweeps, progress=progress)
+    except (ScenarioError, ValueError) as exc:
+        _fail(str(exc))
+    finally:
+        progress.close()
+    if out_path:
+        _write_json(res.to_dict(), out_path)
+    if plot_path:
+        _save_plot(res, plot_path, paving_depth)
+    if not quiet:
+        _report(sc, scenario, names, lv, res, out_path)
+        if plot_path:
+            click.echo(f"  wrote {plot_path}")
+    sys.exit(EXIT_EMPTY if res.any_empty else EXIT_OK)
+
+
+def _save_plot(res, plot_path, paving_depth):
+    from .plot import localization_figure
+
+    fig = localization_figure(res, paving_depth=paving_depth)
+    try:
+        fig.savefig(plot_path, dpi=130)
+    except (OSError, ValueError) as exc:
+        _fail(f"{plot_path}: cannot write the figure ({exc})")
+
+
+@main.command("plot")
+@click.argument("result", type=click.Path(dir_okay=False))
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="figure file (.png or .svg)")
+@click.option("--scenario", type=click.Path(dir_okay=False), help="the scenario, to mark the true positions")
+@click.option("--entry", help="plot one entry's membership instead, e.g. azimuth:0:2 (0-based, as in files)")
+@click.option("--paving-depth", default=0, show_default=True, type=click.IntRange(0, 14))
+def plot_cmd(result, out_path, scenario, entry, paving_depth):
+    """Draw a result file: the localized group, or one matrix entry's membership (--entry)."""
+    from .plot import membership_figure
+    from .result import Result
+
+    try:
+        with open(result, encoding="utf-8") as fh:
+            res = Result.from_dict(json.load(fh))
+    except FileNotFoundError:
+        _fail(f"{result}: no such file")
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        _fail(f"{result}: not a fuzzloc-result/1 file ({exc.__class__.__name__}: {exc})")
+    if scenario:
+        try:
+            res.truth = load_scenario(scenario).truth
+        except ScenarioError as exc:
+            _fail(str(exc))
+    if entry:
+        try:
+            name, i, j = entry.split(":")
+            i, j = int(i), int(j)
+            f = res.matrices[name]
+            n = f.cuts.shape[-1]
+            if not (0 <= i < n and 0 <= j < n):
+                raise IndexError
+        except (ValueError, KeyError, IndexError):
+            _fail(f"--entry: expected MATRIX:I:J with a matrix of the result ({', '.join(res.matrices)}) and robots in 0..n-1, got {entry!r}")
+        c = f.cuts
+        fig = membership_figure([(f"{name}[{i}][{j}] contracted", res.levels, c.lo[:, i, j], c.hi[:, i, j], {"color": "tab:red"})],
+                                xlabel=name)
+        fig.savefig(out_path, dpi=130)
+    else:
+        if not res.poses:
+            _fail(f"{result}: the result has no poses (make it with 'fuzzloc localize')")
+        _save_plot(res, out_path, paving_depth)
+    click.echo(f"wrote {out_path}")
 
 
 @main.command("simulate")
