@@ -92,7 +92,7 @@ class Result:
 
             return np.minimum(point_membership(self, robot, x, y), self.membership(robot, x, y, refine=False))
         X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]
-        x, y = np.asarray(x, float), np.asarray(y, float)
+        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
         inside = (X.lo.reshape((-1,) + (1,) * x.ndim) <= x) & (x <= X.hi.reshape((-1,) + (1,) * x.ndim))
         inside &= (Y.lo.reshape((-1,) + (1,) * y.ndim) <= y) & (y <= Y.hi.reshape((-1,) + (1,) * y.ndim))
         lv = self.levels.reshape((-1,) + (1,) * x.ndim)

@@ -1,0 +1,89 @@
+"""The fuzzloc command: outputs, exit statuses 0 / 1 / 2, one-line errors without traceback."""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+EX = ROOT / "examples"
+
+
+def run(*args, cwd=None):
+    p = subprocess.run([sys.executable, "-m", "fuzzloc.cli", *map(str, args)], capture_output=True, text=True, cwd=cwd)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_contract_writes_the_result_format(tmp_path):
+    out = tmp_path / "r.json"
+    rc, so, se = run("contract", EX / "paper-example-4.json", "--constraints", "az,dist,azdist",
+                     "--levels", "0.2,0.4,0.6,0.8", "--out", out)
+    assert rc == 0, se
+    d = json.loads(out.read_text())
+    assert d["format"] == "fuzzloc-result/1" and d["levels"] == [0.2, 0.4, 0.6, 0.8]
+    assert d["status"] == ["ok"] * 4 and d["constraints"] == ["az", "dist", "azdist"]
+    assert len(d["matrices"]["azimuth"]["lo"]) == 4 and len(d["matrices"]["distance"]["hi"][0]) == 14
+    assert d["sweeps"] >= 1 and d["seconds"] > 0
+
+
+def test_inconsistent_levels_exit_1_and_name_the_consistency(tmp_path):
+    rc, so, se = run("contract", EX / "paper-examples-2-3.json", "--constraints", "az", "--levels", "0.2,1")
+    assert rc == 1
+    assert "r = 1: empty" in so and "consistent up to r = 0.2" in so
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (("contract", "missing.json"), "missing.json: no such file"),
+        (("contract", EX / "paper-example-4.json", "--levels", "0.2,1.5"), "1.5 is outside [0, 1]"),
+        (("contract", EX / "paper-example-4.json", "--constraints", "az,foo"), "unknown name 'foo'"),
+        (("contract", EX / "paper-example-4.json", "--constraints", "br"), "needs the 'bearing' matrix"),
+        (("contract", EX / "paper-example-4.json", "--levels", "0,0.5"), "levels must be > 0"),
+        (("localize", EX / "paper-example-4.json", "--reference", "14"), "--reference"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, needle):
+    rc, so, se = run(*args)
+    assert rc == 2
+    assert needle in se
+    assert "Traceback" not in se and len(se.strip().splitlines()) == 1
+
+
+def test_bad_scenario_file_names_file_and_entry(tmp_path):
+    bad = json.loads((EX / "paper-example-1.json").read_text())
+    bad["matrix"][1][0] = {"tfn": [3, 2, 5]}
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(bad))
+    rc, so, se = run("contract", p, "--constraints", "sym")
+    assert rc == 2 and f"{p}: matrix[1][0]:" in se and "a <= b <= c" in se
+
+
+def test_simulate_then_localize_then_plot(tmp_path):
+    sc = tmp_path / "s.json"
+    rc, so, se = run("simulate", "--robots", "5", "--seed", "3", "--measure", "azimuth,distance", "--out", sc)
+    assert rc == 0, se
+    res, fig = tmp_path / "r.json", tmp_path / "f.png"
+    rc, so, se = run("localize", sc, "--levels", "0.2,0.4", "--out", res, "--plot", fig, "--paving-depth", "3")
+    assert rc == 0, se
+    d = json.loads(res.read_text())
+    assert d["poses"]["frame"] == "world" and len(d["poses"]["x"]["lo"][0]) == 5
+    assert fig.stat().st_size > 1000
+    svg = tmp_path / "g.svg"
+    rc, so, se = run("plot", res, "--out", svg, "--scenario", sc)
+    assert rc == 0 and svg.read_text().lstrip().startswith("<?xml")
+    rc, so, se = run("plot", res, "--out", tmp_path / "e.png", "--entry", "distance:0:2")
+    assert rc == 0, se
+
+
+def test_help_on_every_subcommand():
+    for cmd in ("simulate", "contract", "localize", "plot", "demo"):
+        rc, so, se = run(cmd, "--help")
+        assert rc == 0 and "Usage" in so
+
+
+def test_quiet_prints_nothing(tmp_path):
+    rc, so, se = run("contract", EX / "paper-example-4.json", "--levels", "0.3", "--quiet")
+    assert rc == 0 and so == "" and se == ""

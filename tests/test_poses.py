@@ -1,0 +1,109 @@
+"""Poses: the true pose of every robot stays inside its enclosure at every level."""
+
+import json
+
+import numpy as np
+import pytest
+
+import fuzzloc
+from fuzzloc import intervals as I
+from fuzzloc.regions import paving
+from fuzzloc.simulate import simulate, truth_contained
+from fuzzloc.solve import localize
+
+LEVELS = (0.2, 0.5)
+
+
+def _pose_inside(res, l):
+    t = res.truth_in_frame()
+    X, Y = res.poses["x"].cuts[l], res.poses["y"].cuts[l]
+    ok = I.contains(X, t["x"]) & I.contains(Y, t["y"])
+    if "heading" in res.poses and t["heading"] is not None:
+        H = res.poses["heading"].cuts[l]
+        k = np.round((I.midpoint(H) - t["heading"]) / (2 * np.pi))
+        k = np.where(np.isfinite(k), k, 0)
+        h = t["heading"] + 2 * np.pi * k
+        ok &= (H.lo <= h + 1e-12) & (h - 1e-12 <= H.hi)
+    return ok
+
+
+CASES = [
+    (("az", "dist", "azdist"), ("azimuth", "distance")),
+    (("br", "dist", "brdist"), ("bearing", "distance")),
+    (("dist",), ("distance",)),
+    (("az", "br", "dist"), ("azimuth", "bearing", "distance")),
+]
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+def test_true_poses_inside_enclosures(case):
+    constraints, measure = CASES[case]
+    for seed in range(60):
+        rng = np.random.default_rng(500 + seed)
+        n = int(rng.integers(3, 13))
+        sc = simulate(n, seed=seed, measure=measure, truth_level=0.5, drop=float(rng.choice([0.0, 0.2])),
+                      angle_spread=float(rng.choice([0.02, 0.08])), distance_spread=float(rng.choice([0.02, 0.08])))
+        ref = int(rng.integers(0, n))
+        res = localize(sc, constraints, levels=LEVELS, reference=ref, max_sweeps=200)
+        assert res.status == ["ok", "ok"], (seed, res.status)
+        for l in range(len(LEVELS)):
+            ok = _pose_inside(res, l)
+            assert ok.all(), f"seed {seed}, n={n}, ref={ref}, {constraints}: robots {np.flatnonzero(~ok)} lost at r={LEVELS[l]}"
+        # The matrices contracted jointly with the poses still hold the truth.
+        assert truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}).all()
+
+
+def test_poses_bounded_and_shrink_with_level():
+    sc = fuzzloc.load_scenario("examples/paper-example-4.json")
+    res = localize(sc, ("az", "dist", "azdist"), levels=(0.2, 0.4, 0.6, 0.8))
+    w = res.poses["x"].cuts.hi - res.poses["x"].cuts.lo
+    assert np.isfinite(w).all()
+    means = w.mean(axis=1)
+    assert (np.diff(means) < 0).all()
+    # Reference at the origin, exactly.
+    assert res.poses["x"].cuts.lo[:, 0].tolist() == [0.0] * 4 == res.poses["x"].cuts.hi[:, 0].tolist()
+
+
+def test_joint_fixed_point_tightens_positions():
+    """Matrix contractors and poses together give boxes no wider than the poses alone."""
+    sc = fuzzloc.load_scenario("examples/paper-example-4.json")
+    alone = localize(sc, ("az",), levels=(0.3,), pose_matrices=("azimuth", "distance"))
+    joint = localize(sc, ("az", "dist", "azdist"), levels=(0.3,))
+    wa = (alone.poses["x"].cuts.hi - alone.poses["x"].cuts.lo).sum()
+    wj = (joint.poses["x"].cuts.hi - joint.poses["x"].cuts.lo).sum()
+    assert wj <= wa
+
+
+def test_paving_encloses_truth_and_is_finer_than_the_box():
+    sc = simulate(6, seed=11, measure=("azimuth", "distance"), truth_level=0.5)
+    res = localize(sc, levels=(0.3,))
+    t = res.truth_in_frame()
+    for robot in range(1, 6):
+        bx, by = paving(res, robot, 0, depth=6)
+        inside = (bx.lo <= t["x"][robot]) & (t["x"][robot] <= bx.hi) & (by.lo <= t["y"][robot]) & (t["y"][robot] <= by.hi)
+        assert inside.any(), robot
+        X, Y = res.poses["x"].cuts[0, robot], res.poses["y"].cuts[0, robot]
+        area = float(np.sum((bx.hi - bx.lo) * (by.hi - by.lo)))
+        assert area <= float((X.hi - X.lo) * (Y.hi - Y.lo)) * (1 + 1e-9)
+
+
+def test_membership_of_points():
+    sc = simulate(5, seed=2, measure=("azimuth", "distance"), truth_level=0.5)
+    res = localize(sc, levels=(0.2, 0.4, 0.5))
+    t = res.truth_in_frame()
+    # The truth has membership >= 0.5 (every cut up to 0.5 holds it); a far point has 0.
+    assert res.membership(3, t["x"][3], t["y"][3]) >= 0.5
+    assert res.membership(3, t["x"][3] + 1e4, t["y"][3]) == 0.0
+    grid = res.membership(3, np.linspace(-100, 100, 7)[:, None], np.linspace(-100, 100, 5)[None, :])
+    assert grid.shape == (7, 5) and ((grid >= 0) & (grid <= 0.5)).all()
+
+
+def test_result_json_roundtrip_with_poses(tmp_path):
+    sc = simulate(4, seed=1, measure=("bearing", "distance"))
+    res = localize(sc, ("br", "dist", "brdist"), levels=(0.2, 0.4))
+    d = res.to_dict()
+    assert d["poses"]["frame"] == "reference" and d["poses"]["reference"] == 0
+    assert np.array(d["poses"]["x"]["lo"], dtype=float).shape == (2, 4)
+    back = fuzzloc.Result.from_dict(json.loads(json.dumps(d)))
+    assert np.array_equal(back.poses["heading"].cuts.lo, res.poses["heading"].cuts.lo)
+    assert np.array_equal(back.matrices["distance"].cuts.hi, res.matrices["distance"].cuts.hi)
