@@ -14,7 +14,7 @@ from .intervals import IntervalArray
 from .result import Result
 from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
 from .simulate import simulate
-from .solve import CONSTRAINTS, contract
+from .solve import CONSTRAINTS, contract, localize
 
 __all__ = [
     "IntervalArray",
@@ -37,6 +37,7 @@ __all__ = [
     "save_scenario",
     "simulate",
     "contract",
+    "localize",
     "CONSTRAINTS",
     "Result",
 ]
