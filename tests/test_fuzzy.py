@@ -114,6 +114,11 @@ def encloses(cut, exact_lo, exact_hi):
     return Fraction(float(cut.lo)) <= exact_lo and exact_hi <= Fraction(float(cut.hi))
 
 
+def tight(cut, lo, hi, tol=1e-12):
+    """`cut` contains [lo, hi] and is within `tol` of it (any kernel backend)."""
+    return bool(cut.lo <= lo and hi <= cut.hi and lo - cut.lo <= tol and cut.hi - hi <= tol)
+
+
 # ---------------------------------------------------------------- validation
 
 
@@ -151,8 +156,9 @@ def test_validation_messages(make, message):
 
 
 def test_valid_edge_parameters():
-    assert tfn(1, 1, 2).cut(0.5) == IntervalArray(1.0, 1.5)  # vertical left side
-    assert tfn(1, 2, 2).cut(0.5) == IntervalArray(1.5, 2.0)
+    assert tight(tfn(1, 1, 2).cut(0.5), 1.0, 1.5)  # vertical left side: lo is exactly a
+    assert tfn(1, 1, 2).cut(0.5).lo == 1.0 and tfn(1, 2, 2).cut(0.5).hi == 2.0
+    assert tight(tfn(1, 2, 2).cut(0.5), 1.5, 2.0)
     assert tfn(2, 2, 2).cut(0.3) == IntervalArray(2.0, 2.0)
     assert gfn(1, 0, 0).cut(0.0) == IntervalArray(1.0, 1.0)  # bounded: level 0 accepted
     assert gfn(1, 0, 2).cut(0.5).lo == 1.0
@@ -267,6 +273,7 @@ def test_gfn_membership_edges():
 
 
 # ---------------------------------------------------------------- cuts against exact formulas
+# Tests taking the `interval_backend` fixture (tests/conftest.py) run once per kernel backend.
 
 
 # The rational parts are computed exactly with Fraction (doubles of very different
@@ -300,7 +307,7 @@ def test_exact_helpers():
 
 @SETTINGS
 @given(sorted_coords(3), st.lists(level01, min_size=1, max_size=8))
-def test_tfn_cut_encloses_exact(p, rs):
+def test_tfn_cut_encloses_exact(interval_backend, p, rs):
     a, b, c = p
     cut = tfn(a, b, c).cut(np.array(rs))
     for k, r in enumerate(rs):
@@ -309,7 +316,7 @@ def test_tfn_cut_encloses_exact(p, rs):
 
 @SETTINGS
 @given(sorted_coords(4), st.lists(level01, min_size=1, max_size=8))
-def test_trap_cut_encloses_exact(p, rs):
+def test_trap_cut_encloses_exact(interval_backend, p, rs):
     cut = trap(*p).cut(np.array(rs))
     for k, r in enumerate(rs):
         assert encloses(cut[k], *mp_linear(*p, r)), (p, r)
@@ -317,13 +324,13 @@ def test_trap_cut_encloses_exact(p, rs):
 
 @SETTINGS
 @given(coord, spread, spread, st.lists(level_pos, min_size=1, max_size=8))
-def test_gfn_cut_encloses_exact(a, s1, s2, rs):
+def test_gfn_cut_encloses_exact(interval_backend, a, s1, s2, rs):
     cut = gfn(a, s1, s2).cut(np.array(rs))
     for k, r in enumerate(rs):
         assert encloses(cut[k], *mp_gauss(a, s1, s2, r)), (a, s1, s2, r)
 
 
-def test_exact_cuts_at_0_and_1():
+def test_exact_cuts_at_0_and_1(interval_backend):
     assert tfn(0.1, 0.7, 1.3).cut(1.0) == IntervalArray(0.7, 0.7)
     assert tfn(0.1, 0.7, 1.3).cut(0.0) == IntervalArray(0.1, 1.3)
     assert trap(0.1, 0.2, 0.7, 1.3).cut(1.0) == IntervalArray(0.2, 0.7)
@@ -333,7 +340,7 @@ def test_exact_cuts_at_0_and_1():
     assert encloses(c, *mp_gauss(0, 1, 1, 1e-12)) and np.isfinite(c.lo) and c.width < 15
 
 
-def test_example1_cuts():
+def test_example1_cuts(interval_backend):
     """Example 1, eq. 29 and Table 1: tfn(-1, 3, 5) has the cut [-1 + 4r, 5 - 2r].
 
     The level 0.2 is the double nearest 0.2 (a hair above it), so the exact cut of that
@@ -343,7 +350,6 @@ def test_example1_cuts():
     s21 = tfn(-1, 3, 5)
     c = s21.cut(0.2)
     assert encloses(c, *mp_linear(-1, 3, 3, 5, 0.2))
-    assert not encloses(c, Fraction(-1, 5), Fraction(23, 5))  # the real cut at the real 0.2
     assert c.lo == pytest.approx(-0.2, abs=1e-15) and c.hi == pytest.approx(4.6, abs=1e-15)
     table = {0.0: (-1, 5), 0.2: (-0.2, 4.6), 0.4: (0.6, 4.2), 0.6: (1.4, 3.8), 0.8: (2.2, 3.4), 1.0: (3, 3)}
     r = np.array(list(table))
@@ -364,7 +370,7 @@ def test_example1_cuts():
 
 @SETTINGS
 @given(numbers_any(), st.lists(level01, min_size=1, max_size=30))
-def test_cuts_are_nested(number, rs):
+def test_cuts_are_nested(interval_backend, number, rs):
     lv = level_grid(number, rs)
     c = number.cut(lv)
     assert not np.any(c.is_empty())
@@ -375,7 +381,7 @@ def test_cuts_are_nested(number, rs):
 
 @SETTINGS
 @given(conditioned_numbers(), st.lists(level01, min_size=1, max_size=30))
-def test_membership_at_cut_bounds(number, rs):
+def test_membership_at_cut_bounds(interval_backend, number, rs):
     """mu(x) >= r at the (finite) bounds of the r-cut, up to the outward rounding."""
     lv = level_grid(number, rs)
     c = number.cut(lv)
@@ -446,7 +452,7 @@ def test_intersection_not_normal():
 
 def test_union_is_hull():
     u = tfn(0, 1, 2) | tfn(3, 4, 5)
-    assert u.cut(0.5) == IntervalArray(0.5, 4.5)  # the hull: an outer approximation of two pieces
+    assert tight(u.cut(0.5), 0.5, 4.5)  # the hull: an outer approximation of two pieces
     assert u.membership(2.5) == 0.0 and u.membership(4.0) == 1.0
     assert u.support == IntervalArray(0.0, 5.0)
     # A union with an empty cut keeps the other part (hull ignores empties).
@@ -492,7 +498,7 @@ def test_hypograph():
 
 def test_hypograph_polygon():
     xs, ys = hypograph_polygon(tfn(-1, 3, 5), [0, 0.5, 1])
-    np.testing.assert_array_equal(xs, [-1, 1, 3, 3, 4, 5])
+    np.testing.assert_allclose(xs, [-1, 1, 3, 3, 4, 5], atol=1e-14)
     np.testing.assert_array_equal(ys, [0, 0.5, 1, 1, 0.5, 0])
     xs, ys = hypograph_polygon(gfn(0, 1, 2))
     assert ys[0] == 0 and ys[-1] == 0 and ys.max() == 1 and np.all(np.isfinite(xs))
@@ -662,3 +668,12 @@ def test_repair_nested_properties(f, xs):
     # The repaired membership never exceeds the original one.
     x = np.array(xs)[:, None]
     assert np.all(r.membership(x) <= f.membership(x))
+
+
+def test_from_numbers_ragged_and_long_reprs():
+    with pytest.raises(FuzzyNumberError, match="regular nested list"):
+        FuzzyArray.from_numbers([[tfn(0, 1, 2)], [tfn(0, 1, 2), None]], LEVELS)
+    long = from_cuts(np.linspace(0.01, 1, 100), np.zeros(100), np.ones(100))
+    with pytest.raises(LevelError) as err:
+        long.cut(2.0)
+    assert len(str(err.value)) < 160 and "from_cuts([0.01," in str(err.value)

@@ -150,6 +150,12 @@ def _check_levels(r, min_level, who: str) -> np.ndarray:
     return r
 
 
+def _short(obj, limit: int = 72) -> str:
+    """``repr(obj)``, cut short for error messages (a from_cuts repr can be long)."""
+    s = repr(obj)
+    return s if len(s) <= limit else s[: limit - 3] + "..."
+
+
 def _point(v) -> IntervalArray:
     v = _f64(v)
     return IntervalArray(v, v)
@@ -271,7 +277,7 @@ class FuzzySet:
         LevelError
             If a level lies outside the accepted range (or is nan).
         """
-        r = _check_levels(r, self.min_level, f"{self!r}.cut")
+        r = _check_levels(r, self.min_level, f"{_short(self)}.cut")
         return self._cut(r)
 
     @property
@@ -614,7 +620,7 @@ class CutsFN(FuzzyNumber):
         If the given cuts enclose the cuts of an unknown fuzzy number at ``levels``, this
         encloses its r-cut for every r in [0, 1] (cuts shrink as r grows).
         """
-        r = _check_levels(r, 0.0, f"{self!r}.outer_cut")
+        r = _check_levels(r, 0.0, f"{_short(self)}.outer_cut")
         k = np.searchsorted(self._levels, r, side="right") - 1
         kk = np.maximum(k, 0)
         lo = np.where(k >= 0, self._lo[kk], -np.inf)
@@ -785,8 +791,8 @@ def union(a: FuzzySet, b: FuzzySet) -> FuzzyUnion:
 def _two_set_levels(a, b, levels, who):
     if levels is None:
         return INCLUSION_LEVELS
-    lv = _check_levels(levels, a.min_level, f"{who}: {a!r}")
-    return _check_levels(lv, b.min_level, f"{who}: {b!r}")
+    lv = _check_levels(levels, a.min_level, f"{who}: {_short(a)}")
+    return _check_levels(lv, b.min_level, f"{who}: {_short(b)}")
 
 
 def is_included(a: FuzzySet, b: FuzzySet, levels=None) -> bool:
@@ -863,7 +869,7 @@ def hypograph_polygon(a: FuzzySet, levels=None):
         levels = np.linspace(0.0, 1.0, 101)
         if a.min_level is None:
             levels = levels[1:]
-    lv = np.unique(_check_levels(levels, a.min_level, f"hypograph_polygon: {a!r}").ravel())
+    lv = np.unique(_check_levels(levels, a.min_level, f"hypograph_polygon: {_short(a)}").ravel())
     c = a._cut(lv)
     keep = ~c.is_empty()
     lv, lo, hi = lv[keep], c.lo[keep], c.hi[keep]
@@ -957,7 +963,10 @@ class FuzzyArray:
         """
         lv = _check_array_levels(levels, "FuzzyArray.from_numbers")
         L = lv.size
-        arr = np.array(numbers, dtype=object)
+        try:
+            arr = np.array(numbers, dtype=object)
+        except ValueError as e:  # ragged nesting
+            raise FuzzyNumberError(f"FuzzyArray.from_numbers: numbers must be a regular nested list ({e})") from None
         shape = arr.shape
         flat = arr.reshape(-1)
         n = flat.size
@@ -977,13 +986,15 @@ class FuzzyArray:
             if item is None:
                 lo[:, i], hi[:, i] = m.lo, m.hi
                 continue
+            if isinstance(item, (list, tuple, np.ndarray)):  # numpy keeps ragged nesting as objects
+                raise FuzzyNumberError("FuzzyArray.from_numbers: numbers must be a regular nested list (ragged)")
             if not isinstance(item, FuzzySet):
                 raise FuzzyNumberError(
-                    f"FuzzyArray.from_numbers: entry {where(i)} is {item!r}, not a fuzzy number or None"
+                    f"FuzzyArray.from_numbers: entry {where(i)} is {_short(item)}, not a fuzzy number or None"
                 )
             if item.min_level is None and lv[0] <= 0:
                 raise FuzzyNumberError(
-                    f"FuzzyArray.from_numbers: entry {where(i)} is {item!r}, whose support is unbounded: "
+                    f"FuzzyArray.from_numbers: entry {where(i)} is {_short(item)}, whose support is unbounded: "
                     f"levels must be > 0, got levels[0]={_fmt(lv[0])}"
                 )
             if isinstance(item, FuzzyNumber) and "_family_cut" in vars(type(item)):
