@@ -12,7 +12,7 @@ from .. import intervals as I
 from ..angles import same_angle
 from ..contractors import Contractor
 from ..reverse import bwd_add, bwd_sub
-from .triples import DEFAULT_BUDGET, TripleSweep
+from .triples import DEFAULT_BUDGET, DirtyTracker, TripleSweep
 
 
 def angle_sum_chunk(get, sl):
@@ -43,10 +43,12 @@ class Bearing(Contractor):
 
     def __init__(self, budget: int = DEFAULT_BUDGET):
         self.budget = budget
+        self._tracker = DirtyTracker()  # triples are re-contracted only where an entry changed
 
     def contract(self, box):
         out = dict(box)
-        out["bearing"] = TripleSweep({"bearing": box["bearing"]}, self.budget).run(angle_sum_chunk)["bearing"]
+        mats = {"bearing": box["bearing"]}
+        out["bearing"] = TripleSweep(mats, self.budget).run(angle_sum_chunk, self._tracker.dirty(mats))["bearing"]
         return out
 
     def __repr__(self):

@@ -7,7 +7,7 @@ import numpy as np
 from .. import intervals as I
 from ..contractors import Contractor
 from ..intervals import IntervalArray
-from .triples import DEFAULT_BUDGET, TripleSweep
+from .triples import DEFAULT_BUDGET, DirtyTracker, TripleSweep
 
 
 def _below(bound):
@@ -40,12 +40,14 @@ class Distance(Contractor):
 
     def __init__(self, budget: int = DEFAULT_BUDGET):
         self.budget = budget
+        self._tracker = DirtyTracker()  # triples are re-contracted only where an entry changed
 
     def contract(self, box):
         D = box["distance"]
         D = I.intersect(I.intersect(D, D.swapaxes(-1, -2)), IntervalArray(0.0, np.inf))
         out = dict(box)
-        out["distance"] = TripleSweep({"distance": D}, self.budget).run(triangle_chunk)["distance"]
+        mats = {"distance": D}
+        out["distance"] = TripleSweep(mats, self.budget).run(triangle_chunk, self._tracker.dirty(mats))["distance"]
         return out
 
     def __repr__(self):

@@ -10,10 +10,12 @@ robot are minus the azimuth differences, so the same corrected form holds for be
 
 from __future__ import annotations
 
+import numpy as np
+
 from .. import intervals as I
 from ..contractors import Contractor
 from ..reverse import bwd_mul, bwd_sin, bwd_sub
-from .triples import DEFAULT_BUDGET, TripleSweep
+from .triples import DEFAULT_BUDGET, DirtyTracker, TripleSweep
 
 
 def _bwd_sin_where_changed(t, forward, s):
@@ -22,7 +24,11 @@ def _bwd_sin_where_changed(t, forward, s):
     Where the backward value equals the forward one, ``{s : sin s in sin(S)} ∩ S = S``:
     nothing to contract, and the periodic projection is the costly step.
     """
-    changed = (t.lo != forward.lo) | (t.hi != forward.hi)
+    # Rounding alone moves the bounds by ulps; only a real narrowing is worth the projection
+    # (skipping one never loses a solution).
+    with np.errstate(invalid="ignore"):
+        tol = 1e-12 + 1e-9 * (forward.hi - forward.lo)
+        changed = ((t.lo - forward.lo) > tol) | ((forward.hi - t.hi) > tol) | (np.isnan(t.lo) & ~np.isnan(forward.lo))
     if not changed.any():
         return s
     s = s.broadcast_to(changed.shape).copy()
@@ -68,12 +74,13 @@ class LawOfSines(Contractor):
         self.angle = angle
         self.variables = (angle, "distance")
         self.budget = budget
+        self._tracker = DirtyTracker()  # triples are re-contracted only where an entry changed
         self._chunk = law_of_sines_chunk(angle)
 
     def contract(self, box):
         mats = {self.angle: box[self.angle], "distance": box["distance"]}
         out = dict(box)
-        out.update(TripleSweep(mats, self.budget).run(self._chunk))
+        out.update(TripleSweep(mats, self.budget).run(self._chunk, self._tracker.dirty(mats)))
         return out
 
     def __repr__(self):

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..intervals import IntervalArray
 
-__all__ = ["chunk_slices", "TripleSweep", "DEFAULT_BUDGET"]
+__all__ = ["chunk_slices", "TripleSweep", "DirtyTracker", "DEFAULT_BUDGET"]
 
 #: tensor elements per chunk (L * chunk * n * n); about 32 MB per float64 temporary
 DEFAULT_BUDGET = 2**22
@@ -57,6 +57,37 @@ def _view(M: IntervalArray, MT: IntervalArray, role: str, sl: slice) -> Interval
     raise ValueError(role)
 
 
+def _view_mask(d, dT, role, sl):
+    return _view(IntervalArray._make(d, d), IntervalArray._make(dT, dT), role, sl).lo
+
+
+class DirtyTracker:
+    """Remembers a contractor's last input, to tell which entries changed since."""
+
+    def __init__(self):
+        self._last = None
+
+    def dirty(self, mats: dict):
+        """name -> bool (L, n, n) of the entries changed since the last call (None: all)."""
+        last, self._last = self._last, {k: (m.lo, m.hi) for k, m in mats.items()}
+        if last is None or set(last) != set(mats) or any(last[k][0].shape != m.shape for k, m in mats.items()):
+            return None
+        out = {}
+        for k, m in mats.items():
+            lo0, hi0 = last[k]
+            with np.errstate(invalid="ignore"):
+                # A move below 1e-9 of the width (or a few ulps) is not worth a pass: skipping
+                # a contraction never loses a solution, it can only leave a domain wider.
+                w = np.where(np.isfinite(hi0 - lo0), hi0 - lo0, 0.0)
+                mag = np.fmax(np.abs(np.where(np.isfinite(lo0), lo0, 0.0)), np.abs(np.where(np.isfinite(hi0), hi0, 0.0)))
+                tol = 1e-9 * w + 4 * np.spacing(mag)
+                moved = ((m.lo - lo0) > tol) | ((hi0 - m.hi) > tol)
+                emptied = np.isnan(m.lo) & ~np.isnan(lo0)
+                widened_inf = np.isfinite(m.lo) != np.isfinite(lo0)
+            out[k] = moved | emptied | widened_inf
+        return out
+
+
 class TripleSweep:
     """One pass of a triple contractor over all ordered triples, chunk by chunk.
 
@@ -77,22 +108,48 @@ class TripleSweep:
         self._lo = {k: m.lo.copy() for k, m in matrices.items()}
         self._hi = {k: m.hi.copy() for k, m in matrices.items()}
 
-    def run(self, contract_chunk):
+    def run(self, contract_chunk, dirty=None):
         """Call ``contract_chunk(get, sl)`` for each chunk; ``get(name, role)`` gives a view.
 
-        ``contract_chunk`` returns ``{(name, role): IntervalArray (L, c, n, n)}``.
-        Returns the dict of contracted matrices.
+        ``contract_chunk`` works elementwise and returns ``{(name, role): IntervalArray}``
+        of the triples it was given. With ``dirty`` (name -> bool (L, n, n): the entries
+        changed since the last pass), only the triples with a changed entry are given, as
+        flat arrays: the others would return what they returned last time, which is
+        already part of every entry's domain. Returns the dict of contracted matrices.
         """
         n = self.n
         ar = np.arange(n)
         for sl in chunk_slices(n, self.L, self.budget):
             ii = ar[sl][:, None, None]
             valid = (ii != ar[None, :, None]) & (ii != ar[None, None, :]) & (ar[None, :, None] != ar[None, None, :])
+            shape = (self.L,) + valid.shape
+            active = None
+            if dirty is not None:
+                touched = np.zeros(shape, dtype=bool)
+                for name, d in dirty.items():
+                    dT = d.swapaxes(1, 2)
+                    for role in _AXES:
+                        touched |= _view_mask(d, dT, role, sl)
+                active = touched & valid
+                count = int(active.sum())
+                if count == 0:
+                    continue
+                if count > 0.5 * active.size:
+                    active = None  # mostly dirty: the dense pass is cheaper than gathering
 
-            def get(name, role, _sl=sl):
-                return _view(self.matrices[name], self._T[name], role, _sl)
+            def get(name, role, _sl=sl, _active=active, _shape=shape):
+                v = _view(self.matrices[name], self._T[name], role, _sl)
+                if _active is None:
+                    return v
+                return IntervalArray._make(np.broadcast_to(v.lo, _shape)[_active], np.broadcast_to(v.hi, _shape)[_active])
 
             for (name, role), t in contract_chunk(get, sl).items():
+                if active is not None:
+                    lo = np.full(shape, -np.inf)
+                    hi = np.full(shape, np.inf)
+                    lo[active] = t.lo
+                    hi[active] = t.hi
+                    t = IntervalArray._make(lo, hi)
                 self._meet(name, role, t, sl, valid)
         out = {}
         for k in self.matrices:
