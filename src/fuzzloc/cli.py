@@ -112,8 +112,10 @@ def _report(sc, scenario, names, lv, res, out_path):
 @click.option("--levels", default="0.2,0.4,0.6,0.8,1", show_default=True, help="comma-separated r-levels")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the fuzzloc-result/1 JSON here")
 @click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1))
+@click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups")
+@click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)")
 @click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
-def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, quiet):
+def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots, max_memory, quiet):
     """Contract the measurement matrices of SCENARIO to the fixed point of the constraints."""
     from .solve import CONSTRAINTS, contract
 
@@ -122,7 +124,8 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, quiet):
     progress = _Progress(quiet)
     try:
         sc = load_scenario(scenario)
-        res = contract(sc, constraints=names, levels=lv, max_sweeps=max_sweeps, progress=progress)
+        res = contract(sc, constraints=names, levels=lv, max_sweeps=max_sweeps, progress=progress,
+                       max_robots=max_robots, max_memory_mb=max_memory)
     except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
     finally:
@@ -143,8 +146,10 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, quiet):
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="save the localization figure (.png or .svg)")
 @click.option("--paving-depth", default=6, show_default=True, type=click.IntRange(0, 14), help="bisections per region in the figure")
 @click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1))
+@click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups")
+@click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)")
 @click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
-def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, quiet):
+def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, quiet):
     """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
     from .solve import CONSTRAINTS, localize
 
@@ -155,7 +160,8 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
         sc = load_scenario(scenario)
         if not 0 <= reference < sc.n:
             _fail(f"--reference: robot {reference} is not in 0..{sc.n - 1}")
-        res = localize(sc, constraints=names, levels=lv, reference=reference, max_sweeps=max_sweeps, progress=progress)
+        res = localize(sc, constraints=names, levels=lv, reference=reference, max_sweeps=max_sweeps, progress=progress,
+                       max_robots=max_robots, max_memory_mb=max_memory)
     except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
     finally:

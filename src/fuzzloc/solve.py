@@ -14,7 +14,7 @@ from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["contract", "localize", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS"]
+__all__ = ["contract", "localize", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS"]
 
 DEFAULT_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0)
 
@@ -61,6 +61,69 @@ def _check_inputs(scenario: Scenario, constraints, levels):
                     )
 
 
+class ResourceLimitError(ValueError):
+    """The problem exceeds a resource limit (robots, memory); the message says which and how to lift it."""
+
+
+def estimated_memory_mb(n: int, L: int, variables: int) -> float:
+    """A generous estimate of the peak memory of the fixed point, in MB.
+
+    Matrices and their copies across a sweep (about 24 arrays of L n² doubles per variable
+    matrix), plus the triple chunks (about 60 temporaries of the chunk budget).
+    """
+    from .constraints.triples import DEFAULT_BUDGET
+
+    matrices = 24 * variables * L * n * n * 8
+    chunks = 60 * min(DEFAULT_BUDGET, L * n**3) * 8
+    return (matrices + chunks) / 2**20
+
+
+def _physical_memory_mb() -> float | None:
+    import os
+
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _check_resources(n, L, variables, max_robots, max_memory_mb):
+    if n > max_robots:
+        raise ResourceLimitError(f"{n} robots exceed the limit of {max_robots} (raise max_robots / --max-robots)")
+    if max_memory_mb is None:
+        phys = _physical_memory_mb()
+        max_memory_mb = 0.8 * phys if phys else None
+    if max_memory_mb is not None:
+        need = estimated_memory_mb(n, L, max(variables, 1))
+        if need > max_memory_mb:
+            raise ResourceLimitError(
+                f"{n} robots at {L} levels need about {need:,.0f} MB, above the limit of {max_memory_mb:,.0f} MB "
+                "(use fewer levels, or raise max_memory_mb / --max-memory)"
+            )
+
+
+def _check_arcs(scenario, initial):
+    """Angle cuts must be arcs of at most π at every level (the paper's Moore-family condition)."""
+    from ._kernels import PI_LO
+
+    for name in ("azimuth", "bearing"):
+        if name not in initial or getattr(scenario, name) is None:
+            continue
+        numbers = getattr(scenario, name)
+        measured = np.array([[x is not None for x in row] for row in numbers], dtype=bool)
+        np.fill_diagonal(measured, False)
+        cuts = initial[name].cuts
+        wide = measured & ((cuts.hi[0] - cuts.lo[0]) > PI_LO)  # the lowest level has the widest cuts
+        if wide.any():
+            i, j = map(int, np.argwhere(wide)[0])
+            w = float(cuts.hi[0, i, j] - cuts.lo[0, i, j])
+            raise ScenarioError(
+                scenario.source, f"{name}[{i}][{j}]",
+                f"an angle entry wider than pi: its cut at r = {initial[name].levels[0]:g} spans {w:.3g} rad "
+                "(use a higher level, or narrower spreads)",
+            )
+
+
 def contract(
     scenario: Scenario,
     constraints: Iterable[str] = ("az", "dist", "azdist"),
@@ -71,6 +134,8 @@ def contract(
     poses: bool = False,
     reference: int = 0,
     pose_matrices: Iterable[str] | None = None,
+    max_robots: int = 5000,
+    max_memory_mb: float | None = None,
 ) -> Result:
     """Contract the scenario's fuzzy matrices to the common fixed point of ``constraints``.
 
@@ -94,6 +159,10 @@ def contract(
         The measurement matrices the pose relations use (default: those of the
         constraints). A matrix named here but in no constraint is contracted by the pose
         relations only.
+    max_robots, max_memory_mb : int, float, optional
+        Resource limits: a larger group, or an estimated peak memory above
+        ``max_memory_mb`` (default: 80 % of the machine's memory), raises
+        :class:`ResourceLimitError` before any work.
 
     Returns
     -------
@@ -114,7 +183,9 @@ def contract(
     needed = sorted(needed)
     ctc = build_contractor(constraints, scenario.n)
     _check_inputs(scenario, constraints, levels)
+    _check_resources(scenario.n, len(levels), len(needed) + (3 if poses else 0), max_robots, max_memory_mb)
     initial = measurement_matrices(scenario, levels, needed)
+    _check_arcs(scenario, initial)
     box = {k: f.cuts for k, f in initial.items()}
     frame = None
     if poses:
