@@ -114,8 +114,9 @@ def _report(sc, scenario, names, lv, res, out_path):
 @click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1))
 @click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups")
 @click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)")
+@click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0), help="tolerate up to this many wrong measurements")
 @click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
-def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots, max_memory, quiet):
+def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots, max_memory, outliers, quiet):
     """Contract the measurement matrices of SCENARIO to the fixed point of the constraints."""
     from .solve import CONSTRAINTS, contract
 
@@ -125,7 +126,7 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
     try:
         sc = load_scenario(scenario)
         res = contract(sc, constraints=names, levels=lv, max_sweeps=max_sweeps, progress=progress,
-                       max_robots=max_robots, max_memory_mb=max_memory)
+                       max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers)
     except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
     finally:
@@ -148,8 +149,9 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
 @click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1))
 @click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups")
 @click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)")
+@click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0), help="tolerate up to this many wrong measurements")
 @click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
-def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, quiet):
+def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, outliers, quiet):
     """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
     from .solve import CONSTRAINTS, localize
 
@@ -161,7 +163,7 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
         if not 0 <= reference < sc.n:
             _fail(f"--reference: robot {reference} is not in 0..{sc.n - 1}")
         res = localize(sc, constraints=names, levels=lv, reference=reference, max_sweeps=max_sweeps, progress=progress,
-                       max_robots=max_robots, max_memory_mb=max_memory)
+                       max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers)
     except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
     finally:

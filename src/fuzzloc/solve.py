@@ -136,6 +136,8 @@ def contract(
     pose_matrices: Iterable[str] | None = None,
     max_robots: int = 5000,
     max_memory_mb: float | None = None,
+    outliers: int = 0,
+    max_variants: int = 5000,
 ) -> Result:
     """Contract the scenario's fuzzy matrices to the common fixed point of ``constraints``.
 
@@ -159,6 +161,10 @@ def contract(
         The measurement matrices the pose relations use (default: those of the
         constraints). A matrix named here but in no constraint is contracted by the pose
         relations only.
+    outliers : int
+        Tolerate up to this many wrong measurements (cuts that miss the truth): the
+        result is the hull over every way of discarding that many measured entries
+        (:mod:`fuzzloc.outliers`), at most ``max_variants`` of them.
     max_robots, max_memory_mb : int, float, optional
         Resource limits: a larger group, or an estimated peak memory above
         ``max_memory_mb`` (default: 80 % of the machine's memory), raises
@@ -198,13 +204,29 @@ def contract(
         frame = pose_frame(measured)
         box.update(initial_poses(scenario.n, len(levels), reference, "bearing" in box, frame))
         ctc = Sequence(ctc, PoseContractor(measured))
+    if outliers:
+        from . import outliers as relax
+        from .measurements import MISSING
+
+        measured = {}
+        for k in initial:
+            numbers = getattr(scenario, k)
+            if numbers is not None and k != "matrix":
+                mask = np.array([[x is not None for x in row] for row in numbers], dtype=bool)
+                np.fill_diagonal(mask, False)
+                measured[k] = mask
+        discards = relax.variants(measured, outliers, max_variants)
+        _check_resources(scenario.n, len(levels) * len(discards), len(needed) + (3 if poses else 0), max_robots, max_memory_mb)
+        box = relax.expand(box, discards, {k: MISSING[k] for k in measured})
     box, info = fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress)
+    if outliers:
+        box = relax.join(box, len(discards))
     fuzzy = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}
     empty = empty_levels({k: f.cuts for k, f in fuzzy.items()})
     pose_names = ("x", "y", "heading")
     return Result(
         levels=levels,
-        constraints=constraints,
+        constraints=constraints + ((f"outliers={outliers}",) if outliers else ()),
         matrices={k: f for k, f in fuzzy.items() if k not in pose_names},
         initial=initial,
         status=["empty" if e else "ok" for e in empty],

@@ -1,0 +1,89 @@
+"""Tolerating up to q wrong measurements: the hull over every way of discarding q of them.
+
+If at most ``q`` measurements are wrong (their cuts miss the truth), then among the
+variants of the problem that each discard ``q`` measured entries (make them missing), one
+discards every wrong one and keeps only right ones: its contraction keeps the truth. The
+hull over all variants therefore keeps the truth whenever at most ``q`` are wrong. This is
+the q-relaxed intersection of the measurements, computed exactly at the level of whole
+measurements (the relaxation counts wrong measurements, not wrong constraint instances,
+so an outlier cannot corrupt a guarantee by spreading through the fixed point).
+
+The variants are stacked on the leading (level) axis, so every contractor handles them in
+the same array operations as the levels: no loop over variants in the fixed point. Their
+number is ``sum_{k <= q} C(M, k)`` for ``M`` measured entries; :func:`variants` refuses
+more than ``max_variants``.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+from math import comb
+
+import numpy as np
+
+from .intervals import IntervalArray
+
+__all__ = ["variants", "expand", "join", "OutlierBudgetError"]
+
+
+class OutlierBudgetError(ValueError):
+    """Too many variants for the outlier tolerance asked."""
+
+
+def variants(measured: dict, q: int, max_variants: int = 5000):
+    """The discard sets: every subset of ``q`` measured entries, as tuples of ``(matrix, i, j)``.
+
+    Subsets of exactly ``q`` suffice: if ``w <= q`` measurements are wrong, some size-q
+    subset contains those ``w`` (completed by right ones), and discarding right ones too
+    only enlarges the solution set. ``measured`` maps a matrix name to its bool (n, n)
+    mask of measured entries.
+    """
+    entries = [(k, int(i), int(j)) for k in sorted(measured) for i, j in np.argwhere(measured[k])]
+    q = min(q, len(entries))
+    count = comb(len(entries), q)
+    if count > max_variants:
+        raise OutlierBudgetError(
+            f"tolerating {q} wrong measurement(s) among {len(entries)} takes {count:,} variants, above the limit of "
+            f"{max_variants:,} (lower --outliers, or raise max_variants)"
+        )
+    return list(combinations(entries, q))
+
+
+def expand(box: dict, discards, missing: dict) -> dict:
+    """Stack one copy of ``box`` per discard set on the leading axis: shape (V * L, ...).
+
+    In copy ``v`` the entries of ``discards[v]`` are replaced by ``missing[matrix]``.
+    """
+    V = len(discards)
+    out = {}
+    for k, v in box.items():
+        lo = np.repeat(v.lo[None], V, axis=0)
+        hi = np.repeat(v.hi[None], V, axis=0)
+        if k in missing:
+            idx = [(vi, i, j) for vi, d in enumerate(discards) for (name, i, j) in d if name == k]
+            if idx:
+                vv, ii, jj = (np.array(a) for a in zip(*idx))
+                lo[vv, :, ii, jj] = missing[k].lo
+                hi[vv, :, ii, jj] = missing[k].hi
+        out[k] = IntervalArray._make(lo.reshape((-1,) + v.shape[1:]), hi.reshape((-1,) + v.shape[1:]))
+    return out
+
+
+def join(box: dict, V: int) -> dict:
+    """Undo :func:`expand`: each level's hull over the variants (empty ones ignored).
+
+    Each variant's cuts are first made nested across levels (a cut inside the cuts below
+    it), which keeps, for every variant, what it keeps.
+    """
+    out = {}
+    for k, v in box.items():
+        shape = (V, -1) + v.shape[1:]
+        lo3, hi3 = v.lo.reshape(shape), v.hi.reshape(shape)
+        emptied = np.logical_or.accumulate(np.isnan(lo3), axis=1)  # empty at a level: empty above it
+        lo = np.fmax.accumulate(lo3, axis=1)
+        hi = np.fmin.accumulate(hi3, axis=1)
+        with np.errstate(invalid="ignore"):
+            bad = emptied | ~(lo <= hi)
+        lo, hi = np.where(bad, np.nan, lo), np.where(bad, np.nan, hi)
+        out[k] = IntervalArray._make(np.fmin.reduce(lo, axis=0), np.fmax.reduce(hi, axis=0))
+    return out
