@@ -120,7 +120,7 @@ def test_non_json_and_missing_files(tmp_path):
     try:
         load_scenario(p)
     except ScenarioError as exc:
-        assert "NaN" in str(exc)
+        assert "matrix[0][0]" in str(exc) and "not a finite number" in str(exc)
     else:
         raise AssertionError("NaN accepted")
 

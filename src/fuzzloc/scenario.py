@@ -80,20 +80,12 @@ def load_scenario(path) -> Scenario:
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(source, None, f"cannot be read ({exc.__class__.__name__}: {exc})") from None
     try:
-        data = json.loads(text, parse_constant=_reject_constant)
-    except _NonFinite as exc:
-        raise ScenarioError(source, None, f"not valid JSON: {exc} is not a number JSON allows") from None
+        # NaN / Infinity (not JSON, but common) are read as floats, so that the validation
+        # below can reject them naming their entry.
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ScenarioError(source, None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
     return parse_scenario(data, source)
-
-
-class _NonFinite(ValueError):
-    pass
-
-
-def _reject_constant(name):
-    raise _NonFinite(name)
 
 
 def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
