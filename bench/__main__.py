@@ -7,7 +7,7 @@ import datetime
 import pathlib
 import sys
 
-from . import fixpoint_scaling, intervals_throughput
+from . import fixpoint_scaling, intervals_throughput, pose_widths
 from .common import git_rev, machine
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -31,6 +31,29 @@ def main(argv=None):
         "intervals of width up to 0.1; the slowdown column compares the fastest interval backend with plain "
         "float numpy doing the same operation once.\n\n" + intervals_throughput.markdown(rows)
     )
+    print("pose widths ...", flush=True)
+    prows = pose_widths.run()
+    sections.append(
+        "## Position boxes of Examples 4 and 5, before and after the joint fixed point\n\n"
+        "Command: `make bench` (section `bench/pose_widths.py`). Mean side of the robots' position boxes "
+        "(half of width + height, the reference robot excluded), per level, for the shipped scenarios "
+        "`examples/paper-example-4.json` and `paper-example-5.json`: after one pass of the pose relations on the "
+        "raw measurement cuts, after the pose relations alone iterated to their fixed point, and after the joint "
+        "fixed point with the paper's matrix contractors.\n\n" + pose_widths.markdown(prows)
+    )
+    srows = pose_widths.stronger()
+    sections.append(
+        "## Stronger relations than the paper's\n\n"
+        "Command: `make bench` (section `bench/pose_widths.py`). `azloop` (every triangle closes: "
+        "`d_ij u(α_ij) + d_jk u(α_jk) + d_ki u(α_ki) = 0`) and `brcos` (law of cosines at each robot) are "
+        "triple relations the geometry implies but the paper lacks; the pose relations of `fuzzloc.localize` "
+        "(`p_j - p_i = d_ij (sin α_ij, cos α_ij)`, or with `β_ij + θ_i` for bearings; `|p_j - p_i| = d_ij`) are "
+        "implied by the planar geometry but are not in the paper. Mean cut width of the off-diagonal matrix "
+        "entries per level: as measured, after the paper's contractors to their fixed point "
+        "(`contract`), with the stronger triple relation added, and with the pose relations too (`localize`); "
+        "gains relative to the paper's contractors.\n\n"
+        + pose_widths.stronger_markdown(srows)
+    )
     print("fixed point scaling ...", flush=True)
     frows = fixpoint_scaling.run()
     with open(results / "fixpoint_scaling.csv", "w", newline="") as fh:
@@ -41,7 +64,7 @@ def main(argv=None):
         "## Fixed point of the matrix contractors\n\n"
         "Command: `make bench` (section `bench/fixpoint_scaling.py`; one case: "
         "`python -m bench.fixpoint_case N az,dist,azdist 10`). Simulated groups (`simulate(n, seed=n)`, "
-        "cuts holding the truth up to r = 0.5), 10 levels r = 0.1, ..., 1, tolerance rtol = 1e-6 per bound, "
+        "cuts holding the truth up to r = 0.5), 10 levels r = 0.1, ..., 1, tolerance rtol = 1e-4 per bound (the default of `contract`), "
         "at most 200 sweeps; each case in its own process (peak RSS of that process). Width is the sum of "
         "the finite cut widths over all entries and levels.\n\n" + fixpoint_scaling.markdown(frows)
     )

@@ -20,8 +20,10 @@ CONSTRAINT_SETS = [
     ("br",),
     ("brdist",),
     ("br", "dist", "brdist"),
+    ("az", "dist", "azdist", "azloop"),  # not in the paper: stronger relations
+    ("br", "dist", "brdist", "brcos"),
 ]
-SCENARIOS = 1001  # 143 per constraint set
+SCENARIOS = 1008  # 112 per constraint set
 LEVELS = (0.2, 0.5)  # the measurements hold the truth up to r = 0.5
 
 

@@ -6,7 +6,7 @@ from typing import Iterable
 
 import numpy as np
 
-from .constraints import Azimuth, Bearing, Distance, LawOfSines, Symmetric
+from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import Contractor, Sequence, empty_levels, fixpoint
 from .fuzzy import FuzzyArray
 from .measurements import measurement_matrices
@@ -27,6 +27,9 @@ CONSTRAINTS: dict[str, tuple[tuple[str, ...], object]] = {
     "azdist": (("azimuth", "distance"), lambda n: LawOfSines("azimuth")),
     "br": (("bearing",), lambda n: Bearing()),
     "brdist": (("bearing", "distance"), lambda n: LawOfSines("bearing")),
+    # Not in the paper: stronger relations the planar geometry implies (docs/paper-notes.md).
+    "azloop": (("azimuth", "distance"), lambda n: AzimuthLoop()),
+    "brcos": (("bearing", "distance"), lambda n: BearingCosines()),
 }
 
 
@@ -128,7 +131,7 @@ def contract(
     scenario: Scenario,
     constraints: Iterable[str] = ("az", "dist", "azdist"),
     levels: Iterable[float] = DEFAULT_LEVELS,
-    rtol: float = 1e-6,
+    rtol: float = 1e-4,
     max_sweeps: int = 1000,
     progress=None,
     poses: bool = False,
