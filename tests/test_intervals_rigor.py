@@ -9,8 +9,10 @@ numbers, and far points of unbounded intervals) are mapped exactly (Fraction for
 from __future__ import annotations
 
 import math
+import os
 import struct
 import sys
+import zlib
 from fractions import Fraction
 
 import mpmath
@@ -43,8 +45,19 @@ BACKENDS = [
 ]
 needs_crival = pytest.mark.skipif(crival_backend is None, reason="crival is not installed")
 
-FAST = settings(max_examples=150, deadline=None)
-MEDIUM = settings(max_examples=250, deadline=None)
+# The whole project's suite runs in CI on 2 cores: these budgets keep this file near 30 s.
+# FUZZLOC_RIGOR_SCALE=10 (say) runs ten times as many examples, for a deeper search.
+_SCALE = float(os.environ.get("FUZZLOC_RIGOR_SCALE", "1"))
+
+
+def _budget(n):
+    return settings(max_examples=max(1, int(n * _SCALE)), deadline=None)
+
+
+FAST = _budget(150)
+MEDIUM = _budget(250)
+MODEST = _budget(100)
+LIGHT = _budget(40)  # plumbing already covered by the kernel tests
 
 # ---------------------------------------------------------------- float helpers
 
@@ -99,6 +112,16 @@ def canonical(lo, hi):
 
 def mpf(q):
     return MP.mpf(q)
+
+
+def hp(fn):
+    """fn() (an exact value: Fraction, or mpf at 350 bits), recomputed at 2400 bits when it
+    comes out exactly a double: 350 bits cannot tell sin(1e-200) from 1e-200, 2400 can."""
+    v = fn()
+    if v is None or isinstance(v, Fraction) or not MP.isfinite(v) or MP.mpf(float(v)) != v:
+        return v
+    with MP.workprec(2400):
+        return fn()
 
 
 # ---------------------------------------------------------------- strategies
@@ -162,17 +185,28 @@ def interval_strategy(f, empty=True, unbounded=True):
         ]
     if empty:
         opts.append(st.just((NAN, NAN)))
-    return st.one_of(opts)
+    out = st.one_of(opts)
+    if not unbounded:  # a + w and nudge may still overflow
+        out = out.filter(lambda iv: math.isnan(iv[0]) or (math.isfinite(iv[0]) and math.isfinite(iv[1])))
+    return out
 
 
 IV_GENERIC = interval_strategy(generic)
 IV_UNIT = interval_strategy(unit)
 IV_EXP = interval_strategy(exp_args)
-IV_TRIG = interval_strategy(trig_args)
+# Intervals around a multiple of pi/2 (an extremum or a pole), reaching just past it or not.
+_reach = st.one_of(st.just(0.0), st.integers(1, 3).map(lambda k: k * 2.0**-52), st.floats(0.0, 1e-6),
+                   st.floats(0.0, 1e-3), st.floats(0.0, 0.5))
+IV_CRITICAL = st.tuples(angles, _reach, _reach).map(lambda t: (t[0] - t[1], t[0] + t[2]))
+# (.map(tuple) keeps one_of from flattening the alternatives: half of the draws are critical)
+IV_TRIG = st.one_of(interval_strategy(trig_args).map(tuple), IV_CRITICAL)
 
 
 def batches(iv, max_size=3):
     return st.lists(iv, min_size=1, max_size=max_size)
+
+
+RANDOMS = st.randoms(use_true_random=False)
 
 
 # ---------------------------------------------------------------- exact points
@@ -214,6 +248,19 @@ def points(lo, hi, rnd, n=3):
 def mp_points(lo, hi, rnd, n=3):
     """The same points as 350-bit mpmath numbers (still inside [lo, hi]: rounding is monotone)."""
     return [mpf(q) for q in points(lo, hi, rnd, n)]
+
+
+def critical_points(lo, hi, limit=12):
+    """The multiples of pi/2 in [lo, hi] (extrema of sin and cos, poles' neighbours of tan)."""
+    if not (math.isfinite(lo) and math.isfinite(hi)) or max(abs(lo), abs(hi)) > 1e7:
+        return []
+    half_pi = MP.pi / 2
+    k = int(MP.ceil(mpf(lo) / half_pi))
+    out = []
+    while k * half_pi <= hi and len(out) < limit:
+        out.append(min(max(k * half_pi, mpf(lo)), mpf(hi)))
+        k += 1
+    return out
 
 
 def pairs(pa, pb, rnd, extra=6):
@@ -285,7 +332,7 @@ def _run_binary(backend, name, ivs_a, ivs_b):
 
 def _assert_encloses(res, v, what):
     lo, hi = res
-    assert not math.isnan(lo), f"{what}: empty result but the exact value {mpmath.nstr(v, 20) if not isinstance(v, Fraction) else v} exists"
+    assert not math.isnan(lo), f"{what}: empty result, but the exact value {mpmath.nstr(mpf(v), 20)} exists"
     assert lo <= v <= hi, f"{what}: exact value {mpmath.nstr(mpf(v), 25)} outside [{lo!r}, {hi!r}]"
 
 
@@ -298,7 +345,7 @@ def _assert_encloses(res, v, what):
 @given(data=st.data())
 def test_unary_kernel_encloses_exact(backend, name, data):
     ivs = data.draw(batches(UNARY_IVS[name]), label="intervals")
-    rnd = data.draw(st.randoms(use_true_random=False))
+    rnd = data.draw(RANDOMS)
     results = _run_unary(backend, name, ivs)
     exact = EXACT_UNARY[name]
     for (a, b), res in zip(ivs, results):
@@ -310,8 +357,10 @@ def test_unary_kernel_encloses_exact(backend, name, data):
             pts = points(a, b, rnd)
         else:
             pts = mp_points(a, b, rnd)
+        if name in ("sin", "cos"):
+            pts += critical_points(a, b)
         for p in pts:
-            v = exact(p)
+            v = hp(lambda: exact(p))
             if v is not None:
                 _assert_encloses(res, v, f"{backend.name}.{name}([{a!r}, {b!r}]) at {p}")
 
@@ -334,7 +383,7 @@ def test_binary_kernel_encloses_exact(backend, name, data):
     sa, sb = BINARY_IVS[name]
     ivs_a = data.draw(st.lists(sa, min_size=n, max_size=n), label="A")
     ivs_b = data.draw(st.lists(sb, min_size=n, max_size=n), label="B")
-    rnd = data.draw(st.randoms(use_true_random=False))
+    rnd = data.draw(RANDOMS)
     results = _run_binary(backend, name, ivs_a, ivs_b)
     exact = EXACT_BINARY[name]
     for (a, b), (c, d), res in zip(ivs_a, ivs_b, results):
@@ -344,18 +393,21 @@ def test_binary_kernel_encloses_exact(backend, name, data):
             assert is_empty(*res), what
             continue
         for p, q in pairs(points(a, b, rnd), points(c, d, rnd), rnd):
-            v = exact(p, q)
+            v = hp(lambda: exact(p, q))
             if v is not None:
                 _assert_encloses(res, v, f"{what} at ({p}, {q})")
 
 
 # A dense deterministic sweep of degenerate intervals: the outward rounding of every libm
 # call must cover the libm error (the numpy backend trusts LIBM_ULPS / ATAN2_ULPS).
-_SWEEP_RNG = np.random.default_rng(20240611)
+
+
+def _sweep_rng(name):
+    return np.random.default_rng(zlib.crc32(name.encode()))
 
 
 def _sweep_points(name, n=600):
-    r = _SWEEP_RNG
+    r = _sweep_rng(name)
     if name in ("asin", "acos"):
         xs = [r.uniform(-1, 1, n), 1 - r.uniform(0, 1e-6, n // 4), -1 + r.uniform(0, 1e-6, n // 4)]
     elif name == "exp":
@@ -376,7 +428,7 @@ def _sweep_points(name, n=600):
 @pytest.mark.parametrize("name", ["sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan2"])
 def test_kernel_sweep_degenerate(backend, name):
     if name == "atan2":
-        r = _SWEEP_RNG
+        r = _sweep_rng(name)
         ang = r.uniform(-math.pi, math.pi, 800)
         rad = np.exp(r.uniform(-50, 50, 800))
         ys, xs = rad * np.sin(ang), rad * np.cos(ang)
@@ -384,14 +436,14 @@ def test_kernel_sweep_degenerate(backend, name):
         xs[:20] = -1.0
         rl, rh = backend.atan2(ys, ys, xs, xs)
         for y, x, lo, hi in zip(ys, xs, rl, rh):
-            v = MP.atan2(mpf(float(y)), mpf(float(x)))
+            v = hp(lambda: MP.atan2(mpf(float(y)), mpf(float(x))))
             assert float(lo) <= v <= float(hi), (y, x, lo, hi)
         return
     xs = _sweep_points(name)
     rl, rh = getattr(backend, name)(xs, xs)
     f = EXACT_UNARY[name]
     for x, lo, hi in zip(xs, rl, rh):
-        v = f(mpf(float(x)))
+        v = hp(lambda: f(mpf(float(x))))
         assert float(lo) <= v <= float(hi), f"{backend.name}.{name}({float(x)!r}) = [{lo!r}, {hi!r}], exact {v}"
 
 
@@ -503,7 +555,7 @@ def _expected_value(spec, args):
     return spec(*args) if callable(spec) else spec
 
 
-def _atan2_hull(yl, yh, xl, xh):
+def _atan2_hull_mp(yl, yh, xl, xh):
     """Exact hull of atan2 over a finite box not meeting the origin nor the cut, from its corners."""
     cs = [MP.atan2(mpf(y), mpf(x)) for y in (yl, yh) for x in (xl, xh)]
     if xl <= 0 <= xh:  # straddles the y axis: +-pi/2 along it
@@ -513,7 +565,37 @@ def _atan2_hull(yl, yh, xl, xh):
             cs.append(-MP.pi / 2)
     if yl <= 0 <= yh and xl > 0:
         cs.append(mpf(0))
-    return rd(min(cs)), ru(max(cs))
+    return min(cs), max(cs)
+
+
+def _atan2_hull(yl, yh, xl, xh):
+    return tight(lambda: _atan2_hull_mp(yl, yh, xl, xh))
+
+
+def _exact_double(v):
+    return MP.isfinite(v) and mpf(float(v)) == v
+
+
+def tight(fn):
+    """The tightest doubles (RD lo, RU hi) around the real interval fn() = (lo, hi) (mpf).
+
+    350 bits cannot tell sin(1e-200) from 1e-200: when a bound comes out exactly a double,
+    it is recomputed at 2400 bits (enough to resolve f(x) - x for every double x).
+    """
+    lo, hi = fn()
+    if not (_exact_double(lo) or _exact_double(hi)):
+        return _rd_mp(lo), _ru_mp(hi)
+    with MP.workprec(2400):  # (ru negates: also at 2400 bits)
+        lo, hi = fn()
+        return _rd_mp(lo), _ru_mp(hi)
+
+
+def _rd_mp(v):
+    return -INF if v == -MP.inf else rd(v)
+
+
+def _ru_mp(v):
+    return INF if v == MP.inf else ru(v)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -550,7 +632,7 @@ def _has_point(a, b, phase, period):
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("name", ["sin", "cos"])
 @MEDIUM
-@given(iv=interval_strategy(trig_args, empty=False, unbounded=False))
+@given(iv=st.one_of(interval_strategy(trig_args, empty=False, unbounded=False).map(tuple), IV_CRITICAL))
 def test_trig_extremes_exact(backend, name, iv):
     """hi is exactly 1 when a maximum point is inside, lo exactly -1 when a minimum is."""
     a, b = iv
@@ -562,6 +644,37 @@ def test_trig_extremes_exact(backend, name, iv):
     if _has_point(a, b, bottom, two_pi):
         assert lo == -1.0, f"{backend.name}.{name}([{a!r}, {b!r}]) lo = {lo!r} but a minimum is inside"
     assert -1.0 <= lo <= hi <= 1.0
+
+
+_GRID_K = np.concatenate([np.arange(-40, 41), np.random.default_rng(7).integers(-(10**6), 10**6, 60)])
+_GRID_REACH = [0.0, 2.0**-52, 1e-12, 1e-6, 1e-3, 0.1, 1.0]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_trig_critical_grid(backend):
+    """Intervals holding k pi/2 and reaching a little past it on either side: sin and cos
+    reach exactly +-1 at their extrema, tan is the line around its poles."""
+    lo, hi, ks = [], [], []
+    for k in _GRID_K:
+        c = MP.mpf(int(k)) * MP.pi / 2
+        for d1 in _GRID_REACH:
+            for d2 in _GRID_REACH:
+                lo.append(rd(c) - d1)
+                hi.append(ru(c) + d2)
+                ks.append(int(k) % 4)
+    lo, hi, ks = np.array(lo), np.array(hi), np.array(ks)
+    sl, sh = backend.sin(lo, hi)
+    cl, ch = backend.cos(lo, hi)
+    tl, th = backend.tan(lo, hi)
+    assert (sh[ks == 1] == 1.0).all() and (sl[ks == 3] == -1.0).all()
+    assert (ch[ks == 0] == 1.0).all() and (cl[ks == 2] == -1.0).all()
+    odd = ks % 2 == 1
+    assert (tl[odd] == -INF).all() and (th[odd] == INF).all()
+    # ... and sin(k pi) = 0, cos(k pi + pi/2) = 0, tan(k pi) = 0 are enclosed.
+    even = ~odd
+    assert (sl[even] <= 0).all() and (sh[even] >= 0).all() and (cl[odd] <= 0).all() and (ch[odd] >= 0).all()
+    assert (tl[even] <= 0).all() and (th[even] >= 0).all()
+    assert ((-1 <= sl) & (sl <= sh) & (sh <= 1) & (-1 <= cl) & (cl <= ch) & (ch <= 1)).all()
 
 
 # ---------------------------------------------------------------- tightness
@@ -634,23 +747,15 @@ def _exact_hull_unary(name, a, b):
     raise AssertionError(name)
 
 
-def _rd_mp(v):
-    return -INF if v == -MP.inf else rd(v)
-
-
-def _ru_mp(v):
-    return INF if v == MP.inf else ru(v)
-
-
 TIGHT_IVS = {
     "exp": interval_strategy(exp_args, empty=False, unbounded=False),
     "sqrt": FINITE_IV,
     "log": FINITE_IV,
     "asin": interval_strategy(unit, empty=False, unbounded=False),
     "acos": interval_strategy(unit, empty=False, unbounded=False),
-    "sin": interval_strategy(MODERATE, empty=False, unbounded=False),
-    "cos": interval_strategy(MODERATE, empty=False, unbounded=False),
-    "tan": interval_strategy(MODERATE, empty=False, unbounded=False),
+    "sin": st.one_of(interval_strategy(MODERATE, empty=False, unbounded=False).map(tuple), IV_CRITICAL),
+    "cos": st.one_of(interval_strategy(MODERATE, empty=False, unbounded=False).map(tuple), IV_CRITICAL),
+    "tan": st.one_of(interval_strategy(MODERATE, empty=False, unbounded=False).map(tuple), IV_CRITICAL),
 }
 
 
@@ -667,7 +772,7 @@ def test_libm_tightness(backend, name, data):
     if hull is None:
         assert is_empty(lo, hi)
         return
-    tl, th = _rd_mp(hull[0]), _ru_mp(hull[1])
+    tl, th = tight(lambda: _exact_hull_unary(name, a, b))
     assert lo <= tl and th <= hi, (name, (a, b), (lo, hi), (tl, th))
     if backend.name == "crival":
         assert (lo, hi) == (tl, th), (name, (a, b), (lo, hi), (tl, th))
@@ -706,7 +811,7 @@ def test_atan2_tightness(backend, yy, xx):
 
 @needs_crival
 @pytest.mark.parametrize("name", ALL_KERNELS_1 + ALL_KERNELS_2)
-@FAST
+@MODEST
 @given(data=st.data())
 def test_crival_at_least_as_tight_as_numpy(name, data):
     if name in ALL_KERNELS_2:
@@ -753,7 +858,7 @@ OPS = {
 
 
 @pytest.mark.parametrize("op", sorted(OPS))
-@FAST
+@MODEST
 @given(data=st.data())
 def test_interval_array_arithmetic_broadcasts_and_encloses(interval_backend, op, data):
     shapes = data.draw(mutually_broadcastable_shapes(num_shapes=2, max_dims=3, max_side=3))
@@ -777,7 +882,7 @@ def test_interval_array_arithmetic_broadcasts_and_encloses(interval_backend, op,
     Li, Ri = I.as_interval(L), I.as_interval(R)
     shape = np.broadcast_shapes(Li.shape, Ri.shape)
     assert res.shape == shape and res.lo.shape == res.hi.shape == shape
-    rnd = data.draw(st.randoms(use_true_random=False))
+    rnd = data.draw(RANDOMS)
     Lb, Rb = Li.broadcast_to(shape), Ri.broadcast_to(shape)
     for idx in np.ndindex(*shape):
         (a, b), (c, d), r = _elem(Lb, idx), _elem(Rb, idx), _elem(res, idx)
@@ -792,11 +897,11 @@ def test_interval_array_arithmetic_broadcasts_and_encloses(interval_backend, op,
 
 
 @pytest.mark.parametrize("name", sorted(EXACT_UNARY))
-@FAST
+@LIGHT
 @given(data=st.data())
 def test_interval_array_functions_go_through_the_kernels(interval_backend, name, data):
     ivs = data.draw(batches(UNARY_IVS[name], max_size=4))
-    rnd = data.draw(st.randoms(use_true_random=False))
+    rnd = data.draw(RANDOMS)
     x = _ia(ivs, (len(ivs),))
     res = getattr(I, name)(x)
     direct = _run_unary(interval_backend, name, [_elem(x, i) for i in range(len(ivs))])
@@ -900,7 +1005,7 @@ SET_OPS = {
 
 
 @pytest.mark.parametrize("name", sorted(SET_OPS))
-@FAST
+@MODEST
 @given(data=st.data())
 def test_exact_binary_set_operations(name, data):
     shapes = data.draw(mutually_broadcastable_shapes(num_shapes=2, max_dims=2, max_side=3))
@@ -911,7 +1016,7 @@ def test_exact_binary_set_operations(name, data):
     shape = np.broadcast_shapes(s1, s2)
     assert res.shape == shape
     Ab, Bb = A.broadcast_to(shape), B.broadcast_to(shape)
-    rnd = data.draw(st.randoms(use_true_random=False))
+    rnd = data.draw(RANDOMS)
     for idx in np.ndindex(*shape):
         p, q, r = _elem(Ab, idx), _elem(Bb, idx), _elem(res, idx)
         want = ref(p, q)
@@ -989,7 +1094,10 @@ def test_midpoint(x):
 
 
 @FAST
-@given(x=_ia_of_shape((4,)), vals=st.lists(st.one_of(generic, st.sampled_from([INF, -INF, NAN])), min_size=4, max_size=4))
+@given(
+    x=_ia_of_shape((4,)),
+    vals=st.lists(st.one_of(generic, st.sampled_from([INF, -INF, NAN])), min_size=4, max_size=4),
+)
 def test_contains(x, vals):
     v = np.array(vals)
     c = I.contains(x, v)

@@ -133,7 +133,8 @@ def bwd_minimum(z, x, y):
 
 def _bwd_min_one(z, x, y):
     # min(x, y) >= z.lo forces x >= z.lo; if y cannot reach down to Z, x is the minimum.
-    x = I.intersect(x, IntervalArray._make(z.lo, np.full_like(z.lo, np.inf)))
+    # [z.lo, inf], kept canonical: empty (not [nan, inf]) when Z is empty.
+    x = I.intersect(x, IntervalArray._make(z.lo, np.where(np.isnan(z.lo), np.nan, np.inf)))
     forced = y.lo > z.hi
     return _where(forced, I.intersect(x, z), x) if forced.any() else x
 
@@ -162,12 +163,13 @@ def hull_in_periodic(x, p_lo, q_hi):
     with np.errstate(invalid="ignore", over="ignore"):
         no_family = np.isnan(p_lo) | np.isnan(q_hi) | (p_lo > q_hi)
         covers = (q_hi - p_lo) >= TWO_PI_LO
-        huge = np.maximum(np.abs(xl), np.abs(xh)) > _PERIODIC_SAFE_MAX
+        # Each bound on its own: an unbounded (or huge) end does not stop the other's contraction.
+        huge_lo = np.isfinite(xl) & (np.abs(xl) > _PERIODIC_SAFE_MAX)
+        huge_hi = np.isfinite(xh) & (np.abs(xh) > _PERIODIC_SAFE_MAX)
         new_lo = _first_member(xl, p_lo, q_hi)
         new_hi = -_first_member(-xh, -q_hi, -p_lo)
-        keep = covers | (huge & ~no_family)
-        new_lo = np.where(keep, xl, new_lo)
-        new_hi = np.where(keep, xh, new_hi)
+        new_lo = np.where(covers | (huge_lo & ~no_family), xl, new_lo)
+        new_hi = np.where(covers | (huge_hi & ~no_family), xh, new_hi)
         new_lo = np.maximum(new_lo, xl)
         new_hi = np.minimum(new_hi, xh)
         bad = no_family | ~(new_lo <= new_hi)
