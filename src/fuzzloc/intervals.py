@@ -261,6 +261,7 @@ def entire(shape=()) -> IntervalArray:
 
 
 def stack(arrays, axis=0) -> IntervalArray:
+    """Stack interval arrays along a new axis, as ``numpy.stack``."""
     arrays = [as_interval(a) for a in arrays]
     return IntervalArray._make(
         np.stack([a.lo for a in arrays], axis=axis), np.stack([a.hi for a in arrays], axis=axis)
@@ -268,6 +269,7 @@ def stack(arrays, axis=0) -> IntervalArray:
 
 
 def concatenate(arrays, axis=0) -> IntervalArray:
+    """Join interval arrays along an existing axis, as ``numpy.concatenate``."""
     arrays = [as_interval(a) for a in arrays]
     return IntervalArray._make(
         np.concatenate([a.lo for a in arrays], axis=axis), np.concatenate([a.hi for a in arrays], axis=axis)
@@ -435,6 +437,7 @@ def contains(x, value):
 
 
 def is_empty(x):
+    """Whether each interval is empty."""
     return np.isnan(as_interval(x).lo)
 
 

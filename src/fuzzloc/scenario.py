@@ -274,6 +274,7 @@ def scenario_to_dict(sc: Scenario) -> dict:
 
 
 def save_scenario(sc: Scenario, path) -> None:
+    """Write a scenario as a ``fuzzloc-scenario/1`` JSON file (readable by :func:`load_scenario`)."""
     with open(path, "w", encoding="utf-8") as fh:
         json.dump(scenario_to_dict(sc), fh, indent=1)
         fh.write("\n")
