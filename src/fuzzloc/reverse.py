@@ -166,8 +166,17 @@ def hull_in_periodic(x, p_lo, q_hi):
         # Each bound on its own: an unbounded (or huge) end does not stop the other's contraction.
         huge_lo = np.isfinite(xl) & (np.abs(xl) > _PERIODIC_SAFE_MAX)
         huge_hi = np.isfinite(xh) & (np.abs(xh) > _PERIODIC_SAFE_MAX)
-        new_lo = _first_member(xl, p_lo, q_hi)
-        new_hi = -_first_member(-xh, -q_hi, -p_lo)
+        # The periodic search only where it can contract: not for a family covering the
+        # whole turn (a missing angle), nor for an empty x.
+        work = ~covers & ~no_family & ~np.isnan(xl)
+        if work.all():
+            new_lo = _first_member(xl, p_lo, q_hi)
+            new_hi = -_first_member(-xh, -q_hi, -p_lo)
+        else:
+            new_lo, new_hi = xl.copy(), xh.copy()
+            if work.any():
+                new_lo[work] = _first_member(xl[work], p_lo[work], q_hi[work])
+                new_hi[work] = -_first_member(-xh[work], -q_hi[work], -p_lo[work])
         new_lo = np.where(covers | (huge_lo & ~no_family), xl, new_lo)
         new_hi = np.where(covers | (huge_hi & ~no_family), xh, new_hi)
         new_lo = np.maximum(new_lo, xl)

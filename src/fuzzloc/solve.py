@@ -10,7 +10,7 @@ from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance
 from .contractors import Contractor, Sequence, empty_levels, fixpoint
 from .fuzzy import FuzzyArray
 from .measurements import measurement_matrices
-from .poses import PoseContractor, initial_poses, pose_frame
+from .poses import Edges, PoseContractor, initial_poses, pose_frame
 from .result import Result
 from .scenario import Scenario, ScenarioError
 
@@ -103,6 +103,17 @@ def _check_resources(n, L, variables, max_robots, max_memory_mb):
                 f"{n} robots at {L} levels need about {need:,.0f} MB, above the limit of {max_memory_mb:,.0f} MB "
                 "(use fewer levels, or raise max_memory_mb / --max-memory)"
             )
+
+
+def _pose_edges(scenario, measured):
+    """All pairs for dense groups; only the measured pairs (both ways) for sparse ones."""
+    n = scenario.n
+    masks = []
+    for m in measured:
+        numbers = getattr(scenario, m)
+        masks.append(np.array([[x is not None for x in row] for row in numbers], dtype=bool))
+    edges = Edges.measured(n, masks)
+    return edges if n >= 30 and len(edges.ei) < 0.5 * n * (n - 1) else None
 
 
 def _check_arcs(scenario, initial):
@@ -206,7 +217,7 @@ def contract(
             raise ValueError(f"constraints {constraints} use no azimuth, bearing or distance matrix: nothing to localize")
         frame = pose_frame(measured)
         box.update(initial_poses(scenario.n, len(levels), reference, "bearing" in box, frame))
-        ctc = Sequence(ctc, PoseContractor(measured))
+        ctc = Sequence(ctc, PoseContractor(measured, _pose_edges(scenario, measured)))
     if outliers:
         from . import outliers as relax
         from .measurements import MISSING

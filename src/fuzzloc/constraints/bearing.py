@@ -12,7 +12,7 @@ from .. import intervals as I
 from ..angles import same_angle
 from ..contractors import Contractor
 from ..reverse import bwd_add, bwd_sub
-from .triples import DEFAULT_BUDGET, DirtyTracker, TripleSweep
+from .triples import DEFAULT_BUDGET, DirtyTracker, TripleContractorMixin
 
 
 def angle_sum_chunk(get, sl):
@@ -36,7 +36,7 @@ def angle_sum_chunk(get, sl):
     }
 
 
-class Bearing(Contractor):
+class Bearing(TripleContractorMixin, Contractor):
     """``br(B)``: the signed interior angles of every triangle of robots sum to π (mod 2π)."""
 
     variables = ("bearing",)
@@ -48,7 +48,7 @@ class Bearing(Contractor):
     def contract(self, box):
         out = dict(box)
         mats = {"bearing": box["bearing"]}
-        out["bearing"] = TripleSweep(mats, self.budget).run(angle_sum_chunk, self._tracker.dirty(mats))["bearing"]
+        out["bearing"] = self.sweep(mats, angle_sum_chunk)["bearing"]
         return out
 
     def __repr__(self):

@@ -7,7 +7,7 @@ import numpy as np
 from .. import intervals as I
 from ..contractors import Contractor
 from ..intervals import IntervalArray
-from .triples import DEFAULT_BUDGET, DirtyTracker, TripleSweep
+from .triples import DEFAULT_BUDGET, DirtyTracker, TripleContractorMixin
 
 
 def _below(bound):
@@ -33,7 +33,7 @@ def triangle_chunk(get, sl):
     }
 
 
-class Distance(Contractor):
+class Distance(TripleContractorMixin, Contractor):
     """``dist(D)``: ``d_ij = d_ji``, ``d_ij >= 0`` and ``d_ij <= d_ik + d_kj`` for all triples."""
 
     variables = ("distance",)
@@ -47,7 +47,7 @@ class Distance(Contractor):
         D = I.intersect(I.intersect(D, D.swapaxes(-1, -2)), IntervalArray(0.0, np.inf))
         out = dict(box)
         mats = {"distance": D}
-        out["distance"] = TripleSweep(mats, self.budget).run(triangle_chunk, self._tracker.dirty(mats))["distance"]
+        out["distance"] = self.sweep(mats, triangle_chunk)["distance"]
         return out
 
     def __repr__(self):

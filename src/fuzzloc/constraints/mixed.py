@@ -15,7 +15,7 @@ import numpy as np
 from .. import intervals as I
 from ..contractors import Contractor
 from ..reverse import bwd_mul, bwd_sin, bwd_sub
-from .triples import DEFAULT_BUDGET, DirtyTracker, TripleSweep
+from .triples import DEFAULT_BUDGET, DirtyTracker, TripleContractorMixin
 
 
 def _bwd_sin_where_changed(t, forward, s):
@@ -67,7 +67,7 @@ def law_of_sines_chunk(angle: str):
     return chunk
 
 
-class LawOfSines(Contractor):
+class LawOfSines(TripleContractorMixin, Contractor):
     """``azdist(A, D)`` (angle ``"azimuth"``) or ``brdist(B, D)`` (angle ``"bearing"``)."""
 
     def __init__(self, angle: str = "azimuth", budget: int = DEFAULT_BUDGET):
@@ -80,7 +80,7 @@ class LawOfSines(Contractor):
     def contract(self, box):
         mats = {self.angle: box[self.angle], "distance": box["distance"]}
         out = dict(box)
-        out.update(TripleSweep(mats, self.budget).run(self._chunk, self._tracker.dirty(mats)))
+        out.update(self.sweep(mats, self._chunk))
         return out
 
     def __repr__(self):

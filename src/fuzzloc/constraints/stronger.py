@@ -11,7 +11,7 @@ from __future__ import annotations
 from .. import intervals as I
 from ..contractors import Contractor
 from ..reverse import bwd_add, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub
-from .triples import DEFAULT_BUDGET, DirtyTracker, TripleSweep
+from .triples import DEFAULT_BUDGET, DirtyTracker, TripleContractorMixin
 
 def _sum_zero(a, b, c):
     """Contract ``a + b + c = 0``: each term to the hull of minus the sum of the other two."""
@@ -67,7 +67,7 @@ def cosines_chunk(get, sl):
     }
 
 
-class _TripleRelation(Contractor):
+class _TripleRelation(TripleContractorMixin, Contractor):
     chunk = None
     angle = ""
 
@@ -79,7 +79,7 @@ class _TripleRelation(Contractor):
     def contract(self, box):
         mats = {self.angle: box[self.angle], "distance": box["distance"]}
         out = dict(box)
-        out.update(TripleSweep(mats, self.budget).run(type(self).chunk, self._tracker.dirty(mats)))
+        out.update(self.sweep(mats, type(self).chunk))
         return out
 
     def __repr__(self):

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..intervals import IntervalArray
 
-__all__ = ["chunk_slices", "TripleSweep", "DirtyTracker", "DEFAULT_BUDGET"]
+__all__ = ["chunk_slices", "TripleSweep", "DirtyTracker", "SparseTriples", "informative", "run_sparse", "DEFAULT_BUDGET"]
 
 #: tensor elements per chunk (L * chunk * n * n); about 32 MB per float64 temporary
 DEFAULT_BUDGET = 2**22
@@ -179,3 +179,131 @@ class TripleSweep:
         else:  # "kj": (L, n, n) indexed [j, k] of M[k, j]
             L_lo[...] = np.maximum(L_lo, lo.swapaxes(1, 2))
             L_hi[...] = np.minimum(L_hi, hi.swapaxes(1, 2))
+
+
+def informative(mats: dict) -> np.ndarray:
+    """The unordered pairs that carry information in some matrix: bool (n, n), symmetric.
+
+    A distance with a finite upper bound, an angle narrower than a turn, at any level.
+    """
+    any_m = next(iter(mats.values()))
+    n = any_m.shape[-1]
+    m = np.zeros((n, n), dtype=bool)
+    for name, M in mats.items():
+        with np.errstate(invalid="ignore"):
+            if name == "distance":
+                m |= np.isfinite(M.hi).any(axis=0)
+            else:
+                m |= ((M.hi - M.lo) < 6.28).any(axis=0)
+    m |= m.T
+    np.fill_diagonal(m, False)
+    return m
+
+
+class SparseTriples:
+    """The ordered triples ``(i, j, k)`` whose three pairs all carry information.
+
+    For a sparse measurement graph (a sensing range) these are far fewer than ``n³``;
+    a triple with an unmeasured pair is skipped (skipping a contraction never loses a
+    solution; the unmeasured entry is then inferred through the pose relations only).
+    """
+
+    def __init__(self, adjacency: np.ndarray):
+        n = adjacency.shape[0]
+        ei, ej = np.nonzero(adjacency)
+        # For each ordered edge (i, j), every k adjacent to both: one (E, n) boolean mask.
+        common = adjacency[ei] & adjacency[ej]
+        e, k = np.nonzero(common)
+        self.n = n
+        self.I, self.J, self.K = ei[e], ej[e], k
+        self._groups = {}
+
+    def __len__(self):
+        return len(self.I)
+
+    def index(self, role):
+        a = {"i": self.I, "j": self.J, "k": self.K}
+        return a[role[0]], a[role[1]]
+
+    def group(self, role):
+        """Sort order, group starts and target (a, b) entries of a role's triples."""
+        if role not in self._groups:
+            a, b = self.index(role)
+            flat = a * self.n + b
+            order = np.argsort(flat, kind="stable")
+            uniq, starts = np.unique(flat[order], return_index=True)
+            self._groups[role] = (order, starts, uniq // self.n, uniq % self.n)
+        return self._groups[role]
+
+
+def sparse_triples_worthwhile(adjacency: np.ndarray) -> SparseTriples | None:
+    """The sparse triple set when it is under a quarter of the dense one (else None)."""
+    n = adjacency.shape[0]
+    if n < 30:
+        return None
+    deg = adjacency.sum(axis=1).astype(float)
+    if float((deg * deg).sum()) >= 0.25 * n * (n - 1) * (n - 2):
+        return None
+    return SparseTriples(adjacency)
+
+
+def run_sparse(triples: SparseTriples, matrices: dict, contract_chunk, dirty=None, budget: int = DEFAULT_BUDGET):
+    """One pass of a triple contractor over the given triples only (flat (L, T) arrays)."""
+    any_m = next(iter(matrices.values()))
+    L = any_m.shape[0]
+    lo_acc = {k: m.lo.copy() for k, m in matrices.items()}
+    hi_acc = {k: m.hi.copy() for k, m in matrices.items()}
+    sel = np.arange(len(triples))
+    if dirty is not None:
+        touched = np.zeros(len(triples), dtype=bool)
+        for name, d in dirty.items():
+            flat = d.any(axis=0)
+            for role in _AXES:
+                a, b = triples.index(role)
+                touched |= flat[a, b]
+        sel = np.flatnonzero(touched)
+    if len(sel) == 0:
+        return {k: IntervalArray._make(lo_acc[k], hi_acc[k]) for k in matrices}
+    step = max(1, budget // max(L, 1))
+    for start in range(0, len(sel), step):  # chunks of triples: bounded memory
+        part = sel[start:start + step]
+
+        def get(name, role, _part=part):
+            a, b = triples.index(role)
+            M = matrices[name]
+            return IntervalArray._make(M.lo[:, a[_part], b[_part]], M.hi[:, a[_part], b[_part]])
+
+        for (name, role), t in contract_chunk(get, None).items():
+            a, b = triples.index(role)
+            a, b = a[part], b[part]
+            flat = a * triples.n + b
+            order = np.argsort(flat, kind="stable")
+            uniq, starts = np.unique(flat[order], return_index=True)
+            lo = np.maximum.reduceat(np.broadcast_to(t.lo, (L, len(part)))[:, order], starts, axis=1)
+            hi = np.minimum.reduceat(np.broadcast_to(t.hi, (L, len(part)))[:, order], starts, axis=1)
+            ua, ub = uniq // triples.n, uniq % triples.n
+            lo_acc[name][:, ua, ub] = np.maximum(lo_acc[name][:, ua, ub], lo)
+            hi_acc[name][:, ua, ub] = np.minimum(hi_acc[name][:, ua, ub], hi)
+    out = {}
+    for k in matrices:
+        lo, hi = lo_acc[k], hi_acc[k]
+        with np.errstate(invalid="ignore"):
+            bad = ~(lo <= hi)
+        out[k] = IntervalArray._make(np.where(bad, np.nan, lo), np.where(bad, np.nan, hi))
+    return out
+
+
+class TripleContractorMixin:
+    """Chooses, on the first call, dense triples or the sparse set of informative ones."""
+
+    _sparse = None
+    _decided = False
+
+    def sweep(self, mats: dict, chunk):
+        if not self._decided:
+            self._sparse = sparse_triples_worthwhile(informative(mats))
+            self._decided = True
+        dirty = self._tracker.dirty(mats)
+        if self._sparse is not None and self._sparse.n == next(iter(mats.values())).shape[-1]:
+            return run_sparse(self._sparse, mats, chunk, dirty, self.budget)
+        return TripleSweep(mats, self.budget).run(chunk, dirty)
