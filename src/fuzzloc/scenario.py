@@ -198,25 +198,38 @@ def _parse_cuts(params, where, source):
 
 
 def _check_measurement(number, key, i, j, where, source):
-    if i == j:
-        if number is None:
-            return
-        core = number.cut(1.0)
-        if not (float(core.lo) == 0.0 == float(core.hi)) or float(number.support.hi) != 0 or float(number.support.lo) != 0:
-            raise ScenarioError(source, where, "a diagonal entry must be null or 0")
-        return
     if number is None:
         return
+    if i == j:
+        if not (isinstance(number, fuzzy.CrispFN) and number.params[0] == 0.0):
+            raise ScenarioError(source, where, "a diagonal entry must be null or 0")
+        return
     if key == "distance":
-        peak = number.peak
+        peak, top = _peak_and_top(number)
         if peak < 0:
             raise ScenarioError(source, where, f"a distance must not be below 0 (peak at {peak:g})")
-        if number.bounded and float(number.support.hi) < 0:
+        if top < 0:
             raise ScenarioError(source, where, "a distance must not be below 0")
-    else:
+    elif not isinstance(number, (fuzzy.GaussianFN, fuzzy.TriangularFN, fuzzy.CrispFN)):  # those have a point core
         core = number.cut(1.0)
         if float(core.hi) - float(core.lo) > math.pi:
             raise ScenarioError(source, where, f"an angle entry wider than pi (core of width {float(core.hi - core.lo):.3g})")
+
+
+def _peak_and_top(number):
+    """The peak and the upper end of the support, from the parameters where it is cheap."""
+    p = number.params
+    if isinstance(number, fuzzy.GaussianFN):
+        return p[0], (np.inf if p[2] > 0 else p[0])
+    if isinstance(number, fuzzy.TriangularFN):
+        return p[1], p[2]
+    if isinstance(number, fuzzy.TrapezoidalFN):
+        return 0.5 * (p[1] + p[2]), p[3]
+    if isinstance(number, fuzzy.CrispFN):
+        return p[0], p[0]
+    if isinstance(number, fuzzy.IntervalFN):
+        return 0.5 * (p[0] + p[1]) if np.isfinite(p[0] + p[1]) else p[1], p[1]
+    return number.peak, (float(number.support.hi) if number.bounded else np.inf)
 
 
 def _parse_truth(t, n, source):
