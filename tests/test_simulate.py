@@ -231,7 +231,6 @@ def test_angle_cuts_at_most_pi_wide_at_min_level(family):
             assert np.all((lo - 1e-12 <= e) & (e <= hi + 1e-12) | np.eye(6, dtype=bool))
 
 
-@pytest.mark.skipif(not hasattr(TriangularFN, "to_json"), reason="fuzzy numbers have no to_json() yet (scenario writing)")
 def test_saved_simulated_scenario_loads(tmp_path):
     sc = simulate(4, seed=9, drop=0.3, family="tfn")
     path = tmp_path / "sim.json"
