@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import csv
 import datetime
+import json
 import pathlib
+import subprocess
 import sys
 
 from . import fixpoint_scaling, intervals_throughput, pose_widths
@@ -67,6 +69,24 @@ def main(argv=None):
         "cuts holding the truth up to r = 0.5), 10 levels r = 0.1, ..., 1, tolerance rtol = 1e-4 per bound (the default of `contract`), "
         "at most 200 sweeps; each case in its own process (peak RSS of that process). Width is the sum of "
         "the finite cut widths over all entries and levels.\n\n" + fixpoint_scaling.markdown(frows)
+    )
+    print("large groups ...", flush=True)
+    big = json.loads(subprocess.run([sys.executable, "-m", "bench.fixpoint_case", "200", "az,dist,azdist", "10", "2"],
+                                    capture_output=True, text=True, check=True).stdout.strip().splitlines()[-1])
+    sparse = json.loads(subprocess.run([sys.executable, "-m", "bench.large_sparse", "1000", "2"],
+                                       capture_output=True, text=True, check=True).stdout.strip().splitlines()[-1])
+    sections.append(
+        "## Large groups\n\n"
+        "Dense n = 200, 10 levels, az,dist,azdist, limited to 2 sweeps (`python -m bench.fixpoint_case 200 "
+        "az,dist,azdist 10 2`): "
+        f"{big['seconds_per_sweep']:.1f} s per sweep, peak RSS {big['peak_rss_mb']:.0f} MB, truth kept: {big['truth_kept']}. "
+        "The triples are processed in chunks of bounded size, so the memory stays far below the machine's 24 GB; the "
+        "time per sweep (n³ triples) is the open problem of the benchmarks issue.\n\n"
+        f"Sparse n = {sparse['n']} (sensing range, mean degree {sparse['mean_degree']:.1f}), {sparse['levels']} levels, "
+        "az,dist,azdist with the poses (`python -m bench.large_sparse 1000 2`): scenario file "
+        f"{sparse['file_mb']:.1f} MB loaded in {sparse['load_s']:.1f} s, localized in {sparse['localize_s']:.1f} s "
+        f"({sparse['sweeps']} sweeps), peak RSS {sparse['peak_rss_mb']:.0f} MB, {sparse['robots_bounded']} robots bounded, "
+        f"truth kept: {sparse['truth_kept']}."
     )
     today = datetime.date.today().isoformat()
     text = (
