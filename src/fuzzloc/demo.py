@@ -189,7 +189,7 @@ def example2(out: pathlib.Path) -> dict:
     )
     figs = save_figure(fig, str(out / "fig11_example2_az"))
     png, loc = _localization(out, "fig12_example2_localized", sc, ("az",), [0.2, 0.4, 0.6, 0.8],
-                             "Fig. 12: 4 robots, azimuths contracted by C_az (distances of Example 3 fix the scale)",
+                             "Fig. 12: C_az (scale from the distances of Ex. 3)",
                              pose_matrices=("azimuth", "distance"))
     return {
         "title": "Example 2: azimuth contractor C_az (eq. 31)",
@@ -265,14 +265,14 @@ def example3(out: pathlib.Path) -> dict:
     )
     figs = save_figure(fig, str(out / "fig_examples_2_3_distance"))
     png13, loc13 = _localization(out, "fig13_example3_dist", sc, ("dist",), [0.2, 0.4, 0.6, 0.8],
-                                 "Fig. 13: 4 robots localized by C_dist (distances only: rings around R1)")
+                                 "Fig. 13: 4 robots, C_dist (distances only)")
     png14, loc14 = _localization(out, "fig14_examples_2_3_azdist", sc, ("az", "dist", "azdist"), [0.2, 0.4, 0.6, 0.8],
-                                 "Fig. 14: 4 robots localized by C_az, C_dist and C_azdist")
+                                 "Fig. 14: 4 robots, C_az, C_dist, C_azdist")
     text = text + "\n\n" + loc13 + "\n" + loc14
     figs = list(figs) + [png13, png14]
     return {
-        "images": [(png13, "Distances only: each robot lies in a ring around the reference R1 (the frame's rotation "
-                    "is free, so the regions are whole rings)."),
+        "images": [(png13, "Distances only: the frame puts R2 on the x axis and R3 above it (distances fix neither "
+                    "rotation nor reflection); R2's regions are segments of that axis."),
                    (png14, "Azimuths and distances jointly: bounded regions that shrink with r.")],
         "title": "Examples 2-3: distance contractor C_dist (eq. 35) and azimuth-distance C_azdist (eq. 37, corrected)",
         "text": text,
@@ -295,7 +295,7 @@ def example4(out: pathlib.Path) -> dict:
         [0.2, 0.4, 0.6, 0.8, 1.0],
     )
     png, loc = _localization(out, "fig16_17_example4", sc, ("az", "dist", "azdist"), [0.2, 0.4, 0.6, 0.8],
-                             "Figs. 16-17: 14 robots localized by C_az, C_dist and C_azdist")
+                             "Figs. 16-17: 14 robots, C_az, C_dist, C_azdist")
     text += "\n\n" + loc
     return {
         "images": [(png, "14 robots, nested regions for r = 0.2 ... 0.8; red crosses are the true positions.")],
@@ -320,7 +320,7 @@ def example5(out: pathlib.Path) -> dict:
         [0.2, 0.4, 0.6, 0.8, 1.0],
     )
     png, loc = _localization(out, "fig20_21_example5", sc, ("br", "dist", "brdist"), [0.2, 0.4, 0.6, 0.8],
-                             "Figs. 20-21: 10 robots localized by C_br, C_dist and C_brdist (frame of R1)")
+                             "Figs. 20-21: 10 robots, C_br, C_dist, C_brdist")
     text += "\n\n" + loc
     return {
         "images": [(png, "10 robots without compass: positions in R1's frame (x along R1's heading), headings as "

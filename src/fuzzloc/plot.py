@@ -114,6 +114,7 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     hi_x = np.nanmax(np.where(finite, X.hi[levels], np.nan)) if finite.any() else 1
     lo_y = np.nanmin(np.where(finite, Y.lo[levels], np.nan)) if finite.any() else -1
     hi_y = np.nanmax(np.where(finite, Y.hi[levels], np.nan)) if finite.any() else 1
+    ax.plot([0.0], [0.0], "o", color="black", ms=5, label=f"reference R{result.reference + 1}", zorder=6)
     if truth is not None:
         ax.plot(truth["x"], truth["y"], "x", color="red", ms=7, mew=1.8, label="true position", zorder=5)
         lo_x, hi_x = min(lo_x, truth["x"].min()), max(hi_x, truth["x"].max())
@@ -156,5 +157,5 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     handles, labels = ax.get_legend_handles_labels()
     if handles:
         ax.legend(loc="best", fontsize=8)
-    ax.set_title(title or f"Localization ({', '.join(result.constraints)})")
+    ax.set_title(title or f"Localization ({', '.join(result.constraints)})", fontsize=11)
     return fig
