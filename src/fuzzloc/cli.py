@@ -106,31 +106,51 @@ def _report(sc, scenario, names, lv, res, out_path):
         click.echo(f"  wrote {out_path}")
 
 
+def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
+    """Load the scenario and run ``solver`` with a progress line; bad input exits 2."""
+    progress = _Progress(quiet)
+    try:
+        sc = load_scenario(scenario)
+        if reference is not None:
+            if not 0 <= reference < sc.n:
+                _fail(f"--reference: robot {reference} is not in 0..{sc.n - 1}")
+            kw["reference"] = reference
+        res = solver(sc, constraints=names, levels=levels, progress=progress, **kw)
+    except (ScenarioError, ValueError) as exc:
+        _fail(str(exc))
+    finally:
+        progress.close()
+    return sc, res
+
+
+def _solver_options(f):
+    """The options common to ``contract`` and ``localize``."""
+    for opt in reversed([
+        click.option("--constraints", default="az,dist,azdist", show_default=True, help="comma-separated constraint names"),
+        click.option("--levels", default="0.2,0.4,0.6,0.8,1", show_default=True, help="comma-separated r-levels"),
+        click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1)),
+        click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups"),
+        click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)"),
+        click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0),
+                     help="tolerate up to this many wrong measurements"),
+        click.option("--quiet", "-q", is_flag=True, help="print nothing but errors"),
+    ]):
+        f = opt(f)
+    return f
+
+
 @main.command("contract")
 @click.argument("scenario", type=click.Path(dir_okay=False))
-@click.option("--constraints", default="az,dist,azdist", show_default=True, help="comma-separated constraint names")
-@click.option("--levels", default="0.2,0.4,0.6,0.8,1", show_default=True, help="comma-separated r-levels")
+@_solver_options
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the fuzzloc-result/1 JSON here")
-@click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1))
-@click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups")
-@click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)")
-@click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0), help="tolerate up to this many wrong measurements")
-@click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
 def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots, max_memory, outliers, quiet):
     """Contract the measurement matrices of SCENARIO to the fixed point of the constraints."""
     from .solve import CONSTRAINTS, contract
 
     names = _names(constraints, list(CONSTRAINTS), "--constraints")
     lv = _levels(levels)
-    progress = _Progress(quiet)
-    try:
-        sc = load_scenario(scenario)
-        res = contract(sc, constraints=names, levels=lv, max_sweeps=max_sweeps, progress=progress,
-                       max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers)
-    except (ScenarioError, ValueError) as exc:
-        _fail(str(exc))
-    finally:
-        progress.close()
+    sc, res = _solve(contract, scenario, names, lv, quiet, max_sweeps=max_sweeps, max_robots=max_robots,
+                     max_memory_mb=max_memory, outliers=outliers)
     if out_path:
         _write_json(res.to_dict(), out_path)
     if not quiet:
@@ -140,34 +160,19 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
 
 @main.command("localize")
 @click.argument("scenario", type=click.Path(dir_okay=False))
-@click.option("--constraints", default="az,dist,azdist", show_default=True, help="comma-separated constraint names")
-@click.option("--levels", default="0.2,0.4,0.6,0.8,1", show_default=True, help="comma-separated r-levels")
+@_solver_options
 @click.option("--reference", default=0, show_default=True, type=int, help="index of the robot at the origin (0-based, as in files)")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the result JSON (with poses) here")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="save the localization figure (.png or .svg)")
 @click.option("--paving-depth", default=6, show_default=True, type=click.IntRange(0, 14), help="bisections per region in the figure")
-@click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1))
-@click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups")
-@click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)")
-@click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0), help="tolerate up to this many wrong measurements")
-@click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
 def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, outliers, quiet):
     """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
     from .solve import CONSTRAINTS, localize
 
     names = _names(constraints, list(CONSTRAINTS), "--constraints")
     lv = _levels(levels)
-    progress = _Progress(quiet)
-    try:
-        sc = load_scenario(scenario)
-        if not 0 <= reference < sc.n:
-            _fail(f"--reference: robot {reference} is not in 0..{sc.n - 1}")
-        res = localize(sc, constraints=names, levels=lv, reference=reference, max_sweeps=max_sweeps, progress=progress,
-                       max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers)
-    except (ScenarioError, ValueError) as exc:
-        _fail(str(exc))
-    finally:
-        progress.close()
+    sc, res = _solve(localize, scenario, names, lv, quiet, reference=reference, max_sweeps=max_sweeps,
+                     max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers)
     if out_path:
         _write_json(res.to_dict(), out_path)
     if plot_path:

@@ -283,53 +283,45 @@ def example3(out: pathlib.Path) -> dict:
     }
 
 
+def _group_example(out, n, file, angle, figs_name, fig_stem, title, caption, image_caption) -> dict:
+    """Examples 4 and 5: the angle contractor alone, then jointly with dist and the mixed one."""
+    sc = load_scenario(find_data(file))
+    short, mixed = ("az", "azdist") if angle == "azimuth" else ("br", "brdist")
+    stem = f"table_example{4 if angle == 'azimuth' else 5}"
+    text = _width_table(out, stem, f"{title.split(':')[0]} ({n} robots): mean cut width of the off-diagonal entries, "
+                        "before -> after", sc, [(short,), (short, "dist", mixed)], [0.2, 0.4, 0.6, 0.8, 1.0])
+    png, loc = _localization(out, fig_stem, sc, (short, "dist", mixed), [0.2, 0.4, 0.6, 0.8],
+                             f"{figs_name}: {n} robots, C_{short}, C_dist, C_{mixed}")
+    return {
+        "images": [(png, image_caption)],
+        "title": title,
+        "text": text + "\n\n" + loc,
+        "files": [f"{stem}.txt", f"{stem}.csv", png],
+        "caption": caption,
+    }
+
+
 def example4(out: pathlib.Path) -> dict:
     """Example 4: 14 robots, az alone, then with dist and azdist (scenario shipped in examples/)."""
-    sc = load_scenario(find_data("paper-example-4.json"))
-    text = _width_table(
-        out,
-        "table_example4",
-        "Example 4 (14 robots): mean cut width of the off-diagonal entries, before -> after",
-        sc,
-        [("az",), ("az", "dist", "azdist")],
-        [0.2, 0.4, 0.6, 0.8, 1.0],
+    return _group_example(
+        out, 14, "paper-example-4.json", "azimuth", "Figs. 16-17", "fig16_17_example4",
+        "Example 4: 14 robots, C_az then C_dist and C_azdist",
+        "Simulated 14-robot group (examples/paper-example-4.json, peaks at the true values). The joint fixed point "
+        "narrows the distances of far robots through near ones; at r = 1 the crisp float values are inconsistent by "
+        "rounding and the level is reported empty.",
+        "14 robots, nested regions for r = 0.2 ... 0.8; red crosses are the true positions.",
     )
-    png, loc = _localization(out, "fig16_17_example4", sc, ("az", "dist", "azdist"), [0.2, 0.4, 0.6, 0.8],
-                             "Figs. 16-17: 14 robots, C_az, C_dist, C_azdist")
-    text += "\n\n" + loc
-    return {
-        "images": [(png, "14 robots, nested regions for r = 0.2 ... 0.8; red crosses are the true positions.")],
-        "title": "Example 4: 14 robots, C_az then C_dist and C_azdist",
-        "text": text,
-        "files": ["table_example4.txt", "table_example4.csv", png],
-        "caption": "Simulated 14-robot group (examples/paper-example-4.json, peaks at the true values). The joint "
-        "fixed point narrows the distances of far robots through near ones; at r = 1 the crisp float values "
-        "are inconsistent by rounding and the level is reported empty.",
-    }
 
 
 def example5(out: pathlib.Path) -> dict:
     """Example 5: 10 robots, br alone, then with dist and brdist."""
-    sc = load_scenario(find_data("paper-example-5.json"))
-    text = _width_table(
-        out,
-        "table_example5",
-        "Example 5 (10 robots): mean cut width of the off-diagonal entries, before -> after",
-        sc,
-        [("br",), ("br", "dist", "brdist")],
-        [0.2, 0.4, 0.6, 0.8, 1.0],
+    return _group_example(
+        out, 10, "paper-example-5.json", "bearing", "Figs. 20-21", "fig20_21_example5",
+        "Example 5: 10 robots, C_br then C_dist and C_brdist (eqs. 39-40, corrected)",
+        "Simulated 10-robot group (examples/paper-example-5.json) with bearings and distances only.",
+        "10 robots without compass: positions in R1's frame (x along R1's heading), headings as orange arcs at the "
+        "lowest level.",
     )
-    png, loc = _localization(out, "fig20_21_example5", sc, ("br", "dist", "brdist"), [0.2, 0.4, 0.6, 0.8],
-                             "Figs. 20-21: 10 robots, C_br, C_dist, C_brdist")
-    text += "\n\n" + loc
-    return {
-        "images": [(png, "10 robots without compass: positions in R1's frame (x along R1's heading), headings as "
-                    "orange arcs at the lowest level.")],
-        "title": "Example 5: 10 robots, C_br then C_dist and C_brdist (eqs. 39-40, corrected)",
-        "text": text,
-        "files": ["table_example5.txt", "table_example5.csv", png],
-        "caption": "Simulated 10-robot group (examples/paper-example-5.json) with bearings and distances only.",
-    }
 
 
 def write_index(out: pathlib.Path, sections):
