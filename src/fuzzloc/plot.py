@@ -104,8 +104,10 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
             if paving_depth > 0:
                 bx, by = paving(result, i, l, depth=paving_depth)
                 for k in range(bx.shape[0]):
-                    ax.add_patch(Rectangle((bx.lo[k], by.lo[k]), bx.hi[k] - bx.lo[k], by.hi[k] - by.lo[k],
-                                           facecolor=color, edgecolor="none", alpha=0.9))
+                    w, h = bx.hi[k] - bx.lo[k], by.hi[k] - by.lo[k]
+                    thin = w == 0 or h == 0  # a degenerate region (a robot on an axis): drawn as a line
+                    ax.add_patch(Rectangle((bx.lo[k], by.lo[k]), w, h, facecolor=color,
+                                           edgecolor=color if thin else "none", lw=2.5 if thin else 0, alpha=0.9))
             else:
                 ax.add_patch(Rectangle((X.lo[l, i], Y.lo[l, i]), X.hi[l, i] - X.lo[l, i], Y.hi[l, i] - Y.lo[l, i],
                                        facecolor=color, edgecolor="k", lw=0.3, alpha=0.85))
