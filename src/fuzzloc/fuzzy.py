@@ -41,6 +41,7 @@ form in which the contractors work.
 
 from __future__ import annotations
 
+import abc
 import math
 import numbers
 
@@ -217,7 +218,7 @@ def _linear_membership(a, b, c, d, x):
 # ---------------------------------------------------------------- base classes
 
 
-class FuzzySet:
+class FuzzySet(abc.ABC):
     """A fuzzy subset of the real line, known through its membership and its r-cuts.
 
     Subclasses provide :meth:`membership`, ``_cut`` (the enclosure for validated levels,
@@ -238,6 +239,7 @@ class FuzzySet:
             object.__setattr__(self, k, v)
 
     # ------------------------------------------------------------ interface
+    @abc.abstractmethod
     def membership(self, x):
         """The membership ``mu(x)``, vectorized over ``x``, in plain floating point.
 
@@ -252,10 +254,10 @@ class FuzzySet:
         numpy.ndarray or numpy.float64
             Values in [0, 1], of the shape of ``x``.
         """
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _cut(self, r: np.ndarray) -> IntervalArray:
-        raise NotImplementedError
+        """The cuts at validated levels ``r`` (an array)."""
 
     def cut(self, r) -> IntervalArray:
         """The r-cut ``{x : mu(x) >= r}`` (eq. 10), enclosed with outward rounding.
@@ -291,9 +293,9 @@ class FuzzySet:
         return 0.0
 
     @property
+    @abc.abstractmethod
     def support(self) -> IntervalArray:
         """The closure of ``{x : mu(x) > 0}`` (an enclosure of it for composite sets)."""
-        raise NotImplementedError
 
     @property
     def bounded(self) -> bool:
