@@ -16,8 +16,10 @@ def run(levels=10, max_sweeps=200, cases=CASES):
         print(f"  fixed point n={n} {cs} ...", flush=True)
         p = subprocess.run(
             [sys.executable, "-m", "bench.fixpoint_case", str(n), cs, str(levels), str(max_sweeps)],
-            capture_output=True, text=True, check=True,
+            capture_output=True, text=True,
         )
+        if p.returncode != 0:
+            raise RuntimeError(f"bench case n={n} {cs} failed:\n{p.stderr}")
         rows.append(json.loads(p.stdout.strip().splitlines()[-1]))
     return rows
 
