@@ -25,6 +25,7 @@ test: $(DEVSTAMP)
 	$(BIN)/python -m pytest
 
 bench: $(DEVSTAMP)
+	$(BIN)/pip install -q 'gtsam>=4.2' || echo "gtsam not installable here: its comparison is skipped"
 	$(BIN)/python -m bench
 
 clean:

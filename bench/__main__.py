@@ -70,6 +70,27 @@ def main(argv=None):
         "at most 200 sweeps; each case in its own process (peak RSS of that process). Width is the sum of "
         "the finite cut widths over all entries and levels.\n\n" + fixpoint_scaling.markdown(frows)
     )
+    try:
+        import gtsam  # noqa: F401  (optional: pip install gtsam)
+
+        from . import gtsam_compare
+    except ImportError:
+        gtsam_compare = None
+    if gtsam_compare is not None:
+        print("GTSAM comparison ...", flush=True)
+        grows = gtsam_compare.run()
+        with open(results / "gtsam_compare.csv", "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(grows[0]))
+            w.writeheader()
+            w.writerows(grows)
+        sections.append(
+            "## fuzzloc and GTSAM on the same groups\n\n"
+            "Command: `make bench` (section `bench/gtsam_compare.py`, GTSAM from `pip install gtsam`). "
+            + gtsam_compare.__doc__.split("\n\n", 1)[1].replace("\n", " ").strip()
+            + f" {gtsam_compare.GROUPS} groups of {gtsam_compare.N} robots per case.\n\n" + gtsam_compare.markdown(grows)
+        )
+    else:
+        sections.append("## fuzzloc and GTSAM\n\nSkipped: GTSAM is not installed (`pip install gtsam`).")
     print("large groups ...", flush=True)
     big = json.loads(subprocess.run([sys.executable, "-m", "bench.fixpoint_case", "200", "az,dist,azdist", "10", "2"],
                                     capture_output=True, text=True, check=True).stdout.strip().splitlines()[-1])
