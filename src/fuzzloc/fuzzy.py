@@ -689,15 +689,11 @@ def from_cuts(levels, lo, hi) -> CutsFN:
 # ---------------------------------------------------------------- operations
 
 
-class FuzzyIntersection(FuzzySet):
-    """``A ∩ B`` (eq. 14): membership ``min(mu_A, mu_B)``; r-cut ``A_r ∩ B_r``.
-
-    Generally not normal: high cuts may be empty. Its cuts are the intersections of the
-    operands' enclosures, hence enclosures of the exact cuts (for ``r = 0``, of the closure
-    of its support).
-    """
+class _FuzzyPair(FuzzySet):
+    """A set built from two operands, with one membership combiner and one cut combiner."""
 
     __slots__ = ("_a", "_b")
+    _name = ""
 
     def __init__(self, a: FuzzySet, b: FuzzySet):
         self._init(_a=a, _b=b)
@@ -705,6 +701,24 @@ class FuzzyIntersection(FuzzySet):
     @property
     def operands(self):
         return (self._a, self._b)
+
+    def __repr__(self):
+        return f"{self._name}({self._a!r}, {self._b!r})"
+
+    def __reduce__(self):
+        return (type(self), (self._a, self._b))
+
+
+class FuzzyIntersection(_FuzzyPair):
+    """``A ∩ B`` (eq. 14): membership ``min(mu_A, mu_B)``; r-cut ``A_r ∩ B_r``.
+
+    Generally not normal: high cuts may be empty. Its cuts are the intersections of the
+    operands' enclosures, hence enclosures of the exact cuts (for ``r = 0``, of the closure
+    of its support).
+    """
+
+    __slots__ = ()
+    _name = "intersection"
 
     def membership(self, x):
         return np.minimum(self._a.membership(x), self._b.membership(x))[()]
@@ -721,28 +735,16 @@ class FuzzyIntersection(FuzzySet):
     def support(self):
         return iv.intersect(self._a.support, self._b.support)
 
-    def __repr__(self):
-        return f"intersection({self._a!r}, {self._b!r})"
 
-    def __reduce__(self):
-        return (type(self), (self._a, self._b))
-
-
-class FuzzyUnion(FuzzySet):
+class FuzzyUnion(_FuzzyPair):
     """``A ∪ B`` (eq. 16): membership ``max(mu_A, mu_B)``.
 
     Its r-cut ``A_r ∪ B_r`` is a union of two intervals, not always an interval:
     :meth:`cut` returns the hull, an outer approximation.
     """
 
-    __slots__ = ("_a", "_b")
-
-    def __init__(self, a: FuzzySet, b: FuzzySet):
-        self._init(_a=a, _b=b)
-
-    @property
-    def operands(self):
-        return (self._a, self._b)
+    __slots__ = ()
+    _name = "union"
 
     def membership(self, x):
         return np.maximum(self._a.membership(x), self._b.membership(x))[()]
@@ -757,12 +759,6 @@ class FuzzyUnion(FuzzySet):
     @property
     def support(self):
         return iv.hull(self._a.support, self._b.support)
-
-    def __repr__(self):
-        return f"union({self._a!r}, {self._b!r})"
-
-    def __reduce__(self):
-        return (type(self), (self._a, self._b))
 
 
 def _need_set(f, *sets):
