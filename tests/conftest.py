@@ -3,17 +3,7 @@
 import pytest
 
 import fuzzloc.intervals as _intervals
-from fuzzloc._kernels import crival_backend, numpy_backend
-
-KERNEL_BACKEND_PARAMS = [
-    pytest.param(numpy_backend, id="numpy"),
-    pytest.param(
-        crival_backend,
-        id="crival",
-        marks=pytest.mark.skipif(crival_backend is None, reason="crival is not installed"),
-    ),
-]
-
+from _exact import KERNEL_BACKEND_PARAMS
 
 @pytest.fixture(scope="module", params=KERNEL_BACKEND_PARAMS)
 def interval_backend(request):

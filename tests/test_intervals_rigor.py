@@ -9,16 +9,13 @@ numbers, and far points of unbounded intervals) are mapped exactly (Fraction for
 from __future__ import annotations
 
 import math
-import os
-import struct
-import sys
 import zlib
 from fractions import Fraction
 
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import mutually_broadcastable_shapes
 
@@ -26,77 +23,19 @@ from fuzzloc import _kernels
 from fuzzloc import intervals as I
 from fuzzloc._kernels import PI_HI, PI_LO, crival_backend, numpy_backend
 
-MP = mpmath.MPContext()
-MP.prec = 350
+from _exact import (  # noqa: E402  (tests/ is on sys.path)
+    INF, KERNEL_BACKEND_PARAMS, MAXF, MINNORM, MP, NAN, TINY, budget, hp, mpf, nudge, rd, ru, ulps,
+)
 
-INF = math.inf
-NAN = math.nan
-TINY = 5e-324
-MAXF = sys.float_info.max
-MINNORM = sys.float_info.min
-
-BACKENDS = [
-    pytest.param(numpy_backend, id="numpy"),
-    pytest.param(
-        crival_backend,
-        id="crival",
-        marks=pytest.mark.skipif(crival_backend is None, reason="crival is not installed"),
-    ),
-]
+BACKENDS = KERNEL_BACKEND_PARAMS
 needs_crival = pytest.mark.skipif(crival_backend is None, reason="crival is not installed")
 
-# The whole project's suite runs in CI on 2 cores: these budgets keep this file near 30 s.
-# FUZZLOC_RIGOR_SCALE=10 (say) runs ten times as many examples, for a deeper search.
-_SCALE = float(os.environ.get("FUZZLOC_RIGOR_SCALE", "1"))
-
-
-def _budget(n):
-    return settings(max_examples=max(1, int(n * _SCALE)), deadline=None)
-
-
-FAST = _budget(150)
-MEDIUM = _budget(250)
-MODEST = _budget(100)
-LIGHT = _budget(40)  # plumbing already covered by the kernel tests
+FAST = budget(150)
+MEDIUM = budget(250)
+MODEST = budget(100)
+LIGHT = budget(40)  # plumbing already covered by the kernel tests
 
 # ---------------------------------------------------------------- float helpers
-
-
-def nudge(x, k):
-    """x moved by k ulps (k < 0: down)."""
-    x = float(x)
-    d = INF if k > 0 else -INF
-    for _ in range(abs(k)):
-        x = math.nextafter(x, d)
-    return x
-
-
-def ordinal(x):
-    i = struct.unpack("<q", struct.pack("<d", float(x)))[0]
-    return i if i >= 0 else -(i & 0x7FFFFFFFFFFFFFFF)
-
-
-def ulps(a, b):
-    return abs(ordinal(a) - ordinal(b))
-
-
-def rd(v):
-    """The largest double <= v (v: Fraction or mpf, a real number)."""
-    if v > MAXF:
-        return MAXF
-    if v < -MAXF:
-        return -INF
-    f = float(v)
-    while f > v:
-        f = nudge(f, -1)
-    while nudge(f, 1) <= v:
-        f = nudge(f, 1)
-    return f
-
-
-def ru(v):
-    """The smallest double >= v."""
-    return -rd(-v)
 
 
 def is_empty(lo, hi):
@@ -108,20 +47,6 @@ def canonical(lo, hi):
     if math.isnan(lo) or math.isnan(hi):
         return math.isnan(lo) and math.isnan(hi)
     return lo <= hi and lo != INF and hi != -INF
-
-
-def mpf(q):
-    return MP.mpf(q)
-
-
-def hp(fn):
-    """fn() (an exact value: Fraction, or mpf at 350 bits), recomputed at 2400 bits when it
-    comes out exactly a double: 350 bits cannot tell sin(1e-200) from 1e-200, 2400 can."""
-    v = fn()
-    if v is None or isinstance(v, Fraction) or not MP.isfinite(v) or MP.mpf(float(v)) != v:
-        return v
-    with MP.workprec(2400):
-        return fn()
 
 
 # ---------------------------------------------------------------- strategies

@@ -14,94 +14,28 @@ The ``interval_backend`` fixture (conftest.py) runs each test once per kernel ba
 from __future__ import annotations
 
 import math
-import os
-import sys
 from fractions import Fraction
 
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from fuzzloc import intervals as I
 from fuzzloc import reverse as R
 from fuzzloc._kernels import PI_HI, PI_LO
 
-MP = mpmath.MPContext()
-MP.prec = 350
+from _exact import INF, MAXF, MP, NAN, TINY, budget, hp, mpf, nudge, rd, ru  # noqa: E402
 
-INF = math.inf
-NAN = math.nan
-TINY = 5e-324
-MAXF = sys.float_info.max
-
-# Budgets for a 2-core CI run of the whole suite (this file: about 25 s);
-# FUZZLOC_RIGOR_SCALE=10 (say) runs ten times as many examples, for a deeper search.
-_SCALE = float(os.environ.get("FUZZLOC_RIGOR_SCALE", "1"))
-
-
-def _budget(n):
-    return settings(max_examples=max(1, int(n * _SCALE)), deadline=None)
-
-
-SETTINGS = _budget(200)
-PROJ = _budget(150)
-FEW = _budget(120)
+SETTINGS = budget(200)
+PROJ = budget(150)
+FEW = budget(120)
 
 pytestmark = pytest.mark.usefixtures("interval_backend")
 
 
 # ---------------------------------------------------------------- helpers
-
-
-def nudge(x, k):
-    x = float(x)
-    d = INF if k > 0 else -INF
-    for _ in range(abs(k)):
-        x = math.nextafter(x, d)
-    return x
-
-
-def rd(v):
-    """The largest double <= v (v: Fraction or mpf)."""
-    if v > MAXF:
-        return MAXF
-    if v < -MAXF:
-        return -INF
-    f = float(v)
-    while f > v:
-        f = nudge(f, -1)
-    while nudge(f, 1) <= v:
-        f = nudge(f, 1)
-    return f
-
-
-def ru(v):
-    if v < -MAXF:
-        return -MAXF
-    if v > MAXF:
-        return INF
-    f = float(v)
-    while f < v:
-        f = nudge(f, 1)
-    while nudge(f, -1) >= v:
-        f = nudge(f, -1)
-    return f
-
-
-def mpf(q):
-    return MP.mpf(q)
-
-
-def hp(fn):
-    """fn() (an exact value: Fraction, or mpf at 350 bits), recomputed at 2400 bits when it
-    comes out exactly a double: 350 bits cannot tell exp(1e-300) from 1, 2400 can."""
-    v = fn()
-    if v is None or isinstance(v, Fraction) or not MP.isfinite(v) or MP.mpf(float(v)) != v:
-        return v
-    with MP.workprec(2400):
-        return fn()
 
 
 def ia(ivs):
@@ -321,7 +255,10 @@ def check_tight(out, narrow, wide, what, ulps=4):
         assert not empty(out), f"{what}: empty, but the exact hull is {narrow}"
         assert out[0] <= narrow[0] and narrow[1] <= out[1], f"{what}: misses part of the exact hull {narrow}"
     if wide is None:
-        assert empty(out), f"{what}: not empty, but no x qualifies"
+        # Past the largest double the tightest enclosure of a real is [MAXF, inf] (or
+        # [-inf, -MAXF]): a result there is as tight as doubles allow.
+        overflow = not empty(out) and (out[0] >= MAXF or out[1] <= -MAXF)
+        assert empty(out) or overflow, f"{what}: not empty, but no x qualifies"
     elif not empty(out):
         lo, hi = _as_double(wide[0], True, ulps), _as_double(wide[1], False, ulps)
         assert lo <= out[0] and out[1] <= hi, f"{what}: wider than the exact hull {narrow}"

@@ -1,0 +1,94 @@
+"""Exact-arithmetic helpers shared by the rigor tests: directed rounding of exact reals to
+doubles, ulp distances, high-precision evaluation, and the example budgets."""
+
+from __future__ import annotations
+
+import math
+import os
+import struct
+import sys
+from fractions import Fraction
+
+import mpmath
+import pytest
+from hypothesis import settings
+
+from fuzzloc._kernels import crival_backend, numpy_backend
+
+MP = mpmath.MPContext()
+MP.prec = 350
+
+INF = math.inf
+NAN = math.nan
+TINY = 5e-324
+MAXF = sys.float_info.max
+MINNORM = sys.float_info.min
+
+KERNEL_BACKEND_PARAMS = [
+    pytest.param(numpy_backend, id="numpy"),
+    pytest.param(
+        crival_backend,
+        id="crival",
+        marks=pytest.mark.skipif(crival_backend is None, reason="crival is not installed"),
+    ),
+]
+
+# The whole suite runs in CI on 2 cores: budgets keep each rigor file near 30 s.
+# FUZZLOC_RIGOR_SCALE=10 (say) runs ten times as many examples, for a deeper search.
+_SCALE = float(os.environ.get("FUZZLOC_RIGOR_SCALE", "1"))
+
+
+def budget(n):
+    """Hypothesis settings for about ``n`` examples (times FUZZLOC_RIGOR_SCALE)."""
+    return settings(max_examples=max(1, int(n * _SCALE)), deadline=None)
+
+
+def nudge(x, k):
+    """x moved by k ulps (k < 0: down)."""
+    x = float(x)
+    d = INF if k > 0 else -INF
+    for _ in range(abs(k)):
+        x = math.nextafter(x, d)
+    return x
+
+
+def ordinal(x):
+    i = struct.unpack("<q", struct.pack("<d", float(x)))[0]
+    return i if i >= 0 else -(i & 0x7FFFFFFFFFFFFFFF)
+
+
+def ulps(a, b):
+    return abs(ordinal(a) - ordinal(b))
+
+
+def rd(v):
+    """The largest double <= v (v: Fraction or mpf, a real number)."""
+    if v > MAXF:
+        return MAXF
+    if v < -MAXF:
+        return -INF
+    f = float(v)
+    while f > v:
+        f = nudge(f, -1)
+    while nudge(f, 1) <= v:
+        f = nudge(f, 1)
+    return f
+
+
+def ru(v):
+    """The smallest double >= v."""
+    return -rd(-v)
+
+
+def mpf(q):
+    return MP.mpf(q)
+
+
+def hp(fn):
+    """fn() (an exact value: Fraction, or mpf at 350 bits), recomputed at 2400 bits when it
+    comes out exactly a double: 350 bits cannot tell sin(1e-200) from 1e-200, 2400 can."""
+    v = fn()
+    if v is None or isinstance(v, Fraction) or not MP.isfinite(v) or MP.mpf(float(v)) != v:
+        return v
+    with MP.workprec(2400):
+        return fn()
