@@ -10,9 +10,8 @@ from __future__ import annotations
 
 from .. import intervals as I
 from ..angles import same_angle
-from ..contractors import Contractor
 from ..reverse import bwd_add, bwd_sub
-from .triples import DEFAULT_BUDGET, DirtyTracker, TripleContractorMixin
+from .triples import DEFAULT_BUDGET, TripleContractor
 
 
 def angle_sum_chunk(get, sl):
@@ -36,20 +35,8 @@ def angle_sum_chunk(get, sl):
     }
 
 
-class Bearing(TripleContractorMixin, Contractor):
+class Bearing(TripleContractor):
     """``br(B)``: the signed interior angles of every triangle of robots sum to π (mod 2π)."""
 
-    variables = ("bearing",)
-
     def __init__(self, budget: int = DEFAULT_BUDGET):
-        self.budget = budget
-        self._tracker = DirtyTracker()  # triples are re-contracted only where an entry changed
-
-    def contract(self, box):
-        out = dict(box)
-        mats = {"bearing": box["bearing"]}
-        out["bearing"] = self.sweep(mats, angle_sum_chunk)["bearing"]
-        return out
-
-    def __repr__(self):
-        return "Bearing()"
+        super().__init__(("bearing",), angle_sum_chunk, budget)

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import intervals as I
-from ..contractors import Contractor
 from ..intervals import IntervalArray
-from .triples import DEFAULT_BUDGET, DirtyTracker, TripleContractorMixin
+from .triples import DEFAULT_BUDGET, TripleContractor
 
 
 def _below(bound):
@@ -33,22 +32,13 @@ def triangle_chunk(get, sl):
     }
 
 
-class Distance(TripleContractorMixin, Contractor):
+class Distance(TripleContractor):
     """``dist(D)``: ``d_ij = d_ji``, ``d_ij >= 0`` and ``d_ij <= d_ik + d_kj`` for all triples."""
 
-    variables = ("distance",)
-
     def __init__(self, budget: int = DEFAULT_BUDGET):
-        self.budget = budget
-        self._tracker = DirtyTracker()  # triples are re-contracted only where an entry changed
+        super().__init__(("distance",), triangle_chunk, budget)
 
-    def contract(self, box):
+    def prepare(self, box):
+        # The pair relations first (exact intersections), then the triples see them.
         D = box["distance"]
-        D = I.intersect(I.intersect(D, D.swapaxes(-1, -2)), IntervalArray(0.0, np.inf))
-        out = dict(box)
-        mats = {"distance": D}
-        out["distance"] = self.sweep(mats, triangle_chunk)["distance"]
-        return out
-
-    def __repr__(self):
-        return "Distance()"
+        return {"distance": I.intersect(I.intersect(D, D.swapaxes(-1, -2)), IntervalArray(0.0, np.inf))}

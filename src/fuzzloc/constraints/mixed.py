@@ -13,9 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import intervals as I
-from ..contractors import Contractor
 from ..reverse import bwd_mul, bwd_sin, bwd_sub
-from .triples import DEFAULT_BUDGET, DirtyTracker, TripleContractorMixin
+from .triples import DEFAULT_BUDGET, TripleContractor
 
 
 def _bwd_sin_where_changed(t, forward, s):
@@ -67,21 +66,12 @@ def law_of_sines_chunk(angle: str):
     return chunk
 
 
-class LawOfSines(TripleContractorMixin, Contractor):
+class LawOfSines(TripleContractor):
     """``azdist(A, D)`` (angle ``"azimuth"``) or ``brdist(B, D)`` (angle ``"bearing"``)."""
 
     def __init__(self, angle: str = "azimuth", budget: int = DEFAULT_BUDGET):
+        super().__init__((angle, "distance"), law_of_sines_chunk(angle), budget)
         self.angle = angle
-        self.variables = (angle, "distance")
-        self.budget = budget
-        self._tracker = DirtyTracker()  # triples are re-contracted only where an entry changed
-        self._chunk = law_of_sines_chunk(angle)
-
-    def contract(self, box):
-        mats = {self.angle: box[self.angle], "distance": box["distance"]}
-        out = dict(box)
-        out.update(self.sweep(mats, self._chunk))
-        return out
 
     def __repr__(self):
         return f"LawOfSines({self.angle!r})"

@@ -9,9 +9,8 @@ Both contracted forward-backward over all ordered triples, chunked like the pape
 from __future__ import annotations
 
 from .. import intervals as I
-from ..contractors import Contractor
 from ..reverse import bwd_add, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub
-from .triples import DEFAULT_BUDGET, DirtyTracker, TripleContractorMixin
+from .triples import DEFAULT_BUDGET, TripleContractor
 
 def _sum_zero(a, b, c):
     """Contract ``a + b + c = 0``: each term to the hull of minus the sum of the other two."""
@@ -67,35 +66,15 @@ def cosines_chunk(get, sl):
     }
 
 
-class _TripleRelation(TripleContractorMixin, Contractor):
-    chunk = None
-    angle = ""
-
-    def __init__(self, budget: int = DEFAULT_BUDGET):
-        self.budget = budget
-        self.variables = (self.angle, "distance")
-        self._tracker = DirtyTracker()
-
-    def contract(self, box):
-        mats = {self.angle: box[self.angle], "distance": box["distance"]}
-        out = dict(box)
-        out.update(self.sweep(mats, type(self).chunk))
-        return out
-
-    def __repr__(self):
-        return f"{type(self).__name__}()"
-
-
-class AzimuthLoop(_TripleRelation):
+class AzimuthLoop(TripleContractor):
     """``azloop(A, D)``: every triangle of robots closes (not in the paper)."""
 
-    chunk = staticmethod(loop_chunk)
-    angle = "azimuth"
+    def __init__(self, budget: int = DEFAULT_BUDGET):
+        super().__init__(("azimuth", "distance"), loop_chunk, budget)
 
 
-class BearingCosines(_TripleRelation):
+class BearingCosines(TripleContractor):
     """``brcos(B, D)``: the law of cosines with the bearings' angle at each robot (not in the paper)."""
 
-    chunk = staticmethod(cosines_chunk)
-    angle = "bearing"
-
+    def __init__(self, budget: int = DEFAULT_BUDGET):
+        super().__init__(("bearing", "distance"), cosines_chunk, budget)

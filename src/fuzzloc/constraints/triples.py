@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..contractors import Contractor
 from ..intervals import IntervalArray
 
-__all__ = ["chunk_slices", "TripleSweep", "DirtyTracker", "SparseTriples", "informative", "run_sparse", "DEFAULT_BUDGET"]
+__all__ = ["chunk_slices", "TripleSweep", "DirtyTracker", "TripleContractor", "SparseTriples", "informative", "run_sparse", "DEFAULT_BUDGET"]
 
 #: tensor elements per chunk (L * chunk * n * n); about 32 MB per float64 temporary
 DEFAULT_BUDGET = 2**22
@@ -293,17 +294,39 @@ def run_sparse(triples: SparseTriples, matrices: dict, contract_chunk, dirty=Non
     return out
 
 
-class TripleContractorMixin:
-    """Chooses, on the first call, dense triples or the sparse set of informative ones."""
+class TripleContractor(Contractor):
+    """A contractor over every ordered triple of robots: ``chunk`` contracts a batch of them.
 
-    _sparse = None
-    _decided = False
+    On the first call it chooses the dense triples (in chunks) or, for a sparse measurement
+    graph, the triangles of that graph; later calls re-contract only the triples with an
+    entry changed since. Subclasses may override :meth:`prepare`.
+    """
 
-    def sweep(self, mats: dict, chunk):
+    def __init__(self, variables, chunk, budget: int = DEFAULT_BUDGET):
+        self.variables = tuple(variables)
+        self.chunk = chunk
+        self.budget = budget
+        self._tracker = DirtyTracker()
+        self._sparse = None
+        self._decided = False
+
+    def prepare(self, box) -> dict:
+        """The matrices the triples read (by default the box's entries, unchanged)."""
+        return {v: box[v] for v in self.variables}
+
+    def contract(self, box):
+        mats = self.prepare(box)
         if not self._decided:
             self._sparse = sparse_triples_worthwhile(informative(mats))
             self._decided = True
         dirty = self._tracker.dirty(mats)
         if self._sparse is not None and self._sparse.n == next(iter(mats.values())).shape[-1]:
-            return run_sparse(self._sparse, mats, chunk, dirty, self.budget)
-        return TripleSweep(mats, self.budget).run(chunk, dirty)
+            contracted = run_sparse(self._sparse, mats, self.chunk, dirty, self.budget)
+        else:
+            contracted = TripleSweep(mats, self.budget).run(self.chunk, dirty)
+        out = dict(box)
+        out.update(contracted)
+        return out
+
+    def __repr__(self):
+        return f"{type(self).__name__}()"
