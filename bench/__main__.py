@@ -15,6 +15,14 @@ from .common import git_rev, machine
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+def _write_rows(path, rows):
+    """A CSV of dict rows (the keys of the first row as the header)."""
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
 def main(argv=None):
     results = ROOT / "bench" / "results"
     results.mkdir(exist_ok=True)
@@ -58,10 +66,7 @@ def main(argv=None):
     )
     print("fixed point scaling ...", flush=True)
     frows = fixpoint_scaling.run()
-    with open(results / "fixpoint_scaling.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(frows[0]))
-        w.writeheader()
-        w.writerows(frows)
+    _write_rows(results / "fixpoint_scaling.csv", frows)
     sections.append(
         "## Fixed point of the matrix contractors\n\n"
         "Command: `make bench` (section `bench/fixpoint_scaling.py`; one case: "
@@ -79,10 +84,7 @@ def main(argv=None):
     if gtsam_compare is not None:
         print("GTSAM comparison ...", flush=True)
         grows = gtsam_compare.run()
-        with open(results / "gtsam_compare.csv", "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(grows[0]))
-            w.writeheader()
-            w.writerows(grows)
+        _write_rows(results / "gtsam_compare.csv", grows)
         sections.append(
             "## fuzzloc and GTSAM on the same groups\n\n"
             "Command: `make bench` (section `bench/gtsam_compare.py`, GTSAM from `pip install gtsam`). "

@@ -93,12 +93,23 @@ def fmt_interval(lo: float, hi: float, digits: int) -> str:
     return f"[{f(lo)},{f(hi)}]"
 
 
-def _write_table(out: pathlib.Path, stem: str, title: str, header, rows):
+def _entry_rows(res, name, entry, printed, digits):
+    """Per printed row: (r, cut before, cut after, printed before, printed after) of one entry."""
+    i, j = entry
+    before, after = res.initial[name].cuts, res.matrices[name].cuts
+    for l, (r, p_before, p_after) in enumerate(printed):
+        yield (r, fmt_interval(float(before.lo[l, i, j]), float(before.hi[l, i, j]), digits),
+               fmt_interval(float(after.lo[l, i, j]), float(after.hi[l, i, j]), digits), p_before, p_after)
+
+
+def _write_table(out: pathlib.Path, stem: str, title: str, header, rows, note: str = ""):
     widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) for i, h in enumerate(header)]
     lines = [title, ""]
     lines.append("  ".join(str(h).ljust(w) for h, w in zip(header, widths)))
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
+    if note:
+        lines += ["", note]
     (out / f"{stem}.txt").write_text("\n".join(lines) + "\n")
     with open(out / f"{stem}.csv", "w", newline="") as fh:
         w = csv.writer(fh)
@@ -111,11 +122,9 @@ def example1(out: pathlib.Path) -> dict:
     """Example 1 (eq. 28-29): C_sym on the 2x2 triangular matrix; Table 1 and Fig. 9."""
     sc = load_scenario(find_data("paper-example-1.json"))
     res = contract(sc, constraints=("sym",), levels=TABLE1_LEVELS)
-    before, after = res.initial["matrix"].cuts, res.matrices["matrix"].cuts
+    after = res.matrices["matrix"].cuts
     rows = []
-    for l, (r, p_before, p_after) in enumerate(TABLE1_PRINTED):
-        b = fmt_interval(float(before.lo[l, 1, 0]), float(before.hi[l, 1, 0]), 1)
-        a = fmt_interval(float(after.lo[l, 1, 0]), float(after.hi[l, 1, 0]), 1)
+    for l, (r, b, a, p_before, p_after) in enumerate(_entry_rows(res, "matrix", (1, 0), TABLE1_PRINTED, 1)):
         rows.append([r, b, a, p_before, p_after, repr(float(after.lo[l, 1, 0])), repr(float(after.hi[l, 1, 0]))])
         if b != p_before or (p_after != "---" and a != p_after):
             raise AssertionError(f"Table 1 differs from the paper at r={r}: {b} -> {a}")
@@ -156,26 +165,18 @@ def example2(out: pathlib.Path) -> dict:
     """Example 2 (eq. 31): C_az on the 4-robot fuzzy azimuth matrix; Table 2 and Fig. 11."""
     sc = load_scenario(find_data("paper-examples-2-3.json"))
     res = contract(sc, constraints=("az",), levels=TABLE2_LEVELS)
-    before, after = res.initial["azimuth"].cuts, res.matrices["azimuth"].cuts
-    rows = []
-    for l, (r, p_before, p_after) in enumerate(TABLE2_PRINTED):
-        b = fmt_interval(float(before.lo[l, 0, 2]), float(before.hi[l, 0, 2]), 4)
-        a = fmt_interval(float(after.lo[l, 0, 2]), float(after.hi[l, 0, 2]), 4)
-        rows.append([r, b, a, p_before, p_after, res.status[l]])
+    rows = [[*row, res.status[l]] for l, row in enumerate(_entry_rows(res, "azimuth", (0, 2), TABLE2_PRINTED, 4))]
     text = _write_table(
         out,
         "table2",
         "Table 2. Contraction of alpha_13 by C_az, from the printed (2-decimal) matrix, beside the paper",
         ["r", "[alpha_13,r]", "C_az([alpha_13,r])", "paper [alpha_13,r]", "paper C_az", "status"],
         rows,
-    )
-    text += (
-        "\n\nThe paper's table was computed from unrounded parameters (its r = 1 cut is 1.4977, the printed "
+        note="The paper's table was computed from unrounded parameters (its r = 1 cut is 1.4977, the printed "
         "matrix says 1.5): the bounds differ in the third decimal. The contraction is alpha_13 ∩ (alpha_31 + pi) "
         "(eq. 31, line 1), as in the paper. At r = 1 the printed crisp values are inconsistent "
-        "(alpha_13 = 1.5 but alpha_31 + pi = 1.5016): the level is reported empty."
+        "(alpha_13 = 1.5 but alpha_31 + pi = 1.5016): the level is reported empty.",
     )
-    (out / "table2.txt").write_text(text + "\n")
     fine = np.linspace(0.01, 1, 100)
     res_f = contract(sc, constraints=("az",), levels=fine)
     b, a = res_f.initial["azimuth"].cuts, res_f.matrices["azimuth"].cuts
