@@ -124,31 +124,32 @@ class FixpointInfo:
     seconds: float = 0.0
 
 
-def widths_changed(old: Box, new: Box, rtol: float, atol: float) -> bool:
-    """Whether any component's width shrank by more than ``atol + rtol * old width``.
+def bounds_moved(lo0, hi0, lo1, hi1, rtol: float, atol: float = 0.0) -> np.ndarray:
+    """Where an interval ``[lo0, hi0]`` shrank to ``[lo1, hi1]`` by more than the tolerance.
 
-    Per component, not per volume. A bound that became finite, and a component that
-    became empty, count as changes; unbounded-to-unbounded does not, nor does a move of
-    at most 4 ulps of the bound (outward rounding can creep by ulps for ever).
+    A bound counts as moved by more than ``atol + rtol * old width`` (plus about 4 ulps of
+    the bound, as outward rounding may creep by ulps for ever); an unbounded end that became
+    finite, and an interval that became empty, count as moved. Plain float arithmetic: this
+    decides when to stop or what to recompute, never what to keep.
+    """
+    with np.errstate(invalid="ignore", over="ignore"):
+        w = hi0 - lo0
+        mag = np.fmax(np.abs(lo0), np.abs(hi0))
+        # 1e-15 |x| exceeds 4 ulps of x (an ulp is at most 2.2e-16 |x|).
+        tol = atol + rtol * np.where(w < np.inf, w, 0.0) + 1e-15 * np.where(mag < np.inf, mag, 0.0)
+        # inf - inf is nan: an end unbounded before and after does not count.
+        moved = ((lo1 - lo0) > tol) | ((hi0 - hi1) > tol)
+        return moved | (np.isnan(lo1) & ~np.isnan(lo0))
+
+
+def widths_changed(old: Box, new: Box, rtol: float, atol: float) -> bool:
+    """Whether any component's bound moved by more than ``atol + rtol * its width`` (:func:`bounds_moved`).
+
+    Per component, not per volume: a degenerate component does not stop the iteration.
     """
     for key, a in old.items():
         b = new[key]
-        if a is b:
-            continue
-        wa, wb = I.width(a), I.width(b)
-        emptied = ~np.isnan(wa) & np.isnan(wb)
-        if emptied.any():
-            return True
-        with np.errstate(invalid="ignore"):
-            # Each bound moved by more than the tolerance (inf - inf is nan: no change).
-            moved_lo = b.lo - a.lo
-            moved_hi = a.hi - b.hi
-            scale = np.where(np.isfinite(wa), wa, 0.0)
-            # A few ulps of the bounds never count: outward rounding may creep by ulps forever.
-            mag = np.fmax(np.abs(np.where(np.isfinite(a.lo), a.lo, 0.0)), np.abs(np.where(np.isfinite(a.hi), a.hi, 0.0)))
-            tol = atol + rtol * scale + 4 * np.spacing(mag)
-            changed = (moved_lo > tol) | (moved_hi > tol)
-        if changed.any():
+        if a is not b and bounds_moved(a.lo, a.hi, b.lo, b.hi, rtol, atol).any():
             return True
     return False
 
@@ -206,7 +207,8 @@ def fixpoint(
     per_level_empty : bool
         Empty every component of a level as soon as one is empty there.
     progress : callable, optional
-        Called as ``progress(sweep, box)`` after each sweep.
+        Called as ``progress(sweep, box)`` after each sweep (with ``per_level_empty``,
+        ``box`` holds only the levels not found empty yet: they are no longer contracted).
 
     Returns
     -------
@@ -215,10 +217,20 @@ def fixpoint(
     t0 = time.perf_counter()
     info = FixpointInfo()
     current = dict(box)
+    shapes = [v.shape for v in box.values()]
+    L = shapes[0][0] if shapes and shapes[0] else 0
+    levelled = per_level_empty and all(sh and sh[0] == L for sh in shapes)
+    alive = np.arange(L)  # the levels still contracted (with ``levelled``)
     for sweep in range(1, max_sweeps + 1):
         new = contractor.contract(current)
         if per_level_empty:
-            new = empty_out_levels(new, empty_levels(new))
+            dead = empty_levels(new)
+            new = empty_out_levels(new, dead)
+            if levelled and dead.any() and not dead.all():
+                # An empty level stays empty: only the others are contracted from now on.
+                alive = alive[~dead]
+                new = {k: v[~dead] for k, v in new.items()}
+                current = {k: v[~dead] for k, v in current.items()}
         info.sweeps = sweep
         if progress is not None:
             progress(sweep, new)
@@ -227,8 +239,20 @@ def fixpoint(
         if not changed:
             info.converged = True
             break
+    if levelled and len(alive) < L:
+        current = _at_levels(current, alive, box)
     info.seconds = time.perf_counter() - t0
     return current, info
+
+
+def _at_levels(part, levels, box):
+    """Arrays shaped like ``box``'s, holding ``part`` at ``levels`` and empty elsewhere."""
+    out = {}
+    for k, v in box.items():
+        lo, hi = np.full(v.shape, np.nan), np.full(v.shape, np.nan)
+        lo[levels], hi[levels] = part[k].lo, part[k].hi
+        out[k] = IntervalArray._make(lo, hi)
+    return out
 
 
 class Fixpoint(Contractor):

@@ -27,11 +27,12 @@ import numpy as np
 from . import intervals as I
 from ._kernels import PI_HI
 from .angles import same_angle
-from .contractors import Contractor
+from .constraints.matrix import MatrixContractor
 from .intervals import IntervalArray
+from .pairs import Pairs
 from .reverse import bwd_add, bwd_atan2, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub
 
-__all__ = ["PoseContractor", "Edges", "initial_poses", "pose_frame", "gauge_robots"]
+__all__ = ["PoseContractor", "initial_poses", "pose_frame", "gauge_robots"]
 
 _TURN = IntervalArray(-PI_HI, PI_HI)
 
@@ -78,71 +79,6 @@ def initial_poses(n: int, L: int, reference: int, with_heading: bool, frame: str
     return poses
 
 
-class Edges:
-    """The ordered pairs ``(i, j)`` the pose relations act on, with their grouping by robot.
-
-    Dense groups use every off-diagonal pair; sparse ones (a sensing range) only the
-    measured pairs, so that a sweep costs O(pairs) instead of O(n²).
-    """
-
-    def __init__(self, n: int, ei=None, ej=None):
-        if ei is None:
-            ei, ej = np.nonzero(~np.eye(n, dtype=bool))
-        self.n = n
-        self.ei, self.ej = np.asarray(ei, dtype=np.intp), np.asarray(ej, dtype=np.intp)
-        self._groups = {"i": self._group(self.ei), "j": self._group(self.ej)}
-
-    @staticmethod
-    def _group(idx):
-        order = np.argsort(idx, kind="stable")
-        robots, starts = np.unique(idx[order], return_index=True)
-        return order, starts, robots
-
-    @classmethod
-    def measured(cls, n: int, masks) -> "Edges":
-        """The pairs measured in any of the boolean (n, n) ``masks``, in both directions."""
-        m = np.zeros((n, n), dtype=bool)
-        for mask in masks:
-            m |= mask
-        m |= m.T
-        np.fill_diagonal(m, False)
-        ei, ej = np.nonzero(m)
-        return cls(n, ei, ej)
-
-    def reduce(self, t: IntervalArray, end: str, current: IntervalArray) -> IntervalArray:
-        """Intersect ``current`` (L, n) with every pair's contraction (L, E) of the ``end`` robot."""
-        order, starts, robots = self._groups[end]
-        if len(order) == 0:
-            return current
-        lo = np.maximum.reduceat(t.lo[:, order], starts, axis=1)  # nan (empty) propagates
-        hi = np.minimum.reduceat(t.hi[:, order], starts, axis=1)
-        new_lo, new_hi = current.lo.copy(), current.hi.copy()
-        new_lo[:, robots] = np.maximum(new_lo[:, robots], lo)
-        new_hi[:, robots] = np.minimum(new_hi[:, robots], hi)
-        with np.errstate(invalid="ignore"):
-            bad = ~(new_lo <= new_hi)
-        return IntervalArray._make(np.where(bad, np.nan, new_lo), np.where(bad, np.nan, new_hi))
-
-
-def _gather_pairs(M: IntervalArray, edges: Edges) -> IntervalArray:
-    return IntervalArray._make(M.lo[:, edges.ei, edges.ej], M.hi[:, edges.ei, edges.ej])
-
-
-def _scatter_pairs(M: IntervalArray, new: IntervalArray, edges: Edges) -> IntervalArray:
-    lo, hi = M.lo.copy(), M.hi.copy()
-    lo[:, edges.ei, edges.ej] = np.maximum(lo[:, edges.ei, edges.ej], new.lo)
-    hi[:, edges.ei, edges.ej] = np.minimum(hi[:, edges.ei, edges.ej], new.hi)
-    with np.errstate(invalid="ignore"):
-        bad = ~(lo <= hi)
-    return IntervalArray._make(np.where(bad, np.nan, lo), np.where(bad, np.nan, hi))
-
-
-def _ends(v: IntervalArray, edges: Edges):
-    """A (L, n) pose variable at the i and j ends of every pair: two (L, E) arrays."""
-    return (IntervalArray._make(v.lo[:, edges.ei], v.hi[:, edges.ei]),
-            IntervalArray._make(v.lo[:, edges.ej], v.hi[:, edges.ej]))
-
-
 def _polar(dx, dy, d, first, second):
     """Contract ``dx = d * first`` and ``dy = d * second`` (``first``, ``second``: sin / cos of the direction)."""
     dx = I.intersect(dx, d * first)
@@ -152,35 +88,36 @@ def _polar(dx, dy, d, first, second):
     return dx, dy, d, first, second
 
 
-class PoseContractor(Contractor):
+class PoseContractor(MatrixContractor):
     """The pair relations between poses ``x, y (, heading)`` and the measurement matrices.
 
     Parameters
     ----------
     matrices : iterable of str
         Which of ``"azimuth"``, ``"bearing"``, ``"distance"`` the box holds.
+    pairs : Pairs, optional
+        The pairs the relations act on, the matrices held in pair form on them (see
+        :class:`~fuzzloc.constraints.matrix.MatrixContractor`); by default every pair.
     """
 
-    def __init__(self, matrices, edges: Edges | None = None):
+    def __init__(self, matrices, pairs: Pairs | None = None):
+        super().__init__(pairs)
         self.matrices = tuple(matrices)
         self.with_heading = "bearing" in self.matrices
         self.variables = self.matrices + ("x", "y") + (("heading",) if self.with_heading else ())
-        self.edges = edges
 
-    def contract(self, box):
+    def contract_pairs(self, box, pairs):
         out = dict(box)
-        n = box["x"].shape[1]
-        edges = self.edges if self.edges is not None and self.edges.n == n else Edges(n)
-        xi, xj = _ends(box["x"], edges)
-        yi, yj = _ends(box["y"], edges)
+        xi, xj = pairs.ends(box["x"])
+        yi, yj = pairs.ends(box["y"])
         dx = xj - xi
         dy = yj - yi
         D = box.get("distance")
-        d = _gather_pairs(D, edges) if D is not None else IntervalArray(0.0, np.inf)
+        d = D if D is not None else IntervalArray(0.0, np.inf)
         upd = {}
 
         if "azimuth" in box:
-            A = _gather_pairs(box["azimuth"], edges)
+            A = box["azimuth"]
             # α ~ atan2(dx, dy): the direction cone (the azimuth's atan2 takes (east, north)).
             dx, dy, A = _cone(dx, dy, A, east_first=True)
             s, c = I.sin(A), I.cos(A)
@@ -188,8 +125,8 @@ class PoseContractor(Contractor):
             A = I.intersect(bwd_sin(s, A), bwd_cos(c, A))
             upd["azimuth"] = A
         if "bearing" in box:
-            B = _gather_pairs(box["bearing"], edges)
-            th_i, _ = _ends(box["heading"], edges)
+            B = box["bearing"]
+            th_i, _ = pairs.ends(box["heading"])
             phi = B + th_i
             dx, dy, phi = _cone(dx, dy, phi, east_first=False)
             c, s = I.cos(phi), I.sin(phi)
@@ -203,7 +140,7 @@ class PoseContractor(Contractor):
                 upd["azimuth"] = I.intersect(upd["azimuth"], I.HALF_PI - same_angle(phi_az, phi))
             B2, th_pairs = bwd_add(phi, B, th_i)
             upd["bearing"] = B2
-            out["heading"] = edges.reduce(th_pairs, "i", box["heading"])
+            out["heading"] = pairs.reduce(th_pairs, "i", box["heading"])
         if D is not None:
             # dx² + dy² = d²
             sx, sy, s2 = I.sqr(dx), I.sqr(dy), I.sqr(d)
@@ -215,11 +152,11 @@ class PoseContractor(Contractor):
         # Back to the positions: x_j - x_i = dx, y_j - y_i = dy.
         xj2, xi2 = bwd_sub(dx, xj, xi)
         yj2, yi2 = bwd_sub(dy, yj, yi)
-        out["x"] = edges.reduce(xj2, "j", edges.reduce(xi2, "i", box["x"]))
-        out["y"] = edges.reduce(yj2, "j", edges.reduce(yi2, "i", box["y"]))
+        out["x"] = pairs.reduce(xj2, "j", pairs.reduce(xi2, "i", box["x"]))
+        out["y"] = pairs.reduce(yj2, "j", pairs.reduce(yi2, "i", box["y"]))
         for name, M in upd.items():
             if name in box:
-                out[name] = _scatter_pairs(box[name], M, edges)
+                out[name] = I.intersect(box[name], M)
         return out
 
     def __repr__(self):

@@ -10,7 +10,9 @@ from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance
 from .contractors import Contractor, Sequence, empty_levels, fixpoint
 from .fuzzy import FuzzyArray
 from .measurements import measurement_matrices
-from .poses import Edges, PoseContractor, initial_poses, pose_frame
+from .constraints.matrix import all_pairs
+from .pairs import Pairs
+from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
 from .scenario import Scenario, ScenarioError
 
@@ -19,28 +21,35 @@ __all__ = ["contract", "localize", "ResourceLimitError", "estimated_memory_mb", 
 DEFAULT_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0)
 
 
-#: constraint name -> (matrices it needs, factory taking n)
+#: constraint name -> (matrices it needs, factory taking the Pairs set, or None for full matrices)
 CONSTRAINTS: dict[str, tuple[tuple[str, ...], object]] = {
-    "sym": (("matrix",), lambda n: Symmetric("matrix")),
-    "az": (("azimuth",), lambda n: Azimuth()),
-    "dist": (("distance",), lambda n: Distance()),
-    "azdist": (("azimuth", "distance"), lambda n: LawOfSines("azimuth")),
-    "br": (("bearing",), lambda n: Bearing()),
-    "brdist": (("bearing", "distance"), lambda n: LawOfSines("bearing")),
+    "sym": (("matrix",), lambda pairs: Symmetric("matrix", pairs)),
+    "az": (("azimuth",), Azimuth),
+    "dist": (("distance",), Distance),
+    "azdist": (("azimuth", "distance"), lambda pairs: LawOfSines("azimuth", pairs)),
+    "br": (("bearing",), Bearing),
+    "brdist": (("bearing", "distance"), lambda pairs: LawOfSines("bearing", pairs)),
     # Not in the paper: stronger relations the planar geometry implies (docs/paper-notes.md).
-    "azloop": (("azimuth", "distance"), lambda n: AzimuthLoop()),
-    "brcos": (("bearing", "distance"), lambda n: BearingCosines()),
+    "azloop": (("azimuth", "distance"), AzimuthLoop),
+    "brcos": (("bearing", "distance"), BearingCosines),
 }
 
 
-def build_contractor(constraints: Iterable[str], n: int) -> Contractor:
-    """The joint contractor ``C_1 & C_2 & ...`` of the named constraints for ``n`` robots."""
-    parts = []
+def build_contractor(constraints: Iterable[str], pairs: Pairs | None = None) -> Contractor:
+    """The joint contractor ``C_1 & C_2 & ...`` of the named constraints.
+
+    Without ``pairs`` it contracts full ``(L, n, n)`` matrices; with a
+    :class:`~fuzzloc.pairs.Pairs` set, their pair form (as :func:`contract` holds them).
+    """
+    constraints = tuple(constraints)
+    _check_names(constraints)
+    return Sequence(*(CONSTRAINTS[name][1](pairs) for name in constraints))
+
+
+def _check_names(constraints):
     for name in constraints:
         if name not in CONSTRAINTS:
             raise ValueError(f"unknown constraint {name!r} (known: {', '.join(CONSTRAINTS)})")
-        parts.append(CONSTRAINTS[name][1](n))
-    return Sequence(*parts)
 
 
 def _check_inputs(scenario: Scenario, constraints, levels):
@@ -105,15 +114,24 @@ def _check_resources(n, L, variables, max_robots, max_memory_mb):
             )
 
 
-def _pose_edges(scenario, measured):
-    """All pairs for dense groups; only the measured pairs (both ways) for sparse ones."""
+def storage_pairs(scenario, matrices) -> Pairs:
+    """The pairs the fixed point stores: all of them for a dense group; for a sparse one
+    (at least 30 robots, under half the pairs measured), the measured pairs (both ways).
+
+    An entry measured in neither direction is then left as it is (no triple holds it),
+    which removes no solution.
+    """
     n = scenario.n
     masks = []
-    for m in measured:
+    for m in matrices:
         numbers = getattr(scenario, m)
-        masks.append(np.array([[x is not None for x in row] for row in numbers], dtype=bool))
-    edges = Edges.measured(n, masks)
-    return edges if n >= 30 and len(edges.ei) < 0.5 * n * (n - 1) else None
+        if numbers is not None and m != "matrix":
+            masks.append(np.array([[x is not None for x in row] for row in numbers], dtype=bool))
+    if n >= 30 and masks:
+        measured = Pairs.measured(n, masks)
+        if len(measured) < 0.5 * n * (n - 1):
+            return measured
+    return all_pairs(n)
 
 
 def _check_arcs(scenario, initial):
@@ -201,12 +219,14 @@ def contract(
                 raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
         needed |= set(pose_matrices)
     needed = sorted(needed)
-    ctc = build_contractor(constraints, scenario.n)
+    _check_names(constraints)
     _check_inputs(scenario, constraints, levels)
     _check_resources(scenario.n, len(levels), len(needed) + (3 if poses else 0), max_robots, max_memory_mb)
     initial = measurement_matrices(scenario, levels, needed)
     _check_arcs(scenario, initial)
     box = {k: f.cuts for k, f in initial.items()}
+    pairs = storage_pairs(scenario, needed)
+    ctc = build_contractor(constraints, pairs)
     frame = None
     if poses:
         if not 0 <= reference < scenario.n:
@@ -217,7 +237,7 @@ def contract(
             raise ValueError(f"constraints {constraints} use no azimuth, bearing or distance matrix: nothing to localize")
         frame = pose_frame(measured)
         box.update(initial_poses(scenario.n, len(levels), reference, "bearing" in box, frame))
-        ctc = Sequence(ctc, PoseContractor(measured, _pose_edges(scenario, measured)))
+        ctc = Sequence(ctc, PoseContractor(measured, pairs))
     if outliers:
         from . import outliers as relax
         from .measurements import MISSING
@@ -232,7 +252,10 @@ def contract(
         discards = relax.variants(measured, outliers, max_variants)
         _check_resources(scenario.n, len(levels) * len(discards), len(needed) + (3 if poses else 0), max_robots, max_memory_mb)
         box = relax.expand(box, discards, {k: MISSING[k] for k in measured})
+    full = {k: box[k] for k in initial}
+    box.update({k: pairs.gather(v) for k, v in full.items()})  # the matrices in pair form
     box, info = fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress)
+    box.update({k: pairs.scatter(full[k], box[k]) for k in full})
     if outliers:
         box = relax.join(box, len(discards))
     fuzzy = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}

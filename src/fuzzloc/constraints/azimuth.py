@@ -9,35 +9,31 @@ contractor (for arcs of width at most π).
 
 from __future__ import annotations
 
-import numpy as np
-
 from .. import intervals as I
 from ..angles import same_angle
-from ..contractors import Contractor
 from ..intervals import IntervalArray
+from ..pairs import Pairs
+from .matrix import MatrixContractor
 
 
-def antipodal(A: IntervalArray) -> IntervalArray:
-    """Contract ``α_ij ~ α_ji + π`` for every off-diagonal entry of ``A`` (..., n, n) at once.
+def antipodal(A: IntervalArray, pairs: Pairs) -> IntervalArray:
+    """Contract ``α_ij ~ α_ji + π`` for every pair of the pair-form ``A`` (..., E) at once.
 
     Returns the hull of ``{α_ij in [α_ij] : ∃α_ji in [α_ji], α_ij ≡ α_ji + π (mod 2π)}``.
     One pass is minimal for each pair: the contracted ``α_ji`` computed from the
     uncontracted ``α_ij`` is the same arc as from the contracted one.
     """
-    out = same_angle(A, A.swapaxes(-1, -2) + I.PI)
-    n = A.shape[-1]
-    diag = np.eye(n, dtype=bool)
-    return IntervalArray._make(np.where(diag, A.lo, out.lo), np.where(diag, A.hi, out.hi))
+    return same_angle(A, pairs.transpose(A) + I.PI)
 
 
-class Azimuth(Contractor):
+class Azimuth(MatrixContractor):
     """``az(A)``: ``A`` is an azimuth matrix (eq. 31, its valid content ``α_ji ~ α_ij + π``)."""
 
-    variables = ("azimuth",)
+    variables = matrices = ("azimuth",)
 
-    def contract(self, box):
+    def contract_pairs(self, box, pairs):
         out = dict(box)
-        out["azimuth"] = antipodal(box["azimuth"])
+        out["azimuth"] = antipodal(box["azimuth"], pairs)
         return out
 
     def __repr__(self):

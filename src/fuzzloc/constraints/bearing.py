@@ -14,7 +14,7 @@ from ..reverse import bwd_add, bwd_sub
 from .triples import DEFAULT_BUDGET, TripleContractor
 
 
-def angle_sum_chunk(get, sl):
+def angle_sum_chunk(get):
     """Forward-backward contraction of eq. 39's first line on one chunk of triples."""
     b_ij, b_ik, b_jk, b_ji, b_ki, b_kj = (get("bearing", r) for r in ("ij", "ik", "jk", "ji", "ki", "kj"))
     e1, e2, e3 = b_ij - b_ik, b_jk - b_ji, b_ki - b_kj
@@ -36,7 +36,11 @@ def angle_sum_chunk(get, sl):
 
 
 class Bearing(TripleContractor):
-    """``br(B)``: the signed interior angles of every triangle of robots sum to π (mod 2π)."""
+    """``br(B)``: the signed interior angles of every triangle of robots sum to π (mod 2π).
 
-    def __init__(self, budget: int = DEFAULT_BUDGET):
-        super().__init__(("bearing",), angle_sum_chunk, budget)
+    A cyclic shift of ``(i, j, k)`` reorders the sum; reversing it negates the sum, and
+    ``−π ≡ π``: one order per triangle (``i < j < k``) states them all.
+    """
+
+    def __init__(self, pairs=None, budget: int = DEFAULT_BUDGET):
+        super().__init__(("bearing",), angle_sum_chunk, lambda i, j, k: (i < j) & (j < k), pairs, budget)

@@ -17,7 +17,7 @@ def _above(bound):
     return IntervalArray._make(bound, np.full_like(bound, np.inf))
 
 
-def triangle_chunk(get, sl):
+def triangle_chunk(get):
     """Contract ``d_ij <= d_ik + d_kj`` on one chunk of triples.
 
     Returns the hulls of ``{d_ij : d_ij <= d_ik + d_kj}`` (an upper bound),
@@ -32,13 +32,23 @@ def triangle_chunk(get, sl):
     }
 
 
+def _symmetric(D, pairs):
+    return I.intersect(D, pairs.transpose(D))
+
+
 class Distance(TripleContractor):
-    """``dist(D)``: ``d_ij = d_ji``, ``d_ij >= 0`` and ``d_ij <= d_ik + d_kj`` for all triples."""
+    """``dist(D)``: ``d_ij = d_ji``, ``d_ij >= 0`` and ``d_ij <= d_ik + d_kj`` for all triples.
 
-    def __init__(self, budget: int = DEFAULT_BUDGET):
-        super().__init__(("distance",), triangle_chunk, budget)
+    With ``D`` symmetric, triples ``(i, j, k)`` and ``(j, i, k)`` state the same inequality:
+    only ``i < j`` is contracted, and the result is made symmetric again.
+    """
 
-    def prepare(self, box):
+    def __init__(self, pairs=None, budget: int = DEFAULT_BUDGET):
+        super().__init__(("distance",), triangle_chunk, lambda i, j, k: i < j, pairs, budget)
+
+    def prepare(self, box, pairs):
         # The pair relations first (exact intersections), then the triples see them.
-        D = box["distance"]
-        return {"distance": I.intersect(I.intersect(D, D.swapaxes(-1, -2)), IntervalArray(0.0, np.inf))}
+        return {"distance": I.intersect(_symmetric(box["distance"], pairs), IntervalArray(0.0, np.inf))}
+
+    def finish(self, mats, pairs):
+        return {"distance": _symmetric(mats["distance"], pairs)}

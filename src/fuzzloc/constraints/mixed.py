@@ -43,7 +43,7 @@ def law_of_sines_chunk(angle: str):
     five intervals (through the expression tree; exact for each single occurrence).
     """
 
-    def chunk(get, sl):
+    def chunk(get):
         a_ik, a_ij, a_kj, a_ki = (get(angle, r) for r in ("ik", "ij", "kj", "ki"))
         d_ij, d_kj = get("distance", "ij"), get("distance", "kj")
         s1, s2 = a_ik - a_ij, a_kj - a_ki
@@ -67,10 +67,13 @@ def law_of_sines_chunk(angle: str):
 
 
 class LawOfSines(TripleContractor):
-    """``azdist(A, D)`` (angle ``"azimuth"``) or ``brdist(B, D)`` (angle ``"bearing"``)."""
+    """``azdist(A, D)`` (angle ``"azimuth"``) or ``brdist(B, D)`` (angle ``"bearing"``).
 
-    def __init__(self, angle: str = "azimuth", budget: int = DEFAULT_BUDGET):
-        super().__init__((angle, "distance"), law_of_sines_chunk(angle), budget)
+    Triple ``(k, j, i)`` states minus the relation of ``(i, j, k)``: only ``i < k`` is contracted.
+    """
+
+    def __init__(self, angle: str = "azimuth", pairs=None, budget: int = DEFAULT_BUDGET):
+        super().__init__((angle, "distance"), law_of_sines_chunk(angle), lambda i, j, k: i < k, pairs, budget)
         self.angle = angle
 
     def __repr__(self):

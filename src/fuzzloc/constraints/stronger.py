@@ -20,7 +20,7 @@ def _sum_zero(a, b, c):
     return a, b, c
 
 
-def loop_chunk(get, sl):
+def loop_chunk(get):
     """Forward-backward contraction of the closure of triangle (i, j, k), east and north."""
     roles = ("ij", "jk", "ki")
     a = [get("azimuth", r) for r in roles]
@@ -39,7 +39,7 @@ def loop_chunk(get, sl):
     return out
 
 
-def cosines_chunk(get, sl):
+def cosines_chunk(get):
     """Forward-backward contraction of the law of cosines at robot i."""
     d_ij, d_ik, d_jk = (get("distance", r) for r in ("ij", "ik", "jk"))
     b_ik, b_ij = get("bearing", "ik"), get("bearing", "ij")
@@ -67,14 +67,18 @@ def cosines_chunk(get, sl):
 
 
 class AzimuthLoop(TripleContractor):
-    """``azloop(A, D)``: every triangle of robots closes (not in the paper)."""
+    """``azloop(A, D)``: every triangle of robots closes (not in the paper).
 
-    def __init__(self, budget: int = DEFAULT_BUDGET):
-        super().__init__(("azimuth", "distance"), loop_chunk, budget)
+    A cyclic shift of ``(i, j, k)`` reorders the same three terms: only triples starting at
+    their smallest robot are contracted.
+    """
+
+    def __init__(self, pairs=None, budget: int = DEFAULT_BUDGET):
+        super().__init__(("azimuth", "distance"), loop_chunk, lambda i, j, k: (i < j) & (i < k), pairs, budget)
 
 
 class BearingCosines(TripleContractor):
     """``brcos(B, D)``: the law of cosines with the bearings' angle at each robot (not in the paper)."""
 
-    def __init__(self, budget: int = DEFAULT_BUDGET):
-        super().__init__(("bearing", "distance"), cosines_chunk, budget)
+    def __init__(self, pairs=None, budget: int = DEFAULT_BUDGET):
+        super().__init__(("bearing", "distance"), cosines_chunk, None, pairs, budget)

@@ -1,331 +1,189 @@
-"""Dense ordered triples ``(i, j, k)`` of robots, in chunks of ``i`` to bound memory.
+"""Triples ``(i, j, k)`` of distinct robots, as flat index arrays over a :class:`~fuzzloc.pairs.Pairs` set.
 
-A triple contractor sees, for a chunk of ``i`` values, every matrix entry it needs as an
-``IntervalArray`` broadcast over the tensor axes ``(L, i, j, k)``:
+A triple contractor contracts one relation per triple, for a batch of triples and all
+levels at once. It reads each entry it needs by *role* through ``get(matrix, role)``, an
+``(L, T)`` interval array (role ``"kj"`` is ``M[k, j]`` of each triple), and returns the
+contracted ``(L, T)`` arrays by ``(matrix, role)``. Each entry is then intersected with
+the contractions of all the triples it appears in (a max of lower bounds, a min of upper
+bounds): an entry keeps the values that every one of its triples keeps.
 
-====== ======================= ============================================
-role   entry                   view of the ``(L, n, n)`` matrix ``M``
-====== ======================= ============================================
-``ij`` ``M[i, j]``             ``M[:, i, :, None]``
-``ik`` ``M[i, k]``             ``M[:, i, None, :]``
-``jk`` ``M[j, k]``             ``M[:, None, :, :]``
-``ji`` ``M[j, i]``             ``M^T[:, i, :, None]``
-``ki`` ``M[k, i]``             ``M^T[:, i, None, :]``
-``kj`` ``M[k, j]``             ``M^T[:, None, :, :]``
-====== ======================= ============================================
+Two savings make a sweep cheap, neither of which can lose a solution:
 
-It returns contracted tensors by (matrix, role); :class:`TripleSweep` intersects, for
-every entry, the contractions of all the triples it appears in (a max of lower bounds and
-a min of upper bounds along the free axis), ignoring the triples with repeated robots.
+* **Symmetry.** A relation invariant under a permutation of its triple gives the same
+  contraction for both orders: the contractor names the ``canonical`` triples it needs
+  (``i < k`` for the law of sines halves the work; one order per triangle for eq. 39).
+* **Change.** Only the triples with an entry changed since its triples were last
+  contracted are contracted again; the others would return what they returned then,
+  which every entry already lies in (up to the tolerance of :data:`DIRTY_RTOL`).
+
+A triple exists when its three pairs are stored: every triple of a dense group, the
+triangles of the measurement graph of a sparse one.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..contractors import Contractor
+from ..contractors import bounds_moved
 from ..intervals import IntervalArray
+from ..pairs import Pairs, _canonical, _take
+from .matrix import MatrixContractor
 
-__all__ = ["chunk_slices", "TripleSweep", "DirtyTracker", "TripleContractor", "SparseTriples", "informative", "run_sparse", "DEFAULT_BUDGET"]
+__all__ = ["ROLES", "Triples", "DirtyTracker", "TripleContractor", "sweep", "DEFAULT_BUDGET", "DIRTY_RTOL"]
 
-#: tensor elements per chunk (L * chunk * n * n); about 32 MB per float64 temporary
+#: tensor elements per batch (L * triples); about 32 MB per float64 temporary
 DEFAULT_BUDGET = 2**22
 
+#: an entry whose bounds moved by less than this fraction of its width (since its triples
+#: were last contracted) does not make them contracted again
+DIRTY_RTOL = 1e-5
 
-def chunk_slices(n: int, levels: int, budget: int = DEFAULT_BUDGET):
-    """Slices of the ``i`` axis such that ``levels * len(slice) * n * n <= budget`` (at least 1)."""
-    per_i = max(1, levels * n * n)
-    size = max(1, min(n, budget // per_i))
-    return [slice(s, min(n, s + size)) for s in range(0, n, size)]
-
-
-_AXES = {"ij": 3, "ik": 2, "jk": 1, "ji": 3, "ki": 2, "kj": 1}  # the axis each role is free along
+ROLES = ("ij", "ik", "jk", "ji", "ki", "kj")
 
 
-def _view(M: IntervalArray, MT: IntervalArray, role: str, sl: slice) -> IntervalArray:
-    if role == "ij":
-        return M[:, sl, :, None]
-    if role == "ik":
-        return M[:, sl, None, :]
-    if role == "jk":
-        return M[:, None, :, :]
-    if role == "ji":
-        return MT[:, sl, :, None]
-    if role == "ki":
-        return MT[:, sl, None, :]
-    if role == "kj":
-        return MT[:, None, :, :]
-    raise ValueError(role)
-
-
-def _view_mask(d, dT, role, sl):
-    return _view(IntervalArray._make(d, d), IntervalArray._make(dT, dT), role, sl).lo
-
-
-class DirtyTracker:
-    """Remembers a contractor's last input, to tell which entries changed since."""
-
-    def __init__(self):
-        self._last = None
-
-    def dirty(self, mats: dict):
-        """name -> bool (L, n, n) of the entries changed since the last call (None: all)."""
-        last, self._last = self._last, {k: (m.lo, m.hi) for k, m in mats.items()}
-        if last is None or set(last) != set(mats) or any(last[k][0].shape != m.shape for k, m in mats.items()):
-            return None
-        out = {}
-        for k, m in mats.items():
-            lo0, hi0 = last[k]
-            with np.errstate(invalid="ignore"):
-                # A move below 1e-9 of the width (or a few ulps) is not worth a pass: skipping
-                # a contraction never loses a solution, it can only leave a domain wider.
-                w = np.where(np.isfinite(hi0 - lo0), hi0 - lo0, 0.0)
-                mag = np.fmax(np.abs(np.where(np.isfinite(lo0), lo0, 0.0)), np.abs(np.where(np.isfinite(hi0), hi0, 0.0)))
-                tol = 1e-9 * w + 4 * np.spacing(mag)
-                moved = ((m.lo - lo0) > tol) | ((hi0 - m.hi) > tol)
-                emptied = np.isnan(m.lo) & ~np.isnan(lo0)
-                widened_inf = np.isfinite(m.lo) != np.isfinite(lo0)
-            out[k] = moved | emptied | widened_inf
-        return out
-
-
-class TripleSweep:
-    """One pass of a triple contractor over all ordered triples, chunk by chunk.
+class Triples:
+    """The ordered triples ``(i, j, k)`` whose three pairs are in ``pairs``.
 
     Parameters
     ----------
-    matrices : dict of name -> IntervalArray (L, n, n)
-    budget : int
-        Tensor elements per chunk.
+    pairs : Pairs
+    canonical : callable, optional
+        ``canonical(i, j, k) -> bool`` (broadcasting arrays): the triples to keep, one per
+        class of triples whose relation is the same.
     """
 
-    def __init__(self, matrices: dict, budget: int = DEFAULT_BUDGET):
-        self.matrices = matrices
-        any_m = next(iter(matrices.values()))
-        self.L, self.n = any_m.shape[0], any_m.shape[1]
-        self.budget = budget
-        self._T = {k: m.swapaxes(1, 2) for k, m in matrices.items()}
-        # Running intersections of every entry with all its triples' contractions.
-        self._lo = {k: m.lo.copy() for k, m in matrices.items()}
-        self._hi = {k: m.hi.copy() for k, m in matrices.items()}
-
-    def run(self, contract_chunk, dirty=None):
-        """Call ``contract_chunk(get, sl)`` for each chunk; ``get(name, role)`` gives a view.
-
-        ``contract_chunk`` works elementwise and returns ``{(name, role): IntervalArray}``
-        of the triples it was given. With ``dirty`` (name -> bool (L, n, n): the entries
-        changed since the last pass), only the triples with a changed entry are given, as
-        flat arrays: the others would return what they returned last time, which is
-        already part of every entry's domain. Returns the dict of contracted matrices.
-        """
-        n = self.n
-        ar = np.arange(n)
-        for sl in chunk_slices(n, self.L, self.budget):
-            ii = ar[sl][:, None, None]
-            valid = (ii != ar[None, :, None]) & (ii != ar[None, None, :]) & (ar[None, :, None] != ar[None, None, :])
-            shape = (self.L,) + valid.shape
-            active = None
-            if dirty is not None:
-                touched = np.zeros(shape, dtype=bool)
-                for name, d in dirty.items():
-                    dT = d.swapaxes(1, 2)
-                    for role in _AXES:
-                        touched |= _view_mask(d, dT, role, sl)
-                active = touched & valid
-                count = int(active.sum())
-                if count == 0:
-                    continue
-                if count > 0.5 * active.size:
-                    active = None  # mostly dirty: the dense pass is cheaper than gathering
-
-            def get(name, role, _sl=sl, _active=active, _shape=shape):
-                v = _view(self.matrices[name], self._T[name], role, _sl)
-                if _active is None:
-                    return v
-                return IntervalArray._make(np.broadcast_to(v.lo, _shape)[_active], np.broadcast_to(v.hi, _shape)[_active])
-
-            for (name, role), t in contract_chunk(get, sl).items():
-                if active is not None:
-                    lo = np.full(shape, -np.inf)
-                    hi = np.full(shape, np.inf)
-                    lo[active] = t.lo
-                    hi[active] = t.hi
-                    t = IntervalArray._make(lo, hi)
-                self._meet(name, role, t, sl, valid)
-        out = {}
-        for k in self.matrices:
-            lo, hi = self._lo[k], self._hi[k]
-            with np.errstate(invalid="ignore"):
-                bad = ~(lo <= hi)
-            out[k] = IntervalArray._make(np.where(bad, np.nan, lo), np.where(bad, np.nan, hi))
-        return out
-
-    def _meet(self, name, role, t: IntervalArray, sl, valid):
-        shape = (self.L, valid.shape[0], self.n, self.n)
-        lo = np.where(valid, np.broadcast_to(t.lo, shape), -np.inf)
-        hi = np.where(valid, np.broadcast_to(t.hi, shape), np.inf)
-        axis = _AXES[role]
-        lo, hi = lo.max(axis=axis), hi.min(axis=axis)  # nan (empty) propagates
-        L_lo, L_hi = self._lo[name], self._hi[name]
-        # Write into the matrix entries the role refers to.
-        if role in ("ij", "ik"):  # (L, c, n) indexed [i, j] or [i, k]
-            L_lo[:, sl, :] = np.maximum(L_lo[:, sl, :], lo)
-            L_hi[:, sl, :] = np.minimum(L_hi[:, sl, :], hi)
-        elif role in ("ji", "ki"):  # (L, c, n) indexed [i, j] of M[j, i]: columns sl of M
-            L_lo[:, :, sl] = np.maximum(L_lo[:, :, sl], lo.swapaxes(1, 2))
-            L_hi[:, :, sl] = np.minimum(L_hi[:, :, sl], hi.swapaxes(1, 2))
-        elif role == "jk":  # (L, n, n) indexed [j, k]
-            L_lo[...] = np.maximum(L_lo, lo)
-            L_hi[...] = np.minimum(L_hi, hi)
-        else:  # "kj": (L, n, n) indexed [j, k] of M[k, j]
-            L_lo[...] = np.maximum(L_lo, lo.swapaxes(1, 2))
-            L_hi[...] = np.minimum(L_hi, hi.swapaxes(1, 2))
-
-
-def informative(mats: dict) -> np.ndarray:
-    """The unordered pairs that carry information in some matrix: bool (n, n), symmetric.
-
-    A distance with a finite upper bound, an angle narrower than a turn, at any level.
-    """
-    any_m = next(iter(mats.values()))
-    n = any_m.shape[-1]
-    m = np.zeros((n, n), dtype=bool)
-    for name, M in mats.items():
-        with np.errstate(invalid="ignore"):
-            if name == "distance":
-                m |= np.isfinite(M.hi).any(axis=0)
-            else:
-                m |= ((M.hi - M.lo) < 6.28).any(axis=0)
-    m |= m.T
-    np.fill_diagonal(m, False)
-    return m
-
-
-class SparseTriples:
-    """The ordered triples ``(i, j, k)`` whose three pairs all carry information.
-
-    For a sparse measurement graph (a sensing range) these are far fewer than ``n³``;
-    a triple with an unmeasured pair is skipped (skipping a contraction never loses a
-    solution; the unmeasured entry is then inferred through the pose relations only).
-    """
-
-    def __init__(self, adjacency: np.ndarray):
-        n = adjacency.shape[0]
-        ei, ej = np.nonzero(adjacency)
-        # For each ordered edge (i, j), every k adjacent to both: one (E, n) boolean mask.
-        common = adjacency[ei] & adjacency[ej]
-        e, k = np.nonzero(common)
-        self.n = n
-        self.I, self.J, self.K = ei[e], ej[e], k
-        self._groups = {}
+    def __init__(self, pairs: Pairs, canonical=None, block: int = 2**24):
+        n, adj = pairs.n, pairs.adjacency
+        ks = np.arange(n)
+        parts = []
+        step = max(1, block // max(n, 1))
+        for s in range(0, len(pairs), step):  # set-up only: blocks of pairs bound the (E, n) mask
+            ei, ej = pairs.ei[s:s + step], pairs.ej[s:s + step]
+            common = adj[ei] & adj[ej]  # k linked to both i and j
+            if canonical is not None:
+                common &= canonical(ei[:, None], ej[:, None], ks[None, :])
+            e, k = np.nonzero(common)
+            parts.append((e + s, k))
+        e = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, np.intp)
+        k = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.intp)
+        index = np.int32 if len(pairs) < 2**31 else np.intp
+        robot = {"i": pairs.ei[e], "j": pairs.ej[e], "k": k}
+        self.pairs = pairs
+        self.eid = {}
+        for role in ROLES:
+            self.eid[role] = (e if role == "ij" else pairs.find(robot[role[0]], robot[role[1]])).astype(index)
 
     def __len__(self):
-        return len(self.I)
+        return len(self.eid["ij"])
 
-    def index(self, role):
-        a = {"i": self.I, "j": self.J, "k": self.K}
-        return a[role[0]], a[role[1]]
-
-    def group(self, role):
-        """Sort order, group starts and target (a, b) entries of a role's triples."""
-        if role not in self._groups:
-            a, b = self.index(role)
-            flat = a * self.n + b
-            order = np.argsort(flat, kind="stable")
-            uniq, starts = np.unique(flat[order], return_index=True)
-            self._groups[role] = (order, starts, uniq // self.n, uniq % self.n)
-        return self._groups[role]
+    def touched(self, dirty: dict) -> np.ndarray:
+        """The triples with an entry marked in ``dirty`` (name -> bool (E,)), as sorted indices."""
+        hit = np.zeros(len(self), dtype=bool)
+        for d in dirty.values():
+            if d.any():
+                for role in ROLES:
+                    hit |= d[self.eid[role]]
+        return np.flatnonzero(hit)
 
 
-def sparse_triples_worthwhile(adjacency: np.ndarray) -> SparseTriples | None:
-    """The sparse triple set when it is under a quarter of the dense one (else None)."""
-    n = adjacency.shape[0]
-    if n < 30:
-        return None
-    deg = adjacency.sum(axis=1).astype(float)
-    if float((deg * deg).sum()) >= 0.25 * n * (n - 1) * (n - 2):
-        return None
-    return SparseTriples(adjacency)
+class DirtyTracker:
+    """Which pair entries moved since the triples holding them were last contracted."""
+
+    def __init__(self):
+        self._base = None
+
+    def dirty(self, mats: dict):
+        """name -> bool (E,) of the moved entries (None: first call, all of them)."""
+        if self._base is None or set(self._base) != set(mats) or any(self._base[k][0].shape != m.shape for k, m in mats.items()):
+            self._base = {k: (m.lo.copy(), m.hi.copy()) for k, m in mats.items()}
+            return None
+        out = {}
+        for k, m in mats.items():
+            lo0, hi0 = self._base[k]
+            moved = bounds_moved(lo0, hi0, m.lo, m.hi, DIRTY_RTOL).any(axis=0)
+            # The baseline moves only where the triples are contracted again: small moves add up.
+            lo0[:, moved] = m.lo[:, moved]
+            hi0[:, moved] = m.hi[:, moved]
+            out[k] = moved
+        return out
 
 
-def run_sparse(triples: SparseTriples, matrices: dict, contract_chunk, dirty=None, budget: int = DEFAULT_BUDGET):
-    """One pass of a triple contractor over the given triples only (flat (L, T) arrays)."""
-    any_m = next(iter(matrices.values()))
-    L = any_m.shape[0]
-    lo_acc = {k: m.lo.copy() for k, m in matrices.items()}
-    hi_acc = {k: m.hi.copy() for k, m in matrices.items()}
-    sel = np.arange(len(triples))
-    if dirty is not None:
-        touched = np.zeros(len(triples), dtype=bool)
-        for name, d in dirty.items():
-            flat = d.any(axis=0)
-            for role in _AXES:
-                a, b = triples.index(role)
-                touched |= flat[a, b]
-        sel = np.flatnonzero(touched)
-    if len(sel) == 0:
-        return {k: IntervalArray._make(lo_acc[k], hi_acc[k]) for k in matrices}
+def _meet(acc, idx, t: IntervalArray, L: int):
+    """Intersect the accumulated bounds ``acc`` (L, E) with contractions ``t`` of entries ``idx``."""
+    order = np.argsort(idx, kind="stable")
+    sidx = idx[order]
+    starts = np.flatnonzero(np.concatenate(([True], sidx[1:] != sidx[:-1])))
+    uniq = sidx[starts]
+    shape = (L, len(idx))
+    lo = np.maximum.reduceat(_take(np.broadcast_to(t.lo, shape), order), starts, axis=1)  # nan (empty) propagates
+    hi = np.minimum.reduceat(_take(np.broadcast_to(t.hi, shape), order), starts, axis=1)
+    acc[0][:, uniq] = np.maximum(acc[0][:, uniq], lo)
+    acc[1][:, uniq] = np.minimum(acc[1][:, uniq], hi)
+
+
+def sweep(triples: Triples, mats: dict, chunk, selected=None, budget: int = DEFAULT_BUDGET) -> dict:
+    """One pass of ``chunk`` over the ``selected`` triples (all by default), in batches.
+
+    ``mats``: name -> pair-form ``(L, E)`` IntervalArray. Returns the contracted matrices.
+    """
+    L = next(iter(mats.values())).shape[0]
+    acc = {k: (m.lo.copy(), m.hi.copy()) for k, m in mats.items()}
+    sel = np.arange(len(triples)) if selected is None else selected
     step = max(1, budget // max(L, 1))
-    for start in range(0, len(sel), step):  # chunks of triples: bounded memory
+    for start in range(0, len(sel), step):  # batches bound the memory, not a loop over triples
         part = sel[start:start + step]
 
         def get(name, role, _part=part):
-            a, b = triples.index(role)
-            M = matrices[name]
-            return IntervalArray._make(M.lo[:, a[_part], b[_part]], M.hi[:, a[_part], b[_part]])
+            idx = triples.eid[role][_part]
+            M = mats[name]
+            return IntervalArray._make(_take(M.lo, idx), _take(M.hi, idx))
 
-        for (name, role), t in contract_chunk(get, None).items():
-            a, b = triples.index(role)
-            a, b = a[part], b[part]
-            flat = a * triples.n + b
-            order = np.argsort(flat, kind="stable")
-            uniq, starts = np.unique(flat[order], return_index=True)
-            lo = np.maximum.reduceat(np.broadcast_to(t.lo, (L, len(part)))[:, order], starts, axis=1)
-            hi = np.minimum.reduceat(np.broadcast_to(t.hi, (L, len(part)))[:, order], starts, axis=1)
-            ua, ub = uniq // triples.n, uniq % triples.n
-            lo_acc[name][:, ua, ub] = np.maximum(lo_acc[name][:, ua, ub], lo)
-            hi_acc[name][:, ua, ub] = np.minimum(hi_acc[name][:, ua, ub], hi)
-    out = {}
-    for k in matrices:
-        lo, hi = lo_acc[k], hi_acc[k]
-        with np.errstate(invalid="ignore"):
-            bad = ~(lo <= hi)
-        out[k] = IntervalArray._make(np.where(bad, np.nan, lo), np.where(bad, np.nan, hi))
-    return out
+        for (name, role), t in chunk(get).items():
+            _meet(acc[name], triples.eid[role][part], t, L)
+    return {k: _canonical(lo, hi) for k, (lo, hi) in acc.items()}
 
 
-class TripleContractor(Contractor):
-    """A contractor over every ordered triple of robots: ``chunk`` contracts a batch of them.
+class TripleContractor(MatrixContractor):
+    """A contractor of one relation over the triples of robots: ``chunk`` contracts a batch.
 
-    On the first call it chooses the dense triples (in chunks) or, for a sparse measurement
-    graph, the triangles of that graph; later calls re-contract only the triples with an
-    entry changed since. Subclasses may override :meth:`prepare`.
+    Parameters
+    ----------
+    variables : tuple of str
+        The matrices the relation reads.
+    chunk : callable
+        ``chunk(get) -> {(matrix, role): IntervalArray}`` (see the module docstring).
+    canonical : callable, optional
+        The triples to enumerate (see :class:`Triples`).
+    pairs : Pairs, optional
+        Pair form (see :class:`~fuzzloc.constraints.matrix.MatrixContractor`).
     """
 
-    def __init__(self, variables, chunk, budget: int = DEFAULT_BUDGET):
-        self.variables = tuple(variables)
+    def __init__(self, variables, chunk, canonical=None, pairs=None, budget: int = DEFAULT_BUDGET):
+        super().__init__(pairs)
+        self.variables = self.matrices = tuple(variables)
         self.chunk = chunk
+        self.canonical = canonical
         self.budget = budget
         self._tracker = DirtyTracker()
-        self._sparse = None
-        self._decided = False
+        self._triples = None
 
-    def prepare(self, box) -> dict:
-        """The matrices the triples read (by default the box's entries, unchanged)."""
+    def prepare(self, box, pairs: Pairs) -> dict:
+        """The pair-form matrices the triples read (by default the box's entries, unchanged)."""
         return {v: box[v] for v in self.variables}
 
-    def contract(self, box):
-        mats = self.prepare(box)
-        if not self._decided:
-            self._sparse = sparse_triples_worthwhile(informative(mats))
-            self._decided = True
+    def finish(self, mats: dict, pairs: Pairs) -> dict:
+        """The contracted matrices, after the triples (by default as they are)."""
+        return mats
+
+    def contract_pairs(self, box, pairs):
+        mats = self.prepare(box, pairs)
+        if self._triples is None or self._triples.pairs is not pairs:
+            self._triples = Triples(pairs, self.canonical)
+            self._tracker = DirtyTracker()
         dirty = self._tracker.dirty(mats)
-        if self._sparse is not None and self._sparse.n == next(iter(mats.values())).shape[-1]:
-            contracted = run_sparse(self._sparse, mats, self.chunk, dirty, self.budget)
-        else:
-            contracted = TripleSweep(mats, self.budget).run(self.chunk, dirty)
+        selected = None if dirty is None else self._triples.touched(dirty)
         out = dict(box)
-        out.update(contracted)
+        out.update(self.finish(sweep(self._triples, mats, self.chunk, selected, self.budget), pairs))
         return out
 
     def __repr__(self):

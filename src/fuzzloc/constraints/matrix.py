@@ -1,0 +1,47 @@
+"""The base of every contractor of measurement matrices: entries held in pair form."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from ..contractors import Contractor
+from ..pairs import Pairs
+
+__all__ = ["MatrixContractor", "all_pairs"]
+
+
+@lru_cache(maxsize=8)
+def all_pairs(n: int) -> Pairs:
+    """Every off-diagonal pair of ``n`` robots (cached: a dense group reuses it each call)."""
+    return Pairs(n)
+
+
+class MatrixContractor(Contractor):
+    """A contractor of the matrices named in ``matrices``, written on their pair form.
+
+    Built with a :class:`~fuzzloc.pairs.Pairs` set, it reads and returns those entries in
+    pair form ``(..., E)``, as :func:`fuzzloc.contract` holds them. Built without, it takes
+    full ``(..., n, n)`` matrices and moves them to pair form over all pairs and back at
+    each call (the diagonal is left as it is). Subclasses implement :meth:`contract_pairs`.
+    """
+
+    matrices: tuple = ()
+
+    def __init__(self, pairs: Pairs | None = None):
+        self.pairs = pairs
+
+    def contract_pairs(self, box, pairs: Pairs) -> dict:
+        raise NotImplementedError
+
+    def contract(self, box):
+        if self.pairs is not None:
+            return self.contract_pairs(box, self.pairs)
+        present = [m for m in self.matrices if m in box]
+        pairs = all_pairs(box[present[0]].shape[-1])
+        inner = dict(box)
+        for m in present:
+            inner[m] = pairs.gather(box[m])
+        out = self.contract_pairs(inner, pairs)
+        for m in present:
+            out[m] = pairs.scatter(box[m], out[m])
+        return out

@@ -1,0 +1,124 @@
+"""The ordered pairs ``(i, j)`` a group's matrix entries are stored and contracted on.
+
+A measurement matrix ``(..., n, n)`` has ``n (n - 1)`` off-diagonal entries; a sparse
+group (a sensing range) measures only a few of them. Inside the fixed point each matrix
+is held in *pair form*, ``(..., E)`` over a :class:`Pairs` set: every pair of a dense
+group, or only the measured pairs (both ways) of a sparse one, so that a sweep costs
+O(pairs) and O(triangles), not O(n²) and O(n³). The diagonal is never stored: no
+constraint contracts it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .intervals import IntervalArray
+
+__all__ = ["Pairs"]
+
+
+class Pairs:
+    """A set of ordered pairs ``(i, j)``, ``i != j``, sorted by ``(i, j)``, closed under ``(j, i)``.
+
+    Parameters
+    ----------
+    n : int
+        Number of robots.
+    ei, ej : array of int, optional
+        The pairs; by default every off-diagonal pair. Each pair's reverse is added.
+    """
+
+    def __init__(self, n: int, ei=None, ej=None):
+        if ei is None:
+            mask = ~np.eye(n, dtype=bool)
+        else:
+            mask = np.zeros((n, n), dtype=bool)
+            mask[np.asarray(ei, dtype=np.intp), np.asarray(ej, dtype=np.intp)] = True
+            mask |= mask.T
+            np.fill_diagonal(mask, False)
+        self.n = n
+        self.adjacency = mask
+        self.ei, self.ej = (a.astype(np.intp) for a in np.nonzero(mask))
+        self.flat = self.ei * n + self.ej  # sorted, as nonzero walks rows first
+        self.rev = self.find(self.ej, self.ei)
+        self._groups = {}
+
+    @classmethod
+    def measured(cls, n: int, masks) -> "Pairs":
+        """The pairs measured in any of the boolean ``(n, n)`` masks, in both directions."""
+        m = np.zeros((n, n), dtype=bool)
+        for mask in masks:
+            m |= np.asarray(mask, dtype=bool)
+        return cls(n, *np.nonzero(m))
+
+    def __len__(self):
+        return len(self.ei)
+
+    @property
+    def complete(self) -> bool:
+        """Whether every off-diagonal pair is in the set."""
+        return len(self) == self.n * (self.n - 1)
+
+    def find(self, a, b) -> np.ndarray:
+        """The index of each pair ``(a, b)`` in the set (``-1`` where absent)."""
+        key = np.asarray(a, dtype=np.intp) * self.n + np.asarray(b, dtype=np.intp)
+        pos = np.minimum(np.searchsorted(self.flat, key), max(len(self.flat) - 1, 0))
+        hit = (self.flat[pos] == key) if len(self.flat) else np.zeros(key.shape, dtype=bool)
+        return np.where(hit, pos, -1)
+
+    def gather(self, M: IntervalArray) -> IntervalArray:
+        """Full ``(..., n, n)`` to pair form ``(..., E)``."""
+        flat = M.shape[:-2] + (-1,)
+        return IntervalArray._make(_take(M.lo.reshape(flat), self.flat), _take(M.hi.reshape(flat), self.flat))
+
+    def scatter(self, full: IntervalArray, P: IntervalArray) -> IntervalArray:
+        """``full`` with its stored entries replaced by the pair-form ``P`` (a new array)."""
+        lo, hi = full.lo.copy(), full.hi.copy()
+        lo[..., self.ei, self.ej] = P.lo
+        hi[..., self.ei, self.ej] = P.hi
+        return IntervalArray._make(lo, hi)
+
+    def transpose(self, P: IntervalArray) -> IntervalArray:
+        """The pair form of the transposed matrix: entry ``(i, j)`` holds ``M[j, i]``."""
+        return IntervalArray._make(_take(P.lo, self.rev), _take(P.hi, self.rev))
+
+    def _group(self, end: str):
+        if end not in self._groups:
+            idx = self.ei if end == "i" else self.ej
+            order = np.argsort(idx, kind="stable")
+            robots, starts = np.unique(idx[order], return_index=True)
+            self._groups[end] = (order, starts, robots)
+        return self._groups[end]
+
+    def ends(self, v: IntervalArray):
+        """A per-robot variable ``(L, n)`` at the ``i`` and ``j`` ends of every pair: two ``(L, E)``."""
+        return (IntervalArray._make(_take(v.lo, self.ei), _take(v.hi, self.ei)),
+                IntervalArray._make(_take(v.lo, self.ej), _take(v.hi, self.ej)))
+
+    def reduce(self, t: IntervalArray, end: str, current: IntervalArray) -> IntervalArray:
+        """Intersect ``current`` (L, n) with every pair's contraction ``t`` (L, E) of its ``end`` robot."""
+        order, starts, robots = self._group(end)
+        if len(order) == 0:
+            return current
+        lo = np.maximum.reduceat(_take(t.lo, order), starts, axis=1)  # nan (empty) propagates
+        hi = np.minimum.reduceat(_take(t.hi, order), starts, axis=1)
+        new_lo, new_hi = current.lo.copy(), current.hi.copy()
+        new_lo[:, robots] = np.maximum(new_lo[:, robots], lo)
+        new_hi[:, robots] = np.minimum(new_hi[:, robots], hi)
+        return _canonical(new_lo, new_hi)
+
+    def __repr__(self):
+        return f"Pairs(n={self.n}, {len(self)} pairs)"
+
+
+def _take(a, idx):
+    """``a[..., idx]``, C-contiguous (fancy indexing of the last axis is not, and the
+    interval kernels would copy it again)."""
+    return np.take(a, idx, axis=-1)
+
+
+def _canonical(lo, hi) -> IntervalArray:
+    """Bounds to an interval array, a crossed (or nan) entry made empty."""
+    with np.errstate(invalid="ignore"):
+        bad = ~(lo <= hi)
+    return IntervalArray._make(np.where(bad, np.nan, lo), np.where(bad, np.nan, hi))
