@@ -23,7 +23,8 @@ triangle    ``(d_ij, d_ik, d_kj)``, triples             ``d_ik + d_kj - d_ij ∈
 azdist      ``(a_ik, a_ij, d_ij, a_kj, a_ki, d_kj)``    ``sin(a_ik - a_ij) d_ij - sin(a_kj - a_ki) d_kj ∈ [0, 0]``
 ==========  ==========================================  =====================================
 
-over all ordered triples ``(i, j, k)`` of distinct robots, as in fuzzloc; ``d >= 0`` is
+over the triples ``(i, j, k)`` of distinct robots fuzzloc contracts (``i < j`` for the
+triangle inequality, ``i < k`` for the law of sines: the other orders repeat them); ``d >= 0`` is
 already in the initial distance cuts. The antipodal relation holds modulo 2π:
 ``k_ij`` is an integer constant, carried as a degenerate component (a CtcInverse has one
 right-hand side for all its instances), chosen per pair and level from the initial cut
@@ -83,13 +84,16 @@ def instances(n):
     D = A + n * n
     pi, pj = np.triu_indices(n, 1)
     ii, jj, kk = (g.ravel() for g in np.meshgrid(*(np.arange(n),) * 3, indexing="ij"))
-    keep = (ii != jj) & (ii != kk) & (jj != kk)
-    i, j, k = ii[keep], jj[keep], kk[keep]
+    distinct = (ii != jj) & (ii != kk) & (jj != kk)
+    # The instances fuzzloc contracts: with D symmetric, (j, i, k) repeats the triangle
+    # inequality of (i, j, k); (k, j, i) repeats the law of sines of (i, j, k), negated.
+    t = distinct & (ii < jj)
+    s = distinct & (ii < kk)
     return [
         ("az", np.stack([A[pi, pj], A[pj, pi], 2 * n * n + np.arange(len(pi))], axis=1)),
         ("dist", np.stack([D[pi, pj], D[pj, pi]], axis=1)),
-        ("triangle", np.stack([D[i, j], D[i, k], D[k, j]], axis=1)),
-        ("azdist", np.stack([A[i, k], A[i, j], D[i, j], A[k, j], A[k, i], D[k, j]], axis=1)),
+        ("triangle", np.stack([D[ii[t], jj[t]], D[ii[t], kk[t]], D[kk[t], jj[t]]], axis=1)),
+        ("azdist", np.stack([A[ii[s], kk[s]], A[ii[s], jj[s]], D[ii[s], jj[s]], A[kk[s], jj[s]], A[kk[s], ii[s]], D[kk[s], jj[s]]], axis=1)),
     ]
 
 

@@ -30,7 +30,7 @@ from .angles import same_angle
 from .constraints.matrix import MatrixContractor
 from .intervals import IntervalArray
 from .pairs import Pairs
-from .reverse import bwd_add, bwd_atan2, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub
+from .reverse import bwd_add, bwd_atan2, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub, bwd_where_narrowed
 
 __all__ = ["PoseContractor", "initial_poses", "pose_frame", "gauge_robots"]
 
@@ -79,6 +79,11 @@ def initial_poses(n: int, L: int, reference: int, with_heading: bool, frame: str
     return poses
 
 
+def _bwd_sincos(s, s0, c, c0, angle):
+    """The angles whose sine lies in ``s`` and cosine in ``c`` (``s0``, ``c0``: their images before)."""
+    return I.intersect(bwd_where_narrowed(bwd_sin, s, s0, angle), bwd_where_narrowed(bwd_cos, c, c0, angle))
+
+
 def _polar(dx, dy, d, first, second):
     """Contract ``dx = d * first`` and ``dy = d * second`` (``first``, ``second``: sin / cos of the direction)."""
     dx = I.intersect(dx, d * first)
@@ -120,18 +125,18 @@ class PoseContractor(MatrixContractor):
             A = box["azimuth"]
             # α ~ atan2(dx, dy): the direction cone (the azimuth's atan2 takes (east, north)).
             dx, dy, A = _cone(dx, dy, A, east_first=True)
-            s, c = I.sin(A), I.cos(A)
-            dx, dy, d, s, c = _polar(dx, dy, d, s, c)
-            A = I.intersect(bwd_sin(s, A), bwd_cos(c, A))
+            s0, c0 = I.sin(A), I.cos(A)
+            dx, dy, d, s, c = _polar(dx, dy, d, s0, c0)
+            A = _bwd_sincos(s, s0, c, c0, A)
             upd["azimuth"] = A
         if "bearing" in box:
             B = box["bearing"]
             th_i, _ = pairs.ends(box["heading"])
             phi = B + th_i
             dx, dy, phi = _cone(dx, dy, phi, east_first=False)
-            c, s = I.cos(phi), I.sin(phi)
-            dx, dy, d, c, s = _polar(dx, dy, d, c, s)
-            phi = I.intersect(bwd_cos(c, phi), bwd_sin(s, phi))
+            s0, c0 = I.sin(phi), I.cos(phi)
+            dx, dy, d, c, s = _polar(dx, dy, d, c0, s0)
+            phi = _bwd_sincos(s, s0, c, c0, phi)
             if "azimuth" in box:
                 # β_ij + θ_i ~ π/2 − α_ij: the compass links headings to the azimuths.
                 phi_az = I.HALF_PI - upd["azimuth"]
@@ -174,13 +179,20 @@ def _cone(dx, dy, angle, east_first):
     k = _branch_index(angle)
     shift = as_turns(k)
     near = angle - shift
-    f_out, s_out, ang_out = I.empty(()), I.empty(()), I.empty(())
+    shape = np.broadcast_shapes(first.shape, second.shape, near.shape)
+    first, second, near = first.broadcast_to(shape), second.broadcast_to(shape), near.broadcast_to(shape)
+    f_out, s_out, ang_out = I.empty(shape), I.empty(shape), I.empty(shape)
     for turns in (0.0, 1.0, -1.0):
         z = I.intersect(near - turns * I.TWO_PI if turns else near, _TURN)
-        f2, s2 = bwd_atan2(z, first, second)
-        f_out, s_out = I.hull(f_out, f2), I.hull(s_out, s2)
+        live = ~np.isnan(z.lo)  # the turns the arc overlaps: mostly one
+        if not live.any():
+            continue
+        part = slice(None) if live.all() else live
+        z = z[part]
+        f2, s2 = bwd_atan2(z, first[part], second[part])
+        f_out[part], s_out[part] = I.hull(f_out[part], f2), I.hull(s_out[part], s2)
         fwd = I.intersect(z, I.atan2(f2, s2))
-        ang_out = I.hull(ang_out, fwd + turns * I.TWO_PI if turns else fwd)
+        ang_out[part] = I.hull(ang_out[part], fwd + turns * I.TWO_PI if turns else fwd)
     ang_out = I.intersect(angle, ang_out + shift)
     if east_first:
         return f_out, s_out, ang_out

@@ -16,6 +16,7 @@ from ._kernels import PI_HI, TWO_PI_LO
 from .intervals import IntervalArray, as_interval
 
 __all__ = [
+    "bwd_where_narrowed",
     "bwd_add",
     "bwd_sub",
     "bwd_mul",
@@ -69,9 +70,15 @@ def mul_rev(y, z, x):
     gap between the two branches of ``Z / Y`` is not kept.
     """
     x, y, z = as_interval(x), as_interval(y), as_interval(z)
-    neg = I.intersect(x, z / I.intersect(y, _NONPOS))
-    pos = I.intersect(x, z / I.intersect(y, _NONNEG))
-    out = I.hull(neg, pos)
+    with np.errstate(invalid="ignore"):
+        straddles = (y.lo < 0) & (y.hi > 0)
+    if not straddles.any():
+        # One piece: Z / Y is already the hull over y != 0 (and its empty halves are slow to divide).
+        out = I.intersect(x, z / y)
+    else:
+        neg = I.intersect(x, z / I.intersect(y, _NONPOS))
+        pos = I.intersect(x, z / I.intersect(y, _NONNEG))
+        out = I.hull(neg, pos)
     # y = 0 is allowed when 0 is in Z: then every x is consistent.
     free = I.contains(y, 0.0) & I.contains(z, 0.0)
     if free.any():
@@ -227,6 +234,24 @@ def bwd_cos(z, x):
     return I.hull(first, second)
 
 
+def bwd_where_narrowed(bwd, z, forward, x):
+    """``bwd(z, x)``, computed only where ``z`` is narrower than ``forward``, the image of ``x``.
+
+    Where ``z`` still equals the image ``f(X)``, ``{x in X : f(x) in f(X)} = X``: nothing to
+    contract, and for the periodic functions the projection is the costly step. A narrowing
+    below ``1e-12 + 1e-9 * width`` (rounding, mostly) is skipped too, which keeps a
+    (slightly) larger set and so never loses a solution.
+    """
+    with np.errstate(invalid="ignore"):
+        tol = 1e-12 + 1e-9 * (forward.hi - forward.lo)
+        changed = ((z.lo - forward.lo) > tol) | ((forward.hi - z.hi) > tol) | (np.isnan(z.lo) & ~np.isnan(forward.lo))
+    if not changed.any():
+        return x
+    x = x.broadcast_to(changed.shape).copy()
+    x[changed] = bwd(z[changed], x[changed])
+    return x
+
+
 # ---------------------------------------------------------------- atan2
 
 _Q = np.pi / 4
@@ -261,11 +286,12 @@ def bwd_atan2(z, y, x):
     """
     z, y, x = as_interval(z), as_interval(y), as_interval(x)
     shape = np.broadcast_shapes(z.shape, y.shape, x.shape)
-    z, y, x = z.broadcast_to(shape), y.broadcast_to(shape), x.broadcast_to(shape)
+    flat = (int(np.prod(shape)),)  # 1-d, so that masks index it even for a 0-d input
+    z, y, x = (IntervalArray._make(np.broadcast_to(v.lo, shape).reshape(flat), np.broadcast_to(v.hi, shape).reshape(flat)) for v in (z, y, x))
     x_pos, x_neg = I.intersect(x, _NONNEG), I.intersect(x, _NONPOS)
     y_pos, y_neg = I.intersect(y, _NONNEG), I.intersect(y, _NONPOS)
     half_pi = I.HALF_PI
-    out_y, out_x = I.empty(shape), I.empty(shape)
+    out_y, out_x = I.empty(flat), I.empty(flat)
     for bounds, use_tan, free_x, free_y in (
         (_E, True, x_pos, y),
         (_W1, True, x_neg, y),
@@ -274,12 +300,18 @@ def bwd_atan2(z, y, x):
         (_S, False, x, y_neg),
     ):
         theta = _sector(z, bounds)
+        # Only where the sector meets Z and both boxes: the others give empty pieces.
+        live = ~(np.isnan(theta.lo) | np.isnan(free_x.lo) | np.isnan(free_y.lo))
+        if not live.any():
+            continue
+        part = slice(None) if live.all() else live
+        theta, fx_in, fy_in = theta[part], free_x[part], free_y[part]
         if use_tan:  # y = x tan θ
-            fx, fy = _slope_piece(I.tan(theta), free_x, free_y)
+            fx, fy = _slope_piece(I.tan(theta), fx_in, fy_in)
         else:  # x = y cot θ, cot θ = tan(π/2 - θ)
-            fy, fx = _slope_piece(I.tan(half_pi - theta), free_y, free_x)
-        out_y, out_x = I.hull(out_y, fy), I.hull(out_x, fx)
-    return out_y, out_x
+            fy, fx = _slope_piece(I.tan(half_pi - theta), fy_in, fx_in)
+        out_y[part], out_x[part] = I.hull(out_y[part], fy), I.hull(out_x[part], fx)
+    return out_y.reshape(shape), out_x.reshape(shape)
 
 
 def _where(mask, a, b):

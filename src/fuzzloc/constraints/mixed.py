@@ -10,29 +10,10 @@ robot are minus the azimuth differences, so the same corrected form holds for be
 
 from __future__ import annotations
 
-import numpy as np
 
 from .. import intervals as I
-from ..reverse import bwd_mul, bwd_sin, bwd_sub
+from ..reverse import bwd_mul, bwd_sin, bwd_sub, bwd_where_narrowed
 from .triples import DEFAULT_BUDGET, TripleContractor
-
-
-def _bwd_sin_where_changed(t, forward, s):
-    """``bwd_sin(t, s)``, computed only where ``t`` is narrower than ``sin(s)`` was.
-
-    Where the backward value equals the forward one, ``{s : sin s in sin(S)} ∩ S = S``:
-    nothing to contract, and the periodic projection is the costly step.
-    """
-    # Rounding alone moves the bounds by ulps; only a real narrowing is worth the projection
-    # (skipping one never loses a solution).
-    with np.errstate(invalid="ignore"):
-        tol = 1e-12 + 1e-9 * (forward.hi - forward.lo)
-        changed = ((t.lo - forward.lo) > tol) | ((forward.hi - t.hi) > tol) | (np.isnan(t.lo) & ~np.isnan(forward.lo))
-    if not changed.any():
-        return s
-    s = s.broadcast_to(changed.shape).copy()
-    s[changed] = bwd_sin(t[changed], s[changed])
-    return s
 
 
 def law_of_sines_chunk(angle: str):
@@ -51,7 +32,7 @@ def law_of_sines_chunk(angle: str):
         q = I.intersect(f1 * d_ij, f2 * d_kj)
         t1, d_ij = bwd_mul(q, f1, d_ij)
         t2, d_kj = bwd_mul(q, f2, d_kj)
-        s1, s2 = _bwd_sin_where_changed(t1, f1, s1), _bwd_sin_where_changed(t2, f2, s2)
+        s1, s2 = bwd_where_narrowed(bwd_sin, t1, f1, s1), bwd_where_narrowed(bwd_sin, t2, f2, s2)
         a_ik, a_ij = bwd_sub(s1, a_ik, a_ij)
         a_kj, a_ki = bwd_sub(s2, a_kj, a_ki)
         return {
