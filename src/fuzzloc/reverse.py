@@ -193,45 +193,46 @@ def hull_in_periodic(x, p_lo, q_hi):
 
 
 def _first_member(xl, p_lo, q_hi):
-    """The smallest point >= xl of ⋃_k [p_lo + 2kπ, q_hi + 2kπ] (outward), or -inf if xl is."""
+    """The smallest point >= xl of ⋃_k [p_lo + 2kπ, q_hi + 2kπ] (outward), or -inf if xl is.
+
+    It is ``max(xl, start_k)`` for the first period ``k`` whose end reaches ``xl``; the
+    periods are shifted by ``TWO_PI_LO`` and widened by a slack that covers both
+    ``2π - TWO_PI_LO`` and the rounding of every sum and product below.
+    """
     finite = np.isfinite(xl) & np.isfinite(p_lo)
-    base = np.where(finite, xl - np.where(np.isfinite(p_lo), p_lo, 0.0), 0.0)
-    k0 = np.floor(base / TWO_PI_LO)
-    # The first member lies in period k0 or k0 + 1; k0 may be off by one near a boundary.
-    ks = k0[None] + _CANDIDATES.reshape((4,) + (1,) * k0.ndim)
-    shift = ks * TWO_PI_LO
+    p = np.where(finite, p_lo, 0.0)
+    q = np.where(finite, q_hi, 0.0)
+    x = np.where(finite, xl, 0.0)
+    k0 = np.floor((x - p) / TWO_PI_LO)
     # Rigorous slack, in plain floats: |2π - TWO_PI_LO| < 2.5e-16 (4e-17 relative) and each
     # product and sum rounds by half an ulp (2^-53 relative): 2^-50 of the magnitudes bounds all.
-    slack = (np.abs(shift) + np.abs(p_lo) + np.abs(q_hi) + 1e-300) * 2.0**-50
-    start = (p_lo + shift) - slack
-    end = (q_hi + shift) + slack
-    cand = np.where((start <= xl) & (xl <= end), xl, np.where(start > xl, start, np.inf))
-    first = cand.min(axis=0)
+    slack = ((np.abs(k0) + 2.0) * TWO_PI_LO + np.abs(p) + np.abs(q) + 1e-300) * 2.0**-50
+    # k0 may be off by one near a period boundary: the first period reaching xl is among
+    # k0 - 1, ..., k0 + 2 (ends increase with k, so count the ones that fall short).
+    k = k0 - 1.0
+    for c in (-1.0, 0.0, 1.0):
+        k += (q + (k0 + c) * TWO_PI_LO) + slack < x
+    first = np.maximum(x, (p + k * TWO_PI_LO) - slack)
     return np.where(np.isneginf(xl), -np.inf, first)
-
-
-_CANDIDATES = np.array([-1.0, 0.0, 1.0, 2.0])
 
 
 def bwd_sin(z, x):
     """Contract ``z = sin(x)``: the hull of ``{x in X : sin(x) in Z}``, over every period."""
     z = I.intersect(z, IntervalArray._make(np.asarray(-1.0), np.asarray(1.0)))
-    a_lo, a_hi = I.asin(IntervalArray._make(z.lo, z.lo)), I.asin(IntervalArray._make(z.hi, z.hi))
-    # sin x in Z  <=>  x in [asin zl, asin zh] + 2kπ  or  x in [π - asin zh, π - asin zl] + 2kπ
-    pi = I.PI
-    first = hull_in_periodic(x, a_lo.lo, a_hi.hi)
-    second = hull_in_periodic(x, (pi - a_hi).lo, (pi - a_lo).hi)
-    return I.hull(first, second)
+    # sin x in Z  <=>  x in [asin zl, asin zh] + 2kπ  or  x in [π - asin zh, π - asin zl] + 2kπ;
+    # asin is increasing, so asin(Z) has exactly the outward bounds of both families.
+    a = I.asin(z)
+    second = I.PI - a
+    return I.hull(hull_in_periodic(x, a.lo, a.hi), hull_in_periodic(x, second.lo, second.hi))
 
 
 def bwd_cos(z, x):
     """Contract ``z = cos(x)``: the hull of ``{x in X : cos(x) in Z}``, over every period."""
     z = I.intersect(z, IntervalArray._make(np.asarray(-1.0), np.asarray(1.0)))
-    c_lo, c_hi = I.acos(IntervalArray._make(z.lo, z.lo)), I.acos(IntervalArray._make(z.hi, z.hi))
-    # cos x in Z  <=>  x in [acos zh, acos zl] + 2kπ  or  x in [-acos zl, -acos zh] + 2kπ
-    first = hull_in_periodic(x, c_hi.lo, c_lo.hi)
-    second = hull_in_periodic(x, -c_lo.hi, -c_hi.lo)
-    return I.hull(first, second)
+    # cos x in Z  <=>  x in [acos zh, acos zl] + 2kπ  or  x in [-acos zl, -acos zh] + 2kπ;
+    # acos is decreasing, so acos(Z) has exactly the outward bounds of both families.
+    c = I.acos(z)
+    return I.hull(hull_in_periodic(x, c.lo, c.hi), hull_in_periodic(x, -c.hi, -c.lo))
 
 
 def bwd_where_narrowed(bwd, z, forward, x):

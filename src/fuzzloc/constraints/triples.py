@@ -31,8 +31,8 @@ from .matrix import MatrixContractor
 
 __all__ = ["ROLES", "Triples", "DirtyTracker", "TripleContractor", "sweep", "DEFAULT_BUDGET", "DIRTY_RTOL"]
 
-#: tensor elements per batch (L * triples); about 32 MB per float64 temporary
-DEFAULT_BUDGET = 2**22
+#: elements per batch (L * triples): 2 MB per float64 temporary, small enough to stay in cache
+DEFAULT_BUDGET = 2**18
 
 #: an entry whose bounds moved by less than this fraction of its width (since its triples
 #: were last contracted) does not make them contracted again
