@@ -9,10 +9,50 @@ import pathlib
 import subprocess
 import sys
 
-from . import fixpoint_scaling, intervals_throughput, pose_widths
+from . import bandwidth, codac_compare, fixpoint_scaling, intervals_throughput, pose_widths
 from .common import git_rev, machine
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+DENSE_200_SWEEPS = 3
+SPARSE_CASES = [(250, 2), (500, 2), (1000, 2), (250, 10), (500, 10), (1000, 10)]
+
+
+def _json_line(args):
+    """Run ``python -m args`` in its own process (its own peak memory) and read its last JSON line."""
+    p = subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, cwd=ROOT)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)} failed:\n{p.stderr}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def _sparse_markdown(rows) -> str:
+    out = ["| n | levels | mean degree | file MB | load s | localize s | sweeps | s / sweep | peak RSS MB | robots bounded | truth kept |",
+           "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in rows:
+        out.append(f"| {r['n']} | {r['levels']} | {r['mean_degree']:.1f} | {r['file_mb']:.1f} | {r['load_s']:.2f} | "
+                   f"{r['localize_s']:.2f} | {r['sweeps']} | {r['localize_s'] / max(r['sweeps'], 1):.3f} | "
+                   f"{r['peak_rss_mb']:.0f} | {r['robots_bounded']} | {r['truth_kept']} |")
+    return "\n".join(out)
+
+
+def _sparse_growth(rows) -> str:
+    parts = []
+    for L in sorted({r["levels"] for r in rows}):
+        pick = [r for r in rows if r["levels"] == L]
+        if len(pick) >= 2:
+            ns = [r["n"] for r in pick]
+            parts.append(f"{L} levels: localize time ~ n^{fixpoint_scaling.exponent(ns, [r['localize_s'] for r in pick]):.2f}, "
+                         f"per sweep ~ n^{fixpoint_scaling.exponent(ns, [r['localize_s'] / r['sweeps'] for r in pick]):.2f}")
+    return "Growth with n (least-squares fit of log time on log n): " + "; ".join(parts) + "." if parts else ""
+
+
+def _bandwidth_markdown(rows) -> str:
+    out = ["| n (dense, 10 levels) | copy bandwidth GB/s | first sweep s | bytes moved GB | bound s | x slower | compulsory GB | bound s | x slower |",
+           "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        out.append(f"| {r['n']} | {r['bandwidth_gb_s']:.1f} | {r['sweep_s']:.3f} | {r['moved_gb']:.2f} | {r['bound_moved_s']:.3f} | "
+                   f"{r['x_moved']:.1f} | {r['compulsory_gb']:.3f} | {r['bound_compulsory_s']:.4f} | {r['x_compulsory']:.0f} |")
+    return "\n".join(out)
 
 
 def _write_rows(path, rows):
@@ -64,16 +104,18 @@ def main(argv=None):
         "gains relative to the paper's contractors.\n\n"
         + pose_widths.stronger_markdown(srows)
     )
-    print("fixed point scaling ...", flush=True)
-    frows = fixpoint_scaling.run()
-    _write_rows(results / "fixpoint_scaling.csv", frows)
+    print("Codac comparison ...", flush=True)
+    crows = codac_compare.run()
+    if crows:
+        _write_rows(results / "codac_compare.csv", crows)
     sections.append(
-        "## Fixed point of the matrix contractors\n\n"
-        "Command: `make bench` (section `bench/fixpoint_scaling.py`; one case: "
-        "`python -m bench.fixpoint_case N az,dist,azdist 10`). Simulated groups (`simulate(n, seed=n)`, "
-        "cuts holding the truth up to r = 0.5), 10 levels r = 0.1, ..., 1, tolerance rtol = 1e-4 per bound (the default of `contract`), "
-        "at most 200 sweeps; each case in its own process (peak RSS of that process). Width is the sum of "
-        "the finite cut widths over all entries and levels.\n\n" + fixpoint_scaling.markdown(frows)
+        "## fuzzloc and Codac 2 on the same fixed point\n\n"
+        "Command: `make bench` (section `bench/codac_compare.py`, Codac from `pip install codac`; one case: "
+        "`python -m bench.codac_case N`). " + codac_compare.__doc__.split("\n\n", 1)[0].replace("\n", " ").strip()
+        + " The encoding is described in `bench/codac_case.py`. Time ratio: Codac's seconds over fuzzloc's; width: "
+        "the sum of the finite cut widths over all entries and levels (fuzzloc / Codac below 1 means fuzzloc is tighter); "
+        "'Codac tighter by at most': the largest amount by which a Codac bound lies inside fuzzloc's.\n\n"
+        + codac_compare.markdown(crows)
     )
     try:
         import gtsam  # noqa: F401  (optional: pip install gtsam)
@@ -85,31 +127,58 @@ def main(argv=None):
         print("GTSAM comparison ...", flush=True)
         grows = gtsam_compare.run()
         _write_rows(results / "gtsam_compare.csv", grows)
+        print("GTSAM dense n=100 ...", flush=True)
+        d = gtsam_compare.dense_case(100)
+        _write_rows(results / "gtsam_dense.csv", [d])
         sections.append(
             "## fuzzloc and GTSAM on the same groups\n\n"
             "Command: `make bench` (section `bench/gtsam_compare.py`, GTSAM from `pip install gtsam`). "
             + gtsam_compare.__doc__.split("\n\n", 1)[1].replace("\n", " ").strip()
             + f" {gtsam_compare.GROUPS} groups of {gtsam_compare.N} robots per case.\n\n" + gtsam_compare.markdown(grows)
+            + "\n\nOne dense group of 100 robots (azimuths and distances between all pairs, "
+            f"{d['factors']} GTSAM factors; `gtsam_compare.dense_case`): fuzzloc `localize` with {d['levels']} levels, "
+            f"matrices and poses to the fixed point, {d['fuzzloc_s']:.1f} s ({d['fuzzloc_sweeps']} sweeps, converged: "
+            f"{d['fuzzloc_converged']}), truth inside the r = 0.5 box for {d['fuzzloc_robots_in']} of {d['robots']} robots; "
+            f"GTSAM optimisation plus marginals {d['gtsam_s']:.2f} s, truth inside the 3-sigma ellipse for "
+            f"{d['gtsam_robots_in']} of {d['robots']} robots. Time ratio fuzzloc / GTSAM: {d['fuzzloc_s'] / d['gtsam_s']:.0f}."
         )
     else:
         sections.append("## fuzzloc and GTSAM\n\nSkipped: GTSAM is not installed (`pip install gtsam`).")
-    print("large groups ...", flush=True)
-    big = json.loads(subprocess.run([sys.executable, "-m", "bench.fixpoint_case", "200", "az,dist,azdist", "10", "2"],
-                                    capture_output=True, text=True, check=True).stdout.strip().splitlines()[-1])
-    sparse = json.loads(subprocess.run([sys.executable, "-m", "bench.large_sparse", "1000", "2"],
-                                       capture_output=True, text=True, check=True).stdout.strip().splitlines()[-1])
+    print("fixed point scaling ...", flush=True)
+    frows = fixpoint_scaling.run(cases=[c for c in fixpoint_scaling.CASES if c[0] < 200])
+    big = fixpoint_scaling.run(cases=[(200, "az,dist,azdist")], max_sweeps=DENSE_200_SWEEPS)
+    frows += big
+    _write_rows(results / "fixpoint_scaling.csv", frows)
     sections.append(
-        "## Large groups\n\n"
-        "Dense n = 200, 10 levels, az,dist,azdist, limited to 2 sweeps (`python -m bench.fixpoint_case 200 "
-        "az,dist,azdist 10 2`): "
-        f"{big['seconds_per_sweep']:.1f} s per sweep, peak RSS {big['peak_rss_mb']:.0f} MB, truth kept: {big['truth_kept']}. "
-        "The triples are processed in chunks of bounded size, so the memory stays far below the machine's 24 GB; the "
-        "time per sweep (n³ triples) is the open problem of the benchmarks issue.\n\n"
-        f"Sparse n = {sparse['n']} (sensing range, mean degree {sparse['mean_degree']:.1f}), {sparse['levels']} levels, "
-        "az,dist,azdist with the poses (`python -m bench.large_sparse 1000 2`): scenario file "
-        f"{sparse['file_mb']:.1f} MB loaded in {sparse['load_s']:.1f} s, localized in {sparse['localize_s']:.1f} s "
-        f"({sparse['sweeps']} sweeps), peak RSS {sparse['peak_rss_mb']:.0f} MB, {sparse['robots_bounded']} robots bounded, "
-        f"truth kept: {sparse['truth_kept']}."
+        "## Fixed point of the matrix contractors on dense groups\n\n"
+        "Command: `make bench` (section `bench/fixpoint_scaling.py`; one case: "
+        "`python -m bench.fixpoint_case N az,dist,azdist 10`). Simulated groups (`simulate(n, seed=n)`, "
+        "cuts holding the truth up to r = 0.5), 10 levels r = 0.1, ..., 1, tolerance rtol = 1e-4 per bound (the default of `contract`), "
+        f"at most 200 sweeps (n = 200: at most {DENSE_200_SWEEPS}, see below); each case in its own process (peak RSS of that process). "
+        "Width is the sum of the finite cut widths over all entries and levels.\n\n" + fixpoint_scaling.markdown(frows)
+        + "\n\n" + fixpoint_scaling.growth([r for r in frows if r["converged"]])
+        + f"\n\nn = 200 is stopped after {DENSE_200_SWEEPS} sweeps to keep `make bench` short: its time per sweep is "
+        f"measured, its number of sweeps to the fixed point is not."
+    )
+    print("sparse groups ...", flush=True)
+    srows = [_json_line(["bench.large_sparse", str(n), str(L)]) for n, L in SPARSE_CASES]
+    _write_rows(results / "large_sparse.csv", srows)
+    sections.append(
+        "## Sparse groups\n\n"
+        "Command: `make bench` (section `bench/large_sparse.py`; one case: `python -m bench.large_sparse N LEVELS`). "
+        "Sensing range 14 at constant density (about 12 neighbours each), azimuths and distances between neighbours only, "
+        "az,dist,azdist with the poses (`localize`), levels evenly spaced in [0.2, 0.5] (all hold the truth); the "
+        "scenario is written to a file and loaded back first. Matrices are stored on the measured pairs only, "
+        "and the triple relations act on the triangles of the measurement graph.\n\n" + _sparse_markdown(srows)
+        + "\n\n" + _sparse_growth(srows)
+    )
+    print("bandwidth ...", flush=True)
+    brows = [_json_line(["bench.bandwidth", str(n)]) for n in (50, 100)]
+    _write_rows(results / "bandwidth.csv", brows)
+    sections.append(
+        "## Distance from the memory-bandwidth bound\n\n"
+        "Command: `make bench` (section `bench/bandwidth.py`; one case: `python -m bench.bandwidth N`). "
+        + bandwidth.__doc__.split("\n\n", 1)[1].replace("\n", " ").strip() + "\n\n" + _bandwidth_markdown(brows)
     )
     today = datetime.date.today().isoformat()
     text = (

@@ -190,6 +190,37 @@ def run(groups=GROUPS, n=N):
     return rows
 
 
+def dense_case(n=100, levels=10):
+    """One dense group of ``n`` robots (azimuths and distances between all pairs), timed both ways.
+
+    fuzzloc: ``localize`` with ``levels`` levels, matrices and poses to the fixed point.
+    GTSAM: Levenberg-Marquardt from the midpoints of fuzzloc's boxes at r = 0.5, plus the
+    marginals. Returns a dict of seconds and containment.
+    """
+    import gtsam
+
+    sc = simulate(n, seed=n, measure=("azimuth", "distance"), truth_level=LEVEL, angle_spread=0.03, distance_spread=0.04)
+    lv = np.linspace(0.1, 1.0, levels)
+    t0 = time.perf_counter()
+    res = fuzzloc.localize(sc, ("az", "dist", "azdist"), levels=lv, max_sweeps=400)
+    t_fz = time.perf_counter() - t0
+    at = int(np.argmin(np.abs(lv - LEVEL)))
+    X, Y = res.poses["x"].cuts[at], res.poses["y"].cuts[at]
+    truth = res.truth_in_frame()
+    ok = np.delete((X.lo <= truth["x"]) & (truth["x"] <= X.hi) & (Y.lo <= truth["y"]) & (truth["y"] <= Y.hi), res.reference)
+    init = np.stack([np.where(np.isfinite(X.hi - X.lo), 0.5 * (X.lo + X.hi), 0.0),
+                     np.where(np.isfinite(Y.hi - Y.lo), 0.5 * (Y.lo + Y.hi), 0.0)], axis=1)
+    graph, values = _gtsam_azimuth(sc, init, res.reference)
+    t0 = time.perf_counter()
+    result = gtsam.LevenbergMarquardtOptimizer(graph, values).optimize()
+    marginals = gtsam.Marginals(graph, result)
+    t_gt = time.perf_counter() - t0
+    inside = _containment_gtsam("azimuth", result, marginals, truth, res.reference)
+    return {"n": n, "levels": levels, "factors": int(graph.size()), "fuzzloc_s": t_fz, "fuzzloc_sweeps": res.sweeps,
+            "fuzzloc_converged": res.converged, "fuzzloc_robots_in": int(ok.sum()), "gtsam_s": t_gt,
+            "gtsam_robots_in": int(inside.sum()), "robots": len(inside)}
+
+
 def markdown(rows):
     out = ["| measurements | case | groups (robots) | fuzzloc: robots inside box at r = 0.5 | groups all inside | s / group | "
            "GTSAM: robots inside 3-sigma | groups all inside | s / group (optimize + marginals) |",

@@ -142,6 +142,36 @@ def bounds_moved(lo0, hi0, lo1, hi1, rtol: float, atol: float = 0.0) -> np.ndarr
         return moved | (np.isnan(lo1) & ~np.isnan(lo0))
 
 
+#: an entry whose bounds moved by less than this fraction of its width (since it was last
+#: contracted) is not contracted again: skipping a contraction never loses a solution
+DIRTY_RTOL = 1e-5
+
+
+class DirtyTracker:
+    """Which entries of a contractor's input moved since the last time they were contracted.
+
+    Arrays have the level axis first; an entry is one index of the other axes, over all levels.
+    """
+
+    def __init__(self):
+        self._base = None
+
+    def dirty(self, mats: dict):
+        """name -> bool ``shape[1:]`` of the moved entries (None: first call, or new shapes: all of them)."""
+        if self._base is None or set(self._base) != set(mats) or any(self._base[k][0].shape != m.shape for k, m in mats.items()):
+            self._base = {k: (m.lo.copy(), m.hi.copy()) for k, m in mats.items()}
+            return None
+        out = {}
+        for k, m in mats.items():
+            lo0, hi0 = self._base[k]
+            moved = bounds_moved(lo0, hi0, m.lo, m.hi, DIRTY_RTOL).any(axis=0)
+            # The baseline moves only where the entry is contracted again: small moves add up.
+            lo0[:, moved] = m.lo[:, moved]
+            hi0[:, moved] = m.hi[:, moved]
+            out[k] = moved
+        return out
+
+
 def widths_changed(old: Box, new: Box, rtol: float, atol: float) -> bool:
     """Whether any component's bound moved by more than ``atol + rtol * its width`` (:func:`bounds_moved`).
 

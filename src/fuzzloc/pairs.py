@@ -14,10 +14,39 @@ import numpy as np
 
 from .intervals import IntervalArray
 
-__all__ = ["Pairs"]
+__all__ = ["Pairs", "PairSelection"]
 
 
-class Pairs:
+class _PairOps:
+    """What the pose relations need of a set of pairs ``ei``, ``ej`` of ``n`` robots."""
+
+    def _group(self, end: str):
+        if end not in self._groups:
+            idx = self.ei if end == "i" else self.ej
+            order = np.argsort(idx, kind="stable")
+            robots, starts = np.unique(idx[order], return_index=True)
+            self._groups[end] = (order, starts, robots)
+        return self._groups[end]
+
+    def ends(self, v: IntervalArray):
+        """A per-robot variable ``(L, n)`` at the ``i`` and ``j`` ends of every pair: two ``(L, E)``."""
+        return (IntervalArray._make(_take(v.lo, self.ei), _take(v.hi, self.ei)),
+                IntervalArray._make(_take(v.lo, self.ej), _take(v.hi, self.ej)))
+
+    def reduce(self, t: IntervalArray, end: str, current: IntervalArray) -> IntervalArray:
+        """Intersect ``current`` (L, n) with every pair's contraction ``t`` (L, E) of its ``end`` robot."""
+        order, starts, robots = self._group(end)
+        if len(order) == 0:
+            return current
+        lo = np.maximum.reduceat(_take(t.lo, order), starts, axis=1)  # nan (empty) propagates
+        hi = np.minimum.reduceat(_take(t.hi, order), starts, axis=1)
+        new_lo, new_hi = current.lo.copy(), current.hi.copy()
+        new_lo[:, robots] = np.maximum(new_lo[:, robots], lo)
+        new_hi[:, robots] = np.minimum(new_hi[:, robots], hi)
+        return _canonical(new_lo, new_hi)
+
+
+class Pairs(_PairOps):
     """A set of ordered pairs ``(i, j)``, ``i != j``, sorted by ``(i, j)``, closed under ``(j, i)``.
 
     Parameters
@@ -82,33 +111,32 @@ class Pairs:
         """The pair form of the transposed matrix: entry ``(i, j)`` holds ``M[j, i]``."""
         return IntervalArray._make(_take(P.lo, self.rev), _take(P.hi, self.rev))
 
-    def _group(self, end: str):
-        if end not in self._groups:
-            idx = self.ei if end == "i" else self.ej
-            order = np.argsort(idx, kind="stable")
-            robots, starts = np.unique(idx[order], return_index=True)
-            self._groups[end] = (order, starts, robots)
-        return self._groups[end]
-
-    def ends(self, v: IntervalArray):
-        """A per-robot variable ``(L, n)`` at the ``i`` and ``j`` ends of every pair: two ``(L, E)``."""
-        return (IntervalArray._make(_take(v.lo, self.ei), _take(v.hi, self.ei)),
-                IntervalArray._make(_take(v.lo, self.ej), _take(v.hi, self.ej)))
-
-    def reduce(self, t: IntervalArray, end: str, current: IntervalArray) -> IntervalArray:
-        """Intersect ``current`` (L, n) with every pair's contraction ``t`` (L, E) of its ``end`` robot."""
-        order, starts, robots = self._group(end)
-        if len(order) == 0:
-            return current
-        lo = np.maximum.reduceat(_take(t.lo, order), starts, axis=1)  # nan (empty) propagates
-        hi = np.minimum.reduceat(_take(t.hi, order), starts, axis=1)
-        new_lo, new_hi = current.lo.copy(), current.hi.copy()
-        new_lo[:, robots] = np.maximum(new_lo[:, robots], lo)
-        new_hi[:, robots] = np.minimum(new_hi[:, robots], hi)
-        return _canonical(new_lo, new_hi)
+    def select(self, sel) -> "PairSelection":
+        """The pairs of index ``sel`` (sorted), as a set the pose relations can work on."""
+        return PairSelection(self, sel)
 
     def __repr__(self):
         return f"Pairs(n={self.n}, {len(self)} pairs)"
+
+
+class PairSelection(_PairOps):
+    """Some pairs ``sel`` of a :class:`Pairs` set: pair-form arrays restricted to them and back."""
+
+    def __init__(self, pairs: Pairs, sel):
+        self.n, self.sel = pairs.n, np.asarray(sel, dtype=np.intp)
+        self.ei, self.ej = pairs.ei[self.sel], pairs.ej[self.sel]
+        self._groups = {}
+
+    def take(self, P: IntervalArray) -> IntervalArray:
+        """The selected entries of a pair-form array ``(..., E)``: ``(..., S)``."""
+        return IntervalArray._make(_take(P.lo, self.sel), _take(P.hi, self.sel))
+
+    def meet(self, P: IntervalArray, S: IntervalArray) -> IntervalArray:
+        """``P`` with its selected entries intersected with ``S`` (a new array)."""
+        lo, hi = P.lo.copy(), P.hi.copy()
+        lo[..., self.sel] = np.maximum(lo[..., self.sel], S.lo)
+        hi[..., self.sel] = np.minimum(hi[..., self.sel], S.hi)
+        return _canonical(lo, hi)
 
 
 def _take(a, idx):

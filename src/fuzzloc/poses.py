@@ -28,6 +28,7 @@ from . import intervals as I
 from ._kernels import PI_HI
 from .angles import same_angle
 from .constraints.matrix import MatrixContractor
+from .contractors import DirtyTracker
 from .intervals import IntervalArray
 from .pairs import Pairs
 from .reverse import bwd_add, bwd_atan2, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub, bwd_where_narrowed
@@ -110,19 +111,42 @@ class PoseContractor(MatrixContractor):
         self.matrices = tuple(matrices)
         self.with_heading = "bearing" in self.matrices
         self.variables = self.matrices + ("x", "y") + (("heading",) if self.with_heading else ())
+        self._tracker = DirtyTracker()
 
     def contract_pairs(self, box, pairs):
+        # Only the pairs with a pose end or a matrix entry changed since they were last
+        # contracted: the others would return what they returned then.
+        dirty = self._tracker.dirty({k: box[k] for k in self.variables if k in box})
+        if dirty is None:
+            return self._relations(box, pairs, None)
+        robots = np.zeros(pairs.n, dtype=bool)
+        active = np.zeros(len(pairs), dtype=bool)
+        for k, d in dirty.items():
+            if k in ("x", "y", "heading"):
+                robots |= d
+            else:
+                active |= d
+        active |= robots[pairs.ei] | robots[pairs.ej]
+        count = int(active.sum())
+        if count == 0:
+            return dict(box)
+        return self._relations(box, pairs, None if count > 0.5 * len(active) else pairs.select(np.flatnonzero(active)))
+
+    def _relations(self, box, pairs, part):
+        """The pair relations on all ``pairs``, or on the selection ``part`` of them."""
         out = dict(box)
-        xi, xj = pairs.ends(box["x"])
-        yi, yj = pairs.ends(box["y"])
+        on = pairs if part is None else part
+        entry = (lambda M: M) if part is None else part.take
+        xi, xj = on.ends(box["x"])
+        yi, yj = on.ends(box["y"])
         dx = xj - xi
         dy = yj - yi
-        D = box.get("distance")
+        D = entry(box["distance"]) if "distance" in box else None
         d = D if D is not None else IntervalArray(0.0, np.inf)
         upd = {}
 
         if "azimuth" in box:
-            A = box["azimuth"]
+            A = entry(box["azimuth"])
             # α ~ atan2(dx, dy): the direction cone (the azimuth's atan2 takes (east, north)).
             dx, dy, A = _cone(dx, dy, A, east_first=True)
             s0, c0 = I.sin(A), I.cos(A)
@@ -130,8 +154,8 @@ class PoseContractor(MatrixContractor):
             A = _bwd_sincos(s, s0, c, c0, A)
             upd["azimuth"] = A
         if "bearing" in box:
-            B = box["bearing"]
-            th_i, _ = pairs.ends(box["heading"])
+            B = entry(box["bearing"])
+            th_i, _ = on.ends(box["heading"])
             phi = B + th_i
             dx, dy, phi = _cone(dx, dy, phi, east_first=False)
             s0, c0 = I.sin(phi), I.cos(phi)
@@ -145,7 +169,7 @@ class PoseContractor(MatrixContractor):
                 upd["azimuth"] = I.intersect(upd["azimuth"], I.HALF_PI - same_angle(phi_az, phi))
             B2, th_pairs = bwd_add(phi, B, th_i)
             upd["bearing"] = B2
-            out["heading"] = pairs.reduce(th_pairs, "i", box["heading"])
+            out["heading"] = on.reduce(th_pairs, "i", box["heading"])
         if D is not None:
             # dx² + dy² = d²
             sx, sy, s2 = I.sqr(dx), I.sqr(dy), I.sqr(d)
@@ -157,11 +181,11 @@ class PoseContractor(MatrixContractor):
         # Back to the positions: x_j - x_i = dx, y_j - y_i = dy.
         xj2, xi2 = bwd_sub(dx, xj, xi)
         yj2, yi2 = bwd_sub(dy, yj, yi)
-        out["x"] = pairs.reduce(xj2, "j", pairs.reduce(xi2, "i", box["x"]))
-        out["y"] = pairs.reduce(yj2, "j", pairs.reduce(yi2, "i", box["y"]))
+        out["x"] = on.reduce(xj2, "j", on.reduce(xi2, "i", box["x"]))
+        out["y"] = on.reduce(yj2, "j", on.reduce(yi2, "i", box["y"]))
         for name, M in upd.items():
             if name in box:
-                out[name] = I.intersect(box[name], M)
+                out[name] = I.intersect(box[name], M) if part is None else part.meet(box[name], M)
         return out
 
     def __repr__(self):

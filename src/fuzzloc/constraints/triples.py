@@ -14,7 +14,7 @@ Two savings make a sweep cheap, neither of which can lose a solution:
   (``i < k`` for the law of sines halves the work; one order per triangle for eq. 39).
 * **Change.** Only the triples with an entry changed since its triples were last
   contracted are contracted again; the others would return what they returned then,
-  which every entry already lies in (up to the tolerance of :data:`DIRTY_RTOL`).
+  which every entry already lies in (up to :data:`~fuzzloc.contractors.DIRTY_RTOL`).
 
 A triple exists when its three pairs are stored: every triple of a dense group, the
 triangles of the measurement graph of a sparse one.
@@ -24,19 +24,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contractors import bounds_moved
+from ..contractors import DirtyTracker
 from ..intervals import IntervalArray
 from ..pairs import Pairs, _canonical, _take
 from .matrix import MatrixContractor
 
-__all__ = ["ROLES", "Triples", "DirtyTracker", "TripleContractor", "sweep", "DEFAULT_BUDGET", "DIRTY_RTOL"]
+__all__ = ["ROLES", "Triples", "TripleContractor", "sweep", "DEFAULT_BUDGET"]
 
 #: elements per batch (L * triples): 2 MB per float64 temporary, small enough to stay in cache
 DEFAULT_BUDGET = 2**18
-
-#: an entry whose bounds moved by less than this fraction of its width (since its triples
-#: were last contracted) does not make them contracted again
-DIRTY_RTOL = 1e-5
 
 ROLES = ("ij", "ik", "jk", "ji", "ki", "kj")
 
@@ -84,28 +80,6 @@ class Triples:
                 for role in ROLES:
                     hit |= d[self.eid[role]]
         return np.flatnonzero(hit)
-
-
-class DirtyTracker:
-    """Which pair entries moved since the triples holding them were last contracted."""
-
-    def __init__(self):
-        self._base = None
-
-    def dirty(self, mats: dict):
-        """name -> bool (E,) of the moved entries (None: first call, all of them)."""
-        if self._base is None or set(self._base) != set(mats) or any(self._base[k][0].shape != m.shape for k, m in mats.items()):
-            self._base = {k: (m.lo.copy(), m.hi.copy()) for k, m in mats.items()}
-            return None
-        out = {}
-        for k, m in mats.items():
-            lo0, hi0 = self._base[k]
-            moved = bounds_moved(lo0, hi0, m.lo, m.hi, DIRTY_RTOL).any(axis=0)
-            # The baseline moves only where the triples are contracted again: small moves add up.
-            lo0[:, moved] = m.lo[:, moved]
-            hi0[:, moved] = m.hi[:, moved]
-            out[k] = moved
-        return out
 
 
 def _meet(acc, idx, t: IntervalArray, L: int):
