@@ -26,6 +26,7 @@ test: $(DEVSTAMP)
 
 bench: $(DEVSTAMP)
 	$(BIN)/pip install -q 'gtsam>=4.2' || echo "gtsam not installable here: its comparison is skipped"
+	$(BIN)/pip install -q 'codac>=2.1,<2.2' || echo "codac not installable here: its comparison is skipped"
 	$(BIN)/python -m bench
 
 clean:
