@@ -1,0 +1,153 @@
+"""Pair form, canonical triples, change tracking and sparse storage: same answers, less work."""
+
+import numpy as np
+import pytest
+
+import fuzzloc
+from fuzzloc import intervals as I
+from fuzzloc.constraints import AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines
+from fuzzloc.constraints.matrix import all_pairs
+from fuzzloc.constraints.triples import Triples
+from fuzzloc.contractors import fixpoint
+from fuzzloc.intervals import IntervalArray
+from fuzzloc.measurements import measurement_matrices
+from fuzzloc.pairs import Pairs
+from fuzzloc.poses import PoseContractor, initial_poses
+from fuzzloc.simulate import simulate, truth_contained
+from fuzzloc.solve import storage_pairs
+
+
+def _random_full(rng, L, n):
+    lo = rng.uniform(-3, 3, (L, n, n))
+    return IntervalArray(lo, lo + rng.uniform(0, 1, (L, n, n)))
+
+
+def test_gather_scatter_transpose_find():
+    rng = np.random.default_rng(0)
+    n = 6
+    M = _random_full(rng, 2, n)
+    pairs = Pairs(n)
+    assert len(pairs) == n * (n - 1) and pairs.complete
+    P = pairs.gather(M)
+    back = pairs.scatter(M, P)
+    assert np.array_equal(back.lo, M.lo) and np.array_equal(back.hi, M.hi)
+    T = pairs.transpose(P)
+    e = int(pairs.find(2, 4))
+    assert T.lo[1, e] == M.lo[1, 4, 2] and T.hi[1, e] == M.hi[1, 4, 2]
+    assert pairs.find(3, 3) == -1  # the diagonal is never stored
+
+
+def test_measured_pairs_are_symmetric_and_only_those():
+    n = 5
+    mask = np.zeros((n, n), dtype=bool)
+    mask[0, 3] = mask[4, 1] = True
+    pairs = Pairs.measured(n, [mask])
+    assert sorted(zip(pairs.ei.tolist(), pairs.ej.tolist())) == [(0, 3), (1, 4), (3, 0), (4, 1)]
+    assert not pairs.complete
+    assert (pairs.find(pairs.ej, pairs.ei) == pairs.rev).all()
+
+
+def _box(seed, n, matrices):
+    """Initial cuts of a simulated group, two entries widened so that every relation has work."""
+    sc = simulate(n, seed=seed, measure=matrices, truth_level=0.5)
+    init = measurement_matrices(sc, (0.2, 0.5), list(matrices))
+    box = {}
+    for k, f in init.items():
+        lo, hi = f.cuts.lo.copy(), f.cuts.hi.copy()
+        lo[:, 0, 1] -= 0.5
+        hi[:, 2, 0] += 0.5
+        box[k] = IntervalArray(lo, hi)
+    return sc, box
+
+
+@pytest.mark.parametrize(
+    "make, matrices",
+    [
+        (lambda p: Distance(p), ("distance",)),
+        (lambda p: LawOfSines("azimuth", p), ("azimuth", "distance")),
+        (lambda p: LawOfSines("bearing", p), ("bearing", "distance")),
+        (lambda p: Bearing(p), ("bearing",)),
+        (lambda p: AzimuthLoop(p), ("azimuth", "distance")),
+    ],
+)
+def test_canonical_triples_contract_as_much_as_all_triples(make, matrices):
+    """A relation stated once per class of equivalent triples removes what all of them remove."""
+    for seed in range(3):
+        sc, full = _box(seed, 7, matrices)
+        pairs = all_pairs(7)
+        box = {k: pairs.gather(v) for k, v in full.items()}
+        canonical, every = make(pairs), make(pairs)
+        every.canonical = None
+        assert len(Triples(pairs, canonical.canonical)) < len(Triples(pairs, None))
+        a, b = canonical.contract(box), every.contract(box)
+        for k in matrices:
+            # A contractor that removed nothing would pass the comparison: make sure it works.
+            assert (b[k].hi - b[k].lo).sum() < (box[k].hi - box[k].lo).sum()
+            scale = 1e-9 * np.maximum(1.0, np.abs(b[k].lo) + np.abs(b[k].hi))
+            assert np.all(np.abs(a[k].lo - b[k].lo) <= scale), (seed, k)
+            assert np.all(np.abs(a[k].hi - b[k].hi) <= scale), (seed, k)
+
+
+def test_full_matrix_api_matches_pair_form():
+    sc, full = _box(4, 6, ("bearing", "distance"))
+    pairs = all_pairs(6)
+    out_full = BearingCosines().contract(full)
+    out_pairs = BearingCosines(pairs).contract({k: pairs.gather(v) for k, v in full.items()})
+    for k in full:
+        np.testing.assert_array_equal(pairs.gather(out_full[k]).lo, out_pairs[k].lo)
+        np.testing.assert_array_equal(np.diagonal(out_full[k].lo, axis1=1, axis2=2), np.diagonal(full[k].lo, axis1=1, axis2=2))
+
+
+def test_pose_change_tracking_reaches_the_same_fixed_point():
+    """Re-contracting only the pairs that changed ends where re-contracting all of them does."""
+    sc, full = _box(5, 9, ("azimuth", "distance"))
+    pairs = all_pairs(9)
+    box = {k: pairs.gather(v) for k, v in full.items()}
+    box.update(initial_poses(9, 2, 0, False, "world"))
+    tracked, _ = fixpoint(PoseContractor(("azimuth", "distance"), pairs), box, rtol=1e-6)
+
+    class Fresh(PoseContractor):
+        def contract_pairs(self, b, p):
+            return self._relations(b, p, None)
+
+    everything, _ = fixpoint(Fresh(("azimuth", "distance"), pairs), box, rtol=1e-6)
+    for k in ("x", "y", "distance"):
+        w = everything[k].hi - everything[k].lo
+        assert np.isfinite(w).all()
+        assert np.all(np.abs(tracked[k].lo - everything[k].lo) <= 1e-3 * w + 1e-9), k
+        assert np.all(np.abs(tracked[k].hi - everything[k].hi) <= 1e-3 * w + 1e-9), k
+
+
+def test_sparse_group_is_stored_on_its_measured_pairs_and_keeps_the_truth():
+    sc = simulate(60, seed=3, measure=("azimuth", "distance"), sensing_range=25.0, size=80.0, truth_level=0.5)
+    pairs = storage_pairs(sc, ["azimuth", "distance"])
+    assert not pairs.complete and len(pairs) < 0.5 * 60 * 59
+    res = fuzzloc.localize(sc, ("az", "dist", "azdist"), levels=(0.2, 0.5))
+    assert truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}).all()
+    t = res.truth_in_frame()
+    assert (I.contains(res.poses["x"].cuts, t["x"]) & I.contains(res.poses["y"].cuts, t["y"])).all()
+    assert np.isfinite(res.poses["x"].cuts.hi).sum() > 30  # most robots located
+    # An unmeasured pair keeps its initial (missing) cut: no triple holds it.
+    i, j = next((i, j) for i in range(60) for j in range(60) if i != j and sc.distance[i][j] is None and sc.distance[j][i] is None)
+    assert res.matrices["distance"].cuts.hi[0, i, j] == np.inf
+
+
+def test_fixed_point_drops_empty_levels_and_keeps_the_others():
+    calls = []
+
+    def contract(box):
+        x = box["x"]
+        calls.append(x.shape[0])
+        lo, hi = x.lo.copy(), x.hi.copy()
+        hi = np.maximum(0.5 * hi, 0.25)  # converges to [0, 0.25]
+        if x.shape[0] == 2:
+            lo[1], hi[1] = np.nan, np.nan  # level 1 has no solution
+        return {"x": IntervalArray(lo, hi)}
+
+    from fuzzloc.contractors import FunctionContractor
+
+    out, info = fixpoint(FunctionContractor(contract), {"x": IntervalArray(np.zeros((2, 3)), np.ones((2, 3)))}, rtol=1e-3)
+    assert out["x"].shape == (2, 3)
+    assert np.isnan(out["x"].lo[1]).all()
+    assert (out["x"].hi[0] == 0.25).all() and info.converged
+    assert calls[0] == 2 and set(calls[1:]) == {1}  # the empty level is not contracted again
