@@ -46,6 +46,48 @@ def _sparse_growth(rows) -> str:
     return "Growth with n (least-squares fit of log time on log n): " + "; ".join(parts) + "." if parts else ""
 
 
+def _targets(throughput, crows, dense, frows, srows, brows) -> str:
+    """The speed targets of the benchmarks issue, each with what was measured, and the causes of the gaps."""
+    out = ["## Speed targets\n", "| target | measured | met |", "|---|---|---|"]
+    for r in crows:
+        if r["n"] in (14, 50):
+            out.append(f"| at least 100x faster than Codac, n = {r['n']}, az+dist+azdist, 10 levels | "
+                       f"{r['time_ratio']:.1f}x ({r['fuzzloc_s']:.2f} s against {r['codac_s']:.2f} s) | {'yes' if r['time_ratio'] >= 100 else 'no'} |")
+            out.append(f"| ... at equal or smaller total width, n = {r['n']} | fuzzloc / Codac = {r['width_ratio']:.10f} | "
+                       f"{'yes' if r['width_ratio'] <= 1 else 'no'} |")
+    if dense is not None:
+        out.append(f"| dense n = 100, 10 levels, matrices and poses, in no more time than GTSAM | "
+                   f"{dense['fuzzloc_s']:.1f} s against {dense['gtsam_s']:.2f} s ({dense['fuzzloc_s'] / dense['gtsam_s']:.0f}x slower) | "
+                   f"{'yes' if dense['fuzzloc_s'] <= dense['gtsam_s'] else 'no'} |")
+    for r in srows:
+        if r["n"] == 1000:
+            out.append(f"| sparse n = 1000 under 10 s ({r['levels']} levels, matrices and poses) | {r['localize_s']:.1f} s | "
+                       f"{'yes' if r['localize_s'] < 10 else 'no'} |")
+    sin_ns = next((per.get("crival") for name, _, per in throughput if name.startswith("sin")), None)
+    x_moved = max((b["x_moved"] for b in brows), default=float("nan"))
+    n100 = next((r for r in frows if r["n"] == 100 and r["constraints"] == "az,dist,azdist"), None)
+    out.append(
+        "\nWhere the gaps come from (measured on this machine; see the sections below):\n\n"
+        "- **Codac.** Both evaluate the same forward-backward tree per instance and level. fuzzloc gains "
+        "from evaluating it array-at-a-time over all levels (no per-instance calls), from stating each symmetric "
+        "relation once, from re-contracting only what changed and from setting aside the levels that are empty or "
+        "at their fixed point. It still makes about 60 array passes per law-of-sines instance (gathers, two sines, "
+        "products and their inverses, the periodic sine projection, the intersections of the copies)"
+        + (f", and the correctly rounded sine of crival costs {sin_ns:.0f} ns per element" if sin_ns else "")
+        + f". A first sweep runs {x_moved:.0f} times slower than the memory-bandwidth bound of the bytes it moves: "
+        "the time goes to numpy's per-pass overhead and to the libm-grade functions, not to memory traffic. "
+        "100x needs one fused pass per instance (a compiled kernel), which the numpy core does not have.\n"
+        "- **GTSAM, dense n = 100.** GTSAM solves one least-squares problem over the 9900 pair factors; fuzzloc "
+        "contracts the n(n-1)(n-2)/2 = 485100 law-of-sines and triangle instances of every level, sweep after sweep"
+        + (f" ({n100['sweeps']} sweeps for the matrices alone)" if n100 else "")
+        + ". The enclosure costs the triples: O(n³) per sweep against GTSAM's sparse O(n²) factorization.\n"
+        "- **Sparse n = 1000.** The fixed point works on the measured pairs and the triangles only, but the "
+        "result keeps full (L, n, n) matrices: building the fuzzy measurement matrices and restoring nestedness "
+        "touch L n² entries (10^7 per matrix at 10 levels), a fixed cost that grows with the levels."
+    )
+    return "\n".join(out)
+
+
 def _bandwidth_markdown(rows) -> str:
     out = ["| n (dense, 10 levels) | copy bandwidth GB/s | first sweep s | bytes moved GB | bound s | x slower | compulsory GB | bound s | x slower |",
            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -111,7 +153,7 @@ def main(argv=None):
     sections.append(
         "## fuzzloc and Codac 2 on the same fixed point\n\n"
         "Command: `make bench` (section `bench/codac_compare.py`, Codac from `pip install codac`; one case: "
-        "`python -m bench.codac_case N`). " + codac_compare.__doc__.split("\n\n", 1)[0].replace("\n", " ").strip()
+        "`python -m bench.codac_case N`). " + codac_compare.__doc__.split("\n\n")[1].replace("\n", " ").strip()
         + " The encoding is described in `bench/codac_case.py`. Time ratio: Codac's seconds over fuzzloc's; width: "
         "the sum of the finite cut widths over all entries and levels (fuzzloc / Codac below 1 means fuzzloc is tighter); "
         "'Codac tighter by at most': the largest amount by which a Codac bound lies inside fuzzloc's.\n\n"
@@ -180,6 +222,8 @@ def main(argv=None):
         "Command: `make bench` (section `bench/bandwidth.py`; one case: `python -m bench.bandwidth N`). "
         + bandwidth.__doc__.split("\n\n", 1)[1].replace("\n", " ").strip() + "\n\n" + _bandwidth_markdown(brows)
     )
+    targets = _targets(rows, crows, d if gtsam_compare is not None else None, frows, srows, brows)
+    sections.insert(0, targets)
     today = datetime.date.today().isoformat()
     text = (
         "# Benchmarks\n\n"

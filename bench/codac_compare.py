@@ -1,10 +1,10 @@
 """fuzzloc and Codac 2 on the same fixed point: az, dist, azdist, simulated groups, 10 levels.
 
 Both start from the same initial cuts (``simulate(n, seed=n)``, levels r = 0.1, ..., 1) and
-stop on the same rule (no bound moving by more than 1e-4 of its width in a sweep). fuzzloc
-contracts all levels at once; Codac (``bench/codac_case.py``: one ``CtcInverse`` per
-constraint type, all its instances stacked in one ``CtcCartProd`` over local copies) solves
-each level separately. Each side runs in its own process: ``import codac`` switches its
+stop each level on the same test (no bound moving by more than 1e-4 of its width in a sweep):
+Codac at the first such sweep, fuzzloc after two in a row. fuzzloc contracts all levels at
+once; Codac (``bench/codac_case.py``: one ``CtcInverse`` per constraint type, all its
+instances stacked in one ``CtcCartProd`` over local copies) solves each level separately. Each side runs in its own process: ``import codac`` switches its
 process to upward rounding for good, so this module never imports it.
 
 Usage: ``python -m bench.codac_compare`` prints the markdown table;

@@ -62,6 +62,13 @@ class Contractor(abc.ABC):
     def __call__(self, box: Box) -> dict[str, IntervalArray]:
         return self.contract(box)
 
+    def restrict_levels(self, keep: np.ndarray) -> None:
+        """Forget the levels where ``keep`` (bool over the leading axis) is False.
+
+        :func:`fixpoint` calls it when it stops contracting some levels (empty, or at their
+        fixed point), so that a contractor with memory (change tracking) keeps its own.
+        """
+
     def __and__(self, other: "Contractor") -> "Sequence":
         return Sequence(self, other)
 
@@ -106,6 +113,10 @@ class Sequence(Contractor):
             box = c.contract(box)
         return dict(box)
 
+    def restrict_levels(self, keep):
+        for c in self.contractors:
+            c.restrict_levels(keep)
+
     def __repr__(self):
         return " & ".join(repr(c) for c in self.contractors)
 
@@ -144,7 +155,7 @@ def bounds_moved(lo0, hi0, lo1, hi1, rtol: float, atol: float = 0.0) -> np.ndarr
 
 #: an entry whose bounds moved by less than this fraction of its width (since it was last
 #: contracted) is not contracted again: skipping a contraction never loses a solution
-DIRTY_RTOL = 1e-5
+DIRTY_RTOL = 1e-9
 
 
 class DirtyTracker:
@@ -170,6 +181,26 @@ class DirtyTracker:
             hi0[:, moved] = m.hi[:, moved]
             out[k] = moved
         return out
+
+    def restrict_levels(self, keep):
+        """Keep the baseline of the levels where ``keep`` is True only (see :meth:`Contractor.restrict_levels`)."""
+        if self._base is not None:
+            self._base = {k: (lo[keep], hi[keep]) for k, (lo, hi) in self._base.items()}
+
+
+#: a level that this many sweeps in a row changed by less than the tolerance is at its
+#: fixed point (two, not one: a quiet sweep may follow a change that needs one more pass)
+QUIET_SWEEPS = 2
+
+
+def levels_changed(old: Box, new: Box, rtol: float, atol: float) -> np.ndarray:
+    """Per level (leading axis): whether some bound there moved by more than the tolerance."""
+    out = None
+    for key, a in old.items():
+        b = new[key]
+        m = bounds_moved(a.lo, a.hi, b.lo, b.hi, rtol, atol).reshape(a.shape[0], -1).any(axis=1)
+        out = m if out is None else out | m
+    return out
 
 
 def widths_changed(old: Box, new: Box, rtol: float, atol: float) -> bool:
@@ -235,10 +266,12 @@ def fixpoint(
     max_sweeps : int
         Upper bound on the number of sweeps.
     per_level_empty : bool
-        Empty every component of a level as soon as one is empty there.
+        The leading axis holds independent problems (levels): empty every component of a
+        level as soon as one is empty there, and stop contracting a level once it is
+        empty or a sweep no longer changes it (each level stops on the rule above).
     progress : callable, optional
         Called as ``progress(sweep, box)`` after each sweep (with ``per_level_empty``,
-        ``box`` holds only the levels not found empty yet: they are no longer contracted).
+        ``box`` holds only the levels still contracted).
 
     Returns
     -------
@@ -249,40 +282,52 @@ def fixpoint(
     current = dict(box)
     shapes = [v.shape for v in box.values()]
     L = shapes[0][0] if shapes and shapes[0] else 0
-    levelled = per_level_empty and all(sh and sh[0] == L for sh in shapes)
-    alive = np.arange(L)  # the levels still contracted (with ``levelled``)
+    if not (per_level_empty and all(sh and sh[0] == L for sh in shapes)):
+        for sweep in range(1, max_sweeps + 1):
+            new = contractor.contract(current)
+            if per_level_empty:
+                new = empty_out_levels(new, empty_levels(new))
+            info.sweeps = sweep
+            if progress is not None:
+                progress(sweep, new)
+            changed = widths_changed(current, new, rtol, atol)
+            current = new
+            if not changed:
+                info.converged = True
+                break
+        info.seconds = time.perf_counter() - t0
+        return current, info
+    # Levels are independent problems: a level found empty, or that QUIET_SWEEPS sweeps in a
+    # row no longer change (its own fixed point), is set aside and not contracted again.
+    final = {k: IntervalArray._make(np.full(v.shape, np.nan), np.full(v.shape, np.nan)) for k, v in box.items()}
+    alive = np.arange(L)
+    quiet = np.zeros(L, dtype=int)  # consecutive sweeps that changed the level by less than the tolerance
     for sweep in range(1, max_sweeps + 1):
         new = contractor.contract(current)
-        if per_level_empty:
-            dead = empty_levels(new)
-            new = empty_out_levels(new, dead)
-            if levelled and dead.any() and not dead.all():
-                # An empty level stays empty: only the others are contracted from now on.
-                alive = alive[~dead]
-                new = {k: v[~dead] for k, v in new.items()}
-                current = {k: v[~dead] for k, v in current.items()}
+        dead = empty_levels(new)
+        new = empty_out_levels(new, dead)
         info.sweeps = sweep
         if progress is not None:
             progress(sweep, new)
-        changed = widths_changed(current, new, rtol, atol)
+        quiet = np.where(levels_changed(current, new, rtol, atol), 0, quiet + 1)
+        finished = dead | (quiet >= QUIET_SWEEPS)
+        if finished.any():
+            for k, v in new.items():
+                final[k][alive[finished]] = v[finished]
+            if finished.all():
+                info.converged = True
+                current = None
+                break
+            keep = ~finished
+            contractor.restrict_levels(keep)
+            alive, quiet = alive[keep], quiet[keep]
+            new = {k: v[keep] for k, v in new.items()}
         current = new
-        if not changed:
-            info.converged = True
-            break
-    if levelled and len(alive) < L:
-        current = _at_levels(current, alive, box)
+    if current is not None:  # max_sweeps reached
+        for k, v in current.items():
+            final[k][alive] = v
     info.seconds = time.perf_counter() - t0
-    return current, info
-
-
-def _at_levels(part, levels, box):
-    """Arrays shaped like ``box``'s, holding ``part`` at ``levels`` and empty elsewhere."""
-    out = {}
-    for k, v in box.items():
-        lo, hi = np.full(v.shape, np.nan), np.full(v.shape, np.nan)
-        lo[levels], hi[levels] = part[k].lo, part[k].hi
-        out[k] = IntervalArray._make(lo, hi)
-    return out
+    return final, info
 
 
 class Fixpoint(Contractor):
@@ -297,6 +342,9 @@ class Fixpoint(Contractor):
     def contract(self, box):
         out, self.info = fixpoint(self.contractor, box, self.rtol, self.atol, self.max_sweeps, per_level_empty=False)
         return out
+
+    def restrict_levels(self, keep):
+        self.contractor.restrict_levels(keep)
 
     def __repr__(self):
         return f"Fixpoint({self.contractor!r})"

@@ -980,10 +980,12 @@ class FuzzyArray:
             return tuple(int(t) for t in np.unravel_index(i, shape)) if shape else ()
 
         groups: dict[type, list[int]] = {}
-        for i, item in enumerate(flat):
-            if item is None:
-                lo[:, i], hi[:, i] = m.lo, m.hi
-                continue
+        # Missing entries all at once (a sparse group's matrices are mostly missing).
+        absent = np.fromiter((item is None for item in flat), dtype=bool, count=n)
+        lo[:, absent] = m.lo[:, None]
+        hi[:, absent] = m.hi[:, None]
+        for i in np.flatnonzero(~absent).tolist():
+            item = flat[i]
             if isinstance(item, (list, tuple, np.ndarray)):  # numpy keeps ragged nesting as objects
                 raise FuzzyNumberError("FuzzyArray.from_numbers: numbers must be a regular nested list (ragged)")
             if not isinstance(item, FuzzySet):

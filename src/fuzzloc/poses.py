@@ -188,6 +188,9 @@ class PoseContractor(MatrixContractor):
                 out[name] = I.intersect(box[name], M) if part is None else part.meet(box[name], M)
         return out
 
+    def restrict_levels(self, keep):
+        self._tracker.restrict_levels(keep)
+
     def __repr__(self):
         return f"PoseContractor({', '.join(self.matrices)})"
 

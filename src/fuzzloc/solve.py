@@ -181,7 +181,9 @@ def contract(
     levels : iterable of float
         The r-levels, all contracted at once (in one array operation per contractor).
     rtol : float
-        Stop when no bound moves by more than ``rtol`` times its interval's width in a sweep.
+        A level is at its fixed point when two sweeps in a row move none of its bounds by
+        more than ``rtol`` times the interval's width; it is then no longer contracted (nor
+        is a level found empty), and the iteration ends when every level is.
     max_sweeps : int
     progress : callable, optional
         ``progress(sweep, box)`` after each sweep.

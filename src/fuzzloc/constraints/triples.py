@@ -160,5 +160,8 @@ class TripleContractor(MatrixContractor):
         out.update(self.finish(sweep(self._triples, mats, self.chunk, selected, self.budget), pairs))
         return out
 
+    def restrict_levels(self, keep):
+        self._tracker.restrict_levels(keep)
+
     def __repr__(self):
         return f"{type(self).__name__}()"
