@@ -17,6 +17,21 @@ DENSE_200_SWEEPS = 3
 SPARSE_CASES = [(250, 2), (500, 2), (1000, 2), (250, 10), (500, 10), (1000, 10)]
 
 
+def _doc_paragraphs(doc: str, skip: int) -> str:
+    """A module docstring as markdown, without its first ``skip`` paragraphs (title, usage):
+    indented continuation lines joined to their bullet or paragraph."""
+    out = []
+    for para in doc.strip().split("\n\n")[skip:]:
+        lines = []
+        for line in para.splitlines():
+            if lines and not line.startswith("* "):
+                lines[-1] += " " + line.strip()
+            else:
+                lines.append(line.strip())
+        out.append("\n".join(lines))
+    return "\n\n".join(out)
+
+
 def _json_line(args):
     """Run ``python -m args`` in its own process (its own peak memory) and read its last JSON line."""
     p = subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, cwd=ROOT)
@@ -220,7 +235,7 @@ def main(argv=None):
     sections.append(
         "## Distance from the memory-bandwidth bound\n\n"
         "Command: `make bench` (section `bench/bandwidth.py`; one case: `python -m bench.bandwidth N`). "
-        + bandwidth.__doc__.split("\n\n", 1)[1].replace("\n", " ").strip() + "\n\n" + _bandwidth_markdown(brows)
+        + _doc_paragraphs(bandwidth.__doc__, skip=2) + "\n\n" + _bandwidth_markdown(brows)
     )
     targets = _targets(rows, crows, d if gtsam_compare is not None else None, frows, srows, brows)
     sections.insert(0, targets)

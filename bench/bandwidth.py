@@ -7,7 +7,7 @@ Usage: ``python -m bench.bandwidth N`` prints one JSON line (its own process).
 * **Bytes moved in one sweep**: the first sweep of ``az, dist, azdist`` on a dense group
   with 10 levels (every triple and level contracted), counting the operands and results of
   every interval kernel call (``+ - * / sin asin ...``), every intersection and hull, and
-  every gather (``take``) and segment reduction of the triple engine: the array traffic of
+  every gather (``take``) of the pair and triple engines: the array traffic of
   the sweep, not counting the temporaries inside numpy functions (so a lower bound).
 * **Compulsory bytes**: what any implementation must move per sweep: each triple reads its
   six entries and writes six contracted ones, 16 bytes each, for every level.

@@ -42,12 +42,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import sys
 import time
 import types
 
 import numpy as np
+
+from .common import peak_rss_mb
 
 RTOL = 1e-4
 CAP = 1e6  # widths capped as in bench/fixpoint_case.py (an unbounded cut counts 1e6)
@@ -260,7 +261,7 @@ def main(argv):
         "initial_width": total_width(case["lo"], case["hi"]),
         "truth_kept": bool(inside[case["levels"] <= 0.5].all()),
         "any_empty": bool(any(res["empty"])),
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "peak_rss_mb": peak_rss_mb(),
     }))
 
 

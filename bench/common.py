@@ -21,6 +21,25 @@ def best_time(fn, repeat=7, number=1):
     return best
 
 
+def peak_rss_mb() -> float:
+    """This process's peak resident memory, in MB.
+
+    ``VmHWM`` of ``/proc/self/status``, which starts afresh with the program: the
+    ``ru_maxrss`` of ``getrusage`` keeps the parent's peak across fork and exec, so a small
+    case run from a large benchmark process would report the parent's memory.
+    """
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def machine() -> str:
     cpu = platform.processor() or platform.machine()
     try:

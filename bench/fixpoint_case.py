@@ -6,7 +6,6 @@ Usage: python -m bench.fixpoint_case N CONSTRAINTS LEVELS [MAX_SWEEPS]; prints o
 from __future__ import annotations
 
 import json
-import resource
 import sys
 import time
 
@@ -24,11 +23,13 @@ def main(argv):
     measure = sorted({m for c in constraints for m in fuzzloc.CONSTRAINTS[c][0]})
     sc = simulate(n, seed=n, measure=measure, truth_level=0.5)
     levels = np.linspace(0.1, 1.0, L)
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    from .common import peak_rss_mb
+
+    base = peak_rss_mb()
     t0 = time.perf_counter()
     res = fuzzloc.contract(sc, constraints=constraints, levels=levels, max_sweeps=max_sweeps)
     seconds = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak = peak_rss_mb()
     inside = truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()})
     held = levels <= 0.5
     w0 = sum(float(np.nansum(np.minimum(f.cuts.hi - f.cuts.lo, 1e6))) for f in res.initial.values())
@@ -43,8 +44,8 @@ def main(argv):
                 "converged": res.converged,
                 "seconds": seconds,
                 "seconds_per_sweep": seconds / max(res.sweeps, 1),
-                "peak_rss_mb": peak / 1024,
-                "rss_growth_mb": (peak - base) / 1024,
+                "peak_rss_mb": peak,
+                "rss_growth_mb": peak - base,
                 "width_ratio": w1 / w0,
                 "truth_kept": bool(inside[held].all()),
             }

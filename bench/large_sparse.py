@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import pathlib
-import resource
 import sys
 import tempfile
 import time
@@ -20,6 +19,8 @@ def main(argv):
     n = int(argv[0]) if argv else 1000
     L = int(argv[1]) if len(argv) > 1 else 2
     import fuzzloc
+
+    from .common import peak_rss_mb
     from fuzzloc import intervals as I
     from fuzzloc.simulate import simulate, truth_contained
 
@@ -43,7 +44,7 @@ def main(argv):
     kept &= bool(truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}).all())
     bounded = int(np.isfinite(res.poses["x"].cuts.hi[0]).sum())
     print(json.dumps({"n": n, "levels": L, "mean_degree": deg, "file_mb": mb, "load_s": t_load, "localize_s": t_solve,
-                      "sweeps": res.sweeps, "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                      "sweeps": res.sweeps, "peak_rss_mb": peak_rss_mb(),
                       "truth_kept": kept, "robots_bounded": bounded, "total_s": time.perf_counter() - t0}))
 
 

@@ -1007,7 +1007,7 @@ class FuzzyArray:
             params = np.array([flat[i].params for i in idx], dtype=np.float64)
             c = kind._family_cut(*params.T, lv[:, None])
             lo[:, idx], hi[:, idx] = c.lo, c.hi
-        return cls._make(lv, IntervalArray(lo.reshape((L,) + shape), hi.reshape((L,) + shape)))
+        return cls._make(lv, IntervalArray._own(lo.reshape((L,) + shape), hi.reshape((L,) + shape)))
 
     @classmethod
     def crisp(cls, values, levels) -> "FuzzyArray":
@@ -1106,7 +1106,7 @@ class FuzzyArray:
         # nan (empty) propagates through maximum / minimum, hence upward through the levels.
         lo = np.maximum.accumulate(self._cuts.lo, axis=0)
         hi = np.minimum.accumulate(self._cuts.hi, axis=0)
-        return FuzzyArray._make(self._levels, IntervalArray(lo, hi))  # lo > hi becomes empty
+        return FuzzyArray._make(self._levels, IntervalArray._own(lo, hi))  # lo > hi becomes empty
 
     def number(self, index) -> CutsFN:
         """The entry at ``index`` as a :class:`CutsFN` (level 0, if present, is dropped).

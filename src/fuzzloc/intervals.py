@@ -105,6 +105,17 @@ class IntervalArray:
         self.hi = hi
 
     @classmethod
+    def _own(cls, lo, hi):
+        """Like the constructor, for fresh float64 arrays of one shape that the caller gives
+        up: the same canonical form (crossed or inverted-infinite bounds become empty), no copies."""
+        with np.errstate(invalid="ignore"):
+            bad = ~(lo <= hi) | (lo == np.inf) | (hi == -np.inf)
+        if bad.any():
+            lo[bad] = np.nan
+            hi[bad] = np.nan
+        return cls._make(lo, hi)
+
+    @classmethod
     def _make(cls, lo, hi):
         """Wrap bounds already known to be canonical (no checks, no copies)."""
         obj = cls.__new__(cls)
