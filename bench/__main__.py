@@ -79,8 +79,10 @@ def _targets(throughput, crows, dense, frows, srows, brows) -> str:
             out.append(f"| sparse n = 1000 under 10 s ({r['levels']} levels, matrices and poses) | {r['localize_s']:.1f} s | "
                        f"{'yes' if r['localize_s'] < 10 else 'no'} |")
     sin_ns = next((per.get("crival") for name, _, per in throughput if name.startswith("sin")), None)
-    x_moved = max((b["x_moved"] for b in brows), default=float("nan"))
+    x_moved = " and ".join(f"{b['x_moved']:.0f} times (n = {b['n']})" for b in brows) or "?"
     n100 = next((r for r in frows if r["n"] == 100 and r["constraints"] == "az,dist,azdist"), None)
+    sp10 = next((r for r in srows if r["n"] == 1000 and r["levels"] == 10), None)
+    sp2 = next((r for r in srows if r["n"] == 1000 and r["levels"] == 2), None)
     out.append(
         "\nWhere the gaps come from (measured on this machine; see the sections below):\n\n"
         "- **Codac.** Both evaluate the same forward-backward tree per instance and level. fuzzloc gains "
@@ -89,16 +91,20 @@ def _targets(throughput, crows, dense, frows, srows, brows) -> str:
         "at their fixed point. It still makes about 60 array passes per law-of-sines instance (gathers, two sines, "
         "products and their inverses, the periodic sine projection, the intersections of the copies)"
         + (f", and the correctly rounded sine of crival costs {sin_ns:.0f} ns per element" if sin_ns else "")
-        + f". A first sweep runs {x_moved:.0f} times slower than the memory-bandwidth bound of the bytes it moves: "
+        + f". A first sweep runs {x_moved} slower than the memory-bandwidth bound of the bytes it moves: "
         "the time goes to numpy's per-pass overhead and to the libm-grade functions, not to memory traffic. "
         "100x needs one fused pass per instance (a compiled kernel), which the numpy core does not have.\n"
         "- **GTSAM, dense n = 100.** GTSAM solves one least-squares problem over the 9900 pair factors; fuzzloc "
         "contracts the n(n-1)(n-2)/2 = 485100 law-of-sines and triangle instances of every level, sweep after sweep"
         + (f" ({n100['sweeps']} sweeps for the matrices alone)" if n100 else "")
         + ". The enclosure costs the triples: O(n³) per sweep against GTSAM's sparse O(n²) factorization.\n"
-        "- **Sparse n = 1000.** The fixed point works on the measured pairs and the triangles only, but the "
-        "result keeps full (L, n, n) matrices: building the fuzzy measurement matrices and restoring nestedness "
-        "touch L n² entries (10^7 per matrix at 10 levels), a fixed cost that grows with the levels."
+        + (f"- **Sparse n = 1000, 10 levels.** {sp10['sweeps']} sweeps of {sp10['localize_s'] / sp10['sweeps']:.2f} s: the "
+           "bounds spread from the reference robot one neighbourhood per sweep, so the sweeps grow with the group's "
+           "diameter in hops, and every sweep runs the law of sines on the graph's triangles and the pose relations "
+           "on its pairs (atan2 cones, sines and their projections) at every level, where the correctly rounded "
+           "kernels dominate. With 2 levels the same group takes "
+           f"{sp2['localize_s']:.1f} s. The result also keeps full (L, n, n) matrices (10^7 entries per matrix at 10 "
+           "levels) to build and make nested, a fixed cost of a few seconds." if sp10 and sp2 else "")
     )
     return "\n".join(out)
 
