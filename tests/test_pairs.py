@@ -146,8 +146,69 @@ def test_fixed_point_drops_empty_levels_and_keeps_the_others():
 
     from fuzzloc.contractors import FunctionContractor
 
-    out, info = fixpoint(FunctionContractor(contract), {"x": IntervalArray(np.zeros((2, 3)), np.ones((2, 3)))}, rtol=1e-3)
+    out, info = fixpoint(FunctionContractor(contract), {"x": IntervalArray(np.zeros((2, 3)), np.ones((2, 3)))}, rtol=1e-3,
+                         freeze_levels=True)
     assert out["x"].shape == (2, 3)
     assert np.isnan(out["x"].lo[1]).all()
     assert (out["x"].hi[0] == 0.25).all() and info.converged
     assert calls[0] == 2 and set(calls[1:]) == {1}  # the empty level is not contracted again
+
+
+def test_fixpoint_by_default_does_not_treat_the_leading_axis_as_levels():
+    """A contractor coupling the entries of the leading axis must not see some of them set aside."""
+    from fuzzloc.contractors import FunctionContractor
+
+    def chain(box):  # x pulled towards y, and x[i+1] - x[i] in [0.5, 1.5]
+        x = I.intersect(box["x"], (box["x"] + box["y"]) * 0.5)
+        lo, hi = x.lo.copy(), x.hi.copy()
+        a, b = IntervalArray(lo[:-1], hi[:-1]), IntervalArray(lo[1:], hi[1:])
+        b = I.intersect(b, a + IntervalArray(0.5, 1.5))
+        a = I.intersect(a, b - IntervalArray(0.5, 1.5))
+        lo[:-1], hi[:-1] = a.lo, a.hi
+        lo[1:], hi[1:] = np.maximum(lo[1:], b.lo), np.minimum(hi[1:], b.hi)
+        return {"x": IntervalArray(lo, hi)}
+
+    truth = np.array([0.0, 1.0, 2.0])
+    box = {"x": IntervalArray([-8.0, 1.0, -6.0], [8.0, 1.0, 10.0]), "y": IntervalArray(truth, truth)}
+    out, _ = fixpoint(FunctionContractor(chain, ("x", "y")), box, rtol=1e-6)
+    assert I.contains(out["x"], truth).all()
+
+
+def test_an_empty_level_is_empty_in_every_entry_of_the_result():
+    sc = simulate(6, seed=0, truth_level=0.3, measure=("azimuth", "distance"))
+    res = fuzzloc.contract(sc, levels=(0.2, 0.6, 0.9, 1.0))
+    empty = [s == "empty" for s in res.status]
+    assert empty[0] is False and any(empty)
+    for f in res.matrices.values():
+        assert np.isnan(f.cuts.lo[np.array(empty)]).all()  # the diagonal too
+
+
+def test_the_generic_matrix_is_stored_whole():
+    sc = simulate(36, seed=2, measure=("distance",), sensing_range=30.0, size=100.0)
+    assert not storage_pairs(sc, ["distance"]).complete
+    assert storage_pairs(sc, ["distance", "matrix"]).complete
+
+
+def test_a_contractor_used_twice_in_a_sequence_and_levels_set_aside():
+    from fuzzloc.constraints import Azimuth
+    from fuzzloc.contractors import Sequence
+
+    sc, full = _box(6, 6, ("azimuth", "distance"))
+    full = {k: IntervalArray(np.repeat(v.lo, 3, axis=0), np.repeat(v.hi, 3, axis=0)) for k, v in full.items()}
+    d = Distance()
+    twice, _ = fixpoint(Sequence(d, Azimuth(), LawOfSines("azimuth"), d), full, rtol=1e-6, freeze_levels=True)
+    once, _ = fixpoint(Sequence(Distance(), Azimuth(), LawOfSines("azimuth")), full, rtol=1e-6, freeze_levels=True)
+    for k in full:
+        assert np.all(twice[k].hi - twice[k].lo <= once[k].hi - once[k].lo + 1e-6)
+
+
+@pytest.mark.parametrize("make", [lambda: PoseContractor(("azimuth", "distance")), Distance, lambda: LawOfSines("azimuth")])
+def test_a_contractor_called_again_on_the_same_box_contracts_it_again(make):
+    """Change tracking only skips work inside one fixed point: another (or the same) box is contracted afresh."""
+    sc, box = _box(3, 6, ("azimuth", "distance"))
+    box.update(initial_poses(6, 2, 0, False, "world"))
+    c = make()
+    first, second = c(box), c(box)
+    for k in box:
+        np.testing.assert_array_equal(first[k].lo, second[k].lo)
+        np.testing.assert_array_equal(first[k].hi, second[k].hi)

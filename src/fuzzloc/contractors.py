@@ -114,7 +114,7 @@ class Sequence(Contractor):
         return dict(box)
 
     def restrict_levels(self, keep):
-        for c in self.contractors:
+        for c in {id(c): c for c in self.contractors}.values():  # a contractor used twice is told once
             c.restrict_levels(keep)
 
     def __repr__(self):
@@ -161,15 +161,20 @@ DIRTY_RTOL = 1e-9
 class DirtyTracker:
     """Which entries of a contractor's input moved since the last time they were contracted.
 
-    Arrays have the level axis first; an entry is one index of the other axes, over all levels.
+    Arrays have the level axis first; an entry is one index of the other axes, over all
+    levels. The tracker also keeps the contractor's last output (:meth:`contracted`): an
+    input that is not inside it (another box, or the same one again) is not the next step
+    of a fixed point, and every entry counts as moved.
     """
 
     def __init__(self):
         self._base = None
+        self._out = None
 
     def dirty(self, mats: dict):
-        """name -> bool ``shape[1:]`` of the moved entries (None: first call, or new shapes: all of them)."""
-        if self._base is None or set(self._base) != set(mats) or any(self._base[k][0].shape != m.shape for k, m in mats.items()):
+        """name -> bool ``shape[1:]`` of the moved entries (None: all of them)."""
+        if self._base is None or set(self._base) != set(mats) or any(self._base[k][0].shape != m.shape for k, m in mats.items()) \
+                or not self._inside_last_output(mats):
             self._base = {k: (m.lo.copy(), m.hi.copy()) for k, m in mats.items()}
             return None
         out = {}
@@ -182,10 +187,32 @@ class DirtyTracker:
             out[k] = moved
         return out
 
+    def contracted(self, outputs: dict):
+        """Record the contractor's output (references: arrays are never modified in place)."""
+        self._out = dict(outputs)
+
+    def _inside_last_output(self, mats):
+        if self._out is None:
+            return True
+        for k, m in mats.items():
+            last = self._out.get(k)
+            if last is None or last.shape != m.shape:
+                return False
+            with np.errstate(invalid="ignore"):
+                # An empty entry is inside anything; a non-empty one inside an empty one is not.
+                ok = np.isnan(m.lo) | ((m.lo >= last.lo) & (m.hi <= last.hi))
+            if not ok.all():
+                return False
+        return True
+
     def restrict_levels(self, keep):
-        """Keep the baseline of the levels where ``keep`` is True only (see :meth:`Contractor.restrict_levels`)."""
-        if self._base is not None:
-            self._base = {k: (lo[keep], hi[keep]) for k, (lo, hi) in self._base.items()}
+        """Keep the levels where ``keep`` is True only (see :meth:`Contractor.restrict_levels`)."""
+        if self._base is None or any(lo.shape[0] != len(keep) for lo, _ in self._base.values()):
+            self._base = self._out = None  # not the levels it knows (e.g. restricted twice): start afresh
+            return
+        self._base = {k: (lo[keep], hi[keep]) for k, (lo, hi) in self._base.items()}
+        if self._out is not None:
+            self._out = {k: v[keep] for k, v in self._out.items()}
 
 
 #: a level that this many sweeps in a row changed by less than the tolerance is at its
@@ -251,6 +278,7 @@ def fixpoint(
     max_sweeps: int = 1000,
     per_level_empty: bool = True,
     progress: Callable[[int, Box], None] | None = None,
+    freeze_levels: bool = False,
 ) -> tuple[dict[str, IntervalArray], FixpointInfo]:
     """Apply ``contractor`` until no component's width changes by more than the tolerance.
 
@@ -266,12 +294,14 @@ def fixpoint(
     max_sweeps : int
         Upper bound on the number of sweeps.
     per_level_empty : bool
-        The leading axis holds independent problems (levels): empty every component of a
-        level as soon as one is empty there, and stop contracting a level once it is
-        empty or a sweep no longer changes it (each level stops on the rule above).
+        Empty every component of a level (leading axis) as soon as one is empty there.
     progress : callable, optional
-        Called as ``progress(sweep, box)`` after each sweep (with ``per_level_empty``,
+        Called as ``progress(sweep, box)`` after each sweep (with ``freeze_levels``,
         ``box`` holds only the levels still contracted).
+    freeze_levels : bool
+        The leading axis holds independent problems (levels: no contractor mixes them):
+        a level found empty, or that ``QUIET_SWEEPS`` sweeps in a row no longer change, is
+        set aside and no longer contracted (each level then stops on the rule above).
 
     Returns
     -------
@@ -282,7 +312,7 @@ def fixpoint(
     current = dict(box)
     shapes = [v.shape for v in box.values()]
     L = shapes[0][0] if shapes and shapes[0] else 0
-    if not (per_level_empty and all(sh and sh[0] == L for sh in shapes)):
+    if not (freeze_levels and all(sh and sh[0] == L for sh in shapes)):
         for sweep in range(1, max_sweeps + 1):
             new = contractor.contract(current)
             if per_level_empty:
@@ -376,7 +406,7 @@ class FuzzyContractor:
                 raise ValueError("all fuzzy arrays of a fuzzy contractor need the same levels")
         box = {k: f.cuts for k, f in fuzzy_box.items()}
         if self.fixpoint_kwargs:
-            box, self.info = fixpoint(self.contractor, box, **self.fixpoint_kwargs)
+            box, self.info = fixpoint(self.contractor, box, **{"freeze_levels": True, **self.fixpoint_kwargs})
         else:
             box = self.contractor.contract(box)
             box = empty_out_levels(box, empty_levels(box))

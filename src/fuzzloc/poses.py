@@ -116,7 +116,12 @@ class PoseContractor(MatrixContractor):
     def contract_pairs(self, box, pairs):
         # Only the pairs with a pose end or a matrix entry changed since they were last
         # contracted: the others would return what they returned then.
-        dirty = self._tracker.dirty({k: box[k] for k in self.variables if k in box})
+        names = [k for k in self.variables if k in box]
+        out = self._changed_pairs(box, pairs, self._tracker.dirty({k: box[k] for k in names}))
+        self._tracker.contracted({k: out[k] for k in names})
+        return out
+
+    def _changed_pairs(self, box, pairs, dirty):
         if dirty is None:
             return self._relations(box, pairs, None)
         robots = np.zeros(pairs.n, dtype=bool)

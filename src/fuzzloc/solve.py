@@ -7,7 +7,7 @@ from typing import Iterable
 import numpy as np
 
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
-from .contractors import Contractor, Sequence, empty_levels, fixpoint
+from .contractors import Contractor, Sequence, empty_levels, empty_out_levels, fixpoint
 from .fuzzy import FuzzyArray
 from .measurements import measurement_matrices
 from .constraints.matrix import all_pairs
@@ -122,6 +122,8 @@ def storage_pairs(scenario, matrices) -> Pairs:
     which removes no solution.
     """
     n = scenario.n
+    if "matrix" in matrices:  # the generic matrix of ``sym`` is stored whole
+        return all_pairs(n)
     masks = []
     for m in matrices:
         numbers = getattr(scenario, m)
@@ -186,7 +188,8 @@ def contract(
         is a level found empty), and the iteration ends when every level is.
     max_sweeps : int
     progress : callable, optional
-        ``progress(sweep, box)`` after each sweep.
+        ``progress(sweep, box)`` after each sweep; ``box`` holds the levels still
+        contracted, the matrices in pair form (see :mod:`fuzzloc.pairs`).
     poses : bool
         Also localize the robots (see :func:`localize`), jointly with the matrices.
     reference : int
@@ -256,8 +259,9 @@ def contract(
         box = relax.expand(box, discards, {k: MISSING[k] for k in measured})
     full = {k: box[k] for k in initial}
     box.update({k: pairs.gather(v) for k, v in full.items()})  # the matrices in pair form
-    box, info = fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress)
+    box, info = fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
     box.update({k: pairs.scatter(full[k], box[k]) for k in full})
+    box = empty_out_levels(box, empty_levels(box))  # the entries not stored (diagonal, unmeasured) too
     if outliers:
         box = relax.join(box, len(discards))
     fuzzy = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}

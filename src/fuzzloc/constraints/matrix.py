@@ -37,6 +37,8 @@ class MatrixContractor(Contractor):
         if self.pairs is not None:
             return self.contract_pairs(box, self.pairs)
         present = [m for m in self.matrices if m in box]
+        if not present:
+            raise KeyError(f"{self!r} contracts {', '.join(self.matrices)}: the box has none of them")
         pairs = all_pairs(box[present[0]].shape[-1])
         inner = dict(box)
         for m in present:

@@ -158,6 +158,7 @@ class TripleContractor(MatrixContractor):
         selected = None if dirty is None else self._triples.touched(dirty)
         out = dict(box)
         out.update(self.finish(sweep(self._triples, mats, self.chunk, selected, self.budget), pairs))
+        self._tracker.contracted({k: out[k] for k in mats})
         return out
 
     def restrict_levels(self, keep):
