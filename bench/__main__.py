@@ -240,7 +240,7 @@ def main(argv=None):
     _write_rows(results / "bandwidth.csv", brows)
     sections.append(
         "## Distance from the memory-bandwidth bound\n\n"
-        "Command: `make bench` (section `bench/bandwidth.py`; one case: `python -m bench.bandwidth N`). "
+        "Command: `make bench` (section `bench/bandwidth.py`; one case: `python -m bench.bandwidth N`).\n\n"
         + _doc_paragraphs(bandwidth.__doc__, skip=2) + "\n\n" + _bandwidth_markdown(brows)
     )
     targets = _targets(rows, crows, d if gtsam_compare is not None else None, frows, srows, brows)
