@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import abc
 from functools import lru_cache
 
 from ..contractors import Contractor
@@ -30,8 +31,9 @@ class MatrixContractor(Contractor):
     def __init__(self, pairs: Pairs | None = None):
         self.pairs = pairs
 
+    @abc.abstractmethod
     def contract_pairs(self, box, pairs: Pairs) -> dict:
-        raise NotImplementedError
+        """The contracted box, its matrices in pair form over ``pairs``."""
 
     def contract(self, box):
         if self.pairs is not None:
