@@ -13,7 +13,7 @@ from . import bandwidth, codac_compare, fixpoint_scaling, intervals_throughput, 
 from .common import git_rev, machine
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-DENSE_200_SWEEPS = 3
+DENSE_200_SWEEPS = 400  # to the fixed point (about 25 minutes here)
 SPARSE_CASES = [(250, 2), (500, 2), (1000, 2), (250, 10), (500, 10), (1000, 10)]
 
 
@@ -217,11 +217,12 @@ def main(argv=None):
         "Command: `make bench` (section `bench/fixpoint_scaling.py`; one case: "
         "`python -m bench.fixpoint_case N az,dist,azdist 10`). Simulated groups (`simulate(n, seed=n)`, "
         "cuts holding the truth up to r = 0.5), 10 levels r = 0.1, ..., 1, tolerance rtol = 1e-4 per bound (the default of `contract`), "
-        f"at most 200 sweeps (n = 200: at most {DENSE_200_SWEEPS}, see below); each case in its own process (peak RSS of that process). "
+        f"at most 200 sweeps (n = 200: at most {DENSE_200_SWEEPS}); each case in its own process (peak RSS of that process). "
         "Width is the sum of the finite cut widths over all entries and levels.\n\n" + fixpoint_scaling.markdown(frows)
         + "\n\n" + fixpoint_scaling.growth([r for r in frows if r["converged"]])
-        + f"\n\nn = 200 is stopped after {DENSE_200_SWEEPS} sweeps to keep `make bench` short: its time per sweep is "
-        f"measured, its number of sweeps to the fixed point is not."
+        + ("" if all(r["converged"] for r in big) else
+           f"\n\nn = 200 is stopped after {DENSE_200_SWEEPS} sweeps: its time per sweep is measured, its number of "
+           "sweeps to the fixed point is not.")
     )
     print("sparse groups ...", flush=True)
     srows = [_json_line(["bench.large_sparse", str(n), str(L)]) for n, L in SPARSE_CASES]
