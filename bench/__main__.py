@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import csv
 import datetime
-import json
 import pathlib
-import subprocess
 import sys
 
 from . import bandwidth, codac_compare, fixpoint_scaling, intervals_throughput, pose_widths
-from .common import git_rev, machine
+from .common import git_rev, machine, run_case
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DENSE_200_SWEEPS = 400  # to the fixed point (about 25 minutes here)
@@ -30,14 +28,6 @@ def _doc_paragraphs(doc: str, skip: int) -> str:
                 lines.append(line.strip())
         out.append("\n".join(lines))
     return "\n\n".join(out)
-
-
-def _json_line(args):
-    """Run ``python -m args`` in its own process (its own peak memory) and read its last JSON line."""
-    p = subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, cwd=ROOT)
-    if p.returncode != 0:
-        raise RuntimeError(f"{' '.join(args)} failed:\n{p.stderr}")
-    return json.loads(p.stdout.strip().splitlines()[-1])
 
 
 def _sparse_markdown(rows) -> str:
@@ -225,7 +215,7 @@ def main(argv=None):
            "sweeps to the fixed point is not.")
     )
     print("sparse groups ...", flush=True)
-    srows = [_json_line(["bench.large_sparse", str(n), str(L)]) for n, L in SPARSE_CASES]
+    srows = [run_case(["bench.large_sparse", str(n), str(L)]) for n, L in SPARSE_CASES]
     _write_rows(results / "large_sparse.csv", srows)
     sections.append(
         "## Sparse groups\n\n"
@@ -237,7 +227,7 @@ def main(argv=None):
         + "\n\n" + _sparse_growth(srows)
     )
     print("bandwidth ...", flush=True)
-    brows = [_json_line(["bench.bandwidth", str(n)]) for n in (50, 100)]
+    brows = [run_case(["bench.bandwidth", str(n)]) for n in (50, 100)]
     _write_rows(results / "bandwidth.csv", brows)
     sections.append(
         "## Distance from the memory-bandwidth bound\n\n"

@@ -48,7 +48,7 @@ import types
 
 import numpy as np
 
-from .common import peak_rss_mb
+from .common import peak_rss_mb, total_width
 
 RTOL = 1e-4
 CAP = 1e6  # widths capped as in bench/fixpoint_case.py (an unbounded cut counts 1e6)
@@ -215,12 +215,6 @@ def solve(case, max_sweeps=200, centered=False):
         out["lo"][l], out["hi"][l] = lo[:nn].reshape(2, n, n), hi[:nn].reshape(2, n, n)
     out["seconds"], out["build_seconds"] = time.perf_counter() - t0, build
     return out
-
-
-def total_width(lo, hi):
-    """Sum of the finite cut widths over all entries and levels, each capped at 1e6."""
-    with np.errstate(invalid="ignore"):
-        return float(np.nansum(np.minimum(hi - lo, CAP)))
 
 
 def truth_kept(case, lo, hi):

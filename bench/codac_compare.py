@@ -16,12 +16,13 @@ from __future__ import annotations
 import importlib.util
 import json
 import pathlib
-import subprocess
 import sys
 import tempfile
 import time
 
 import numpy as np
+
+from .common import run_case, total_width
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CASES = (4, 14, 50)
@@ -33,19 +34,11 @@ def available() -> bool:
     return importlib.util.find_spec("codac") is not None
 
 
-def _json_line(args):
-    p = subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, cwd=ROOT)
-    if p.returncode != 0:
-        raise RuntimeError(f"{' '.join(args)} failed:\n{p.stderr}")
-    return json.loads(p.stdout.strip().splitlines()[-1])
-
-
 def fuzzloc_case(n, max_sweeps, save):
     """The fuzzloc side of one case (in its own process): timing, widths, truth; cuts saved to ``save``."""
     import fuzzloc
     from fuzzloc.simulate import simulate, truth_contained
 
-    from .codac_case import total_width
 
     sc = simulate(n, seed=n, measure=["azimuth", "distance"], truth_level=0.5)
     levels = np.linspace(0.1, 1.0, LEVELS)
@@ -93,8 +86,8 @@ def run(cases=CASES, max_sweeps=200, centered=False):
         for n in cases:
             print(f"  fuzzloc vs codac n={n} ...", flush=True)
             fz_path, cd_path = f"{tmp}/fuzzloc-{n}.npz", f"{tmp}/codac-{n}.npz"
-            fz = _json_line(["bench.codac_compare", "fuzzloc", str(n), str(max_sweeps), fz_path])
-            cd = _json_line(["bench.codac_case", str(n), str(max_sweeps), "--save", cd_path] + (["--centered"] if centered else []))
+            fz = run_case(["bench.codac_compare", "fuzzloc", str(n), str(max_sweeps), fz_path], cwd=ROOT)
+            cd = run_case(["bench.codac_case", str(n), str(max_sweeps), "--save", cd_path] + (["--centered"] if centered else []), cwd=ROOT)
             rows.append({
                 "n": n,
                 "fuzzloc_s": fz["seconds"], "codac_s": cd["seconds"], "codac_build_s": cd["build_seconds"],

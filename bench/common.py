@@ -21,6 +21,25 @@ def best_time(fn, repeat=7, number=1):
     return best
 
 
+def run_case(module_args, cwd=None) -> dict:
+    """Run ``python -m module_args...`` in its own process (its own memory and rounding mode)
+    and read the JSON line it prints last."""
+    import json
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", *module_args], capture_output=True, text=True, cwd=cwd)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(module_args)} failed:\n{p.stderr}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def total_width(lo, hi, cap: float = 1e6) -> float:
+    """Sum of the finite cut widths over all entries and levels, each capped at ``cap``
+    (an unbounded cut counts ``cap``; an empty one 0)."""
+    with np.errstate(invalid="ignore"):
+        return float(np.nansum(np.minimum(np.asarray(hi) - np.asarray(lo), cap)))
+
+
 def peak_rss_mb() -> float:
     """This process's peak resident memory, in MB.
 

@@ -23,7 +23,7 @@ def main(argv):
     measure = sorted({m for c in constraints for m in fuzzloc.CONSTRAINTS[c][0]})
     sc = simulate(n, seed=n, measure=measure, truth_level=0.5)
     levels = np.linspace(0.1, 1.0, L)
-    from .common import peak_rss_mb
+    from .common import peak_rss_mb, total_width
 
     base = peak_rss_mb()
     t0 = time.perf_counter()
@@ -32,8 +32,8 @@ def main(argv):
     peak = peak_rss_mb()
     inside = truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()})
     held = levels <= 0.5
-    w0 = sum(float(np.nansum(np.minimum(f.cuts.hi - f.cuts.lo, 1e6))) for f in res.initial.values())
-    w1 = sum(float(np.nansum(np.minimum(f.cuts.hi - f.cuts.lo, 1e6))) for f in res.matrices.values())
+    w0 = sum(total_width(f.cuts.lo, f.cuts.hi) for f in res.initial.values())
+    w1 = sum(total_width(f.cuts.lo, f.cuts.hi) for f in res.matrices.values())
     print(
         json.dumps(
             {

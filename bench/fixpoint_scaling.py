@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-
 import numpy as np
+
+from .common import run_case
 
 CASES = [(4, "az,dist,azdist"), (14, "az,dist,azdist"), (50, "az,dist,azdist"), (100, "az,dist,azdist"),
          (200, "az,dist,azdist"), (4, "br,dist,brdist"), (14, "br,dist,brdist"), (50, "br,dist,brdist")]
@@ -16,13 +14,7 @@ def run(levels=10, max_sweeps=200, cases=CASES):
     rows = []
     for n, cs in cases:
         print(f"  fixed point n={n} {cs} ...", flush=True)
-        p = subprocess.run(
-            [sys.executable, "-m", "bench.fixpoint_case", str(n), cs, str(levels), str(max_sweeps)],
-            capture_output=True, text=True,
-        )
-        if p.returncode != 0:
-            raise RuntimeError(f"bench case n={n} {cs} failed:\n{p.stderr}")
-        rows.append(json.loads(p.stdout.strip().splitlines()[-1]))
+        rows.append(run_case(["bench.fixpoint_case", str(n), cs, str(levels), str(max_sweeps)]))
     return rows
 
 

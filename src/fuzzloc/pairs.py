@@ -43,7 +43,7 @@ class _PairOps:
         new_lo, new_hi = current.lo.copy(), current.hi.copy()
         new_lo[:, robots] = np.maximum(new_lo[:, robots], lo)
         new_hi[:, robots] = np.minimum(new_hi[:, robots], hi)
-        return _canonical(new_lo, new_hi)
+        return IntervalArray._own(new_lo, new_hi)
 
 
 class Pairs(_PairOps):
@@ -136,17 +136,10 @@ class PairSelection(_PairOps):
         lo, hi = P.lo.copy(), P.hi.copy()
         lo[..., self.sel] = np.maximum(lo[..., self.sel], S.lo)
         hi[..., self.sel] = np.minimum(hi[..., self.sel], S.hi)
-        return _canonical(lo, hi)
+        return IntervalArray._own(lo, hi)
 
 
 def _take(a, idx):
     """``a[..., idx]``, C-contiguous (fancy indexing of the last axis is not, and the
     interval kernels would copy it again)."""
     return np.take(a, idx, axis=-1)
-
-
-def _canonical(lo, hi) -> IntervalArray:
-    """Bounds to an interval array, a crossed (or nan) entry made empty."""
-    with np.errstate(invalid="ignore"):
-        bad = ~(lo <= hi)
-    return IntervalArray._make(np.where(bad, np.nan, lo), np.where(bad, np.nan, hi))

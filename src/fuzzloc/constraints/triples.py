@@ -26,7 +26,7 @@ import numpy as np
 
 from ..contractors import DirtyTracker
 from ..intervals import IntervalArray
-from ..pairs import Pairs, _canonical, _take
+from ..pairs import Pairs, _take
 from .matrix import MatrixContractor
 
 __all__ = ["ROLES", "Triples", "TripleContractor", "sweep", "DEFAULT_BUDGET"]
@@ -114,7 +114,7 @@ def sweep(triples: Triples, mats: dict, chunk, selected=None, budget: int = DEFA
 
         for (name, role), t in chunk(get).items():
             _meet(acc[name], triples.eid[role][part], t, L)
-    return {k: _canonical(lo, hi) for k, (lo, hi) in acc.items()}
+    return {k: IntervalArray._own(lo, hi) for k, (lo, hi) in acc.items()}
 
 
 class TripleContractor(MatrixContractor):
