@@ -1,0 +1,57 @@
+"""The compiled contraction engine (numba): one fused forward-backward routine per relation
+instance (``kernels``), outward rounding inside compiled code (``rounding``, ``arith``,
+``reverse``), the tables of a problem (``problem``) and queue propagation over the levels
+in parallel (``propagate``). :func:`contract_box` is its one entry point; the numpy engine
+(:func:`fuzzloc.contractors.fixpoint` over ``fuzzloc.constraints``) is kept as the
+reference it is tested against.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..contractors import FixpointInfo
+from ..intervals import IntervalArray
+from .problem import POSE_KEYS, RELATIONS, build_problem
+from .propagate import EMPTY, RUNNING, Propagation
+
+__all__ = ["contract_box", "RELATIONS"]
+
+#: contractions per level between two progress reports, in passes over the instances
+_ROUND_PASSES = 4
+
+
+def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 1e-9, max_sweeps: int = 1000,
+                 progress=None, threads: int | None = None):
+    """Contract ``box`` (matrices in pair form ``(L, E)`` over ``pairs``, poses ``(L, n)``) to the
+    fixed point of ``constraints`` and, with ``pose_matrices``, the pose relations.
+
+    Each level (leading axis) is propagated on its own until no variable moves by more than
+    ``rtol`` of its width, or for at most ``max_sweeps`` passes' worth of contractions. A
+    level found empty is empty in every variable. Returns ``(box, FixpointInfo)``; the info's
+    ``sweeps`` counts the contractions of the busiest level in passes over the instances.
+    """
+    problem = build_problem(constraints, pairs, box, pose_matrices)
+    lo, hi = problem.flatten(box)
+    run = Propagation(problem, lo, hi, rtol, threads)
+    N = max(problem.instances, 1)
+    limit = int(max_sweeps) * N
+    step = _ROUND_PASSES * N if progress is not None else limit
+    while not run.finished and run.contractions.max(initial=0) < limit:
+        run.run(min(step, limit))
+        if progress is not None:
+            progress(run.sweeps, _unpack(problem, lo, hi, run.status == EMPTY))
+    empty = run.status == EMPTY
+    info = FixpointInfo(sweeps=run.sweeps, converged=not (run.status == RUNNING).any(), seconds=run.seconds)
+    info.contractions = int(run.contractions.sum())
+    return _unpack(problem, lo, hi, empty), info
+
+
+def _unpack(problem, lo, hi, empty):
+    out = {}
+    for name, (l, h) in problem.unflatten(lo, hi).items():
+        l, h = l.copy(), h.copy()
+        l[empty] = np.nan
+        h[empty] = np.nan
+        out[name] = IntervalArray._own(l, h)
+    return out

@@ -1,0 +1,175 @@
+"""The tables the compiled engine runs on: variables, relation instances and their incidence.
+
+A problem numbers every variable of a box once (each matrix in pair form ``(L, E)``, each
+pose variable ``(L, n)``), lists every instance of every relation as a row of variable
+indices (blocks of rows, one block per relation kind, see :mod:`fuzzloc.engine.kernels`),
+and inverts that into the incidence of each variable (the instances to contract again when
+it narrows). The instances are those of the numpy reference engine, with the same
+symmetry savings (one triple per class of triples stating the same relation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..constraints.triples import Triples
+from ..pairs import Pairs
+from . import kernels as K
+
+__all__ = ["Problem", "build_problem", "RELATIONS", "POSE_KEYS"]
+
+POSE_KEYS = ("x", "y", "heading")
+
+#: constraint name -> the matrices it reads
+RELATIONS = {
+    "sym": ("matrix",),
+    "az": ("azimuth",),
+    "dist": ("distance",),
+    "azdist": ("azimuth", "distance"),
+    "br": ("bearing",),
+    "brdist": ("bearing", "distance"),
+    "azloop": ("azimuth", "distance"),
+    "brcos": ("bearing", "distance"),
+}
+
+
+@dataclass
+class Problem:
+    """Variables, instances and incidence of one box (see the module docstring)."""
+
+    names: tuple  # variable names, in the order of the flat bounds
+    offsets: dict  # name -> (start, size) in the flat variable axis
+    block_kind: np.ndarray  # int64 (B,): relation kind of each block
+    block_start: np.ndarray  # int64 (B + 1,): first instance of each block
+    block_arity: np.ndarray  # int64 (B,)
+    block_argbase: np.ndarray  # int64 (B,): first argument of the block in ``args``
+    args: np.ndarray  # int32: the instances' variable indices, block after block (-1: absent)
+    inc_ptr: np.ndarray  # int64 (V + 1,): CSR of the instances of each variable
+    inc_inst: np.ndarray  # int32
+
+    @property
+    def instances(self) -> int:
+        return int(self.block_start[-1])
+
+    @property
+    def size(self) -> int:
+        return sum(s for _, s in self.offsets.values())
+
+    def flatten(self, box: dict):
+        """The box as flat bounds ``(L, V)`` (new arrays)."""
+        L = next(iter(box.values())).shape[0]
+        lo = np.empty((L, self.size))
+        hi = np.empty((L, self.size))
+        for name in self.names:
+            s, n = self.offsets[name]
+            lo[:, s:s + n] = box[name].lo
+            hi[:, s:s + n] = box[name].hi
+        return lo, hi
+
+    def unflatten(self, lo, hi) -> dict:
+        """name -> (lo, hi) views of the flat bounds."""
+        return {name: (lo[:, s:s + n], hi[:, s:s + n]) for name, (s, n) in self.offsets.items()}
+
+
+def _triple_block(pairs, canonical, roles_by_matrix, var):
+    """Argument columns of the triples of ``pairs`` that ``canonical`` keeps."""
+    t = Triples(pairs, canonical)
+    return np.stack([var(m, t.eid[r]) for m, r in roles_by_matrix], axis=1) if len(t) else None
+
+
+def build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Problem:
+    """The tables of ``constraints`` (names of :data:`RELATIONS`) and, with ``pose_matrices``,
+    the pose relations of every stored pair, over the variables of ``box``."""
+    names = tuple(k for k in box)
+    offsets, start = {}, 0
+    for k in names:
+        size = box[k].shape[-1]
+        offsets[k] = (start, size)
+        start += size
+
+    def var(name, idx):
+        return (offsets[name][0] + np.asarray(idx)).astype(np.int32)
+
+    E = len(pairs)
+    half = np.flatnonzero(np.arange(E) < pairs.rev)  # each unordered pair once
+    blocks = []  # (kind, (count, arity) int32)
+
+    def pair_block(kind, m):
+        if len(half):
+            blocks.append((kind, np.stack([var(m, half), var(m, pairs.rev[half])], axis=1)))
+
+    def triple_block(kind, canonical, roles):
+        cols = _triple_block(pairs, canonical, roles, var)
+        if cols is not None:
+            blocks.append((kind, cols))
+
+    for name in dict.fromkeys(constraints):
+        if name == "sym":
+            pair_block(K.SYM, "matrix")
+        elif name == "az":
+            pair_block(K.AZ, "azimuth")
+        elif name == "dist":
+            pair_block(K.DSYM, "distance")
+            triple_block(K.TRI, lambda i, j, k: i < j, [("distance", r) for r in ("ij", "ik", "kj")])
+        elif name in ("azdist", "brdist"):
+            angle = "azimuth" if name == "azdist" else "bearing"
+            roles = [(angle, r) for r in ("ik", "ij", "kj", "ki")] + [("distance", "ij"), ("distance", "kj")]
+            triple_block(K.LOS, lambda i, j, k: i < k, roles)
+        elif name == "br":
+            triple_block(K.BR, lambda i, j, k: (i < j) & (j < k), [("bearing", r) for r in ("ij", "ik", "jk", "ji", "ki", "kj")])
+        elif name == "azloop":
+            roles = [("azimuth", r) for r in ("ij", "jk", "ki")] + [("distance", r) for r in ("ij", "jk", "ki")]
+            triple_block(K.LOOP, lambda i, j, k: (i < j) & (i < k), roles)
+        elif name == "brcos":
+            roles = [("distance", r) for r in ("ij", "ik", "jk")] + [("bearing", "ik"), ("bearing", "ij")]
+            triple_block(K.COS, None, roles)
+        else:
+            raise ValueError(f"unknown constraint {name!r} (known: {', '.join(RELATIONS)})")
+    if pose_matrices and E:
+        cols = [var("x", pairs.ei), var("x", pairs.ej), var("y", pairs.ei), var("y", pairs.ej)]
+        cols.append(var("heading", pairs.ei) if "bearing" in pose_matrices else np.full(E, -1, np.int32))
+        for m in ("azimuth", "bearing", "distance"):
+            cols.append(var(m, np.arange(E)) if m in pose_matrices else np.full(E, -1, np.int32))
+        blocks.append((K.POSE, np.stack(cols, axis=1)))
+    return _assemble(names, offsets, blocks)
+
+
+def _assemble(names, offsets, blocks) -> Problem:
+    kinds = np.array([k for k, _ in blocks], dtype=np.int64)
+    counts = np.array([len(b) for _, b in blocks], dtype=np.int64)
+    arity = np.array([b.shape[1] for _, b in blocks], dtype=np.int64)
+    block_start = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
+    argbase = np.concatenate(([0], np.cumsum(counts * arity)[:-1])).astype(np.int64) if len(blocks) else np.zeros(0, np.int64)
+    args = np.concatenate([b.ravel() for _, b in blocks]).astype(np.int32) if blocks else np.zeros(0, np.int32)
+    V = sum(s for _, s in offsets.values())
+    ptr, inst = _incidence(V, block_start, arity, argbase, args)
+    return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst)
+
+
+@njit(cache=True)
+def _incidence(V, block_start, arity, argbase, args):
+    """CSR ``variable -> instances`` (counting sort, one pass to count and one to fill)."""
+    ptr = np.zeros(V + 1, np.int64)
+    for b in range(len(arity)):
+        for t in range(block_start[b], block_start[b + 1]):
+            base = argbase[b] + (t - block_start[b]) * arity[b]
+            for r in range(arity[b]):
+                v = args[base + r]
+                if v >= 0:
+                    ptr[v + 1] += 1
+    for v in range(V):
+        ptr[v + 1] += ptr[v]
+    fill = ptr[:-1].copy()
+    inst = np.empty(ptr[V], np.int32)
+    for b in range(len(arity)):
+        for t in range(block_start[b], block_start[b + 1]):
+            base = argbase[b] + (t - block_start[b]) * arity[b]
+            for r in range(arity[b]):
+                v = args[base + r]
+                if v >= 0:
+                    inst[fill[v]] = t
+                    fill[v] += 1
+    return ptr, inst

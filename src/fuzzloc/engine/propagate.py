@@ -1,0 +1,165 @@
+"""Propagation: contract in place, with a queue of the instances whose entries changed.
+
+Every level is an independent problem; the levels are shared among the cores (compiled
+code without the GIL, one thread per core). In
+a level, instances are taken from a FIFO queue (AC-3 / HC4 propagation): each is contracted
+in place, so the next one reads the bounds it narrowed, and when a variable has moved by
+more than ``rtol`` of its width (plus a few ulps of its magnitude) since the last time it
+woke its instances, every instance holding it goes back in the queue (the one just
+contracted too: a forward-backward pass is not idempotent). The level is at its fixed
+point (within the tolerance) when the queue is empty, and has no solution when an
+instance finds an empty domain.
+
+The queue state lives in arrays the caller keeps (:class:`Propagation`), so a run can be
+cut into rounds of a bounded number of contractions, with progress reported between them.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from numba import njit
+
+from .kernels import contract_instance
+from .problem import Problem
+
+__all__ = ["Propagation", "RUNNING", "DONE", "EMPTY"]
+
+RUNNING, DONE, EMPTY = 0, 1, 2
+
+
+@njit(cache=True)
+def _moved(lo0, hi0, lo1, hi1, rtol):
+    """Whether ``[lo0, hi0]`` shrank to ``[lo1, hi1]`` by more than the tolerance (as
+    :func:`fuzzloc.contractors.bounds_moved`): it decides what to recompute, never what to keep."""
+    w = hi0 - lo0
+    mag = max(abs(lo0), abs(hi0))
+    tol = rtol * (w if w < np.inf else 0.0) + 1e-15 * (mag if mag < np.inf else 0.0)
+    return (lo1 - lo0) > tol or (hi0 - hi1) > tol or (lo1 != lo1 and lo0 == lo0)
+
+
+@njit(cache=True)
+def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
+               args, inc_ptr, inc_inst, rtol, budget):
+    """Contract one level until its queue is empty, an instance is empty, or ``budget``
+    contractions; ``state`` = [head, count, contractions, status]."""
+    N = queue.shape[0]
+    head, count, done = state[0], state[1], 0
+    status = RUNNING
+    while count > 0 and done < budget:
+        t = queue[head]
+        head = head + 1 if head + 1 < N else 0
+        count -= 1
+        inq[t] = 0
+        b = 0
+        while t >= block_start[b + 1]:
+            b += 1
+        ar = block_arity[b]
+        base = block_argbase[b] + (t - block_start[b]) * ar
+        a = args[base:base + ar]
+        done += 1
+        if not contract_instance(block_kind[b], lo, hi, a):
+            status = EMPTY
+            break
+        for r in range(ar):
+            v = a[r]
+            if v < 0 or not _moved(base_lo[v], base_hi[v], lo[v], hi[v], rtol):
+                continue
+            base_lo[v] = lo[v]
+            base_hi[v] = hi[v]
+            for p in range(inc_ptr[v], inc_ptr[v + 1]):
+                w = inc_inst[p]
+                if inq[w] == 0:
+                    inq[w] = 1
+                    tail = head + count
+                    queue[tail - N if tail >= N else tail] = w
+                    count += 1
+    if status == RUNNING and count == 0:
+        status = DONE
+    state[0], state[1] = head, count
+    state[2] += done
+    state[3] = status
+    return status
+
+
+@njit(cache=True, nogil=True)
+def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
+                args, inc_ptr, inc_inst, rtol, budget):
+    """Contract the ``levels`` one after the other (without the GIL: threads run other levels)."""
+    for l in levels:
+        if state[l, 3] == RUNNING:
+            _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
+                       block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget)
+
+
+class Propagation:
+    """The propagation of one :class:`~fuzzloc.engine.problem.Problem` over the levels of a box.
+
+    Parameters
+    ----------
+    problem : Problem
+    lo, hi : ndarray (L, V)
+        Flat bounds (see :meth:`Problem.flatten`), contracted in place.
+    rtol : float
+        The wake-up tolerance: a variable whose bounds moved by more than ``rtol`` of its
+        width since it last woke its instances wakes them again.
+    threads : int, optional
+        Levels contracted at once (default: the machine's cores).
+    """
+
+    def __init__(self, problem: Problem, lo, hi, rtol: float, threads: int | None = None):
+        self.problem = problem
+        self.threads = max(1, threads or os.cpu_count() or 1)
+        self.lo, self.hi = lo, hi
+        self.rtol = float(rtol)
+        L, N = lo.shape[0], problem.instances
+        self.base_lo, self.base_hi = lo.copy(), hi.copy()
+        self.queue = np.tile(np.arange(N, dtype=np.int32), (L, 1))
+        self.inq = np.ones((L, N), dtype=np.uint8)
+        self.state = np.zeros((L, 4), dtype=np.int64)
+        self.state[:, 1] = N
+        if N == 0:
+            self.state[:, 3] = DONE
+        self.seconds = 0.0
+
+    @property
+    def status(self) -> np.ndarray:
+        return self.state[:, 3]
+
+    @property
+    def finished(self) -> bool:
+        return bool((self.status != RUNNING).all())
+
+    @property
+    def contractions(self) -> np.ndarray:
+        """Instances contracted so far, per level."""
+        return self.state[:, 2]
+
+    @property
+    def sweeps(self) -> int:
+        """The contractions of the busiest level in whole passes over the instances."""
+        N = max(self.problem.instances, 1)
+        return int(-(-self.contractions.max(initial=0) // N))
+
+    def run(self, budget: int) -> None:
+        """At most ``budget`` more contractions per level."""
+        p = self.problem
+        t0 = time.perf_counter()
+        running = np.flatnonzero(self.status == RUNNING)
+        # Levels are independent: one share of them per core, each share in one compiled call.
+        shares = [s for s in np.array_split(running, min(self.threads, len(running))) if len(s)] if len(running) else []
+
+        def run(levels):
+            _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
+                        p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
+                        self.rtol, int(budget))
+
+        if len(shares) == 1:
+            run(shares[0])
+        elif shares:
+            with ThreadPoolExecutor(len(shares)) as pool:
+                list(pool.map(run, shares))
+        self.seconds += time.perf_counter() - t0

@@ -1,0 +1,89 @@
+"""Outward rounding inside compiled code: the guarantee of every compiled kernel.
+
+The hardware stays in round-to-nearest (the process's rounding mode is never touched) and
+no kernel is compiled with ``fastmath``. Each elementary operation is computed in
+round-to-nearest and its bound is then stepped outward:
+
+* ``+ - * /`` and ``sqrt`` are correctly rounded (IEEE 754): the exact result lies within
+  one ulp of the computed one, so one step (:func:`up` / :func:`down`) encloses it;
+* ``sin cos tan asin acos atan2`` come from the platform's libm through LLVM, which is
+  faithful but not correctly rounded: the bound is stepped by :data:`LIBM_ULPS` (3), and
+  :data:`ATAN2_ULPS` (4) for ``atan2``, above glibc's documented maximal errors (1-2 ulps
+  on x86-64 and aarch64); the trigonometric functions return ``[-1, 1]`` beyond
+  :data:`TRIG_SAFE_MAX`, where argument reduction is least trusted.
+
+The step is branch-free (Rump, Zimmermann, Boldo and Melquiond, *Computing predecessor
+and successor in rounding to nearest*, BIT 2009): ``c + (φ|c| + η)`` with ``φ = 2^-53 (1 +
+2^-52)`` and ``η = 2^-1074`` is, in round-to-nearest, the successor of ``c`` or the one
+after it: never ``c`` itself. The only select handles ``-inf`` (``-inf + inf``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["up", "down", "up_n", "down_n", "LIBM_ULPS", "ATAN2_ULPS", "TRIG_SAFE_MAX",
+           "PI_LO", "PI_HI", "HALF_PI_LO", "HALF_PI_HI", "TWO_PI_LO", "TWO_PI_HI", "MAX_DOUBLE"]
+
+LIBM_ULPS = 3
+ATAN2_ULPS = 4
+TRIG_SAFE_MAX = 2.0**30
+
+_PHI = 2.0**-53 * (1.0 + 2.0**-52)
+_ETA = 2.0**-1074
+MAX_DOUBLE = float(np.finfo(np.float64).max)
+
+PI_LO = 3.141592653589793  # the double just below pi
+PI_HI = float(np.nextafter(PI_LO, np.inf))
+HALF_PI_LO = PI_LO / 2  # exact halvings and doublings
+HALF_PI_HI = PI_HI / 2
+TWO_PI_LO = 2 * PI_LO
+TWO_PI_HI = 2 * PI_HI
+
+
+@njit(cache=True)
+def up(x):
+    """A double strictly above ``x`` (its successor or the next one); ``+inf`` and nan stay."""
+    r = x + (_PHI * abs(x) + _ETA)
+    # -inf + inf is nan: the successor of -inf is -MAX_DOUBLE (nan stays nan: x != x).
+    return r if r == r else (x if x != x else -MAX_DOUBLE)
+
+
+@njit(cache=True)
+def down(x):
+    """A double strictly below ``x`` (its predecessor or the one before); ``-inf`` and nan stay."""
+    return -up(-x)
+
+
+@njit(cache=True)
+def up_n(x, n):
+    """``up`` applied ``n`` times."""
+    for _ in range(n):
+        x = up(x)
+    return x
+
+
+@njit(cache=True)
+def down_n(x, n):
+    """``down`` applied ``n`` times."""
+    for _ in range(n):
+        x = down(x)
+    return x
+
+
+@njit(cache=True)
+def add_down(a, b):
+    """The largest double ``<= a + b`` (exact): TwoSum's error tells the side of the exact sum."""
+    s = a + b
+    bb = s - a
+    err = (a - (s - bb)) + (b - bb)  # a + b - s exactly (Knuth), nan when an infinity is involved
+    if err < 0.0 or (err != err and s == s):
+        return down(s)
+    return s
+
+
+@njit(cache=True)
+def add_up(a, b):
+    """The smallest double ``>= a + b`` (exact)."""
+    return -add_down(-a, -b)
