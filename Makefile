@@ -4,7 +4,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEVSTAMP := $(VENV)/.installed-dev
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench clean warm
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -18,10 +18,16 @@ $(DEVSTAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q -e '.[dev]'
 	touch $@ $(STAMP)
 
+# The compiled engine is compiled once (about 20 s) into numba's cache; later runs load it.
+warm: $(STAMP)
+	$(BIN)/python -m fuzzloc.engine.warm
+
 demo: $(STAMP)
+	$(BIN)/python -m fuzzloc.engine.warm
 	$(BIN)/python -m fuzzloc.demo --out out
 
 test: $(DEVSTAMP)
+	$(BIN)/python -m fuzzloc.engine.warm
 	$(BIN)/python -m pytest
 
 bench: $(DEVSTAMP)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from .rounding import (ATAN2_ULPS, HALF_PI_HI, HALF_PI_LO, LIBM_ULPS, PI_HI, PI_LO, TRIG_SAFE_MAX, TWO_PI_LO,
@@ -166,13 +167,20 @@ def _lib_up(f, x):
     return f if x == 0.0 else up_n(f, LIBM_ULPS)
 
 
+_INV_TWO_PI = 1.0 / TWO_PI_LO
+
+
 @_jit
 def _may_contain(al, ah, phase):
-    """Whether ``[al, ah]`` may contain a point ``phase + 2kπ`` (never a false 'no')."""
+    """Whether ``[al, ah]`` may contain a point ``phase + 2kπ`` (never a false 'no').
+
+    The period indices are computed with a product by ``1 / TWO_PI_LO`` (a few ulps off,
+    and ``TWO_PI_LO`` below 2π), and the slack covers both by far.
+    """
     mag = max(abs(al), abs(ah))
     slack = 2.0**-40 + 2.0**-50 * mag
-    k_first = math.ceil((al - phase) / TWO_PI_LO - slack)
-    k_last = math.floor((ah - phase) / TWO_PI_LO + slack)
+    k_first = np.ceil((al - phase) * _INV_TWO_PI - slack)
+    k_last = np.floor((ah - phase) * _INV_TWO_PI + slack)
     return k_last >= k_first
 
 
@@ -189,6 +197,8 @@ def sin(al, ah):
     if _trig_wide(al, ah, TWO_PI_LO):
         return -1.0, 1.0
     fa, fb = math.sin(al), math.sin(ah)
+    if -HALF_PI_LO < al and ah < HALF_PI_LO:  # increasing there: no extremum inside
+        return max(_lib_down(fa, al), -1.0), min(_lib_up(fb, ah), 1.0)
     lo = -1.0 if _may_contain(al, ah, -HALF_PI_LO) else max(min(_lib_down(fa, al), _lib_down(fb, ah)), -1.0)
     hi = 1.0 if _may_contain(al, ah, HALF_PI_LO) else min(max(_lib_up(fa, al), _lib_up(fb, ah)), 1.0)
     return lo, hi

@@ -29,6 +29,17 @@ from .problem import Problem
 __all__ = ["Propagation", "RUNNING", "DONE", "EMPTY"]
 
 RUNNING, DONE, EMPTY = 0, 1, 2
+#: instances x levels below which the levels are contracted in one thread
+_PARALLEL_MIN_WORK = 20_000
+_POOL = None
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """One pool of threads for the process (the compiled calls release the GIL)."""
+    global _POOL
+    if _POOL is None or _POOL._max_workers < workers:
+        _POOL = ThreadPoolExecutor(max(workers, os.cpu_count() or 1), thread_name_prefix="fuzzloc-engine")
+    return _POOL
 
 
 @njit(cache=True)
@@ -149,8 +160,10 @@ class Propagation:
         p = self.problem
         t0 = time.perf_counter()
         running = np.flatnonzero(self.status == RUNNING)
-        # Levels are independent: one share of them per core, each share in one compiled call.
-        shares = [s for s in np.array_split(running, min(self.threads, len(running))) if len(s)] if len(running) else []
+        # Levels are independent: one share of them per core, each share in one compiled call
+        # (a small problem in one call: starting threads would cost more than it saves).
+        threads = min(self.threads, len(running)) if p.instances * len(running) >= _PARALLEL_MIN_WORK else 1
+        shares = [s for s in np.array_split(running, threads) if len(s)] if len(running) else []
 
         def run(levels):
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
@@ -160,6 +173,5 @@ class Propagation:
         if len(shares) == 1:
             run(shares[0])
         elif shares:
-            with ThreadPoolExecutor(len(shares)) as pool:
-                list(pool.map(run, shares))
+            list(_pool(len(shares)).map(run, shares))
         self.seconds += time.perf_counter() - t0

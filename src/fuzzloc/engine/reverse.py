@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from . import arith as A
-from .rounding import HALF_PI_HI, HALF_PI_LO, PI_HI, PI_LO, TWO_PI_LO
+from .rounding import HALF_PI_HI, HALF_PI_LO, PI_HI, PI_LO, TWO_PI_LO, up
 
 NAN = math.nan
 INF = math.inf
@@ -87,7 +88,11 @@ def _first_member(xl, p_lo, q_hi):
     """The smallest point >= ``xl`` of ``⋃_k [p_lo + 2kπ, q_hi + 2kπ]`` (outward), for finite
     arguments. The periods are taken with ``TWO_PI_LO`` and widened by a slack that covers
     ``2π - TWO_PI_LO`` and the rounding of every sum and product below."""
-    k0 = math.floor((xl - p_lo) / TWO_PI_LO)
+    if p_lo <= xl <= q_hi:
+        return xl  # in the period of k = 0 already
+    if up(q_hi - TWO_PI_LO) < xl < p_lo:
+        return p_lo  # past the end of the period before (q - 2π < q_hi - TWO_PI_LO): its start
+    k0 = np.floor((xl - p_lo) / TWO_PI_LO)
     slack = ((abs(k0) + 2.0) * TWO_PI_LO + abs(p_lo) + abs(q_hi) + 1e-300) * 2.0**-50
     # k0 may be off by one near a period boundary: the first period reaching xl is among
     # k0 - 1, ..., k0 + 2 (ends increase with k: count the ones that fall short).
