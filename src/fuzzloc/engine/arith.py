@@ -21,7 +21,7 @@ from .rounding import (ATAN2_ULPS, HALF_PI_HI, HALF_PI_LO, LIBM_ULPS, PI_HI, PI_
 NAN = math.nan
 INF = math.inf
 
-_jit = njit(cache=True)
+_jit = njit(cache=True, error_model="numpy")
 
 
 @_jit

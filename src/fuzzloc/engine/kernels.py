@@ -21,7 +21,7 @@ from . import reverse as R
 from .rounding import HALF_PI_HI, HALF_PI_LO, PI_HI, PI_LO
 
 INF = math.inf
-_jit = njit(cache=True)
+_jit = njit(cache=True, error_model="numpy")
 
 # Instance kinds (the order of the rows of the problem's tables).
 SYM, AZ, DSYM, TRI, LOS, BR, LOOP, COS, POSE = range(9)
@@ -59,14 +59,14 @@ def _bwd_cos_if(zl, zh, fl, fh, xl, xh):
     return xl, xh
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def symmetric(lo, hi, a):
     """``s_ij = s_ji`` (eq. 28): both entries to their intersection (exact)."""
     l, h = A.meet(lo[a[0]], hi[a[0]], lo[a[1]], hi[a[1]])
     return put(lo, hi, a[0], l, h) and put(lo, hi, a[1], l, h)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def antipodal(lo, hi, a):
     """``α_ji ~ α_ij + π`` (eq. 31): ``α_ij`` to the hull of ``{α_ij : ∃α_ji, α_ij ≡ α_ji + π}``, then ``α_ji``."""
     ij, ji = a[0], a[1]
@@ -79,7 +79,7 @@ def antipodal(lo, hi, a):
     return put(lo, hi, ji, l, h)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def distance_pair(lo, hi, a):
     """``d_ij = d_ji >= 0`` (eq. 35's pair part)."""
     l, h = A.meet(lo[a[0]], hi[a[0]], lo[a[1]], hi[a[1]])
@@ -87,7 +87,7 @@ def distance_pair(lo, hi, a):
     return put(lo, hi, a[0], l, h) and put(lo, hi, a[1], l, h)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def triangle(lo, hi, a):
     """``d_ij <= d_ik + d_kj`` (eq. 35): an upper bound of ``d_ij``, lower bounds of ``d_ik``, ``d_kj``."""
     ij, ik, kj = a[0], a[1], a[2]
@@ -96,7 +96,7 @@ def triangle(lo, hi, a):
     return ok and put(lo, hi, kj, A.down(lo[ij] - hi[ik]), INF)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def law_of_sines(lo, hi, a):
     """``sin(α_ik − α_ij) d_ij = sin(α_kj − α_ki) d_kj`` (eqs. 37 and 40, corrected)."""
     aik, aij, akj, aki, dij, dkj = a[0], a[1], a[2], a[3], a[4], a[5]
@@ -122,7 +122,7 @@ def law_of_sines(lo, hi, a):
     return put(lo, hi, akj, xl, xh) and put(lo, hi, aki, yl, yh)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def angle_sum(lo, hi, a):
     """``(β_ij − β_ik) + (β_jk − β_ji) + (β_ki − β_kj) ~ π`` (eq. 39, line 1)."""
     e1l, e1h = A.sub(lo[a[0]], hi[a[0]], lo[a[1]], hi[a[1]])
@@ -157,7 +157,7 @@ def _sum_zero(al, ah, bl, bh, cl, ch):
     return al, ah, bl, bh, cl, ch
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def loop_closure(lo, hi, a):
     """``d_ij u(α_ij) + d_jk u(α_jk) + d_ki u(α_ki) = 0``, ``u(α) = (sin α, cos α)`` (azloop)."""
     s0l, s0h = A.sin(lo[a[0]], hi[a[0]])
@@ -190,7 +190,7 @@ def _loop_term(lo, hi, va, vd, exl, exh, nyl, nyh, sl, sh, cl, ch):
     return put(lo, hi, va, al, ah) and put(lo, hi, vd, dl, dh)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def law_of_cosines(lo, hi, a):
     """``d_jk² = d_ij² + d_ik² − 2 d_ij d_ik cos(β_ik − β_ij)`` at robot i (brcos)."""
     dij, dik, djk, bik, bij = a[0], a[1], a[2], a[3], a[4]
@@ -237,7 +237,7 @@ def _polar(dxl, dxh, dyl, dyh, dl, dh, fl, fh, sl, sh):
     return dxl, dxh, dyl, dyh, dl, dh, fl, fh, sl, sh
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pose_pair(lo, hi, a):
     """The pair relations between poses and one measured pair (see :mod:`fuzzloc.poses`):
     ``(dx, dy) = d u``, the direction ``~ atan2``, ``dx² + dy² = d²`` and the compass link."""
@@ -299,7 +299,7 @@ def pose_pair(lo, hi, a):
     return put(lo, hi, yj, pl, ph) and put(lo, hi, yi, ql, qh)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contract_instance(kind, lo, hi, a):
     """Dispatch one instance of relation ``kind`` (one of the kinds above)."""
     if kind == LOS:

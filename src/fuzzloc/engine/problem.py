@@ -149,7 +149,7 @@ def _assemble(names, offsets, blocks) -> Problem:
     return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _incidence(V, block_start, arity, argbase, args):
     """CSR ``variable -> instances`` (counting sort, one pass to count and one to fill)."""
     ptr = np.zeros(V + 1, np.int64)

@@ -42,7 +42,7 @@ def _pool(workers: int) -> ThreadPoolExecutor:
     return _POOL
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _moved(lo0, hi0, lo1, hi1, rtol):
     """Whether ``[lo0, hi0]`` shrank to ``[lo1, hi1]`` by more than the tolerance (as
     :func:`fuzzloc.contractors.bounds_moved`): it decides what to recompute, never what to keep."""
@@ -52,7 +52,7 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
     return (lo1 - lo0) > tol or (hi0 - hi1) > tol or (lo1 != lo1 and lo0 == lo0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
                args, inc_ptr, inc_inst, rtol, budget):
     """Contract one level until its queue is empty, an instance is empty, or ``budget``
@@ -96,7 +96,7 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     return status
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
                 args, inc_ptr, inc_inst, rtol, budget):
     """Contract the ``levels`` one after the other (without the GIL: threads run other levels)."""

@@ -42,7 +42,7 @@ TWO_PI_LO = 2 * PI_LO
 TWO_PI_HI = 2 * PI_HI
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def up(x):
     """A double strictly above ``x`` (its successor or the next one); ``+inf`` and nan stay."""
     r = x + (_PHI * abs(x) + _ETA)
@@ -50,13 +50,13 @@ def up(x):
     return r if r == r else (x if x != x else -MAX_DOUBLE)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def down(x):
     """A double strictly below ``x`` (its predecessor or the one before); ``-inf`` and nan stay."""
     return -up(-x)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def up_n(x, n):
     """``up`` applied ``n`` times."""
     for _ in range(n):
@@ -64,7 +64,7 @@ def up_n(x, n):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def down_n(x, n):
     """``down`` applied ``n`` times."""
     for _ in range(n):
@@ -72,7 +72,7 @@ def down_n(x, n):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def add_down(a, b):
     """The largest double ``<= a + b`` (exact): TwoSum's error tells the side of the exact sum."""
     s = a + b
@@ -83,7 +83,7 @@ def add_down(a, b):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def add_up(a, b):
     """The smallest double ``>= a + b`` (exact)."""
     return -add_down(-a, -b)
