@@ -123,13 +123,18 @@ def test_sparse_group_is_stored_on_its_measured_pairs_and_keeps_the_truth():
     pairs = storage_pairs(sc, ["azimuth", "distance"])
     assert not pairs.complete and len(pairs) < 0.5 * 60 * 59
     res = fuzzloc.localize(sc, ("az", "dist", "azdist"), levels=(0.2, 0.5))
-    assert truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}).all()
+    # The result keeps the pair form: (L, E) over the stored pairs.
+    assert res.pairs is not None and np.array_equal(res.pairs.flat, pairs.flat)
+    assert res.matrices["distance"].cuts.shape == (2, len(pairs))
+    assert truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}, pairs=res.pairs).all()
+    assert truth_contained(sc.truth, {k: res.dense(k).cuts for k in res.matrices}).all()
     t = res.truth_in_frame()
     assert (I.contains(res.poses["x"].cuts, t["x"]) & I.contains(res.poses["y"].cuts, t["y"])).all()
     assert np.isfinite(res.poses["x"].cuts.hi).sum() > 30  # most robots located
     # An unmeasured pair keeps its initial (missing) cut: no triple holds it.
     i, j = next((i, j) for i in range(60) for j in range(60) if i != j and sc.distance[i][j] is None and sc.distance[j][i] is None)
-    assert res.matrices["distance"].cuts.hi[0, i, j] == np.inf
+    assert res.pairs.find(i, j) == -1
+    assert res.entry("distance", i, j).hi[0] == np.inf and res.dense("distance").cuts.hi[0, i, j] == np.inf
 
 
 def test_fixed_point_drops_empty_levels_and_keeps_the_others():

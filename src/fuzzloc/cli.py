@@ -133,6 +133,8 @@ def _solver_options(f):
         click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)"),
         click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0),
                      help="tolerate up to this many wrong measurements"),
+        click.option("--engine", type=click.Choice(["compiled", "reference"]), default="compiled", show_default=True,
+                     help="fixed-point engine: compiled (numba, propagation) or the numpy reference"),
         click.option("--quiet", "-q", is_flag=True, help="print nothing but errors"),
     ]):
         f = opt(f)
@@ -143,14 +145,14 @@ def _solver_options(f):
 @click.argument("scenario", type=click.Path(dir_okay=False))
 @_solver_options
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the fuzzloc-result/1 JSON here")
-def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots, max_memory, outliers, quiet):
+def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots, max_memory, outliers, engine, quiet):
     """Contract the measurement matrices of SCENARIO to the fixed point of the constraints."""
     from .solve import CONSTRAINTS, contract
 
     names = _names(constraints, list(CONSTRAINTS), "--constraints")
     lv = _levels(levels)
     sc, res = _solve(contract, scenario, names, lv, quiet, max_sweeps=max_sweeps, max_robots=max_robots,
-                     max_memory_mb=max_memory, outliers=outliers)
+                     max_memory_mb=max_memory, outliers=outliers, engine=engine)
     if out_path:
         _write_json(res.to_dict(), out_path)
     if not quiet:
@@ -165,14 +167,15 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the result JSON (with poses) here")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="save the localization figure (.png or .svg)")
 @click.option("--paving-depth", default=6, show_default=True, type=click.IntRange(0, 14), help="bisections per region in the figure")
-def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, outliers, quiet):
+def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, outliers,
+                 engine, quiet):
     """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
     from .solve import CONSTRAINTS, localize
 
     names = _names(constraints, list(CONSTRAINTS), "--constraints")
     lv = _levels(levels)
     sc, res = _solve(localize, scenario, names, lv, quiet, reference=reference, max_sweeps=max_sweeps,
-                     max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers)
+                     max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers, engine=engine)
     if out_path:
         _write_json(res.to_dict(), out_path)
     if plot_path:
@@ -187,6 +190,8 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
 def _save_plot(res, plot_path, paving_depth):
     from .plot import localization_figure
 
+    if paving_depth > 0 and res.pairs is not None:
+        res = res.dense_view()  # the pavings' pair relations read full matrices
     fig = localization_figure(res, paving_depth=paving_depth)
     try:
         fig.savefig(plot_path, dpi=130)
@@ -221,14 +226,15 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
         try:
             name, i, j = entry.split(":")
             i, j = int(i), int(j)
-            f = res.matrices[name]
-            n = f.cuts.shape[-1]
+            if name not in res.matrices:
+                raise KeyError(name)
+            n = res.n
             if not (0 <= i < n and 0 <= j < n):
                 raise IndexError
         except (ValueError, KeyError, IndexError):
             _fail(f"--entry: expected MATRIX:I:J with a matrix of the result ({', '.join(res.matrices)}) and robots in 0..n-1, got {entry!r}")
-        c = f.cuts
-        fig = membership_figure([(f"{name}[{i}][{j}] contracted", res.levels, c.lo[:, i, j], c.hi[:, i, j], {"color": "tab:red"})],
+        c = res.entry(name, i, j)  # full or pair form
+        fig = membership_figure([(f"{name}[{i}][{j}] contracted", res.levels, c.lo, c.hi, {"color": "tab:red"})],
                                 xlabel=name)
         fig.savefig(out_path, dpi=130)
     else:
@@ -246,7 +252,8 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
 @click.option("--angle-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="radians")
 @click.option("--distance-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="relative")
 @click.option("--truth-level", default=0.5, show_default=True, type=click.FloatRange(0, 1), help="cuts up to this level hold the truth")
-@click.option("--sensing-range", type=click.FloatRange(min=0), help="pairs farther apart are not measured")
+@click.option("--sensing-range", type=click.FloatRange(min=0),
+              help="pairs farther apart are not measured (the file then lists the measured pairs)")
 @click.option("--drop", default=0.0, show_default=True, type=click.FloatRange(0, 1), help="probability to drop a measurement")
 @click.option("--size", default=100.0, show_default=True, type=click.FloatRange(min=0, min_open=True), help="side of the square")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False))
@@ -271,12 +278,14 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
         )
     except ValueError as exc:
         _fail(str(exc))
+    form = "list" if sensing_range is not None else "matrix"  # a sparse group never as n x n matrices
     try:
-        save_scenario(sc, out_path)
+        save_scenario(sc, out_path, form=form)
     except OSError as exc:
         _fail(f"{out_path}: cannot write ({exc.strerror})")
     if not quiet:
-        click.echo(f"wrote {out_path}: {robots} robots, {', '.join(names)}")
+        count = sum(len(sc.entries(k)) for k in sc.kinds)
+        click.echo(f"wrote {out_path}: {robots} robots, {', '.join(names)}, {count} measurements ({form} form)")
 
 
 @main.command("demo")

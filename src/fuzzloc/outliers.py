@@ -31,14 +31,15 @@ class OutlierBudgetError(ValueError):
 
 
 def variants(measured: dict, q: int, max_variants: int = 5000):
-    """The discard sets: every subset of ``q`` measured entries, as tuples of ``(matrix, i, j)``.
+    """The discard sets: every subset of ``q`` measured entries, as tuples of ``(matrix, *index)``.
 
     Subsets of exactly ``q`` suffice: if ``w <= q`` measurements are wrong, some size-q
     subset contains those ``w`` (completed by right ones), and discarding right ones too
-    only enlarges the solution set. ``measured`` maps a matrix name to its bool (n, n)
-    mask of measured entries.
+    only enlarges the solution set. ``measured`` maps a matrix name to its bool mask of
+    measured entries: ``(n, n)`` for full matrices (entries ``(matrix, i, j)``), ``(E,)``
+    for the pair form (entries ``(matrix, e)``, ``e`` a pair's index).
     """
-    entries = [(k, int(i), int(j)) for k in sorted(measured) for i, j in np.argwhere(measured[k])]
+    entries = [(k, *map(int, idx)) for k in sorted(measured) for idx in np.argwhere(measured[k])]
     q = min(q, len(entries))
     count = comb(len(entries), q)
     if count > max_variants:
@@ -52,7 +53,8 @@ def variants(measured: dict, q: int, max_variants: int = 5000):
 def expand(box: dict, discards, missing: dict) -> dict:
     """Stack one copy of ``box`` per discard set on the leading axis: shape (V * L, ...).
 
-    In copy ``v`` the entries of ``discards[v]`` are replaced by ``missing[matrix]``.
+    In copy ``v`` the entries of ``discards[v]`` are replaced by ``missing[matrix]`` (the
+    entries index the matrices after their level axis: ``(i, j)`` or a pair's index).
     """
     V = len(discards)
     out = {}
@@ -60,11 +62,12 @@ def expand(box: dict, discards, missing: dict) -> dict:
         lo = np.repeat(v.lo[None], V, axis=0)
         hi = np.repeat(v.hi[None], V, axis=0)
         if k in missing:
-            idx = [(vi, i, j) for vi, d in enumerate(discards) for (name, i, j) in d if name == k]
+            idx = [(vi, *rest) for vi, d in enumerate(discards) for (name, *rest) in d if name == k]
             if idx:
-                vv, ii, jj = (np.array(a) for a in zip(*idx))
-                lo[vv, :, ii, jj] = missing[k].lo
-                hi[vv, :, ii, jj] = missing[k].hi
+                vv, *rest = (np.array(a) for a in zip(*idx))
+                where = (vv, slice(None), *rest)
+                lo[where] = missing[k].lo
+                hi[where] = missing[k].hi
         out[k] = IntervalArray._make(lo.reshape((-1,) + v.shape[1:]), hi.reshape((-1,) + v.shape[1:]))
     return out
 

@@ -58,19 +58,31 @@ class Pairs(_PairOps):
     """
 
     def __init__(self, n: int, ei=None, ej=None):
+        self.n = n
         if ei is None:
             mask = ~np.eye(n, dtype=bool)
+            self.ei, self.ej = (a.astype(np.intp) for a in np.nonzero(mask))
+            self._adjacency = mask
         else:
-            mask = np.zeros((n, n), dtype=bool)
-            mask[np.asarray(ei, dtype=np.intp), np.asarray(ej, dtype=np.intp)] = True
-            mask |= mask.T
-            np.fill_diagonal(mask, False)
-        self.n = n
-        self.adjacency = mask
-        self.ei, self.ej = (a.astype(np.intp) for a in np.nonzero(mask))
-        self.flat = self.ei * n + self.ej  # sorted, as nonzero walks rows first
+            # From the pairs alone (no n x n array): the keys i * n + j of both directions.
+            ei, ej = np.asarray(ei, dtype=np.intp).reshape(-1), np.asarray(ej, dtype=np.intp).reshape(-1)
+            off = ei != ej
+            ei, ej = ei[off], ej[off]
+            key = np.unique(np.concatenate([ei * n + ej, ej * n + ei]))
+            self.ei, self.ej = key // n, key % n
+            self._adjacency = None
+        self.flat = self.ei * n + self.ej  # sorted by (i, j)
         self.rev = self.find(self.ej, self.ei)
         self._groups = {}
+
+    @property
+    def adjacency(self) -> np.ndarray:
+        """The boolean ``(n, n)`` matrix of the stored pairs (built on first use)."""
+        if self._adjacency is None:
+            mask = np.zeros((self.n, self.n), dtype=bool)
+            mask[self.ei, self.ej] = True
+            self._adjacency = mask
+        return self._adjacency
 
     @classmethod
     def measured(cls, n: int, masks) -> "Pairs":

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .contractors import empty_out_levels
 from .fuzzy import FuzzyArray
 from .intervals import IntervalArray
 
@@ -29,13 +30,18 @@ class Result:
     levels : ndarray (L,)
     constraints : tuple of str
     matrices : dict of name -> FuzzyArray
-        Contracted matrices, cuts of shape ``(L, n, n)``.
+        Contracted matrices, cuts of shape ``(L, n, n)``; for a sparse group (``pairs`` set)
+        in pair form, ``(L, E)`` over ``pairs`` (the entries not stored are missing: see
+        :meth:`dense`, :meth:`entry`).
     initial : dict of name -> FuzzyArray
-        The measurement matrices before contraction.
+        The measurement matrices before contraction (same form as ``matrices``).
     status : list of str
         Per level, ``"ok"`` or ``"empty"`` (the measurements are inconsistent there).
     sweeps : int
     seconds : float
+    pairs : Pairs or None
+        The stored pairs of a sparse group (:class:`~fuzzloc.pairs.Pairs`), ``None`` for
+        full matrices.
     """
 
     levels: np.ndarray
@@ -50,6 +56,56 @@ class Result:
     reference: int | None = None
     frame: str | None = None
     truth: object = None
+    pairs: object = None
+
+    @property
+    def n(self) -> int | None:
+        """The number of robots (``None`` for a result with no matrix and no pose)."""
+        if self.pairs is not None:
+            return self.pairs.n
+        for f in list(self.matrices.values()) + list(self.poses.values()):
+            return f.cuts.shape[-1]
+        return None
+
+    def dense(self, name: str, initial: bool = False) -> FuzzyArray:
+        """Matrix ``name`` (of ``initial`` with ``initial=True``) as a full ``(L, n, n)`` fuzzy
+        array: the stored entries, the others missing (any angle, any distance >= 0), the
+        diagonal 0, every entry empty on a level reported ``"empty"``. O(L n²) memory."""
+        f = (self.initial if initial else self.matrices)[name]
+        if self.pairs is None:
+            return f
+        from .measurements import dense_cuts
+
+        full = dense_cuts(name, f.cuts, self.pairs)
+        if not initial and self.any_empty:
+            full = empty_out_levels({name: full}, np.array([s == "empty" for s in self.status]))[name]
+        return FuzzyArray(self.levels, full)
+
+    def entry(self, name: str, i: int, j: int) -> IntervalArray:
+        """The cuts ``(L,)`` of entry ``(i, j)`` of matrix ``name``, in either form."""
+        c = self.matrices[name].cuts
+        if self.pairs is None:
+            return c[:, i, j]
+        e = int(self.pairs.find(i, j))
+        if e >= 0:
+            return c[:, e]
+        if not (0 <= i < self.pairs.n and 0 <= j < self.pairs.n):
+            raise IndexError(f"entry ({i}, {j}) is outside 0..{self.pairs.n - 1}")
+        from .measurements import MISSING
+
+        m = MISSING[name] if i != j or name == "matrix" else IntervalArray(0.0, 0.0)
+        lo, hi = np.full(len(self.levels), float(m.lo)), np.full(len(self.levels), float(m.hi))
+        empty = np.array([s == "empty" for s in self.status], dtype=bool)
+        lo[empty], hi[empty] = np.nan, np.nan
+        return IntervalArray._make(lo, hi)
+
+    def dense_view(self) -> "Result":
+        """This result with full ``(L, n, n)`` matrices (itself if they are already):
+        for code written for small groups. O(L n²) memory."""
+        if self.pairs is None:
+            return self
+        return replace(self, matrices={k: self.dense(k) for k in self.matrices},
+                       initial={k: self.dense(k, initial=True) for k in self.initial}, pairs=None)
 
     def truth_in_frame(self):
         """The true poses in the result's relative frame (``None`` without a truth)."""
@@ -90,7 +146,8 @@ class Result:
         if refine:
             from .regions import point_membership  # one layer up; regions depend on results
 
-            return np.minimum(point_membership(self, robot, x, y), self.membership(robot, x, y, refine=False))
+            # The pair relations read full matrices: a sparse group's are built for them.
+            return np.minimum(point_membership(self.dense_view(), robot, x, y), self.membership(robot, x, y, refine=False))
         X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]
         x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
         inside = (X.lo.reshape((-1,) + (1,) * x.ndim) <= x) & (x <= X.hi.reshape((-1,) + (1,) * x.ndim))
@@ -109,7 +166,15 @@ class Result:
         return any(s == "empty" for s in self.status)
 
     def to_dict(self) -> dict:
-        """The ``fuzzloc-result/1`` JSON form (arrays indexed ``[level][i][j]``)."""
+        """The ``fuzzloc-result/1`` JSON form: matrices indexed ``[level][i][j]``, or for a
+        sparse group ``{"n": n, "pairs": [[i, j], ...], "lo": [level][pair], "hi": ...}``."""
+        if self.pairs is None:
+            matrices = {k: {"lo": _bounds_to_json(f.cuts.lo), "hi": _bounds_to_json(f.cuts.hi)}
+                        for k, f in self.matrices.items()}
+        else:
+            pairs = np.stack([self.pairs.ei, self.pairs.ej], axis=1).tolist()
+            matrices = {k: {"n": int(self.pairs.n), "pairs": pairs, "lo": _bounds_to_json(f.cuts.lo),
+                            "hi": _bounds_to_json(f.cuts.hi)} for k, f in self.matrices.items()}
         return {
             "format": RESULT_FORMAT,
             "levels": [float(r) for r in self.levels],
@@ -117,9 +182,7 @@ class Result:
             "status": list(self.status),
             "sweeps": int(self.sweeps),
             "seconds": float(self.seconds),
-            "matrices": {
-                k: {"lo": _bounds_to_json(f.cuts.lo), "hi": _bounds_to_json(f.cuts.hi)} for k, f in self.matrices.items()
-            },
+            "matrices": matrices,
             **({"poses": self._poses_dict()} if self.poses else {}),
         }
 
@@ -138,14 +201,24 @@ class Result:
         mats, poses = {}, {}
         items = list(d["matrices"].items())
         items += [(k, v) for k, v in d.get("poses", {}).items() if k in ("x", "y", "heading")]
+        pairs, forms = None, set()
         for k, m in items:
             lo = np.array(m["lo"], dtype=float)  # None -> nan
             hi = np.array(m["hi"], dtype=float)
+            if lo.shape != hi.shape or lo.ndim < 1 or lo.shape[0] != len(levels):
+                raise ValueError(f"{k}: lo and hi must have one row per level")
             # null is an unbounded endpoint, except on a level reported empty.
             ok = np.array([s == "ok" for s in status]).reshape((-1,) + (1,) * (lo.ndim - 1))
             lo = np.where(np.isnan(lo) & ok, -math.inf, lo)
             hi = np.where(np.isnan(hi) & ok, math.inf, hi)
+            if k not in ("x", "y", "heading"):
+                forms.add("pairs" in m)
+                if "pairs" in m:
+                    p, lo, hi = _pair_form(k, m, lo, hi, pairs)
+                    pairs = p if pairs is None else pairs
             (poses if k in ("x", "y", "heading") else mats)[k] = FuzzyArray(levels, IntervalArray(lo, hi))
+        if len(forms) > 1:
+            raise ValueError("matrices: some in pair form, some full")
         return cls(
             levels=levels,
             constraints=tuple(d["constraints"]),
@@ -156,4 +229,28 @@ class Result:
             poses=poses,
             reference=d.get("poses", {}).get("reference"),
             frame=d.get("poses", {}).get("frame"),
+            pairs=pairs,
         )
+
+
+def _pair_form(name, m, lo, hi, pairs):
+    """A pair-form matrix of a result file: its Pairs set and cuts in that set's order."""
+    from .pairs import Pairs
+
+    n = m.get("n")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"{name}: a matrix in pair form needs n, a positive integer")
+    ij = np.array(m["pairs"], dtype=np.int64).reshape(-1, 2)
+    if lo.ndim != 2 or lo.shape[1] != len(ij):
+        raise ValueError(f"{name}: lo and hi must have one column per pair")
+    if len(ij) and (ij.min() < 0 or ij.max() >= n or (ij[:, 0] == ij[:, 1]).any()):
+        raise ValueError(f"{name}: pairs must be distinct robots in 0..{n - 1}")
+    p = Pairs(n, ij[:, 0], ij[:, 1])
+    if len(p) != len(ij) or len(np.unique(ij[:, 0] * n + ij[:, 1])) != len(ij):
+        raise ValueError(f"{name}: pairs must each be given once, with their reverse")
+    if pairs is not None and not (pairs.n == p.n and np.array_equal(pairs.flat, p.flat)):
+        raise ValueError(f"{name}: the matrices are not on the same pairs")
+    order = p.find(ij[:, 0], ij[:, 1])
+    slo, shi = np.empty_like(lo), np.empty_like(hi)
+    slo[:, order], shi[:, order] = lo, hi
+    return (p if pairs is None else pairs), slo, shi

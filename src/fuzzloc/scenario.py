@@ -1,13 +1,24 @@
 """Scenario files (JSON ``fuzzloc-scenario/1``): parse, validate with clear errors, write.
 
-A scenario holds up to four ``n x n`` matrices of fuzzy numbers (``azimuth``,
-``distance``, ``bearing`` and a generic ``matrix``) and an optional ground truth. Each
-entry is ``null`` (missing, or the diagonal), a number (crisp), ``{"tfn": [a, b, c]}``,
-``{"gfn": [a, s1, s2]}``, ``{"trap": [a, b, c, d]}``, ``{"interval": [lo, hi]}`` or
-``{"cuts": {"levels": [...], "lo": [...], "hi": [...]}}``.
+A scenario holds up to four matrices of fuzzy numbers over ``n`` robots (``azimuth``,
+``distance``, ``bearing`` and a generic ``matrix``) and an optional ground truth. A file
+gives each either as an ``n x n`` matrix (a list of ``n`` rows) or, for the three
+measurements, as a list of measured pairs::
+
+    "measurements": [{"from": 0, "to": 3, "azimuth": {"gfn": [0.5, 0.02, 0.03]}, "distance": 12.5}, ...]
+
+(any subset of ``azimuth``, ``distance``, ``bearing`` per pair; a pair given twice, a pair
+``from == to``, a robot out of range, or a kind given both as a matrix and in the list,
+are errors). Each entry is ``null`` (missing, or the diagonal), a number (crisp),
+``{"tfn": [a, b, c]}``, ``{"gfn": [a, s1, s2]}``, ``{"trap": [a, b, c, d]}``,
+``{"interval": [lo, hi]}`` or ``{"cuts": {"levels": [...], "lo": [...], "hi": [...]}}``.
 
 Every problem is reported as a :class:`ScenarioError` naming the file, the entry
-(``distance[2][3]``) and the reason.
+(``distance[2][3]``, ``measurements[12].azimuth``) and the reason.
+
+In memory a :class:`Scenario` holds each matrix as a
+:class:`~fuzzloc.entries.FuzzyEntries`, the measured entries only, their parameters in
+arrays: a sparse group never becomes an ``n x n`` array on the way to the solver.
 """
 
 from __future__ import annotations
@@ -15,19 +26,28 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from . import fuzzy
+from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries
 
 __all__ = ["ScenarioError", "Scenario", "Truth", "load_scenario", "parse_scenario", "save_scenario", "entry_to_json"]
 
 FORMAT = "fuzzloc-scenario/1"
 MATRIX_KEYS = ("azimuth", "distance", "bearing", "matrix")
 ANGLE_KEYS = ("azimuth", "bearing")
-KNOWN_KEYS = {"format", "name", "source", "n", "truth", "meta", "description", *MATRIX_KEYS}
+LIST_KEYS = ("azimuth", "distance", "bearing")
+"""The kinds the ``measurements`` list can give (the generic ``matrix`` is a matrix only)."""
+KNOWN_KEYS = {"format", "name", "source", "n", "truth", "meta", "description", "measurements", *MATRIX_KEYS}
+_ITEM_KEYS = ("from", "to", *LIST_KEYS)
+
+#: a group is *sparse* (stored on its measured pairs, written in list form) from this many robots ...
+SPARSE_MIN_ROBOTS = 30
+#: ... when fewer than this fraction of its ordered pairs are measured (in either direction)
+SPARSE_MAX_FRACTION = 0.5
 
 
 class ScenarioError(ValueError):
@@ -48,23 +68,110 @@ class Truth:
     heading: np.ndarray | None = None
 
 
-@dataclass
-class Scenario:
-    """A validated scenario: ``n`` robots and object arrays of fuzzy numbers (``None`` = missing)."""
+def _matrix_property(kind):
+    def get(self):
+        d = self._dense.get(kind)
+        if d is None and kind in self._entries:
+            # Asked for as a matrix: from now on the object array is the scenario's (it may be edited).
+            d = self._dense[kind] = self._entries.pop(kind).dense()
+        return d
 
-    n: int
-    name: str = ""
-    azimuth: np.ndarray | None = None
-    distance: np.ndarray | None = None
-    bearing: np.ndarray | None = None
-    matrix: np.ndarray | None = None
-    truth: Truth | None = None
-    source: str = "<scenario>"
-    meta: dict = field(default_factory=dict)
+    def set(self, value):
+        self._entries.pop(kind, None)
+        if value is None:
+            self._dense.pop(kind, None)
+        else:
+            self._dense[kind] = value
+
+    return property(get, set, doc=f"The {kind} matrix as an ``n x n`` object array (``None`` = missing), or None.\n\n"
+                                  "Built on first access from the measured entries (O(n^2): for small groups and "
+                                  "editing; the solver reads :meth:`Scenario.entries`). Edits to it are seen by the solver.")
+
+
+class Scenario:
+    """A validated scenario: ``n`` robots, their fuzzy measurements and an optional truth.
+
+    Parameters
+    ----------
+    n : int
+    name : str
+    azimuth, distance, bearing, matrix : object array (n, n), optional
+        Fuzzy numbers (``None`` = missing), as matrices.
+    truth : Truth, optional
+    source : str
+        Where it comes from (named in error messages).
+    meta : dict, optional
+    entries : dict of str -> FuzzyEntries, optional
+        The matrices given by their measured entries instead (the form files are read to).
+
+    Each matrix is available as its measured entries, :meth:`entries` (what the solver
+    uses: arrays over the measured pairs), and as the attribute of its name, an ``n x n``
+    object array built on first access (for small groups, and to edit entries).
+    """
+
+    def __init__(self, n: int, name: str = "", azimuth=None, distance=None, bearing=None, matrix=None,
+                 truth: Truth | None = None, source: str = "<scenario>", meta: dict | None = None,
+                 entries: dict | None = None):
+        self.n, self.name, self.truth, self.source = n, name, truth, source
+        self.meta = dict(meta or {})
+        self._dense: dict = {}
+        self._entries: dict = {}
+        for k, e in (entries or {}).items():
+            if k not in MATRIX_KEYS:
+                raise ValueError(f"unknown matrix {k!r} (known: {', '.join(MATRIX_KEYS)})")
+            self._entries[k] = e
+        for k, v in zip(MATRIX_KEYS, (azimuth, distance, bearing, matrix)):
+            if v is not None:
+                self._entries.pop(k, None)
+                self._dense[k] = v
+
+    azimuth = _matrix_property("azimuth")
+    distance = _matrix_property("distance")
+    bearing = _matrix_property("bearing")
+    matrix = _matrix_property("matrix")
+
+    def has(self, kind: str) -> bool:
+        """Whether the scenario has the matrix ``kind`` (without building it)."""
+        return kind in self._entries or kind in self._dense
+
+    @property
+    def kinds(self) -> tuple:
+        """The matrices present, in the order of :data:`MATRIX_KEYS`."""
+        return tuple(k for k in MATRIX_KEYS if self.has(k))
+
+    def entries(self, kind: str) -> FuzzyEntries | None:
+        """The measured entries of matrix ``kind`` (``None`` if the scenario lacks it)."""
+        if kind in self._dense:
+            return FuzzyEntries.from_dense(self._dense[kind])  # read afresh: the array may have been edited
+        return self._entries.get(kind)
 
     def matrices(self) -> dict[str, np.ndarray]:
-        """The matrices present, by name."""
-        return {k: getattr(self, k) for k in MATRIX_KEYS if getattr(self, k) is not None}
+        """The matrices present, by name, as ``n x n`` object arrays (built: O(n^2))."""
+        return {k: getattr(self, k) for k in self.kinds}
+
+    def measured_pairs(self, kinds=None):
+        """``(i, j)`` arrays of the entries measured in any of ``kinds`` (default: the
+        measurements azimuth, distance, bearing), sorted, without repeats."""
+        kinds = LIST_KEYS if kinds is None else kinds
+        keys = [e.key for e in (self.entries(k) for k in kinds if self.has(k)) if e is not None]
+        key = np.unique(np.concatenate(keys)) if keys else np.zeros(0, dtype=np.intp)
+        return key // self.n, key % self.n
+
+    @property
+    def sparse(self) -> bool:
+        """Whether the group is sparse: at least :data:`SPARSE_MIN_ROBOTS` robots, fewer than
+        :data:`SPARSE_MAX_FRACTION` of the ordered pairs measured in either direction."""
+        n = self.n
+        if n < SPARSE_MIN_ROBOTS:
+            return False
+        i, j = self.measured_pairs()
+        off = i != j
+        both = np.unique(np.concatenate([i[off] * n + j[off], j[off] * n + i[off]]))
+        return len(both) < SPARSE_MAX_FRACTION * n * (n - 1)
+
+    def __repr__(self):
+        parts = ", ".join(f"{k}: {len(self.entries(k))} entries" for k in self.kinds)
+        return f"Scenario(n={self.n}, name={self.name!r}{', ' + parts if parts else ''})"
 
 
 def load_scenario(path) -> Scenario:
@@ -85,6 +192,8 @@ def load_scenario(path) -> Scenario:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ScenarioError(source, None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+    except RecursionError:
+        raise ScenarioError(source, None, "not valid JSON (nested too deeply)") from None
     return parse_scenario(data, source)
 
 
@@ -104,10 +213,13 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     name = data.get("name", "")
     if not isinstance(name, str):
         raise ScenarioError(source, "name", f"must be a string, got {_kind(name)}")
-    sc = Scenario(n=n, name=name, source=source)
+    entries = {}
     for key in MATRIX_KEYS:
         if data.get(key) is not None:
-            setattr(sc, key, _parse_matrix(data[key], key, n, source))
+            entries[key] = _parse_matrix(data[key], key, n, source)
+    if data.get("measurements") is not None:
+        entries.update(_parse_list(data["measurements"], n, source, given=set(entries)))
+    sc = Scenario(n=n, name=name, source=source, entries=entries)
     if data.get("truth") is not None:
         sc.truth = _parse_truth(data["truth"], n, source)
     sc.meta = {k: data[k] for k in ("source", "description", "meta") if k in data}
@@ -120,24 +232,191 @@ def _kind(v) -> str:
     )
 
 
-def _parse_matrix(rows, key, n, source):
+_FAST = {"tfn": (TFN, 3), "gfn": (GFN, 3), "trap": (TRAP, 4), "interval": (INTERVAL, 2)}
+_CLASS_CODE = {fuzzy.CrispFN: CRISP, fuzzy.TriangularFN: TFN, fuzzy.GaussianFN: GFN, fuzzy.TrapezoidalFN: TRAP,
+               fuzzy.IntervalFN: INTERVAL}
+_ARITY = {CRISP: 1, TFN: 3, GFN: 3, TRAP: 4, INTERVAL: 2}
+_FLOAT_MAX_INT = 2**1023  # Python ints beyond this do not convert to a double
+
+
+class _Collector:
+    """The entries of one matrix as they are read: per family the entries' origins and their
+    parameters in flat lists, checked at the end in arrays.
+
+    An entry is known by its *origin*, an int: ``i * n + j`` in a matrix, the item's index
+    in the ``measurements`` list. ``ij(origins)`` gives their ``(i, j)`` arrays and
+    ``locate(origin) -> (value, where)`` an entry's JSON value and name, to report a
+    problem found by the checks in arrays with the message of the per-entry parser.
+    """
+
+    def __init__(self, kind, n, source, ij, locate):
+        self.kind, self.n, self.source, self.ij, self.locate = kind, n, source, ij, locate
+        self.origins = {code: [] for code in _ARITY}
+        self.flat = {code: [] for code in _ARITY}
+        self.others = []  # (origin, fuzzy set)
+
+    def __len__(self):
+        return sum(len(v) for v in self.origins.values()) + len(self.others)
+
+    def add(self, value, origin):
+        """One JSON value (not None)."""
+        t = type(value)
+        if t is float or (t is int and -_FLOAT_MAX_INT < value < _FLOAT_MAX_INT):
+            self.origins[CRISP].append(origin)
+            self.flat[CRISP].append(value)  # finiteness checked in arrays
+            return
+        if t is dict and len(value) == 1:
+            for family, params in value.items():
+                fast = _FAST.get(family)
+                if fast is not None and type(params) is list and len(params) == fast[1]:
+                    for p in params:
+                        tp = type(p)
+                        if not (tp is float or (tp is int and -_FLOAT_MAX_INT < p < _FLOAT_MAX_INT)):
+                            break
+                    else:
+                        self.origins[fast[0]].append(origin)
+                        self.flat[fast[0]].extend(params)
+                        return
+        # Anything else through the per-entry parser (its errors name the entry).
+        _, where = self.locate(origin)
+        number = parse_entry(value, where, self.source)
+        code = _CLASS_CODE.get(type(number))
+        if code is None:
+            self.others.append((origin, number))
+        else:
+            self.origins[code].append(origin)
+            self.flat[code].extend(number.params)
+
+    def _fail_first(self, origins, check):
+        """Run ``check(origin, value, where)`` on ``origins`` in file order (it raises for a bad one)."""
+        for o in np.sort(np.asarray(origins, dtype=np.int64)).tolist():
+            value, where = self.locate(o)
+            check(o, value, where)
+
+    def finish(self, diagonal: str) -> FuzzyEntries:
+        """Validate in arrays and build the entries; ``diagonal``: ``"zero"`` (a measurement
+        matrix: a diagonal entry must be 0), ``"keep"`` (the generic matrix: any number)."""
+        origin, family, params = [], [], []
+        for code, arity in _ARITY.items():
+            o = np.asarray(self.origins[code], dtype=np.int64)
+            p = np.full((len(o), 4), np.nan)
+            if len(o):
+                p[:, :arity] = np.asarray(self.flat[code], dtype=np.float64).reshape(-1, arity)
+            origin.append(o)
+            family.append(np.full(len(o), code, dtype=np.int8))
+            params.append(p)
+        others = self.others
+        origin.append(np.asarray([o for o, _ in others], dtype=np.int64))
+        family.append(np.full(len(others), OTHER, dtype=np.int8))
+        params.append(np.full((len(others), 4), np.nan))
+        origin, fam, p = np.concatenate(origin), np.concatenate(family), np.concatenate(params)
+        objects = {len(origin) - len(others) + k: v for k, (_, v) in enumerate(others)}
+        # What the families' constructors check (finite parameters, ordered; an interval may
+        # be unbounded), and an entry failing it parsed on its own for the message.
+        with np.errstate(invalid="ignore"):
+            finite = np.isfinite(p)
+            bad = (fam == CRISP) & ~finite[:, 0]
+            bad |= (fam == TFN) & ~(finite[:, :3].all(axis=1) & (p[:, 0] <= p[:, 1]) & (p[:, 1] <= p[:, 2]))
+            bad |= (fam == GFN) & ~(finite[:, :3].all(axis=1) & (p[:, 1] >= 0) & (p[:, 2] >= 0))
+            bad |= (fam == TRAP) & ~(finite.all(axis=1) & (p[:, 0] <= p[:, 1]) & (p[:, 1] <= p[:, 2]) & (p[:, 2] <= p[:, 3]))
+            bad |= (fam == INTERVAL) & ~((p[:, 0] <= p[:, 1]) & (p[:, 0] < np.inf) & (p[:, 1] > -np.inf))
+        self._fail_first(origin[bad], lambda o, value, where: parse_entry(value, where, self.source))
+        i, j = self.ij(origin)
+        if diagonal == "zero" and len(origin):
+            # The measurement checks (as _check_measurement), in arrays; the first failing
+            # entry is then checked on its own for the message.
+            diag = i == j
+            bad = diag & ~((fam == CRISP) & (p[:, 0] == 0.0))
+            with np.errstate(invalid="ignore"):
+                if self.kind == "distance":
+                    peak, top = FuzzyEntries.peak_and_top_of(fam, p, objects)
+                    bad |= ~diag & ((peak < 0) | (top < 0))
+                else:  # angles: only a number without a point core can be too wide there
+                    wide = (fam == TRAP) & ~(p[:, 2] - p[:, 1] <= math.pi)
+                    wide |= (fam == INTERVAL) & ~(p[:, 1] - p[:, 0] <= math.pi)
+                    bad |= ~diag & (wide | (fam == OTHER))
+            index = {int(o): k for k, o in enumerate(origin[bad].tolist())}
+            bad_at = np.flatnonzero(bad)
+
+            def check(o, value, where):
+                k = int(bad_at[index[o]])
+                number = objects[k] if k in objects else FuzzyEntries(
+                    self.n, i[k:k + 1], j[k:k + 1], fam[k:k + 1], p[k:k + 1]).number(0)
+                _check_measurement(number, self.kind, int(i[k]), int(j[k]), where, self.source)
+
+            self._fail_first(origin[bad], check)
+        return FuzzyEntries(self.n, i, j, fam, p, objects)  # a diagonal 0 is kept (written back as given)
+
+
+def _parse_matrix(rows, key, n, source) -> FuzzyEntries:
     if not isinstance(rows, list):
         raise ScenarioError(source, key, f"must be a list of {n} rows, got {_kind(rows)}")
     if len(rows) != n:
         raise ScenarioError(source, key, f"has {len(rows)} rows, but n = {n}")
-    out = np.empty((n, n), dtype=object)
+    col = _Collector(key, n, source, lambda o: (o // n, o % n),
+                     lambda o: (rows[o // n][o % n], f"{key}[{o // n}][{o % n}]"))
     for i, row in enumerate(rows):
         if not isinstance(row, list):
             raise ScenarioError(source, f"{key}[{i}]", f"must be a list of {n} entries, got {_kind(row)}")
         if len(row) != n:
             raise ScenarioError(source, f"{key}[{i}]", f"has {len(row)} entries, but n = {n}")
         for j, value in enumerate(row):
-            where = f"{key}[{i}][{j}]"
-            number = parse_entry(value, where, source)
-            if key != "matrix":
-                _check_measurement(number, key, i, j, where, source)
-            out[i, j] = number
-    return out
+            if value is not None:
+                col.add(value, i * n + j)
+    return col.finish("keep" if key == "matrix" else "zero")
+
+
+def _parse_list(items, n, source, given) -> dict:
+    """The ``measurements`` list: ``{"from": i, "to": j, kind: entry, ...}`` per measured pair."""
+    if not isinstance(items, list):
+        raise ScenarioError(source, "measurements", f"must be a list of measured pairs, got {_kind(items)}")
+    frm, to = [], []
+
+    def ij(origins):
+        return np.asarray(frm, dtype=np.intp)[origins], np.asarray(to, dtype=np.intp)[origins]
+
+    cols = {k: _Collector(k, n, source, ij, lambda o, k=k: (items[o][k], f"measurements[{o}].{k}")) for k in LIST_KEYS}
+    known = set(_ITEM_KEYS)
+    add = {k: cols[k].add for k in LIST_KEYS}
+    for o, item in enumerate(items):
+        if type(item) is not dict:
+            raise ScenarioError(source, f"measurements[{o}]",
+                                f'must be an object {{"from": i, "to": j, "azimuth": ..., ...}}, got {_kind(item)}')
+        if not known.issuperset(item):
+            key = next(k for k in item if k not in known)
+            raise ScenarioError(source, f"measurements[{o}].{key}", f"unknown key (known: {', '.join(_ITEM_KEYS)})")
+        i, j = item.get("from"), item.get("to")
+        if type(i) is not int or type(j) is not int or not (0 <= i < n and 0 <= j < n) or i == j:
+            _bad_ends(item, o, n, source)
+        frm.append(i)
+        to.append(j)
+        for kind in LIST_KEYS:
+            value = item.get(kind)
+            if value is not None:
+                if kind in given:
+                    raise ScenarioError(source, f"measurements[{o}].{kind}",
+                                        f"the file also has the {kind} matrix: give each kind in one form only")
+                add[kind](value, o)
+    if len(items) > 1:
+        key = np.asarray(frm, dtype=np.intp) * n + np.asarray(to, dtype=np.intp)
+        order = np.argsort(key, kind="stable")
+        rep = np.flatnonzero(key[order][1:] == key[order][:-1])
+        if len(rep):
+            later = order[rep + 1]
+            k = int(np.argmin(later))
+            first, second = int(order[rep[k]]), int(later[k])
+            raise ScenarioError(source, f"measurements[{second}]",
+                                f"repeats the pair from {frm[second]} to {to[second]} of measurements[{first}]")
+    return {k: c.finish("zero") for k, c in cols.items() if len(c)}
+
+
+def _bad_ends(item, o, n, source):
+    for end in ("from", "to"):
+        v = item.get(end)
+        if type(v) is not int or not 0 <= v < n:
+            what = "is required" if v is None else f"must be a robot index in 0..{n - 1}, got {json.dumps(v)}"
+            raise ScenarioError(source, f"measurements[{o}].{end}", what)
+    raise ScenarioError(source, f"measurements[{o}]", f"from and to are both {item['from']}: a robot does not measure itself")
 
 
 def parse_entry(value, where: str, source: str):
@@ -269,16 +548,65 @@ def entry_to_json(number):
     raise TypeError(f"cannot write {number!r} to a scenario file")
 
 
+_JSON_FAMILY = {TFN: ("tfn", 3), GFN: ("gfn", 3), TRAP: ("trap", 4), INTERVAL: ("interval", 2)}
+
+
+def _entries_json(e: FuzzyEntries) -> list:
+    """The JSON form of every entry (from the parameter arrays; objects only for OTHER)."""
+    params = e.params.tolist()
+    out = []
+    for k, code in enumerate(e.family.tolist()):
+        if code == CRISP:
+            out.append(params[k][0])
+        elif code == OTHER:
+            out.append(entry_to_json(e.others[k]))
+        else:
+            name, arity = _JSON_FAMILY[code]
+            out.append({name: params[k][:arity]})
+    return out
+
+
 def _json_bounds(a):
     # JSON has no infinity: unbounded cut bounds are written as +-1e308 (read back as the same).
     return [float(np.clip(v, -1e308, 1e308)) for v in np.asarray(a, float)]
 
 
-def scenario_to_dict(sc: Scenario) -> dict:
+def _matrix_json(e: FuzzyEntries, n: int) -> list:
+    rows = [[None] * n for _ in range(n)]
+    for a, b, v in zip(e.i.tolist(), e.j.tolist(), _entries_json(e)):
+        rows[a][b] = v
+    return rows
+
+
+def _list_json(sc: Scenario, kinds) -> list:
+    """The ``measurements`` list: one object per measured pair, sorted by (from, to)."""
+    n = sc.n
+    ents = {k: sc.entries(k) for k in kinds}
+    keys = np.unique(np.concatenate([e.key for e in ents.values()])) if ents else np.zeros(0, np.intp)
+    items = [{"from": int(k // n), "to": int(k % n)} for k in keys.tolist()]
+    for kind, e in ents.items():
+        pos = np.searchsorted(keys, e.key).tolist()
+        for p, v in zip(pos, _entries_json(e)):
+            items[p][kind] = v
+    return items
+
+
+def scenario_to_dict(sc: Scenario, form: str = "auto") -> dict:
+    """The JSON form of a scenario; ``form``: ``"matrix"``, ``"list"`` (the measurements as
+    a list of measured pairs; the generic matrix stays a matrix) or ``"auto"`` (the list for
+    a :attr:`~Scenario.sparse` group)."""
+    if form not in ("auto", "matrix", "list"):
+        raise ValueError(f"form must be 'auto', 'matrix' or 'list', got {form!r}")
+    if form == "auto":
+        form = "list" if sc.sparse else "matrix"
     out: dict = {"format": FORMAT, "name": sc.name, "n": sc.n}
     out.update({k: v for k, v in sc.meta.items() if k in ("source", "description")})
-    for key, m in sc.matrices().items():
-        out[key] = [[entry_to_json(m[i, j]) for j in range(sc.n)] for i in range(sc.n)]
+    listed = [k for k in LIST_KEYS if sc.has(k)] if form == "list" else []
+    for key in sc.kinds:
+        if key not in listed:
+            out[key] = _matrix_json(sc.entries(key), sc.n)
+    if listed:
+        out["measurements"] = _list_json(sc, listed)
     if sc.truth is not None:
         out["truth"] = {"x": sc.truth.x.tolist(), "y": sc.truth.y.tolist()}
         if sc.truth.heading is not None:
@@ -286,8 +614,27 @@ def scenario_to_dict(sc: Scenario) -> dict:
     return out
 
 
-def save_scenario(sc: Scenario, path) -> None:
-    """Write a scenario as a ``fuzzloc-scenario/1`` JSON file (readable by :func:`load_scenario`)."""
+def save_scenario(sc: Scenario, path, form: str = "auto") -> None:
+    """Write a scenario as a ``fuzzloc-scenario/1`` JSON file (readable by :func:`load_scenario`).
+
+    ``form``: ``"matrix"`` (``n x n`` matrices), ``"list"`` (the measured pairs, one per
+    line) or ``"auto"`` (the list for a sparse group, see :attr:`Scenario.sparse`).
+    """
+    d = scenario_to_dict(sc, form)
+    items = d.pop("measurements", None)
     with open(path, "w", encoding="utf-8") as fh:
-        json.dump(scenario_to_dict(sc), fh, indent=1)
+        if items is None:
+            json.dump(d, fh, indent=1)
+        else:
+            # One measured pair per line, the truth one array per line: large groups stay readable.
+            truth = d.pop("truth", None)
+            fh.write("{\n")
+            for k, v in d.items():
+                fh.write(f" {json.dumps(k)}: {json.dumps(v, indent=1) if isinstance(v, list) else json.dumps(v)},\n")
+            fh.write(' "measurements": [')
+            fh.write(",".join("\n  " + json.dumps(it) for it in items))
+            fh.write("\n ]")
+            if truth is not None:
+                fh.write(',\n "truth": {' + ",".join(f"\n  {json.dumps(k)}: {json.dumps(v)}" for k, v in truth.items()) + "\n }")
+            fh.write("\n}")
         fh.write("\n")

@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from .entries import GFN, TFN, FuzzyEntries
 from .intervals import IntervalArray
 from .scenario import MATRIX_KEYS, Scenario, Truth
 
@@ -38,6 +39,7 @@ __all__ = [
     "TFN_SUPPORT_FACTOR",
     "random_poses",
     "exact_measurements",
+    "exact_at",
     "simulate",
     "scenario_for",
     "measurement_cuts",
@@ -95,6 +97,26 @@ def _as_rng(rng):
     return np.random.default_rng(rng)
 
 
+#: elements per block of rows of an n x n computation (32 MB per float64 temporary)
+_BLOCK = 2**22
+
+
+def _row_blocks(n):
+    step = max(1, _BLOCK // max(n, 1))
+    return [(r0, min(n, r0 + step)) for r0 in range(0, n, step)]
+
+
+def _close_to_earlier(n, distance_rows, separation):
+    """Per robot j, whether some robot i < j is closer than ``separation``; ``distance_rows(r0, r1)``
+    gives the distances of rows ``r0:r1`` (an ``(r1 - r0, n)`` block of the ``n x n`` matrix)."""
+    bad = np.zeros(n, dtype=bool)
+    cols = np.arange(n)
+    for r0, r1 in _row_blocks(n):
+        close = (cols[None, :] > np.arange(r0, r1)[:, None]) & (distance_rows(r0, r1) < separation)
+        bad |= close.any(axis=0)
+    return bad
+
+
 def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separation=None, max_rounds=1000):
     """Random, pairwise distinct poses of ``n`` robots.
 
@@ -139,10 +161,10 @@ def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separatio
 
     x = rng.uniform(0.0, size, n)
     y = rng.uniform(0.0, size, n)
-    earlier = np.triu(np.ones((n, n), dtype=bool), 1)  # [i, j]: i < j
     for _ in range(max_rounds):
-        close = earlier & (np.hypot(x[None, :] - x[:, None], y[None, :] - y[:, None]) < min_separation)
-        bad = close.any(axis=0)  # robot j is too close to an earlier robot: redraw j
+        # robot j is too close to an earlier robot: redraw j
+        bad = _close_to_earlier(n, lambda r0, r1: np.hypot(x[None, :] - x[r0:r1, None], y[None, :] - y[r0:r1, None]),
+                                min_separation)
         if not bad.any():
             break
         k = int(bad.sum())
@@ -153,8 +175,7 @@ def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separatio
 
     theta = rng.uniform(-math.pi, math.pi, n)
     for _ in range(max_rounds):
-        close = earlier & (_circular_distance(theta[None, :], theta[:, None]) < heading_separation)
-        bad = close.any(axis=0)
+        bad = _close_to_earlier(n, lambda r0, r1: _circular_distance(theta[None, :], theta[r0:r1, None]), heading_separation)
         if not bad.any():
             break
         theta[bad] = rng.uniform(-math.pi, math.pi, int(bad.sum()))
@@ -201,6 +222,33 @@ def exact_measurements(truth):
     return out
 
 
+def exact_at(truth, i, j, names=MEASUREMENTS):
+    """The exact measurements at the entries ``(i[k], j[k])`` only: arrays of the shape of ``i``.
+
+    The same values, bit for bit, as the entries of :func:`exact_measurements` (0 on the
+    diagonal), without its ``n x n`` arrays. ``"bearing"`` needs ``truth.heading``.
+    """
+    i, j = np.asarray(i, dtype=np.intp), np.asarray(j, dtype=np.intp)
+    x = np.asarray(truth.x, dtype=np.float64)
+    y = np.asarray(truth.y, dtype=np.float64)
+    dx, dy = x[j] - x[i], y[j] - y[i]
+    diag = i == j
+    out = {}
+    for name in names:
+        if name == "azimuth":
+            v = np.arctan2(dx, dy)
+        elif name == "distance":
+            v = np.hypot(dx, dy)
+        elif name == "bearing":
+            if truth.heading is None:
+                continue
+            v = _wrap_once(np.arctan2(dy, dx) - np.asarray(truth.heading, dtype=np.float64)[i])
+        else:
+            raise ValueError(f"no exact values for {name!r}")
+        out[name] = np.where(diag, 0.0, v)
+    return out
+
+
 def _check_n(n):
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
@@ -214,20 +262,33 @@ def _cut_half_width(family, level):
     return TFN_SUPPORT_FACTOR * (1.0 - level)
 
 
-def _fuzzy_entries(exact, scale, rng, family, truth_level, asymmetry, noise, angle, min_level):
-    """Peaks and spreads (n x n) of one simulated matrix; vectorized over all entries."""
-    shape = exact.shape
-    s1 = scale * rng.uniform(1.0 - asymmetry, 1.0 + asymmetry, shape)
-    s2 = scale * rng.uniform(1.0 - asymmetry, 1.0 + asymmetry, shape)
+def _draws(rng, count, low, high, r0, r1, n):
+    """Rows ``r0:r1`` of the ``count``-th ``n x n`` draw ``rng.uniform(low, high, (n, n))`` from
+    ``rng`` in its current state (which is left as it is): the same numbers as the whole draw,
+    without it (the generator is advanced to the block's first number)."""
+    bits = type(rng.bit_generator)(0)
+    bits.state = rng.bit_generator.state
+    bits.advance(count * n * n + r0 * n)
+    return np.random.Generator(bits).uniform(low, high, (r1 - r0, n))
+
+
+def _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level):
+    """Peaks and spreads of simulated entries, elementwise on the arrays given.
+
+    ``draws``: the entries' numbers from their matrix's stream, ``(f1, f2, u, up)``: the spread
+    factors in ``[1 - asymmetry, 1 + asymmetry]``, then two uniform numbers in ``[0, 1)``.
+    """
+    f1, f2, u, up = draws
+    s1 = scale * f1
+    s2 = scale * f2
     if angle:
         # Clip so that the cut at min_level is at most pi wide.
         width = (s1 + s2) * _cut_half_width(family, min_level)
         shrink = np.minimum(1.0, _ANGLE_WIDTH_CAP / width)
         s1, s2 = s1 * shrink, s2 * shrink
     # Membership of the exact value, uniform in [truth_level, 1] (1 without noise).
-    u = rng.uniform(0.0, 1.0, shape)
-    upper = rng.uniform(0.0, 1.0, shape) < 0.5  # peak above the exact value
-    mu = truth_level + (1.0 - truth_level) * u if noise else np.ones(shape)
+    upper = up < 0.5  # peak above the exact value
+    mu = truth_level + (1.0 - truth_level) * u if noise else np.ones(np.shape(exact))
     side = np.where(upper, s1, s2)  # exact below the peak: the left spread applies
     if family == "gfn":
         magnitude = side * np.sqrt(-2.0 * np.log(mu))
@@ -320,16 +381,16 @@ def simulate(
     -------
     Scenario
         Named ``"simulated-n{n}-seed{seed}"``, with ``truth`` set, the requested matrices
-        as ``n x n`` object arrays of fuzzy numbers and ``None`` (diagonal, missing), and
-        the parameters in ``meta["meta"]``.
+        as their measured entries (:meth:`~fuzzloc.scenario.Scenario.entries`; ``sc.azimuth``
+        etc. give ``n x n`` object arrays, ``None`` on the diagonal and where missing), and
+        the parameters in ``meta["meta"]``. Memory and time are O(n²) only in blocks of
+        rows: a sparse group of thousands of robots is never held as ``n x n`` arrays.
 
     Raises
     ------
     ValueError
         On an invalid argument.
     """
-    from . import fuzzy  # the fuzzy numbers; imported late (fuzzy is not needed for poses)
-
     n = _check_n(n)
     measure = tuple(measure)
     unknown = [m for m in measure if m not in MEASUREMENTS]
@@ -357,26 +418,49 @@ def simulate(
     streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(_STREAMS))]
     truth = random_poses(n, streams[_STREAMS["poses"]], size=size, min_separation=min_separation,
                          heading_separation=heading_separation)
-    exact = exact_measurements(truth)
+    x, y = truth.x, truth.y
 
-    offdiag = ~np.eye(n, dtype=bool)
-    in_range = offdiag if sensing_range is None else offdiag & (exact["distance"] <= sensing_range)
-    maker = fuzzy.gfn if family == "gfn" else fuzzy.tfn
-    matrices = {}
-    for name in measure:
-        angle = name != "distance"
-        scale = angle_spread if angle else distance_spread * exact["distance"] + distance_floor
-        peak, s1, s2 = _fuzzy_entries(exact[name], scale, streams[_STREAMS[name]], family, float(truth_level),
-                                      float(asymmetry), noise, angle, float(min_level))
-        kept = in_range & ~(streams[_STREAMS["drop-" + name]].uniform(0.0, 1.0, (n, n)) < drop)
-        out = np.full((n, n), None, dtype=object)
-        for i, j in zip(*np.nonzero(kept)):  # building the object array is I/O
-            a, l, u = float(peak[i, j]), float(s1[i, j]), float(s2[i, j])
+    # Blocks of rows of the n x n matrices: each matrix's random numbers are drawn as one
+    # n x n array per purpose would be (see _draws), so the entries are the same for any
+    # sensing range, drop and block size; only the measured entries are kept.
+    parts = {name: [] for name in measure}
+    cols = np.arange(n)
+    low, high = 1.0 - float(asymmetry), 1.0 + float(asymmetry)
+    for r0, r1 in _row_blocks(n):
+        rows = np.arange(r0, r1)
+        dist = np.hypot(x[None, :] - x[r0:r1, None], y[None, :] - y[r0:r1, None])
+        in_range = cols[None, :] != rows[:, None]
+        if sensing_range is not None:
+            in_range &= dist <= sensing_range
+        for name in measure:
+            rng = streams[_STREAMS[name]]
+            kept = in_range
+            if drop > 0:
+                kept = kept & ~(_draws(streams[_STREAMS["drop-" + name]], 0, 0.0, 1.0, r0, r1, n) < drop)
+            bi, bj = np.nonzero(kept)
+            if len(bi) == 0:
+                continue
+            draws = tuple(_draws(rng, c, lo_, hi_, r0, r1, n)[bi, bj]
+                          for c, (lo_, hi_) in enumerate(((low, high), (low, high), (0.0, 1.0), (0.0, 1.0))))
+            i = bi + r0
+            angle = name != "distance"
+            exact = exact_at(truth, i, bj, (name,))[name]
+            scale = angle_spread if angle else distance_spread * dist[bi, bj] + distance_floor
+            peak, s1, s2 = _fuzzy_entries(exact, scale, draws, family, float(truth_level), noise, angle, float(min_level))
             if family == "gfn":
-                out[i, j] = maker(a, l, u)
+                p = np.stack([peak, s1, s2, np.full_like(peak, np.nan)], axis=1)
             else:
-                out[i, j] = maker(a - TFN_SUPPORT_FACTOR * l, a, a + TFN_SUPPORT_FACTOR * u)
-        matrices[name] = out
+                p = np.stack([peak - TFN_SUPPORT_FACTOR * s1, peak, peak + TFN_SUPPORT_FACTOR * s2,
+                              np.full_like(peak, np.nan)], axis=1)
+            parts[name].append((i, bj, p))
+    code = GFN if family == "gfn" else TFN
+    entries = {}
+    for name, ps in parts.items():
+        if ps:
+            i, j, p = (np.concatenate([q[k] for q in ps]) for k in range(3))
+        else:
+            i, j, p = np.zeros(0, np.intp), np.zeros(0, np.intp), np.zeros((0, 4))
+        entries[name] = FuzzyEntries(n, i, j, np.full(len(i), code, dtype=np.int8), p)
 
     params = dict(n=n, seed=seed, measure=list(measure), family=family, angle_spread=angle_spread,
                   distance_spread=distance_spread, distance_floor=distance_floor, truth_level=truth_level,
@@ -384,8 +468,9 @@ def simulate(
                   min_level=min_level)
     description = (f"simulated: {n} robots in a {size:g} x {size:g} square, {family} measurements "
                    f"({', '.join(measure)}) containing the truth up to level {truth_level:g}")
-    return scenario_for(truth, matrices, name=f"simulated-n{n}-seed{seed}",
-                        meta={"description": description, "meta": params})
+    name = f"simulated-n{n}-seed{seed}"
+    return Scenario(n=n, name=name, truth=truth, source=name, meta={"description": description, "meta": params},
+                    entries=entries)
 
 
 def scenario_for(truth, measurements, name="", meta=None):
@@ -442,13 +527,16 @@ def measurement_cuts(scenario, levels, names=None):
     return {k: f.cuts for k, f in measurement_matrices(scenario, levels, list(names)).items()}
 
 
-def _exact_of(truth):
+def _exact_of(truth, pairs=None):
     if isinstance(truth, dict):
-        return {k: np.asarray(v, dtype=np.float64) for k, v in truth.items()}
-    return exact_measurements(truth)
+        out = {k: np.asarray(v, dtype=np.float64) for k, v in truth.items()}
+        return out if pairs is None else {k: v[pairs.ei, pairs.ej] for k, v in out.items()}
+    if pairs is None:
+        return exact_measurements(truth)
+    return exact_at(truth, pairs.ei, pairs.ej)
 
 
-def truth_inside(truth, cuts):
+def truth_inside(truth, cuts, pairs=None):
     """Entry by entry, whether the exact value lies in its cut.
 
     Parameters
@@ -459,6 +547,10 @@ def truth_inside(truth, cuts):
         Cuts by matrix name (``"azimuth"``, ``"distance"``, ``"bearing"``), each of shape
         ``(L, n, n)`` (or ``(n, n)`` for one level). A :class:`~fuzzloc.fuzzy.FuzzyArray`
         (anything with a ``cuts`` attribute) is accepted too.
+    pairs : Pairs, optional
+        The cuts are in pair form over these pairs, shape ``(L, E)`` (as
+        :attr:`fuzzloc.Result.matrices` of a sparse group, with ``result.pairs``); only
+        the stored pairs are checked (the others are missing, hence hold any value).
 
     Returns
     -------
@@ -476,7 +568,7 @@ def truth_inside(truth, cuts):
     rounding of the shift and of ``pi``; it is applied only to angles. An empty cut
     (``nan`` bounds) contains nothing.
     """
-    exact = _exact_of(truth)
+    exact = _exact_of(truth, pairs)
     out = {}
     for name, c in cuts.items():
         if name not in exact:
@@ -484,9 +576,9 @@ def truth_inside(truth, cuts):
         c = getattr(c, "cuts", c)
         lo, hi = np.asarray(c.lo, dtype=np.float64), np.asarray(c.hi, dtype=np.float64)
         e = exact[name]
-        if lo.shape[-2:] != e.shape:
-            raise ValueError(f"{name} cuts have shape {lo.shape}, expected (L, {e.shape[0]}, {e.shape[1]})")
-        if lo.ndim == 2:
+        if lo.shape[lo.ndim - e.ndim:] != e.shape:
+            raise ValueError(f"{name} cuts have shape {lo.shape}, expected (L, {', '.join(map(str, e.shape))})")
+        if lo.ndim == e.ndim:
             lo, hi = lo[None], hi[None]
         if name == "distance":
             out[name] = (lo <= e) & (e <= hi)
@@ -502,7 +594,7 @@ def truth_inside(truth, cuts):
     return out
 
 
-def truth_contained(truth, cuts, levels=None, by_name=False):
+def truth_contained(truth, cuts, levels=None, by_name=False, pairs=None):
     """Per level, whether every exact value lies in its cut.
 
     Parameters
@@ -516,6 +608,8 @@ def truth_contained(truth, cuts, levels=None, by_name=False):
         The L levels; only checked against the cuts' leading axis.
     by_name : bool
         Return one array per matrix instead of their conjunction.
+    pairs : Pairs, optional
+        The cuts are in pair form ``(L, E)`` over these pairs (see :func:`truth_inside`).
 
     Returns
     -------
@@ -524,7 +618,7 @@ def truth_contained(truth, cuts, levels=None, by_name=False):
         included, as 0) of every matrix contains its exact value at that level. With
         ``by_name``, a dict of such arrays.
     """
-    inside = truth_inside(truth, cuts)
+    inside = truth_inside(truth, cuts, pairs)
     per = {k: v.reshape(v.shape[0], -1).all(axis=1) for k, v in inside.items()}
     if levels is not None:
         L = np.asarray(levels).reshape(-1).size

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Iterable
 
 import numpy as np
@@ -9,16 +10,23 @@ import numpy as np
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import Contractor, Sequence, empty_levels, empty_out_levels, fixpoint
 from .fuzzy import FuzzyArray
-from .measurements import measurement_matrices
+from .measurements import MISSING, dense_cuts, diagonal_cuts, initial_cuts
 from .constraints.matrix import all_pairs
 from .pairs import Pairs
 from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
-from .scenario import Scenario, ScenarioError
+from .scenario import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, Scenario, ScenarioError
 
-__all__ = ["contract", "localize", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS"]
+__all__ = ["contract", "localize", "initial_box", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS"]
 
 DEFAULT_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0)
+
+#: the fixed-point engines: the compiled one (default) and the numpy reference
+ENGINES = ("compiled", "reference")
+#: the compiled engine wakes a relation when one of its variables moved by more than this
+#: fraction of its width (or ``rtol``, if smaller): propagation is cheap, so it goes further
+#: than the reference engine's sweeps at the same ``rtol`` (equal or tighter results)
+COMPILED_WAKE_RTOL = 1e-6
 
 
 #: constraint name -> (matrices it needs, factory taking the Pairs set, or None for full matrices)
@@ -62,30 +70,35 @@ def _check_inputs(scenario: Scenario, constraints, levels):
         raise ValueError(f"levels must be distinct, got {levels.tolist()}")
     for name in constraints:
         for m in CONSTRAINTS[name][0]:
-            if getattr(scenario, m) is None:
+            if not scenario.has(m):
                 raise ScenarioError(scenario.source, m, f"constraint {name!r} needs the {m!r} matrix, which the scenario lacks")
     if levels[0] <= 0:
-        for m, numbers in scenario.matrices().items():
-            for (i, j), num in np.ndenumerate(numbers):
-                if num is not None and not num.bounded:
-                    raise ScenarioError(
-                        scenario.source, f"{m}[{i}][{j}]", f"{num!r} has an unbounded support: its levels must be > 0, got r = {levels[0]:g}"
-                    )
+        for m in scenario.kinds:
+            e = scenario.entries(m)
+            unbounded = np.flatnonzero(~e.bounded())  # in (i, j) order
+            if len(unbounded):
+                k = int(unbounded[0])
+                raise ScenarioError(
+                    scenario.source, f"{m}[{e.i[k]}][{e.j[k]}]",
+                    f"{e.number(k)!r} has an unbounded support: its levels must be > 0, got r = {levels[0]:g}"
+                )
 
 
 class ResourceLimitError(ValueError):
     """The problem exceeds a resource limit (robots, memory); the message says which and how to lift it."""
 
 
-def estimated_memory_mb(n: int, L: int, variables: int) -> float:
+def estimated_memory_mb(n: int, L: int, variables: int, entries: int | None = None) -> float:
     """A generous estimate of the peak memory of the fixed point, in MB.
 
-    Matrices and their copies across a sweep (about 24 arrays of L n² doubles per variable
-    matrix), plus the triple chunks (about 60 temporaries of the chunk budget).
+    Matrices and their copies across a sweep (about 24 arrays of L x ``entries`` doubles per
+    variable matrix; ``entries``, the stored pairs, is n² by default), plus the triple chunks
+    (about 60 temporaries of the chunk budget).
     """
     from .constraints.triples import DEFAULT_BUDGET
 
-    matrices = 24 * variables * L * n * n * 8
+    entries = n * n if entries is None else max(int(entries), n)
+    matrices = 24 * variables * L * entries * 8
     chunks = 60 * min(DEFAULT_BUDGET, L * n**3) * 8
     return (matrices + chunks) / 2**20
 
@@ -99,14 +112,14 @@ def _physical_memory_mb() -> float | None:
         return None
 
 
-def _check_resources(n, L, variables, max_robots, max_memory_mb):
+def _check_resources(n, L, variables, max_robots, max_memory_mb, entries=None):
     if n > max_robots:
         raise ResourceLimitError(f"{n} robots exceed the limit of {max_robots} (raise max_robots / --max-robots)")
     if max_memory_mb is None:
         phys = _physical_memory_mb()
         max_memory_mb = 0.8 * phys if phys else None
     if max_memory_mb is not None:
-        need = estimated_memory_mb(n, L, max(variables, 1))
+        need = estimated_memory_mb(n, L, max(variables, 1), entries)
         if need > max_memory_mb:
             raise ResourceLimitError(
                 f"{n} robots at {L} levels need about {need:,.0f} MB, above the limit of {max_memory_mb:,.0f} MB "
@@ -124,38 +137,95 @@ def storage_pairs(scenario, matrices) -> Pairs:
     n = scenario.n
     if "matrix" in matrices:  # the generic matrix of ``sym`` is stored whole
         return all_pairs(n)
-    masks = []
-    for m in matrices:
-        numbers = getattr(scenario, m)
-        if numbers is not None and m != "matrix":
-            masks.append(np.array([[x is not None for x in row] for row in numbers], dtype=bool))
-    if n >= 30 and masks:
-        measured = Pairs.measured(n, masks)
-        if len(measured) < 0.5 * n * (n - 1):
+    kinds = [m for m in matrices if scenario.has(m)]
+    if n >= SPARSE_MIN_ROBOTS and kinds:
+        measured = Pairs(n, *scenario.measured_pairs(kinds))  # from the entries: no n x n array
+        if len(measured) < SPARSE_MAX_FRACTION * n * (n - 1):
             return measured
     return all_pairs(n)
 
 
-def _check_arcs(scenario, initial):
-    """Angle cuts must be arcs of at most π at every level (the paper's Moore-family condition)."""
+def _check_arcs(scenario, initial, measured, pairs, levels):
+    """Angle cuts must be arcs of at most π at every level (the paper's Moore-family condition).
+
+    ``initial``, ``measured``: the pair-form cuts and masks of :func:`~fuzzloc.measurements.initial_cuts`.
+    """
     from ._kernels import PI_LO
 
     for name in ("azimuth", "bearing"):
-        if name not in initial or getattr(scenario, name) is None:
+        if name not in initial:
             continue
-        numbers = getattr(scenario, name)
-        measured = np.array([[x is not None for x in row] for row in numbers], dtype=bool)
-        np.fill_diagonal(measured, False)
-        cuts = initial[name].cuts
-        wide = measured & ((cuts.hi[0] - cuts.lo[0]) > PI_LO)  # the lowest level has the widest cuts
+        cuts = initial[name]
+        wide = measured[name] & ((cuts.hi[0] - cuts.lo[0]) > PI_LO)  # the lowest level has the widest cuts
         if wide.any():
-            i, j = map(int, np.argwhere(wide)[0])
-            w = float(cuts.hi[0, i, j] - cuts.lo[0, i, j])
+            e = int(np.flatnonzero(wide)[0])  # the first in (i, j) order
+            i, j = int(pairs.ei[e]), int(pairs.ej[e])
+            w = float(cuts.hi[0, e] - cuts.lo[0, e])
             raise ScenarioError(
                 scenario.source, f"{name}[{i}][{j}]",
-                f"an angle entry wider than pi: its cut at r = {initial[name].levels[0]:g} spans {w:.3g} rad "
+                f"an angle entry wider than pi: its cut at r = {levels[0]:g} spans {w:.3g} rad "
                 "(use a higher level, or narrower spreads)",
             )
+
+
+@dataclass
+class _Start:
+    """What the fixed point starts from (see :func:`initial_box`)."""
+
+    box: dict
+    pairs: Pairs
+    initial: dict
+    measured: dict
+    frame: str | None
+    variables: int
+    pose_matrices: tuple
+
+
+def _start(scenario, constraints, levels, poses, reference, pose_matrices, max_robots, max_memory_mb) -> _Start:
+    """Check the inputs, choose the stored pairs, build the initial cuts (pair form) and poses."""
+    needed = {m for c in constraints for m in CONSTRAINTS.get(c, ((), None))[0]}
+    if poses and pose_matrices is not None:
+        pose_matrices = tuple(pose_matrices)
+        for m in pose_matrices:
+            if m not in ("azimuth", "bearing", "distance"):
+                raise ValueError(f"pose_matrices: {m!r} is not one of azimuth, bearing, distance")
+            if not scenario.has(m):
+                raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
+        needed |= set(pose_matrices)
+    needed = sorted(needed)
+    _check_names(constraints)
+    _check_inputs(scenario, constraints, levels)
+    pairs = storage_pairs(scenario, needed)
+    variables = len(needed) + (3 if poses else 0)
+    _check_resources(scenario.n, len(levels), variables, max_robots, max_memory_mb, len(pairs))
+    # The matrices in pair form (L, E) over the stored pairs, straight from the measured entries.
+    box, is_measured = initial_cuts(scenario, levels, needed, pairs)
+    _check_arcs(scenario, box, is_measured, pairs, levels)
+    initial = dict(box)
+    frame, measured = None, ()
+    if poses:
+        if not 0 <= reference < scenario.n:
+            raise ValueError(f"reference robot {reference} is not in 0..{scenario.n - 1}")
+        use = pose_matrices if pose_matrices is not None else tuple(box)
+        measured = tuple(m for m in ("azimuth", "bearing", "distance") if m in box and m in use)
+        if not measured:
+            raise ValueError(f"constraints {constraints} use no azimuth, bearing or distance matrix: nothing to localize")
+        frame = pose_frame(measured)
+        box.update(initial_poses(scenario.n, len(levels), reference, "bearing" in box, frame))
+    return _Start(box, pairs, initial, is_measured, frame, variables, measured)
+
+
+def initial_box(scenario: Scenario, constraints: Iterable[str] = ("az", "dist", "azdist"), levels=DEFAULT_LEVELS,
+                poses: bool = False, reference: int = 0, max_robots: int = 5000, max_memory_mb: float | None = None):
+    """The box the fixed point of :func:`contract` starts from, and its stored pairs.
+
+    Returns ``(box, pairs)``: name -> ``IntervalArray``, the matrices in pair form
+    ``(L, E)`` over ``pairs`` (only the measured pairs of a sparse group), the poses
+    ``(L, n)`` with ``poses``. The same checks as :func:`contract` are made.
+    """
+    levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
+    start = _start(scenario, tuple(constraints), levels, poses, reference, None, max_robots, max_memory_mb)
+    return start.box, start.pairs
 
 
 def contract(
@@ -172,6 +242,7 @@ def contract(
     max_memory_mb: float | None = None,
     outliers: int = 0,
     max_variants: int = 5000,
+    engine: str = "compiled",
 ) -> Result:
     """Contract the scenario's fuzzy matrices to the common fixed point of ``constraints``.
 
@@ -207,79 +278,79 @@ def contract(
         ``max_memory_mb`` (default: 80 % of the machine's memory), raises
         :class:`ResourceLimitError` before any work.
 
+    engine : {"compiled", "reference"}
+        ``"compiled"`` (default): the numba engine of :mod:`fuzzloc.engine`, propagation
+        with a queue, levels in parallel. ``"reference"``: the numpy engine (sweeps of the
+        vectorized contractors of :mod:`fuzzloc.constraints`), kept to test the other.
+
     Returns
     -------
     Result
         Inconsistent levels are reported ``"empty"`` in ``result.status``.
     """
     constraints = tuple(constraints)
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
     levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
-    needed = {m for c in constraints for m in CONSTRAINTS.get(c, ((), None))[0]}
-    if poses and pose_matrices is not None:
-        pose_matrices = tuple(pose_matrices)
-        for m in pose_matrices:
-            if m not in ("azimuth", "bearing", "distance"):
-                raise ValueError(f"pose_matrices: {m!r} is not one of azimuth, bearing, distance")
-            if getattr(scenario, m) is None:
-                raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
-        needed |= set(pose_matrices)
-    needed = sorted(needed)
-    _check_names(constraints)
-    _check_inputs(scenario, constraints, levels)
-    _check_resources(scenario.n, len(levels), len(needed) + (3 if poses else 0), max_robots, max_memory_mb)
-    initial = measurement_matrices(scenario, levels, needed)
-    _check_arcs(scenario, initial)
-    box = {k: f.cuts for k, f in initial.items()}
-    pairs = storage_pairs(scenario, needed)
-    ctc = build_contractor(constraints, pairs)
-    frame = None
-    if poses:
-        if not 0 <= reference < scenario.n:
-            raise ValueError(f"reference robot {reference} is not in 0..{scenario.n - 1}")
-        use = pose_matrices if pose_matrices is not None else tuple(box)
-        measured = [m for m in ("azimuth", "bearing", "distance") if m in box and m in use]
-        if not measured:
-            raise ValueError(f"constraints {constraints} use no azimuth, bearing or distance matrix: nothing to localize")
-        frame = pose_frame(measured)
-        box.update(initial_poses(scenario.n, len(levels), reference, "bearing" in box, frame))
-        ctc = Sequence(ctc, PoseContractor(measured, pairs))
+    start = _start(scenario, constraints, levels, poses, reference, pose_matrices, max_robots, max_memory_mb)
+    box, pairs, initial, is_measured, frame, variables = (
+        start.box, start.pairs, start.initial, start.measured, start.frame, start.variables)
     if outliers:
         from . import outliers as relax
-        from .measurements import MISSING
 
-        measured = {}
-        for k in initial:
-            numbers = getattr(scenario, k)
-            if numbers is not None and k != "matrix":
-                mask = np.array([[x is not None for x in row] for row in numbers], dtype=bool)
-                np.fill_diagonal(mask, False)
-                measured[k] = mask
-        discards = relax.variants(measured, outliers, max_variants)
-        _check_resources(scenario.n, len(levels) * len(discards), len(needed) + (3 if poses else 0), max_robots, max_memory_mb)
-        box = relax.expand(box, discards, {k: MISSING[k] for k in measured})
-    full = {k: box[k] for k in initial}
-    box.update({k: pairs.gather(v) for k, v in full.items()})  # the matrices in pair form
-    box, info = fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
-    box.update({k: pairs.scatter(full[k], box[k]) for k in full})
-    box = empty_out_levels(box, empty_levels(box))  # the entries not stored (diagonal, unmeasured) too
-    if outliers:
-        box = relax.join(box, len(discards))
+        discardable = {k: is_measured[k] for k in initial if k != "matrix"}  # (E,) masks of the measured pairs
+        discards = relax.variants(discardable, outliers, max_variants)
+        _check_resources(scenario.n, len(levels) * len(discards), variables, max_robots, max_memory_mb, len(pairs))
+        box = relax.expand(box, discards, {k: MISSING[k] for k in discardable})
+    box, info = _fixed_point(engine, constraints, pairs, box, start.pose_matrices if poses else (), rtol, max_sweeps, progress)
+    return _result(scenario, box, info, pairs, initial, levels, constraints, outliers,
+                   relax.join if outliers else None, len(discards) if outliers else 0, poses, reference, frame)
+
+
+def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweeps, progress):
+    """The fixed point of the constraints (and pose relations) on the pair-form box, by ``engine``."""
+    if engine == "reference":
+        ctc = build_contractor(constraints, pairs)
+        if pose_matrices:
+            ctc = Sequence(ctc, PoseContractor(pose_matrices, pairs))
+        return fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
+    from .engine import contract_box  # compiled on first use (cached on disk by numba)
+
+    return contract_box(constraints, pairs, box, pose_matrices, rtol=min(rtol, COMPILED_WAKE_RTOL),
+                        max_sweeps=max_sweeps, progress=progress)
+
+
+def _result(scenario, box, info, pairs, initial, levels, constraints, outliers, join, variants, poses, reference, frame):
+    """The Result of a fixed point: matrices in pair form for a sparse group, full for a dense one."""
+    box = empty_out_levels(box, empty_levels(box))
+    if join is not None:
+        box = join(box, variants)
     fuzzy = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}
     empty = empty_levels({k: f.cuts for k, f in fuzzy.items()})
     pose_names = ("x", "y", "heading")
+    matrices = {k: f.cuts for k, f in fuzzy.items() if k not in pose_names}
+    start = dict(initial)
+    if pairs.complete:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
+        diagonal = {k: diagonal_cuts(scenario, levels, k) for k in matrices}
+        matrices = {k: dense_cuts(k, v, pairs, diagonal[k]) for k, v in matrices.items()}
+        start = {k: dense_cuts(k, v, pairs, diagonal[k]) for k, v in start.items()}
+    # Every entry (stored or not) is empty on an empty level, the poses too.
+    matrices = empty_out_levels(matrices, empty)
+    pose_cuts = empty_out_levels({k: f.cuts for k, f in fuzzy.items() if k in pose_names}, empty) if poses else {}
     return Result(
         levels=levels,
         constraints=constraints + ((f"outliers={outliers}",) if outliers else ()),
-        matrices={k: f for k, f in fuzzy.items() if k not in pose_names},
-        initial=initial,
+        matrices={k: FuzzyArray(levels, v) for k, v in matrices.items()},
+        initial={k: FuzzyArray(levels, v) for k, v in start.items()},
         status=["empty" if e else "ok" for e in empty],
         sweeps=info.sweeps,
         seconds=info.seconds,
         converged=info.converged,
-        poses={k: f for k, f in fuzzy.items() if k in pose_names},
+        poses={k: FuzzyArray(levels, v) for k, v in pose_cuts.items()},
         reference=reference if poses else None,
         frame=frame,
         truth=scenario.truth,
+        pairs=None if pairs.complete else pairs,
     )
 
 
