@@ -1,0 +1,96 @@
+"""The compiled engine against the numpy reference engine, on random groups.
+
+Any order of contraction reaches the same greatest fixed point of the same relations: the
+compiled engine (queue propagation, in place) must keep the truth wherever the reference
+does, and be at least as tight, within 1e-9 of the total width, when both run to
+``rtol = 1e-9``. Dense and sparse groups, every constraint set, missing entries, with and
+without the pose relations.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import fuzzloc
+from fuzzloc.simulate import simulate, truth_contained
+
+CONSTRAINT_SETS = [
+    ("az",),
+    ("dist",),
+    ("azdist",),
+    ("az", "dist", "azdist"),
+    ("br",),
+    ("brdist",),
+    ("br", "dist", "brdist"),
+    ("az", "dist", "azdist", "azloop"),
+    ("br", "dist", "brdist", "brcos"),
+]
+SCENARIOS = 216  # 24 per constraint set: 16 dense, 4 dense with poses, 4 sparse with poses
+LEVELS = (0.1, 0.3, 0.5)  # the measurements hold the truth up to r = 0.5
+RTOL = 1e-9
+
+
+def _scenario(seed, kind):
+    rng = np.random.default_rng(20_000 + seed)
+    family = "gfn" if seed % 3 else "tfn"
+    spread = float(rng.choice([0.01, 0.05, 0.15]))
+    if kind == "sparse":  # >= 30 robots, under half the pairs: stored on the measured pairs only
+        n = int(rng.integers(30, 40))
+        return simulate(n, seed=seed, family=family, angle_spread=spread, distance_spread=spread, truth_level=0.5,
+                        sensing_range=float(rng.uniform(35.0, 50.0)))
+    n = int(rng.integers(3, 10))
+    drop = float(rng.choice([0.0, 0.1, 0.3]))
+    return simulate(n, seed=seed, family=family, angle_spread=spread, distance_spread=spread, truth_level=0.5, drop=drop)
+
+
+def _total_width(cuts):
+    return float(np.nansum(np.minimum(cuts.hi - cuts.lo, 1e6)))
+
+
+def _compare(sc, constraints, poses, label):
+    kw = dict(constraints=constraints, levels=LEVELS, rtol=RTOL, max_sweeps=2000)
+    run = fuzzloc.localize if poses else fuzzloc.contract
+    ref = run(sc, engine="reference", **kw)
+    new = run(sc, engine="compiled", **kw)
+    assert new.status == ref.status, f"{label}: status {new.status} against the reference's {ref.status}"
+    for res, name in ((ref, "reference"), (new, "compiled")):
+        inside = truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}, by_name=True,
+                                 pairs=getattr(res, "pairs", None))
+        for m, ok in inside.items():
+            assert ok.all(), f"{label}: the {name} engine lost the truth in {m} at levels {np.array(LEVELS)[~ok]}"
+    for group in ("matrices", "poses"):
+        for k, f in getattr(ref, group).items():
+            w_ref, w_new = _total_width(f.cuts), _total_width(getattr(new, group)[k].cuts)
+            assert w_new <= w_ref * (1 + 1e-9) + 1e-12, f"{label}: {k} total width {w_new!r} > the reference's {w_ref!r}"
+    return sum(_total_width(f.cuts) for f in new.matrices.values()) < sum(_total_width(f.cuts) for f in new.initial.values())
+
+
+@pytest.mark.parametrize("block", range(len(CONSTRAINT_SETS)))
+def test_compiled_engine_reaches_the_reference_fixed_point(block):
+    constraints = CONSTRAINT_SETS[block]
+    per_set = SCENARIOS // len(CONSTRAINT_SETS)
+    contracted = 0
+    for s in range(per_set):
+        seed = block * per_set + s
+        kind = "sparse" if s >= per_set - 4 else "dense"
+        poses = s >= per_set - 8
+        sc = _scenario(seed, kind)
+        contracted += _compare(sc, constraints, poses, f"seed {seed}, {kind} n={sc.n}, {constraints}, poses={poses}")
+    # Not vacuous: the relations do contract most groups.
+    assert contracted > per_set // 2, f"{constraints}: only {contracted}/{per_set} groups contracted at all"
+
+
+def test_compiled_engine_reports_an_empty_level(tmp_path):
+    """Inconsistent data (d_12 > d_10 + d_02 at every level): reported per level, not a crash."""
+    t = lambda a, b, c: {"tfn": [a, b, c]}  # noqa: E731
+    far, near = t(9, 10, 11), t(0.9, 1, 1.1)
+    D = [[None, near, near], [near, None, far], [near, far, None]]
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps({"format": "fuzzloc-scenario/1", "name": "bad", "n": 3, "distance": D}))
+    sc = fuzzloc.load_scenario(path)
+    ref = fuzzloc.contract(sc, ("dist",), LEVELS, engine="reference")
+    new = fuzzloc.contract(sc, ("dist",), LEVELS, engine="compiled")
+    assert new.status == ref.status == ["empty"] * len(LEVELS)
+    for f in new.matrices.values():
+        assert np.isnan(f.cuts.lo).all()
