@@ -66,6 +66,38 @@ def save_figure(fig, path_stem):
     return paths
 
 
+def _boxes(bx, by, color, outlined):
+    """One collection of axis-aligned boxes ``bx × by`` (IntervalArrays of shape ``(m,)``).
+
+    ``outlined``: position boxes, with a thin black edge. Otherwise paving boxes, filled
+    without edge, but a box of zero width or height (a degenerate region, e.g. a robot on
+    an axis) is drawn as a thick line of its colour.
+    """
+    from matplotlib.collections import PolyCollection
+
+    x0, x1, y0, y1 = bx.lo, bx.hi, by.lo, by.hi
+    verts = np.stack([np.stack([x0, y0], axis=-1), np.stack([x1, y0], axis=-1),
+                      np.stack([x1, y1], axis=-1), np.stack([x0, y1], axis=-1)], axis=1)
+    if outlined:
+        return PolyCollection(verts, facecolors=[color], edgecolors="k", linewidths=0.3, alpha=0.85)
+    thin = (x1 - x0 == 0) | (y1 - y0 == 0)
+    edges = np.zeros((len(x0), 4))
+    edges[thin] = color
+    return PolyCollection(verts, facecolors=[color], edgecolors=edges, linewidths=np.where(thin, 2.5, 0.0), alpha=0.9)
+
+
+def _legend_corner(xlim, ylim, x0, x1, y0, y1, entries):
+    """The corner of the axes whose legend-sized area meets the fewest of the boxes
+    ``[x0, x1] × [y0, y1]`` (data coordinates; points are boxes of zero size)."""
+    fx0, fx1 = ((np.asarray(v, float) - xlim[0]) / (xlim[1] - xlim[0]) for v in (x0, x1))
+    fy0, fy1 = ((np.asarray(v, float) - ylim[0]) / (ylim[1] - ylim[0]) for v in (y0, y1))
+    w, h = 0.35, 0.04 + 0.05 * entries
+    corners = {"upper right": (1 - w, 1 - h), "upper left": (0.0, 1 - h), "lower left": (0.0, 0.0), "lower right": (1 - w, 0.0)}
+    counts = {loc: np.count_nonzero((fx1 >= cx) & (fx0 <= cx + w) & (fy1 >= cy) & (fy0 <= cy + h))
+              for loc, (cx, cy) in corners.items()}
+    return min(counts, key=counts.get)  # the first of the emptiest, in matplotlib's order of "best"
+
+
 def localization_figure(result, levels=None, paving_depth: int = 0, title=None, heading_radius=None):
     """The group localized: each robot's nested regions shaded by r (the paper's Figs. 12-21).
 
@@ -82,35 +114,34 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
         Radius of the heading arcs (default: 4 % of the plot's extent).
     """
     plt = _use_agg()
+    import matplotlib
     from matplotlib import cm, colors
-    from matplotlib.patches import Rectangle, Wedge
-
-    from .regions import paving
+    from matplotlib.patches import Wedge
 
     L = len(result.levels)
     if levels is None:
         levels = [l for l in range(L) if result.status[l] == "ok"]
     norm = colors.Normalize(vmin=0.0, vmax=1.0)
-    cmap = cm.get_cmap("viridis") if hasattr(cm, "get_cmap") else plt.colormaps["viridis"]
+    cmap = matplotlib.colormaps["viridis"]
     fig, ax = plt.subplots(figsize=(7, 6.2), constrained_layout=True)
     X, Y = result.poses["x"].cuts, result.poses["y"].cuts
     n = X.shape[1]
     finite = np.isfinite(X.lo[levels]) & np.isfinite(X.hi[levels]) & np.isfinite(Y.lo[levels]) & np.isfinite(Y.hi[levels])
-    for l in sorted(levels, key=lambda l: result.levels[l]):
-        color = cmap(norm(result.levels[l]))
-        for i in range(n):
-            if not (np.isfinite(X.lo[l, i]) and np.isfinite(X.hi[l, i]) and np.isfinite(Y.lo[l, i]) and np.isfinite(Y.hi[l, i])):
-                continue
-            if paving_depth > 0:
-                bx, by = paving(result, i, l, depth=paving_depth)
-                for k in range(bx.shape[0]):
-                    w, h = bx.hi[k] - bx.lo[k], by.hi[k] - by.lo[k]
-                    thin = w == 0 or h == 0  # a degenerate region (a robot on an axis): drawn as a line
-                    ax.add_patch(Rectangle((bx.lo[k], by.lo[k]), w, h, facecolor=color,
-                                           edgecolor=color if thin else "none", lw=2.5 if thin else 0, alpha=0.9))
-            else:
-                ax.add_patch(Rectangle((X.lo[l, i], Y.lo[l, i]), X.hi[l, i] - X.lo[l, i], Y.hi[l, i] - Y.lo[l, i],
-                                       facecolor=color, edgecolor="k", lw=0.3, alpha=0.85))
+    order = sorted(levels, key=lambda l: result.levels[l])  # higher levels drawn on top
+    if paving_depth > 0 and levels:
+        from .regions import pavings
+
+        # Every region of every level in one batch; the unbounded ones are left out below.
+        pv = pavings(result, levels=order, depth=paving_depth)
+        bl, bx, by = pv.level, pv.x, pv.y
+    else:
+        ll, rr = np.meshgrid(np.asarray(order, dtype=int), np.arange(n), indexing="ij")
+        bl, bx, by = ll.ravel(), X[ll.ravel(), rr.ravel()], Y[ll.ravel(), rr.ravel()]
+    drawn = np.isfinite(bx.lo) & np.isfinite(bx.hi) & np.isfinite(by.lo) & np.isfinite(by.hi)
+    for l in order:
+        sel = drawn & (bl == l)
+        if sel.any():
+            ax.add_collection(_boxes(bx[sel], by[sel], cmap(norm(result.levels[l])), outlined=paving_depth <= 0))
     truth = result.truth_in_frame()
     lo_x = np.nanmin(np.where(finite, X.lo[levels], np.nan)) if finite.any() else -1
     hi_x = np.nanmax(np.where(finite, X.hi[levels], np.nan)) if finite.any() else 1
@@ -158,6 +189,12 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     fig.colorbar(sm, ax=ax, label="level r")
     handles, labels = ax.get_legend_handles_labels()
     if handles:
-        ax.legend(loc="best", fontsize=8)
+        # Matplotlib's loc="best" tests every path of every collection (seconds for a
+        # paving): the corner that meets the fewest boxes and true positions instead.
+        x0, x1, y0, y1 = bx.lo[drawn], bx.hi[drawn], by.lo[drawn], by.hi[drawn]
+        if truth is not None:
+            tx, ty = np.asarray(truth["x"], float), np.asarray(truth["y"], float)
+            x0, x1, y0, y1 = np.r_[x0, tx], np.r_[x1, tx], np.r_[y0, ty], np.r_[y1, ty]
+        ax.legend(loc=_legend_corner(ax.get_xlim(), ax.get_ylim(), x0, x1, y0, y1, len(handles)), fontsize=8)
     ax.set_title(title or f"Localization ({', '.join(result.constraints)})", fontsize=11)
     return fig

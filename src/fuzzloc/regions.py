@@ -1,83 +1,499 @@
 """Finer guaranteed outer approximations of each robot's region: pavings by bisection.
 
 The position box of a robot at a level encloses its region; a paving refines it: the box
-is bisected, and every sub-box for which the pair relations with all the other robots
-(their boxes, the contracted matrices) have no solution is dropped. What remains is a
-union of boxes that still contains every position consistent with the measurements.
-Tests of all sub-boxes, and of all robots, are one vectorized pass of the pose contractor.
+is bisected, and every sub-box for which the pair relations with the other robots have no
+solution is dropped. What remains is a union of boxes that still contains every position
+consistent with the measurements: an *outer* approximation, at every level.
+
+Batched
+-------
+A bisection round tests every candidate box of every robot at every level at once
+(:func:`pavings`). Each candidate carries its own copy of the group's pose box (positions
+and headings), started from the result's contracted once more by the pose relations
+(:class:`~fuzzloc.poses.PoseContractor`), its robot's position met with the candidate box.
+The test contracts that copy with the pair relations, the measurement cuts held fixed:
+first over the pairs of the candidate's robot (the only relations whose inputs changed),
+then over the pairs with an end that this moved (the triangles through the robot). A copy
+that becomes empty proves the candidate holds no solution. The relations of all candidates
+are flat arrays of *items* (candidate, pair) contracted by whole-array interval operations,
+in chunks of bounded size; the contributions of the items are met per (candidate, robot).
+A kept box hands its contracted copy to its two halves: they start from what it proved.
+
+The pair relations, with ``dx = x_j - x_i`` and ``dy = y_j - y_i``:
+
+* azimuth ``α``: ``(dx, dy) = d (sin α, cos α)`` for some ``α`` of the cut: the box of
+  that sector (``d sin α``, ``d cos α``) and its cone, two half-planes ``n · (dx, dy) >= 0``
+  whose normals are enclosed in intervals (for a cut narrower than :data:`CONE_MAX`);
+* bearing ``β`` with the heading ``θ_i``: the cone of the directions ``β + θ_i``, its
+  normals from ``sin`` and ``cos`` of the cut's and the heading's bounds by the addition
+  formulas; on the first pass, the heading is met with the directions of ``(dx, dy)``
+  minus ``β`` (modulo 2π);
+* distance ``d``: ``dx² + dy² = d²``.
+
+Every step is a forward-backward projection in outward-rounded interval arithmetic
+(:mod:`fuzzloc.intervals`, :mod:`fuzzloc.reverse`): it never removes a solution, so a
+dropped box never held one. Which relations are contracted (and how often) is a choice of
+work only: skipping a relation never loses a point.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from .contractors import empty_levels
+from . import intervals as I
+from .angles import same_angle
+from .contractors import bounds_moved
 from .intervals import IntervalArray
+from .pairs import Pairs
 from .poses import PoseContractor
+from .reverse import bwd_sqr, bwd_sub
 
-__all__ = ["paving", "feasible", "point_membership"]
+__all__ = ["Paving", "pavings", "paving", "feasible", "point_membership", "CONE_MAX", "MOVED_RTOL"]
+
+_MATRICES = ("azimuth", "bearing", "distance")
+_POSES = ("x", "y", "heading")
+
+#: widest angle cut (radians) whose cone is used, as two half-planes (below π, where the
+#: two half-planes meet exactly in the cone)
+CONE_MAX = 3.0
+#: after the first pass, a pair is contracted again when one of its robots moved by more
+#: than this fraction of its width in the pass before
+MOVED_RTOL = 0.05
+#: passes of the pose contractor over the result's box before any candidate is tested
+_BASE_PASSES = 2
+#: items contracted per interval operation: about the best size for the caches
+_CHUNK = 1 << 14
+#: pairs scanned at once when choosing the items of a pass
+_SCAN = 1 << 20
+#: (candidate, robot) entries of one batch of regions: bounds the memory of a round
+_BATCH_ENTRIES = 1 << 22
+
+_NONNEG = IntervalArray._make(np.asarray(0.0), np.asarray(np.inf))
+_ONE = IntervalArray._make(np.asarray(1.0), np.asarray(1.0))
 
 
-def _batch_box(result, level, robot: int, bx: IntervalArray, by: IntervalArray) -> dict:
-    """A box whose leading axis is a batch of candidate boxes for ``robot``.
+def _ia(lo, hi=None):
+    return IntervalArray._make(lo, lo if hi is None else hi)
 
-    ``level`` is one level index or an array of them, one per candidate.
+
+def _where(mask, a, b):
+    return IntervalArray._make(np.where(mask, a.lo, b.lo), np.where(mask, a.hi, b.hi))
+
+
+def _may_be_zero(v):
+    return (v.lo <= 0.0) & (v.hi >= 0.0)
+
+
+# ---------------------------------------------------------------------- the relations
+
+
+def _half_plane(nx, ny, valid):
+    """The constants of the half-plane ``nx dx + ny dy >= 0`` (``nx``, ``ny``: enclosures of
+    its normal): ``(nx, ny, 1/nx, 1/ny, [0, ∞))``. Where it is not ``valid``, or a component
+    of the normal may be 0 (no reciprocal), the vacuous ``dx + dy >= -∞`` instead."""
+    with np.errstate(invalid="ignore"):
+        vacuous = ~valid | _may_be_zero(nx) | _may_be_zero(ny) | np.isnan(nx.lo) | np.isnan(ny.lo)
+    rx, ry = _ONE / nx, _ONE / ny
+    if not vacuous.any():
+        return nx, ny, rx, ry, _NONNEG
+    one = _ia(np.ones(vacuous.shape))
+    bound = _ia(np.where(vacuous, -np.inf, 0.0), np.full(vacuous.shape, np.inf))
+    return _where(vacuous, one, nx), _where(vacuous, one, ny), _where(vacuous, one, rx), _where(vacuous, one, ry), bound
+
+
+def _cut_by_half_plane(dx, dy, plane):
+    """Contract ``(dx, dy)`` to the half-plane ``n · (dx, dy) >= 0`` (forward-backward)."""
+    nx, ny, rx, ry, bound = plane
+    t1, t2 = dx * nx, dy * ny
+    s = I.intersect(t1 + t2, bound)
+    t1 = I.intersect(t1, s - t2)
+    t2 = I.intersect(t2, s - t1)
+    # dx = t1 / nx, and 1 / nx lies in the reciprocal of the (zero-free) enclosure of nx.
+    return I.intersect(dx, t1 * rx), I.intersect(dy, t2 * ry)
+
+
+def _direction(dx, dy):
+    """An enclosure of the directions (counterclockwise from the x axis) of the points of the
+    box, as one interval: the whole turn when the box holds the origin (no direction there)."""
+    a = I.atan2(dy, dx)  # within [-π, π]: the whole turn when the box meets the cut (x < 0, y = 0)
+    wide = ~(I.width(a) < np.pi)
+    if wide.any():
+        sub = np.flatnonzero(wide)
+        b = I.atan2(-dy[sub], -dx[sub]) + I.PI  # the box turned by π: its cut is the half-axis x > 0
+        better = I.width(b) < I.width(a[sub])
+        a.lo[sub] = np.where(better, b.lo, a.lo[sub])
+        a.hi[sub] = np.where(better, b.hi, a.hi[sub])
+    origin = _may_be_zero(dx) & _may_be_zero(dy)
+    if origin.any():
+        a.lo[origin], a.hi[origin] = -I.PI.hi, I.PI.hi
+    return a
+
+
+class _Relations:
+    """The pair relations of a result, and the pose box every candidate starts from.
+
+    Pairs that carry no information at any consistent level (no distance bound, angle cuts
+    wider than :data:`CONE_MAX`) are left out: their relation contracts nothing.
     """
-    m = bx.shape[0]
-    idx = np.broadcast_to(np.asarray(level), (m,))
-    box = {}
-    for k, f in result.matrices.items():
-        if k in ("azimuth", "bearing", "distance"):
-            c = f.cuts
-            box[k] = IntervalArray._make(c.lo[idx], c.hi[idx])
-    for k, f in result.poses.items():
-        c = f.cuts
-        lo, hi = c.lo[idx], c.hi[idx]
-        if k == "x":
-            lo[:, robot], hi[:, robot] = bx.lo, bx.hi
-        elif k == "y":
-            lo[:, robot], hi[:, robot] = by.lo, by.hi
-        box[k] = IntervalArray._make(lo, hi)
-    return box
+
+    def __init__(self, result):
+        self.ok = np.array([s == "ok" for s in result.status], dtype=bool)
+        self.L, self.n = result.poses["x"].cuts.shape
+        self.names = tuple(k for k in _POSES if k in result.poses)
+        mats = tuple(k for k in _MATRICES if k in result.matrices)
+        pairs = getattr(result, "pairs", None)
+        if pairs is None:  # full matrices (L, n, n)
+            pairs = Pairs(self.n)
+            box = {k: pairs.gather(result.matrices[k].cuts) for k in mats}
+        else:  # a sparse result: its matrices in pair form (L, E) over its pairs
+            box = {k: result.matrices[k].cuts for k in mats}
+        box.update({k: result.poses[k].cuts for k in self.names})
+        if mats and len(pairs):
+            ctc = PoseContractor(mats, pairs)
+            for _ in range(_BASE_PASSES):
+                box = ctc.contract(box)
+        self.base = {}
+        for k in self.names:
+            lo, hi = box[k].lo.copy(), box[k].hi.copy()
+            lo[~self.ok], hi[~self.ok] = np.nan, np.nan
+            self.base[k] = (lo, hi)
+        self._constants(box, mats, pairs)
+
+    def _constants(self, box, mats, pairs):
+        info = np.zeros((self.L, len(pairs)), dtype=bool)
+        with np.errstate(invalid="ignore"):
+            if "distance" in mats:
+                info |= (box["distance"].lo > 0) | np.isfinite(box["distance"].hi)
+            for k in ("azimuth", "bearing"):
+                if k in mats:
+                    info |= I.width(box[k]) <= CONE_MAX
+        keep = np.flatnonzero(info[self.ok].any(axis=0))
+        self.ei, self.ej = pairs.ei[keep], pairs.ej[keep]
+        self.P = P = len(keep)
+        shape = (self.L * P,)
+
+        def flat(v):  # (L, E) -> (L * P,) over the kept pairs: index level * P + pair
+            return _ia(np.ascontiguousarray(v.lo[:, keep]).reshape(shape), np.ascontiguousarray(v.hi[:, keep]).reshape(shape))
+
+        c, self.use = {}, set()
+        if "distance" in mats:
+            D = flat(box["distance"])
+            c["D2"] = I.sqr(D)
+            self.use.add("distance")
+        else:
+            D = _ia(np.zeros(shape), np.full(shape, np.inf))
+        with np.errstate(invalid="ignore"):
+            if "azimuth" in mats:
+                A = flat(box["azimuth"])
+                c["DS"], c["DC"] = D * I.sin(A), D * I.cos(A)
+                valid = I.width(A) <= CONE_MAX
+                # The cone's edges, as directions counterclockwise from the x axis: π/2 − α
+                # at α's bounds; each half-plane's normal points into the cone.
+                f1, f2 = I.HALF_PI - _ia(A.hi), I.HALF_PI - _ia(A.lo)
+                c["cone1"] = _half_plane(-I.sin(f1), I.cos(f1), valid)
+                c["cone2"] = _half_plane(I.sin(f2), -I.cos(f2), valid)
+                self.use.add("azimuth")
+            if "bearing" in mats and "heading" in self.names:
+                B = flat(box["bearing"])
+                c["B"], c["Bw"] = B, I.width(B)
+                blo, bhi = _ia(B.lo), _ia(B.hi)
+                c["sb1"], c["cb1"], c["sb2"], c["cb2"] = I.sin(blo), I.cos(blo), I.sin(bhi), I.cos(bhi)
+                self.use.add("bearing")
+        self.c = c
+        # The pairs of each robot (as i or as j), for the first pass of its candidates.
+        ends = np.concatenate([self.ei, self.ej])
+        order = np.argsort(ends, kind="stable")
+        self.star_pairs = np.concatenate([np.arange(P), np.arange(P)])[order]
+        self.star_ptr = np.concatenate([[0], np.cumsum(np.bincount(ends, minlength=self.n))])
+
+    def start(self, cl, cr, bx, by, state=None):
+        """The pose copies of the candidates (level ``cl``, robot ``cr``, box ``bx × by``): the
+        base box (or ``state``, one row per candidate), the robot's position met with the box."""
+        if state is None:
+            state = {k: [lo[cl], hi[cl]] for k, (lo, hi) in self.base.items()}
+        rows = np.arange(len(cl))
+        for k, b in (("x", bx), ("y", by)):
+            lo, hi = state[k]
+            nl, nh = np.maximum(lo[rows, cr], b.lo), np.minimum(hi[rows, cr], b.hi)
+            with np.errstate(invalid="ignore"):
+                bad = ~(nl <= nh)
+            nl[bad], nh[bad] = np.nan, np.nan
+            lo[rows, cr], hi[rows, cr] = nl, nh
+        return state
+
+    # ------------------------------------------------------------------ one pass
+
+    def contract(self, state, cl, cr, moved=None):
+        """One pass of the pair relations over the candidates' copies ``state`` (dict of
+        ``[lo, hi]``, ``(M, n)`` each): over the pairs of each candidate's robot, or, given
+        ``moved`` (bool ``(M, n)``), over the pairs with a moved end. Returns the new state."""
+        M, P = len(cl), self.P
+        out = {k: [v[0].copy(), v[1].copy()] for k, v in state.items()}
+        if M == 0 or P == 0:
+            return out
+        trig = self._heading_trig(state) if "bearing" in self.use else None
+        star = moved is None
+        for cand, pair in self._items(cr, moved):
+            self._contract_items(state, out, cand, pair, cl, trig, star)
+        for lo, hi in out.values():
+            with np.errstate(invalid="ignore"):
+                bad = ~(lo <= hi)  # the contributions of two pairs may be disjoint
+            lo[bad], hi[bad] = np.nan, np.nan
+        return out
+
+    def _items(self, cr, moved):
+        """The items ``(candidate, pair)`` of a pass, in chunks of about :data:`_CHUNK`."""
+        M = len(cr)
+        if moved is None:
+            count = self.star_ptr[cr + 1] - self.star_ptr[cr]
+            first = np.cumsum(count) - count
+            step = max(1, _CHUNK // max(int(count.max()), 1))
+            for a in range(0, M, step):
+                b = min(a + step, M)
+                k = int(count[a:b].sum())
+                if k:
+                    local = np.arange(k) - np.repeat(first[a:b] - first[a], count[a:b])
+                    yield (np.repeat(np.arange(a, b), count[a:b]),
+                           self.star_pairs[np.repeat(self.star_ptr[cr[a:b]], count[a:b]) + local])
+            return
+        step = max(1, _SCAN // self.P)
+        for a in range(0, M, step):
+            b = min(a + step, M)
+            mark = moved[a:b][:, self.ei] | moved[a:b][:, self.ej]
+            cand, pair = np.nonzero(mark)
+            for s in range(0, len(cand), _CHUNK):
+                yield cand[s:s + _CHUNK] + a, pair[s:s + _CHUNK]
+
+    def _heading_trig(self, state):
+        """sin and cos of the headings' bounds (as points), per candidate and robot."""
+        lo, hi = state["heading"]
+        t1, t2 = _ia(lo.reshape(-1)), _ia(hi.reshape(-1))
+        return I.sin(t1), I.cos(t1), I.sin(t2), I.cos(t2)
+
+    def _contract_items(self, state, out, cand, pair, cl, trig, star):
+        """Contract the items ``(cand, pair)`` on ``state``, and meet their results into ``out``."""
+        ia = cand * self.n + self.ei[pair]  # flat (candidate, robot) of the pair's two ends
+        ib = cand * self.n + self.ej[pair]
+        c = {k: _gather(v, cl[cand] * self.P + pair) for k, v in self.c.items()}
+
+        def ends(k, idx):
+            lo, hi = state[k]
+            return _ia(lo.reshape(-1)[idx], hi.reshape(-1)[idx])
+
+        xa, xb, ya, yb = ends("x", ia), ends("x", ib), ends("y", ia), ends("y", ib)
+        dx, dy = xb - xa, yb - ya
+        if "azimuth" in self.use:
+            dx, dy = I.intersect(dx, c["DS"]), I.intersect(dy, c["DC"])
+            dx, dy = _cut_by_half_plane(dx, dy, c["cone1"])
+            dx, dy = _cut_by_half_plane(dx, dy, c["cone2"])
+        if "bearing" in self.use:
+            th = ends("heading", ia)
+            s1, c1, s2, c2 = (t[ia] for t in trig)
+            # sin and cos of the cone's edges β_lo + θ_lo and β_hi + θ_hi (addition formulas).
+            sf1, cf1 = c["sb1"] * c1 + c["cb1"] * s1, c["cb1"] * c1 - c["sb1"] * s1
+            sf2, cf2 = c["sb2"] * c2 + c["cb2"] * s2, c["cb2"] * c2 - c["sb2"] * s2
+            with np.errstate(invalid="ignore"):
+                valid = (c["Bw"] + I.width(th)) <= CONE_MAX
+            dx, dy = _cut_by_half_plane(dx, dy, _half_plane(-sf1, cf1, valid))
+            dx, dy = _cut_by_half_plane(dx, dy, _half_plane(sf2, -cf2, valid))
+        if "distance" in self.use:
+            sx, sy = I.sqr(dx), I.sqr(dy)
+            t = I.intersect(sx + sy, c["D2"])
+            sx = I.intersect(sx, t - sy)
+            sy = I.intersect(sy, t - sx)
+            dx, dy = bwd_sqr(sx, dx), bwd_sqr(sy, dy)
+        xb, xa = bwd_sub(dx, xb, xa)
+        yb, ya = bwd_sub(dy, yb, ya)
+        _meet_at(out["x"], ia, xa)
+        _meet_at(out["x"], ib, xb)
+        _meet_at(out["y"], ia, ya)
+        _meet_at(out["y"], ib, yb)
+        if "bearing" in self.use and star:
+            # The heading: the directions of (dx, dy) minus the bearing, modulo 2π (on the
+            # first pass, where the candidate turns its robot and its neighbours).
+            _meet_at(out["heading"], ia, same_angle(th, _direction(dx, dy) - c["B"]))
 
 
-def feasible(result, level, robot: int, bx: IntervalArray, by: IntervalArray, passes: int = 2) -> np.ndarray:
-    """For each candidate box ``bx × by`` of ``robot`` (at ``level``, one index or one per
-    candidate): False if it provably holds no solution."""
-    box = _batch_box(result, level, robot, bx, by)
-    ctc = PoseContractor([k for k in ("azimuth", "bearing", "distance") if k in box])
-    for _ in range(passes):
-        box = ctc.contract(box)
-    return ~empty_levels(box)
+def _gather(v, idx):
+    """Entries ``idx`` of a per-(level, pair) constant: an array, an IntervalArray (0-d: the
+    same for all), or a tuple of them."""
+    if isinstance(v, tuple):
+        return tuple(_gather(w, idx) for w in v)
+    if isinstance(v, IntervalArray):
+        return v if v.ndim == 0 else _ia(v.lo[idx], v.hi[idx])
+    return v[idx]
+
+
+def _meet_at(target, idx, v):
+    """Intersect the flat entries ``idx`` of ``target = [lo, hi]`` with ``v`` (an index
+    repeated: with all its values)."""
+    with np.errstate(invalid="ignore"):
+        np.maximum.at(target[0].reshape(-1), idx, v.lo)  # nan (empty) propagates
+        np.minimum.at(target[1].reshape(-1), idx, v.hi)
+
+
+def _empty_rows(state):
+    bad = np.zeros(len(state["x"][0]), dtype=bool)
+    for lo, hi in state.values():
+        bad |= np.isnan(lo).any(axis=1) | np.isnan(hi).any(axis=1)
+    return bad
+
+
+def _test(rel, state, cl, cr, passes):
+    """Contract the candidates' copies ``passes`` times: over the pairs of their robot, then
+    over the pairs with an end that moved in the pass before (by more than :data:`MOVED_RTOL`
+    of its width). Returns (kept, contracted state); an empty copy is not contracted again."""
+    keep = np.ones(len(cl), dtype=bool)
+    moved = None
+    for p in range(passes):
+        live = np.flatnonzero(keep)
+        if len(live) == 0 or (moved is not None and not moved[live].any()):
+            break
+        sub = {k: [v[0][live], v[1][live]] for k, v in state.items()}
+        new = rel.contract(sub, cl[live], cr[live], None if moved is None else moved[live])
+        moved = np.zeros(state["x"][0].shape, dtype=bool)
+        for k, (lo, hi) in new.items():
+            moved[live] |= bounds_moved(sub[k][0], sub[k][1], lo, hi, MOVED_RTOL)
+            state[k][0][live], state[k][1][live] = lo, hi
+        keep[live] = ~_empty_rows(new)
+    return keep, state
+
+
+def _split(xlo, xhi, ylo, yhi):
+    """Bisect boxes along their wider side into two closed halves (sharing the cut line); a
+    box of zero width there (a point, a segment) stays whole. Returns the new bounds and,
+    for each new box, the index of the box it came from."""
+    wide_x = (xhi - xlo) >= (yhi - ylo)
+    mx, my = 0.5 * (xlo + xhi), 0.5 * (ylo + yhi)
+    split = np.where(wide_x, (xlo < mx) & (mx < xhi), (ylo < my) & (my < yhi))
+    s = np.flatnonzero(split)
+    first_x, first_y = np.where(split & wide_x, mx, xhi), np.where(split & ~wide_x, my, yhi)
+    second_x, second_y = np.where(wide_x[s], mx[s], xlo[s]), np.where(wide_x[s], ylo[s], my[s])
+    parent = np.concatenate([np.arange(len(xlo)), s])
+    return (np.concatenate([xlo, second_x]), np.concatenate([first_x, xhi[s]]),
+            np.concatenate([ylo, second_y]), np.concatenate([first_y, yhi[s]]), parent)
+
+
+def _pave(rel, cl, cr, boxes, depth, max_boxes, passes):
+    """The bisection rounds for regions (level ``cl``, robot ``cr``, box ``boxes``), all at
+    once. Returns the lists of the kept boxes ``(level, robot, xlo, xhi, ylo, yhi)``."""
+    xlo, xhi, ylo, yhi = boxes
+    region = np.arange(len(cl))
+    state, done = None, []
+    for _ in range(depth):
+        if len(cl) == 0:
+            break
+        live = (np.bincount(region)[region] * 2) <= max_boxes  # a region stops before it exceeds max_boxes
+        if not live.all():
+            done.append((cl[~live], cr[~live], xlo[~live], xhi[~live], ylo[~live], yhi[~live]))
+            cl, cr, region, xlo, xhi, ylo, yhi = (v[live] for v in (cl, cr, region, xlo, xhi, ylo, yhi))
+            state = None if state is None else {k: [v[0][live], v[1][live]] for k, v in state.items()}
+            if len(cl) == 0:
+                break
+        xlo, xhi, ylo, yhi, parent = _split(xlo, xhi, ylo, yhi)
+        cl, cr, region = cl[parent], cr[parent], region[parent]
+        # Each half starts from its parent's contracted copy (it holds the half's solutions).
+        state = None if state is None else {k: [v[0][parent], v[1][parent]] for k, v in state.items()}
+        state = rel.start(cl, cr, _ia(xlo, xhi), _ia(ylo, yhi), state)
+        keep, state = _test(rel, state, cl, cr, passes)
+        cl, cr, region, xlo, xhi, ylo, yhi = (v[keep] for v in (cl, cr, region, xlo, xhi, ylo, yhi))
+        state = {k: [v[0][keep], v[1][keep]] for k, v in state.items()}
+    done.append((cl, cr, xlo, xhi, ylo, yhi))
+    return done
+
+
+# ---------------------------------------------------------------------- public API
+
+
+@dataclass(frozen=True)
+class Paving:
+    """The boxes of several pavings, flat: box ``k`` belongs to robot ``robot[k]`` at the
+    level index ``level[k]``; sorted by level, then robot.
+
+    Attributes
+    ----------
+    level, robot : ndarray of int, shape (m,)
+    x, y : IntervalArray, shape (m,)
+    """
+
+    level: np.ndarray
+    robot: np.ndarray
+    x: IntervalArray
+    y: IntervalArray
+
+    def __len__(self):
+        return len(self.level)
+
+    def boxes(self, robot: int, level: int):
+        """``(bx, by)``: the boxes of ``robot`` at the level index ``level``."""
+        sel = (self.robot == robot) & (self.level == level)
+        return self.x[sel], self.y[sel]
+
+
+def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 20000, passes: int = 2) -> Paving:
+    """The pavings of the regions of ``robots`` (default: all) at the level indices
+    ``levels`` (default: all), computed together: each bisection round tests every
+    candidate box of every region in one batch.
+
+    Each region's position box is bisected ``depth`` times (a box along its wider side; a
+    box of zero width there is not split), keeping the boxes that may hold a solution;
+    a region stops before it would exceed ``max_boxes`` boxes. ``passes``: passes of the
+    pair relations per test (see :func:`feasible`). A region that is not bounded, or at a
+    level that is not consistent, is not paved: its box is returned as it is.
+
+    Returns a :class:`Paving`: for each (robot, level), boxes whose union encloses every
+    position of the robot consistent with the measurements at that level.
+    """
+    X, Y = result.poses["x"].cuts, result.poses["y"].cuts
+    L, n = X.shape
+    robots = np.arange(n) if robots is None else np.atleast_1d(np.asarray(robots, dtype=np.intp))
+    levels = np.arange(L) if levels is None else np.atleast_1d(np.asarray(levels, dtype=np.intp))
+    gl, gr = (g.ravel() for g in np.meshgrid(levels, robots, indexing="ij"))
+    b = X.lo[gl, gr], X.hi[gl, gr], Y.lo[gl, gr], Y.hi[gl, gr]
+    ok = np.array([s == "ok" for s in result.status], dtype=bool)
+    pave = ok[gl] & np.isfinite(b[0]) & np.isfinite(b[1]) & np.isfinite(b[2]) & np.isfinite(b[3])
+    done = [(gl[~pave], gr[~pave]) + tuple(v[~pave] for v in b)]
+    sel = np.flatnonzero(pave)
+    if depth > 0 and len(sel):
+        rel = _Relations(result)
+        # Batches of regions, so that the copies of a round stay within _BATCH_ENTRIES
+        # (one batch but for large groups).
+        per = max(1, _BATCH_ENTRIES // (n * min(2 ** min(depth, 30), max(int(max_boxes), 1))))
+        for a in range(0, len(sel), per):
+            s = sel[a:a + per]
+            done += _pave(rel, gl[s], gr[s], tuple(v[s] for v in b), depth, max_boxes, passes)
+    else:
+        done.append((gl[sel], gr[sel]) + tuple(v[sel] for v in b))
+    l, r, xlo, xhi, ylo, yhi = (np.concatenate(v) for v in zip(*done))
+    order = np.lexsort((r, l))
+    return Paving(l[order].astype(np.intp), r[order].astype(np.intp), _ia(xlo[order], xhi[order]), _ia(ylo[order], yhi[order]))
 
 
 def paving(result, robot: int, level: int, depth: int = 10, max_boxes: int = 20000):
     """Bisect the robot's position box at ``level`` ``depth`` times, keeping feasible sub-boxes.
 
     Returns ``(bx, by)``: IntervalArrays of shape ``(m,)`` whose union encloses the region.
+    Many regions at once (much faster than one by one): :func:`pavings`.
     """
-    X = result.poses["x"].cuts[level, robot]
-    Y = result.poses["y"].cuts[level, robot]
-    bx = IntervalArray(np.atleast_1d(X.lo), np.atleast_1d(X.hi))
-    by = IntervalArray(np.atleast_1d(Y.lo), np.atleast_1d(Y.hi))
-    if not (np.isfinite(bx.lo).all() and np.isfinite(bx.hi).all() and np.isfinite(by.lo).all() and np.isfinite(by.hi).all()):
-        return bx, by  # an unbounded region cannot be paved; the box is the approximation
-    for _ in range(depth):
-        if bx.shape[0] * 2 > max_boxes:
-            break
-        wide_x = (bx.hi - bx.lo) >= (by.hi - by.lo)
-        mx, my = 0.5 * (bx.lo + bx.hi), 0.5 * (by.lo + by.hi)
-        # Split along the wider side; the two halves share the cut line (a closed cover).
-        lo_x = np.concatenate([bx.lo, np.where(wide_x, mx, bx.lo)])
-        hi_x = np.concatenate([np.where(wide_x, mx, bx.hi), bx.hi])
-        lo_y = np.concatenate([by.lo, np.where(wide_x, by.lo, my)])
-        hi_y = np.concatenate([np.where(wide_x, by.hi, my), by.hi])
-        bx, by = IntervalArray._make(lo_x, hi_x), IntervalArray._make(lo_y, hi_y)
-        keep = feasible(result, level, robot, bx, by)
-        bx, by = bx[keep], by[keep]
-        if bx.shape[0] == 0:
-            break
-    return bx, by
+    return pavings(result, [robot], [level], depth=depth, max_boxes=max_boxes).boxes(robot, level)
+
+
+def feasible(result, level, robot, bx: IntervalArray, by: IntervalArray, passes: int = 2) -> np.ndarray:
+    """For each candidate box ``bx × by`` of ``robot`` at ``level`` (each one index, or one
+    per candidate): False if it provably holds no solution.
+
+    ``passes`` passes of the pair relations, all candidates at once: the first over the
+    pairs of the robot, each next one over the pairs with an end that the pass before moved.
+    """
+    bx, by = I.as_interval(bx), I.as_interval(by)
+    m = bx.shape[0]
+    cl = np.broadcast_to(np.asarray(level, dtype=np.intp), (m,)).copy()
+    cr = np.broadcast_to(np.asarray(robot, dtype=np.intp), (m,)).copy()
+    rel = _Relations(result)
+    keep, _ = _test(rel, rel.start(cl, cr, bx, by), cl, cr, max(int(passes), 1))
+    return keep
 
 
 def point_membership(result, robot: int, x, y) -> np.ndarray:

@@ -1,0 +1,72 @@
+"""Whole-process time of ``fuzzloc localize SCENARIO --plot FIG`` (the figure with its pavings).
+
+Each command runs in its own process, as a user would run it; the time printed is the best
+wall time over the repeats, with the CPU time (user + system) of that run, and the same
+command without ``--plot`` for reference (what the figure adds is the difference).
+
+    python -m bench.plot_speed [--repeat 3]
+
+Cases: the paper's example 4 (14 robots, azimuths and distances, default constraints) and a
+simulated 10-robot group of bearings and distances (``--constraints br,dist,brdist``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def _fuzzloc():
+    exe = pathlib.Path(sys.executable).with_name("fuzzloc")
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "fuzzloc.cli"]
+
+
+def timed(cmd) -> tuple[float, float]:
+    """(wall, user + system CPU) seconds of one run of ``cmd`` (its exit status 0 or 1)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode not in (0, 1):  # 1: some level is empty, a normal outcome
+        raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stderr}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def best(cmd, repeat):
+    return min(timed(cmd) for _ in range(repeat))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    fz = _fuzzloc()
+    with tempfile.TemporaryDirectory() as tmp:
+        group = os.path.join(tmp, "group.json")
+        subprocess.run(fz + ["simulate", "--robots", "10", "--seed", "1", "--measure", "bearing,distance", "--out", group],
+                       cwd=ROOT, check=True, capture_output=True)
+        cases = [
+            ("paper-example-4 (14 robots)", ["examples/paper-example-4.json"]),
+            ("simulated 10 robots, bearings", [group, "--constraints", "br,dist,brdist"]),
+        ]
+        fig = os.path.join(tmp, "g.png")
+        print(f"{'case':32s} {'with --plot':>22s} {'without':>22s}")
+        for name, scenario in cases:
+            base = fz + ["localize", *scenario, "-q"]
+            w_plot, c_plot = best(base + ["--plot", fig], args.repeat)
+            w_bare, c_bare = best(base, args.repeat)
+            print(f"{name:32s} {w_plot:8.2f} s (cpu {c_plot:5.2f}) {w_bare:8.2f} s (cpu {c_bare:5.2f})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,256 @@
+"""Pavings: outer approximations of the robots' regions (the truth is never dropped), batched
+over every robot and level, never looser than the one-robot-at-a-time pavings they replace."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from fuzzloc.contractors import empty_levels
+from fuzzloc.fuzzy import FuzzyArray
+from fuzzloc.intervals import IntervalArray
+from fuzzloc.poses import PoseContractor
+from fuzzloc.regions import Paving, feasible, paving, pavings, point_membership
+from fuzzloc.simulate import simulate
+from fuzzloc.solve import localize
+
+LEVELS = (0.2, 0.5)  # both at or below the truth level: every cut holds the truth
+
+CASES = [
+    (("az", "dist", "azdist"), ("azimuth", "distance")),
+    (("br", "dist", "brdist"), ("bearing", "distance")),
+    (("dist",), ("distance",)),
+    (("az", "br", "dist"), ("azimuth", "bearing", "distance")),
+    (("az",), ("azimuth",)),
+    (("br", "dist"), ("bearing", "distance")),
+]
+
+
+def _group(seed, case, n=None, reference=None):
+    constraints, measure = CASES[case]
+    rng = np.random.default_rng(700 + seed)
+    n = int(rng.integers(3, 8)) if n is None else n
+    sc = simulate(n, seed=seed, measure=measure, truth_level=0.5, drop=float(rng.choice([0.0, 0.2])),
+                  angle_spread=float(rng.choice([0.02, 0.08])), distance_spread=float(rng.choice([0.02, 0.08])))
+    ref = int(rng.integers(0, n)) if reference is None else reference
+    return localize(sc, constraints, levels=LEVELS, reference=ref, max_sweeps=200)
+
+
+def _inside(bx, by, x, y):
+    """Whether the point lies in some box (closed)."""
+    return bool(np.any((bx.lo <= x) & (x <= bx.hi) & (by.lo <= y) & (y <= by.hi)))
+
+
+# ---------------------------------------------------------------- the one-robot-at-a-time reference
+
+
+def _old_feasible(result, level, robot, bx, by, passes=2):
+    """The test before batching: the pose contractor on the whole box of every candidate."""
+    m = bx.shape[0]
+    idx = np.full(m, level)
+    box = {}
+    for k, f in result.matrices.items():
+        if k in ("azimuth", "bearing", "distance"):
+            box[k] = IntervalArray._make(f.cuts.lo[idx], f.cuts.hi[idx])
+    for k, f in result.poses.items():
+        lo, hi = f.cuts.lo[idx], f.cuts.hi[idx]
+        if k == "x":
+            lo[:, robot], hi[:, robot] = bx.lo, bx.hi
+        elif k == "y":
+            lo[:, robot], hi[:, robot] = by.lo, by.hi
+        box[k] = IntervalArray._make(lo, hi)
+    ctc = PoseContractor([k for k in ("azimuth", "bearing", "distance") if k in box])
+    for _ in range(passes):
+        box = ctc.contract(box)
+    return ~empty_levels(box)
+
+
+def _old_paving(result, robot, level, depth):
+    X, Y = result.poses["x"].cuts[level, robot], result.poses["y"].cuts[level, robot]
+    bx = IntervalArray(np.atleast_1d(X.lo), np.atleast_1d(X.hi))
+    by = IntervalArray(np.atleast_1d(Y.lo), np.atleast_1d(Y.hi))
+    for _ in range(depth):
+        wide_x = (bx.hi - bx.lo) >= (by.hi - by.lo)
+        mx, my = 0.5 * (bx.lo + bx.hi), 0.5 * (by.lo + by.hi)
+        lo_x = np.concatenate([bx.lo, np.where(wide_x, mx, bx.lo)])
+        hi_x = np.concatenate([np.where(wide_x, mx, bx.hi), bx.hi])
+        lo_y = np.concatenate([by.lo, np.where(wide_x, by.lo, my)])
+        hi_y = np.concatenate([np.where(wide_x, by.hi, my), by.hi])
+        bx, by = IntervalArray._make(lo_x, hi_x), IntervalArray._make(lo_y, hi_y)
+        keep = _old_feasible(result, level, robot, bx, by)
+        bx, by = bx[keep], by[keep]
+    return bx, by
+
+
+def _box_set(bx, by):
+    return set(zip(bx.lo.tolist(), bx.hi.tolist(), by.lo.tolist(), by.hi.tolist()))
+
+
+# ---------------------------------------------------------------- the guarantee
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+def test_pavings_keep_the_true_positions(case):
+    """On random simulated groups, every robot's true position lies in a kept box of its
+    paving at every level (both levels are at most the truth level)."""
+    checked = 0
+    for seed in range(6):
+        res = _group(seed, case)
+        if res.status != ["ok", "ok"]:
+            continue
+        t = res.truth_in_frame()
+        pv = pavings(res, depth=5)
+        n = len(t["x"])
+        for level in range(len(LEVELS)):
+            for robot in range(n):
+                bx, by = pv.boxes(robot, level)
+                assert _inside(bx, by, t["x"][robot], t["y"][robot]), (seed, CASES[case][0], robot, level)
+                checked += 1
+    assert checked > 0
+
+
+@pytest.mark.parametrize("case", [0, 1])
+def test_pavings_deep_keep_the_truth_and_shrink(case):
+    """Deeper pavings of a larger group: the truth kept, and the kept area well below the box's."""
+    res = _group(3, case, n=9, reference=0)
+    assert res.status == ["ok", "ok"]
+    t = res.truth_in_frame()
+    pv = pavings(res, depth=9)
+    X, Y = res.poses["x"].cuts, res.poses["y"].cuts
+    shrunk = 0
+    for level in range(len(LEVELS)):
+        for robot in range(1, 9):
+            bx, by = pv.boxes(robot, level)
+            assert _inside(bx, by, t["x"][robot], t["y"][robot]), (robot, level)
+            area = float(np.sum((bx.hi - bx.lo) * (by.hi - by.lo)))
+            box_area = float((X.hi[level, robot] - X.lo[level, robot]) * (Y.hi[level, robot] - Y.lo[level, robot]))
+            assert area <= box_area * (1 + 1e-9)
+            shrunk += area < 0.9 * box_area
+    assert shrunk > 0
+
+
+def test_membership_of_the_truth():
+    res = _group(1, 0, n=6, reference=0)
+    t = res.truth_in_frame()
+    for robot in range(6):
+        assert point_membership(res, robot, t["x"][robot], t["y"][robot]) >= 0.5
+    far = point_membership(res, 2, t["x"][2] + 1e4, t["y"][2])
+    assert far == 0.0
+
+
+# ---------------------------------------------------------------- never looser than before
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_batched_pavings_inside_the_one_robot_pavings(case):
+    """Every box of a batched paving is a box of the one-robot-at-a-time paving (the same
+    bisections, tested at least as strictly): the batched union lies inside the old one."""
+    compared = 0
+    for seed in range(2):
+        res = _group(40 + seed, case, n=5)
+        if res.status != ["ok", "ok"]:
+            continue
+        pv = pavings(res, depth=4)
+        for level in range(len(LEVELS)):
+            for robot in range(5):
+                new = _box_set(*pv.boxes(robot, level))
+                old = _box_set(*_old_paving(res, robot, level, 4))
+                assert new <= old, (seed, robot, level, len(new - old))
+                compared += 1
+    assert compared > 0
+
+
+def test_batched_feasible_equals_one_robot_calls():
+    res = _group(2, 0, n=5, reference=0)
+    rng = np.random.default_rng(5)
+    X, Y = res.poses["x"].cuts, res.poses["y"].cuts
+    robots = rng.integers(1, 5, 40)
+    levels = rng.integers(0, 2, 40)
+    u, v = rng.random(40), rng.random(40)
+    xl = X.lo[levels, robots] + u * (X.hi[levels, robots] - X.lo[levels, robots])
+    yl = Y.lo[levels, robots] + v * (Y.hi[levels, robots] - Y.lo[levels, robots])
+    bx, by = IntervalArray(xl, xl + 1.0), IntervalArray(yl, yl + 1.0)
+    together = feasible(res, levels, robots, bx, by)
+    for k in range(40):
+        alone = feasible(res, levels[k], robots[k], bx[k:k + 1], by[k:k + 1])
+        assert alone[0] == together[k]
+
+
+# ---------------------------------------------------------------- the API
+
+
+def test_paving_matches_pavings_and_keeps_the_api():
+    res = _group(4, 0, n=5, reference=0)
+    pv = pavings(res, depth=5)
+    assert isinstance(pv, Paving) and len(pv) == len(pv.level) == pv.x.shape[0] == pv.y.shape[0]
+    assert np.all(np.diff(pv.level * 10 + pv.robot) >= 0)  # sorted by level, then robot
+    for robot, level in ((1, 0), (3, 1)):
+        bx, by = paving(res, robot, level, depth=5)
+        cx, cy = pv.boxes(robot, level)
+        assert _box_set(bx, by) == _box_set(cx, cy)
+    # The reference robot is a point: not split, one box.
+    bx, by = paving(res, 0, 0, depth=5)
+    assert bx.shape == (1,) and bx.lo[0] == bx.hi[0] == 0.0 and by.lo[0] == by.hi[0] == 0.0
+    # depth 0: the position box itself.
+    bx, by = paving(res, 2, 1, depth=0)
+    X, Y = res.poses["x"].cuts, res.poses["y"].cuts
+    assert (bx.lo[0], bx.hi[0], by.lo[0], by.hi[0]) == (X.lo[1, 2], X.hi[1, 2], Y.lo[1, 2], Y.hi[1, 2])
+    # max_boxes: a region stops before it would exceed it.
+    bx, _ = paving(res, 2, 0, depth=12, max_boxes=50)
+    assert 0 < bx.shape[0] <= 50
+    # Subsets of robots and levels.
+    sub = pavings(res, robots=[2, 4], levels=[1], depth=3)
+    assert set(sub.robot.tolist()) == {2, 4} and set(sub.level.tolist()) == {1}
+
+
+def test_unbounded_and_inconsistent_regions_are_returned_as_they_are():
+    res = _group(4, 0, n=5, reference=0)
+    X = res.poses["x"].cuts
+    lo = X.lo.copy()
+    lo[:, 3] = -np.inf  # robot 3 unbounded
+    poses = dict(res.poses, x=FuzzyArray(res.levels, IntervalArray(lo, X.hi)))
+    odd = dataclasses.replace(res, poses=poses, status=["ok", "empty"])
+    pv = pavings(odd, depth=4)
+    bx, _ = pv.boxes(3, 0)
+    assert bx.shape == (1,) and bx.lo[0] == -np.inf and bx.hi[0] == X.hi[0, 3]
+    bx, _ = pv.boxes(2, 1)  # a level reported empty: not paved
+    assert bx.shape == (1,) and (bx.lo[0], bx.hi[0]) == (X.lo[1, 2], X.hi[1, 2])
+    t = res.truth_in_frame()
+    bx, by = pv.boxes(2, 0)
+    assert bx.shape[0] > 1 and _inside(bx, by, t["x"][2], t["y"][2])
+
+
+def test_sparse_result_paves_like_its_dense_view():
+    sc = simulate(32, seed=3, measure=("azimuth", "distance"), truth_level=0.5, sensing_range=40.0)
+    res = localize(sc, ("az", "dist", "azdist"), levels=(0.3,))
+    if getattr(res, "pairs", None) is None or not hasattr(res, "dense_view"):
+        pytest.skip("results hold full matrices here")
+    a = pavings(res, robots=[1, 2, 3], depth=4)
+    b = pavings(res.dense_view(), robots=[1, 2, 3], depth=4)
+    assert np.array_equal(a.x.lo, b.x.lo) and np.array_equal(a.x.hi, b.x.hi)
+    assert np.array_equal(a.y.lo, b.y.lo) and np.array_equal(a.y.hi, b.y.hi)
+    t = res.truth_in_frame()
+    for robot in (1, 2, 3):
+        assert _inside(*a.boxes(robot, 0), t["x"][robot], t["y"][robot])
+
+
+# ---------------------------------------------------------------- the figure
+
+
+@pytest.mark.parametrize("depth", [0, 3])
+def test_localization_figure_writes_a_png(tmp_path, depth):
+    from matplotlib.collections import PolyCollection
+
+    from fuzzloc.plot import localization_figure
+
+    res = _group(5, 1, n=5, reference=0)
+    fig = localization_figure(res, paving_depth=depth)
+    boxes = [c for c in fig.axes[0].collections if isinstance(c, PolyCollection)]
+    assert len(boxes) == sum(s == "ok" for s in res.status)  # one collection per level
+    path = tmp_path / "group.png"
+    fig.savefig(path, dpi=60)
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
