@@ -92,15 +92,20 @@ def estimated_memory_mb(n: int, L: int, variables: int, entries: int | None = No
     """A generous estimate of the peak memory of the fixed point, in MB.
 
     Matrices and their copies across a sweep (about 24 arrays of L x ``entries`` doubles per
-    variable matrix; ``entries``, the stored pairs, is n² by default), plus the triple chunks
-    (about 60 temporaries of the chunk budget).
+    variable matrix; ``entries``, the stored pairs, is n² by default), plus the larger of the
+    reference engine's triple chunks (about 60 temporaries of the chunk budget) and the compiled
+    engine's tables: for each of two triple relations, about ``entries x mean degree / 2``
+    instances, each with its arguments and incidence (48 bytes) and a queue slot per level
+    (5 bytes).
     """
     from .constraints.triples import DEFAULT_BUDGET
 
     entries = n * n if entries is None else max(int(entries), n)
     matrices = 24 * variables * L * entries * 8
     chunks = 60 * min(DEFAULT_BUDGET, L * n**3) * 8
-    return (matrices + chunks) / 2**20
+    instances = 2 * entries * (entries / max(n, 1)) / 2
+    tables = instances * (48 + 5 * L)
+    return (matrices + max(chunks, tables)) / 2**20
 
 
 def _physical_memory_mb() -> float | None:
