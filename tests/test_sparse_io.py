@@ -258,6 +258,10 @@ def test_pair_form_result_readers(tmp_path):
     r = int(np.flatnonzero(np.isfinite(res.poses["x"].cuts.hi[0]) & np.isfinite(res.poses["y"].cuts.hi[0]))[1])
     assert res.membership(r, t["x"][r], t["y"][r]) == 0.5
     assert res.membership(r, t["x"][r] + 1e6, t["y"][r]) == 0.0
+    # The pair relations read the pair form as they read full matrices: the same memberships.
+    X, Y = res.poses["x"].cuts, res.poses["y"].cuts
+    gx, gy = np.meshgrid(np.linspace(X.lo[0, r], X.hi[0, r], 7), np.linspace(Y.lo[0, r], Y.hi[0, r], 7))
+    assert np.array_equal(res.membership(r, gx, gy), full.membership(r, gx, gy))
     assert (I.contains(res.poses["x"].cuts, t["x"]) & I.contains(res.poses["y"].cuts, t["y"])).all()
 
 
@@ -327,3 +331,17 @@ def test_a_sparse_group_never_builds_dense_arrays(tmp_path):
     assert load_peak < dense_bytes / 4, f"load peak {load_peak / 2**20:.1f} MB"
     assert peak < dense_bytes / 10, f"initial box peak {peak / 2**20:.1f} MB"  # O(L E): a few (L, E) arrays
     assert storage_pairs(loaded, ["azimuth", "distance"]).flat.size == E
+
+
+def test_simulated_entries_do_not_depend_on_how_the_pairs_are_found(monkeypatch):
+    """The neighbour searches and the blocks of rows of the n x n matrices give the same group."""
+    import importlib
+
+    sim = importlib.import_module("fuzzloc.simulate")
+    kw = dict(seed=5, sensing_range=15.0, drop=0.2, size=60.0, heading_separation=0.02)
+    fast = sim.simulate(120, **kw)
+    monkeypatch.setattr(sim, "_MAX_CANDIDATES", 0)  # every search gives way to blocks of rows
+    monkeypatch.setattr(sim, "_BLOCK", 1000)
+    slow = sim.simulate(120, **kw)
+    assert np.array_equal(fast.truth.x, slow.truth.x) and np.array_equal(fast.truth.heading, slow.truth.heading)
+    _same_entries(fast, slow)

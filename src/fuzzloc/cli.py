@@ -190,8 +190,6 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
 def _save_plot(res, plot_path, paving_depth):
     from .plot import localization_figure
 
-    if paving_depth > 0 and res.pairs is not None:
-        res = res.dense_view()  # the pavings' pair relations read full matrices
     fig = localization_figure(res, paving_depth=paving_depth)
     try:
         fig.savefig(plot_path, dpi=130)

@@ -187,9 +187,13 @@ def _gauss_cut(a, s1, s2, r) -> IntervalArray:
 
     ``r = 0`` gives the support (a half-line or the line where a spread is positive).
     """
-    a, s1, s2, r = np.broadcast_arrays(_f64(a), _f64(s1), _f64(s2), _f64(r))
+    r = _f64(r)
+    # t depends on the level only: computed on the levels' own shape, then broadcast
+    # (elementwise, hence the same enclosure as on the broadcast shape).
+    t = iv.sqrt(-2.0 * iv.log(_point(np.where(r > 0, r, 1.0))))
+    a, s1, s2, r = np.broadcast_arrays(_f64(a), _f64(s1), _f64(s2), r)
     pos = r > 0
-    t = iv.sqrt(-2.0 * iv.log(_point(np.where(pos, r, 1.0))))
+    t = t.broadcast_to(r.shape)
     A = _point(a)
     lo = np.minimum((A - _point(s1) * t).lo, a)
     hi = np.maximum((A + _point(s2) * t).hi, a)

@@ -146,8 +146,7 @@ class Result:
         if refine:
             from .regions import point_membership  # one layer up; regions depend on results
 
-            # The pair relations read full matrices: a sparse group's are built for them.
-            return np.minimum(point_membership(self.dense_view(), robot, x, y), self.membership(robot, x, y, refine=False))
+            return np.minimum(point_membership(self, robot, x, y), self.membership(robot, x, y, refine=False))
         X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]
         x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
         inside = (X.lo.reshape((-1,) + (1,) * x.ndim) <= x) & (x <= X.hi.reshape((-1,) + (1,) * x.ndim))

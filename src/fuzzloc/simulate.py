@@ -25,6 +25,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -106,6 +107,84 @@ def _row_blocks(n):
     return [(r0, min(n, r0 + step)) for r0 in range(0, n, step)]
 
 
+#: candidate pairs beyond which the neighbour searches give way to blocks of rows
+_MAX_CANDIDATES = 2**25
+
+
+def _windows(keys, lo, hi):
+    """For each query ``k``, the indices of the sorted ``keys`` in ``[lo[k], hi[k]]``:
+    ``(query, index)`` arrays, or None if there are more than :data:`_MAX_CANDIDATES`."""
+    start = np.searchsorted(keys, lo, side="left")
+    count = np.searchsorted(keys, hi, side="right") - start
+    total = int(count.sum())
+    if total > _MAX_CANDIDATES:
+        return None
+    query = np.repeat(np.arange(len(lo)), count)
+    offset = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
+    return query, start[query] + offset
+
+
+def _pairs_near(x, y, radius, strict):
+    """The pairs ``(i, j)``, ``i != j``, with ``hypot(x_j - x_i, y_j - y_i) < radius`` (``strict``)
+    or ``<= radius``, sorted by ``(i, j)``, and their distances; None if the search would
+    take too many candidates.
+
+    The same test, on the same doubles, as on the whole ``n x n`` matrix: candidates are the
+    pairs whose x lie within a window wider than ``radius`` (a pair outside it has
+    ``|x_j - x_i| > radius``, hence a distance above it, whatever the rounding).
+    """
+    if not np.isfinite(radius):
+        return None
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    w = radius * (1.0 + 1e-6) + 4.0 * float(np.spacing(np.max(np.abs(x)) if len(x) else 0.0))
+    found = _windows(xs, x - w, x + w)
+    if found is None:
+        return None
+    i, j = found[0], order[found[1]]
+    d = np.hypot(x[j] - x[i], y[j] - y[i])
+    keep = (i != j) & ((d < radius) if strict else (d <= radius))
+    i, j, d = i[keep], j[keep], d[keep]
+    by = np.argsort(i * len(x) + j, kind="stable")
+    return i[by], j[by], d[by]
+
+
+def _close_to_earlier_positions(x, y, separation):
+    """Per robot j, whether some robot i < j is closer than ``separation``."""
+    n = len(x)
+    near = _pairs_near(x, y, separation, strict=True)
+    if near is None:
+        return _close_to_earlier(n, lambda r0, r1: np.hypot(x[None, :] - x[r0:r1, None], y[None, :] - y[r0:r1, None]),
+                                 separation)
+    i, j, _ = near
+    bad = np.zeros(n, dtype=bool)
+    bad[j[i < j]] = True
+    return bad
+
+
+def _close_to_earlier_headings(theta, separation):
+    """Per robot j, whether some robot i < j has a heading closer than ``separation`` (mod 2 pi).
+
+    Candidates: the headings within a window wider than ``separation`` above each one, on
+    the sorted headings followed by the same plus 2 pi (the pairs across the cut at pi);
+    the test is the one on the whole matrix, ``_circular_distance(theta_j, theta_i)``.
+    """
+    n = len(theta)
+    order = np.argsort(theta, kind="stable")
+    ts = theta[order]
+    keys = np.concatenate([ts, ts + _TWO_PI])
+    w = separation * (1.0 + 1e-6) + 1e-12
+    found = _windows(keys, theta, theta + w) if np.isfinite(w) else None
+    if found is None:
+        return _close_to_earlier(n, lambda r0, r1: _circular_distance(theta[None, :], theta[r0:r1, None]), separation)
+    i, j = found[0], np.concatenate([order, order])[found[1]]
+    a, b = np.minimum(i, j), np.maximum(i, j)  # the earlier robot and the later one
+    close = (a != b) & (_circular_distance(theta[b], theta[a]) < separation)
+    bad = np.zeros(n, dtype=bool)
+    bad[b[close]] = True
+    return bad
+
+
 def _close_to_earlier(n, distance_rows, separation):
     """Per robot j, whether some robot i < j is closer than ``separation``; ``distance_rows(r0, r1)``
     gives the distances of rows ``r0:r1`` (an ``(r1 - r0, n)`` block of the ``n x n`` matrix)."""
@@ -163,8 +242,7 @@ def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separatio
     y = rng.uniform(0.0, size, n)
     for _ in range(max_rounds):
         # robot j is too close to an earlier robot: redraw j
-        bad = _close_to_earlier(n, lambda r0, r1: np.hypot(x[None, :] - x[r0:r1, None], y[None, :] - y[r0:r1, None]),
-                                min_separation)
+        bad = _close_to_earlier_positions(x, y, min_separation)
         if not bad.any():
             break
         k = int(bad.sum())
@@ -175,7 +253,7 @@ def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separatio
 
     theta = rng.uniform(-math.pi, math.pi, n)
     for _ in range(max_rounds):
-        bad = _close_to_earlier(n, lambda r0, r1: _circular_distance(theta[None, :], theta[r0:r1, None]), heading_separation)
+        bad = _close_to_earlier_headings(theta, heading_separation)
         if not bad.any():
             break
         theta[bad] = rng.uniform(-math.pi, math.pi, int(bad.sum()))
@@ -262,14 +340,35 @@ def _cut_half_width(family, level):
     return TFN_SUPPORT_FACTOR * (1.0 - level)
 
 
-def _draws(rng, count, low, high, r0, r1, n):
+def _draws(rng, count, low, high, r0, r1, n, at=None, buf=None):
     """Rows ``r0:r1`` of the ``count``-th ``n x n`` draw ``rng.uniform(low, high, (n, n))`` from
     ``rng`` in its current state (which is left as it is): the same numbers as the whole draw,
-    without it (the generator is advanced to the block's first number)."""
+    without it (the generator is advanced to the block's first number). With ``at = (bi, bj)``,
+    only the block's entries ``[bi, bj]``; ``buf`` (at least the block's size) is then reused.
+    """
     bits = type(rng.bit_generator)(0)
     bits.state = rng.bit_generator.state
     bits.advance(count * n * n + r0 * n)
-    return np.random.Generator(bits).uniform(low, high, (r1 - r0, n))
+    g = np.random.Generator(bits)
+    shape = (r1 - r0, n)
+    unit = low == 0.0 and high == 1.0
+    if at is None or buf is None or not (unit or _affine_uniform(low, high)):
+        block = g.uniform(low, high, shape)
+        return block if at is None else block[at]
+    block = buf[: shape[0] * n].reshape(shape)
+    g.random(out=block)  # uniform(0, 1) is next_double itself; (low, high) checked to be low + (high - low) d
+    d = block[at]
+    return d if unit else low + (high - low) * d
+
+
+@functools.lru_cache(maxsize=16)
+def _affine_uniform(low, high):
+    """Whether ``Generator.uniform(low, high)`` is, bit for bit, ``low + (high - low) * random()``
+    here (it is unless numpy's C code fuses the multiply-add): then only the entries needed
+    are computed from a reused buffer."""
+    a = np.random.Generator(np.random.PCG64(20260101)).uniform(low, high, 4096)
+    b = low + (high - low) * np.random.Generator(np.random.PCG64(20260101)).random(4096)
+    return bool(np.array_equal(a, b))
 
 
 def _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level):
@@ -426,33 +525,41 @@ def simulate(
     parts = {name: [] for name in measure}
     cols = np.arange(n)
     low, high = 1.0 - float(asymmetry), 1.0 + float(asymmetry)
+    # The pairs in range, found without the n x n distances when the range is short.
+    near = _pairs_near(x, y, sensing_range, strict=False) if sensing_range is not None else None
+    buf = np.empty(min(n, max(1, _BLOCK // n)) * n)  # one block of rows (see _row_blocks)
     for r0, r1 in _row_blocks(n):
-        rows = np.arange(r0, r1)
-        dist = np.hypot(x[None, :] - x[r0:r1, None], y[None, :] - y[r0:r1, None])
-        in_range = cols[None, :] != rows[:, None]
-        if sensing_range is not None:
-            in_range &= dist <= sensing_range
+        if near is not None:
+            a, b = np.searchsorted(near[0], [r0, r1])
+            bi, bj, dist = near[0][a:b] - r0, near[1][a:b], near[2][a:b]
+        else:
+            block = np.hypot(x[None, :] - x[r0:r1, None], y[None, :] - y[r0:r1, None])
+            in_range = cols[None, :] != np.arange(r0, r1)[:, None]
+            if sensing_range is not None:
+                in_range &= block <= sensing_range
+            bi, bj = np.nonzero(in_range)
+            dist = block[bi, bj]
         for name in measure:
             rng = streams[_STREAMS[name]]
-            kept = in_range
-            if drop > 0:
-                kept = kept & ~(_draws(streams[_STREAMS["drop-" + name]], 0, 0.0, 1.0, r0, r1, n) < drop)
-            bi, bj = np.nonzero(kept)
-            if len(bi) == 0:
+            ki, kj, kd = bi, bj, dist
+            if drop > 0 and len(ki):
+                kept = ~(_draws(streams[_STREAMS["drop-" + name]], 0, 0.0, 1.0, r0, r1, n, (ki, kj), buf) < drop)
+                ki, kj, kd = ki[kept], kj[kept], kd[kept]
+            if len(ki) == 0:
                 continue
-            draws = tuple(_draws(rng, c, lo_, hi_, r0, r1, n)[bi, bj]
+            draws = tuple(_draws(rng, c, lo_, hi_, r0, r1, n, (ki, kj), buf)
                           for c, (lo_, hi_) in enumerate(((low, high), (low, high), (0.0, 1.0), (0.0, 1.0))))
-            i = bi + r0
+            i = ki + r0
             angle = name != "distance"
-            exact = exact_at(truth, i, bj, (name,))[name]
-            scale = angle_spread if angle else distance_spread * dist[bi, bj] + distance_floor
+            exact = exact_at(truth, i, kj, (name,))[name]
+            scale = angle_spread if angle else distance_spread * kd + distance_floor
             peak, s1, s2 = _fuzzy_entries(exact, scale, draws, family, float(truth_level), noise, angle, float(min_level))
             if family == "gfn":
                 p = np.stack([peak, s1, s2, np.full_like(peak, np.nan)], axis=1)
             else:
                 p = np.stack([peak - TFN_SUPPORT_FACTOR * s1, peak, peak + TFN_SUPPORT_FACTOR * s2,
                               np.full_like(peak, np.nan)], axis=1)
-            parts[name].append((i, bj, p))
+            parts[name].append((i, kj, p))
     code = GFN if family == "gfn" else TFN
     entries = {}
     for name, ps in parts.items():
