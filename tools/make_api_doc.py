@@ -12,7 +12,7 @@ import pathlib
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MODULES = [
     "fuzzloc", "fuzzloc.intervals", "fuzzloc.reverse", "fuzzloc.angles", "fuzzloc.fuzzy", "fuzzloc.contractors",
-    "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.measurements", "fuzzloc.poses", "fuzzloc.solve", "fuzzloc.result",
+    "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.engine", "fuzzloc.entries", "fuzzloc.measurements", "fuzzloc.poses", "fuzzloc.solve", "fuzzloc.result",
     "fuzzloc.regions", "fuzzloc.outliers", "fuzzloc.scenario", "fuzzloc.simulate", "fuzzloc.plot", "fuzzloc.cli",
 ]
 
