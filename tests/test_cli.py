@@ -87,3 +87,26 @@ def test_help_on_every_subcommand():
 def test_quiet_prints_nothing(tmp_path):
     rc, so, se = run("contract", EX / "paper-example-4.json", "--levels", "0.3", "--quiet")
     assert rc == 0 and so == "" and se == ""
+
+
+def test_default_constraints_follow_the_scenario_matrices(tmp_path):
+    """A bearing + distance group localizes without --constraints, and the output says what was chosen."""
+    group = tmp_path / "g.json"
+    rc, so, se = run("simulate", "--robots", 5, "--seed", 2, "--measure", "bearing,distance", "--out", group)
+    assert rc == 0, se
+    out = tmp_path / "r.json"
+    rc, so, se = run("localize", group, "--levels", "0.2,0.5", "--out", out)
+    assert rc == 0, se
+    assert "br, dist, brdist (chosen from the scenario's matrices)" in so
+    assert json.loads(out.read_text())["constraints"] == ["br", "dist", "brdist"]
+
+
+def test_default_constraints_of_each_kind_of_scenario():
+    import fuzzloc
+    from fuzzloc.simulate import simulate
+    from fuzzloc.solve import default_constraints
+
+    assert default_constraints(simulate(4, seed=1, measure=("azimuth", "distance"))) == ("az", "dist", "azdist")
+    assert default_constraints(simulate(4, seed=1, measure=("bearing",))) == ("br",)
+    assert default_constraints(simulate(4, seed=1, measure=("distance",))) == ("dist",)
+    assert default_constraints(fuzzloc.load_scenario(EX / "paper-example-1.json")) == ("sym",)

@@ -345,3 +345,19 @@ def test_simulated_entries_do_not_depend_on_how_the_pairs_are_found(monkeypatch)
     slow = sim.simulate(120, **kw)
     assert np.array_equal(fast.truth.x, slow.truth.x) and np.array_equal(fast.truth.heading, slow.truth.heading)
     _same_entries(fast, slow)
+
+
+def test_save_scenario_keeps_meta(tmp_path):
+    """A round trip through save_scenario keeps the file's `meta`, `source` and `description`."""
+    from fuzzloc.scenario import save_scenario
+
+    src = tmp_path / "a.json"
+    src.write_text(json.dumps({"format": "fuzzloc-scenario/1", "name": "m", "n": 2, "source": "s", "description": "d",
+                               "meta": {"seed": 7, "note": "kept"},
+                               "distance": [[None, {"tfn": [1, 2, 3]}], [{"tfn": [1, 2, 3]}, None]]}))
+    sc = fuzzloc.load_scenario(src)
+    out = tmp_path / "b.json"
+    save_scenario(sc, out)
+    back = json.loads(out.read_text())
+    assert back["meta"] == {"seed": 7, "note": "kept"} and back["source"] == "s" and back["description"] == "d"
+    assert fuzzloc.load_scenario(out).meta == sc.meta

@@ -87,7 +87,8 @@ def _write_json(d, out_path):
 
 
 def _report(sc, scenario, names, lv, res, out_path):
-    click.echo(f"{sc.name or scenario}: {', '.join(names)} on {sc.n} robots, {len(lv)} levels")
+    chosen = "" if names else " (chosen from the scenario's matrices)"
+    click.echo(f"{sc.name or scenario}: {', '.join(res.constraints)}{chosen} on {sc.n} robots, {len(lv)} levels")
     click.echo(f"  sweeps {res.sweeps} ({'converged' if res.converged else 'sweep limit'}), {res.seconds:.3f} s")
     for l, (r, st) in enumerate(zip(res.levels, res.status)):
         line = f"  r = {r:g}: {st}"
@@ -126,7 +127,8 @@ def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
 def _solver_options(f):
     """The options common to ``contract`` and ``localize``."""
     for opt in reversed([
-        click.option("--constraints", default="az,dist,azdist", show_default=True, help="comma-separated constraint names"),
+        click.option("--constraints", help="comma-separated constraint names (default: those of the scenario's matrices: "
+                     "az,dist,azdist for azimuths and distances, br,dist,brdist for bearings and distances, ...)"),
         click.option("--levels", default="0.2,0.4,0.6,0.8,1", show_default=True, help="comma-separated r-levels"),
         click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1)),
         click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups"),
@@ -149,7 +151,7 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
     """Contract the measurement matrices of SCENARIO to the fixed point of the constraints."""
     from .solve import CONSTRAINTS, contract
 
-    names = _names(constraints, list(CONSTRAINTS), "--constraints")
+    names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
     lv = _levels(levels)
     sc, res = _solve(contract, scenario, names, lv, quiet, max_sweeps=max_sweeps, max_robots=max_robots,
                      max_memory_mb=max_memory, outliers=outliers, engine=engine)
@@ -172,7 +174,7 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
     """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
     from .solve import CONSTRAINTS, localize
 
-    names = _names(constraints, list(CONSTRAINTS), "--constraints")
+    names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
     lv = _levels(levels)
     sc, res = _solve(localize, scenario, names, lv, quiet, reference=reference, max_sweeps=max_sweeps,
                      max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers, engine=engine)

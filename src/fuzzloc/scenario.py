@@ -600,7 +600,7 @@ def scenario_to_dict(sc: Scenario, form: str = "auto") -> dict:
     if form == "auto":
         form = "list" if sc.sparse else "matrix"
     out: dict = {"format": FORMAT, "name": sc.name, "n": sc.n}
-    out.update({k: v for k, v in sc.meta.items() if k in ("source", "description")})
+    out.update({k: v for k, v in sc.meta.items() if k in ("source", "description", "meta")})
     listed = [k for k in LIST_KEYS if sc.has(k)] if form == "list" else []
     for key in sc.kinds:
         if key not in listed:

@@ -17,7 +17,7 @@ from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
 from .scenario import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, Scenario, ScenarioError
 
-__all__ = ["contract", "localize", "initial_box", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS"]
+__all__ = ["contract", "localize", "initial_box", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS", "default_constraints"]
 
 DEFAULT_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0)
 
@@ -52,6 +52,24 @@ def build_contractor(constraints: Iterable[str], pairs: Pairs | None = None) -> 
     constraints = tuple(constraints)
     _check_names(constraints)
     return Sequence(*(CONSTRAINTS[name][1](pairs) for name in constraints))
+
+
+def default_constraints(scenario: Scenario) -> tuple:
+    """The paper's constraints for the matrices the scenario has.
+
+    Azimuths and distances: ``az, dist, azdist``; bearings and distances: ``br, dist, brdist``
+    (both, with all three); one kind alone: its own (``az``, ``br`` or ``dist``); only the
+    generic ``matrix``: ``sym``.
+    """
+    has = set(scenario.kinds)
+    chosen = [name for name, needs in (("az", {"azimuth"}), ("br", {"bearing"}), ("dist", {"distance"}),
+                                       ("azdist", {"azimuth", "distance"}), ("brdist", {"bearing", "distance"}))
+              if needs <= has]
+    if not chosen and "matrix" in has:
+        chosen = ["sym"]
+    if not chosen:
+        raise ScenarioError(scenario.source, "measurements", "the scenario has no matrix to contract")
+    return tuple(chosen)
 
 
 def _check_names(constraints):
@@ -220,7 +238,7 @@ def _start(scenario, constraints, levels, poses, reference, pose_matrices, max_r
     return _Start(box, pairs, initial, is_measured, frame, variables, measured)
 
 
-def initial_box(scenario: Scenario, constraints: Iterable[str] = ("az", "dist", "azdist"), levels=DEFAULT_LEVELS,
+def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS,
                 poses: bool = False, reference: int = 0, max_robots: int = 5000, max_memory_mb: float | None = None):
     """The box the fixed point of :func:`contract` starts from, and its stored pairs.
 
@@ -229,13 +247,14 @@ def initial_box(scenario: Scenario, constraints: Iterable[str] = ("az", "dist", 
     ``(L, n)`` with ``poses``. The same checks as :func:`contract` are made.
     """
     levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
-    start = _start(scenario, tuple(constraints), levels, poses, reference, None, max_robots, max_memory_mb)
+    constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
+    start = _start(scenario, constraints, levels, poses, reference, None, max_robots, max_memory_mb)
     return start.box, start.pairs
 
 
 def contract(
     scenario: Scenario,
-    constraints: Iterable[str] = ("az", "dist", "azdist"),
+    constraints: Iterable[str] | None = None,
     levels: Iterable[float] = DEFAULT_LEVELS,
     rtol: float = 1e-4,
     max_sweeps: int = 1000,
@@ -255,7 +274,8 @@ def contract(
     ----------
     scenario : Scenario
     constraints : iterable of str
-        Names from :data:`CONSTRAINTS` (``sym``, ``az``, ``dist``, ``azdist``, ``br``, ``brdist``).
+        Names from :data:`CONSTRAINTS` (``sym``, ``az``, ``dist``, ``azdist``, ``br``, ``brdist``, ...);
+        by default those of the matrices the scenario has (:func:`default_constraints`).
     levels : iterable of float
         The r-levels, all contracted at once (in one array operation per contractor).
     rtol : float
@@ -293,7 +313,7 @@ def contract(
     Result
         Inconsistent levels are reported ``"empty"`` in ``result.status``.
     """
-    constraints = tuple(constraints)
+    constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
     levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
@@ -359,7 +379,7 @@ def _result(scenario, box, info, pairs, initial, levels, constraints, outliers, 
     )
 
 
-def localize(scenario: Scenario, constraints: Iterable[str] = ("az", "dist", "azdist"), levels=DEFAULT_LEVELS, reference=0, **kw) -> Result:
+def localize(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS, reference=0, **kw) -> Result:
     """Contract the matrices and every robot's pose jointly, in the frame of ``reference``.
 
     With azimuths the frame's axes are the world's (east, north); with bearings only the
