@@ -1,4 +1,4 @@
-"""Generate the scenarios of the paper's Examples 4 and 5 (shipped in examples/).
+"""Generate the scenarios of the paper's Examples 4 and 5 (shipped as package data in src/fuzzloc/data/, linked from examples/).
 
 The paper does not print its 14-robot and 10-robot data; these are simulated groups of the
 same sizes, with the ground truth, so that every figure can mark the true positions.
@@ -13,7 +13,7 @@ import pathlib
 
 from fuzzloc import save_scenario, simulate
 
-HERE = pathlib.Path(__file__).resolve().parent
+HERE = pathlib.Path(__file__).resolve().parents[1] / "src" / "fuzzloc" / "data"  # package data
 
 
 def main():

@@ -10,6 +10,7 @@ import argparse
 import csv
 import html
 import pathlib
+from importlib import resources
 import sys
 
 import numpy as np
@@ -46,11 +47,6 @@ def _localization(out, stem, sc, constraints, levels, title, pose_matrices=None,
     save_figure(fig, str(out / stem))
     return f"{stem}.png", "\n".join(lines)
 
-DATA_DIRS = [
-    pathlib.Path(__file__).resolve().parents[2] / "examples",
-    pathlib.Path(__file__).resolve().parents[3] / "shared" / "data",
-]
-
 TABLE1_LEVELS = [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
 # The paper's Table 1: r, [S21_r], C_sym([S21_r]) ("---" at r = 1: no contraction shown).
 TABLE1_PRINTED = [
@@ -71,12 +67,13 @@ TABLE2_PRINTED = [
 ]
 
 
-def find_data(name: str) -> pathlib.Path:
-    for d in DATA_DIRS:
-        p = d / name
-        if p.exists():
-            return p
-    raise FileNotFoundError(f"{name} not found in {', '.join(map(str, DATA_DIRS))}")
+def find_data(name: str):
+    """The paper's scenario ``name``, shipped as package data (``fuzzloc/data``): any install has it."""
+    path = resources.files("fuzzloc") / "data" / name
+    if not path.is_file():
+        known = sorted(p.name for p in (resources.files("fuzzloc") / "data").iterdir() if p.name.endswith(".json"))
+        raise FileNotFoundError(f"{name}: not among the shipped scenarios ({', '.join(known)})")
+    return path
 
 
 def fmt_interval(lo: float, hi: float, digits: int) -> str:
