@@ -110,3 +110,11 @@ def test_default_constraints_of_each_kind_of_scenario():
     assert default_constraints(simulate(4, seed=1, measure=("bearing",))) == ("br",)
     assert default_constraints(simulate(4, seed=1, measure=("distance",))) == ("dist",)
     assert default_constraints(fuzzloc.load_scenario(EX / "paper-example-1.json")) == ("sym",)
+
+
+def test_deeply_nested_json_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "nested.json"
+    bad.write_text("[" * 100_000 + "]" * 100_000)
+    rc, so, se = run("contract", bad)
+    assert rc == 2 and "Traceback" not in se
+    assert se.strip().count("\n") == 0 and "nested.json" in se and "nested too deeply" in se
