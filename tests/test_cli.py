@@ -118,3 +118,22 @@ def test_deeply_nested_json_is_one_line_and_exit_2(tmp_path):
     rc, so, se = run("contract", bad)
     assert rc == 2 and "Traceback" not in se
     assert se.strip().count("\n") == 0 and "nested.json" in se and "nested too deeply" in se
+
+
+def test_truth_is_reported_per_level_and_a_lost_truth_is_named(tmp_path):
+    """Status "ok" does not mean the truth is inside: the report and the JSON say it per level."""
+    group = tmp_path / "g.json"
+    rc, so, se = run("simulate", "--robots", 5, "--seed", 3, "--truth-level", 0.5, "--out", group)
+    assert rc == 0, se
+    out = tmp_path / "r.json"
+    rc, so, se = run("localize", group, "--levels", "0.2,0.5", "--out", out)
+    assert rc == 0, se
+    assert so.count("truth inside") == 2
+    assert json.loads(out.read_text())["truth_kept"] == [True, True]
+    d = json.loads(group.read_text())
+    d["truth"]["x"][3] += 500.0  # a truth the measurements do not describe
+    group.write_text(json.dumps(d))
+    rc, so, se = run("localize", group, "--levels", "0.2,0.5", "--out", out)
+    assert rc == 0, se
+    assert "TRUTH LOST (robots 3)" in so
+    assert json.loads(out.read_text())["truth_kept"] == [False, False]

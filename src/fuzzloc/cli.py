@@ -90,6 +90,7 @@ def _report(sc, scenario, names, lv, res, out_path):
     chosen = "" if names else " (chosen from the scenario's matrices)"
     click.echo(f"{sc.name or scenario}: {', '.join(res.constraints)}{chosen} on {sc.n} robots, {len(lv)} levels")
     click.echo(f"  sweeps {res.sweeps} ({'converged' if res.converged else 'sweep limit'}), {res.seconds:.3f} s")
+    kept = res.truth_kept() if res.poses else None
     for l, (r, st) in enumerate(zip(res.levels, res.status)):
         line = f"  r = {r:g}: {st}"
         if st == "ok" and res.poses:
@@ -99,6 +100,9 @@ def _report(sc, scenario, names, lv, res, out_path):
             line += f", mean position box half-perimeter {np.mean(w[fin]):.4g}" if fin.any() else ""
             if (~fin).any():
                 line += f", {int((~fin).sum())} robot(s) unbounded"
+        if kept is not None:
+            lost = res.robots_outside(l) if not kept[l] and st == "ok" else ()
+            line += ", truth inside" if kept[l] else (f", TRUTH LOST (robots {', '.join(map(str, lost))})" if len(lost) else "")
         click.echo(line)
     if res.any_empty:
         c = res.consistency

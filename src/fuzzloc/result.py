@@ -133,6 +133,36 @@ class Result:
         head = None if t.heading is None else np.asarray(t.heading) - th
         return {"x": c * dx + s * dy, "y": -s * dx + c * dy, "heading": head}
 
+    def truth_kept(self):
+        """Per level, whether every true pose lies in its box (``None`` without a truth or poses).
+
+        ``x`` and ``y`` must lie in their intervals, a heading in its arc modulo 2π (within
+        1e-12 rad). An empty level keeps nothing: ``False`` there.
+        """
+        t = self.truth_in_frame()
+        if t is None or "x" not in self.poses:
+            return None
+        kept = np.ones(len(self.levels), dtype=bool)
+        for k in ("x", "y", "heading"):
+            if k not in self.poses or t.get(k) is None:
+                continue
+            c, v = self.poses[k].cuts, np.asarray(t[k], float)[None, :]
+            with np.errstate(invalid="ignore"):
+                if k == "heading":
+                    inside = (np.mod(v - c.lo + 1e-12, 2 * np.pi) <= (c.hi - c.lo) + 2e-12) | ((c.hi - c.lo) >= 2 * np.pi)
+                else:
+                    inside = (c.lo <= v) & (v <= c.hi)
+            kept &= inside.all(axis=1)
+        return kept
+
+    def robots_outside(self, level: int) -> np.ndarray:
+        """The robots whose true position is outside its box at level index ``level``."""
+        t = self.truth_in_frame()
+        X, Y = self.poses["x"].cuts[level], self.poses["y"].cuts[level]
+        with np.errstate(invalid="ignore"):
+            inside = (X.lo <= t["x"]) & (t["x"] <= X.hi) & (Y.lo <= t["y"]) & (t["y"] <= Y.hi)
+        return np.flatnonzero(~inside)
+
     def membership(self, robot: int, x, y, refine: bool = True):
         """The membership of points ``(x, y)`` in the fuzzy region of ``robot``.
 
@@ -183,6 +213,7 @@ class Result:
             "seconds": float(self.seconds),
             "matrices": matrices,
             **({"poses": self._poses_dict()} if self.poses else {}),
+            **({"truth_kept": [bool(k) for k in kept]} if (kept := self.truth_kept()) is not None else {}),
         }
 
     def _poses_dict(self):
