@@ -137,3 +137,18 @@ def test_truth_is_reported_per_level_and_a_lost_truth_is_named(tmp_path):
     assert rc == 0, se
     assert "TRUTH LOST (robots 3)" in so
     assert json.loads(out.read_text())["truth_kept"] == [False, False]
+
+
+def test_default_reference_is_the_best_connected_robot(tmp_path):
+    """Robot 0 measures nothing: the frame is put on the robot with the most measurements, and said so."""
+    t = lambda c, s: {"tfn": [c - s, c, c + s]}  # noqa: E731
+    meas = [{"from": i, "to": j, "distance": t(5.0, 0.1)} for i in (1, 2, 3) for j in (1, 2, 3) if i != j]
+    meas += [{"from": 2, "to": 0, "distance": t(3.0, 0.1)}]
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps({"format": "fuzzloc-scenario/1", "name": "iso", "n": 4, "measurements": meas}))
+    rc, so, se = run("localize", path, "--levels", "0.5")
+    assert rc == 0, se
+    assert "reference robot 2 (the best connected)" in so
+    rc, so, se = run("localize", path, "--levels", "0.5", "--reference", 1)
+    assert rc == 0, se
+    assert "reference robot 1\n" in so

@@ -86,11 +86,13 @@ def _write_json(d, out_path):
         _fail(f"{out_path}: cannot write ({exc.strerror})")
 
 
-def _report(sc, scenario, names, lv, res, out_path):
+def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
     chosen = "" if names else " (chosen from the scenario's matrices)"
     click.echo(f"{sc.name or scenario}: {', '.join(res.constraints)}{chosen} on {sc.n} robots, {len(lv)} levels")
     click.echo(f"  sweeps {res.sweeps} ({'converged' if res.converged else 'sweep limit'}), {res.seconds:.3f} s")
     kept = res.truth_kept() if res.poses else None
+    if res.reference is not None:
+        click.echo(f"  frame: {res.frame}, reference robot {res.reference}{'' if reference_given else ' (the best connected)'}")
     for l, (r, st) in enumerate(zip(res.levels, res.status)):
         line = f"  r = {r:g}: {st}"
         if st == "ok" and res.poses:
@@ -169,7 +171,7 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
 @main.command("localize")
 @click.argument("scenario", type=click.Path(dir_okay=False))
 @_solver_options
-@click.option("--reference", default=0, show_default=True, type=int, help="index of the robot at the origin (0-based, as in files)")
+@click.option("--reference", type=int, help="index of the robot at the origin (0-based, as in files; default: the best-connected robot)")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the result JSON (with poses) here")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="save the localization figure (.png or .svg)")
 @click.option("--paving-depth", default=6, show_default=True, type=click.IntRange(0, 14), help="bisections per region in the figure")
@@ -187,7 +189,7 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
     if plot_path:
         _save_plot(res, plot_path, paving_depth)
     if not quiet:
-        _report(sc, scenario, names, lv, res, out_path)
+        _report(sc, scenario, names, lv, res, out_path, reference_given=reference is not None)
         if plot_path:
             click.echo(f"  wrote {plot_path}")
     sys.exit(EXIT_EMPTY if res.any_empty else EXIT_OK)

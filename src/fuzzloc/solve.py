@@ -17,7 +17,7 @@ from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
 from .scenario import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, Scenario, ScenarioError
 
-__all__ = ["contract", "localize", "initial_box", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS", "default_constraints"]
+__all__ = ["contract", "localize", "initial_box", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS", "default_constraints", "best_connected"]
 
 DEFAULT_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0)
 
@@ -52,6 +52,17 @@ def build_contractor(constraints: Iterable[str], pairs: Pairs | None = None) -> 
     constraints = tuple(constraints)
     _check_names(constraints)
     return Sequence(*(CONSTRAINTS[name][1](pairs) for name in constraints))
+
+
+def best_connected(scenario: Scenario) -> int:
+    """The robot with the most measured entries (from it or to it, every kind), the smallest on a tie:
+    the default reference, as the frame's origin far from the measured robots makes every box grow."""
+    counts = np.zeros(scenario.n, dtype=np.int64)
+    for kind in ("azimuth", "bearing", "distance"):
+        e = scenario.entries(kind) if scenario.has(kind) else None
+        if e is not None:
+            counts += np.bincount(e.i, minlength=scenario.n) + np.bincount(e.j, minlength=scenario.n)
+    return int(np.argmax(counts))
 
 
 def default_constraints(scenario: Scenario) -> tuple:
@@ -239,7 +250,7 @@ def _start(scenario, constraints, levels, poses, reference, pose_matrices, max_r
 
 
 def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS,
-                poses: bool = False, reference: int = 0, max_robots: int = 5000, max_memory_mb: float | None = None):
+                poses: bool = False, reference: int | None = None, max_robots: int = 5000, max_memory_mb: float | None = None):
     """The box the fixed point of :func:`contract` starts from, and its stored pairs.
 
     Returns ``(box, pairs)``: name -> ``IntervalArray``, the matrices in pair form
@@ -248,6 +259,7 @@ def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, le
     """
     levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
     constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
+    reference = best_connected(scenario) if reference is None else reference
     start = _start(scenario, constraints, levels, poses, reference, None, max_robots, max_memory_mb)
     return start.box, start.pairs
 
@@ -260,7 +272,7 @@ def contract(
     max_sweeps: int = 1000,
     progress=None,
     poses: bool = False,
-    reference: int = 0,
+    reference: int | None = None,
     pose_matrices: Iterable[str] | None = None,
     max_robots: int = 5000,
     max_memory_mb: float | None = None,
@@ -288,8 +300,8 @@ def contract(
         contracted, the matrices in pair form (see :mod:`fuzzloc.pairs`).
     poses : bool
         Also localize the robots (see :func:`localize`), jointly with the matrices.
-    reference : int
-        The robot at the origin of the relative frame.
+    reference : int, optional
+        The robot at the origin of the relative frame (default: :func:`best_connected`).
     pose_matrices : iterable of str, optional
         The measurement matrices the pose relations use (default: those of the
         constraints). A matrix named here but in no constraint is contracted by the pose
@@ -317,6 +329,7 @@ def contract(
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
     levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
+    reference = best_connected(scenario) if reference is None else reference
     start = _start(scenario, constraints, levels, poses, reference, pose_matrices, max_robots, max_memory_mb)
     box, pairs, initial, is_measured, frame, variables = (
         start.box, start.pairs, start.initial, start.measured, start.frame, start.variables)
@@ -379,7 +392,7 @@ def _result(scenario, box, info, pairs, initial, levels, constraints, outliers, 
     )
 
 
-def localize(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS, reference=0, **kw) -> Result:
+def localize(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS, reference=None, **kw) -> Result:
     """Contract the matrices and every robot's pose jointly, in the frame of ``reference``.
 
     With azimuths the frame's axes are the world's (east, north); with bearings only the
