@@ -361,3 +361,23 @@ def test_save_scenario_keeps_meta(tmp_path):
     back = json.loads(out.read_text())
     assert back["meta"] == {"seed": 7, "note": "kept"} and back["source"] == "s" and back["description"] == "d"
     assert fuzzloc.load_scenario(out).meta == sc.meta
+
+
+def test_unbounded_endpoints_are_null_and_read_back_infinite(tmp_path):
+    """One convention for files: an unbounded endpoint is null, in scenarios as in results."""
+    from fuzzloc.scenario import save_scenario
+
+    src = tmp_path / "a.json"
+    src.write_text(json.dumps({"format": "fuzzloc-scenario/1", "name": "u", "n": 2, "distance": [
+        [None, {"interval": [1.5, None]}],
+        [{"cuts": {"levels": [0.2, 1.0], "lo": [None, 1.0], "hi": [None, 3.0]}}, None]]}))
+    sc = fuzzloc.load_scenario(src)
+    out = tmp_path / "b.json"
+    save_scenario(sc, out)
+    text = out.read_text()
+    assert "1e+308" not in text and "Infinity" not in text
+    back = json.loads(text)["distance"]
+    assert back[0][1] == {"interval": [1.5, None]}
+    assert back[1][0]["cuts"]["lo"][0] is None and back[1][0]["cuts"]["hi"][0] is None
+    again = fuzzloc.load_scenario(out)
+    assert np.isinf(again.distance[0][1].support.hi) and again.distance[0][1].support.lo == 1.5

@@ -440,14 +440,21 @@ def parse_entry(value, where: str, source: str):
             raise ScenarioError(source, where, f"unknown fuzzy number {family!r} (known: tfn, gfn, trap, interval, cuts)")
         if not isinstance(params, list) or len(params) != arity:
             raise ScenarioError(source, where, f"{family} needs a list of {arity} numbers, got {json.dumps(params)}")
-        nums = [_number(p, where, source, allow_inf=(family == "interval")) for p in params]
+        if family == "interval":  # null: an unbounded endpoint
+            nums = [_number(p, where, source, allow_inf=True, unbounded=end) for p, end in zip(params, (-math.inf, math.inf))]
+        else:
+            nums = [_number(p, where, source) for p in params]
         maker = {"tfn": fuzzy.tfn, "gfn": fuzzy.gfn, "trap": fuzzy.trap, "interval": fuzzy.interval_fn}[family]
         return maker(*nums)
     except fuzzy.FuzzyNumberError as exc:
         raise ScenarioError(source, where, str(exc)) from None
 
 
-def _number(p, where, source, allow_inf=False):
+def _number(p, where, source, allow_inf=False, unbounded=None):
+    """A finite number; with ``allow_inf`` an infinite one too, and with ``unbounded`` (the
+    infinity it stands for) ``null``, the files' one way to write an unbounded endpoint."""
+    if p is None and unbounded is not None:
+        return unbounded
     if isinstance(p, bool) or not isinstance(p, (int, float)):
         raise ScenarioError(source, where, f"expected a number, got {json.dumps(p)}")
     if allow_inf and p in (math.inf, -math.inf):
@@ -470,7 +477,8 @@ def _parse_cuts(params, where, source):
         v = params[k]
         if not isinstance(v, list) or not v:
             raise ScenarioError(source, f"{where}.cuts.{k}", "must be a non-empty list of numbers")
-        arrays[k] = [_number(p, f"{where}.cuts.{k}", source, allow_inf=(k != "levels")) for p in v]
+        end = {"lo": -math.inf, "hi": math.inf}.get(k)  # null: an unbounded endpoint
+        arrays[k] = [_number(p, f"{where}.cuts.{k}", source, allow_inf=end is not None, unbounded=end) for p in v]
     if not (len(arrays["levels"]) == len(arrays["lo"]) == len(arrays["hi"])):
         raise ScenarioError(source, f"{where}.cuts", "levels, lo and hi must have the same length")
     return fuzzy.from_cuts(arrays["levels"], arrays["lo"], arrays["hi"])
@@ -544,7 +552,7 @@ def entry_to_json(number):
     family = {fuzzy.TriangularFN: "tfn", fuzzy.GaussianFN: "gfn", fuzzy.TrapezoidalFN: "trap", fuzzy.IntervalFN: "interval"}
     for cls, key in family.items():
         if isinstance(number, cls):
-            return {key: [float(p) for p in number.params]}
+            return {key: _json_bounds(number.params)}
     raise TypeError(f"cannot write {number!r} to a scenario file")
 
 
@@ -562,13 +570,13 @@ def _entries_json(e: FuzzyEntries) -> list:
             out.append(entry_to_json(e.others[k]))
         else:
             name, arity = _JSON_FAMILY[code]
-            out.append({name: params[k][:arity]})
+            out.append({name: _json_bounds(params[k][:arity]) if code == INTERVAL else params[k][:arity]})
     return out
 
 
 def _json_bounds(a):
-    # JSON has no infinity: unbounded cut bounds are written as +-1e308 (read back as the same).
-    return [float(np.clip(v, -1e308, 1e308)) for v in np.asarray(a, float)]
+    """Endpoints for JSON, which has no infinity: ``null`` for an unbounded one (as in result files)."""
+    return [float(v) if math.isfinite(v) else None for v in np.asarray(a, float).tolist()]
 
 
 def _matrix_json(e: FuzzyEntries, n: int) -> list:
