@@ -340,12 +340,13 @@ def contract(
         discards = relax.variants(discardable, outliers, max_variants)
         _check_resources(scenario.n, len(levels) * len(discards), variables, max_robots, max_memory_mb, len(pairs))
         box = relax.expand(box, discards, {k: MISSING[k] for k in discardable})
-    box, info = _fixed_point(engine, constraints, pairs, box, start.pose_matrices if poses else (), rtol, max_sweeps, progress)
+    box, info = _fixed_point(engine, constraints, pairs, box, start.pose_matrices if poses else (), rtol, max_sweeps, progress,
+                             len(levels))
     return _result(scenario, box, info, pairs, initial, levels, constraints, outliers,
                    relax.join if outliers else None, len(discards) if outliers else 0, poses, reference, frame)
 
 
-def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweeps, progress):
+def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweeps, progress, levels):
     """The fixed point of the constraints (and pose relations) on the pair-form box, by ``engine``."""
     if engine == "reference":
         ctc = build_contractor(constraints, pairs)
@@ -354,8 +355,10 @@ def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweep
         return fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
     from .engine import contract_box  # compiled on first use (cached on disk by numba)
 
+    # The levels (ascending, in groups of `levels` per outlier variant) are nested: each starts
+    # from the fixed point of the level below.
     return contract_box(constraints, pairs, box, pose_matrices, rtol=min(rtol, COMPILED_WAKE_RTOL),
-                        max_sweeps=max_sweeps, progress=progress)
+                        max_sweeps=max_sweeps, progress=progress, chain=levels)
 
 
 def _result(scenario, box, info, pairs, initial, levels, constraints, outliers, join, variants, poses, reference, frame):

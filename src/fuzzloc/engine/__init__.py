@@ -22,18 +22,20 @@ _ROUND_PASSES = 4
 
 
 def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 1e-9, max_sweeps: int = 1000,
-                 progress=None, threads: int | None = None):
+                 progress=None, threads: int | None = None, chain: int = 0):
     """Contract ``box`` (matrices in pair form ``(L, E)`` over ``pairs``, poses ``(L, n)``) to the
     fixed point of ``constraints`` and, with ``pose_matrices``, the pose relations.
 
     Each level (leading axis) is propagated on its own until no variable moves by more than
     ``rtol`` of its width, or for at most ``max_sweeps`` passes' worth of contractions. A
-    level found empty is empty in every variable. Returns ``(box, FixpointInfo)``; the info's
+    level found empty is empty in every variable. With ``chain`` > 0 the leading axis is groups of
+    ``chain`` nested levels in ascending order (the cuts of a level inside those below it), and a
+    level starts from the fixed point of the level below it. Returns ``(box, FixpointInfo)``; the info's
     ``sweeps`` counts the contractions of the busiest level in passes over the instances.
     """
     problem = build_problem(constraints, pairs, box, pose_matrices)
     lo, hi = problem.flatten(box)
-    run = Propagation(problem, lo, hi, rtol, threads)
+    run = Propagation(problem, lo, hi, rtol, threads, chain)
     N = max(problem.instances, 1)
     limit = int(max_sweeps) * N
     step = _ROUND_PASSES * N if progress is not None else limit

@@ -96,14 +96,43 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     return status
 
 
+@njit(cache=True, error_model="numpy")
+def _start_from(lo, hi, base_lo, base_hi, prev_lo, prev_hi):
+    """Intersect a level not yet contracted with the fixed point of the level below it (nested
+    cuts: every solution at a higher level is one at the lower level too, so it lies there)."""
+    for v in range(lo.shape[0]):
+        if prev_lo[v] > lo[v]:
+            lo[v] = prev_lo[v]
+        if prev_hi[v] < hi[v]:
+            hi[v] = prev_hi[v]
+        if not lo[v] <= hi[v]:  # crossed, or an empty level below: empty here too
+            lo[v] = np.nan
+            hi[v] = np.nan
+        base_lo[v] = lo[v]
+        base_hi[v] = hi[v]
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
-                args, inc_ptr, inc_inst, rtol, budget):
-    """Contract the ``levels`` one after the other (without the GIL: threads run other levels)."""
+def _run_levels(levels, chain, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
+                block_argbase, args, inc_ptr, inc_inst, rtol, budget):
+    """Contract the ``levels`` one after the other (without the GIL: threads run other levels).
+
+    With ``chain`` > 0 the leading axis is groups of ``chain`` nested levels, ascending: a level
+    starts from the fixed point of the one below it when that one is done, and a share stops at a
+    level left unfinished (its budget spent) so that the next round goes on from there.
+    """
     for l in levels:
-        if state[l, 3] == RUNNING:
-            _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
-                       block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget)
+        if state[l, 3] != RUNNING:
+            continue
+        if chain > 0 and state[l, 2] == 0 and l % chain != 0 and state[l - 1, 3] != RUNNING:
+            _start_from(lo[l], hi[l], base_lo[l], base_hi[l], lo[l - 1], hi[l - 1])
+            if state[l - 1, 3] == EMPTY:
+                state[l, 3] = EMPTY
+                continue
+        status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
+                            block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget)
+        if chain > 0 and status == RUNNING:
+            return
 
 
 class Propagation:
@@ -119,10 +148,14 @@ class Propagation:
         width since it last woke its instances wakes them again.
     threads : int, optional
         Levels contracted at once (default: the machine's cores).
+    chain : int
+        If > 0, the leading axis is groups of ``chain`` nested levels in ascending order: each
+        level starts from the fixed point of the level below it (in the same share of levels).
     """
 
-    def __init__(self, problem: Problem, lo, hi, rtol: float, threads: int | None = None):
+    def __init__(self, problem: Problem, lo, hi, rtol: float, threads: int | None = None, chain: int = 0):
         self.problem = problem
+        self.chain = int(chain)
         self.threads = max(1, threads or os.cpu_count() or 1)
         self.lo, self.hi = lo, hi
         self.rtol = float(rtol)
@@ -166,7 +199,7 @@ class Propagation:
         shares = [s for s in np.array_split(running, threads) if len(s)] if len(running) else []
 
         def run(levels):
-            _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
+            _run_levels(levels, self.chain, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
                         self.rtol, int(budget))
 
