@@ -1,18 +1,28 @@
-"""How far a sweep is from the memory-bandwidth bound of the machine.
+"""How far one pass of the compiled engine is from the memory-bandwidth bound of the machine.
 
-Usage: ``python -m bench.bandwidth N`` prints one JSON line (its own process).
+Usage: ``python -m bench.bandwidth [sparse] N`` prints one JSON line (its own process);
+``sparse``: the group of ``bench/large_sparse.py``, with the poses, at level r = 0.2.
 
-* **Bandwidth**: the best of 5 copies of a 512 MB float64 array (``numpy.copyto``), counted
-  as bytes read plus bytes written, i.e. what a streaming kernel can move per second here.
-* **Bytes moved in one sweep**: the first sweep of ``az, dist, azdist`` on a dense group
-  with 10 levels (every triple and level contracted), counting the operands and results of
-  every interval kernel call (``+ - * / sin asin ...``), every intersection and hull, and
-  every gather (``take``) of the pair and triple engines: the array traffic of
-  the sweep, not counting the temporaries inside numpy functions (so a lower bound).
-* **Compulsory bytes**: what any implementation must move per sweep: each triple reads its
-  six entries and writes six contracted ones, 16 bytes each, for every level.
+* **Bandwidth**: the best of 5 copies of a 512 MB float64 array (``numpy.copyto``, one
+  thread), counted as bytes read plus bytes written, i.e. what a streaming kernel can move
+  per second here.
+* **One pass**: every instance of ``az, dist, azdist`` on a dense group of ``N`` robots,
+  contracted once, at one level (r = 0.5, from the initial cuts), in one thread: the
+  engine's own propagation loop (``Propagation.run`` with a budget of one pass), queue and
+  wake-ups included. Best of 3, from fresh bounds each time. The same pass restricted to the
+  instances of one relation gives its nanoseconds per contraction; the same pass with an
+  infinite wake-up tolerance (no instance put back in the queue) the time of the kernels
+  alone, and the difference the time of the wake-ups (the scans of the incidence lists of
+  the variables that moved).
+* **Bytes the pass must move**: each instance of arity ``a`` reads its ``a`` indices
+  (4 bytes each) and its ``a`` entries (lo and hi, 16 bytes) and writes the ``a`` contracted
+  entries back (16 bytes), and the queue hands it out (4-byte index, 1-byte flag):
+  ``36 a + 5`` bytes per instance, as if none of it stayed in a cache.
+* **Compulsory bytes**: what must come from memory at least once: the index table and the
+  queue once, and the level's bounds read once and written once (a level's bounds fit in
+  the caches here: 16 bytes per variable).
 
-The ratios say how many times slower than the bandwidth bound the sweep runs.
+The ratios say how many times slower than the bandwidth bound the pass runs.
 """
 
 from __future__ import annotations
@@ -22,6 +32,10 @@ import sys
 import time
 
 import numpy as np
+
+from .common import KIND_NAMES
+
+LEVEL = 4  # r = 0.5 of 0.1, ..., 1.0
 
 
 def bandwidth(mb: int = 512, repeat: int = 5) -> float:
@@ -36,78 +50,89 @@ def bandwidth(mb: int = 512, repeat: int = 5) -> float:
     return 2 * a.nbytes / best
 
 
-def _nbytes(*arrays):
-    return sum(np.asarray(a).nbytes for a in arrays if isinstance(a, np.ndarray))
-
-
-def counted_sweep(n: int, levels: int = 10):
-    """Seconds and array bytes of the first sweep on a dense group of ``n`` robots."""
-    import fuzzloc
-    import fuzzloc.intervals as I
-    from fuzzloc.constraints import triples
+def _problem(n, levels=10, sparse=False):
+    """The engine's tables and one level's bounds: a dense group (matrices only), or with
+    ``sparse`` the group of ``bench/large_sparse.py`` with the poses (level r = 0.2)."""
+    from fuzzloc.engine.problem import build_problem
+    from fuzzloc.solve import initial_box
     from fuzzloc.simulate import simulate
 
-    moved = [0]
-
-    def counting(fn):
-        def wrapped(*args):
-            out = fn(*args)
-            moved[0] += _nbytes(*args) + _nbytes(*(out if isinstance(out, tuple) else (out,)))
-            return out
-
-        return wrapped
-
-    for name in ("add", "sub", "mul", "div", "sqr", "sqrt", "sin", "cos", "asin", "acos", "atan2"):
-        if hasattr(I._K, name):
-            setattr(I._K, name, counting(getattr(I._K, name)))
-    for name in ("intersect", "hull"):
-        fn = getattr(I, name)
-
-        def wrapped(a, b, _fn=fn):
-            out = _fn(a, b)
-            moved[0] += sum(_nbytes(v.lo, v.hi) for v in (I.as_interval(a), I.as_interval(b), out))
-            return out
-
-        setattr(I, name, wrapped)
-    take = np.take
-
-    def counted_take(a, idx, axis=None):
-        out = take(a, idx, axis=axis)
-        moved[0] += 2 * out.nbytes + np.asarray(idx).nbytes
-        return out
-
-    triples.np = _NumpyWithTake(counted_take)
-    import fuzzloc.pairs as pairs_mod
-
-    pairs_mod.np = triples.np
-    sc = simulate(n, seed=n, measure=["azimuth", "distance"], truth_level=0.5)
-    lv = np.linspace(0.1, 1.0, levels)
-    res = fuzzloc.contract(sc, constraints=("az", "dist", "azdist"), levels=lv, max_sweeps=1)
-    seconds = res.seconds  # the sweep alone (with the triples' set-up), not reading the scenario
-    T_dist = n * (n - 1) * (n - 2) // 2  # both triple contractors enumerate half the ordered triples
-    compulsory = 2 * T_dist * levels * (3 + 6) * 2 * 16  # dist reads 3 entries, azdist 6; read + write
-    return seconds, moved[0], compulsory, res.sweeps
+    constraints = ("az", "dist", "azdist")
+    if sparse:
+        sc = simulate(n, seed=1, measure=("azimuth", "distance"), sensing_range=14.0, size=100.0 * np.sqrt(n / 200),
+                      truth_level=0.5)
+        box, pairs = initial_box(sc, constraints, levels=np.linspace(0.2, 0.5, levels), poses=True)
+        problem = build_problem(constraints, pairs, box, ("azimuth", "distance"))
+        level = 0
+    else:
+        sc = simulate(n, seed=n, measure=["azimuth", "distance"], truth_level=0.5)
+        box, pairs = initial_box(sc, constraints, levels=np.linspace(0.1, 1.0, levels))
+        problem = build_problem(constraints, pairs, box)
+        level = LEVEL
+    lo, hi = problem.flatten(box)
+    return problem, lo[level:level + 1].copy(), hi[level:level + 1].copy()
 
 
-class _NumpyWithTake:
-    """numpy, with ``take`` replaced (to count the bytes the triple engine gathers)."""
+def one_pass(problem, lo, hi, first=0, last=None, repeat=3, wake=True):
+    """Best seconds of contracting instances ``first..last-1`` once (one level, one thread).
 
-    def __init__(self, take):
-        self._take = take
+    ``wake=False`` runs with an infinite wake-up tolerance: no contraction puts any instance
+    back in the queue, so the time is that of the kernels (and the queue's pops) alone.
+    """
+    from fuzzloc.engine.propagate import Propagation
+    from fuzzloc.solve import COMPILED_WAKE_RTOL
 
-    def __getattr__(self, name):
-        return self._take if name == "take" else getattr(np, name)
+    last = problem.instances if last is None else last
+    ids = np.arange(first, last, dtype=np.int32)
+    best = float("inf")
+    for _ in range(repeat):
+        run = Propagation(problem, lo.copy(), hi.copy(), COMPILED_WAKE_RTOL if wake else np.inf, threads=1)
+        run.queue[0, :len(ids)] = ids
+        run.inq[0] = 0
+        run.inq[0, ids] = 1
+        run.state[0, 0], run.state[0, 1] = 0, len(ids)
+        run.run(len(ids))
+        assert run.contractions[0] == len(ids)
+        best = min(best, run.seconds)
+    return best
+
+
+def measure(n, sparse=False):
+    problem, lo, hi = _problem(n, sparse=sparse)
+    one_pass(problem, lo, hi, 0, min(problem.instances, 1000), repeat=1)  # load the engine
+    seconds = one_pass(problem, lo, hi)
+    kernels = one_pass(problem, lo, hi, wake=False)
+    N = problem.instances
+    per_kind = {}
+    must = 0
+    for b, kind in enumerate(problem.block_kind):
+        s, e = int(problem.block_start[b]), int(problem.block_start[b + 1])
+        a = int(problem.block_arity[b])
+        if kind == 8:  # a pose pair of azimuths and distances uses 6 of its 8 slots (no heading, no bearing)
+            a = int((problem.args[problem.block_argbase[b]:problem.block_argbase[b] + a] >= 0).sum())
+        must += (e - s) * (36 * a + 5)
+        t = one_pass(problem, lo, hi, s, e)
+        k = one_pass(problem, lo, hi, s, e, wake=False)
+        per_kind[KIND_NAMES[int(kind)]] = {"instances": e - s, "arity": a, "seconds": t, "ns_per_contraction": 1e9 * t / (e - s),
+                                           "kernel_ns": 1e9 * k / (e - s), "wake_ns": 1e9 * (t - k) / (e - s)}
+    compulsory = problem.args.nbytes + 5 * N + 2 * 16 * problem.size
+    return {"n": n, "group": "sparse, with poses" if sparse else "dense", "instances": N, "variables": problem.size, "pass_s": seconds, "ns_per_contraction": 1e9 * seconds / N,
+            "kernels_s": kernels, "wake_s": seconds - kernels,
+            "must_bytes": must, "compulsory_bytes": int(compulsory), "per_kind": per_kind}
 
 
 def main(argv):
+    sparse = bool(argv) and argv[0] == "sparse"
+    argv = argv[1:] if sparse else argv
     n = int(argv[0]) if argv else 50
     bw = bandwidth()
-    seconds, moved, compulsory, _ = counted_sweep(n)
-    print(json.dumps({
-        "n": n, "bandwidth_gb_s": bw / 1e9, "sweep_s": seconds, "moved_gb": moved / 1e9, "compulsory_gb": compulsory / 1e9,
-        "bound_moved_s": moved / bw, "bound_compulsory_s": compulsory / bw,
-        "x_moved": seconds / (moved / bw), "x_compulsory": seconds / (compulsory / bw),
-    }))
+    m = measure(n, sparse)
+    m.update({
+        "bandwidth_gb_s": bw / 1e9, "must_gb": m["must_bytes"] / 1e9, "compulsory_gb": m["compulsory_bytes"] / 1e9,
+        "bound_must_s": m["must_bytes"] / bw, "bound_compulsory_s": m["compulsory_bytes"] / bw,
+        "x_must": m["pass_s"] / (m["must_bytes"] / bw), "x_compulsory": m["pass_s"] / (m["compulsory_bytes"] / bw),
+    })
+    print(json.dumps(m))
 
 
 if __name__ == "__main__":

@@ -1,14 +1,20 @@
 """fuzzloc and Codac 2 on the same fixed point: az, dist, azdist, simulated groups, 10 levels.
 
 Both start from the same initial cuts (``simulate(n, seed=n)``, levels r = 0.1, ..., 1) and
-stop each level on the same test (no bound moving by more than 1e-4 of its width in a sweep):
-Codac at the first such sweep, fuzzloc after two in a row. fuzzloc contracts all levels at
-once; Codac (``bench/codac_case.py``: one ``CtcInverse`` per constraint type, all its
+stop each level on a test of the same kind: Codac at the first sweep that moves no bound by
+more than 1e-4 of its width; fuzzloc's compiled engine when its queue is empty (no variable
+moved by more than 1e-6 of its width since it last woke its relations), its reference engine
+after two sweeps in a row that move no bound by more than 1e-4. fuzzloc contracts all levels
+(the compiled engine: the levels shared by its threads); Codac (``bench/codac_case.py``: one ``CtcInverse`` per constraint type, all its
 instances stacked in one ``CtcCartProd`` over local copies) solves each level separately. Each side runs in its own process: ``import codac`` switches its
 process to upward rounding for good, so this module never imports it.
 
+fuzzloc's time is that of its second ``contract`` call in its process (the first, timed too,
+loads the compiled engine from numba's cache and sets up its thread pool); the numpy
+reference engine (``engine="reference"``) is timed the same way, as the "before".
+
 Usage: ``python -m bench.codac_compare`` prints the markdown table;
-``python -m bench.codac_compare fuzzloc N MAX_SWEEPS PATH`` is the fuzzloc side of one case.
+``python -m bench.codac_compare fuzzloc N MAX_SWEEPS PATH [ENGINE]`` is the fuzzloc side of one case.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ import time
 
 import numpy as np
 
-from .common import run_case, total_width
+from .common import markdown_table, run_case, total_width
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CASES = (4, 14, 50)
@@ -34,23 +40,32 @@ def available() -> bool:
     return importlib.util.find_spec("codac") is not None
 
 
-def fuzzloc_case(n, max_sweeps, save):
-    """The fuzzloc side of one case (in its own process): timing, widths, truth; cuts saved to ``save``."""
+def fuzzloc_case(n, max_sweeps, save, engine="compiled"):
+    """The fuzzloc side of one case (in its own process): timing (first and second call),
+    widths, truth; cuts saved to ``save``."""
     import fuzzloc
     from fuzzloc.simulate import simulate, truth_contained
 
+    from .common import EngineStats
 
     sc = simulate(n, seed=n, measure=["azimuth", "distance"], truth_level=0.5)
     levels = np.linspace(0.1, 1.0, LEVELS)
+    call = lambda: fuzzloc.contract(sc, constraints=("az", "dist", "azdist"), levels=levels, max_sweeps=max_sweeps,  # noqa: E731
+                                    engine=engine)
     t0 = time.perf_counter()
-    res = fuzzloc.contract(sc, constraints=("az", "dist", "azdist"), levels=levels, max_sweeps=max_sweeps)
-    seconds = time.perf_counter() - t0
+    call()
+    first = time.perf_counter() - t0
+    with EngineStats() as es:
+        t0 = time.perf_counter()
+        res = call()
+        seconds = time.perf_counter() - t0
     lo = np.stack([res.matrices[m].cuts.lo for m in ("azimuth", "distance")], axis=1)
     hi = np.stack([res.matrices[m].cuts.hi for m in ("azimuth", "distance")], axis=1)
     np.savez(save, lo=lo, hi=hi, levels=levels)
     inside = truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()})
-    return {"n": n, "seconds": seconds, "sweeps": res.sweeps, "converged": res.converged, "width": total_width(lo, hi),
-            "truth_kept": bool(inside[levels <= 0.5].all()), "any_empty": "empty" in res.status}
+    return {"n": n, "engine": engine, "seconds": seconds, "first_call_s": first, "sweeps": res.sweeps, "converged": res.converged,
+            "width": total_width(lo, hi), "truth_kept": bool(inside[levels <= 0.5].all()), "any_empty": "empty" in res.status,
+            **es.summary()}
 
 
 def compare(fuzzloc_npz, codac_npz):
@@ -87,11 +102,18 @@ def run(cases=CASES, max_sweeps=200, centered=False):
             print(f"  fuzzloc vs codac n={n} ...", flush=True)
             fz_path, cd_path = f"{tmp}/fuzzloc-{n}.npz", f"{tmp}/codac-{n}.npz"
             fz = run_case(["bench.codac_compare", "fuzzloc", str(n), str(max_sweeps), fz_path], cwd=ROOT)
+            ref = run_case(["bench.codac_compare", "fuzzloc", str(n), str(max_sweeps), f"{tmp}/ref-{n}.npz", "reference"], cwd=ROOT)
             cd = run_case(["bench.codac_case", str(n), str(max_sweeps), "--save", cd_path] + (["--centered"] if centered else []), cwd=ROOT)
             rows.append({
                 "n": n,
-                "fuzzloc_s": fz["seconds"], "codac_s": cd["seconds"], "codac_build_s": cd["build_seconds"],
-                "time_ratio": cd["seconds"] / fz["seconds"],
+                "fuzzloc_s": fz["seconds"], "fuzzloc_first_s": fz["first_call_s"], "reference_s": ref["seconds"],
+                "codac_s": cd["seconds"], "codac_build_s": cd["build_seconds"],
+                "time_ratio": cd["seconds"] / fz["seconds"], "time_ratio_first": cd["seconds"] / fz["first_call_s"],
+                "reference_ratio": cd["seconds"] / ref["seconds"], "reference_width": ref["width"],
+                "fuzzloc_contractions": fz.get("contractions"), "fuzzloc_instances": fz.get("instances"),
+                "fuzzloc_passes": " ".join(f"{p:g}" for p in fz.get("passes_per_level", [])),
+                "fuzzloc_ns_per_contraction": fz.get("thread_ns_per_contraction"),
+                "fuzzloc_busiest_share": fz.get("busiest_thread_share"),
                 "fuzzloc_width": fz["width"], "codac_width": cd["width"], "width_ratio": fz["width"] / cd["width"],
                 "fuzzloc_truth_kept": fz["truth_kept"], "codac_truth_kept": cd["truth_kept"],
                 "fuzzloc_sweeps": fz["sweeps"], "codac_sweeps": " ".join(map(str, cd["sweeps"])),
@@ -106,24 +128,20 @@ def markdown(rows) -> str:
     """The comparison table (or a line saying it was skipped)."""
     if not rows:
         return "Skipped: Codac is not installed (`pip install codac`)."
-    out = [
-        "| n | fuzzloc s | Codac s (build) | Codac / fuzzloc time | fuzzloc width | Codac width | fuzzloc / Codac width | "
-        "truth kept (fuzzloc / Codac) | sweeps fuzzloc | sweeps Codac per level | max entry difference | Codac tighter by at most |",
-        "|---:|---:|---:|---:|---:|---:|---:|---|---:|---|---:|---:|",
-    ]
-    for r in rows:
-        out.append(
-            f"| {r['n']} | {r['fuzzloc_s']:.2f} | {r['codac_s']:.2f} ({r['codac_build_s']:.2f}) | {r['time_ratio']:.1f} | "
-            f"{r['fuzzloc_width']:.6g} | {r['codac_width']:.6g} | {r['width_ratio']:.10f} | "
-            f"{r['fuzzloc_truth_kept']} / {r['codac_truth_kept']} | {r['fuzzloc_sweeps']} | {r['codac_sweeps']} | "
-            f"{r['max_diff']:.2g} | {r['codac_tighter']:.2g} ({r['codac_tighter_rel']:.1g} of the width) |"
-        )
-    return "\n".join(out)
+    header = ["n", "fuzzloc s (first call)", "reference engine s", "Codac s (build)", "Codac / fuzzloc time",
+              "Codac / reference time", "fuzzloc width", "Codac width", "fuzzloc / Codac width", "truth kept (fuzzloc / Codac)",
+              "fuzzloc passes per level", "sweeps Codac per level", "max entry difference", "Codac tighter by at most"]
+    out = [[r["n"], f"{r['fuzzloc_s']:.4f} ({r['fuzzloc_first_s']:.3f})", f"{r['reference_s']:.3f}",
+            f"{r['codac_s']:.3f} ({r['codac_build_s']:.3f})", f"{r['time_ratio']:.1f}", f"{r['reference_ratio']:.1f}",
+            f"{r['fuzzloc_width']:.6g}", f"{r['codac_width']:.6g}", f"{r['width_ratio']:.10f}",
+            f"{r['fuzzloc_truth_kept']} / {r['codac_truth_kept']}", r["fuzzloc_passes"], r["codac_sweeps"],
+            f"{r['max_diff']:.2g}", f"{r['codac_tighter']:.2g} ({r['codac_tighter_rel']:.1g} of the width)"] for r in rows]
+    return markdown_table(header, out)
 
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["fuzzloc"]:
         n, max_sweeps, save = int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-        print(json.dumps(fuzzloc_case(n, max_sweeps, save)))
+        print(json.dumps(fuzzloc_case(n, max_sweeps, save, *sys.argv[5:6])))
     else:
         print(markdown(run()))

@@ -93,3 +93,173 @@ def git_rev() -> str:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
+
+
+def run_case_timed(module_args, timeout=None, cwd=None, env=None) -> dict:
+    """:func:`run_case` with the process's wall time (``process_s``, start to exit, measured
+    here) and an optional ``timeout`` in seconds.
+
+    On a timeout the case is stopped (its own process only) and the result is
+    ``{"timed_out": True, "process_s": ..., "progress": [...]}``: the JSON lines it had
+    printed on stderr (a case reports its progress there).
+    """
+    import json
+    import sys
+
+    t0 = time.perf_counter()
+    p = subprocess.Popen([sys.executable, "-m", *module_args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, cwd=cwd, env=env)
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        progress = []
+        for line in err.splitlines():
+            try:
+                progress.append(json.loads(line))
+            except ValueError:
+                pass
+        return {"timed_out": True, "process_s": time.perf_counter() - t0, "progress": progress}
+    seconds = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(module_args)} failed:\n{err}")
+    row = json.loads(out.strip().splitlines()[-1])
+    row["process_s"] = seconds
+    return row
+
+
+def load_average() -> float:
+    """The machine's 1-minute load average (what ``uptime`` shows first)."""
+    try:
+        return float(os.getloadavg()[0])
+    except OSError:
+        return float("nan")
+
+
+_NUMBER = None
+
+
+def _numeric(cell: str) -> bool:
+    global _NUMBER
+    if _NUMBER is None:
+        import re
+
+        _NUMBER = re.compile(r"^[-+]?(\d[\d,]*\.?\d*|\.\d+)([eE][-+]?\d+)?\s*(x|%|s|ms|MB|GB)?$")
+    return bool(_NUMBER.match(cell.strip()))
+
+
+def markdown_table(header, rows, align=None) -> str:
+    """One markdown table: ``header`` (column titles) and ``rows`` (sequences of cells).
+
+    Cells are written as given (``str()`` of non-strings, ``""`` for None). ``align`` is one
+    character per column, ``l`` or ``r``; by default a column is right-aligned when every
+    non-empty cell of it reads as a number (optionally followed by x, %, s, ms, MB or GB).
+    """
+    rows = [["" if c is None else str(c) for c in r] for r in rows]
+    for r in rows:
+        if len(r) != len(header):
+            raise ValueError(f"row of {len(r)} cells under a header of {len(header)}: {r}")
+    if align is None:
+        align = "".join(
+            "r" if any(r[k] for r in rows) and all(_numeric(r[k]) for r in rows if r[k]) else "l" for k in range(len(header)))
+    rule = "|" + "|".join("---:" if a == "r" else "---" for a in align) + "|"
+    lines = ["| " + " | ".join(header) + " |", rule]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+KIND_NAMES = ("sym", "antipodal", "distance pair", "triangle", "law of sines", "angle sum", "loop closure",
+              "law of cosines", "pose pair")
+
+
+class EngineStats:
+    """Records what the compiled engine did while active (a context manager).
+
+    Every :class:`fuzzloc.engine.propagate.Propagation` that ``fuzzloc.engine.contract_box``
+    creates is kept; :meth:`summary` reads its counters: instances (by relation), the
+    contractions of each level, the passes they make (contractions over instances), the
+    engine's seconds, the wall nanoseconds per contraction, and those of the busiest thread
+    (the engine's seconds over the contractions of the thread that did the most).
+    """
+
+    def __enter__(self):
+        import fuzzloc.engine as E
+
+        self._module, self._orig, self.runs = E, E.Propagation, []
+        runs = self.runs
+
+        class Recording(E.Propagation):
+            def __init__(self, *args, **kw):
+                super().__init__(*args, **kw)
+                runs.append(self)
+
+        E.Propagation = Recording
+        return self
+
+    def __exit__(self, *exc):
+        self._module.Propagation = self._orig
+        return False
+
+    def summary(self) -> dict:
+        """Counters of the last propagation (``{}`` if the compiled engine did not run)."""
+        if not self.runs:
+            return {}
+        from fuzzloc.engine import propagate
+
+        run = self.runs[-1]
+        p = run.problem
+        N = p.instances
+        L = run.lo.shape[0]
+        per_level = [int(c) for c in run.contractions]
+        total = sum(per_level)
+        by_kind = {}
+        for b, kind in enumerate(p.block_kind):
+            by_kind[KIND_NAMES[int(kind)]] = by_kind.get(KIND_NAMES[int(kind)], 0) + int(p.block_start[b + 1] - p.block_start[b])
+        threads = min(run.threads, L) if N * L >= propagate._PARALLEL_MIN_WORK else 1
+        # The levels are split among the threads in contiguous shares (Propagation.run):
+        # the busiest share sets the wall time.
+        busiest = max(int(sum(per_level[l] for l in share)) for share in np.array_split(np.arange(L), threads))
+        return {
+            "instances": N, "instances_by_kind": by_kind, "levels": L,
+            "contractions_per_level": per_level,
+            "passes_per_level": [round(c / max(N, 1), 2) for c in per_level],
+            "contractions": total, "engine_s": run.seconds, "threads": threads,
+            "ns_per_contraction": 1e9 * run.seconds / max(total, 1),
+            "busiest_thread_contractions": busiest,
+            "busiest_thread_share": busiest / max(total, 1),
+            "thread_ns_per_contraction": 1e9 * run.seconds / max(busiest, 1),
+        }
+
+
+class PhaseTimer:
+    """Wall seconds spent in some functions while active: ``PhaseTimer({"name": (module, attr)})``.
+
+    Each function is replaced by a timing wrapper (calls add up); the originals come back
+    on exit. ``seconds`` maps each name to its total.
+    """
+
+    def __init__(self, targets: dict):
+        self.targets = targets
+        self.seconds = {k: 0.0 for k in targets}
+
+    def __enter__(self):
+        self._saved = []
+        for name, (module, attr) in self.targets.items():
+            fn = getattr(module, attr)
+            self._saved.append((module, attr, fn))
+
+            def wrapped(*args, _fn=fn, _name=name, **kw):
+                t0 = time.perf_counter()
+                try:
+                    return _fn(*args, **kw)
+                finally:
+                    self.seconds[_name] += time.perf_counter() - t0
+
+            setattr(module, attr, wrapped)
+        return self
+
+    def __exit__(self, *exc):
+        for module, attr, fn in reversed(self._saved):
+            setattr(module, attr, fn)
+        return False

@@ -22,7 +22,10 @@ import time
 import numpy as np
 
 import fuzzloc
+import fuzzloc.intervals
 from fuzzloc.simulate import exact_measurements, simulate
+
+from .common import markdown_table
 
 LEVEL = 0.5
 GROUPS = 12
@@ -142,8 +145,12 @@ def _outlier(sc, rng):
 
 
 def run(groups=GROUPS, n=N):
+    """The table's rows (the compiled engine loaded first, so that no group pays for it)."""
     import gtsam
 
+    from fuzzloc.engine.warm import warm
+
+    warm(verbose=False)
     rows = []
     for kind, measure, constraints in (("azimuth", ("azimuth", "distance"), ("az", "dist", "azdist")),
                                        ("bearing", ("bearing", "distance"), ("br", "dist", "brdist"))):
@@ -190,46 +197,62 @@ def run(groups=GROUPS, n=N):
     return rows
 
 
-def dense_case(n=100, levels=10):
+def dense_case(n=100, levels=10, engine="compiled", gtsam_too=True):
     """One dense group of ``n`` robots (azimuths and distances between all pairs), timed both ways.
 
-    fuzzloc: ``localize`` with ``levels`` levels, matrices and poses to the fixed point.
-    GTSAM: Levenberg-Marquardt from the midpoints of fuzzloc's boxes at r = 0.5, plus the
-    marginals. Returns a dict of seconds and containment.
+    fuzzloc: ``python -m bench.dense_localize`` in its own process on the scenario saved to a
+    file, ``localize`` with ``levels`` levels, matrices and poses to the fixed point; the
+    whole process is timed (start to exit: interpreter, imports, loading the compiled engine
+    from numba's cache, reading the file, the fixed point, writing the boxes). GTSAM
+    (imported beforehand): Levenberg-Marquardt from the midpoints of fuzzloc's boxes at
+    r = 0.5, plus the marginals. Returns a dict of seconds and containment.
     """
-    import gtsam
+    import tempfile
+
+    from .common import run_case_timed
 
     sc = simulate(n, seed=n, measure=("azimuth", "distance"), truth_level=LEVEL, angle_spread=0.03, distance_spread=0.04)
-    lv = np.linspace(0.1, 1.0, levels)
-    t0 = time.perf_counter()
-    res = fuzzloc.localize(sc, ("az", "dist", "azdist"), levels=lv, max_sweeps=400)
-    t_fz = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as tmp:
+        path, out = f"{tmp}/dense-{n}.json", f"{tmp}/boxes-{n}.npz"
+        fuzzloc.save_scenario(sc, path)
+        fz = run_case_timed(["bench.dense_localize", path, str(levels), out, engine])
+        b = dict(np.load(out))
+    lv = b["levels"]
     at = int(np.argmin(np.abs(lv - LEVEL)))
-    X, Y = res.poses["x"].cuts[at], res.poses["y"].cuts[at]
-    truth = res.truth_in_frame()
-    ok = np.delete((X.lo <= truth["x"]) & (truth["x"] <= X.hi) & (Y.lo <= truth["y"]) & (truth["y"] <= Y.hi), res.reference)
+    ref = int(b["reference"])
+    X = fuzzloc.intervals.IntervalArray(b["xlo"][at], b["xhi"][at])
+    Y = fuzzloc.intervals.IntervalArray(b["ylo"][at], b["yhi"][at])
+    truth = {"x": b["tx"], "y": b["ty"]}
+    ok = np.delete((X.lo <= truth["x"]) & (truth["x"] <= X.hi) & (Y.lo <= truth["y"]) & (truth["y"] <= Y.hi), ref)
+    row = {"n": n, "levels": levels, "engine": engine, "fuzzloc_s": fz["process_s"], "fuzzloc_in_process_s": fz["in_process_s"],
+           "fuzzloc_localize_s": fz["localize_s"], "fuzzloc_fixed_point_s": fz["fixed_point_s"], "fuzzloc_import_s": fz["import_s"],
+           "fuzzloc_sweeps": fz["sweeps"], "fuzzloc_converged": fz["converged"], "fuzzloc_robots_in": int(ok.sum()),
+           "robots": n - 1, "peak_rss_mb": fz["peak_rss_mb"],
+           **{k: fz[k] for k in ("instances", "contractions", "passes_per_level", "thread_ns_per_contraction",
+                                 "busiest_thread_share", "threads") if k in fz}}
+    if not gtsam_too:
+        return row
+    import gtsam
+
     init = np.stack([np.where(np.isfinite(X.hi - X.lo), 0.5 * (X.lo + X.hi), 0.0),
                      np.where(np.isfinite(Y.hi - Y.lo), 0.5 * (Y.lo + Y.hi), 0.0)], axis=1)
-    graph, values = _gtsam_azimuth(sc, init, res.reference)
+    graph, values = _gtsam_azimuth(sc, init, ref)
     t0 = time.perf_counter()
     result = gtsam.LevenbergMarquardtOptimizer(graph, values).optimize()
     marginals = gtsam.Marginals(graph, result)
     t_gt = time.perf_counter() - t0
-    inside = _containment_gtsam("azimuth", result, marginals, truth, res.reference)
-    return {"n": n, "levels": levels, "factors": int(graph.size()), "fuzzloc_s": t_fz, "fuzzloc_sweeps": res.sweeps,
-            "fuzzloc_converged": res.converged, "fuzzloc_robots_in": int(ok.sum()), "gtsam_s": t_gt,
-            "gtsam_robots_in": int(inside.sum()), "robots": len(inside)}
+    inside = _containment_gtsam("azimuth", result, marginals, truth, ref)
+    row.update({"factors": int(graph.size()), "gtsam_s": t_gt, "gtsam_robots_in": int(inside.sum())})
+    return row
 
 
 def markdown(rows):
-    out = ["| measurements | case | groups (robots) | fuzzloc: robots inside box at r = 0.5 | groups all inside | s / group | "
-           "GTSAM: robots inside 3-sigma | groups all inside | s / group (optimize + marginals) |",
-           "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        out.append(f"| {r['measurements']} | {r['case']} | {r['groups']} ({r['robots']}) | "
-                   f"{100 * r['fuzzloc_robots_in'] / r['robots']:.1f} % | {r['fuzzloc_groups_in']}/{r['groups']} | {r['fuzzloc_s']:.3f} | "
-                   f"{100 * r['gtsam_robots_in'] / r['robots']:.1f} % | {r['gtsam_groups_in']}/{r['groups']} | {r['gtsam_s']:.4f} |")
-    return "\n".join(out)
+    header = ["measurements", "case", "groups (robots)", "fuzzloc: robots inside box at r = 0.5", "groups all inside", "s / group",
+              "GTSAM: robots inside 3-sigma", "groups all inside", "s / group (optimize + marginals)"]
+    return markdown_table(header, [
+        [r["measurements"], r["case"], f"{r['groups']} ({r['robots']})", f"{100 * r['fuzzloc_robots_in'] / r['robots']:.1f} %",
+         f"{r['fuzzloc_groups_in']}/{r['groups']}", f"{r['fuzzloc_s']:.4f}", f"{100 * r['gtsam_robots_in'] / r['robots']:.1f} %",
+         f"{r['gtsam_groups_in']}/{r['groups']}", f"{r['gtsam_s']:.4f}"] for r in rows], align="llrrrrrrr")
 
 
 if __name__ == "__main__":

@@ -61,14 +61,3 @@ def run(rng=None):
     t = best_time(lambda: X * Y + X, repeat=5)
     rows.append(("IntervalArray X * Y + X", best_time(float_ops["a * b + a"], repeat=5) / N * 1e9, {"IntervalArray": t / N * 1e9}))
     return rows
-
-
-def markdown(rows) -> str:
-    names = sorted({k for _, _, per in rows for k in per})
-    out = ["| operation (10^6 elements) | float numpy ns/elt | " + " | ".join(f"{n} ns/elt" for n in names) + " | slowdown |",
-           "|---|---:|" + "---:|" * len(names) + "---:|"]
-    for name, tf, per in rows:
-        cells = [f"{per[n]:.1f}" if n in per else "" for n in names]
-        slow = min(per.values()) / tf
-        out.append(f"| {name} | {tf:.2f} | " + " | ".join(cells) + f" | {slow:.1f}x |")
-    return "\n".join(out)

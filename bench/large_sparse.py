@@ -1,7 +1,11 @@
-"""A 1000-robot sparse scenario (sensing range, about 10 neighbours each): write, load, localize.
+"""A large sparse scenario (sensing range 14 at constant density, about 12 neighbours each): write, load, localize.
 
-Usage: python -m bench.large_sparse [N] [LEVELS]; prints one JSON line (run in its own process
-so that the peak memory is its own).
+Usage: ``python -m bench.large_sparse [N] [LEVELS] [ENGINE] [--progress]``; prints one JSON
+line (run in its own process so that the peak memory is its own). The compiled engine is
+loaded from numba's cache before the timing. With ``--progress`` every round of the
+fixed point (4 passes' worth of contractions per level) prints a JSON line on stderr:
+seconds since the fixed point started and the passes of the busiest level so far, so that
+a case stopped before its end still tells its time per pass.
 """
 
 from __future__ import annotations
@@ -16,17 +20,25 @@ import numpy as np
 
 
 def main(argv):
+    flags = [a for a in argv if a.startswith("--")]
+    argv = [a for a in argv if not a.startswith("--")]
     n = int(argv[0]) if argv else 1000
     L = int(argv[1]) if len(argv) > 1 else 2
+    engine = argv[2] if len(argv) > 2 else "compiled"
     import fuzzloc
 
-    from .common import peak_rss_mb
+    from .common import EngineStats, peak_rss_mb
     from fuzzloc import intervals as I
     from fuzzloc.simulate import simulate, truth_contained
 
-    size = 100.0 * np.sqrt(n / 200)  # constant density: about 10 neighbours within the range
+    if engine == "compiled":
+        from fuzzloc.engine.warm import warm
+
+        warm(verbose=False)
+    size = 100.0 * np.sqrt(n / 200)  # constant density: about 12 neighbours within the range
     t0 = time.perf_counter()
     sc = simulate(n, seed=1, measure=("azimuth", "distance"), sensing_range=14.0, size=size, truth_level=0.5)
+    t_sim = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp) / "large.json"
         fuzzloc.save_scenario(sc, path)
@@ -34,18 +46,34 @@ def main(argv):
         t1 = time.perf_counter()
         sc = fuzzloc.load_scenario(path)
         t_load = time.perf_counter() - t1
-    deg = float(np.mean([sum(x is not None for x in row) for row in sc.distance]))
+    deg = float(np.mean([sum(x is not None for x in row) for row in sc.distance])) if n <= 2000 else float("nan")
     levels = tuple(np.linspace(0.2, 0.5, L))
+    progress = None
+    if "--progress" in flags:
+        t_fp = [None]
+
+        def progress(sweep, box):
+            if t_fp[0] is None:
+                t_fp[0] = time.perf_counter()
+            print(json.dumps({"seconds": time.perf_counter() - t2, "passes": sweep}), file=sys.stderr, flush=True)
+
     t2 = time.perf_counter()
-    res = fuzzloc.localize(sc, ("az", "dist", "azdist"), levels=levels, max_sweeps=200)
+    with EngineStats() as es:
+        res = fuzzloc.localize(sc, ("az", "dist", "azdist"), levels=levels, max_sweeps=200, engine=engine, progress=progress,
+                               max_robots=max(5000, n))
     t_solve = time.perf_counter() - t2
     t = res.truth_in_frame()
     kept = bool((I.contains(res.poses["x"].cuts, t["x"]) & I.contains(res.poses["y"].cuts, t["y"])).all())
-    kept &= bool(truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}).all())
+    kept &= bool(truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}, pairs=res.pairs).all())
     bounded = int(np.isfinite(res.poses["x"].cuts.hi[0]).sum())
-    print(json.dumps({"n": n, "levels": L, "mean_degree": deg, "file_mb": mb, "load_s": t_load, "localize_s": t_solve,
-                      "sweeps": res.sweeps, "peak_rss_mb": peak_rss_mb(),
-                      "truth_kept": kept, "robots_bounded": bounded, "total_s": time.perf_counter() - t0}))
+    if res.pairs is not None and not np.isfinite(deg):
+        deg = len(res.pairs) / n
+    stats = es.summary()
+    stats.pop("instances_by_kind", None)
+    print(json.dumps({"n": n, "levels": L, "engine": engine, "mean_degree": deg, "file_mb": mb, "simulate_s": t_sim,
+                      "load_s": t_load, "localize_s": t_solve, "fixed_point_s": res.seconds, "sweeps": res.sweeps,
+                      "converged": res.converged, "peak_rss_mb": peak_rss_mb(), "truth_kept": kept, "robots_bounded": bounded,
+                      "total_s": time.perf_counter() - t0, **stats}))
 
 
 if __name__ == "__main__":

@@ -4,15 +4,21 @@ Each command runs in its own process, as a user would run it; the time printed i
 wall time over the repeats, with the CPU time (user + system) of that run, and the same
 command without ``--plot`` for reference (what the figure adds is the difference).
 
-    python -m bench.plot_speed [--repeat 3]
+    python -m bench.plot_speed [--repeat 3] [--json]
 
 Cases: the paper's example 4 (14 robots, azimuths and distances, default constraints) and a
 simulated 10-robot group of bearings and distances (``--constraints br,dist,brdist``).
+Where the time of a whole process goes is told by the same best-of runs of smaller
+processes: the interpreter alone (``python -c pass``), importing the CLI
+(``import fuzzloc.cli``), loading the compiled engine from numba's cache
+(``python -m fuzzloc.engine.warm``, imports included) and importing matplotlib's pyplot
+with the Agg backend.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import pathlib
 import resource
@@ -46,11 +52,18 @@ def best(cmd, repeat):
     return min(timed(cmd) for _ in range(repeat))
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
-    args = ap.parse_args(argv)
+STEPS = [
+    ("interpreter alone", [sys.executable, "-c", "pass"]),
+    ("import fuzzloc.cli", [sys.executable, "-c", "import fuzzloc.cli"]),
+    ("load the compiled engine (with its imports)", [sys.executable, "-m", "fuzzloc.engine.warm"]),
+    ("import matplotlib.pyplot (Agg)", [sys.executable, "-c", "import matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot"]),
+]
+
+
+def run(repeat=3) -> dict:
+    """Best whole-process wall and CPU seconds of each case with and without ``--plot``, and of :data:`STEPS`."""
     fz = _fuzzloc()
+    out = {"cases": [], "steps": []}
     with tempfile.TemporaryDirectory() as tmp:
         group = os.path.join(tmp, "group.json")
         subprocess.run(fz + ["simulate", "--robots", "10", "--seed", "1", "--measure", "bearing,distance", "--out", group],
@@ -60,12 +73,31 @@ def main(argv=None):
             ("simulated 10 robots, bearings", [group, "--constraints", "br,dist,brdist"]),
         ]
         fig = os.path.join(tmp, "g.png")
-        print(f"{'case':32s} {'with --plot':>22s} {'without':>22s}")
         for name, scenario in cases:
             base = fz + ["localize", *scenario, "-q"]
-            w_plot, c_plot = best(base + ["--plot", fig], args.repeat)
-            w_bare, c_bare = best(base, args.repeat)
-            print(f"{name:32s} {w_plot:8.2f} s (cpu {c_plot:5.2f}) {w_bare:8.2f} s (cpu {c_bare:5.2f})")
+            w_plot, c_plot = best(base + ["--plot", fig], repeat)
+            w_bare, c_bare = best(base, repeat)
+            out["cases"].append({"case": name, "plot_s": w_plot, "plot_cpu_s": c_plot, "bare_s": w_bare, "bare_cpu_s": c_bare})
+    for name, cmd in STEPS:
+        w, c = best(cmd, repeat)
+        out["steps"].append({"step": name, "wall_s": w, "cpu_s": c})
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--json", action="store_true", help="print one JSON line")
+    args = ap.parse_args(argv)
+    res = run(args.repeat)
+    if args.json:
+        print(json.dumps(res))
+        return
+    print(f"{'case':32s} {'with --plot':>22s} {'without':>22s}")
+    for r in res["cases"]:
+        print(f"{r['case']:32s} {r['plot_s']:8.2f} s (cpu {r['plot_cpu_s']:5.2f}) {r['bare_s']:8.2f} s (cpu {r['bare_cpu_s']:5.2f})")
+    for r in res["steps"]:
+        print(f"{r['step']:48s} {r['wall_s']:6.2f} s (cpu {r['cpu_s']:5.2f})")
 
 
 if __name__ == "__main__":

@@ -39,14 +39,6 @@ def run():
     return rows
 
 
-def markdown(rows):
-    out = ["| example | joint constraints | r | one pass of the pose relations | pose relations to their fixed point | joint fixed point (matrices and poses) | joint sweeps | truth kept |",
-           "|---|---|---:|---:|---:|---:|---:|---|"]
-    for t, c, r, a, b, j, s, k in rows:
-        out.append(f"| {t} | {c} | {r:g} | {a:.3f} | {b:.3f} | {j:.3f} | {s} | {k} |")
-    return "\n".join(out)
-
-
 def _matrix_width(f):
     w = f.cuts.hi - f.cuts.lo
     n = w.shape[-1]
@@ -69,12 +61,3 @@ def stronger():
             for l, r in enumerate(LEVELS):
                 rows.append((title, m, r, a[l], b[l], extra, c[l], d[l]))
     return rows
-
-
-def stronger_markdown(rows):
-    out = ["| example | matrix | r | measured | paper's contractors | + stronger triple relation | gain | + pose relations too | gain |",
-           "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for t, m, r, a, b, extra, c, d in rows:
-        out.append(f"| {t} | {m} | {r:g} | {a:.4g} | {b:.4g} | {c:.4g} (`{extra}`) | {100 * (1 - c / b):.1f} % | "
-                   f"{d:.4g} | {100 * (1 - d / b):.1f} % |")
-    return "\n".join(out)
