@@ -118,15 +118,18 @@ def _run_levels(levels, chain, lo, hi, base_lo, base_hi, queue, inq, state, bloc
     """Contract the ``levels`` one after the other (without the GIL: threads run other levels).
 
     With ``chain`` > 0 the leading axis is groups of ``chain`` nested levels, ascending: a level
-    starts from the fixed point of the one below it when that one is done, and a share stops at a
-    level left unfinished (its budget spent) so that the next round goes on from there.
+    starts from the fixed point of the share's previous level of its group when that one is done
+    (any lower level holds every solution of a higher one), and a share stops at a level left
+    unfinished (its budget spent) so that the next round goes on from there.
     """
-    for l in levels:
+    for idx in range(levels.shape[0]):
+        l = levels[idx]
         if state[l, 3] != RUNNING:
             continue
-        if chain > 0 and state[l, 2] == 0 and l % chain != 0 and state[l - 1, 3] != RUNNING:
-            _start_from(lo[l], hi[l], base_lo[l], base_hi[l], lo[l - 1], hi[l - 1])
-            if state[l - 1, 3] == EMPTY:
+        p = levels[idx - 1] if idx > 0 else -1  # the share's level below, if in the same group
+        if chain > 0 and state[l, 2] == 0 and p >= 0 and p // chain == l // chain and state[p, 3] != RUNNING:
+            _start_from(lo[l], hi[l], base_lo[l], base_hi[l], lo[p], hi[p])
+            if state[p, 3] == EMPTY:
                 state[l, 3] = EMPTY
                 continue
         status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
@@ -196,7 +199,8 @@ class Propagation:
         # Levels are independent: one share of them per core, each share in one compiled call
         # (a small problem in one call: starting threads would cost more than it saves).
         threads = min(self.threads, len(running)) if p.instances * len(running) >= _PARALLEL_MIN_WORK else 1
-        shares = [s for s in np.array_split(running, threads) if len(s)] if len(running) else []
+        # Interleaved shares: the high levels, often empty at once, do not leave a core idle.
+        shares = [running[k::threads] for k in range(threads)] if len(running) else []
 
         def run(levels):
             _run_levels(levels, self.chain, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
