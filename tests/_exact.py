@@ -12,6 +12,7 @@ from fractions import Fraction
 import mpmath
 import pytest
 from hypothesis import settings
+from hypothesis import strategies as st
 
 from fuzzloc._kernels import crival_backend, numpy_backend
 
@@ -92,3 +93,38 @@ def hp(fn):
         return v
     with MP.workprec(2400):
         return fn()
+
+
+def _half_pi_multiple(k, u, off):
+    return nudge(float(MP.mpf(k) * MP.pi / 2), u) + off
+
+
+#: doubles near multiples of π/2 (the critical points of the trigonometric functions)
+ANGLES = st.builds(
+    _half_pi_multiple,
+    st.one_of(st.integers(-16, 16), st.integers(-(10**6), 10**6)),
+    st.integers(-3, 3),
+    st.one_of(st.just(0.0), st.floats(-1e-9, 1e-9), st.floats(-0.2, 0.2)),
+)
+
+
+def generic_floats(special):
+    """Finite doubles of every scale, the ``special`` ones, tiny and subnormal ones, and angles."""
+    return st.one_of(
+        st.floats(allow_nan=False, allow_infinity=False),
+        st.floats(-10.0, 10.0),
+        st.floats(-1e6, 1e6),
+        st.sampled_from(special),
+        st.floats(-1e-300, 1e-300),
+        st.floats(-3 * MINNORM, 3 * MINNORM),
+        ANGLES,
+    )
+
+
+def unit_floats(generic):
+    """Doubles in and around [-1, 1] (the domain of asin and acos), then ``generic`` ones."""
+    return st.one_of(
+        st.floats(-1.25, 1.25),
+        st.sampled_from([-1.0, 1.0, nudge(1.0, -1), nudge(-1.0, 1), nudge(1.0, 1), 0.0, -0.0, 0.5, -0.5]),
+        generic,
+    )

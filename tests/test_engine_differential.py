@@ -14,18 +14,9 @@ import pytest
 
 import fuzzloc
 from fuzzloc.simulate import simulate, truth_contained
+from test_guarantee import CONSTRAINT_SETS as GUARANTEE_SETS  # tests/ is on sys.path
 
-CONSTRAINT_SETS = [
-    ("az",),
-    ("dist",),
-    ("azdist",),
-    ("az", "dist", "azdist"),
-    ("br",),
-    ("brdist",),
-    ("br", "dist", "brdist"),
-    ("az", "dist", "azdist", "azloop"),
-    ("br", "dist", "brdist", "brcos"),
-]
+CONSTRAINT_SETS = GUARANTEE_SETS  # every constraint set the guarantee test covers
 SCENARIOS = 216  # 24 per constraint set: 16 dense, 4 dense with poses, 4 sparse with poses
 LEVELS = (0.1, 0.3, 0.5)  # the measurements hold the truth up to r = 0.5
 RTOL = 1e-9

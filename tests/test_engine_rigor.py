@@ -27,7 +27,7 @@ from fuzzloc.engine import arith as EA
 from fuzzloc.engine import reverse as ER
 from fuzzloc.engine import rounding as RO
 
-from _exact import INF, MAXF, MINNORM, MP, NAN, TINY, budget, hp, mpf, nudge, ordinal, rd, ru, ulps  # noqa: E402
+from _exact import ANGLES, generic_floats, unit_floats, INF, MAXF, MINNORM, MP, NAN, TINY, budget, hp, mpf, nudge, ordinal, rd, ru, ulps  # noqa: E402
 
 # Example budgets (times FUZZLOC_RIGOR_SCALE, e.g. 10 for a deeper search): the file runs in
 # about 15 s on 2 cores.
@@ -102,30 +102,9 @@ SPECIAL = [
 ]
 
 
-def _half_pi_multiple(k, u, off):
-    return nudge(float(MP.mpf(k) * MP.pi / 2), u) + off
-
-
-angles = st.builds(
-    _half_pi_multiple,
-    st.one_of(st.integers(-16, 16), st.integers(-(10**6), 10**6)),
-    st.integers(-3, 3),
-    st.one_of(st.just(0.0), st.floats(-1e-9, 1e-9), st.floats(-0.2, 0.2)),
-)
-generic = st.one_of(
-    st.floats(allow_nan=False, allow_infinity=False),
-    st.floats(-10.0, 10.0),
-    st.floats(-1e6, 1e6),
-    st.sampled_from(SPECIAL),
-    st.floats(-1e-300, 1e-300),
-    st.floats(-3 * MINNORM, 3 * MINNORM),
-    angles,
-)
-unit = st.one_of(
-    st.floats(-1.25, 1.25),
-    st.sampled_from([-1.0, 1.0, nudge(1.0, -1), nudge(-1.0, 1), nudge(1.0, 1), 0.0, -0.0, 0.5, -0.5]),
-    generic,
-)
+angles = ANGLES
+generic = generic_floats(SPECIAL)
+unit = unit_floats(generic)
 trig_args = st.one_of(angles, st.floats(-1e6, 1e6), st.floats(-8.0, 8.0), st.floats(2.0**29, 2.0**31), generic)
 MODERATE = st.one_of(st.floats(-1e6, 1e6), st.sampled_from(SPECIAL[:36]), angles, st.floats(-10.0, 10.0))
 

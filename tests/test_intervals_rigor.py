@@ -24,6 +24,7 @@ from fuzzloc import intervals as I
 from fuzzloc._kernels import PI_HI, PI_LO, crival_backend, numpy_backend
 
 from _exact import (  # noqa: E402  (tests/ is on sys.path)
+    ANGLES, generic_floats, unit_floats,
     INF, KERNEL_BACKEND_PARAMS, MAXF, MINNORM, MP, NAN, TINY, budget, hp, mpf, nudge, rd, ru, ulps,
 )
 
@@ -60,31 +61,9 @@ SPECIAL = [
 ]
 
 
-def _half_pi_multiple(k, u, off):
-    return nudge(float(MP.mpf(k) * MP.pi / 2), u) + off
-
-
-angles = st.builds(
-    _half_pi_multiple,
-    st.one_of(st.integers(-16, 16), st.integers(-(10**6), 10**6)),
-    st.integers(-3, 3),
-    st.one_of(st.just(0.0), st.floats(-1e-9, 1e-9), st.floats(-0.2, 0.2)),
-)
-
-generic = st.one_of(
-    st.floats(allow_nan=False, allow_infinity=False),
-    st.floats(-10.0, 10.0),
-    st.floats(-1e6, 1e6),
-    st.sampled_from(SPECIAL),
-    st.floats(-1e-300, 1e-300),
-    st.floats(-3 * MINNORM, 3 * MINNORM),
-    angles,
-)
-unit = st.one_of(
-    st.floats(-1.25, 1.25),
-    st.sampled_from([-1.0, 1.0, nudge(1.0, -1), nudge(-1.0, 1), nudge(1.0, 1), 0.0, -0.0, 0.5, -0.5]),
-    generic,
-)
+angles = ANGLES
+generic = generic_floats(SPECIAL)
+unit = unit_floats(generic)
 exp_args = st.one_of(st.floats(-800.0, 800.0), st.sampled_from([709.782712893384, -745.1332191019411, -708.4]), generic)
 trig_args = st.one_of(angles, st.floats(-1e6, 1e6), st.floats(-8.0, 8.0), st.floats(2.0**29, 2.0**31), generic)
 

@@ -25,8 +25,6 @@ _jit = njit(cache=True, error_model="numpy")
 
 # Instance kinds (the order of the rows of the problem's tables).
 SYM, AZ, DSYM, TRI, LOS, BR, LOOP, COS, POSE = range(9)
-#: arguments of each kind (POSE: x_i, x_j, y_i, y_j, θ_i, azimuth, bearing, distance; -1 = absent)
-ARITY = (2, 2, 2, 3, 6, 6, 6, 5, 8)
 
 
 @_jit
