@@ -279,6 +279,7 @@ def contract(
     outliers: int = 0,
     max_variants: int = 5000,
     engine: str = "compiled",
+    threads: int | None = None,
 ) -> Result:
     """Contract the scenario's fuzzy matrices to the common fixed point of ``constraints``.
 
@@ -319,6 +320,9 @@ def contract(
         ``"compiled"`` (default): the numba engine of :mod:`fuzzloc.engine`, propagation
         with a queue, levels in parallel. ``"reference"``: the numpy engine (sweeps of the
         vectorized contractors of :mod:`fuzzloc.constraints`), kept to test the other.
+    threads : int, optional
+        Levels the compiled engine contracts at once (default: the machine's cores); 1 when
+        the caller already runs one group per core (a campaign's workers).
 
     Returns
     -------
@@ -341,12 +345,12 @@ def contract(
         _check_resources(scenario.n, len(levels) * len(discards), variables, max_robots, max_memory_mb, len(pairs))
         box = relax.expand(box, discards, {k: MISSING[k] for k in discardable})
     box, info = _fixed_point(engine, constraints, pairs, box, start.pose_matrices if poses else (), rtol, max_sweeps, progress,
-                             len(levels))
+                             len(levels), threads)
     return _result(scenario, box, info, pairs, initial, levels, constraints, outliers,
                    relax.join if outliers else None, len(discards) if outliers else 0, poses, reference, frame)
 
 
-def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweeps, progress, levels):
+def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweeps, progress, levels, threads=None):
     """The fixed point of the constraints (and pose relations) on the pair-form box, by ``engine``."""
     if engine == "reference":
         ctc = build_contractor(constraints, pairs)
@@ -358,7 +362,7 @@ def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweep
     # The levels (ascending, in groups of `levels` per outlier variant) are nested: each starts
     # from the fixed point of the level below.
     return contract_box(constraints, pairs, box, pose_matrices, rtol=min(rtol, COMPILED_WAKE_RTOL),
-                        max_sweeps=max_sweeps, progress=progress, chain=levels)
+                        max_sweeps=max_sweeps, progress=progress, threads=threads, chain=levels)
 
 
 def _result(scenario, box, info, pairs, initial, levels, constraints, outliers, join, variants, poses, reference, frame):
