@@ -24,7 +24,7 @@ INF = math.inf
 _jit = njit(cache=True, error_model="numpy")
 
 # Instance kinds (the order of the rows of the problem's tables).
-SYM, AZ, DSYM, TRI, LOS, BR, LOOP, COS, POSE = range(9)
+SYM, AZ, DSYM, TRI, LOS, BR, LOOP, COS, POSE, MOTION = range(10)
 
 
 @_jit
@@ -298,6 +298,49 @@ def pose_pair(lo, hi, a):
 
 
 @njit(cache=True, error_model="numpy")
+def motion_step(lo, hi, a):
+    """Eq. 1 over one step: every trajectory whose inputs stay in ``V`` and ``Ω`` at every instant
+    of a duration ``h ∈ H`` (see :mod:`fuzzloc.motion`).
+
+    ``θb − θa ∈ H Ω``; the headings on the way lie in ``Φ = (θa + [0, h] Ω) ∩ (θb − [0, h] Ω)``;
+    ``xb − xa ∈ H V cos Φ`` and ``yb − ya ∈ H V sin Φ`` (the mean of the integrand lies in the hull
+    of its values). Contracts both poses, forward (prediction) and backward (smoothing); the inputs
+    and the duration are read only (an input cut holds the input at every instant, not one value).
+    """
+    xa, ya, ta, xb, yb, tb, v, w, h = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]
+    hl, hh = lo[h], hi[h]
+    tl, th = A.mul(hl, hh, lo[w], hi[w])
+    nl, nh = A.add(lo[ta], hi[ta], tl, th)
+    if not put(lo, hi, tb, nl, nh):
+        return False
+    nl, nh = A.sub(lo[tb], hi[tb], tl, th)
+    if not put(lo, hi, ta, nl, nh):
+        return False
+    sl, sh = A.mul(0.0, hh, lo[w], hi[w])  # [0, h] Ω
+    pl, ph = A.add(lo[ta], hi[ta], sl, sh)
+    ql, qh = A.sub(lo[tb], hi[tb], sl, sh)
+    fl, fh = A.meet(pl, ph, ql, qh)
+    if fl != fl:
+        return False
+    cl, ch = A.cos(fl, fh)
+    snl, snh = A.sin(fl, fh)
+    gl, gh = A.mul(hl, hh, lo[v], hi[v])
+    dl, dh = A.mul(gl, gh, cl, ch)
+    nl, nh = A.add(lo[xa], hi[xa], dl, dh)
+    if not put(lo, hi, xb, nl, nh):
+        return False
+    nl, nh = A.sub(lo[xb], hi[xb], dl, dh)
+    if not put(lo, hi, xa, nl, nh):
+        return False
+    dl, dh = A.mul(gl, gh, snl, snh)
+    nl, nh = A.add(lo[ya], hi[ya], dl, dh)
+    if not put(lo, hi, yb, nl, nh):
+        return False
+    nl, nh = A.sub(lo[yb], hi[yb], dl, dh)
+    return put(lo, hi, ya, nl, nh)
+
+
+@njit(cache=True, error_model="numpy")
 def contract_instance(kind, lo, hi, a):
     """Dispatch one instance of relation ``kind`` (one of the kinds above)."""
     if kind == LOS:
@@ -316,4 +359,6 @@ def contract_instance(kind, lo, hi, a):
         return loop_closure(lo, hi, a)
     if kind == COS:
         return law_of_cosines(lo, hi, a)
+    if kind == MOTION:
+        return motion_step(lo, hi, a)
     return symmetric(lo, hi, a)

@@ -54,9 +54,11 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
 
 @njit(cache=True, error_model="numpy")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
-               args, inc_ptr, inc_inst, rtol, budget):
+               args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi):
     """Contract one level until its queue is empty, an instance is empty, or ``budget``
-    contractions; ``state`` = [head, count, contractions, status]."""
+    contractions; ``state`` = [head, count, contractions, status]. A variable that moved wakes
+    only the instances ``w`` with ``step_lo <= inst_step[w] <= step_hi`` (a window of time steps
+    when tracking; every instance of a still group is at step 0)."""
     N = queue.shape[0]
     head, count, done = state[0], state[1], 0
     status = RUNNING
@@ -83,7 +85,7 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
             base_hi[v] = hi[v]
             for p in range(inc_ptr[v], inc_ptr[v + 1]):
                 w = inc_inst[p]
-                if inq[w] == 0:
+                if inq[w] == 0 and step_lo <= inst_step[w] <= step_hi:
                     inq[w] = 1
                     tail = head + count
                     queue[tail - N if tail >= N else tail] = w
@@ -114,7 +116,7 @@ def _start_from(lo, hi, base_lo, base_hi, prev_lo, prev_hi):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _run_levels(levels, chain, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                block_argbase, args, inc_ptr, inc_inst, rtol, budget):
+                block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step):
     """Contract the ``levels`` one after the other (without the GIL: threads run other levels).
 
     With ``chain`` > 0 the leading axis is groups of ``chain`` nested levels, ascending: a level
@@ -133,7 +135,7 @@ def _run_levels(levels, chain, lo, hi, base_lo, base_hi, queue, inq, state, bloc
                 state[l, 3] = EMPTY
                 continue
         status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
-                            block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget)
+                            block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0)
         if chain > 0 and status == RUNNING:
             return
 
@@ -168,6 +170,7 @@ class Propagation:
         self.inq = np.ones((L, N), dtype=np.uint8)
         self.state = np.zeros((L, 4), dtype=np.int64)
         self.state[:, 1] = N
+        self.inst_step = np.zeros(N, dtype=np.int32)
         if N == 0:
             self.state[:, 3] = DONE
         self.seconds = 0.0
@@ -205,7 +208,7 @@ class Propagation:
         def run(levels):
             _run_levels(levels, self.chain, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                        self.rtol, int(budget))
+                        self.rtol, int(budget), self.inst_step)
 
         if len(shares) == 1:
             run(shares[0])

@@ -1,0 +1,138 @@
+"""Propagation over time: the instances of each time step joined in turn, in a sliding window.
+
+A tracking problem is one :class:`~fuzzloc.engine.problem.Problem` over the whole run (every
+pose node, input and measurement), each instance tagged with the time step it belongs to.
+Steps are taken in order: the instances of step ``k`` go into the queue, and the level is
+propagated with only the instances of steps ``k - window .. k`` allowed to wake (a filter for
+``window = 0``, a fixed-lag smoother otherwise, the whole run's smoother for ``window < 0``).
+Older instances are left at the fixed point they reached: stopping a propagation early never
+loses a solution, so every box stays an enclosure. Each level runs on its own, the levels
+shared among the cores as for still groups.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+from numba import njit
+
+from .problem import Problem
+from .propagate import DONE, EMPTY, RUNNING, _pool, _run_level
+from .rounding import add_down, add_up
+
+__all__ = ["TrackPropagation", "durations"]
+
+
+@njit(cache=True, error_model="numpy")
+def durations(ta, tb):
+    """Bounds of the exact ``tb - ta`` for arrays of doubles (TwoSum, directed)."""
+    lo = np.empty(ta.shape[0])
+    hi = np.empty(ta.shape[0])
+    for k in range(ta.shape[0]):
+        lo[k] = add_down(tb[k], -ta[k])
+        hi[k] = add_up(tb[k], -ta[k])
+    return lo, hi
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
+                  block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1, rtol,
+                  passes, empty_at):
+    """Steps ``k0 .. k1 - 1`` of each of ``levels`` (without the GIL: threads run other levels)."""
+    N = queue.shape[1]
+    for idx in range(levels.shape[0]):
+        l = levels[idx]
+        for k in range(k0, k1):
+            if empty_at[l] >= 0:
+                break
+            st = state[l]
+            head, count = st[0], st[1]
+            for p in range(step_ptr[k], step_ptr[k + 1]):
+                w = step_inst[p]
+                if inq[l, w] == 0:
+                    inq[l, w] = 1
+                    tail = head + count
+                    queue[l, tail - N if tail >= N else tail] = w
+                    count += 1
+            st[1] = count
+            st[3] = RUNNING
+            first = k - window if window >= 0 else 0
+            active = step_ptr[k + 1] - step_ptr[max(first, 0)]
+            status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], st, block_kind, block_start,
+                                block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, passes * max(active, 1),
+                                inst_step, first, k)
+            if status == EMPTY:
+                empty_at[l] = k
+
+
+class TrackPropagation:
+    """The step-by-step propagation of a tracking problem over the levels of its bounds.
+
+    Parameters
+    ----------
+    problem : Problem
+    lo, hi : ndarray (L, V)
+        Flat bounds, contracted in place.
+    inst_step : int32 array (instances,)
+        The time step of each instance (steps ``0 .. S - 1``).
+    window : int
+        Steps before the current one whose instances may still wake (``< 0``: all of them).
+    rtol : float
+        The wake-up tolerance (as :class:`~fuzzloc.engine.propagate.Propagation`).
+    passes : int
+        Contractions per step at most, in passes over the window's instances.
+    """
+
+    def __init__(self, problem: Problem, lo, hi, inst_step, window: int, rtol: float, passes: int = 50,
+                 threads: int | None = None):
+        self.problem, self.lo, self.hi = problem, lo, hi
+        self.window, self.rtol, self.passes = int(window), float(rtol), int(passes)
+        self.threads = max(1, threads or os.cpu_count() or 1)
+        L, N = lo.shape[0], problem.instances
+        self.inst_step = np.asarray(inst_step, dtype=np.int32)
+        self.steps = int(self.inst_step.max(initial=-1)) + 1
+        order = np.argsort(self.inst_step, kind="stable").astype(np.int32)
+        self.step_inst = order
+        self.step_ptr = np.searchsorted(self.inst_step[order], np.arange(self.steps + 1)).astype(np.int64)
+        self.base_lo, self.base_hi = lo.copy(), hi.copy()
+        self.queue = np.zeros((L, max(N, 1)), dtype=np.int32)
+        self.inq = np.zeros((L, max(N, 1)), dtype=np.uint8)
+        self.state = np.zeros((L, 4), dtype=np.int64)
+        self.state[:, 3] = DONE
+        self.empty_at = np.full(L, -1, dtype=np.int64)
+        self.done_steps = 0
+        self.seconds = 0.0
+
+    @property
+    def contractions(self) -> np.ndarray:
+        return self.state[:, 2]
+
+    def run(self, steps: int) -> None:
+        """The next ``steps`` time steps, every level."""
+        p = self.problem
+        k0, k1 = self.done_steps, min(self.done_steps + int(steps), self.steps)
+        t0 = time.perf_counter()
+        L = self.lo.shape[0]
+        threads = min(self.threads, L) if p.instances >= 2000 else 1
+        shares = [np.arange(k, L, threads) for k in range(threads)]
+
+        def run(levels):
+            _track_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
+                          p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
+                          self.inst_step, self.step_ptr, self.step_inst, self.window, k0, k1, self.rtol, self.passes,
+                          self.empty_at)
+
+        if len(shares) == 1:
+            run(shares[0])
+        else:
+            list(_pool(len(shares)).map(run, shares))
+        self.done_steps = k1
+        self.seconds += time.perf_counter() - t0
+
+    @property
+    def finished(self) -> bool:
+        return self.done_steps >= self.steps
+
+

@@ -1,0 +1,356 @@
+"""Tracking a moving group over time: pose nodes linked by the motion relation of eq. 1.
+
+Each robot's trajectory is sampled at *nodes*: the step times, its odometry sample times (the
+inputs are constant cuts between them), and the times of the measurements it takes part in.
+Consecutive nodes of a robot are linked by :func:`fuzzloc.engine.kernels.motion_step` (see
+:mod:`fuzzloc.motion`); a measurement links the nodes of both robots at its own time (or a
+robot's node and a landmark) by the pose relations of still groups. Nothing is snapped to the
+step grid: a measurement between two steps is related to them through the motion enclosure.
+
+The whole run is one problem for the compiled engine; its steps are taken in order, each in
+a fixed point over a sliding window of steps (:mod:`fuzzloc.engine.tracking`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .engine import kernels as K
+from .engine.problem import _assemble
+from .engine.rounding import PI_HI
+from .engine.tracking import TrackPropagation, durations
+from .intervals import IntervalArray
+from .track_result import TrackResult, TrackTruth
+
+__all__ = ["track", "DEFAULT_DT", "DEFAULT_WINDOW"]
+
+DEFAULT_DT = 0.5
+DEFAULT_WINDOW = 10
+DEFAULT_LEVELS = (0.0, 0.25, 0.5, 0.75)
+_KINDS = ("azimuth", "bearing", "distance")
+_ROUND_STEPS = 200  # steps per compiled call between progress reports
+
+
+def _check_levels(levels):
+    lv = np.atleast_1d(np.asarray(levels, dtype=float))
+    if lv.ndim != 1 or not len(lv) or not np.all((lv >= 0) & (lv <= 1)) or np.any(np.diff(lv) <= 0):
+        raise ValueError(f"levels must be increasing numbers in [0, 1], got {list(np.ravel(levels))}")
+    return lv
+
+
+def step_times(motion, dt: float) -> np.ndarray:
+    """``t_start + k dt`` up to the end of the data (and the truth), the end itself as last step."""
+    if not dt > 0:
+        raise ValueError(f"dt must be positive, got {dt}")
+    t0 = motion.t_start
+    t1 = motion.t_end if motion.truth is None else max(motion.t_end, float(motion.truth.t[-1]))
+    k = int(np.floor((t1 - t0) / dt + 1e-9)) + 1
+    times = t0 + np.arange(k) * dt
+    if times[-1] < t1 - 1e-9 * dt:
+        times = np.append(times, t1)
+    return times
+
+
+class _Nodes:
+    """The pose nodes of every robot, sorted by (robot, time), and the node of each event."""
+
+    def __init__(self, robots, times):
+        order = np.lexsort((times, robots))
+        r, t = robots[order], times[order]
+        new = np.ones(len(r), dtype=bool)
+        new[1:] = (r[1:] != r[:-1]) | (t[1:] != t[:-1])
+        ids = np.cumsum(new) - 1
+        self.robot, self.t = r[new], t[new]
+        self.of_event = np.empty(len(order), dtype=np.int64)
+        self.of_event[order] = ids
+
+    def __len__(self):
+        return len(self.robot)
+
+
+def _inputs_in_force(nodes, seg_a, motion):
+    """The odometry sample holding at each segment's start (``K``, past the last sample: unknown)."""
+    Kn = len(motion.odo_t)
+    robots = np.concatenate([motion.odo_robot, nodes.robot[seg_a]])
+    times = np.concatenate([motion.odo_t, nodes.t[seg_a]])
+    is_sample = np.concatenate([np.ones(Kn, bool), np.zeros(len(seg_a), bool)])
+    # by robot, then time, a sample before a segment starting at the same time
+    order = np.lexsort((~is_sample, times, robots))
+    pos = np.where(is_sample[order], np.arange(len(order)), -1)
+    last = np.maximum.accumulate(pos) if len(pos) else pos
+    sample = np.where(last >= 0, order[np.maximum(last, 0)], Kn)
+    sample = np.where((sample < Kn) & (robots[order] == robots[np.minimum(sample, len(robots) - 1)]), sample, Kn)
+    out = np.empty(len(seg_a), dtype=np.int64)
+    seg_rows = ~is_sample[order]
+    out[order[seg_rows] - Kn] = sample[seg_rows]
+    return out
+
+
+class _Layout:
+    """Variable offsets of the flat bounds (the order of :func:`_assemble`'s names)."""
+
+    def __init__(self, sizes):
+        self.names, self.offsets, start = tuple(sizes), {}, 0
+        for k, size in sizes.items():
+            self.offsets[k] = (start, size)
+            start += size
+        self.size = start
+
+    def var(self, name, idx):
+        return (self.offsets[name][0] + np.asarray(idx)).astype(np.int32)
+
+    def put(self, lo, hi, name, l, h):
+        s, n = self.offsets[name]
+        lo[:, s:s + n], hi[:, s:s + n] = l, h
+
+
+def _frame(motion, levels):
+    """``(world, heading_fixed)``: landmarks or known initial positions fix the world frame;
+    azimuths or known initial headings fix the north."""
+    world = motion.landmarks > 0
+    north = bool(len(motion.measurement_cuts("azimuth", levels[:1])[0]))
+    if motion.initial_t is not None:
+        ini = motion.initial_cuts(levels)
+        world = world or bool(np.isfinite(ini["x"].lo).any() or np.isfinite(ini["y"].lo).any())
+        north = north or bool(np.isfinite(ini["heading"].hi - ini["heading"].lo).any())
+    return world, world or north
+
+
+def best_connected_robot(motion) -> int:
+    """The robot in the most robot-robot measurements (ties: the lowest index)."""
+    robot_to = motion.meas_to[motion.meas_to < motion.n]
+    counts = np.bincount(motion.meas_from[motion.meas_to < motion.n], minlength=motion.n)
+    counts += np.bincount(robot_to, minlength=motion.n)
+    return int(np.argmax(counts))
+
+
+def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, outliers: int = 0, dt: float | None = None,
+          reference: int | None = None, rtol: float = 1e-6, passes: int = 50, progress=None,
+          threads: int | None = None) -> TrackResult:
+    """Guaranteed boxes of every robot's pose at every step and level.
+
+    Parameters
+    ----------
+    motion : fuzzloc.io.motion.Motion
+    levels : sequence of float
+        Increasing levels in [0, 1].
+    window : int or None
+        Steps before the current one whose relations are contracted again (0: a filter;
+        ``None``: the whole run, a smoother).
+    outliers : int
+        At most this many wrong measurements per window (0: every cut holds its truth).
+    dt : float, optional
+        The step (default ``motion.meta["dt"]``, else 0.5 s).
+    reference : int, optional
+        Without landmarks or initial positions, the robot at the origin at the first time
+        (default: the best-connected one).
+    progress : callable, optional
+        ``progress(done_steps, total_steps)`` between rounds of steps.
+
+    Returns
+    -------
+    TrackResult
+    """
+    if outliers:
+        from .track_outliers import track_with_outliers
+
+        return track_with_outliers(motion, levels, window, outliers, dt, reference, rtol, passes, progress, threads)
+    run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads)
+    while not run.finished:
+        run.run(_ROUND_STEPS)
+        if progress is not None:
+            progress(run.done_steps, run.steps)
+    return assemble(motion, plan, run)
+
+
+class _Plan:
+    """What :func:`prepare` built, for :func:`assemble`."""
+
+
+def prepare(motion, levels, window, dt, reference, rtol, passes, threads):
+    """The tracking problem of ``motion`` and its propagation, not yet run."""
+    lv = _check_levels(levels)
+    n, L = motion.n, len(lv)
+    dt = float(dt if dt is not None else motion.meta.get("dt", DEFAULT_DT))
+    times = step_times(motion, dt)
+    S = len(times)
+    world, north = _frame(motion, lv)
+    if reference is None:
+        reference = best_connected_robot(motion)
+    if not 0 <= reference < n:
+        raise ValueError(f"reference robot {reference} is not in 0..{n - 1}")
+
+    robot_meas = motion.meas_to < n
+    ev_r = [np.repeat(np.arange(n), S), motion.odo_robot, motion.meas_from, motion.meas_to[robot_meas]]
+    ev_t = [np.tile(times, n), motion.odo_t, motion.meas_t, motion.meas_t[robot_meas]]
+    if motion.initial_t is not None:
+        ev_r.append(np.arange(n))
+        ev_t.append(np.full(n, float(motion.initial_t)))
+    nodes = _Nodes(np.concatenate(ev_r).astype(np.int64), np.concatenate(ev_t).astype(float))
+    N = len(nodes)
+    step_node = nodes.of_event[:n * S].reshape(n, S).T  # (S, n)
+    k = n * S + len(motion.odo_t)
+    from_node = nodes.of_event[k:k + len(motion.meas_t)]
+    k += len(motion.meas_t)
+    to_node = np.full(len(motion.meas_t), -1, dtype=np.int64)
+    to_node[robot_meas] = nodes.of_event[k:k + int(robot_meas.sum())]
+    node_step = np.minimum(np.searchsorted(times, nodes.t, side="left"), S - 1)
+
+    same = nodes.robot[1:] == nodes.robot[:-1]
+    seg_a = np.flatnonzero(same)
+    seg_b = seg_a + 1
+    sample = _inputs_in_force(nodes, seg_a, motion)
+
+    v, w = motion.odometry_cuts(lv)
+    Kn = len(motion.odo_t)
+    rows = {kind: motion.measurement_cuts(kind, lv) for kind in _KINDS}
+    lx, ly = motion.landmark_cuts(lv) if motion.landmarks else (None, None)
+    sizes = {"x": N, "y": N, "heading": N, "v": Kn + 1, "omega": Kn + 1, "h": len(seg_a)}
+    sizes.update({kind: len(rows[kind][0]) for kind in _KINDS})
+    sizes.update({"lx": motion.landmarks, "ly": motion.landmarks})
+    lay = _Layout(sizes)
+    lo, hi = np.empty((L, lay.size)), np.empty((L, lay.size))
+    _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, rows, lx, ly, step_node, reference,
+                    world, north)
+
+    blocks, inst_step = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step)
+    problem = _assemble(lay.names, lay.offsets, blocks)
+    win = -1 if window is None else int(window)
+    if win < -1:
+        raise ValueError(f"window must be >= 0 (or None for the whole run), got {window}")
+    run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads)
+    plan = _Plan()
+    plan.__dict__.update(levels=lv, times=times, step_node=step_node, layout=lay, world=world, north=north,
+                         reference=reference, dt=dt, window=window, nodes=N)
+    return run, plan
+
+
+def _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, rows, lx, ly, step_node, reference,
+                    world, north):
+    """Every variable's domain before contraction, all levels at once."""
+    L, N = len(lv), len(nodes)
+    free = np.full((L, N), np.inf)
+    lay.put(lo, hi, "x", -free, free)
+    lay.put(lo, hi, "y", -free, free)
+    th_lo, th_hi = -free.copy(), free.copy()
+    # A robot's first node, and a node after unknown turn rates, may take any branch: the
+    # relations downstream of it only see headings modulo 2π or through differences.
+    unknown = np.ones((L, N), dtype=bool)
+    w_all_lo = np.concatenate([w.lo, np.full((L, 1), -np.inf)], axis=1)
+    w_all_hi = np.concatenate([w.hi, np.full((L, 1), np.inf)], axis=1)
+    unknown[:, seg_b] = ~np.isfinite(w_all_hi[:, sample] - w_all_lo[:, sample])
+    th_lo[unknown], th_hi[unknown] = -PI_HI, PI_HI
+    lay.put(lo, hi, "heading", th_lo, th_hi)
+    if motion.initial_t is not None:
+        ini = motion.initial_cuts(lv)
+        first = np.flatnonzero(np.r_[True, nodes.robot[1:] != nodes.robot[:-1]])
+        at_init = first[nodes.t[first] == float(motion.initial_t)]
+        r = nodes.robot[at_init]
+        for key in ("x", "y", "heading"):
+            s = lay.offsets[key][0]
+            c = ini[key]
+            cl, ch = c.lo[:, r], c.hi[:, r]
+            if key == "heading":  # unknown heading: any branch
+                bad = ~np.isfinite(ch - cl)
+                cl, ch = np.where(bad, -PI_HI, cl), np.where(bad, PI_HI, ch)
+            lo[:, s + at_init], hi[:, s + at_init] = cl, ch
+    if not world:
+        ref = step_node[0, reference]
+        for key in ("x", "y") + (() if north else ("heading",)):
+            s = lay.offsets[key][0]
+            lo[:, s + ref] = hi[:, s + ref] = 0.0
+    inf_col = np.full((L, 1), np.inf)
+    lay.put(lo, hi, "v", np.concatenate([v.lo, -inf_col], axis=1), np.concatenate([v.hi, inf_col], axis=1))
+    lay.put(lo, hi, "omega", w_all_lo, w_all_hi)
+    h_lo, h_hi = durations(nodes.t[seg_a], nodes.t[seg_b])
+    lay.put(lo, hi, "h", np.broadcast_to(h_lo, (L, len(h_lo))), np.broadcast_to(h_hi, (L, len(h_hi))))
+    for kind in _KINDS:
+        c = rows[kind][1]
+        lay.put(lo, hi, kind, c.lo, c.hi)
+    if lx is not None:
+        lay.put(lo, hi, "lx", lx.lo, lx.hi)
+        lay.put(lo, hi, "ly", ly.lo, ly.hi)
+
+
+def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step):
+    """The motion and measurement instances, and the time step of each."""
+    blocks, steps = [], []
+    if len(seg_a):
+        cols = [lay.var("x", seg_a), lay.var("y", seg_a), lay.var("heading", seg_a), lay.var("x", seg_b),
+                lay.var("y", seg_b), lay.var("heading", seg_b), lay.var("v", sample), lay.var("omega", sample),
+                lay.var("h", np.arange(len(seg_a)))]
+        blocks.append((K.MOTION, np.stack(cols, axis=1)))
+        steps.append(node_step[seg_b])
+    M = len(motion.meas_t)
+    if M:
+        n = motion.n
+        landmark = motion.meas_to >= n
+        lm = np.where(landmark, motion.meas_to - n, 0)
+        xj = np.where(landmark, lay.var("lx", lm) if motion.landmarks else -1, lay.var("x", np.maximum(to_node, 0)))
+        yj = np.where(landmark, lay.var("ly", lm) if motion.landmarks else -1, lay.var("y", np.maximum(to_node, 0)))
+        cols = [lay.var("x", from_node), xj, lay.var("y", from_node), yj, lay.var("heading", from_node)]
+        for kind in _KINDS:
+            col = np.full(M, -1, dtype=np.int32)
+            r = rows[kind][0]
+            col[r] = lay.var(kind, np.arange(len(r)))
+            cols.append(col)
+        args = np.stack(cols, axis=1).astype(np.int32)
+        measured = (args[:, 5:] >= 0).any(axis=1)
+        blocks.append((K.POSE, args[measured]))
+        steps.append(node_step[from_node][measured])
+    inst_step = np.concatenate(steps).astype(np.int32) if steps else np.zeros(0, np.int32)
+    return blocks, inst_step
+
+
+def assemble(motion, plan, run) -> TrackResult:
+    """The :class:`TrackResult` of a finished run."""
+    lv, L = plan.levels, len(plan.levels)
+    S = len(plan.times)
+    empty_at = run.empty_at.copy()
+    # Nested cuts: a level above an empty one is empty too, from the same step on.
+    first_empty = np.where(empty_at < 0, S, empty_at)
+    first_empty = np.minimum.accumulate(first_empty)
+    status = np.arange(S)[None, :] < first_empty[:, None]
+    poses = {}
+    for key in ("x", "y", "heading"):
+        s = plan.layout.offsets[key][0]
+        lo = run.lo[:, s + plan.step_node].copy()  # (L, S, n)
+        hi = run.hi[:, s + plan.step_node].copy()
+        # every solution at a level is one at the levels below: intersect upwards
+        lo, hi = np.maximum.accumulate(lo, axis=0), np.minimum.accumulate(hi, axis=0)
+        poses[key] = (lo, hi)
+    # a box left empty by a level found inconsistent later: that step is not ok either
+    for lo, hi in poses.values():
+        status &= ~np.isnan(lo).any(axis=2)
+    for key, (lo, hi) in poses.items():
+        lo[~status], hi[~status] = np.nan, np.nan
+        poses[key] = IntervalArray(lo, hi)
+    frame = "world" if plan.world else f"robot {plan.reference} at t={plan.times[0]:.6f}"
+    truth = _truth_in_frame(motion, plan)
+    landmarks = None
+    if motion.landmarks:
+        lx, ly = motion.landmark_cuts(lv[-1:])
+        landmarks = np.stack([(lx.lo[0] + lx.hi[0]) / 2, (ly.lo[0] + ly.hi[0]) / 2], axis=1)
+    info = {"dt": plan.dt, "window": "all" if plan.window is None else int(plan.window), "nodes": int(plan.nodes),
+            "instances": int(run.problem.instances), "contractions": int(run.contractions.sum()),
+            "seconds": round(run.seconds, 6), "reference": None if plan.world else int(plan.reference)}
+    return TrackResult(plan.times, lv, frame, poses, status, truth, motion.name, landmarks, info)
+
+
+def _truth_in_frame(motion, plan):
+    """The truth at the step times, moved to the result's frame."""
+    if motion.truth is None:
+        return None
+    at = motion.truth.at(plan.times)
+    x, y, th = np.asarray(at["x"]), np.asarray(at["y"]), np.asarray(at["heading"])
+    if not plan.world:
+        r = plan.reference
+        x0, y0 = x[0, r], y[0, r]
+        x, y = x - x0, y - y0
+        if not plan.north:
+            a = th[0, r]
+            c, s = np.cos(a), np.sin(a)
+            x, y = c * x + s * y, -s * x + c * y
+            th = th - a
+            x[0, r] = y[0, r] = th[0, r] = 0.0
+    return TrackTruth(plan.times, x, y, th)
