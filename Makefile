@@ -27,6 +27,7 @@ demo: $(STAMP)
 	$(BIN)/python -m fuzzloc.demo --out out
 
 test: $(DEVSTAMP)
+	$(BIN)/pip install -q 'gtsam>=4.2' || echo "gtsam not installable here: the campaign tests of its method are skipped"
 	$(BIN)/python -m fuzzloc.engine.warm
 	$(BIN)/python -m pytest
 

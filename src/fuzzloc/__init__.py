@@ -15,6 +15,7 @@ from .result import Result
 from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
 from .simulate import simulate
 from .solve import CONSTRAINTS, contract, localize
+from .campaign import campaign  # dask and pyarrow are imported only when a campaign runs
 
 __all__ = [
     "IntervalArray",
@@ -40,5 +41,6 @@ __all__ = [
     "localize",
     "CONSTRAINTS",
     "Result",
+    "campaign",
 ]
 __version__ = "0.1.0"

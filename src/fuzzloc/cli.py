@@ -294,6 +294,33 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
         click.echo(f"wrote {out_path}: {robots} robots, {', '.join(names)}, {count} measurements ({form} form)")
 
 
+@main.command("campaign")
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="the campaign directory")
+@click.option("--workers", type=click.IntRange(min=1), help="local worker processes (default: the machine's cores)")
+@click.option("--scheduler", help="run on this Dask scheduler instead, e.g. tcp://10.0.0.5:8786")
+@click.option("--resume", is_flag=True, help="compute only the tasks missing from --out")
+@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
+    """Localize and score the simulated groups of a TOML grid on Dask (see docs/campaigns.md).
+
+    Exit status 0 when every task is in OUT (a task that failed is a row with its error),
+    1 when some did not finish (run again with --resume), 2 for a bad spec or directory.
+    """
+    from .campaign import CampaignError, SpecError, campaign, load_spec
+
+    try:
+        s = campaign(load_spec(spec), out_dir, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet)
+    except (SpecError, CampaignError) as exc:
+        _fail(str(exc))
+    except ImportError as exc:
+        _fail(f"campaigns need dask[distributed] and pyarrow ({exc}): pip install 'fuzzloc[campaign]'")
+    click.echo(f"{out_dir}: {s['tasks']} tasks ({s['already']} already there, {s['computed']} computed, "
+               f"{s['failed']} failed, {s['unfinished']} unfinished) in {s['seconds']:.1f} s; "
+               f"report {out_dir}/summary.md, {out_dir}/index.html")
+    sys.exit(EXIT_OK if not s["unfinished"] else EXIT_EMPTY)
+
+
 @main.command("demo")
 @click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False))
 def demo_cmd(out):

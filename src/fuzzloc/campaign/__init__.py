@@ -1,0 +1,62 @@
+"""Campaigns: thousands of simulated groups over a grid, localized and scored on Dask.
+
+``spec`` (the TOML grid and its validation), ``noise`` (the noise models), ``task`` (one group:
+simulate, every method, score), ``factor_graph`` (the GTSAM method), ``store`` (the Parquet
+rows), ``run`` (the cluster, progress, resume), ``report`` and ``figures`` (summary.md,
+index.html). Dask and pyarrow (``pip install 'fuzzloc[campaign]'``) are imported only when a
+campaign runs: ``import fuzzloc`` never imports them. See ``docs/campaigns.md``.
+"""
+
+from __future__ import annotations
+
+from .errors import CampaignError
+from .spec import Spec, SpecError, load_spec, parse_spec
+
+__all__ = ["campaign", "Spec", "SpecError", "CampaignError", "load_spec", "parse_spec"]
+
+
+def campaign(spec, out, workers: int | None = None, scheduler: str | None = None, resume: bool = False,
+             quiet: bool = False, threads: int = 1, **kw) -> dict:
+    """Run the campaign ``spec`` into the directory ``out`` (rows, summary.md, index.html).
+
+    Parameters
+    ----------
+    spec : str, path or Spec
+        A TOML spec file (see ``docs/campaigns.md``) or a validated :class:`Spec`.
+    out : str or path
+        The campaign directory: ``results.parquet/`` (the rows), ``campaign.json`` (its
+        settings), ``summary.md``, ``index.html`` and the figures.
+    workers : int, optional
+        Worker processes of the local cluster (default: the machine's cores); ignored with
+        ``scheduler``.
+    scheduler : str, optional
+        The address of an existing Dask scheduler (``tcp://HOST:PORT``).
+    resume : bool
+        Compute only the tasks missing from ``out`` (which must hold the same settings). Without
+        it, a directory that already holds rows is refused.
+    quiet : bool
+        No progress on stderr.
+    threads : int
+        Levels the compiled engine contracts at once in each task (1: one task per core).
+    **kw
+        ``flush_seconds`` (rows written at least this often, default 2), ``report_seconds``
+        (summary.md and index.html rewritten this often while running, default 30),
+        ``report`` (False: no report).
+
+    Returns
+    -------
+    dict
+        ``tasks`` (in the spec), ``already`` (in ``out`` before), ``computed`` (by this call),
+        ``failed`` (rows with an error), ``unfinished``, ``seconds`` and ``computed_tasks``.
+
+    Raises
+    ------
+    SpecError
+        A bad spec (one line: the spec, the key, the reason).
+    CampaignError
+        A directory of another campaign, an unreachable scheduler, dask missing, a results
+        file that cannot be read or written.
+    """
+    from .run import run_campaign  # dask and pyarrow: only now
+
+    return run_campaign(spec, out, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet, threads=threads, **kw)

@@ -1,0 +1,176 @@
+"""The report of a campaign: ``DIR/summary.md`` and ``DIR/index.html`` (tables, figures, progress).
+
+Tables, from every row in ``DIR/results.parquet``:
+
+* coverage per method, noise and level: the groups whose every true position lies in its
+  region (``truth_kept``), the mean fraction of robots inside (``robots_inside``); rows of
+  empty levels count as lost, rows that failed or were skipped are counted apart;
+* box size and time against the number of robots, per method, measure and level: the median
+  of the groups' mean box sides, the mean seconds and the median sweeps of the runs that
+  finished (status ``ok``).
+
+Aggregations are whole-array numpy (a group id per row, then bincounts), never a loop over rows.
+The figures are drawn by :mod:`fuzzloc.campaign.figures`.
+"""
+
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["write_report", "columns", "group", "coverage_table", "size_table"]
+
+RAN = ("ok", "empty")
+
+
+def columns(table) -> dict:
+    """The table's columns as numpy arrays: numbers and booleans as floats (null as NaN), strings as objects."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    out = {}
+    for name in table.column_names:
+        col = table.column(name)
+        if pa.types.is_string(col.type):
+            out[name] = col.to_numpy(zero_copy_only=False).astype(object)
+        else:
+            out[name] = pc.cast(col, pa.float64()).to_numpy(zero_copy_only=False).astype(float)
+    return out
+
+
+def group(cols: dict, keys, mask):
+    """The distinct values of ``keys`` among the rows of ``mask`` (sorted) and each row's group index.
+
+    Returns ``(values, index)``: ``values[k]`` the key tuple of group k, ``index`` the group of
+    each masked row.
+    """
+    codes, uniques = [], []
+    for k in keys:
+        u, inv = np.unique(cols[k][mask].astype(str) if cols[k].dtype == object else cols[k][mask], return_inverse=True)
+        codes.append(inv)
+        uniques.append(u)
+    if not mask.any():
+        return [], np.zeros(0, dtype=np.intp)
+    flat = np.ravel_multi_index(codes, [len(u) for u in uniques])
+    ids, index = np.unique(flat, return_inverse=True)
+    values = list(zip(*(u[c] for u, c in zip(uniques, np.unravel_index(ids, [len(u) for u in uniques])))))
+    return values, index
+
+
+def _mean(x, index, n):
+    ok = np.isfinite(x)
+    s = np.bincount(index[ok], x[ok], minlength=n)
+    c = np.bincount(index[ok], minlength=n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(c > 0, s / np.maximum(c, 1), np.nan)
+
+
+def _median(x, index, n):
+    """Per group, the median of ``x`` (infinities sort last; NaN ignored)."""
+    order = np.lexsort((x, index))
+    x, index = x[order], index[order]
+    keep = ~np.isnan(x)
+    x, index = x[keep], index[keep]
+    counts = np.bincount(index, minlength=n)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    lo, hi = start + (counts - 1) // 2, start + counts // 2
+    out = np.full(n, np.nan)
+    has = counts > 0
+    out[has] = 0.5 * (x[lo[has]] + x[hi[has]]) if len(x) else np.nan
+    return out
+
+
+def coverage_table(cols):
+    """Rows ``[method, noise, level, groups run, truth kept %, robots inside %, errors, skipped]``."""
+    everything = np.ones(len(cols["task"]), dtype=bool)
+    values, index = group(cols, ("method", "noise", "level"), everything)
+    n = len(values)
+    ran = np.isin(cols["status"], RAN)
+    runs = np.bincount(index, ran, minlength=n)
+    kept = _mean(np.where(ran, cols["truth_kept"], np.nan), index, n)
+    inside = _mean(np.where(ran, cols["robots_inside"], np.nan), index, n)
+    errors = np.bincount(index, cols["status"] == "error", minlength=n)
+    skipped = np.bincount(index, cols["status"] == "skipped", minlength=n)
+    return [[m, z, f"{float(r):g}", int(runs[k]), _pct(kept[k]), _pct(inside[k]), int(errors[k]), int(skipped[k])]
+            for k, (m, z, r) in enumerate(values)]
+
+
+def size_table(cols):
+    """Rows ``[method, measure, robots, level, groups, median box side, mean s, median sweeps]``."""
+    ok = cols["status"] == "ok"
+    values, index = group(cols, ("method", "measure", "robots", "level"), ok)
+    n = len(values)
+    side = _median(cols["mean_box_side"][ok], index, n)
+    secs = _mean(cols["seconds"][ok], index, n)
+    sweeps = _median(cols["sweeps"][ok], index, n)
+    count = np.bincount(index, minlength=n)
+    return [[m, ms, int(float(nr)), f"{float(r):g}", int(count[k]), f"{side[k]:.4g}", f"{secs[k]:.4f}", f"{sweeps[k]:g}"]
+            for k, (m, ms, nr, r) in enumerate(values)]
+
+
+def _pct(x):
+    return "" if not np.isfinite(x) else f"{100 * x:.1f} %"
+
+
+COVERAGE_HEADER = ["method", "noise", "level", "groups run", "truth kept", "robots inside", "errors", "skipped"]
+SIZE_HEADER = ["method", "measure", "robots", "level", "groups", "median box side", "mean s", "median sweeps"]
+
+
+def _md(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    return "\n".join(lines + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows])
+
+
+def _html(header, rows):
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _facts(cols):
+    """Tasks in the rows, rows repeating a (task, method, level), and the failed tasks' errors."""
+    task = cols["task"].astype(str)
+    keys = task
+    for k in ("method", "level"):
+        keys = np.char.add(np.char.add(keys, "|"), cols[k].astype(str))
+    failed = cols["status"] == "error"
+    errors = sorted(set(zip(task[failed], cols["error"][failed].astype(str))))
+    return len(np.unique(task)), len(keys) - len(np.unique(keys)), errors
+
+
+def write_report(out, spec, table, progress: str | None = None, figures: bool = True):
+    """Write ``summary.md`` and ``index.html`` (and, with ``figures``, the PNGs) into ``out``."""
+    out = Path(out)
+    cols = columns(table)
+    tasks, dup, errors = _facts(cols)
+    cov, size = coverage_table(cols), size_table(cols)
+    images = []
+    if figures and len(cols["task"]):
+        from .figures import draw
+
+        images = draw(out, cols)
+    status = progress or f"{tasks} of {len(spec.points()) * spec.groups} tasks in the directory"
+    intro = [f"# Campaign {spec.name}", "", f"{status}; {len(cols['task'])} rows "
+             f"(levels {', '.join(f'{r:g}' for r in spec.levels)}; methods {', '.join(spec.methods)})."]
+    if dup:
+        intro.append(f"\n**{dup} rows repeat a (task, method, level)**: the directory holds two campaigns' rows.")
+    md = intro + ["", "## Coverage per method and noise", "", _md(COVERAGE_HEADER, cov),
+                  "", "## Box size and time against robots", "", _md(SIZE_HEADER, size)]
+    md += [f"\n![{alt}]({name})" for name, alt in images]
+    if errors:
+        md += ["", f"## Failed tasks ({len(errors)})", ""] + [f"- `{t}`: {e}" for t, e in errors[:50]]
+    (out / "summary.md").write_text("\n".join(md) + "\n")
+    refresh = "<meta http-equiv='refresh' content='15'>" if progress else ""
+    page = [f"<!doctype html><html><head><meta charset='utf-8'>{refresh}<title>{html.escape(spec.name)}</title>",
+            "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
+            "td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}</style></head><body>",
+            f"<h1>Campaign {html.escape(spec.name)}</h1><p>{html.escape(' '.join(intro[2:]))}</p>",
+            "<h2>Coverage per method and noise</h2>", _html(COVERAGE_HEADER, cov),
+            "<h2>Box size and time against robots</h2>", _html(SIZE_HEADER, size)]
+    page += [f"<p><img src='{name}' alt='{html.escape(alt)}'></p>" for name, alt in images]
+    if errors:
+        page += [f"<h2>Failed tasks ({len(errors)})</h2><ul>"]
+        page += [f"<li><code>{html.escape(t)}</code>: {html.escape(str(e))}</li>" for t, e in errors[:50]] + ["</ul>"]
+    (out / "index.html").write_text("\n".join(page + ["</body></html>"]) + "\n")

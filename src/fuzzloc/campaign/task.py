@@ -1,0 +1,139 @@
+"""One campaign task, as a worker runs it: simulate a group, localize it by every method, score it.
+
+:func:`run_task` takes the task's parameters only (a dict of :meth:`Spec.tasks`; nothing else
+travels to a worker) and returns its rows, one per method and level (the columns of
+:data:`fuzzloc.campaign.store.SCHEMA`). It never raises: a method that fails gives rows with
+``status = "error"`` and its message, a task that fails as a whole gives such rows for every
+method. Everything is seeded by the task's ``seed``: the same parameters give the same rows
+(but for ``seconds``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..simulate import simulate
+from ..solve import localize
+from . import factor_graph, noise
+
+__all__ = ["run_task", "error_rows", "make_group", "GRID_COLUMNS"]
+
+GRID_COLUMNS = ("robots", "measure", "noise", "drop")
+_WARM = []  # this process has loaded the compiled engine
+#: second word of the seed of the outlier draws (the simulator uses the seed's own streams)
+_OUTLIER_STREAM = 1
+_MAX_ERROR = 500
+
+
+def make_group(p: dict):
+    """The task's simulated group with its noise model applied, and its number of outliers."""
+    sc = simulate(p["robots"], seed=p["seed"], measure=tuple(p["measure"].split(",")), truth_level=p["truth_level"],
+                  angle_spread=p["angle_spread"], distance_spread=p["distance_spread"], drop=p["drop"])
+    return noise.apply(sc, p["noise"], p["truth_level"], np.random.default_rng([p["seed"], _OUTLIER_STREAM]))
+
+
+def _base(p: dict) -> dict:
+    return {"task": p["task"], **{k: p[k] for k in GRID_COLUMNS}, "seed": p["seed"]}
+
+
+def _message(exc: BaseException) -> str:
+    text = " ".join(f"{type(exc).__name__}: {exc}".split())
+    return text if len(text) <= _MAX_ERROR else text[:_MAX_ERROR - 3] + "..."
+
+
+def _row(p, method, level, status, **values):
+    row = {**_base(p), "method": method, "level": float(level), "status": status, "truth_kept": None,
+           "robots_inside": None, "mean_box_side": None, "seconds": None, "sweeps": None, "error": None}
+    row.update(values)
+    return row
+
+
+def error_rows(p: dict, message: str, methods=None, status: str = "error") -> list[dict]:
+    """The rows of a task (or of some of its methods) that did not run: ``status`` and ``message``."""
+    return [_row(p, m, r, status, error=message) for m in (methods or p["methods"]) for r in p["levels"]]
+
+
+def _fuzzloc(sc, p, outliers):
+    if not _WARM:  # loading the engine (once per worker process) is no group's time
+        from ..engine.warm import warm
+
+        warm(verbose=False)
+        _WARM.append(True)
+    t0 = time.perf_counter()
+    res = localize(sc, levels=p["levels"], outliers=outliers, threads=p["threads"])
+    return res, time.perf_counter() - t0
+
+
+def _fuzzloc_rows(p, res, seconds):
+    """Scored by the result's own truth report: every pose in its box, and the robots inside."""
+    kept = res.truth_kept()
+    n, ref = len(res.truth.x), res.reference
+    X, Y = res.poses["x"].cuts, res.poses["y"].cuts
+    with np.errstate(invalid="ignore"):
+        side = np.delete(0.5 * ((X.hi - X.lo) + (Y.hi - Y.lo)), ref, axis=1).mean(axis=1)
+    rows = []
+    for k, r in enumerate(res.levels):
+        outside = np.setdiff1d(res.robots_outside(k), [ref])
+        rows.append(_row(p, "fuzzloc", r, res.status[k], truth_kept=bool(kept[k]),
+                         robots_inside=1.0 - len(outside) / max(n - 1, 1),
+                         mean_box_side=None if res.status[k] == "empty" else float(side[k]),
+                         seconds=seconds, sweeps=int(res.sweeps)))
+    return rows
+
+
+def _gtsam_rows(sc, p, res):
+    """GTSAM from the midpoints of fuzzloc's boxes at its lowest consistent level."""
+    kind = "azimuth" if "azimuth" in p["measure"].split(",") else "bearing"
+    if p["measure"] not in ("azimuth,distance", "bearing,distance"):
+        return error_rows(p, f"skipped: the gtsam method takes azimuth,distance or bearing,distance, not {p['measure']}",
+                          ["gtsam"], "skipped")
+    ok = [k for k, s in enumerate(res.status) if s == "ok"]
+    at = ok[0] if ok else 0
+    cols = [res.poses[c].cuts[at] for c in ("x", "y", "heading") if c in res.poses]
+    init = np.stack([np.where(np.isfinite(c.hi - c.lo), 0.5 * (c.lo + c.hi), 0.0) for c in cols], axis=1)
+    graph, values = (factor_graph.azimuth_graph if kind == "azimuth" else factor_graph.bearing_graph)(sc, init, res.reference)
+    t0 = time.perf_counter()
+    result, marginals, iterations = factor_graph.solve(graph, values)
+    seconds = time.perf_counter() - t0
+    mu, cov = factor_graph.positions(kind, result, marginals, sc.n)
+    t = res.truth_in_frame()
+    keep = np.arange(sc.n) != res.reference
+    rows = []
+    for r in p["levels"]:
+        k = factor_graph.sigma_multiple(r, p["gtsam_sigmas"])
+        inside = factor_graph.inside(mu, cov, np.stack([t["x"], t["y"]], axis=1), k)[keep]
+        rows.append(_row(p, "gtsam", r, "ok", truth_kept=bool(inside.all()), robots_inside=float(inside.mean()),
+                         mean_box_side=float(factor_graph.box_side(cov, k)[keep].mean()), seconds=seconds, sweeps=iterations))
+    return rows
+
+
+def _method_rows(method, fn, p):
+    try:
+        return fn()
+    except Exception as exc:  # a method that fails is a row with its error; the task goes on
+        return error_rows(p, _message(exc), [method])
+
+
+def run_task(p: dict) -> list[dict]:
+    """The rows of one task (see the module's doc); ``p["debug"]`` holds the test hooks."""
+    try:
+        debug = p.get("debug") or {}
+        if debug.get("sleep"):
+            time.sleep(debug["sleep"])
+        if p["seed"] in debug.get("fail_seeds", ()):
+            raise RuntimeError(f"made to fail by debug.fail_seeds (seed {p['seed']})")
+        sc, outliers = make_group(p)
+        res, seconds = _fuzzloc(sc, p, outliers)
+    except Exception as exc:  # the task as a whole failed: every method's rows carry the error
+        return error_rows(p, _message(exc))
+    rows = []
+    for method in p["methods"]:
+        if method == "fuzzloc":
+            rows += _method_rows(method, lambda: _fuzzloc_rows(p, res, seconds), p)
+        elif method == "gtsam":
+            reason = factor_graph.unavailable()
+            rows += (error_rows(p, f"skipped: {reason}", ["gtsam"], "skipped") if reason
+                     else _method_rows(method, lambda: _gtsam_rows(sc, p, res), p))
+    return rows
