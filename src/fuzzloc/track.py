@@ -151,11 +151,7 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
     -------
     TrackResult
     """
-    if outliers:
-        from .track_outliers import track_with_outliers
-
-        return track_with_outliers(motion, levels, window, outliers, dt, reference, rtol, passes, progress, threads)
-    run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads)
+    run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers)
     while not run.finished:
         run.run(_ROUND_STEPS)
         if progress is not None:
@@ -167,7 +163,7 @@ class _Plan:
     """What :func:`prepare` built, for :func:`assemble`."""
 
 
-def prepare(motion, levels, window, dt, reference, rtol, passes, threads):
+def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers=0):
     """The tracking problem of ``motion`` and its propagation, not yet run."""
     lv = _check_levels(levels)
     n, L = motion.n, len(lv)
@@ -218,7 +214,13 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads):
     win = -1 if window is None else int(window)
     if win < -1:
         raise ValueError(f"window must be >= 0 (or None for the whole run), got {window}")
-    run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads)
+    if int(outliers) < 0:
+        raise ValueError(f"outliers must be >= 0, got {outliers}")
+    is_meas = np.zeros(problem.instances, np.uint8)
+    for b, kind in enumerate(problem.block_kind):
+        if kind == K.POSE:
+            is_meas[problem.block_start[b]:problem.block_start[b + 1]] = 1
+    run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas)
     plan = _Plan()
     plan.__dict__.update(levels=lv, times=times, step_node=step_node, layout=lay, world=world, north=north,
                          reference=reference, dt=dt, window=window, nodes=N)
@@ -331,7 +333,7 @@ def assemble(motion, plan, run) -> TrackResult:
     if motion.landmarks:
         lx, ly = motion.landmark_cuts(lv[-1:])
         landmarks = np.stack([(lx.lo[0] + lx.hi[0]) / 2, (ly.lo[0] + ly.hi[0]) / 2], axis=1)
-    info = {"dt": plan.dt, "window": "all" if plan.window is None else int(plan.window), "nodes": int(plan.nodes),
+    info = {"dt": plan.dt, "outliers": run.outliers, "window": "all" if plan.window is None else int(plan.window), "nodes": int(plan.nodes),
             "instances": int(run.problem.instances), "contractions": int(run.contractions.sum()),
             "seconds": round(run.seconds, 6), "reference": None if plan.world else int(plan.reference)}
     return TrackResult(plan.times, lv, frame, poses, status, truth, motion.name, landmarks, info)

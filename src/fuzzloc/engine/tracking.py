@@ -67,6 +67,87 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
                 empty_at[l] = k
 
 
+@njit(cache=True, error_model="numpy")
+def _next_subset(c, m):
+    """The next ``len(c)``-subset of ``0 .. m-1`` after ``c`` in lexicographic order; False after the last."""
+    q = c.shape[0]
+    i = q - 1
+    while i >= 0 and c[i] == m - q + i:
+        i -= 1
+    if i < 0:
+        return False
+    c[i] += 1
+    for j in range(i + 1, q):
+        c[j] = c[j - 1] + 1
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _seed(queue, inq, st, insts, skip):
+    """Put ``insts`` (but those marked in ``skip``) in a level's queue."""
+    N = queue.shape[0]
+    head, count = st[0], st[1]
+    for w in insts:
+        if inq[w] == 0 and skip[w] == 0:
+            inq[w] = 1
+            tail = head + count
+            queue[tail - N if tail >= N else tail] = w
+            count += 1
+    st[1] = count
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _relaxed_levels(levels, lo, hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase, args,
+                    inc_ptr, inc_inst, inst_step, step_ptr, step_inst, is_meas, window, k0, k1, rtol, passes, q,
+                    empty_at):
+    """Steps ``k0 .. k1 - 1`` with at most ``q`` wrong measurements per window: at each step, the hull
+    over every way of leaving out ``q`` of the window's measurements of the window's fixed point
+    (one of them leaves out every wrong one, and keeps the truth)."""
+    for idx in range(levels.shape[0]):
+        l = levels[idx]
+        skip = np.zeros(queue.shape[1], np.uint8)
+        step_of = inst_step.copy()  # instances left out are moved out of every window
+        for k in range(k0, k1):
+            if empty_at[l] >= 0:
+                break
+            first = max(k - window if window >= 0 else 0, 0)
+            insts = step_inst[step_ptr[first]:step_ptr[k + 1]]
+            meas = insts[is_meas[insts] == 1]
+            m = meas.shape[0]
+            qq = min(q, m)
+            start_lo, start_hi = lo[l].copy(), hi[l].copy()
+            acc_lo = np.full(lo.shape[1], np.inf)
+            acc_hi = np.full(lo.shape[1], -np.inf)
+            c = np.arange(qq)
+            more, any_ok = True, False
+            while more:
+                for j in range(qq):
+                    skip[meas[c[j]]] = 1
+                    step_of[meas[c[j]]] = -1
+                cur_lo, cur_hi = start_lo.copy(), start_hi.copy()
+                st = state[l]
+                st[0], st[1], st[3] = 0, 0, RUNNING
+                inq[l, :] = 0
+                _seed(queue[l], inq[l], st, insts, skip)
+                status = _run_level(cur_lo, cur_hi, start_lo.copy(), start_hi.copy(), queue[l], inq[l], st, block_kind,
+                                    block_start, block_arity, block_argbase, args, inc_ptr, inc_inst, rtol,
+                                    passes * max(insts.shape[0], 1), step_of, first, k)
+                if status != EMPTY:
+                    any_ok = True
+                    for v in range(lo.shape[1]):
+                        acc_lo[v] = min(acc_lo[v], cur_lo[v])
+                        acc_hi[v] = max(acc_hi[v], cur_hi[v])
+                for j in range(qq):
+                    skip[meas[c[j]]] = 0
+                    step_of[meas[c[j]]] = inst_step[meas[c[j]]]
+                more = qq > 0 and _next_subset(c, m)
+            if not any_ok:
+                empty_at[l] = k  # every variant empty: more than q wrong measurements, or none
+                continue
+            for v in range(lo.shape[1]):
+                lo[l, v], hi[l, v] = acc_lo[v], acc_hi[v]
+
+
 class TrackPropagation:
     """The step-by-step propagation of a tracking problem over the levels of its bounds.
 
@@ -83,10 +164,13 @@ class TrackPropagation:
         The wake-up tolerance (as :class:`~fuzzloc.engine.propagate.Propagation`).
     passes : int
         Contractions per step at most, in passes over the window's instances.
+    outliers, is_measurement
+        At most ``outliers`` wrong measurements per window (the instances marked in
+        ``is_measurement``): each step is then the hull of the variants leaving ``outliers`` out.
     """
 
     def __init__(self, problem: Problem, lo, hi, inst_step, window: int, rtol: float, passes: int = 50,
-                 threads: int | None = None):
+                 threads: int | None = None, outliers: int = 0, is_measurement=None):
         self.problem, self.lo, self.hi = problem, lo, hi
         self.window, self.rtol, self.passes = int(window), float(rtol), int(passes)
         self.threads = max(1, threads or os.cpu_count() or 1)
@@ -102,6 +186,8 @@ class TrackPropagation:
         self.state = np.zeros((L, 4), dtype=np.int64)
         self.state[:, 3] = DONE
         self.empty_at = np.full(L, -1, dtype=np.int64)
+        self.outliers = int(outliers)
+        self.is_meas = np.zeros(N, np.uint8) if is_measurement is None else np.asarray(is_measurement, np.uint8)
         self.done_steps = 0
         self.seconds = 0.0
 
@@ -119,6 +205,12 @@ class TrackPropagation:
         shares = [np.arange(k, L, threads) for k in range(threads)]
 
         def run(levels):
+            if self.outliers:
+                _relaxed_levels(levels, self.lo, self.hi, self.queue, self.inq, self.state, p.block_kind, p.block_start,
+                                p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst, self.inst_step,
+                                self.step_ptr, self.step_inst, self.is_meas, self.window, k0, k1, self.rtol,
+                                self.passes, self.outliers, self.empty_at)
+                return
             _track_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                           p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
                           self.inst_step, self.step_ptr, self.step_inst, self.window, k0, k1, self.rtol, self.passes,

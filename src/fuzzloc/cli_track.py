@@ -1,0 +1,110 @@
+"""``fuzzloc track``: a moving group (fuzzloc-motion/1) tracked over time (registered by :mod:`fuzzloc.cli`)."""
+
+from __future__ import annotations
+
+import time
+
+import click
+import numpy as np
+
+from . import cli as _cli
+
+
+class _StepProgress:
+    """``steps done/total`` and the time left on stderr, once a run has lasted half a second."""
+
+    def __init__(self, quiet: bool):
+        self.quiet, self.t0, self.shown = quiet, time.perf_counter(), False
+
+    def __call__(self, done, total):
+        elapsed = time.perf_counter() - self.t0
+        if self.quiet or elapsed < 0.5 or not done:
+            return
+        left = elapsed * (total - done) / done
+        click.echo(f"\r  step {done}/{total}, {left:.0f} s left   ", err=True, nl=False)
+        self.shown = True
+
+    def close(self):
+        if self.shown:
+            click.echo("", err=True)
+
+
+def _window(text: str):
+    if text == "all":
+        return None
+    try:
+        w = int(text)
+    except ValueError:
+        w = -1
+    if w < 0:
+        _cli._fail(f"--window: expected a number of steps >= 0 or 'all', got {text!r}")
+    return w
+
+
+def _report(motion, res, out_path):
+    click.echo(f"{motion.name or 'motion'}: {motion.n} robots, {len(res.times)} steps of {res.info['dt']:g} s, "
+               f"window {res.info['window']}, {res.info['outliers']} outlier(s) per window, {res.info['seconds']:.3f} s")
+    click.echo(f"  frame: {res.frame}")
+    inside = res.truth_inside()
+    sides = res.box_sides()
+    for l, r in enumerate(res.levels):
+        ok = res.status[l]
+        line = f"  r = {r:g}: {int(ok.sum())}/{len(ok)} steps ok"
+        s = sides[l][ok]
+        fin = np.isfinite(s)
+        if fin.any():
+            line += f", box side median {np.median(s[fin]):.3g} m, p90 {np.percentile(s[fin], 90):.3g} m"
+        if (~fin).any():
+            line += f", {int((~fin).sum())} robot-steps unbounded"
+        if inside is not None and ok.any():
+            frac = inside[l][ok].mean()
+            line += ", truth inside" if frac == 1 else f", TRUTH LOST in {100 * (1 - frac):.2f} % of robot-steps"
+        click.echo(line)
+    if out_path:
+        click.echo(f"  wrote {out_path}")
+
+
+@_cli.main.command("track")
+@click.argument("motion_file", type=click.Path(dir_okay=False))
+@click.option("--levels", default="0,0.5", show_default=True, help="comma-separated levels in [0, 1]")
+@click.option("--window", "window_text", default="10", show_default=True,
+              help="steps whose relations are contracted again (0: filter; 'all': smoothing of the whole run)")
+@click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0),
+              help="at most this many wrong measurements per window")
+@click.option("--dt", type=click.FloatRange(min=0, min_open=True), help="step in seconds (default: the file's meta.dt, else 0.5)")
+@click.option("--reference", type=int, help="without landmarks or initial poses: the robot at the origin (default: best connected)")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the fuzzloc-track/1 JSON here")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="trajectories with their boxes (.png or .svg)")
+@click.option("--animate", "gif_path", type=click.Path(dir_okay=False), help="an animation of the group over time (.gif)")
+@click.option("--quiet", "-q", is_flag=True, help="no progress line")
+def track_cmd(motion_file, levels, window_text, outliers, dt, reference, out_path, plot_path, gif_path, quiet):
+    """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
+    from .io.motion import load_motion
+    from .scenario import ScenarioError
+    from .track import track
+
+    lv = sorted(_cli._levels(levels))
+    window = _window(window_text)
+    progress = _StepProgress(quiet)
+    try:
+        motion = load_motion(motion_file)
+        if reference is not None and not 0 <= reference < motion.n:
+            _cli._fail(f"--reference: robot {reference} is not in 0..{motion.n - 1}")
+        res = track(motion, levels=lv, window=window, outliers=outliers, dt=dt, reference=reference, progress=progress)
+    except (ScenarioError, ValueError) as exc:
+        _cli._fail(str(exc))
+    finally:
+        progress.close()
+    if out_path:
+        _cli._write_json(res.to_dict(), out_path)
+    _report(motion, res, out_path)
+    if plot_path or gif_path:
+        from . import plot_track
+
+        if plot_path:
+            plot_track.track_figure(res, plot_path)
+            click.echo(f"  wrote {plot_path}")
+        if gif_path:
+            plot_track.track_animation(res, gif_path)
+            click.echo(f"  wrote {gif_path}")
+    raise SystemExit(_cli.EXIT_OK if res.status.all() else _cli.EXIT_EMPTY)

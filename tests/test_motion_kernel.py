@@ -1,0 +1,126 @@
+"""The motion relation of eq. 1 over one step keeps every true trajectory, both ways.
+
+True trajectories: inputs that vary inside their cuts during the step (piecewise constant on
+random sub-pieces), integrated exactly (circular arcs), from a pose inside the box of ``a``.
+The compiled contractor must keep the true end pose (prediction) and, from a box around the
+true end pose, the true start pose (smoothing). Exact ends are recomputed with mpmath at 60
+digits, so the float integration cannot hide a miss.
+"""
+
+from __future__ import annotations
+
+import mpmath
+import numpy as np
+import pytest
+
+from fuzzloc import intervals as I
+from fuzzloc.engine import kernels as K
+from fuzzloc.engine.tracking import durations
+from fuzzloc.motion import predict
+
+mpmath.mp.dps = 60
+ARGS = np.arange(9, dtype=np.int32)  # xa ya θa xb yb θb v ω h
+
+
+def _exact_end(x, y, th, pieces):
+    """End pose after constant-input ``pieces`` (v, ω, duration), in mpmath."""
+    x, y, th = mpmath.mpf(x), mpmath.mpf(y), mpmath.mpf(th)
+    for v, w, d in pieces:
+        v, w, d = mpmath.mpf(v), mpmath.mpf(w), mpmath.mpf(d)
+        if w == 0:
+            x, y = x + v * d * mpmath.cos(th), y + v * d * mpmath.sin(th)
+        else:
+            x += v / w * (mpmath.sin(th + w * d) - mpmath.sin(th))
+            y -= v / w * (mpmath.cos(th + w * d) - mpmath.cos(th))
+        th += w * d
+    return x, y, th
+
+
+def _case(rng):
+    """A step: input cuts, a true trajectory inside them, and its exact end."""
+    h = float(rng.choice([0.01, 0.1, 0.5, 2.0])) * rng.uniform(0.5, 1.5)
+    vc, wc = rng.uniform(-1.0, 2.0), rng.uniform(-2.0, 2.0)
+    dv, dw = rng.uniform(0, 0.3), rng.uniform(0, 0.5)
+    V, W = (vc - dv, vc + dv), (wc - dw, wc + dw)
+    if rng.random() < 0.2:
+        W = (0.0, 0.0)  # a straight line, exactly
+    cuts = np.sort(rng.uniform(0, h, rng.integers(0, 4)))
+    durs = np.diff(np.concatenate([[0.0], cuts, [h]]))
+    pieces = [(rng.uniform(*V), rng.uniform(*W), d) for d in durs]
+    start = (rng.uniform(-10, 10), rng.uniform(-10, 10), rng.uniform(-7, 7))
+    return h, V, W, start, pieces
+
+
+def _bounds(h, V, W, a_box, b_box):
+    hl, hh = durations(np.array([0.0]), np.array([h]))
+    lo = np.array([a_box[0][0], a_box[1][0], a_box[2][0], b_box[0][0], b_box[1][0], b_box[2][0], V[0], W[0], hl[0]])
+    hi = np.array([a_box[0][1], a_box[1][1], a_box[2][1], b_box[0][1], b_box[1][1], b_box[2][1], V[1], W[1], hh[0]])
+    return lo, hi
+
+
+def _inside(lo, hi, idx, values):
+    return all(mpmath.mpf(lo[i]) <= v <= mpmath.mpf(hi[i]) for i, v in zip(idx, values))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_prediction_and_smoothing_keep_the_true_poses(seed):
+    rng = np.random.default_rng(seed)
+    free = (-np.inf, np.inf)
+    for _ in range(150):
+        h, V, W, start, pieces = _case(rng)
+        end = _exact_end(*start, pieces)
+        end_f = [float(e) for e in end]
+        r = rng.uniform(0, 0.3, 3)
+        a_box = [(s - ri, s + ri) for s, ri in zip(start, r)]
+        # forward: b unknown
+        lo, hi = _bounds(h, V, W, a_box, [free, free, free])
+        assert K.motion_step(lo, hi, ARGS)
+        assert _inside(lo, hi, (3, 4, 5), end), (h, V, W, start, pieces, lo, hi)
+        assert _inside(lo, hi, (0, 1, 2), start)
+        # backward: a unknown, b a box around the exact end
+        rb = rng.uniform(0, 0.3, 3)
+        b_box = [(e - ri, e + ri) for e, ri in zip(end_f, rb)]
+        b_box = [(np.nextafter(l, -np.inf), np.nextafter(u, np.inf)) for l, u in b_box]  # holds the exact end
+        lo, hi = _bounds(h, V, W, [free, free, free], b_box)
+        assert K.motion_step(lo, hi, ARGS)
+        assert _inside(lo, hi, (0, 1, 2), [mpmath.mpf(s) for s in start]), (h, V, W, start, pieces, lo, hi)
+
+
+def test_the_step_contracts_what_it_can():
+    """Both ways narrow: a known start bounds the end; a narrow end narrows a wide start."""
+    lo, hi = _bounds(1.0, (1.0, 1.0), (0.0, 0.0), [(0, 0), (0, 0), (0, 0)], [(-9, 9)] * 3)
+    assert K.motion_step(lo, hi, ARGS)
+    assert lo[3] <= 1.0 <= hi[3] and hi[3] - lo[3] < 1e-12  # one metre straight along x
+    assert abs(lo[4]) < 1e-12 and abs(hi[4]) < 1e-12 and lo[5] == 0.0 == hi[5]
+    lo, hi = _bounds(1.0, (0.9, 1.1), (-0.1, 0.1), [(-5, 5), (-5, 5), (-0.2, 0.2)], [(1, 1), (0, 0), (0, 0)])
+    assert K.motion_step(lo, hi, ARGS)
+    # x_a in 1 - [0.9, 1.1] cos([-0.2, 0.2]) = [-0.1, 0.12], θ_a in [-0.1, 0.1]
+    assert -0.11 < lo[0] and hi[0] < 0.13 and hi[2] - lo[2] < 0.2 + 1e-9 and abs(hi[1]) < 0.23
+
+
+def test_an_impossible_step_is_empty():
+    """Ten metres in one second at at most 1 m/s: no trajectory, the level has no solution."""
+    lo, hi = _bounds(1.0, (0.0, 1.0), (0.0, 0.0), [(0, 0), (0, 0), (0, 0)], [(10, 10), (0, 0), (0, 0)])
+    assert not K.motion_step(lo, hi, ARGS)
+
+
+def test_unknown_inputs_leave_the_end_free():
+    lo, hi = _bounds(0.5, (-np.inf, np.inf), (-np.inf, np.inf), [(0, 0), (0, 0), (0, 0)], [(-np.inf, np.inf)] * 3)
+    assert K.motion_step(lo, hi, ARGS)
+    assert np.all(np.isinf(lo[3:6])) and np.all(np.isinf(hi[3:6]))
+
+
+def test_numpy_prediction_matches_the_kernel():
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        h, V, W, start, pieces = _case(rng)
+        a_box = [(s - 0.1, s + 0.1) for s in start]
+        lo, hi = _bounds(h, V, W, a_box, [(-np.inf, np.inf)] * 3)
+        K.motion_step(lo, hi, ARGS)
+        hb = I.interval(lo[8], hi[8])
+        px, py, pt = predict(*(I.interval(*b) for b in a_box), I.interval(*V), I.interval(*W), hb)
+        end = _exact_end(*start, pieces)
+        for p, k, e in zip((px, py, pt), (3, 4, 5), end):
+            assert p.lo <= e <= p.hi
+            scale = 1e-12 * (1 + abs(float(e)))
+            assert abs(float(p.lo) - lo[k]) <= scale + 1e-9 * (hi[k] - lo[k]) and abs(float(p.hi) - hi[k]) <= scale + 1e-9 * (hi[k] - lo[k])
