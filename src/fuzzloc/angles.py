@@ -13,11 +13,14 @@ from __future__ import annotations
 import numpy as np
 
 from . import intervals as I
-from ._kernels import TWO_PI_LO
-from .intervals import IntervalArray, as_interval
+from .intervals import PI_HI, TWO_PI_LO, IntervalArray, as_interval
 from .reverse import hull_in_periodic
 
-__all__ = ["wrap", "normalize", "same_angle", "contract_same_angle", "arc_width", "nearest_branch"]
+__all__ = ["TURN", "wrap", "normalize", "same_angle", "contract_same_angle", "nearest_branch"]
+
+#: the whole turn ``[-π, π]``, outward: every angle has a representative in it (a missing
+#: angle is that turn; unlike ``[-inf, inf]``, the periodic backward projections can narrow it)
+TURN = IntervalArray(-PI_HI, PI_HI)
 
 
 def wrap(theta):
@@ -50,11 +53,6 @@ def _where_zero_shift(k, a, shifted):
     # Keep the exact input where no shift was needed (avoids needless outward rounding).
     same = k == 0
     return IntervalArray._make(np.where(same, a.lo, shifted.lo), np.where(same, a.hi, shifted.hi))
-
-
-def arc_width(a):
-    """Width of each arc, capped at 2π (an arc of width >= 2π is the whole circle)."""
-    return np.minimum(I.width(a), 2 * np.pi)
 
 
 def same_angle(a, b):

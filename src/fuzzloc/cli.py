@@ -13,6 +13,7 @@ import time
 import click
 import numpy as np
 
+from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
 
 EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
@@ -95,7 +96,7 @@ def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
         click.echo(f"  frame: {res.frame}, reference robot {res.reference}{'' if reference_given else ' (the best connected)'}")
     for l, (r, st) in enumerate(zip(res.levels, res.status)):
         line = f"  r = {r:g}: {st}"
-        if st == "ok" and res.poses:
+        if st == STATUS_OK and res.poses:
             X, Y = res.poses["x"].cuts, res.poses["y"].cuts
             w = (X.hi[l] - X.lo[l]) + (Y.hi[l] - Y.lo[l])
             fin = np.isfinite(w)
@@ -103,7 +104,7 @@ def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
             if (~fin).any():
                 line += f", {int((~fin).sum())} robot(s) unbounded"
         if kept is not None:
-            lost = res.robots_outside(l) if not kept[l] and st == "ok" else ()
+            lost = res.robots_outside(l) if not kept[l] and st == STATUS_OK else ()
             line += ", truth inside" if kept[l] else (f", TRUTH LOST (robots {', '.join(map(str, lost))})" if len(lost) else "")
         click.echo(line)
     if res.any_empty:

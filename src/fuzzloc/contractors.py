@@ -24,6 +24,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from . import intervals as I
+from .fuzzy import FuzzyArray
 from .intervals import IntervalArray
 
 __all__ = [
@@ -396,8 +397,6 @@ class FuzzyContractor:
         self.info = FixpointInfo()
 
     def contract(self, fuzzy_box):
-        from .fuzzy import FuzzyArray  # one layer down; imported here to keep this module light
-
         levels = None
         for f in fuzzy_box.values():
             if levels is None:

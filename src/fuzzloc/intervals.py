@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _kernels
-from ._kernels import PI_HI, PI_LO
+from ._kernels import PI_HI, PI_LO, TWO_PI_LO
 
 __all__ = [
     "IntervalArray",
@@ -59,6 +59,9 @@ __all__ = [
     "PI",
     "TWO_PI",
     "HALF_PI",
+    "PI_LO",
+    "PI_HI",
+    "TWO_PI_LO",
     "BACKEND",
 ]
 
@@ -461,14 +464,4 @@ def is_subset(a, b):
 PI = IntervalArray._make(np.asarray(PI_LO), np.asarray(PI_HI))
 HALF_PI = IntervalArray._make(np.asarray(PI_LO / 2), np.asarray(PI_HI / 2))
 TWO_PI = IntervalArray._make(np.asarray(2 * PI_LO), np.asarray(2 * PI_HI))
-
-
-def __getattr__(name):
-    # The backward projections live in fuzzloc.reverse (one layer up); they are reachable
-    # from here too, lazily, so that `fuzzloc.intervals.bwd_add` works.
-    if name.startswith("bwd_"):
-        from . import reverse
-
-        return getattr(reverse, name)
-    raise AttributeError(f"module 'fuzzloc.intervals' has no attribute {name!r}")
 

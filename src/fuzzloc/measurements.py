@@ -15,19 +15,17 @@ from __future__ import annotations
 import numpy as np
 
 from . import intervals as I
-from ._kernels import PI_HI
+from .angles import TURN
 from .entries import FuzzyEntries
 from .fuzzy import FuzzyArray, _check_array_levels
 from .intervals import IntervalArray
 
 __all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "dense_cuts", "MISSING"]
 
-# Any angle has a representative in [-π, π]: a missing angle is that whole turn (a bounded
-# representative lets the periodic backward projections contract it, unlike [-inf, inf]).
-_TURN = IntervalArray(-PI_HI, PI_HI)
+#: the cut of a missing entry, by matrix: any angle (the whole turn), any distance >= 0
 MISSING = {
-    "azimuth": _TURN,
-    "bearing": _TURN,
+    "azimuth": TURN,
+    "bearing": TURN,
     "distance": IntervalArray(0.0, np.inf),
     "matrix": IntervalArray(-np.inf, np.inf),
 }

@@ -10,11 +10,18 @@ constraint contracts it.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .intervals import IntervalArray
 
-__all__ = ["Pairs", "PairSelection"]
+__all__ = ["Pairs", "PairSelection", "all_pairs", "sparse_pairs", "SPARSE_MIN_ROBOTS", "SPARSE_MAX_FRACTION"]
+
+#: a group is *sparse* (stored on its measured pairs, written in list form) from this many robots ...
+SPARSE_MIN_ROBOTS = 30
+#: ... when fewer than this fraction of its ordered pairs are measured (in either direction)
+SPARSE_MAX_FRACTION = 0.5
 
 
 class _PairOps:
@@ -149,6 +156,25 @@ class PairSelection(_PairOps):
         lo[..., self.sel] = np.maximum(lo[..., self.sel], S.lo)
         hi[..., self.sel] = np.minimum(hi[..., self.sel], S.hi)
         return IntervalArray._own(lo, hi)
+
+
+@lru_cache(maxsize=8)
+def all_pairs(n: int) -> Pairs:
+    """Every off-diagonal pair of ``n`` robots (cached: a dense group reuses it each call)."""
+    return Pairs(n)
+
+
+def sparse_pairs(n: int, i, j) -> Pairs | None:
+    """The measured pairs ``(i[k], j[k])``, both ways, if they make the group sparse; else None.
+
+    A group is sparse when it has at least :data:`SPARSE_MIN_ROBOTS` robots and fewer than
+    :data:`SPARSE_MAX_FRACTION` of its ordered pairs are measured in either direction: it is
+    then stored on those pairs only (the diagonal is never a pair).
+    """
+    if n < SPARSE_MIN_ROBOTS:
+        return None
+    measured = Pairs(n, i, j)
+    return measured if len(measured) < SPARSE_MAX_FRACTION * n * (n - 1) else None
 
 
 def _take(a, idx):

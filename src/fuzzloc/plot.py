@@ -120,7 +120,7 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
 
     L = len(result.levels)
     if levels is None:
-        levels = [l for l in range(L) if result.status[l] == "ok"]
+        levels = np.flatnonzero(result.ok_levels).tolist()
     norm = colors.Normalize(vmin=0.0, vmax=1.0)
     cmap = matplotlib.colormaps["viridis"]
     fig, ax = plt.subplots(figsize=(7, 6.2), constrained_layout=True)

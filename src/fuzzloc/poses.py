@@ -25,18 +25,15 @@ from __future__ import annotations
 import numpy as np
 
 from . import intervals as I
-from ._kernels import PI_HI
-from .angles import same_angle
+from .angles import TURN, same_angle
 from .constraints.matrix import MatrixContractor
 from .contractors import DirtyTracker
-from .intervals import IntervalArray
+from .intervals import PI_HI, IntervalArray
+from .names import POSE_KEYS
 from .pairs import Pairs
 from .reverse import bwd_add, bwd_atan2, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub, bwd_where_narrowed
 
 __all__ = ["PoseContractor", "initial_poses", "pose_frame", "gauge_robots"]
-
-_TURN = IntervalArray(-PI_HI, PI_HI)
-
 
 def pose_frame(matrices) -> str:
     """The relative frame the measurements define.
@@ -127,7 +124,7 @@ class PoseContractor(MatrixContractor):
         robots = np.zeros(pairs.n, dtype=bool)
         active = np.zeros(len(pairs), dtype=bool)
         for k, d in dirty.items():
-            if k in ("x", "y", "heading"):
+            if k in POSE_KEYS:
                 robots |= d
             else:
                 active |= d
@@ -215,7 +212,7 @@ def _cone(dx, dy, angle, east_first):
     first, second, near = first.broadcast_to(shape), second.broadcast_to(shape), near.broadcast_to(shape)
     f_out, s_out, ang_out = I.empty(shape), I.empty(shape), I.empty(shape)
     for turns in (0.0, 1.0, -1.0):
-        z = I.intersect(near - turns * I.TWO_PI if turns else near, _TURN)
+        z = I.intersect(near - turns * I.TWO_PI if turns else near, TURN)
         live = ~np.isnan(z.lo)  # the turns the arc overlaps: mostly one
         if not live.any():
             continue

@@ -46,14 +46,13 @@ from . import intervals as I
 from .angles import same_angle
 from .contractors import bounds_moved
 from .intervals import IntervalArray
+from .names import MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import Pairs
 from .poses import PoseContractor
 from .reverse import bwd_sqr, bwd_sub
 
 __all__ = ["Paving", "pavings", "paving", "feasible", "point_membership", "CONE_MAX", "MOVED_RTOL"]
 
-_MATRICES = ("azimuth", "bearing", "distance")
-_POSES = ("x", "y", "heading")
 
 #: widest angle cut (radians) whose cone is used, as two half-planes (below π, where the
 #: two half-planes meet exactly in the cone)
@@ -139,10 +138,10 @@ class _Relations:
     """
 
     def __init__(self, result):
-        self.ok = np.array([s == "ok" for s in result.status], dtype=bool)
+        self.ok = result.ok_levels
         self.L, self.n = result.poses["x"].cuts.shape
-        self.names = tuple(k for k in _POSES if k in result.poses)
-        mats = tuple(k for k in _MATRICES if k in result.matrices)
+        self.names = tuple(k for k in POSE_KEYS if k in result.poses)
+        mats = tuple(k for k in MEASUREMENT_KEYS if k in result.matrices)
         pairs = getattr(result, "pairs", None)
         if pairs is None:  # full matrices (L, n, n)
             pairs = Pairs(self.n)
@@ -452,8 +451,7 @@ def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 
     levels = np.arange(L) if levels is None else np.atleast_1d(np.asarray(levels, dtype=np.intp))
     gl, gr = (g.ravel() for g in np.meshgrid(levels, robots, indexing="ij"))
     b = X.lo[gl, gr], X.hi[gl, gr], Y.lo[gl, gr], Y.hi[gl, gr]
-    ok = np.array([s == "ok" for s in result.status], dtype=bool)
-    pave = ok[gl] & np.isfinite(b[0]) & np.isfinite(b[1]) & np.isfinite(b[2]) & np.isfinite(b[3])
+    pave = result.ok_levels[gl] & np.isfinite(b[0]) & np.isfinite(b[1]) & np.isfinite(b[2]) & np.isfinite(b[3])
     done = [(gl[~pave], gr[~pave]) + tuple(v[~pave] for v in b)]
     sel = np.flatnonzero(pave)
     if depth > 0 and len(sel):
@@ -506,6 +504,6 @@ def point_membership(result, robot: int, x, y) -> np.ndarray:
     levels = np.repeat(np.arange(L), P)
     px, py = np.tile(x.ravel(), L), np.tile(y.ravel(), L)
     ok = feasible(result, levels, robot, IntervalArray(px), IntervalArray(py)).reshape(L, P)
-    ok &= np.array([s == "ok" for s in result.status])[:, None]
+    ok &= result.ok_levels[:, None]
     best = np.max(np.where(ok, np.asarray(result.levels)[:, None], 0.0), axis=0)
     return best.reshape(x.shape)

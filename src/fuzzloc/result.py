@@ -10,6 +10,11 @@ import numpy as np
 from .contractors import empty_out_levels
 from .fuzzy import FuzzyArray
 from .intervals import IntervalArray
+from .measurements import MISSING, dense_cuts
+from .names import POSE_KEYS, STATUS_EMPTY, STATUS_OK
+from .pairs import Pairs
+from .poses import gauge_robots
+from .regions import point_membership
 
 __all__ = ["Result", "RESULT_FORMAT"]
 
@@ -74,11 +79,9 @@ class Result:
         f = (self.initial if initial else self.matrices)[name]
         if self.pairs is None:
             return f
-        from .measurements import dense_cuts
-
         full = dense_cuts(name, f.cuts, self.pairs)
         if not initial and self.any_empty:
-            full = empty_out_levels({name: full}, np.array([s == "empty" for s in self.status]))[name]
+            full = empty_out_levels({name: full}, ~self.ok_levels)[name]
         return FuzzyArray(self.levels, full)
 
     def entry(self, name: str, i: int, j: int) -> IntervalArray:
@@ -91,11 +94,9 @@ class Result:
             return c[:, e]
         if not (0 <= i < self.pairs.n and 0 <= j < self.pairs.n):
             raise IndexError(f"entry ({i}, {j}) is outside 0..{self.pairs.n - 1}")
-        from .measurements import MISSING
-
         m = MISSING[name] if i != j or name == "matrix" else IntervalArray(0.0, 0.0)
         lo, hi = np.full(len(self.levels), float(m.lo)), np.full(len(self.levels), float(m.hi))
-        empty = np.array([s == "empty" for s in self.status], dtype=bool)
+        empty = ~self.ok_levels
         lo[empty], hi[empty] = np.nan, np.nan
         return IntervalArray._make(lo, hi)
 
@@ -117,8 +118,6 @@ class Result:
         if self.frame == "world":
             return {"x": dx, "y": dy, "heading": None if t.heading is None else np.asarray(t.heading)}
         if self.frame == "distances":
-            from .poses import gauge_robots
-
             a, b = gauge_robots(len(dx), r)
             th = np.arctan2(dy[a], dx[a]) if a is not None else 0.0
             c, s = np.cos(th), np.sin(th)
@@ -143,7 +142,7 @@ class Result:
         if t is None or "x" not in self.poses:
             return None
         kept = np.ones(len(self.levels), dtype=bool)
-        for k in ("x", "y", "heading"):
+        for k in POSE_KEYS:
             if k not in self.poses or t.get(k) is None:
                 continue
             c, v = self.poses[k].cuts, np.asarray(t[k], float)[None, :]
@@ -174,8 +173,6 @@ class Result:
         if "x" not in self.poses:
             raise ValueError("this result has no poses: use fuzzloc.localize")
         if refine:
-            from .regions import point_membership  # one layer up; regions depend on results
-
             return np.minimum(point_membership(self, robot, x, y), self.membership(robot, x, y, refine=False))
         X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]
         x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
@@ -185,14 +182,20 @@ class Result:
         return np.max(np.where(inside, lv, 0.0), axis=0)
 
     @property
+    def ok_levels(self) -> np.ndarray:
+        """Per level, whether its status is ``"ok"`` (bool ``(L,)``; the others are ``"empty"``)."""
+        return np.asarray(self.status, dtype=str) == STATUS_OK
+
+    @property
     def consistency(self) -> float | None:
         """The highest level whose cuts are consistent (``None`` if none is)."""
-        ok = [float(r) for r, s in zip(self.levels, self.status) if s == "ok"]
-        return max(ok) if ok else None
+        ok = np.asarray(self.levels, dtype=float)[self.ok_levels]
+        return float(ok.max()) if ok.size else None
 
     @property
     def any_empty(self) -> bool:
-        return any(s == "empty" for s in self.status)
+        """Whether some level is reported ``"empty"``."""
+        return STATUS_EMPTY in self.status
 
     def to_dict(self) -> dict:
         """The ``fuzzloc-result/1`` JSON form: matrices indexed ``[level][i][j]``, or for a
@@ -218,7 +221,7 @@ class Result:
 
     def _poses_dict(self):
         d = {"reference": self.reference, "frame": self.frame}
-        for k in ("x", "y", "heading"):
+        for k in POSE_KEYS:
             if k in self.poses:
                 c = self.poses[k].cuts
                 d[k] = {"lo": _bounds_to_json(c.lo), "hi": _bounds_to_json(c.hi)}
@@ -230,7 +233,7 @@ class Result:
         status = list(d["status"])
         mats, poses = {}, {}
         items = list(d["matrices"].items())
-        items += [(k, v) for k, v in d.get("poses", {}).items() if k in ("x", "y", "heading")]
+        items += [(k, v) for k, v in d.get("poses", {}).items() if k in POSE_KEYS]
         pairs, forms = None, set()
         for k, m in items:
             lo = np.array(m["lo"], dtype=float)  # None -> nan
@@ -238,15 +241,15 @@ class Result:
             if lo.shape != hi.shape or lo.ndim < 1 or lo.shape[0] != len(levels):
                 raise ValueError(f"{k}: lo and hi must have one row per level")
             # null is an unbounded endpoint, except on a level reported empty.
-            ok = np.array([s == "ok" for s in status]).reshape((-1,) + (1,) * (lo.ndim - 1))
+            ok = (np.asarray(status, dtype=str) == STATUS_OK).reshape((-1,) + (1,) * (lo.ndim - 1))
             lo = np.where(np.isnan(lo) & ok, -math.inf, lo)
             hi = np.where(np.isnan(hi) & ok, math.inf, hi)
-            if k not in ("x", "y", "heading"):
+            if k not in POSE_KEYS:
                 forms.add("pairs" in m)
                 if "pairs" in m:
                     p, lo, hi = _pair_form(k, m, lo, hi, pairs)
                     pairs = p if pairs is None else pairs
-            (poses if k in ("x", "y", "heading") else mats)[k] = FuzzyArray(levels, IntervalArray(lo, hi))
+            (poses if k in POSE_KEYS else mats)[k] = FuzzyArray(levels, IntervalArray(lo, hi))
         if len(forms) > 1:
             raise ValueError("matrices: some in pair form, some full")
         return cls(
@@ -265,8 +268,6 @@ class Result:
 
 def _pair_form(name, m, lo, hi, pairs):
     """A pair-form matrix of a result file: its Pairs set and cuts in that set's order."""
-    from .pairs import Pairs
-
     n = m.get("n")
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"{name}: a matrix in pair form needs n, a positive integer")

@@ -12,8 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import intervals as I
-from ._kernels import PI_HI, TWO_PI_LO
-from .intervals import IntervalArray, as_interval
+from .intervals import PI_HI, TWO_PI_LO, IntervalArray, as_interval
 
 __all__ = [
     "bwd_where_narrowed",

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -33,30 +34,17 @@ import numpy as np
 
 from . import fuzzy
 from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries
+from .errors import ScenarioError
+from .names import ANGLE_KEYS, MATRIX_KEYS, MEASUREMENT_KEYS
+from .pairs import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, sparse_pairs
 
 __all__ = ["ScenarioError", "Scenario", "Truth", "load_scenario", "parse_scenario", "save_scenario", "entry_to_json"]
 
 FORMAT = "fuzzloc-scenario/1"
-MATRIX_KEYS = ("azimuth", "distance", "bearing", "matrix")
-ANGLE_KEYS = ("azimuth", "bearing")
-LIST_KEYS = ("azimuth", "distance", "bearing")
+LIST_KEYS = MEASUREMENT_KEYS
 """The kinds the ``measurements`` list can give (the generic ``matrix`` is a matrix only)."""
 KNOWN_KEYS = {"format", "name", "source", "n", "truth", "meta", "description", "measurements", *MATRIX_KEYS}
 _ITEM_KEYS = ("from", "to", *LIST_KEYS)
-
-#: a group is *sparse* (stored on its measured pairs, written in list form) from this many robots ...
-SPARSE_MIN_ROBOTS = 30
-#: ... when fewer than this fraction of its ordered pairs are measured (in either direction)
-SPARSE_MAX_FRACTION = 0.5
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot be used: names the file, the entry and the reason."""
-
-    def __init__(self, source: str, entry: str | None, reason: str):
-        self.source, self.entry, self.reason = source, entry, reason
-        where = f"{source}: {entry}" if entry else source
-        super().__init__(f"{where}: {reason}")
 
 
 @dataclass

@@ -10,12 +10,13 @@ import numpy as np
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import Contractor, Sequence, empty_levels, empty_out_levels, fixpoint
 from .fuzzy import FuzzyArray
+from .errors import ScenarioError
+from .intervals import PI_LO
 from .measurements import MISSING, dense_cuts, diagonal_cuts, initial_cuts
-from .constraints.matrix import all_pairs
-from .pairs import Pairs
+from .names import POSE_KEYS, STATUS_EMPTY, STATUS_OK
+from .pairs import SPARSE_MIN_ROBOTS, Pairs, all_pairs, sparse_pairs
 from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
-from .scenario import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, Scenario, ScenarioError
 
 __all__ = ["contract", "localize", "initial_box", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS", "default_constraints", "best_connected"]
 
@@ -172,11 +173,10 @@ def storage_pairs(scenario, matrices) -> Pairs:
     if "matrix" in matrices:  # the generic matrix of ``sym`` is stored whole
         return all_pairs(n)
     kinds = [m for m in matrices if scenario.has(m)]
-    if n >= SPARSE_MIN_ROBOTS and kinds:
-        measured = Pairs(n, *scenario.measured_pairs(kinds))  # from the entries: no n x n array
-        if len(measured) < SPARSE_MAX_FRACTION * n * (n - 1):
-            return measured
-    return all_pairs(n)
+    if n < SPARSE_MIN_ROBOTS or not kinds:
+        return all_pairs(n)
+    measured = sparse_pairs(n, *scenario.measured_pairs(kinds))  # from the entries: no n x n array
+    return all_pairs(n) if measured is None else measured
 
 
 def _check_arcs(scenario, initial, measured, pairs, levels):
@@ -184,8 +184,6 @@ def _check_arcs(scenario, initial, measured, pairs, levels):
 
     ``initial``, ``measured``: the pair-form cuts and masks of :func:`~fuzzloc.measurements.initial_cuts`.
     """
-    from ._kernels import PI_LO
-
     for name in ("azimuth", "bearing"):
         if name not in initial:
             continue
@@ -372,8 +370,7 @@ def _result(scenario, box, info, pairs, initial, levels, constraints, outliers, 
         box = join(box, variants)
     fuzzy = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}
     empty = empty_levels({k: f.cuts for k, f in fuzzy.items()})
-    pose_names = ("x", "y", "heading")
-    matrices = {k: f.cuts for k, f in fuzzy.items() if k not in pose_names}
+    matrices = {k: f.cuts for k, f in fuzzy.items() if k not in POSE_KEYS}
     start = dict(initial)
     if pairs.complete:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
         diagonal = {k: diagonal_cuts(scenario, levels, k) for k in matrices}
@@ -381,13 +378,13 @@ def _result(scenario, box, info, pairs, initial, levels, constraints, outliers, 
         start = {k: dense_cuts(k, v, pairs, diagonal[k]) for k, v in start.items()}
     # Every entry (stored or not) is empty on an empty level, the poses too.
     matrices = empty_out_levels(matrices, empty)
-    pose_cuts = empty_out_levels({k: f.cuts for k, f in fuzzy.items() if k in pose_names}, empty) if poses else {}
+    pose_cuts = empty_out_levels({k: f.cuts for k, f in fuzzy.items() if k in POSE_KEYS}, empty) if poses else {}
     return Result(
         levels=levels,
         constraints=constraints + ((f"outliers={outliers}",) if outliers else ()),
         matrices={k: FuzzyArray(levels, v) for k, v in matrices.items()},
         initial={k: FuzzyArray(levels, v) for k, v in start.items()},
-        status=["empty" if e else "ok" for e in empty],
+        status=[STATUS_EMPTY if e else STATUS_OK for e in empty],
         sweeps=info.sweeps,
         seconds=info.seconds,
         converged=info.converged,

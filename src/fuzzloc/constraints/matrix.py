@@ -3,18 +3,11 @@
 from __future__ import annotations
 
 import abc
-from functools import lru_cache
 
 from ..contractors import Contractor
-from ..pairs import Pairs
+from ..pairs import Pairs, all_pairs
 
 __all__ = ["MatrixContractor", "all_pairs"]
-
-
-@lru_cache(maxsize=8)
-def all_pairs(n: int) -> Pairs:
-    """Every off-diagonal pair of ``n`` robots (cached: a dense group reuses it each call)."""
-    return Pairs(n)
 
 
 class MatrixContractor(Contractor):

@@ -16,12 +16,11 @@ import numpy as np
 from numba import njit
 
 from ..constraints.triples import Triples
+from ..names import POSE_KEYS
 from ..pairs import Pairs
 from . import kernels as K
 
 __all__ = ["Problem", "build_problem", "RELATIONS", "POSE_KEYS"]
-
-POSE_KEYS = ("x", "y", "heading")
 
 #: constraint name -> the matrices it reads
 RELATIONS = {

@@ -1,0 +1,22 @@
+"""The names that boxes, files and results share: matrix kinds, pose variables, level statuses.
+
+Defined once, at the bottom of the layers, so that every module (the compiled engine too)
+spells them the same way.
+"""
+
+from __future__ import annotations
+
+__all__ = ["MATRIX_KEYS", "MEASUREMENT_KEYS", "ANGLE_KEYS", "POSE_KEYS", "STATUS_OK", "STATUS_EMPTY"]
+
+#: the matrices a scenario may hold: the three measurements and the generic matrix of ``sym``
+MATRIX_KEYS = ("azimuth", "distance", "bearing", "matrix")
+#: the measured matrices (those of robot-to-robot measurements)
+MEASUREMENT_KEYS = ("azimuth", "distance", "bearing")
+#: the matrices of angles (arcs modulo 2π)
+ANGLE_KEYS = ("azimuth", "bearing")
+#: the pose variables of a box, each ``(L, n)``: positions and the heading θ
+POSE_KEYS = ("x", "y", "heading")
+#: the status of a level whose contracted cuts are all non-empty
+STATUS_OK = "ok"
+#: the status of a level found inconsistent: every cut there is empty
+STATUS_EMPTY = "empty"
