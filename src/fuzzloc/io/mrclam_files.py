@@ -1,0 +1,159 @@
+"""Reading one UTIAS MRCLAM dataset directory into arrays (no error model, no windowing).
+
+The dataset (K. Y. K. Leung et al., IJRR 30(8), 2011) has 17 whitespace tables per directory,
+each as ``NAME.dat`` or ``NAME.dat.gz`` (``#`` comments): ``Barcodes``, ``Landmark_Groundtruth``
+and, for robots ``N = 1..5``, ``RobotN_Groundtruth``, ``RobotN_Measurement``, ``RobotN_Odometry``.
+Robots are renumbered from 0 (dataset robot ``N`` is fuzzloc robot ``N - 1``); the landmarks,
+subjects 6-20, become landmarks 0-14. The measurement files hold **barcodes** in their second
+column (their header says "Subject #"): :func:`read_dataset` maps them through ``Barcodes.dat``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scenario import ScenarioError
+
+__all__ = ["MrclamDataset", "read_dataset", "ROBOTS", "FIRST_LANDMARK_SUBJECT"]
+
+ROBOTS = 5
+#: subjects 1-5 are the robots, 6-20 the landmarks
+FIRST_LANDMARK_SUBJECT = 6
+_COLUMNS = {"Barcodes": 2, "Landmark_Groundtruth": 5, "Groundtruth": 4, "Measurement": 4, "Odometry": 3}
+
+
+@dataclass(frozen=True)
+class MrclamDataset:
+    """The tables of one MRCLAM dataset, robots indexed from 0.
+
+    Attributes
+    ----------
+    name : str
+        The directory's name (e.g. ``"MRCLAM_Dataset7"``).
+    truth, odometry : list of ndarray
+        Per robot, ``(T, 4)`` Vicon rows ``t, x, y, heading`` and ``(K, 3)`` rows ``t, v, omega``
+        (commanded speed and turn rate), sorted by time.
+    meas : ndarray
+        ``(M, 5)`` rows ``t, from, to, range, bearing`` of every robot, sorted by time (stable),
+        ``to`` a subject index: ``0..4`` a robot, ``5 + k`` landmark ``k``.
+    landmarks : ndarray
+        ``(15, 4)`` rows ``x, y, x std-dev, y std-dev`` of landmarks 0..14.
+    misread_t, own_t : ndarray
+        The times of the measurements dropped: barcode in no file (misreads), or the measuring
+        robot's own barcode.
+    t0 : float
+        The dataset's first record (Unix time, s), over all the robots' files.
+    """
+
+    name: str
+    truth: list
+    odometry: list
+    meas: np.ndarray
+    landmarks: np.ndarray
+    misread_t: np.ndarray
+    own_t: np.ndarray
+    t0: float
+
+    @property
+    def dropped_unknown(self) -> int:
+        return len(self.misread_t)
+
+
+def _path(directory, stem):
+    for ext in (".dat", ".dat.gz"):
+        p = os.path.join(directory, stem + ext)
+        if os.path.isfile(p):
+            return p
+    raise ScenarioError(os.path.join(directory, stem + ".dat"), None, "no such file (nor .dat.gz): not a MRCLAM dataset directory")
+
+
+def _table(directory, stem, kind) -> np.ndarray:
+    """One table as a float array with the kind's column count; bad rows name the file."""
+    path = _path(directory, stem)
+    try:
+        a = np.loadtxt(path, comments="#", ndmin=2, dtype=np.float64)
+    except (ValueError, OSError, EOFError) as exc:  # gzip errors are OSError / EOFError
+        reason = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
+        raise ScenarioError(path, None, f"not a MRCLAM table ({reason})") from None
+    cols = _COLUMNS[kind]
+    if a.size == 0:
+        a = np.empty((0, cols))
+    if a.shape[1] != cols:
+        raise ScenarioError(path, None, f"expected {cols} columns, got {a.shape[1]}")
+    bad = ~np.isfinite(a).all(axis=1)
+    if bad.any():
+        raise ScenarioError(path, f"data row {int(np.argmax(bad)) + 1}", "is not finite")
+    if kind in ("Groundtruth", "Measurement", "Odometry") and np.any(np.diff(a[:, 0]) < 0):
+        row = int(np.argmax(np.diff(a[:, 0]) < 0)) + 2
+        raise ScenarioError(path, f"data row {row}", "time goes backwards")
+    return a
+
+
+def _subjects(directory):
+    """Barcode -> subject index (0-based: robots 0-4, landmarks 5-19) as a lookup array."""
+    path = _path(directory, "Barcodes")
+    b = _table(directory, "Barcodes", "Barcodes")
+    subj, code = b[:, 0].astype(np.int64), b[:, 1].astype(np.int64)
+    if set(subj.tolist()) != set(range(1, 21)) or len(subj) != 20 or code.min() < 0 or len(set(code.tolist())) != 20:
+        raise ScenarioError(path, None, "expected subjects 1..20, each with its own non-negative barcode")
+    lookup = np.full(int(code.max()) + 1, -1, dtype=np.int64)
+    lookup[code] = subj - 1
+    return lookup
+
+
+def _landmarks(directory):
+    path = _path(directory, "Landmark_Groundtruth")
+    a = _table(directory, "Landmark_Groundtruth", "Landmark_Groundtruth")
+    subj = a[:, 0].astype(np.int64)
+    if sorted(subj.tolist()) != list(range(FIRST_LANDMARK_SUBJECT, 21)) or np.any(a[:, 3:] < 0):
+        raise ScenarioError(path, None, "expected landmarks 6..20 once each, with std-devs >= 0")
+    return a[np.argsort(subj), 1:]
+
+
+def _measurements(directory, lookup):
+    """Every robot's measurements with barcodes mapped to subjects; misreads dropped and counted."""
+    rows, unknown, own = [], [], []
+    for r in range(ROBOTS):
+        m = _table(directory, f"Robot{r + 1}_Measurement", "Measurement")
+        code = m[:, 1].astype(np.int64)
+        known = (code >= 0) & (code < len(lookup)) & (code == m[:, 1])
+        subj = np.full(len(m), -1, dtype=np.int64)
+        subj[known] = lookup[code[known]]
+        keep = (subj >= 0) & (subj != r)
+        unknown.append(m[subj < 0, 0])
+        own.append(m[subj == r, 0])
+        rows.append(np.column_stack([m[keep, 0], np.full(keep.sum(), r), subj[keep], m[keep, 2], m[keep, 3]]))
+    meas = np.concatenate(rows)
+    return meas[np.argsort(meas[:, 0], kind="stable")], np.sort(np.concatenate(unknown)), np.sort(np.concatenate(own))
+
+
+def read_dataset(directory) -> MrclamDataset:
+    """Read a MRCLAM dataset directory (``.dat`` or ``.dat.gz`` files).
+
+    Parameters
+    ----------
+    directory : path
+        The folder holding the 17 files (e.g. ``MRCLAM_Dataset7``).
+
+    Raises
+    ------
+    ScenarioError
+        A missing directory or file, or a table that is not the dataset's, naming the file.
+    """
+    directory = os.fspath(directory)
+    if not os.path.isdir(directory):
+        raise ScenarioError(directory, None, "no such directory")
+    lookup = _subjects(directory)
+    landmarks = _landmarks(directory)
+    truth = [_table(directory, f"Robot{r + 1}_Groundtruth", "Groundtruth") for r in range(ROBOTS)]
+    odometry = [_table(directory, f"Robot{r + 1}_Odometry", "Odometry") for r in range(ROBOTS)]
+    meas, unknown, own = _measurements(directory, lookup)
+    for r, g in enumerate(truth):
+        if len(g) < 2:
+            raise ScenarioError(_path(directory, f"Robot{r + 1}_Groundtruth"), None, "needs at least 2 rows")
+    firsts = [a[0, 0] for a in (*truth, *odometry) if len(a)] + ([meas[0, 0]] if len(meas) else [])
+    return MrclamDataset(os.path.basename(os.path.normpath(directory)), truth, odometry, meas, landmarks,
+                         unknown, own, float(min(firsts)))

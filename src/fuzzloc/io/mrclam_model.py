@@ -1,0 +1,225 @@
+"""The MRCLAM error model: from a measured value (or a hull of them) to a trapezoidal fuzzy number.
+
+Every quantity ``q`` (commanded speed, commanded turn rate, range, bearing, to robots or to
+landmarks) has a :class:`Spread`. For measured values whose hull is ``[lo, hi]`` (one value:
+``lo = hi``) the fuzzy number is ``trap(a, b, c, d)`` with the support
+
+    ``a = lo - (below_abs + below_rel |lo|)``,   ``d = hi + (above_abs + above_rel |hi|)``
+
+and the core ``[b, c] = [core(lo'), core(hi')]``, ``core(m) = m (1 + core_rel) + core_abs``
+(clipped into the support), where ``[lo', hi']`` is the hull of the values the core stands
+for (for odometry: the sample's own commands, without the response lag). Both ends are
+monotone in the measured value, so the number of a hull contains the number of every value in it
+at every level. Bounds are rounded outward to 1e-6 (the files stay small; nothing is lost).
+
+The defaults are calibrated on Datasets 6 and 7 against the ground truth
+(``tools/calibrate_mrclam.py``, ``docs/tracking.md``, "The MRCLAM error model").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Spread", "MrclamErrorModel", "trap_params", "merge_odometry", "SPREADS"]
+
+_QUANTUM = 1e-6
+
+
+@dataclass(frozen=True)
+class Spread:
+    """The support and core of one quantity around its measured value (see the module).
+
+    Parameters
+    ----------
+    below_abs, below_rel, above_abs, above_rel : float
+        The support reaches ``below_abs + below_rel |m|`` under the measured value ``m`` and
+        ``above_abs + above_rel |m|`` over it (``>= 0``; the relative terms below 1).
+    core_abs, core_rel : float
+        The core, ``m (1 + core_rel) + core_abs``: about the median error (``core_rel > -1``).
+    """
+
+    below_abs: float
+    below_rel: float
+    above_abs: float
+    above_rel: float
+    core_abs: float = 0.0
+    core_rel: float = 0.0
+
+    def __post_init__(self):
+        for name in ("below_abs", "below_rel", "above_abs", "above_rel", "core_abs", "core_rel"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not np.isfinite(v):
+                raise ValueError(f"{name}: expected a finite number, got {v!r}")
+        if min(self.below_abs, self.below_rel, self.above_abs, self.above_rel) < 0:
+            raise ValueError("the support terms must be >= 0")
+        if self.below_rel >= 1 or self.core_rel <= -1:
+            raise ValueError("below_rel must be < 1 and core_rel > -1 (the ends stay monotone in the value)")
+
+    def widened(self, factor: float) -> "Spread":
+        """The same core with every support term multiplied by ``factor`` (``below_rel`` capped under 1)."""
+        return dataclasses.replace(self, below_abs=self.below_abs * factor, below_rel=min(self.below_rel * factor, 0.999),
+                                   above_abs=self.above_abs * factor, above_rel=self.above_rel * factor)
+
+
+# The defaults: the smallest terms holding every calibration sample of Datasets 6 and 7 (gross
+# outliers excluded), times MARGIN; cores at the median error. Regenerate with
+# tools/calibrate_mrclam.py (it prints these lines).
+MARGIN = 1.25
+
+
+def _default(*args):
+    return field(default_factory=lambda: Spread(*args))
+
+
+@dataclass(frozen=True)
+class MrclamErrorModel:
+    """Fuzzy numbers for the MRCLAM recordings (documented in ``docs/tracking.md``).
+
+    Parameters
+    ----------
+    merge : float
+        Odometry samples are merged over periods of this many seconds (0: only samples at the
+        same time); the merged sample's number is that of the hull of its commands.
+    lag : float
+        The robots follow their commands with a delay: a sample's support also holds the commands
+        of the ``lag`` seconds before it (before a robot's first command it stands still).
+    v, omega : Spread
+        True speed (m/s) and turn rate (rad/s) around the commanded ones, over each merged
+        sample's interval.
+    range, bearing : Spread
+        Robot -> robot range (m, centre to centre) and bearing (rad).
+    landmark_range, landmark_bearing : Spread
+        Robot -> landmark range and bearing.
+    landmark_sigmas : float
+        A landmark's position is ``tfn(p - k σ, p, p + k σ)`` with its listed std-dev σ and this k
+        (0: crisp).
+    """
+
+    merge: float = 0.5
+    lag: float = 0.3
+    v: Spread = _default(0.0130, 0.8063, 0.0736, 0.0, 0.0, 0.0150)
+    omega: Spread = _default(0.2362, 0.0, 0.1920, 0.1125, 0.0, -0.1318)
+    range: Spread = _default(0.1763, 0.0563, 0.0532, 0.1500, 0.0, -0.0162)
+    bearing: Spread = _default(0.1113, 0.0, 0.1011, 0.0, 0.0023, 0.0)
+    landmark_range: Spread = _default(0.0083, 0.1125, 0.0120, 0.2125, 0.0, -0.0034)
+    landmark_bearing: Spread = _default(0.1116, 0.0, 0.1413, 0.0, 0.0014, 0.0)
+    landmark_sigmas: float = 5.0
+
+    def __post_init__(self):
+        for name in ("merge", "lag", "landmark_sigmas"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"{name}: expected a finite number >= 0, got {v!r}")
+        for name in SPREADS:
+            if not isinstance(getattr(self, name), Spread):
+                raise ValueError(f"{name}: expected a Spread")
+
+    def widened(self, factor: float) -> "MrclamErrorModel":
+        """Every support widened by ``factor`` (cores kept)."""
+        if not (np.isfinite(factor) and factor > 0):
+            raise ValueError(f"widen: expected a factor > 0, got {factor!r}")
+        return dataclasses.replace(self, **{k: getattr(self, k).widened(factor) for k in SPREADS})
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+SPREADS = ("v", "omega", "range", "bearing", "landmark_range", "landmark_bearing")
+
+
+def trap_params(spread: Spread, lo, hi, core_lo=None, core_hi=None, floor=None) -> np.ndarray:
+    """``(N, 4)`` trapezoid parameters for the hulls ``[lo, hi]`` (and core hulls, default the same).
+
+    ``floor`` (e.g. 0 for a range) clips the support from below where the quantity cannot be lower.
+    """
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    core_lo = lo if core_lo is None else np.asarray(core_lo, dtype=np.float64)
+    core_hi = hi if core_hi is None else np.asarray(core_hi, dtype=np.float64)
+    a = _outward(lo - (spread.below_abs + spread.below_rel * np.abs(lo)), -1)
+    d = _outward(hi + (spread.above_abs + spread.above_rel * np.abs(hi)), +1)
+    if floor is not None:
+        a = np.maximum(a, floor)
+    b = np.clip(np.round(core_lo * (1.0 + spread.core_rel) + spread.core_abs, 6), a, d)
+    c = np.clip(np.round(core_hi * (1.0 + spread.core_rel) + spread.core_abs, 6), b, d)
+    return np.column_stack([a, b, c, d])
+
+
+def _outward(x, side):
+    """``x`` rounded to a multiple of 1e-6 away from the value (down for ``side < 0``)."""
+    q = (np.floor if side < 0 else np.ceil)(x / _QUANTUM) * _QUANTUM
+    bad = q > x if side < 0 else q < x  # the division or product rounded the wrong way
+    return np.where(bad, q + side * _QUANTUM, q)
+
+
+def _range_extrema(a, i, k):
+    """``min`` and ``max`` of ``a[i[g]..k[g]]`` (inclusive) for every g, by a sparse table."""
+    n = len(a)
+    lo_t, hi_t = [a], [a]
+    span = 1
+    while 2 * span <= n:  # O(log n) whole-array levels
+        lo_t.append(np.minimum(lo_t[-1][:-span], lo_t[-1][span:]))
+        hi_t.append(np.maximum(hi_t[-1][:-span], hi_t[-1][span:]))
+        span *= 2
+    length = k - i + 1
+    level = np.floor(np.log2(length)).astype(np.int64)
+    lo, hi = np.empty(len(i)), np.empty(len(i))
+    for lv in np.unique(level):
+        s = level == lv
+        j = k[s] - (1 << int(lv)) + 1
+        lo[s] = np.minimum(lo_t[lv][i[s]], lo_t[lv][j])
+        hi[s] = np.maximum(hi_t[lv][i[s]], hi_t[lv][j])
+    return lo, hi
+
+
+def merge_odometry(odo, start: float, end: float, merge: float, lag: float):
+    """One robot's odometry over ``[start, end)``, merged over periods, with the lagged hulls.
+
+    Parameters
+    ----------
+    odo : ndarray
+        ``(K, 3)`` rows ``t, v, omega`` sorted by time (the whole file: the lag looks back).
+    start, end : float
+        The window. The sample active at ``start`` is kept, its time moved to ``start``.
+    merge, lag : float
+        See :class:`MrclamErrorModel`.
+
+    Returns
+    -------
+    dict
+        ``t`` (merged sample times) and, for ``"v"`` and ``"omega"``, ``(lo, hi, core_lo, core_hi)``:
+        the hull of the commands of the ``lag`` s before the sample and of its own (support), and
+        the hull of its own commands (core). Empty arrays when the robot has no command then.
+    """
+    t_raw = odo[:, 0]
+    first = max(int(np.searchsorted(t_raw, start, side="right")) - 1, 0)
+    last = int(np.searchsorted(t_raw, end, side="left"))  # samples at t < end
+    if last <= first:
+        return {"t": np.empty(0), "v": (np.empty(0),) * 4, "omega": (np.empty(0),) * 4}
+    tt = np.maximum(t_raw[first:last], start)
+    if merge > 0:
+        b = np.floor((tt - start) / merge)
+        starts = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
+        # A group opened late in its period (after a hole in the odometry) would be short: it
+        # takes the next period's samples too (the one after is then over `merge` away).
+        short = np.r_[False, np.diff(tt[starts]) < 0.5 * merge]
+        short[1:] &= ~short[:-1]
+        starts = starts[~short]
+    else:
+        starts = np.flatnonzero(np.r_[True, tt[1:] != tt[:-1]])
+    ends = np.r_[starts[1:], len(tt)] - 1 + first  # absolute raw index of each group's last sample
+    t = tt[starts]
+    back = np.searchsorted(t_raw, t - lag, side="right") - 1  # the command active lag s earlier
+    at_rest = back < 0  # before the robot's first command: standing still
+    back = np.minimum(np.maximum(back, 0), starts + first)
+    out = {"t": t}
+    for col, name in ((1, "v"), (2, "omega")):
+        a = odo[:, col]
+        lo, hi = _range_extrema(a, back, ends)
+        lo, hi = np.where(at_rest, np.minimum(lo, 0.0), lo), np.where(at_rest, np.maximum(hi, 0.0), hi)
+        own = a[first:last]
+        clo, chi = np.minimum.reduceat(own, starts), np.maximum.reduceat(own, starts)
+        out[name] = (lo, hi, clo, chi)
+    return out
