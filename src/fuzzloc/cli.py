@@ -331,6 +331,7 @@ def demo_cmd(out):
     sys.exit(demo_main(["--out", out]))
 
 
+from . import cli_track  # noqa: E402,F401  (registers ``fuzzloc track``)
 from . import cli_import  # noqa: E402,F401  (registers ``fuzzloc import``)
 
 if __name__ == "__main__":
