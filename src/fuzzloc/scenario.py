@@ -23,6 +23,7 @@ arrays: a sparse group never becomes an ``n x n`` array on the way to the solver
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import operator
@@ -149,13 +150,7 @@ class Scenario:
     def sparse(self) -> bool:
         """Whether the group is sparse: at least :data:`SPARSE_MIN_ROBOTS` robots, fewer than
         :data:`SPARSE_MAX_FRACTION` of the ordered pairs measured in either direction."""
-        n = self.n
-        if n < SPARSE_MIN_ROBOTS:
-            return False
-        i, j = self.measured_pairs()
-        off = i != j
-        both = np.unique(np.concatenate([i[off] * n + j[off], j[off] * n + i[off]]))
-        return len(both) < SPARSE_MAX_FRACTION * n * (n - 1)
+        return self.n >= SPARSE_MIN_ROBOTS and sparse_pairs(self.n, *self.measured_pairs()) is not None
 
     def __repr__(self):
         parts = ", ".join(f"{k}: {len(self.entries(k))} entries" for k in self.kinds)
@@ -164,25 +159,33 @@ class Scenario:
 
 def load_scenario(path) -> Scenario:
     """Read and validate a scenario file; raises :class:`ScenarioError` on any problem."""
+    data, source = read_json(path)
+    return parse_scenario(data, source)
+
+
+def read_json(path, what: str = "a scenario file", error=None):
+    """The decoded JSON of a file and its name, or ``error(source, None, reason)`` raised
+    (default :class:`ScenarioError`) naming why it cannot be read; ``what`` names the kind
+    of file expected (for a directory given instead)."""
+    error = error or ScenarioError
     source = os.fspath(path)
     try:
         with open(source, encoding="utf-8") as fh:
             text = fh.read()
     except FileNotFoundError:
-        raise ScenarioError(source, None, "no such file") from None
+        raise error(source, None, "no such file") from None
     except IsADirectoryError:
-        raise ScenarioError(source, None, "is a directory, not a scenario file") from None
+        raise error(source, None, f"is a directory, not {what}") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(source, None, f"cannot be read ({exc.__class__.__name__}: {exc})") from None
+        raise error(source, None, f"cannot be read ({exc.__class__.__name__}: {exc})") from None
     try:
         # NaN / Infinity (not JSON, but common) are read as floats, so that the validation
-        # below can reject them naming their entry.
-        data = json.loads(text)
+        # can reject them naming their entry.
+        return json.loads(text), source
     except json.JSONDecodeError as exc:
-        raise ScenarioError(source, None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+        raise error(source, None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
     except RecursionError:
-        raise ScenarioError(source, None, "not valid JSON (nested too deeply)") from None
-    return parse_scenario(data, source)
+        raise error(source, None, "not valid JSON (nested too deeply)") from None
 
 
 def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
@@ -225,6 +228,34 @@ _CLASS_CODE = {fuzzy.CrispFN: CRISP, fuzzy.TriangularFN: TFN, fuzzy.GaussianFN: 
                fuzzy.IntervalFN: INTERVAL}
 _ARITY = {CRISP: 1, TFN: 3, GFN: 3, TRAP: 4, INTERVAL: 2}
 _FLOAT_MAX_INT = 2**1023  # Python ints beyond this do not convert to a double
+
+
+def _family_key(v):
+    """A JSON value's family, to group values: its type, a one-key object's key, None for other objects."""
+    t = type(v)
+    if t is dict:
+        return next(iter(v)) if len(v) == 1 else None
+    return t
+
+
+def _plain(group, key, fast):
+    """The flat parameters of values of one family (``fast``: its code and arity), or None if
+    any of them is not plain (each is then parsed on its own, for its message)."""
+    if fast is None:
+        return None
+    if fast[0] == CRISP:
+        flat = group
+    else:
+        params = list(map(operator.itemgetter(key), group))
+        if set(map(type, params)) != {list} or set(map(len, params)) != {fast[1]}:
+            return None
+        flat = list(itertools.chain.from_iterable(params))
+    types = set(map(type, flat))
+    if not types <= {float, int}:
+        return None
+    if int in types and not all(-_FLOAT_MAX_INT < p < _FLOAT_MAX_INT for p in flat if type(p) is int):
+        return None
+    return flat
 
 
 class _Collector:
@@ -274,6 +305,29 @@ class _Collector:
         else:
             self.origins[code].append(origin)
             self.flat[code].extend(number.params)
+
+    def add_many(self, values, origins):
+        """Many JSON values (none None) of the given origins: each family's plain numbers
+        (a number, ``{"tfn" | "gfn" | "trap" | "interval": [numbers]}``) in bulk, the rest
+        one by one through :meth:`add` (its errors name the entry)."""
+        types = set(map(type, values))
+        if types == {dict} and set(map(len, values)) == {1}:  # the common case at C speed
+            keys = list(map(next, map(iter, values)))
+        elif types <= {float, int}:
+            keys = list(map(type, values))
+        else:
+            keys = [_family_key(v) for v in values]
+        distinct = set(keys)
+        for key in distinct:
+            at = range(len(values)) if len(distinct) == 1 else [k for k, x in enumerate(keys) if x == key]
+            fast = (CRISP, 1) if key is float or key is int else _FAST.get(key) if type(key) is str else None
+            flat = _plain([values[k] for k in at], key, fast)
+            if flat is None:
+                for k in at:
+                    self.add(values[k], origins[k])
+            else:
+                self.origins[fast[0]].extend(origins if len(distinct) == 1 else [origins[k] for k in at])
+                self.flat[fast[0]].extend(flat)
 
     def _fail_first(self, origins, check):
         """Run ``check(origin, value, where)`` on ``origins`` in file order (it raises for a bad one)."""

@@ -371,6 +371,30 @@ def _affine_uniform(low, high):
     return bool(np.array_equal(a, b))
 
 
+def _noisy_peak(exact, s1, s2, u, up, family, truth_level, noise):
+    """The peaks of numbers of spreads ``s1``, ``s2`` that hold ``exact`` with membership uniform
+    in ``[truth_level, 1]`` (1 without ``noise``), from two uniform numbers ``u``, ``up`` in
+    ``[0, 1)``: any real quantity (no wrap, no clamp; those are the caller's)."""
+    upper = up < 0.5  # peak above the exact value
+    mu = truth_level + (1.0 - truth_level) * u if noise else np.ones(np.shape(exact))
+    side = np.where(upper, s1, s2)  # exact below the peak: the left spread applies
+    if family == "gfn":
+        magnitude = side * np.sqrt(-2.0 * np.log(mu))
+    else:
+        magnitude = TFN_SUPPORT_FACTOR * side * (1.0 - mu)
+    magnitude = magnitude * _NOISE_SHRINK
+    return exact + np.where(upper, magnitude, -magnitude)
+
+
+def _family_params(family, peak, s1, s2):
+    """The ``(M, 4)`` parameters of :class:`~fuzzloc.entries.FuzzyEntries` for ``gfn(peak, s1, s2)``
+    or ``tfn(peak - 3 s1, peak, peak + 3 s2)`` (see :data:`TFN_SUPPORT_FACTOR`)."""
+    if family == "gfn":
+        return np.stack([peak, s1, s2, np.full_like(peak, np.nan)], axis=1)
+    return np.stack([peak - TFN_SUPPORT_FACTOR * s1, peak, peak + TFN_SUPPORT_FACTOR * s2,
+                     np.full_like(peak, np.nan)], axis=1)
+
+
 def _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level):
     """Peaks and spreads of simulated entries, elementwise on the arrays given.
 
@@ -385,22 +409,31 @@ def _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_l
         width = (s1 + s2) * _cut_half_width(family, min_level)
         shrink = np.minimum(1.0, _ANGLE_WIDTH_CAP / width)
         s1, s2 = s1 * shrink, s2 * shrink
-    # Membership of the exact value, uniform in [truth_level, 1] (1 without noise).
-    upper = up < 0.5  # peak above the exact value
-    mu = truth_level + (1.0 - truth_level) * u if noise else np.ones(np.shape(exact))
-    side = np.where(upper, s1, s2)  # exact below the peak: the left spread applies
-    if family == "gfn":
-        magnitude = side * np.sqrt(-2.0 * np.log(mu))
-    else:
-        magnitude = TFN_SUPPORT_FACTOR * side * (1.0 - mu)
-    magnitude = magnitude * _NOISE_SHRINK
-    peak = exact + np.where(upper, magnitude, -magnitude)
+    peak = _noisy_peak(exact, s1, s2, u, up, family, truth_level, noise)
     if angle:
         peak = _wrap_once(peak)
     else:
         # A distance peak must not be negative; raising it towards the exact value keeps it inside.
         peak = np.maximum(peak, 0.0)
     return peak, s1, s2
+
+
+def _check_fuzzy(family, truth_level, min_level, angle_spread, distance_spread, distance_floor, asymmetry):
+    """Validate the parameters of the simulated measurements' fuzzy numbers (``ValueError``)."""
+    if family not in ("gfn", "tfn"):
+        raise ValueError(f"family must be 'gfn' or 'tfn', got {family!r}")
+    if not (0.0 <= truth_level <= 1.0) or (family == "gfn" and truth_level == 0.0):
+        raise ValueError(f"truth_level must be in {'[0, 1]' if family == 'tfn' else '(0, 1]'}, got {truth_level!r}")
+    if not (0.0 < min_level < 1.0):
+        raise ValueError(f"min_level must be in (0, 1), got {min_level!r}")
+    if not (angle_spread > 0 and math.isfinite(angle_spread)):
+        raise ValueError(f"angle_spread must be a positive finite number, got {angle_spread!r}")
+    if not (distance_spread >= 0 and distance_floor >= 0 and distance_spread + distance_floor > 0):
+        raise ValueError("distance_spread and distance_floor must be >= 0, and not both 0")
+    if not math.isfinite(distance_spread) or not math.isfinite(distance_floor):
+        raise ValueError("distance_spread and distance_floor must be finite")
+    if not (0.0 <= asymmetry < 1.0):
+        raise ValueError(f"asymmetry must be in [0, 1), got {asymmetry!r}")
 
 
 def simulate(
@@ -495,20 +528,7 @@ def simulate(
     unknown = [m for m in measure if m not in MEASUREMENTS]
     if unknown or len(set(measure)) != len(measure):
         raise ValueError(f"measure must be distinct names among {MEASUREMENTS}, got {measure!r}")
-    if family not in ("gfn", "tfn"):
-        raise ValueError(f"family must be 'gfn' or 'tfn', got {family!r}")
-    if not (0.0 <= truth_level <= 1.0) or (family == "gfn" and truth_level == 0.0):
-        raise ValueError(f"truth_level must be in {'[0, 1]' if family == 'tfn' else '(0, 1]'}, got {truth_level!r}")
-    if not (0.0 < min_level < 1.0):
-        raise ValueError(f"min_level must be in (0, 1), got {min_level!r}")
-    if not (angle_spread > 0 and math.isfinite(angle_spread)):
-        raise ValueError(f"angle_spread must be a positive finite number, got {angle_spread!r}")
-    if not (distance_spread >= 0 and distance_floor >= 0 and distance_spread + distance_floor > 0):
-        raise ValueError("distance_spread and distance_floor must be >= 0, and not both 0")
-    if not math.isfinite(distance_spread) or not math.isfinite(distance_floor):
-        raise ValueError("distance_spread and distance_floor must be finite")
-    if not (0.0 <= asymmetry < 1.0):
-        raise ValueError(f"asymmetry must be in [0, 1), got {asymmetry!r}")
+    _check_fuzzy(family, truth_level, min_level, angle_spread, distance_spread, distance_floor, asymmetry)
     if not (0.0 <= drop <= 1.0):
         raise ValueError(f"drop must be in [0, 1], got {drop!r}")
     if sensing_range is not None and not sensing_range >= 0:
@@ -554,12 +574,7 @@ def simulate(
             exact = exact_at(truth, i, kj, (name,))[name]
             scale = angle_spread if angle else distance_spread * kd + distance_floor
             peak, s1, s2 = _fuzzy_entries(exact, scale, draws, family, float(truth_level), noise, angle, float(min_level))
-            if family == "gfn":
-                p = np.stack([peak, s1, s2, np.full_like(peak, np.nan)], axis=1)
-            else:
-                p = np.stack([peak - TFN_SUPPORT_FACTOR * s1, peak, peak + TFN_SUPPORT_FACTOR * s2,
-                              np.full_like(peak, np.nan)], axis=1)
-            parts[name].append((i, kj, p))
+            parts[name].append((i, kj, _family_params(family, peak, s1, s2)))
     code = GFN if family == "gfn" else TFN
     entries = {}
     for name, ps in parts.items():
