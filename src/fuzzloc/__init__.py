@@ -11,9 +11,11 @@ The public API, re-exported names only::
 from .contractors import Contractor, FunctionContractor, Fixpoint, compose, fixpoint, lift
 from .fuzzy import FuzzyArray, crisp, from_cuts, gfn, interval_fn, tfn, trap
 from .intervals import IntervalArray
+from .io.motion import Motion, MotionError, load_motion, save_motion
 from .result import Result
 from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
 from .simulate import simulate
+from .simulate_motion import simulate_motion
 from .solve import CONSTRAINTS, contract, localize
 from .campaign import campaign  # dask and pyarrow are imported only when a campaign runs
 
@@ -37,6 +39,11 @@ __all__ = [
     "load_scenario",
     "save_scenario",
     "simulate",
+    "simulate_motion",
+    "Motion",
+    "MotionError",
+    "load_motion",
+    "save_motion",
     "contract",
     "localize",
     "CONSTRAINTS",
