@@ -254,7 +254,7 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
 @main.command("simulate")
 @click.option("--robots", "-n", required=True, type=click.IntRange(min=2), help="number of robots")
 @click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--measure", default="azimuth,distance,bearing", show_default=True, help="matrices to measure")
+@click.option("--measure", help="matrices to measure  [default: azimuth,distance,bearing; with --steps: bearing,distance]")
 @click.option("--family", default="gfn", show_default=True, type=click.Choice(["gfn", "tfn"]))
 @click.option("--angle-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="radians")
 @click.option("--distance-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="relative")
@@ -262,14 +262,34 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
 @click.option("--sensing-range", type=click.FloatRange(min=0),
               help="pairs farther apart are not measured (the file then lists the measured pairs)")
 @click.option("--drop", default=0.0, show_default=True, type=click.FloatRange(0, 1), help="probability to drop a measurement")
-@click.option("--size", default=100.0, show_default=True, type=click.FloatRange(min=0, min_open=True), help="side of the square")
+@click.option("--size", type=click.FloatRange(min=0, min_open=True), help="side of the square  [default: 100; with --steps: 20]")
+@click.option("--steps", type=click.IntRange(min=1), help="a moving group (fuzzloc-motion/1) over this many steps of --dt")
+@click.option("--dt", type=click.FloatRange(min=0, min_open=True), help="with --steps: the step, in seconds")
+@click.option("--landmarks", type=click.IntRange(min=0), help="with --steps: landmarks of known position  [default: 0]")
+@click.option("--rate", type=click.FloatRange(min=0), help="with --steps: measurement events per robot and second  [default: 1]")
+@click.option("--odometry-rate", type=click.FloatRange(min=0, min_open=True), help="with --steps: odometry samples per robot and second  [default: 1/dt]")
+@click.option("--silent", type=click.FloatRange(0, 1), help="with --steps: probability of a step without measurements  [default: 0.2]")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False))
 @click.option("--quiet", "-q", is_flag=True)
-def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, truth_level, sensing_range, drop, size, out_path, quiet):
-    """Write a random group with ground truth and fuzzy measurements to a scenario file."""
+def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, truth_level, sensing_range, drop, size,
+                 steps, dt, landmarks, rate, odometry_rate, silent, out_path, quiet):
+    """Write a random group with ground truth and fuzzy measurements to a scenario file
+    (with --steps, a moving group to a motion file)."""
     from .simulate import simulate
 
-    names = _names(measure, ["azimuth", "distance", "bearing"], "--measure")
+    motion = dict(dt=dt, landmarks=landmarks, rate=rate, odometry_rate=odometry_rate, silent=silent)
+    if steps is not None:
+        from .cli_simulate_motion import write_moving_group
+
+        write_moving_group(robots, steps, seed=seed, measure=measure, family=family, angle_spread=angle_spread,
+                           distance_spread=distance_spread, truth_level=truth_level, sensing_range=sensing_range,
+                           drop=drop, size=size, out_path=out_path, quiet=quiet, **motion)
+        return
+    given = next((k for k, v in motion.items() if v is not None), None)
+    if given is not None:
+        _fail(f"--{given.replace('_', '-')}: only for a moving group (give --steps)")
+    names = _names(measure or "azimuth,distance,bearing", ["azimuth", "distance", "bearing"], "--measure")
+    size = 100.0 if size is None else size
     try:
         sc = simulate(
             robots,
@@ -335,4 +355,8 @@ from . import cli_track  # noqa: E402,F401  (registers ``fuzzloc track``)
 from . import cli_import  # noqa: E402,F401  (registers ``fuzzloc import``)
 
 if __name__ == "__main__":
-    main()
+    # `python -m fuzzloc.cli`: this file runs as __main__, while cli_track and cli_import
+    # registered their commands on the group of the module fuzzloc.cli: run that one.
+    from fuzzloc.cli import main as _registered
+
+    _registered()
