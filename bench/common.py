@@ -79,7 +79,7 @@ def machine() -> str:
     try:
         import fuzzloc.intervals as I
 
-        kernels = I.BACKEND
+        kernels = I.backend_name()
     except ImportError:
         kernels = "?"
     return (

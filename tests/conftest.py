@@ -7,11 +7,7 @@ from _exact import KERNEL_BACKEND_PARAMS
 
 @pytest.fixture(scope="module", params=KERNEL_BACKEND_PARAMS)
 def interval_backend(request):
-    """Run the requesting tests once per kernel backend: ``fuzzloc.intervals._K`` is swapped
+    """Run the requesting tests once per kernel backend, switched by ``fuzzloc.intervals.backend``
     (module scope, so that hypothesis tests may use it) and restored afterwards."""
-    saved = _intervals._K
-    _intervals._K = request.param
-    try:
+    with _intervals.backend(request.param.name):
         yield request.param
-    finally:
-        _intervals._K = saved

@@ -51,14 +51,14 @@ def _old_feasible(result, level, robot, bx, by, passes=2):
     box = {}
     for k, f in result.matrices.items():
         if k in ("azimuth", "bearing", "distance"):
-            box[k] = IntervalArray._make(f.cuts.lo[idx], f.cuts.hi[idx])
+            box[k] = IntervalArray.wrap(f.cuts.lo[idx], f.cuts.hi[idx], check=False)
     for k, f in result.poses.items():
         lo, hi = f.cuts.lo[idx], f.cuts.hi[idx]
         if k == "x":
             lo[:, robot], hi[:, robot] = bx.lo, bx.hi
         elif k == "y":
             lo[:, robot], hi[:, robot] = by.lo, by.hi
-        box[k] = IntervalArray._make(lo, hi)
+        box[k] = IntervalArray.wrap(lo, hi, check=False)
     ctc = PoseContractor([k for k in ("azimuth", "bearing", "distance") if k in box])
     for _ in range(passes):
         box = ctc.contract(box)
@@ -76,7 +76,7 @@ def _old_paving(result, robot, level, depth):
         hi_x = np.concatenate([np.where(wide_x, mx, bx.hi), bx.hi])
         lo_y = np.concatenate([by.lo, np.where(wide_x, by.lo, my)])
         hi_y = np.concatenate([np.where(wide_x, by.hi, my), by.hi])
-        bx, by = IntervalArray._make(lo_x, hi_x), IntervalArray._make(lo_y, hi_y)
+        bx, by = IntervalArray.wrap(lo_x, hi_x, check=False), IntervalArray.wrap(lo_y, hi_y, check=False)
         keep = _old_feasible(result, level, robot, bx, by)
         bx, by = bx[keep], by[keep]
     return bx, by

@@ -52,7 +52,7 @@ def normalize(a, center=0.0):
 def _where_zero_shift(k, a, shifted):
     # Keep the exact input where no shift was needed (avoids needless outward rounding).
     same = k == 0
-    return IntervalArray._make(np.where(same, a.lo, shifted.lo), np.where(same, a.hi, shifted.hi))
+    return IntervalArray.wrap(np.where(same, a.lo, shifted.lo), np.where(same, a.hi, shifted.hi), check=False)
 
 
 def same_angle(a, b):

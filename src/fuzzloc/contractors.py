@@ -267,7 +267,7 @@ def empty_out_levels(box: Box, mask: np.ndarray) -> dict[str, IntervalArray]:
     out = {}
     for k, v in box.items():
         m = mask.reshape((-1,) + (1,) * (v.ndim - 1)) if v.ndim and v.shape[0] == len(mask) else mask.any()
-        out[k] = IntervalArray._make(np.where(m, np.nan, v.lo), np.where(m, np.nan, v.hi))
+        out[k] = IntervalArray.wrap(np.where(m, np.nan, v.lo), np.where(m, np.nan, v.hi), check=False)
     return out
 
 
@@ -330,7 +330,7 @@ def fixpoint(
         return current, info
     # Levels are independent problems: a level found empty, or that QUIET_SWEEPS sweeps in a
     # row no longer change (its own fixed point), is set aside and not contracted again.
-    final = {k: IntervalArray._make(np.full(v.shape, np.nan), np.full(v.shape, np.nan)) for k, v in box.items()}
+    final = {k: IntervalArray.wrap(np.full(v.shape, np.nan), np.full(v.shape, np.nan), check=False) for k, v in box.items()}
     alive = np.arange(L)
     quiet = np.zeros(L, dtype=int)  # consecutive sweeps that changed the level by less than the tolerance
     for sweep in range(1, max_sweeps + 1):

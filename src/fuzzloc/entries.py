@@ -228,4 +228,4 @@ class FuzzyEntries:
         for k, v in self.others.items():
             c = v._cut(lv)
             lo[:, k], hi[:, k] = c.lo, c.hi
-        return IntervalArray._own(lo, hi)
+        return IntervalArray.wrap(lo, hi)

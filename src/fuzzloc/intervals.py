@@ -12,7 +12,7 @@ such as division by an interval containing 0). Operands that are floats are take
 doubles they are. The elementary kernels come from :mod:`fuzzloc._kernels`: correctly
 rounded CORE-MATH kernels (``crival``), tightest possible, where available; otherwise
 numpy with every bound moved outward by ``nextafter`` (1 ulp for ``+ - * / sqrt``, 3 ulps
-for the libm functions, 4 for ``atan2``). ``minimum``, ``maximum``, ``abs``, negation,
+for the libm functions, 4 for ``atan2``). ``with backend("numpy"):`` switches them. ``minimum``, ``maximum``, ``abs``, negation,
 ``intersect`` and ``hull`` are exact in floating point and need no rounding.
 
 Conventions follow IEEE 1788: the empty interval is ``[nan, nan]``; ``-inf`` / ``+inf``
@@ -21,6 +21,8 @@ are allowed as bounds (the interval is then unbounded, never containing infinity
 """
 
 from __future__ import annotations
+
+import contextlib
 
 import numpy as np
 
@@ -62,11 +64,57 @@ __all__ = [
     "PI_LO",
     "PI_HI",
     "TWO_PI_LO",
+    "backend",
+    "backend_name",
+    "BACKENDS",
     "BACKEND",
 ]
 
+_AVAILABLE = {b.name: b for b in (_kernels.crival_backend, _kernels.numpy_backend) if b is not None}
+#: the kernel backends available here (``"crival"`` where its wheels exist, always ``"numpy"``)
+BACKENDS = tuple(_AVAILABLE)
+#: the backend chosen at import: ``FUZZLOC_KERNELS`` if set, else crival where available
 BACKEND = _kernels.BACKEND_NAME
-_K = _kernels.backend
+_K = _kernels.backend  # the kernels every operation calls: switched by backend()
+
+
+def backend_name() -> str:
+    """The name of the kernel backend in use (``"crival"`` or ``"numpy"``)."""
+    return _K.name
+
+
+@contextlib.contextmanager
+def backend(name: str):
+    """Use the kernel backend ``name`` inside a ``with`` block, then the one used before.
+
+    Both backends enclose every exact result (see :mod:`fuzzloc._kernels`): crival's are the
+    tightest possible, numpy's a few ulps wider. The switch is process-wide (not per
+    thread). The environment variable ``FUZZLOC_KERNELS`` only chooses the initial one.
+
+    Parameters
+    ----------
+    name : {"crival", "numpy"}
+        One of :data:`BACKENDS`.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a backend available here.
+
+    Examples
+    --------
+    >>> with backend("numpy"):
+    ...     backend_name()
+    'numpy'
+    """
+    global _K
+    if name not in _AVAILABLE:
+        raise ValueError(f"unknown or unavailable interval backend {name!r} (available: {', '.join(BACKENDS)})")
+    saved, _K = _K, _AVAILABLE[name]
+    try:
+        yield name
+    finally:
+        _K = saved
 
 
 def _f64(v):
@@ -108,23 +156,37 @@ class IntervalArray:
         self.hi = hi
 
     @classmethod
-    def _own(cls, lo, hi):
-        """Like the constructor, for fresh float64 arrays of one shape that the caller gives
-        up: the same canonical form (crossed or inverted-infinite bounds become empty), no copies."""
-        with np.errstate(invalid="ignore"):
-            bad = ~(lo <= hi) | (lo == np.inf) | (hi == -np.inf)
-        if bad.any():
-            lo[bad] = np.nan
-            hi[bad] = np.nan
-        return cls._make(lo, hi)
+    def wrap(cls, lo, hi, *, check: bool = True) -> "IntervalArray":
+        """An interval array on the bounds ``lo``, ``hi`` themselves: no copy, for arrays the
+        caller gives up.
 
-    @classmethod
-    def _make(cls, lo, hi):
-        """Wrap bounds already known to be canonical (no checks, no copies)."""
+        Parameters
+        ----------
+        lo, hi : numpy.ndarray
+            float64 arrays of one shape (a 0-d array for one interval).
+        check : bool
+            True: the canonical form of the constructor, made in place (entries with
+            ``lo > hi``, a nan bound, ``lo = +inf`` or ``hi = -inf`` become empty). False:
+            bounds known to be canonical already (the output of interval operations), taken
+            with no work at all.
+
+        Examples
+        --------
+        >>> IntervalArray.wrap(np.array([0.0, 2.0]), np.array([1.0, 1.0])).is_empty()
+        array([False,  True])
+        """
+        if check:
+            with np.errstate(invalid="ignore"):
+                bad = ~(lo <= hi) | (lo == np.inf) | (hi == -np.inf)
+            if bad.any():
+                lo[bad] = np.nan
+                hi[bad] = np.nan
         obj = cls.__new__(cls)
         obj.lo = lo
         obj.hi = hi
         return obj
+
+    _own = wrap  # its former private name, for the modules not yet moved to wrap (io/motion.py)
 
     # ------------------------------------------------------------ array protocol
     @property
@@ -143,7 +205,7 @@ class IntervalArray:
         return len(self.lo)
 
     def __getitem__(self, index):
-        return IntervalArray._make(np.asarray(self.lo[index]), np.asarray(self.hi[index]))
+        return IntervalArray.wrap(np.asarray(self.lo[index]), np.asarray(self.hi[index]), check=False)
 
     def __setitem__(self, index, value):
         v = as_interval(value)
@@ -151,23 +213,23 @@ class IntervalArray:
         self.hi[index] = v.hi
 
     def copy(self):
-        return IntervalArray._make(self.lo.copy(), self.hi.copy())
+        return IntervalArray.wrap(self.lo.copy(), self.hi.copy(), check=False)
 
     def reshape(self, *shape):
-        return IntervalArray._make(self.lo.reshape(*shape), self.hi.reshape(*shape))
+        return IntervalArray.wrap(self.lo.reshape(*shape), self.hi.reshape(*shape), check=False)
 
     def transpose(self, *axes):
-        return IntervalArray._make(self.lo.transpose(*axes), self.hi.transpose(*axes))
+        return IntervalArray.wrap(self.lo.transpose(*axes), self.hi.transpose(*axes), check=False)
 
     def swapaxes(self, a, b):
-        return IntervalArray._make(self.lo.swapaxes(a, b), self.hi.swapaxes(a, b))
+        return IntervalArray.wrap(self.lo.swapaxes(a, b), self.hi.swapaxes(a, b), check=False)
 
     @property
     def T(self):
         return self.transpose()
 
     def broadcast_to(self, shape):
-        return IntervalArray._make(np.broadcast_to(self.lo, shape), np.broadcast_to(self.hi, shape))
+        return IntervalArray.wrap(np.broadcast_to(self.lo, shape), np.broadcast_to(self.hi, shape), check=False)
 
     def __iter__(self):
         for i in range(len(self)):
@@ -199,7 +261,7 @@ class IntervalArray:
 
     # ------------------------------------------------------------ arithmetic
     def __neg__(self):
-        return IntervalArray._make(-self.hi, -self.lo)
+        return IntervalArray.wrap(-self.hi, -self.lo, check=False)
 
     def __pos__(self):
         return self
@@ -266,40 +328,40 @@ def interval(lo, hi=None) -> IntervalArray:
 
 def empty(shape=()) -> IntervalArray:
     """An array of empty intervals."""
-    return IntervalArray._make(np.full(shape, np.nan), np.full(shape, np.nan))
+    return IntervalArray.wrap(np.full(shape, np.nan), np.full(shape, np.nan), check=False)
 
 
 def entire(shape=()) -> IntervalArray:
     """An array of ``[-inf, inf]``."""
-    return IntervalArray._make(np.full(shape, -np.inf), np.full(shape, np.inf))
+    return IntervalArray.wrap(np.full(shape, -np.inf), np.full(shape, np.inf), check=False)
 
 
 def stack(arrays, axis=0) -> IntervalArray:
     """Stack interval arrays along a new axis, as ``numpy.stack``."""
     arrays = [as_interval(a) for a in arrays]
-    return IntervalArray._make(
+    return IntervalArray.wrap(
         np.stack([a.lo for a in arrays], axis=axis), np.stack([a.hi for a in arrays], axis=axis)
-    )
+    , check=False)
 
 
 def concatenate(arrays, axis=0) -> IntervalArray:
     """Join interval arrays along an existing axis, as ``numpy.concatenate``."""
     arrays = [as_interval(a) for a in arrays]
-    return IntervalArray._make(
+    return IntervalArray.wrap(
         np.concatenate([a.lo for a in arrays], axis=axis), np.concatenate([a.hi for a in arrays], axis=axis)
-    )
+    , check=False)
 
 
 def _binary(kernel, a, b):
     a, b = as_interval(a), as_interval(b)
     lo, hi = kernel(a.lo, a.hi, b.lo, b.hi)
-    return IntervalArray._make(np.asarray(lo), np.asarray(hi))
+    return IntervalArray.wrap(np.asarray(lo), np.asarray(hi), check=False)
 
 
 def _unary(kernel, x):
     x = as_interval(x)
     lo, hi = kernel(x.lo, x.hi)
-    return IntervalArray._make(np.asarray(lo), np.asarray(hi))
+    return IntervalArray.wrap(np.asarray(lo), np.asarray(hi), check=False)
 
 
 # ---------------------------------------------------------------- elementary functions
@@ -365,19 +427,19 @@ def abs(x):  # noqa: A001 - the interval extension of abs, as in numpy
     lo = np.where(x.lo >= 0, x.lo, np.where(x.hi <= 0, -x.hi, 0.0))
     hi = np.maximum(-x.lo, x.hi)
     lo = np.where(np.isnan(x.lo), np.nan, lo)
-    return IntervalArray._make(lo, hi)
+    return IntervalArray.wrap(lo, hi, check=False)
 
 
 def minimum(a, b):
     """``{min(x, y) : x in A, y in B}`` (exact)."""
     a, b = as_interval(a), as_interval(b)
-    return IntervalArray._make(np.minimum(a.lo, b.lo), np.minimum(a.hi, b.hi))
+    return IntervalArray.wrap(np.minimum(a.lo, b.lo), np.minimum(a.hi, b.hi), check=False)
 
 
 def maximum(a, b):
     """``{max(x, y) : x in A, y in B}`` (exact)."""
     a, b = as_interval(a), as_interval(b)
-    return IntervalArray._make(np.maximum(a.lo, b.lo), np.maximum(a.hi, b.hi))
+    return IntervalArray.wrap(np.maximum(a.lo, b.lo), np.maximum(a.hi, b.hi), check=False)
 
 
 # ---------------------------------------------------------------- set operations
@@ -393,13 +455,13 @@ def intersect(a, b):
     if disjoint.any():
         lo = np.where(disjoint, np.nan, lo)
         hi = np.where(disjoint, np.nan, hi)
-    return IntervalArray._make(lo, hi)
+    return IntervalArray.wrap(lo, hi, check=False)
 
 
 def hull(a, b):
     """The smallest interval containing ``A ∪ B`` (exact); empties are ignored."""
     a, b = as_interval(a), as_interval(b)
-    return IntervalArray._make(np.fmin(a.lo, b.lo), np.fmax(a.hi, b.hi))
+    return IntervalArray.wrap(np.fmin(a.lo, b.lo), np.fmax(a.hi, b.hi), check=False)
 
 
 def width(x):
@@ -461,7 +523,7 @@ def is_subset(a, b):
     return np.isnan(a.lo) | ((b.lo <= a.lo) & (a.hi <= b.hi))
 
 
-PI = IntervalArray._make(np.asarray(PI_LO), np.asarray(PI_HI))
-HALF_PI = IntervalArray._make(np.asarray(PI_LO / 2), np.asarray(PI_HI / 2))
-TWO_PI = IntervalArray._make(np.asarray(2 * PI_LO), np.asarray(2 * PI_HI))
+PI = IntervalArray.wrap(np.asarray(PI_LO), np.asarray(PI_HI), check=False)
+HALF_PI = IntervalArray.wrap(np.asarray(PI_LO / 2), np.asarray(PI_HI / 2), check=False)
+TWO_PI = IntervalArray.wrap(np.asarray(2 * PI_LO), np.asarray(2 * PI_HI), check=False)
 

@@ -68,7 +68,7 @@ def expand(box: dict, discards, missing: dict) -> dict:
                 where = (vv, slice(None), *rest)
                 lo[where] = missing[k].lo
                 hi[where] = missing[k].hi
-        out[k] = IntervalArray._make(lo.reshape((-1,) + v.shape[1:]), hi.reshape((-1,) + v.shape[1:]))
+        out[k] = IntervalArray.wrap(lo.reshape((-1,) + v.shape[1:]), hi.reshape((-1,) + v.shape[1:]), check=False)
     return out
 
 
@@ -88,5 +88,5 @@ def join(box: dict, V: int) -> dict:
         with np.errstate(invalid="ignore"):
             bad = emptied | ~(lo <= hi)
         lo, hi = np.where(bad, np.nan, lo), np.where(bad, np.nan, hi)
-        out[k] = IntervalArray._make(np.fmin.reduce(lo, axis=0), np.fmax.reduce(hi, axis=0))
+        out[k] = IntervalArray.wrap(np.fmin.reduce(lo, axis=0), np.fmax.reduce(hi, axis=0), check=False)
     return out

@@ -37,8 +37,8 @@ class _PairOps:
 
     def ends(self, v: IntervalArray):
         """A per-robot variable ``(L, n)`` at the ``i`` and ``j`` ends of every pair: two ``(L, E)``."""
-        return (IntervalArray._make(_take(v.lo, self.ei), _take(v.hi, self.ei)),
-                IntervalArray._make(_take(v.lo, self.ej), _take(v.hi, self.ej)))
+        return (IntervalArray.wrap(_take(v.lo, self.ei), _take(v.hi, self.ei), check=False),
+                IntervalArray.wrap(_take(v.lo, self.ej), _take(v.hi, self.ej), check=False))
 
     def reduce(self, t: IntervalArray, end: str, current: IntervalArray) -> IntervalArray:
         """Intersect ``current`` (L, n) with every pair's contraction ``t`` (L, E) of its ``end`` robot."""
@@ -50,7 +50,7 @@ class _PairOps:
         new_lo, new_hi = current.lo.copy(), current.hi.copy()
         new_lo[:, robots] = np.maximum(new_lo[:, robots], lo)
         new_hi[:, robots] = np.minimum(new_hi[:, robots], hi)
-        return IntervalArray._own(new_lo, new_hi)
+        return IntervalArray.wrap(new_lo, new_hi)
 
 
 class Pairs(_PairOps):
@@ -117,18 +117,18 @@ class Pairs(_PairOps):
     def gather(self, M: IntervalArray) -> IntervalArray:
         """Full ``(..., n, n)`` to pair form ``(..., E)``."""
         flat = M.shape[:-2] + (-1,)
-        return IntervalArray._make(_take(M.lo.reshape(flat), self.flat), _take(M.hi.reshape(flat), self.flat))
+        return IntervalArray.wrap(_take(M.lo.reshape(flat), self.flat), _take(M.hi.reshape(flat), self.flat), check=False)
 
     def scatter(self, full: IntervalArray, P: IntervalArray) -> IntervalArray:
         """``full`` with its stored entries replaced by the pair-form ``P`` (a new array)."""
         lo, hi = full.lo.copy(), full.hi.copy()
         lo[..., self.ei, self.ej] = P.lo
         hi[..., self.ei, self.ej] = P.hi
-        return IntervalArray._make(lo, hi)
+        return IntervalArray.wrap(lo, hi, check=False)
 
     def transpose(self, P: IntervalArray) -> IntervalArray:
         """The pair form of the transposed matrix: entry ``(i, j)`` holds ``M[j, i]``."""
-        return IntervalArray._make(_take(P.lo, self.rev), _take(P.hi, self.rev))
+        return IntervalArray.wrap(_take(P.lo, self.rev), _take(P.hi, self.rev), check=False)
 
     def select(self, sel) -> "PairSelection":
         """The pairs of index ``sel`` (sorted), as a set the pose relations can work on."""
@@ -148,14 +148,14 @@ class PairSelection(_PairOps):
 
     def take(self, P: IntervalArray) -> IntervalArray:
         """The selected entries of a pair-form array ``(..., E)``: ``(..., S)``."""
-        return IntervalArray._make(_take(P.lo, self.sel), _take(P.hi, self.sel))
+        return IntervalArray.wrap(_take(P.lo, self.sel), _take(P.hi, self.sel), check=False)
 
     def meet(self, P: IntervalArray, S: IntervalArray) -> IntervalArray:
         """``P`` with its selected entries intersected with ``S`` (a new array)."""
         lo, hi = P.lo.copy(), P.hi.copy()
         lo[..., self.sel] = np.maximum(lo[..., self.sel], S.lo)
         hi[..., self.sel] = np.minimum(hi[..., self.sel], S.hi)
-        return IntervalArray._own(lo, hi)
+        return IntervalArray.wrap(lo, hi)
 
 
 @lru_cache(maxsize=8)

@@ -69,16 +69,16 @@ _SCAN = 1 << 20
 #: (candidate, robot) entries of one batch of regions: bounds the memory of a round
 _BATCH_ENTRIES = 1 << 22
 
-_NONNEG = IntervalArray._make(np.asarray(0.0), np.asarray(np.inf))
-_ONE = IntervalArray._make(np.asarray(1.0), np.asarray(1.0))
+_NONNEG = IntervalArray.wrap(np.asarray(0.0), np.asarray(np.inf), check=False)
+_ONE = IntervalArray.wrap(np.asarray(1.0), np.asarray(1.0), check=False)
 
 
 def _ia(lo, hi=None):
-    return IntervalArray._make(lo, lo if hi is None else hi)
+    return IntervalArray.wrap(lo, lo if hi is None else hi, check=False)
 
 
 def _where(mask, a, b):
-    return IntervalArray._make(np.where(mask, a.lo, b.lo), np.where(mask, a.hi, b.hi))
+    return IntervalArray.wrap(np.where(mask, a.lo, b.lo), np.where(mask, a.hi, b.hi), check=False)
 
 
 def _may_be_zero(v):

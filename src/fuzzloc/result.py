@@ -98,7 +98,7 @@ class Result:
         lo, hi = np.full(len(self.levels), float(m.lo)), np.full(len(self.levels), float(m.hi))
         empty = ~self.ok_levels
         lo[empty], hi[empty] = np.nan, np.nan
-        return IntervalArray._make(lo, hi)
+        return IntervalArray.wrap(lo, hi, check=False)
 
     def dense_view(self) -> "Result":
         """This result with full ``(L, n, n)`` matrices (itself if they are already):

@@ -35,8 +35,8 @@ __all__ = [
     "hull_in_periodic",
 ]
 
-_NONNEG = IntervalArray._make(np.asarray(0.0), np.asarray(np.inf))
-_NONPOS = IntervalArray._make(np.asarray(-np.inf), np.asarray(0.0))
+_NONNEG = IntervalArray.wrap(np.asarray(0.0), np.asarray(np.inf), check=False)
+_NONPOS = IntervalArray.wrap(np.asarray(-np.inf), np.asarray(0.0), check=False)
 # Beyond this magnitude the period index of a bound is not computed reliably: no contraction.
 _PERIODIC_SAFE_MAX = 2.0**40
 
@@ -140,7 +140,7 @@ def bwd_minimum(z, x, y):
 def _bwd_min_one(z, x, y):
     # min(x, y) >= z.lo forces x >= z.lo; if y cannot reach down to Z, x is the minimum.
     # [z.lo, inf], kept canonical: empty (not [nan, inf]) when Z is empty.
-    x = I.intersect(x, IntervalArray._make(z.lo, np.where(np.isnan(z.lo), np.nan, np.inf)))
+    x = I.intersect(x, IntervalArray.wrap(z.lo, np.where(np.isnan(z.lo), np.nan, np.inf), check=False))
     forced = y.lo > z.hi
     return _where(forced, I.intersect(x, z), x) if forced.any() else x
 
@@ -188,7 +188,7 @@ def hull_in_periodic(x, p_lo, q_hi):
         new_lo = np.maximum(new_lo, xl)
         new_hi = np.minimum(new_hi, xh)
         bad = no_family | ~(new_lo <= new_hi)
-    return IntervalArray._make(np.where(bad, np.nan, new_lo), np.where(bad, np.nan, new_hi))
+    return IntervalArray.wrap(np.where(bad, np.nan, new_lo), np.where(bad, np.nan, new_hi), check=False)
 
 
 def _first_member(xl, p_lo, q_hi):
@@ -217,7 +217,7 @@ def _first_member(xl, p_lo, q_hi):
 
 def bwd_sin(z, x):
     """Contract ``z = sin(x)``: the hull of ``{x in X : sin(x) in Z}``, over every period."""
-    z = I.intersect(z, IntervalArray._make(np.asarray(-1.0), np.asarray(1.0)))
+    z = I.intersect(z, IntervalArray.wrap(np.asarray(-1.0), np.asarray(1.0), check=False))
     # sin x in Z  <=>  x in [asin zl, asin zh] + 2kπ  or  x in [π - asin zh, π - asin zl] + 2kπ;
     # asin is increasing, so asin(Z) has exactly the outward bounds of both families.
     a = I.asin(z)
@@ -227,7 +227,7 @@ def bwd_sin(z, x):
 
 def bwd_cos(z, x):
     """Contract ``z = cos(x)``: the hull of ``{x in X : cos(x) in Z}``, over every period."""
-    z = I.intersect(z, IntervalArray._make(np.asarray(-1.0), np.asarray(1.0)))
+    z = I.intersect(z, IntervalArray.wrap(np.asarray(-1.0), np.asarray(1.0), check=False))
     # cos x in Z  <=>  x in [acos zh, acos zl] + 2kπ  or  x in [-acos zl, -acos zh] + 2kπ;
     # acos is decreasing, so acos(Z) has exactly the outward bounds of both families.
     c = I.acos(z)
@@ -264,7 +264,7 @@ _W2 = (-PI_HI, np.nextafter(-3 * _Q, np.inf))
 
 
 def _sector(z, bounds):
-    return I.intersect(z, IntervalArray._make(np.asarray(bounds[0]), np.asarray(bounds[1])))
+    return I.intersect(z, IntervalArray.wrap(np.asarray(bounds[0]), np.asarray(bounds[1]), check=False))
 
 
 def _slope_piece(t, free, bound):
@@ -287,7 +287,7 @@ def bwd_atan2(z, y, x):
     z, y, x = as_interval(z), as_interval(y), as_interval(x)
     shape = np.broadcast_shapes(z.shape, y.shape, x.shape)
     flat = (int(np.prod(shape)),)  # 1-d, so that masks index it even for a 0-d input
-    z, y, x = (IntervalArray._make(np.broadcast_to(v.lo, shape).reshape(flat), np.broadcast_to(v.hi, shape).reshape(flat)) for v in (z, y, x))
+    z, y, x = (IntervalArray.wrap(np.broadcast_to(v.lo, shape).reshape(flat), np.broadcast_to(v.hi, shape).reshape(flat), check=False) for v in (z, y, x))
     x_pos, x_neg = I.intersect(x, _NONNEG), I.intersect(x, _NONPOS)
     y_pos, y_neg = I.intersect(y, _NONNEG), I.intersect(y, _NONPOS)
     half_pi = I.HALF_PI
@@ -316,4 +316,4 @@ def bwd_atan2(z, y, x):
 
 def _where(mask, a, b):
     a, b = as_interval(a), as_interval(b)
-    return IntervalArray._make(np.where(mask, a.lo, b.lo), np.where(mask, a.hi, b.hi))
+    return IntervalArray.wrap(np.where(mask, a.lo, b.lo), np.where(mask, a.hi, b.hi), check=False)

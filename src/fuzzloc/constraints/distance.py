@@ -10,11 +10,11 @@ from .triples import DEFAULT_BUDGET, TripleContractor
 
 
 def _below(bound):
-    return IntervalArray._make(np.full_like(bound, -np.inf), bound)
+    return IntervalArray.wrap(np.full_like(bound, -np.inf), bound, check=False)
 
 
 def _above(bound):
-    return IntervalArray._make(bound, np.full_like(bound, np.inf))
+    return IntervalArray.wrap(bound, np.full_like(bound, np.inf), check=False)
 
 
 def triangle_chunk(get):

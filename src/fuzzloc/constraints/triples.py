@@ -110,11 +110,11 @@ def sweep(triples: Triples, mats: dict, chunk, selected=None, budget: int = DEFA
         def get(name, role, _part=part):
             idx = triples.eid[role][_part]
             M = mats[name]
-            return IntervalArray._make(_take(M.lo, idx), _take(M.hi, idx))
+            return IntervalArray.wrap(_take(M.lo, idx), _take(M.hi, idx), check=False)
 
         for (name, role), t in chunk(get).items():
             _meet(acc[name], triples.eid[role][part], t, L)
-    return {k: IntervalArray._own(lo, hi) for k, (lo, hi) in acc.items()}
+    return {k: IntervalArray.wrap(lo, hi) for k, (lo, hi) in acc.items()}
 
 
 class TripleContractor(MatrixContractor):

@@ -55,5 +55,5 @@ def _unpack(problem, lo, hi, empty):
         l, h = l.copy(), h.copy()
         l[empty] = np.nan
         h[empty] = np.nan
-        out[name] = IntervalArray._own(l, h)
+        out[name] = IntervalArray.wrap(l, h)
     return out
