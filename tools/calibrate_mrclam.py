@@ -35,17 +35,24 @@ from fuzzloc.io.mrclam_truth import true_measurements, true_motion, wrap  # noqa
 GROSS_BEARING, GROSS_RANGE = 0.2, 0.2
 QUANTILES = (0, 0.1, 1, 50, 99, 99.9, 100)
 REL_GRID = np.linspace(0.0, 0.9, 181)
+#: merge periods starting at this many evenly spaced phases are pooled (a window may start anywhere)
+PHASES = 5
 
 
-def odometry_samples(ds, model):
-    """Per merged odometry interval of every robot: true v, omega and the hulls (NaN truth dropped)."""
+def odometry_samples(ds, model, phases=PHASES):
+    """Per merged odometry interval of every robot: true v, omega and the hulls (NaN truth dropped).
+
+    The merge periods start at the window's start, which the user chooses: the intervals of
+    ``phases`` evenly spaced starts within one period are pooled.
+    """
     rows = []
-    for r, odo in enumerate(ds.odometry):
-        m = merge_odometry(odo, ds.t0, odo[-1, 0] + 1e-9, model.merge, model.lag)
-        t = m["t"]
-        v, w = true_motion(ds.truth[r], t[:-1], t[1:])
-        rows.append(np.column_stack([np.full(len(v), r), t[:-1], v, w,
-                                     *(x[:-1] for x in m["v"]), *(x[:-1] for x in m["omega"])]))
+    for phase in np.arange(phases) / phases * model.merge:
+        for r, odo in enumerate(ds.odometry):
+            m = merge_odometry(odo, ds.t0 + phase, odo[-1, 0] + 1e-9, model.merge, model.lag)
+            t = m["t"]
+            v, w = true_motion(ds.truth[r], t[:-1], t[1:])
+            rows.append(np.column_stack([np.full(len(v), r), t[:-1], v, w,
+                                         *(x[:-1] for x in m["v"]), *(x[:-1] for x in m["omega"])]))
     a = np.concatenate(rows)
     known = np.isfinite(a[:, 2]) & np.isfinite(a[:, 3])
     return a[known], int((~known).sum())
@@ -102,7 +109,7 @@ def collect(data_dir, model):
         ms, m_unknown = measurement_samples(ds)
         per[k] = {"odo": o, "robot": ms["robot"][0], "robot_gross": ms["robot"][1],
                   "landmark": ms["landmark"][0], "landmark_gross": ms["landmark"][1]}
-        notes.append(f"Dataset{k}: {len(o)} odometry intervals ({o_unknown} without ground truth at an end), "
+        notes.append(f"Dataset{k}: {len(o)} odometry intervals over {PHASES} phases ({o_unknown} without ground truth at an end), "
                      f"{sum(len(x) for x in ms['robot'])} robot and {sum(len(x) for x in ms['landmark'])} landmark "
                      f"measurements with ground truth ({m_unknown} without), misread barcodes dropped {ds.dropped_unknown}, "
                      f"gross outliers {len(ms['robot'][1])} robot / {len(ms['landmark'][1])} landmark")

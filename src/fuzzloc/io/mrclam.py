@@ -44,8 +44,9 @@ def import_mrclam(dataset_dir, start, duration, error_model: MrclamErrorModel | 
 
     Parameters
     ----------
-    dataset_dir : path
-        A folder with the dataset's 17 files (``.dat`` or ``.dat.gz``).
+    dataset_dir : path or MrclamDataset
+        A folder with the dataset's 17 files (``.dat`` or ``.dat.gz``), or the dataset already
+        read by :func:`~fuzzloc.io.mrclam_files.read_dataset` (to import several windows).
     start, duration : float
         The window ``[t0 + start, t0 + start + duration]``, ``t0`` the dataset's first record (s).
     error_model : MrclamErrorModel, optional
@@ -70,17 +71,18 @@ def import_mrclam(dataset_dir, start, duration, error_model: MrclamErrorModel | 
     model = MrclamErrorModel() if error_model is None else error_model
     start, duration = _positive("start", start, True), _positive("duration", duration, False)
     truth_rate = _positive("truth_rate", truth_rate, False)
-    ds = read_dataset(dataset_dir)
+    ds = dataset_dir if isinstance(dataset_dir, MrclamDataset) else read_dataset(dataset_dir)
+    where = ds.name if isinstance(dataset_dir, MrclamDataset) else os.fspath(dataset_dir)
     last = max(float(a[-1, 0]) for a in (*ds.truth, *ds.odometry) if len(a))
     if ds.t0 + start >= last:
-        raise ScenarioError(os.fspath(dataset_dir), "start", f"{start:g} s is after the end of the recording "
+        raise ScenarioError(where, "start", f"{start:g} s is after the end of the recording "
                             f"({last - ds.t0:.3f} s after its first record)")
     ws = round(ds.t0 + start, 6)
     we = round(ws + duration, 6)
     odometry, odo_count = _odometry(ds, ws, we, model)
     measurements, kept = _measurements(ds, ws, we, model)
     if not odometry and not measurements:
-        raise ScenarioError(os.fspath(dataset_dir), "start, duration", f"the window [{start:g}, {start + duration:g}] s "
+        raise ScenarioError(where, "start, duration", f"the window [{start:g}, {start + duration:g}] s "
                             "holds neither odometry nor measurements")
     truth, truth_dropped = _truth(ds, ws, we, truth_rate)
     out = {

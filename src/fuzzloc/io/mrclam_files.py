@@ -11,6 +11,7 @@ column (their header says "Subject #"): :func:`read_dataset` maps them through `
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,7 +75,9 @@ def _table(directory, stem, kind) -> np.ndarray:
     """One table as a float array with the kind's column count; bad rows name the file."""
     path = _path(directory, stem)
     try:
-        a = np.loadtxt(path, comments="#", ndmin=2, dtype=np.float64)
+        with warnings.catch_warnings():  # an empty table (a robot that measured nothing) is valid
+            warnings.simplefilter("ignore", UserWarning)
+            a = np.loadtxt(path, comments="#", ndmin=2, dtype=np.float64)
     except (ValueError, OSError, EOFError) as exc:  # gzip errors are OSError / EOFError
         reason = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
         raise ScenarioError(path, None, f"not a MRCLAM table ({reason})") from None

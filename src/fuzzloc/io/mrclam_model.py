@@ -100,8 +100,8 @@ class MrclamErrorModel:
 
     merge: float = 0.5
     lag: float = 0.3
-    v: Spread = _default(0.0130, 0.8063, 0.0736, 0.0, 0.0, 0.0150)
-    omega: Spread = _default(0.2362, 0.0, 0.1920, 0.1125, 0.0, -0.1318)
+    v: Spread = _default(0.0143, 0.7813, 0.0736, 0.0, 0.0, 0.0126)
+    omega: Spread = _default(0.3373, 0.0, 0.2242, 0.1063, 0.0, -0.1335)
     range: Spread = _default(0.1763, 0.0563, 0.0532, 0.1500, 0.0, -0.0162)
     bearing: Spread = _default(0.1113, 0.0, 0.1011, 0.0, 0.0023, 0.0)
     landmark_range: Spread = _default(0.0083, 0.1125, 0.0120, 0.2125, 0.0, -0.0034)
