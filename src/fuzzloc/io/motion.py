@@ -179,19 +179,27 @@ class Motion:
 
     def odometry_cuts(self, levels) -> tuple[IntervalArray, IntervalArray]:
         """The cuts of every sample's speed and turn rate: two ``(L, K)`` interval arrays."""
-        return _cuts(self._numbers["v"], levels, "odometry", "v"), _cuts(self._numbers["omega"], levels, "odometry", "omega")
+        return (_cuts(self._numbers["v"], levels, lambda k: f"the speed v of {self._odometry_name(k)}"),
+                _cuts(self._numbers["omega"], levels, lambda k: f"the turn rate omega of {self._odometry_name(k)}"))
+
+    def _odometry_name(self, k):
+        return f"the odometry sample of robot {self.odo_robot[k]} at t = {float(self.odo_t[k])!r}"
+
+    def _target_name(self, j):
+        return f"robot {j}" if j < self.n else f"landmark L{j - self.n}"
 
     def measurement_cuts(self, kind, levels) -> tuple[np.ndarray, IntervalArray]:
         """The measurements of ``kind``: their rows into ``meas_*`` (increasing) and their cuts ``(L, rows)``."""
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
         e = self._numbers.get(kind, _EMPTY)
-        return e.i.astype(np.int64), _cuts(e, levels, "measurements", kind)
+        return e.i.astype(np.int64), _cuts(e, levels, lambda k: (
+            f"the {kind} from robot {self.meas_from[k]} to {self._target_name(self.meas_to[k])} at t = {float(self.meas_t[k])!r}"))
 
     def landmark_cuts(self, levels) -> tuple[IntervalArray, IntervalArray]:
         """The cuts of the landmarks' positions: ``x``, ``y``, each ``(L, landmarks)``."""
-        return (_cuts(self._numbers.get("landmark_x", _EMPTY), levels, "landmarks", "x"),
-                _cuts(self._numbers.get("landmark_y", _EMPTY), levels, "landmarks", "y"))
+        return tuple(_cuts(self._numbers.get("landmark_" + c, _EMPTY), levels, lambda k, c=c: f"the {c} of landmark L{k}")
+                     for c in ("x", "y"))
 
     def initial_cuts(self, levels) -> dict:
         """The cuts of the initial poses: ``"x"``, ``"y"``, ``"heading"`` -> ``(L, n)``, unbounded where unknown."""
@@ -201,7 +209,7 @@ class Motion:
             lo, hi = np.full((L, self.n), -np.inf), np.full((L, self.n), np.inf)
             e = self._numbers.get("initial_" + key, _EMPTY)
             if len(e):
-                c = _cuts(e, levels, "initial", key)
+                c = _cuts(e, levels, lambda i, key=key: f"the initial {key} of robot {i}")
                 lo[:, e.i], hi[:, e.i] = c.lo, c.hi
             out[key] = IntervalArray._own(lo, hi)
         return out
@@ -227,15 +235,16 @@ class Motion:
 _EMPTY = FuzzyEntries.empty(1)
 
 
-def _cuts(e: FuzzyEntries, levels, section, key) -> IntervalArray:
-    """The cuts of a sequence, with a level 0 on an unbounded number named by its row."""
+def _cuts(e: FuzzyEntries, levels, name) -> IntervalArray:
+    """The cuts of a sequence; a level 0 on an unbounded number is an error naming it by
+    ``name(row)`` (what it is, not its place in a file: the lists are sorted in memory)."""
     lv = np.asarray(levels, dtype=np.float64).reshape(-1)
     if len(e) and lv.size and lv[0] <= 0:
         bad = np.flatnonzero(~e.bounded())
         if len(bad):
             k = int(bad[0])
             raise fuzzy.FuzzyNumberError(
-                f"{section}[{int(e.i[k])}].{key} is {e.number(k)!r}, whose support is unbounded: "
+                f"{name(int(e.i[k]))} is {e.number(k)!r}, whose support is unbounded: "
                 f"levels must be > 0, got levels[0]={lv[0]:g}")
     return e.cuts(lv)
 
@@ -371,6 +380,15 @@ def parse_motion(data: Any, source: str = "<motion>") -> Motion:
     ``initial``, ``odometry``, ``measurements``, ``truth``); within a list, the items'
     structure and indices first, then the fuzzy numbers' parameters.
     """
+    try:
+        return _parse(data, source)
+    except MotionError:
+        raise
+    except ScenarioError as exc:  # from the scenario parser's pieces (fuzzy numbers): the same line, our type
+        raise MotionError(exc.source, exc.entry, exc.reason) from None
+
+
+def _parse(data, source) -> Motion:
     if not isinstance(data, dict):
         raise MotionError(source, None, f"the top level must be a JSON object, got {_kind(data)}")
     fmt = data.get("format")
@@ -508,10 +526,10 @@ def _items(items, section, keys, required, source):
             raise MotionError(source, f"{section}[{o}].{key}", "is required")
 
 
-def _numbers(column, rows, section, key, checks, source) -> FuzzyEntries:
+def _numbers(column, rows, kind, where, checks, source) -> FuzzyEntries:
     """The JSON fuzzy numbers ``column[r]`` at ``rows`` (none null) as a sequence, parsed in
-    bulk per family; ``column[r]`` is ``{section}[r].{key}``; ``checks`` as in :func:`_finish`."""
-    col = _collector(key, source, lambda r: (column[r], f"{section}[{r}].{key}"))
+    bulk per family; ``where(r)`` names ``column[r]``; ``kind`` and ``checks`` as in :func:`_finish`."""
+    col = _collector(kind, source, lambda r: (column[r], where(r)))
     col.add_many(column if isinstance(rows, range) else [column[r] for r in rows], rows)
     return _finish(col, checks)
 
@@ -521,7 +539,7 @@ def _required_numbers(values, section, key, source):
     missing = next((k for k, v in enumerate(values) if v is None), None)
     if missing is not None:
         raise MotionError(source, f"{section}[{missing}].{key}", "must be a number or a fuzzy number, got null")
-    return _numbers(values, range(len(values)), section, key, "keep", source)
+    return _numbers(values, range(len(values)), key, lambda r: f"{section}[{r}].{key}", "keep", source)
 
 
 def _parse_meta(meta, source) -> dict:
@@ -562,7 +580,8 @@ def _parse_initial(init, n, source):
         if type(values) is not list or len(values) != n:
             got = f"{len(values)} entries" if type(values) is list else _kind(values)
             raise MotionError(source, f"initial.{key}", f"must be a list of n = {n} entries (a fuzzy number or null per robot), got {got}")
-        known[key] = _numbers(values, [i for i, v in enumerate(values) if v is not None], "initial", key, "keep", source)
+        known[key] = _numbers(values, [i for i, v in enumerate(values) if v is not None], key,
+                              lambda i, key=key: f"initial.{key}[{i}]", "keep", source)
     return t, known
 
 
@@ -576,7 +595,7 @@ def _parse_odometry(items, n, source):
         k = int(np.argmin(order[same + 1]))
         first, second = int(order[same[k]]), int(order[same[k] + 1])
         raise MotionError(source, f"odometry[{second}]",
-                          f"repeats the sample of robot {int(robot[second])} at t = {t[second]!r} of odometry[{first}]")
+                          f"repeats the sample of robot {int(robot[second])} at t = {float(t[second])!r} of odometry[{first}]")
     v, w = (_required_numbers([it[k] for it in items], "odometry", k, source) for k in ("v", "omega"))
     return t, robot, v, w
 
@@ -598,7 +617,8 @@ def _parse_measurements(items, n, landmarks, source):
     if not given.all():
         o = int(np.flatnonzero(~given)[0])
         raise MotionError(source, f"measurements[{o}]", f"has no measurement: give at least one of {', '.join(KINDS)}")
-    return t, frm, to, {k: _numbers(columns[k], r, "measurements", k, "zero", source) for k, r in rows.items() if r}
+    return t, frm, to, {k: _numbers(columns[k], r, k, lambda o, k=k: f"measurements[{o}].{k}", "zero", source)
+                        for k, r in rows.items() if r}
 
 
 def _parse_truth(tr, n, source) -> MotionTruth:
