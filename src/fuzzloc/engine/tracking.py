@@ -96,16 +96,54 @@ def _seed(queue, inq, st, insts, skip):
     st[1] = count
 
 
+@njit(cache=True, error_model="numpy")
+def _window_variables(insts, block_start, block_arity, block_argbase, args, mark):
+    """The variables the instances ``insts`` hold, each once (``mark`` is left all zero)."""
+    out = np.empty(insts.shape[0] * 9, np.int64)
+    count = 0
+    for t in insts:
+        b = 0
+        while t >= block_start[b + 1]:
+            b += 1
+        base = block_argbase[b] + (t - block_start[b]) * block_arity[b]
+        for r in range(block_arity[b]):
+            v = args[base + r]
+            if v >= 0 and mark[v] == 0:
+                mark[v] = 1
+                if count == out.shape[0]:
+                    out = np.concatenate((out, np.empty(out.shape[0], np.int64)))
+                out[count] = v
+                count += 1
+    out = out[:count]
+    for v in out:
+        mark[v] = 0
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _drain(queue, inq, st):
+    """Empty a level's queue (an unfinished propagation stopped by its budget)."""
+    N = queue.shape[0]
+    head, count = st[0], st[1]
+    while count > 0:
+        inq[queue[head]] = 0
+        head = head + 1 if head + 1 < N else 0
+        count -= 1
+    st[0], st[1] = head, 0
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def _relaxed_levels(levels, lo, hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase, args,
-                    inc_ptr, inc_inst, inst_step, step_ptr, step_inst, is_meas, window, k0, k1, rtol, passes, q,
-                    empty_at):
+def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
+                    block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, is_meas, window, k0, k1,
+                    rtol, passes, q, empty_at):
     """Steps ``k0 .. k1 - 1`` with at most ``q`` wrong measurements per window: at each step, the hull
     over every way of leaving out ``q`` of the window's measurements of the window's fixed point
-    (one of them leaves out every wrong one, and keeps the truth)."""
+    (one of them leaves out every wrong one, and keeps the truth). Only the window's variables
+    are saved, restored and joined: the window's instances hold no other."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
         skip = np.zeros(queue.shape[1], np.uint8)
+        mark = np.zeros(lo.shape[1], np.uint8)
         step_of = inst_step.copy()  # instances left out are moved out of every window
         for k in range(k0, k1):
             if empty_at[l] >= 0:
@@ -115,37 +153,45 @@ def _relaxed_levels(levels, lo, hi, queue, inq, state, block_kind, block_start, 
             meas = insts[is_meas[insts] == 1]
             m = meas.shape[0]
             qq = min(q, m)
-            start_lo, start_hi = lo[l].copy(), hi[l].copy()
-            acc_lo = np.full(lo.shape[1], np.inf)
-            acc_hi = np.full(lo.shape[1], -np.inf)
+            wv = _window_variables(insts, block_start, block_arity, block_argbase, args, mark)
+            save_lo, save_hi = lo[l][wv], hi[l][wv]
+            acc_lo = np.full(wv.shape[0], np.inf)
+            acc_hi = np.full(wv.shape[0], -np.inf)
             c = np.arange(qq)
             more, any_ok = True, False
+            st = state[l]
             while more:
                 for j in range(qq):
                     skip[meas[c[j]]] = 1
                     step_of[meas[c[j]]] = -1
-                cur_lo, cur_hi = start_lo.copy(), start_hi.copy()
-                st = state[l]
-                st[0], st[1], st[3] = 0, 0, RUNNING
-                inq[l, :] = 0
+                for i in range(wv.shape[0]):
+                    v = wv[i]
+                    lo[l, v], hi[l, v] = save_lo[i], save_hi[i]
+                    base_lo[l, v], base_hi[l, v] = save_lo[i], save_hi[i]
+                st[3] = RUNNING
                 _seed(queue[l], inq[l], st, insts, skip)
-                status = _run_level(cur_lo, cur_hi, start_lo.copy(), start_hi.copy(), queue[l], inq[l], st, block_kind,
+                status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], st, block_kind,
                                     block_start, block_arity, block_argbase, args, inc_ptr, inc_inst, rtol,
                                     passes * max(insts.shape[0], 1), step_of, first, k)
+                _drain(queue[l], inq[l], st)
                 if status != EMPTY:
                     any_ok = True
-                    for v in range(lo.shape[1]):
-                        acc_lo[v] = min(acc_lo[v], cur_lo[v])
-                        acc_hi[v] = max(acc_hi[v], cur_hi[v])
+                    for i in range(wv.shape[0]):
+                        acc_lo[i] = min(acc_lo[i], lo[l, wv[i]])
+                        acc_hi[i] = max(acc_hi[i], hi[l, wv[i]])
                 for j in range(qq):
                     skip[meas[c[j]]] = 0
                     step_of[meas[c[j]]] = inst_step[meas[c[j]]]
                 more = qq > 0 and _next_subset(c, m)
             if not any_ok:
-                empty_at[l] = k  # every variant empty: more than q wrong measurements, or none
+                empty_at[l] = k  # every variant empty: more than q wrong measurements in the window
+                for i in range(wv.shape[0]):
+                    lo[l, wv[i]], hi[l, wv[i]] = np.nan, np.nan
                 continue
-            for v in range(lo.shape[1]):
-                lo[l, v], hi[l, v] = acc_lo[v], acc_hi[v]
+            for i in range(wv.shape[0]):
+                v = wv[i]
+                lo[l, v], hi[l, v] = acc_lo[i], acc_hi[i]
+                base_lo[l, v], base_hi[l, v] = acc_lo[i], acc_hi[i]
 
 
 class TrackPropagation:
@@ -206,8 +252,9 @@ class TrackPropagation:
 
         def run(levels):
             if self.outliers:
-                _relaxed_levels(levels, self.lo, self.hi, self.queue, self.inq, self.state, p.block_kind, p.block_start,
-                                p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst, self.inst_step,
+                _relaxed_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
+                                p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr,
+                                p.inc_inst, self.inst_step,
                                 self.step_ptr, self.step_inst, self.is_meas, self.window, k0, k1, self.rtol,
                                 self.passes, self.outliers, self.empty_at)
                 return
