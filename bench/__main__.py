@@ -4,7 +4,7 @@
     python -m bench SECTION ...      # only these sections, printed (the document is not written)
     python -m bench --render         # docs/benchmarks.md again from bench/results/raw.json
 
-Sections: throughput, poses, small, codac, gtsam, dense, sparse, bandwidth, compile, plot.
+Sections: throughput, poses, small, codac, gtsam, dense, sparse, bandwidth, compile, plot, trackplot.
 Every run keeps what it measured in ``bench/results/raw.json`` (one entry per section, with
 the machine's load average before it) and one CSV per table in ``bench/results/``.
 """
@@ -18,6 +18,7 @@ import pathlib
 import sys
 
 from . import bandwidth, codac_compare, compile_cost, fixpoint_scaling, intervals_throughput, plot_speed, pose_widths, small_groups
+from . import track_plot_speed
 from .common import git_rev, load_average, machine, markdown_table, run_case, run_case_timed
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -368,9 +369,10 @@ SECTIONS = {
     "bandwidth": (run_bandwidth, render_bandwidth),
     "compile": (run_compile, render_compile),
     "plot": (run_plot, render_plot),
+    "trackplot": (track_plot_speed.run, track_plot_speed.render),
 }
 #: the order of the document (the targets come first)
-ORDER = ["small", "codac", "gtsam", "dense", "sparse", "bandwidth", "compile", "plot", "throughput", "poses"]
+ORDER = ["small", "codac", "gtsam", "dense", "sparse", "bandwidth", "compile", "plot", "trackplot", "throughput", "poses"]
 
 
 # ---------------------------------------------------------------- the targets
