@@ -344,11 +344,12 @@ def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
 
 @main.command("demo")
 @click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False))
-def demo_cmd(out):
-    """Reproduce the paper's examples into OUT (tables, figures, index.html)."""
+@click.option("--mrclam", type=click.Path(file_okay=False), help="folder holding MRCLAM_Dataset7, for the real-data tracking section")
+def demo_cmd(out, mrclam):
+    """Reproduce the paper's examples and the tracking examples into OUT (tables, figures, index.html)."""
     from .demo import main as demo_main
 
-    sys.exit(demo_main(["--out", out]))
+    sys.exit(demo_main(["--out", out] + (["--mrclam", mrclam] if mrclam else [])))
 
 
 from . import cli_track  # noqa: E402,F401  (registers ``fuzzloc track``)

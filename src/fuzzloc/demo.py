@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 
+from .demo_tracking import moving_group, mrclam_stretch
 from . import fuzzy
 from .plot import localization_figure, membership_figure, save_figure
 from .scenario import load_scenario
@@ -349,6 +350,7 @@ def write_index(out: pathlib.Path, sections):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="fuzzloc-demo", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out", help="output folder (default: out)")
+    ap.add_argument("--mrclam", help="folder holding MRCLAM_Dataset7 (real recordings; default: $FUZZLOC_MRCLAM)")
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -357,6 +359,10 @@ def main(argv=None) -> int:
         s = step(out)
         print(f"== {s['title']}\n{s['text']}\n", flush=True)
         sections.append(s)
+    for s in (moving_group(out), mrclam_stretch(out, args.mrclam)):
+        if s is not None:
+            print(f"== {s['title']}\n{s['text']}\n", flush=True)
+            sections.append(s)
     write_index(out, sections)
     print(f"wrote {out / 'index.html'}")
     return 0
