@@ -4,7 +4,7 @@ A sparse group measures a few of the ``n (n - 1)`` entries of each matrix: a sce
 each measurement matrix as a :class:`FuzzyEntries`, the measured entries only, sorted by
 ``(i, j)``, with the parameters of every number of a family (crisp, tfn, gfn, trap,
 interval) in one float array. Their cuts are then computed in one vectorized call per
-family, by the same code (:meth:`~fuzzloc.fuzzy.TriangularFN._family_cut`, ...) as the
+family, by the family's one cut method (:attr:`~fuzzloc.fuzzy.FuzzyNumber.family_cut`), as the
 numbers' own :meth:`~fuzzloc.fuzzy.FuzzySet.cut`, hence bit for bit the same cuts. Other
 fuzzy sets (``from_cuts``, intersections, ...) are kept as objects. No ``n x n`` array is
 built unless :meth:`FuzzyEntries.dense` is asked for.
@@ -223,9 +223,9 @@ class FuzzyEntries:
             sel = np.flatnonzero(self.family == code)
             for s in range(0, len(sel), _CHUNK):  # chunks bound the temporaries of the interval arithmetic
                 part = sel[s:s + _CHUNK]
-                c = cls._family_cut(*self.params[part, :arity].T, lv[:, None])
+                c = cls.family_cut(*self.params[part, :arity].T, lv[:, None])
                 lo[:, part], hi[:, part] = c.lo, c.hi
         for k, v in self.others.items():
-            c = v._cut(lv)
+            c = v.cut(lv)
             lo[:, k], hi[:, k] = c.lo, c.hi
         return IntervalArray.wrap(lo, hi)

@@ -17,7 +17,7 @@ import numpy as np
 from . import intervals as I
 from .angles import TURN
 from .entries import FuzzyEntries
-from .fuzzy import FuzzyArray, _check_array_levels
+from .fuzzy import FuzzyArray, check_levels
 from .intervals import IntervalArray
 
 __all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "dense_cuts", "MISSING"]
@@ -49,7 +49,7 @@ def initial_cuts(scenario, levels, names, pairs):
     :data:`MISSING`) and name -> ``bool (E,)`` (the pairs measured in that matrix; the
     generic matrix's diagonal is not a pair). A matrix the scenario lacks is all missing.
     """
-    lv = _check_array_levels(levels, "initial_cuts")
+    lv = check_levels(levels, "initial_cuts")
     E = len(pairs)
     cuts, measured = {}, {}
     for name in names:
@@ -85,7 +85,7 @@ def diagonal_cuts(scenario, levels, kind: str) -> IntervalArray | None:
     """The generic matrix's diagonal ``(L, n)`` (missing where not given); None for a measurement."""
     if kind != "matrix" or not scenario.has(kind):
         return None
-    lv = _check_array_levels(levels, "diagonal_cuts")
+    lv = check_levels(levels, "diagonal_cuts")
     n = scenario.n
     lo, hi = _filled(kind, (lv.size, n))
     e = scenario.entries(kind)
@@ -97,7 +97,7 @@ def diagonal_cuts(scenario, levels, kind: str) -> IntervalArray | None:
 
 
 def _dense_from_entries(e: FuzzyEntries | None, n, levels, kind) -> FuzzyArray:
-    lv = _check_array_levels(levels, "measurement_matrices")
+    lv = check_levels(levels, "measurement_matrices")
     lo, hi = _filled(kind, (lv.size, n, n))
     if kind != "matrix":
         idx = np.arange(n)
@@ -107,7 +107,7 @@ def _dense_from_entries(e: FuzzyEntries | None, n, levels, kind) -> FuzzyArray:
     if e is not None and len(e):
         c = _entry_cuts(e, lv, kind)
         lo[:, e.i, e.j], hi[:, e.i, e.j] = c.lo, c.hi
-    return FuzzyArray._make(lv, IntervalArray.wrap(lo, hi))
+    return FuzzyArray.wrap(lv, IntervalArray.wrap(lo, hi))
 
 
 def fuzzy_matrix(numbers: np.ndarray, levels, kind: str) -> FuzzyArray:
