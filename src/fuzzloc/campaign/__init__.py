@@ -41,7 +41,8 @@ def campaign(spec, out, workers: int | None = None, scheduler: str | None = None
     **kw
         ``flush_seconds`` (rows written at least this often, default 2), ``report_seconds``
         (summary.md and index.html rewritten this often while running, default 30),
-        ``report`` (False: no report).
+        ``report`` (False: no report), ``client`` (a ``dask.distributed.Client`` of the caller's
+        to run on, left open; ``workers`` and ``scheduler`` are then ignored).
 
     Returns
     -------

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from . import noise as noise_models
-from .report import _mean, _median, group
+from .aggregate import group, mean, median
 
 __all__ = ["draw"]
 
@@ -54,7 +54,7 @@ def _coverage(fig, cols, ran):
                                        ("outlier", "outliers (wrong distances)"))):
         ax = fig.add_subplot(1, 2, k + 1)
         x = _amounts(cols["noise"], kind)
-        _lines(ax, cols, x, cols["truth_kept"], ran & np.isfinite(x), _mean)
+        _lines(ax, cols, x, cols["truth_kept"], ran & np.isfinite(x), mean)
         ax.set_xlabel(title)
         ax.set_ylabel("groups with every robot inside")
         ax.set_ylim(-0.05, 1.05)
@@ -65,8 +65,8 @@ def _coverage(fig, cols, ran):
 
 def _size_time(fig, cols, ok):
     first = cols["level"] == np.nanmin(cols["level"])  # seconds are per group, the same at every level
-    for k, (y, mask, agg, label, log) in enumerate(((cols["mean_box_side"], ok, _median, "median mean box side", False),
-                                                     (cols["seconds"], ok & first, _mean, "mean seconds per group", True))):
+    for k, (y, mask, agg, label, log) in enumerate(((cols["mean_box_side"], ok, median, "median mean box side", False),
+                                                     (cols["seconds"], ok & first, mean, "mean seconds per group", True))):
         ax = fig.add_subplot(1, 2, k + 1)
         _lines(ax, cols, cols["robots"], y, mask, agg, label_level=k == 0)
         ax.set_xlabel("robots")

@@ -9,8 +9,7 @@ Tables, from every row in ``DIR/results.parquet``:
   of the groups' mean box sides, the mean seconds and the median sweeps of the runs that
   finished (status ``ok``).
 
-Aggregations are whole-array numpy (a group id per row, then bincounts), never a loop over rows.
-The figures are drawn by :mod:`fuzzloc.campaign.figures`.
+The aggregates are :mod:`fuzzloc.campaign.aggregate`'s; the figures :mod:`fuzzloc.campaign.figures`'s.
 """
 
 from __future__ import annotations
@@ -20,66 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_report", "columns", "group", "coverage_table", "size_table"]
+from .aggregate import columns, group, mean, median
+
+__all__ = ["write_report", "coverage_table", "size_table"]
 
 RAN = ("ok", "empty")
-
-
-def columns(table) -> dict:
-    """The table's columns as numpy arrays: numbers and booleans as floats (null as NaN), strings as objects."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
-
-    out = {}
-    for name in table.column_names:
-        col = table.column(name)
-        if pa.types.is_string(col.type):
-            out[name] = col.to_numpy(zero_copy_only=False).astype(object)
-        else:
-            out[name] = pc.cast(col, pa.float64()).to_numpy(zero_copy_only=False).astype(float)
-    return out
-
-
-def group(cols: dict, keys, mask):
-    """The distinct values of ``keys`` among the rows of ``mask`` (sorted) and each row's group index.
-
-    Returns ``(values, index)``: ``values[k]`` the key tuple of group k, ``index`` the group of
-    each masked row.
-    """
-    codes, uniques = [], []
-    for k in keys:
-        u, inv = np.unique(cols[k][mask].astype(str) if cols[k].dtype == object else cols[k][mask], return_inverse=True)
-        codes.append(inv)
-        uniques.append(u)
-    if not mask.any():
-        return [], np.zeros(0, dtype=np.intp)
-    flat = np.ravel_multi_index(codes, [len(u) for u in uniques])
-    ids, index = np.unique(flat, return_inverse=True)
-    values = list(zip(*(u[c] for u, c in zip(uniques, np.unravel_index(ids, [len(u) for u in uniques])))))
-    return values, index
-
-
-def _mean(x, index, n):
-    ok = np.isfinite(x)
-    s = np.bincount(index[ok], x[ok], minlength=n)
-    c = np.bincount(index[ok], minlength=n)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(c > 0, s / np.maximum(c, 1), np.nan)
-
-
-def _median(x, index, n):
-    """Per group, the median of ``x`` (infinities sort last; NaN ignored)."""
-    order = np.lexsort((x, index))
-    x, index = x[order], index[order]
-    keep = ~np.isnan(x)
-    x, index = x[keep], index[keep]
-    counts = np.bincount(index, minlength=n)
-    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    lo, hi = start + (counts - 1) // 2, start + counts // 2
-    out = np.full(n, np.nan)
-    has = counts > 0
-    out[has] = 0.5 * (x[lo[has]] + x[hi[has]]) if len(x) else np.nan
-    return out
 
 
 def coverage_table(cols):
@@ -89,8 +33,8 @@ def coverage_table(cols):
     n = len(values)
     ran = np.isin(cols["status"], RAN)
     runs = np.bincount(index, ran, minlength=n)
-    kept = _mean(np.where(ran, cols["truth_kept"], np.nan), index, n)
-    inside = _mean(np.where(ran, cols["robots_inside"], np.nan), index, n)
+    kept = mean(np.where(ran, cols["truth_kept"], np.nan), index, n)
+    inside = mean(np.where(ran, cols["robots_inside"], np.nan), index, n)
     errors = np.bincount(index, cols["status"] == "error", minlength=n)
     skipped = np.bincount(index, cols["status"] == "skipped", minlength=n)
     return [[m, z, f"{float(r):g}", int(runs[k]), _pct(kept[k]), _pct(inside[k]), int(errors[k]), int(skipped[k])]
@@ -102,9 +46,9 @@ def size_table(cols):
     ok = cols["status"] == "ok"
     values, index = group(cols, ("method", "measure", "robots", "level"), ok)
     n = len(values)
-    side = _median(cols["mean_box_side"][ok], index, n)
-    secs = _mean(cols["seconds"][ok], index, n)
-    sweeps = _median(cols["sweeps"][ok], index, n)
+    side = median(cols["mean_box_side"][ok], index, n)
+    secs = mean(cols["seconds"][ok], index, n)
+    sweeps = median(cols["sweeps"][ok], index, n)
     count = np.bincount(index, minlength=n)
     return [[m, ms, int(float(nr)), f"{float(r):g}", int(count[k]), f"{side[k]:.4g}", f"{secs[k]:.4f}", f"{sweeps[k]:g}"]
             for k, (m, ms, nr, r) in enumerate(values)]

@@ -12,6 +12,7 @@ several workers ends as ``KilledWorker``: a row with that error).
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import sys
@@ -102,12 +103,13 @@ def _connect(workers, scheduler):
     n = int(workers or os.cpu_count() or 1)
     if n < 1:
         raise CampaignError(f"--workers: {n} (at least 1)")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    # One single-threaded process per core; the dashboard (with bokeh) on a free port, named in the progress.
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0")
     return Client(cluster), cluster
 
 
 def run_campaign(spec, out, workers=None, scheduler=None, resume=False, quiet=False, threads=1,
-                 flush_seconds=2.0, report_seconds=30.0, report=True):
+                 flush_seconds=2.0, report_seconds=30.0, report=True, client=None):
     """Run (or resume) the campaign ``spec`` into the directory ``out``; see :func:`fuzzloc.campaign`."""
     spec = spec if isinstance(spec, Spec) else load_spec(spec)
     out, store = Path(out), Store(out)
@@ -120,7 +122,8 @@ def run_campaign(spec, out, workers=None, scheduler=None, resume=False, quiet=Fa
     summary = {"tasks": len(tasks), "already": len(done), "computed": 0, "failed": 0, "unfinished": len(todo),
                "seconds": 0.0, "computed_tasks": []}
     if todo:
-        _run(spec, out, store, todo, workers, scheduler, progress, summary, flush_seconds, report_seconds if report else None)
+        _run(spec, out, store, todo, (client, workers, scheduler), progress, summary, flush_seconds,
+             report_seconds if report else None)
     summary["seconds"] = time.perf_counter() - progress.t0
     if report:
         from .report import write_report
@@ -131,48 +134,76 @@ def run_campaign(spec, out, workers=None, scheduler=None, resume=False, quiet=Fa
     return summary
 
 
-def _run(spec, out, store, todo, workers, scheduler, progress, summary, flush_seconds, report_seconds):
+class _Batches:
+    """The rows of finished tasks, written every ``flush_seconds`` and when closed; summary.md and
+    index.html rewritten every ``report_seconds`` (None: never) while the campaign runs."""
+
+    def __init__(self, store, out, spec, progress, flush_seconds, report_seconds):
+        self.store, self.out, self.spec, self.progress = store, out, spec, progress
+        self.flush_seconds, self.report_seconds = flush_seconds, report_seconds
+        self.rows, self.flushed = [], time.perf_counter()
+        self.reported = self.flushed
+
+    def add(self, rows):
+        self.rows += rows
+        now = time.perf_counter()
+        if now - self.flushed >= self.flush_seconds:
+            self.close()
+        if self.report_seconds is not None and now - self.reported >= self.report_seconds:
+            from .report import write_report
+
+            self.close()
+            self.reported = now
+            write_report(self.out, self.spec, self.store.read(), progress=self.progress.line(), figures=False)
+
+    def close(self):
+        self.store.write(self.rows)
+        self.rows, self.flushed = [], time.perf_counter()
+
+
+def _rows_of(future, p):
+    """A finished future's rows; error rows for one that raised outside ``run_task``'s own
+    handling (KilledWorker, ...); None for one cancelled (the scheduler went away: a resume computes it)."""
+    if future.status == "finished":
+        return future.result()
+    if future.status == "error":
+        exc = future.exception()
+        return error_rows(p, " ".join(f"{type(exc).__name__}: {exc}".split()))
+    return None
+
+
+def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds):
     from dask.distributed import as_completed
 
-    client, cluster = _connect(workers, scheduler)
+    given, workers, scheduler = where
+    client, cluster = (given, None) if given is not None else _connect(workers, scheduler)
+    if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
+        progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
     params = {t["task"]: t for t in todo}
     token = uuid.uuid4().hex[:8]  # keys unique to this run: a shared scheduler never hands back another run's result
-    buffer, told, last_flush, last_report = [], set(), time.perf_counter(), time.perf_counter()
+    batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds), set()
     try:
         futures = client.map(run_task, todo, key=[f"campaign-{t['task']}-{token}" for t in todo], pure=False)
         by_key = {f.key: t["task"] for f, t in zip(futures, todo)}
         for f in as_completed(futures):
             p = params[by_key[f.key]]
-            if f.status == "finished":
-                rows = f.result()
-            elif f.status == "error":  # raised outside run_task's own handling: KilledWorker, unpicklable, ...
-                exc = f.exception()
-                rows = error_rows(p, " ".join(f"{type(exc).__name__}: {exc}".split()))
-            else:  # cancelled (the scheduler went away): not written, a resume computes it
-                continue
+            rows = _rows_of(f, p)
             f.release()
-            buffer += rows
+            if rows is None:
+                continue
+            failed = any(r["status"] == "error" for r in rows)
             summary["computed"] += 1
             summary["unfinished"] -= 1
-            summary["computed_tasks"].append(p["task"])
-            failed = any(r["status"] == "error" for r in rows)
             summary["failed"] += failed
+            summary["computed_tasks"].append(p["task"])
             _tell_skips(rows, told, progress)
             progress.update(failed)
-            now = time.perf_counter()
-            if now - last_flush >= flush_seconds:
-                store.write(buffer)
-                buffer, last_flush = [], now
-            if report_seconds is not None and now - last_report >= report_seconds:
-                from .report import write_report
-
-                store.write(buffer)
-                buffer, last_report = [], now
-                write_report(out, spec, store.read(), progress=progress.line(), figures=False)
+            batches.add(rows)
     finally:
-        store.write(buffer)  # whatever finished survives an interruption
+        batches.close()  # whatever finished survives an interruption
         progress.update(False, final=True)
-        client.close()
+        if given is None:  # a client given by the caller stays open
+            client.close()
         if cluster is not None:
             cluster.close()
 

@@ -150,7 +150,7 @@ def parse_spec(data: dict, source: str = "<spec>", default_name: str = "campaign
         groups=v.integer(data, "groups", 1, 10**7),
         levels=tuple(sorted(levels)),
         methods=v.strings(data, "methods", _method, "", default=("fuzzloc",)),
-        robots=v.integers(grid, "robots", 2, 5000),
+        robots=v.integers(grid, "robots", 2, 5000, "grid."),
         measure=measure,
         noise=noise,
         drop=v.numbers(grid, "drop", lambda x: 0 <= x < 1, "in [0, 1)", "grid."),
@@ -214,7 +214,7 @@ class _Validator:
             return list(default if default is not None else GRID_KEYS[key]), None
         value = table[key]
         items = value if isinstance(value, list) else [value]
-        if not items:
+        if not items and prefix != "debug.":  # an empty list of test hooks is no hook
             self.fail(prefix + key, "the list is empty")
         return items, value
 

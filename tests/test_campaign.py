@@ -1,0 +1,270 @@
+"""Campaigns without a cluster: the spec and its errors, one task's rows, the noise models, the
+Parquet store and the report's aggregates (the cluster itself: tests/test_campaign_cluster.py)."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyarrow", reason="campaigns need pyarrow: pip install 'fuzzloc[campaign]'")
+
+import pyarrow as pa  # noqa: E402
+
+from fuzzloc.campaign import SpecError, load_spec, parse_spec  # noqa: E402
+from fuzzloc.campaign import factor_graph, noise  # noqa: E402
+from fuzzloc.campaign.report import columns, coverage_table, size_table  # noqa: E402
+from fuzzloc.campaign.store import SCHEMA, Store  # noqa: E402
+from fuzzloc.campaign.task import make_group, run_task  # noqa: E402
+from fuzzloc.simulate import exact_at, simulate  # noqa: E402
+
+SPEC = """
+name = "t"
+groups = 3
+levels = [0.5, 0.2]
+methods = ["fuzzloc", "gtsam"]
+[grid]
+robots = [4, 5]
+measure = ["distance,azimuth", "bearing,distance"]
+noise = ["bounded", "biased:1", "outlier:1"]
+drop = [0.0, 0.25]
+"""
+
+
+def spec(text=SPEC, **kw):
+    import tomllib
+
+    data = tomllib.loads(text)
+    data.update(kw)
+    return parse_spec(data, "spec.toml")
+
+
+def test_spec_grid_and_stable_task_ids():
+    s = spec()
+    assert s.levels == (0.2, 0.5) and s.methods == ("fuzzloc", "gtsam")
+    assert s.measure == ("azimuth,distance", "bearing,distance")  # canonical order
+    assert s.noise == ("bounded", "biased", "outlier")  # default amounts dropped
+    tasks = s.tasks()
+    assert len(tasks) == 2 * 2 * 3 * 2 * 3
+    ids = [t["task"] for t in tasks]
+    assert len(set(ids)) == len(ids)
+    assert ids[0] == "n4-azimuth+distance-bounded-drop0.0-s0"
+    assert spec().tasks() == tasks  # the same spec, the same tasks
+    # Growing the grid keeps the ids of the points already there (so resume finds them).
+    grown = spec(grid={"robots": [4, 5, 6], "measure": ["azimuth,distance", "bearing,distance"],
+                       "noise": ["bounded", "biased", "outlier"], "drop": [0.0, 0.25]})
+    assert set(ids) < {t["task"] for t in grown.tasks()}
+    # Only the spec's parameters travel: plain values.
+    assert all(isinstance(v, (int, float, str, list, dict, type(None))) for v in tasks[0].values())
+
+
+@pytest.mark.parametrize("change, key, needle", [
+    ({"colour": 1}, "colour", "unknown key"),
+    ({"groups": 0}, "groups", "not in [1,"),
+    ({"groups": 2.5}, "groups", "expected an integer"),
+    ({"levels": [0.2, 1.5]}, "levels[1]", "is not in (0, 1]"),
+    ({"levels": [0.2, 0.2]}, "levels[1]", "repeated"),
+    ({"levels": []}, "levels", "empty"),
+    ({"methods": ["fuzzloc", "ekf"]}, "methods[1]", "unknown method 'ekf'"),
+    ({"truth_level": 0}, "truth_level", "not in (0, 1]"),
+    ({"grid": {"robots": [1]}}, "grid.robots[0]", "not in [2,"),
+    ({"grid": {"robots": [4, True]}}, "grid.robots[1]", "expected an integer"),
+    ({"grid": {"measure": ["azimuth,range"]}}, "grid.measure[0]", "expected comma-separated names"),
+    ({"grid": {"noise": ["gaussian"]}}, "grid.noise[0]", "unknown noise model 'gaussian'"),
+    ({"grid": {"noise": ["biased:-1"]}}, "grid.noise[0]", "must be a finite number >= 0"),
+    ({"grid": {"noise": ["outlier:0"]}}, "grid.noise[0]", "at least 1"),
+    ({"grid": {"noise": ["biased"], "measure": ["azimuth"]}}, "grid.noise", "has none"),
+    ({"grid": {"drop": [1.0]}}, "grid.drop[0]", "not in [0, 1)"),
+    ({"grid": {"size": [1]}}, "grid.size", "unknown key"),
+    ({"grid": 3}, "grid", "expected a table"),
+    ({"debug": {"fail_seeds": [-1]}}, "debug.fail_seeds[0]", "not in [0,"),
+])
+def test_bad_spec_names_the_key_and_the_reason(change, key, needle):
+    with pytest.raises(SpecError) as e:
+        spec(**change)
+    assert e.value.key == key and needle in e.value.reason
+    assert str(e.value).startswith(f"spec.toml: {key}: ")
+
+
+def test_bad_spec_files(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text("groups = [\n")
+    with pytest.raises(SpecError, match="c.toml: not valid TOML"):
+        load_spec(p)
+    p.write_text("levels = [0.5]\n")
+    with pytest.raises(SpecError, match="c.toml: groups: missing"):
+        load_spec(p)
+    with pytest.raises(SpecError, match="no such file"):
+        load_spec(tmp_path / "none.toml")
+
+
+def test_cli_bad_spec_exits_2_with_one_line(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text('groups = 2\nlevels = [0.5]\n[grid]\nnoise = ["loud"]\n')
+    r = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "campaign", str(p), "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"fuzzloc: error: {p}: grid.noise[0]: unknown noise model 'loud' (known: bounded, biased[:B], outlier[:K])"
+    assert not (tmp_path / "o").exists()
+
+
+def test_import_fuzzloc_imports_no_dask():
+    code = "import sys, fuzzloc; fuzzloc.campaign; print(any(m.split('.')[0] in ('dask', 'distributed', 'pyarrow') for m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == "False", r.stderr
+
+
+# ---------------------------------------------------------------- noise models
+
+
+def _inside(sc, kind, level):
+    e = sc.entries(kind)
+    c = e.cuts([level])
+    x = exact_at(sc.truth, e.i, e.j, (kind,))[kind]
+    return (c.lo[0] <= x) & (x <= c.hi[0])
+
+
+def test_biased_noise_puts_the_truth_at_the_edge_of_the_truth_level_cut():
+    sc = simulate(6, seed=3, measure=("azimuth", "distance"), truth_level=0.5)
+    b1 = noise.biased(sc, 0.5, 1.0)
+    assert _inside(b1, "distance", 0.5).all()  # B = 1: still inside, ...
+    q = math.sqrt(-2 * math.log(0.5))
+    e, x = b1.entries("distance"), exact_at(sc.truth, b1.entries("distance").i, b1.entries("distance").j)["distance"]
+    assert np.allclose(x - e.params[:, 0], 0.999 * q * e.params[:, 2])  # ... at 0.999 of the upper half-width
+    assert not _inside(noise.biased(sc, 0.5, 1.2), "distance", 0.5).any()  # B > 1: outside that cut
+    assert np.array_equal(b1.entries("azimuth").params, sc.entries("azimuth").params, equal_nan=True)  # angles untouched
+
+
+def test_outlier_noise_replaces_k_distances():
+    sc = simulate(6, seed=3, measure=("azimuth", "distance"), truth_level=0.5)
+    out = noise.outlier(sc, np.random.default_rng(1), 3)
+    assert (~_inside(out, "distance", 0.01)).sum() == 3
+    assert _inside(sc, "distance", 0.5).all()
+    with pytest.raises(ValueError, match="only 30 distances"):
+        noise.outlier(sc, 1, 31)
+
+
+def test_noise_names():
+    assert noise.parse("biased:0.5") == ("biased", 0.5) and noise.parse("outlier") == ("outlier", 1)
+    assert noise.canonical("outlier:2") == "outlier:2" and noise.canonical("biased:1.0") == "biased"
+    for bad in ("bounded:1", "outlier:x", "hum"):
+        with pytest.raises(ValueError):
+            noise.parse(bad)
+
+
+# ---------------------------------------------------------------- one task
+
+
+def _strip(rows):
+    return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
+
+
+def test_task_rows_one_per_method_and_level_and_deterministic():
+    s = spec()
+    for p in s.tasks()[::13]:
+        rows = run_task(p)
+        assert [(r["method"], r["level"]) for r in rows] == [(m, r) for m in s.methods for r in s.levels]
+        assert all(r["task"] == p["task"] and r["seed"] == p["seed"] for r in rows)
+        assert _strip(run_task(p)) == _strip(rows)
+        pa.Table.from_pylist(rows, schema=SCHEMA)  # the schema's columns and types
+
+
+def test_fuzzloc_rows_keep_the_truth_under_bounded_noise():
+    # The guarantee: simulated cuts hold the truth up to the truth level, so must the regions.
+    s = spec(grid={"robots": [5], "measure": ["azimuth,distance", "bearing,distance"], "drop": [0.0, 0.25]},
+             methods=["fuzzloc"])
+    for p in s.tasks():
+        rows = run_task(p)
+        assert all(r["status"] == "ok" and r["truth_kept"] and r["robots_inside"] == 1.0 for r in rows), rows
+        assert all(r["mean_box_side"] > 0 and r["sweeps"] >= 1 and r["seconds"] > 0 for r in rows)
+        side = [r["mean_box_side"] for r in rows]
+        assert side[0] >= side[1]  # the higher level's boxes are nested inside the lower's
+
+
+def test_fuzzloc_row_matches_the_result_truth_report():
+    import fuzzloc
+
+    p = spec(grid={"robots": [5], "noise": ["biased:3"]}, methods=["fuzzloc"], groups=4).tasks()[3]
+    sc, k = make_group(p)
+    res = fuzzloc.localize(sc, levels=p["levels"], threads=1)
+    rows = run_task(p)
+    for lv, r in enumerate(rows):
+        assert r["truth_kept"] == bool(res.truth_kept()[lv])
+        outside = set(res.robots_outside(lv).tolist()) - {res.reference}
+        assert r["robots_inside"] == 1 - len(outside) / 4
+
+
+def test_a_failing_task_is_rows_with_its_error():
+    p = spec(debug={"fail_seeds": [1]}).tasks()[1]
+    rows = run_task(p)
+    assert len(rows) == 4 and all(r["status"] == "error" for r in rows)
+    assert all(r["error"] == "RuntimeError: made to fail by debug.fail_seeds (seed 1)" for r in rows)
+    assert all(r["truth_kept"] is None for r in rows)
+
+
+def test_gtsam_absent_is_skipped_with_a_reason(monkeypatch):
+    monkeypatch.setitem(sys.modules, "gtsam", None)  # import gtsam now raises ImportError
+    rows = run_task(spec().tasks()[0])
+    g = [r for r in rows if r["method"] == "gtsam"]
+    assert len(g) == 2 and all(r["status"] == "skipped" and "gtsam is not importable" in r["error"] for r in g)
+    assert all(r["status"] == "ok" for r in rows if r["method"] == "fuzzloc")
+
+
+def test_gtsam_rows():
+    pytest.importorskip("gtsam", reason="the gtsam method needs gtsam: pip install gtsam")
+    for p in spec(groups=2).tasks()[::7]:
+        g = [r for r in run_task(p) if r["method"] == "gtsam"]
+        assert all(r["status"] == "ok" and 0 <= r["robots_inside"] <= 1 and r["sweeps"] >= 1 for r in g), g
+        # the level-0.2 ellipse (k = 1.79) holds the level-0.5 one (k = 1.18)
+        assert g[0]["mean_box_side"] > g[1]["mean_box_side"] and g[0]["robots_inside"] >= g[1]["robots_inside"]
+
+
+def test_ellipse_containment_and_box():
+    mu, cov = np.zeros((2, 2)), np.array([np.diag([4.0, 1.0]), np.diag([1.0, 1.0])])
+    t = np.array([[2.0, 0.0], [0.0, 1.01]])
+    assert factor_graph.inside(mu, cov, t, 1.0).tolist() == [True, False]
+    assert factor_graph.box_side(cov, 3.0).tolist() == [9.0, 6.0]
+    assert factor_graph.sigma_multiple(math.exp(-4.5)) == pytest.approx(3.0)
+    assert factor_graph.sigma_multiple(0.5, 3.0) == 3.0
+
+
+# ---------------------------------------------------------------- store and report
+
+
+def _row(task, method, level, status="ok", kept=True, inside=1.0, side=1.0, seconds=0.1, sweeps=3, **kw):
+    return {"task": task, "robots": kw.get("robots", 5), "measure": "azimuth,distance", "noise": kw.get("noise", "bounded"),
+            "drop": 0.0, "seed": 0, "method": method, "level": level, "status": status, "truth_kept": kept,
+            "robots_inside": inside, "mean_box_side": side, "seconds": seconds, "sweeps": sweeps, "error": kw.get("error")}
+
+
+def test_store_batches_are_whole_and_read_back(tmp_path):
+    store = Store(tmp_path)
+    assert store.done_tasks() == set() and store.read().num_rows == 0
+    store.write([_row("a", "fuzzloc", 0.2), _row("a", "fuzzloc", 0.5)])
+    store.write([_row("b", "fuzzloc", 0.2, status="error", kept=None, inside=None, side=None, error="boom")])
+    (store.path / ".part-x.parquet.tmp").write_bytes(b"half a file")  # a batch being written: not read
+    assert store.done_tasks() == {"a", "b"}
+    t = store.read()
+    assert t.num_rows == 3 and t.schema == SCHEMA
+    assert sorted(t.column("error").to_pylist(), key=str) == [None, None, "boom"]
+
+
+def test_report_aggregates(tmp_path):
+    rows = [_row("a", "fuzzloc", 0.2, side=1.0), _row("b", "fuzzloc", 0.2, kept=False, inside=0.5, side=3.0),
+            _row("c", "fuzzloc", 0.2, status="empty", kept=False, inside=0.0, side=None),
+            _row("d", "fuzzloc", 0.2, status="error", kept=None, inside=None, side=None, seconds=None, sweeps=None),
+            _row("a", "gtsam", 0.2, side=2.0, robots=10), _row("b", "gtsam", 0.2, side=float("inf"), robots=10)]
+    cols = columns(pa.Table.from_pylist(rows, schema=SCHEMA))
+    cov = {(r[0], r[2]): r for r in coverage_table(cols)}
+    assert cov[("fuzzloc", "0.2")][3:] == [3, "33.3 %", "50.0 %", 1, 0]  # empty counts as lost, error apart
+    assert cov[("gtsam", "0.2")][3:] == [2, "100.0 %", "100.0 %", 0, 0]
+    size = {(r[0], r[2]): r for r in size_table(cols)}
+    assert size[("fuzzloc", 5)][4:6] == [2, "2"]  # median of 1 and 3, over the ok rows
+    assert size[("gtsam", 10)][5] == "inf"  # an unbounded box is an infinite side, not dropped
+    from fuzzloc.campaign.report import write_report
+
+    write_report(tmp_path, spec(), pa.Table.from_pylist(rows, schema=SCHEMA))
+    md = (tmp_path / "summary.md").read_text()
+    assert "| fuzzloc | bounded | 0.2 | 3 | 33.3 % | 50.0 % | 1 | 0 |" in md and "![" in md
+    assert (tmp_path / "coverage.png").stat().st_size > 1000 and "<table>" in (tmp_path / "index.html").read_text()

@@ -1,0 +1,201 @@
+"""Campaigns on a real Dask cluster on this machine: a scheduler and two workers on 127.0.0.1
+(``dask scheduler`` / ``dask worker`` from the venv, one thread each, random ports), a worker
+killed while the campaign runs, a campaign interrupted and resumed, and the local cluster."""
+
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("distributed", reason="campaigns need dask[distributed]: pip install 'fuzzloc[campaign]'")
+pytest.importorskip("pyarrow", reason="campaigns need pyarrow: pip install 'fuzzloc[campaign]'")
+
+import pyarrow as pa  # noqa: E402
+
+from fuzzloc.campaign import load_spec  # noqa: E402
+from fuzzloc.campaign.store import SCHEMA, Store  # noqa: E402
+from fuzzloc.campaign.task import run_task  # noqa: E402
+
+BIN = pathlib.Path(sys.executable).parent
+WAIT_S = 120  # no step of these tests takes nearly this long; past it, a test fails instead of hanging
+
+
+def _start(args, log):
+    # Own process group: the worker and its nanny are killed together, and nothing outlives the test.
+    return subprocess.Popen([str(BIN / "dask"), *args], stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+
+
+def _kill(proc):
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=30)  # reaps it and closes its pipes
+
+
+def _until(check, what, timeout=WAIT_S):
+    t0 = time.monotonic()
+    while not check():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.05)
+
+
+def _workers(scheduler_file):
+    """The number of workers the scheduler knows (it rewrites no file: asked through a client)."""
+    from distributed import Client
+
+    with Client(scheduler_file=str(scheduler_file), timeout="20s") as c:
+        return len(c.scheduler_info()["workers"])
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cluster")
+    sf = d / "scheduler.json"
+    log = open(d / "cluster.log", "w")
+    procs = {"scheduler": _start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                  "--scheduler-file", str(sf), "--idle-timeout", "600"], log)}
+    try:
+        _until(lambda: sf.exists() and sf.stat().st_size > 0, "the scheduler's file")
+        address = json.loads(sf.read_text())["address"]
+        for name in ("a", "b"):
+            procs[name] = _start(["worker", address, "--nthreads", "1", "--nworkers", "1", "--host", "127.0.0.1",
+                                  "--no-dashboard", "--name", f"w{name}", "--death-timeout", "60"], log)
+        _until(lambda: _workers(sf) == 2, "two workers")
+        yield {"address": address, "procs": procs, "file": sf}
+    finally:
+        for p in procs.values():
+            _kill(p)
+        log.close()
+
+
+def _spec(tmp_path, groups, sleep, fail=(), robots=(4, 5), noise=("bounded", "outlier")):
+    p = tmp_path / "spec.toml"
+    p.write_text(f"""name = "cluster-test"
+groups = {groups}
+levels = [0.2, 0.5]
+methods = ["fuzzloc", "gtsam"]
+[grid]
+robots = {list(robots)}
+measure = ["azimuth,distance"]
+noise = {json.dumps(list(noise))}
+[debug]
+sleep = {sleep}
+fail_seeds = {list(fail)}
+""")
+    return p
+
+
+def _cli(spec, out, *args):
+    return subprocess.Popen([sys.executable, "-m", "fuzzloc.cli", "campaign", str(spec), "--out", str(out), *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _rows(out):
+    return Store(out).read().to_pylist()
+
+
+def _check_complete(spec, rows):
+    """Every task of the spec exactly once per method and level."""
+    keys = [(r["task"], r["method"], r["level"]) for r in rows]
+    want = {(t["task"], m, lv) for t in spec.tasks() for m in spec.methods for lv in spec.levels}
+    assert len(keys) == len(set(keys)), "a row is there twice"
+    assert set(keys) == want
+
+
+def _same_rows(rows, p):
+    """The rows of task ``p`` in the dataset are those of a rerun in this process (but seconds)."""
+    mine = pa.Table.from_pylist(run_task(p), schema=SCHEMA).to_pylist()
+    stored = sorted((r for r in rows if r["task"] == p["task"]), key=lambda r: (r["method"], r["level"]))
+    strip = [{k: v for k, v in r.items() if k != "seconds"} for r in mine]
+    assert strip == [{k: v for k, v in r.items() if k != "seconds"} for r in stored]
+
+
+def _kill_when_busy(cluster, name, run):
+    """Kill worker ``name`` (and its nanny) as soon as it is running a task of the campaign."""
+    from distributed import Client
+
+    with Client(cluster["address"], timeout="20s") as c:
+        def busy():
+            addr = [a for a, w in c.scheduler_info()["workers"].items() if w["name"] == f"w{name}"]
+            return run.poll() is not None or any(str(k).startswith("campaign-") for k in c.processing(addr).get(addr[0], ()))
+
+        _until(busy, f"worker w{name} to run a task")
+        assert run.poll() is None, "the campaign ended before a worker could be killed"
+        _kill(cluster["procs"][name])
+
+
+def test_a_worker_killed_while_it_runs(cluster, tmp_path):
+    pytest.importorskip("gtsam", reason="the gtsam method needs gtsam: pip install gtsam")
+    spec_path = _spec(tmp_path, groups=10, sleep=0.1, fail=(7,))
+    spec, out = load_spec(spec_path), tmp_path / "out"
+    run = _cli(spec_path, out, "--scheduler", cluster["address"])
+    try:
+        _kill_when_busy(cluster, "a", run)
+        so, se = run.communicate(timeout=WAIT_S)
+    finally:
+        _kill(run)
+    assert run.returncode == 0, se
+    assert "40 tasks (0 already there, 40 computed, 4 failed, 0 unfinished)" in so
+    assert "cluster-test: 40/40 tasks, 4 failed" in se  # progress on stderr
+    rows = _rows(out)
+    _check_complete(spec, rows)
+    failed = [r for r in rows if r["status"] == "error"]
+    assert {r["seed"] for r in failed} == {7} and len(failed) == 4 * 2 * 2
+    assert all(r["error"] == "RuntimeError: made to fail by debug.fail_seeds (seed 7)" for r in failed)
+    assert all(r["status"] == "ok" for r in rows if r["seed"] != 7)
+    # fuzzloc keeps the truth of every group with bounded noise or a tolerated outlier.
+    assert all(r["truth_kept"] for r in rows if r["method"] == "fuzzloc" and r["seed"] != 7)
+    tasks = spec.tasks()
+    for p in (tasks[0], tasks[13], tasks[27], tasks[7]):  # groups of 4 and 5, both noises, the failing seed
+        _same_rows(rows, p)
+    md = (out / "summary.md").read_text()
+    assert "## Coverage per method and noise" in md and "## Failed tasks (4)" in md
+    assert (out / "coverage.png").exists() and (out / "size_time.png").exists()
+
+
+def test_resume_computes_only_what_is_missing(cluster, tmp_path):
+    import fuzzloc
+
+    spec_path = _spec(tmp_path, groups=8, sleep=0.2, robots=(4,), noise=("bounded", "biased:2"))
+    spec, out = load_spec(spec_path), tmp_path / "out"
+    run = _cli(spec_path, out, "--scheduler", cluster["address"])
+    try:
+        _until(lambda: Store(out).parts() or run.poll() is not None, "the first rows")
+    finally:
+        _kill(run)  # interrupted at once (SIGKILL: no clean-up of its own)
+    before = Store(out).done_tasks()
+    assert 0 < len(before) < 16, "the campaign ended before it could be interrupted"
+    # Without --resume the directory is refused.
+    r = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "campaign", str(spec_path), "--out", str(out),
+                        "--scheduler", cluster["address"]], capture_output=True, text=True)
+    assert r.returncode == 2 and "already holds a campaign's results; pass --resume" in r.stderr
+    # --resume with other settings is refused, naming the setting.
+    other = tmp_path / "other.toml"
+    other.write_text(spec_path.read_text().replace("levels = [0.2, 0.5]", "levels = [0.3]"))
+    r = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "campaign", str(other), "--out", str(out), "--resume",
+                        "--scheduler", cluster["address"]], capture_output=True, text=True)
+    assert r.returncode == 2 and f"{other}: levels: [0.3] differs from [0.2, 0.5]" in r.stderr
+    s = fuzzloc.campaign(spec, out, scheduler=cluster["address"], resume=True, quiet=True)
+    assert set(s["computed_tasks"]) == {t["task"] for t in spec.tasks()} - before
+    assert s["already"] == len(before) and s["computed"] == 16 - len(before) and s["unfinished"] == 0
+    rows = _rows(out)
+    _check_complete(spec, rows)
+    _same_rows(rows, spec.tasks()[-1])
+    # A second resume has nothing left to do.
+    assert fuzzloc.campaign(spec, out, scheduler=cluster["address"], resume=True, quiet=True)["computed"] == 0
+
+
+def test_local_cluster(tmp_path):
+    spec_path = _spec(tmp_path, groups=2, sleep=0, robots=(4,), noise=("bounded",))
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "campaign", str(spec_path), "--out", str(out),
+                        "--workers", "1", "--quiet"], capture_output=True, text=True, timeout=WAIT_S)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == ""  # --quiet: no progress
+    _check_complete(load_spec(spec_path), _rows(out))
+    assert "Campaign cluster-test" in (out / "index.html").read_text()
