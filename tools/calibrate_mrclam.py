@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from fuzzloc.io.mrclam_files import read_dataset  # noqa: E402
 from fuzzloc.io.mrclam_model import MARGIN, MrclamErrorModel, Spread, merge_odometry, trap_params  # noqa: E402
-from fuzzloc.io.mrclam_truth import true_measurements, true_motion, wrap  # noqa: E402
+from fuzzloc.io.mrclam_truth import poses_at, true_measurements, true_motion, wrap  # noqa: E402
 
 GROSS_BEARING, GROSS_RANGE = 0.2, 0.2
 QUANTILES = (0, 0.1, 1, 50, 99, 99.9, 100)
@@ -156,6 +156,64 @@ def outside(model, s):
     return res
 
 
+def _cos_hull(lo, hi):
+    """The range of cos over each ``[lo, hi]`` (floats, a statistic, not an enclosure)."""
+    c1, c2 = np.cos(lo), np.cos(hi)
+    top = np.ceil(lo / (2 * np.pi)) * 2 * np.pi <= hi
+    bottom = np.ceil((lo - np.pi) / (2 * np.pi)) * 2 * np.pi + np.pi <= hi
+    return np.where(bottom, -1.0, np.minimum(c1, c2)), np.where(top, 1.0, np.maximum(c1, c2))
+
+
+def _times_hull(v0, v1, c0, c1):
+    p = np.stack([v0 * c0, v0 * c1, v1 * c0, v1 * c1])
+    return p.min(axis=0), p.max(axis=0)
+
+
+def relation_check(ds, model, tol_pos, tol_heading, dt=0.5):
+    """Node steps whose true poses break the motion relation of docs/tracking.md with the model's
+    supports (at r = 0): ``θ_b - θ_a ∈ h Ω``, ``x_b - x_a ∈ h V cos Φ``, ``y_b - y_a ∈ h V sin Φ``.
+
+    Nodes as the tracker places them: odometry sample times, the times of the robot's measurements
+    (either end) and steps of ``dt``. The true poses may be off by ``tol_pos`` (m) and ``tol_heading``
+    (rad) at each node (the ground truth's own noise). Returns ``(steps, violations)``.
+    """
+    steps = bad = 0
+    end = max(o[-1, 0] for o in ds.odometry)
+    for r, odo in enumerate(ds.odometry):
+        m = merge_odometry(odo, ds.t0, end + 1e-9, model.merge, model.lag)
+        V, W = trap_params(model.v, *m["v"]), trap_params(model.omega, *m["omega"])
+        meas = ds.meas[(ds.meas[:, 1] == r) | (ds.meas[:, 2] == r), 0]
+        nodes = np.unique(np.r_[m["t"], meas, ds.t0 + dt * np.arange(int((end - ds.t0) / dt) + 1)])
+        nodes = nodes[nodes >= m["t"][0]]
+        ta, tb = nodes[:-1], nodes[1:]
+        g = np.searchsorted(m["t"], ta, side="right") - 1
+        v0, v1, w0, w1 = V[g, 0], V[g, 3], W[g, 0], W[g, 3]
+        (xa, ya, tha), (xb, yb, thb) = poses_at(ds.truth[r], ta), poses_at(ds.truth[r], tb)
+        h = tb - ta
+        known = np.isfinite(xa + xb + tha + thb)
+        turn = ((thb - tha) < h * w0 - 2 * tol_heading) | ((thb - tha) > h * w1 + 2 * tol_heading)
+        lo = np.maximum(tha + np.minimum(0, h * w0), thb - np.maximum(0, h * w1)) - tol_heading
+        hi = np.minimum(tha + np.maximum(0, h * w1), thb - np.minimum(0, h * w0)) + tol_heading
+        lo, hi = np.where(lo <= hi, lo, np.minimum(tha, thb)), np.where(lo <= hi, hi, np.maximum(tha, thb))
+        ex = _times_hull(v0, v1, *_cos_hull(lo, hi))
+        ey = _times_hull(v0, v1, *_cos_hull(lo - np.pi / 2, hi - np.pi / 2))
+        move = ((xb - xa < h * ex[0] - 2 * tol_pos) | (xb - xa > h * ex[1] + 2 * tol_pos)
+                | (yb - ya < h * ey[0] - 2 * tol_pos) | (yb - ya > h * ey[1] + 2 * tol_pos))
+        steps += int(known.sum())
+        bad += int(((turn | move) & known).sum())
+    return steps, bad
+
+
+def report_relation(data_dir, model):
+    print("\nthe motion relation between consecutive nodes (odometry, measurement and 0.5 s step times), "
+          "true poses allowed off by (position m, heading rad):")
+    for k in (6, 7):
+        ds = read_dataset(os.path.join(data_dir, f"MRCLAM_Dataset{k}"))
+        for tol in ((0.0, 0.0), (0.001, 0.01), (0.003, 0.03)):
+            steps, bad = relation_check(ds, model, *tol)
+            print(f"  Dataset{k} tolerance {tol}: {bad} of {steps} node steps break it ({100.0 * bad / steps:.3f} %)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=os.environ.get("FUZZLOC_MRCLAM", str(ROOT.parent / "shared" / "data" / "real" / "mrclam")))
@@ -182,6 +240,7 @@ def main(argv=None):
         alone = dataclasses.replace(model, **{k: sp.widened(args.margin) for k, sp in fits(per[a]).items()})
         print(f"\ncross-check: fitted on Dataset{a} alone (x {args.margin}), truth of Dataset{b} outside the support:")
         report_outside(outside(alone, per[b]))
+    report_relation(args.data, model)
     return 0
 
 
