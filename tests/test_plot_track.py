@@ -217,8 +217,9 @@ def test_world_truth_moved_to_the_robot_frame():
 
 def test_track_truth_is_already_in_frame():
     res = _group(S=10, n=3, L=2, seed=6, frame="robot 1 at t=1000.000000", landmarks=0)
-    line = track_figure(res, robots=[1]).axes[0].get_lines()[0]
-    np.testing.assert_array_equal(line.get_xydata(), np.c_[res.truth.x[:, 1], res.truth.y[:, 1]])
+    ax = track_figure(res, robots=[1]).axes[0]
+    np.testing.assert_array_equal(ax.get_lines()[0].get_xydata(), np.c_[res.truth.x[:, 1], res.truth.y[:, 1]])
+    assert "R2 at the origin at t = 1000.000" in ax.get_xlabel()  # robot 1 is R2 in figures
 
 
 def test_robot_and_level_selection():

@@ -162,12 +162,17 @@ def _limits(x0, x1, y0, y1, truth, landmarks):
 
 
 def _axis_labels(ax, result):
-    frame = str(result.frame)
+    """Axis names of the frame; robot r is named R{r+1}, as in every figure."""
+    frame = str(result.frame).strip()
+    m = _ROBOT_FRAME.fullmatch(frame)
     if frame == "world":
         ax.set_xlabel("x (east) [m]")
         ax.set_ylabel("y (north) [m]")
+    elif m is not None:
+        ax.set_xlabel(f"x [m], R{int(m[1]) + 1} at the origin at t = {float(m[2]):.3f}")
+        ax.set_ylabel("y [m]")
     else:
-        ax.set_xlabel(f"x (frame of {frame.replace('robot ', 'R').replace(' at', ',')}) [m]")
+        ax.set_xlabel(f"x [m] ({frame})")
         ax.set_ylabel("y [m]")
 
 
