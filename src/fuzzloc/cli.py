@@ -353,7 +353,9 @@ def demo_cmd(out, mrclam):
 
 
 from . import cli_track  # noqa: E402,F401  (registers ``fuzzloc track``)
-from . import cli_import  # noqa: E402,F401  (registers ``fuzzloc import``)
+from .cli_import import import_group  # noqa: E402  (fuzzloc import: no cycle, it does not import this module)
+
+main.add_command(import_group)
 
 if __name__ == "__main__":
     # `python -m fuzzloc.cli`: this file runs as __main__, while cli_track and cli_import

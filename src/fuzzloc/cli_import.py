@@ -1,4 +1,4 @@
-"""``fuzzloc import``: recordings from elsewhere as motion files (registered by :mod:`fuzzloc.cli`).
+"""``fuzzloc import``: recordings from elsewhere as motion files (added to the command by :mod:`fuzzloc.cli`).
 
 ``fuzzloc import mrclam DATASET_DIR --start S --duration D --out motion.json`` reads a stretch of
 a UTIAS MRCLAM dataset with the calibrated error model (``docs/tracking.md``); options change it.
@@ -8,13 +8,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 
 import click
 
-from . import cli as _cli
 from .io.mrclam_model import SPREADS, MrclamErrorModel, Spread
 
 _DEFAULT = MrclamErrorModel()
+
+
+def _fail(msg: str):
+    """One line on stderr and exit status 2 (bad input), as every ``fuzzloc`` command."""
+    click.echo(f"fuzzloc: error: {msg}", err=True)
+    sys.exit(2)
 
 
 def _number(text, option, minimum=0.0, strict=False):
@@ -24,7 +30,7 @@ def _number(text, option, minimum=0.0, strict=False):
     except (TypeError, ValueError):
         value = math.nan
     if not math.isfinite(value) or value < minimum or (strict and value == minimum):
-        _cli._fail(f"{option}: expected a finite number {'>' if strict else '>='} {minimum:g}, got {text!r}")
+        _fail(f"{option}: expected a finite number {'>' if strict else '>='} {minimum:g}, got {text!r}")
     return value
 
 
@@ -38,7 +44,7 @@ def _spread(text, option) -> Spread:
         return Spread(*values)
     except ValueError as exc:
         reason = str(exc) if "expected" in str(exc) or "must" in str(exc) else f"not a number in {text!r}"
-        _cli._fail(f"{option}: {reason}")
+        _fail(f"{option}: {reason}")
 
 
 def _model(options) -> MrclamErrorModel:
@@ -63,7 +69,7 @@ def _spread_option(name):
                              f"above_rel |m| over it, core m (1 + core_rel) + core_abs [default: {now}]")
 
 
-@_cli.main.group("import")
+@click.group("import")
 def import_group():
     """Import recordings from elsewhere as fuzzloc-motion/1 files."""
 
@@ -107,11 +113,11 @@ def mrclam_cmd(dataset_dir, start, duration, out_path, truth_rate, quiet, **opti
         data = import_mrclam(dataset_dir, s, d, error_model=model, truth_rate=rate)
         motion = parse_motion(data, source=out_path)
     except (ScenarioError, ValueError) as exc:
-        _cli._fail(str(exc))
+        _fail(str(exc))
     try:
         save_motion(motion, out_path)
     except OSError as exc:
-        _cli._fail(f"{out_path}: cannot write ({exc.strerror})")
+        _fail(f"{out_path}: cannot write ({exc.strerror})")
     if not quiet:
         meta = data["meta"]
         click.echo(f"wrote {out_path}: {motion.name}: {len(motion.odo_t)} odometry samples ({meta['odometry_raw_samples']} "
