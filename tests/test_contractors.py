@@ -9,9 +9,8 @@ from fuzzloc import intervals as I
 from fuzzloc.constraints import Symmetric
 from fuzzloc.contractors import (
     Contractor,
+    Composition,
     FunctionContractor,
-    Sequence,
-    compose,
     fixpoint,
     lift,
     widths_changed,
@@ -92,7 +91,7 @@ def test_fixpoint_sweep_limit():
     assert info.sweeps == 1
 
 
-def test_sequence_and_compose():
+def test_composition_contracts_in_the_order_written():
     calls = []
 
     class Tag(Contractor):
@@ -106,9 +105,9 @@ def test_sequence_and_compose():
     a, b, c = Tag("a"), Tag("b"), Tag("c")
     (a & b & c)({"x": I.IntervalArray(0.0, 1.0)})
     assert calls == ["a", "b", "c"]
-    assert isinstance(a & b, Sequence) and len((a & b & c).contractors) == 3
+    assert isinstance(a & b, Composition) and len((a & b & c).contractors) == 3
     calls.clear()
-    compose(a, b)({"x": I.IntervalArray(0.0, 1.0)})  # a ∘ b: b first
+    (b & a)({"x": I.IntervalArray(0.0, 1.0)})  # a ∘ b (eq. 24): b first
     assert calls == ["b", "a"]
 
 

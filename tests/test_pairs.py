@@ -196,13 +196,13 @@ def test_the_generic_matrix_is_stored_whole():
 
 def test_a_contractor_used_twice_in_a_sequence_and_levels_set_aside():
     from fuzzloc.constraints import Azimuth
-    from fuzzloc.contractors import Sequence
+    from fuzzloc.contractors import Composition
 
     sc, full = _box(6, 6, ("azimuth", "distance"))
     full = {k: IntervalArray(np.repeat(v.lo, 3, axis=0), np.repeat(v.hi, 3, axis=0)) for k, v in full.items()}
     d = Distance()
-    twice, _ = fixpoint(Sequence(d, Azimuth(), LawOfSines("azimuth"), d), full, rtol=1e-6, freeze_levels=True)
-    once, _ = fixpoint(Sequence(Distance(), Azimuth(), LawOfSines("azimuth")), full, rtol=1e-6, freeze_levels=True)
+    twice, _ = fixpoint(Composition(d, Azimuth(), LawOfSines("azimuth"), d), full, rtol=1e-6, freeze_levels=True)
+    once, _ = fixpoint(Composition(Distance(), Azimuth(), LawOfSines("azimuth")), full, rtol=1e-6, freeze_levels=True)
     for k in full:
         assert np.all(twice[k].hi - twice[k].lo <= once[k].hi - once[k].lo + 1e-6)
 

@@ -8,7 +8,7 @@ The public API, re-exported names only::
     res.to_dict()
 """
 
-from .contractors import Contractor, FunctionContractor, Fixpoint, compose, fixpoint, lift
+from .contractors import Contractor, FunctionContractor, fixpoint, lift
 from .fuzzy import FuzzyArray, crisp, from_cuts, gfn, interval_fn, tfn, trap
 from .intervals import IntervalArray
 from .io.motion import Motion, MotionError, load_motion, save_motion
@@ -30,8 +30,6 @@ __all__ = [
     "from_cuts",
     "Contractor",
     "FunctionContractor",
-    "Fixpoint",
-    "compose",
     "fixpoint",
     "lift",
     "Scenario",

@@ -1,4 +1,4 @@
-"""Contractors: the protocol, composition, ``&``, the fixed point, and lifting to fuzzy domains.
+"""Contractors: the protocol, their composition ``&``, the fixed point, and lifting to fuzzy domains.
 
 A *box* is a mapping from variable names to :class:`~fuzzloc.intervals.IntervalArray`
 (for instance ``{"azimuth": A, "distance": D}``, each of shape ``(L, n, n)``: one r-cut
@@ -7,11 +7,11 @@ a point of the box that satisfies its constraint (contraction and completeness, 
 paper's eqs. 20a-20b). Contractors here are vectorized: one call contracts every level
 and every entry at once.
 
-Vocabulary as in Codac: ``C1 & C2`` contracts with ``C1`` then ``C2`` (an enclosure of
-the intersection of both constraints, tighter than intersecting the two results);
-``compose(C1, C2)`` is ``C1 ∘ C2`` (eq. 24); ``fixpoint`` iterates to a fixed point
-(eqs. 25-26), stopping on per-component width changes, not on volume (a degenerate
-component makes the volume zero and would stop it at once).
+``C1 & C2`` contracts with ``C1`` then ``C2``: the composition ``C2 ∘ C1`` (eq. 24), an
+enclosure of the intersection of both constraints, tighter than intersecting the two
+results. :func:`fixpoint` iterates to a fixed point (eqs. 25-26), stopping on
+per-component width changes, not on volume (a degenerate component makes the volume zero
+and would stop it at once).
 """
 
 from __future__ import annotations
@@ -31,10 +31,9 @@ __all__ = [
     "Box",
     "Contractor",
     "FunctionContractor",
-    "Sequence",
-    "compose",
-    "Fixpoint",
+    "Composition",
     "FixpointInfo",
+    "DEFAULT_RTOL",
     "fixpoint",
     "empty_levels",
     "empty_out_levels",
@@ -44,6 +43,10 @@ __all__ = [
 ]
 
 Box = Mapping[str, IntervalArray]
+
+#: the default relative tolerance of a fixed point (:func:`fixpoint`, :func:`fuzzloc.contract`):
+#: a sweep that moves no bound by more than this fraction of its width ends it
+DEFAULT_RTOL = 1e-4
 
 
 class Contractor(abc.ABC):
@@ -70,8 +73,8 @@ class Contractor(abc.ABC):
         fixed point), so that a contractor with memory (change tracking) keeps its own.
         """
 
-    def __and__(self, other: "Contractor") -> "Sequence":
-        return Sequence(self, other)
+    def __and__(self, other: "Contractor") -> "Composition":
+        return Composition(self, other)
 
     def __repr__(self):
         return f"{type(self).__name__}()"
@@ -99,13 +102,13 @@ class FunctionContractor(Contractor):
         return f"FunctionContractor({self.name})"
 
 
-class Sequence(Contractor):
-    """``C1 & C2 & ...``: contract with each in turn (Codac's CtcInter)."""
+class Composition(Contractor):
+    """``C1 & C2 & ...``: contract with each in turn, in the order written (eq. 24)."""
 
     def __init__(self, *contractors: Contractor):
         flat = []
         for c in contractors:
-            flat.extend(c.contractors if isinstance(c, Sequence) else [c])
+            flat.extend(c.contractors if isinstance(c, Composition) else [c])
         self.contractors = tuple(flat)
         self.variables = tuple(dict.fromkeys(v for c in flat for v in c.variables))
 
@@ -120,11 +123,6 @@ class Sequence(Contractor):
 
     def __repr__(self):
         return " & ".join(repr(c) for c in self.contractors)
-
-
-def compose(outer: Contractor, inner: Contractor) -> Sequence:
-    """``outer ∘ inner`` (eq. 24): contract with ``inner``, then with ``outer``."""
-    return Sequence(inner, outer)
 
 
 @dataclass
@@ -274,7 +272,7 @@ def empty_out_levels(box: Box, mask: np.ndarray) -> dict[str, IntervalArray]:
 def fixpoint(
     contractor: Contractor,
     box: Box,
-    rtol: float = 1e-6,
+    rtol: float = DEFAULT_RTOL,
     atol: float = 0.0,
     max_sweeps: int = 1000,
     per_level_empty: bool = True,
@@ -310,75 +308,61 @@ def fixpoint(
     """
     t0 = time.perf_counter()
     info = FixpointInfo()
-    current = dict(box)
     shapes = [v.shape for v in box.values()]
-    L = shapes[0][0] if shapes and shapes[0] else 0
-    if not (freeze_levels and all(sh and sh[0] == L for sh in shapes)):
-        for sweep in range(1, max_sweeps + 1):
-            new = contractor.contract(current)
-            if per_level_empty:
-                new = empty_out_levels(new, empty_levels(new))
-            info.sweeps = sweep
-            if progress is not None:
-                progress(sweep, new)
-            changed = widths_changed(current, new, rtol, atol)
-            current = new
-            if not changed:
-                info.converged = True
-                break
-        info.seconds = time.perf_counter() - t0
-        return current, info
-    # Levels are independent problems: a level found empty, or that QUIET_SWEEPS sweeps in a
-    # row no longer change (its own fixed point), is set aside and not contracted again.
-    final = {k: IntervalArray.wrap(np.full(v.shape, np.nan), np.full(v.shape, np.nan), check=False) for k, v in box.items()}
-    alive = np.arange(L)
-    quiet = np.zeros(L, dtype=int)  # consecutive sweeps that changed the level by less than the tolerance
+    frozen = _FrozenLevels(box) if freeze_levels and all(sh and sh[0] == shapes[0][0] for sh in shapes) else None
+    current = dict(box)
     for sweep in range(1, max_sweeps + 1):
         new = contractor.contract(current)
-        dead = empty_levels(new)
-        new = empty_out_levels(new, dead)
+        dead = empty_levels(new) if (per_level_empty or frozen is not None) else None
+        if dead is not None:
+            new = empty_out_levels(new, dead)
         info.sweeps = sweep
         if progress is not None:
             progress(sweep, new)
-        quiet = np.where(levels_changed(current, new, rtol, atol), 0, quiet + 1)
-        finished = dead | (quiet >= QUIET_SWEEPS)
-        if finished.any():
-            for k, v in new.items():
-                final[k][alive[finished]] = v[finished]
-            if finished.all():
-                info.converged = True
-                current = None
-                break
-            keep = ~finished
-            contractor.restrict_levels(keep)
-            alive, quiet = alive[keep], quiet[keep]
-            new = {k: v[keep] for k, v in new.items()}
-        current = new
-    if current is not None:  # max_sweeps reached
-        for k, v in current.items():
-            final[k][alive] = v
+        if frozen is None:
+            info.converged = not widths_changed(current, new, rtol, atol)
+            current = new
+        else:
+            current = frozen.advance(contractor, current, new, dead, rtol, atol)
+            info.converged = current is None
+        if info.converged:
+            break
     info.seconds = time.perf_counter() - t0
-    return final, info
+    return (current if frozen is None else frozen.result(current)), info
 
 
-class Fixpoint(Contractor):
-    """The fixed point of a contractor as a contractor; ``.info`` holds the last run's figures."""
+class _FrozenLevels:
+    """The levels of a :func:`fixpoint` with ``freeze_levels``: the final box of the levels
+    set aside, and which levels are still contracted (and for how many quiet sweeps)."""
 
-    def __init__(self, contractor: Contractor, rtol=1e-9, atol=0.0, max_sweeps=1000):
-        self.contractor = contractor
-        self.variables = contractor.variables
-        self.rtol, self.atol, self.max_sweeps = rtol, atol, max_sweeps
-        self.info = FixpointInfo()
+    def __init__(self, box):
+        self.final = {k: IntervalArray.wrap(np.full(v.shape, np.nan), np.full(v.shape, np.nan), check=False)
+                      for k, v in box.items()}
+        L = next(iter(box.values())).shape[0] if box else 0
+        self.alive = np.arange(L)
+        self.quiet = np.zeros(L, dtype=int)  # consecutive sweeps that changed the level by less than the tolerance
 
-    def contract(self, box):
-        out, self.info = fixpoint(self.contractor, box, self.rtol, self.atol, self.max_sweeps, per_level_empty=False)
-        return out
+    def advance(self, contractor, current, new, dead, rtol, atol):
+        """Set aside the levels now empty or at their fixed point; the box of the others (None if none is left)."""
+        self.quiet = np.where(levels_changed(current, new, rtol, atol), 0, self.quiet + 1)
+        finished = dead | (self.quiet >= QUIET_SWEEPS)
+        if not finished.any():
+            return new
+        for k, v in new.items():
+            self.final[k][self.alive[finished]] = v[finished]
+        if finished.all():
+            return None
+        keep = ~finished
+        contractor.restrict_levels(keep)
+        self.alive, self.quiet = self.alive[keep], self.quiet[keep]
+        return {k: v[keep] for k, v in new.items()}
 
-    def restrict_levels(self, keep):
-        self.contractor.restrict_levels(keep)
-
-    def __repr__(self):
-        return f"Fixpoint({self.contractor!r})"
+    def result(self, current):
+        """The final box; ``current``: the levels still contracted when ``max_sweeps`` ran out (or None)."""
+        if current is not None:
+            for k, v in current.items():
+                self.final[k][self.alive] = v
+        return self.final
 
 
 class FuzzyContractor:

@@ -17,6 +17,7 @@ import numpy as np
 
 from .demo_tracking import moving_group, mrclam_stretch
 from . import fuzzy
+from .names import STATUS_OK
 from .plot import localization_figure, membership_figure, save_figure
 from .scenario import load_scenario
 from .solve import contract, localize
@@ -24,27 +25,26 @@ from .solve import contract, localize
 PAVING_DEPTH = 6  # bisections per region in the figures (finer shapes cost more)
 
 
-def _localization(out, stem, sc, constraints, levels, title, pose_matrices=None, level_subset=None):
+def _localization(out, stem, sc, constraints, levels, title, pose_matrices=None):
     """Localize, check the truth is inside every consistent level, save the figure; returns (png, text)."""
     res = localize(sc, constraints, levels=levels, pose_matrices=pose_matrices)
     truth = res.truth_in_frame()
     lines = [f"{title}: {res.sweeps} sweeps, {res.seconds:.2f} s"]
     X, Y = res.poses["x"].cuts, res.poses["y"].cuts
     for l, r in enumerate(res.levels):
-        if res.status[l] != "ok":
+        if res.status[l] != STATUS_OK:
             lines.append(f"  r = {r:g}: empty")
             continue
         w = np.where(np.isfinite(X.hi[l] - X.lo[l]), X.hi[l] - X.lo[l], np.nan)
         h = np.where(np.isfinite(Y.hi[l] - Y.lo[l]), Y.hi[l] - Y.lo[l], np.nan)
         line = f"  r = {r:g}: mean position box {np.nanmean(w):.3g} x {np.nanmean(h):.3g}"
         if truth is not None:
-            inside = (X.lo[l] <= truth["x"]) & (truth["x"] <= X.hi[l]) & (Y.lo[l] <= truth["y"]) & (truth["y"] <= Y.hi[l])
-            if not inside.all():
-                raise AssertionError(f"{title}: the true position of robot(s) {np.flatnonzero(~inside) + 1} is lost at r = {r}")
+            lost = res.robots_outside(l)
+            if len(lost):
+                raise AssertionError(f"{title}: the true position of robot(s) {lost + 1} is lost at r = {r}")
             line += ", every true position inside"
         lines.append(line)
-    sub = level_subset if level_subset is not None else None
-    fig = localization_figure(res, levels=sub, paving_depth=PAVING_DEPTH, title=title)
+    fig = localization_figure(res, paving_depth=PAVING_DEPTH, title=title)
     save_figure(fig, str(out / stem))
     return f"{stem}.png", "\n".join(lines)
 
@@ -230,7 +230,7 @@ def _width_table(out, stem, title, sc, runs, levels):
             if before is None:
                 row.append(status[l])
             else:
-                row.append(f"{before[l]:.4g} -> {after[l]:.4g}" if status[l] == "ok" else f"{before[l]:.4g} -> empty")
+                row.append(f"{before[l]:.4g} -> {after[l]:.4g}" if status[l] == STATUS_OK else f"{before[l]:.4g} -> empty")
         rows.append(row)
     return _write_table(out, stem, title, header, rows)
 

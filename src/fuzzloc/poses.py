@@ -105,9 +105,9 @@ class PoseContractor(MatrixContractor):
 
     def __init__(self, matrices, pairs: Pairs | None = None):
         super().__init__(pairs)
-        self.matrices = tuple(matrices)
-        self.with_heading = "bearing" in self.matrices
-        self.variables = self.matrices + ("x", "y") + (("heading",) if self.with_heading else ())
+        matrices = tuple(matrices)
+        self.with_heading = "bearing" in matrices
+        self.variables = matrices + POSE_KEYS[:2] + (POSE_KEYS[2:] if self.with_heading else ())
         self._tracker = DirtyTracker()
 
     def contract_pairs(self, box, pairs):
@@ -194,7 +194,7 @@ class PoseContractor(MatrixContractor):
         self._tracker.restrict_levels(keep)
 
     def __repr__(self):
-        return f"PoseContractor({', '.join(self.matrices)})"
+        return f"PoseContractor({', '.join(v for v in self.variables if v not in POSE_KEYS)})"
 
 
 def _cone(dx, dy, angle, east_first):

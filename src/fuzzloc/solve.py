@@ -8,7 +8,7 @@ from typing import Iterable
 import numpy as np
 
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
-from .contractors import Contractor, Sequence, empty_levels, empty_out_levels, fixpoint
+from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
 from .fuzzy import FuzzyArray
 from .errors import ScenarioError
 from .intervals import PI_LO
@@ -52,7 +52,7 @@ def build_contractor(constraints: Iterable[str], pairs: Pairs | None = None) -> 
     """
     constraints = tuple(constraints)
     _check_names(constraints)
-    return Sequence(*(CONSTRAINTS[name][1](pairs) for name in constraints))
+    return Composition(*(CONSTRAINTS[name][1](pairs) for name in constraints))
 
 
 def best_connected(scenario: Scenario) -> int:
@@ -266,7 +266,7 @@ def contract(
     scenario: Scenario,
     constraints: Iterable[str] | None = None,
     levels: Iterable[float] = DEFAULT_LEVELS,
-    rtol: float = 1e-4,
+    rtol: float = DEFAULT_RTOL,
     max_sweeps: int = 1000,
     progress=None,
     poses: bool = False,
@@ -353,7 +353,7 @@ def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweep
     if engine == "reference":
         ctc = build_contractor(constraints, pairs)
         if pose_matrices:
-            ctc = Sequence(ctc, PoseContractor(pose_matrices, pairs))
+            ctc = Composition(ctc, PoseContractor(pose_matrices, pairs))
         return fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
     from .engine import contract_box  # compiled on first use (cached on disk by numba)
 

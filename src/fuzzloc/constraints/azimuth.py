@@ -29,12 +29,9 @@ def antipodal(A: IntervalArray, pairs: Pairs) -> IntervalArray:
 class Azimuth(MatrixContractor):
     """``az(A)``: ``A`` is an azimuth matrix (eq. 31, its valid content ``α_ji ~ α_ij + π``)."""
 
-    variables = matrices = ("azimuth",)
+    variables = ("azimuth",)
 
     def contract_pairs(self, box, pairs):
         out = dict(box)
         out["azimuth"] = antipodal(box["azimuth"], pairs)
         return out
-
-    def __repr__(self):
-        return "Azimuth()"

@@ -5,21 +5,20 @@ from __future__ import annotations
 import abc
 
 from ..contractors import Contractor
+from ..names import POSE_KEYS
 from ..pairs import Pairs, all_pairs
 
 __all__ = ["MatrixContractor", "all_pairs"]
 
 
 class MatrixContractor(Contractor):
-    """A contractor of the matrices named in ``matrices``, written on their pair form.
+    """A contractor of matrices (its :attr:`variables` but the poses), written on their pair form.
 
     Built with a :class:`~fuzzloc.pairs.Pairs` set, it reads and returns those entries in
     pair form ``(..., E)``, as :func:`fuzzloc.contract` holds them. Built without, it takes
     full ``(..., n, n)`` matrices and moves them to pair form over all pairs and back at
     each call (the diagonal is left as it is). Subclasses implement :meth:`contract_pairs`.
     """
-
-    matrices: tuple = ()
 
     def __init__(self, pairs: Pairs | None = None):
         self.pairs = pairs
@@ -31,9 +30,10 @@ class MatrixContractor(Contractor):
     def contract(self, box):
         if self.pairs is not None:
             return self.contract_pairs(box, self.pairs)
-        present = [m for m in self.matrices if m in box]
+        matrices = [v for v in self.variables if v not in POSE_KEYS]
+        present = [m for m in matrices if m in box]
         if not present:
-            raise KeyError(f"{self!r} contracts {', '.join(self.matrices)}: the box has none of them")
+            raise KeyError(f"{self!r} contracts {', '.join(matrices)}: the box has none of them")
         pairs = all_pairs(box[present[0]].shape[-1])
         inner = dict(box)
         for m in present:

@@ -54,7 +54,7 @@ def cosines_chunk(get):
     P2, cs = bwd_mul(Q, 2.0 * P, cs)
     P = I.intersect(P, P2 / 2.0)
     d_ij, d_ik = bwd_mul(P, d_ij, d_ik)
-    d_ij, d_ik = I.intersect(d_ij, bwd_sqr(A, d_ij)), I.intersect(d_ik, bwd_sqr(B, d_ik))
+    d_ij, d_ik = bwd_sqr(A, d_ij), bwd_sqr(B, d_ik)  # bwd_sqr keeps within its argument: no intersect needed
     delta = bwd_cos(cs, delta)
     b_ik, b_ij = bwd_sub(delta, b_ik, b_ij)
     return {

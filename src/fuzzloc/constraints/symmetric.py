@@ -16,7 +16,7 @@ class Symmetric(MatrixContractor):
     def __init__(self, variable: str = "matrix", pairs=None):
         super().__init__(pairs)
         self.variable = variable
-        self.variables = self.matrices = (variable,)
+        self.variables = (variable,)
 
     def contract_pairs(self, box, pairs):
         s = box[self.variable]

@@ -134,7 +134,7 @@ class TripleContractor(MatrixContractor):
 
     def __init__(self, variables, chunk, canonical=None, pairs=None, budget: int = DEFAULT_BUDGET):
         super().__init__(pairs)
-        self.variables = self.matrices = tuple(variables)
+        self.variables = tuple(variables)
         self.chunk = chunk
         self.canonical = canonical
         self.budget = budget
@@ -163,6 +163,3 @@ class TripleContractor(MatrixContractor):
 
     def restrict_levels(self, keep):
         self._tracker.restrict_levels(keep)
-
-    def __repr__(self):
-        return f"{type(self).__name__}()"

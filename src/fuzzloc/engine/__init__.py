@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contractors import FixpointInfo
+from ..contractors import DEFAULT_RTOL, FixpointInfo
 from ..intervals import IntervalArray
 from .problem import POSE_KEYS, RELATIONS, build_problem
 from .propagate import EMPTY, RUNNING, Propagation
@@ -21,7 +21,7 @@ __all__ = ["contract_box", "RELATIONS"]
 _ROUND_PASSES = 4
 
 
-def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 1e-9, max_sweeps: int = 1000,
+def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = DEFAULT_RTOL, max_sweeps: int = 1000,
                  progress=None, threads: int | None = None, chain: int = 0):
     """Contract ``box`` (matrices in pair form ``(L, E)`` over ``pairs``, poses ``(L, n)``) to the
     fixed point of ``constraints`` and, with ``pose_matrices``, the pose relations.
