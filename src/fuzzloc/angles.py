@@ -16,7 +16,7 @@ from . import intervals as I
 from .intervals import PI_HI, TWO_PI_LO, IntervalArray, as_interval
 from .reverse import hull_in_periodic
 
-__all__ = ["TURN", "wrap", "normalize", "same_angle", "contract_same_angle", "nearest_branch"]
+__all__ = ["TURN", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch"]
 
 #: the whole turn ``[-π, π]``, outward: every angle has a representative in it (a missing
 #: angle is that turn; unlike ``[-inf, inf]``, the periodic backward projections can narrow it)
@@ -27,6 +27,19 @@ def wrap(theta):
     """Float angles mapped into ``[-π, π)`` (plain floating point, for display and data)."""
     t = np.asarray(theta, dtype=float)
     return (t + np.pi) % (2 * np.pi) - np.pi
+
+
+def wrap_once(theta):
+    """Float angles in ``(-3π, 3π)`` mapped into ``[-π, π)`` by at most one shift of 2π.
+
+    Values already in ``[-π, π)`` are returned unchanged (bit for bit), unlike a modulo:
+    exact measurements keep the doubles atan2 gave them.
+    """
+    t = np.asarray(theta, dtype=np.float64)
+    two_pi = 2.0 * np.pi
+    t = np.where(t >= np.pi, t - two_pi, np.where(t < -np.pi, t + two_pi, t))
+    # A shift can round onto the excluded end point π.
+    return np.where(t >= np.pi, t - two_pi, t)
 
 
 def nearest_branch(a, reference):

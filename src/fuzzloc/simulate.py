@@ -30,9 +30,12 @@ import math
 
 import numpy as np
 
+from .angles import wrap_once as _wrap_once
 from .entries import GFN, TFN, FuzzyEntries
-from .intervals import IntervalArray
+from .names import MEASUREMENT_KEYS
 from .scenario import MATRIX_KEYS, Scenario, Truth
+# The truth checks live in fuzzloc.truth; they stay importable from here, where they were first.
+from .truth import ANGLE_TOLERANCE, exact_at, exact_measurements, truth_contained, truth_inside
 
 __all__ = [
     "MEASUREMENTS",
@@ -48,11 +51,8 @@ __all__ = [
     "truth_contained",
 ]
 
-MEASUREMENTS = ("azimuth", "distance", "bearing")
+MEASUREMENTS = MEASUREMENT_KEYS
 """The measurement matrices :func:`simulate` can produce."""
-
-ANGLE_TOLERANCE = 1e-12
-"""Absolute slack of the angle test in :func:`truth_contained` (per turn of shift, see there)."""
 
 TFN_SUPPORT_FACTOR = 3.0
 """For ``family="tfn"``, the half-supports are this many times the spreads.
@@ -73,17 +73,6 @@ _ANGLE_WIDTH_CAP = math.pi * (1.0 - 1e-9)
 # does not change the poses or the other matrices' peaks.
 _STREAMS = {"poses": 0, "azimuth": 1, "distance": 2, "bearing": 3,
             "drop-azimuth": 4, "drop-distance": 5, "drop-bearing": 6}
-
-
-def _wrap_once(t):
-    """Angles in ``(-3 pi, 3 pi)`` mapped into ``[-pi, pi)`` by at most one shift of 2 pi.
-
-    Values already in ``[-pi, pi)`` are returned unchanged (bit for bit), unlike a modulo.
-    """
-    t = np.asarray(t, dtype=np.float64)
-    t = np.where(t >= math.pi, t - _TWO_PI, np.where(t < -math.pi, t + _TWO_PI, t))
-    # A shift can round onto the excluded end point pi.
-    return np.where(t >= math.pi, t - _TWO_PI, t)
 
 
 def _circular_distance(a, b):
@@ -260,71 +249,6 @@ def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separatio
     else:
         raise ValueError(f"no headings of {n} robots at least {heading_separation:g} apart found")
     return Truth(x=x, y=y, heading=theta)
-
-
-def exact_measurements(truth):
-    """The exact azimuth, distance and bearing matrices of a configuration.
-
-    Parameters
-    ----------
-    truth : Truth
-        Positions ``x``, ``y`` (and headings ``heading``, for the bearings).
-
-    Returns
-    -------
-    dict of str to numpy.ndarray
-        ``"azimuth"``, ``"distance"`` and (if ``truth.heading`` is set) ``"bearing"``:
-        float ``n x n`` arrays, entry ``[i, j]`` from robot ``i`` towards robot ``j``, with
-        a zero diagonal. Azimuths are ``atan2(x_j - x_i, y_j - y_i)`` in ``[-pi, pi]``;
-        bearings ``atan2(y_j - y_i, x_j - x_i) - theta_i`` wrapped into ``[-pi, pi)``.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> m = exact_measurements(Truth(np.array([0.0, 0.0]), np.array([0.0, 1.0]), np.array([0.0, 0.0])))
-    >>> float(m["azimuth"][0, 1]), float(m["bearing"][0, 1]) == np.pi / 2
-    (0.0, True)
-    """
-    x = np.asarray(truth.x, dtype=np.float64)
-    y = np.asarray(truth.y, dtype=np.float64)
-    dx = x[None, :] - x[:, None]  # [i, j] = x_j - x_i
-    dy = y[None, :] - y[:, None]
-    diag = np.eye(x.size, dtype=bool)
-    out = {
-        "azimuth": np.where(diag, 0.0, np.arctan2(dx, dy)),
-        "distance": np.where(diag, 0.0, np.hypot(dx, dy)),
-    }
-    if truth.heading is not None:
-        theta = np.asarray(truth.heading, dtype=np.float64)
-        out["bearing"] = np.where(diag, 0.0, _wrap_once(np.arctan2(dy, dx) - theta[:, None]))
-    return out
-
-
-def exact_at(truth, i, j, names=MEASUREMENTS):
-    """The exact measurements at the entries ``(i[k], j[k])`` only: arrays of the shape of ``i``.
-
-    The same values, bit for bit, as the entries of :func:`exact_measurements` (0 on the
-    diagonal), without its ``n x n`` arrays. ``"bearing"`` needs ``truth.heading``.
-    """
-    i, j = np.asarray(i, dtype=np.intp), np.asarray(j, dtype=np.intp)
-    x = np.asarray(truth.x, dtype=np.float64)
-    y = np.asarray(truth.y, dtype=np.float64)
-    dx, dy = x[j] - x[i], y[j] - y[i]
-    diag = i == j
-    out = {}
-    for name in names:
-        if name == "azimuth":
-            v = np.arctan2(dx, dy)
-        elif name == "distance":
-            v = np.hypot(dx, dy)
-        elif name == "bearing":
-            if truth.heading is None:
-                continue
-            v = _wrap_once(np.arctan2(dy, dx) - np.asarray(truth.heading, dtype=np.float64)[i])
-        else:
-            raise ValueError(f"no exact values for {name!r}")
-        out[name] = np.where(diag, 0.0, v)
-    return out
 
 
 def _check_n(n):
@@ -537,44 +461,9 @@ def simulate(
     streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(_STREAMS))]
     truth = random_poses(n, streams[_STREAMS["poses"]], size=size, min_separation=min_separation,
                          heading_separation=heading_separation)
-    x, y = truth.x, truth.y
-
-    # Blocks of rows of the n x n matrices: each matrix's random numbers are drawn as one
-    # n x n array per purpose would be (see _draws), so the entries are the same for any
-    # sensing range, drop and block size; only the measured entries are kept.
-    parts = {name: [] for name in measure}
-    cols = np.arange(n)
-    low, high = 1.0 - float(asymmetry), 1.0 + float(asymmetry)
-    # The pairs in range, found without the n x n distances when the range is short.
-    near = _pairs_near(x, y, sensing_range, strict=False) if sensing_range is not None else None
-    buf = np.empty(min(n, max(1, _BLOCK // n)) * n)  # one block of rows (see _row_blocks)
-    for r0, r1 in _row_blocks(n):
-        if near is not None:
-            a, b = np.searchsorted(near[0], [r0, r1])
-            bi, bj, dist = near[0][a:b] - r0, near[1][a:b], near[2][a:b]
-        else:
-            block = np.hypot(x[None, :] - x[r0:r1, None], y[None, :] - y[r0:r1, None])
-            in_range = cols[None, :] != np.arange(r0, r1)[:, None]
-            if sensing_range is not None:
-                in_range &= block <= sensing_range
-            bi, bj = np.nonzero(in_range)
-            dist = block[bi, bj]
-        for name in measure:
-            rng = streams[_STREAMS[name]]
-            ki, kj, kd = bi, bj, dist
-            if drop > 0 and len(ki):
-                kept = ~(_draws(streams[_STREAMS["drop-" + name]], 0, 0.0, 1.0, r0, r1, n, (ki, kj), buf) < drop)
-                ki, kj, kd = ki[kept], kj[kept], kd[kept]
-            if len(ki) == 0:
-                continue
-            draws = tuple(_draws(rng, c, lo_, hi_, r0, r1, n, (ki, kj), buf)
-                          for c, (lo_, hi_) in enumerate(((low, high), (low, high), (0.0, 1.0), (0.0, 1.0))))
-            i = ki + r0
-            angle = name != "distance"
-            exact = exact_at(truth, i, kj, (name,))[name]
-            scale = angle_spread if angle else distance_spread * kd + distance_floor
-            peak, s1, s2 = _fuzzy_entries(exact, scale, draws, family, float(truth_level), noise, angle, float(min_level))
-            parts[name].append((i, kj, _family_params(family, peak, s1, s2)))
+    fuzzy = dict(family=family, angle_spread=angle_spread, distance_spread=distance_spread, distance_floor=distance_floor,
+                 truth_level=float(truth_level), noise=noise, min_level=float(min_level))
+    parts = _measured_parts(truth, streams, measure, sensing_range, drop, asymmetry, fuzzy)
     code = GFN if family == "gfn" else TFN
     entries = {}
     for name, ps in parts.items():
@@ -593,6 +482,58 @@ def simulate(
     name = f"simulated-n{n}-seed{seed}"
     return Scenario(n=n, name=name, truth=truth, source=name, meta={"description": description, "meta": params},
                     entries=entries)
+
+
+def _measured_parts(truth, streams, measure, sensing_range, drop, asymmetry, fuzzy):
+    """Per matrix of ``measure``, the ``(i, j, params)`` of its entries, block of rows by block.
+
+    Each matrix's random numbers are drawn as one ``n x n`` array per purpose would be (see
+    :func:`_draws`), so the entries are the same for any sensing range, drop and block size;
+    only the measured entries are kept. ``fuzzy``: the keyword arguments of the numbers.
+    """
+    x, y, n = truth.x, truth.y, len(truth.x)
+    parts = {name: [] for name in measure}
+    cols = np.arange(n)
+    # The pairs in range, found without the n x n distances when the range is short.
+    near = _pairs_near(x, y, sensing_range, strict=False) if sensing_range is not None else None
+    buf = np.empty(min(n, max(1, _BLOCK // n)) * n)  # one block of rows (see _row_blocks)
+    for r0, r1 in _row_blocks(n):
+        if near is not None:
+            a, b = np.searchsorted(near[0], [r0, r1])
+            bi, bj, dist = near[0][a:b] - r0, near[1][a:b], near[2][a:b]
+        else:
+            block = np.hypot(x[None, :] - x[r0:r1, None], y[None, :] - y[r0:r1, None])
+            in_range = cols[None, :] != np.arange(r0, r1)[:, None]
+            if sensing_range is not None:
+                in_range &= block <= sensing_range
+            bi, bj = np.nonzero(in_range)
+            dist = block[bi, bj]
+        for name in measure:
+            ki, kj, kd = bi, bj, dist
+            if drop > 0 and len(ki):
+                kept = ~(_draws(streams[_STREAMS["drop-" + name]], 0, 0.0, 1.0, r0, r1, n, (ki, kj), buf) < drop)
+                ki, kj, kd = ki[kept], kj[kept], kd[kept]
+            if len(ki):
+                draws = _entry_draws(streams[_STREAMS[name]], asymmetry, r0, r1, n, (ki, kj), buf)
+                parts[name].append((ki + r0, kj, _entry_params(truth, name, ki + r0, kj, kd, draws, **fuzzy)))
+    return parts
+
+
+def _entry_draws(rng, asymmetry, r0, r1, n, at, buf):
+    """The four numbers of each entry ``at`` of rows ``r0:r1``: two spread factors, two uniform."""
+    low, high = 1.0 - float(asymmetry), 1.0 + float(asymmetry)
+    return tuple(_draws(rng, c, lo, hi, r0, r1, n, at, buf)
+                 for c, (lo, hi) in enumerate(((low, high), (low, high), (0.0, 1.0), (0.0, 1.0))))
+
+
+def _entry_params(truth, name, i, j, d, draws, family, angle_spread, distance_spread, distance_floor, truth_level,
+                  noise, min_level):
+    """The ``(M, 4)`` family parameters of the simulated entries ``(i, j)`` of matrix ``name``."""
+    angle = name != "distance"
+    exact = exact_at(truth, i, j, (name,))[name]
+    scale = angle_spread if angle else distance_spread * d + distance_floor
+    peak, s1, s2 = _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level)
+    return _family_params(family, peak, s1, s2)
 
 
 def scenario_for(truth, measurements, name="", meta=None):
@@ -647,108 +588,3 @@ def measurement_cuts(scenario, levels, names=None):
     if names is None:
         names = [k for k in MEASUREMENTS if getattr(scenario, k) is not None]
     return {k: f.cuts for k, f in measurement_matrices(scenario, levels, list(names)).items()}
-
-
-def _exact_of(truth, pairs=None):
-    if isinstance(truth, dict):
-        out = {k: np.asarray(v, dtype=np.float64) for k, v in truth.items()}
-        return out if pairs is None else {k: v[pairs.ei, pairs.ej] for k, v in out.items()}
-    if pairs is None:
-        return exact_measurements(truth)
-    return exact_at(truth, pairs.ei, pairs.ej)
-
-
-def truth_inside(truth, cuts, pairs=None):
-    """Entry by entry, whether the exact value lies in its cut.
-
-    Parameters
-    ----------
-    truth : Truth or dict
-        The ground truth, or its exact measurements (as from :func:`exact_measurements`).
-    cuts : dict of str to IntervalArray
-        Cuts by matrix name (``"azimuth"``, ``"distance"``, ``"bearing"``), each of shape
-        ``(L, n, n)`` (or ``(n, n)`` for one level). A :class:`~fuzzloc.fuzzy.FuzzyArray`
-        (anything with a ``cuts`` attribute) is accepted too.
-    pairs : Pairs, optional
-        The cuts are in pair form over these pairs, shape ``(L, E)`` (as
-        :attr:`fuzzloc.Result.matrices` of a sparse group, with ``result.pairs``); only
-        the stored pairs are checked (the others are missing, hence hold any value).
-
-    Returns
-    -------
-    dict of str to numpy.ndarray
-        Boolean arrays of shape ``(L, n, n)``.
-
-    Notes
-    -----
-    The diagonal's exact value is 0. A distance ``d`` is inside ``[lo, hi]`` iff
-    ``lo <= d <= hi`` (no tolerance). An angle ``a`` is inside ``[lo, hi]`` iff some
-    ``a + 2 k pi`` lies in it: any cut at least 2 pi wide (or unbounded) contains every
-    angle; otherwise ``k`` is the smallest integer with ``a + 2 k pi >= lo - tol``
-    (computed with ``ceil``) and the test is ``a + 2 k pi <= hi + tol``. The tolerance
-    ``tol = ANGLE_TOLERANCE * (1 + |k|)`` (``1e-12`` per turn) covers the floating-point
-    rounding of the shift and of ``pi``; it is applied only to angles. An empty cut
-    (``nan`` bounds) contains nothing.
-    """
-    exact = _exact_of(truth, pairs)
-    out = {}
-    for name, c in cuts.items():
-        if name not in exact:
-            raise ValueError(f"no exact values for {name!r} (have: {', '.join(exact)})")
-        c = getattr(c, "cuts", c)
-        lo, hi = np.asarray(c.lo, dtype=np.float64), np.asarray(c.hi, dtype=np.float64)
-        e = exact[name]
-        if lo.shape[lo.ndim - e.ndim:] != e.shape:
-            raise ValueError(f"{name} cuts have shape {lo.shape}, expected (L, {', '.join(map(str, e.shape))})")
-        if lo.ndim == e.ndim:
-            lo, hi = lo[None], hi[None]
-        if name == "distance":
-            out[name] = (lo <= e) & (e <= hi)
-            continue
-        with np.errstate(invalid="ignore", over="ignore"):
-            whole = (hi - lo) >= _TWO_PI  # also unbounded cuts; False for empty ones
-            finite = np.isfinite(lo) & np.isfinite(hi)
-            base = np.where(finite, lo, 0.0) - e
-            tol = ANGLE_TOLERANCE * (1.0 + np.abs(np.ceil(base / _TWO_PI)))
-            k = np.ceil((base - tol) / _TWO_PI)
-            shifted = e + k * _TWO_PI
-            out[name] = whole | (finite & (shifted >= lo - tol) & (shifted <= hi + tol))
-    return out
-
-
-def truth_contained(truth, cuts, levels=None, by_name=False, pairs=None):
-    """Per level, whether every exact value lies in its cut.
-
-    Parameters
-    ----------
-    truth : Truth or dict
-        The ground truth, or its exact measurements.
-    cuts : dict of str to IntervalArray
-        Cuts of shape ``(L, n, n)`` by matrix name (see :func:`truth_inside`, which
-        describes the exact test, modulo 2 pi with a ``1e-12`` slack for angles).
-    levels : array_like, optional
-        The L levels; only checked against the cuts' leading axis.
-    by_name : bool
-        Return one array per matrix instead of their conjunction.
-    pairs : Pairs, optional
-        The cuts are in pair form ``(L, E)`` over these pairs (see :func:`truth_inside`).
-
-    Returns
-    -------
-    numpy.ndarray or dict of str to numpy.ndarray
-        Boolean array of shape ``(L,)``: level ``l`` is true iff every entry (diagonal
-        included, as 0) of every matrix contains its exact value at that level. With
-        ``by_name``, a dict of such arrays.
-    """
-    inside = truth_inside(truth, cuts, pairs)
-    per = {k: v.reshape(v.shape[0], -1).all(axis=1) for k, v in inside.items()}
-    if levels is not None:
-        L = np.asarray(levels).reshape(-1).size
-        for k, v in per.items():
-            if v.shape[0] != L:
-                raise ValueError(f"{k} cuts have {v.shape[0]} levels, but {L} levels were given")
-    if by_name:
-        return per
-    if not per:
-        return np.ones(0 if levels is None else np.asarray(levels).reshape(-1).size, dtype=bool)
-    return np.logical_and.reduce(list(per.values()))
