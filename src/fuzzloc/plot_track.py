@@ -303,8 +303,8 @@ def track_figure(result, path=None, levels=None, robots=None, every=None):
     robots : list of int, optional
         Robot indices to draw (default: all).
     every : int, optional
-        Draw the boxes of every ``every``-th step (default: at most :data:`MAX_BOXES` per
-        robot and level); the last step is always drawn.
+        Draw the boxes of every ``every``-th step (default: the smallest giving at most
+        :data:`MAX_BOXES` steps); the last step is always drawn too.
 
     Returns
     -------
@@ -356,8 +356,8 @@ def _anim_artists(ax, levels, robots, faces, base):
     trails = [ax.plot([], [], "-", color=0.6 * base[i, :3], lw=1.0, zorder=20)[0] for i in robots]
     now = ax.scatter(np.zeros(len(robots)), np.zeros(len(robots)), marker="x", s=36,
                      c=0.6 * base[robots, :3], zorder=21)
-    text = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=9, zorder=30,
-                   bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.7})
+    # no bbox behind the text: it would double the text's share of a frame (about half)
+    text = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=9, zorder=30)
     return polys, trails, now, text
 
 
@@ -395,7 +395,10 @@ def _anim_axes(result, levels, robots, steps, dpi):
     fmap = _frame_map(result)
     truth, landmarks = _truth_track(result, fmap), _landmarks(result, fmap)
     bounds = _bounds(result, levels, steps, robots)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     fig, ax = plt.subplots(figsize=(7.2, 5.6), dpi=dpi, constrained_layout=True)
+    FigureCanvasAgg(fig)  # the frames are read from an Agg canvas, whatever the backend
     _xy_axes(ax, result, bounds, truth, landmarks)
     handles = _robot_handles(robots, faces, base, [f"R{i + 1}" for i in robots])
     if truth is not None:
@@ -405,7 +408,8 @@ def _anim_axes(result, levels, robots, steps, dpi):
         handles.append(Line2D([], [], color="k", ls="", marker="^", label="landmarks"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     r = ", ".join(f"{result.levels[l]:.3g}" for l in levels)
-    ax.set_title(f"{result.name}: boxes at r = {r} (lighter: lower)", fontsize=10)
+    # y given: no title placement from the tick labels' extents at each frame
+    ax.set_title(f"{result.name}: boxes at r = {r} (lighter: lower)", fontsize=10, y=1.0)
     return fig, ax, (base, faces, truth, bounds)
 
 
