@@ -602,17 +602,23 @@ _JSON_FAMILY = {TFN: ("tfn", 3), GFN: ("gfn", 3), TRAP: ("trap", 4), INTERVAL: (
 
 
 def _entries_json(e: FuzzyEntries) -> list:
-    """The JSON form of every entry (from the parameter arrays; objects only for OTHER)."""
-    params = e.params.tolist()
-    out = []
-    for k, code in enumerate(e.family.tolist()):
+    """The JSON form of every entry (from the parameter arrays, one family at a time; objects
+    only for OTHER)."""
+    out = [None] * len(e)
+    for code in np.unique(e.family).tolist():
+        at = np.flatnonzero(e.family == code)
         if code == CRISP:
-            out.append(params[k][0])
+            values = e.params[at, 0].tolist()
         elif code == OTHER:
-            out.append(entry_to_json(e.others[k]))
+            values = [entry_to_json(e.others[k]) for k in at.tolist()]
         else:
             name, arity = _JSON_FAMILY[code]
-            out.append({name: _json_bounds(params[k][:arity]) if code == INTERVAL else params[k][:arity]})
+            rows = e.params[at, :arity].tolist()
+            values = [{name: _json_bounds(r)} for r in rows] if code == INTERVAL else [{name: r} for r in rows]
+        if len(at) == len(e):  # one family: its list as it is
+            return values
+        for k, v in zip(at.tolist(), values):
+            out[k] = v
     return out
 
 

@@ -701,8 +701,9 @@ def save_motion(motion: Motion, path) -> None:
                 # numbers, "L<k>" and fuzzy numbers, whose objects never follow one another).
                 fh.write("[\n  " + json.dumps(value)[1:-1].replace("}, {", "},\n  {") + "\n ]")
             elif key == "truth":
+                # A row of numbers per line ("], [" occurs only between rows).
                 fh.write("{" + ",".join(f"\n  {json.dumps(a)}: " + (json.dumps(v) if a == "t" else
-                                        "[" + ",".join("\n   " + json.dumps(r) for r in v) + "\n  ]")
+                                        "[\n   " + json.dumps(v)[1:-1].replace("], [", "],\n   [") + "\n  ]")
                                         for a, v in value.items()) + "\n }")
             else:
                 fh.write(json.dumps(value))
