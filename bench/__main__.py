@@ -4,7 +4,7 @@
     python -m bench SECTION ...      # only these sections, printed (the document is not written)
     python -m bench --render         # docs/benchmarks.md again from bench/results/raw.json
 
-Sections: throughput, poses, small, codac, gtsam, dense, sparse, bandwidth, compile, plot, trackplot.
+Sections: throughput, poses, small, codac, gtsam, dense, sparse, bandwidth, compile, plot, trackplot, campaign.
 Every run keeps what it measured in ``bench/results/raw.json`` (one entry per section, with
 the machine's load average before it) and one CSV per table in ``bench/results/``.
 """
@@ -358,6 +358,21 @@ def render_plot(d):
                        if not p.startswith("python -m")) + _note_load(d) + "\n\n" + t1 + "\n\n" + t2)
 
 
+def run_campaign():
+    from . import campaign_speed  # needs dask[distributed] and pyarrow (the dev extra)
+
+    return campaign_speed.run()
+
+
+def render_campaign(d):
+    from . import campaign_speed
+
+    return ("## Campaigns on Dask\n\n"
+            f"Command: {_run_cmd('campaign')} (`bench/campaign_speed.py`; `.venv/bin/python -m bench.campaign_speed GROUPS` "
+            "prints it). " + _doc_paragraphs(campaign_speed.__doc__, 2).replace("\n", " ") + _note_load(d) + "\n\n"
+            + campaign_speed.markdown(d))
+
+
 SECTIONS = {
     "throughput": (run_throughput, render_throughput),
     "poses": (run_poses, render_poses),
@@ -370,9 +385,11 @@ SECTIONS = {
     "compile": (run_compile, render_compile),
     "plot": (run_plot, render_plot),
     "trackplot": (track_plot_speed.run, track_plot_speed.render),
+    "campaign": (run_campaign, render_campaign),
 }
 #: the order of the document (the targets come first)
-ORDER = ["small", "codac", "gtsam", "dense", "sparse", "bandwidth", "compile", "plot", "trackplot", "throughput", "poses"]
+ORDER = ["small", "codac", "gtsam", "dense", "sparse", "bandwidth", "compile", "plot", "trackplot", "campaign", "throughput",
+         "poses"]
 
 
 # ---------------------------------------------------------------- the targets
@@ -557,6 +574,23 @@ def targets(R) -> str:
             f"matplotlib.pyplot is {mpl:.2f} s in a process of its own and the rest the pavings and drawing.")
         rows.append(["7. `fuzzloc localize examples/paper-example-4.json --plot g.png`, whole process, at most 2 s",
                      f"{c['plot_s']:.2f} s", _yes(ok), cause])
+    # 8. campaigns
+    if "campaign" in R:
+        d = R["campaign"]
+        base, one, two = d["rows"]
+        ok = d["speedup_2_workers"] >= 1.8
+        rows.append([f"8. campaign of {d['groups']} groups of {d['robots']} robots: 2 workers at least 1.8x one",
+                     f"{d['speedup_2_workers']:.2f}x ({two['groups_per_s']:.1f} against {one['groups_per_s']:.1f} groups/s)",
+                     _yes(ok), "" if ok else (
+                         f"localize inside a task takes {1e3 * two['localize_in_task_s']:.1f} ms with 2 workers against "
+                         f"{1e3 * one['localize_in_task_s']:.1f} ms with 1: the 2 cores are shared with the client and the "
+                         "scheduler (writing the rows, handing out the tasks)")])
+        ok = d["overhead_per_task"] <= 0.10
+        rows.append(["8. ... overhead per task against calling `localize` directly at most 10 %",
+                     f"{100 * d['overhead_per_task']:.1f} % ({one['ms_per_group']:.2f} against {base['ms_per_group']:.2f} ms "
+                     "per group)", _yes(ok), "" if ok else (
+                         f"the task's localize takes {1e3 * one['localize_in_task_s']:.2f} ms; the rest is simulating and "
+                         "scoring the group, Dask's hand-off and the Parquet rows")])
     machine_note = ""
     bwn = next((r["bandwidth_gb_s"] for r in R.get("bandwidth", {}).get("rows", [])), None)
     c50 = crow.get(50)
@@ -598,10 +632,11 @@ def _save(name, data):
     (RESULTS / "raw.json").write_text(json.dumps(raw, indent=1, default=str))
     csvs = {"small": lambda d: _small_rows(d), "codac": lambda d: d["rows"], "dense": lambda d: d["rows"],
             "sparse": lambda d: d["rows"], "bandwidth": lambda d: d["rows"], "compile": lambda d: [d],
-            "gtsam": lambda d: d["rows"], "throughput": lambda d: d["rows"], "plot": lambda d: d["cases"] + d["steps"]}
+            "gtsam": lambda d: d["rows"], "throughput": lambda d: d["rows"], "plot": lambda d: d["cases"] + d["steps"],
+            "campaign": lambda d: d["rows"]}
     names = {"small": "small_groups", "codac": "codac_compare", "dense": "fixpoint_scaling", "sparse": "large_sparse",
              "bandwidth": "bandwidth", "compile": "compile_cost", "gtsam": "gtsam_compare", "throughput": "intervals_throughput",
-             "plot": "plot_speed"}
+             "plot": "plot_speed", "campaign": "campaign_speed"}
     if name in csvs:
         _write_rows(names[name], csvs[name](data))
     if name == "gtsam":

@@ -11,19 +11,20 @@ level whose cuts contain the simulated errors (r = 0.5 here).
 
 Cases: bounded noise (the simulator's), biased noise (every distance peak shifted to one side of the
 truth as far as the level-0.5 cut allows), and one outlier (one distance 1.8 times too long plus 5;
-fuzzloc with outliers=1).
+fuzzloc with outliers=1). The noise models and the factor graphs are the campaigns' own
+(``fuzzloc.campaign.noise``, ``fuzzloc.campaign.factor_graph``; ``docs/campaigns.md``).
 """
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
 import fuzzloc
 import fuzzloc.intervals
-from fuzzloc.simulate import exact_measurements, simulate
+from fuzzloc.campaign import factor_graph, noise
+from fuzzloc.simulate import simulate
 
 from .common import markdown_table
 
@@ -32,122 +33,15 @@ GROUPS = 12
 N = 8
 
 
-def _sigma(f):
-    p = f.params
-    if isinstance(f, fuzzloc.fuzzy.GaussianFN):
-        return p[0], max(0.5 * (p[1] + p[2]), 1e-6)
-    if isinstance(f, fuzzloc.fuzzy.TriangularFN):
-        return p[1], max((p[2] - p[0]) / 6, 1e-6)
-    raise TypeError(f)
-
-
-def _wrap(a):
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def _gtsam_azimuth(sc, init, ref):
-    import gtsam
-
-    graph = gtsam.NonlinearFactorGraph()
-    values = gtsam.Values()
-    n = sc.n
-    for i in range(n):
-        values.insert(i, np.array(init[i], dtype=float))
-    graph.add(gtsam.PriorFactorPoint2(ref, np.zeros(2), gtsam.noiseModel.Isotropic.Sigma(2, 1e-6)))
-    for i in range(n):
-        for j in range(n):
-            if i == j or sc.azimuth[i, j] is None or sc.distance[i, j] is None:
-                continue
-            a, sa = _sigma(sc.azimuth[i, j])
-            d, sd = _sigma(sc.distance[i, j])
-            model = gtsam.noiseModel.Diagonal.Sigmas(np.array([sa, sd]))
-
-            def err(this, v, H, a=a, d=d):
-                pi_, pj = v.atPoint2(this.keys()[0]), v.atPoint2(this.keys()[1])
-                dx, dy = pj[0] - pi_[0], pj[1] - pi_[1]
-                r2 = dx * dx + dy * dy
-                r = math.sqrt(r2)
-                e = np.array([_wrap(math.atan2(dx, dy) - a), r - d])
-                if H is not None:
-                    # d atan2(dx, dy) / d(dx, dy) = (dy, -dx) / r²; d r / d(dx, dy) = (dx, dy) / r
-                    J = np.array([[dy / r2, -dx / r2], [dx / r, dy / r]])
-                    H[0] = -J
-                    H[1] = J
-                return e
-
-            graph.add(gtsam.CustomFactor(model, [i, j], err))
-    return graph, values
-
-
-def _gtsam_bearing(sc, init, ref):
-    import gtsam
-
-    graph = gtsam.NonlinearFactorGraph()
-    values = gtsam.Values()
-    n = sc.n
-    for i in range(n):
-        values.insert(i, gtsam.Pose2(*init[i]))
-    graph.add(gtsam.PriorFactorPose2(ref, gtsam.Pose2(0, 0, 0), gtsam.noiseModel.Isotropic.Sigma(3, 1e-6)))
-    for i in range(n):
-        for j in range(n):
-            if i == j or sc.bearing[i, j] is None or sc.distance[i, j] is None:
-                continue
-            b, sb = _sigma(sc.bearing[i, j])
-            d, sd = _sigma(sc.distance[i, j])
-            model = gtsam.noiseModel.Diagonal.Sigmas(np.array([sb, sd]))
-            graph.add(gtsam.BearingRangeFactorPose2(i, j, gtsam.Rot2(b), d, model))
-    return graph, values
-
-
-def _containment_gtsam(kind, result, marginals, truth, ref):
-    inside = []
-    for i in range(len(truth["x"])):
-        if i == ref:
-            continue
-        if kind == "azimuth":
-            est = result.atPoint2(i)
-            cov = marginals.marginalCovariance(i)
-            mu = np.array([est[0], est[1]])
-        else:
-            pose = result.atPose2(i)
-            c3 = marginals.marginalCovariance(i)
-            R = np.array([[math.cos(pose.theta()), -math.sin(pose.theta())], [math.sin(pose.theta()), math.cos(pose.theta())]])
-            cov = R @ c3[:2, :2] @ R.T  # the position block, from the pose's frame to the reference frame
-            mu = np.array([pose.x(), pose.y()])
-        e = np.array([truth["x"][i], truth["y"][i]]) - mu
-        inside.append(float(e @ np.linalg.solve(cov, e)) <= 9.0)
-    return np.array(inside)
-
-
-def _biased(sc):
-    """Distance peaks moved to one side of the truth, as far as the level-0.5 cut allows."""
-    ex = exact_measurements(sc.truth)
-    q = math.sqrt(-2 * math.log(LEVEL)) * 0.999
-    for i in range(sc.n):
-        for j in range(sc.n):
-            f = sc.distance[i, j]
-            if f is None:
-                continue
-            a, s1, s2 = f.params
-            sc.distance[i, j] = fuzzloc.gfn(float(ex["distance"][i, j]) - s2 * q, s1, s2)  # truth at the upper side
-    return sc
-
-
-def _outlier(sc, rng):
-    ex = exact_measurements(sc.truth)
-    while True:
-        i, j = rng.choice(sc.n, 2, replace=False)
-        if sc.distance[i, j] is not None:
-            break
-    v = float(ex["distance"][i, j]) * 1.8 + 5
-    sc.distance[i, j] = fuzzloc.gfn(v, 0.02 * v, 0.02 * v)
-    return sc
+def _covered(kind, result, marginals, truth, ref):
+    """Per robot but the reference, whether its true position lies in the 3-sigma ellipse of its marginal."""
+    mu, cov = factor_graph.positions(kind, result, marginals, len(truth["x"]))
+    inside = factor_graph.inside(mu, cov, np.stack([truth["x"], truth["y"]], axis=1), 3.0)
+    return np.delete(inside, ref)
 
 
 def run(groups=GROUPS, n=N):
     """The table's rows (the compiled engine loaded first, so that no group pays for it)."""
-    import gtsam
-
     from fuzzloc.engine.warm import warm
 
     warm(verbose=False)
@@ -162,9 +56,9 @@ def run(groups=GROUPS, n=N):
                 rng = np.random.default_rng(7000 + g)
                 sc = simulate(n, seed=100 + g, measure=measure, truth_level=LEVEL, angle_spread=0.03, distance_spread=0.04)
                 if case == "biased noise":
-                    sc = _biased(sc)
+                    sc = noise.biased(sc, LEVEL)
                 elif case == "one outlier":
-                    sc = _outlier(sc, rng)
+                    sc = noise.outlier(sc, rng)
                 t0 = time.perf_counter()
                 res = fuzzloc.localize(sc, constraints, levels=(0.2, LEVEL), outliers=1 if case == "one outlier" else 0)
                 t_fz += time.perf_counter() - t0
@@ -178,16 +72,15 @@ def run(groups=GROUPS, n=N):
                 mid_y = np.where(np.isfinite(Y.hi - Y.lo), 0.5 * (Y.lo + Y.hi), 0.0)
                 if kind == "azimuth":
                     init = np.stack([mid_x, mid_y], axis=1)
-                    graph, values = _gtsam_azimuth(sc, init, res.reference)
+                    graph, values = factor_graph.azimuth_graph(sc, init, res.reference)
                 else:
                     H = res.poses["heading"].cuts[1]
                     init = np.stack([mid_x, mid_y, np.where(np.isfinite(H.lo), 0.5 * (H.lo + H.hi), 0.0)], axis=1)
-                    graph, values = _gtsam_bearing(sc, init, res.reference)
+                    graph, values = factor_graph.bearing_graph(sc, init, res.reference)
                 t0 = time.perf_counter()
-                result = gtsam.LevenbergMarquardtOptimizer(graph, values).optimize()
-                marginals = gtsam.Marginals(graph, result)
+                result, marginals, _ = factor_graph.solve(graph, values)
                 t_gt += time.perf_counter() - t0
-                inside = _containment_gtsam(kind, result, marginals, truth, res.reference)
+                inside = _covered(kind, result, marginals, truth, res.reference)
                 gt_in += int(inside.sum())
                 gt_groups += bool(inside.all())
                 robots += len(inside)
@@ -232,16 +125,13 @@ def dense_case(n=100, levels=10, engine="compiled", gtsam_too=True):
                                  "busiest_thread_share", "threads") if k in fz}}
     if not gtsam_too:
         return row
-    import gtsam
-
     init = np.stack([np.where(np.isfinite(X.hi - X.lo), 0.5 * (X.lo + X.hi), 0.0),
                      np.where(np.isfinite(Y.hi - Y.lo), 0.5 * (Y.lo + Y.hi), 0.0)], axis=1)
-    graph, values = _gtsam_azimuth(sc, init, ref)
+    graph, values = factor_graph.azimuth_graph(sc, init, ref)
     t0 = time.perf_counter()
-    result = gtsam.LevenbergMarquardtOptimizer(graph, values).optimize()
-    marginals = gtsam.Marginals(graph, result)
+    result, marginals, _ = factor_graph.solve(graph, values)
     t_gt = time.perf_counter() - t0
-    inside = _containment_gtsam("azimuth", result, marginals, truth, ref)
+    inside = _covered("azimuth", result, marginals, truth, ref)
     row.update({"factors": int(graph.size()), "gtsam_s": t_gt, "gtsam_robots_in": int(inside.sum())})
     return row
 

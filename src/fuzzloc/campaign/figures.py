@@ -64,12 +64,15 @@ def _coverage(fig, cols, ran):
 
 
 def _size_time(fig, cols, ok):
+    from matplotlib.ticker import MaxNLocator
+
     first = cols["level"] == np.nanmin(cols["level"])  # seconds are per group, the same at every level
     for k, (y, mask, agg, label, log) in enumerate(((cols["mean_box_side"], ok, median, "median mean box side", False),
                                                      (cols["seconds"], ok & first, mean, "mean seconds per group", True))):
         ax = fig.add_subplot(1, 2, k + 1)
         _lines(ax, cols, cols["robots"], y, mask, agg, label_level=k == 0)
         ax.set_xlabel("robots")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel(label)
         if log:
             ax.set_yscale("log")

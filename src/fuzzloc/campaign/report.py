@@ -54,6 +54,18 @@ def size_table(cols):
             for k, (m, ms, nr, r) in enumerate(values)]
 
 
+def _in_spec_order(rows, spec, column, key):
+    """Table rows ordered by method and by ``key`` as the spec lists them (values it lacks last),
+    then by the numbers of the other columns (robots, level), as they are sorted already."""
+    methods, values = list(spec.methods), list(getattr(spec, key))
+
+    def rank(row):
+        m, v = row[0], row[column]
+        return (methods.index(m) if m in methods else len(methods), values.index(v) if v in values else len(values), v)
+
+    return sorted(rows, key=rank)  # stable: the numeric order of the other columns is kept
+
+
 def _pct(x):
     return "" if not np.isfinite(x) else f"{100 * x:.1f} %"
 
@@ -89,7 +101,7 @@ def write_report(out, spec, table, progress: str | None = None, figures: bool = 
     out = Path(out)
     cols = columns(table)
     tasks, dup, errors = _facts(cols)
-    cov, size = coverage_table(cols), size_table(cols)
+    cov, size = _in_spec_order(coverage_table(cols), spec, 1, "noise"), _in_spec_order(size_table(cols), spec, 1, "measure")
     images = []
     if figures and len(cols["task"]):
         from .figures import draw

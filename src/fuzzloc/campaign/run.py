@@ -39,12 +39,15 @@ class Progress:
         self.already, self.quiet, self.every = already, quiet, every
         self.stream = stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.t0 = self.shown = time.perf_counter()
+        self.t0 = self.shown = self.first = time.perf_counter()
 
     def left_s(self) -> float | None:
-        """Seconds left at this run's rate (None before its first task)."""
+        """Seconds left at this run's rate since its first task finished (the cluster's start and
+        the workers' loading of the engine are not the tasks' pace); None before two tasks."""
         ran = self.done - self.already
-        return None if ran <= 0 else (time.perf_counter() - self.t0) / ran * (self.total - self.done)
+        if ran < 2:
+            return None
+        return (time.perf_counter() - self.first) / (ran - 1) * (self.total - self.done)
 
     def line(self) -> str:
         left = self.left_s()
@@ -55,6 +58,8 @@ class Progress:
 
     def update(self, failed: bool, final: bool = False):
         if not final:
+            if self.done == self.already:
+                self.first = time.perf_counter()
             self.done += 1
             self.failed += bool(failed)
         now = time.perf_counter()

@@ -56,6 +56,7 @@ def error_rows(p: dict, message: str, methods=None, status: str = "error") -> li
 
 
 def _fuzzloc(sc, p, outliers):
+    """``localize`` on the task's levels, tolerating ``outliers``: ``(result, seconds)``."""
     if not _WARM:  # loading the engine (once per worker process) is no group's time
         from ..engine.warm import warm
 
@@ -84,7 +85,7 @@ def _fuzzloc_rows(p, res, seconds):
 
 
 def _gtsam_rows(sc, p, res):
-    """GTSAM from the midpoints of fuzzloc's boxes at its lowest consistent level."""
+    """GTSAM from the midpoints of fuzzloc's boxes (``res``) at its lowest consistent level."""
     kind = "azimuth" if "azimuth" in p["measure"].split(",") else "bearing"
     if p["measure"] not in ("azimuth,distance", "bearing,distance"):
         return error_rows(p, f"skipped: the gtsam method takes azimuth,distance or bearing,distance, not {p['measure']}",
@@ -125,15 +126,35 @@ def run_task(p: dict) -> list[dict]:
         if p["seed"] in debug.get("fail_seeds", ()):
             raise RuntimeError(f"made to fail by debug.fail_seeds (seed {p['seed']})")
         sc, outliers = make_group(p)
-        res, seconds = _fuzzloc(sc, p, outliers)
     except Exception as exc:  # the task as a whole failed: every method's rows carry the error
         return error_rows(p, _message(exc))
+    runs = {}  # outliers tolerated -> (result, seconds), or the exception it raised
+
+    def fuzzloc_run(k):
+        if k not in runs:
+            try:
+                runs[k] = _fuzzloc(sc, p, k)
+            except Exception as exc:  # kept: the other method that needs it is told the same
+                runs[k] = exc
+        if isinstance(runs[k], Exception):
+            raise runs[k]
+        return runs[k]
+
+    def gtsam_start():
+        """fuzzloc's result GTSAM starts from: the method's own, or without outliers if that one failed."""
+        try:
+            return fuzzloc_run(outliers)[0]
+        except Exception:
+            if not outliers:
+                raise
+            return fuzzloc_run(0)[0]
+
     rows = []
     for method in p["methods"]:
         if method == "fuzzloc":
-            rows += _method_rows(method, lambda: _fuzzloc_rows(p, res, seconds), p)
+            rows += _method_rows(method, lambda: _fuzzloc_rows(p, *fuzzloc_run(outliers)), p)
         elif method == "gtsam":
             reason = factor_graph.unavailable()
             rows += (error_rows(p, f"skipped: {reason}", ["gtsam"], "skipped") if reason
-                     else _method_rows(method, lambda: _gtsam_rows(sc, p, res), p))
+                     else _method_rows(method, lambda: _gtsam_rows(sc, p, gtsam_start()), p))
     return rows
