@@ -380,7 +380,7 @@ def _anim_frame(k, steps, bounds, artists, faces, base, robots, truth, trail, re
         now.set_offsets(np.c_[tx[stop - 1, robots], ty[stop - 1, robots]])
     unb = np.nonzero(_unbounded(x0[0], x1[0], y0[0], y1[0]))[0]
     empty = [f"{result.levels[l]:.3g}" for l in levels if not result.status[l][steps[k]]]
-    text.set_text(f"t = {t - float(result.times[0]):.2f} s (step {steps[k] + 1})"
+    text.set_text(f"t = {t - float(result.times[0]):.2f} s"  # short: a frame's text costs per glyph
                   + (f"\nunbounded: {', '.join(f'R{robots[u] + 1}' for u in unb)}" if unb.size else "")
                   + (f"\nempty at r = {', '.join(empty)}" if empty else ""))
     return [*polys, *trails, now, text]
@@ -448,7 +448,9 @@ def track_animation(result, path, levels=None, robots=None, every=None, fps=10, 
     Returns
     -------
     int
-        The number of frames written: ``len(range(0, S, every))`` for S steps.
+        The number of frames drawn: ``len(range(0, S, every))`` for S steps (Pillow merges
+        identical consecutive frames into a longer one: a group that does not move between
+        steps closer than 0.01 s).
     """
     from matplotlib.animation import FuncAnimation
 
