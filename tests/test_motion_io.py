@@ -9,6 +9,9 @@ import sys
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from test_fuzz_scenarios import _paths, entry_value, json_value  # the scenario fuzzer's JSON strategies
 
 from fuzzloc import fuzzy
 from fuzzloc.cli import main
@@ -295,3 +298,40 @@ def test_a_bad_file_in_a_real_process(tmp_path):
     path.write_text(json.dumps(d))
     p = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "track", str(path)], capture_output=True, text=True)
     assert p.returncode == 2 and p.stderr.strip() == f"fuzzloc: error: {path}: odometry[4].t: must be a finite number, got null"
+
+
+# ---------------------------------------------------------------- fuzzing
+
+
+@st.composite
+def mutated(draw):
+    """The base file with 1 to 3 random edits: a value replaced (any JSON, or a fuzzy number
+    with random parameters), deleted, or a list cut short."""
+    d = base()
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(list(_paths(d))[1:]))
+        parent = d
+        for p in path[:-1]:
+            parent = parent[p]
+        key, kind = path[-1], draw(st.sampled_from(["replace", "delete", "entry", "truncate"]))
+        if kind == "delete":
+            del parent[key]
+        elif kind == "truncate" and isinstance(parent[key], list):
+            parent[key] = parent[key][: draw(st.integers(0, max(0, len(parent[key]) - 1)))]
+        else:
+            parent[key] = draw(entry_value if kind == "entry" else json_value)
+    return d
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mutated())
+def test_fuzzed_files_are_read_or_named_never_a_crash(d):
+    try:
+        m = parse_motion(d, "fuzz.json")
+    except MotionError as exc:
+        assert str(exc).startswith("fuzz.json") and "\n" not in str(exc)
+        return
+    back = parse_motion(json.loads(json.dumps(motion_to_dict(m))), "again.json")
+    assert motion_to_dict(back) == motion_to_dict(m)
+    for part in (m.odometry_cuts([0.5, 1.0]), m.landmark_cuts([0.5]), m.initial_cuts([0.5]).values()):
+        assert all(np.all(~(c.lo > c.hi)) for c in part)
