@@ -33,7 +33,7 @@ drop = [0.0, 0.25]
 
 
 def spec(text=SPEC, **kw):
-    import tomllib
+    from fuzzloc.campaign.spec import tomllib  # tomli before Python 3.11
 
     data = tomllib.loads(text)
     data.update(kw)
@@ -201,6 +201,21 @@ def test_a_failing_task_is_rows_with_its_error():
     assert len(rows) == 4 and all(r["status"] == "error" for r in rows)
     assert all(r["error"] == "RuntimeError: made to fail by debug.fail_seeds (seed 1)" for r in rows)
     assert all(r["truth_kept"] is None for r in rows)
+
+
+def test_a_task_that_raised_outside_run_task_is_rows_with_its_error():
+    # What Dask hands back for a task whose worker died three times, or that it could not run.
+    from types import SimpleNamespace
+
+    from fuzzloc.campaign.run import _rows_of
+
+    p = spec().tasks()[0]
+    exc = RuntimeError("Attempted to run task on 3 different workers,\n all died")
+    rows = _rows_of(SimpleNamespace(status="error"), (RuntimeError, exc, None), p)
+    assert len(rows) == 4 and {r["status"] for r in rows} == {"error"}
+    assert rows[0]["error"] == "RuntimeError: Attempted to run task on 3 different workers, all died"
+    assert _rows_of(SimpleNamespace(status="cancelled"), None, p) is None  # not written: a resume computes it
+    assert _rows_of(SimpleNamespace(status="finished"), ["row"], p) == ["row"]
 
 
 def test_gtsam_absent_is_skipped_with_a_reason(monkeypatch):

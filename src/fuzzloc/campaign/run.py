@@ -166,13 +166,13 @@ class _Batches:
         self.rows, self.flushed = [], time.perf_counter()
 
 
-def _rows_of(future, p):
-    """A finished future's rows; error rows for one that raised outside ``run_task``'s own
-    handling (KilledWorker, ...); None for one cancelled (the scheduler went away: a resume computes it)."""
+def _rows_of(future, result, p):
+    """A finished task's rows; error rows for one that raised outside ``run_task``'s own handling
+    (KilledWorker, ...); None for one cancelled (the scheduler went away: a resume computes it)."""
     if future.status == "finished":
-        return future.result()
+        return result
     if future.status == "error":
-        exc = future.exception()
+        exc = result[1]  # (type, exception, traceback), as_completed's form without raise_errors
         return error_rows(p, " ".join(f"{type(exc).__name__}: {exc}".split()))
     return None
 
@@ -190,9 +190,10 @@ def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report
     try:
         futures = client.map(run_task, todo, key=[f"campaign-{t['task']}-{token}" for t in todo], pure=False)
         by_key = {f.key: t["task"] for f, t in zip(futures, todo)}
-        for f in as_completed(futures):
+        # The results are fetched on the client's event loop as tasks finish, not one round trip at a time here.
+        for f, result in as_completed(futures, with_results=True, raise_errors=False):
             p = params[by_key[f.key]]
-            rows = _rows_of(f, p)
+            rows = _rows_of(f, result, p)
             f.release()
             if rows is None:
                 continue
