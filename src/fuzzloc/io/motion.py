@@ -420,7 +420,11 @@ def _parse(data, source) -> Motion:
 
 
 def _show(v, limit=60) -> str:
-    text = json.dumps(v)
+    """A value as its JSON, shortened (its repr if it is not JSON: a dict built in Python)."""
+    try:
+        text = json.dumps(v)
+    except (TypeError, ValueError):
+        text = repr(v)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
@@ -549,7 +553,7 @@ def _parse_meta(meta, source) -> dict:
         raise MotionError(source, "meta", f"must be an object, got {_kind(meta)}")
     if "dt" in meta:  # the tracker's default step
         dt = meta["dt"]
-        if type(dt) not in (int, float) or not (math.isfinite(dt) and dt > 0):
+        if type(dt) not in (int, float) or not _fits_double(dt) or not (math.isfinite(dt) and dt > 0):
             raise MotionError(source, "meta.dt", f"must be a positive number of seconds, got {_show(dt)}")
     return dict(meta)
 
