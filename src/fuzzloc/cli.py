@@ -278,17 +278,23 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
     from .simulate import simulate
 
     motion = dict(dt=dt, landmarks=landmarks, rate=rate, odometry_rate=odometry_rate, silent=silent)
+    default = "azimuth,distance,bearing" if steps is None else "bearing,distance"
+    names = _names(measure or default, ["azimuth", "distance", "bearing"], "--measure")
     if steps is not None:
         from .cli_simulate_motion import write_moving_group
 
-        write_moving_group(robots, steps, seed=seed, measure=measure, family=family, angle_spread=angle_spread,
-                           distance_spread=distance_spread, truth_level=truth_level, sensing_range=sensing_range,
-                           drop=drop, size=size, out_path=out_path, quiet=quiet, **motion)
+        try:
+            summary = write_moving_group(robots, steps, names, seed=seed, family=family, angle_spread=angle_spread,
+                                         distance_spread=distance_spread, truth_level=truth_level,
+                                         sensing_range=sensing_range, drop=drop, size=size, out_path=out_path, **motion)
+        except ValueError as exc:
+            _fail(str(exc))
+        if not quiet:
+            click.echo(summary)
         return
     given = next((k for k, v in motion.items() if v is not None), None)
     if given is not None:
         _fail(f"--{given.replace('_', '-')}: only for a moving group (give --steps)")
-    names = _names(measure or "azimuth,distance,bearing", ["azimuth", "distance", "bearing"], "--measure")
     size = 100.0 if size is None else size
     try:
         sc = simulate(
