@@ -6,9 +6,9 @@ After one warm-up call (which loads the compiled engine from numba's cache), the
 15 calls (``REPEAT``) of ``fuzzloc.contract`` on ``simulate(n, seed=n)``, levels r = 0.1, ..., 1,
 ``rtol = 1e-4`` (the default). The phases of the best call are timed by wrapping
 functions of ``fuzzloc.solve`` and ``fuzzloc.engine``: the initial cuts and checks
-(``solve._start``), the fixed point (``solve._fixed_point``; for the compiled engine its
+(``solve._prepare``), the fixed point (``solve._solve``; for the compiled engine its
 tables, ``engine.build_problem``, and the propagation alone, ``Propagation.run``) and the
-result (``solve._result``: nested cuts, dense matrices).
+result (``solve._assemble``: nested cuts, dense matrices).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def case(n, engine, repeat=REPEAT):
     first = time.perf_counter() - t0
     best, phases, stats, res = float("inf"), None, {}, None
     for _ in range(repeat):
-        targets = {"start": (S, "_start"), "fixed_point": (S, "_fixed_point"), "result": (S, "_result")}
+        targets = {"start": (S, "_prepare"), "fixed_point": (S, "_solve"), "result": (S, "_assemble")}
         if engine == "compiled":
             targets |= {"tables": (E, "build_problem"), "propagation": (propagate.Propagation, "run")}
         with EngineStats() as es, PhaseTimer(targets) as pt:

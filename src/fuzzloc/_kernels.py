@@ -281,6 +281,10 @@ def _make_crival_backend():
     def arrays(*bounds):
         # One C call over contiguous float64 arrays of one broadcast shape: no per-call
         # validation (our bounds are canonical already), no Interval objects.
+        shape = getattr(bounds[0], "shape", None)
+        if all(type(b) is np.ndarray and b.dtype == np.float64 and b.shape == shape and b.flags.c_contiguous
+               for b in bounds):
+            return bounds  # already so (most calls): nothing to broadcast or copy
         return [np.require(b, np.float64, "C") for b in np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in bounds))]
 
     def unary(name):

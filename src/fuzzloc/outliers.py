@@ -23,7 +23,7 @@ import numpy as np
 
 from .intervals import IntervalArray
 
-__all__ = ["variants", "expand", "join", "OutlierBudgetError"]
+__all__ = ["variants", "variant_count", "expand", "join", "OutlierBudgetError"]
 
 
 class OutlierBudgetError(ValueError):
@@ -40,14 +40,21 @@ def variants(measured: dict, q: int, max_variants: int = 5000):
     for the pair form (entries ``(matrix, e)``, ``e`` a pair's index).
     """
     entries = [(k, *map(int, idx)) for k in sorted(measured) for idx in np.argwhere(measured[k])]
-    q = min(q, len(entries))
-    count = comb(len(entries), q)
+    variant_count(len(entries), q, max_variants)
+    return list(combinations(entries, min(q, len(entries))))
+
+
+def variant_count(measured: int, q: int, max_variants: int = 5000) -> int:
+    """The number of discard sets of :func:`variants` among ``measured`` entries, known before
+    any is built; an :class:`OutlierBudgetError` above ``max_variants``."""
+    q = min(q, measured)
+    count = comb(measured, q)
     if count > max_variants:
         raise OutlierBudgetError(
-            f"tolerating {q} wrong measurement(s) among {len(entries)} takes {count:,} variants, above the limit of "
+            f"tolerating {q} wrong measurement(s) among {measured} takes {count:,} variants, above the limit of "
             f"{max_variants:,} (lower --outliers, or raise max_variants)"
         )
-    return list(combinations(entries, q))
+    return count
 
 
 def expand(box: dict, discards, missing: dict) -> dict:

@@ -7,13 +7,15 @@ from typing import Iterable
 
 import numpy as np
 
+from . import outliers as relax
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
-from .fuzzy import FuzzyArray
 from .errors import ScenarioError
+from .fuzzy import FuzzyArray
 from .intervals import PI_LO
+from .limits import ResourceLimitError, check_resources, estimated_memory_mb
 from .measurements import MISSING, dense_cuts, diagonal_cuts, initial_cuts
-from .names import POSE_KEYS, STATUS_EMPTY, STATUS_OK
+from .names import ANGLE_KEYS, MEASUREMENT_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
 from .pairs import SPARSE_MIN_ROBOTS, Pairs, all_pairs, sparse_pairs
 from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
@@ -59,7 +61,7 @@ def best_connected(scenario: Scenario) -> int:
     """The robot with the most measured entries (from it or to it, every kind), the smallest on a tie:
     the default reference, as the frame's origin far from the measured robots makes every box grow."""
     counts = np.zeros(scenario.n, dtype=np.int64)
-    for kind in ("azimuth", "bearing", "distance"):
+    for kind in MEASUREMENT_KEYS:
         e = scenario.entries(kind) if scenario.has(kind) else None
         if e is not None:
             counts += np.bincount(e.i, minlength=scenario.n) + np.bincount(e.j, minlength=scenario.n)
@@ -84,20 +86,43 @@ def default_constraints(scenario: Scenario) -> tuple:
     return tuple(chosen)
 
 
-def _check_names(constraints):
-    for name in constraints:
-        if name not in CONSTRAINTS:
-            raise ValueError(f"unknown constraint {name!r} (known: {', '.join(CONSTRAINTS)})")
-
-
-def _check_inputs(scenario: Scenario, constraints, levels):
-    """Reject what cannot be contracted, naming the scenario entry and the reason."""
-    if levels.size == 0:
+def _checked_request(scenario, constraints, levels, poses, reference, pose_matrices, engine):
+    """Every argument of :func:`contract` checked once, here: ``(constraints, levels, reference,
+    pose_matrices)`` as the rest of the solver takes them (levels sorted, read-only)."""
+    constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
+    _check_names(constraints)
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
+    lv = np.asarray(sorted(float(r) for r in levels), dtype=float)
+    if lv.size == 0:
         raise ValueError("no level given")
-    if levels[0] < 0 or levels[-1] > 1 or np.isnan(levels).any():
-        raise ValueError(f"levels must lie in [0, 1], got {levels.tolist()}")
-    if len(np.unique(levels)) != len(levels):
-        raise ValueError(f"levels must be distinct, got {levels.tolist()}")
+    if lv[0] < 0 or lv[-1] > 1 or np.isnan(lv).any():
+        raise ValueError(f"levels must lie in [0, 1], got {lv.tolist()}")
+    if len(np.unique(lv)) != len(lv):
+        raise ValueError(f"levels must be distinct, got {lv.tolist()}")
+    lv.setflags(write=False)
+    if poses and pose_matrices is not None:
+        pose_matrices = tuple(pose_matrices)
+        for m in pose_matrices:
+            if m not in MEASUREMENT_KEYS:
+                raise ValueError(f"pose_matrices: {m!r} is not one of azimuth, bearing, distance")
+            if not scenario.has(m):
+                raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
+    if poses:
+        reference = best_connected(scenario) if reference is None else reference
+        if not 0 <= reference < scenario.n:
+            raise ValueError(f"reference robot {reference} is not in 0..{scenario.n - 1}")
+    return constraints, lv, (reference if poses else None), (pose_matrices if poses else None)
+
+
+def _check_names(constraints):
+    unknown = [name for name in constraints if name not in CONSTRAINTS]
+    if unknown:
+        raise ValueError(f"unknown constraint {unknown[0]!r} (known: {', '.join(CONSTRAINTS)})")
+
+
+def _check_measurements(scenario, constraints, levels):
+    """Reject measurements the constraints cannot contract at ``levels``, naming the entry and the reason."""
     for name in constraints:
         for m in CONSTRAINTS[name][0]:
             if not scenario.has(m):
@@ -112,54 +137,6 @@ def _check_inputs(scenario: Scenario, constraints, levels):
                     scenario.source, f"{m}[{e.i[k]}][{e.j[k]}]",
                     f"{e.number(k)!r} has an unbounded support: its levels must be > 0, got r = {levels[0]:g}"
                 )
-
-
-class ResourceLimitError(ValueError):
-    """The problem exceeds a resource limit (robots, memory); the message says which and how to lift it."""
-
-
-def estimated_memory_mb(n: int, L: int, variables: int, entries: int | None = None) -> float:
-    """A generous estimate of the peak memory of the fixed point, in MB.
-
-    Matrices and their copies across a sweep (about 24 arrays of L x ``entries`` doubles per
-    variable matrix; ``entries``, the stored pairs, is n² by default), plus the larger of the
-    reference engine's triple chunks (about 60 temporaries of the chunk budget) and the compiled
-    engine's tables: for each of two triple relations, about ``entries x mean degree / 2``
-    instances, each with its arguments and incidence (48 bytes) and a queue slot per level
-    (5 bytes).
-    """
-    from .constraints.triples import DEFAULT_BUDGET
-
-    entries = n * n if entries is None else max(int(entries), n)
-    matrices = 24 * variables * L * entries * 8
-    chunks = 60 * min(DEFAULT_BUDGET, L * n**3) * 8
-    instances = 2 * entries * (entries / max(n, 1)) / 2
-    tables = instances * (48 + 5 * L)
-    return (matrices + max(chunks, tables)) / 2**20
-
-
-def _physical_memory_mb() -> float | None:
-    import os
-
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
-def _check_resources(n, L, variables, max_robots, max_memory_mb, entries=None):
-    if n > max_robots:
-        raise ResourceLimitError(f"{n} robots exceed the limit of {max_robots} (raise max_robots / --max-robots)")
-    if max_memory_mb is None:
-        phys = _physical_memory_mb()
-        max_memory_mb = 0.8 * phys if phys else None
-    if max_memory_mb is not None:
-        need = estimated_memory_mb(n, L, max(variables, 1), entries)
-        if need > max_memory_mb:
-            raise ResourceLimitError(
-                f"{n} robots at {L} levels need about {need:,.0f} MB, above the limit of {max_memory_mb:,.0f} MB "
-                "(use fewer levels, or raise max_memory_mb / --max-memory)"
-            )
 
 
 def storage_pairs(scenario, matrices) -> Pairs:
@@ -184,7 +161,7 @@ def _check_arcs(scenario, initial, measured, pairs, levels):
 
     ``initial``, ``measured``: the pair-form cuts and masks of :func:`~fuzzloc.measurements.initial_cuts`.
     """
-    for name in ("azimuth", "bearing"):
+    for name in ANGLE_KEYS:
         if name not in initial:
             continue
         cuts = initial[name]
@@ -201,50 +178,111 @@ def _check_arcs(scenario, initial, measured, pairs, levels):
 
 
 @dataclass
-class _Start:
-    """What the fixed point starts from (see :func:`initial_box`)."""
+class _Plan:
+    """A checked request and the box its fixed point starts from (see :func:`_prepare`)."""
 
-    box: dict
+    scenario: object
+    constraints: tuple
+    levels: np.ndarray  # (L,), sorted, read-only
     pairs: Pairs
-    initial: dict
-    measured: dict
+    box: dict  # the start: matrices (V L, E) in pair form, poses (V L, n); V variants of the levels
+    initial: dict  # the measured cuts (L, E), for the result
+    reference: int | None
     frame: str | None
-    variables: int
-    pose_matrices: tuple
+    pose_matrices: tuple  # the matrices the pose relations use; () without poses
+    engine: str = "compiled"
+    threads: int | None = None
+    outliers: int = 0
+    variants: int = 0  # V with outliers (the levels are repeated per variant); 0 without
 
 
-def _start(scenario, constraints, levels, poses, reference, pose_matrices, max_robots, max_memory_mb) -> _Start:
-    """Check the inputs, choose the stored pairs, build the initial cuts (pair form) and poses."""
-    needed = {m for c in constraints for m in CONSTRAINTS.get(c, ((), None))[0]}
-    if poses and pose_matrices is not None:
-        pose_matrices = tuple(pose_matrices)
-        for m in pose_matrices:
-            if m not in ("azimuth", "bearing", "distance"):
-                raise ValueError(f"pose_matrices: {m!r} is not one of azimuth, bearing, distance")
-            if not scenario.has(m):
-                raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
-        needed |= set(pose_matrices)
-    needed = sorted(needed)
-    _check_names(constraints)
-    _check_inputs(scenario, constraints, levels)
+def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_matrices=None, max_robots=5000,
+             max_memory_mb=None, outliers=0, max_variants=5000, engine="compiled", threads=None) -> _Plan:
+    """Check the request once, choose the stored pairs, refuse a run too large, and build the start:
+    the measured cuts in pair form, the poses' domains, and the outlier variants."""
+    constraints, levels, reference, pose_matrices = _checked_request(
+        scenario, constraints, levels, poses, reference, pose_matrices, engine)
+    needed = sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
+    _check_measurements(scenario, constraints, levels)
     pairs = storage_pairs(scenario, needed)
-    variables = len(needed) + (3 if poses else 0)
-    _check_resources(scenario.n, len(levels), variables, max_robots, max_memory_mb, len(pairs))
+    discardable = [k for k in needed if k != "matrix" and scenario.has(k)]
+    variants = 0
+    if outliers:
+        measured_entries = sum(int(np.count_nonzero(e.i != e.j)) for e in map(scenario.entries, discardable))
+        variants = relax.variant_count(measured_entries, outliers, max_variants)
+    check_resources(scenario.n, len(levels) * max(variants, 1), len(needed) + (3 if poses else 0), max_robots,
+                    max_memory_mb, len(pairs))
     # The matrices in pair form (L, E) over the stored pairs, straight from the measured entries.
-    box, is_measured = initial_cuts(scenario, levels, needed, pairs)
-    _check_arcs(scenario, box, is_measured, pairs, levels)
-    initial = dict(box)
-    frame, measured = None, ()
+    box, measured = initial_cuts(scenario, levels, needed, pairs)
+    _check_arcs(scenario, box, measured, pairs, levels)
+    plan = _Plan(scenario, constraints, levels, pairs, box, dict(box), reference, None, (), engine, threads, outliers, variants)
     if poses:
-        if not 0 <= reference < scenario.n:
-            raise ValueError(f"reference robot {reference} is not in 0..{scenario.n - 1}")
-        use = pose_matrices if pose_matrices is not None else tuple(box)
-        measured = tuple(m for m in ("azimuth", "bearing", "distance") if m in box and m in use)
-        if not measured:
-            raise ValueError(f"constraints {constraints} use no azimuth, bearing or distance matrix: nothing to localize")
-        frame = pose_frame(measured)
-        box.update(initial_poses(scenario.n, len(levels), reference, "bearing" in box, frame))
-    return _Start(box, pairs, initial, is_measured, frame, variables, measured)
+        _add_poses(plan, pose_matrices)
+    if outliers:
+        discards = relax.variants({k: measured[k] for k in discardable}, outliers, max_variants)
+        plan.box = relax.expand(plan.box, discards, {k: MISSING[k] for k in discardable})
+    return plan
+
+
+def _add_poses(plan, pose_matrices):
+    """The pose relations' matrices and frame, and the poses' domains, into ``plan``."""
+    box = plan.box
+    use = pose_matrices if pose_matrices is not None else tuple(box)
+    plan.pose_matrices = tuple(m for m in ("azimuth", "bearing", "distance") if m in box and m in use)
+    if not plan.pose_matrices:
+        raise ValueError(f"constraints {plan.constraints} use no azimuth, bearing or distance matrix: nothing to localize")
+    plan.frame = pose_frame(plan.pose_matrices)
+    box.update(initial_poses(plan.scenario.n, len(plan.levels), plan.reference, "bearing" in box, plan.frame))
+
+
+def _solve(plan: _Plan, rtol, max_sweeps, progress):
+    """The fixed point of the constraints (and pose relations) on the plan's box, by its engine."""
+    if plan.engine == "reference":
+        ctc = build_contractor(plan.constraints, plan.pairs)
+        if plan.pose_matrices:
+            ctc = Composition(ctc, PoseContractor(plan.pose_matrices, plan.pairs))
+        return fixpoint(ctc, plan.box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
+    from .engine import contract_box  # compiled on first use (cached on disk by numba)
+
+    # The levels (ascending, in groups of L per outlier variant) are nested: each starts from
+    # the fixed point of the level below.
+    return contract_box(plan.constraints, plan.pairs, plan.box, plan.pose_matrices, rtol=min(rtol, COMPILED_WAKE_RTOL),
+                        max_sweeps=max_sweeps, progress=progress, threads=plan.threads, chain=len(plan.levels))
+
+
+def _assemble(plan: _Plan, box, info) -> Result:
+    """The Result of a fixed point: nested cuts per level, the matrices in pair form for a sparse
+    group and full for a dense one, every entry empty on an empty level."""
+    box = empty_out_levels(box, empty_levels(box))
+    if plan.variants:
+        box = relax.join(box, plan.variants)
+    lv = plan.levels
+    cuts = {k: FuzzyArray.wrap(lv, v).repair_nested().cuts for k, v in box.items()}
+    empty = empty_levels(cuts)
+    matrices = {k: v for k, v in cuts.items() if k not in POSE_KEYS}
+    start = dict(plan.initial)
+    if plan.pairs.complete:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
+        diagonal = {k: diagonal_cuts(plan.scenario, lv, k) for k in matrices}
+        matrices = {k: dense_cuts(k, v, plan.pairs, diagonal[k]) for k, v in matrices.items()}
+        start = {k: dense_cuts(k, v, plan.pairs, diagonal[k]) for k, v in start.items()}
+    # Every entry (stored or not) is empty on an empty level, the poses too.
+    matrices = empty_out_levels(matrices, empty)
+    poses = empty_out_levels({k: v for k, v in cuts.items() if k in POSE_KEYS}, empty) if plan.pose_matrices else {}
+    return Result(
+        levels=lv,
+        constraints=plan.constraints + ((f"outliers={plan.outliers}",) if plan.outliers else ()),
+        matrices={k: FuzzyArray.wrap(lv, v) for k, v in matrices.items()},
+        initial={k: FuzzyArray.wrap(lv, v) for k, v in start.items()},
+        status=[STATUS_EMPTY if e else STATUS_OK for e in empty],
+        sweeps=info.sweeps,
+        seconds=info.seconds,
+        converged=info.converged,
+        poses={k: FuzzyArray.wrap(lv, v) for k, v in poses.items()},
+        reference=plan.reference,
+        frame=plan.frame,
+        truth=plan.scenario.truth,
+        pairs=None if plan.pairs.complete else plan.pairs,
+    )
 
 
 def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS,
@@ -255,11 +293,8 @@ def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, le
     ``(L, E)`` over ``pairs`` (only the measured pairs of a sparse group), the poses
     ``(L, n)`` with ``poses``. The same checks as :func:`contract` are made.
     """
-    levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
-    constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
-    reference = best_connected(scenario) if reference is None else reference
-    start = _start(scenario, constraints, levels, poses, reference, None, max_robots, max_memory_mb)
-    return start.box, start.pairs
+    plan = _prepare(scenario, constraints, levels, poses, reference, None, max_robots, max_memory_mb)
+    return plan.box, plan.pairs
 
 
 def contract(
@@ -327,73 +362,10 @@ def contract(
     Result
         Inconsistent levels are reported ``"empty"`` in ``result.status``.
     """
-    constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
-    if engine not in ENGINES:
-        raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
-    levels = np.asarray(sorted(float(r) for r in levels), dtype=float)
-    reference = best_connected(scenario) if reference is None else reference
-    start = _start(scenario, constraints, levels, poses, reference, pose_matrices, max_robots, max_memory_mb)
-    box, pairs, initial, is_measured, frame, variables = (
-        start.box, start.pairs, start.initial, start.measured, start.frame, start.variables)
-    if outliers:
-        from . import outliers as relax
-
-        discardable = {k: is_measured[k] for k in initial if k != "matrix"}  # (E,) masks of the measured pairs
-        discards = relax.variants(discardable, outliers, max_variants)
-        _check_resources(scenario.n, len(levels) * len(discards), variables, max_robots, max_memory_mb, len(pairs))
-        box = relax.expand(box, discards, {k: MISSING[k] for k in discardable})
-    box, info = _fixed_point(engine, constraints, pairs, box, start.pose_matrices if poses else (), rtol, max_sweeps, progress,
-                             len(levels), threads)
-    return _result(scenario, box, info, pairs, initial, levels, constraints, outliers,
-                   relax.join if outliers else None, len(discards) if outliers else 0, poses, reference, frame)
-
-
-def _fixed_point(engine, constraints, pairs, box, pose_matrices, rtol, max_sweeps, progress, levels, threads=None):
-    """The fixed point of the constraints (and pose relations) on the pair-form box, by ``engine``."""
-    if engine == "reference":
-        ctc = build_contractor(constraints, pairs)
-        if pose_matrices:
-            ctc = Composition(ctc, PoseContractor(pose_matrices, pairs))
-        return fixpoint(ctc, box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
-    from .engine import contract_box  # compiled on first use (cached on disk by numba)
-
-    # The levels (ascending, in groups of `levels` per outlier variant) are nested: each starts
-    # from the fixed point of the level below.
-    return contract_box(constraints, pairs, box, pose_matrices, rtol=min(rtol, COMPILED_WAKE_RTOL),
-                        max_sweeps=max_sweeps, progress=progress, threads=threads, chain=levels)
-
-
-def _result(scenario, box, info, pairs, initial, levels, constraints, outliers, join, variants, poses, reference, frame):
-    """The Result of a fixed point: matrices in pair form for a sparse group, full for a dense one."""
-    box = empty_out_levels(box, empty_levels(box))
-    if join is not None:
-        box = join(box, variants)
-    fuzzy = {k: FuzzyArray(levels, v).repair_nested() for k, v in box.items()}
-    empty = empty_levels({k: f.cuts for k, f in fuzzy.items()})
-    matrices = {k: f.cuts for k, f in fuzzy.items() if k not in POSE_KEYS}
-    start = dict(initial)
-    if pairs.complete:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
-        diagonal = {k: diagonal_cuts(scenario, levels, k) for k in matrices}
-        matrices = {k: dense_cuts(k, v, pairs, diagonal[k]) for k, v in matrices.items()}
-        start = {k: dense_cuts(k, v, pairs, diagonal[k]) for k, v in start.items()}
-    # Every entry (stored or not) is empty on an empty level, the poses too.
-    matrices = empty_out_levels(matrices, empty)
-    pose_cuts = empty_out_levels({k: f.cuts for k, f in fuzzy.items() if k in POSE_KEYS}, empty) if poses else {}
-    return Result(
-        levels=levels,
-        constraints=constraints + ((f"outliers={outliers}",) if outliers else ()),
-        matrices={k: FuzzyArray(levels, v) for k, v in matrices.items()},
-        initial={k: FuzzyArray(levels, v) for k, v in start.items()},
-        status=[STATUS_EMPTY if e else STATUS_OK for e in empty],
-        sweeps=info.sweeps,
-        seconds=info.seconds,
-        converged=info.converged,
-        poses={k: FuzzyArray(levels, v) for k, v in pose_cuts.items()},
-        reference=reference if poses else None,
-        frame=frame,
-        truth=scenario.truth,
-        pairs=None if pairs.complete else pairs,
-    )
+    plan = _prepare(scenario, constraints, levels, poses, reference, pose_matrices, max_robots, max_memory_mb,
+                    outliers, max_variants, engine, threads)
+    box, info = _solve(plan, rtol, max_sweeps, progress)
+    return _assemble(plan, box, info)
 
 
 def localize(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS, reference=None, **kw) -> Result:

@@ -40,8 +40,9 @@ __all__ = [
 
 
 def _point(v) -> IntervalArray:
-    v = np.asarray(v, dtype=np.float64)
-    return IntervalArray(v, v)
+    """``[v, v]`` (a copy of ``v``'s doubles; an infinite ``v`` is empty, as in the constructor)."""
+    v = np.array(v, dtype=np.float64, order="C")
+    return IntervalArray.wrap(v, v.copy())
 
 
 def _linear_cut(a, b, c, d, r) -> IntervalArray:
@@ -56,7 +57,7 @@ def _linear_cut(a, b, c, d, r) -> IntervalArray:
     # r = 0 and r = 1 give exact cuts: the support and the core, with no rounding at all.
     lo = np.where(r == 0, a, np.where(r == 1, b, lo))
     hi = np.where(r == 0, d, np.where(r == 1, c, hi))
-    return IntervalArray(lo, hi)
+    return IntervalArray.wrap(lo, hi)
 
 
 def _linear_membership(a, b, c, d, x):
@@ -190,19 +191,39 @@ def _gauss_cut(a, s1, s2, r) -> IntervalArray:
     ``r = 0`` gives the support (a half-line or the line where a spread is positive).
     """
     r = np.asarray(r, dtype=np.float64)
-    # t depends on the level only: computed on the levels' own shape, then broadcast
-    # (elementwise, hence the same enclosure as on the broadcast shape).
-    t = iv.sqrt(-2.0 * iv.log(_point(np.where(r > 0, r, 1.0))))
+    t = _gauss_factor(r)
     a, s1, s2, r = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (a, s1, s2)), r)
     pos = r > 0
-    t = t.broadcast_to(r.shape)
+    t = t.broadcast_to(r.shape).copy()  # contiguous, as every operand below: the kernels take them as they are
     A = _point(a)
     lo = np.minimum((A - _point(s1) * t).lo, a)
     hi = np.maximum((A + _point(s2) * t).hi, a)
     # A zero spread is a vertical side, and r = 1 the core {a}: exact, with no rounding.
     lo = np.where((s1 == 0) | (r == 1), a, np.where(pos, lo, -np.inf))
     hi = np.where((s2 == 0) | (r == 1), a, np.where(pos, hi, np.inf))
-    return IntervalArray(lo, hi)
+    return IntervalArray.wrap(lo, hi)
+
+
+def _gauss_factor(r: np.ndarray) -> IntervalArray:
+    """``sqrt(-2 ln r)`` enclosed, on the levels' own shape (then broadcast: elementwise, hence
+    the same enclosure as on the broadcast shape); 0 where ``r <= 0`` (unused there).
+
+    Remembered for the last few level grids and backends: a solver cuts every entry of every
+    matrix at the same levels, call after call.
+    """
+    key = (iv.backend_name(), r.shape, r.tobytes())
+    t = _GAUSS_FACTORS.pop(key, None)
+    if t is None:
+        t = iv.sqrt(-2.0 * iv.log(_point(np.where(r > 0, r, 1.0))))
+        t.lo.setflags(write=False)
+        t.hi.setflags(write=False)
+    _GAUSS_FACTORS[key] = t  # the most recent last
+    while len(_GAUSS_FACTORS) > 16:
+        del _GAUSS_FACTORS[next(iter(_GAUSS_FACTORS))]
+    return t
+
+
+_GAUSS_FACTORS: dict = {}
 
 
 @dataclass(frozen=True, repr=False)
