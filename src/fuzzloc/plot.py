@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .names import POSE_KEYS
+from .poses import gauge_robots
+from .regions import pavings
+
 __all__ = ["membership_axes", "membership_figure", "save_figure"]
 
 
@@ -116,78 +120,39 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     plt = _use_agg()
     import matplotlib
     from matplotlib import cm, colors
-    from matplotlib.patches import Wedge
 
-    L = len(result.levels)
     if levels is None:
         levels = np.flatnonzero(result.ok_levels).tolist()
     norm = colors.Normalize(vmin=0.0, vmax=1.0)
     cmap = matplotlib.colormaps["viridis"]
     fig, ax = plt.subplots(figsize=(7, 6.2), constrained_layout=True)
     X, Y = result.poses["x"].cuts, result.poses["y"].cuts
-    n = X.shape[1]
-    finite = np.isfinite(X.lo[levels]) & np.isfinite(X.hi[levels]) & np.isfinite(Y.lo[levels]) & np.isfinite(Y.hi[levels])
     order = sorted(levels, key=lambda l: result.levels[l])  # higher levels drawn on top
-    if paving_depth > 0 and levels:
-        from .regions import pavings
-
-        # Every region of every level in one batch; the unbounded ones are left out below.
-        pv = pavings(result, levels=order, depth=paving_depth)
-        bl, bx, by = pv.level, pv.x, pv.y
-    else:
-        ll, rr = np.meshgrid(np.asarray(order, dtype=int), np.arange(n), indexing="ij")
-        bl, bx, by = ll.ravel(), X[ll.ravel(), rr.ravel()], Y[ll.ravel(), rr.ravel()]
+    bl, bx, by = _region_boxes(result, order, paving_depth)
     drawn = np.isfinite(bx.lo) & np.isfinite(bx.hi) & np.isfinite(by.lo) & np.isfinite(by.hi)
     for l in order:
         sel = drawn & (bl == l)
         if sel.any():
             ax.add_collection(_boxes(bx[sel], by[sel], cmap(norm(result.levels[l])), outlined=paving_depth <= 0))
     truth = result.truth_in_frame()
-    lo_x = np.nanmin(np.where(finite, X.lo[levels], np.nan)) if finite.any() else -1
-    hi_x = np.nanmax(np.where(finite, X.hi[levels], np.nan)) if finite.any() else 1
-    lo_y = np.nanmin(np.where(finite, Y.lo[levels], np.nan)) if finite.any() else -1
-    hi_y = np.nanmax(np.where(finite, Y.hi[levels], np.nan)) if finite.any() else 1
     ax.plot([0.0], [0.0], "o", color="black", ms=5, label=f"reference R{result.reference + 1}", zorder=6)
     if truth is not None:
         ax.plot(truth["x"], truth["y"], "x", color="red", ms=7, mew=1.8, label="true position", zorder=5)
-        lo_x, hi_x = min(lo_x, truth["x"].min()), max(hi_x, truth["x"].max())
-        lo_y, hi_y = min(lo_y, truth["y"].min()), max(hi_y, truth["y"].max())
+    lo_x, hi_x, lo_y, hi_y = _extent(X, Y, levels, truth)
     span = max(hi_x - lo_x, hi_y - lo_y, 1e-9)
-    rad = heading_radius or 0.04 * span
     if "heading" in result.poses:
-        H = result.poses["heading"].cuts
-        l0 = min(levels, key=lambda l: result.levels[l]) if levels else 0
-        for i in range(n):
-            cx, cy = 0.5 * (X.lo[l0, i] + X.hi[l0, i]), 0.5 * (Y.lo[l0, i] + Y.hi[l0, i])
-            if not (np.isfinite(cx) and np.isfinite(cy)) or np.isnan(H.lo[l0, i]):
-                continue
-            t1, t2 = np.degrees(H.lo[l0, i]), np.degrees(H.hi[l0, i])
-            if t2 - t1 >= 360:
-                continue
-            ax.add_patch(Wedge((cx, cy), rad, t1, t2, facecolor="orange", edgecolor="darkorange", alpha=0.8,
-                               label="heading (lowest level)" if i == 0 else None))
-    for i in range(n):
-        l0 = levels[0] if levels else 0
-        if np.isfinite(X.hi[l0, i]) and np.isfinite(Y.hi[l0, i]):
-            ax.annotate(f"R{i + 1}", (X.hi[l0, i], Y.hi[l0, i]), fontsize=8, xytext=(2, 2), textcoords="offset points")
+        _heading_wedges(ax, result, levels, heading_radius or 0.04 * span)
+    l0 = levels[0] if levels else 0
+    for i in np.flatnonzero(np.isfinite(X.hi[l0]) & np.isfinite(Y.hi[l0])):
+        ax.annotate(f"R{i + 1}", (X.hi[l0, i], Y.hi[l0, i]), fontsize=8, xytext=(2, 2), textcoords="offset points")
     pad = 0.06 * span
     ax.set_xlim(lo_x - pad, hi_x + pad)
     ax.set_ylim(lo_y - pad, hi_y + pad)
     ax.set_aspect("equal")
-    if result.frame == "world":
-        frame = "east"
-    elif result.frame == "distances":
-        from .poses import gauge_robots
-
-        frame = f"towards R{gauge_robots(n, result.reference)[0] + 1}"
-    else:
-        frame = f"along R{result.reference + 1}'s heading"
-    ax.set_xlabel(f"x ({frame}), relative to R{result.reference + 1}")
-    ax.set_ylabel("y (north)" if result.frame == "world" else "y")
+    _frame_labels(ax, result, X.shape[1])
     ax.grid(True, alpha=0.3)
-    sm = cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(sm, ax=ax, label="level r")
-    handles, labels = ax.get_legend_handles_labels()
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="level r")
+    handles, _ = ax.get_legend_handles_labels()
     if handles:
         # Matplotlib's loc="best" tests every path of every collection (seconds for a
         # paving): the corner that meets the fewest boxes and true positions instead.
@@ -198,3 +163,54 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
         ax.legend(loc=_legend_corner(ax.get_xlim(), ax.get_ylim(), x0, x1, y0, y1, len(handles)), fontsize=8)
     ax.set_title(title or f"Localization ({', '.join(result.constraints)})", fontsize=11)
     return fig
+
+
+def _region_boxes(result, order, paving_depth):
+    """``(level, bx, by)`` of the boxes drawn: the position boxes, or with ``paving_depth`` the
+    pavings of every region of every level in one batch (the unbounded ones are left as boxes)."""
+    X, Y = result.poses["x"].cuts, result.poses["y"].cuts
+    if paving_depth > 0 and order:
+        pv = pavings(result, levels=order, depth=paving_depth)
+        return pv.level, pv.x, pv.y
+    ll, rr = np.meshgrid(np.asarray(order, dtype=int), np.arange(X.shape[1]), indexing="ij")
+    return ll.ravel(), X[ll.ravel(), rr.ravel()], Y[ll.ravel(), rr.ravel()]
+
+
+def _extent(X, Y, levels, truth):
+    """The data extent ``(lo_x, hi_x, lo_y, hi_y)``: the bounded boxes of ``levels`` and the true positions."""
+    finite = np.isfinite(X.lo[levels]) & np.isfinite(X.hi[levels]) & np.isfinite(Y.lo[levels]) & np.isfinite(Y.hi[levels])
+    if finite.any():
+        lo_x, hi_x = np.nanmin(np.where(finite, X.lo[levels], np.nan)), np.nanmax(np.where(finite, X.hi[levels], np.nan))
+        lo_y, hi_y = np.nanmin(np.where(finite, Y.lo[levels], np.nan)), np.nanmax(np.where(finite, Y.hi[levels], np.nan))
+    else:
+        lo_x, hi_x, lo_y, hi_y = -1.0, 1.0, -1.0, 1.0
+    if truth is not None:
+        lo_x, hi_x = min(lo_x, truth["x"].min()), max(hi_x, truth["x"].max())
+        lo_y, hi_y = min(lo_y, truth["y"].min()), max(hi_y, truth["y"].max())
+    return lo_x, hi_x, lo_y, hi_y
+
+
+def _heading_wedges(ax, result, levels, radius):
+    """Each robot's heading arc at the lowest drawn level, as a wedge at its box's centre."""
+    from matplotlib.patches import Wedge
+
+    X, Y, H = (result.poses[k].cuts for k in POSE_KEYS)
+    l0 = min(levels, key=lambda l: result.levels[l]) if levels else 0
+    cx, cy = 0.5 * (X.lo[l0] + X.hi[l0]), 0.5 * (Y.lo[l0] + Y.hi[l0])
+    t1, t2 = np.degrees(H.lo[l0]), np.degrees(H.hi[l0])
+    shown = np.isfinite(cx) & np.isfinite(cy) & ~np.isnan(H.lo[l0]) & (t2 - t1 < 360)
+    for k, i in enumerate(np.flatnonzero(shown)):
+        ax.add_patch(Wedge((cx[i], cy[i]), radius, t1[i], t2[i], facecolor="orange", edgecolor="darkorange", alpha=0.8,
+                           label="heading (lowest level)" if k == 0 else None))
+
+
+def _frame_labels(ax, result, n):
+    """The axes' labels: the frame's x axis, relative to the reference robot."""
+    if result.frame == "world":
+        frame = "east"
+    elif result.frame == "distances":
+        frame = f"towards R{gauge_robots(n, result.reference)[0] + 1}"
+    else:
+        frame = f"along R{result.reference + 1}'s heading"
+    ax.set_xlabel(f"x ({frame}), relative to R{result.reference + 1}")
+    ax.set_ylabel("y (north)" if result.frame == "world" else "y")
