@@ -18,7 +18,8 @@ s21 = res.matrices["matrix"].cuts[:, 1, 0]
 for r, lo, hi in zip(levels, s21.lo, s21.hi):
     print(f"r = {r:.1f}: C_sym(S21) = [{lo:.4g}, {hi:.4g}]")
 expected = fuzzloc.tfn(1, 3, 4).cut(levels)
-assert np.allclose(s21.lo, expected.lo) and np.allclose(s21.hi, expected.hi), "C_sym(tfn(-1,3,5)) must be tfn(1,3,4)"
+if not (np.allclose(s21.lo, expected.lo) and np.allclose(s21.hi, expected.hi)):
+    sys.exit("plot_01: C_sym(tfn(-1,3,5)) is not tfn(1,3,4), as the paper's Table 1 has it")
 out = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else HERE
 before = res.initial["matrix"].cuts[:, 1, 0]
 fig = membership_figure([("before", levels, before.lo, before.hi, {}), ("after", levels, s21.lo, s21.hi, {"lw": 2})], xlabel="S21")

@@ -36,7 +36,7 @@ import numpy as np
 from . import fuzzy
 from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries
 from .errors import ScenarioError
-from .names import ANGLE_KEYS, MATRIX_KEYS, MEASUREMENT_KEYS
+from .names import ANGLE_KEYS, MATRIX_KEYS, MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, sparse_pairs
 
 __all__ = ["ScenarioError", "Scenario", "Truth", "load_scenario", "parse_scenario", "save_scenario", "entry_to_json"]
@@ -564,11 +564,11 @@ def _peak_and_top(number):
 def _parse_truth(t, n, source):
     if not isinstance(t, dict):
         raise ScenarioError(source, "truth", f"must be an object with x, y (and heading), got {_kind(t)}")
-    unknown = sorted(set(t) - {"x", "y", "heading"})
+    unknown = sorted(set(t) - set(POSE_KEYS))
     if unknown:
         raise ScenarioError(source, f"truth.{unknown[0]}", "unknown key (known: x, y, heading)")
     vals = {}
-    for k in ("x", "y", "heading"):
+    for k in POSE_KEYS:
         if k not in t or t[k] is None:
             if k == "heading":
                 continue

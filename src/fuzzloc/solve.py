@@ -30,6 +30,8 @@ ENGINES = ("compiled", "reference")
 #: fraction of its width (or ``rtol``, if smaller): propagation is cheap, so it goes further
 #: than the reference engine's sweeps at the same ``rtol`` (equal or tighter results)
 COMPILED_WAKE_RTOL = 1e-6
+#: the matrices the pose relations can use, in the order they are given to them
+POSE_MATRICES = ("azimuth", "bearing", "distance")
 
 
 #: constraint name -> (matrices it needs, factory taking the Pairs set, or None for full matrices)
@@ -54,6 +56,10 @@ def build_contractor(constraints: Iterable[str], pairs: Pairs | None = None) -> 
     """
     constraints = tuple(constraints)
     _check_names(constraints)
+    return _joint_contractor(constraints, pairs)
+
+
+def _joint_contractor(constraints, pairs):
     return Composition(*(CONSTRAINTS[name][1](pairs) for name in constraints))
 
 
@@ -104,8 +110,8 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     if poses and pose_matrices is not None:
         pose_matrices = tuple(pose_matrices)
         for m in pose_matrices:
-            if m not in MEASUREMENT_KEYS:
-                raise ValueError(f"pose_matrices: {m!r} is not one of azimuth, bearing, distance")
+            if m not in POSE_MATRICES:
+                raise ValueError(f"pose_matrices: {m!r} is not one of {', '.join(POSE_MATRICES)}")
             if not scenario.has(m):
                 raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
     if poses:
@@ -228,7 +234,7 @@ def _add_poses(plan, pose_matrices):
     """The pose relations' matrices and frame, and the poses' domains, into ``plan``."""
     box = plan.box
     use = pose_matrices if pose_matrices is not None else tuple(box)
-    plan.pose_matrices = tuple(m for m in ("azimuth", "bearing", "distance") if m in box and m in use)
+    plan.pose_matrices = tuple(m for m in POSE_MATRICES if m in box and m in use)
     if not plan.pose_matrices:
         raise ValueError(f"constraints {plan.constraints} use no azimuth, bearing or distance matrix: nothing to localize")
     plan.frame = pose_frame(plan.pose_matrices)
@@ -238,7 +244,7 @@ def _add_poses(plan, pose_matrices):
 def _solve(plan: _Plan, rtol, max_sweeps, progress):
     """The fixed point of the constraints (and pose relations) on the plan's box, by its engine."""
     if plan.engine == "reference":
-        ctc = build_contractor(plan.constraints, plan.pairs)
+        ctc = _joint_contractor(plan.constraints, plan.pairs)  # the names are checked already
         if plan.pose_matrices:
             ctc = Composition(ctc, PoseContractor(plan.pose_matrices, plan.pairs))
         return fixpoint(ctc, plan.box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
