@@ -4,7 +4,8 @@
     python -m bench SECTION ...      # only these sections, printed (the document is not written)
     python -m bench --render         # docs/benchmarks.md again from bench/results/raw.json
 
-Sections: throughput, poses, small, codac, gtsam, dense, sparse, bandwidth, compile, plot, trackplot, campaign.
+Sections: throughput, poses, small, codac, gtsam, dense, sparse, bandwidth, compile, plot, trackplot, campaign,
+tracking, gtsam-tracking.
 Every run keeps what it measured in ``bench/results/raw.json`` (one entry per section, with
 the machine's load average before it) and one CSV per table in ``bench/results/``.
 """
@@ -18,7 +19,7 @@ import pathlib
 import sys
 
 from . import bandwidth, codac_compare, compile_cost, fixpoint_scaling, intervals_throughput, plot_speed, pose_widths, small_groups
-from . import track_plot_speed
+from . import gtsam_tracking, track_plot_speed, tracking
 from .common import git_rev, load_average, machine, markdown_table, run_case, run_case_timed
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -386,10 +387,12 @@ SECTIONS = {
     "plot": (run_plot, render_plot),
     "trackplot": (track_plot_speed.run, track_plot_speed.render),
     "campaign": (run_campaign, render_campaign),
+    "tracking": (tracking.run, tracking.render),
+    "gtsam-tracking": (gtsam_tracking.run, gtsam_tracking.render),
 }
 #: the order of the document (the targets come first)
-ORDER = ["small", "codac", "gtsam", "dense", "sparse", "bandwidth", "compile", "plot", "trackplot", "campaign", "throughput",
-         "poses"]
+ORDER = ["small", "codac", "gtsam", "dense", "sparse", "bandwidth", "compile", "plot", "trackplot", "campaign", "tracking",
+         "gtsam-tracking", "throughput", "poses"]
 
 
 # ---------------------------------------------------------------- the targets
@@ -591,6 +594,9 @@ def targets(R) -> str:
                      "per group)", _yes(ok), "" if ok else (
                          f"the task's localize takes {1e3 * one['localize_in_task_s']:.2f} ms; the rest is simulating and "
                          "scoring the group, Dask's hand-off and the Parquet rows")])
+    # 9. tracking
+    if "tracking" in R:
+        rows += tracking.target_rows(R["tracking"])
     machine_note = ""
     bwn = next((r["bandwidth_gb_s"] for r in R.get("bandwidth", {}).get("rows", [])), None)
     c50 = crow.get(50)
@@ -633,10 +639,11 @@ def _save(name, data):
     csvs = {"small": lambda d: _small_rows(d), "codac": lambda d: d["rows"], "dense": lambda d: d["rows"],
             "sparse": lambda d: d["rows"], "bandwidth": lambda d: d["rows"], "compile": lambda d: [d],
             "gtsam": lambda d: d["rows"], "throughput": lambda d: d["rows"], "plot": lambda d: d["cases"] + d["steps"],
-            "campaign": lambda d: d["rows"]}
+            "campaign": lambda d: d["rows"], "tracking": tracking.csv_rows, "gtsam-tracking": gtsam_tracking.csv_rows}
     names = {"small": "small_groups", "codac": "codac_compare", "dense": "fixpoint_scaling", "sparse": "large_sparse",
              "bandwidth": "bandwidth", "compile": "compile_cost", "gtsam": "gtsam_compare", "throughput": "intervals_throughput",
-             "plot": "plot_speed", "campaign": "campaign_speed"}
+             "plot": "plot_speed", "campaign": "campaign_speed", "tracking": "tracking_mrclam",
+             "gtsam-tracking": "gtsam_tracking"}
     if name in csvs:
         _write_rows(names[name], csvs[name](data))
     if name == "gtsam":
