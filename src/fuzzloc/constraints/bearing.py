@@ -14,9 +14,13 @@ from ..reverse import bwd_add, bwd_sub
 from .triples import DEFAULT_BUDGET, TripleContractor
 
 
+#: the entries of eq. 39's first line, by (matrix, role)
+_ENTRIES = tuple(("bearing", r) for r in ("ij", "ik", "jk", "ji", "ki", "kj"))
+
+
 def angle_sum_chunk(get):
     """Forward-backward contraction of eq. 39's first line on one chunk of triples."""
-    b_ij, b_ik, b_jk, b_ji, b_ki, b_kj = (get("bearing", r) for r in ("ij", "ik", "jk", "ji", "ki", "kj"))
+    b_ij, b_ik, b_jk, b_ji, b_ki, b_kj = (get(*k) for k in _ENTRIES)
     e1, e2, e3 = b_ij - b_ik, b_jk - b_ji, b_ki - b_kj
     e12 = e1 + e2
     s = same_angle(e12 + e3, I.PI)
@@ -25,14 +29,7 @@ def angle_sum_chunk(get):
     b_ij, b_ik = bwd_sub(e1, b_ij, b_ik)
     b_jk, b_ji = bwd_sub(e2, b_jk, b_ji)
     b_ki, b_kj = bwd_sub(e3, b_ki, b_kj)
-    return {
-        ("bearing", "ij"): b_ij,
-        ("bearing", "ik"): b_ik,
-        ("bearing", "jk"): b_jk,
-        ("bearing", "ji"): b_ji,
-        ("bearing", "ki"): b_ki,
-        ("bearing", "kj"): b_kj,
-    }
+    return dict(zip(_ENTRIES, (b_ij, b_ik, b_jk, b_ji, b_ki, b_kj)))
 
 
 class Bearing(TripleContractor):

@@ -10,7 +10,6 @@ robot are minus the azimuth differences, so the same corrected form holds for be
 
 from __future__ import annotations
 
-
 from .. import intervals as I
 from ..reverse import bwd_mul, bwd_sin, bwd_sub, bwd_where_narrowed
 from .triples import DEFAULT_BUDGET, TripleContractor
@@ -24,9 +23,10 @@ def law_of_sines_chunk(angle: str):
     five intervals (through the expression tree; exact for each single occurrence).
     """
 
+    entries = tuple((angle, r) for r in ("ik", "ij", "kj", "ki")) + (("distance", "ij"), ("distance", "kj"))
+
     def chunk(get):
-        a_ik, a_ij, a_kj, a_ki = (get(angle, r) for r in ("ik", "ij", "kj", "ki"))
-        d_ij, d_kj = get("distance", "ij"), get("distance", "kj")
+        a_ik, a_ij, a_kj, a_ki, d_ij, d_kj = (get(*k) for k in entries)
         s1, s2 = a_ik - a_ij, a_kj - a_ki
         f1, f2 = I.sin(s1), I.sin(s2)
         q = I.intersect(f1 * d_ij, f2 * d_kj)
@@ -35,14 +35,7 @@ def law_of_sines_chunk(angle: str):
         s1, s2 = bwd_where_narrowed(bwd_sin, t1, f1, s1), bwd_where_narrowed(bwd_sin, t2, f2, s2)
         a_ik, a_ij = bwd_sub(s1, a_ik, a_ij)
         a_kj, a_ki = bwd_sub(s2, a_kj, a_ki)
-        return {
-            (angle, "ik"): a_ik,
-            (angle, "ij"): a_ij,
-            (angle, "kj"): a_kj,
-            (angle, "ki"): a_ki,
-            ("distance", "ij"): d_ij,
-            ("distance", "kj"): d_kj,
-        }
+        return dict(zip(entries, (a_ik, a_ij, a_kj, a_ki, d_ij, d_kj)))
 
     return chunk
 

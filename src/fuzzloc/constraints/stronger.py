@@ -12,6 +12,7 @@ from .. import intervals as I
 from ..reverse import bwd_add, bwd_cos, bwd_mul, bwd_sin, bwd_sqr, bwd_sub
 from .triples import DEFAULT_BUDGET, TripleContractor
 
+
 def _sum_zero(a, b, c):
     """Contract ``a + b + c = 0``: each term to the hull of minus the sum of the other two."""
     a = I.intersect(a, -(b + c))
@@ -39,10 +40,13 @@ def loop_chunk(get):
     return out
 
 
+#: the entries of the law of cosines at robot i, by (matrix, role)
+_COSINE_ENTRIES = (("distance", "ij"), ("distance", "ik"), ("distance", "jk"), ("bearing", "ik"), ("bearing", "ij"))
+
+
 def cosines_chunk(get):
     """Forward-backward contraction of the law of cosines at robot i."""
-    d_ij, d_ik, d_jk = (get("distance", r) for r in ("ij", "ik", "jk"))
-    b_ik, b_ij = get("bearing", "ik"), get("bearing", "ij")
+    d_ij, d_ik, d_jk, b_ik, b_ij = (get(*k) for k in _COSINE_ENTRIES)
     delta = b_ik - b_ij
     cs = I.cos(delta)
     A, B, P = I.sqr(d_ij), I.sqr(d_ik), d_ij * d_ik
@@ -57,13 +61,7 @@ def cosines_chunk(get):
     d_ij, d_ik = bwd_sqr(A, d_ij), bwd_sqr(B, d_ik)  # bwd_sqr keeps within its argument: no intersect needed
     delta = bwd_cos(cs, delta)
     b_ik, b_ij = bwd_sub(delta, b_ik, b_ij)
-    return {
-        ("distance", "ij"): d_ij,
-        ("distance", "ik"): d_ik,
-        ("distance", "jk"): d_jk,
-        ("bearing", "ik"): b_ik,
-        ("bearing", "ij"): b_ij,
-    }
+    return dict(zip(_COSINE_ENTRIES, (d_ij, d_ik, d_jk, b_ik, b_ij)))
 
 
 class AzimuthLoop(TripleContractor):

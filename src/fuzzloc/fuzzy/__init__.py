@@ -45,64 +45,10 @@ operations), :mod:`~fuzzloc.fuzzy.array` (``FuzzyArray``) and :mod:`~fuzzloc.fuz
 """
 
 
-from .array import FuzzyArray
-from .levels import FuzzyNumberError, LevelError, check_levels
-from .numbers import (
-    CrispFN,
-    CutsFN,
-    FuzzyNumber,
-    GaussianFN,
-    IntervalFN,
-    TrapezoidalFN,
-    TriangularFN,
-    crisp,
-    from_cuts,
-    gfn,
-    interval_fn,
-    tfn,
-    trap,
-)
-from .ops import (
-    INCLUSION_LEVELS,
-    FuzzyIntersection,
-    FuzzySet,
-    FuzzyUnion,
-    hypograph,
-    hypograph_polygon,
-    includes,
-    intersection,
-    is_included,
-    is_subset,
-    union,
-)
+from . import array, levels, numbers, ops
+from .array import *  # noqa: F401,F403 (each submodule's __all__ is its public names)
+from .levels import *  # noqa: F401,F403
+from .numbers import *  # noqa: F401,F403
+from .ops import *  # noqa: F401,F403
 
-__all__ = [
-    "FuzzyNumberError",
-    "LevelError",
-    "FuzzySet",
-    "FuzzyNumber",
-    "TriangularFN",
-    "TrapezoidalFN",
-    "GaussianFN",
-    "CrispFN",
-    "IntervalFN",
-    "CutsFN",
-    "FuzzyIntersection",
-    "FuzzyUnion",
-    "FuzzyArray",
-    "tfn",
-    "trap",
-    "gfn",
-    "crisp",
-    "interval_fn",
-    "from_cuts",
-    "intersection",
-    "union",
-    "is_included",
-    "is_subset",
-    "includes",
-    "hypograph",
-    "hypograph_polygon",
-    "INCLUSION_LEVELS",
-    "check_levels",
-]
+__all__ = [*levels.__all__, *ops.__all__, *numbers.__all__, *array.__all__]

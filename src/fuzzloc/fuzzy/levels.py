@@ -7,7 +7,8 @@ import numbers
 
 import numpy as np
 
-__all__ = ["FuzzyNumberError", "LevelError", "check_levels", "check_cut_levels", "real", "fmt", "short"]
+# The package's own helpers (check_cut_levels, real, fmt, short) are not re-exported by fuzzloc.fuzzy.
+__all__ = ["FuzzyNumberError", "LevelError", "check_levels"]
 
 
 class FuzzyNumberError(ValueError):

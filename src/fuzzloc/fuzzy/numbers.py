@@ -94,6 +94,23 @@ class FuzzyNumber(FuzzySet):
     _name: ClassVar[str] = "?"
     #: the family's vectorized cut ``family_cut(*params, r)`` (see the module docstring)
     family_cut: ClassVar = None
+    #: whether the parameters may be infinite
+    _allow_inf: ClassVar[bool] = False
+
+    def __post_init__(self):
+        # Every parameter a float (or the error naming it), then the family's own rule.
+        names = self.__match_args__
+        who = f"{self._name}({', '.join(names)})"
+        values = [real(who, n, getattr(self, n), self._allow_inf) for n in names]
+        _set_fields(self, **dict(zip(names, values)))
+        broken = self._broken(*values)
+        if broken:
+            raise FuzzyNumberError(f"{who} needs {broken}")
+
+    @staticmethod
+    def _broken(*params) -> str | None:
+        """What the parameters (floats) break of the family's rule, or None."""
+        return None
 
     @property
     def params(self) -> tuple:
@@ -141,12 +158,9 @@ class TrapezoidalFN(FuzzyNumber):
     _name: ClassVar[str] = "trap"
     family_cut: ClassVar = staticmethod(_linear_cut)
 
-    def __post_init__(self):
-        who = "trap(a, b, c, d)"
-        a, b, c, d = (real(who, n, v) for n, v in zip("abcd", (self.a, self.b, self.c, self.d)))
-        if not (a <= b <= c <= d):
-            raise FuzzyNumberError(f"{who} needs a <= b <= c <= d, got a={fmt(a)}, b={fmt(b)}, c={fmt(c)}, d={fmt(d)}")
-        _set_fields(self, a=a, b=b, c=c, d=d)
+    @staticmethod
+    def _broken(a, b, c, d):
+        return None if a <= b <= c <= d else f"a <= b <= c <= d, got a={fmt(a)}, b={fmt(b)}, c={fmt(c)}, d={fmt(d)}"
 
     def membership(self, x):
         return _linear_membership(self.a, self.b, self.c, self.d, x)[()]
@@ -174,12 +188,9 @@ class TriangularFN(FuzzyNumber):
     _name: ClassVar[str] = "tfn"
     family_cut: ClassVar = staticmethod(_triangle_cut)
 
-    def __post_init__(self):
-        who = "tfn(a, b, c)"
-        a, b, c = (real(who, n, v) for n, v in zip("abc", (self.a, self.b, self.c)))
-        if not (a <= b <= c):
-            raise FuzzyNumberError(f"{who} needs a <= b <= c, got a={fmt(a)}, b={fmt(b)}, c={fmt(c)}")
-        _set_fields(self, a=a, b=b, c=c)
+    @staticmethod
+    def _broken(a, b, c):
+        return None if a <= b <= c else f"a <= b <= c, got a={fmt(a)}, b={fmt(b)}, c={fmt(c)}"
 
     def membership(self, x):
         return _linear_membership(self.a, self.b, self.b, self.c, x)[()]
@@ -249,12 +260,9 @@ class GaussianFN(FuzzyNumber):
     _name: ClassVar[str] = "gfn"
     family_cut: ClassVar = staticmethod(_gauss_cut)
 
-    def __post_init__(self):
-        who = "gfn(a, s1, s2)"
-        a, s1, s2 = (real(who, n, v) for n, v in zip(("a", "s1", "s2"), (self.a, self.s1, self.s2)))
-        if not (s1 >= 0 and s2 >= 0):
-            raise FuzzyNumberError(f"{who} needs spreads s1 >= 0 and s2 >= 0, got s1={fmt(s1)}, s2={fmt(s2)}")
-        _set_fields(self, a=a, s1=s1, s2=s2)
+    @staticmethod
+    def _broken(a, s1, s2):
+        return None if s1 >= 0 and s2 >= 0 else f"spreads s1 >= 0 and s2 >= 0, got s1={fmt(s1)}, s2={fmt(s2)}"
 
     @property
     def min_level(self):
@@ -282,9 +290,6 @@ class CrispFN(FuzzyNumber):
     _name: ClassVar[str] = "crisp"
     family_cut: ClassVar = staticmethod(_crisp_cut)
 
-    def __post_init__(self):
-        _set_fields(self, v=real("crisp(v)", "v", self.v))
-
     def membership(self, x):
         return np.where(np.asarray(x, dtype=np.float64) == self.v, 1.0, 0.0)[()]
 
@@ -300,13 +305,13 @@ class IntervalFN(FuzzyNumber):
     hi: float
     _name: ClassVar[str] = "interval_fn"
     family_cut: ClassVar = staticmethod(_constant_cut)
+    _allow_inf: ClassVar[bool] = True
 
-    def __post_init__(self):
-        who = "interval_fn(lo, hi)"
-        lo, hi = real(who, "lo", self.lo, allow_inf=True), real(who, "hi", self.hi, allow_inf=True)
-        if not (lo <= hi and lo < math.inf and hi > -math.inf):
-            raise FuzzyNumberError(f"{who} needs lo <= hi, lo < inf and hi > -inf, got lo={fmt(lo)}, hi={fmt(hi)}")
-        _set_fields(self, lo=lo, hi=hi)
+    @staticmethod
+    def _broken(lo, hi):
+        if lo <= hi and lo < math.inf and hi > -math.inf:
+            return None
+        return f"lo <= hi, lo < inf and hi > -inf, got lo={fmt(lo)}, hi={fmt(hi)}"
 
     def membership(self, x):
         x = np.asarray(x, dtype=np.float64)

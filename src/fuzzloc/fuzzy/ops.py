@@ -125,15 +125,33 @@ class FuzzySet(abc.ABC):
 
 @dataclass(frozen=True, repr=False, eq=False)
 class _FuzzyPair(FuzzySet):
-    """A set built from two operands ``a`` and ``b``."""
+    """A set built from two operands ``a`` and ``b`` by one membership combiner (``_mu``) and
+    one cut combiner (``_join``); its 0-cut is bounded as soon as ``_bounded`` of the two are."""
 
     a: FuzzySet
     b: FuzzySet
     _name: ClassVar[str] = ""
+    _mu: ClassVar = None
+    _join: ClassVar = None
+    _bounded: ClassVar = None
 
     @property
     def operands(self):
         return (self.a, self.b)
+
+    def membership(self, x):
+        return self._mu(self.a.membership(x), self.b.membership(x))[()]
+
+    def _cut(self, r):
+        return self._join(self.a._cut(r), self.b._cut(r))
+
+    @property
+    def min_level(self):
+        return 0.0 if self._bounded(m == 0.0 for m in (self.a.min_level, self.b.min_level)) else None
+
+    @property
+    def support(self):
+        return self._join(self.a.support, self.b.support)
 
     def __repr__(self):
         return f"{self._name}({self.a!r}, {self.b!r})"
@@ -148,25 +166,13 @@ class FuzzyIntersection(_FuzzyPair):
 
     Generally not normal: high cuts may be empty. Its cuts are the intersections of the
     operands' enclosures, hence enclosures of the exact cuts (for ``r = 0``, of the closure
-    of its support).
+    of its support, bounded as soon as one operand's is).
     """
 
     _name: ClassVar[str] = "intersection"
-
-    def membership(self, x):
-        return np.minimum(self.a.membership(x), self.b.membership(x))[()]
-
-    def _cut(self, r):
-        return iv.intersect(self.a._cut(r), self.b._cut(r))
-
-    @property
-    def min_level(self):
-        # The 0-cut is bounded as soon as one operand's is: accept 0 if either accepts it.
-        return 0.0 if (self.a.min_level == 0.0 or self.b.min_level == 0.0) else None
-
-    @property
-    def support(self):
-        return iv.intersect(self.a.support, self.b.support)
+    _mu: ClassVar = staticmethod(np.minimum)
+    _join: ClassVar = staticmethod(iv.intersect)
+    _bounded: ClassVar = staticmethod(any)
 
 
 @dataclass(frozen=True, repr=False, eq=False)
@@ -178,20 +184,9 @@ class FuzzyUnion(_FuzzyPair):
     """
 
     _name: ClassVar[str] = "union"
-
-    def membership(self, x):
-        return np.maximum(self.a.membership(x), self.b.membership(x))[()]
-
-    def _cut(self, r):
-        return iv.hull(self.a._cut(r), self.b._cut(r))
-
-    @property
-    def min_level(self):
-        return 0.0 if (self.a.min_level == 0.0 and self.b.min_level == 0.0) else None
-
-    @property
-    def support(self):
-        return iv.hull(self.a.support, self.b.support)
+    _mu: ClassVar = staticmethod(np.maximum)
+    _join: ClassVar = staticmethod(iv.hull)
+    _bounded: ClassVar = staticmethod(all)
 
 
 def _need_set(f, *sets):
