@@ -97,7 +97,7 @@ def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
 def _connect(workers, scheduler):
     """A Dask client: on ``scheduler``, or on a new LocalCluster of ``workers`` processes."""
     try:
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
     except ImportError as exc:
         raise CampaignError(f"campaigns need dask[distributed] and pyarrow ({exc}): pip install 'fuzzloc[campaign]'") from None
     if scheduler:
@@ -108,9 +108,23 @@ def _connect(workers, scheduler):
     n = int(workers or os.cpu_count() or 1)
     if n < 1:
         raise CampaignError(f"--workers: {n} (at least 1)")
-    # One single-threaded process per core; the dashboard (with bokeh) on a free port, named in the progress.
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0")
+    cluster = local_cluster(n)
     return Client(cluster), cluster
+
+
+def local_cluster(workers: int):
+    """A LocalCluster of ``workers`` single-threaded processes for a campaign (closed with its client).
+
+    Every task is handed to a worker at once (``worker-saturation: inf``) instead of one at a time
+    as workers finish: a campaign's tasks are independent and small, and each hand-off costs a
+    round trip through the scheduler. The workers' sampling profiler is off: it takes the GIL
+    from the task every 10 ms. The dashboard (with bokeh) is on a free port.
+    """
+    import dask
+    from dask.distributed import LocalCluster
+
+    with dask.config.set({"distributed.scheduler.worker-saturation": "inf", "distributed.worker.profile.enabled": False}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0")
 
 
 def run_campaign(spec, out, workers=None, scheduler=None, resume=False, quiet=False, threads=1,
