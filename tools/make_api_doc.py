@@ -14,6 +14,7 @@ MODULES = [
     "fuzzloc", "fuzzloc.intervals", "fuzzloc.reverse", "fuzzloc.angles", "fuzzloc.fuzzy", "fuzzloc.contractors",
     "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.engine", "fuzzloc.entries", "fuzzloc.measurements", "fuzzloc.poses", "fuzzloc.solve", "fuzzloc.result",
     "fuzzloc.regions", "fuzzloc.outliers", "fuzzloc.scenario", "fuzzloc.simulate", "fuzzloc.plot", "fuzzloc.cli",
+    "fuzzloc.campaign",
 ]
 
 

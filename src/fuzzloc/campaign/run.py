@@ -94,7 +94,7 @@ def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
     meta.write_text(json.dumps({"format": FORMAT, "name": spec.name, "settings": spec.settings()}, indent=1) + "\n")
 
 
-def _connect(workers, scheduler):
+def _connect(workers, scheduler, quiet=False):
     """A Dask client: on ``scheduler``, or on a new LocalCluster of ``workers`` processes."""
     try:
         from dask.distributed import Client
@@ -108,23 +108,27 @@ def _connect(workers, scheduler):
     n = int(workers or os.cpu_count() or 1)
     if n < 1:
         raise CampaignError(f"--workers: {n} (at least 1)")
-    cluster = local_cluster(n)
+    cluster = local_cluster(n, quiet)
     return Client(cluster), cluster
 
 
-def local_cluster(workers: int):
+def local_cluster(workers: int, quiet: bool = False):
     """A LocalCluster of ``workers`` single-threaded processes for a campaign (closed with its client).
 
     Every task is handed to a worker at once (``worker-saturation: inf``) instead of one at a time
     as workers finish: a campaign's tasks are independent and small, and each hand-off costs a
     round trip through the scheduler. The workers' sampling profiler is off: it takes the GIL
-    from the task every 10 ms. The dashboard (with bokeh) is on a free port.
+    from the task every 10 ms. The dashboard (with bokeh) is on a free port. ``quiet``: Dask's
+    own warnings (a worker slow to close, ...) are not shown, its errors are.
     """
+    import logging
+
     import dask
     from dask.distributed import LocalCluster
 
     with dask.config.set({"distributed.scheduler.worker-saturation": "inf", "distributed.worker.profile.enabled": False}):
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0")
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                            silence_logs=logging.ERROR if quiet else logging.WARNING)
 
 
 def run_campaign(spec, out, workers=None, scheduler=None, resume=False, quiet=False, threads=1,
@@ -195,7 +199,7 @@ def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report
     from dask.distributed import as_completed
 
     given, workers, scheduler = where
-    client, cluster = (given, None) if given is not None else _connect(workers, scheduler)
+    client, cluster = (given, None) if given is not None else _connect(workers, scheduler, progress.quiet)
     if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
         progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
     params = {t["task"]: t for t in todo}
