@@ -91,6 +91,16 @@ def fmt_interval(lo: float, hi: float, digits: int) -> str:
     return f"[{f(lo)},{f(hi)}]"
 
 
+def _before_after(out, stem, levels, before, after, entry, labels, xlabel, title):
+    """The membership of one matrix entry before (blue) and after (red) contraction, saved; returns the files."""
+    i, j = entry
+    fig = membership_figure(
+        [(labels[0], levels, before.lo[:, i, j], before.hi[:, i, j], {"color": "tab:blue"}),
+         (labels[1], levels, after.lo[:, i, j], after.hi[:, i, j], {"color": "tab:red", "lw": 2})],
+        xlabel=xlabel, title=title)
+    return save_figure(fig, str(out / stem))
+
+
 def _entry_rows(res, name, entry, printed, digits):
     """Per printed row: (r, cut before, cut after, printed before, printed after) of one entry."""
     i, j = entry
@@ -140,15 +150,8 @@ def example1(out: pathlib.Path) -> dict:
     ref = fuzzy.tfn(1, 3, 4).cut(fine)
     if not (np.abs(a.lo[:, 1, 0] - ref.lo).max() < 1e-12 and np.abs(a.hi[:, 1, 0] - ref.hi).max() < 1e-12):
         raise AssertionError("C_sym(tfn(-1,3,5)) is not tfn(1,3,4)")
-    fig = membership_figure(
-        [
-            ("S21 = tfn(-1, 3, 5) before", fine, b.lo[:, 1, 0], b.hi[:, 1, 0], {"color": "tab:blue"}),
-            ("C_sym(S21) = tfn(1, 3, 4)", fine, a.lo[:, 1, 0], a.hi[:, 1, 0], {"color": "tab:red", "lw": 2}),
-        ],
-        xlabel="S21",
-        title="Fig. 9: contraction of tfn(-1,3,5) to tfn(1,3,4) by C_sym",
-    )
-    figs = save_figure(fig, str(out / "fig09_example1_sym"))
+    figs = _before_after(out, "fig09_example1_sym", fine, b, a, (1, 0), ("S21 = tfn(-1, 3, 5) before", "C_sym(S21) = tfn(1, 3, 4)"),
+                         "S21", "Fig. 9: contraction of tfn(-1,3,5) to tfn(1,3,4) by C_sym")
     return {
         "title": "Example 1: symmetric-matrix contractor C_sym (eq. 28)",
         "text": text,
@@ -178,15 +181,8 @@ def example2(out: pathlib.Path) -> dict:
     fine = np.linspace(0.01, 1, 100)
     res_f = contract(sc, constraints=("az",), levels=fine)
     b, a = res_f.initial["azimuth"].cuts, res_f.matrices["azimuth"].cuts
-    fig = membership_figure(
-        [
-            ("alpha_13 = gfn(1.5, 0.2, 0.1) before", fine, b.lo[:, 0, 2], b.hi[:, 0, 2], {"color": "tab:blue"}),
-            ("C_az(alpha_13)", fine, a.lo[:, 0, 2], a.hi[:, 0, 2], {"color": "tab:red", "lw": 2}),
-        ],
-        xlabel="alpha_13 (rad)",
-        title="Fig. 11: contraction of the azimuth alpha_13 by C_az",
-    )
-    figs = save_figure(fig, str(out / "fig11_example2_az"))
+    figs = _before_after(out, "fig11_example2_az", fine, b, a, (0, 2), ("alpha_13 = gfn(1.5, 0.2, 0.1) before", "C_az(alpha_13)"),
+                         "alpha_13 (rad)", "Fig. 11: contraction of the azimuth alpha_13 by C_az")
     png, loc = _localization(out, "fig12_example2_localized", sc, ("az",), [0.2, 0.4, 0.6, 0.8],
                              "Fig. 12: C_az (scale from the distances of Ex. 3)",
                              pose_matrices=("azimuth", "distance"))
