@@ -161,7 +161,7 @@ def test_a_worker_killed_while_it_runs(cluster, tmp_path):
 def test_resume_computes_only_what_is_missing(cluster, tmp_path):
     import fuzzloc
 
-    spec_path = _spec(tmp_path, groups=8, sleep=0.2, robots=(4,), noise=("bounded", "biased:2"))
+    spec_path = _spec(tmp_path, groups=12, sleep=0.3, robots=(4,), noise=("bounded", "biased:2"))
     spec, out = load_spec(spec_path), tmp_path / "out"
     run = _cli(spec_path, out, "--scheduler", cluster["address"])
     try:
@@ -169,7 +169,7 @@ def test_resume_computes_only_what_is_missing(cluster, tmp_path):
     finally:
         _kill(run)  # interrupted at once (SIGKILL: no clean-up of its own)
     before = Store(out).done_tasks()
-    assert 0 < len(before) < 16, "the campaign ended before it could be interrupted"
+    assert 0 < len(before) < 24, "the campaign ended before it could be interrupted"
     # Without --resume the directory is refused.
     r = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "campaign", str(spec_path), "--out", str(out),
                         "--scheduler", cluster["address"]], capture_output=True, text=True)
@@ -182,7 +182,7 @@ def test_resume_computes_only_what_is_missing(cluster, tmp_path):
     assert r.returncode == 2 and f"{other}: levels: [0.3] differs from [0.2, 0.5]" in r.stderr
     s = fuzzloc.campaign(spec, out, scheduler=cluster["address"], resume=True, quiet=True)
     assert set(s["computed_tasks"]) == {t["task"] for t in spec.tasks()} - before
-    assert s["already"] == len(before) and s["computed"] == 16 - len(before) and s["unfinished"] == 0
+    assert s["already"] == len(before) and s["computed"] == 24 - len(before) and s["unfinished"] == 0
     rows = _rows(out)
     _check_complete(spec, rows)
     _same_rows(rows, spec.tasks()[-1])
