@@ -10,10 +10,11 @@ import inspect
 import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-MODULES = [
-    "fuzzloc", "fuzzloc.intervals", "fuzzloc.reverse", "fuzzloc.angles", "fuzzloc.fuzzy", "fuzzloc.contractors",
-    "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.engine", "fuzzloc.entries", "fuzzloc.measurements", "fuzzloc.poses", "fuzzloc.solve", "fuzzloc.result",
-    "fuzzloc.regions", "fuzzloc.outliers", "fuzzloc.scenario", "fuzzloc.simulate", "fuzzloc.plot", "fuzzloc.cli",
+MODULES = [  # in the order of the README's layer table
+    "fuzzloc", "fuzzloc.names", "fuzzloc.intervals", "fuzzloc.reverse", "fuzzloc.angles", "fuzzloc.fuzzy",
+    "fuzzloc.contractors", "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.engine", "fuzzloc.errors", "fuzzloc.entries",
+    "fuzzloc.measurements", "fuzzloc.truth", "fuzzloc.outliers", "fuzzloc.poses", "fuzzloc.regions", "fuzzloc.result",
+    "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.scenario", "fuzzloc.simulate", "fuzzloc.plot", "fuzzloc.cli",
     "fuzzloc.campaign",
 ]
 

@@ -228,4 +228,4 @@ class FuzzyEntries:
         for k, v in self.others.items():
             c = v.cut(lv)
             lo[:, k], hi[:, k] = c.lo, c.hi
-        return IntervalArray.wrap(lo, hi)
+        return IntervalArray.wrap(lo, hi, check=False)  # every column a family's (canonical) cut

@@ -62,7 +62,7 @@ def initial_cuts(scenario, levels, names, pairs):
             c = _entry_cuts(e, lv, name)
             lo[:, pos[stored]], hi[:, pos[stored]] = c.lo[:, stored], c.hi[:, stored]
             mask[pos[stored]] = True
-        cuts[name] = IntervalArray.wrap(lo, hi)
+        cuts[name] = IntervalArray.wrap(lo, hi, check=False)  # assembled from canonical cuts
         measured[name] = mask
     return cuts, measured
 
@@ -78,7 +78,7 @@ def dense_cuts(kind: str, P: IntervalArray, pairs, diagonal: IntervalArray | Non
     elif kind != "matrix":
         lo[:, idx, idx] = hi[:, idx, idx] = 0.0
     lo[:, pairs.ei, pairs.ej], hi[:, pairs.ei, pairs.ej] = P.lo, P.hi
-    return IntervalArray.wrap(lo, hi)
+    return IntervalArray.wrap(lo, hi, check=False)  # assembled from canonical cuts
 
 
 def diagonal_cuts(scenario, levels, kind: str) -> IntervalArray | None:
@@ -93,7 +93,7 @@ def diagonal_cuts(scenario, levels, kind: str) -> IntervalArray | None:
     if len(on):
         c = e.select(e.i == e.j).cuts(lv)
         lo[:, e.i[on]], hi[:, e.i[on]] = c.lo, c.hi
-    return IntervalArray.wrap(lo, hi)
+    return IntervalArray.wrap(lo, hi, check=False)  # assembled from canonical cuts
 
 
 def _dense_from_entries(e: FuzzyEntries | None, n, levels, kind) -> FuzzyArray:
@@ -107,7 +107,7 @@ def _dense_from_entries(e: FuzzyEntries | None, n, levels, kind) -> FuzzyArray:
     if e is not None and len(e):
         c = _entry_cuts(e, lv, kind)
         lo[:, e.i, e.j], hi[:, e.i, e.j] = c.lo, c.hi
-    return FuzzyArray.wrap(lv, IntervalArray.wrap(lo, hi))
+    return FuzzyArray.wrap(lv, IntervalArray.wrap(lo, hi, check=False))  # assembled from canonical cuts
 
 
 def fuzzy_matrix(numbers: np.ndarray, levels, kind: str) -> FuzzyArray:
