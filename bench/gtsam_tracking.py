@@ -31,15 +31,13 @@ and marginals (iSAM2: building and the updates with each step's marginals); fuzz
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import time
 
 import numpy as np
 
 from .common import markdown_table
-from .mrclam_stretches import DATASETS, DURATION, STARTS, data_dir, missing_reason
+from .mrclam_stretches import DATASETS, DURATION, STARTS, data_dir, missing_reason, quantile, section_main
 
 SIGMAS_PER_SUPPORT = 3.0  # a support's half-width is this many sigmas
 HUBER_K = 1.345
@@ -244,10 +242,6 @@ def step_estimates(graph: Graph, result, marginals):
     return mu, cov
 
 
-def _q(a, q):
-    return float(np.quantile(a, q)) if len(a) else float("nan")
-
-
 def gtsam_arrays(mu, cov, truth_x, truth_y) -> dict:
     """Per (step, robot): the error of the estimate, whether the truth is in the 3-sigma ellipse,
     the ellipse's larger side along the axes (2 x 3 sigma) and the Mahalanobis distance."""
@@ -277,12 +271,14 @@ def metrics(a) -> dict:
     known, e = a["known"], a["err"]
     fin = known & np.isfinite(e).all(axis=-1)
     side = a["side"][known & ~np.isnan(a["side"])]
+    rep = known & a["reported"][:, None]
     out = {"robot_steps": int(known.sum()), "inside": float(a["inside"][known].mean()),
+           "inside_reported": float(a["inside"][rep].mean()) if rep.any() else float("nan"),
            "all_inside_steps": float(a["inside"][known.all(axis=1)].all(axis=1).mean()),
            "rmse": float(np.sqrt(np.mean(np.sum(e[fin] ** 2, axis=-1)))) if fin.any() else float("nan"),
-           "side_median": _q(side, 0.5), "side_p90": _q(side, 0.9), "reported": float(a["reported"].mean())}
+           "side_median": quantile(side, 0.5), "side_p90": quantile(side, 0.9), "reported": float(a["reported"].mean())}
     if a["maha"] is not None:
-        k = max(_q(a["maha"][known], INFLATE_TO) / 3.0, 1.0)
+        k = max(quantile(a["maha"][known], INFLATE_TO) / 3.0, 1.0)
         out.update(inflate_98=k, inflated_side_median=k * out["side_median"], inflated_side_p90=k * out["side_p90"])
     return out
 
@@ -357,11 +353,11 @@ def _cells(m) -> list:
     pct = lambda x: f"{100 * x:.1f} %"  # noqa: E731
     inflated = ([f"{m['inflate_98']:.2f}", f"{m['inflated_side_median']:.2f} / {m['inflated_side_p90']:.2f}"]
                 if "inflate_98" in m else ["", ""])
-    return [pct(m["reported"]), f"{m['rmse']:.3f}", pct(m["inside"]), pct(m["all_inside_steps"]), f"{m['side_median']:.2f} / {m['side_p90']:.2f}",
+    return [pct(m["reported"]), f"{m['rmse']:.3f}", pct(m["inside"]), pct(m["inside_reported"]), pct(m["all_inside_steps"]), f"{m['side_median']:.2f} / {m['side_p90']:.2f}",
             *inflated, f"{m['seconds']:.1f}"]
 
 
-_HEAD = ["steps reported (not empty)", "RMSE m (estimate or box centre)", "truth inside (3-sigma ellipse or box)", "steps all 5 inside",
+_HEAD = ["steps reported (not empty)", "RMSE m (estimate or box centre)", "truth inside (3-sigma ellipse or box)", "inside, over the steps reported", "steps all 5 inside",
          "sides m (median / p90)", "inflation for 98 %", "inflated sides m", "seconds"]
 
 
@@ -394,11 +390,7 @@ def csv_rows(d) -> list:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true", help="print one JSON line")
-    args = ap.parse_args(argv)
-    res = run()
-    print(json.dumps(res) if args.json else render(res))
+    section_main(__doc__, run, render, argv)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,8 @@ into the project); without them the sections that need them are skipped with tha
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import pathlib
 
@@ -14,10 +16,11 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATASETS = ("MRCLAM_Dataset6", "MRCLAM_Dataset7")
-#: 60 s stretches (seconds after the dataset's first record): every 200 s from 100 s, 300 s and
-#: those holding gross misreads, so that what they do is seen: Dataset 6 one robot->robot at 179.5 s,
-#: bursts of landmark ones at 268 s (4 in 0.7 s), 597-605 s (1, 1, then 3 in 0.4 s) and 697 s (4 in
-#: 1.2 s); Dataset 7 bursts at 370.5 s (3 in 0.5 s) and 624.5 s (4 in 0.7 s), one at 463 s
+#: 60 s stretches (seconds after the dataset's first record): every 200 s from 100 s, 300 s, and
+#: those holding gross misreads (by the README's rule), so that what they do is seen. Dataset 6: one
+#: robot->robot at 179.5 s, 4 landmark ones at 267.8-268.5 s, one landmark at 596.7 s then 4
+#: robot->robot at 601.3-605.3 s, 4 landmark ones at 696.7-697.9 s (its robot 0's truth ends at
+#: 772 s). Dataset 7: 3 landmark ones at 370.5-371.0 s, one at 463.0 s, 4 at 624.5-625.2 s
 STARTS = {"MRCLAM_Dataset6": (100.0, 150.0, 250.0, 300.0, 500.0, 580.0, 680.0, 700.0),
           "MRCLAM_Dataset7": (100.0, 300.0, 340.0, 440.0, 500.0, 600.0, 700.0)}
 DURATION = 60.0
@@ -52,8 +55,8 @@ def gross_misreads(ds, start, duration):
     return int(np.sum(gross & robot)), int(np.sum(gross & ~robot))
 
 
-def _quantile(a, q):
-    """A quantile without interpolation (unbounded sides stay ``inf``); NaN of nothing."""
+def quantile(a, q):
+    """A quantile without interpolation (an unbounded side stays ``inf``); NaN of nothing."""
     a = a[~np.isnan(a)]
     return float(np.quantile(a, q, method="inverted_cdf")) if len(a) else float("nan")
 
@@ -70,7 +73,7 @@ def pooled(rows, all_sides) -> dict:
     s = np.concatenate(all_sides) if all_sides else np.empty(0)
     mean = lambda key: [float(np.dot(w, [r[key][l] for r in rows]) / w.sum()) for l in range(len(rows[0][key]))]  # noqa: E731
     return {"steps": sum(r["steps"] for r in rows), "robot_steps": int(w.sum()), "inside": mean("inside"),
-            "all_inside_steps": mean("all_inside_steps"), "side_median": _quantile(s, 0.5), "side_p90": _quantile(s, 0.9),
+            "all_inside_steps": mean("all_inside_steps"), "side_median": quantile(s, 0.5), "side_p90": quantile(s, 0.9),
             "unbounded": float(np.mean(~np.isfinite(s))) if s.size else float("nan"),
             "ok": [sum(r["ok"][l] for r in rows) for l in range(len(rows[0]["ok"]))],
             "stretches_empty": [sum(r["first_empty"][l] is not None for r in rows) for l in range(len(rows[0]["ok"]))],
@@ -96,6 +99,15 @@ def truth_report(res, side_level=0, origin=None) -> dict:
     return {"steps": int(len(res.times)), "robot_steps": int(known.sum()),
             "inside": [float(ins[l][known].mean()) for l in range(len(res.levels))],
             "all_inside_steps": [float(ins[l].all(axis=1)[known.all(axis=1)].mean()) for l in range(len(res.levels))],
-            "side_median": _quantile(side, 0.5), "side_p90": _quantile(side, 0.9),
+            "side_median": quantile(side, 0.5), "side_p90": quantile(side, 0.9),
             "unbounded": float(np.mean(~np.isfinite(side))) if side.size else float("nan"),
             "ok": [int(ok.sum()) for ok in res.status], "first_empty": first}
+
+
+def section_main(doc, run, render, argv=None):
+    """``python -m bench.MODULE [--json]``: measure a section, print its markdown (or one JSON line)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print one JSON line")
+    args = ap.parse_args(argv)
+    res = run()
+    print(json.dumps(res) if args.json else render(res))

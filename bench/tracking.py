@@ -22,21 +22,20 @@ Snapshots: the same stretches with the odometry replaced by bounds only (``|v| <
 ``|omega| <= omega_max``: the largest speed and turn rate of the dataset's ground truth over
 0.1 s, times 1.25), window 0: boxes that only the measurements of each step and a speed limit give.
 
-Outliers: two stretches of Dataset 6, one with an isolated gross robot->robot misread (+150 s) and
-one with a burst of 4 landmark misreads in 0.7 s (+250 s), also with window 2, without and with
+Outliers: two stretches of Dataset 6, one with isolated gross robot->robot misreads (+150 s) and one
+with a burst of 4 landmark misreads in 0.7 s (+250 s), also with window 2, without and with
 ``outliers=1`` (at most one wrong measurement in any 3 consecutive steps).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 
 import numpy as np
 
 from .common import markdown_table
-from .mrclam_stretches import DATASETS, DURATION, STARTS, data_dir, gross_misreads, missing_reason, pooled, sides, truth_report
+from .mrclam_stretches import (DATASETS, DURATION, STARTS, data_dir, gross_misreads, missing_reason, pooled, section_main, sides,
+                               truth_report)
 
 SPEED_LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
 LEVELS = (0.0, 0.5)
@@ -194,16 +193,16 @@ def _speed_table(s) -> str:
 
 def target_rows(d) -> list:
     """The row of the speed targets table (``bench/__main__.py``): the whole of Dataset 7 tracked."""
-    s = d.get("speed")
-    if s is None:
+    if d.get("speed") is None:
         return []
+    s = {**d["speed"], "load": d.get("load")}
     ok = s["live_ratio"] >= 100
     per = 1e6 * s["track_s"] / s["contractions"] if s.get("contractions") else float("nan")
-    parts = [f"{100 / s['live_ratio']:.1f}x short"]
+    parts = [f"{100 / s['live_ratio']:.2f}x short" + (f" (load average {s['load']:.1f} on 2 cores)" if (s.get("load") or 0) > 1 else "")]
     if s["live_steps"] < s["steps"]:
-        parts.append(f"every level is empty after {s['live_real_s']:.0f} s of the {s['real_s']:.0f} (a gross misread) and "
-                     f"the steps after cost nothing, so the whole run's {s['ratio']:.0f}x overstates the speed; "
-                     f"over the {s['live_steps']} consistent steps: {s['live_ratio']:.0f}x")
+        parts.append(f"every level is empty from {s['first_empty'][0]:.1f} s on (after the dataset's first record: a burst "
+                     f"of gross misreads) and the steps after cost nothing, so the whole run's {s['ratio']:.0f}x overstates "
+                     f"the speed; over the {s['live_steps']} consistent steps ({s['live_real_s']:.0f} s): {s['live_ratio']:.0f}x")
     parts.append(f"{s['contractions']:.3g} contractions over {s['nodes']} pose nodes, {per:.1f} us each on average "
                  "(the tracking time over the contractions)")
     return [[f"9. the whole of MRCLAM Dataset 7 ({s['real_s']:.0f} s, 5 robots), {len(s['levels'])} levels, window "
@@ -260,11 +259,7 @@ def csv_rows(d) -> list:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true", help="print one JSON line")
-    args = ap.parse_args(argv)
-    res = run()
-    print(json.dumps(res) if args.json else render(res))
+    section_main(__doc__, run, render, argv)
 
 
 if __name__ == "__main__":

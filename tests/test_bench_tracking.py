@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from bench.gtsam_tracking import gtsam_arrays, metrics, odometry_between
+from bench.gtsam_tracking import fuzzloc_arrays, gtsam_arrays, metrics, odometry_between
 from bench.mrclam_stretches import data_dir, gross_misreads, pooled, truth_report
 from bench.tracking import bounds_only
 from fuzzloc.intervals import IntervalArray
@@ -95,6 +95,16 @@ def test_truth_report_counts_known_truth_and_empty_levels():
     assert p["side_p90"] == math.inf and p["unbounded"] == 0.25
 
 
+def test_fuzzloc_rows_of_the_side_by_side():
+    res = _result()
+    m0, m1 = metrics(fuzzloc_arrays(res, 0)), metrics(fuzzloc_arrays(res, 1))
+    assert m0["inside"] == pytest.approx(6 / 7) and m0["reported"] == 1.0
+    assert m1["inside"] == pytest.approx(4 / 7) and m1["inside_reported"] == 1.0 and m1["reported"] == 0.5
+    assert "inflate_98" not in m0
+    # box centres: 0 but at level 0 step 1 robot 0 (0.15, 0.15); the unbounded box left out
+    assert m0["rmse"] == pytest.approx(math.sqrt(2 * 0.15 ** 2 / 6))
+
+
 def test_gtsam_coverage_arithmetic():
     S, n = 3, 2
     mu = np.zeros((S, n, 2))
@@ -104,6 +114,7 @@ def test_gtsam_coverage_arithmetic():
     m = metrics(gtsam_arrays(mu, cov, tx, ty))
     assert m["robot_steps"] == 5
     assert m["inside"] == pytest.approx(3 / 5)  # 2.9 sigma, 2.95 sigma, 0 in; 3.1, 3.05 out
+    assert m["inside_reported"] == m["inside"]  # GTSAM reports every step
     assert m["all_inside_steps"] == pytest.approx(1 / 2)
     assert m["side_median"] == pytest.approx(12.0)  # 2 x 3 x 2
     assert m["inflate_98"] > 3.05 / 3 and m["inflate_98"] <= 3.1 / 3
