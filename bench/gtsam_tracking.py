@@ -19,14 +19,14 @@ marginals; iSAM2 (relinearization threshold 0.01, QR) takes the factors step by 
 step's poses from the data up to it (a filter).
 
 At the step times, for each method: the RMSE of the position (for fuzzloc, of the box's centre,
-bounded boxes only); the share of the (step, robot) whose true position lies in the 3-sigma
-ellipse of GTSAM's marginal (Mahalanobis distance <= 3) or in fuzzloc's box (position only, as
-GTSAM's; window 10, levels 0 and 0.5; an empty step holds nothing), and of the steps with all 5
-robots inside; sides, the
-larger side of the box around the 3-sigma ellipse (2 x 3 sigma along x and y) or of fuzzloc's
-box, median and p90 (fuzzloc: over the steps it reports, not empty); for GTSAM, the factor by which its ellipses must be inflated to hold 98 %
-of the true positions, and the sides so inflated. Seconds: GTSAM's graph building, optimization
-and marginals (iSAM2: building and the updates with each step's marginals); fuzzloc's ``track``.
+bounded boxes only); the share of the (step, robot) whose true position lies in the 3-sigma ellipse
+of GTSAM's marginal (Mahalanobis distance <= 3) or in fuzzloc's box (position only, as GTSAM's;
+window 10, levels 0 and 0.5; an empty step holds nothing), and of the steps with all 5 robots
+inside; sides, the larger side of the box around the 3-sigma ellipse (2 x 3 sigma along x and y) or
+of fuzzloc's box, median and p90 (fuzzloc: over the steps it reports, not empty); for GTSAM, the
+factor by which its ellipses must be inflated to hold 98 % of the true positions, and the sides so
+inflated. Seconds: GTSAM's graph building, optimization and marginals (iSAM2: building and the
+updates with each step's marginals); fuzzloc's ``track``.
 """
 
 from __future__ import annotations
