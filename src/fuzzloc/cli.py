@@ -16,28 +16,8 @@ import numpy as np
 from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
 
-EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
-
-
-def _fail(msg: str):
-    click.echo(f"fuzzloc: error: {msg}", err=True)
-    sys.exit(EXIT_BAD_INPUT)
-
-
-def _levels(text: str):
-    try:
-        levels = [float(t) for t in text.split(",") if t.strip()]
-    except ValueError:
-        _fail(f"--levels: expected comma-separated numbers in [0, 1], got {text!r}")
-    if not levels:
-        _fail("--levels: no level given")
-    bad = [r for r in levels if not (0.0 <= r <= 1.0)]
-    if bad:
-        _fail(f"--levels: {bad[0]} is outside [0, 1]")
-    if len(set(levels)) != len(levels):
-        _fail("--levels: a level is repeated")
-    return levels
-
+from .cli_common import EXIT_BAD_INPUT, EXIT_EMPTY, EXIT_OK, fail as _fail, parse_levels as _levels  # noqa: F401
+from .cli_common import write_json as _write_json
 
 def _names(text: str, known, option: str):
     names = [t.strip() for t in text.split(",") if t.strip()]
@@ -76,15 +56,6 @@ class _Progress:
     def close(self):
         if self.shown:
             click.echo("", err=True)
-
-
-def _write_json(d, out_path):
-    try:
-        with open(out_path, "w", encoding="utf-8") as fh:
-            json.dump(d, fh)
-            fh.write("\n")
-    except OSError as exc:
-        _fail(f"{out_path}: cannot write ({exc.strerror})")
 
 
 def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
@@ -358,10 +329,11 @@ def demo_cmd(out, mrclam):
     sys.exit(demo_main(["--out", out] + (["--mrclam", mrclam] if mrclam else [])))
 
 
-from . import cli_track  # noqa: E402,F401  (registers ``fuzzloc track``)
-from .cli_import import import_group  # noqa: E402  (fuzzloc import: no cycle, it does not import this module)
+from .cli_import import import_group  # noqa: E402  (the subcommands do not import this module: no cycle)
+from .cli_track import track_cmd  # noqa: E402
 
 main.add_command(import_group)
+main.add_command(track_cmd)
 
 if __name__ == "__main__":
     # `python -m fuzzloc.cli`: this file runs as __main__, while cli_track and cli_import

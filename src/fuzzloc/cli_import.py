@@ -8,19 +8,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 
 import click
 
+from .cli_common import fail as _fail
 from .io.mrclam_model import SPREADS, MrclamErrorModel, Spread
 
 _DEFAULT = MrclamErrorModel()
 
 
-def _fail(msg: str):
-    """One line on stderr and exit status 2 (bad input), as every ``fuzzloc`` command."""
-    click.echo(f"fuzzloc: error: {msg}", err=True)
-    sys.exit(2)
 
 
 def _number(text, option, minimum=0.0, strict=False):

@@ -1,4 +1,4 @@
-"""``fuzzloc track``: a moving group (fuzzloc-motion/1) tracked over time (registered by :mod:`fuzzloc.cli`)."""
+"""``fuzzloc track``: a moving group (fuzzloc-motion/1) tracked over time (added to the command by :mod:`fuzzloc.cli`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import time
 import click
 import numpy as np
 
-from . import cli as _cli
+from .cli_common import EXIT_EMPTY, EXIT_OK, fail, parse_levels, write_json
 
 
 class _StepProgress:
@@ -37,7 +37,7 @@ def _window(text: str):
     except ValueError:
         w = -1
     if w < 0:
-        _cli._fail(f"--window: expected a number of steps >= 0 or 'all', got {text!r}")
+        fail(f"--window: expected a number of steps >= 0 or 'all', got {text!r}")
     return w
 
 
@@ -64,7 +64,7 @@ def _report(motion, res, out_path):
         click.echo(f"  wrote {out_path}")
 
 
-@_cli.main.command("track")
+@click.command("track")
 @click.argument("motion_file", type=click.Path(dir_okay=False))
 @click.option("--levels", default="0,0.5", show_default=True, help="comma-separated levels in [0, 1]")
 @click.option("--window", "window_text", default="10", show_default=True,
@@ -83,20 +83,20 @@ def track_cmd(motion_file, levels, window_text, outliers, dt, reference, out_pat
     from .scenario import ScenarioError
     from .track import track
 
-    lv = sorted(_cli._levels(levels))
+    lv = sorted(parse_levels(levels))
     window = _window(window_text)
     progress = _StepProgress(quiet)
     try:
         motion = load_motion(motion_file)
         if reference is not None and not 0 <= reference < motion.n:
-            _cli._fail(f"--reference: robot {reference} is not in 0..{motion.n - 1}")
+            fail(f"--reference: robot {reference} is not in 0..{motion.n - 1}")
         res = track(motion, levels=lv, window=window, outliers=outliers, dt=dt, reference=reference, progress=progress)
     except (ScenarioError, ValueError) as exc:
-        _cli._fail(str(exc))
+        fail(str(exc))
     finally:
         progress.close()
     if out_path:
-        _cli._write_json(res.to_dict(), out_path)
+        write_json(res.to_dict(), out_path)
     _report(motion, res, out_path)
     if plot_path or gif_path:
         from . import plot_track
@@ -107,4 +107,4 @@ def track_cmd(motion_file, levels, window_text, outliers, dt, reference, out_pat
         if gif_path:
             plot_track.track_animation(res, gif_path)
             click.echo(f"  wrote {gif_path}")
-    raise SystemExit(_cli.EXIT_OK if res.status.all() else _cli.EXIT_EMPTY)
+    raise SystemExit(EXIT_OK if res.status.all() else EXIT_EMPTY)

@@ -1,0 +1,44 @@
+"""What every ``fuzzloc`` command shares: the exit statuses, the one-line failure, levels, JSON out."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json"]
+
+EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def fail(msg: str):
+    """One line on stderr (``fuzzloc: error: ...``) and exit status 2 (bad input)."""
+    click.echo(f"fuzzloc: error: {msg}", err=True)
+    sys.exit(EXIT_BAD_INPUT)
+
+
+def parse_levels(text: str) -> list:
+    """The levels of ``--levels`` (comma-separated, in [0, 1], distinct), or one error line."""
+    try:
+        levels = [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        fail(f"--levels: expected comma-separated numbers in [0, 1], got {text!r}")
+    if not levels:
+        fail("--levels: no level given")
+    bad = [r for r in levels if not (0.0 <= r <= 1.0)]
+    if bad:
+        fail(f"--levels: {bad[0]} is outside [0, 1]")
+    if len(set(levels)) != len(levels):
+        fail("--levels: a level is repeated")
+    return levels
+
+
+def write_json(d, out_path):
+    """``d`` as JSON into ``out_path``, or one error line."""
+    try:
+        with open(out_path, "w", encoding="utf-8") as fh:
+            json.dump(d, fh)
+            fh.write("\n")
+    except OSError as exc:
+        fail(f"{out_path}: cannot write ({exc.strerror})")
