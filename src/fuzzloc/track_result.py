@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .intervals import IntervalArray
+from .names import POSE_KEYS, STATUS_EMPTY, STATUS_OK
 
 __all__ = ["TrackResult", "TRACK_FORMAT", "TrackTruth"]
 
 TRACK_FORMAT = "fuzzloc-track/1"
-_POSE_KEYS = ("x", "y", "heading")
 _TWO_PI = 2 * np.pi
 
 
@@ -99,12 +99,12 @@ class TrackResult:
             "levels": self.levels.tolist(),
             "frame": self.frame,
             "poses": {k: {"lo": _json_bounds(v.lo), "hi": _json_bounds(v.hi)} for k, v in self.poses.items()},
-            "status": np.where(self.status, "ok", "empty").tolist(),
+            "status": np.where(self.status, STATUS_OK, STATUS_EMPTY).tolist(),
         }
         if self.landmarks is not None:
             d["landmarks"] = self.landmarks.tolist()
         if self.truth is not None:
-            d["truth"] = {k: getattr(self.truth, k).tolist() for k in _POSE_KEYS if getattr(self.truth, k) is not None}
+            d["truth"] = {k: getattr(self.truth, k).tolist() for k in POSE_KEYS if getattr(self.truth, k) is not None}
             kept = self.truth_inside()
             d["truth_inside"] = kept.all(axis=2).tolist()
         if self.info:
@@ -115,7 +115,7 @@ class TrackResult:
     def from_dict(cls, d: dict) -> "TrackResult":
         """Read back :meth:`to_dict` (``null`` bounds are infinite)."""
         times = np.asarray(d["times"], float)
-        status = np.asarray(d["status"]) == "ok"
+        status = np.asarray(d["status"]) == STATUS_OK
         poses = {}
         for k, v in d["poses"].items():
             lo, hi = _from_json_bounds(v["lo"], -np.inf), _from_json_bounds(v["hi"], np.inf)

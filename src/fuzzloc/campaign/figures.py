@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..names import STATUS_EMPTY, STATUS_OK
 from . import noise as noise_models
 from .aggregate import group, mean, median
 
@@ -86,11 +87,11 @@ def draw(out, cols) -> list[tuple[str, str]]:
     from matplotlib.figure import Figure
 
     out = Path(out)
-    ran = np.isin(cols["status"], ("ok", "empty"))
+    ran = np.isin(cols["status"], (STATUS_OK, STATUS_EMPTY))
     drawn = []
     for name, caption, fn, mask in (("coverage.png", "coverage against bias and outliers per method", _coverage, ran),
                                     ("size_time.png", "box side and time against robots", _size_time,
-                                     cols["status"] == "ok")):
+                                     cols["status"] == STATUS_OK)):
         fig = Figure(figsize=(10, 4), dpi=80)
         fn(fig, cols, mask)
         fig.tight_layout()

@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..names import STATUS_EMPTY, STATUS_OK
 from .aggregate import columns, group, mean, median
 
 __all__ = ["write_report", "coverage_table", "size_table"]
 
-RAN = ("ok", "empty")
+RAN = (STATUS_OK, STATUS_EMPTY)
 
 
 def coverage_table(cols):
@@ -43,7 +44,7 @@ def coverage_table(cols):
 
 def size_table(cols):
     """Rows ``[method, measure, robots, level, groups, median box side, mean s, median sweeps]``."""
-    ok = cols["status"] == "ok"
+    ok = cols["status"] == STATUS_OK
     values, index = group(cols, ("method", "measure", "robots", "level"), ok)
     n = len(values)
     side = median(cols["mean_box_side"][ok], index, n)

@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from ..names import STATUS_OK
 from ..simulate import simulate
 from ..solve import localize
 from . import factor_graph, noise
@@ -90,7 +91,7 @@ def _gtsam_rows(sc, p, res):
     if p["measure"] not in ("azimuth,distance", "bearing,distance"):
         return error_rows(p, f"skipped: the gtsam method takes azimuth,distance or bearing,distance, not {p['measure']}",
                           ["gtsam"], "skipped")
-    ok = [k for k, s in enumerate(res.status) if s == "ok"]
+    ok = [k for k, s in enumerate(res.status) if s == STATUS_OK]
     at = ok[0] if ok else 0
     cols = [res.poses[c].cuts[at] for c in ("x", "y", "heading") if c in res.poses]
     init = np.stack([np.where(np.isfinite(c.hi - c.lo), 0.5 * (c.lo + c.hi), 0.0) for c in cols], axis=1)
@@ -105,7 +106,7 @@ def _gtsam_rows(sc, p, res):
     for r in p["levels"]:
         k = factor_graph.sigma_multiple(r, p["gtsam_sigmas"])
         inside = factor_graph.inside(mu, cov, np.stack([t["x"], t["y"]], axis=1), k)[keep]
-        rows.append(_row(p, "gtsam", r, "ok", truth_kept=bool(inside.all()), robots_inside=float(inside.mean()),
+        rows.append(_row(p, "gtsam", r, STATUS_OK, truth_kept=bool(inside.all()), robots_inside=float(inside.mean()),
                          mean_box_side=float(factor_graph.box_side(cov, k)[keep].mean()), seconds=seconds, sweeps=iterations))
     return rows
 

@@ -38,6 +38,7 @@ import numpy as np
 from .. import fuzzy
 from ..entries import FuzzyEntries
 from ..intervals import IntervalArray
+from ..names import POSE_KEYS
 from ..scenario import ScenarioError, _Collector, _entries_json, _kind, read_json
 
 __all__ = [
@@ -57,7 +58,6 @@ __all__ = [
 MOTION_FORMAT = "fuzzloc-motion/1"
 KINDS = ("azimuth", "bearing", "distance")
 """The measurement kinds, as keys of a ``measurements`` item."""
-POSE_KEYS = ("x", "y", "heading")
 _TOP_KEYS = ("format", "n", "name", "meta", "landmarks", "initial", "odometry", "measurements", "truth")
 _REQUIRED = ("n", "odometry", "measurements")
 _ODO_KEYS = ("t", "robot", "v", "omega")
@@ -211,7 +211,7 @@ class Motion:
             if len(e):
                 c = _cuts(e, levels, lambda i, key=key: f"the initial {key} of robot {i}")
                 lo[:, e.i], hi[:, e.i] = c.lo, c.hi
-            out[key] = IntervalArray._own(lo, hi)
+            out[key] = IntervalArray.wrap(lo, hi)
         return out
 
     @property
