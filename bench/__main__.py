@@ -581,19 +581,22 @@ def targets(R) -> str:
     if "campaign" in R:
         d = R["campaign"]
         base, one, two = d["rows"]
+        cpu = {k: 1e3 * r["cpu_s"] / r["groups"] for k, r in zip(("base", "one", "two"), d["rows"])}
         ok = d["speedup_2_workers"] >= 1.8
         rows.append([f"8. campaign of {d['groups']} groups of {d['robots']} robots: 2 workers at least 1.8x one",
                      f"{d['speedup_2_workers']:.2f}x ({two['groups_per_s']:.1f} against {one['groups_per_s']:.1f} groups/s)",
                      _yes(ok), "" if ok else (
-                         f"localize inside a task takes {1e3 * two['localize_in_task_s']:.1f} ms with 2 workers against "
-                         f"{1e3 * one['localize_in_task_s']:.1f} ms with 1: the 2 cores are shared with the client and the "
-                         "scheduler (writing the rows, handing out the tasks)")])
+                         f"localize inside a task: {1e3 * two['localize_in_task_s']:.1f} ms with 2 workers against "
+                         f"{1e3 * one['localize_in_task_s']:.1f} ms with 1; CPU per group of every process {cpu['two']:.1f} "
+                         f"against {cpu['one']:.1f} ms: the 2 cores also run the client and the scheduler")])
         ok = d["overhead_per_task"] <= 0.10
         rows.append(["8. ... overhead per task against calling `localize` directly at most 10 %",
                      f"{100 * d['overhead_per_task']:.1f} % ({one['ms_per_group']:.2f} against {base['ms_per_group']:.2f} ms "
                      "per group)", _yes(ok), "" if ok else (
-                         f"the task's localize takes {1e3 * one['localize_in_task_s']:.2f} ms; the rest is simulating and "
-                         "scoring the group, Dask's hand-off and the Parquet rows")])
+                         f"localize inside the worker takes {1e3 * one['localize_in_task_s']:.1f} ms of wall time, the "
+                         f"loop's whole group {base['ms_per_group']:.1f} ms; CPU per group {cpu['one']:.1f} ms (worker, "
+                         f"client, scheduler) against {cpu['base']:.1f} ms: Dask's hand-off of each task and the worker's "
+                         "own threads (event loop, heartbeats) beside the task's")])
     # 9. tracking
     if "tracking" in R:
         rows += tracking.target_rows(R["tracking"])
