@@ -1,29 +1,6 @@
-"""Files in and out: motion scenario files (``fuzzloc-motion/1``)."""
+"""Files in and out: motion scenario files (``fuzzloc-motion/1``) and the MRCLAM importer (``io.mrclam``)."""
 
-from .motion import (
-    KINDS,
-    MOTION_FORMAT,
-    Motion,
-    MotionError,
-    MotionTruth,
-    build_motion,
-    load_motion,
-    motion_to_dict,
-    parse_motion,
-    save_motion,
-    sequence,
-)
+from . import motion
+from .motion import *  # noqa: F401,F403  (the public names of motion files, listed once in motion.__all__)
 
-__all__ = [
-    "MOTION_FORMAT",
-    "KINDS",
-    "MotionError",
-    "MotionTruth",
-    "Motion",
-    "sequence",
-    "build_motion",
-    "load_motion",
-    "parse_motion",
-    "motion_to_dict",
-    "save_motion",
-]
+__all__ = list(motion.__all__)
