@@ -109,6 +109,15 @@ def test_cli_bad_spec_exits_2_with_one_line(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_a_file_is_no_campaign_directory(tmp_path):
+    import fuzzloc
+    from fuzzloc.campaign import CampaignError
+
+    (tmp_path / "f").write_text("")
+    with pytest.raises(CampaignError, match="f/out: cannot be a campaign directory"):
+        fuzzloc.campaign(spec(), tmp_path / "f" / "out", quiet=True)
+
+
 def test_import_fuzzloc_imports_no_dask():
     code = "import sys, fuzzloc; fuzzloc.campaign; print(any(m.split('.')[0] in ('dask', 'distributed', 'pyarrow') for m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -90,8 +90,11 @@ def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
             if old.get(k) != v:
                 raise CampaignError(f"{spec.source}: {k}: {v!r} differs from {old.get(k)!r}, the setting of the campaign "
                                     f"in {out} (--resume needs the same {k})")
-    out.mkdir(parents=True, exist_ok=True)
-    meta.write_text(json.dumps({"format": FORMAT, "name": spec.name, "settings": spec.settings()}, indent=1) + "\n")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        meta.write_text(json.dumps({"format": FORMAT, "name": spec.name, "settings": spec.settings()}, indent=1) + "\n")
+    except OSError as exc:
+        raise CampaignError(f"{out}: cannot be a campaign directory ({exc.strerror})") from None
 
 
 def _connect(workers, scheduler, quiet=False):

@@ -51,9 +51,12 @@ class Store:
         self.path = Path(out) / "results.parquet"
 
     def parts(self) -> list[Path]:
-        if not self.path.is_dir():
-            return []
-        return sorted(p for p in self.path.iterdir() if p.suffix == ".parquet" and not p.name.startswith((".", "_")))
+        try:
+            if not self.path.is_dir():
+                return []
+            return sorted(p for p in self.path.iterdir() if p.suffix == ".parquet" and not p.name.startswith((".", "_")))
+        except OSError as exc:
+            raise StoreError(f"{self.path}: cannot be read ({exc.strerror})") from None
 
     def read(self, columns=None) -> pa.Table:
         """Every row written so far (an empty table of :data:`SCHEMA` if none)."""
