@@ -19,5 +19,11 @@ class ScenarioError(ValueError):
 
     def __init__(self, source: str, entry: str | None, reason: str):
         self.source, self.entry, self.reason = source, entry, reason
-        where = f"{source}: {entry}" if entry else source
-        super().__init__(f"{where}: {reason}")
+        where = f"{source}: {_one_line(entry)}" if entry else source
+        super().__init__(f"{where}: {_one_line(reason)}")
+
+
+def _one_line(text: str) -> str:
+    """``text`` with its control characters escaped (a key read from a file may hold a newline)."""
+    text = str(text)
+    return text if text.isprintable() else text.encode("unicode_escape").decode("ascii")
