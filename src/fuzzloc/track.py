@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .angles import same_angle
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
@@ -30,6 +31,10 @@ DEFAULT_LEVELS = (0.0, 0.25, 0.5, 0.75)
 #: wake tolerance: a bound that moved by less than this share of its width wakes nothing (it decides
 #: what is recomputed, never what is kept; 1e-6 does 4x the work for boxes within 0.3 % of these)
 TRACK_RTOL = 1e-3
+#: a node is shaved again once its x, y or θ narrowed by this share of its width since its last
+#: shave (scaled with ``rtol``: 1e-7 at ``rtol = 1e-9``); 0.1 costs 2x less than re-shaving at every
+#: wake for boxes within 3 % of these (Dataset 7, 60 s)
+SHAVE_RTOL = 0.1
 _KINDS = ("azimuth", "bearing", "distance")
 _ROUND_STEPS = 200  # steps per compiled call between progress reports
 
@@ -129,7 +134,7 @@ def best_connected_robot(motion) -> int:
 
 def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, outliers: int = 0, dt: float | None = None,
           reference: int | None = None, rtol: float = TRACK_RTOL, passes: int = 50, progress=None,
-          threads: int | None = None) -> TrackResult:
+          threads: int | None = None, shave: bool = True) -> TrackResult:
     """Guaranteed boxes of every robot's pose at every step and level.
 
     Parameters
@@ -153,12 +158,17 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
         Contractions per step at most, in passes over the window's relations.
     progress : callable, optional
         ``progress(done_steps, total_steps)`` between rounds of steps.
+    threads : int, optional
+        Levels tracked at once (default: the machine's cores).
+    shave : bool
+        Also contract each node that takes two measurements or more at once by shaving its
+        heading (:func:`fuzzloc.engine.kernels.shave`, ``docs/tracking.md``, "Shaving").
 
     Returns
     -------
     TrackResult
     """
-    run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers)
+    run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers, shave)
     while not run.finished:
         run.run(_ROUND_STEPS)
         if progress is not None:
@@ -170,7 +180,7 @@ class _Plan:
     """What :func:`prepare` built, for :func:`assemble`."""
 
 
-def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers=0):
+def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers=0, shave=True):
     """The tracking problem of ``motion`` and its propagation, not yet run."""
     lv = _check_levels(levels)
     n, L = motion.n, len(lv)
@@ -211,12 +221,17 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     sizes = {"x": N, "y": N, "heading": N, "v": Kn + 1, "omega": Kn + 1, "h": len(seg_a)}
     sizes.update({kind: len(rows[kind][0]) for kind in _KINDS})
     sizes.update({"lx": motion.landmarks, "ly": motion.landmarks})
+    shaving = _shave_rows(motion, rows, from_node) if shave else None
+    sizes["shave"] = 3 * shaving.count if shaving is not None else 0  # each node's pose at its last shave
+    sizes["shave_rtol"] = 1
     lay = _Layout(sizes)
     lo, hi = np.empty((L, lay.size)), np.empty((L, lay.size))
     _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, rows, lx, ly, step_node, reference,
                     world, north)
+    lay.put(lo, hi, "shave_rtol", min(SHAVE_RTOL * rtol / TRACK_RTOL, 0.5), min(SHAVE_RTOL * rtol / TRACK_RTOL, 0.5))
 
-    blocks, inst_step = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step)
+    blocks, inst_step, companion = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node,
+                                              node_step, shaving)
     problem = _assemble(lay.names, lay.offsets, blocks)
     win = -1 if window is None else int(window)
     if win < -1:
@@ -227,10 +242,11 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     for b, kind in enumerate(problem.block_kind):
         if kind == K.POSE:
             is_meas[problem.block_start[b]:problem.block_start[b + 1]] = 1
-    run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas)
+    run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas, companion)
     plan = _Plan()
     plan.__dict__.update(levels=lv, times=times, step_node=step_node, layout=lay, world=world, north=north,
-                         reference=reference, dt=dt, window=window, nodes=N)
+                         reference=reference, dt=dt, window=window, nodes=N,
+                         modular=bool((problem.block_kind == K.MOTION_MOD).any()))
     return run, plan
 
 
@@ -279,16 +295,22 @@ def _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, 
     if lx is not None:
         lay.put(lo, hi, "lx", lx.lo, lx.hi)
         lay.put(lo, hi, "ly", ly.lo, ly.hi)
+    lay.put(lo, hi, "shave", -np.inf, np.inf)
 
 
-def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step):
-    """The motion and measurement instances, and the time step of each."""
-    blocks, steps = [], []
+def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step, shaving):
+    """The motion, measurement and (with ``shaving``, a :class:`_ShaveRows`) SHAVE instances, the time
+    step of each, and the SHAVE instance holding each measurement instance (-1: none; ``None``
+    without SHAVE instances)."""
+    blocks, steps, companion = [], [], None
     if len(seg_a):
         cols = [lay.var("x", seg_a), lay.var("y", seg_a), lay.var("heading", seg_a), lay.var("x", seg_b),
                 lay.var("y", seg_b), lay.var("heading", seg_b), lay.var("v", sample), lay.var("omega", sample),
                 lay.var("h", np.arange(len(seg_a)))]
-        blocks.append((K.MOTION, np.stack(cols, axis=1)))
+        # shaving narrows a heading to one branch: the motion relation must then see headings
+        # modulo 2π too (every other relation does)
+        modular = shaving is not None and shaving.count > 0
+        blocks.append((K.MOTION_MOD if modular else K.MOTION, np.stack(cols, axis=1)))
         steps.append(node_step[seg_b])
     M = len(motion.meas_t)
     if M:
@@ -307,8 +329,71 @@ def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_nod
         measured = (args[:, 5:] >= 0).any(axis=1)
         blocks.append((K.POSE, args[measured]))
         steps.append(node_step[from_node][measured])
+        if shaving is not None and shaving.count:
+            companion = _shave_instances(lay, shaving, args[measured], from_node[measured], node_step, blocks, steps)
     inst_step = np.concatenate(steps).astype(np.int32) if steps else np.zeros(0, np.int32)
-    return blocks, inst_step
+    return blocks, inst_step, companion
+
+
+class _ShaveRows:
+    """Which measurement rows go into which SHAVE instance: the nodes that take at least two
+    measurements, one a bearing, each with up to ``SHAVE_ROWS`` of its rows.
+
+    Parameters
+    ----------
+    node : int array (M,)
+        The measuring node of each measurement row (the rows of the POSE block).
+    bearing : bool array (M,)
+        Whether the row has a bearing.
+    """
+
+    def __init__(self, node, bearing):
+        order = np.argsort(node, kind="stable")
+        nd = node[order]
+        start = np.flatnonzero(np.r_[True, nd[1:] != nd[:-1]]) if len(nd) else np.zeros(0, np.int64)
+        count = np.diff(np.r_[start, len(nd)])
+        group = np.repeat(np.arange(len(start)), count)
+        rank = np.arange(len(nd)) - start[group]
+        keep = (count >= 2) & (np.bincount(group, weights=bearing[order], minlength=len(start)) >= 1)
+        self.rows = int(min(count[keep].max(), K.SHAVE_ROWS)) if keep.any() else 0
+        sel = keep[group] & (rank < self.rows)
+        inst = np.cumsum(keep) - 1  # the instance of each kept node
+        self.count = int(keep.sum())
+        self.first_row = order[start[keep]]  # a row of each instance's node
+        self.row, self.rank, self.inst = order[sel], rank[sel], inst[group[sel]]
+        self.instance_of = np.full(len(node), -1, np.int64)  # per row: its instance, -1 if none
+        self.instance_of[self.row] = self.inst
+
+    def table(self, args, memo, tolerance):
+        """The SHAVE argument rows: the node's x, y, θ, its copies ``memo`` (3 per instance), the
+        ``tolerance`` variable, the rows."""
+        table = np.full((self.count, K.SHAVE_HEAD + 8 * self.rows), -1, np.int32)
+        table[:, :3] = args[self.first_row][:, [0, 2, 4]]
+        table[:, 3:6] = memo.reshape(self.count, 3)
+        table[:, 6] = tolerance
+        table[self.inst[:, None], K.SHAVE_HEAD + 8 * self.rank[:, None] + np.arange(8)] = args[self.row]
+        return table
+
+
+def _shave_instances(lay, shaving, args, node, node_step, blocks, steps):
+    """Append the SHAVE block (after the POSE block of the measurement ``args``) and its steps;
+    returns the companion of each instance (the SHAVE instance of a measurement instance, -1)."""
+    first = sum(len(b) for _, b in blocks)  # the first SHAVE instance
+    companion = np.full(first + shaving.count, -1, np.int32)
+    companion[first - len(args):first] = np.where(shaving.instance_of >= 0, first + shaving.instance_of, -1)
+    memo = lay.var("shave", np.arange(3 * shaving.count))
+    blocks.append((K.SHAVE, shaving.table(args, memo, lay.var("shave_rtol", 0))))
+    steps.append(node_step[node[shaving.first_row]])
+    return companion
+
+
+def _shave_rows(motion, rows, from_node):
+    """The :class:`_ShaveRows` of the measurement rows (those with some kind: the POSE block's)."""
+    has = np.zeros((len(motion.meas_t), len(_KINDS)), dtype=bool)
+    for c, kind in enumerate(_KINDS):
+        has[rows[kind][0], c] = True
+    measured = has.any(axis=1)
+    return _ShaveRows(from_node[measured], has[measured, _KINDS.index("bearing")])
 
 
 def assemble(motion, plan, run) -> TrackResult:
@@ -326,7 +411,10 @@ def assemble(motion, plan, run) -> TrackResult:
         lo = run.lo[:, s + plan.step_node].copy()  # (L, S, n)
         hi = run.hi[:, s + plan.step_node].copy()
         # every solution at a level is one at the levels below: intersect upwards
-        lo, hi = np.maximum.accumulate(lo, axis=0), np.minimum.accumulate(hi, axis=0)
+        if key == "heading" and plan.modular:
+            _meet_headings_upwards(lo, hi)
+        else:
+            lo, hi = np.maximum.accumulate(lo, axis=0), np.minimum.accumulate(hi, axis=0)
         poses[key] = (lo, hi)
     # a box left empty by a level found inconsistent later: that step is not ok either
     for lo, hi in poses.values():
@@ -344,6 +432,14 @@ def assemble(motion, plan, run) -> TrackResult:
             "instances": int(run.problem.instances), "contractions": int(run.contractions.sum()),
             "seconds": round(run.seconds, 6), "reference": None if plan.world else int(plan.reference)}
     return TrackResult(plan.times, lv, frame, poses, status, truth, motion.name, landmarks, info)
+
+
+def _meet_headings_upwards(lo, hi):
+    """Each level's headings ``(L, S, n)`` to those congruent modulo 2π to the level's below, in
+    place (the levels may hold a heading on different branches: each is seen modulo 2π)."""
+    for l in range(1, lo.shape[0]):  # a few levels, each over every step and robot at once
+        h = same_angle(IntervalArray.wrap(lo[l], hi[l], check=False), IntervalArray.wrap(lo[l - 1], hi[l - 1], check=False))
+        lo[l], hi[l] = h.lo, h.hi
 
 
 def _truth_in_frame(motion, plan):

@@ -132,14 +132,25 @@ def _drain(queue, inq, st):
     st[0], st[1] = head, 0
 
 
+@njit(cache=True, error_model="numpy")
+def _leave_out(skip, step_of, inst_step, w, companion, out):
+    """Leave measurement instance ``w`` and its companion out (moved out of every window), or put
+    them back (``out`` False)."""
+    for t in (w, companion[w]):
+        if t >= 0:
+            skip[t] = 1 if out else 0
+            step_of[t] = -1 if out else inst_step[t]
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                    block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, is_meas, window, k0, k1,
-                    rtol, passes, q, empty_at):
+                    block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, is_meas, companion,
+                    window, k0, k1, rtol, passes, q, empty_at):
     """Steps ``k0 .. k1 - 1`` with at most ``q`` wrong measurements per window: at each step, the hull
     over every way of leaving out ``q`` of the window's measurements of the window's fixed point
-    (one of them leaves out every wrong one, and keeps the truth). Only the window's variables
-    are saved, restored and joined: the window's instances hold no other."""
+    (one of them leaves out every wrong one, and keeps the truth). A measurement left out takes
+    its ``companion`` instance (the SHAVE instance holding it, if any) with it. Only the window's
+    variables are saved, restored and joined: the window's instances hold no other."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
         skip = np.zeros(queue.shape[1], np.uint8)
@@ -162,8 +173,7 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
             st = state[l]
             while more:
                 for j in range(qq):
-                    skip[meas[c[j]]] = 1
-                    step_of[meas[c[j]]] = -1
+                    _leave_out(skip, step_of, inst_step, meas[c[j]], companion, True)
                 for i in range(wv.shape[0]):
                     v = wv[i]
                     lo[l, v], hi[l, v] = save_lo[i], save_hi[i]
@@ -180,8 +190,7 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
                         acc_lo[i] = min(acc_lo[i], lo[l, wv[i]])
                         acc_hi[i] = max(acc_hi[i], hi[l, wv[i]])
                 for j in range(qq):
-                    skip[meas[c[j]]] = 0
-                    step_of[meas[c[j]]] = inst_step[meas[c[j]]]
+                    _leave_out(skip, step_of, inst_step, meas[c[j]], companion, False)
                 more = qq > 0 and _next_subset(c, m)
             if not any_ok:
                 empty_at[l] = k  # every variant empty: more than q wrong measurements in the window
@@ -213,10 +222,13 @@ class TrackPropagation:
     outliers, is_measurement
         At most ``outliers`` wrong measurements per window (the instances marked in
         ``is_measurement``): each step is then the hull of the variants leaving ``outliers`` out.
+    companion : int32 array (instances,), optional
+        For a measurement instance, another instance that relies on it and is left out with it
+        (-1: none): the SHAVE instance holding its row.
     """
 
     def __init__(self, problem: Problem, lo, hi, inst_step, window: int, rtol: float, passes: int = 50,
-                 threads: int | None = None, outliers: int = 0, is_measurement=None):
+                 threads: int | None = None, outliers: int = 0, is_measurement=None, companion=None):
         self.problem, self.lo, self.hi = problem, lo, hi
         self.window, self.rtol, self.passes = int(window), float(rtol), int(passes)
         self.threads = max(1, threads or os.cpu_count() or 1)
@@ -234,6 +246,7 @@ class TrackPropagation:
         self.empty_at = np.full(L, -1, dtype=np.int64)
         self.outliers = int(outliers)
         self.is_meas = np.zeros(N, np.uint8) if is_measurement is None else np.asarray(is_measurement, np.uint8)
+        self.companion = np.full(N, -1, np.int32) if companion is None else np.asarray(companion, np.int32)
         self.done_steps = 0
         self.seconds = 0.0
 
@@ -255,7 +268,7 @@ class TrackPropagation:
                 _relaxed_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                                 p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr,
                                 p.inc_inst, self.inst_step,
-                                self.step_ptr, self.step_inst, self.is_meas, self.window, k0, k1, self.rtol,
+                                self.step_ptr, self.step_inst, self.is_meas, self.companion, self.window, k0, k1, self.rtol,
                                 self.passes, self.outliers, self.empty_at)
                 return
             _track_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
