@@ -124,3 +124,66 @@ def test_numpy_prediction_matches_the_kernel():
             assert p.lo <= e <= p.hi
             scale = 1e-12 * (1 + abs(float(e)))
             assert abs(float(p.lo) - lo[k]) <= scale + 1e-9 * (hi[k] - lo[k]) and abs(float(p.hi) - hi[k]) <= scale + 1e-9 * (hi[k] - lo[k])
+
+
+def _inside_mod(lo, hi, k, value):
+    """Whether some ``value + 2mπ`` lies in ``[lo[k], hi[k]]``."""
+    lo_k, hi_k = mpmath.mpf(lo[k]), mpmath.mpf(hi[k])
+    if not (np.isfinite(lo[k]) and np.isfinite(hi[k])):
+        return True if lo[k] == -np.inf and hi[k] == np.inf else None  # (a half-bounded heading: not drawn)
+    m = mpmath.floor((lo_k - value) / (2 * mpmath.pi)) + 1
+    return value + 2 * mpmath.pi * m <= hi_k
+
+
+def _heading_box(rng, value):
+    """A heading domain holding a representative of ``value``: on another branch, wide, or free."""
+    kind = rng.integers(4)
+    if kind == 0:
+        return (-np.inf, np.inf)
+    shifted = float(value) + 2 * np.pi * int(rng.choice([0, 1, -3, 50]))
+    r = float(rng.choice([0.05, 0.5, 4.0, 12.0])) * (0.5 + rng.random())  # 4 and 12: a turn or wider
+    f = rng.random()
+    return (np.nextafter(shifted - f * r, -np.inf) - 1e-9, np.nextafter(shifted + (1 - f) * r, np.inf) + 1e-9)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_modular_step_keeps_the_true_poses_modulo_a_turn(seed):
+    """motion_step_mod (headings modulo 2π): from headings on any branch, wider than a turn or free,
+    prediction keeps the exact end pose and smoothing the exact start pose, headings modulo 2π."""
+    rng = np.random.default_rng(100 + seed)
+    free = (-np.inf, np.inf)
+    narrowed = 0
+    for _ in range(150):
+        h, V, W, start, pieces = _case(rng)
+        end = _exact_end(*start, pieces)
+        r = rng.uniform(0, 0.3, 2)
+        a_box = [(s - ri, s + ri) for s, ri in zip(start[:2], r)] + [_heading_box(rng, start[2])]
+        b_box = [free, free, _heading_box(rng, end[2])]
+        lo, hi = _bounds(h, V, W, a_box, b_box)
+        assert K.motion_step_mod(lo, hi, ARGS)
+        assert _inside(lo, hi, (3, 4), end[:2]) and _inside(lo, hi, (0, 1), start[:2]), (h, V, W, start, lo, hi)
+        assert _inside_mod(lo, hi, 2, mpmath.mpf(start[2])) is not False and _inside_mod(lo, hi, 5, end[2]) is not False
+        narrowed += bool(b_box[2][1] - b_box[2][0] >= 2 * np.pi and hi[5] - lo[5] < 2 * np.pi)
+        rb = rng.uniform(0, 0.3, 2)
+        b_box = [(float(e) - ri, float(e) + ri) for e, ri in zip(end[:2], rb)] + [_heading_box(rng, end[2])]
+        b_box = [(np.nextafter(l, -np.inf), np.nextafter(u, np.inf)) for l, u in b_box]
+        lo, hi = _bounds(h, V, W, [free, free, _heading_box(rng, start[2])], b_box)
+        assert K.motion_step_mod(lo, hi, ARGS)
+        assert _inside(lo, hi, (0, 1), [mpmath.mpf(s) for s in start[:2]])
+        assert _inside_mod(lo, hi, 2, mpmath.mpf(start[2])) is not False and _inside_mod(lo, hi, 5, end[2]) is not False
+    assert narrowed > 10  # a heading a turn wide is narrowed to one branch, not only kept
+
+
+def test_the_modular_step_is_the_lifted_one_on_one_branch():
+    """Headings on one branch and narrower than half a turn: both kernels contract alike."""
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        h, V, W, start, pieces = _case(rng)
+        end = [float(e) for e in _exact_end(*start, pieces)]
+        a_box = [(s - 0.2, s + 0.2) for s in start]
+        b_box = [(e - 0.5, e + 0.3) for e in end[:2]] + [(end[2] - 0.3, end[2] + 0.4)]
+        lifted = _bounds(h, V, W, a_box, b_box)
+        modular = _bounds(h, V, W, a_box, b_box)
+        assert K.motion_step(*lifted, ARGS) and K.motion_step_mod(*modular, ARGS)
+        np.testing.assert_allclose(modular[0], lifted[0], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(modular[1], lifted[1], rtol=0, atol=1e-12)
