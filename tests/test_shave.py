@@ -89,7 +89,8 @@ def _random_case(rng):
         spread = float(rng.choice([0.0, 0.01, 0.1, 0.3]))
         va = vb = vd = -1
         if rng.random() < 0.2:
-            va = c.cut(MP.atan2(dx, dy) + 2 * MP.pi * int(rng.integers(-1, 2)), spread * rng.random(), spread * rng.random())
+            alpha = MP.atan2(dx, dy) + 2 * MP.pi * int(rng.integers(-1, 2))
+            va = c.cut(alpha, spread * rng.random(), spread * rng.random())
         if p == 0 or rng.random() < 0.7:
             beta = MP.atan2(dy, dx) - MP.mpf(th) + 2 * MP.pi * int(rng.integers(-3, 4))  # any representative
             vb = c.cut(beta, spread * rng.random(), spread * rng.random())
@@ -242,15 +243,19 @@ def test_a_narrower_domain_is_shaved_inside_a_wider_one():
             assert wide[0][v] <= narrow[0][v] + tol and narrow[1][v] <= wide[1][v] + tol
 
 
+def _block(p, b):
+    """The argument rows of block ``b`` of problem ``p``."""
+    n = p.block_start[b + 1] - p.block_start[b]
+    return p.args[p.block_argbase[b]:p.block_argbase[b] + n * p.block_arity[b]].reshape(n, p.block_arity[b])
+
+
 def test_the_tracker_shaves_nodes_with_two_measurements_or_more():
     motion = simulate_motion(3, 30, 0.5, seed=2, landmarks=3, rate=1.0, family="tfn", truth_level=1.0)
     run, plan = prepare(motion, (0.0,), 3, None, None, 1e-3, 50, None)
     p = run.problem
     b = int(np.flatnonzero(p.block_kind == K.SHAVE)[0])
     pb = int(np.flatnonzero(p.block_kind == K.POSE)[0])
-    table = p.args[p.block_argbase[b]:p.block_argbase[b] + (p.block_start[b + 1] - p.block_start[b]) * p.block_arity[b]]
-    table = table.reshape(-1, p.block_arity[b])
-    pose = p.args[p.block_argbase[pb]:p.block_argbase[pb] + (p.block_start[pb + 1] - p.block_start[pb]) * 8].reshape(-1, 8)
+    table, pose = _block(p, b), _block(p, pb)
     heading, count = np.unique(pose[:, 4], return_counts=True)
     with_bearing = np.unique(pose[pose[:, 6] >= 0, 4])
     expected = np.intersect1d(heading[count >= 2], with_bearing)

@@ -6,6 +6,10 @@ Consecutive nodes of a robot are linked by :func:`fuzzloc.engine.kernels.motion_
 :mod:`fuzzloc.motion`); a measurement links the nodes of both robots at its own time (or a
 robot's node and a landmark) by the pose relations of still groups. Nothing is snapped to the
 step grid: a measurement between two steps is related to them through the motion enclosure.
+A node that takes two measurements or more at once (one camera frame) is also shaved
+(:func:`fuzzloc.engine.kernels.shave`): its heading cut into slices, each contracted by the
+node's measurements, which breaks the deadlock of a wide position and a wide heading; headings
+are then seen modulo 2π by the motion relation too (``motion_step_mod``).
 
 The whole run is one problem for the compiled engine; its steps are taken in order, each in
 a fixed point over a sliding window of steps (:mod:`fuzzloc.engine.tracking`).
@@ -31,9 +35,9 @@ DEFAULT_LEVELS = (0.0, 0.25, 0.5, 0.75)
 #: wake tolerance: a bound that moved by less than this share of its width wakes nothing (it decides
 #: what is recomputed, never what is kept; 1e-6 does 4x the work for boxes within 0.3 % of these)
 TRACK_RTOL = 1e-3
-#: a node is shaved again once its x, y or θ narrowed by this share of its width since its last
-#: shave (scaled with ``rtol``: 1e-7 at ``rtol = 1e-9``); 0.1 costs 2x less than re-shaving at every
-#: wake for boxes within 3 % of these (Dataset 7, 60 s)
+#: a node is shaved again once its x, y or θ is narrower by this share of its width than its last
+#: shave found it (scaled with ``rtol``: 1e-7 at ``rtol = 1e-9``); 0.1 is 4x faster than shaving again at every
+#: wake, for boxes within 1.1 % of those (MRCLAM Dataset 7, whole and 60 s)
 SHAVE_RTOL = 0.1
 _KINDS = ("azimuth", "bearing", "distance")
 _ROUND_STEPS = 200  # steps per compiled call between progress reports
@@ -193,20 +197,8 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     if not 0 <= reference < n:
         raise ValueError(f"reference robot {reference} is not in 0..{n - 1}")
 
-    robot_meas = motion.meas_to < n
-    ev_r = [np.repeat(np.arange(n), S), motion.odo_robot, motion.meas_from, motion.meas_to[robot_meas]]
-    ev_t = [np.tile(times, n), motion.odo_t, motion.meas_t, motion.meas_t[robot_meas]]
-    if motion.initial_t is not None:
-        ev_r.append(np.arange(n))
-        ev_t.append(np.full(n, float(motion.initial_t)))
-    nodes = _Nodes(np.concatenate(ev_r).astype(np.int64), np.concatenate(ev_t).astype(float))
+    nodes, step_node, from_node, to_node = _node_events(motion, times)
     N = len(nodes)
-    step_node = nodes.of_event[:n * S].reshape(n, S).T  # (S, n)
-    k = n * S + len(motion.odo_t)
-    from_node = nodes.of_event[k:k + len(motion.meas_t)]
-    k += len(motion.meas_t)
-    to_node = np.full(len(motion.meas_t), -1, dtype=np.int64)
-    to_node[robot_meas] = nodes.of_event[k:k + int(robot_meas.sum())]
     node_step = np.minimum(np.searchsorted(times, nodes.t, side="left"), S - 1)
 
     same = nodes.robot[1:] == nodes.robot[:-1]
@@ -228,7 +220,8 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     lo, hi = np.empty((L, lay.size)), np.empty((L, lay.size))
     _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, rows, lx, ly, step_node, reference,
                     world, north)
-    lay.put(lo, hi, "shave_rtol", min(SHAVE_RTOL * rtol / TRACK_RTOL, 0.5), min(SHAVE_RTOL * rtol / TRACK_RTOL, 0.5))
+    again = min(SHAVE_RTOL * rtol / TRACK_RTOL, 0.5)
+    lay.put(lo, hi, "shave_rtol", again, again)
 
     blocks, inst_step, companion = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node,
                                               node_step, shaving)
@@ -246,8 +239,29 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     plan = _Plan()
     plan.__dict__.update(levels=lv, times=times, step_node=step_node, layout=lay, world=world, north=north,
                          reference=reference, dt=dt, window=window, nodes=N,
-                         modular=bool((problem.block_kind == K.MOTION_MOD).any()))
+                         modular=bool((problem.block_kind == K.MOTION_MOD).any()),
+                         shaved_nodes=shaving.count if shaving is not None else 0)
     return run, plan
+
+
+def _node_events(motion, times):
+    """The nodes of the step times, odometry samples, measurements (both ends) and initial poses:
+    ``(nodes, step_node (S, n), from_node, to_node)`` (``to_node`` -1 for a landmark)."""
+    n, S = motion.n, len(times)
+    robot_meas = motion.meas_to < n
+    ev_r = [np.repeat(np.arange(n), S), motion.odo_robot, motion.meas_from, motion.meas_to[robot_meas]]
+    ev_t = [np.tile(times, n), motion.odo_t, motion.meas_t, motion.meas_t[robot_meas]]
+    if motion.initial_t is not None:
+        ev_r.append(np.arange(n))
+        ev_t.append(np.full(n, float(motion.initial_t)))
+    nodes = _Nodes(np.concatenate(ev_r).astype(np.int64), np.concatenate(ev_t).astype(float))
+    step_node = nodes.of_event[:n * S].reshape(n, S).T  # (S, n)
+    k = n * S + len(motion.odo_t)
+    from_node = nodes.of_event[k:k + len(motion.meas_t)]
+    k += len(motion.meas_t)
+    to_node = np.full(len(motion.meas_t), -1, dtype=np.int64)
+    to_node[robot_meas] = nodes.of_event[k:k + int(robot_meas.sum())]
+    return nodes, step_node, from_node, to_node
 
 
 def _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, rows, lx, ly, step_node, reference,
@@ -430,7 +444,8 @@ def assemble(motion, plan, run) -> TrackResult:
         landmarks = np.stack([(lx.lo[0] + lx.hi[0]) / 2, (ly.lo[0] + ly.hi[0]) / 2], axis=1)
     info = {"dt": plan.dt, "outliers": run.outliers, "window": "all" if plan.window is None else int(plan.window), "nodes": int(plan.nodes),
             "instances": int(run.problem.instances), "contractions": int(run.contractions.sum()),
-            "seconds": round(run.seconds, 6), "reference": None if plan.world else int(plan.reference)}
+            "seconds": round(run.seconds, 6), "reference": None if plan.world else int(plan.reference),
+            "shaved_nodes": int(plan.shaved_nodes)}
     return TrackResult(plan.times, lv, frame, poses, status, truth, motion.name, landmarks, info)
 
 
@@ -438,7 +453,8 @@ def _meet_headings_upwards(lo, hi):
     """Each level's headings ``(L, S, n)`` to those congruent modulo 2π to the level's below, in
     place (the levels may hold a heading on different branches: each is seen modulo 2π)."""
     for l in range(1, lo.shape[0]):  # a few levels, each over every step and robot at once
-        h = same_angle(IntervalArray.wrap(lo[l], hi[l], check=False), IntervalArray.wrap(lo[l - 1], hi[l - 1], check=False))
+        below = IntervalArray.wrap(lo[l - 1], hi[l - 1], check=False)
+        h = same_angle(IntervalArray.wrap(lo[l], hi[l], check=False), below)
         lo[l], hi[l] = h.lo, h.hi
 
 

@@ -267,9 +267,8 @@ class TrackPropagation:
             if self.outliers:
                 _relaxed_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                                 p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr,
-                                p.inc_inst, self.inst_step,
-                                self.step_ptr, self.step_inst, self.is_meas, self.companion, self.window, k0, k1, self.rtol,
-                                self.passes, self.outliers, self.empty_at)
+                                p.inc_inst, self.inst_step, self.step_ptr, self.step_inst, self.is_meas, self.companion,
+                                self.window, k0, k1, self.rtol, self.passes, self.outliers, self.empty_at)
                 return
             _track_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                           p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
