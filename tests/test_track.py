@@ -139,6 +139,8 @@ def test_cli_track(tmp_path):
     r = CliRunner().invoke(main, ["track", str(path), "--levels", "0,0.5", "--window", "3", "--out", str(out), "-q"])
     assert r.exit_code == 0, r.output
     assert "truth inside" in r.output and json.loads(out.read_text())["format"] == "fuzzloc-track/1"
+    r = CliRunner().invoke(main, ["track", str(path), "--levels", "0", "--no-shave", "-q"])
+    assert r.exit_code == 0 and "truth inside" in r.output, r.output
     r = CliRunner().invoke(main, ["track", str(path), "--window", "soon"])
     assert r.exit_code == 2 and "--window" in r.output
     bad = tmp_path / "bad.json"

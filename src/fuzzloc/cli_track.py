@@ -76,8 +76,10 @@ def _report(motion, res, out_path):
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the fuzzloc-track/1 JSON here")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="trajectories with their boxes (.png or .svg)")
 @click.option("--animate", "gif_path", type=click.Path(dir_okay=False), help="an animation of the group over time (.gif)")
+@click.option("--shave/--no-shave", default=True, show_default=True,
+              help="shave the heading of nodes with two measurements or more (docs/tracking.md, Shaving)")
 @click.option("--quiet", "-q", is_flag=True, help="no progress line")
-def track_cmd(motion_file, levels, window_text, outliers, dt, reference, out_path, plot_path, gif_path, quiet):
+def track_cmd(motion_file, levels, window_text, outliers, dt, reference, out_path, plot_path, gif_path, shave, quiet):
     """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
     from .io.motion import load_motion
     from .scenario import ScenarioError
@@ -90,7 +92,8 @@ def track_cmd(motion_file, levels, window_text, outliers, dt, reference, out_pat
         motion = load_motion(motion_file)
         if reference is not None and not 0 <= reference < motion.n:
             fail(f"--reference: robot {reference} is not in 0..{motion.n - 1}")
-        res = track(motion, levels=lv, window=window, outliers=outliers, dt=dt, reference=reference, progress=progress)
+        res = track(motion, levels=lv, window=window, outliers=outliers, dt=dt, reference=reference, progress=progress,
+                    shave=shave)
     except (ScenarioError, ValueError) as exc:
         fail(str(exc))
     finally:
