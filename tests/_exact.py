@@ -128,3 +128,66 @@ def unit_floats(generic):
         st.sampled_from([-1.0, 1.0, nudge(1.0, -1), nudge(-1.0, 1), nudge(1.0, 1), 0.0, -0.0, 0.5, -0.5]),
         generic,
     )
+
+
+def points(lo, hi, rnd, n=3):
+    """Exact real points of [lo, hi] as Fractions (none for the empty interval)."""
+    if math.isnan(lo):
+        return []
+    pts = []
+    fl, fh = math.isfinite(lo), math.isfinite(hi)
+    if fl:
+        pts.append(Fraction(lo))
+        if nudge(lo, 1) <= hi and math.isfinite(nudge(lo, 1)):
+            pts.append(Fraction(nudge(lo, 1)))
+    if fh:
+        pts.append(Fraction(hi))
+        if nudge(hi, -1) >= lo and math.isfinite(nudge(hi, -1)):
+            pts.append(Fraction(nudge(hi, -1)))
+    if fl and fh:
+        L, H = Fraction(lo), Fraction(hi)
+        pts.append((L + H) / 2)
+        for _ in range(n):
+            pts.append(L + Fraction(rnd.getrandbits(64), 2**64) * (H - L))
+    else:
+        for _ in range(n):
+            far = Fraction(2) ** rnd.randint(-60, 1100) * (1 + Fraction(rnd.getrandbits(20), 2**20))
+            if fl:
+                pts.append(Fraction(lo) + far)
+            elif fh:
+                pts.append(Fraction(hi) - far)
+            else:
+                pts.append(far if rnd.random() < 0.5 else -far)
+        if not fl and not fh:
+            pts.append(Fraction(0))
+    return pts
+
+
+def periodic_hull(xl, xh, p, q):
+    """The exact hull of [xl, xh] ∩ ⋃_k [p + 2kπ, q + 2kπ] (p <= q: mpf), as mpf, or None."""
+    two_pi = 2 * MP.pi
+    XL = -MP.inf if xl == -INF else mpf(xl)
+    XH = MP.inf if xh == INF else mpf(xh)
+    if q - p >= two_pi:
+        return XL, XH
+    if XL == -MP.inf:
+        lo = XL
+    else:
+        k = MP.floor((XL - p) / two_pi)
+        lo = XL if XL <= q + k * two_pi else p + (k + 1) * two_pi
+    if XH == MP.inf:
+        hi = XH
+    else:
+        k = MP.floor((XH - p) / two_pi)
+        hi = XH if XH <= q + k * two_pi else q + k * two_pi
+    if lo > XH or hi < XL:
+        return None
+    return lo, hi
+
+
+def hull_of(parts):
+    """The hull of the non-None ``(lo, hi)`` parts, or None."""
+    parts = [p for p in parts if p is not None]
+    if not parts:
+        return None
+    return min(p[0] for p in parts), max(p[1] for p in parts)

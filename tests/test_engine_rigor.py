@@ -27,7 +27,7 @@ from fuzzloc.engine import arith as EA
 from fuzzloc.engine import reverse as ER
 from fuzzloc.engine import rounding as RO
 
-from _exact import ANGLES, generic_floats, unit_floats, INF, MAXF, MINNORM, MP, NAN, TINY, budget, hp, mpf, nudge, ordinal, rd, ru, ulps  # noqa: E402
+from _exact import periodic_hull, hull_of, points, ANGLES, generic_floats, unit_floats, INF, MAXF, MINNORM, MP, NAN, TINY, budget, hp, mpf, nudge, ordinal, rd, ru, ulps  # noqa: E402
 
 # Example budgets (times FUZZLOC_RIGOR_SCALE, e.g. 10 for a deeper search): the file runs in
 # about 15 s on 2 cores.
@@ -143,38 +143,6 @@ RANDOMS = st.randoms(use_true_random=False)
 
 
 # ---------------------------------------------------------------- exact points
-
-
-def points(lo, hi, rnd, n=3):
-    """Exact real points of [lo, hi] as Fractions (none for the empty interval)."""
-    if math.isnan(lo):
-        return []
-    pts = []
-    fl, fh = math.isfinite(lo), math.isfinite(hi)
-    if fl:
-        pts.append(Fraction(lo))
-        if nudge(lo, 1) <= hi and math.isfinite(nudge(lo, 1)):
-            pts.append(Fraction(nudge(lo, 1)))
-    if fh:
-        pts.append(Fraction(hi))
-        if nudge(hi, -1) >= lo and math.isfinite(nudge(hi, -1)):
-            pts.append(Fraction(nudge(hi, -1)))
-    if fl and fh:
-        L, H = Fraction(lo), Fraction(hi)
-        pts.append((L + H) / 2)
-        pts += [L + Fraction(rnd.getrandbits(64), 2**64) * (H - L) for _ in range(n)]
-    else:
-        for _ in range(n):
-            far = Fraction(2) ** rnd.randint(-60, 1100) * (1 + Fraction(rnd.getrandbits(20), 2**20))
-            if fl:
-                pts.append(Fraction(lo) + far)
-            elif fh:
-                pts.append(Fraction(hi) - far)
-            else:
-                pts.append(far if rnd.random() < 0.5 else -far)
-        if not fl and not fh:
-            pts.append(Fraction(0))
-    return pts
 
 
 def critical_points(lo, hi, limit=12):
@@ -1043,42 +1011,13 @@ def test_bwd_sqr_complete_and_tight(data):
 # ---- periodic: hull_in_periodic, same_angle, bwd_sin, bwd_cos
 
 
-def _first_last(xl, xh, p, q):
-    """The exact hull of [xl, xh] ∩ ⋃_k [p + 2kπ, q + 2kπ] (p <= q: mpf), as mpf, or None."""
-    two_pi = 2 * MP.pi
-    XL = -MP.inf if xl == -INF else mpf(xl)
-    XH = MP.inf if xh == INF else mpf(xh)
-    if q - p >= two_pi:
-        return XL, XH
-    if XL == -MP.inf:
-        lo = XL
-    else:
-        k = MP.floor((XL - p) / two_pi)
-        lo = XL if XL <= q + k * two_pi else p + (k + 1) * two_pi
-    if XH == MP.inf:
-        hi = XH
-    else:
-        k = MP.floor((XH - p) / two_pi)
-        hi = XH if XH <= q + k * two_pi else q + k * two_pi
-    if lo > XH or hi < XL:
-        return None
-    return lo, hi
-
-
-def _combine(parts):
-    parts = [p for p in parts if p is not None]
-    if not parts:
-        return None
-    return min(p[0] for p in parts), max(p[1] for p in parts)
-
-
 def _periodic_hulls(X, branches):
     """(narrow, wide): the exact hull of X ∩ family, and of X ∩ (family widened by a few
     ulps of the magnitude, the outward rounding a projection may add)."""
     mag = max([8.0] + [abs(v) for v in X if math.isfinite(v)] + [abs(float(v)) for b in branches for v in b])
     tol = 64 * math.ulp(mag) + 1e-14
-    narrow = _combine([_first_last(X[0], X[1], p, q) for p, q in branches])
-    wide = _combine([_first_last(X[0], X[1], p - tol, q + tol) for p, q in branches])
+    narrow = hull_of([periodic_hull(X[0], X[1], p, q) for p, q in branches])
+    wide = hull_of([periodic_hull(X[0], X[1], p - tol, q + tol) for p, q in branches])
     return narrow, wide
 
 

@@ -24,7 +24,7 @@ from fuzzloc import intervals as I
 from fuzzloc._kernels import PI_HI, PI_LO, crival_backend, numpy_backend
 
 from _exact import (  # noqa: E402  (tests/ is on sys.path)
-    ANGLES, generic_floats, unit_floats,
+    ANGLES, generic_floats, unit_floats, points,
     INF, KERNEL_BACKEND_PARAMS, MAXF, MINNORM, MP, NAN, TINY, budget, hp, mpf, nudge, rd, ru, ulps,
 )
 
@@ -114,39 +114,6 @@ RANDOMS = st.randoms(use_true_random=False)
 
 
 # ---------------------------------------------------------------- exact points
-
-
-def points(lo, hi, rnd, n=3):
-    """Exact real points of [lo, hi] as Fractions (none for the empty interval)."""
-    if math.isnan(lo):
-        return []
-    pts = []
-    fl, fh = math.isfinite(lo), math.isfinite(hi)
-    if fl:
-        pts.append(Fraction(lo))
-        if nudge(lo, 1) <= hi and math.isfinite(nudge(lo, 1)):
-            pts.append(Fraction(nudge(lo, 1)))
-    if fh:
-        pts.append(Fraction(hi))
-        if nudge(hi, -1) >= lo and math.isfinite(nudge(hi, -1)):
-            pts.append(Fraction(nudge(hi, -1)))
-    if fl and fh:
-        L, H = Fraction(lo), Fraction(hi)
-        pts.append((L + H) / 2)
-        for _ in range(n):
-            pts.append(L + Fraction(rnd.getrandbits(64), 2**64) * (H - L))
-    else:
-        for _ in range(n):
-            far = Fraction(2) ** rnd.randint(-60, 1100) * (1 + Fraction(rnd.getrandbits(20), 2**20))
-            if fl:
-                pts.append(Fraction(lo) + far)
-            elif fh:
-                pts.append(Fraction(hi) - far)
-            else:
-                pts.append(far if rnd.random() < 0.5 else -far)
-        if not fl and not fh:
-            pts.append(Fraction(0))
-    return pts
 
 
 def mp_points(lo, hi, rnd, n=3):

@@ -26,7 +26,7 @@ from fuzzloc import intervals as I
 from fuzzloc import reverse as R
 from fuzzloc._kernels import PI_HI, PI_LO
 
-from _exact import INF, MAXF, MP, NAN, TINY, budget, hp, mpf, nudge, rd, ru  # noqa: E402
+from _exact import periodic_hull, hull_of, INF, MAXF, MP, NAN, TINY, budget, hp, mpf, nudge, rd, ru  # noqa: E402
 
 SETTINGS = budget(200)
 PROJ = budget(150)
@@ -385,35 +385,6 @@ def test_mul_rev_complete_and_contracting(data):
 # ---------------------------------------------------------------- periodic: hull_in_periodic, bwd_sin, bwd_cos
 
 
-def _first_last(xl, xh, p, q):
-    """Exact hull of [xl, xh] ∩ ⋃_k [p + 2kπ, q + 2kπ] (p, q: mpf), as mpf, or None if empty."""
-    two_pi = 2 * MP.pi
-    XL = -MP.inf if xl == -INF else mpf(xl)
-    XH = MP.inf if xh == INF else mpf(xh)
-    if q - p >= two_pi:
-        return XL, XH
-    if XL == -MP.inf:
-        lo = XL
-    else:
-        k = MP.floor((XL - p) / two_pi)
-        lo = XL if XL <= q + k * two_pi else p + (k + 1) * two_pi
-    if XH == MP.inf:
-        hi = XH
-    else:
-        k = MP.floor((XH - p) / two_pi)
-        hi = XH if XH <= q + k * two_pi else q + k * two_pi
-    if lo > XH or hi < XL:
-        return None
-    return lo, hi
-
-
-def _combine(parts):
-    parts = [p for p in parts if p is not None]
-    if not parts:
-        return None
-    return min(p[0] for p in parts), max(p[1] for p in parts)
-
-
 def _tol(xl, xh):
     mag = max([8.0] + [abs(v) for v in (xl, xh) if math.isfinite(v)])
     return 64 * math.ulp(mag) + 1e-14
@@ -423,8 +394,8 @@ def _periodic_hulls(X, branches):
     """(narrow, wide): the exact hull of X ∩ family, and the one of X ∩ (family widened by a
     few ulps of the magnitude: the outward rounding the projections may add)."""
     tol = _tol(*X)
-    narrow = _combine([_first_last(X[0], X[1], p, q) for p, q in branches])
-    wide = _combine([_first_last(X[0], X[1], p - tol, q + tol) for p, q in branches])
+    narrow = hull_of([periodic_hull(X[0], X[1], p, q) for p, q in branches])
+    wide = hull_of([periodic_hull(X[0], X[1], p - tol, q + tol) for p, q in branches])
     return narrow, wide
 
 
