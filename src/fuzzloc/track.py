@@ -120,7 +120,7 @@ def _frame(motion, levels):
     """``(world, heading_fixed)``: landmarks or known initial positions fix the world frame;
     azimuths or known initial headings fix the north."""
     world = motion.landmarks > 0
-    north = bool(len(motion.measurement_cuts("azimuth", levels[:1])[0]))
+    north = "azimuth" in motion.kinds
     if motion.initial_t is not None:
         ini = motion.initial_cuts(levels)
         world = world or bool(np.isfinite(ini["x"].lo).any() or np.isfinite(ini["y"].lo).any())
