@@ -245,8 +245,8 @@ def render_dense(d):
             f"{DENSE_200_SWEEPS}); each case in its own process (peak RSS of that process), the compiled engine loaded from "
             "numba's cache before the timing; 'total s' is the `contract` call. For the compiled engine 'passes' counts the "
             "contractions of the busiest level over the instances; for the reference engine, its sweeps. The levels are "
-            "shared by 2 threads in two contiguous halves; 'busiest thread's share' is the part of all contractions in "
-            "the busier half. The numpy reference engine is rerun for n <= 50 only: at n = 200 it took "
+            "dealt to 2 threads in turn (r = 0.1, 0.3, ... and r = 0.2, 0.4, ...); 'busiest thread's share' is the part of "
+            "all contractions in the busier share. The numpy reference engine is rerun for n <= 50 only: at n = 200 it took "
             f"{PREVIOUS['dense200_contract_s']:.0f} s (docs/benchmarks.md at {PREVIOUS['commit']})." + _note_load(d) + "\n\n"
             + fixpoint_scaling.markdown(rows) + "\n\n" + fixpoint_scaling.growth([r for r in rows if r["converged"]])
             + "\n\n" + fixpoint_scaling.growth([r for r in rows if r["converged"]], engine="reference"))
@@ -425,8 +425,9 @@ def targets(R) -> str:
                  f"({r['fuzzloc_instances']} instances; passes per level {r['fuzzloc_passes']}) at "
                  f"{r['fuzzloc_ns_per_contraction']:.0f} ns each on the busiest thread, which does "
                  + (f"{100 * r['fuzzloc_busiest_share']:.0f} % of them" if r.get("fuzzloc_busiest_share") is not None else "nearly all of them")
-                 + ": the levels r >= 0.6 end after a few contractions (found empty) "
-                 "and make the other thread's half, so one of the 2 cores idles"
+                 + (": the levels r >= 0.6 end after a few contractions (found empty) and make the other thread's half, "
+                    "so one of the 2 cores idles" if (r.get("fuzzloc_busiest_share") or 1) > 0.9 else
+                    ": the shares are uneven, the narrowest consistent level making the most contractions")
                  + (f"; a law-of-sines contraction (one pass at n = {los_n}, bench/bandwidth.py) costs {los['kernel_ns']:.0f} ns "
                     f"of kernel (two outward-rounded sines and their inverse projections) plus {_wake_ns(los['wake_ns'])} ns of "
                     "wake-ups" if los else "")

@@ -60,6 +60,14 @@ def _narrowed(zl, zh, fl, fh):
 
 
 @_jit
+def _narrows(zl, zh, fl, fh):
+    """Whether ``Z`` is inside ``F`` by more than rounding on some side (``F`` may be unbounded)."""
+    w = fh - fl
+    tol = 1e-12 + 1e-9 * w if w < INF else 0.0
+    return (zl - fl) > tol or (fh - zh) > tol or (zl != zl and fl == fl)
+
+
+@_jit
 def _bwd_sin_if(zl, zh, fl, fh, xl, xh):
     if _narrowed(zl, zh, fl, fh):
         return R.bwd_sin(zl, zh, xl, xh)
@@ -110,9 +118,26 @@ def triangle(lo, hi, a):
     return ok and put(lo, hi, kj, A.down(lo[ij] - hi[ik]), INF)
 
 
+@_jit
+def _los_side(lo, hi, ql, qh, fl, fh, sl, sh, va, vb, vd):
+    """One side ``sin(α_va − α_vb) d_vd`` of the law of sines projected back from ``Q``: ``d``, then
+    ``α_va``, ``α_vb`` through the sine (``F``, ``S``: the sine and difference it was evaluated at)."""
+    tl, th, dl, dh = R.bwd_mul(ql, qh, fl, fh, lo[vd], hi[vd])
+    if not put(lo, hi, vd, dl, dh):
+        return False
+    sl, sh = _bwd_sin_if(tl, th, fl, fh, sl, sh)
+    xl, xh, yl, yh = R.bwd_sub(sl, sh, lo[va], hi[va], lo[vb], hi[vb])
+    return put(lo, hi, va, xl, xh) and put(lo, hi, vb, yl, yh)
+
+
 @njit(cache=True, error_model="numpy")
 def law_of_sines(lo, hi, a):
-    """``sin(α_ik − α_ij) d_ij = sin(α_kj − α_ki) d_kj`` (eqs. 37 and 40, corrected)."""
+    """``sin(α_ik − α_ij) d_ij = sin(α_kj − α_ki) d_kj`` (eqs. 37 and 40, corrected).
+
+    A side whose image is not narrowed by the other's (beyond rounding: :func:`_narrows`) is not
+    projected back: the hull of ``{(x, y) : x y in X Y}`` is ``X × Y`` itself, so its projection
+    could only give back the same bounds (most wake-ups end there, after the forward pass).
+    """
     aik, aij, akj, aki, dij, dkj = a[0], a[1], a[2], a[3], a[4], a[5]
     s1l, s1h = A.sub(lo[aik], hi[aik], lo[aij], hi[aij])
     s2l, s2h = A.sub(lo[akj], hi[akj], lo[aki], hi[aki])
@@ -123,17 +148,9 @@ def law_of_sines(lo, hi, a):
     ql, qh = A.meet(p1l, p1h, p2l, p2h)
     if ql != ql:
         return False
-    t1l, t1h, d1l, d1h = R.bwd_mul(ql, qh, f1l, f1h, lo[dij], hi[dij])
-    t2l, t2h, d2l, d2h = R.bwd_mul(ql, qh, f2l, f2h, lo[dkj], hi[dkj])
-    if not (put(lo, hi, dij, d1l, d1h) and put(lo, hi, dkj, d2l, d2h)):
+    if _narrows(ql, qh, p1l, p1h) and not _los_side(lo, hi, ql, qh, f1l, f1h, s1l, s1h, aik, aij, dij):
         return False
-    s1l, s1h = _bwd_sin_if(t1l, t1h, f1l, f1h, s1l, s1h)
-    s2l, s2h = _bwd_sin_if(t2l, t2h, f2l, f2h, s2l, s2h)
-    xl, xh, yl, yh = R.bwd_sub(s1l, s1h, lo[aik], hi[aik], lo[aij], hi[aij])
-    if not (put(lo, hi, aik, xl, xh) and put(lo, hi, aij, yl, yh)):
-        return False
-    xl, xh, yl, yh = R.bwd_sub(s2l, s2h, lo[akj], hi[akj], lo[aki], hi[aki])
-    return put(lo, hi, akj, xl, xh) and put(lo, hi, aki, yl, yh)
+    return not _narrows(ql, qh, p2l, p2h) or _los_side(lo, hi, ql, qh, f2l, f2h, s2l, s2h, akj, aki, dkj)
 
 
 @njit(cache=True, error_model="numpy")
