@@ -6,10 +6,17 @@ indices (blocks of rows, one block per relation kind, see :mod:`fuzzloc.engine.k
 and inverts that into the incidence of each variable (the instances to contract again when
 it narrows). The instances are those of the numpy reference engine, with the same
 symmetry savings (one triple per class of triples stating the same relation).
+
+The tables depend on the structure of a problem only (the stored pairs, the relations, the
+variables' names and sizes, the pose relations), never on the bounds: tracking and campaigns
+contract many groups of one shape, so :func:`build_problem` keeps the tables of the last
+few structures (least recently used first out, bounded in number and bytes).
 """
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,9 +86,57 @@ def _triple_block(pairs, canonical, roles_by_matrix, var):
     return np.stack([var(m, t.eid[r]) for m, r in roles_by_matrix], axis=1) if len(t) else None
 
 
+#: the tables kept: at most this many structures ...
+CACHE_ENTRIES = 32
+#: ... and this many bytes of tables and keys in all (larger tables are built each time:
+#: their propagation costs far more than building them)
+CACHE_BYTES = 64 << 20
+_CACHE: OrderedDict = OrderedDict()  # structure key -> (Problem, bytes)
+_CACHE_LOCK = threading.Lock()
+
+
 def build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Problem:
     """The tables of ``constraints`` (names of :data:`RELATIONS`) and, with ``pose_matrices``,
-    the pose relations of every stored pair, over the variables of ``box``."""
+    the pose relations of every stored pair, over the variables of ``box``.
+
+    Remembered by structure (see the module docstring): the Problem returned may be shared
+    with other calls of the same structure, and is never to be modified.
+    """
+    key = _structure_key(constraints, pairs, box, pose_matrices)
+    with _CACHE_LOCK:
+        hit = _CACHE.get(key)
+        if hit is not None:
+            _CACHE.move_to_end(key)
+            return hit[0]
+    problem = _build_problem(constraints, pairs, box, pose_matrices)
+    _remember(key, problem)
+    return problem
+
+
+def _structure_key(constraints, pairs, box, pose_matrices) -> tuple:
+    """Everything the tables depend on: the relations in the order they are listed, the pairs
+    (``n`` and the bytes of their sorted keys ``i n + j``), the variables' names and sizes in the
+    box's order, and the matrices the pose relations use."""
+    variables = tuple((k, int(v.shape[-1])) for k, v in box.items())
+    poses = tuple(sorted(set(pose_matrices))) if pose_matrices else ()
+    return (tuple(dict.fromkeys(constraints)), int(pairs.n), pairs.flat.dtype.str, pairs.flat.tobytes(), variables, poses)
+
+
+def _remember(key, problem: Problem) -> None:
+    size = len(key[3]) + sum(a.nbytes for a in (problem.block_kind, problem.block_start, problem.block_arity,
+                                                problem.block_argbase, problem.args, problem.inc_ptr, problem.inc_inst))
+    if size > CACHE_BYTES // 4:
+        return
+    with _CACHE_LOCK:
+        _CACHE[key] = (problem, size)
+        total = sum(s for _, s in _CACHE.values())
+        while len(_CACHE) > CACHE_ENTRIES or total > CACHE_BYTES:
+            _, (_, s) = _CACHE.popitem(last=False)
+            total -= s
+
+
+def _build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Problem:
+    """The tables of :func:`build_problem`, built."""
     names = tuple(k for k in box)
     offsets, start = {}, 0
     for k in names:
