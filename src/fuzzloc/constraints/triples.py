@@ -49,19 +49,7 @@ class Triples:
     """
 
     def __init__(self, pairs: Pairs, canonical=None, block: int = 2**24):
-        n, adj = pairs.n, pairs.adjacency
-        ks = np.arange(n)
-        parts = []
-        step = max(1, block // max(n, 1))
-        for s in range(0, len(pairs), step):  # set-up only: blocks of pairs bound the (E, n) mask
-            ei, ej = pairs.ei[s:s + step], pairs.ej[s:s + step]
-            common = adj[ei] & adj[ej]  # k linked to both i and j
-            if canonical is not None:
-                common &= canonical(ei[:, None], ej[:, None], ks[None, :])
-            e, k = np.nonzero(common)
-            parts.append((e + s, k))
-        e = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, np.intp)
-        k = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.intp)
+        e, k = (_dense_triples if pairs.complete else _sparse_triples)(pairs, canonical, block)
         index = np.int32 if len(pairs) < 2**31 else np.intp
         robot = {"i": pairs.ei[e], "j": pairs.ej[e], "k": k}
         self.pairs = pairs
@@ -80,6 +68,48 @@ class Triples:
                 for role in ROLES:
                     hit |= d[self.eid[role]]
         return np.flatnonzero(hit)
+
+
+def _dense_triples(pairs: Pairs, canonical, block: int):
+    """``(pair index of ij, k)`` of every triple, by pair then ``k``: masks of the common
+    neighbours of blocks of pairs (set-up only; the blocks bound the ``(E, n)`` mask)."""
+    n, adj = pairs.n, pairs.adjacency
+    ks = np.arange(n)
+    parts = []
+    step = max(1, block // max(n, 1))
+    for s in range(0, len(pairs), step):
+        ei, ej = pairs.ei[s:s + step], pairs.ej[s:s + step]
+        common = adj[ei] & adj[ej]  # k linked to both i and j
+        if canonical is not None:
+            common &= canonical(ei[:, None], ej[:, None], ks[None, :])
+        e, k = np.nonzero(common)
+        parts.append((e + s, k))
+    e = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, np.intp)
+    k = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.intp)
+    return e, k
+
+
+def _sparse_triples(pairs: Pairs, canonical, block: int):
+    """As :func:`_dense_triples` (same order), from the neighbour lists: for each pair ``(i, j)``,
+    the neighbours ``k`` of ``i`` that ``j`` is linked to. Work and memory follow the pairs times
+    the degree, never ``n²``."""
+    E = len(pairs)
+    row = np.searchsorted(pairs.ei, np.arange(pairs.n + 1))  # pairs sorted by (i, j): row i is row[i]:row[i+1]
+    parts = []
+    step = max(1, block // max(int(np.diff(row).max(initial=1)), 1))
+    for s in range(0, E, step):
+        ids = np.arange(s, min(s + step, E))
+        start, count = row[pairs.ei[ids]], row[pairs.ei[ids] + 1] - row[pairs.ei[ids]]
+        e = np.repeat(ids, count)
+        first = np.repeat(np.cumsum(count) - count, count)
+        k = pairs.ej[np.repeat(start, count) + np.arange(len(e)) - first]  # ascending within each pair
+        keep = (k != pairs.ej[e]) & (pairs.find(pairs.ej[e], k) >= 0)
+        if canonical is not None:
+            keep &= canonical(pairs.ei[e], pairs.ej[e], k)
+        parts.append((e[keep], k[keep]))
+    e = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, np.intp)
+    k = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.intp)
+    return e, k
 
 
 def _meet(acc, idx, t: IntervalArray, L: int):
