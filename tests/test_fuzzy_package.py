@@ -55,3 +55,69 @@ def test_entries_cut_through_the_family_cut_bit_for_bit():
     for k in range(len(e)):
         alone = e.number(k).cut(LEVELS)
         assert np.array_equal(c.lo[:, k], alone.lo, equal_nan=True) and np.array_equal(c.hi[:, k], alone.hi, equal_nan=True)
+
+
+def _bits(a):
+    """The doubles' bit patterns (nan made one pattern), to tell -0.0 from 0.0."""
+    a = np.asarray(a, dtype=np.float64)
+    return np.where(np.isnan(a), np.nan, a).view(np.int64)
+
+
+def _plain_cut(cls, params, r):
+    """A family's cut as the plain interval expression of its formula (eqs. 11, 12), one
+    operation at a time, the reference of the stacked evaluation."""
+    from fuzzloc.intervals import IntervalArray, log, sqrt
+
+    def point(v):
+        v = np.ascontiguousarray(np.broadcast_to(v, np.broadcast(*params, r).shape), dtype=np.float64)
+        return IntervalArray.wrap(v, v.copy())
+
+    rr = np.broadcast_to(r, np.broadcast(*params, r).shape)
+    if cls is F.GaussianFN:
+        a, s1, s2 = params
+        t = sqrt(-2.0 * log(point(np.where(rr > 0, rr, 1.0))))
+        lo = np.minimum((point(a) - point(s1) * t).lo, point(a).lo)
+        hi = np.maximum((point(a) + point(s2) * t).hi, point(a).lo)
+        lo = np.where((s1 == 0) | (rr == 1), a, np.where(rr > 0, lo, -np.inf))
+        hi = np.where((s2 == 0) | (rr == 1), a, np.where(rr > 0, hi, np.inf))
+        return lo, hi
+    a, b, c, d = params if cls is F.TrapezoidalFN else (params[0], params[1], params[1], params[2])
+    lo = np.maximum((point(a) + (point(b) - point(a)) * point(rr)).lo, a)
+    hi = np.minimum((point(d) - (point(d) - point(c)) * point(rr)).hi, d)
+    return (np.where(rr == 0, a, np.where(rr == 1, b, lo)), np.where(rr == 0, d, np.where(rr == 1, c, hi)))
+
+
+@pytest.mark.parametrize("cls", [F.GaussianFN, F.TriangularFN, F.TrapezoidalFN])
+def test_the_stacked_family_cut_gives_the_doubles_of_the_plain_interval_expression(cls, interval_backend):
+    rng = np.random.default_rng(5)
+    M = 3000
+    scale = 10.0 ** rng.integers(-300, 300, M)
+    levels = np.array([0.0, 1e-300, 0.1, 0.3, 0.5, 0.9, 1.0])[:, None]
+    if cls is F.GaussianFN:
+        a = np.where(rng.random(M) < 0.1, 0.0, rng.standard_normal(M) * scale)
+        s = [np.where(rng.random(M) < 0.2, 0.0, np.abs(rng.standard_normal(M)) * scale) for _ in range(2)]
+        params = (a, *s)
+    else:
+        x = np.sort(rng.standard_normal((4 if cls is F.TrapezoidalFN else 3, M)) * scale, axis=0)
+        x[1:] = np.where(rng.random(x[1:].shape) < 0.2, x[:-1], x[1:])  # vertical sides
+        x = np.where(rng.random(M) < 0.05, 0.0, x)  # all-zero numbers
+        params = tuple(np.sort(x, axis=0))
+    got = cls.family_cut(*params, levels)
+    lo, hi = _plain_cut(cls, params, levels)
+    assert np.array_equal(_bits(got.lo), _bits(lo)) and np.array_equal(_bits(got.hi), _bits(hi))
+
+
+def test_entries_of_several_matrices_cut_in_one_computation_bit_for_bit():
+    numbers = [cls(*p) for cls, ps in FAMILIES.items() for p in ps] + [F.from_cuts([0.5, 1], [0, 1], [3, 2])]
+    mixed = FuzzyEntries.from_numbers(len(numbers), np.arange(len(numbers)), np.zeros(len(numbers), int), numbers)
+    gauss = FuzzyEntries.from_numbers(3, [0, 1, 2], [1, 2, 0], [F.gfn(0.1, 0.2, 0.0), F.gfn(-3, 1, 2), F.gfn(0, 0, 0)])
+    empty = FuzzyEntries.empty(4)
+    parts = [gauss, mixed, empty, gauss]
+    together = FuzzyEntries.cuts_of(parts, LEVELS)
+    assert [c.shape for c in together] == [(len(LEVELS), len(p)) for p in parts]
+    for p, c in zip(parts, together):
+        alone = p.cuts(LEVELS)
+        assert np.array_equal(_bits(c.lo), _bits(alone.lo)) and np.array_equal(_bits(c.hi), _bits(alone.hi))
+    assert FuzzyEntries.cuts_of([], LEVELS) == []
+    with pytest.raises(F.FuzzyNumberError, match=r"entry \(0, 1\) is gfn\(0.1, 0.2, 0\), whose support is unbounded"):
+        FuzzyEntries.cuts_of([empty, gauss], np.array([0.0, 1.0]))

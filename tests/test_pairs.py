@@ -217,3 +217,33 @@ def test_a_contractor_called_again_on_the_same_box_contracts_it_again(make):
     for k in box:
         np.testing.assert_array_equal(first[k].lo, second[k].lo)
         np.testing.assert_array_equal(first[k].hi, second[k].hi)
+
+
+@pytest.mark.parametrize("pairs", [Pairs(5), Pairs(5, [0, 1, 3], [2, 4, 1])], ids=["all pairs", "some pairs"])
+def test_full_matrices_of_several_kinds_in_one_scatter_entry_by_entry(pairs):
+    from fuzzloc.measurements import MISSING, dense_cuts, dense_stack
+
+    rng = np.random.default_rng(3)
+    kinds = ("azimuth", "distance", "matrix", "matrix")
+    L, n, E = 3, pairs.n, len(pairs)
+    lo = rng.uniform(-3, 3, (len(kinds), L, E))
+    hi = lo + rng.uniform(0, 1, lo.shape)
+    diag = IntervalArray(np.full((L, n), -0.5), np.full((L, n), 0.5))
+    full = dense_stack(kinds[:3], lo[:3], hi[:3], pairs, {"matrix": diag})
+    for k, kind in enumerate(kinds[:3]):
+        f = full[kind]
+        assert f.shape == (L, n, n) and f.lo.flags.c_contiguous
+        for i in range(n):
+            for j in range(n):
+                e = pairs.find(i, j)
+                if e >= 0:
+                    want = lo[k, :, e], hi[k, :, e]
+                elif i == j:
+                    want = (diag.lo[:, i], diag.hi[:, i]) if kind == "matrix" else (0.0, 0.0)
+                else:
+                    want = float(MISSING[kind].lo), float(MISSING[kind].hi)
+                assert np.array_equal(f.lo[:, i, j], np.broadcast_to(want[0], L)), (kind, i, j)
+                assert np.array_equal(f.hi[:, i, j], np.broadcast_to(want[1], L)), (kind, i, j)
+    # the generic matrix without a diagonal keeps it missing, as one kind alone
+    alone = dense_cuts("matrix", IntervalArray(lo[3], hi[3]), pairs)
+    assert np.array_equal(np.diagonal(alone.lo, axis1=1, axis2=2), np.full((L, n), -np.inf))

@@ -12,12 +12,14 @@ built unless :meth:`FuzzyEntries.dense` is asked for.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from . import fuzzy
 from .intervals import IntervalArray
 
-__all__ = ["FuzzyEntries", "CRISP", "TFN", "GFN", "TRAP", "INTERVAL", "OTHER", "FAMILIES"]
+__all__ = ["FuzzyEntries", "family_cuts", "CRISP", "TFN", "GFN", "TRAP", "INTERVAL", "OTHER", "FAMILIES"]
 
 CRISP, TFN, GFN, TRAP, INTERVAL, OTHER = range(6)
 #: family code -> (class, number of parameters); OTHER entries are objects
@@ -210,22 +212,56 @@ class FuzzyEntries:
         unbounded support.
         """
         lv = np.asarray(levels, dtype=np.float64).reshape(-1)
-        L, M = lv.size, len(self)
-        lo, hi = np.empty((L, M)), np.empty((L, M))
-        if M and lv.size and lv[0] <= 0:
+        self._check_bounded(lv)
+        return family_cuts(self.family, self.params, self.others, lv)
+
+    @staticmethod
+    def cuts_of(parts, levels) -> list:
+        """The cuts of several :class:`FuzzyEntries` (of different matrices) at ``levels``, in one
+        computation per family for all of them: a list of ``(L, M_k)`` interval arrays (views of
+        one array), the same doubles as each part's :meth:`cuts`."""
+        lv = np.asarray(levels, dtype=np.float64).reshape(-1)
+        for p in parts:
+            p._check_bounded(lv)
+        if len(parts) <= 1:
+            return [family_cuts(p.family, p.params, p.others, lv) for p in parts]
+        ends = list(itertools.accumulate(len(p) for p in parts))
+        others = {k + e - len(p): v for p, e in zip(parts, ends) for k, v in p.others.items()}
+        c = family_cuts(np.concatenate([p.family for p in parts]), np.concatenate([p.params for p in parts]), others, lv)
+        return [IntervalArray.wrap(c.lo[:, e - len(p):e], c.hi[:, e - len(p):e], check=False) for p, e in zip(parts, ends)]
+
+    def _check_bounded(self, lv):
+        """The error of a level 0 with an entry of unbounded support, naming the entry."""
+        if len(self) and lv.size and lv[0] <= 0:
             bad = ~self.bounded()
             if bad.any():
                 k = int(np.flatnonzero(bad)[0])
                 raise fuzzy.FuzzyNumberError(
                     f"entry ({self.i[k]}, {self.j[k]}) is {self.number(k)!r}, whose support is unbounded: "
                     f"levels must be > 0, got levels[0]={lv[0]:g}")
-        for code, (cls, arity) in FAMILIES.items():
-            sel = np.flatnonzero(self.family == code)
-            for s in range(0, len(sel), _CHUNK):  # chunks bound the temporaries of the interval arithmetic
-                part = sel[s:s + _CHUNK]
-                c = cls.family_cut(*self.params[part, :arity].T, lv[:, None])
-                lo[:, part], hi[:, part] = c.lo, c.hi
-        for k, v in self.others.items():
-            c = v.cut(lv)
-            lo[:, k], hi[:, k] = c.lo, c.hi
-        return IntervalArray.wrap(lo, hi, check=False)  # every column a family's (canonical) cut
+
+
+def family_cuts(family, params, others, lv) -> IntervalArray:
+    """The cuts ``(L, M)`` at the levels ``lv`` of entries given by their family codes ``(M,)``,
+    parameters ``(M, 4)`` and objects (entry -> fuzzy set, for :data:`OTHER`): one call of each
+    present family's :attr:`~fuzzloc.fuzzy.FuzzyNumber.family_cut` per chunk of entries."""
+    L, M = lv.size, len(family)
+    present = np.flatnonzero(np.bincount(family, minlength=len(FAMILIES) + 1)).tolist() if M else []
+    if len(present) == 1 and present[0] != OTHER and M <= _CHUNK:  # one family (most groups): no gather, no copy
+        cls, arity = FAMILIES[present[0]]
+        c = cls.family_cut(*params[:, :arity].T, lv[:, None])
+        return IntervalArray.wrap(c.lo, c.hi, check=False)  # a family's (canonical) cut
+    lo, hi = np.empty((L, M)), np.empty((L, M))
+    for code in present:
+        if code == OTHER:
+            continue
+        cls, arity = FAMILIES[code]
+        sel = np.flatnonzero(family == code)
+        for s in range(0, len(sel), _CHUNK):  # chunks bound the temporaries of the interval arithmetic
+            part = sel[s:s + _CHUNK]
+            c = cls.family_cut(*params[part, :arity].T, lv[:, None])
+            lo[:, part], hi[:, part] = c.lo, c.hi
+    for k, v in others.items():
+        c = v.cut(lv)
+        lo[:, k], hi[:, k] = c.lo, c.hi
+    return IntervalArray.wrap(lo, hi, check=False)  # every column a family's (canonical) cut

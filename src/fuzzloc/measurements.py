@@ -20,7 +20,7 @@ from .entries import FuzzyEntries
 from .fuzzy import FuzzyArray, check_levels
 from .intervals import IntervalArray
 
-__all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "dense_cuts", "MISSING"]
+__all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "dense_cuts", "dense_stack", "MISSING"]
 
 #: the cut of a missing entry, by matrix: any angle (the whole turn), any distance >= 0
 MISSING = {
@@ -48,20 +48,27 @@ def initial_cuts(scenario, levels, names, pairs):
     Returns ``(cuts, measured)``: name -> ``IntervalArray (L, E)`` (missing entries as
     :data:`MISSING`) and name -> ``bool (E,)`` (the pairs measured in that matrix; the
     generic matrix's diagonal is not a pair). A matrix the scenario lacks is all missing.
+    The cuts of all the matrices' entries are computed at once (one call per family).
     """
     lv = check_levels(levels, "initial_cuts")
     E = len(pairs)
+    given = {name: scenario.entries(name) for name in names if scenario.has(name)}
+    given = {name: e for name, e in given.items() if len(e)}
+    entry_cuts = dict(zip(given, FuzzyEntries.cuts_of(list(given.values()), lv)))
     cuts, measured = {}, {}
     for name in names:
         lo, hi = _filled(name, (lv.size, E))
         mask = np.zeros(E, dtype=bool)
-        e = scenario.entries(name) if scenario.has(name) else None
-        if e is not None and len(e):
+        if name in given:
+            e, c = given[name], entry_cuts[name]
+            if name == "distance":
+                c = I.intersect(c, _NONNEG)
             pos = pairs.find(e.i, e.j)
-            stored = pos >= 0  # the generic matrix's diagonal is not stored
-            c = _entry_cuts(e, lv, name)
-            lo[:, pos[stored]], hi[:, pos[stored]] = c.lo[:, stored], c.hi[:, stored]
-            mask[pos[stored]] = True
+            if (pos < 0).any():  # the generic matrix's diagonal is not stored
+                stored = pos >= 0
+                pos, c = pos[stored], IntervalArray.wrap(c.lo[:, stored], c.hi[:, stored], check=False)
+            lo[:, pos], hi[:, pos] = c.lo, c.hi
+            mask[pos] = True
         cuts[name] = IntervalArray.wrap(lo, hi, check=False)  # assembled from canonical cuts
         measured[name] = mask
     return cuts, measured
@@ -70,15 +77,28 @@ def initial_cuts(scenario, levels, names, pairs):
 def dense_cuts(kind: str, P: IntervalArray, pairs, diagonal: IntervalArray | None = None) -> IntervalArray:
     """The full ``(L, n, n)`` matrix of a pair-form one: unstored entries missing, the
     diagonal 0 (or ``diagonal``, ``(L, n)``, for the generic matrix)."""
-    n, L = pairs.n, P.shape[0]
-    lo, hi = _filled(kind, (L, n, n))
-    idx = np.arange(n)
-    if diagonal is not None:
-        lo[:, idx, idx], hi[:, idx, idx] = diagonal.lo, diagonal.hi
-    elif kind != "matrix":
-        lo[:, idx, idx] = hi[:, idx, idx] = 0.0
-    lo[:, pairs.ei, pairs.ej], hi[:, pairs.ei, pairs.ej] = P.lo, P.hi
-    return IntervalArray.wrap(lo, hi, check=False)  # assembled from canonical cuts
+    return dense_stack((kind,), P.lo[None], P.hi[None], pairs, {kind: diagonal})[kind]
+
+
+def dense_stack(kinds, lo, hi, pairs, diagonals=None) -> dict:
+    """The full matrices of several pair-form ones, in one scatter: ``kinds[k]`` -> the
+    ``(L, n, n)`` matrix of the bounds ``lo[k]``, ``hi[k]`` (``(K, L, E)``), as :func:`dense_cuts`
+    makes it (``diagonals``: kind -> the generic matrix's diagonal ``(L, n)`` or None)."""
+    K, L = lo.shape[:2]
+    n = pairs.n
+    out_lo, out_hi = np.empty((K, L, n * n)), np.empty((K, L, n * n))
+    diag = np.arange(n) * (n + 1)  # the flat index of (i, i)
+    for k, kind in enumerate(kinds):
+        out_lo[k], out_hi[k] = float(MISSING[kind].lo), float(MISSING[kind].hi)
+        d = (diagonals or {}).get(kind)
+        if d is not None:
+            out_lo[k][:, diag], out_hi[k][:, diag] = d.lo, d.hi
+        elif kind != "matrix":
+            out_lo[k][:, diag] = out_hi[k][:, diag] = 0.0
+    out_lo[:, :, pairs.flat], out_hi[:, :, pairs.flat] = lo, hi
+    shape = (L, n, n)
+    return {kind: IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
+            for k, kind in enumerate(kinds)}
 
 
 def diagonal_cuts(scenario, levels, kind: str) -> IntervalArray | None:

@@ -7,14 +7,15 @@ from typing import Iterable
 
 import numpy as np
 
+from . import intervals as I
 from . import outliers as relax
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
 from .errors import ScenarioError
 from .fuzzy import FuzzyArray
-from .intervals import PI_LO
+from .intervals import PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
-from .measurements import MISSING, dense_cuts, diagonal_cuts, initial_cuts
+from .measurements import MISSING, dense_stack, diagonal_cuts, initial_cuts
 from .names import ANGLE_KEYS, MEASUREMENT_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
 from .pairs import SPARSE_MIN_ROBOTS, Pairs, all_pairs, sparse_pairs
 from .poses import PoseContractor, initial_poses, pose_frame
@@ -259,27 +260,32 @@ def _solve(plan: _Plan, rtol, max_sweeps, progress):
 def _assemble(plan: _Plan, box, info) -> Result:
     """The Result of a fixed point: nested cuts per level, the matrices in pair form for a sparse
     group and full for a dense one, every entry empty on an empty level."""
-    box = empty_out_levels(box, empty_levels(box))
-    if plan.variants:
-        box = relax.join(box, plan.variants)
+    if plan.variants:  # an empty level of a variant is empty in all its entries before the hull
+        box = relax.join(empty_out_levels(box, empty_levels(box)), plan.variants)
     lv = plan.levels
-    cuts = {k: FuzzyArray.wrap(lv, v).repair_nested().cuts for k, v in box.items()}
-    empty = empty_levels(cuts)
-    matrices = {k: v for k, v in cuts.items() if k not in POSE_KEYS}
-    start = dict(plan.initial)
+    # Every component nested at once, side by side on the last axis (elementwise along the levels);
+    # an empty entry empties its level everywhere (nan spreads upward through the levels).
+    cuts = FuzzyArray.wrap(lv, I.concatenate(list(box.values()), axis=-1)).repair_nested().cuts
+    empty = np.isnan(cuts.lo).any(axis=1)
+    parts, start = {}, 0
+    for k, v in box.items():
+        parts[k] = (cuts.lo[:, start:start + v.shape[-1]], cuts.hi[:, start:start + v.shape[-1]])
+        start += v.shape[-1]
+    kinds = [k for k in box if k not in POSE_KEYS]
     if plan.pairs.complete:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
-        diagonal = {k: diagonal_cuts(plan.scenario, lv, k) for k in matrices}
-        matrices = {k: dense_cuts(k, v, plan.pairs, diagonal[k]) for k, v in matrices.items()}
-        start = {k: dense_cuts(k, v, plan.pairs, diagonal[k]) for k, v in start.items()}
-    # Every entry (stored or not) is empty on an empty level, the poses too.
-    matrices = empty_out_levels(matrices, empty)
-    poses = empty_out_levels({k: v for k, v in cuts.items() if k in POSE_KEYS}, empty) if plan.pose_matrices else {}
+        diagonal = {k: diagonal_cuts(plan.scenario, lv, k) for k in kinds}
+        matrices = _dense(kinds, [parts[k] for k in kinds], plan.pairs, diagonal, empty)
+        initial = _dense(kinds, [(plan.initial[k].lo, plan.initial[k].hi) for k in kinds], plan.pairs, diagonal, None)
+    else:
+        matrices = {k: _emptied(*parts[k], empty) for k in kinds}
+        initial = dict(plan.initial)
+    poses = {k: _emptied(*parts[k], empty) for k in box if k in POSE_KEYS} if plan.pose_matrices else {}
     return Result(
         levels=lv,
         constraints=plan.constraints + ((f"outliers={plan.outliers}",) if plan.outliers else ()),
         matrices={k: FuzzyArray.wrap(lv, v) for k, v in matrices.items()},
-        initial={k: FuzzyArray.wrap(lv, v) for k, v in start.items()},
-        status=[STATUS_EMPTY if e else STATUS_OK for e in empty],
+        initial={k: FuzzyArray.wrap(lv, v) for k, v in initial.items()},
+        status=[STATUS_EMPTY if e else STATUS_OK for e in empty.tolist()],
         sweeps=info.sweeps,
         seconds=info.seconds,
         converged=info.converged,
@@ -289,6 +295,26 @@ def _assemble(plan: _Plan, box, info) -> Result:
         truth=plan.scenario.truth,
         pairs=None if plan.pairs.complete else plan.pairs,
     )
+
+
+def _emptied(lo, hi, empty) -> IntervalArray:
+    """The bounds ``(L, ...)`` (contiguous copies), empty on the ``empty`` levels."""
+    if empty.any():
+        m = empty.reshape((-1,) + (1,) * (lo.ndim - 1))
+        return IntervalArray.wrap(np.where(m, np.nan, lo), np.where(m, np.nan, hi), check=False)
+    return IntervalArray.wrap(np.ascontiguousarray(lo), np.ascontiguousarray(hi), check=False)
+
+
+def _dense(kinds, bounds, pairs, diagonal, empty) -> dict:
+    """The full matrices of pair-form bounds ``[(lo, hi), ...]`` (one per kind), empty on the
+    ``empty`` levels (every entry, the diagonal too) unless ``empty`` is None."""
+    if not kinds:
+        return {}
+    full = dense_stack(kinds, np.stack([lo for lo, _ in bounds]), np.stack([hi for _, hi in bounds]), pairs, diagonal)
+    if empty is not None and empty.any():
+        for v in full.values():
+            v.lo[empty], v.hi[empty] = np.nan, np.nan
+    return full
 
 
 def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS,

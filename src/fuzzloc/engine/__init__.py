@@ -50,10 +50,11 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
 
 
 def _unpack(problem, lo, hi, empty):
-    out = {}
-    for name, (l, h) in problem.unflatten(lo, hi).items():
-        l, h = l.copy(), h.copy()
-        l[empty] = np.nan
-        h[empty] = np.nan
-        out[name] = IntervalArray.wrap(l, h)
-    return out
+    """The box of flat bounds: copies (the run keeps its own), empty on the ``empty`` levels,
+    made canonical at once; each variable's bounds a view of them."""
+    lo, hi = lo.copy(), hi.copy()
+    if empty.any():
+        lo[empty] = np.nan
+        hi[empty] = np.nan
+    flat = IntervalArray.wrap(lo, hi)
+    return {name: IntervalArray.wrap(l, h, check=False) for name, (l, h) in problem.unflatten(flat.lo, flat.hi).items()}

@@ -45,12 +45,47 @@ def _point(v) -> IntervalArray:
     return IntervalArray.wrap(v, v.copy())
 
 
+def _stacked(x, y, shape) -> np.ndarray:
+    """``[x, y]``, each broadcast to ``shape``: one contiguous ``(2, *shape)`` operand, so that two
+    interval operations of the same kind are one kernel call (elementwise: the same doubles)."""
+    out = np.empty((2,) + shape)
+    out[0] = x
+    out[1] = y
+    return out
+
+
+def _points(x, y, shape) -> IntervalArray:
+    """The point intervals ``[v, v]`` of :func:`_stacked` ``(x, y)``, empty where ``v`` is not
+    finite (as :func:`_point`); both bounds one array, which the kernels only read."""
+    v = _stacked(x, y, shape)
+    finite = np.isfinite(v)
+    if not finite.all():
+        v[~finite] = np.nan
+    return IntervalArray.wrap(v, v, check=False)
+
+
+def _sum_bounds(p, q, x, signs, shape):
+    """``(p ± x[0]).lo`` and ``(q ± x[1]).hi`` (``signs``: +1 or -1 each) in one interval sum:
+    ``p - x`` is ``p + (-x)``, the same doubles (IEEE 754 defines subtraction so, in every
+    rounding direction)."""
+    lo = np.empty((2,) + shape)
+    hi = np.empty((2,) + shape)
+    for k, sign in enumerate(signs):
+        lo[k], hi[k] = (x.lo[k], x.hi[k]) if sign > 0 else (-x.hi[k], -x.lo[k])
+    s = _points(p, q, shape) + IntervalArray.wrap(lo, hi, check=False)
+    return s.lo[0], s.hi[1]
+
+
 def _linear_cut(a, b, c, d, r) -> IntervalArray:
-    """Enclosure of ``[a + (b - a) r, d - (d - c) r]`` (a trapezoid; a tfn has b == c)."""
-    a, b, c, d, r = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (a, b, c, d, r)))
-    A, B, C, D = _point(a), _point(b), _point(c), _point(d)
-    lo = (A + (B - A) * r).lo
-    hi = (D - (D - C) * r).hi
+    """Enclosure of ``[a + (b - a) r, d - (d - c) r]`` (a trapezoid; a tfn has b == c).
+
+    Both bounds in three stacked interval operations: ``b - a`` with ``d - c``, their products
+    with ``r``, then the sums (see :func:`_sums`).
+    """
+    a, b, c, d, r = (np.asarray(v, dtype=np.float64) for v in (a, b, c, d, r))
+    shape = np.broadcast(a, b, c, d, r).shape
+    w = _points(b, d, shape) - _points(a, c, shape)
+    lo, hi = _sum_bounds(a, d, w * _points(r, r, shape), (1, -1), shape)
     # The exact bounds lie in [a, d]: clipping keeps the enclosure and stays in the support.
     lo = np.maximum(lo, a)
     hi = np.minimum(hi, d)
@@ -199,19 +234,21 @@ class TriangularFN(FuzzyNumber):
 def _gauss_cut(a, s1, s2, r) -> IntervalArray:
     """Enclosure of ``[a - s1 t, a + s2 t]`` with ``t = sqrt(-2 ln r)`` (eq. 12).
 
-    ``r = 0`` gives the support (a half-line or the line where a spread is positive).
+    ``r = 0`` gives the support (a half-line or the line where a spread is positive). Both
+    bounds in two stacked interval operations: ``s1 t`` with ``s2 t``, then the sums.
     """
     r = np.asarray(r, dtype=np.float64)
     t = _gauss_factor(r)
-    a, s1, s2, r = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (a, s1, s2)), r)
-    pos = r > 0
-    t = t.broadcast_to(r.shape).copy()  # contiguous, as every operand below: the kernels take them as they are
-    A = _point(a)
-    lo = np.minimum((A - _point(s1) * t).lo, a)
-    hi = np.maximum((A + _point(s2) * t).hi, a)
+    a, s1, s2 = (np.asarray(v, dtype=np.float64) for v in (a, s1, s2))
+    shape = np.broadcast(a, s1, s2, r).shape
+    st = _points(s1, s2, shape) * IntervalArray.wrap(_stacked(t.lo, t.lo, shape), _stacked(t.hi, t.hi, shape), check=False)
+    lo, hi = _sum_bounds(a, a, st, (-1, 1), shape)
+    lo = np.minimum(lo, a)
+    hi = np.maximum(hi, a)
     # A zero spread is a vertical side, and r = 1 the core {a}: exact, with no rounding.
-    lo = np.where((s1 == 0) | (r == 1), a, np.where(pos, lo, -np.inf))
-    hi = np.where((s2 == 0) | (r == 1), a, np.where(pos, hi, np.inf))
+    core = r == 1
+    lo = np.where((s1 == 0) | core, a, np.where(r > 0, lo, -np.inf))
+    hi = np.where((s2 == 0) | core, a, np.where(r > 0, hi, np.inf))
     return IntervalArray.wrap(lo, hi)
 
 
