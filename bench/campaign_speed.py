@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from fuzzloc.campaign import Spec, campaign
+from fuzzloc.campaign import Spec, run_campaign
 from fuzzloc.campaign.run import local_cluster
 from fuzzloc.campaign.store import Store
 from fuzzloc.campaign.task import make_group
@@ -65,7 +65,7 @@ def on_cluster(s: Spec, workers: int) -> dict:
         client.run(warm, verbose=False)
         started = time.perf_counter() - t0
         w0, t0, c0 = client.run(time.process_time), time.perf_counter(), time.process_time()
-        summary = campaign(s, out, client=client, quiet=True, report=False)
+        summary = run_campaign(s, out, client=client, quiet=True, report=False)
         seconds, cpu = time.perf_counter() - t0, time.process_time() - c0  # this process: client and scheduler
         cpu += sum(v - w0[k] for k, v in client.run(time.process_time).items())  # and the workers
         rows = Store(out).read(["status", "seconds"])

@@ -16,7 +16,8 @@ from fuzzloc.campaign import SpecError, load_spec, parse_spec  # noqa: E402
 from fuzzloc.campaign import factor_graph, noise  # noqa: E402
 from fuzzloc.campaign.report import columns, coverage_table, size_table  # noqa: E402
 from fuzzloc.campaign.store import SCHEMA, Store  # noqa: E402
-from fuzzloc.campaign.task import make_group, run_task  # noqa: E402
+from fuzzloc.campaign.rows import COLUMNS, Rows  # noqa: E402
+from fuzzloc.campaign.task import make_group, run_task, task_rows  # noqa: E402
 from fuzzloc.simulate import exact_at, simulate  # noqa: E402
 
 SPEC = """
@@ -115,13 +116,29 @@ def test_a_file_is_no_campaign_directory(tmp_path):
 
     (tmp_path / "f").write_text("")
     with pytest.raises(CampaignError, match="f/out: cannot be a campaign directory"):
-        fuzzloc.campaign(spec(), tmp_path / "f" / "out", quiet=True)
+        fuzzloc.run_campaign(spec(), tmp_path / "f" / "out", quiet=True)
 
 
 def test_import_fuzzloc_imports_no_dask():
-    code = "import sys, fuzzloc; fuzzloc.campaign; print(any(m.split('.')[0] in ('dask', 'distributed', 'pyarrow') for m in sys.modules))"
+    code = ("import sys, fuzzloc; fuzzloc.campaign, fuzzloc.run_campaign; "
+            "print(any(m.split('.')[0] in ('dask', 'distributed', 'pyarrow') for m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == "False", r.stderr
+
+
+def test_fuzzloc_campaign_is_the_package_and_still_callable(tmp_path):
+    import types
+
+    import fuzzloc
+    import fuzzloc.campaign.store
+    from fuzzloc.campaign import CampaignError, run_campaign
+
+    assert isinstance(fuzzloc.campaign, types.ModuleType) and fuzzloc.campaign.store is fuzzloc.campaign.store
+    assert fuzzloc.run_campaign is run_campaign is fuzzloc.campaign.run_campaign
+    (tmp_path / "f").write_text("")
+    # The name of the function before: the package called, with a warning, does the same.
+    with pytest.warns(DeprecationWarning, match="fuzzloc.run_campaign"), pytest.raises(CampaignError, match="cannot be a campaign"):
+        fuzzloc.campaign(spec(), tmp_path / "f" / "out", quiet=True)
 
 
 # ---------------------------------------------------------------- noise models
@@ -179,6 +196,24 @@ def test_task_rows_one_per_method_and_level_and_deterministic():
         pa.Table.from_pylist(rows, schema=SCHEMA)  # the schema's columns and types
 
 
+def test_rows_travel_compact_and_whole():
+    import pickle
+
+    from dask.sizeof import sizeof
+
+    assert COLUMNS == tuple(SCHEMA.names)
+    s = spec(debug={"fail_seeds": [1]})
+    ok, failed = task_rows(s.tasks()[0]), task_rows(s.tasks()[1])
+    assert _strip(ok.dicts()) == _strip(run_task(s.tasks()[0])) and len(ok) == 4
+    back = pickle.loads(pickle.dumps(ok))
+    assert isinstance(back, Rows) and back.values == ok.values
+    assert failed.failed() and not ok.failed()
+    # Dask's size of a result is read at once (not by walking every value), and grows with the rows.
+    assert sizeof(ok) == sizeof(Rows(ok.values * 2)) - 4 * 160 and sizeof(ok) >= len(pickle.dumps(ok.values))
+    skipped = Rows.of([{**r, "status": "skipped", "error": "skipped: why"} for r in ok.dicts()])
+    assert skipped.skipped()[0] == ("fuzzloc", "skipped: why")
+
+
 def test_fuzzloc_rows_keep_the_truth_under_bounded_noise():
     # The guarantee: simulated cuts hold the truth up to the truth level, so must the regions.
     s = spec(grid={"robots": [5], "measure": ["azimuth,distance", "bearing,distance"], "drop": [0.0, 0.25]},
@@ -220,11 +255,14 @@ def test_a_task_that_raised_outside_run_task_is_rows_with_its_error():
 
     p = spec().tasks()[0]
     exc = RuntimeError("Attempted to run task on 3 different workers,\n all died")
-    rows = _rows_of(SimpleNamespace(status="error"), (RuntimeError, exc, None), p)
+    rows = _rows_of(SimpleNamespace(status="error", exception=lambda: exc), None, p).dicts()
     assert len(rows) == 4 and {r["status"] for r in rows} == {"error"}
     assert rows[0]["error"] == "RuntimeError: Attempted to run task on 3 different workers, all died"
     assert _rows_of(SimpleNamespace(status="cancelled"), None, p) is None  # not written: a resume computes it
-    assert _rows_of(SimpleNamespace(status="finished"), ["row"], p) == ["row"]
+    done = task_rows(p)
+    assert _rows_of(SimpleNamespace(status="finished"), done, p) is done
+    # A result lost with its worker and not computed again: nothing written, a resume computes it.
+    assert _rows_of(SimpleNamespace(status="finished"), None, p) is None
 
 
 def test_gtsam_absent_is_skipped_with_a_reason(monkeypatch):
@@ -272,6 +310,25 @@ def test_store_batches_are_whole_and_read_back(tmp_path):
     t = store.read()
     assert t.num_rows == 3 and t.schema == SCHEMA
     assert sorted(t.column("error").to_pylist(), key=str) == [None, None, "boom"]
+    # Rows as tuples in the schema's order: the same table as from dicts.
+    store.write_values([tuple(_row("c", "fuzzloc", 0.2)[c] for c in COLUMNS)])
+    assert store.read().to_pylist()[-1] == _row("c", "fuzzloc", 0.2)
+
+
+def test_store_drops_the_rows_of_failed_tasks_in_place(tmp_path):
+    store = Store(tmp_path)
+    store.write([_row("a", "fuzzloc", 0.2), _row("b", "fuzzloc", 0.2, status="error", error="boom"), _row("b", "gtsam", 0.2)])
+    store.write([_row("c", "fuzzloc", 0.2, status="error", error="KilledWorker: ...")])
+    store.write([_row("d", "fuzzloc", 0.2, status="empty", kept=False)])
+    files = store.parts()
+    assert store.failed_tasks() == {"b", "c"}
+    assert store.drop_tasks({"b", "c", "absent"}) == 3
+    assert store.done_tasks() == {"a", "d"} and store.failed_tasks() == set()
+    # The first file rewritten under its own name, the one holding only failed rows removed, the last untouched.
+    assert store.parts() == [files[0], files[2]]
+    assert [r["task"] for r in store.read().to_pylist()] == ["a", "d"]
+    assert not [p for p in store.path.iterdir() if p.name.startswith(".")]  # no temporary file left
+    assert store.drop_tasks(set()) == 0
 
 
 def test_report_aggregates(tmp_path):

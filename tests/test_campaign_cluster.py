@@ -158,17 +158,17 @@ def test_a_worker_killed_while_it_runs(cluster, tmp_path):
     assert (out / "coverage.png").exists() and (out / "size_time.png").exists()
 
 
-def test_resume_computes_only_what_is_missing(cluster, tmp_path):
+def test_resume_computes_only_what_is_missing_and_what_failed(cluster, tmp_path):
     import fuzzloc
 
-    spec_path = _spec(tmp_path, groups=12, sleep=0.3, robots=(4,), noise=("bounded", "biased:2"))
+    spec_path = _spec(tmp_path, groups=12, sleep=0.3, fail=(1,), robots=(4,), noise=("bounded", "biased:2"))
     spec, out = load_spec(spec_path), tmp_path / "out"
     run = _cli(spec_path, out, "--scheduler", cluster["address"])
     try:
         _until(lambda: Store(out).parts() or run.poll() is not None, "the first rows")
     finally:
         _kill(run)  # interrupted at once (SIGKILL: no clean-up of its own)
-    before = Store(out).done_tasks()
+    before, failed_before = Store(out).done_tasks(), Store(out).failed_tasks()
     assert 0 < len(before) < 24, "the campaign ended before it could be interrupted"
     # Without --resume the directory is refused.
     r = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "campaign", str(spec_path), "--out", str(out),
@@ -180,14 +180,25 @@ def test_resume_computes_only_what_is_missing(cluster, tmp_path):
     r = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "campaign", str(other), "--out", str(out), "--resume",
                         "--scheduler", cluster["address"]], capture_output=True, text=True)
     assert r.returncode == 2 and f"{other}: levels: [0.3] differs from [0.2, 0.5]" in r.stderr
-    s = fuzzloc.campaign(spec, out, scheduler=cluster["address"], resume=True, quiet=True)
-    assert set(s["computed_tasks"]) == {t["task"] for t in spec.tasks()} - before
-    assert s["already"] == len(before) and s["computed"] == 24 - len(before) and s["unfinished"] == 0
+    s = fuzzloc.run_campaign(spec, out, scheduler=cluster["address"], resume=True, quiet=True)
+    assert set(s["computed_tasks"]) == ({t["task"] for t in spec.tasks()} - before) | failed_before
+    assert s["already"] == len(before - failed_before) and s["retried"] == len(failed_before) and s["unfinished"] == 0
     rows = _rows(out)
     _check_complete(spec, rows)
     _same_rows(rows, spec.tasks()[-1])
-    # A second resume has nothing left to do.
-    assert fuzzloc.campaign(spec, out, scheduler=cluster["address"], resume=True, quiet=True)["computed"] == 0
+    # A resume computes the tasks that failed again, and only them (here the failure is gone: they succeed).
+    seed1 = {t["task"] for t in spec.tasks() if t["seed"] == 1}
+    assert Store(out).failed_tasks() == seed1
+    fixed = tmp_path / "fixed.toml"
+    fixed.write_text(spec_path.read_text().replace("fail_seeds = [1]", "fail_seeds = []"))
+    s = fuzzloc.run_campaign(load_spec(fixed), out, scheduler=cluster["address"], resume=True, quiet=True)
+    assert set(s["computed_tasks"]) == seed1 and s["retried"] == 2 and s["failed"] == 0 and s["already"] == 22
+    rows = _rows(out)
+    _check_complete(spec, rows)  # the failed rows replaced, never there twice
+    assert all(r["status"] != "error" and r["error"] is None for r in rows if r["task"] in seed1)
+    _same_rows(rows, next(t for t in load_spec(fixed).tasks() if t["seed"] == 1))
+    # A last resume has nothing left to do.
+    assert fuzzloc.run_campaign(spec_path, out, scheduler=cluster["address"], resume=True, quiet=True)["computed"] == 0
 
 
 def test_local_cluster(tmp_path):

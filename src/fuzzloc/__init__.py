@@ -17,7 +17,7 @@ from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
 from .simulate import simulate
 from .simulate_motion import simulate_motion
 from .solve import CONSTRAINTS, contract, localize
-from .campaign import campaign  # dask and pyarrow are imported only when a campaign runs
+from .campaign import run_campaign  # dask and pyarrow are imported only when a campaign runs; fuzzloc.campaign is the package
 
 __all__ = [
     "IntervalArray",
@@ -46,6 +46,6 @@ __all__ = [
     "localize",
     "CONSTRAINTS",
     "Result",
-    "campaign",
+    "run_campaign",
 ]
 __version__ = "0.1.0"

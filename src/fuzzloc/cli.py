@@ -297,7 +297,7 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="the campaign directory")
 @click.option("--workers", type=click.IntRange(min=1), help="local worker processes (default: the machine's cores)")
 @click.option("--scheduler", help="run on this Dask scheduler instead, e.g. tcp://10.0.0.5:8786")
-@click.option("--resume", is_flag=True, help="compute only the tasks missing from --out")
+@click.option("--resume", is_flag=True, help="compute only the tasks missing from --out, and those that failed")
 @click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
 def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
     """Localize and score the simulated groups of a TOML grid on Dask (see docs/campaigns.md).
@@ -305,10 +305,10 @@ def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
     Exit status 0 when every task is in OUT (a task that failed is a row with its error),
     1 when some did not finish (run again with --resume), 2 for a bad spec or directory.
     """
-    from .campaign import CampaignError, SpecError, campaign, load_spec
+    from .campaign import CampaignError, SpecError, load_spec, run_campaign
 
     try:
-        s = campaign(load_spec(spec), out_dir, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet)
+        s = run_campaign(load_spec(spec), out_dir, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet)
     except (SpecError, CampaignError) as exc:
         _fail(str(exc))
     except ImportError as exc:

@@ -1,22 +1,31 @@
 """Campaigns: thousands of simulated groups over a grid, localized and scored on Dask.
 
 ``spec`` (the TOML grid and its validation), ``noise`` (the noise models), ``task`` (one group:
-simulate, every method, score), ``factor_graph`` (the GTSAM method), ``store`` (the Parquet
-rows), ``run`` (the cluster, progress, resume), ``report`` and ``figures`` (summary.md,
-index.html). Dask and pyarrow (``pip install 'fuzzloc[campaign]'``) are imported only when a
-campaign runs: ``import fuzzloc`` never imports them. See ``docs/campaigns.md``.
+simulate, every method, score), ``factor_graph`` (the GTSAM method), ``rows`` (a task's rows on
+their way back), ``store`` (the Parquet rows), ``run`` (the cluster, progress, resume),
+``report`` and ``figures`` (summary.md, index.html). Dask and pyarrow (``pip install
+'fuzzloc[campaign]'``) are imported only when a campaign runs: ``import fuzzloc`` never imports
+them. See ``docs/campaigns.md``.
+
+The function is :func:`run_campaign` (also ``fuzzloc.run_campaign``); ``fuzzloc.campaign`` is
+this package. Calling the package, ``fuzzloc.campaign(spec, out)``, the name of the function
+before, still works with a ``DeprecationWarning``.
 """
 
 from __future__ import annotations
 
+import sys
+import types
+import warnings
+
 from .errors import CampaignError
 from .spec import Spec, SpecError, load_spec, parse_spec
 
-__all__ = ["campaign", "Spec", "SpecError", "CampaignError", "load_spec", "parse_spec"]
+__all__ = ["run_campaign", "Spec", "SpecError", "CampaignError", "load_spec", "parse_spec"]
 
 
-def campaign(spec, out, workers: int | None = None, scheduler: str | None = None, resume: bool = False,
-             quiet: bool = False, threads: int = 1, **kw) -> dict:
+def run_campaign(spec, out, workers: int | None = None, scheduler: str | None = None, resume: bool = False,
+                 quiet: bool = False, threads: int = 1, **kw) -> dict:
     """Run the campaign ``spec`` into the directory ``out`` (rows, summary.md, index.html).
 
     Parameters
@@ -32,14 +41,15 @@ def campaign(spec, out, workers: int | None = None, scheduler: str | None = None
     scheduler : str, optional
         The address of an existing Dask scheduler (``tcp://HOST:PORT``).
     resume : bool
-        Compute only the tasks missing from ``out`` (which must hold the same settings). Without
-        it, a directory that already holds rows is refused.
+        Compute only the tasks missing from ``out`` (which must hold the same settings), and
+        those that failed (their rows replaced). Without it, a directory that already holds rows
+        is refused.
     quiet : bool
         No progress on stderr.
     threads : int
         Levels the compiled engine contracts at once in each task (1: one task per core).
     **kw
-        ``flush_seconds`` (rows written at least this often, default 2), ``report_seconds``
+        ``flush_seconds`` (rows written at least this often, default 1), ``report_seconds``
         (summary.md and index.html rewritten this often while running, default 30),
         ``report`` (False: no report), ``client`` (a ``dask.distributed.Client`` of the caller's
         to run on, left open; ``workers`` and ``scheduler`` are then ignored).
@@ -48,7 +58,9 @@ def campaign(spec, out, workers: int | None = None, scheduler: str | None = None
     -------
     dict
         ``tasks`` (in the spec), ``already`` (in ``out`` before), ``computed`` (by this call),
-        ``failed`` (rows with an error), ``unfinished``, ``seconds`` and ``computed_tasks``.
+        ``retried`` (of those computed, the tasks that had failed before: ``resume`` computes them
+        again), ``failed`` (tasks with an error row), ``unfinished``, ``seconds`` and
+        ``computed_tasks``.
 
     Raises
     ------
@@ -58,6 +70,18 @@ def campaign(spec, out, workers: int | None = None, scheduler: str | None = None
         A directory of another campaign, an unreachable scheduler, dask missing, a results
         file that cannot be read or written.
     """
-    from .run import run_campaign  # dask and pyarrow: only now
+    from .run import execute  # dask and pyarrow: only now
 
-    return run_campaign(spec, out, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet, threads=threads, **kw)
+    return execute(spec, out, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet, threads=threads, **kw)
+
+
+class _Package(types.ModuleType):
+    """This package, callable as the function it was shadowed by before (``fuzzloc.campaign(...)``)."""
+
+    def __call__(self, *args, **kw):
+        warnings.warn("fuzzloc.campaign(...) is deprecated: call fuzzloc.run_campaign(...)", DeprecationWarning,
+                      stacklevel=2)
+        return run_campaign(*args, **kw)
+
+
+sys.modules[__name__].__class__ = _Package

@@ -22,10 +22,11 @@ from pathlib import Path
 
 from .errors import CampaignError
 from .spec import Spec, load_spec
+from .rows import Rows
 from .store import Store
-from .task import error_rows, run_task
+from .task import error_rows, task_rows
 
-__all__ = ["run_campaign", "CampaignError", "Progress"]
+__all__ = ["execute", "local_cluster", "CampaignError", "Progress"]
 
 FORMAT = "fuzzloc-campaign/1"
 
@@ -115,38 +116,60 @@ def _connect(workers, scheduler, quiet=False):
     return Client(cluster), cluster
 
 
+#: Dask settings of a campaign's local cluster (see :func:`local_cluster`)
+SETTINGS = {
+    "distributed.scheduler.worker-saturation": "inf",
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+#: environment of the worker processes (read when they import distributed, so set before they start)
+WORKER_ENVIRON = {"DASK_DISTRIBUTED__COMM__OFFLOAD": "False"}
+
+
 def local_cluster(workers: int, quiet: bool = False):
     """A LocalCluster of ``workers`` single-threaded processes for a campaign (closed with its client).
 
     Every task is handed to a worker at once (``worker-saturation: inf``) instead of one at a time
     as workers finish: a campaign's tasks are independent and small, and each hand-off costs a
-    round trip through the scheduler. The workers' sampling profiler is off: it takes the GIL
-    from the task every 10 ms. The dashboard (with bokeh) is on a free port. ``quiet``: Dask's
-    own warnings (a worker slow to close, ...) are not shown, its errors are.
+    round trip through the scheduler. The worker's own work runs between the task's (one GIL),
+    so it is kept small (:data:`SETTINGS`): no sampling profiler (it takes the GIL every 10 ms),
+    the event loop's health check every 1 s instead of 20 ms, the system and memory monitors
+    every 2 s and 1 s instead of 0.5 s and 0.1 s (an idle worker and scheduler: 25 and 10 ms of
+    CPU per second instead of 47 and 45 here), and no size measured of every message the worker
+    sends to decide whether to serialize it on another thread (``WORKER_ENVIRON``: a campaign's
+    messages are small). The dashboard (with bokeh) is on a free port. ``quiet``: Dask's own
+    warnings (a worker slow to close, ...) are not shown, its errors are.
     """
     import logging
 
     import dask
     from dask.distributed import LocalCluster
 
-    with dask.config.set({"distributed.scheduler.worker-saturation": "inf", "distributed.worker.profile.enabled": False}):
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {})) | WORKER_ENVIRON
+    with dask.config.set({**SETTINGS, "distributed.nanny.pre-spawn-environ": environ}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
                             silence_logs=logging.ERROR if quiet else logging.WARNING)
 
 
-def run_campaign(spec, out, workers=None, scheduler=None, resume=False, quiet=False, threads=1,
-                 flush_seconds=2.0, report_seconds=30.0, report=True, client=None):
-    """Run (or resume) the campaign ``spec`` into the directory ``out``; see :func:`fuzzloc.campaign`."""
+def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, threads=1,
+            flush_seconds=1.0, report_seconds=30.0, report=True, client=None):
+    """Run (or resume) the campaign ``spec`` into the directory ``out``; see :func:`fuzzloc.run_campaign`."""
     spec = spec if isinstance(spec, Spec) else load_spec(spec)
     out, store = Path(out), Store(out)
     _check_dir(out, spec, resume, store)
     tasks = spec.tasks(threads)
-    done = store.done_tasks() & {t["task"] for t in tasks}
+    ids = {t["task"] for t in tasks}
+    retried = store.failed_tasks() & ids if resume else set()
+    store.drop_tasks(retried)  # before any of them is computed again: never a row twice
+    done = (store.done_tasks() & ids) - retried
     todo = [t for t in tasks if t["task"] not in done]
     progress = Progress(spec.name, len(tasks), len(done), quiet)
-    progress.say(f"{spec.name}: {len(tasks)} tasks, {len(done)} already in {out}, {len(todo)} to compute")
-    summary = {"tasks": len(tasks), "already": len(done), "computed": 0, "failed": 0, "unfinished": len(todo),
-               "seconds": 0.0, "computed_tasks": []}
+    again = f" ({len(retried)} of them failed before)" if retried else ""
+    progress.say(f"{spec.name}: {len(tasks)} tasks, {len(done)} already in {out}, {len(todo)} to compute{again}")
+    summary = {"tasks": len(tasks), "already": len(done), "retried": len(retried), "computed": 0, "failed": 0,
+               "unfinished": len(todo), "seconds": 0.0, "computed_tasks": []}
     if todo:
         _run(spec, out, store, todo, (client, workers, scheduler), progress, summary, flush_seconds,
              report_seconds if report else None)
@@ -161,19 +184,22 @@ def run_campaign(spec, out, workers=None, scheduler=None, resume=False, quiet=Fa
 
 
 class _Batches:
-    """The rows of finished tasks, written every ``flush_seconds`` and when closed; summary.md and
-    index.html rewritten every ``report_seconds`` (None: never) while the campaign runs."""
+    """The rows of finished tasks, written every ``flush_seconds`` (or at ``MAX_ROWS``) and when
+    closed; summary.md and index.html rewritten every ``report_seconds`` (None: never) while the
+    campaign runs."""
+
+    MAX_ROWS = 20_000
 
     def __init__(self, store, out, spec, progress, flush_seconds, report_seconds):
         self.store, self.out, self.spec, self.progress = store, out, spec, progress
         self.flush_seconds, self.report_seconds = flush_seconds, report_seconds
-        self.rows, self.flushed = [], time.perf_counter()
+        self.values, self.flushed = [], time.perf_counter()
         self.reported = self.flushed
 
-    def add(self, rows):
-        self.rows += rows
+    def add(self, values):
+        self.values += values
         now = time.perf_counter()
-        if now - self.flushed >= self.flush_seconds:
+        if now - self.flushed >= self.flush_seconds or len(self.values) >= self.MAX_ROWS:
             self.close()
         if self.report_seconds is not None and now - self.reported >= self.report_seconds:
             from .report import write_report
@@ -183,19 +209,42 @@ class _Batches:
             write_report(self.out, self.spec, self.store.read(), progress=self.progress.line(), figures=False)
 
     def close(self):
-        self.store.write(self.rows)
-        self.rows, self.flushed = [], time.perf_counter()
+        self.store.write_values(self.values)
+        self.values, self.flushed = [], time.perf_counter()
 
 
-def _rows_of(future, result, p):
-    """A finished task's rows; error rows for one that raised outside ``run_task``'s own handling
-    (KilledWorker, ...); None for one cancelled (the scheduler went away: a resume computes it)."""
-    if future.status == "finished":
+def _rows_of(future, result, p) -> Rows | None:
+    """A finished task's rows (``result``); error rows for one that raised outside ``run_task``'s
+    own handling (KilledWorker, ...); None for one cancelled (the scheduler went away: a resume
+    computes it)."""
+    if future.status == "finished" and isinstance(result, Rows):
         return result
     if future.status == "error":
-        exc = result[1]  # (type, exception, traceback), as_completed's form without raise_errors
-        return error_rows(p, " ".join(f"{type(exc).__name__}: {exc}".split()))
+        exc = future.exception()
+        return Rows.of(error_rows(p, " ".join(f"{type(exc).__name__}: {exc}".split())))
     return None
+
+
+#: seconds between two fetches of finished results (one round trip for all of them) and between
+#: two looks for finished tasks while some wait to be fetched
+GATHER_SECONDS, POLL_SECONDS = 0.5, 0.02
+
+
+def _finished(client, ac, params):
+    """Yield ``(params, rows)`` of the tasks of ``ac`` (an ``as_completed``) as they finish: their
+    results fetched together at most every ``GATHER_SECONDS``, not one round trip per task."""
+    pending, fetched = [], time.perf_counter()
+    while pending or not ac.is_empty():
+        pending += ac.next_batch(block=not pending)  # nothing to fetch: wait for the next task
+        if ac.is_empty() or time.perf_counter() - fetched >= GATHER_SECONDS:
+            ready = {f.key: f for f in pending if f.status == "finished"}
+            # A result lost with its worker is computed again by gather itself; one that then fails is None.
+            values = client.gather(ready, errors="skip") if ready else {}
+            for f in pending:
+                yield params[f.key], _rows_of(f, values.get(f.key), params[f.key])
+            pending, fetched = [], time.perf_counter()
+        else:
+            time.sleep(POLL_SECONDS)
 
 
 def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds):
@@ -205,27 +254,23 @@ def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report
     client, cluster = (given, None) if given is not None else _connect(workers, scheduler, progress.quiet)
     if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
         progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
-    params = {t["task"]: t for t in todo}
     token = uuid.uuid4().hex[:8]  # keys unique to this run: a shared scheduler never hands back another run's result
+    params = {f"campaign-{t['task']}-{token}": t for t in todo}
     batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds), set()
     try:
-        futures = client.map(run_task, todo, key=[f"campaign-{t['task']}-{token}" for t in todo], pure=False)
-        by_key = {f.key: t["task"] for f, t in zip(futures, todo)}
-        # The results are fetched on the client's event loop as tasks finish, not one round trip at a time here.
-        for f, result in as_completed(futures, with_results=True, raise_errors=False):
-            p = params[by_key[f.key]]
-            rows = _rows_of(f, result, p)
-            f.release()
+        # No list of the futures is kept: each is released once its rows are fetched.
+        ac = as_completed(client.map(task_rows, todo, key=list(params), pure=False))
+        for p, rows in _finished(client, ac, params):
             if rows is None:
                 continue
-            failed = any(r["status"] == "error" for r in rows)
+            failed = rows.failed()
             summary["computed"] += 1
             summary["unfinished"] -= 1
             summary["failed"] += failed
             summary["computed_tasks"].append(p["task"])
             _tell_skips(rows, told, progress)
             progress.update(failed)
-            batches.add(rows)
+            batches.add(rows.values)
     finally:
         batches.close()  # whatever finished survives an interruption
         progress.update(False, final=True)
@@ -236,7 +281,7 @@ def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report
 
 
 def _tell_skips(rows, told, progress):
-    for r in rows:
-        if r["status"] == "skipped" and r["method"] not in told:
-            told.add(r["method"])
-            progress.say(f"{r['method']}: {r['error']}")
+    for method, reason in rows.skipped():
+        if method not in told:
+            told.add(method)
+            progress.say(f"{method}: {reason}")

@@ -2,7 +2,8 @@
 
 :func:`run_task` takes the task's parameters only (a dict of :meth:`Spec.tasks`; nothing else
 travels to a worker) and returns its rows, one per method and level (the columns of
-:data:`fuzzloc.campaign.store.SCHEMA`). It never raises: a method that fails gives rows with
+:data:`fuzzloc.campaign.store.SCHEMA`); :func:`task_rows`, what a Dask task runs, returns them as
+a compact :class:`~fuzzloc.campaign.rows.Rows`. It never raises: a method that fails gives rows with
 ``status = "error"`` and its message, a task that fails as a whole gives such rows for every
 method. Everything is seeded by the task's ``seed``: the same parameters give the same rows
 (but for ``seconds``).
@@ -18,8 +19,9 @@ from ..names import STATUS_OK
 from ..simulate import simulate
 from ..solve import localize
 from . import factor_graph, noise
+from .rows import Rows
 
-__all__ = ["run_task", "error_rows", "make_group", "GRID_COLUMNS"]
+__all__ = ["run_task", "task_rows", "error_rows", "make_group", "GRID_COLUMNS"]
 
 GRID_COLUMNS = ("robots", "measure", "noise", "drop")
 _WARM = []  # this process has loaded the compiled engine
@@ -159,3 +161,8 @@ def run_task(p: dict) -> list[dict]:
             rows += (error_rows(p, f"skipped: {reason}", ["gtsam"], "skipped") if reason
                      else _method_rows(method, lambda: _gtsam_rows(sc, p, gtsam_start()), p))
     return rows
+
+
+def task_rows(p: dict) -> Rows:
+    """:func:`run_task`'s rows as :class:`~fuzzloc.campaign.rows.Rows`: what a campaign's Dask task returns."""
+    return Rows.of(run_task(p))
