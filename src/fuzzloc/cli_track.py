@@ -42,14 +42,19 @@ def _window(text: str):
 
 
 def _report(motion, res, out_path):
+    unit = f" {res.info['outlier_unit']}" if res.info.get("outliers") else ""
     click.echo(f"{motion.name or 'motion'}: {motion.n} robots, {len(res.times)} steps of {res.info['dt']:g} s, "
-               f"window {res.info['window']}, {res.info['outliers']} outlier(s) per window, {res.info['seconds']:.3f} s")
+               f"window {res.info['window']}, {res.info['outliers']}{unit} outlier(s) per window, "
+               f"{res.info['seconds']:.3f} s")
     click.echo(f"  frame: {res.frame}")
+    restarts = res.info.get("restarts") or [[] for _ in res.levels]
     inside = res.truth_inside()
     sides = res.box_sides()
     for l, r in enumerate(res.levels):
         ok = res.status[l]
         line = f"  r = {r:g}: {int(ok.sum())}/{len(ok)} steps ok"
+        if restarts[l]:
+            line += f" ({len(restarts[l])} restart{'s' if len(restarts[l]) > 1 else ''} after an empty step)"
         s = sides[l][ok]
         fin = np.isfinite(s)
         if fin.any():
@@ -70,7 +75,13 @@ def _report(motion, res, out_path):
 @click.option("--window", "window_text", default="10", show_default=True,
               help="steps whose relations are contracted again (0: filter; 'all': smoothing of the whole run)")
 @click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0),
-              help="at most this many wrong measurements per window")
+              help="at most this many wrong measurements (or episodes) per window")
+@click.option("--outlier-unit", type=click.Choice(["measurement", "episode"]), default="measurement", show_default=True,
+              help="what --outliers counts: single measurements, or episodes (a pair's run of measurements, left out whole)")
+@click.option("--episode-gap", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
+              help="seconds: a (from, to) pair's measurements closer than this are one episode")
+@click.option("--restart/--no-restart", default=True, show_default=True,
+              help="a level found empty at a step is tracked again from the next step (docs/tracking.md, Restarts)")
 @click.option("--dt", type=click.FloatRange(min=0, min_open=True), help="step in seconds (default: the file's meta.dt, else 0.5)")
 @click.option("--reference", type=int, help="without landmarks or initial poses: the robot at the origin (default: best connected)")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the fuzzloc-track/1 JSON here")
@@ -79,7 +90,8 @@ def _report(motion, res, out_path):
 @click.option("--shave/--no-shave", default=True, show_default=True,
               help="shave the heading of nodes with two measurements or more (docs/tracking.md, Shaving)")
 @click.option("--quiet", "-q", is_flag=True, help="no progress line")
-def track_cmd(motion_file, levels, window_text, outliers, dt, reference, out_path, plot_path, gif_path, shave, quiet):
+def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_gap, restart, dt, reference, out_path,
+              plot_path, gif_path, shave, quiet):
     """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
     from .io.motion import load_motion
     from .scenario import ScenarioError
@@ -93,7 +105,7 @@ def track_cmd(motion_file, levels, window_text, outliers, dt, reference, out_pat
         if reference is not None and not 0 <= reference < motion.n:
             fail(f"--reference: robot {reference} is not in 0..{motion.n - 1}")
         res = track(motion, levels=lv, window=window, outliers=outliers, dt=dt, reference=reference, progress=progress,
-                    shave=shave)
+                    shave=shave, restart=restart, outlier_unit=outlier_unit, episode_gap=episode_gap)
     except (ScenarioError, ValueError) as exc:
         fail(str(exc))
     finally:

@@ -248,8 +248,9 @@ def _truth_outside(result, l0, robots, truth):
 
 def _draw_sides(ax, result, l0, robots, base, outside):
     """Box side (max of the x and y widths) over time at level ``l0``, steps where the level
-    is empty shaded, red crosses where the truth lies outside a non-empty box (at the top of
-    the axes where that box is unbounded). Returns ``(robot-steps outside, empty steps)``."""
+    is empty shaded and its restarts dotted, red crosses where the truth lies outside a non-empty
+    box (at the top of the axes where that box is unbounded). Returns ``(robot-steps outside,
+    empty steps)``."""
     times = np.asarray(result.times, float)
     t = times - times[0]
     x0, x1, y0, y1 = (b[0] for b in _bounds(result, [l0], np.arange(len(times)), robots))
@@ -258,9 +259,7 @@ def _draw_sides(ax, result, l0, robots, base, outside):
     for k, i in enumerate(robots):
         ax.plot(t, side[:, k], "-", color=base[i], lw=1.0, label=f"R{i + 1}")
     empty = ~np.asarray(result.status, bool)[l0]
-    if empty.any():
-        ax.fill_between(t, 0, 1, where=empty, transform=ax.get_xaxis_transform(), color="0.85", step="mid",
-                        label="level empty", zorder=0)
+    _draw_empty(ax, t, empty, _restarts(result, l0))
     pos = side[np.isfinite(side) & (side > 0)]
     if pos.size and pos.max() > 100 * pos.min():
         ax.set_yscale("log")
@@ -279,11 +278,42 @@ def _draw_sides(ax, result, l0, robots, base, outside):
     return n_out, int(empty.sum())
 
 
-def _verdict(has_truth, n_out, n_empty):
+def _restarts(result, l0):
+    """The steps level ``l0`` restarted at (``info["restarts"]``), or none."""
+    r = (getattr(result, "info", None) or {}).get("restarts") or []
+    return np.asarray(r[l0] if l0 < len(r) else [], dtype=int)
+
+
+def _empty_spans(t, empty):
+    """``(start, width)`` of each run of empty steps, step ``k`` drawn from the midpoints to its
+    neighbours (half a step beyond the ends), so that one empty step shows too."""
+    if not empty.any():
+        return np.zeros((0, 2))
+    h = np.diff(t) / 2 if len(t) > 1 else np.ones(1)
+    edges = np.concatenate([[t[0] - h[0]], t[:-1] + h, [t[-1] + h[-1]]])
+    e = np.r_[False, empty, False].astype(np.int8)
+    first, stop = np.flatnonzero(np.diff(e) == 1), np.flatnonzero(np.diff(e) == -1)
+    return np.stack([edges[first], edges[stop] - edges[first]], axis=1)
+
+
+def _draw_empty(ax, t, empty, restarts):
+    """Steps where the level is empty shaded grey, and a dotted line at each restart (the level
+    tracked again from what is known without its past)."""
+    spans = _empty_spans(t, empty)
+    if len(spans):
+        ax.broken_barh(spans, (0, 1), transform=ax.get_xaxis_transform(), facecolors="0.8", label="level empty",
+                       zorder=0)
+    restarts = restarts[restarts < len(t)]
+    if restarts.size:
+        ax.vlines(t[restarts], 0, 1, transform=ax.get_xaxis_transform(), colors="0.35", linestyles=":", lw=0.8,
+                  label="restart", zorder=1)
+
+
+def _verdict(has_truth, n_out, n_empty, n_restarts=0):
     """What the side panel's title says of the truth and the empty steps."""
     parts = [f"TRUTH OUTSIDE at {n_out} robot-steps"] if n_out else []
     if n_empty:
-        parts.append(f"EMPTY at {n_empty} steps")
+        parts.append(f"EMPTY at {n_empty} steps" + (f", {n_restarts} restarts" if n_restarts else ""))
     if has_truth and not parts:
         parts.append("truth inside its box at every step")
     return "; ".join(parts)
@@ -333,7 +363,7 @@ def track_figure(result, path=None, levels=None, robots=None, every=None):
     r = ", ".join(f"{result.levels[l]:.3g}" for l in levels)
     ax.set_title(f"boxes at r = {r} (lighter: lower), every {every} steps", fontsize=10)
     n_out, n_empty = _draw_sides(ax2, result, l0, robots, base, _truth_outside(result, l0, robots, truth))
-    verdict = _verdict(truth is not None, n_out, n_empty)
+    verdict = _verdict(truth is not None, n_out, n_empty, len(_restarts(result, l0)))
     ax2.set_title(f"box sides at r = {result.levels[l0]:.3g}" + (f"; {verdict}" if verdict else ""), fontsize=10)
     unb = [f"R{i + 1}" for i, c in zip(robots, counts) if c]
     fig.suptitle(f"{result.name}: {S} steps" + (f"; unbounded at some steps: {', '.join(unb)}" if unb else ""),

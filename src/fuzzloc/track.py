@@ -12,7 +12,9 @@ node's measurements, which breaks the deadlock of a wide position and a wide hea
 are then seen modulo 2π by the motion relation too (``motion_step_mod``).
 
 The whole run is one problem for the compiled engine; its steps are taken in order, each in
-a fixed point over a sliding window of steps (:mod:`fuzzloc.engine.tracking`).
+a fixed point over a sliding window of steps (:mod:`fuzzloc.engine.tracking`). A level found
+empty at a step restarts at the next one from what is known without its past (``restart``);
+``outliers`` allows wrong measurements, or wrong episodes of one pair's measurements.
 """
 
 from __future__ import annotations
@@ -27,10 +29,15 @@ from .engine.tracking import TrackPropagation, durations
 from .intervals import IntervalArray
 from .track_result import TrackResult, TrackTruth
 
-__all__ = ["track", "DEFAULT_DT", "DEFAULT_WINDOW"]
+__all__ = ["track", "DEFAULT_DT", "DEFAULT_WINDOW", "OUTLIER_UNITS", "DEFAULT_EPISODE_GAP", "episodes"]
 
 DEFAULT_DT = 0.5
 DEFAULT_WINDOW = 10
+#: what ``outliers`` counts: single measurements, or episodes (a pair's run of measurements)
+OUTLIER_UNITS = ("measurement", "episode")
+#: an episode: one (from, to) pair's measurements, each less than this many seconds after the one
+#: before (MRCLAM's bursts of misreads: one pair read every 0.24 s, gaps up to 0.69 s)
+DEFAULT_EPISODE_GAP = 1.0
 DEFAULT_LEVELS = (0.0, 0.25, 0.5, 0.75)
 #: wake tolerance: a bound that moved by less than this share of its width wakes nothing (it decides
 #: what is recomputed, never what is kept; 1e-6 does 4x the work for boxes within 0.3 % of these)
@@ -138,7 +145,8 @@ def best_connected_robot(motion) -> int:
 
 def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, outliers: int = 0, dt: float | None = None,
           reference: int | None = None, rtol: float = TRACK_RTOL, passes: int = 50, progress=None,
-          threads: int | None = None, shave: bool = True) -> TrackResult:
+          threads: int | None = None, shave: bool = True, restart: bool = True, outlier_unit: str = "measurement",
+          episode_gap: float = DEFAULT_EPISODE_GAP) -> TrackResult:
     """Guaranteed boxes of every robot's pose at every step and level.
 
     Parameters
@@ -150,7 +158,7 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
         Steps before the current one whose relations are contracted again (0: a filter;
         ``None``: the whole run, a smoother).
     outliers : int
-        At most this many wrong measurements per window (0: every cut holds its truth).
+        At most this many wrong units (``outlier_unit``) per window (0: every cut holds its truth).
     dt : float, optional
         The step (default ``motion.meta["dt"]``, else 0.5 s).
     reference : int, optional
@@ -167,12 +175,22 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
     shave : bool
         Also contract each node that takes two measurements or more at once by shaving its
         heading (:func:`fuzzloc.engine.kernels.shave`, ``docs/tracking.md``, "Shaving").
+    restart : bool
+        A level found empty at a step is tracked again from the next step on, from what is known
+        without its past (landmarks; robots unbounded): ``docs/tracking.md``, "Restarts".
+        False: it stays empty to the end.
+    outlier_unit : {"measurement", "episode"}
+        What ``outliers`` counts: single measurements, or episodes (:func:`episodes`), each left
+        out whole.
+    episode_gap : float
+        Seconds: a pair's measurements less than this apart are one episode.
 
     Returns
     -------
     TrackResult
     """
-    run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers, shave)
+    run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers, shave, restart,
+                        outlier_unit, episode_gap)
     while not run.finished:
         run.run(_ROUND_STEPS)
         if progress is not None:
@@ -184,7 +202,8 @@ class _Plan:
     """What :func:`prepare` built, for :func:`assemble`."""
 
 
-def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers=0, shave=True):
+def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers=0, shave=True, restart=True,
+            outlier_unit="measurement", episode_gap=DEFAULT_EPISODE_GAP):
     """The tracking problem of ``motion`` and its propagation, not yet run."""
     lv = _check_levels(levels)
     n, L = motion.n, len(lv)
@@ -229,19 +248,75 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     win = -1 if window is None else int(window)
     if win < -1:
         raise ValueError(f"window must be >= 0 (or None for the whole run), got {window}")
-    if int(outliers) < 0:
-        raise ValueError(f"outliers must be >= 0, got {outliers}")
-    is_meas = np.zeros(problem.instances, np.uint8)
-    for b, kind in enumerate(problem.block_kind):
-        if kind == K.POSE:
-            is_meas[problem.block_start[b]:problem.block_start[b + 1]] = 1
-    run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas, companion)
+    is_meas, group = _outlier_units(problem, motion, rows, outliers, outlier_unit, episode_gap)
+    free = _free_poses(lay) if restart else None
+    run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas, companion,
+                           group, free)
     plan = _Plan()
     plan.__dict__.update(levels=lv, times=times, step_node=step_node, layout=lay, world=world, north=north,
-                         reference=reference, dt=dt, window=window, nodes=N,
+                         reference=reference, dt=dt, window=window, nodes=N, restart=bool(restart),
+                         outlier_unit=outlier_unit, episode_gap=float(episode_gap),
                          modular=bool((problem.block_kind == K.MOTION_MOD).any()),
                          shaved_nodes=shaving.count if shaving is not None else 0)
     return run, plan
+
+
+def episodes(motion, rows, gap: float) -> np.ndarray:
+    """The episode of each measurement row ``rows``: a run of one (from, to) pair's measurements,
+    each less than ``gap`` seconds after the one before. Returns ids ``0 .. E - 1``."""
+    f, to, t = motion.meas_from[rows], motion.meas_to[rows], motion.meas_t[rows]
+    order = np.lexsort((t, to, f))
+    new = np.ones(len(order), dtype=bool)
+    fo, too, tt = f[order], to[order], t[order]
+    new[1:] = (fo[1:] != fo[:-1]) | (too[1:] != too[:-1]) | ~(np.diff(tt) < gap)
+    ids = np.empty(len(order), dtype=np.int64)
+    ids[order] = np.cumsum(new) - 1
+    return ids
+
+
+def _outlier_units(problem, motion, rows, outliers, unit, gap):
+    """``(is_measurement, group)`` per instance: the POSE instances (one per measurement row with
+    some kind, in row order) and, for ``unit == "episode"``, their episodes (else ``None``: each
+    measurement its own unit)."""
+    if int(outliers) < 0:
+        raise ValueError(f"outliers must be >= 0, got {outliers}")
+    if unit not in OUTLIER_UNITS:
+        raise ValueError(f"outlier unit must be one of {', '.join(OUTLIER_UNITS)}, got {unit!r}")
+    if not gap > 0:
+        raise ValueError(f"episode gap must be positive, got {gap}")
+    is_meas = np.zeros(problem.instances, np.uint8)
+    group = None
+    for b, kind in enumerate(problem.block_kind):
+        if kind == K.POSE:
+            a, z = problem.block_start[b], problem.block_start[b + 1]
+            is_meas[a:z] = 1
+            if unit == "episode":
+                group = np.full(problem.instances, -1, np.int64)
+                group[a:z] = episodes(motion, _measured_rows(motion, rows), gap)
+    return is_meas, group
+
+
+def _measured_rows(motion, rows):
+    """The measurement rows with some kind (those of the POSE block, in order)."""
+    return np.flatnonzero(_kinds_of(motion, rows).any(axis=1))
+
+
+def _kinds_of(motion, rows):
+    """``(M, kinds)`` bool: which kinds each measurement row has (``rows``: kind -> (rows, cuts))."""
+    has = np.zeros((len(motion.meas_t), len(_KINDS)), dtype=bool)
+    for c, kind in enumerate(_KINDS):
+        has[rows[kind][0], c] = True
+    return has
+
+
+def _free_poses(lay):
+    """The domains of the pose variables at a restart (x, y unbounded, a heading one turn: any
+    branch, as a robot's first), NaN for every other variable."""
+    lo, hi = np.full(lay.size, np.nan), np.full(lay.size, np.nan)
+    for key, (a, b) in (("x", (-np.inf, np.inf)), ("y", (-np.inf, np.inf)), ("heading", (-PI_HI, PI_HI))):
+        s, n = lay.offsets[key]
+        lo[s:s + n], hi[s:s + n] = a, b
+    return lo, hi
 
 
 def _node_events(motion, times):
@@ -403,33 +478,20 @@ def _shave_instances(lay, shaving, args, node, node_step, blocks, steps):
 
 def _shave_rows(motion, rows, from_node):
     """The :class:`_ShaveRows` of the measurement rows (those with some kind: the POSE block's)."""
-    has = np.zeros((len(motion.meas_t), len(_KINDS)), dtype=bool)
-    for c, kind in enumerate(_KINDS):
-        has[rows[kind][0], c] = True
+    has = _kinds_of(motion, rows)
     measured = has.any(axis=1)
     return _ShaveRows(from_node[measured], has[measured, _KINDS.index("bearing")])
 
 
 def assemble(motion, plan, run) -> TrackResult:
     """The :class:`TrackResult` of a finished run."""
-    lv, L = plan.levels, len(plan.levels)
-    S = len(plan.times)
-    empty_at = run.empty_at.copy()
-    # Nested cuts: a level above an empty one is empty too, from the same step on.
-    first_empty = np.where(empty_at < 0, S, empty_at)
-    first_empty = np.minimum.accumulate(first_empty)
-    status = np.arange(S)[None, :] < first_empty[:, None]
+    lv = plan.levels
+    status, seg = _status(run, len(plan.times))
     poses = {}
     for key in ("x", "y", "heading"):
         s = plan.layout.offsets[key][0]
-        lo = run.lo[:, s + plan.step_node].copy()  # (L, S, n)
-        hi = run.hi[:, s + plan.step_node].copy()
-        # every solution at a level is one at the levels below: intersect upwards
-        if key == "heading" and plan.modular:
-            _meet_headings_upwards(lo, hi)
-        else:
-            lo, hi = np.maximum.accumulate(lo, axis=0), np.minimum.accumulate(hi, axis=0)
-        poses[key] = (lo, hi)
+        poses[key] = (run.lo[:, s + plan.step_node].copy(), run.hi[:, s + plan.step_node].copy())  # (L, S, n)
+    _meet_upwards(poses, status, seg, plan.modular)
     # a box left empty by a level found inconsistent later: that step is not ok either
     for lo, hi in poses.values():
         status &= ~np.isnan(lo).any(axis=2)
@@ -445,17 +507,44 @@ def assemble(motion, plan, run) -> TrackResult:
     info = {"dt": plan.dt, "outliers": run.outliers, "window": "all" if plan.window is None else int(plan.window), "nodes": int(plan.nodes),
             "instances": int(run.problem.instances), "contractions": int(run.contractions.sum()),
             "seconds": round(run.seconds, 6), "reference": None if plan.world else int(plan.reference),
-            "shaved_nodes": int(plan.shaved_nodes)}
+            "shaved_nodes": int(plan.shaved_nodes), "restart": plan.restart, "restarts": run.restarts}
+    if run.outliers:
+        info["outlier_unit"] = plan.outlier_unit
+        if plan.outlier_unit == "episode":
+            info["episode_gap"] = plan.episode_gap
     return TrackResult(plan.times, lv, frame, poses, status, truth, motion.name, landmarks, info)
 
 
-def _meet_headings_upwards(lo, hi):
-    """Each level's headings ``(L, S, n)`` to those congruent modulo 2π to the level's below, in
-    place (the levels may hold a heading on different branches: each is seen modulo 2π)."""
-    for l in range(1, lo.shape[0]):  # a few levels, each over every step and robot at once
-        below = IntervalArray.wrap(lo[l - 1], hi[l - 1], check=False)
-        h = same_angle(IntervalArray.wrap(lo[l], hi[l], check=False), below)
-        lo[l], hi[l] = h.lo, h.hi
+def _status(run, S):
+    """``(status, seg)``, both ``(L, S)``: whether each level is consistent at each step, and the
+    step its run started from (0, or the step after the last one found empty before it).
+    Without restarts a level is empty from the first step found empty on."""
+    L = run.empty.shape[0]
+    empty = run.empty[:, :S].astype(bool)
+    if not run.restart:
+        first = np.where(run.empty_at < 0, S, run.empty_at)
+        return np.arange(S)[None, :] < first[:, None], np.zeros((L, S), np.int64)
+    last = np.maximum.accumulate(np.where(empty, np.arange(S), -1), axis=1)  # the last empty step up to each
+    seg = np.concatenate([np.zeros((L, 1), np.int64), last[:, :-1] + 1], axis=1)
+    return ~empty, seg
+
+
+def _meet_upwards(poses, status, seg, modular):
+    """Each level's boxes met with those of the level below it (nested cuts: every solution at a
+    level is one at the levels below), in place, where the level below has run since the same step
+    or later (its data are then a part of this level's, and hold the truth when this level's do);
+    there a level below found empty makes this one empty too."""
+    for l in range(1, status.shape[0]):  # a few levels, each over every step and robot at once
+        below = seg[l - 1] >= seg[l]
+        status[l] &= status[l - 1] | ~below
+        for key, (lo, hi) in poses.items():
+            if key == "heading" and modular:  # the levels may hold a heading on different branches
+                h = same_angle(IntervalArray.wrap(lo[l], hi[l], check=False),
+                               IntervalArray.wrap(lo[l - 1], hi[l - 1], check=False))
+                a, b = h.lo, h.hi
+            else:
+                a, b = np.maximum(lo[l], lo[l - 1]), np.minimum(hi[l], hi[l - 1])
+            lo[l], hi[l] = np.where(below[:, None], a, lo[l]), np.where(below[:, None], b, hi[l])
 
 
 def _truth_in_frame(motion, plan):

@@ -8,6 +8,11 @@ propagated with only the instances of steps ``k - window .. k`` allowed to wake 
 Older instances are left at the fixed point they reached: stopping a propagation early never
 loses a solution, so every box stays an enclosure. Each level runs on its own, the levels
 shared among the cores as for still groups.
+
+A step found empty either stops its level, or (``restart``) is undone and the level restarts at
+the next step: only the instances from there on wake again, and the variables they share with
+the past are set back to what is known without it. With ``outliers``, each step is the hull over
+the ways of leaving units (measurements, or groups of them) of its window out.
 """
 
 from __future__ import annotations
@@ -36,35 +41,90 @@ def durations(ta, tb):
     return lo, hi
 
 
+@njit(cache=True, error_model="numpy")
+def _queued_from(queue, st, inst_step, first):
+    """The earliest of ``first`` and the steps of the instances still in a level's queue (left by
+    a step whose budget ran out: the next propagation contracts them, whatever its window)."""
+    N = queue.shape[0]
+    head = st[0]
+    for i in range(st[1]):
+        p = head + i
+        first = min(first, inst_step[queue[p - N if p >= N else p]])
+    return first
+
+
+@njit(cache=True, error_model="numpy")
+def _snapshot(vs, lo, hi, base_lo, base_hi):
+    """The bounds (and wake bases) of the variables ``vs`` (repeats allowed), for :func:`_restore`."""
+    out = np.empty((4, vs.shape[0]))
+    for i in range(vs.shape[0]):
+        v = vs[i]
+        out[0, i], out[1, i], out[2, i], out[3, i] = lo[v], hi[v], base_lo[v], base_hi[v]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _restore(vs, snap, lo, hi, base_lo, base_hi):
+    for i in range(vs.shape[0]):
+        v = vs[i]
+        lo[v], hi[v], base_lo[v], base_hi[v] = snap[0, i], snap[1, i], snap[2, i], snap[3, i]
+
+
+@njit(cache=True, error_model="numpy")
+def _restart(lo, hi, base_lo, base_hi, rs, l, r):
+    """Forget the steps before ``r`` at level ``l``: each variable shared by an instance of a step
+    before ``r`` and one from ``r`` on (a robot's last node before ``r``, a landmark, an input) is
+    set back to what is known without that past: a pose variable free (``rs[2], rs[3]``: x and y
+    unbounded, the heading one turn, any branch), any other its initial domain (``rs[0], rs[1]``).
+    The variables of the steps from ``r`` on were never contracted (no instance before ``r`` holds
+    them), and those only held before ``r`` are never woken again."""
+    lo0, hi0, free_lo, free_hi, span, var_first, var_last = rs[0], rs[1], rs[2], rs[3], rs[4], rs[5], rs[6]
+    for v in span:
+        if var_first[v] < r <= var_last[v]:
+            if free_lo[v] == free_lo[v]:  # a pose variable (NaN: any other)
+                a, b = free_lo[v], free_hi[v]
+            else:
+                a, b = lo0[l, v], hi0[l, v]
+            lo[v], hi[v], base_lo[v], base_hi[v] = a, b, a, b
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
                   block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1, rtol,
-                  passes, empty_at):
-    """Steps ``k0 .. k1 - 1`` of each of ``levels`` (without the GIL: threads run other levels)."""
-    N = queue.shape[1]
+                  passes, empty_at, empty, seg_start, restart, rs):
+    """Steps ``k0 .. k1 - 1`` of each of ``levels`` (without the GIL: threads run other levels).
+
+    A step found empty is marked in ``empty``. Without ``restart`` the level stops there; with
+    it, the variables the step's propagation touched are put back as they were before it (the
+    boxes of the steps before keep the fixed point of the step before), and the level restarts
+    at the next step (:func:`_restart`; ``seg_start``: the first step of each level's run)."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
+        none = np.zeros(queue.shape[1], np.uint8)  # no instance left out
         for k in range(k0, k1):
-            if empty_at[l] >= 0:
+            if empty_at[l] >= 0 and not restart:
                 break
             st = state[l]
-            head, count = st[0], st[1]
-            for p in range(step_ptr[k], step_ptr[k + 1]):
-                w = step_inst[p]
-                if inq[l, w] == 0:
-                    inq[l, w] = 1
-                    tail = head + count
-                    queue[l, tail - N if tail >= N else tail] = w
-                    count += 1
-            st[1] = count
+            first = max(k - window, seg_start[l]) if window >= 0 else seg_start[l]
+            vs = rs[8][:0]
+            if restart:  # the variables this step's propagation may narrow, as they are
+                vs = rs[8][rs[7][_queued_from(queue[l], st, inst_step, first)]:rs[7][k + 1]]
+            snap = _snapshot(vs, lo[l], hi[l], base_lo[l], base_hi[l])
+            _seed(queue[l], inq[l], st, step_inst[step_ptr[k]:step_ptr[k + 1]], none)
             st[3] = RUNNING
-            first = k - window if window >= 0 else 0
-            active = step_ptr[k + 1] - step_ptr[max(first, 0)]
+            active = step_ptr[k + 1] - step_ptr[first]
             status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], st, block_kind, block_start,
                                 block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, passes * max(active, 1),
                                 inst_step, first, k)
             if status == EMPTY:
-                empty_at[l] = k
+                empty[l, k] = 1
+                empty_at[l] = k if empty_at[l] < 0 else empty_at[l]
+                if not restart:
+                    break
+                _drain(queue[l], inq[l], st)
+                _restore(vs, snap, lo[l], hi[l], base_lo[l], base_hi[l])
+                _restart(lo[l], hi[l], base_lo[l], base_hi[l], rs, l, k + 1)
+                seg_start[l] = k + 1
 
 
 @njit(cache=True, error_model="numpy")
@@ -133,74 +193,137 @@ def _drain(queue, inq, st):
 
 
 @njit(cache=True, error_model="numpy")
-def _leave_out(skip, step_of, inst_step, w, companion, out):
-    """Leave measurement instance ``w`` and its companion out (moved out of every window), or put
-    them back (``out`` False)."""
-    for t in (w, companion[w]):
-        if t >= 0:
-            skip[t] = 1 if out else 0
-            step_of[t] = -1 if out else inst_step[t]
+def _units(meas, group):
+    """The window's measurement instances ``meas`` by unit: ``(order, ptr)``, unit ``u`` being
+    ``meas[order[ptr[u]:ptr[u + 1]]]`` (the instances of one ``group`` id: one measurement, or one
+    episode of a pair's measurements)."""
+    g = group[meas]
+    order = np.argsort(g, kind="mergesort")
+    ptr = np.empty(meas.shape[0] + 1, np.int64)
+    u = 0
+    for i in range(meas.shape[0]):
+        if i == 0 or g[order[i]] != g[order[i - 1]]:
+            ptr[u] = i
+            u += 1
+    ptr[u] = meas.shape[0]
+    return order, ptr[:u + 1]
+
+
+@njit(cache=True, error_model="numpy")
+def _leave_out(skip, step_of, inst_step, meas, order, ptr, c, companion, out):
+    """Leave the units ``c`` out (each instance and its companion moved out of every window), or
+    put them back (``out`` False)."""
+    for u in c:
+        for i in range(ptr[u], ptr[u + 1]):
+            w = meas[order[i]]
+            for t in (w, companion[w]):
+                if t >= 0:
+                    skip[t] = 1 if out else 0
+                    step_of[t] = -1 if out else inst_step[t]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity, block_argbase,
+                      args, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of, first, k,
+                      rtol, passes, q):
+    """One level's window ``insts`` contracted once per way of leaving ``q`` of its units out, each
+    from the saved bounds of its variables ``wv``: ``(any_ok, save_lo, save_hi, acc_lo, acc_hi)``,
+    the saved bounds and the hull of the variants not found empty."""
+    order, ptr = _units(meas, group)
+    m = ptr.shape[0] - 1
+    qq = min(q, m)
+    save_lo, save_hi = lo[wv], hi[wv]
+    acc_lo = np.full(wv.shape[0], np.inf)
+    acc_hi = np.full(wv.shape[0], -np.inf)
+    c = np.arange(qq)
+    more, any_ok = True, False
+    while more:
+        _leave_out(skip, step_of, inst_step, meas, order, ptr, c, companion, True)
+        for i in range(wv.shape[0]):
+            v = wv[i]
+            lo[v], hi[v], base_lo[v], base_hi[v] = save_lo[i], save_hi[i], save_lo[i], save_hi[i]
+        st[3] = RUNNING
+        _seed(queue, inq, st, insts, skip)
+        status = _run_level(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
+                            block_argbase, args, inc_ptr, inc_inst, rtol, passes * max(insts.shape[0], 1), step_of,
+                            first, k)
+        _drain(queue, inq, st)
+        if status != EMPTY:
+            any_ok = True
+            for i in range(wv.shape[0]):
+                acc_lo[i] = min(acc_lo[i], lo[wv[i]])
+                acc_hi[i] = max(acc_hi[i], hi[wv[i]])
+        _leave_out(skip, step_of, inst_step, meas, order, ptr, c, companion, False)
+        more = qq > 0 and _next_subset(c, m)
+    return any_ok, save_lo, save_hi, acc_lo, acc_hi
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                    block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, is_meas, companion,
-                    window, k0, k1, rtol, passes, q, empty_at):
-    """Steps ``k0 .. k1 - 1`` with at most ``q`` wrong measurements per window: at each step, the hull
-    over every way of leaving out ``q`` of the window's measurements of the window's fixed point
-    (one of them leaves out every wrong one, and keeps the truth). A measurement left out takes
-    its ``companion`` instance (the SHAVE instance holding it, if any) with it. Only the window's
-    variables are saved, restored and joined: the window's instances hold no other."""
+                    block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, group, companion,
+                    window, k0, k1, rtol, passes, q, empty_at, empty, seg_start, restart, rs):
+    """Steps ``k0 .. k1 - 1`` with at most ``q`` wrong units per window (a unit: the measurement
+    instances of one ``group`` id, ``-1`` for no measurement): at each step, the hull over every
+    way of leaving ``q`` of the window's units out of the window's fixed point (one of them leaves
+    out every wrong one, and keeps the truth). A measurement left out takes its ``companion``
+    instance (the SHAVE instance holding it, if any) with it. Only the window's variables are
+    saved, restored and joined: the window's instances hold no other. A step whose every variant
+    is empty is marked in ``empty``; with ``restart`` its window's variables are put back and the
+    level restarts at the next step, as in :func:`_track_levels`."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
         skip = np.zeros(queue.shape[1], np.uint8)
         mark = np.zeros(lo.shape[1], np.uint8)
         step_of = inst_step.copy()  # instances left out are moved out of every window
         for k in range(k0, k1):
-            if empty_at[l] >= 0:
+            if empty_at[l] >= 0 and not restart:
                 break
-            first = max(k - window if window >= 0 else 0, 0)
+            first = max(k - window, seg_start[l]) if window >= 0 else seg_start[l]
             insts = step_inst[step_ptr[first]:step_ptr[k + 1]]
-            meas = insts[is_meas[insts] == 1]
-            m = meas.shape[0]
-            qq = min(q, m)
+            meas = insts[group[insts] >= 0]
             wv = _window_variables(insts, block_start, block_arity, block_argbase, args, mark)
-            save_lo, save_hi = lo[l][wv], hi[l][wv]
-            acc_lo = np.full(wv.shape[0], np.inf)
-            acc_hi = np.full(wv.shape[0], -np.inf)
-            c = np.arange(qq)
-            more, any_ok = True, False
-            st = state[l]
-            while more:
-                for j in range(qq):
-                    _leave_out(skip, step_of, inst_step, meas[c[j]], companion, True)
-                for i in range(wv.shape[0]):
-                    v = wv[i]
-                    lo[l, v], hi[l, v] = save_lo[i], save_hi[i]
-                    base_lo[l, v], base_hi[l, v] = save_lo[i], save_hi[i]
-                st[3] = RUNNING
-                _seed(queue[l], inq[l], st, insts, skip)
-                status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], st, block_kind,
-                                    block_start, block_arity, block_argbase, args, inc_ptr, inc_inst, rtol,
-                                    passes * max(insts.shape[0], 1), step_of, first, k)
-                _drain(queue[l], inq[l], st)
-                if status != EMPTY:
-                    any_ok = True
-                    for i in range(wv.shape[0]):
-                        acc_lo[i] = min(acc_lo[i], lo[l, wv[i]])
-                        acc_hi[i] = max(acc_hi[i], hi[l, wv[i]])
-                for j in range(qq):
-                    _leave_out(skip, step_of, inst_step, meas[c[j]], companion, False)
-                more = qq > 0 and _next_subset(c, m)
-            if not any_ok:
-                empty_at[l] = k  # every variant empty: more than q wrong measurements in the window
-                for i in range(wv.shape[0]):
-                    lo[l, wv[i]], hi[l, wv[i]] = np.nan, np.nan
-                continue
+            any_ok, save_lo, save_hi, acc_lo, acc_hi = _hull_of_variants(
+                lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start, block_arity,
+                block_argbase, args, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of,
+                first, k, rtol, passes, q)
+            if not any_ok:  # every variant empty: more than q wrong units in the window
+                empty[l, k] = 1
+                empty_at[l] = k if empty_at[l] < 0 else empty_at[l]
+                if restart:
+                    acc_lo, acc_hi = save_lo, save_hi
+                else:
+                    acc_lo, acc_hi = np.full(wv.shape[0], np.nan), np.full(wv.shape[0], np.nan)
             for i in range(wv.shape[0]):
                 v = wv[i]
                 lo[l, v], hi[l, v] = acc_lo[i], acc_hi[i]
                 base_lo[l, v], base_hi[l, v] = acc_lo[i], acc_hi[i]
+            if not any_ok and restart:
+                _restart(lo[l], hi[l], base_lo[l], base_hi[l], rs, l, k + 1)
+                seg_start[l] = k + 1
+
+
+def _restart_tables(problem: Problem, inst_step, lo, hi, free, steps):
+    """The arrays :func:`_restart` and the snapshots read: initial bounds, the free pose domains
+    ``free = (free_lo, free_hi)`` (``(V,)``, NaN where not a pose variable), the variables held by
+    instances of more than one step, the first and last step holding each variable, and the CSR
+    ``step -> variables its instances hold`` (``sv_ptr``, ``sv``). ``free = None``: empty tables
+    of the same types (no restart; one compiled version)."""
+    V = lo.shape[1]
+    if free is None:
+        z, zi = np.zeros(0), np.zeros(0, np.int64)
+        none = np.zeros((lo.shape[0], 0))
+        return (none, none, z, z, zi, zi, zi, np.zeros(steps + 1, np.int64), zi)
+    var = np.repeat(np.arange(V, dtype=np.int64), np.diff(problem.inc_ptr))
+    st = np.asarray(inst_step, np.int64)[problem.inc_inst]
+    first = np.full(V, np.iinfo(np.int64).max, np.int64)
+    last = np.full(V, -1, np.int64)
+    np.minimum.at(first, var, st)
+    np.maximum.at(last, var, st)
+    key = np.unique(st * V + var)  # each (step, variable) once, by step
+    sv_ptr = np.searchsorted(key // V, np.arange(steps + 1)).astype(np.int64)
+    free_lo, free_hi = (np.asarray(f, float) for f in free)
+    return (lo.copy(), hi.copy(), free_lo, free_hi, np.flatnonzero(first < last).astype(np.int64), first, last, sv_ptr,
+            key % V)
 
 
 class TrackPropagation:
@@ -225,10 +348,18 @@ class TrackPropagation:
     companion : int32 array (instances,), optional
         For a measurement instance, another instance that relies on it and is left out with it
         (-1: none): the SHAVE instance holding its row.
+    group : int array (instances,), optional
+        The unit of each measurement instance for ``outliers`` (default: each its own): the
+        instances of one id are left out together, and count as one wrong measurement.
+    restart : tuple of two (V,) arrays, optional
+        The domains of the pose variables at a restart (x, y unbounded, headings a turn), NaN
+        for any other variable: a level found empty at a step restarts at the next one
+        (:func:`_restart`). ``None``: it stays empty from there on.
     """
 
     def __init__(self, problem: Problem, lo, hi, inst_step, window: int, rtol: float, passes: int = 50,
-                 threads: int | None = None, outliers: int = 0, is_measurement=None, companion=None):
+                 threads: int | None = None, outliers: int = 0, is_measurement=None, companion=None, group=None,
+                 restart=None):
         self.problem, self.lo, self.hi = problem, lo, hi
         self.window, self.rtol, self.passes = int(window), float(rtol), int(passes)
         self.threads = max(1, threads or os.cpu_count() or 1)
@@ -244,8 +375,14 @@ class TrackPropagation:
         self.state = np.zeros((L, 4), dtype=np.int64)
         self.state[:, 3] = DONE
         self.empty_at = np.full(L, -1, dtype=np.int64)
+        self.empty = np.zeros((L, max(self.steps, 1)), dtype=np.uint8)
+        self.seg_start = np.zeros(L, dtype=np.int64)
+        self.restart = restart is not None
+        self.rs = _restart_tables(problem, self.inst_step, lo, hi, restart, self.steps)
         self.outliers = int(outliers)
-        self.is_meas = np.zeros(N, np.uint8) if is_measurement is None else np.asarray(is_measurement, np.uint8)
+        is_meas = np.zeros(N, bool) if is_measurement is None else np.asarray(is_measurement, bool)
+        self.group = np.where(is_meas, np.arange(N), -1) if group is None else np.where(is_meas, group, -1)
+        self.group = self.group.astype(np.int64)
         self.companion = np.full(N, -1, np.int32) if companion is None else np.asarray(companion, np.int32)
         self.done_steps = 0
         self.seconds = 0.0
@@ -267,13 +404,14 @@ class TrackPropagation:
             if self.outliers:
                 _relaxed_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                                 p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr,
-                                p.inc_inst, self.inst_step, self.step_ptr, self.step_inst, self.is_meas, self.companion,
-                                self.window, k0, k1, self.rtol, self.passes, self.outliers, self.empty_at)
+                                p.inc_inst, self.inst_step, self.step_ptr, self.step_inst, self.group, self.companion,
+                                self.window, k0, k1, self.rtol, self.passes, self.outliers, self.empty_at, self.empty,
+                                self.seg_start, self.restart, self.rs)
                 return
             _track_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                           p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
                           self.inst_step, self.step_ptr, self.step_inst, self.window, k0, k1, self.rtol, self.passes,
-                          self.empty_at)
+                          self.empty_at, self.empty, self.seg_start, self.restart, self.rs)
 
         if len(shares) == 1:
             run(shares[0])
@@ -285,5 +423,10 @@ class TrackPropagation:
     @property
     def finished(self) -> bool:
         return self.done_steps >= self.steps
+
+    @property
+    def restarts(self) -> list:
+        """Per level, the steps it restarted at (each after a step found empty), up to the last step."""
+        return [[int(k) + 1 for k in np.flatnonzero(e[:self.steps - 1])] if self.restart else [] for e in self.empty]
 
 
