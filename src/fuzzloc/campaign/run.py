@@ -1,13 +1,15 @@
 """Running a campaign on Dask: the tasks, the cluster, the rows as tasks finish, resume.
 
-One Dask task per group (:func:`fuzzloc.campaign.task.run_task`), given its parameters only. By
+One Dask task per group (:func:`fuzzloc.campaign.task.task_rows`), given its parameters only. By
 default on a ``LocalCluster`` of this machine (one single-threaded worker process per core);
 with ``scheduler`` on an existing cluster (``dask scheduler`` / ``dask worker``, or any
-deployment). The rows of finished tasks are written in batches to ``DIR/results.parquet``
+deployment). The results of finished tasks are fetched together every ``GATHER_SECONDS`` (one
+round trip, not one per task) and their rows written in batches to ``DIR/results.parquet``
 (:class:`~fuzzloc.campaign.store.Store`) every ``flush_seconds``, and on any exit, so a campaign
-stopped at any moment keeps what it finished; ``resume`` computes only the tasks missing
-from ``DIR``. A worker that dies has its tasks rerun by Dask's scheduler (a task that kills
-several workers ends as ``KilledWorker``: a row with that error).
+stopped at any moment keeps what it fetched; ``resume`` computes only the tasks missing from
+``DIR`` and those that failed (their rows removed first). A worker that dies has its tasks rerun
+by Dask's scheduler (a task that kills several workers ends as ``KilledWorker``: a row with that
+error).
 """
 
 from __future__ import annotations
@@ -21,8 +23,8 @@ import uuid
 from pathlib import Path
 
 from .errors import CampaignError
-from .spec import Spec, load_spec
 from .rows import Rows
+from .spec import Spec, load_spec
 from .store import Store
 from .task import error_rows, task_rows
 
