@@ -231,7 +231,7 @@ def test_full_matrices_of_several_kinds_in_one_scatter_entry_by_entry(pairs):
     diag = IntervalArray(np.full((L, n), -0.5), np.full((L, n), 0.5))
     full = dense_stack(kinds[:3], lo[:3], hi[:3], pairs, {"matrix": diag})
     for k, kind in enumerate(kinds[:3]):
-        f = full[kind]
+        f = full[k]
         assert f.shape == (L, n, n) and f.lo.flags.c_contiguous
         for i in range(n):
             for j in range(n):

@@ -12,6 +12,8 @@ The solver's cuts are built in *pair form* (:func:`initial_cuts`): ``(L, E)`` ov
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from . import intervals as I
@@ -53,17 +55,20 @@ def initial_cuts(scenario, levels, names, pairs):
     lv = check_levels(levels, "initial_cuts")
     E = len(pairs)
     given = {name: scenario.entries(name) for name in names if scenario.has(name)}
-    given = {name: e for name, e in given.items() if len(e)}
-    entry_cuts = dict(zip(given, FuzzyEntries.cuts_of(list(given.values()), lv)))
+    given = [(name, e) for name, e in given.items() if len(e)]
+    # The cuts of every matrix's entries in one computation, their pairs in one search.
+    entry_cuts = FuzzyEntries.cuts_of([e for _, e in given], lv)
+    found = pairs.find(*(np.concatenate([getattr(e, a) for _, e in given]) for a in "ij")) if given else None
+    ends = itertools.accumulate(len(e) for _, e in given)
+    at = {name: (found[end - len(e):end], c) for (name, e), end, c in zip(given, ends, entry_cuts)}
     cuts, measured = {}, {}
     for name in names:
         lo, hi = _filled(name, (lv.size, E))
         mask = np.zeros(E, dtype=bool)
-        if name in given:
-            e, c = given[name], entry_cuts[name]
+        if name in at:
+            pos, c = at[name]
             if name == "distance":
                 c = I.intersect(c, _NONNEG)
-            pos = pairs.find(e.i, e.j)
             if (pos < 0).any():  # the generic matrix's diagonal is not stored
                 stored = pos >= 0
                 pos, c = pos[stored], IntervalArray.wrap(c.lo[:, stored], c.hi[:, stored], check=False)
@@ -77,28 +82,32 @@ def initial_cuts(scenario, levels, names, pairs):
 def dense_cuts(kind: str, P: IntervalArray, pairs, diagonal: IntervalArray | None = None) -> IntervalArray:
     """The full ``(L, n, n)`` matrix of a pair-form one: unstored entries missing, the
     diagonal 0 (or ``diagonal``, ``(L, n)``, for the generic matrix)."""
-    return dense_stack((kind,), P.lo[None], P.hi[None], pairs, {kind: diagonal})[kind]
+    return dense_stack((kind,), P.lo[None], P.hi[None], pairs, {kind: diagonal})[0]
 
 
-def dense_stack(kinds, lo, hi, pairs, diagonals=None) -> dict:
-    """The full matrices of several pair-form ones, in one scatter: ``kinds[k]`` -> the
-    ``(L, n, n)`` matrix of the bounds ``lo[k]``, ``hi[k]`` (``(K, L, E)``), as :func:`dense_cuts`
-    makes it (``diagonals``: kind -> the generic matrix's diagonal ``(L, n)`` or None)."""
+def dense_stack(kinds, lo, hi, pairs, diagonals=None) -> list:
+    """The full matrices of several pair-form ones, in one scatter: for each ``kinds[k]``, the
+    ``(L, n, n)`` matrix of the bounds ``lo[k]``, ``hi[k]`` (``(K, L, E)``) as :func:`dense_cuts`
+    makes it (``diagonals``: kind -> the generic matrix's diagonal ``(L, n)``, or None)."""
     K, L = lo.shape[:2]
     n = pairs.n
     out_lo, out_hi = np.empty((K, L, n * n)), np.empty((K, L, n * n))
-    diag = np.arange(n) * (n + 1)  # the flat index of (i, i)
+    if not pairs.complete:  # the entries no pair stores are missing
+        for k, kind in enumerate(kinds):
+            out_lo[k], out_hi[k] = MISSING[kind].lo, MISSING[kind].hi
+    out_lo[:, :, pairs.flat], out_hi[:, :, pairs.flat] = lo, hi
+    diag_lo, diag_hi = out_lo[:, :, :: n + 1], out_hi[:, :, :: n + 1]  # views of the entries (i, i)
     for k, kind in enumerate(kinds):
-        out_lo[k], out_hi[k] = float(MISSING[kind].lo), float(MISSING[kind].hi)
         d = (diagonals or {}).get(kind)
         if d is not None:
-            out_lo[k][:, diag], out_hi[k][:, diag] = d.lo, d.hi
-        elif kind != "matrix":
-            out_lo[k][:, diag] = out_hi[k][:, diag] = 0.0
-    out_lo[:, :, pairs.flat], out_hi[:, :, pairs.flat] = lo, hi
+            diag_lo[k], diag_hi[k] = d.lo, d.hi
+        elif kind == "matrix":
+            diag_lo[k], diag_hi[k] = MISSING[kind].lo, MISSING[kind].hi
+        else:
+            diag_lo[k] = diag_hi[k] = 0.0
     shape = (L, n, n)
-    return {kind: IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
-            for k, kind in enumerate(kinds)}
+    return [IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
+            for k in range(K)]
 
 
 def diagonal_cuts(scenario, levels, kind: str) -> IntervalArray | None:

@@ -105,7 +105,7 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
         raise ValueError("no level given")
     if lv[0] < 0 or lv[-1] > 1 or np.isnan(lv).any():
         raise ValueError(f"levels must lie in [0, 1], got {lv.tolist()}")
-    if len(np.unique(lv)) != len(lv):
+    if (lv[1:] == lv[:-1]).any():  # sorted: a repeated level is next to itself
         raise ValueError(f"levels must be distinct, got {lv.tolist()}")
     lv.setflags(write=False)
     if poses and pose_matrices is not None:
@@ -273,9 +273,7 @@ def _assemble(plan: _Plan, box, info) -> Result:
         start += v.shape[-1]
     kinds = [k for k in box if k not in POSE_KEYS]
     if plan.pairs.complete:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
-        diagonal = {k: diagonal_cuts(plan.scenario, lv, k) for k in kinds}
-        matrices = _dense(kinds, [parts[k] for k in kinds], plan.pairs, diagonal, empty)
-        initial = _dense(kinds, [(plan.initial[k].lo, plan.initial[k].hi) for k in kinds], plan.pairs, diagonal, None)
+        matrices, initial = _dense(plan, kinds, parts, empty)
     else:
         matrices = {k: _emptied(*parts[k], empty) for k in kinds}
         initial = dict(plan.initial)
@@ -305,16 +303,19 @@ def _emptied(lo, hi, empty) -> IntervalArray:
     return IntervalArray.wrap(np.ascontiguousarray(lo), np.ascontiguousarray(hi), check=False)
 
 
-def _dense(kinds, bounds, pairs, diagonal, empty) -> dict:
-    """The full matrices of pair-form bounds ``[(lo, hi), ...]`` (one per kind), empty on the
-    ``empty`` levels (every entry, the diagonal too) unless ``empty`` is None."""
+def _dense(plan, kinds, parts, empty):
+    """The full matrices of the result's pair-form bounds ``parts`` (empty on the ``empty`` levels,
+    every entry) and of the initial cuts, all in one scatter."""
     if not kinds:
-        return {}
-    full = dense_stack(kinds, np.stack([lo for lo, _ in bounds]), np.stack([hi for _, hi in bounds]), pairs, diagonal)
-    if empty is not None and empty.any():
-        for v in full.values():
+        return {}, {}
+    diagonal = {k: diagonal_cuts(plan.scenario, plan.levels, k) for k in kinds}
+    bounds = [parts[k] for k in kinds] + [(plan.initial[k].lo, plan.initial[k].hi) for k in kinds]
+    full = dense_stack(kinds * 2, np.stack([lo for lo, _ in bounds]), np.stack([hi for _, hi in bounds]), plan.pairs,
+                       diagonal)
+    if empty.any():
+        for v in full[:len(kinds)]:
             v.lo[empty], v.hi[empty] = np.nan, np.nan
-    return full
+    return dict(zip(kinds, full[:len(kinds)])), dict(zip(kinds, full[len(kinds):]))
 
 
 def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS,

@@ -8,6 +8,8 @@ reference it is tested against.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from ..contractors import DEFAULT_RTOL, FixpointInfo
@@ -19,6 +21,8 @@ __all__ = ["contract_box", "RELATIONS"]
 
 #: contractions per level between two progress reports, in passes over the instances
 _ROUND_PASSES = 4
+#: the default number of threads, asked once (``os.cpu_count`` reads the system each time)
+_CORES = os.cpu_count() or 1
 
 
 def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = DEFAULT_RTOL, max_sweeps: int = 1000,
@@ -35,7 +39,7 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
     """
     problem = build_problem(constraints, pairs, box, pose_matrices)
     lo, hi = problem.flatten(box)
-    run = Propagation(problem, lo, hi, rtol, threads, chain)
+    run = Propagation(problem, lo, hi, rtol, threads or _CORES, chain)
     N = max(problem.instances, 1)
     limit = int(max_sweeps) * N
     step = _ROUND_PASSES * N if progress is not None else limit
