@@ -18,7 +18,7 @@ $(DEVSTAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q -e '.[dev]'
 	touch $@ $(STAMP)
 
-# The compiled engine is compiled once (about 20 s) into numba's cache; later runs load it.
+# The compiled engine is compiled once (about a minute here) into numba's cache; later runs load it.
 warm: $(STAMP)
 	$(BIN)/python -m fuzzloc.engine.warm
 
@@ -29,7 +29,7 @@ demo: $(STAMP)
 test: $(DEVSTAMP)
 	$(BIN)/pip install -q 'gtsam>=4.2' || echo "gtsam not installable here: the campaign tests of its method are skipped"
 	$(BIN)/python -m fuzzloc.engine.warm
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
 bench: $(DEVSTAMP)
 	$(BIN)/pip install -q 'gtsam>=4.2' || echo "gtsam not installable here: its comparison is skipped"
