@@ -42,21 +42,22 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
     run = Propagation(problem, lo, hi, rtol, threads or _CORES, chain)
     N = max(problem.instances, 1)
     limit = int(max_sweeps) * N
-    step = _ROUND_PASSES * N if progress is not None else limit
-    while not run.finished and run.contractions.max(initial=0) < limit:
-        run.run(min(step, limit))
-        if progress is not None:
-            progress(run.sweeps, _unpack(problem, lo, hi, run.status == EMPTY))
-    empty = run.status == EMPTY
-    info = FixpointInfo(sweeps=run.sweeps, converged=not (run.status == RUNNING).any(), seconds=run.seconds)
+    if progress is None:  # one round: each level until its fixed point or its budget
+        if limit > 0 and not run.finished:
+            run.run(limit)
+    else:
+        while not run.finished and run.contractions.max(initial=0) < limit:
+            run.run(min(_ROUND_PASSES * N, limit))
+            progress(run.sweeps, _unpack(problem, lo.copy(), hi.copy(), run.status == EMPTY))
+    status = run.status
+    info = FixpointInfo(sweeps=run.sweeps, converged=not (status == RUNNING).any(), seconds=run.seconds)
     info.contractions = int(run.contractions.sum())
-    return _unpack(problem, lo, hi, empty), info
+    return _unpack(problem, lo, hi, status == EMPTY), info
 
 
 def _unpack(problem, lo, hi, empty):
-    """The box of flat bounds: copies (the run keeps its own), empty on the ``empty`` levels,
-    made canonical at once; each variable's bounds a view of them."""
-    lo, hi = lo.copy(), hi.copy()
+    """The box of the flat bounds ``lo``, ``hi`` (taken over, not copied), empty on the ``empty``
+    levels, made canonical at once; each variable's bounds a view of them."""
     if empty.any():
         lo[empty] = np.nan
         hi[empty] = np.nan

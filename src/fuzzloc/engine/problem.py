@@ -66,14 +66,11 @@ class Problem:
 
     def flatten(self, box: dict):
         """The box as flat bounds ``(L, V)`` (new arrays)."""
-        L = next(iter(box.values())).shape[0]
-        lo = np.empty((L, self.size))
-        hi = np.empty((L, self.size))
-        for name in self.names:
-            s, n = self.offsets[name]
-            lo[:, s:s + n] = box[name].lo
-            hi[:, s:s + n] = box[name].hi
-        return lo, hi
+        if not self.names:
+            L = next(iter(box.values())).shape[0] if box else 0
+            return np.empty((L, 0)), np.empty((L, 0))
+        return (np.concatenate([box[name].lo for name in self.names], axis=1, dtype=np.float64),
+                np.concatenate([box[name].hi for name in self.names], axis=1, dtype=np.float64))
 
     def unflatten(self, lo, hi) -> dict:
         """name -> (lo, hi) views of the flat bounds."""
