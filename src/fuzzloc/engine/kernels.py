@@ -631,8 +631,8 @@ def shave(lo, hi, a):
 
 
 @njit(cache=True, error_model="numpy")
-def contract_instance(kind, lo, hi, a):
-    """Dispatch one instance of relation ``kind`` (one of the kinds above)."""
+def contract_still(kind, lo, hi, a):
+    """Dispatch one instance of a relation of a group standing still (kinds SYM to POSE)."""
     if kind == LOS:
         return law_of_sines(lo, hi, a)
     if kind == TRI:
@@ -649,10 +649,16 @@ def contract_instance(kind, lo, hi, a):
         return loop_closure(lo, hi, a)
     if kind == COS:
         return law_of_cosines(lo, hi, a)
+    return symmetric(lo, hi, a)
+
+
+@njit(cache=True, error_model="numpy")
+def contract_instance(kind, lo, hi, a):
+    """Dispatch one instance of relation ``kind`` (any of the kinds above, motion and shaving too)."""
     if kind == MOTION:
         return motion_step(lo, hi, a)
     if kind == SHAVE:
         return shave(lo, hi, a)
     if kind == MOTION_MOD:
         return motion_step_mod(lo, hi, a)
-    return symmetric(lo, hi, a)
+    return contract_still(kind, lo, hi, a)

@@ -23,7 +23,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numba import njit
 
-from .kernels import contract_instance
+from .kernels import contract_instance, contract_still
 from .problem import Problem
 
 __all__ = ["Propagation", "RUNNING", "DONE", "EMPTY"]
@@ -54,11 +54,14 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
 
 @njit(cache=True, error_model="numpy")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
-               args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi):
+               args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None):
     """Contract one level until its queue is empty, an instance is empty, or ``budget``
     contractions; ``state`` = [head, count, contractions, status]. A variable that moved wakes
     only the instances ``w`` with ``step_lo <= inst_step[w] <= step_hi`` (a window of time steps
-    when tracking; every instance of a still group is at step 0)."""
+    when tracking; every instance of a still group is at step 0). Given ``still`` (any value),
+    only the relations of a group standing still are dispatched: numba prunes the branch of an
+    argument left ``None`` at compile time, so the static engine is compiled without the motion
+    and shaving kernels."""
     N = queue.shape[0]
     head, count, done = state[0], state[1], 0
     status = RUNNING
@@ -74,7 +77,11 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
         base = block_argbase[b] + (t - block_start[b]) * ar
         a = args[base:base + ar]
         done += 1
-        if not contract_instance(block_kind[b], lo, hi, a):
+        if still is None:
+            ok = contract_instance(block_kind[b], lo, hi, a)
+        else:
+            ok = contract_still(block_kind[b], lo, hi, a)
+        if not ok:
             status = EMPTY
             break
         for r in range(ar):
@@ -135,7 +142,7 @@ def _run_levels(levels, chain, lo, hi, base_lo, base_hi, queue, inq, state, bloc
                 state[l, 3] = EMPTY
                 continue
         status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
-                            block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0)
+                            block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0, True)
         if chain > 0 and status == RUNNING:
             return
 
