@@ -110,9 +110,10 @@ class Pairs(_PairOps):
     def find(self, a, b) -> np.ndarray:
         """The index of each pair ``(a, b)`` in the set (``-1`` where absent)."""
         key = np.asarray(a, dtype=np.intp) * self.n + np.asarray(b, dtype=np.intp)
-        pos = np.minimum(np.searchsorted(self.flat, key), max(len(self.flat) - 1, 0))
-        hit = (self.flat[pos] == key) if len(self.flat) else np.zeros(key.shape, dtype=bool)
-        return np.where(hit, pos, -1)
+        if not len(self.flat):
+            return np.full(key.shape, -1, dtype=np.intp)
+        pos = np.searchsorted(self.flat, key)
+        return np.where(self.flat.take(pos, mode="clip") == key, pos, -1)  # a key past the last is no hit
 
     def gather(self, M: IntervalArray) -> IntervalArray:
         """Full ``(..., n, n)`` to pair form ``(..., E)``."""

@@ -91,11 +91,11 @@ def check_levels(levels, who: str = "FuzzyArray") -> np.ndarray:
         raise FuzzyNumberError(f"{who}: levels must be real numbers, got {levels!r}") from None
     if lv.ndim != 1 or lv.size == 0:
         raise FuzzyNumberError(f"{who}: levels must be a non-empty 1-D array, got shape {lv.shape}")
-    with np.errstate(invalid="ignore"):
-        ok = (lv >= 0) & (lv <= 1)
-    if not ok.all():
+    if not (lv.min() >= 0 and lv.max() <= 1):  # nan fails both
+        with np.errstate(invalid="ignore"):
+            ok = (lv >= 0) & (lv <= 1)
         raise FuzzyNumberError(f"{who}: levels must lie in [0, 1], got {fmt(lv[~ok][0])}")
-    if lv.size > 1 and not np.all(lv[1:] > lv[:-1]):
+    if lv.size > 1 and not (lv[1:] > lv[:-1]).all():
         k = 1 + int(np.flatnonzero(~(lv[1:] > lv[:-1]))[0])
         raise FuzzyNumberError(
             f"{who}: levels must be strictly increasing, got levels[{k - 1}]={fmt(lv[k - 1])}, levels[{k}]={fmt(lv[k])}"
