@@ -77,6 +77,7 @@ def pooled(rows, all_sides) -> dict:
             "unbounded": float(np.mean(~np.isfinite(s))) if s.size else float("nan"),
             "ok": [sum(r["ok"][l] for r in rows) for l in range(len(rows[0]["ok"]))],
             "stretches_empty": [sum(r["first_empty"][l] is not None for r in rows) for l in range(len(rows[0]["ok"]))],
+            "restarts": [sum(r.get("restarts", [0] * len(r["ok"]))[l] for r in rows) for l in range(len(rows[0]["ok"]))],
             "seconds": sum(r["seconds"] for r in rows)}
 
 
@@ -89,7 +90,8 @@ def truth_report(res, side_level=0, origin=None) -> dict:
     ``side_median``, ``side_p90``: the larger side of the position boxes at ``side_level`` over
     the (step, robot) of its consistent steps; ``ok[l]``: steps found consistent;
     ``first_empty[l]``: the first empty step's time in seconds after ``origin`` (the dataset's
-    first record, as the stretches' starts; default the first step), ``None`` if none.
+    first record, as the stretches' starts; default the first step), ``None`` if none;
+    ``restarts[l]``: the times the level was tracked again after an empty step.
     """
     origin = res.times[0] if origin is None else origin
     known = np.isfinite(res.truth.x) & np.isfinite(res.truth.y)
@@ -101,7 +103,8 @@ def truth_report(res, side_level=0, origin=None) -> dict:
             "all_inside_steps": [float(ins[l].all(axis=1)[known.all(axis=1)].mean()) for l in range(len(res.levels))],
             "side_median": quantile(side, 0.5), "side_p90": quantile(side, 0.9),
             "unbounded": float(np.mean(~np.isfinite(side))) if side.size else float("nan"),
-            "ok": [int(ok.sum()) for ok in res.status], "first_empty": first}
+            "ok": [int(ok.sum()) for ok in res.status], "first_empty": first,
+            "restarts": [len(r) for r in res.info.get("restarts") or [[] for _ in res.levels]]}
 
 
 def section_main(doc, run, render, argv=None):

@@ -7,10 +7,11 @@ stretches, the same instants as snapshots, and Dataset 6 with outliers.
 Speed: the whole of Dataset 7 (``import_mrclam(dir, 0, 2000)``: every record, about 900 s), 5 levels
 (0, 0.25, 0.5, 0.75, 1), window 10, in-process with the compiled engine loaded first; the import
 (reading the 17 files, building the motion object, parsing it) is timed apart. Real time is the
-span of the step times.
+span of the step times. Tracked with restarts (the default: a level found empty at a step is
+tracked again from the next one) and without (``restart=False``: empty to the end).
 
 Stretches: 60 s of Datasets 6 and 7 from several starts, the default error model, levels 0 and 0.5,
-window 10 (``fuzzloc.track``). 'inside' is the share of the (step, robot) whose true pose (the
+window 10 (``fuzzloc.track``), with restarts ('tracked') and without ('no restart'). 'inside' is the share of the (step, robot) whose true pose (the
 Vicon truth at the step time: position and heading) lies in its box at that level, over the robot
 steps whose truth is known; an empty level holds nothing. Box sides: the larger side of each
 position box at r = 0 over the steps and robots (median, p90). 'gross' counts the measurements of
@@ -24,7 +25,9 @@ Snapshots: the same stretches with the odometry replaced by bounds only (``|v| <
 
 Outliers: two stretches of Dataset 6, one with isolated gross robot->robot misreads (+150 s) and one
 with a burst of 4 landmark misreads in 0.7 s (+250 s), also with window 2, without and with
-``outliers=1`` (at most one wrong measurement in any 3 consecutive steps).
+``outliers=1`` (at most one wrong measurement in any 3 consecutive steps), and with ``outliers=1``
+by episode (at most one wrong episode: one (from, to) pair's run of measurements less than 1 s
+apart, left out whole).
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ OUTLIER_STRETCHES = (("MRCLAM_Dataset6", 150.0), ("MRCLAM_Dataset6", 250.0))
 BOUNDS_MARGIN = 1.25
 
 
-def speed(root, duration=2000.0) -> dict:
+def speed(root, duration=2000.0, restart=True) -> dict:
     """The whole of Dataset 7 (``duration`` s from its start), 5 levels, window 10: import and
     tracking seconds, real-time ratio."""
     from fuzzloc.engine.warm import warm
@@ -65,7 +68,8 @@ def speed(root, duration=2000.0) -> dict:
     motion = parse_motion(d)
     t3 = time.perf_counter()
     rounds = []
-    res = track(motion, levels=SPEED_LEVELS, window=WINDOW, progress=lambda k, _: rounds.append((k, time.perf_counter())))
+    res = track(motion, levels=SPEED_LEVELS, window=WINDOW, restart=restart,
+                progress=lambda k, _: rounds.append((k, time.perf_counter())))
     t4 = time.perf_counter()
     span = float(res.times[-1] - res.times[0])
     rep = truth_report(res, origin=ds.t0)
@@ -74,7 +78,7 @@ def speed(root, duration=2000.0) -> dict:
     live = int(res.status.any(axis=0).sum())
     live_s = next((t for k, t in rounds if k >= live), t4) - t3
     dt = float(res.times[1] - res.times[0])
-    return {"dataset": "MRCLAM_Dataset7", "levels": list(SPEED_LEVELS), "window": WINDOW, "read_s": t1 - t0,
+    return {"dataset": "MRCLAM_Dataset7", "levels": list(SPEED_LEVELS), "window": WINDOW, "restart": restart, "read_s": t1 - t0,
             "import_s": t2 - t1, "parse_s": t3 - t2, "track_s": t4 - t3, "real_s": span, "ratio": span / (t4 - t3),
             "live_steps": live, "live_real_s": live * dt, "live_track_s": live_s, "live_ratio": live * dt / live_s,
             "round_steps": rounds[0][0] if rounds else None, "odometry": int(len(motion.odo_t)),
@@ -106,23 +110,28 @@ def bounds_only(d: dict, v_max: float, omega_max: float):
     return parse_motion(out, "bounds only")
 
 
-def _tracked(motion, window, outliers, pool, origin):
+def _tracked(motion, pool, origin, window, outliers=0, restart=True, unit="measurement"):
     """One tracking run's report (times after ``origin``); its r = 0 box sides go to ``pool``."""
     from fuzzloc.track import track
 
     t0 = time.perf_counter()
-    res = track(motion, levels=LEVELS, window=window, outliers=outliers)
+    res = track(motion, levels=LEVELS, window=window, outliers=outliers, restart=restart, outlier_unit=unit)
     seconds = time.perf_counter() - t0
     pool.append(sides(res))
-    return {"seconds": seconds, "window": window, "outliers": outliers, **truth_report(res, origin=origin)}
+    return {"seconds": seconds, "window": window, "outliers": outliers, "restart": restart, "outlier_unit": unit,
+            **truth_report(res, origin=origin)}
 
 
 def _runs(name, start):
-    """The runs of a stretch: ``name -> (bounds only?, window, outliers)``."""
-    runs = {"tracked": (False, WINDOW, 0), "snapshots": (True, 0, 0)}
+    """The runs of a stretch: ``name -> (bounds only?, options of _tracked)``."""
+    runs = {"tracked": (False, {"window": WINDOW}), "no restart": (False, {"window": WINDOW, "restart": False}),
+            "snapshots": (True, {"window": 0})}
     if (name, start) in OUTLIER_STRETCHES:
-        runs |= {f"window {OUTLIER_WINDOW}": (False, OUTLIER_WINDOW, 0),
-                 f"outliers 1, window {OUTLIER_WINDOW}": (False, OUTLIER_WINDOW, 1)}
+        w = OUTLIER_WINDOW
+        runs |= {f"window {w}": (False, {"window": w}),
+                 f"outliers 1, window {w}": (False, {"window": w, "outliers": 1}),
+                 f"outliers 1, window {w}, no restart": (False, {"window": w, "outliers": 1, "restart": False}),
+                 f"outliers 1 episode, window {w}": (False, {"window": w, "outliers": 1, "unit": "episode"})}
     return runs
 
 
@@ -137,8 +146,8 @@ def stretch(ds, start, bounds, pools):
     robot, landmark = gross_misreads(ds, start, DURATION)
     row = {"dataset": ds.name, "start": start, "measurements": int(len(motion.meas_t)), "gross_robot": robot,
            "gross_landmark": landmark, "runs": {}}
-    for run_name, (only, window, q) in _runs(ds.name, start).items():
-        row["runs"][run_name] = _tracked(snap if only else motion, window, q, pools.setdefault((ds.name, run_name), []), ds.t0)
+    for run_name, (only, opts) in _runs(ds.name, start).items():
+        row["runs"][run_name] = _tracked(snap if only else motion, pools.setdefault((ds.name, run_name), []), ds.t0, **opts)
     return row
 
 
@@ -149,7 +158,8 @@ def run(starts=None) -> dict:
         return {"skipped": missing_reason()}
     from fuzzloc.io.mrclam_files import read_dataset
 
-    out = {"speed": speed(root), "stretches": [], "bounds": {}, "pooled": []}
+    out = {"speed": speed(root), "speed_no_restart": speed(root, restart=False), "stretches": [], "bounds": {},
+           "pooled": []}
     pools = {}
     for name in DATASETS:
         ds = read_dataset(root / name)
@@ -178,17 +188,23 @@ def _short(name) -> str:
     return "D" + name[-1]
 
 
-def _speed_table(s) -> str:
-    head = ["dataset", "levels", "window", "real time s", "tracking s", "faster than real time", "steps with a level ok",
-            "their real time s", "tracking them s", "faster", "import s (read files, build, parse)", "nodes", "contractions",
-            "first empty at s (by level)"]
-    first = " / ".join("-" if f is None else f"{f:.1f}" for f in s["first_empty"])
-    row = [_short(s["dataset"]), len(s["levels"]), s["window"], f"{s['real_s']:.0f}", f"{s['track_s']:.1f}", f"{s['ratio']:.0f}x",
-           f"{s['live_steps']} of {s['steps']}", f"{s['live_real_s']:.0f}", f"{s['live_track_s']:.1f}", f"{s['live_ratio']:.0f}x",
-           f"{s['read_s'] + s['import_s'] + s['parse_s']:.1f} ({s['read_s']:.1f}, {s['import_s']:.1f}, {s['parse_s']:.1f})",
-           s["nodes"], f"{s['contractions']:.3g}", first]
-    inside = markdown_table([f"inside r = {l:g}" for l in s["levels"]], [[_pct(x) for x in s["inside"]]])
-    return markdown_table(head, [row], align="lrrrrrrrrrrrrl") + "\n\nThe truth inside its box on that run:\n\n" + inside
+def _speed_table(runs) -> str:
+    head = ["dataset", "levels", "window", "restarts", "real time s", "tracking s", "faster than real time",
+            "steps with a level ok", "their real time s", "tracking them s", "faster", "import s (read files, build, parse)",
+            "nodes", "contractions", "first empty at s (by level)", "steps ok (by level)", "restarts (by level)"]
+    rows, inside = [], []
+    for s in runs:
+        first = " / ".join("-" if f is None else f"{f:.1f}" for f in s["first_empty"])
+        on = "yes" if s.get("restart", False) else "no"
+        rows.append([_short(s["dataset"]), len(s["levels"]), s["window"], on, f"{s['real_s']:.0f}", f"{s['track_s']:.1f}",
+                     f"{s['ratio']:.0f}x", f"{s['live_steps']} of {s['steps']}", f"{s['live_real_s']:.0f}",
+                     f"{s['live_track_s']:.1f}", f"{s['live_ratio']:.0f}x",
+                     f"{s['read_s'] + s['import_s'] + s['parse_s']:.1f} ({s['read_s']:.1f}, {s['import_s']:.1f}, "
+                     f"{s['parse_s']:.1f})", s["nodes"], f"{s['contractions']:.3g}", first,
+                     " / ".join(str(k) for k in s["ok"]), " / ".join(str(k) for k in s.get("restarts", []))])
+        inside.append([on] + [_pct(x) for x in s["inside"]])
+    inside = markdown_table(["restarts"] + [f"inside r = {l:g}" for l in runs[0]["levels"]], inside)
+    return markdown_table(head, rows, align="lrrlrrrrrrrrrrlll") + "\n\nThe truth inside its box on those runs:\n\n" + inside
 
 
 def target_rows(d) -> list:
@@ -199,10 +215,13 @@ def target_rows(d) -> list:
     ok = s["live_ratio"] >= 100
     per = 1e6 * s["track_s"] / s["contractions"] if s.get("contractions") else float("nan")
     parts = [f"{100 / s['live_ratio']:.2f}x short" + (f" (load average {s['load']:.1f} on 2 cores)" if (s.get("load") or 0) > 1 else "")]
-    if s["live_steps"] < s["steps"]:
-        parts.append(f"every level is empty from {s['first_empty'][0]:.1f} s on (after the dataset's first record: a burst "
-                     f"of gross misreads) and the steps after cost nothing, so the whole run's {s['ratio']:.0f}x overstates "
-                     f"the speed; over the {s['live_steps']} consistent steps ({s['live_real_s']:.0f} s): {s['live_ratio']:.0f}x")
+    if s["live_ratio"] < 0.9 * s["ratio"]:  # many steps with every level empty (no restarts)
+        parts.append(f"steps where every level is empty cost nothing, so the whole run's {s['ratio']:.0f}x overstates the "
+                     f"speed; over the {s['live_steps']} steps where a level is consistent ({s['live_real_s']:.0f} s): "
+                     f"{s['live_ratio']:.0f}x")
+    if s.get("restarts") and max(s["restarts"]):
+        parts.append("restarts after empty steps (by level " + " / ".join(str(k) for k in s["restarts"]) + "): each level "
+                     "is tracked to the end, the levels whose cuts miss the truth restarting again and again")
     parts.append(f"{s['contractions']:.3g} contractions over {s['nodes']} pose nodes, {per:.1f} us each on average "
                  "(the tracking time over the contractions)")
     return [[f"9. the whole of MRCLAM Dataset 7 ({s['real_s']:.0f} s, 5 robots), {len(s['levels'])} levels, window "
@@ -220,12 +239,13 @@ def _cells(r) -> list:
         first = " / ".join("-" if f is None else f"{f:.1f}" for f in r["first_empty"])
     else:  # pooled: the stretches where the level was found empty
         first = " / ".join(str(k) for k in r["stretches_empty"]) + " stretches"
+    restarts = " / ".join(str(k) for k in r.get("restarts", []))
     return [_pct(r["inside"][0]), _pct(r["inside"][1]), _pct(r["all_inside_steps"][0]), _m(r["side_median"]), _m(r["side_p90"]),
-            _pct(r["unbounded"]), f"{r['ok'][0]} / {r['ok'][1]} of {r['steps']}", first, f"{r['seconds']:.1f}"]
+            _pct(r["unbounded"]), f"{r['ok'][0]} / {r['ok'][1]} of {r['steps']}", first, restarts, f"{r['seconds']:.1f}"]
 
 
 _HEAD = ["inside r = 0", "inside r = 0.5", "steps all 5 inside r = 0", "side r = 0 median m", "p90 m", "unbounded",
-         "steps ok r = 0 / 0.5", "first empty at s (r = 0 / 0.5)", "seconds"]
+         "steps ok r = 0 / 0.5", "first empty at s (r = 0 / 0.5)", "restarts r = 0 / 0.5", "seconds"]
 
 
 def render(d) -> str:
@@ -245,7 +265,8 @@ def render(d) -> str:
     note = f" Load average before this section: {load:.2f} (2 cores, shared)." if load is not None and load > 1 else ""
     doc = " ".join(__doc__.split("\n\n", 2)[2].split())
     return (head + f"Command: `.venv/bin/python -m bench tracking` (`bench/tracking.py`). {doc} Bounds: {bounds}. "
-            f"Starts: {starts}.{note}\n\n" + _speed_table(d["speed"]) + "\n\nPooled over the stretches (the seconds "
+            f"Starts: {starts}.{note}\n\n" + _speed_table([d["speed"]] + ([d["speed_no_restart"]] if "speed_no_restart" in d else []))
+            + "\n\nPooled over the stretches (the seconds "
             "summed):\n\n" + pool + "\n\nPer stretch:\n\n" + per)
 
 
@@ -255,7 +276,9 @@ def csv_rows(d) -> list:
         return []
     rows = [{"dataset": r["dataset"], "start": r["start"], "measurements": r["measurements"], "gross_robot": r["gross_robot"],
              "gross_landmark": r["gross_landmark"], "run": k, **v} for r in d["stretches"] for k, v in r["runs"].items()]
-    return rows + [{"start": "pooled", **p} for p in d["pooled"]] + [{"run": "speed", **d["speed"]}]
+    speeds = [{"run": "speed", **d["speed"]}] + ([{"run": "speed, no restart", **d["speed_no_restart"]}]
+                                                 if "speed_no_restart" in d else [])
+    return rows + [{"start": "pooled", **p} for p in d["pooled"]] + speeds
 
 
 def main(argv=None):
