@@ -19,16 +19,21 @@ $(DEVSTAMP): $(BIN)/python pyproject.toml
 	touch $@ $(STAMP)
 
 # The compiled engine is compiled once (about a minute here) into numba's cache; later runs load it.
+# The tracking kernels (motion, shaving, outlier variants) are compiled by one tiny track.
+WARM_TRACK := import fuzzloc; fuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1), levels=[0.1, 0.5], window=2, outliers=1)
 warm: $(STAMP)
 	$(BIN)/python -m fuzzloc.engine.warm
+	$(BIN)/python -c "$(WARM_TRACK)"
 
 demo: $(STAMP)
 	$(BIN)/python -m fuzzloc.engine.warm
+	$(BIN)/python -c "$(WARM_TRACK)"
 	$(BIN)/python -m fuzzloc.demo --out out
 
 test: $(DEVSTAMP)
 	$(BIN)/pip install -q 'gtsam>=4.2' || echo "gtsam not installable here: the campaign tests of its method are skipped"
 	$(BIN)/python -m fuzzloc.engine.warm
+	$(BIN)/python -c "$(WARM_TRACK)"
 	$(BIN)/python -m pytest -n auto
 
 bench: $(DEVSTAMP)

@@ -147,3 +147,14 @@ def test_cli_track(tmp_path):
     bad.write_text(json.dumps({"format": "fuzzloc-motion/1", "n": 2, "odometry": [{"t": 0, "robot": 5, "v": 1, "omega": 0}]}))
     r = CliRunner().invoke(main, ["track", str(bad)])
     assert r.exit_code == 2 and "bad.json" in r.output and "Traceback" not in r.output
+
+
+def test_the_public_api_tracks_as_the_docs_write_it():
+    """``fuzzloc.track(motion, ...)`` (docs/tracking.md) is the tracker, returning a TrackResult."""
+    import fuzzloc
+
+    m = fuzzloc.simulate_motion(2, 3, 0.5, landmarks=2, seed=3)
+    res = fuzzloc.track(m, levels=(0.2, 0.5), window=2)
+    assert fuzzloc.track is track and isinstance(res, fuzzloc.TrackResult)
+    again = track(m, levels=(0.2, 0.5), window=2).to_dict()
+    assert {k: v for k, v in res.to_dict().items() if k != "info"} == {k: v for k, v in again.items() if k != "info"}

@@ -17,6 +17,8 @@ from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
 from .simulate import simulate
 from .simulate_motion import simulate_motion
 from .solve import CONSTRAINTS, contract, localize
+from .track import track  # the function; the module stays importable as fuzzloc.track's home by `from fuzzloc.track import ...`
+from .track_result import TrackResult
 from .campaign import run_campaign  # dask and pyarrow are imported only when a campaign runs; fuzzloc.campaign is the package
 
 __all__ = [
@@ -46,6 +48,8 @@ __all__ = [
     "localize",
     "CONSTRAINTS",
     "Result",
+    "track",
+    "TrackResult",
     "run_campaign",
 ]
 __version__ = "0.1.0"
