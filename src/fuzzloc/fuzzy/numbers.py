@@ -245,10 +245,13 @@ def _gauss_cut(a, s1, s2, r) -> IntervalArray:
     lo, hi = _sum_bounds(a, a, st, (-1, 1), shape)
     lo = np.minimum(lo, a)
     hi = np.maximum(hi, a)
+    positive = r > 0
+    if not positive.all():  # r = 0: the support
+        lo, hi = np.where(positive, lo, -np.inf), np.where(positive, hi, np.inf)
     # A zero spread is a vertical side, and r = 1 the core {a}: exact, with no rounding.
     core = r == 1
-    lo = np.where((s1 == 0) | core, a, np.where(r > 0, lo, -np.inf))
-    hi = np.where((s2 == 0) | core, a, np.where(r > 0, hi, np.inf))
+    lo = np.where((s1 == 0) | core, a, lo)
+    hi = np.where((s2 == 0) | core, a, hi)
     return IntervalArray.wrap(lo, hi)
 
 
