@@ -15,10 +15,12 @@ Parquet (the rows are written in batches, no report), and the cluster's start is
 apart. Each way runs twice, in turn, and its best wall time is kept.
 'Overhead per task' is the campaign's wall time per group on 1 worker over the one loop's,
 minus 1 (the issue's target); 'with 2 cores busy', 2 workers over the two loops side by side.
-'CPU ms / group' adds the CPU time of every process of the way (the loops'; the workers', their
-nannies' and this process's, which holds the client and the scheduler), which other jobs on
-the machine do not inflate as much as the wall time. 'localize in the task' is the mean of
-the rows' ``seconds`` (the ``localize`` call inside the workers).
+'CPU ms / group' adds the CPU time of every process of the way (the loops'; the workers' and
+this process's, which holds the client, the scheduler and the workers' nannies), which other
+jobs on the machine do not inflate as much as the wall time; it is split below into the
+workers' task threads, their other threads (Dask's event loop) and this process. 'localize in the task' is the mean of
+the rows' ``seconds`` (the ``localize`` call inside the workers). Dask's own cost per task is
+measured apart, with as many tasks that do nothing, submitted and fetched the campaign's way.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import numpy as np
 import psutil
 
 from fuzzloc.campaign import Spec, run_campaign
+from fuzzloc.campaign.rows import Rows
 from fuzzloc.campaign.run import local_cluster
 from fuzzloc.campaign.store import Store
 from fuzzloc.campaign.task import run_task
@@ -96,6 +99,21 @@ def loops(s: Spec, n: int = 2) -> dict:
             "groups": len(tasks)}
 
 
+def _task_thread_cpu_s() -> float:
+    """CPU seconds so far of this worker's task threads (Dask's executor)."""
+    import threading
+
+    return sum(time.clock_gettime(time.pthread_getcpuclockid(t.ident)) for t in threading.enumerate()
+               if "Dask-Default-Threads" in t.name)
+
+
+def _split(procs, client) -> dict:
+    """CPU seconds so far of this process (the client, the scheduler and the nannies of a
+    LocalCluster), of the worker processes, and of the workers' task threads."""
+    return {"client_scheduler": _cpu_s(procs[:1]), "workers": _cpu_s(procs[1:]),
+            "task_threads": sum(client.run(_task_thread_cpu_s).values())}
+
+
 def on_cluster(s: Spec, workers: int) -> dict:
     """The campaign on a LocalCluster of ``workers`` single-threaded processes."""
     from dask.distributed import Client
@@ -103,19 +121,46 @@ def on_cluster(s: Spec, workers: int) -> dict:
     t0 = time.perf_counter()
     with local_cluster(workers, quiet=True) as cluster, Client(cluster) as client, tempfile.TemporaryDirectory() as out:
         client.run(warm, verbose=False)
+        client.gather(client.map(time.sleep, [0.0] * workers, pure=False))  # the task threads started
         started = time.perf_counter() - t0
         me = psutil.Process()
-        procs = [me] + me.children(recursive=True)  # the nannies and their workers
-        c0, t0 = _cpu_s(procs), time.perf_counter()
+        procs = [me] + me.children(recursive=True)  # the worker processes (their nannies run in this one)
+        c0, t0 = _split(procs, client), time.perf_counter()
         summary = run_campaign(s, out, client=client, quiet=True, report=False)
-        seconds, cpu = time.perf_counter() - t0, _cpu_s(procs) - c0
+        seconds, c1 = time.perf_counter() - t0, _split(procs, client)
         rows = Store(out).read(["status", "seconds"])
     status = np.array(rows.column("status").to_pylist())
     if summary["computed"] != s.groups or len(status) != s.groups * len(LEVELS) or (status == "error").any():
         raise RuntimeError(f"the campaign did not compute every group: {summary}")
     inner = np.array(rows.column("seconds").to_pylist(), dtype=float)[:: len(LEVELS)]
-    return {"way": "fuzzloc.run_campaign, LocalCluster", "workers": workers, "seconds": seconds, "cpu_s": cpu,
-            "groups": s.groups, "cluster_start_s": started, "localize_in_task_s": float(inner.mean())}
+    split = {k: c1[k] - c0[k] for k in c0}
+    return {"way": "fuzzloc.run_campaign, LocalCluster", "workers": workers, "seconds": seconds,
+            "cpu_s": split["client_scheduler"] + split["workers"], "groups": s.groups,
+            "cluster_start_s": started, "localize_in_task_s": float(inner.mean()), "cpu_split_s": split}
+
+
+def _nothing(k: int) -> Rows:
+    return Rows(((k,),))
+
+
+def empty_tasks(n: int) -> dict:
+    """Dask's own cost per task: ``n`` tasks that do nothing, submitted, fetched and released the
+    campaign's way (:func:`fuzzloc.campaign.run._finished`) on a LocalCluster of 1 worker."""
+    from dask.distributed import Client, as_completed
+
+    from fuzzloc.campaign.run import _finished
+
+    with local_cluster(1, quiet=True) as cluster, Client(cluster) as client:
+        client.gather(client.map(_nothing, [0, 1], pure=False))
+        me = psutil.Process()
+        procs = [me] + me.children(recursive=True)
+        c0, t0 = _split(procs, client), time.perf_counter()
+        params = {f"nothing-{k}": k for k in range(n)}
+        done = sum(1 for _ in _finished(client, as_completed(client.map(_nothing, list(params.values()), key=list(params),
+                                                                        pure=False)), params))
+        seconds, c1 = time.perf_counter() - t0, _split(procs, client)
+    assert done == n
+    return {"tasks": n, "seconds": seconds, "cpu_split_s": {k: c1[k] - c0[k] for k in c0}}
 
 
 def run(groups=GROUPS, repeat=REPEAT) -> dict:
@@ -129,7 +174,7 @@ def run(groups=GROUPS, repeat=REPEAT) -> dict:
         r["groups_per_s"] = r["groups"] / r["seconds"]
         r["ms_per_group"] = 1e3 * r["seconds"] / r["groups"]
     base, one, two, base2 = best
-    return {"rows": [base, one, two], "loops_2": base2, "groups": groups, "robots": N, "levels": list(LEVELS),
+    return {"rows": [base, one, two], "loops_2": base2, "empty_tasks": empty_tasks(groups), "groups": groups, "robots": N, "levels": list(LEVELS),
             "repeat": repeat, "speedup_2_workers": two["groups_per_s"] / one["groups_per_s"],
             "overhead_per_task": one["seconds"] / base["seconds"] - 1.0,
             "cpu_overhead_per_task": one["cpu_s"] / base["cpu_s"] - 1.0,
@@ -146,12 +191,27 @@ def markdown(d) -> str:
           f"{1e3 * r['cpu_s'] / r['groups']:.2f}",
           f"{1e3 * r['localize_in_task_s']:.2f}" if "localize_in_task_s" in r else "",
           f"{r['cluster_start_s']:.1f}" if "cluster_start_s" in r else ""] for r in rows], align="lrrrrrrrr")
+    split = markdown_table(
+        ["workers", "task threads", "workers' other threads", "client, scheduler and nannies"],
+        [[r["workers"]] + [f"{1e3 * v / r['groups']:.2f}" for v in (
+            r["cpu_split_s"]["task_threads"], r["cpu_split_s"]["workers"] - r["cpu_split_s"]["task_threads"],
+            r["cpu_split_s"]["client_scheduler"])] for r in d["rows"] if "cpu_split_s" in r],
+        align="rrrr")
     two_cores = (f" With 2 cores busy, 2 workers against 2 plain loops side by side: {100 * d['overhead_2_cores']:.1f} % of "
                  f"wall time, {100 * d['cpu_overhead_2_cores']:.1f} % of CPU time." if "overhead_2_cores" in d else "")
     return (table + f"\n\n2 workers against 1: {d['speedup_2_workers']:.2f}x the groups per second (target: at least 1.8x). "
             f"Overhead per task on 1 worker against the plain loop: {100 * d['overhead_per_task']:.1f} % of wall time (target: at "
-            f"most 10 %), {100 * d['cpu_overhead_per_task']:.1f} % of CPU time (every process: workers, nannies, client and "
-            "scheduler)." + two_cores)
+            f"most 10 %), {100 * d['cpu_overhead_per_task']:.1f} % of CPU time (every process: workers, client, scheduler "
+            "and nannies)." + two_cores
+            + ("\n\nCPU ms per group of the campaign's processes:\n\n" + split if "cpu_split_s" in d["rows"][1] else "")
+            + (_empty_line(d["empty_tasks"]) if "empty_tasks" in d else ""))
+
+
+def _empty_line(e) -> str:
+    c = {k: 1e3 * v / e["tasks"] for k, v in e["cpu_split_s"].items()}
+    return (f"\n\nDask's own cost per task, {e['tasks']} tasks that do nothing run the campaign's way on 1 worker: "
+            f"{1e3 * e['seconds'] / e['tasks']:.2f} ms of wall time per task, CPU {c['workers']:.2f} ms in the worker "
+            f"(its task thread {c['task_threads']:.2f}) and {c['client_scheduler']:.2f} ms in the client, scheduler and nanny.")
 
 
 if __name__ == "__main__":
