@@ -71,7 +71,11 @@ def _sum_bounds(p, q, x, signs, shape):
     lo = np.empty((2,) + shape)
     hi = np.empty((2,) + shape)
     for k, sign in enumerate(signs):
-        lo[k], hi[k] = (x.lo[k], x.hi[k]) if sign > 0 else (-x.hi[k], -x.lo[k])
+        if sign > 0:
+            lo[k], hi[k] = x.lo[k], x.hi[k]
+        else:  # slices: an out= array even for one interval
+            np.negative(x.hi[k:k + 1], out=lo[k:k + 1])
+            np.negative(x.lo[k:k + 1], out=hi[k:k + 1])
     s = _points(p, q, shape) + IntervalArray.wrap(lo, hi, check=False)
     return s.lo[0], s.hi[1]
 
@@ -238,10 +242,9 @@ def _gauss_cut(a, s1, s2, r) -> IntervalArray:
     bounds in two stacked interval operations: ``s1 t`` with ``s2 t``, then the sums.
     """
     r = np.asarray(r, dtype=np.float64)
-    t = _gauss_factor(r)
     a, s1, s2 = (np.asarray(v, dtype=np.float64) for v in (a, s1, s2))
     shape = np.broadcast(a, s1, s2, r).shape
-    st = _points(s1, s2, shape) * IntervalArray.wrap(_stacked(t.lo, t.lo, shape), _stacked(t.hi, t.hi, shape), check=False)
+    st = _points(s1, s2, shape) * _gauss_factor(r, shape)
     lo, hi = _sum_bounds(a, a, st, (-1, 1), shape)
     lo = np.minimum(lo, a)
     hi = np.maximum(hi, a)
@@ -255,25 +258,30 @@ def _gauss_cut(a, s1, s2, r) -> IntervalArray:
     return IntervalArray.wrap(lo, hi)
 
 
-def _gauss_factor(r: np.ndarray) -> IntervalArray:
-    """``sqrt(-2 ln r)`` enclosed, on the levels' own shape (then broadcast: elementwise, hence
-    the same enclosure as on the broadcast shape); 0 where ``r <= 0`` (unused there).
+def _gauss_factor(r: np.ndarray, shape: tuple) -> IntervalArray:
+    """``sqrt(-2 ln r)`` enclosed, twice, as the ``(2, *shape)`` operand of :func:`_gauss_cut`
+    (computed on the levels' own shape, then broadcast: elementwise, hence the same enclosure as on
+    the broadcast shape); 0 where ``r <= 0`` (unused there). Read-only.
 
-    Remembered for the last few level grids and backends: a solver cuts every entry of every
-    matrix at the same levels, call after call.
+    Remembered, when small, for the last few level grids, shapes and backends: a solver cuts the
+    entries of its matrices at the same levels, call after call.
     """
-    key = (iv.backend_name(), r.shape, r.tobytes())
+    key = (iv.backend_name(), r.shape, r.tobytes(), shape)
     t = _GAUSS_FACTORS.pop(key, None)
     if t is None:
         t = iv.sqrt(-2.0 * iv.log(_point(np.where(r > 0, r, 1.0))))
+        t = IntervalArray.wrap(_stacked(t.lo, t.lo, shape), _stacked(t.hi, t.hi, shape), check=False)
         t.lo.setflags(write=False)
         t.hi.setflags(write=False)
-    _GAUSS_FACTORS[key] = t  # the most recent last
-    while len(_GAUSS_FACTORS) > 16:
-        del _GAUSS_FACTORS[next(iter(_GAUSS_FACTORS))]
+    if t.lo.size <= _GAUSS_FACTOR_CACHED_SIZE:
+        _GAUSS_FACTORS[key] = t  # the most recent last
+        while len(_GAUSS_FACTORS) > 16:
+            del _GAUSS_FACTORS[next(iter(_GAUSS_FACTORS))]
     return t
 
 
+#: the largest factor arrays remembered (bounds per array): larger ones cost little to rebuild
+_GAUSS_FACTOR_CACHED_SIZE = 1 << 14
 _GAUSS_FACTORS: dict = {}
 
 
