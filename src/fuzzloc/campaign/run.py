@@ -135,13 +135,14 @@ def local_cluster(workers: int, quiet: bool = False):
 
     Every task is handed to a worker at once (``worker-saturation: inf``) instead of one at a time
     as workers finish: a campaign's tasks are independent and small, and each hand-off costs a
-    round trip through the scheduler. The worker's own work runs between the task's (one GIL),
-    so it is kept small (:data:`SETTINGS`): no sampling profiler (it takes the GIL every 10 ms),
-    the event loop's health check every 1 s instead of 20 ms, the system and memory monitors
-    every 2 s and 1 s instead of 0.5 s and 0.1 s (an idle worker and scheduler: 25 and 10 ms of
-    CPU per second instead of 47 and 45 here), and no size measured of every message the worker
-    sends to decide whether to serialize it on another thread (``WORKER_ENVIRON``: a campaign's
-    messages are small). The dashboard (with bokeh) is on a free port. ``quiet``: Dask's own
+    round trip through the scheduler. The worker's own work competes with the task's for the
+    GIL and the cores, so it is kept small (:data:`SETTINGS`): no sampling profiler (it takes
+    the GIL every 10 ms), the event loop's health check every 1 s instead of 20 ms, the system
+    and memory monitors every 2 s and 1 s instead of 0.5 s and 0.1 s, and no size measured of
+    every message the worker sends to decide whether to serialize it on another thread
+    (:data:`WORKER_ENVIRON`: a campaign's messages are small). Idle, a worker takes 5 ms of CPU
+    per second instead of 29, and the client, scheduler and nanny 10 instead of 50 (measured
+    here). The dashboard (with bokeh) is on a free port. ``quiet``: Dask's own
     warnings (a worker slow to close, ...) are not shown, its errors are.
     """
     import logging
