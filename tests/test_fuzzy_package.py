@@ -121,3 +121,72 @@ def test_entries_of_several_matrices_cut_in_one_computation_bit_for_bit():
     assert FuzzyEntries.cuts_of([], LEVELS) == []
     with pytest.raises(F.FuzzyNumberError, match=r"entry \(0, 1\) is gfn\(0.1, 0.2, 0\), whose support is unbounded"):
         FuzzyEntries.cuts_of([empty, gauss], np.array([0.0, 1.0]))
+
+
+def _in_range_gauss_table(rng, M, levels, backend):
+    """gfn parameters inside the compiled kernel's range, with its hard cases: zero spreads,
+    peaks of either sign and of every size, exact products and exact cancellations ``a = s t``."""
+    from fuzzloc.fuzzy.numbers import _gauss_factor
+    from fuzzloc.intervals import IntervalArray
+
+    a = rng.standard_normal(M) * 2.0 ** rng.integers(-400, 900, M)
+    s = [np.abs(rng.standard_normal(M)) * 2.0 ** rng.integers(-470, 470, M) for _ in range(2)]
+    for k in range(2):
+        s[k][rng.random(M) < 0.1] = 0.0
+        exact = rng.random(M) < 0.2  # a power of two: its products are exact
+        s[k][exact] = 2.0 ** rng.integers(-400, 400, exact.sum())
+    level = rng.integers(0, len(levels), M)
+    with I_backend(backend):
+        t_hi = _gauss_factor(levels, levels.shape).hi[0, :, 0]
+        st = (IntervalArray(s[0]) * IntervalArray(t_hi[level])).hi  # the backend's upper bound of s1 t
+    cancel = rng.random(M) < 0.2  # a - s1 t = 0 or a + s1 t = 0 at one level (exactly, with s1 t rounded up)
+    a[cancel] = np.where(rng.random(cancel.sum()) < 0.5, 1.0, -1.0) * st[cancel]
+    a[rng.random(M) < 0.05] = 0.0
+    return a, s[0], s[1], t_hi
+
+
+def I_backend(name):
+    from fuzzloc.intervals import backend
+
+    return backend(name)
+
+
+def test_the_compiled_gauss_cut_gives_the_doubles_of_the_interval_expression(interval_backend):
+    from fuzzloc.fuzzy import gauss_kernel
+    from fuzzloc.fuzzy.numbers import _gauss_cut, _gauss_expression
+
+    rng = np.random.default_rng(11)
+    levels = np.array([0.0, 2.0**-1000, 1e-300, 0.01, 0.3, 0.5, 0.7, 0.9, 1 - 2.0**-53, 1.0])[:, None]
+    for trial in range(4):
+        a, s1, s2, t_hi = _in_range_gauss_table(rng, 5000, levels, interval_backend.name)
+        t = _gauss_cut(a, s1, s2, levels)  # the compiled call, which must not decline here
+        assert gauss_kernel.gauss_cuts(a, s1, s2, levels[:, 0], np.ones(len(levels)), interval_backend.name) is not None
+        e = _gauss_expression(a, s1, s2, levels)
+        assert np.array_equal(_bits(t.lo), _bits(e.lo)), f"trial {trial}: lower bounds differ"
+        assert np.array_equal(_bits(t.hi), _bits(e.hi)), f"trial {trial}: upper bounds differ"
+    # a - s1 t exactly 0 (an exact product): rounded down, 0 in crival and one step below 0 in numpy
+    inner = (s1 > 0) & (levels > 0) & (levels < 1)
+    assert (inner & (t.lo == (0.0 if interval_backend.name == "crival" else -5e-324))).any(), "no exact cancellation tried"
+
+
+@pytest.mark.parametrize("bad", ["nan peak", "huge peak", "negative spread", "tiny spread", "level above 1"])
+def test_the_compiled_gauss_cut_declines_out_of_its_range_and_the_expression_answers(bad):
+    from fuzzloc.fuzzy import gauss_kernel
+    from fuzzloc.fuzzy.numbers import _gauss_cut, _gauss_expression
+
+    a, s1, s2 = np.array([1.0, 2.0, -3.0]), np.array([0.1, 0.0, 0.2]), np.array([0.3, 0.4, 0.0])
+    levels = np.array([0.2, 0.6, 1.0])
+    if bad == "nan peak":
+        a[1] = np.nan
+    elif bad == "huge peak":
+        a[0] = 2.0**1001
+    elif bad == "negative spread":
+        s1[0] = -0.1
+    elif bad == "tiny spread":
+        s2[0] = 2.0**-500
+    else:
+        levels[-1] = 1.5
+    assert gauss_kernel.gauss_cuts(a, s1, s2, levels, np.ones(3), "crival") is None
+    with np.errstate(all="ignore"):
+        got, want = _gauss_cut(a, s1, s2, levels[:, None]), _gauss_expression(a, s1, s2, levels[:, None])
+    assert np.array_equal(_bits(got.lo), _bits(want.lo)) and np.array_equal(_bits(got.hi), _bits(want.hi))

@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import intervals as iv
 from ..intervals import IntervalArray
+from .gauss_kernel import gauss_cuts
 from .levels import FuzzyNumberError, check_cut_levels, fmt, real, short
 from .ops import FuzzySet
 
@@ -238,11 +239,24 @@ class TriangularFN(FuzzyNumber):
 def _gauss_cut(a, s1, s2, r) -> IntervalArray:
     """Enclosure of ``[a - s1 t, a + s2 t]`` with ``t = sqrt(-2 ln r)`` (eq. 12).
 
-    ``r = 0`` gives the support (a half-line or the line where a spread is positive). Both
-    bounds in two stacked interval operations: ``s1 t`` with ``s2 t``, then the sums.
+    ``r = 0`` gives the support (a half-line or the line where a spread is positive). A table
+    of numbers (1-D parameters) at a column of levels is cut by one compiled call giving the
+    doubles of the interval expression (:mod:`fuzzloc.fuzzy.gauss_kernel`), where it applies;
+    anything else by the expression itself (:func:`_gauss_expression`).
     """
     r = np.asarray(r, dtype=np.float64)
     a, s1, s2 = (np.asarray(v, dtype=np.float64) for v in (a, s1, s2))
+    if r.ndim == 2 and r.shape[1] == 1 and a.ndim == 1 and a.shape == s1.shape == s2.shape:
+        t = _gauss_factor(r, r.shape)
+        cuts = gauss_cuts(a, s1, s2, r[:, 0], t.hi[0, :, 0], iv.backend_name())
+        if cuts is not None:
+            return IntervalArray.wrap(*cuts, check=False)  # canonical, as the expression's
+    return _gauss_expression(a, s1, s2, r)
+
+
+def _gauss_expression(a, s1, s2, r) -> IntervalArray:
+    """:func:`_gauss_cut` by its interval expression, both bounds in two stacked interval
+    operations: ``s1 t`` with ``s2 t``, then the sums."""
     shape = np.broadcast(a, s1, s2, r).shape
     st = _points(s1, s2, shape) * _gauss_factor(r, shape)
     lo, hi = _sum_bounds(a, a, st, (-1, 1), shape)

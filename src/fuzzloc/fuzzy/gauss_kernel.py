@@ -1,0 +1,137 @@
+"""The r-cuts of a table of Gaussian fuzzy numbers in one compiled call, the same doubles as
+their interval expression (``GaussianFN.family_cut``, :mod:`fuzzloc.fuzzy.numbers`).
+
+That expression is ``[min(a - s1 t, a), max(a + s2 t, a)]`` with ``t = sqrt(-2 ln r)``, each
+operation enclosed by the interval backend: the ``crival`` backend rounds every bound to the
+closest double outward, the ``numpy`` backend rounds to nearest and steps one ulp outward. Both
+are reproduced here in round-to-nearest, exactly:
+
+* a product's exact error (Dekker's two-product, with Veltkamp's split) and a sum's (Knuth's
+  two-sum) tell on which side of the rounded result the exact one lies, hence the directed
+  rounding (an exact zero sum is ``+0`` either way: crival keeps no signed zero);
+* the ``numpy`` backend's step is :func:`numpy.nextafter` of the rounded result.
+
+These are exact only where no product underflows and nothing overflows: the kernel first checks
+that every entry lies in a safe range (finite peaks below ``2^1000``, spreads 0 or within
+``2^±480``, levels in ``[0, 1]``, the factor ``t`` positive where a level is in ``(0, 1)``) and
+otherwise declines (the caller then evaluates the interval expression). Inside that range the
+clipping ``min(., a)`` never meets a tie (``a - s1 t < a`` for ``s1 t > 0``), so no rule for
+signed zeros of numpy's ``minimum`` matters.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["gauss_cuts"]
+
+_SPLIT = 134217729.0  # 2^27 + 1, Veltkamp's splitting constant
+_PEAK_MAX = 2.0**1000
+_SPREAD_MIN, _SPREAD_MAX = 2.0**-480, 2.0**480
+_FACTOR_MIN, _FACTOR_MAX = 2.0**-60, 64.0  # sqrt(-2 ln r) <= 38.6 for every double r > 0
+
+
+@njit(cache=True, error_model="numpy")
+def _product_error(x, y, p):
+    """``x y - p`` exactly, ``p`` the rounded product (no overflow, no underflow)."""
+    c = _SPLIT * x
+    xh = c - (c - x)
+    xl = x - xh
+    c = _SPLIT * y
+    yh = c - (c - y)
+    yl = y - yh
+    return ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
+
+
+@njit(cache=True, error_model="numpy")
+def _sum_error(a, b, s):
+    """``a + b - s`` exactly, ``s`` the rounded sum (Knuth; no overflow)."""
+    bb = s - a
+    return (a - (s - bb)) + (b - bb)
+
+
+@njit(cache=True, error_model="numpy")
+def _mul_up(x, y, tight):
+    p = x * y
+    if tight:
+        return np.nextafter(p, np.inf) if _product_error(x, y, p) > 0.0 else p
+    return np.nextafter(p, np.inf)
+
+
+@njit(cache=True, error_model="numpy")
+def _add_down(a, b, tight):
+    s = a + b
+    if not tight:
+        return np.nextafter(s, -np.inf)
+    if s == 0.0:  # an exact zero (no underflow in a sum): +0, as crival gives every zero
+        return 0.0
+    return np.nextafter(s, -np.inf) if _sum_error(a, b, s) < 0.0 else s
+
+
+@njit(cache=True, error_model="numpy")
+def _add_up(a, b, tight):
+    s = a + b
+    if not tight:
+        return np.nextafter(s, np.inf)
+    if s == 0.0:
+        return 0.0
+    return np.nextafter(s, np.inf) if _sum_error(a, b, s) > 0.0 else s
+
+
+@njit(cache=True, error_model="numpy")
+def _in_range(a, s1, s2, r, t_hi):
+    """Whether every entry and level lies where the rounding above is exact (module docstring)."""
+    for lv in range(r.shape[0]):
+        if not 0.0 <= r[lv] <= 1.0:
+            return False
+        if 0.0 < r[lv] < 1.0 and not _FACTOR_MIN <= t_hi[lv] <= _FACTOR_MAX:
+            return False
+    for m in range(a.shape[0]):
+        if not abs(a[m]) <= _PEAK_MAX:
+            return False
+        for s in (s1[m], s2[m]):
+            if s != 0.0 and not _SPREAD_MIN <= s <= _SPREAD_MAX:
+                return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _gauss_table(a_, s1_, s2_, r, t_hi, tight, lo, hi):
+    """Fill ``lo``, ``hi`` ``(L, M)`` with the cuts of the entries ``(a_[m], s1_[m], s2_[m])`` at the
+    levels ``r`` (``t_hi``: the upper bound of ``t`` per level); False, untouched, out of range."""
+    if not _in_range(a_, s1_, s2_, r, t_hi):
+        return False
+    for lv in range(r.shape[0]):
+        rl, t = r[lv], t_hi[lv]
+        for m in range(a_.shape[0]):
+            a, s1, s2 = a_[m], s1_[m], s2_[m]
+            if s1 == 0.0 or rl == 1.0:
+                lo[lv, m] = a
+            elif rl > 0.0:
+                lo[lv, m] = min(_add_down(a, -_mul_up(s1, t, tight), tight), a)
+            else:
+                lo[lv, m] = -np.inf
+            if s2 == 0.0 or rl == 1.0:
+                hi[lv, m] = a
+            elif rl > 0.0:
+                hi[lv, m] = max(_add_up(a, _mul_up(s2, t, tight), tight), a)
+            else:
+                hi[lv, m] = np.inf
+    return True
+
+
+def gauss_cuts(a, s1, s2, r, t_hi, backend: str):
+    """The cuts ``(lo, hi)``, each ``(L, M)``, of the numbers ``gfn(a[m], s1[m], s2[m])`` (1-D
+    arrays) at the levels ``r`` ``(L,)``, as the ``backend``'s interval expression gives them;
+    None where the kernel declines (out of its range, or a backend it does not know).
+
+    ``t_hi`` ``(L,)``: the upper bound of ``sqrt(-2 ln r)``, as the backend encloses it.
+    """
+    if backend not in ("crival", "numpy"):
+        return None
+    a, s1, s2, r, t_hi = (np.ascontiguousarray(v, dtype=np.float64) for v in (a, s1, s2, r, t_hi))
+    lo, hi = np.empty((r.shape[0], a.shape[0])), np.empty((r.shape[0], a.shape[0]))
+    if not _gauss_table(a, s1, s2, r, t_hi, backend == "crival", lo, hi):
+        return None
+    return lo, hi
