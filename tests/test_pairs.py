@@ -220,7 +220,7 @@ def test_a_contractor_called_again_on_the_same_box_contracts_it_again(make):
 
 
 @pytest.mark.parametrize("pairs", [Pairs(5), Pairs(5, [0, 1, 3], [2, 4, 1])], ids=["all pairs", "some pairs"])
-def test_full_matrices_of_several_kinds_in_one_scatter_entry_by_entry(pairs):
+def test_full_matrices_of_several_kinds_in_one_buffer_entry_by_entry(pairs):
     from fuzzloc.measurements import MISSING, dense_cuts, dense_stack
 
     rng = np.random.default_rng(3)
@@ -229,7 +229,7 @@ def test_full_matrices_of_several_kinds_in_one_scatter_entry_by_entry(pairs):
     lo = rng.uniform(-3, 3, (len(kinds), L, E))
     hi = lo + rng.uniform(0, 1, lo.shape)
     diag = IntervalArray(np.full((L, n), -0.5), np.full((L, n), 0.5))
-    full = dense_stack(kinds[:3], lo[:3], hi[:3], pairs, {"matrix": diag})
+    full = dense_stack(kinds[:3], list(zip(lo[:3], hi[:3])), pairs, {"matrix": diag})
     for k, kind in enumerate(kinds[:3]):
         f = full[k]
         assert f.shape == (L, n, n) and f.lo.flags.c_contiguous

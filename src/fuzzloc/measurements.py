@@ -82,20 +82,24 @@ def initial_cuts(scenario, levels, names, pairs):
 def dense_cuts(kind: str, P: IntervalArray, pairs, diagonal: IntervalArray | None = None) -> IntervalArray:
     """The full ``(L, n, n)`` matrix of a pair-form one: unstored entries missing, the
     diagonal 0 (or ``diagonal``, ``(L, n)``, for the generic matrix)."""
-    return dense_stack((kind,), P.lo[None], P.hi[None], pairs, {kind: diagonal})[0]
+    return dense_stack((kind,), [(P.lo, P.hi)], pairs, {kind: diagonal})[0]
 
 
-def dense_stack(kinds, lo, hi, pairs, diagonals=None) -> list:
-    """The full matrices of several pair-form ones, in one scatter: for each ``kinds[k]``, the
-    ``(L, n, n)`` matrix of the bounds ``lo[k]``, ``hi[k]`` (``(K, L, E)``) as :func:`dense_cuts`
-    makes it (``diagonals``: kind -> the generic matrix's diagonal ``(L, n)``, or None)."""
-    K, L = lo.shape[:2]
+def dense_stack(kinds, bounds, pairs, diagonals=None) -> list:
+    """The full matrices of several pair-form ones: for each ``kinds[k]``, the ``(L, n, n)`` matrix
+    of the bounds ``bounds[k] = (lo, hi)`` (``(L, E)``) as :func:`dense_cuts` makes it
+    (``diagonals``: kind -> the generic matrix's diagonal ``(L, n)``, or None), all in one buffer."""
+    K, L = len(kinds), bounds[0][0].shape[0] if bounds else 0
     n = pairs.n
     out_lo, out_hi = np.empty((K, L, n * n)), np.empty((K, L, n * n))
-    if not pairs.complete:  # the entries no pair stores are missing
-        for k, kind in enumerate(kinds):
+    if pairs.complete:  # every off-diagonal entry, in (i, j) order: a view, no gather
+        off_lo, off_hi = _off_diagonal(out_lo, n), _off_diagonal(out_hi, n)
+        for k, (lo, hi) in enumerate(bounds):
+            off_lo[k], off_hi[k] = lo.reshape(L, n - 1, n), hi.reshape(L, n - 1, n)
+    else:  # the entries no pair stores are missing
+        for k, (kind, (lo, hi)) in enumerate(zip(kinds, bounds)):
             out_lo[k], out_hi[k] = MISSING[kind].lo, MISSING[kind].hi
-    out_lo[:, :, pairs.flat], out_hi[:, :, pairs.flat] = lo, hi
+            out_lo[k][:, pairs.flat], out_hi[k][:, pairs.flat] = lo, hi
     diag_lo, diag_hi = out_lo[:, :, :: n + 1], out_hi[:, :, :: n + 1]  # views of the entries (i, i)
     for k, kind in enumerate(kinds):
         d = (diagonals or {}).get(kind)
@@ -108,6 +112,14 @@ def dense_stack(kinds, lo, hi, pairs, diagonals=None) -> list:
     shape = (L, n, n)
     return [IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
             for k in range(K)]
+
+
+def _off_diagonal(out: np.ndarray, n: int) -> np.ndarray:
+    """The off-diagonal entries of ``(K, L, n * n)`` matrices as a ``(K, L, n - 1, n)`` view: after
+    entry ``(0, 0)``, rows of ``n + 1`` entries whose last is the next diagonal one."""
+    view = out[:, :, 1:].reshape(out.shape[:2] + (n - 1, n + 1))[..., :n]
+    assert np.may_share_memory(view, out)  # a view, never a copy (one axis split in two)
+    return view
 
 
 def diagonal_cuts(scenario, levels, kind: str) -> IntervalArray | None:

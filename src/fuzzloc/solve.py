@@ -310,8 +310,7 @@ def _dense(plan, kinds, parts, empty):
         return {}, {}
     diagonal = {k: diagonal_cuts(plan.scenario, plan.levels, k) for k in kinds}
     bounds = [parts[k] for k in kinds] + [(plan.initial[k].lo, plan.initial[k].hi) for k in kinds]
-    full = dense_stack(kinds * 2, np.stack([lo for lo, _ in bounds]), np.stack([hi for _, hi in bounds]), plan.pairs,
-                       diagonal)
+    full = dense_stack(kinds * 2, bounds, plan.pairs, diagonal)
     if empty.any():
         for v in full[:len(kinds)]:
             v.lo[empty], v.hi[empty] = np.nan, np.nan
