@@ -9,7 +9,8 @@ are reproduced here in round-to-nearest, exactly:
 * a product's exact error (Dekker's two-product, with Veltkamp's split) and a sum's (Knuth's
   two-sum) tell on which side of the rounded result the exact one lies, hence the directed
   rounding (an exact zero sum is ``+0`` either way: crival keeps no signed zero);
-* the ``numpy`` backend's step is :func:`numpy.nextafter` of the rounded result.
+* the ``numpy`` backend's step is :func:`numpy.nextafter` of the rounded result (here on the
+  double's bits).
 
 These are exact only where no product underflows and nothing overflows: the kernel first checks
 that every entry lies in a safe range (finite peaks below ``2^1000``, spreads 0 or within
@@ -23,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.core import types
+from numba.extending import intrinsic
 
 __all__ = ["gauss_cuts"]
 
@@ -32,16 +35,53 @@ _SPREAD_MIN, _SPREAD_MAX = 2.0**-480, 2.0**480
 _FACTOR_MIN, _FACTOR_MAX = 2.0**-60, 64.0  # sqrt(-2 ln r) <= 38.6 for every double r > 0
 
 
+@intrinsic
+def _bits(typingctx, x):
+    """The bits of a float64 as an int64 (a reinterpretation, no conversion)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.int64))
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _float(typingctx, b):
+    """The float64 of the bits ``b`` (the inverse of :func:`_bits`)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.float64))
+    return types.float64(types.int64), codegen
+
+
 @njit(cache=True, error_model="numpy")
-def _product_error(x, y, p):
-    """``x y - p`` exactly, ``p`` the rounded product (no overflow, no underflow)."""
+def _next_up(x):
+    """``numpy.nextafter(x, inf)`` of a finite ``x``, on its bits."""
+    if x == 0.0:
+        return 5e-324
+    b = _bits(x)
+    return _float(b + 1 if x > 0.0 else b - 1)
+
+
+@njit(cache=True, error_model="numpy")
+def _next_down(x):
+    """``numpy.nextafter(x, -inf)`` of a finite ``x``."""
+    return -_next_up(-x)
+
+
+@njit(cache=True, error_model="numpy")
+def _split(x):
+    """Veltkamp's split ``x = h + l``, each half of 26 bits (no overflow)."""
     c = _SPLIT * x
-    xh = c - (c - x)
-    xl = x - xh
-    c = _SPLIT * y
-    yh = c - (c - y)
-    yl = y - yh
-    return ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
+    h = c - (c - x)
+    return h, x - h
+
+
+@njit(cache=True, error_model="numpy")
+def _mul_up(x, xh, xl, y, yh, yl, tight):
+    """The backend's upper bound of ``x y`` (``xh + xl``, ``yh + yl``: the splits of ``x``, ``y``):
+    Dekker's exact error ``x y - p`` (no overflow, no underflow) tells whether to step."""
+    p = x * y
+    if tight and ((xh * yh - p) + xh * yl + xl * yh) + xl * yl <= 0.0:
+        return p
+    return _next_up(p)
 
 
 @njit(cache=True, error_model="numpy")
@@ -52,31 +92,23 @@ def _sum_error(a, b, s):
 
 
 @njit(cache=True, error_model="numpy")
-def _mul_up(x, y, tight):
-    p = x * y
-    if tight:
-        return np.nextafter(p, np.inf) if _product_error(x, y, p) > 0.0 else p
-    return np.nextafter(p, np.inf)
-
-
-@njit(cache=True, error_model="numpy")
 def _add_down(a, b, tight):
     s = a + b
     if not tight:
-        return np.nextafter(s, -np.inf)
+        return _next_down(s)
     if s == 0.0:  # an exact zero (no underflow in a sum): +0, as crival gives every zero
         return 0.0
-    return np.nextafter(s, -np.inf) if _sum_error(a, b, s) < 0.0 else s
+    return _next_down(s) if _sum_error(a, b, s) < 0.0 else s
 
 
 @njit(cache=True, error_model="numpy")
 def _add_up(a, b, tight):
     s = a + b
     if not tight:
-        return np.nextafter(s, np.inf)
+        return _next_up(s)
     if s == 0.0:
         return 0.0
-    return np.nextafter(s, np.inf) if _sum_error(a, b, s) > 0.0 else s
+    return _next_up(s) if _sum_error(a, b, s) > 0.0 else s
 
 
 @njit(cache=True, error_model="numpy")
@@ -102,20 +134,26 @@ def _gauss_table(a_, s1_, s2_, r, t_hi, tight, lo, hi):
     levels ``r`` (``t_hi``: the upper bound of ``t`` per level); False, untouched, out of range."""
     if not _in_range(a_, s1_, s2_, r, t_hi):
         return False
-    for lv in range(r.shape[0]):
-        rl, t = r[lv], t_hi[lv]
-        for m in range(a_.shape[0]):
-            a, s1, s2 = a_[m], s1_[m], s2_[m]
+    L = r.shape[0]
+    th, tl = np.empty(L), np.empty(L)
+    for lv in range(L):
+        th[lv], tl[lv] = _split(t_hi[lv])
+    for m in range(a_.shape[0]):
+        a, s1, s2 = a_[m], s1_[m], s2_[m]
+        s1h, s1l = _split(s1)
+        s2h, s2l = _split(s2)
+        for lv in range(L):
+            rl, t = r[lv], t_hi[lv]
             if s1 == 0.0 or rl == 1.0:
                 lo[lv, m] = a
             elif rl > 0.0:
-                lo[lv, m] = min(_add_down(a, -_mul_up(s1, t, tight), tight), a)
+                lo[lv, m] = min(_add_down(a, -_mul_up(s1, s1h, s1l, t, th[lv], tl[lv], tight), tight), a)
             else:
                 lo[lv, m] = -np.inf
             if s2 == 0.0 or rl == 1.0:
                 hi[lv, m] = a
             elif rl > 0.0:
-                hi[lv, m] = max(_add_up(a, _mul_up(s2, t, tight), tight), a)
+                hi[lv, m] = max(_add_up(a, _mul_up(s2, s2h, s2l, t, th[lv], tl[lv], tight), tight), a)
             else:
                 hi[lv, m] = np.inf
     return True
