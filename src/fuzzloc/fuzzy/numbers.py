@@ -19,7 +19,6 @@ import numpy as np
 
 from .. import intervals as iv
 from ..intervals import IntervalArray
-from .gauss_kernel import gauss_cuts
 from .levels import FuzzyNumberError, check_cut_levels, fmt, real, short
 from .ops import FuzzySet
 
@@ -247,6 +246,8 @@ def _gauss_cut(a, s1, s2, r) -> IntervalArray:
     r = np.asarray(r, dtype=np.float64)
     a, s1, s2 = (np.asarray(v, dtype=np.float64) for v in (a, s1, s2))
     if r.ndim == 2 and r.shape[1] == 1 and a.ndim == 1 and a.shape == s1.shape == s2.shape:
+        from .gauss_kernel import gauss_cuts  # numba, imported on the first table cut: `import fuzzloc` stays light
+
         t = _gauss_factor(r, r.shape)
         cuts = gauss_cuts(a, s1, s2, r[:, 0], t.hi[0, :, 0], iv.backend_name())
         if cuts is not None:
