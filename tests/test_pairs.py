@@ -247,3 +247,21 @@ def test_full_matrices_of_several_kinds_in_one_buffer_entry_by_entry(pairs):
     # the generic matrix without a diagonal keeps it missing, as one kind alone
     alone = dense_cuts("matrix", IntervalArray(lo[3], hi[3]), pairs)
     assert np.array_equal(np.diagonal(alone.lo, axis1=1, axis2=2), np.full((L, n), -np.inf))
+
+
+def test_sparse_triples_are_the_dense_enumeration_in_the_same_order():
+    """Triples from the neighbour lists (sparse groups) are exactly those of the common-neighbour
+    masks, pair by pair and k ascending, with and without a canonical filter and any block size."""
+    from fuzzloc.constraints import triples as T
+
+    rng = np.random.default_rng(7)
+    for trial in range(120):
+        n = int(rng.integers(2, 30))
+        mask = rng.random((n, n)) < rng.uniform(0.0, 0.9)
+        pairs = Pairs(n, *np.nonzero(mask))
+        for canonical in (None, lambda i, j, k: i < k, lambda i, j, k: (i < j) & (j < k)):
+            dense = T._dense_triples(pairs, canonical, 2**24 if trial % 2 else 64)
+            sparse = T._sparse_triples(pairs, canonical, 2**24 if trial % 3 else 16)
+            assert all(np.array_equal(a, b) for a, b in zip(dense, sparse)), (trial, n)
+            e, k = sparse
+            assert (pairs.find(pairs.ei[e], k) >= 0).all() and (pairs.find(pairs.ej[e], k) >= 0).all()

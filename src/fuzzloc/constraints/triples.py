@@ -84,9 +84,7 @@ def _dense_triples(pairs: Pairs, canonical, block: int):
             common &= canonical(ei[:, None], ej[:, None], ks[None, :])
         e, k = np.nonzero(common)
         parts.append((e + s, k))
-    e = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, np.intp)
-    k = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.intp)
-    return e, k
+    return _joined(parts)
 
 
 def _sparse_triples(pairs: Pairs, canonical, block: int):
@@ -107,9 +105,14 @@ def _sparse_triples(pairs: Pairs, canonical, block: int):
         if canonical is not None:
             keep &= canonical(pairs.ei[e], pairs.ej[e], k)
         parts.append((e[keep], k[keep]))
-    e = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, np.intp)
-    k = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.intp)
-    return e, k
+    return _joined(parts)
+
+
+def _joined(parts):
+    """The ``(e, k)`` blocks of an enumeration, end to end."""
+    if not parts:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
 def _meet(acc, idx, t: IntervalArray, L: int):

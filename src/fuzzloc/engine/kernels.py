@@ -54,14 +54,8 @@ def put(lo, hi, v, l, h):
 
 @_jit
 def _narrowed(zl, zh, fl, fh):
-    """Whether ``Z`` is narrower than the image ``F`` it came from by more than rounding."""
-    tol = 1e-12 + 1e-9 * (fh - fl)
-    return (zl - fl) > tol or (fh - zh) > tol or (zl != zl and fl == fl)
-
-
-@_jit
-def _narrows(zl, zh, fl, fh):
-    """Whether ``Z`` is inside ``F`` by more than rounding on some side (``F`` may be unbounded)."""
+    """Whether ``Z`` is narrower than the image ``F`` it came from by more than rounding on some
+    side (``F`` may be unbounded: then any finite bound of ``Z`` where ``F`` has none counts)."""
     w = fh - fl
     tol = 1e-12 + 1e-9 * w if w < INF else 0.0
     return (zl - fl) > tol or (fh - zh) > tol or (zl != zl and fl == fl)
@@ -134,7 +128,7 @@ def _los_side(lo, hi, ql, qh, fl, fh, sl, sh, va, vb, vd):
 def law_of_sines(lo, hi, a):
     """``sin(α_ik − α_ij) d_ij = sin(α_kj − α_ki) d_kj`` (eqs. 37 and 40, corrected).
 
-    A side whose image is not narrowed by the other's (beyond rounding: :func:`_narrows`) is not
+    A side whose image is not narrowed by the other's (beyond rounding: :func:`_narrowed`) is not
     projected back: the hull of ``{(x, y) : x y in X Y}`` is ``X × Y`` itself, so its projection
     could only give back the same bounds (most wake-ups end there, after the forward pass).
     """
@@ -148,9 +142,9 @@ def law_of_sines(lo, hi, a):
     ql, qh = A.meet(p1l, p1h, p2l, p2h)
     if ql != ql:
         return False
-    if _narrows(ql, qh, p1l, p1h) and not _los_side(lo, hi, ql, qh, f1l, f1h, s1l, s1h, aik, aij, dij):
+    if _narrowed(ql, qh, p1l, p1h) and not _los_side(lo, hi, ql, qh, f1l, f1h, s1l, s1h, aik, aij, dij):
         return False
-    return not _narrows(ql, qh, p2l, p2h) or _los_side(lo, hi, ql, qh, f2l, f2h, s2l, s2h, akj, aki, dkj)
+    return not _narrowed(ql, qh, p2l, p2h) or _los_side(lo, hi, ql, qh, f2l, f2h, s2l, s2h, akj, aki, dkj)
 
 
 @njit(cache=True, error_model="numpy")
