@@ -1,0 +1,106 @@
+"""How many of the compiled engine's contractions change anything.
+
+Usage: ``python -m bench.wakeups dense N`` (``simulate(N, seed=N)``, az,dist,azdist, 10 levels) or
+``python -m bench.wakeups sparse N`` (the sparse group of ``bench/large_sparse.py`` with its poses,
+3 levels in [0.2, 0.5]); prints one JSON line.
+
+Each level is propagated from its initial cuts by a copy of the engine's queue loop
+(``propagate._run_level``: FIFO queue, wake-up tolerance 1e-6 of a width, one thread, no nesting of
+levels) that counts, per relation, the contractions made and those that moved at least one of
+their variables beyond the tolerance (and so woke other instances). The rest are wake-ups that
+found nothing to do: what the propagation spends beyond the contractions that matter.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+from numba import njit
+
+from fuzzloc.engine.kernels import contract_instance
+from fuzzloc.engine.propagate import _moved
+
+from .common import KIND_NAMES
+
+
+@njit(cache=True, error_model="numpy")
+def _count(lo, hi, N, block_kind, block_start, block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, made, moved):
+    base_lo, base_hi = lo.copy(), hi.copy()
+    queue, inq = np.arange(N), np.ones(N, np.uint8)
+    head, count = 0, N
+    while count > 0:
+        t = queue[head]
+        head = head + 1 if head + 1 < N else 0
+        count -= 1
+        inq[t] = 0
+        b = 0
+        while t >= block_start[b + 1]:
+            b += 1
+        ar = block_arity[b]
+        a = args[block_argbase[b] + (t - block_start[b]) * ar:block_argbase[b] + (t - block_start[b] + 1) * ar]
+        made[block_kind[b]] += 1
+        if not contract_instance(block_kind[b], lo, hi, a):
+            return False
+        any_moved = False
+        for r in range(ar):
+            v = a[r]
+            if v < 0 or not _moved(base_lo[v], base_hi[v], lo[v], hi[v], rtol):
+                continue
+            any_moved = True
+            base_lo[v], base_hi[v] = lo[v], hi[v]
+            for p in range(inc_ptr[v], inc_ptr[v + 1]):
+                w = inc_inst[p]
+                if inq[w] == 0:
+                    inq[w] = 1
+                    tail = head + count
+                    queue[tail - N if tail >= N else tail] = w
+                    count += 1
+        moved[block_kind[b]] += any_moved
+    return True
+
+
+def measure(group: str, n: int) -> dict:
+    from fuzzloc.engine.problem import build_problem
+    from fuzzloc.solve import COMPILED_WAKE_RTOL, initial_box
+    from fuzzloc.simulate import simulate
+
+    constraints = ("az", "dist", "azdist")
+    if group == "sparse":
+        sc = simulate(n, seed=1, measure=("azimuth", "distance"), sensing_range=14.0, size=100.0 * np.sqrt(n / 200),
+                      truth_level=0.5)
+        box, pairs = initial_box(sc, constraints, levels=np.linspace(0.2, 0.5, 3), poses=True, max_robots=20000)
+        problem = build_problem(constraints, pairs, box, ("azimuth", "distance"))
+    else:
+        sc = simulate(n, seed=n, measure=["azimuth", "distance"], truth_level=0.5)
+        box, pairs = initial_box(sc, constraints, levels=np.linspace(0.1, 1.0, 10))
+        problem = build_problem(constraints, pairs, box)
+    lo, hi = problem.flatten(box)
+    p = problem
+    levels = []
+    for l in range(lo.shape[0]):  # one diagnostic run per level (not the engine's hot path)
+        made, moved = np.zeros(16, np.int64), np.zeros(16, np.int64)
+        ok = _count(lo[l].copy(), hi[l].copy(), p.instances, p.block_kind, p.block_start, p.block_arity, p.block_argbase,
+                    p.args, p.inc_ptr, p.inc_inst, COMPILED_WAKE_RTOL, made, moved)
+        levels.append({"consistent": bool(ok), **{KIND_NAMES[k]: [int(made[k]), int(moved[k])]
+                                                   for k in np.flatnonzero(made) if k < len(KIND_NAMES)}})
+    total = {}
+    for lv in levels:
+        for k, v in lv.items():
+            if k != "consistent":
+                total[k] = [total.get(k, [0, 0])[0] + v[0], total.get(k, [0, 0])[1] + v[1]]
+    share = {k: round(1 - m / max(c, 1), 3) for k, (c, m) in total.items()}
+    return {"group": group, "n": n, "levels": levels, "contractions_and_moved": total, "share_that_moved_nothing": share}
+
+
+def main(argv):
+    if len(argv) != 2 or argv[0] not in ("dense", "sparse"):
+        print("usage: python -m bench.wakeups dense|sparse N", file=sys.stderr)
+        return 2
+    print(json.dumps(measure(argv[0], int(argv[1]))))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
