@@ -220,15 +220,25 @@ class FuzzyEntries:
         """The cuts of several :class:`FuzzyEntries` (of different matrices) at ``levels``, in one
         computation per family for all of them: a list of ``(L, M_k)`` interval arrays (views of
         one array), the same doubles as each part's :meth:`cuts`."""
+        c = FuzzyEntries.joint_cuts(parts, levels)
+        ends = list(itertools.accumulate(len(p) for p in parts))
+        return [IntervalArray.wrap(c.lo[:, e - len(p):e], c.hi[:, e - len(p):e], check=False) for p, e in zip(parts, ends)]
+
+    @staticmethod
+    def joint_cuts(parts, levels) -> IntervalArray:
+        """The cuts of several :class:`FuzzyEntries` side by side: ``(L, M_1 + M_2 + ...)``, one
+        computation per family for all of them, the same doubles as each part's :meth:`cuts`."""
         lv = np.asarray(levels, dtype=np.float64).reshape(-1)
         for p in parts:
             p._check_bounded(lv)
-        if len(parts) <= 1:
-            return [family_cuts(p.family, p.params, p.others, lv) for p in parts]
+        if len(parts) == 1:
+            p = parts[0]
+            return family_cuts(p.family, p.params, p.others, lv)
         ends = list(itertools.accumulate(len(p) for p in parts))
         others = {k + e - len(p): v for p, e in zip(parts, ends) for k, v in p.others.items()}
-        c = family_cuts(np.concatenate([p.family for p in parts]), np.concatenate([p.params for p in parts]), others, lv)
-        return [IntervalArray.wrap(c.lo[:, e - len(p):e], c.hi[:, e - len(p):e], check=False) for p, e in zip(parts, ends)]
+        family = np.concatenate([p.family for p in parts]) if parts else np.zeros(0, np.int8)
+        params = np.concatenate([p.params for p in parts]) if parts else np.zeros((0, 4))
+        return family_cuts(family, params, others, lv)
 
     def _check_bounded(self, lv):
         """The error of a level 0 with an entry of unbounded support, naming the entry."""
@@ -246,22 +256,31 @@ def family_cuts(family, params, others, lv) -> IntervalArray:
     parameters ``(M, 4)`` and objects (entry -> fuzzy set, for :data:`OTHER`): one call of each
     present family's :attr:`~fuzzloc.fuzzy.FuzzyNumber.family_cut` per chunk of entries."""
     L, M = lv.size, len(family)
+    first = int(family[0]) if M else OTHER
+    if first != OTHER and M <= _CHUNK and not others and (family == first).all():  # one family (most groups): no gather
+        return _table_cut(FAMILIES[first], params, lv)
     present = np.flatnonzero(np.bincount(family, minlength=len(FAMILIES) + 1)).tolist() if M else []
-    if len(present) == 1 and present[0] != OTHER and M <= _CHUNK:  # one family (most groups): no gather, no copy
-        cls, arity = FAMILIES[present[0]]
-        c = cls.family_cut(*params[:, :arity].T, lv[:, None])
-        return IntervalArray.wrap(c.lo, c.hi, check=False)  # a family's (canonical) cut
     lo, hi = np.empty((L, M)), np.empty((L, M))
     for code in present:
         if code == OTHER:
             continue
-        cls, arity = FAMILIES[code]
         sel = np.flatnonzero(family == code)
         for s in range(0, len(sel), _CHUNK):  # chunks bound the temporaries of the interval arithmetic
             part = sel[s:s + _CHUNK]
-            c = cls.family_cut(*params[part, :arity].T, lv[:, None])
+            c = _table_cut(FAMILIES[code], params[part], lv)
             lo[:, part], hi[:, part] = c.lo, c.hi
     for k, v in others.items():
         c = v.cut(lv)
         lo[:, k], hi[:, k] = c.lo, c.hi
     return IntervalArray.wrap(lo, hi, check=False)  # every column a family's (canonical) cut
+
+
+def _table_cut(family, params, lv) -> IntervalArray:
+    """The cuts ``(L, M)`` of the numbers of one family ``(class, arity)`` whose parameters are the
+    rows of ``params`` ``(M, 4)``: its table cut where it has one, else its cut on the columns
+    (the same doubles either way)."""
+    cls, arity = family
+    if cls.table_cut is not None:
+        return cls.table_cut(params, lv)
+    c = cls.family_cut(*params[:, :arity].T, lv[:, None])
+    return IntervalArray.wrap(c.lo, c.hi, check=False)  # a family's (canonical) cut

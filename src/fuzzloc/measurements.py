@@ -12,7 +12,7 @@ The solver's cuts are built in *pair form* (:func:`initial_cuts`): ``(L, E)`` ov
 
 from __future__ import annotations
 
-import itertools
+from functools import lru_cache
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from .entries import FuzzyEntries
 from .fuzzy import FuzzyArray, check_levels
 from .intervals import IntervalArray
 
-__all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "dense_cuts", "dense_stack", "MISSING"]
+__all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "pair_cuts", "dense_cuts", "dense_stack", "MISSING"]
 
 #: the cut of a missing entry, by matrix: any angle (the whole turn), any distance >= 0
 MISSING = {
@@ -52,31 +52,56 @@ def initial_cuts(scenario, levels, names, pairs):
     generic matrix's diagonal is not a pair). A matrix the scenario lacks is all missing.
     The cuts of all the matrices' entries are computed at once (one call per family).
     """
-    lv = check_levels(levels, "initial_cuts")
-    E = len(pairs)
-    given = {name: scenario.entries(name) for name in names if scenario.has(name)}
-    given = [(name, e) for name, e in given.items() if len(e)]
-    # The cuts of every matrix's entries in one computation, their pairs in one search.
-    entry_cuts = FuzzyEntries.cuts_of([e for _, e in given], lv)
-    found = pairs.find(*(np.concatenate([getattr(e, a) for _, e in given]) for a in "ij")) if given else None
-    ends = itertools.accumulate(len(e) for _, e in given)
-    at = {name: (found[end - len(e):end], c) for (name, e), end, c in zip(given, ends, entry_cuts)}
-    cuts, measured = {}, {}
-    for name in names:
-        lo, hi = _filled(name, (lv.size, E))
-        mask = np.zeros(E, dtype=bool)
-        if name in at:
-            pos, c = at[name]
-            if name == "distance":
-                c = I.intersect(c, _NONNEG)
-            if (pos < 0).any():  # the generic matrix's diagonal is not stored
-                stored = pos >= 0
-                pos, c = pos[stored], IntervalArray.wrap(c.lo[:, stored], c.hi[:, stored], check=False)
-            lo[:, pos], hi[:, pos] = c.lo, c.hi
-            mask[pos] = True
-        cuts[name] = IntervalArray.wrap(lo, hi, check=False)  # assembled from canonical cuts
-        measured[name] = mask
-    return cuts, measured
+    return pair_cuts(scenario, check_levels(levels, "initial_cuts"), names, pairs)
+
+
+def pair_cuts(scenario, lv, names, pairs):
+    """:func:`initial_cuts` at levels checked already (as :func:`~fuzzloc.fuzzy.check_levels`
+    returns them): the matrices side by side in one ``(K, L, E)`` buffer (each one's cuts a
+    contiguous view of it), every measured entry written in one scatter."""
+    names = tuple(names)
+    K, L, E = len(names), lv.size, len(pairs)
+    fill_lo, fill_hi = _missing_bounds(names)
+    lo, hi = np.empty((K, L, E)), np.empty((K, L, E))
+    lo[...], hi[...] = fill_lo, fill_hi
+    measured = np.zeros((K, E), dtype=bool)
+    given = [(k, e) for k, e in ((k, scenario.entries(m)) for k, m in enumerate(names) if scenario.has(m)) if len(e)]
+    if given:
+        c = FuzzyEntries.joint_cuts([e for _, e in given], lv)  # every matrix's entries in one computation
+        rows = np.repeat(np.array([k for k, _ in given]), [len(e) for _, e in given])
+        pos = pairs.find(np.concatenate([e.i for _, e in given]), np.concatenate([e.j for _, e in given]))
+        c_lo, c_hi = c.lo, c.hi
+        if (pos < 0).any():  # the generic matrix's diagonal is not stored
+            stored = pos >= 0
+            rows, pos, c_lo, c_hi = rows[stored], pos[stored], c_lo[:, stored], c_hi[:, stored]
+        lo[rows, :, pos], hi[rows, :, pos] = c_lo.T, c_hi.T
+        measured[rows, pos] = True
+        if "distance" in names:  # distances are >= 0 (a missing one is [0, inf) already: unchanged)
+            _nonnegative(lo, hi, names.index("distance"))
+    cuts = {m: IntervalArray.wrap(lo[k], hi[k], check=False) for k, m in enumerate(names)}  # canonical cuts
+    return cuts, dict(zip(names, measured))
+
+
+def _nonnegative(lo, hi, k):
+    """Matrix ``k`` of the buffers intersected with ``[0, inf)`` in place (:func:`~fuzzloc.intervals.intersect`'s
+    operations: the same doubles)."""
+    d_lo = np.maximum(lo[k], _NONNEG.lo)  # nan (empty) propagates
+    d_hi = np.minimum(hi[k], _NONNEG.hi)
+    with np.errstate(invalid="ignore"):
+        disjoint = d_lo > d_hi
+    if disjoint.any():
+        d_lo[disjoint] = d_hi[disjoint] = np.nan
+    lo[k], hi[k] = d_lo, d_hi
+
+
+@lru_cache(maxsize=16)
+def _missing_bounds(names: tuple):
+    """The cuts of a missing entry of each named matrix, ``(K, 1, 1)`` (to fill a ``(K, L, E)`` buffer)."""
+    lo = np.array([float(MISSING[m].lo) for m in names]).reshape(-1, 1, 1)
+    hi = np.array([float(MISSING[m].hi) for m in names]).reshape(-1, 1, 1)
+    lo.setflags(write=False)
+    hi.setflags(write=False)
+    return lo, hi
 
 
 def dense_cuts(kind: str, P: IntervalArray, pairs, diagonal: IntervalArray | None = None) -> IntervalArray:

@@ -15,7 +15,7 @@ from .errors import ScenarioError
 from .fuzzy import FuzzyArray
 from .intervals import PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
-from .measurements import MISSING, dense_stack, diagonal_cuts, initial_cuts
+from .measurements import MISSING, dense_stack, diagonal_cuts, pair_cuts
 from .names import ANGLE_KEYS, MEASUREMENT_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
 from .pairs import SPARSE_MIN_ROBOTS, Pairs, all_pairs, sparse_pairs
 from .poses import PoseContractor, initial_poses, pose_frame
@@ -220,7 +220,7 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     check_resources(scenario.n, len(levels) * max(variants, 1), len(needed) + (3 if poses else 0), max_robots,
                     max_memory_mb, len(pairs))
     # The matrices in pair form (L, E) over the stored pairs, straight from the measured entries.
-    box, measured = initial_cuts(scenario, levels, needed, pairs)
+    box, measured = pair_cuts(scenario, levels, needed, pairs)  # the levels are checked already
     _check_arcs(scenario, box, measured, pairs, levels)
     plan = _Plan(scenario, constraints, levels, pairs, box, dict(box), reference, None, (), engine, threads, outliers, variants)
     if poses:

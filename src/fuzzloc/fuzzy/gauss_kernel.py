@@ -27,7 +27,7 @@ from numba import njit
 from numba.core import types
 from numba.extending import intrinsic
 
-__all__ = ["gauss_cuts"]
+__all__ = ["gauss_cuts", "gauss_table_cuts"]
 
 _SPLIT = 134217729.0  # 2^27 + 1, Veltkamp's splitting constant
 _PEAK_MAX = 2.0**1000
@@ -171,5 +171,24 @@ def gauss_cuts(a, s1, s2, r, t_hi, backend: str):
     a, s1, s2, r, t_hi = (np.ascontiguousarray(v, dtype=np.float64) for v in (a, s1, s2, r, t_hi))
     lo, hi = np.empty((r.shape[0], a.shape[0])), np.empty((r.shape[0], a.shape[0]))
     if not _gauss_table(a, s1, s2, r, t_hi, backend == "crival", lo, hi):
+        return None
+    return lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def _gauss_param_table(params, r, t_hi, tight, lo, hi):
+    """:func:`_gauss_table` of the parameter table ``params`` ``(M, >= 3)`` (columns ``a, s1, s2``)."""
+    return _gauss_table(params[:, 0], params[:, 1], params[:, 2], r, t_hi, tight, lo, hi)
+
+
+def gauss_table_cuts(params, r, t_hi, backend: str):
+    """:func:`gauss_cuts` of the numbers ``gfn(*params[m, :3])`` of a parameter table ``(M, 4)``
+    (as :class:`~fuzzloc.entries.FuzzyEntries` holds them): one compiled call, no column copied."""
+    if backend not in ("crival", "numpy"):
+        return None
+    params = np.ascontiguousarray(params, dtype=np.float64)
+    r, t_hi = np.ascontiguousarray(r, dtype=np.float64), np.ascontiguousarray(t_hi, dtype=np.float64)
+    lo, hi = np.empty((r.shape[0], params.shape[0])), np.empty((r.shape[0], params.shape[0]))
+    if not _gauss_param_table(params, r, t_hi, backend == "crival", lo, hi):
         return None
     return lo, hi

@@ -133,6 +133,9 @@ class FuzzyNumber(FuzzySet):
     _name: ClassVar[str] = "?"
     #: the family's vectorized cut ``family_cut(*params, r)`` (see the module docstring)
     family_cut: ClassVar = None
+    #: optionally, the same cuts of a table of numbers ``table_cut(params, levels)``: parameters
+    #: ``(M, >= arity)`` as rows, levels ``(L,)``, cuts ``(L, M)``; None where ``family_cut`` serves
+    table_cut: ClassVar = None
     #: whether the parameters may be infinite
     _allow_inf: ClassVar[bool] = False
 
@@ -255,6 +258,19 @@ def _gauss_cut(a, s1, s2, r) -> IntervalArray:
     return _gauss_expression(a, s1, s2, r)
 
 
+def _gauss_table_cut(params, levels) -> IntervalArray:
+    """:func:`_gauss_cut` of the numbers ``gfn(*params[m, :3])`` (a table ``(M, >= 3)``) at the
+    ``levels`` ``(L,)``: ``(L, M)``, the same doubles, with no column of the table copied."""
+    from .gauss_kernel import gauss_table_cuts  # numba, imported on the first table cut
+
+    r = np.asarray(levels, dtype=np.float64).reshape(-1, 1)
+    t = _gauss_factor(r, r.shape)
+    cuts = gauss_table_cuts(params, r[:, 0], t.hi[0, :, 0], iv.backend_name())
+    if cuts is not None:
+        return IntervalArray.wrap(*cuts, check=False)  # canonical, as the expression's
+    return _gauss_expression(*(np.asarray(params[:, k], dtype=np.float64) for k in range(3)), r)
+
+
 def _gauss_expression(a, s1, s2, r) -> IntervalArray:
     """:func:`_gauss_cut` by its interval expression, both bounds in two stacked interval
     operations: ``s1 t`` with ``s2 t``, then the sums."""
@@ -322,6 +338,7 @@ class GaussianFN(FuzzyNumber):
     s2: float
     _name: ClassVar[str] = "gfn"
     family_cut: ClassVar = staticmethod(_gauss_cut)
+    table_cut: ClassVar = staticmethod(_gauss_table_cut)
 
     @staticmethod
     def _broken(a, s1, s2):
