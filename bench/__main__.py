@@ -244,9 +244,9 @@ def render_dense(d):
             "(the compiled engine wakes a relation at 1e-6 of a width), at most 200 sweeps (n = 200: at most "
             f"{DENSE_200_SWEEPS}); each case in its own process (peak RSS of that process), the compiled engine loaded from "
             "numba's cache before the timing; 'total s' is the `contract` call. For the compiled engine 'passes' counts the "
-            "contractions of the busiest level over the instances; for the reference engine, its sweeps. The levels are "
-            "dealt to 2 threads in turn (r = 0.1, 0.3, ... and r = 0.2, 0.4, ...); 'busiest thread's share' is the part of "
-            "all contractions in the busier share. The numpy reference engine is rerun for n <= 50 only: at n = 200 it took "
+            "contractions of the busiest level over the instances; for the reference engine, its sweeps. The 2 threads "
+            "take the levels one by one, highest first; 'busiest thread's share' is the part of all contractions made by "
+            "the busier thread. The numpy reference engine is rerun for n <= 50 only: at n = 200 it took "
             f"{PREVIOUS['dense200_contract_s']:.0f} s (docs/benchmarks.md at {PREVIOUS['commit']})." + _note_load(d) + "\n\n"
             + fixpoint_scaling.markdown(rows) + "\n\n" + fixpoint_scaling.growth([r for r in rows if r["converged"]])
             + "\n\n" + fixpoint_scaling.growth([r for r in rows if r["converged"]], engine="reference"))

@@ -217,8 +217,8 @@ class EngineStats:
         for b, kind in enumerate(p.block_kind):
             by_kind[KIND_NAMES[int(kind)]] = by_kind.get(KIND_NAMES[int(kind)], 0) + int(p.block_start[b + 1] - p.block_start[b])
         threads = min(run.threads, L) if N * L >= propagate._PARALLEL_MIN_WORK else 1
-        # The levels are dealt to the threads in turn (Propagation.run): the busiest share sets the wall time.
-        busiest = max(int(sum(per_level[l] for l in range(k, L, threads))) for k in range(threads))
+        # The threads take the levels one by one (Propagation.run): the busiest one sets the wall time.
+        busiest = int(run.thread_contractions.max(initial=0))
         return {
             "instances": N, "instances_by_kind": by_kind, "levels": L,
             "contractions_per_level": per_level,

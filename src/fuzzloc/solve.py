@@ -251,10 +251,9 @@ def _solve(plan: _Plan, rtol, max_sweeps, progress):
         return fixpoint(ctc, plan.box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
     from .engine import contract_box  # compiled on first use (cached on disk by numba)
 
-    # The levels (ascending, in groups of L per outlier variant) are nested: each starts from
-    # the fixed point of the level below.
+    # The levels: ascending, in groups of L per outlier variant.
     return contract_box(plan.constraints, plan.pairs, plan.box, plan.pose_matrices, rtol=min(rtol, COMPILED_WAKE_RTOL),
-                        max_sweeps=max_sweeps, progress=progress, threads=plan.threads, chain=len(plan.levels))
+                        max_sweeps=max_sweeps, progress=progress, threads=plan.threads, group=len(plan.levels))
 
 
 def _assemble(plan: _Plan, box, info) -> Result:

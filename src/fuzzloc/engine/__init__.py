@@ -26,20 +26,20 @@ _CORES = os.cpu_count() or 1
 
 
 def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = DEFAULT_RTOL, max_sweeps: int = 1000,
-                 progress=None, threads: int | None = None, chain: int = 0):
+                 progress=None, threads: int | None = None, group: int = 0):
     """Contract ``box`` (matrices in pair form ``(L, E)`` over ``pairs``, poses ``(L, n)``) to the
     fixed point of ``constraints`` and, with ``pose_matrices``, the pose relations.
 
     Each level (leading axis) is propagated on its own until no variable moves by more than
     ``rtol`` of its width, or for at most ``max_sweeps`` passes' worth of contractions. A
-    level found empty is empty in every variable. With ``chain`` > 0 the leading axis is groups of
-    ``chain`` nested levels in ascending order (the cuts of a level inside those below it), and a
-    level starts from the fixed point of the level below it. Returns ``(box, FixpointInfo)``; the info's
-    ``sweeps`` counts the contractions of the busiest level in passes over the instances.
+    level found empty is empty in every variable. With ``group`` > 0 the leading axis is groups of
+    ``group`` levels in ascending order (nested cuts), and the threads take the highest first.
+    Returns ``(box, FixpointInfo)``; the info's ``sweeps`` counts the contractions of the
+    busiest level in passes over the instances.
     """
     problem = build_problem(constraints, pairs, box, pose_matrices)
     lo, hi = problem.flatten(box)
-    run = Propagation(problem, lo, hi, rtol, threads or _CORES, chain)
+    run = Propagation(problem, lo, hi, rtol, threads or _CORES, group)
     N = max(problem.instances, 1)
     limit = int(max_sweeps) * N
     if progress is None:  # one round: each level until its fixed point or its budget

@@ -16,6 +16,7 @@ cut into rounds of a bounded number of contractions, with progress reported betw
 
 from __future__ import annotations
 
+import itertools
 import os
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -105,46 +106,16 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     return status
 
 
-@njit(cache=True, error_model="numpy")
-def _start_from(lo, hi, base_lo, base_hi, prev_lo, prev_hi):
-    """Intersect a level not yet contracted with the fixed point of the level below it (nested
-    cuts: every solution at a higher level is one at the lower level too, so it lies there)."""
-    for v in range(lo.shape[0]):
-        if prev_lo[v] > lo[v]:
-            lo[v] = prev_lo[v]
-        if prev_hi[v] < hi[v]:
-            hi[v] = prev_hi[v]
-        if not lo[v] <= hi[v]:  # crossed, or an empty level below: empty here too
-            lo[v] = np.nan
-            hi[v] = np.nan
-        base_lo[v] = lo[v]
-        base_hi[v] = hi[v]
-
-
 @njit(cache=True, nogil=True, error_model="numpy")
-def _run_levels(levels, chain, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
+def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
                 block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step):
-    """Contract the ``levels`` one after the other (without the GIL: threads run other levels).
-
-    With ``chain`` > 0 the leading axis is groups of ``chain`` nested levels, ascending: a level
-    starts from the fixed point of the share's previous level of its group when that one is done
-    (any lower level holds every solution of a higher one), and a share stops at a level left
-    unfinished (its budget spent) so that the next round goes on from there.
-    """
+    """Contract the ``levels`` one after the other (without the GIL: threads run other levels),
+    each until its fixed point, an empty instance or ``budget`` more contractions."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
-        if state[l, 3] != RUNNING:
-            continue
-        p = levels[idx - 1] if idx > 0 else -1  # the share's level below, if in the same group
-        if chain > 0 and state[l, 2] == 0 and p >= 0 and p // chain == l // chain and state[p, 3] != RUNNING:
-            _start_from(lo[l], hi[l], base_lo[l], base_hi[l], lo[p], hi[p])
-            if state[p, 3] == EMPTY:
-                state[l, 3] = EMPTY
-                continue
-        status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
-                            block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0, True)
-        if chain > 0 and status == RUNNING:
-            return
+        if state[l, 3] == RUNNING:
+            _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
+                       block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0, True)
 
 
 class Propagation:
@@ -160,14 +131,19 @@ class Propagation:
         width since it last woke its instances wakes them again.
     threads : int, optional
         Levels contracted at once (default: the machine's cores).
-    chain : int
-        If > 0, the leading axis is groups of ``chain`` nested levels in ascending order: each
-        level starts from the fixed point of the level below it (in the same share of levels).
+    group : int
+        If > 0, the leading axis is groups of ``group`` levels in ascending order (nested cuts):
+        the threads take the highest levels of the groups first (see :meth:`run`).
+
+    Attributes
+    ----------
+    thread_contractions : ndarray (threads,)
+        Contractions made by each thread so far (the busiest one sets the wall time).
     """
 
-    def __init__(self, problem: Problem, lo, hi, rtol: float, threads: int | None = None, chain: int = 0):
+    def __init__(self, problem: Problem, lo, hi, rtol: float, threads: int | None = None, group: int = 0):
         self.problem = problem
-        self.chain = int(chain)
+        self.group = int(group)
         self.threads = max(1, threads or os.cpu_count() or 1)
         self.lo, self.hi = lo, hi
         self.rtol = float(rtol)
@@ -181,6 +157,7 @@ class Propagation:
         if N == 0:
             self.state[:, 3] = DONE
         self.seconds = 0.0
+        self.thread_contractions = np.zeros(self.threads, dtype=np.int64)
 
     @property
     def status(self) -> np.ndarray:
@@ -202,23 +179,38 @@ class Propagation:
         return int(-(-self.contractions.max(initial=0) // N))
 
     def run(self, budget: int) -> None:
-        """At most ``budget`` more contractions per level."""
+        """At most ``budget`` more contractions per level.
+
+        Levels are independent problems, each contracted from its own cuts (starting one from
+        the fixed point of the level below saves no contractions: measured, ``docs/engine.md``),
+        so the result does not depend on how they are shared. With several threads, each takes
+        the next level of a list, highest first: the narrowest consistent level costs the most
+        (longest first balances the cores), and the levels above it are found empty at once.
+        """
         p = self.problem
         t0 = time.perf_counter()
         running = np.flatnonzero(self.status == RUNNING)
-        # Levels are independent: one share of them per core, each share in one compiled call
-        # (a small problem in one call: starting threads would cost more than it saves).
+        # A small problem in one compiled call: starting threads would cost more than it saves.
         threads = min(self.threads, len(running)) if p.instances * len(running) >= _PARALLEL_MIN_WORK else 1
-        # Interleaved shares: the high levels, often empty at once, do not leave a core idle.
-        shares = [running[k::threads] for k in range(threads)] if len(running) else []
 
-        def run(levels):
-            _run_levels(levels, self.chain, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
+        def run(levels, worker):
+            before = int(self.state[levels, 2].sum())
+            _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
                         self.rtol, int(budget), self.inst_step)
+            self.thread_contractions[worker] += int(self.state[levels, 2].sum()) - before
 
-        if len(shares) == 1:
-            run(shares[0])
-        elif shares:
-            list(_pool(len(shares)).map(run, shares))
+        if threads <= 1:
+            if len(running):
+                run(running, 0)
+        else:
+            rank = running % self.group if self.group > 0 else running
+            order = running[np.argsort(-rank, kind="stable")]
+            ticket = itertools.count()  # next() on it is atomic under the GIL
+
+            def worker(k):
+                while (i := next(ticket)) < len(order):
+                    run(order[i:i + 1], k)
+
+            list(_pool(threads).map(worker, range(threads)))
         self.seconds += time.perf_counter() - t0
