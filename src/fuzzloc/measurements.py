@@ -22,7 +22,8 @@ from .entries import FuzzyEntries
 from .fuzzy import FuzzyArray, check_levels
 from .intervals import IntervalArray
 
-__all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "pair_cuts", "dense_cuts", "dense_stack", "MISSING"]
+__all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "pair_cuts", "dense_cuts", "dense_stack",
+           "dense_of_stack", "MISSING"]
 
 #: the cut of a missing entry, by matrix: any angle (the whole turn), any distance >= 0
 MISSING = {
@@ -52,13 +53,17 @@ def initial_cuts(scenario, levels, names, pairs):
     generic matrix's diagonal is not a pair). A matrix the scenario lacks is all missing.
     The cuts of all the matrices' entries are computed at once (one call per family).
     """
-    return pair_cuts(scenario, check_levels(levels, "initial_cuts"), names, pairs)
+    return pair_cuts(scenario, check_levels(levels, "initial_cuts"), names, pairs)[:2]
 
 
 def pair_cuts(scenario, lv, names, pairs):
     """:func:`initial_cuts` at levels checked already (as :func:`~fuzzloc.fuzzy.check_levels`
     returns them): the matrices side by side in one ``(K, L, E)`` buffer (each one's cuts a
-    contiguous view of it), every measured entry written in one scatter."""
+    contiguous view of it), every measured entry written in one scatter.
+
+    Returns ``(cuts, measured, (lo, hi))``: those of :func:`initial_cuts`, and the buffers
+    ``(K, L, E)`` (the matrices in the order of ``names``).
+    """
     names = tuple(names)
     K, L, E = len(names), lv.size, len(pairs)
     fill_lo, fill_hi = _missing_bounds(names)
@@ -79,7 +84,7 @@ def pair_cuts(scenario, lv, names, pairs):
         if "distance" in names:  # distances are >= 0 (a missing one is [0, inf) already: unchanged)
             _nonnegative(lo, hi, names.index("distance"))
     cuts = {m: IntervalArray.wrap(lo[k], hi[k], check=False) for k, m in enumerate(names)}  # canonical cuts
-    return cuts, dict(zip(names, measured))
+    return cuts, dict(zip(names, measured)), (lo, hi)
 
 
 def _nonnegative(lo, hi, k):
@@ -114,29 +119,52 @@ def dense_stack(kinds, bounds, pairs, diagonals=None) -> list:
     """The full matrices of several pair-form ones: for each ``kinds[k]``, the ``(L, n, n)`` matrix
     of the bounds ``bounds[k] = (lo, hi)`` (``(L, E)``) as :func:`dense_cuts` makes it
     (``diagonals``: kind -> the generic matrix's diagonal ``(L, n)``, or None), all in one buffer."""
-    K, L = len(kinds), bounds[0][0].shape[0] if bounds else 0
+    if not bounds:
+        return []
+    return dense_of_stack(kinds, np.stack([b[0] for b in bounds]), np.stack([b[1] for b in bounds]), pairs, diagonals)
+
+
+def dense_of_stack(kinds, lo, hi, pairs, diagonals=None) -> list:
+    """:func:`dense_stack` of bounds stacked already, ``lo``, ``hi`` ``(K, L, E)`` (any strides): every
+    matrix written at once, its off-diagonal entries in one assignment per bound."""
+    K, L = lo.shape[:2]
     n = pairs.n
     out_lo, out_hi = np.empty((K, L, n * n)), np.empty((K, L, n * n))
     if pairs.complete:  # every off-diagonal entry, in (i, j) order: a view, no gather
-        off_lo, off_hi = _off_diagonal(out_lo, n), _off_diagonal(out_hi, n)
-        for k, (lo, hi) in enumerate(bounds):
-            off_lo[k], off_hi[k] = lo.reshape(L, n - 1, n), hi.reshape(L, n - 1, n)
+        _off_diagonal(out_lo, n)[...] = lo.reshape(K, L, n - 1, n)
+        _off_diagonal(out_hi, n)[...] = hi.reshape(K, L, n - 1, n)
     else:  # the entries no pair stores are missing
-        for k, (kind, (lo, hi)) in enumerate(zip(kinds, bounds)):
-            out_lo[k], out_hi[k] = MISSING[kind].lo, MISSING[kind].hi
-            out_lo[k][:, pairs.flat], out_hi[k][:, pairs.flat] = lo, hi
+        fill_lo, fill_hi = _missing_bounds(tuple(kinds))
+        out_lo[...], out_hi[...] = fill_lo, fill_hi
+        out_lo[:, :, pairs.flat], out_hi[:, :, pairs.flat] = lo, hi
     diag_lo, diag_hi = out_lo[:, :, :: n + 1], out_hi[:, :, :: n + 1]  # views of the entries (i, i)
-    for k, kind in enumerate(kinds):
-        d = (diagonals or {}).get(kind)
-        if d is not None:
-            diag_lo[k], diag_hi[k] = d.lo, d.hi
-        elif kind == "matrix":
-            diag_lo[k], diag_hi[k] = MISSING[kind].lo, MISSING[kind].hi
-        else:
-            diag_lo[k] = diag_hi[k] = 0.0
+    given = {k: d for k, d in (diagonals or {}).items() if d is not None}
+    if not given:  # 0 for a measurement, missing for the generic matrix
+        d_lo, d_hi = _diagonal_bounds(tuple(kinds))
+        diag_lo[...], diag_hi[...] = d_lo, d_hi
+    else:
+        for k, kind in enumerate(kinds):
+            d = given.get(kind)
+            if d is not None:
+                diag_lo[k], diag_hi[k] = d.lo, d.hi
+            elif kind == "matrix":
+                diag_lo[k], diag_hi[k] = MISSING[kind].lo, MISSING[kind].hi
+            else:
+                diag_lo[k] = diag_hi[k] = 0.0
     shape = (L, n, n)
     return [IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
             for k in range(K)]
+
+
+@lru_cache(maxsize=16)
+def _diagonal_bounds(kinds: tuple):
+    """The diagonal of each matrix without a given one, ``(K, 1, 1)``: 0 for a measurement, missing
+    for the generic matrix."""
+    lo = np.array([float(MISSING[k].lo) if k == "matrix" else 0.0 for k in kinds]).reshape(-1, 1, 1)
+    hi = np.array([float(MISSING[k].hi) if k == "matrix" else 0.0 for k in kinds]).reshape(-1, 1, 1)
+    lo.setflags(write=False)
+    hi.setflags(write=False)
+    return lo, hi
 
 
 def _off_diagonal(out: np.ndarray, n: int) -> np.ndarray:

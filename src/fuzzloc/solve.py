@@ -7,7 +7,6 @@ from typing import Iterable
 
 import numpy as np
 
-from . import intervals as I
 from . import outliers as relax
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
@@ -15,7 +14,7 @@ from .errors import ScenarioError
 from .fuzzy import FuzzyArray
 from .intervals import PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
-from .measurements import MISSING, dense_stack, diagonal_cuts, pair_cuts
+from .measurements import MISSING, dense_of_stack, diagonal_cuts, pair_cuts
 from .names import ANGLE_KEYS, MEASUREMENT_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
 from .pairs import SPARSE_MIN_ROBOTS, Pairs, all_pairs, sparse_pairs
 from .poses import PoseContractor, initial_poses, pose_frame
@@ -201,6 +200,7 @@ class _Plan:
     threads: int | None = None
     outliers: int = 0
     variants: int = 0  # V with outliers (the levels are repeated per variant); 0 without
+    initial_stack: tuple | None = None  # the measured cuts (lo, hi) stacked, (K, L, E), in the order of ``initial``
 
 
 def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_matrices=None, max_robots=5000,
@@ -220,9 +220,10 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     check_resources(scenario.n, len(levels) * max(variants, 1), len(needed) + (3 if poses else 0), max_robots,
                     max_memory_mb, len(pairs))
     # The matrices in pair form (L, E) over the stored pairs, straight from the measured entries.
-    box, measured = pair_cuts(scenario, levels, needed, pairs)  # the levels are checked already
+    box, measured, stack = pair_cuts(scenario, levels, needed, pairs)  # the levels are checked already
     _check_arcs(scenario, box, measured, pairs, levels)
-    plan = _Plan(scenario, constraints, levels, pairs, box, dict(box), reference, None, (), engine, threads, outliers, variants)
+    plan = _Plan(scenario, constraints, levels, pairs, box, dict(box), reference, None, (), engine, threads, outliers, variants,
+                 stack)
     if poses:
         _add_poses(plan, pose_matrices)
     if outliers:
@@ -262,31 +263,30 @@ def _assemble(plan: _Plan, box, info) -> Result:
     if plan.variants:  # an empty level of a variant is empty in all its entries before the hull
         box = relax.join(empty_out_levels(box, empty_levels(box)), plan.variants)
     lv = plan.levels
-    # Every component nested at once, side by side on the last axis (elementwise along the levels);
-    # an empty entry empties its level everywhere (nan spreads upward through the levels).
-    cuts = FuzzyArray.wrap(lv, I.concatenate(list(box.values()), axis=-1)).repair_nested().cuts
-    empty = np.isnan(cuts.lo).any(axis=1)
+    lo, hi, empty = _nested(box)
     parts, start = {}, 0
     for k, v in box.items():
-        parts[k] = (cuts.lo[:, start:start + v.shape[-1]], cuts.hi[:, start:start + v.shape[-1]])
+        parts[k] = (lo[:, start:start + v.shape[-1]], hi[:, start:start + v.shape[-1]])
         start += v.shape[-1]
     kinds = [k for k in box if k not in POSE_KEYS]
+    assert list(box)[:len(kinds)] == kinds, "the box holds the matrices first, then the poses"
     if plan.pairs.complete:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
-        matrices, initial = _dense(plan, kinds, parts, empty)
+        matrices, initial = _dense(plan, kinds, lo, hi, empty)
     else:
-        matrices = {k: _emptied(*parts[k], empty) for k in kinds}
+        matrices = {k: _copied(*parts[k]) for k in kinds}
         initial = dict(plan.initial)
-    poses = {k: _emptied(*parts[k], empty) for k in box if k in POSE_KEYS} if plan.pose_matrices else {}
+    poses = {k: _copied(*parts[k]) for k in box if k in POSE_KEYS} if plan.pose_matrices else {}
+    wrap = FuzzyArray.wrap
     return Result(
         levels=lv,
         constraints=plan.constraints + ((f"outliers={plan.outliers}",) if plan.outliers else ()),
-        matrices={k: FuzzyArray.wrap(lv, v) for k, v in matrices.items()},
-        initial={k: FuzzyArray.wrap(lv, v) for k, v in initial.items()},
+        matrices={k: wrap(lv, v) for k, v in matrices.items()},
+        initial={k: wrap(lv, v) for k, v in initial.items()},
         status=[STATUS_EMPTY if e else STATUS_OK for e in empty.tolist()],
         sweeps=info.sweeps,
         seconds=info.seconds,
         converged=info.converged,
-        poses={k: FuzzyArray.wrap(lv, v) for k, v in poses.items()},
+        poses={k: wrap(lv, v) for k, v in poses.items()},
         reference=plan.reference,
         frame=plan.frame,
         truth=plan.scenario.truth,
@@ -294,26 +294,44 @@ def _assemble(plan: _Plan, box, info) -> Result:
     )
 
 
-def _emptied(lo, hi, empty) -> IntervalArray:
-    """The bounds ``(L, ...)`` (contiguous copies), empty on the ``empty`` levels."""
-    if empty.any():
-        m = empty.reshape((-1,) + (1,) * (lo.ndim - 1))
-        return IntervalArray.wrap(np.where(m, np.nan, lo), np.where(m, np.nan, hi), check=False)
+def _nested(box):
+    """Every component of ``box`` nested at once, side by side on the last axis: ``(lo, hi, empty)``,
+    the bounds ``(L, total)`` with every entry empty on the ``empty`` levels (``(L,)``).
+
+    The cut at a level is its intersection with the cuts below it (as
+    :meth:`~fuzzloc.fuzzy.FuzzyArray.repair_nested`: nan spreads upward through the levels); a
+    level with an empty entry (crossed bounds, or nan) is empty everywhere.
+    """
+    from .engine.nesting import nest  # compiled (numba), as the engine
+
+    values = list(box.values())
+    lo = np.concatenate([v.lo for v in values], axis=-1, dtype=np.float64)
+    hi = np.concatenate([v.hi for v in values], axis=-1, dtype=np.float64)
+    return lo, hi, nest(lo, hi)
+
+
+def _copied(lo, hi) -> IntervalArray:
+    """The bounds ``(L, ...)``, contiguous copies."""
     return IntervalArray.wrap(np.ascontiguousarray(lo), np.ascontiguousarray(hi), check=False)
 
 
-def _dense(plan, kinds, parts, empty):
-    """The full matrices of the result's pair-form bounds ``parts`` (empty on the ``empty`` levels,
-    every entry) and of the initial cuts, all in one scatter."""
+def _dense(plan, kinds, lo, hi, empty):
+    """The full matrices of the result's nested bounds ``lo``, ``hi`` (``(L, total)``, the matrices
+    of ``kinds`` first, ``E`` entries each; empty on the ``empty`` levels, every entry) and of the
+    initial cuts, each kind in one scatter."""
     if not kinds:
         return {}, {}
+    K, L, E = len(kinds), len(plan.levels), len(plan.pairs)
+    assert tuple(kinds) == tuple(plan.initial), "the matrices in the order of the initial cuts"
     diagonal = {k: diagonal_cuts(plan.scenario, plan.levels, k) for k in kinds}
-    bounds = [parts[k] for k in kinds] + [(plan.initial[k].lo, plan.initial[k].hi) for k in kinds]
-    full = dense_stack(kinds * 2, bounds, plan.pairs, diagonal)
-    if empty.any():
-        for v in full[:len(kinds)]:
+    # (K, L, E) views of the result's matrices
+    res_lo, res_hi = (b[:, :K * E].reshape(L, K, E).transpose(1, 0, 2) for b in (lo, hi))
+    full = dense_of_stack(kinds, res_lo, res_hi, plan.pairs, diagonal)
+    if empty.any():  # the diagonal too
+        for v in full:
             v.lo[empty], v.hi[empty] = np.nan, np.nan
-    return dict(zip(kinds, full[:len(kinds)])), dict(zip(kinds, full[len(kinds):]))
+    ini_lo, ini_hi = plan.initial_stack
+    return dict(zip(kinds, full)), dict(zip(kinds, dense_of_stack(kinds, ini_lo, ini_hi, plan.pairs, diagonal)))
 
 
 def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS,

@@ -1,0 +1,70 @@
+"""The compiled canonical and nested forms of a box's levels (``fuzzloc.engine.nesting``) give the
+doubles of the numpy operations they replace, on bounds with signed zeros, infinities, nans and
+crossed bounds."""
+
+import numpy as np
+import pytest
+
+from fuzzloc.engine.nesting import nest, settle
+from fuzzloc.fuzzy import FuzzyArray
+from fuzzloc.intervals import IntervalArray
+
+SPECIAL = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, 1.0, -1.0, 2.5])
+
+
+def _bounds(rng, L, V, special):
+    """Random bounds, mostly canonical intervals, with a share of special values on either side."""
+    a, b = np.sort(rng.normal(size=(2, L, V)), axis=0)
+    for x in (a, b):
+        hit = rng.random((L, V)) < special
+        x[hit] = rng.choice(SPECIAL, size=int(hit.sum()))
+    return a, b
+
+
+def _bits(x):
+    return np.ascontiguousarray(x).view(np.int64)
+
+
+def _numpy_nested(lo, hi):
+    """What ``solve`` computed before: numpy's repair of the nesting, the canonical form, then a
+    level with an empty entry emptied everywhere."""
+    c = FuzzyArray.wrap(np.linspace(0.1, 1, lo.shape[0]), IntervalArray.wrap(lo.copy(), hi.copy())).repair_nested().cuts
+    empty = np.isnan(c.lo).any(axis=1)
+    return np.where(empty[:, None], np.nan, c.lo), np.where(empty[:, None], np.nan, c.hi), empty
+
+
+@pytest.mark.parametrize("L, V, special", [(1, 1, 0.5), (3, 7, 0.3), (10, 72, 0.02), (10, 72, 0.0), (5, 1000, 0.001), (4, 0, 0.0)])
+def test_nest_gives_numpys_doubles(L, V, special):
+    rng = np.random.default_rng(L * 1000 + V)
+    for _ in range(20):
+        lo, hi = _bounds(rng, L, V, special)
+        want_lo, want_hi, want_empty = _numpy_nested(lo, hi)
+        got_lo, got_hi = lo.copy(), hi.copy()
+        got_empty = nest(got_lo, got_hi)
+        assert np.array_equal(got_empty, want_empty)
+        # bit for bit, the sign of a zero included (the level's own bound on a tie, as numpy)
+        assert np.array_equal(_bits(got_lo), _bits(want_lo)) and np.array_equal(_bits(got_hi), _bits(want_hi))
+
+
+def test_nest_keeps_the_bounds_of_a_nested_box_and_empties_a_level_above_an_empty_one():
+    lo = np.array([[0.0, 1.0], [0.5, 1.5], [0.2, 1.2]])
+    hi = np.array([[4.0, 3.0], [3.0, 2.0], [3.5, 2.5]])
+    got_lo, got_hi = lo.copy(), hi.copy()
+    assert not nest(got_lo, got_hi).any()
+    assert np.array_equal(got_lo, [[0.0, 1.0], [0.5, 1.5], [0.5, 1.5]])
+    assert np.array_equal(got_hi, [[4.0, 3.0], [3.0, 2.0], [3.0, 2.0]])
+    lo[1, 0] = np.nan
+    assert nest(lo, hi).tolist() == [False, True, True]
+    assert np.isnan(lo[1:]).all() and np.isnan(hi[1:]).all() and np.array_equal(lo[0], [0.0, 1.0])
+
+
+@pytest.mark.parametrize("special", [0.0, 0.05, 0.5])
+def test_settle_gives_the_canonical_form_of_intervalarray(special):
+    rng = np.random.default_rng(int(special * 100))
+    lo, hi = _bounds(rng, 6, 50, special)
+    empty = rng.random(6) < 0.3
+    want_lo, want_hi = lo.copy(), hi.copy()
+    want_lo[empty] = want_hi[empty] = np.nan
+    want = IntervalArray.wrap(want_lo, want_hi)
+    settle(lo, hi, empty)
+    assert np.array_equal(_bits(lo), _bits(want.lo)) and np.array_equal(_bits(hi), _bits(want.hi))
