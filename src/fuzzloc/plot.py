@@ -11,14 +11,23 @@ from .regions import pavings
 __all__ = ["membership_axes", "membership_figure", "save_figure"]
 
 
-def _use_agg():
-    import matplotlib
+def _figure(figsize, **kw):
+    """A figure on its own Agg canvas: no pyplot (its import and its figure manager), no
+    backend switched for the caller; ``savefig`` writes any format matplotlib knows."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    if matplotlib.get_backend().lower() not in ("agg", "svg", "pdf", "ps", "cairo"):
-        matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    fig = Figure(figsize=figsize, **kw)
+    FigureCanvasAgg(fig)
+    return fig
 
-    return plt
+
+#: the localization figure: its size (inches), and the places (figure fractions: left,
+#: bottom, width, height) of its axes (room left for the tick labels, the axis labels and
+#: the title) and of the colour bar (and its label)
+_FIGSIZE = (7, 6.2)
+_AXES_RECT = (0.11, 0.08, 0.735, 0.87)
+_COLORBAR_RECT = (0.865, 0.08, 0.03, 0.87)
 
 
 def _cut_outline(levels, lo, hi):
@@ -51,8 +60,8 @@ def membership_axes(ax, curves, xlabel="x", title=None):
 
 def membership_figure(curves, xlabel="x", title=None, truth=None):
     """A figure of membership functions before / after contraction (the paper's Figs. 9, 11)."""
-    plt = _use_agg()
-    fig, ax = plt.subplots(figsize=(6, 3.6), constrained_layout=True)
+    fig = _figure((6, 3.6), layout="constrained")
+    ax = fig.add_subplot()
     membership_axes(ax, curves, xlabel=xlabel, title=title)
     if truth is not None:
         ax.axvline(truth, color="k", ls=":", lw=1, label="true value")
@@ -62,11 +71,13 @@ def membership_figure(curves, xlabel="x", title=None, truth=None):
 
 def save_figure(fig, path_stem):
     """Save as ``path_stem.png`` and ``path_stem.svg``; returns the two paths."""
-    plt = _use_agg()
     paths = [f"{path_stem}.png", f"{path_stem}.svg"]
     for p in paths:
         fig.savefig(p, dpi=130)
-    plt.close(fig)
+    if fig.canvas.manager is not None:  # a pyplot figure: let pyplot forget it
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     return paths
 
 
@@ -117,7 +128,6 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     heading_radius : float, optional
         Radius of the heading arcs (default: 4 % of the plot's extent).
     """
-    plt = _use_agg()
     import matplotlib
     from matplotlib import cm, colors
 
@@ -125,7 +135,10 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
         levels = np.flatnonzero(result.ok_levels).tolist()
     norm = colors.Normalize(vmin=0.0, vmax=1.0)
     cmap = matplotlib.colormaps["viridis"]
-    fig, ax = plt.subplots(figsize=(7, 6.2), constrained_layout=True)
+    # A fixed layout: matplotlib's constrained layout measures every tick label and text
+    # again at each draw (half the drawing time of this figure).
+    fig = _figure(_FIGSIZE)
+    ax, cax = fig.add_axes(_AXES_RECT), fig.add_axes(_COLORBAR_RECT)
     X, Y = result.poses["x"].cuts, result.poses["y"].cuts
     order = sorted(levels, key=lambda l: result.levels[l])  # higher levels drawn on top
     bl, bx, by = _region_boxes(result, order, paving_depth)
@@ -151,7 +164,10 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     ax.set_aspect("equal")
     _frame_labels(ax, result, X.shape[1])
     ax.grid(True, alpha=0.3)
-    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="level r")
+    ax.apply_aspect()  # the axes' box as drawn (equal aspect): the colour bar beside it, as tall
+    pos = ax.get_position()
+    cax.set_position((pos.x1 + _COLORBAR_RECT[0] - _AXES_RECT[0] - _AXES_RECT[2], pos.y0, _COLORBAR_RECT[2], pos.height))
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax, label="level r")
     handles, _ = ax.get_legend_handles_labels()
     if handles:
         # Matplotlib's loc="best" tests every path of every collection (seconds for a

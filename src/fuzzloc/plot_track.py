@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 
-from .plot import _use_agg
+from .plot import _figure
 
 __all__ = ["track_figure", "track_animation"]
 
@@ -342,7 +342,6 @@ def track_figure(result, path=None, levels=None, robots=None, every=None):
         Left: x-y view, boxes lighter for lower levels, truth and landmarks. Right: box sides
         at the lowest level drawn, red crosses where the truth lies outside its box.
     """
-    plt = _use_agg()
     levels, robots, l0 = _selection(result, levels, robots)
     S = len(result.times)
     every = max(1, int(every or -(-S // MAX_BOXES)))
@@ -350,8 +349,8 @@ def track_figure(result, path=None, levels=None, robots=None, every=None):
     base, faces = _colors(result.poses["x"].lo.shape[2], len(levels))
     fmap = _frame_map(result)
     truth, landmarks = _truth_track(result, fmap), _landmarks(result, fmap)
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 6.2), gridspec_kw={"width_ratios": [1.1, 1]},
-                                  constrained_layout=True)
+    fig = _figure((13, 6.2), layout="constrained")
+    ax, ax2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.1, 1]})
     bounds = _bounds(result, levels, steps, robots)
     _draw_boxes(ax, bounds, faces, base, robots)
     handles = _draw_truth(ax, truth, landmarks, robots, base)
@@ -370,7 +369,6 @@ def track_figure(result, path=None, levels=None, robots=None, every=None):
                  fontsize=11)
     if path is not None:
         fig.savefig(path, dpi=110)
-        plt.close(fig)
     return fig
 
 
@@ -418,17 +416,14 @@ def _anim_frame(k, steps, bounds, artists, faces, base, robots, truth, trail, re
 
 def _anim_axes(result, levels, robots, steps, dpi):
     """The figure with everything that does not move: limits, labels, legend, landmarks."""
-    plt = _use_agg()
     from matplotlib.lines import Line2D
 
     base, faces = _colors(result.poses["x"].lo.shape[2], len(levels))
     fmap = _frame_map(result)
     truth, landmarks = _truth_track(result, fmap), _landmarks(result, fmap)
     bounds = _bounds(result, levels, steps, robots)
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    fig, ax = plt.subplots(figsize=(7.2, 5.6), dpi=dpi, constrained_layout=True)
-    FigureCanvasAgg(fig)  # the frames are read from an Agg canvas, whatever the backend
+    fig = _figure((7.2, 5.6), dpi=dpi, layout="constrained")  # the frames are read from its Agg canvas
+    ax = fig.add_subplot()
     _xy_axes(ax, result, bounds, truth, landmarks)
     handles = _robot_handles(robots, faces, base, [f"R{i + 1}" for i in robots])
     if truth is not None:
@@ -503,5 +498,4 @@ def track_animation(result, path, levels=None, robots=None, every=None, fps=10, 
     anim = FuncAnimation(fig, _anim_frame, frames=len(steps), fargs=args, blit=False, repeat=False)
     writer = CanvasGifWriter(fps=fps, palette_source=source)
     anim.save(str(path), writer=writer, dpi=dpi)
-    _use_agg().close(fig)
     return len(steps)
