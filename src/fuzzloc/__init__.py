@@ -8,18 +8,69 @@ The public API, re-exported names only::
     res.to_dict()
 """
 
+import sys as _sys
+import types as _types
+
 from .contractors import Contractor, FunctionContractor, fixpoint, lift
 from .fuzzy import FuzzyArray, crisp, from_cuts, gfn, interval_fn, tfn, trap
 from .intervals import IntervalArray
-from .io.motion import Motion, MotionError, load_motion, save_motion
 from .result import Result
 from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
 from .simulate import simulate
-from .simulate_motion import simulate_motion
 from .solve import CONSTRAINTS, contract, localize
-from .track import track  # the function; the module stays importable as fuzzloc.track's home by `from fuzzloc.track import ...`
 from .track_result import TrackResult
-from .campaign import run_campaign  # dask and pyarrow are imported only when a campaign runs; fuzzloc.campaign is the package
+
+# Imported on first use (PEP 562), so that `import fuzzloc` and a command that does not
+# need them skip their modules: motion files, campaigns (fuzzloc.campaign is the package;
+# dask and pyarrow only when one runs), and below, tracking (the compiled tracking engine).
+_MOTION = ("Motion", "MotionError", "load_motion", "save_motion")
+
+
+def __getattr__(name):
+    if name in _MOTION:
+        from .io import motion
+
+        globals().update({k: getattr(motion, k) for k in _MOTION})
+    elif name in ("run_campaign", "campaign"):
+        from .campaign import run_campaign  # the import binds the package fuzzloc.campaign here
+
+        globals()["run_campaign"] = run_campaign
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return globals()[name]
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(_types.ModuleType):
+    """This package: ``fuzzloc.track`` and ``fuzzloc.simulate_motion`` are the functions,
+    imported on first use, though the package holds modules of the same names (importing
+    them binds the module here: the function stays)."""
+
+    @property
+    def track(self):
+        from .track import track
+
+        return track
+
+    @track.setter
+    def track(self, module):
+        pass  # the import system binding the submodule fuzzloc.track
+
+    @property
+    def simulate_motion(self):
+        from .simulate_motion import simulate_motion
+
+        return simulate_motion
+
+    @simulate_motion.setter
+    def simulate_motion(self, module):
+        pass
+
+
+_sys.modules[__name__].__class__ = _Package
 
 __all__ = [
     "IntervalArray",
