@@ -42,6 +42,12 @@ DEFAULT_LEVELS = (0.0, 0.25, 0.5, 0.75)
 #: wake tolerance: a bound that moved by less than this share of its width wakes nothing (it decides
 #: what is recomputed, never what is kept; 1e-6 does 4x the work for boxes within 0.3 % of these)
 TRACK_RTOL = 1e-3
+#: a step still propagating after this many passes over its window is converging slowly (bounds
+#: creeping a few tenths of a percent a pass), and from there on only moves of ``TRACK_SLOW_FACTOR``
+#: times ``rtol`` wake: MRCLAM Dataset 7 whole, 5 levels, 22 % fewer contractions (at r = 0.75, whose
+#: cuts miss the truth and whose steps converge slowly towards empty, 33 %), box sides within 0.2 %
+TRACK_SLOW_PASSES = 3
+TRACK_SLOW_FACTOR = 10.0
 #: a node is shaved again once its x, y or θ is narrower by this share of its width than its last
 #: shave found it (scaled with ``rtol``: 1e-7 at ``rtol = 1e-9``); 0.1 is 4x faster than shaving again at every
 #: wake, for boxes within 1.1 % of those (MRCLAM Dataset 7, whole and 60 s)
@@ -251,7 +257,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     is_meas, group = _outlier_units(problem, motion, rows, outliers, outlier_unit, episode_gap)
     free = _free_poses(lay) if restart else None
     run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas, companion,
-                           group, free)
+                           group, free, (TRACK_SLOW_PASSES, TRACK_SLOW_FACTOR))
     plan = _Plan()
     plan.__dict__.update(levels=lv, times=times, step_node=step_node, layout=lay, world=world, north=north,
                          reference=reference, dt=dt, window=window, nodes=N, restart=bool(restart),

@@ -23,11 +23,18 @@ import time
 import numpy as np
 from numba import njit
 
+from .chains import run_chains
 from .problem import Problem
 from .propagate import DONE, EMPTY, RUNNING, _pool, _run_level
 from .rounding import add_down, add_up
 
-__all__ = ["TrackPropagation", "durations"]
+__all__ = ["TrackPropagation", "durations", "CHUNK_STEPS"]
+
+#: steps of one level a thread takes at a time (MRCLAM Dataset 7: 1-10 ms a step, so that the
+#: threads finish a round within a few tens of ms of each other, for one compiled call each)
+CHUNK_STEPS = 16
+#: smaller problems run on one thread (a thread's start costs more than they do)
+PARALLEL_INSTANCES = 2000
 
 
 @njit(cache=True, error_model="numpy")
@@ -77,21 +84,49 @@ def _restart(lo, hi, base_lo, base_hi, rs, l, r):
     set back to what is known without that past: a pose variable free (``rs[2], rs[3]``: x and y
     unbounded, the heading one turn, any branch), any other its initial domain (``rs[0], rs[1]``).
     The variables of the steps from ``r`` on were never contracted (no instance before ``r`` holds
-    them), and those only held before ``r`` are never woken again."""
-    lo0, hi0, free_lo, free_hi, span, var_first, var_last = rs[0], rs[1], rs[2], rs[3], rs[4], rs[5], rs[6]
-    for v in span:
+    them), and those only held before ``r`` are never woken again. The variables held over a few
+    steps are listed per boundary (``rs[9]``, ``rs[10]``), the long-lived ones (``rs[4]``: landmarks,
+    say) tested one by one."""
+    var_first, var_last, cross_ptr, cross = rs[5], rs[6], rs[9], rs[10]
+    for v in rs[4]:
         if var_first[v] < r <= var_last[v]:
-            if free_lo[v] == free_lo[v]:  # a pose variable (NaN: any other)
-                a, b = free_lo[v], free_hi[v]
-            else:
-                a, b = lo0[l, v], hi0[l, v]
-            lo[v], hi[v], base_lo[v], base_hi[v] = a, b, a, b
+            _forget(lo, hi, base_lo, base_hi, rs, l, v)
+    for i in range(cross_ptr[r], cross_ptr[r + 1]):
+        _forget(lo, hi, base_lo, base_hi, rs, l, cross[i])
+
+
+@njit(cache=True, error_model="numpy")
+def _forget(lo, hi, base_lo, base_hi, rs, l, v):
+    """Variable ``v`` of level ``l`` back to its domain at a restart (see :func:`_restart`)."""
+    if rs[2][v] == rs[2][v]:  # a pose variable (NaN: any other)
+        a, b = rs[2][v], rs[3][v]
+    else:
+        a, b = rs[0][l, v], rs[1][l, v]
+    lo[v], hi[v], base_lo[v], base_hi[v] = a, b, a, b
+
+
+@njit(cache=True, error_model="numpy")
+def _propagate(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity, block_argbase, args,
+               inc_ptr, inc_inst, rtol, passes, slow, active, step_of, first, k):
+    """One level's queue contracted with the instances of steps ``first .. k`` awake (``active`` of
+    them), at most ``passes`` passes over them. After ``slow[0]`` passes a step still running is
+    converging slowly (bounds creeping by a few tenths of a percent a pass, round motion chains
+    and pose loops); from there on a variable wakes its relations only once it moved by ``slow[1]``
+    times the tolerance. Either is a way of stopping early, which keeps every solution."""
+    budget = passes * max(active, 1)
+    fine = min(budget, int(slow[0] * max(active, 1)))
+    status = _run_level(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
+                        block_argbase, args, inc_ptr, inc_inst, rtol, fine, step_of, first, k)
+    if status == RUNNING and budget > fine:
+        status = _run_level(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
+                            block_argbase, args, inc_ptr, inc_inst, slow[1] * rtol, budget - fine, step_of, first, k)
+    return status
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
                   block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1, rtol,
-                  passes, empty_at, empty, seg_start, restart, rs):
+                  passes, empty_at, empty, seg_start, restart, rs, slow):
     """Steps ``k0 .. k1 - 1`` of each of ``levels`` (without the GIL: threads run other levels).
 
     A step found empty is marked in ``empty``. Without ``restart`` the level stops there; with
@@ -112,10 +147,9 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
             snap = _snapshot(vs, lo[l], hi[l], base_lo[l], base_hi[l])
             _seed(queue[l], inq[l], st, step_inst[step_ptr[k]:step_ptr[k + 1]], none)
             st[3] = RUNNING
-            active = step_ptr[k + 1] - step_ptr[first]
-            status = _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], st, block_kind, block_start,
-                                block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, passes * max(active, 1),
-                                inst_step, first, k)
+            status = _propagate(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], st, block_kind, block_start,
+                                block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, passes, slow,
+                                step_ptr[k + 1] - step_ptr[first], inst_step, first, k)
             if status == EMPTY:
                 empty[l, k] = 1
                 empty_at[l] = k if empty_at[l] < 0 else empty_at[l]
@@ -225,7 +259,7 @@ def _leave_out(skip, step_of, inst_step, meas, order, ptr, c, companion, out):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity, block_argbase,
                       args, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of, first, k,
-                      rtol, passes, q):
+                      rtol, passes, q, slow):
     """One level's window ``insts`` contracted once per way of leaving ``q`` of its units out, each
     from the saved bounds of its variables ``wv``: ``(any_ok, save_lo, save_hi, acc_lo, acc_hi)``,
     the saved bounds and the hull of the variants not found empty."""
@@ -244,9 +278,9 @@ def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, bloc
             lo[v], hi[v], base_lo[v], base_hi[v] = save_lo[i], save_hi[i], save_lo[i], save_hi[i]
         st[3] = RUNNING
         _seed(queue, inq, st, insts, skip)
-        status = _run_level(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
-                            block_argbase, args, inc_ptr, inc_inst, rtol, passes * max(insts.shape[0], 1), step_of,
-                            first, k)
+        status = _propagate(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
+                            block_argbase, args, inc_ptr, inc_inst, rtol, passes, slow, insts.shape[0], step_of, first,
+                            k)
         _drain(queue, inq, st)
         if status != EMPTY:
             any_ok = True
@@ -261,7 +295,7 @@ def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, bloc
 @njit(cache=True, nogil=True, error_model="numpy")
 def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
                     block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, group, companion,
-                    window, k0, k1, rtol, passes, q, empty_at, empty, seg_start, restart, rs):
+                    window, k0, k1, rtol, passes, q, empty_at, empty, seg_start, restart, rs, slow):
     """Steps ``k0 .. k1 - 1`` with at most ``q`` wrong units per window (a unit: the measurement
     instances of one ``group`` id, ``-1`` for no measurement): at each step, the hull over every
     way of leaving ``q`` of the window's units out of the window's fixed point (one of them leaves
@@ -285,7 +319,7 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
             any_ok, save_lo, save_hi, acc_lo, acc_hi = _hull_of_variants(
                 lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start, block_arity,
                 block_argbase, args, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of,
-                first, k, rtol, passes, q)
+                first, k, rtol, passes, q, slow)
             if not any_ok:  # every variant empty: more than q wrong units in the window
                 empty[l, k] = 1
                 empty_at[l] = k if empty_at[l] < 0 else empty_at[l]
@@ -302,17 +336,23 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
                 seg_start[l] = k + 1
 
 
+#: a variable held by the instances of more steps than this (a landmark) is tested at every restart;
+#: one held over fewer is listed at each boundary it crosses (at most this many entries each)
+_LONG_LIVED = 8
+
+
 def _restart_tables(problem: Problem, inst_step, lo, hi, free, steps):
     """The arrays :func:`_restart` and the snapshots read: initial bounds, the free pose domains
-    ``free = (free_lo, free_hi)`` (``(V,)``, NaN where not a pose variable), the variables held by
-    instances of more than one step, the first and last step holding each variable, and the CSR
-    ``step -> variables its instances hold`` (``sv_ptr``, ``sv``). ``free = None``: empty tables
-    of the same types (no restart; one compiled version)."""
+    ``free = (free_lo, free_hi)`` (``(V,)``, NaN where not a pose variable), the long-lived
+    variables held by instances of more than one step, the first and last step holding each
+    variable, the CSR ``step -> variables its instances hold`` (``sv_ptr``, ``sv``), and the CSR
+    ``boundary r -> the other variables held before r and from r on`` (``cross_ptr``, ``cross``).
+    ``free = None``: empty tables of the same types (no restart; one compiled version)."""
     V = lo.shape[1]
     if free is None:
         z, zi = np.zeros(0), np.zeros(0, np.int64)
         none = np.zeros((lo.shape[0], 0))
-        return (none, none, z, z, zi, zi, zi, np.zeros(steps + 1, np.int64), zi)
+        return (none, none, z, z, zi, zi, zi, np.zeros(steps + 1, np.int64), zi, np.zeros(steps + 2, np.int64), zi)
     count = np.diff(problem.inc_ptr)
     var = np.repeat(np.arange(V, dtype=np.int64), count)
     st = np.asarray(inst_step, np.int64)[problem.inc_inst]  # by variable (the incidence's order)
@@ -329,8 +369,21 @@ def _restart_tables(problem: Problem, inst_step, lo, hi, free, steps):
     once = np.r_[True, (s[1:] != s[:-1]) | (v[1:] != v[:-1])]
     sv_ptr = np.searchsorted(s[once], np.arange(steps + 1)).astype(np.int64)
     free_lo, free_hi = (np.asarray(f, float) for f in free)
-    return (lo.copy(), hi.copy(), free_lo, free_hi, np.flatnonzero(first < last).astype(np.int64), first, last, sv_ptr,
-            v[once])
+    span = np.flatnonzero(first < last).astype(np.int64)
+    long_lived = last[span] - first[span] > _LONG_LIVED
+    cross_ptr, cross = _crossings(span[~long_lived], first, last, steps)
+    return (lo.copy(), hi.copy(), free_lo, free_hi, span[long_lived], first, last, sv_ptr, v[once], cross_ptr, cross)
+
+
+def _crossings(vs, first, last, steps):
+    """The CSR ``r -> the variables of vs held before r and from r on`` (``first < r <= last``)
+    over ``r = 0 .. steps``: ``(ptr (steps + 2,), variables)``."""
+    n = last[vs] - first[vs]
+    var = np.repeat(vs, n)
+    start = np.cumsum(n) - n
+    r = first[var] + 1 + (np.arange(len(var)) - np.repeat(start, n))
+    order = np.argsort(r, kind="stable")
+    return np.searchsorted(r[order], np.arange(steps + 2)).astype(np.int64), var[order]
 
 
 class TrackPropagation:
@@ -362,11 +415,14 @@ class TrackPropagation:
         The domains of the pose variables at a restart (x, y unbounded, headings a turn), NaN
         for any other variable: a level found empty at a step restarts at the next one
         (:func:`_restart`). ``None``: it stays empty from there on.
+    slow : (float, float), optional
+        ``(passes, factor)``: after that many passes over a step's window, only moves of ``factor``
+        times ``rtol`` wake (:func:`_propagate`). ``None``: ``rtol`` throughout.
     """
 
     def __init__(self, problem: Problem, lo, hi, inst_step, window: int, rtol: float, passes: int = 50,
                  threads: int | None = None, outliers: int = 0, is_measurement=None, companion=None, group=None,
-                 restart=None):
+                 restart=None, slow=None):
         self.problem, self.lo, self.hi = problem, lo, hi
         self.window, self.rtol, self.passes = int(window), float(rtol), int(passes)
         self.threads = max(1, threads or os.cpu_count() or 1)
@@ -393,37 +449,37 @@ class TrackPropagation:
         self.companion = np.full(N, -1, np.int32) if companion is None else np.asarray(companion, np.int32)
         self.done_steps = 0
         self.seconds = 0.0
+        self.slow = (float(passes), 1.0) if slow is None else (float(slow[0]), float(slow[1]))
+        self.level_seconds = np.zeros(L)  # each level's tracking seconds so far (on whichever thread)
 
     @property
     def contractions(self) -> np.ndarray:
         return self.state[:, 2]
 
     def run(self, steps: int) -> None:
-        """The next ``steps`` time steps, every level."""
+        """The next ``steps`` time steps, every level (the levels dealt to the threads a chunk of
+        steps at a time, :func:`~fuzzloc.engine.chains.run_chains`)."""
         p = self.problem
         k0, k1 = self.done_steps, min(self.done_steps + int(steps), self.steps)
         t0 = time.perf_counter()
         L = self.lo.shape[0]
-        threads = min(self.threads, L) if p.instances >= 2000 else 1
-        shares = [np.arange(k, L, threads) for k in range(threads)]
+        threads = min(self.threads, L) if p.instances >= PARALLEL_INSTANCES else 1
 
-        def run(levels):
+        def run(l, a, b):
+            levels = np.array([l], np.int64)
             if self.outliers:
                 _relaxed_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                                 p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr,
                                 p.inc_inst, self.inst_step, self.step_ptr, self.step_inst, self.group, self.companion,
-                                self.window, k0, k1, self.rtol, self.passes, self.outliers, self.empty_at, self.empty,
-                                self.seg_start, self.restart, self.rs)
+                                self.window, a, b, self.rtol, self.passes, self.outliers, self.empty_at, self.empty,
+                                self.seg_start, self.restart, self.rs, self.slow)
                 return
             _track_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                           p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                          self.inst_step, self.step_ptr, self.step_inst, self.window, k0, k1, self.rtol, self.passes,
-                          self.empty_at, self.empty, self.seg_start, self.restart, self.rs)
+                          self.inst_step, self.step_ptr, self.step_inst, self.window, a, b, self.rtol, self.passes,
+                          self.empty_at, self.empty, self.seg_start, self.restart, self.rs, self.slow)
 
-        if len(shares) == 1:
-            run(shares[0])
-        else:
-            list(_pool(len(shares)).map(run, shares))
+        run_chains(run, L, k0, k1, threads, CHUNK_STEPS, _pool(threads) if threads > 1 else None, self.level_seconds)
         self.done_steps = k1
         self.seconds += time.perf_counter() - t0
 
