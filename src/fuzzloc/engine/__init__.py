@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import os
 
-import numpy as np
-
 from ..contractors import DEFAULT_RTOL, FixpointInfo
 from ..intervals import IntervalArray
+from .nesting import settle
 from .problem import POSE_KEYS, RELATIONS, build_problem
 from .propagate import EMPTY, RUNNING, Propagation
 
@@ -43,7 +42,7 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
     N = max(problem.instances, 1)
     limit = int(max_sweeps) * N
     if progress is None:  # one round: each level until its fixed point or its budget
-        if limit > 0 and not run.finished:
+        if limit > 0:  # (a level finished already is left as it is)
             run.run(limit)
     else:
         while not run.finished and run.contractions.max(initial=0) < limit:
@@ -57,9 +56,6 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
 
 def _unpack(problem, lo, hi, empty):
     """The box of the flat bounds ``lo``, ``hi`` (taken over, not copied), empty on the ``empty``
-    levels, made canonical at once; each variable's bounds a view of them."""
-    if empty.any():
-        lo[empty] = np.nan
-        hi[empty] = np.nan
-    flat = IntervalArray.wrap(lo, hi)
-    return {name: IntervalArray.wrap(l, h, check=False) for name, (l, h) in problem.unflatten(flat.lo, flat.hi).items()}
+    levels, made canonical at once (one compiled pass); each variable's bounds a view of them."""
+    settle(lo, hi, empty)
+    return {name: IntervalArray.wrap(l, h, check=False) for name, (l, h) in problem.unflatten(lo, hi).items()}

@@ -149,7 +149,8 @@ class Propagation:
         self.rtol = float(rtol)
         L, N = lo.shape[0], problem.instances
         self.base_lo, self.base_hi = lo.copy(), hi.copy()
-        self.queue = np.tile(np.arange(N, dtype=np.int32), (L, 1))
+        self.queue = np.empty((L, N), dtype=np.int32)
+        self.queue[...] = np.arange(N, dtype=np.int32)  # every instance, in order (np.tile costs more)
         self.inq = np.ones((L, N), dtype=np.uint8)
         self.state = np.zeros((L, 4), dtype=np.int64)
         self.state[:, 1] = N
@@ -194,11 +195,12 @@ class Propagation:
         threads = min(self.threads, len(running)) if p.instances * len(running) >= _PARALLEL_MIN_WORK else 1
 
         def run(levels, worker):
-            before = int(self.state[levels, 2].sum())
+            rows = slice(None) if threads <= 1 else levels  # one thread: no other level moves meanwhile
+            before = int(self.state[rows, 2].sum())
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
                         self.rtol, int(budget), self.inst_step)
-            self.thread_contractions[worker] += int(self.state[levels, 2].sum()) - before
+            self.thread_contractions[worker] += int(self.state[rows, 2].sum()) - before
 
         if threads <= 1:
             if len(running):
