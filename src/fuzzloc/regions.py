@@ -200,7 +200,7 @@ class _Relations:
                 blo, bhi = _ia(B.lo), _ia(B.hi)
                 c["sb1"], c["cb1"], c["sb2"], c["cb2"] = I.sin(blo), I.cos(blo), I.sin(bhi), I.cos(bhi)
                 self.use.add("bearing")
-        self.c = c
+        self.table, self.layout = _pack(c)
         # The pairs of each robot (as i or as j), for the first pass of its candidates.
         ends = np.concatenate([self.ei, self.ej])
         order = np.argsort(ends, kind="stable")
@@ -275,7 +275,7 @@ class _Relations:
         """Contract the items ``(cand, pair)`` on ``state``, and meet their results into ``out``."""
         ia = cand * self.n + self.ei[pair]  # flat (candidate, robot) of the pair's two ends
         ib = cand * self.n + self.ej[pair]
-        c = {k: _gather(v, cl[cand] * self.P + pair) for k, v in self.c.items()}
+        c = _unpack(self.layout, np.take(self.table, cl[cand] * self.P + pair, axis=1))
 
         def ends(k, idx):
             lo, hi = state[k]
@@ -315,14 +315,39 @@ class _Relations:
             _meet_at(out["heading"], ia, same_angle(th, _direction(dx, dy) - c["B"]))
 
 
-def _gather(v, idx):
-    """Entries ``idx`` of a per-(level, pair) constant: an array, an IntervalArray (0-d: the
-    same for all), or a tuple of them."""
-    if isinstance(v, tuple):
-        return tuple(_gather(w, idx) for w in v)
-    if isinstance(v, IntervalArray):
-        return v if v.ndim == 0 else _ia(v.lo[idx], v.hi[idx])
-    return v[idx]
+def _pack(c):
+    """The per-(level, pair) constants ``c`` (name -> array, IntervalArray or tuple of them) as
+    the rows of one table, gathered in one call per chunk of items; and the layout that
+    :func:`_unpack` rebuilds them by (a 0-d IntervalArray, the same for all, is kept as it is)."""
+    rows, layout = [], []
+    for name, v in c.items():
+        parts, kinds = (v if isinstance(v, tuple) else (v,)), []
+        for w in parts:
+            if isinstance(w, IntervalArray) and w.ndim == 0:
+                kinds.append(w)
+            elif isinstance(w, IntervalArray):
+                rows += [w.lo, w.hi]
+                kinds.append(2)
+            else:
+                rows.append(w)
+                kinds.append(1)
+        layout.append((name, isinstance(v, tuple), kinds))
+    return (np.stack(rows) if rows else np.zeros((0, 0))), layout
+
+
+def _unpack(layout, rows):
+    """The constants of :func:`_pack`'s ``layout`` from the gathered ``rows``."""
+    out, r = {}, 0
+    for name, is_tuple, kinds in layout:
+        parts = []
+        for kind in kinds:
+            if isinstance(kind, IntervalArray):
+                parts.append(kind)
+            else:
+                parts.append(_ia(rows[r], rows[r + 1]) if kind == 2 else rows[r])
+                r += kind
+        out[name] = tuple(parts) if is_tuple else parts[0]
+    return out
 
 
 def _meet_at(target, idx, v):
