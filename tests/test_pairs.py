@@ -247,6 +247,17 @@ def test_full_matrices_of_several_kinds_in_one_buffer_entry_by_entry(pairs):
     # the generic matrix without a diagonal keeps it missing, as one kind alone
     alone = dense_cuts("matrix", IntervalArray(lo[3], hi[3]), pairs)
     assert np.array_equal(np.diagonal(alone.lo, axis1=1, axis2=2), np.full((L, n), -np.inf))
+    # stacked bounds read through a strided view (levels first), some levels written empty whole
+    from fuzzloc.measurements import dense_of_stack
+
+    empty = np.array([False, True, False])
+    strided = [np.ascontiguousarray(b[:3].transpose(1, 0, 2)).transpose(1, 0, 2) for b in (lo, hi)]
+    assert not strided[0].flags.c_contiguous
+    again = dense_of_stack(kinds[:3], *strided, pairs, {"matrix": diag}, empty)
+    for f, g in zip(full, again):
+        want_lo, want_hi = f.lo.copy(), f.hi.copy()
+        want_lo[empty], want_hi[empty] = np.nan, np.nan
+        assert np.array_equal(g.lo, want_lo, equal_nan=True) and np.array_equal(g.hi, want_hi, equal_nan=True)
 
 
 def test_sparse_triples_are_the_dense_enumeration_in_the_same_order():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from functools import lru_cache
 
 from .constraints.triples import DEFAULT_BUDGET
 
@@ -31,7 +32,9 @@ def estimated_memory_mb(n: int, L: int, variables: int, entries: int | None = No
     return (matrices + max(chunks, tables)) / 2**20
 
 
+@lru_cache(maxsize=1)
 def _physical_memory_mb() -> float | None:
+    """The machine's memory, asked once (``sysconf`` reads the system each time, at times slowly)."""
     try:
         return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20
     except (ValueError, OSError, AttributeError):

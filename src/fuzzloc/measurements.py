@@ -124,36 +124,38 @@ def dense_stack(kinds, bounds, pairs, diagonals=None) -> list:
     return dense_of_stack(kinds, np.stack([b[0] for b in bounds]), np.stack([b[1] for b in bounds]), pairs, diagonals)
 
 
-def dense_of_stack(kinds, lo, hi, pairs, diagonals=None) -> list:
+def dense_of_stack(kinds, lo, hi, pairs, diagonals=None, empty=None) -> list:
     """:func:`dense_stack` of bounds stacked already, ``lo``, ``hi`` ``(K, L, E)`` (any strides): every
-    matrix written at once, its off-diagonal entries in one assignment per bound."""
+    matrix written in one compiled pass (:mod:`fuzzloc.engine.dense`), every entry of the ``empty``
+    levels ``(L,)`` (none by default) empty."""
+    from .engine.dense import dense_bounds  # compiled (numba), loaded with the first full matrices
+
+    kinds = tuple(kinds)
     K, L = lo.shape[:2]
     n = pairs.n
-    out_lo, out_hi = np.empty((K, L, n * n)), np.empty((K, L, n * n))
-    if pairs.complete:  # every off-diagonal entry, in (i, j) order: a view, no gather
-        _off_diagonal(out_lo, n)[...] = lo.reshape(K, L, n - 1, n)
-        _off_diagonal(out_hi, n)[...] = hi.reshape(K, L, n - 1, n)
-    else:  # the entries no pair stores are missing
-        fill_lo, fill_hi = _missing_bounds(tuple(kinds))
-        out_lo[...], out_hi[...] = fill_lo, fill_hi
-        out_lo[:, :, pairs.flat], out_hi[:, :, pairs.flat] = lo, hi
-    diag_lo, diag_hi = out_lo[:, :, :: n + 1], out_hi[:, :, :: n + 1]  # views of the entries (i, i)
-    given = {k: d for k, d in (diagonals or {}).items() if d is not None}
-    if not given:  # 0 for a measurement, missing for the generic matrix
-        d_lo, d_hi = _diagonal_bounds(tuple(kinds))
-        diag_lo[...], diag_hi[...] = d_lo, d_hi
-    else:
-        for k, kind in enumerate(kinds):
-            d = given.get(kind)
-            if d is not None:
-                diag_lo[k], diag_hi[k] = d.lo, d.hi
-            elif kind == "matrix":
-                diag_lo[k], diag_hi[k] = MISSING[kind].lo, MISSING[kind].hi
-            else:
-                diag_lo[k] = diag_hi[k] = 0.0
+    d_lo, d_hi = _diagonals(kinds, L, n, diagonals)
+    m_lo, m_hi = _missing_bounds(kinds)
+    empty = np.zeros(L, dtype=bool) if empty is None else np.asarray(empty, dtype=bool)
+    out_lo, out_hi = dense_bounds(lo, hi, pairs.flat, n, pairs.complete, d_lo, d_hi, m_lo.reshape(-1), m_hi.reshape(-1),
+                                  empty)
     shape = (L, n, n)
     return [IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
             for k in range(K)]
+
+
+def _diagonals(kinds, L, n, diagonals):
+    """The diagonal of each matrix, ``(K, 1, 1)`` or, with a given one (``diagonals``: kind -> ``(L, n)``
+    or None), ``(K, L, n)``: as given, else 0 for a measurement and missing for the generic matrix."""
+    given = {k: d for k, d in (diagonals or {}).items() if d is not None}
+    plain_lo, plain_hi = _diagonal_bounds(kinds)
+    if not given:
+        return plain_lo, plain_hi
+    d_lo, d_hi = np.empty((len(kinds), L, n)), np.empty((len(kinds), L, n))
+    d_lo[...], d_hi[...] = plain_lo, plain_hi
+    for k, kind in enumerate(kinds):
+        if kind in given:
+            d_lo[k], d_hi[k] = given[kind].lo, given[kind].hi
+    return d_lo, d_hi
 
 
 @lru_cache(maxsize=16)

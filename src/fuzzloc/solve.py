@@ -326,10 +326,7 @@ def _dense(plan, kinds, lo, hi, empty):
     diagonal = {k: diagonal_cuts(plan.scenario, plan.levels, k) for k in kinds}
     # (K, L, E) views of the result's matrices
     res_lo, res_hi = (b[:, :K * E].reshape(L, K, E).transpose(1, 0, 2) for b in (lo, hi))
-    full = dense_of_stack(kinds, res_lo, res_hi, plan.pairs, diagonal)
-    if empty.any():  # the diagonal too
-        for v in full:
-            v.lo[empty], v.hi[empty] = np.nan, np.nan
+    full = dense_of_stack(kinds, res_lo, res_hi, plan.pairs, diagonal, empty)  # the diagonal empty too on those levels
     ini_lo, ini_hi = plan.initial_stack
     return dict(zip(kinds, full)), dict(zip(kinds, dense_of_stack(kinds, ini_lo, ini_hi, plan.pairs, diagonal)))
 
