@@ -353,6 +353,10 @@ def render_plot(d):
                           f"{c['plot_s'] - c['bare_s']:.2f}"] for c in d["cases"]], align="lrrr")
     t2 = markdown_table(["process", "wall s (cpu)"], [[s["step"], f"{s['wall_s']:.2f} ({s['cpu_s']:.2f})"] for s in d["steps"]],
                         align="lr")
+    if "phases" in d:  # the figure's phases inside one process
+        t2 += "\n\n" + markdown_table(["the figure's phase (paper-example-4, one process)", "s"],
+                                       [[k, f"{v:.0f}" if k == "boxes" else f"{v:.3f}"] for k, v in d["phases"].items()],
+                                       align="lr")
     return ("## Whole-process time of `fuzzloc localize ... --plot`\n\n"
             f"Command: {_run_cmd('plot')} (`bench/plot_speed.py`, or `.venv/bin/python -m bench.plot_speed` for a printout). "
             + " ".join(p.replace("\n", " ") for p in _doc_paragraphs(plot_speed.__doc__, 1).split("\n\n")
@@ -570,12 +574,14 @@ def targets(R) -> str:
         c = p["cases"][0]
         st = {s["step"]: s["wall_s"] for s in p["steps"]}
         ok = c["plot_s"] <= 2
-        mpl = st.get("import matplotlib.pyplot (Agg)", float("nan"))
+        mpl = st.get("import matplotlib.figure and its Agg canvas", float("nan"))
         eng = st.get("load the compiled engine (with its imports)", float("nan"))
+        ph = {k: p.get("phases", {}).get(k, float("nan")) for k in ("pavings", "build the figure", "savefig (draw, PNG)")}
         cause = "" if ok else (
             f"{c['plot_s'] - 2:.2f} s over. Without --plot the same command takes {c['bare_s']:.2f} s (a process that only "
-            f"loads the engine: {eng:.2f} s); the figure adds {c['plot_s'] - c['bare_s']:.2f} s, of which importing "
-            f"matplotlib.pyplot is {mpl:.2f} s in a process of its own and the rest the pavings and drawing.")
+            f"loads the engine: {eng:.2f} s); the figure adds {c['plot_s'] - c['bare_s']:.2f} s: importing matplotlib "
+            f"{mpl:.2f} s in a process of its own; in one process, the pavings {ph['pavings']:.2f} s, building the figure "
+            f"{ph['build the figure']:.2f} s, drawing and saving it {ph['savefig (draw, PNG)']:.2f} s.")
         rows.append(["7. `fuzzloc localize examples/paper-example-4.json --plot g.png`, whole process, at most 2 s",
                      f"{c['plot_s']:.2f} s", _yes(ok), cause])
     # 8. campaigns

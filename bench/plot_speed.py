@@ -11,8 +11,12 @@ simulated 10-robot group of bearings and distances (``--constraints br,dist,brdi
 Where the time of a whole process goes is told by the same best-of runs of smaller
 processes: the interpreter alone (``python -c pass``), importing the CLI
 (``import fuzzloc.cli``), loading the compiled engine from numba's cache
-(``python -m fuzzloc.engine.warm``, imports included) and importing matplotlib's pyplot
-with the Agg backend.
+(``python -m fuzzloc.engine.warm``, imports included) and importing what the figure draws
+with (``matplotlib.figure`` and its Agg canvas; no pyplot). The figure's own phases are
+timed inside one process per repeat, after ``localize`` of the paper's example 4 (best of
+the repeats): importing matplotlib, the pavings of every consistent level at the CLI's
+default depth (``fuzzloc.regions.pavings``), building the figure from them and saving it
+(``savefig``, PNG at 130 dpi, as the CLI does).
 """
 
 from __future__ import annotations
@@ -52,12 +56,52 @@ def best(cmd, repeat):
     return min(timed(cmd) for _ in range(repeat))
 
 
+#: what the localization figure imports (fuzzloc.plot: a Figure on its own Agg canvas)
+MPL_IMPORT = "import matplotlib.figure, matplotlib.backends.backend_agg, matplotlib.collections"
+
 STEPS = [
     ("interpreter alone", [sys.executable, "-c", "pass"]),
     ("import fuzzloc.cli", [sys.executable, "-c", "import fuzzloc.cli"]),
     ("load the compiled engine (with its imports)", [sys.executable, "-m", "fuzzloc.engine.warm"]),
-    ("import matplotlib.pyplot (Agg)", [sys.executable, "-c", "import matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot"]),
+    ("import matplotlib.figure and its Agg canvas", [sys.executable, "-c", MPL_IMPORT]),
 ]
+
+#: the CLI's default --paving-depth
+PAVING_DEPTH = 6
+#: one process: localize, then the figure's phases, timed; prints them as JSON
+PHASES = f"""
+import json, sys, time
+import numpy as np
+import fuzzloc
+import fuzzloc.plot as P
+res = fuzzloc.localize(fuzzloc.load_scenario("examples/paper-example-4.json"), levels=(0.2, 0.4, 0.6, 0.8, 1.0))
+t = {{}}
+t0 = time.perf_counter()
+{MPL_IMPORT}
+t["import matplotlib"] = time.perf_counter() - t0
+levels = np.flatnonzero(res.ok_levels).tolist()
+t0 = time.perf_counter()
+pv = P.pavings(res, levels=levels, depth={PAVING_DEPTH})
+t["pavings"] = time.perf_counter() - t0
+P.pavings = lambda *a, **k: pv  # the figure draws these
+t0 = time.perf_counter()
+fig = P.localization_figure(res, paving_depth={PAVING_DEPTH})
+t["build the figure"] = time.perf_counter() - t0
+t0 = time.perf_counter()
+fig.savefig(sys.argv[1], dpi=130)
+t["savefig (draw, PNG)"] = time.perf_counter() - t0
+t["boxes"] = len(pv)
+print(json.dumps(t))
+"""
+
+
+def phases(repeat, fig) -> dict:
+    """The best seconds of each phase of the figure over ``repeat`` processes (:data:`PHASES`)."""
+    runs = []
+    for _ in range(repeat):
+        p = subprocess.run([sys.executable, "-c", PHASES, fig], cwd=ROOT, capture_output=True, text=True, check=True)
+        runs.append(json.loads(p.stdout.strip().splitlines()[-1]))
+    return {k: min(r[k] for r in runs) for k in runs[0]}
 
 
 def run(repeat=3) -> dict:
@@ -78,6 +122,7 @@ def run(repeat=3) -> dict:
             w_plot, c_plot = best(base + ["--plot", fig], repeat)
             w_bare, c_bare = best(base, repeat)
             out["cases"].append({"case": name, "plot_s": w_plot, "plot_cpu_s": c_plot, "bare_s": w_bare, "bare_cpu_s": c_bare})
+        out["phases"] = phases(repeat, fig)
     for name, cmd in STEPS:
         w, c = best(cmd, repeat)
         out["steps"].append({"step": name, "wall_s": w, "cpu_s": c})
@@ -98,6 +143,9 @@ def main(argv=None):
         print(f"{r['case']:32s} {r['plot_s']:8.2f} s (cpu {r['plot_cpu_s']:5.2f}) {r['bare_s']:8.2f} s (cpu {r['bare_cpu_s']:5.2f})")
     for r in res["steps"]:
         print(f"{r['step']:48s} {r['wall_s']:6.2f} s (cpu {r['cpu_s']:5.2f})")
+    print("the figure's phases in one process (paper example 4, best of the repeats):")
+    for k, v in res["phases"].items():
+        print(f"  {k:46s} {v:6.0f}" if k == "boxes" else f"  {k:46s} {v:6.3f} s")
 
 
 if __name__ == "__main__":
