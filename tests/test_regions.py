@@ -254,3 +254,29 @@ def test_localization_figure_writes_a_png(tmp_path, depth):
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+@pytest.mark.parametrize("case", ["paper-example-4", "bearings"])
+def test_localization_figure_keeps_its_texts_inside_and_the_colour_bar_beside(case):
+    """The fixed layout: every label, tick label and the title lie inside the figure, and the
+    colour bar stands right of the (equal-aspect) axes, as tall."""
+    import pathlib
+
+    from fuzzloc.plot import localization_figure
+    from fuzzloc.scenario import load_scenario
+
+    if case == "paper-example-4":
+        sc = load_scenario(pathlib.Path(__file__).resolve().parents[1] / "examples" / "paper-example-4.json")
+        res = localize(sc, levels=(0.2, 0.6))
+    else:
+        res = _group(5, 1, n=6, reference=0)
+    fig = localization_figure(res, paving_depth=2)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    ax, cax = fig.axes[0], fig.axes[1]
+    page = fig.bbox
+    for a in (ax, cax):  # the drawn tick labels, axis labels and title of each
+        e = a.get_tightbbox(renderer)
+        assert page.x0 - 1 <= e.x0 and e.x1 <= page.x1 + 1 and page.y0 - 1 <= e.y0 and e.y1 <= page.y1 + 1, (a, e)
+    a, c = ax.get_position(), cax.get_position()
+    assert c.x0 > a.x1 and c.x1 < 1 and np.isclose(c.y0, a.y0) and np.isclose(c.height, a.height)
