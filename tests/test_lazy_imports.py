@@ -63,3 +63,13 @@ def test_localize_with_a_figure_imports_matplotlib_but_not_pyplot(tmp_path):
             "print(json.dumps([m in sys.modules for m in ('matplotlib', 'matplotlib.pyplot', 'fuzzloc.track', 'fuzzloc.campaign')]))")
     assert json.loads(_python(code)) == [True, False, False, False]
     assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_stand_in_assigned_to_a_late_name_replaces_it(monkeypatch):
+    import fuzzloc
+    from fuzzloc.track import track
+
+    monkeypatch.setattr(fuzzloc, "track", len)
+    assert fuzzloc.track is len
+    monkeypatch.undo()
+    assert fuzzloc.track is track

@@ -44,30 +44,50 @@ def __dir__():
     return sorted(set(globals()) | set(__all__))
 
 
+def _track():
+    from .track import track
+
+    return track
+
+
+def _simulate_motion():
+    from .simulate_motion import simulate_motion
+
+    return simulate_motion
+
+
+class _Function:
+    """A function of the package imported on first use from the submodule of the same name.
+
+    Importing that submodule binds the module to the package's name: the function stays;
+    any other value assigned (a test's stand-in) replaces it.
+    """
+
+    def __init__(self, load):
+        self.load = load
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, package, owner=None):
+        if package is None:
+            return self
+        value = package.__dict__.get(self.name)
+        return self.load() if value is None or isinstance(value, _types.ModuleType) else value
+
+    def __set__(self, package, value):
+        package.__dict__[self.name] = value
+
+    def __delete__(self, package):
+        package.__dict__.pop(self.name, None)
+
+
 class _Package(_types.ModuleType):
     """This package: ``fuzzloc.track`` and ``fuzzloc.simulate_motion`` are the functions,
-    imported on first use, though the package holds modules of the same names (importing
-    them binds the module here: the function stays)."""
+    though it holds modules of the same names (and tracking imports the compiled engine)."""
 
-    @property
-    def track(self):
-        from .track import track
-
-        return track
-
-    @track.setter
-    def track(self, module):
-        pass  # the import system binding the submodule fuzzloc.track
-
-    @property
-    def simulate_motion(self):
-        from .simulate_motion import simulate_motion
-
-        return simulate_motion
-
-    @simulate_motion.setter
-    def simulate_motion(self, module):
-        pass
+    track = _Function(_track)
+    simulate_motion = _Function(_simulate_motion)
 
 
 _sys.modules[__name__].__class__ = _Package
