@@ -276,3 +276,34 @@ def test_sparse_triples_are_the_dense_enumeration_in_the_same_order():
             assert all(np.array_equal(a, b) for a, b in zip(dense, sparse)), (trial, n)
             e, k = sparse
             assert (pairs.find(pairs.ei[e], k) >= 0).all() and (pairs.find(pairs.ej[e], k) >= 0).all()
+
+
+@pytest.mark.parametrize("pairs", [Pairs(5), Pairs(5, [0, 1, 3], [2, 4, 1])], ids=["all pairs", "some pairs"])
+def test_initial_cuts_in_pair_form_are_the_full_matrices_at_the_pairs_bit_for_bit(pairs):
+    """The compiled scatter of the measured entries (and the distances' [0, inf)) gives the doubles
+    of the full matrices built by numpy, gathered at the stored pairs; the measured masks are the
+    stored pairs with an entry."""
+    from fuzzloc.fuzzy import crisp, gfn, interval_fn, tfn
+    from fuzzloc.measurements import initial_cuts
+    from fuzzloc.scenario import Scenario
+
+    n = pairs.n
+    rng = np.random.default_rng(11)
+    mats = {k: np.full((n, n), None, dtype=object) for k in ("azimuth", "distance", "matrix")}
+    for (i, j), u in zip(np.ndindex(n, n), rng.random(n * n)):
+        if i != j and u < 0.7:
+            mats["azimuth"][i, j] = gfn(float(rng.uniform(-3, 3)), 0.1, 0.2)
+        if i != j and u < 0.8:  # lower bounds below 0, at -0.0, and a cut below 0 (empty once intersected)
+            mats["distance"][i, j] = [tfn(-1.0, 0.5, 2.0), interval_fn(-0.0, 1.0), crisp(-0.5), gfn(3.0, 1.0, 0.5)][(i + j) % 4]
+        if u < 0.5:  # the generic matrix, its diagonal too
+            mats["matrix"][i, j] = tfn(-1.0, float(i), 5.0)
+    sc = Scenario(n, **mats)
+    levels = np.array([0.1, 0.5, 1.0])
+    cuts, measured = initial_cuts(sc, levels, list(mats), pairs)
+    for kind, full in measurement_matrices(sc, levels, list(mats)).items():
+        want = pairs.gather(full.cuts)
+        assert np.array_equal(cuts[kind].lo.view(np.int64), want.lo.view(np.int64)), kind
+        assert np.array_equal(cuts[kind].hi.view(np.int64), want.hi.view(np.int64)), kind
+        has = np.array([mats[kind][i, j] is not None for i, j in zip(pairs.ei, pairs.ej)])
+        assert np.array_equal(measured[kind], has), kind
+    assert np.isnan(cuts["distance"].lo).any() and (np.signbit(cuts["distance"].lo) & (cuts["distance"].lo == 0)).sum() == 0

@@ -72,31 +72,15 @@ def pair_cuts(scenario, lv, names, pairs):
     measured = np.zeros((K, E), dtype=bool)
     given = [(k, e) for k, e in ((k, scenario.entries(m)) for k, m in enumerate(names) if scenario.has(m)) if len(e)]
     if given:
+        from .engine.scatter import scatter_entries  # compiled (numba), loaded with the first cuts
+
         c = FuzzyEntries.joint_cuts([e for _, e in given], lv)  # every matrix's entries in one computation
-        rows = np.repeat(np.array([k for k, _ in given]), [len(e) for _, e in given])
-        pos = pairs.find(np.concatenate([e.i for _, e in given]), np.concatenate([e.j for _, e in given]))
-        c_lo, c_hi = c.lo, c.hi
-        if (pos < 0).any():  # the generic matrix's diagonal is not stored
-            stored = pos >= 0
-            rows, pos, c_lo, c_hi = rows[stored], pos[stored], c_lo[:, stored], c_hi[:, stored]
-        lo[rows, :, pos], hi[rows, :, pos] = c_lo.T, c_hi.T
-        measured[rows, pos] = True
-        if "distance" in names:  # distances are >= 0 (a missing one is [0, inf) already: unchanged)
-            _nonnegative(lo, hi, names.index("distance"))
+        starts = np.array([0] + [len(e) for _, e in given]).cumsum()
+        ei, ej = (np.concatenate([getattr(e, a) for _, e in given]) for a in "ij")
+        scatter_entries(lo, hi, measured, c.lo, c.hi, starts, np.array([k for k, _ in given]), ei, ej, pairs.n, pairs.flat,
+                        names.index("distance") if "distance" in names else -1)
     cuts = {m: IntervalArray.wrap(lo[k], hi[k], check=False) for k, m in enumerate(names)}  # canonical cuts
     return cuts, dict(zip(names, measured)), (lo, hi)
-
-
-def _nonnegative(lo, hi, k):
-    """Matrix ``k`` of the buffers intersected with ``[0, inf)`` in place (:func:`~fuzzloc.intervals.intersect`'s
-    operations: the same doubles)."""
-    d_lo = np.maximum(lo[k], _NONNEG.lo)  # nan (empty) propagates
-    d_hi = np.minimum(hi[k], _NONNEG.hi)
-    with np.errstate(invalid="ignore"):
-        disjoint = d_lo > d_hi
-    if disjoint.any():
-        d_lo[disjoint] = d_hi[disjoint] = np.nan
-    lo[k], hi[k] = d_lo, d_hi
 
 
 @lru_cache(maxsize=16)
