@@ -113,13 +113,33 @@ def triangle(lo, hi, a):
 
 
 @_jit
+def _sin_keeps_difference(tl, th, sl, sh, al, ah, bl, bh):
+    """Whether ``sin s in T`` cannot narrow ``A`` or ``B`` through ``S = A − B`` (so that the
+    inverse sine need not be evaluated): ``A − B`` projected back from ``S' ⊆ S`` narrows one of
+    them only if ``S'`` lost more than ``m = min(w(A), w(B))`` on a side; and ``S'``, the hull of
+    ``{s in S : sin s in T}``, loses less when the points ``S.lo + m'`` and ``S.hi − m'``
+    (``m' < m`` by a margin over rounding) satisfy the relation."""
+    mag = max(abs(sl), abs(sh))
+    m = min(ah - al, bh - bl) * (1.0 - 2.0**-30) - 2.0**-50 * mag
+    if not m > 0.0 or not mag < INF:
+        return False
+    pl, ph = A.sin(sl + m, sl + m)
+    ql, qh = A.sin(sh - m, sh - m)
+    return tl <= pl and ph <= th and tl <= ql and qh <= th
+
+
+@_jit
 def _los_side(lo, hi, ql, qh, fl, fh, sl, sh, va, vb, vd):
     """One side ``sin(α_va − α_vb) d_vd`` of the law of sines projected back from ``Q``: ``d``, then
-    ``α_va``, ``α_vb`` through the sine (``F``, ``S``: the sine and difference it was evaluated at)."""
+    ``α_va``, ``α_vb`` through the sine (``F``, ``S``: the sine and difference it was evaluated at).
+    Most of the time the sine's narrowing cannot reach the azimuths (:func:`_sin_keeps_difference`),
+    and the inverse sine is skipped."""
     tl, th, dl, dh = R.bwd_mul(ql, qh, fl, fh, lo[vd], hi[vd])
     if not put(lo, hi, vd, dl, dh):
         return False
-    sl, sh = _bwd_sin_if(tl, th, fl, fh, sl, sh)
+    if not _narrowed(tl, th, fl, fh) or _sin_keeps_difference(tl, th, sl, sh, lo[va], hi[va], lo[vb], hi[vb]):
+        return True
+    sl, sh = R.bwd_sin(tl, th, sl, sh)
     xl, xh, yl, yh = R.bwd_sub(sl, sh, lo[va], hi[va], lo[vb], hi[vb])
     return put(lo, hi, va, xl, xh) and put(lo, hi, vb, yl, yh)
 
