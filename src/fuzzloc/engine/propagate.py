@@ -60,9 +60,9 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     contractions; ``state`` = [head, count, contractions, status]. A variable that moved wakes
     only the instances ``w`` with ``step_lo <= inst_step[w] <= step_hi`` (a window of time steps
     when tracking; every instance of a still group is at step 0). Given ``still`` (any value),
-    only the relations of a group standing still are dispatched: numba prunes the branch of an
-    argument left ``None`` at compile time, so the static engine is compiled without the motion
-    and shaving kernels."""
+    only the relations of a group standing still are dispatched, and the steps are not read:
+    numba prunes the branch of an argument left ``None`` at compile time, so the static engine
+    is compiled without the motion and shaving kernels."""
     N = queue.shape[0]
     head, count, done = state[0], state[1], 0
     status = RUNNING
@@ -93,7 +93,7 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
             base_hi[v] = hi[v]
             for p in range(inc_ptr[v], inc_ptr[v + 1]):
                 w = inc_inst[p]
-                if inq[w] == 0 and step_lo <= inst_step[w] <= step_hi:
+                if inq[w] == 0 and (still is not None or step_lo <= inst_step[w] <= step_hi):
                     inq[w] = 1
                     tail = head + count
                     queue[tail - N if tail >= N else tail] = w
