@@ -83,6 +83,7 @@ def speed(root, duration=2000.0, restart=True) -> dict:
             "live_steps": live, "live_real_s": live * dt, "live_track_s": live_s, "live_ratio": live * dt / live_s,
             "round_steps": rounds[0][0] if rounds else None, "odometry": int(len(motion.odo_t)),
             "measurements": int(len(motion.meas_t)), "contractions": res.info.get("contractions"),
+            "level_seconds": res.info.get("level_seconds"), "level_contractions": res.info.get("level_contractions"),
             "nodes": res.info.get("nodes"), **rep}
 
 
@@ -191,7 +192,8 @@ def _short(name) -> str:
 def _speed_table(runs) -> str:
     head = ["dataset", "levels", "window", "restarts", "real time s", "tracking s", "faster than real time",
             "steps with a level ok", "their real time s", "tracking them s", "faster", "import s (read files, build, parse)",
-            "nodes", "contractions", "first empty at s (by level)", "steps ok (by level)", "restarts (by level)"]
+            "nodes", "contractions", "tracking s (by level, each on whichever thread)", "first empty at s (by level)",
+            "steps ok (by level)", "restarts (by level)"]
     rows, inside = [], []
     for s in runs:
         first = " / ".join("-" if f is None else f"{f:.1f}" for f in s["first_empty"])
@@ -200,11 +202,12 @@ def _speed_table(runs) -> str:
                      f"{s['ratio']:.0f}x", f"{s['live_steps']} of {s['steps']}", f"{s['live_real_s']:.0f}",
                      f"{s['live_track_s']:.1f}", f"{s['live_ratio']:.0f}x",
                      f"{s['read_s'] + s['import_s'] + s['parse_s']:.1f} ({s['read_s']:.1f}, {s['import_s']:.1f}, "
-                     f"{s['parse_s']:.1f})", s["nodes"], f"{s['contractions']:.3g}", first,
+                     f"{s['parse_s']:.1f})", s["nodes"], f"{s['contractions']:.3g}",
+                     " / ".join(f"{t:.1f}" for t in s.get("level_seconds") or []), first,
                      " / ".join(str(k) for k in s["ok"]), " / ".join(str(k) for k in s.get("restarts", []))])
         inside.append([on] + [_pct(x) for x in s["inside"]])
     inside = markdown_table(["restarts"] + [f"inside r = {l:g}" for l in runs[0]["levels"]], inside)
-    return markdown_table(head, rows, align="lrrlrrrrrrrrrrlll") + "\n\nThe truth inside its box on those runs:\n\n" + inside
+    return markdown_table(head, rows, align="lrrlrrrrrrrrrrllll") + "\n\nThe truth inside its box on those runs:\n\n" + inside
 
 
 def target_rows(d) -> list:

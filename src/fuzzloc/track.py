@@ -44,7 +44,7 @@ DEFAULT_LEVELS = (0.0, 0.25, 0.5, 0.75)
 TRACK_RTOL = 1e-3
 #: a step still propagating after this many passes over its window is converging slowly (bounds
 #: creeping a few tenths of a percent a pass), and from there on only moves of ``TRACK_SLOW_FACTOR``
-#: times ``rtol`` wake: MRCLAM Dataset 7 whole, 5 levels, 22 % fewer contractions (at r = 0.75, whose
+#: times ``rtol`` wake: MRCLAM Dataset 7 whole, 5 levels, 20 % fewer contractions (at r = 0.75, whose
 #: cuts miss the truth and whose steps converge slowly towards empty, 33 %), box sides within 0.2 %
 TRACK_SLOW_PASSES = 3
 TRACK_SLOW_FACTOR = 10.0
@@ -512,7 +512,9 @@ def assemble(motion, plan, run) -> TrackResult:
         landmarks = np.stack([(lx.lo[0] + lx.hi[0]) / 2, (ly.lo[0] + ly.hi[0]) / 2], axis=1)
     info = {"dt": plan.dt, "outliers": run.outliers, "window": "all" if plan.window is None else int(plan.window), "nodes": int(plan.nodes),
             "instances": int(run.problem.instances), "contractions": int(run.contractions.sum()),
-            "seconds": round(run.seconds, 6), "reference": None if plan.world else int(plan.reference),
+            "seconds": round(run.seconds, 6), "level_seconds": [round(float(t), 6) for t in run.level_seconds],
+            "level_contractions": [int(c) for c in run.contractions],
+            "reference": None if plan.world else int(plan.reference),
             "shaved_nodes": int(plan.shaved_nodes), "restart": plan.restart, "restarts": run.restarts}
     if run.outliers:
         info["outlier_unit"] = plan.outlier_unit

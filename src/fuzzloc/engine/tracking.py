@@ -35,6 +35,7 @@ __all__ = ["TrackPropagation", "durations", "CHUNK_STEPS"]
 CHUNK_STEPS = 16
 #: smaller problems run on one thread (a thread's start costs more than they do)
 PARALLEL_INSTANCES = 2000
+_NEVER = np.iinfo(np.int64).max  # the first step of a variable no instance holds
 
 
 @njit(cache=True, error_model="numpy")
@@ -336,6 +337,38 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
                 seg_start[l] = k + 1
 
 
+@njit(cache=True, error_model="numpy")
+def _step_tables(inc_ptr, inc_inst, inst_step, steps):
+    """From the incidence (variable -> instances): the first and last step holding each variable
+    (``int64`` max and -1 for none), and the CSR ``step -> variables its instances hold``, each
+    once, in increasing order (a counting sort by step: one pass to count, one to fill)."""
+    V = inc_ptr.shape[0] - 1
+    first = np.full(V, _NEVER, np.int64)
+    last = np.full(V, -1, np.int64)
+    seen = np.full(steps, -1, np.int64)  # the last variable counted at each step
+    ptr = np.zeros(steps + 1, np.int64)
+    for v in range(V):
+        for p in range(inc_ptr[v], inc_ptr[v + 1]):
+            k = inst_step[inc_inst[p]]
+            first[v], last[v] = min(first[v], k), max(last[v], k)
+            if seen[k] != v:
+                seen[k] = v
+                ptr[k + 1] += 1
+    for k in range(steps):
+        ptr[k + 1] += ptr[k]
+    fill = ptr[:-1].copy()
+    out = np.empty(ptr[steps], np.int64)
+    seen[:] = -1
+    for v in range(V):
+        for p in range(inc_ptr[v], inc_ptr[v + 1]):
+            k = inst_step[inc_inst[p]]
+            if seen[k] != v:
+                seen[k] = v
+                out[fill[k]] = v
+                fill[k] += 1
+    return first, last, ptr, out
+
+
 #: a variable held by the instances of more steps than this (a landmark) is tested at every restart;
 #: one held over fewer is listed at each boundary it crosses (at most this many entries each)
 _LONG_LIVED = 8
@@ -348,31 +381,16 @@ def _restart_tables(problem: Problem, inst_step, lo, hi, free, steps):
     variable, the CSR ``step -> variables its instances hold`` (``sv_ptr``, ``sv``), and the CSR
     ``boundary r -> the other variables held before r and from r on`` (``cross_ptr``, ``cross``).
     ``free = None``: empty tables of the same types (no restart; one compiled version)."""
-    V = lo.shape[1]
     if free is None:
         z, zi = np.zeros(0), np.zeros(0, np.int64)
         none = np.zeros((lo.shape[0], 0))
         return (none, none, z, z, zi, zi, zi, np.zeros(steps + 1, np.int64), zi, np.zeros(steps + 2, np.int64), zi)
-    count = np.diff(problem.inc_ptr)
-    var = np.repeat(np.arange(V, dtype=np.int64), count)
-    st = np.asarray(inst_step, np.int64)[problem.inc_inst]  # by variable (the incidence's order)
-    first = np.full(V, np.iinfo(np.int64).max, np.int64)
-    last = np.full(V, -1, np.int64)
-    held = count > 0
-    if held.any():
-        starts = problem.inc_ptr[:-1][held]
-        first[held], last[held] = np.minimum.reduceat(st, starts), np.maximum.reduceat(st, starts)
-    # each (step, variable) once, by step: a stable sort by step keeps the variables in order, and
-    # a variable's repeats within a step next to each other (4x faster than np.unique of a key)
-    order = np.argsort(st.astype(np.int32), kind="stable")
-    s, v = st[order], var[order]
-    once = np.r_[True, (s[1:] != s[:-1]) | (v[1:] != v[:-1])]
-    sv_ptr = np.searchsorted(s[once], np.arange(steps + 1)).astype(np.int64)
+    first, last, sv_ptr, sv = _step_tables(problem.inc_ptr, problem.inc_inst, np.asarray(inst_step, np.int32), steps)
     free_lo, free_hi = (np.asarray(f, float) for f in free)
     span = np.flatnonzero(first < last).astype(np.int64)
     long_lived = last[span] - first[span] > _LONG_LIVED
     cross_ptr, cross = _crossings(span[~long_lived], first, last, steps)
-    return (lo.copy(), hi.copy(), free_lo, free_hi, span[long_lived], first, last, sv_ptr, v[once], cross_ptr, cross)
+    return (lo.copy(), hi.copy(), free_lo, free_hi, span[long_lived], first, last, sv_ptr, sv, cross_ptr, cross)
 
 
 def _crossings(vs, first, last, steps):
