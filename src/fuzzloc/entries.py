@@ -234,8 +234,10 @@ class FuzzyEntries:
         if len(parts) == 1:
             p = parts[0]
             return family_cuts(p.family, p.params, p.others, lv)
-        ends = list(itertools.accumulate(len(p) for p in parts))
-        others = {k + e - len(p): v for p, e in zip(parts, ends) for k, v in p.others.items()}
+        others = {}
+        if any(p.others for p in parts):  # objects, by their index among all the entries
+            ends = itertools.accumulate(len(p) for p in parts)
+            others = {k + e - len(p): v for p, e in zip(parts, ends) for k, v in p.others.items()}
         family = np.concatenate([p.family for p in parts]) if parts else np.zeros(0, np.int8)
         params = np.concatenate([p.params for p in parts]) if parts else np.zeros((0, 4))
         return family_cuts(family, params, others, lv)

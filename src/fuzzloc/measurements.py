@@ -111,7 +111,7 @@ def dense_stack(kinds, bounds, pairs, diagonals=None) -> list:
 def dense_of_stack(kinds, lo, hi, pairs, diagonals=None, empty=None) -> list:
     """:func:`dense_stack` of bounds stacked already, ``lo``, ``hi`` ``(K, L, E)`` (any strides): every
     matrix written in one compiled pass (:mod:`fuzzloc.engine.dense`), every entry of the ``empty``
-    levels ``(L,)`` (none by default) empty."""
+    levels (none by default; ``(L,)`` for every matrix, or ``(K, L)``) empty."""
     from .engine.dense import dense_bounds  # compiled (numba), loaded with the first full matrices
 
     kinds = tuple(kinds)
@@ -119,9 +119,11 @@ def dense_of_stack(kinds, lo, hi, pairs, diagonals=None, empty=None) -> list:
     n = pairs.n
     d_lo, d_hi = _diagonals(kinds, L, n, diagonals)
     m_lo, m_hi = _missing_bounds(kinds)
-    empty = np.zeros(L, dtype=bool) if empty is None else np.asarray(empty, dtype=bool)
+    emptied = np.zeros((K, L), dtype=bool)
+    if empty is not None:
+        emptied[...] = empty
     out_lo, out_hi = dense_bounds(lo, hi, pairs.flat, n, pairs.complete, d_lo, d_hi, m_lo.reshape(-1), m_hi.reshape(-1),
-                                  empty)
+                                  emptied)
     shape = (L, n, n)
     return [IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
             for k in range(K)]

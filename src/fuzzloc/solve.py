@@ -99,13 +99,14 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     _check_names(constraints)
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
-    lv = np.asarray(sorted(float(r) for r in levels), dtype=float)
-    if lv.size == 0:
+    values = sorted(map(float, levels))  # a few floats: checked in Python, faster than numpy passes
+    if not values:
         raise ValueError("no level given")
-    if lv[0] < 0 or lv[-1] > 1 or np.isnan(lv).any():
-        raise ValueError(f"levels must lie in [0, 1], got {lv.tolist()}")
-    if (lv[1:] == lv[:-1]).any():  # sorted: a repeated level is next to itself
-        raise ValueError(f"levels must be distinct, got {lv.tolist()}")
+    if values[0] < 0 or values[-1] > 1 or any(v != v for v in values):  # v != v: nan
+        raise ValueError(f"levels must lie in [0, 1], got {values}")
+    if any(a == b for a, b in zip(values, values[1:])):  # sorted: a repeated level is next to itself
+        raise ValueError(f"levels must be distinct, got {values}")
+    lv = np.array(values, dtype=float)
     lv.setflags(write=False)
     if poses and pose_matrices is not None:
         pose_matrices = tuple(pose_matrices)
@@ -318,17 +319,19 @@ def _copied(lo, hi) -> IntervalArray:
 def _dense(plan, kinds, lo, hi, empty):
     """The full matrices of the result's nested bounds ``lo``, ``hi`` (``(L, total)``, the matrices
     of ``kinds`` first, ``E`` entries each; empty on the ``empty`` levels, every entry) and of the
-    initial cuts, each kind in one scatter."""
+    initial cuts, all in one scatter."""
     if not kinds:
         return {}, {}
     K, L, E = len(kinds), len(plan.levels), len(plan.pairs)
     assert tuple(kinds) == tuple(plan.initial), "the matrices in the order of the initial cuts"
     diagonal = {k: diagonal_cuts(plan.scenario, plan.levels, k) for k in kinds}
-    # (K, L, E) views of the result's matrices
-    res_lo, res_hi = (b[:, :K * E].reshape(L, K, E).transpose(1, 0, 2) for b in (lo, hi))
-    full = dense_of_stack(kinds, res_lo, res_hi, plan.pairs, diagonal, empty)  # the diagonal empty too on those levels
-    ini_lo, ini_hi = plan.initial_stack
-    return dict(zip(kinds, full)), dict(zip(kinds, dense_of_stack(kinds, ini_lo, ini_hi, plan.pairs, diagonal)))
+    # the result's matrices (K, L, E), then the initial cuts' (their buffers)
+    stacks = [np.concatenate([b[:, :K * E].reshape(L, K, E).transpose(1, 0, 2), initial])
+              for b, initial in zip((lo, hi), plan.initial_stack)]
+    emptied = np.zeros((2 * K, L), dtype=bool)
+    emptied[:K] = empty  # the result's empty levels, the diagonal too
+    full = dense_of_stack(kinds * 2, *stacks, plan.pairs, diagonal, emptied)
+    return dict(zip(kinds, full[:K])), dict(zip(kinds, full[K:]))
 
 
 def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS,

@@ -21,13 +21,14 @@ def dense_bounds(lo, hi, flat, n, complete, d_lo, d_hi, m_lo, m_hi, empty):
     ``flat`` ``(E,)``: the entry ``i n + j`` of each pair; ``complete``: every off-diagonal entry is a
     pair (none is left missing); ``d_lo``, ``d_hi`` ``(K, 1 or L, 1 or n)``: the diagonal of each
     matrix (broadcast over the levels or the robots where of size 1); ``m_lo``, ``m_hi`` ``(K,)``: the
-    bounds of a missing entry of each matrix; ``empty`` ``(L,)``: levels written empty (nan) whole.
+    bounds of a missing entry of each matrix; ``empty`` ``(K, L)``: the levels of each matrix written
+    empty (nan) whole.
     """
     K, L, E = lo.shape
     out_lo, out_hi = np.empty((K, L, n * n)), np.empty((K, L, n * n))
     for k in range(K):
         for l in range(L):
-            if empty[l]:
+            if empty[k, l]:
                 out_lo[k, l, :] = np.nan
                 out_hi[k, l, :] = np.nan
                 continue

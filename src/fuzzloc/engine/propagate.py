@@ -190,7 +190,7 @@ class Propagation:
         """
         p = self.problem
         t0 = time.perf_counter()
-        running = np.flatnonzero(self.status == RUNNING)
+        running = (self.status == RUNNING).nonzero()[0]
         # A small problem in one compiled call: starting threads would cost more than it saves.
         threads = min(self.threads, len(running)) if p.instances * len(running) >= _PARALLEL_MIN_WORK else 1
 
