@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import threading
 import time
+from concurrent.futures import wait
 
 import numpy as np
 
@@ -29,10 +30,11 @@ def run_chains(work, chains: int, k0: int, k1: int, threads: int, chunk: int, po
     busy = np.zeros(chains, bool)
     cost = np.zeros(chains) if cost is None else cost
     lock = threading.Lock()
+    failed = []  # chains whose chunk raised: the threads take no more
 
     def take():
         with lock:
-            c = _next(pos, busy, cost, k1)
+            c = None if failed else _next(pos, busy, cost, k1)
             if c is None:  # every chain left is held by another thread, which goes on with it
                 return None
             busy[c] = True
@@ -44,6 +46,9 @@ def run_chains(work, chains: int, k0: int, k1: int, threads: int, chunk: int, po
             t0 = time.perf_counter()
             try:
                 work(c, a, b)
+            except BaseException:
+                failed.append(c)  # the other threads stop after their chunk
+                raise
             finally:
                 with lock:
                     cost[c] += time.perf_counter() - t0
@@ -55,8 +60,10 @@ def run_chains(work, chains: int, k0: int, k1: int, threads: int, chunk: int, po
             work(c, k0, k1)
             cost[c] += time.perf_counter() - t0
         return
-    for f in [pool.submit(worker) for _ in range(min(threads, chains))]:
-        f.result()
+    futures = [pool.submit(worker) for _ in range(min(threads, chains))]
+    wait(futures)
+    for f in futures:
+        f.result()  # the first error, once every thread is back
 
 
 def _next(pos, busy, cost, k1):
