@@ -307,3 +307,33 @@ def test_initial_cuts_in_pair_form_are_the_full_matrices_at_the_pairs_bit_for_bi
         has = np.array([mats[kind][i, j] is not None for i, j in zip(pairs.ei, pairs.ej)])
         assert np.array_equal(measured[kind], has), kind
     assert np.isnan(cuts["distance"].lo).any() and (np.signbit(cuts["distance"].lo) & (cuts["distance"].lo == 0)).sum() == 0
+
+
+@pytest.mark.parametrize("backend", I.BACKENDS)
+@pytest.mark.parametrize("pairs", [Pairs(6), Pairs(6, [0, 1, 3, 5], [2, 4, 1, 0])], ids=["all pairs", "some pairs"])
+def test_gaussian_entries_cut_on_the_way_are_the_full_matrices_at_the_pairs_bit_for_bit(pairs, backend, monkeypatch):
+    """Gaussian numbers only: their cuts are computed inside the compiled scatter (no table of cuts
+    first), the doubles of the numpy matrices gathered at the pairs, with either interval backend."""
+    from fuzzloc.entries import FuzzyEntries
+    from fuzzloc.fuzzy import gfn
+    from fuzzloc.measurements import initial_cuts
+    from fuzzloc.scenario import Scenario
+
+    n = pairs.n
+    rng = np.random.default_rng(5)
+    mats = {k: np.full((n, n), None, dtype=object) for k in ("azimuth", "distance")}
+    for i, j in np.ndindex(n, n):
+        if i != j and rng.random() < 0.8:
+            mats["azimuth"][i, j] = gfn(float(rng.uniform(-3, 3)), float(rng.choice([0.0, 0.1])), 0.2)
+            # lower bounds below 0 (cut to +0), a zero spread, an exact peak 0
+            mats["distance"][i, j] = gfn(float(rng.choice([0.0, 0.5, 20.0])), float(rng.choice([0.0, 0.7, 2.0])), 1.0)
+    sc = Scenario(n, **mats)
+    levels = np.array([0.05, 0.5, 0.9, 1.0])
+    with I.backend(backend):
+        want = {k: pairs.gather(f.cuts) for k, f in measurement_matrices(sc, levels, list(mats)).items()}
+        monkeypatch.setattr(FuzzyEntries, "joint_cuts", staticmethod(lambda *a: pytest.fail("cut before the scatter")))
+        cuts, measured = initial_cuts(sc, levels, list(mats), pairs)
+    for kind in mats:
+        assert np.array_equal(cuts[kind].lo.view(np.int64), want[kind].lo.view(np.int64)), kind
+        assert np.array_equal(cuts[kind].hi.view(np.int64), want[kind].hi.view(np.int64)), kind
+        assert np.array_equal(measured[kind], [mats[kind][i, j] is not None for i, j in zip(pairs.ei, pairs.ej)])

@@ -18,8 +18,9 @@ import numpy as np
 
 from . import intervals as I
 from .angles import TURN
-from .entries import FuzzyEntries
+from .entries import GFN, FuzzyEntries
 from .fuzzy import FuzzyArray, check_levels
+from .fuzzy.numbers import gauss_factor_bounds
 from .intervals import IntervalArray
 
 __all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "pair_cuts", "dense_cuts", "dense_stack",
@@ -72,15 +73,29 @@ def pair_cuts(scenario, lv, names, pairs):
     measured = np.zeros((K, E), dtype=bool)
     given = [(k, e) for k, e in ((k, scenario.entries(m)) for k, m in enumerate(names) if scenario.has(m)) if len(e)]
     if given:
-        from .engine.scatter import scatter_entries  # compiled (numba), loaded with the first cuts
-
-        c = FuzzyEntries.joint_cuts([e for _, e in given], lv)  # every matrix's entries in one computation
-        starts = np.array([0] + [len(e) for _, e in given]).cumsum()
-        ei, ej = (np.concatenate([getattr(e, a) for _, e in given]) for a in "ij")
-        scatter_entries(lo, hi, measured, c.lo, c.hi, starts, np.array([k for k, _ in given]), ei, ej, pairs.n, pairs.flat,
-                        names.index("distance") if "distance" in names else -1)
+        _scatter(given, lv, lo, hi, measured, pairs, names.index("distance") if "distance" in names else -1)
     cuts = {m: IntervalArray.wrap(lo[k], hi[k], check=False) for k, m in enumerate(names)}  # canonical cuts
     return cuts, dict(zip(names, measured)), (lo, hi)
+
+
+def _scatter(given, lv, lo, hi, measured, pairs, distance):
+    """The cuts of the ``given`` entries ``[(k, FuzzyEntries)]`` written into matrix ``k`` of the buffers,
+    in one compiled pass: Gaussian numbers cut on the way (most groups), any other family cut first
+    (one computation per family for all the matrices); the distances intersected with ``[0, inf)``."""
+    from .engine.scatter import scatter_entries, scatter_gauss  # compiled (numba), loaded with the first cuts
+
+    parts = [e for _, e in given]
+    starts = np.array([0] + [len(e) for e in parts]).cumsum()
+    rows = np.array([k for k, _ in given])
+    ei, ej = np.concatenate([e.i for e in parts]), np.concatenate([e.j for e in parts])
+    backend = I.backend_name()
+    if lv[0] > 0 and backend in ("crival", "numpy") and not any(e.others for e in parts):  # no unbounded support at 0
+        if scatter_gauss(lo, hi, measured, np.concatenate([e.family for e in parts]), GFN,
+                         np.concatenate([e.params for e in parts]), starts, rows, ei, ej, pairs.n, pairs.flat, distance, lv,
+                         gauss_factor_bounds(lv), backend == "crival"):
+            return
+    c = FuzzyEntries.joint_cuts(parts, lv)
+    scatter_entries(lo, hi, measured, c.lo, c.hi, starts, rows, ei, ej, pairs.n, pairs.flat, distance)
 
 
 @lru_cache(maxsize=16)

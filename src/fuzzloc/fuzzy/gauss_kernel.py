@@ -112,7 +112,7 @@ def _add_up(a, b, tight):
 
 
 @njit(cache=True, error_model="numpy")
-def _in_range(a, s1, s2, r, t_hi):
+def in_range(a, s1, s2, r, t_hi):
     """Whether every entry and level lies where the rounding above is exact (module docstring)."""
     for lv in range(r.shape[0]):
         if not 0.0 <= r[lv] <= 1.0:
@@ -129,33 +129,46 @@ def _in_range(a, s1, s2, r, t_hi):
 
 
 @njit(cache=True, error_model="numpy")
-def _gauss_table(a_, s1_, s2_, r, t_hi, tight, lo, hi):
-    """Fill ``lo``, ``hi`` ``(L, M)`` with the cuts of the entries ``(a_[m], s1_[m], s2_[m])`` at the
-    levels ``r`` (``t_hi``: the upper bound of ``t`` per level); False, untouched, out of range."""
-    if not _in_range(a_, s1_, s2_, r, t_hi):
-        return False
-    L = r.shape[0]
+def level_splits(t_hi):
+    """Veltkamp's splits ``(high, low)`` of the factor ``t`` of every level, ``(L,)`` each."""
+    L = t_hi.shape[0]
     th, tl = np.empty(L), np.empty(L)
     for lv in range(L):
         th[lv], tl[lv] = _split(t_hi[lv])
-    for m in range(a_.shape[0]):
-        a, s1, s2 = a_[m], s1_[m], s2_[m]
+    return th, tl
+
+
+@njit(cache=True, error_model="numpy")
+def entry_cut(a, s1, s2, rl, t, th, tl, tight):
+    """The cut ``(lo, hi)`` of ``gfn(a, s1, s2)`` at the level ``rl`` (``t``: the upper bound of its
+    factor, ``th``, ``tl``: the factor's split), inside the range :func:`in_range` checks."""
+    if s1 == 0.0 or rl == 1.0:
+        lo = a
+    elif rl > 0.0:
         s1h, s1l = _split(s1)
+        lo = min(_add_down(a, -_mul_up(s1, s1h, s1l, t, th, tl, tight), tight), a)
+    else:
+        lo = -np.inf
+    if s2 == 0.0 or rl == 1.0:
+        hi = a
+    elif rl > 0.0:
         s2h, s2l = _split(s2)
-        for lv in range(L):
-            rl, t = r[lv], t_hi[lv]
-            if s1 == 0.0 or rl == 1.0:
-                lo[lv, m] = a
-            elif rl > 0.0:
-                lo[lv, m] = min(_add_down(a, -_mul_up(s1, s1h, s1l, t, th[lv], tl[lv], tight), tight), a)
-            else:
-                lo[lv, m] = -np.inf
-            if s2 == 0.0 or rl == 1.0:
-                hi[lv, m] = a
-            elif rl > 0.0:
-                hi[lv, m] = max(_add_up(a, _mul_up(s2, s2h, s2l, t, th[lv], tl[lv], tight), tight), a)
-            else:
-                hi[lv, m] = np.inf
+        hi = max(_add_up(a, _mul_up(s2, s2h, s2l, t, th, tl, tight), tight), a)
+    else:
+        hi = np.inf
+    return lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def _gauss_table(a_, s1_, s2_, r, t_hi, tight, lo, hi):
+    """Fill ``lo``, ``hi`` ``(L, M)`` with the cuts of the entries ``(a_[m], s1_[m], s2_[m])`` at the
+    levels ``r`` (``t_hi``: the upper bound of ``t`` per level); False, untouched, out of range."""
+    if not in_range(a_, s1_, s2_, r, t_hi):
+        return False
+    th, tl = level_splits(t_hi)
+    for m in range(a_.shape[0]):
+        for lv in range(r.shape[0]):
+            lo[lv, m], hi[lv, m] = entry_cut(a_[m], s1_[m], s2_[m], r[lv], t_hi[lv], th[lv], tl[lv], tight)
     return True
 
 

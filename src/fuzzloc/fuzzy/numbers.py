@@ -264,11 +264,18 @@ def _gauss_table_cut(params, levels) -> IntervalArray:
     from .gauss_kernel import gauss_table_cuts  # numba, imported on the first table cut
 
     r = np.asarray(levels, dtype=np.float64).reshape(-1, 1)
-    t = _gauss_factor(r, r.shape)
-    cuts = gauss_table_cuts(params, r[:, 0], t.hi[0, :, 0], iv.backend_name())
+    cuts = gauss_table_cuts(params, r[:, 0], gauss_factor_bounds(r), iv.backend_name())
     if cuts is not None:
         return IntervalArray.wrap(*cuts, check=False)  # canonical, as the expression's
     return _gauss_expression(*(np.asarray(params[:, k], dtype=np.float64) for k in range(3)), r)
+
+
+def gauss_factor_bounds(levels) -> np.ndarray:
+    """The upper bounds of the factor ``sqrt(-2 ln r)`` of the cuts of ``gfn`` at the ``levels``, ``(L,)``,
+    as the interval backend in use encloses them: what the compiled table cuts take
+    (:mod:`fuzzloc.fuzzy.gauss_kernel`); read-only."""
+    r = np.asarray(levels, dtype=np.float64).reshape(-1, 1)
+    return _gauss_factor(r, r.shape).hi[0, :, 0]
 
 
 def _gauss_expression(a, s1, s2, r) -> IntervalArray:
