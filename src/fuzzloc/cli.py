@@ -29,7 +29,34 @@ def _names(text: str, known, option: str):
     return tuple(names)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def _import_group():
+    from .cli_import import import_group  # the subcommands do not import this module: no cycle
+
+    return import_group
+
+
+def _track_cmd():
+    from .cli_track import track_cmd
+
+    return track_cmd
+
+
+class _Commands(click.Group):
+    """The commands; ``fuzzloc import`` and ``fuzzloc track`` loaded when named (or listed by
+    --help): their modules (the MRCLAM error model, motion files) are not imported for the others."""
+
+    LATE = {"import": _import_group, "track": _track_cmd}
+
+    def list_commands(self, ctx):
+        return sorted(set(super().list_commands(ctx)) | set(self.LATE))
+
+    def get_command(self, ctx, name):
+        if name in self.LATE and name not in self.commands:
+            self.add_command(self.LATE[name](), name)
+        return super().get_command(ctx, name)
+
+
+@click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="fuzzloc")
 def main():
     """Guaranteed localization of robot groups by fuzzy matrix contractors."""
@@ -329,15 +356,9 @@ def demo_cmd(out, mrclam):
     sys.exit(demo_main(["--out", out] + (["--mrclam", mrclam] if mrclam else [])))
 
 
-from .cli_import import import_group  # noqa: E402  (the subcommands do not import this module: no cycle)
-from .cli_track import track_cmd  # noqa: E402
-
-main.add_command(import_group)
-main.add_command(track_cmd)
-
 if __name__ == "__main__":
-    # `python -m fuzzloc.cli`: this file runs as __main__, while cli_track and cli_import
-    # registered their commands on the group of the module fuzzloc.cli: run that one.
+    # `python -m fuzzloc.cli`: this file runs as __main__; run the group of the module
+    # fuzzloc.cli, the one other modules see.
     from fuzzloc.cli import main as _registered
 
     _registered()
