@@ -68,3 +68,32 @@ def test_settle_gives_the_canonical_form_of_intervalarray(special):
     want = IntervalArray.wrap(want_lo, want_hi)
     settle(lo, hi, empty)
     assert np.array_equal(_bits(lo), _bits(want.lo)) and np.array_equal(_bits(hi), _bits(want.hi))
+
+
+@pytest.mark.parametrize("complete", [True, False])
+def test_nested_dense_is_the_nesting_then_the_full_matrices(complete):
+    """The result of a dense group in one pass: the same doubles as nesting the bounds, then writing
+    the contracted matrices (empty levels whole) and the initial ones out."""
+    from fuzzloc.engine.dense import dense_bounds, nested_dense
+    from fuzzloc.pairs import Pairs
+
+    rng = np.random.default_rng(3)
+    pairs = Pairs(4) if complete else Pairs(4, [0, 1, 2], [1, 2, 3])
+    K, L, E, n, P = 2, 5, len(pairs), 4, 3  # P: the columns of poses after the matrices
+    lo, hi = _bounds(rng, L, K * E + P, 0.02)
+    ini_lo, ini_hi = _bounds(rng, K, L * E, 0.0)
+    ini_lo, ini_hi = ini_lo.reshape(K, L, E), ini_hi.reshape(K, L, E)
+    d = np.array([0.0, 0.0, -1.0, -1.0]).reshape(2 * K, 1, 1)
+    m = np.array([-3.0, 0.0, -3.0, 0.0])
+    want_lo, want_hi = lo.copy(), hi.copy()
+    empty = nest(want_lo, want_hi)
+    res = [b[:, :K * E].reshape(L, K, E).transpose(1, 0, 2) for b in (want_lo, want_hi)]
+    src = [np.concatenate([r, i]) for r, i in zip(res, (ini_lo, ini_hi))]
+    gone = np.zeros((2 * K, L), dtype=bool)
+    gone[:K] = empty
+    full_lo, full_hi = dense_bounds(*src, pairs.flat, n, complete, d, d, m, m + 9.0, gone)
+    got_lo, got_hi, got_empty = nested_dense(lo, hi, ini_lo, ini_hi, pairs.flat, n, complete, d, d, m, m + 9.0)
+    assert np.array_equal(got_empty, empty)
+    assert np.array_equal(_bits(lo), _bits(want_lo)) and np.array_equal(_bits(hi), _bits(want_hi))
+    assert np.array_equal(_bits(got_lo), _bits(full_lo.reshape(2 * K, L, n, n)))
+    assert np.array_equal(_bits(got_hi), _bits(full_hi.reshape(2 * K, L, n, n)))

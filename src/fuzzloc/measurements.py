@@ -24,7 +24,7 @@ from .fuzzy.numbers import gauss_factor_bounds
 from .intervals import IntervalArray
 
 __all__ = ["measurement_matrices", "fuzzy_matrix", "initial_cuts", "pair_cuts", "dense_cuts", "dense_stack",
-           "dense_of_stack", "MISSING"]
+           "dense_of_stack", "dense_result", "MISSING"]
 
 #: the cut of a missing entry, by matrix: any angle (the whole turn), any distance >= 0
 MISSING = {
@@ -62,8 +62,9 @@ def pair_cuts(scenario, lv, names, pairs):
     returns them): the matrices side by side in one ``(K, L, E)`` buffer (each one's cuts a
     contiguous view of it), every measured entry written in one scatter.
 
-    Returns ``(cuts, measured, (lo, hi))``: those of :func:`initial_cuts`, and the buffers
-    ``(K, L, E)`` (the matrices in the order of ``names``).
+    Returns ``(cuts, measured, (lo, hi, mask))``: those of :func:`initial_cuts`, and the buffers
+    they are views of: the bounds ``(K, L, E)`` and the measured pairs ``(K, E)`` (the matrices in
+    the order of ``names``).
     """
     names = tuple(names)
     K, L, E = len(names), lv.size, len(pairs)
@@ -75,7 +76,7 @@ def pair_cuts(scenario, lv, names, pairs):
     if given:
         _scatter(given, lv, lo, hi, measured, pairs, names.index("distance") if "distance" in names else -1)
     cuts = {m: IntervalArray.wrap(lo[k], hi[k], check=False) for k, m in enumerate(names)}  # canonical cuts
-    return cuts, dict(zip(names, measured)), (lo, hi)
+    return cuts, dict(zip(names, measured)), (lo, hi, measured)
 
 
 def _scatter(given, lv, lo, hi, measured, pairs, distance):
@@ -142,6 +143,23 @@ def dense_of_stack(kinds, lo, hi, pairs, diagonals=None, empty=None) -> list:
     shape = (L, n, n)
     return [IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
             for k in range(K)]
+
+
+def dense_result(kinds, lo, hi, initial, pairs, diagonals=None):
+    """The result of a dense group in one compiled pass (:func:`fuzzloc.engine.dense.nested_dense`):
+    its bounds ``lo``, ``hi`` ``(L, V)`` (the matrices of ``kinds`` first, ``E`` pairs each) nested in
+    place, and the full ``(L, n, n)`` matrices of the contracted matrices (empty on the empty levels)
+    and of the initial cuts ``initial = (lo, hi)``, ``(K, L, E)``. Returns ``(matrices, initial, empty)``:
+    two lists of ``K`` interval arrays and the empty levels ``(L,)``."""
+    from .engine.dense import nested_dense  # compiled (numba), loaded with the first result
+
+    both = tuple(kinds) * 2
+    d_lo, d_hi = _diagonals(both, lo.shape[0], pairs.n, diagonals)
+    m_lo, m_hi = _missing_bounds(both)
+    out_lo, out_hi, empty = nested_dense(lo, hi, initial[0], initial[1], pairs.flat, pairs.n, pairs.complete, d_lo, d_hi,
+                                         m_lo.reshape(-1), m_hi.reshape(-1))
+    full = [IntervalArray.wrap(out_lo[k], out_hi[k], check=False) for k in range(len(both))]  # canonical cuts
+    return full[:len(kinds)], full[len(kinds):], empty
 
 
 def _diagonals(kinds, L, n, diagonals):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Iterable
 
@@ -14,7 +15,7 @@ from .errors import ScenarioError
 from .fuzzy import FuzzyArray
 from .intervals import PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
-from .measurements import MISSING, dense_of_stack, diagonal_cuts, pair_cuts
+from .measurements import MISSING, dense_result, diagonal_cuts, pair_cuts
 from .names import ANGLE_KEYS, MEASUREMENT_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
 from .pairs import SPARSE_MIN_ROBOTS, Pairs, all_pairs, sparse_pairs
 from .poses import PoseContractor, initial_poses, pose_frame
@@ -99,12 +100,14 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     _check_names(constraints)
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
-    values = sorted(map(float, levels))  # a few floats: checked in Python, faster than numpy passes
+    # A few floats: checked in Python, faster than numpy passes (a real array read at once).
+    real = isinstance(levels, np.ndarray) and levels.ndim == 1 and levels.dtype.kind in "biuf"
+    values = sorted(map(float, levels.tolist() if real else levels))
     if not values:
         raise ValueError("no level given")
-    if values[0] < 0 or values[-1] > 1 or any(v != v for v in values):  # v != v: nan
+    if values[0] < 0 or values[-1] > 1 or any(map(math.isnan, values)):
         raise ValueError(f"levels must lie in [0, 1], got {values}")
-    if any(a == b for a, b in zip(values, values[1:])):  # sorted: a repeated level is next to itself
+    if len(set(values)) < len(values):  # no nan here: a repeat is a level equal to another
         raise ValueError(f"levels must be distinct, got {values}")
     lv = np.array(values, dtype=float)
     lv.setflags(write=False)
@@ -163,25 +166,28 @@ def storage_pairs(scenario, matrices) -> Pairs:
     return all_pairs(n) if measured is None else measured
 
 
-def _check_arcs(scenario, initial, measured, pairs, levels):
+def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
     """Angle cuts must be arcs of at most π at every level (the paper's Moore-family condition).
 
-    ``initial``, ``measured``: the pair-form cuts and masks of :func:`~fuzzloc.measurements.initial_cuts`.
+    ``names``, ``lo``, ``hi`` ``(K, L, E)``, ``mask`` ``(K, E)``: the matrices, cuts and measured pairs
+    of :func:`~fuzzloc.measurements.pair_cuts`. The first wide entry (by matrix, then in (i, j) order)
+    is named; the lowest level has the widest cuts.
     """
-    for name in ANGLE_KEYS:
-        if name not in initial:
-            continue
-        cuts = initial[name]
-        wide = measured[name] & ((cuts.hi[0] - cuts.lo[0]) > PI_LO)  # the lowest level has the widest cuts
-        if wide.any():
-            e = int(np.flatnonzero(wide)[0])  # the first in (i, j) order
-            i, j = int(pairs.ei[e]), int(pairs.ej[e])
-            w = float(cuts.hi[0, e] - cuts.lo[0, e])
-            raise ScenarioError(
-                scenario.source, f"{name}[{i}][{j}]",
-                f"an angle entry wider than pi: its cut at r = {levels[0]:g} spans {w:.3g} rad "
-                "(use a higher level, or narrower spreads)",
-            )
+    from .engine.scatter import first_wide  # compiled (numba), as the cuts' scatter
+
+    rows = np.array([names.index(k) for k in ANGLE_KEYS if k in names], dtype=np.int64)
+    if not len(rows):
+        return
+    at = first_wide(lo, hi, mask, rows, PI_LO)
+    if at >= 0:
+        k, e = divmod(at, len(pairs))
+        i, j = int(pairs.ei[e]), int(pairs.ej[e])
+        w = float(hi[k, 0, e] - lo[k, 0, e])
+        raise ScenarioError(
+            scenario.source, f"{names[k]}[{i}][{j}]",
+            f"an angle entry wider than pi: its cut at r = {levels[0]:g} spans {w:.3g} rad "
+            "(use a higher level, or narrower spreads)",
+        )
 
 
 @dataclass
@@ -221,10 +227,10 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     check_resources(scenario.n, len(levels) * max(variants, 1), len(needed) + (3 if poses else 0), max_robots,
                     max_memory_mb, len(pairs))
     # The matrices in pair form (L, E) over the stored pairs, straight from the measured entries.
-    box, measured, stack = pair_cuts(scenario, levels, needed, pairs)  # the levels are checked already
-    _check_arcs(scenario, box, measured, pairs, levels)
+    box, measured, (lo, hi, mask) = pair_cuts(scenario, levels, needed, pairs)  # the levels are checked already
+    _check_arcs(scenario, needed, lo, hi, mask, pairs, levels)
     plan = _Plan(scenario, constraints, levels, pairs, box, dict(box), reference, None, (), engine, threads, outliers, variants,
-                 stack)
+                 (lo, hi))
     if poses:
         _add_poses(plan, pose_matrices)
     if outliers:
@@ -264,18 +270,22 @@ def _assemble(plan: _Plan, box, info) -> Result:
     if plan.variants:  # an empty level of a variant is empty in all its entries before the hull
         box = relax.join(empty_out_levels(box, empty_levels(box)), plan.variants)
     lv = plan.levels
-    lo, hi, empty = _nested(box)
+    values = list(box.values())
+    lo = np.concatenate([v.lo for v in values], axis=-1, dtype=np.float64)  # every component side by side
+    hi = np.concatenate([v.hi for v in values], axis=-1, dtype=np.float64)
+    kinds = [k for k in box if k not in POSE_KEYS]
+    assert list(box)[:len(kinds)] == kinds, "the box holds the matrices first, then the poses"
+    if plan.pairs.complete and kinds:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
+        matrices, initial, empty = _dense(plan, kinds, lo, hi)
+    else:
+        empty = _nested(lo, hi)
+        matrices, initial = None, dict(plan.initial)
     parts, start = {}, 0
     for k, v in box.items():
         parts[k] = (lo[:, start:start + v.shape[-1]], hi[:, start:start + v.shape[-1]])
         start += v.shape[-1]
-    kinds = [k for k in box if k not in POSE_KEYS]
-    assert list(box)[:len(kinds)] == kinds, "the box holds the matrices first, then the poses"
-    if plan.pairs.complete:  # a dense group: full (L, n, n) matrices, the diagonal as measured (0, or sym's)
-        matrices, initial = _dense(plan, kinds, lo, hi, empty)
-    else:
+    if matrices is None:
         matrices = {k: _copied(*parts[k]) for k in kinds}
-        initial = dict(plan.initial)
     poses = {k: _copied(*parts[k]) for k in box if k in POSE_KEYS} if plan.pose_matrices else {}
     wrap = FuzzyArray.wrap
     return Result(
@@ -295,20 +305,13 @@ def _assemble(plan: _Plan, box, info) -> Result:
     )
 
 
-def _nested(box):
-    """Every component of ``box`` nested at once, side by side on the last axis: ``(lo, hi, empty)``,
-    the bounds ``(L, total)`` with every entry empty on the ``empty`` levels (``(L,)``).
-
-    The cut at a level is its intersection with the cuts below it (as
-    :meth:`~fuzzloc.fuzzy.FuzzyArray.repair_nested`: nan spreads upward through the levels); a
-    level with an empty entry (crossed bounds, or nan) is empty everywhere.
-    """
+def _nested(lo, hi):
+    """The bounds ``(L, total)`` of every component side by side nested in place, level by level (the
+    cut at a level intersected with the cuts below it, as :meth:`~fuzzloc.fuzzy.FuzzyArray.repair_nested`:
+    nan spreads upward), every entry of a level with an empty one emptied; returns the empty levels."""
     from .engine.nesting import nest  # compiled (numba), as the engine
 
-    values = list(box.values())
-    lo = np.concatenate([v.lo for v in values], axis=-1, dtype=np.float64)
-    hi = np.concatenate([v.hi for v in values], axis=-1, dtype=np.float64)
-    return lo, hi, nest(lo, hi)
+    return nest(lo, hi)
 
 
 def _copied(lo, hi) -> IntervalArray:
@@ -316,22 +319,14 @@ def _copied(lo, hi) -> IntervalArray:
     return IntervalArray.wrap(np.ascontiguousarray(lo), np.ascontiguousarray(hi), check=False)
 
 
-def _dense(plan, kinds, lo, hi, empty):
-    """The full matrices of the result's nested bounds ``lo``, ``hi`` (``(L, total)``, the matrices
-    of ``kinds`` first, ``E`` entries each; empty on the ``empty`` levels, every entry) and of the
-    initial cuts, all in one scatter."""
-    if not kinds:
-        return {}, {}
-    K, L, E = len(kinds), len(plan.levels), len(plan.pairs)
+def _dense(plan, kinds, lo, hi):
+    """The result's bounds ``lo``, ``hi`` (``(L, total)``, the matrices of ``kinds`` first) nested as
+    :func:`_nested` does, and the full matrices of the contracted matrices and of the initial cuts,
+    all in one compiled pass: ``(matrices, initial, empty)``."""
     assert tuple(kinds) == tuple(plan.initial), "the matrices in the order of the initial cuts"
     diagonal = {k: diagonal_cuts(plan.scenario, plan.levels, k) for k in kinds}
-    # the result's matrices (K, L, E), then the initial cuts' (their buffers)
-    stacks = [np.concatenate([b[:, :K * E].reshape(L, K, E).transpose(1, 0, 2), initial])
-              for b, initial in zip((lo, hi), plan.initial_stack)]
-    emptied = np.zeros((2 * K, L), dtype=bool)
-    emptied[:K] = empty  # the result's empty levels, the diagonal too
-    full = dense_of_stack(kinds * 2, *stacks, plan.pairs, diagonal, emptied)
-    return dict(zip(kinds, full[:K])), dict(zip(kinds, full[K:]))
+    full, full_initial, empty = dense_result(kinds, lo, hi, plan.initial_stack, plan.pairs, diagonal)
+    return dict(zip(kinds, full)), dict(zip(kinds, full_initial)), empty
 
 
 def initial_box(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS,

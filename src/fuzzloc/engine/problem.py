@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -55,10 +55,29 @@ class Problem:
     args: np.ndarray  # int32: the instances' variable indices, block after block (-1: absent)
     inc_ptr: np.ndarray  # int64 (V + 1,): CSR of the instances of each variable
     inc_inst: np.ndarray  # int32
+    _starts: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # L -> start templates
 
     @property
     def instances(self) -> int:
         return int(self.block_start[-1])
+
+    def start(self, L: int):
+        """The start of a propagation over ``L`` levels, new arrays: the queue ``(L, N)`` (every instance,
+        in order), its in-queue flags (all set) and the state ``(L, 4)`` (head 0, count ``N``, no
+        contraction, status 0). Copies of templates remembered per ``L`` for small problems (a campaign
+        or a track contracts many groups of one structure)."""
+        t = self._starts.get(L)
+        if t is None:
+            N = self.instances
+            queue = np.empty((L, N), dtype=np.int32)
+            queue[...] = np.arange(N, dtype=np.int32)
+            state = np.zeros((L, 4), dtype=np.int64)
+            state[:, 1] = N
+            t = (queue, np.ones((L, N), dtype=np.uint8), state)
+            if L * N > _START_CACHED:
+                return t
+            self._starts[L] = t
+        return tuple(a.copy() for a in t)
 
     @property
     def size(self) -> int:
@@ -83,6 +102,8 @@ def _triple_block(pairs, canonical, roles_by_matrix, var):
     return np.stack([var(m, t.eid[r]) for m, r in roles_by_matrix], axis=1) if len(t) else None
 
 
+#: the largest start (levels times instances) whose templates a Problem keeps
+_START_CACHED = 1 << 16
 #: the tables kept: at most this many structures ...
 CACHE_ENTRIES = 32
 #: ... and this many bytes of tables and keys in all (larger tables are built each time:

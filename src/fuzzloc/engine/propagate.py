@@ -149,11 +149,7 @@ class Propagation:
         self.rtol = float(rtol)
         L, N = lo.shape[0], problem.instances
         self.base_lo, self.base_hi = lo.copy(), hi.copy()
-        self.queue = np.empty((L, N), dtype=np.int32)
-        self.queue[...] = np.arange(N, dtype=np.int32)  # every instance, in order (np.tile costs more)
-        self.inq = np.ones((L, N), dtype=np.uint8)
-        self.state = np.zeros((L, 4), dtype=np.int64)
-        self.state[:, 1] = N
+        self.queue, self.inq, self.state = problem.start(L)  # every instance queued, in order
         self.inst_step = np.zeros(N, dtype=np.int32)
         if N == 0:
             self.state[:, 3] = DONE

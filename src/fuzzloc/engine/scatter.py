@@ -17,7 +17,7 @@ from numba import njit
 
 from ..fuzzy.gauss_kernel import entry_cut, in_range, level_splits
 
-__all__ = ["scatter_entries", "scatter_gauss"]
+__all__ = ["scatter_entries", "scatter_gauss", "first_wide"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -93,3 +93,16 @@ def _nonnegative(lo, hi, k):
             if a > b:  # disjoint from [0, inf): empty
                 a, b = np.nan, np.nan
             lo[k, l, e], hi[k, l, e] = a, b
+
+
+@njit(cache=True, error_model="numpy")
+def first_wide(lo, hi, measured, rows, limit):
+    """The first measured entry of the matrices ``rows`` (in their order, then by pair) whose cut at
+    the first level is wider than ``limit`` (``hi - lo`` rounded to nearest, as numpy's): its index
+    ``k E + e`` in ``measured`` ``(K, E)``, or ``-1``."""
+    E = lo.shape[2]
+    for k in rows:
+        for e in range(E):
+            if measured[k, e] and hi[k, 0, e] - lo[k, 0, e] > limit:
+                return k * E + e
+    return -1
