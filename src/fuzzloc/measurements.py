@@ -83,20 +83,34 @@ def _scatter(given, lv, lo, hi, measured, pairs, distance):
     """The cuts of the ``given`` entries ``[(k, FuzzyEntries)]`` written into matrix ``k`` of the buffers,
     in one compiled pass: Gaussian numbers cut on the way (most groups), any other family cut first
     (one computation per family for all the matrices); the distances intersected with ``[0, inf)``."""
-    from .engine.scatter import scatter_entries, scatter_gauss  # compiled (numba), loaded with the first cuts
-
+    scatter = _engine().scatter
     parts = [e for _, e in given]
     starts = np.array([0] + [len(e) for e in parts]).cumsum()
     rows = np.array([k for k, _ in given])
     ei, ej = np.concatenate([e.i for e in parts]), np.concatenate([e.j for e in parts])
     backend = I.backend_name()
     if lv[0] > 0 and backend in ("crival", "numpy") and not any(e.others for e in parts):  # no unbounded support at 0
-        if scatter_gauss(lo, hi, measured, np.concatenate([e.family for e in parts]), GFN,
+        if scatter.scatter_gauss(lo, hi, measured, np.concatenate([e.family for e in parts]), GFN,
                          np.concatenate([e.params for e in parts]), starts, rows, ei, ej, pairs.n, pairs.flat, distance, lv,
                          gauss_factor_bounds(lv), backend == "crival"):
             return
     c = FuzzyEntries.joint_cuts(parts, lv)
-    scatter_entries(lo, hi, measured, c.lo, c.hi, starts, rows, ei, ej, pairs.n, pairs.flat, distance)
+    scatter.scatter_entries(lo, hi, measured, c.lo, c.hi, starts, rows, ei, ej, pairs.n, pairs.flat, distance)
+
+
+_ENGINE = None
+
+
+def _engine():
+    """:mod:`fuzzloc.engine` with its kernels of the cuts and of the full matrices (numba), imported on
+    first use (``import fuzzloc`` stays light) and kept (an import statement costs microseconds)."""
+    global _ENGINE
+    if _ENGINE is None:
+        from . import engine
+        from .engine import dense, scatter  # noqa: F401  (the package's attributes from now on)
+
+        _ENGINE = engine
+    return _ENGINE
 
 
 @lru_cache(maxsize=16)
@@ -128,8 +142,6 @@ def dense_of_stack(kinds, lo, hi, pairs, diagonals=None, empty=None) -> list:
     """:func:`dense_stack` of bounds stacked already, ``lo``, ``hi`` ``(K, L, E)`` (any strides): every
     matrix written in one compiled pass (:mod:`fuzzloc.engine.dense`), every entry of the ``empty``
     levels (none by default; ``(L,)`` for every matrix, or ``(K, L)``) empty."""
-    from .engine.dense import dense_bounds  # compiled (numba), loaded with the first full matrices
-
     kinds = tuple(kinds)
     K, L = lo.shape[:2]
     n = pairs.n
@@ -138,8 +150,8 @@ def dense_of_stack(kinds, lo, hi, pairs, diagonals=None, empty=None) -> list:
     emptied = np.zeros((K, L), dtype=bool)
     if empty is not None:
         emptied[...] = empty
-    out_lo, out_hi = dense_bounds(lo, hi, pairs.flat, n, pairs.complete, d_lo, d_hi, m_lo.reshape(-1), m_hi.reshape(-1),
-                                  emptied)
+    out_lo, out_hi = _engine().dense.dense_bounds(lo, hi, pairs.flat, n, pairs.complete, d_lo, d_hi, m_lo.reshape(-1),
+                                                  m_hi.reshape(-1), emptied)
     shape = (L, n, n)
     return [IntervalArray.wrap(out_lo[k].reshape(shape), out_hi[k].reshape(shape), check=False)  # canonical cuts
             for k in range(K)]
@@ -151,13 +163,11 @@ def dense_result(kinds, lo, hi, initial, pairs, diagonals=None):
     place, and the full ``(L, n, n)`` matrices of the contracted matrices (empty on the empty levels)
     and of the initial cuts ``initial = (lo, hi)``, ``(K, L, E)``. Returns ``(matrices, initial, empty)``:
     two lists of ``K`` interval arrays and the empty levels ``(L,)``."""
-    from .engine.dense import nested_dense  # compiled (numba), loaded with the first result
-
     both = tuple(kinds) * 2
     d_lo, d_hi = _diagonals(both, lo.shape[0], pairs.n, diagonals)
     m_lo, m_hi = _missing_bounds(both)
-    out_lo, out_hi, empty = nested_dense(lo, hi, initial[0], initial[1], pairs.flat, pairs.n, pairs.complete, d_lo, d_hi,
-                                         m_lo.reshape(-1), m_hi.reshape(-1))
+    out_lo, out_hi, empty = _engine().dense.nested_dense(lo, hi, initial[0], initial[1], pairs.flat, pairs.n, pairs.complete,
+                                                         d_lo, d_hi, m_lo.reshape(-1), m_hi.reshape(-1))
     full = [IntervalArray.wrap(out_lo[k], out_hi[k], check=False) for k in range(len(both))]  # canonical cuts
     return full[:len(kinds)], full[len(kinds):], empty
 

@@ -173,12 +173,10 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
     of :func:`~fuzzloc.measurements.pair_cuts`. The first wide entry (by matrix, then in (i, j) order)
     is named; the lowest level has the widest cuts.
     """
-    from .engine.scatter import first_wide  # compiled (numba), as the cuts' scatter
-
     rows = np.array([names.index(k) for k in ANGLE_KEYS if k in names], dtype=np.int64)
     if not len(rows):
         return
-    at = first_wide(lo, hi, mask, rows, PI_LO)
+    at = _engine().scatter.first_wide(lo, hi, mask, rows, PI_LO)
     if at >= 0:
         k, e = divmod(at, len(pairs))
         i, j = int(pairs.ei[e]), int(pairs.ej[e])
@@ -257,11 +255,25 @@ def _solve(plan: _Plan, rtol, max_sweeps, progress):
         if plan.pose_matrices:
             ctc = Composition(ctc, PoseContractor(plan.pose_matrices, plan.pairs))
         return fixpoint(ctc, plan.box, rtol=rtol, max_sweeps=max_sweeps, progress=progress, freeze_levels=True)
-    from .engine import contract_box  # compiled on first use (cached on disk by numba)
-
     # The levels: ascending, in groups of L per outlier variant.
-    return contract_box(plan.constraints, plan.pairs, plan.box, plan.pose_matrices, rtol=min(rtol, COMPILED_WAKE_RTOL),
-                        max_sweeps=max_sweeps, progress=progress, threads=plan.threads, group=len(plan.levels))
+    return _engine().contract_box(plan.constraints, plan.pairs, plan.box, plan.pose_matrices,
+                                  rtol=min(rtol, COMPILED_WAKE_RTOL), max_sweeps=max_sweeps, progress=progress,
+                                  threads=plan.threads, group=len(plan.levels))
+
+
+_ENGINE = None
+
+
+def _engine():
+    """:mod:`fuzzloc.engine` (numba), imported on first use: compiled then, or loaded from numba's
+    cache; kept (an import statement costs microseconds on every call)."""
+    global _ENGINE
+    if _ENGINE is None:
+        from . import engine
+        from .engine import nesting, scatter  # noqa: F401  (the package's attributes from now on)
+
+        _ENGINE = engine
+    return _ENGINE
 
 
 def _assemble(plan: _Plan, box, info) -> Result:
@@ -309,9 +321,7 @@ def _nested(lo, hi):
     """The bounds ``(L, total)`` of every component side by side nested in place, level by level (the
     cut at a level intersected with the cuts below it, as :meth:`~fuzzloc.fuzzy.FuzzyArray.repair_nested`:
     nan spreads upward), every entry of a level with an empty one emptied; returns the empty levels."""
-    from .engine.nesting import nest  # compiled (numba), as the engine
-
-    return nest(lo, hi)
+    return _engine().nesting.nest(lo, hi)
 
 
 def _copied(lo, hi) -> IntervalArray:

@@ -19,24 +19,30 @@ __all__ = ["dense_bounds", "nested_dense"]
 
 
 @njit(cache=True, error_model="numpy")
-def _write(out_lo, out_hi, lo, hi, flat, n, complete, d_lo, d_hi, m_lo, m_hi, empty):
-    """One matrix at one level: ``out_lo``, ``out_hi`` ``(n * n,)`` from its pair-form bounds ``(E,)``,
-    the diagonal ``d_lo``, ``d_hi`` (``(n,)``, or ``(1,)`` for all), a missing entry ``[m_lo, m_hi]``;
-    nan throughout if ``empty``."""
-    if empty:
-        out_lo[:] = np.nan
-        out_hi[:] = np.nan
-        return
-    if not complete:
-        out_lo[:] = m_lo
-        out_hi[:] = m_hi
-    for e in range(lo.shape[0]):
-        out_lo[flat[e]] = lo[e]
-        out_hi[flat[e]] = hi[e]
-    for i in range(n):
-        di = i if d_lo.shape[0] > 1 else 0
-        out_lo[i * (n + 1)] = d_lo[di]
-        out_hi[i * (n + 1)] = d_hi[di]
+def _fill(out_lo, out_hi, k, lo, hi, s, flat, n, complete, d_lo, d_hi, m_lo, m_hi, empty):
+    """Matrix ``k`` of ``out_lo``, ``out_hi`` ``(K', L, n * n)`` from matrix ``s`` of the pair-form bounds
+    ``lo``, ``hi`` ``(S, L, E)``, at every level: nan throughout on the ``empty`` levels ``(L,)``; else the
+    pairs, the rest missing ``[m_lo, m_hi]`` unless ``complete``, then the diagonal ``d_lo``, ``d_hi``
+    ``(1 or L, 1 or n)``. Indexed element by element (views of rows cost more than the copies)."""
+    L, E, nn = lo.shape[1], lo.shape[2], n * n
+    for l in range(L):
+        if empty[l]:
+            for x in range(nn):
+                out_lo[k, l, x] = np.nan
+                out_hi[k, l, x] = np.nan
+            continue
+        if not complete:
+            for x in range(nn):
+                out_lo[k, l, x] = m_lo
+                out_hi[k, l, x] = m_hi
+        for e in range(E):
+            out_lo[k, l, flat[e]] = lo[s, l, e]
+            out_hi[k, l, flat[e]] = hi[s, l, e]
+        dl = l if d_lo.shape[0] > 1 else 0
+        for i in range(n):
+            di = i if d_lo.shape[1] > 1 else 0
+            out_lo[k, l, i * (n + 1)] = d_lo[dl, di]
+            out_hi[k, l, i * (n + 1)] = d_hi[dl, di]
 
 
 @njit(cache=True, error_model="numpy")
@@ -49,13 +55,10 @@ def dense_bounds(lo, hi, flat, n, complete, d_lo, d_hi, m_lo, m_hi, empty):
     bounds of a missing entry of each matrix; ``empty`` ``(K, L)``: the levels of each matrix written
     empty (nan) whole.
     """
-    K, L, E = lo.shape
+    K, L = lo.shape[0], lo.shape[1]
     out_lo, out_hi = np.empty((K, L, n * n)), np.empty((K, L, n * n))
     for k in range(K):
-        for l in range(L):
-            dl = l if d_lo.shape[1] > 1 else 0
-            _write(out_lo[k, l], out_hi[k, l], lo[k, l], hi[k, l], flat, n, complete, d_lo[k, dl], d_hi[k, dl], m_lo[k],
-                   m_hi[k], empty[k, l])
+        _fill(out_lo, out_hi, k, lo, hi, k, flat, n, complete, d_lo[k], d_hi[k], m_lo[k], m_hi[k], empty[k])
     return out_lo, out_hi
 
 
@@ -69,14 +72,16 @@ def nested_dense(lo, hi, ini_lo, ini_hi, flat, n, complete, d_lo, d_hi, m_lo, m_
     """
     empty = nest(lo, hi)
     K, L, E = ini_lo.shape
-    out_lo, out_hi = np.empty((2 * K, L, n * n)), np.empty((2 * K, L, n * n))
-    for k in range(2 * K):
+    res_lo, res_hi = np.empty((K, L, E)), np.empty((K, L, E))  # the contracted matrices in pair form
+    for k in range(K):
         for l in range(L):
-            dl = l if d_lo.shape[1] > 1 else 0
-            if k < K:
-                src_lo, src_hi, gone = lo[l, k * E:(k + 1) * E], hi[l, k * E:(k + 1) * E], empty[l]
-            else:
-                src_lo, src_hi, gone = ini_lo[k - K, l], ini_hi[k - K, l], False
-            _write(out_lo[k, l], out_hi[k, l], src_lo, src_hi, flat, n, complete, d_lo[k, dl], d_hi[k, dl], m_lo[k], m_hi[k],
-                   gone)
+            for e in range(E):
+                res_lo[k, l, e] = lo[l, k * E + e]
+                res_hi[k, l, e] = hi[l, k * E + e]
+    out_lo, out_hi = np.empty((2 * K, L, n * n)), np.empty((2 * K, L, n * n))
+    kept = np.zeros(L, dtype=np.bool_)
+    for k in range(K):
+        _fill(out_lo, out_hi, k, res_lo, res_hi, k, flat, n, complete, d_lo[k], d_hi[k], m_lo[k], m_hi[k], empty)
+        _fill(out_lo, out_hi, K + k, ini_lo, ini_hi, k, flat, n, complete, d_lo[K + k], d_hi[K + k], m_lo[K + k],
+              m_hi[K + k], kept)
     return out_lo.reshape((2 * K, L, n, n)), out_hi.reshape((2 * K, L, n, n)), empty
