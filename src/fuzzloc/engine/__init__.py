@@ -12,7 +12,7 @@ import os
 
 from ..contractors import DEFAULT_RTOL, FixpointInfo
 from ..intervals import IntervalArray
-from .nesting import settle
+from .nesting import settle, settle_run
 from .problem import POSE_KEYS, RELATIONS, build_problem
 from .propagate import EMPTY, RUNNING, Propagation
 
@@ -48,14 +48,20 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
         while not run.finished and run.contractions.max(initial=0) < limit:
             run.run(min(_ROUND_PASSES * N, limit))
             progress(run.sweeps, _unpack(problem, lo.copy(), hi.copy(), run.status == EMPTY))
-    status = run.status
-    info = FixpointInfo(sweeps=run.sweeps, converged=not (status == RUNNING).any(), seconds=run.seconds)
-    info.contractions = int(run.contractions.sum())
-    return _unpack(problem, lo, hi, status == EMPTY), info
+    # the empty levels emptied, the others canonical, and the counts, in one compiled pass
+    busiest, total, running = settle_run(lo, hi, run.state, EMPTY, RUNNING)
+    info = FixpointInfo(sweeps=-(-busiest // N), converged=running == 0, seconds=run.seconds)
+    info.contractions = total
+    return _views(problem, lo, hi), info
 
 
 def _unpack(problem, lo, hi, empty):
     """The box of the flat bounds ``lo``, ``hi`` (taken over, not copied), empty on the ``empty``
     levels, made canonical at once (one compiled pass); each variable's bounds a view of them."""
     settle(lo, hi, empty)
+    return _views(problem, lo, hi)
+
+
+def _views(problem, lo, hi):
+    """The box whose variables' bounds are views of the canonical flat bounds ``lo``, ``hi``."""
     return {name: IntervalArray.wrap(l, h, check=False) for name, (l, h) in problem.unflatten(lo, hi).items()}

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["settle", "nest"]
+__all__ = ["settle", "settle_run", "nest"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -37,6 +37,23 @@ def settle(lo, hi, empty):
             if not (a <= b and a != np.inf and b != -np.inf):
                 lo[l, v] = np.nan
                 hi[l, v] = np.nan
+
+
+@njit(cache=True, error_model="numpy")
+def settle_run(lo, hi, state, empty_code, running_code):
+    """:func:`settle` at the end of a propagation, whose state ``(L, 4)`` (contractions in column 2,
+    status in column 3) tells the empty levels; returns ``(busiest, total, running)``: the contractions
+    of the busiest level and of all, and how many levels are still running."""
+    L = state.shape[0]
+    busiest, total, running = 0, 0, 0
+    empty = np.empty(L, dtype=np.bool_)
+    for l in range(L):
+        total += state[l, 2]
+        busiest = max(busiest, state[l, 2])
+        running += state[l, 3] == running_code
+        empty[l] = state[l, 3] == empty_code
+    settle(lo, hi, empty)
+    return busiest, total, running
 
 
 @njit(cache=True, error_model="numpy")
