@@ -97,3 +97,18 @@ def test_nested_dense_is_the_nesting_then_the_full_matrices(complete):
     assert np.array_equal(_bits(lo), _bits(want_lo)) and np.array_equal(_bits(hi), _bits(want_hi))
     assert np.array_equal(_bits(got_lo), _bits(full_lo.reshape(2 * K, L, n, n)))
     assert np.array_equal(_bits(got_hi), _bits(full_hi.reshape(2 * K, L, n, n)))
+
+
+def test_settle_run_is_settle_on_the_empty_levels_and_the_counts_of_the_state():
+    from fuzzloc.engine.nesting import settle_run
+    from fuzzloc.engine.propagate import DONE, EMPTY, RUNNING
+
+    rng = np.random.default_rng(8)
+    lo, hi = _bounds(rng, 6, 20, 0.05)
+    state = np.zeros((6, 4), dtype=np.int64)
+    state[:, 2] = rng.integers(0, 100, 6)
+    state[:, 3] = [DONE, EMPTY, RUNNING, DONE, EMPTY, DONE]
+    want_lo, want_hi = lo.copy(), hi.copy()
+    settle(want_lo, want_hi, state[:, 3] == EMPTY)
+    assert settle_run(lo, hi, state, EMPTY, RUNNING) == (state[:, 2].max(), state[:, 2].sum(), 1)
+    assert np.array_equal(_bits(lo), _bits(want_lo)) and np.array_equal(_bits(hi), _bits(want_hi))
