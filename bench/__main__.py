@@ -431,7 +431,8 @@ def targets(R) -> str:
                  + (f"{100 * r['fuzzloc_busiest_share']:.0f} % of them" if r.get("fuzzloc_busiest_share") is not None else "nearly all of them")
                  + (": the levels r >= 0.6 end after a few contractions (found empty) and make the other thread's half, "
                     "so one of the 2 cores idles" if (r.get("fuzzloc_busiest_share") or 1) > 0.9 else
-                    ": the shares are uneven, the narrowest consistent level making the most contractions")
+                    ": the shares are uneven, the narrowest consistent level making the most contractions"
+                    if r["fuzzloc_busiest_share"] > 0.6 else " (the threads share the work about evenly)")
                  + (f"; a law-of-sines contraction (one pass at n = {los_n}, bench/bandwidth.py) costs {los['kernel_ns']:.0f} ns "
                     f"of kernel (two outward-rounded sines and their inverse projections) plus {_wake_ns(los['wake_ns'])} ns of "
                     "wake-ups" if los else "")
