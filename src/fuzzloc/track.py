@@ -49,9 +49,11 @@ TRACK_RTOL = 1e-3
 TRACK_SLOW_PASSES = 3
 TRACK_SLOW_FACTOR = 10.0
 #: a node is shaved again once its x, y or θ is narrower by this share of its width than its last
-#: shave found it (scaled with ``rtol``: 1e-7 at ``rtol = 1e-9``); 0.1 is 4x faster than shaving again at every
-#: wake, for boxes within 1.1 % of those (MRCLAM Dataset 7, whole and 60 s)
-SHAVE_RTOL = 0.1
+#: shave found it (scaled with ``rtol``: 2e-7 at ``rtol = 1e-9``). 0.1 was 4x faster than shaving again at
+#: every wake, for boxes within 1.1 % of those; at 0.1, half the shaves of MRCLAM Dataset 7 narrowed their
+#: node by less than 0.1 %. 0.2 shaves 26-30 % less than 0.1 (Dataset 7 whole, 5 levels: 17 % less CPU)
+#: for boxes 1.1 % wider at r = 0 (median; p90 0.3 %), 0.8 % at r = 0.5, 1.3 % on 60 s stretches
+SHAVE_RTOL = 0.2
 _KINDS = ("azimuth", "bearing", "distance")
 _ROUND_STEPS = 200  # steps per compiled call between progress reports
 
