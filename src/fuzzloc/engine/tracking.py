@@ -6,8 +6,9 @@ Steps are taken in order: the instances of step ``k`` go into the queue, and the
 propagated with only the instances of steps ``k - window .. k`` allowed to wake (a filter for
 ``window = 0``, a fixed-lag smoother otherwise, the whole run's smoother for ``window < 0``).
 Older instances are left at the fixed point they reached: stopping a propagation early never
-loses a solution, so every box stays an enclosure. Each level runs on its own, the levels
-shared among the cores as for still groups.
+loses a solution, so every box stays an enclosure (a step converging slowly is stopped early too,
+:func:`_propagate`). Each level runs on its own, the levels dealt to the threads a chunk of steps
+at a time (:mod:`fuzzloc.engine.chains`).
 
 A step found empty either stops its level, or (``restart``) is undone and the level restarts at
 the next step: only the instances from there on wake again, and the variables they share with
