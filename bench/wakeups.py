@@ -4,9 +4,9 @@ Usage: ``python -m bench.wakeups dense N`` (``simulate(N, seed=N)``, az,dist,azd
 ``python -m bench.wakeups sparse N`` (the sparse group of ``bench/large_sparse.py`` with its poses,
 3 levels in [0.2, 0.5]); prints one JSON line.
 
-Each level is propagated from its initial cuts by a copy of the engine's queue loop
-(``propagate._run_level``: FIFO queue, wake-up tolerance 1e-6 of a width, one thread, no nesting of
-levels) that counts, per relation, the contractions made and those that moved at least one of
+Each level is propagated from its initial cuts by the engine's own queue loop
+(``propagate._run_level`` with its counters: FIFO queue, the engine's wake-up tolerance, one
+thread, no nesting of levels), which counts, per relation, the contractions made and those that moved at least one of
 their variables beyond the tolerance (and so woke other instances). The rest are wake-ups that
 found nothing to do: what the propagation spends beyond the contractions that matter.
 """
@@ -17,48 +17,18 @@ import json
 import sys
 
 import numpy as np
-from numba import njit
-
-from fuzzloc.engine.kernels import contract_instance
-from fuzzloc.engine.propagate import _moved
+from fuzzloc.engine.propagate import EMPTY, _run_level
 
 from .common import KIND_NAMES
 
 
-@njit(cache=True, error_model="numpy")
-def _count(lo, hi, N, block_kind, block_start, block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, made, moved):
-    base_lo, base_hi = lo.copy(), hi.copy()
-    queue, inq = np.arange(N), np.ones(N, np.uint8)
-    head, count = 0, N
-    while count > 0:
-        t = queue[head]
-        head = head + 1 if head + 1 < N else 0
-        count -= 1
-        inq[t] = 0
-        b = 0
-        while t >= block_start[b + 1]:
-            b += 1
-        ar = block_arity[b]
-        a = args[block_argbase[b] + (t - block_start[b]) * ar:block_argbase[b] + (t - block_start[b] + 1) * ar]
-        made[block_kind[b]] += 1
-        if not contract_instance(block_kind[b], lo, hi, a):
-            return False
-        any_moved = False
-        for r in range(ar):
-            v = a[r]
-            if v < 0 or not _moved(base_lo[v], base_hi[v], lo[v], hi[v], rtol):
-                continue
-            any_moved = True
-            base_lo[v], base_hi[v] = lo[v], hi[v]
-            for p in range(inc_ptr[v], inc_ptr[v + 1]):
-                w = inc_inst[p]
-                if inq[w] == 0:
-                    inq[w] = 1
-                    tail = head + count
-                    queue[tail - N if tail >= N else tail] = w
-                    count += 1
-        moved[block_kind[b]] += any_moved
-    return True
+def _count(lo, hi, p, rtol, made, moved) -> bool:
+    """Propagate one level to its fixed point with the engine's own loop, counting per relation."""
+    queue, inq, state = p.start(1)
+    status = _run_level(lo, hi, lo.copy(), hi.copy(), queue[0], inq[0], state[0], p.block_kind, p.block_start,
+                        p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst, rtol, np.iinfo(np.int64).max,
+                        np.zeros(p.instances, np.int32), 0, 0, True, made, moved)
+    return status != EMPTY
 
 
 def measure(group: str, n: int) -> dict:
@@ -81,8 +51,7 @@ def measure(group: str, n: int) -> dict:
     levels = []
     for l in range(lo.shape[0]):  # one diagnostic run per level (not the engine's hot path)
         made, moved = np.zeros(16, np.int64), np.zeros(16, np.int64)
-        ok = _count(lo[l].copy(), hi[l].copy(), p.instances, p.block_kind, p.block_start, p.block_arity, p.block_argbase,
-                    p.args, p.inc_ptr, p.inc_inst, COMPILED_WAKE_RTOL, made, moved)
+        ok = _count(lo[l].copy(), hi[l].copy(), p, COMPILED_WAKE_RTOL, made, moved)
         levels.append({"consistent": bool(ok), **{KIND_NAMES[k]: [int(made[k]), int(moved[k])]
                                                    for k in np.flatnonzero(made) if k < len(KIND_NAMES)}})
     total = {}

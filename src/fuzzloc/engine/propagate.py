@@ -55,14 +55,16 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
 
 @njit(cache=True, error_model="numpy")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
-               args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None):
+               args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None, made=None, moved=None):
     """Contract one level until its queue is empty, an instance is empty, or ``budget``
     contractions; ``state`` = [head, count, contractions, status]. A variable that moved wakes
     only the instances ``w`` with ``step_lo <= inst_step[w] <= step_hi`` (a window of time steps
     when tracking; every instance of a still group is at step 0). Given ``still`` (any value),
     only the relations of a group standing still are dispatched, and the steps are not read:
     numba prunes the branch of an argument left ``None`` at compile time, so the static engine
-    is compiled without the motion and shaving kernels."""
+    is compiled without the motion and shaving kernels. Given ``made`` and ``moved`` (arrays over
+    the relation kinds), each contraction is counted in ``made`` and, when it moved a variable
+    beyond the tolerance, in ``moved`` (a diagnostic: ``bench/wakeups.py``)."""
     N = queue.shape[0]
     head, count, done = state[0], state[1], 0
     status = RUNNING
@@ -82,13 +84,17 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
             ok = contract_instance(block_kind[b], lo, hi, a)
         else:
             ok = contract_still(block_kind[b], lo, hi, a)
+        if made is not None:
+            made[block_kind[b]] += 1
         if not ok:
             status = EMPTY
             break
+        any_moved = False
         for r in range(ar):
             v = a[r]
             if v < 0 or not _moved(base_lo[v], base_hi[v], lo[v], hi[v], rtol):
                 continue
+            any_moved = True
             base_lo[v] = lo[v]
             base_hi[v] = hi[v]
             for p in range(inc_ptr[v], inc_ptr[v + 1]):
@@ -98,6 +104,8 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
                     tail = head + count
                     queue[tail - N if tail >= N else tail] = w
                     count += 1
+        if moved is not None:
+            moved[block_kind[b]] += any_moved
     if status == RUNNING and count == 0:
         status = DONE
     state[0], state[1] = head, count
