@@ -1333,3 +1333,15 @@ def _check_direction(F, S, A, cands, what, exact_turns=False):
                     check_member(a2, alpha, at)
             if exact_turns:
                 assert turns, what
+
+
+def test_sin_point_is_the_interval_sine_of_a_point():
+    """``sin_point(x)`` (one libm call) returns ``sin([x, x])`` bit for bit (enclosed above)."""
+    rng = np.random.default_rng(11)
+    edges = [0.0, -0.0, TINY, -TINY, MAXF, -MAXF, INF, -INF, NAN, 1e300, RO.TRIG_SAFE_MAX, nudge(RO.TRIG_SAFE_MAX, 1)]
+    for c in (math.pi / 2, -math.pi / 2, math.pi, 3 * math.pi / 2, 2 * math.pi, 1e6):
+        edges += [nudge(c, k) for k in range(-3, 4)]
+    xs = edges + list(rng.uniform(-8, 8, 3000)) + list(rng.uniform(-1e7, 1e7, 300))
+    for x in xs:
+        got, want = EA.sin_point(float(x)), EA.sin(float(x), float(x))
+        assert struct.pack("<2d", *got) == struct.pack("<2d", *want), x

@@ -205,6 +205,21 @@ def sin(al, ah):
 
 
 @_jit
+def sin_point(x):
+    """``sin(x, x)``, the enclosure of ``sin x``, with one libm call instead of two."""
+    if x != x:
+        return NAN, NAN
+    if _trig_wide(x, x, TWO_PI_LO):
+        return -1.0, 1.0
+    f = math.sin(x)
+    if -HALF_PI_LO < x and x < HALF_PI_LO:
+        return max(_lib_down(f, x), -1.0), min(_lib_up(f, x), 1.0)
+    lo = -1.0 if _may_contain(x, x, -HALF_PI_LO) else max(_lib_down(f, x), -1.0)
+    hi = 1.0 if _may_contain(x, x, HALF_PI_LO) else min(_lib_up(f, x), 1.0)
+    return lo, hi
+
+
+@_jit
 def cos(al, ah):
     """``{cos a : a in A}``."""
     if al != al:

@@ -24,6 +24,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numba import njit
 
+from .borrow import borrowed
 from .kernels import contract_instance, contract_still
 from .problem import Problem
 
@@ -66,6 +67,8 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     the relation kinds), each contraction is counted in ``made`` and, when it moved a variable
     beyond the tolerance, in ``moved`` (a diagnostic: ``bench/wakeups.py``)."""
     N = queue.shape[0]
+    # The kernels get views without reference counts: no atomic counter per call (borrow.py).
+    lo, hi, args = borrowed(lo), borrowed(hi), borrowed(args)
     head, count, done = state[0], state[1], 0
     status = RUNNING
     while count > 0 and done < budget:
