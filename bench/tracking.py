@@ -21,7 +21,7 @@ allows for.
 
 Snapshots: the same stretches with the odometry replaced by bounds only (``|v| <= v_max``,
 ``|omega| <= omega_max``: the largest speed and turn rate of the dataset's ground truth over
-0.1 s, times 1.25), window 0: boxes that only the measurements of each step and a speed limit give.
+0.1 s, times 1.25) and no spans, window 0: boxes that only the measurements of each step and a speed limit give.
 
 Outliers: two stretches of Dataset 6, one with isolated gross robot->robot misreads (+150 s) and one
 with a burst of 4 landmark misreads in 0.7 s (+250 s), also with window 2, without and with
@@ -102,12 +102,13 @@ def truth_bounds(ds, rate=10.0, margin=BOUNDS_MARGIN):
 
 def bounds_only(d: dict, v_max: float, omega_max: float):
     """A motion object whose odometry says only ``|v| <= v_max`` and ``|omega| <= omega_max``
-    (the samples' times kept), through ``motion_to_dict`` and ``parse_motion``."""
+    (the samples' times kept, the spans dropped), through ``motion_to_dict`` and ``parse_motion``."""
     from fuzzloc.io.motion import motion_to_dict, parse_motion
 
     out = motion_to_dict(parse_motion(d))
     v, w = {"interval": [-v_max, v_max]}, {"interval": [-omega_max, omega_max]}
     out["odometry"] = [{**o, "v": v, "omega": w} for o in out["odometry"]]
+    out.pop("spans", None)  # what the odometry says over seconds is odometry too
     return parse_motion(out, "bounds only")
 
 

@@ -101,10 +101,14 @@ def test_tiny_times_stay_in_the_dataset_time_base(tiny):
     assert tt[0] == pytest.approx(ws) and np.allclose(np.diff(tt), 0.1, atol=1e-5) and tt[-1] <= we + 1e-6
     x = np.array(d["truth"]["x"])
     assert np.allclose(x, 0.1 * (tt - T0)[:, None], atol=1e-5)
-    # merged over 0.5 s: about 12 samples per robot of 6 s, sorted by (robot, t)
+    # merged over 1 s (the default): about 6 samples per robot of 6 s, sorted by (robot, t)
     robots = [o["robot"] for o in d["odometry"]]
-    assert robots == sorted(robots) and 11 <= robots.count(2) <= 13
-    assert d["meta"]["dt"] == 0.5
+    assert robots == sorted(robots) and 5 <= robots.count(2) <= 7
+    assert d["meta"]["dt"] == 1.0
+    # spans of 2, 5 and 10 s starting every second, inside the window, after the robot's first command
+    spans = d["spans"]
+    assert {round(s["t1"] - s["t0"], 6) for s in spans} == {2.0, 5.0}  # no 10 s span fits in 6 s
+    assert all(ws <= s["t0"] < s["t1"] <= we for s in spans) and {"turn", "sweep", "advance"} <= set(spans[0])
 
 
 def test_tiny_truth_holds_under_the_default_model(tiny):
@@ -270,7 +274,7 @@ def test_d7_counts_mapping_and_times(d7):
     assert zero["meta"]["dropped_unknown_barcode"] == misread
     assert m.meta["measurements_robot"] == sum(1 for e in expected if isinstance(e[2], int))
     assert np.all(np.diff(m.meas_t) >= 0) and m.meas_t[0] >= ws and m.meas_t[-1] <= ws + DURATION
-    assert m.t_start == ws and m.odo_t.min() == ws and 5 * 115 <= len(m.odo_t) <= 5 * 125
+    assert m.t_start == ws and m.odo_t.min() == ws and 5 * 57 <= len(m.odo_t) <= 5 * 63  # merged over 1 s
     assert m.truth is not None and m.truth.t[0] == ws and len(m.truth.t) == 601
     x, y, h = _pose(gt[3], m.truth.t)
     assert np.allclose(m.truth.x[:, 3], x, atol=1e-6) and np.allclose(m.truth.y[:, 3], y, atol=1e-6)
@@ -310,6 +314,44 @@ def test_d7_every_measurement_truth_in_its_support(d7):
     gross = (np.abs(wrap(brg - read_b)) > 0.2) | (np.abs(rng - read_d) > 0.2 * rng)
     out = ~(in_d & in_b)
     assert np.all(gross[out]) and not np.any(gross[robot])  # outside: only the README's gross landmark misreads
+
+
+@need_data
+def test_d7_spans_hold_the_ground_truth(d7):
+    """Each span's turn holds the true heading change (raw Vicon, interpolated here), and the true
+    poses at its ends, each allowed 3 mm and 0.03 rad (the truth's own noise), keep its advance
+    relation (``x_b − x_a ∈ A cos Φ``, ``y_b − y_a ∈ A sin Φ``, Φ the headings the sweep allows)."""
+    default, m, zero, gt, meas = d7
+    (T,), (W,), (A,) = ([m.span_cuts(k, [0.0])[1]] for k in ("turn", "sweep", "advance"))
+    sp = m.spans
+    assert len(sp) > 5 * 3 * 40 and {round(float(x), 6) for x in sp.t1 - sp.t0} == {2.0, 5.0, 10.0}
+    for r in range(5):
+        k = np.flatnonzero(sp.robot == r)
+        xa, ya, ha = _pose(gt[r], sp.t0[k])
+        xb, yb, hb = _pose(gt[r], sp.t1[k])
+        assert np.all((T.lo[0, k] <= hb - ha) & (hb - ha <= T.hi[0, k])), r
+        wl, wh = np.minimum(W.lo[0, k], 0), np.maximum(W.hi[0, k], 0)
+        lo, hi = np.maximum(ha + wl, hb - wh) - 0.03, np.minimum(ha + wh, hb - wl) + 0.03
+        assert np.all(lo <= hi), r
+        phi = np.linspace(lo, hi, 200)  # cos and sin over Φ, finely sampled (their hull only grows with more)
+        for d, f in ((xb - xa, np.cos), (yb - ya, np.sin)):
+            ends = np.stack([A.lo[0, k] * f(phi), A.hi[0, k] * f(phi)])
+            assert np.all((ends.min(axis=(0, 1)) - 0.006 <= d) & (d <= ends.max(axis=(0, 1)) + 0.006)), r
+
+
+@need_data
+def test_d7_spans_narrow_the_boxes_and_keep_the_truth(dataset7):
+    """A 60 s stretch tracked at r = 0 with and without spans: the truth inside at every step both
+    ways, the median box side narrower with them."""
+    from fuzzloc.track import track
+
+    sides = {}
+    for spans in (True, False):
+        model = MrclamErrorModel() if spans else dataclasses.replace(MrclamErrorModel(), spans=())
+        res = track(parse_motion(import_mrclam(dataset7, 100.0, 60.0, error_model=model)), levels=(0.0,), window=10)
+        assert res.status.all() and res.truth_inside().all(), spans
+        sides[spans] = np.median(res.box_sides()[0])
+    assert sides[True] < 0.95 * sides[False], sides
 
 
 @need_data

@@ -29,7 +29,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from fuzzloc.io.mrclam_files import read_dataset  # noqa: E402
-from fuzzloc.io.mrclam_model import MARGIN, MrclamErrorModel, Spread, merge_odometry, trap_params  # noqa: E402
+from fuzzloc.io.mrclam_model import MARGIN, MrclamErrorModel, SpanSpread, Spread, merge_odometry, trap_params  # noqa: E402
+from fuzzloc.io.mrclam_spans import span_commands  # noqa: E402
 from fuzzloc.io.mrclam_truth import poses_at, true_measurements, true_motion, wrap  # noqa: E402
 
 GROSS_BEARING, GROSS_RANGE = 0.2, 0.2
@@ -205,13 +206,134 @@ def relation_check(ds, model, tol_pos, tol_heading, dt=0.5):
 
 
 def report_relation(data_dir, model):
-    print("\nthe motion relation between consecutive nodes (odometry, measurement and 0.5 s step times), "
+    dt = model.merge or 0.5
+    print(f"\nthe motion relation between consecutive nodes (odometry, measurement and {dt:g} s step times), "
           "true poses allowed off by (position m, heading rad):")
     for k in (6, 7):
         ds = read_dataset(os.path.join(data_dir, f"MRCLAM_Dataset{k}"))
         for tol in ((0.0, 0.0), (0.001, 0.01), (0.003, 0.03)):
-            steps, bad = relation_check(ds, model, *tol)
+            steps, bad = relation_check(ds, model, *tol, dt=dt)
             print(f"  Dataset{k} tolerance {tol}: {bad} of {steps} node steps break it ({100.0 * bad / steps:.3f} %)")
+
+
+#: spans: the truth sampled every SPAN_GRID s, a span starting every SPAN_EVERY s (every phase of a
+#: 0.5 s merge period pooled)
+SPAN_GRID, SPAN_EVERY = 0.05, 0.1
+
+
+def span_samples(ds, length, lag):
+    """Per span of ``length`` s (every robot, a start every ``SPAN_EVERY`` s): the true turn, sweep
+    (lo, hi), path length, heading at both ends, displacement, and the commanded turn, sweep (lo, hi),
+    distance: ``(S, 13)`` columns ``turn, sweep_lo, sweep_hi, dist, th_a, th_b, dx, dy, c_turn,
+    c_lo, c_hi, c_dist, robot``. Spans with an unknown truth anywhere are left out (counted)."""
+    from numpy.lib.stride_tricks import sliding_window_view as windows
+
+    rows, unknown = [], 0
+    m = int(round(length / SPAN_GRID))
+    step = int(round(SPAN_EVERY / SPAN_GRID))
+    for r, (odo, gt) in enumerate(zip(ds.odometry, ds.truth)):
+        t = np.arange(odo[0, 0] + lag, min(odo[-1, 0], gt[-1, 0]), SPAN_GRID)
+        if len(t) <= m:
+            continue
+        x, y, th = poses_at(gt, t)
+        W, X, Y = (windows(a, m + 1)[::step] for a in (th, x, y))
+        ok = np.isfinite(W).all(axis=1) & np.isfinite(X[:, [0, -1]]).all(axis=1)
+        unknown += int((~ok).sum())
+        W, X, Y = W[ok], X[ok], Y[ok]
+        ta = t[: len(ok) * step: step][ok]
+        pre, suf = W - W[:, :1], W[:, -1:] - W
+        turn = W[:, -1] - W[:, 0]
+        half = 0.5 * turn
+        small = np.abs(half) < 1e-9
+        arc = np.where(small, 1.0, half / np.sin(np.where(small, 1.0, half)))  # the arc of a constant turn over its chord
+        dx, dy = X[:, -1] - X[:, 0], Y[:, -1] - Y[:, 0]
+        c = span_commands(odo, ta, ta + m * SPAN_GRID, lag)
+        rows.append(np.column_stack([turn, np.minimum(pre.min(1), suf.min(1)), np.maximum(pre.max(1), suf.max(1)),
+                                     np.hypot(dx, dy) * arc, W[:, 0], W[:, -1], dx, dy, c["turn"], *c["sweep"],
+                                     c["distance"], np.full(len(ta), r)]))
+    return np.concatenate(rows), unknown
+
+
+def span_fit(a, length):
+    """The exact-fit :class:`SpanSpread` of span samples ``a`` (turn and advance cores at the median).
+
+    The advance's upper terms hold every true path length (the chord times the arc of a constant
+    turn); its lower terms are the least that keep the relation on every span's true poses: a robot
+    turning on the spot moves its tracked point backwards or sideways by a centimetre or two (the
+    Vicon's centre is not the wheels' axis), which only an advance below 0 allows."""
+    turn = fit_spread(a[:, 0], a[:, 8], a[:, 8], a[:, 8], core="abs")
+    sweep = Spread(*fit_side(a[:, 9] - a[:, 1], np.abs(a[:, 9])), *fit_side(a[:, 2] - a[:, 10], np.abs(a[:, 10])))
+    up = fit_spread(a[:, 3], a[:, 11], a[:, 11], a[:, 11], core="rel")
+    probe = SpanSpread(length, turn, sweep, dataclasses.replace(up, below_abs=0.0, below_rel=0.0))
+    need = _advance_below(probe, a)
+    below = fit_side(need, np.abs(a[:, 11]))
+    return dataclasses.replace(probe, advance=dataclasses.replace(up, below_abs=below[0], below_rel=below[1]))
+
+
+def _advance_below(sp, a, iterations=40):
+    """Per span, the least amount below the commanded distance the advance must reach for the
+    relations to hold on its true poses (bisection, all spans at once)."""
+    lo, hi = np.zeros(len(a)), np.full(len(a), 2.0)
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        ok = ~_relation_broken(sp, a, below=mid)
+        hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
+    return hi
+
+
+def _relation_broken(sp, a, tol_pos=0.0, tol_heading=0.0, below=None):
+    """Per span: its true poses break ``x_b − x_a ∈ A cos Φ`` or ``y_b − y_a ∈ A sin Φ`` (``below``:
+    the advance's low end moved to the commanded distance minus it)."""
+    W = trap_params(sp.sweep, a[:, 9], a[:, 10])
+    D = trap_params(sp.advance, a[:, 11], a[:, 11])
+    d_lo = D[:, 0] if below is None else a[:, 11] - below
+    wl, wh = np.minimum(W[:, 0], 0.0), np.maximum(W[:, 3], 0.0)
+    lo = np.maximum(a[:, 4] + wl, a[:, 5] - wh) - tol_heading
+    hi = np.minimum(a[:, 4] + wh, a[:, 5] - wl) + tol_heading
+    ex = _times_hull(d_lo, D[:, 3], *_cos_hull(lo, hi))
+    ey = _times_hull(d_lo, D[:, 3], *_cos_hull(lo - np.pi / 2, hi - np.pi / 2))
+    e = 2 * tol_pos
+    return (lo > hi) | (a[:, 6] < ex[0] - e) | (a[:, 6] > ex[1] + e) | (a[:, 7] < ey[0] - e) | (a[:, 7] > ey[1] + e)
+
+
+def span_outside(sp, a, tol_pos=0.0, tol_heading=0.0):
+    """``(turn, sweep, distance, relation, samples)``: spans whose truth falls outside the supports,
+    and those whose true poses, each allowed ``tol_pos`` m and ``tol_heading`` rad off (the ground
+    truth's own noise), break the tracker's relations (docs/tracking.md, "Spans")."""
+    T = trap_params(sp.turn, a[:, 8], a[:, 8])
+    W = trap_params(sp.sweep, a[:, 9], a[:, 10])
+    D = trap_params(sp.advance, a[:, 11], a[:, 11])
+    turn = (a[:, 0] < T[:, 0]) | (a[:, 0] > T[:, 3])
+    sweep = (a[:, 1] < np.minimum(W[:, 0], 0)) | (a[:, 2] > np.maximum(W[:, 3], 0))
+    dist = a[:, 3] > D[:, 3]  # a path length above the advance's support
+    rel = _relation_broken(sp, a, tol_pos, tol_heading) | turn
+    return int(turn.sum()), int(sweep.sum()), int(dist.sum()), int(rel.sum()), len(a)
+
+
+def report_spans(data_dir, lengths, lag, margin):
+    """Fit the spans of each length on Datasets 6 and 7, print the quantiles, fits and checks."""
+    per = {k: read_dataset(os.path.join(data_dir, f"MRCLAM_Dataset{k}")) for k in (6, 7)}
+    print(f"\nspans (lag {lag} s; truth every {SPAN_GRID} s, a span starting every {SPAN_EVERY} s):")
+    for L in lengths:
+        got = {k: span_samples(ds, L, lag) for k, ds in per.items()}
+        a = np.concatenate([g[0] for g in got.values()])
+        print(f"  {L:g} s: {len(a)} spans ({sum(g[1] for g in got.values())} with the truth unknown on the way)")
+        for name, x in (("turn - commanded [rad]", a[:, 0] - a[:, 8]), ("sweep low - commanded", a[:, 1] - a[:, 9]),
+                        ("sweep high - commanded", a[:, 2] - a[:, 10]), ("path length - commanded [m]", a[:, 3] - a[:, 11])):
+            print(f"    {name:26s} {_q(x)}")
+        sp = span_fit(a, L).widened(margin)
+        print(f"    ({L:g}, {_tuple_text(sp.turn)}, {_tuple_text(sp.sweep)}, {_tuple_text(sp.advance)}),  # fit x {margin:g}")
+        print(f"    truth outside (turn, sweep, path length above the advance, the relations; of spans): {span_outside(sp, a)}")
+        for tol in ((0.001, 0.01), (0.003, 0.03)):
+            print(f"    the relations with the true poses allowed {tol} (m, rad) off: {span_outside(sp, a, *tol)[3]}")
+        for f, g in ((6, 7), (7, 6)):
+            alone = span_fit(got[f][0], L).widened(margin)
+            print(f"    fitted on Dataset{f} alone, Dataset{g} outside: {span_outside(alone, got[g][0])}")
+
+
+def _tuple_text(s):
+    up = [float(np.ceil(round(x * 1e4, 6)) / 1e4) for x in (s.below_abs, s.below_rel, s.above_abs, s.above_rel)]
+    return "(" + ", ".join(f"{v:.4f}" for v in (*up, s.core_abs, s.core_rel)) + ")"
 
 
 def main(argv=None):
@@ -220,11 +342,15 @@ def main(argv=None):
     ap.add_argument("--merge", type=float, default=MrclamErrorModel().merge)
     ap.add_argument("--lag", type=float, default=MrclamErrorModel().lag)
     ap.add_argument("--margin", type=float, default=MARGIN)
+    ap.add_argument("--spans", default="", help="span lengths (s, comma-separated) to calibrate instead of the rest")
     args = ap.parse_args(argv)
     if not os.path.isdir(os.path.join(args.data, "MRCLAM_Dataset6")):
         print(f"{args.data}: no MRCLAM_Dataset6 here (give --data or set FUZZLOC_MRCLAM)", file=sys.stderr)
         return 2
     model = dataclasses.replace(MrclamErrorModel(), merge=args.merge, lag=args.lag)
+    if args.spans:
+        report_spans(args.data, [float(x) for x in args.spans.split(",")], model.span_lag, args.margin)
+        return 0
     per, notes = collect(args.data, model)
     s = pooled(per)
     print(f"merge {model.merge} s, lag {model.lag} s")

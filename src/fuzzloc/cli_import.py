@@ -51,6 +51,8 @@ def _model(options) -> MrclamErrorModel:
     for name in SPREADS:
         if options[name] is not None:
             changes[name] = _spread(options[name], "--" + name.replace("_", "-"))
+    if options["no_spans"]:
+        changes["spans"] = ()
     model = dataclasses.replace(_DEFAULT, **changes)
     if options["widen"] is not None:
         model = model.widened(_number(options["widen"], "--widen", strict=True))
@@ -81,6 +83,9 @@ def _mrclam_options(f):
         click.option("--landmark-sigmas", "landmark_sigmas", metavar="K",
                      help=f"landmark positions: listed position +- K std-devs (0: crisp) [default: {_DEFAULT.landmark_sigmas:g}]"),
         click.option("--widen", metavar="K", help="multiply every support term by K (> 1 widens)"),
+        click.option("--no-spans", "no_spans", is_flag=True,
+                     help="write no spans (the commands' turn, sweep and advance over "
+                          + ", ".join(f"{sp.length:g}" for sp in _DEFAULT.spans) + " s: docs/tracking.md, \"Spans\")"),
         click.option("--truth-rate", "truth_rate", default="10", show_default=True, metavar="HZ", help="ground-truth resampling rate"),
         click.option("--quiet", "-q", is_flag=True, help="print nothing but errors"),
     ]

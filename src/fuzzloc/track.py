@@ -28,6 +28,7 @@ from .engine.rounding import PI_HI
 from .engine.tracking import TrackPropagation, durations
 from .intervals import IntervalArray
 from .track_result import TrackResult, TrackTruth
+from .track_spans import span_blocks, span_bounds, span_events, span_sizes
 
 __all__ = ["track", "DEFAULT_DT", "DEFAULT_WINDOW", "OUTLIER_UNITS", "DEFAULT_EPISODE_GAP", "episodes"]
 
@@ -224,7 +225,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     if not 0 <= reference < n:
         raise ValueError(f"reference robot {reference} is not in 0..{n - 1}")
 
-    nodes, step_node, from_node, to_node = _node_events(motion, times)
+    nodes, step_node, from_node, to_node, span_nodes = _node_events(motion, times)
     N = len(nodes)
     node_step = np.minimum(np.searchsorted(times, nodes.t, side="left"), S - 1)
 
@@ -240,6 +241,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     sizes = {"x": N, "y": N, "heading": N, "v": Kn + 1, "omega": Kn + 1, "h": len(seg_a)}
     sizes.update({kind: len(rows[kind][0]) for kind in _KINDS})
     sizes.update({"lx": motion.landmarks, "ly": motion.landmarks})
+    sizes.update(span_sizes(motion))
     shaving = _shave_rows(motion, rows, from_node) if shave else None
     sizes["shave"] = 3 * shaving.count if shaving is not None else 0  # each node's pose at its last shave
     sizes["shave_rtol"] = 1
@@ -247,11 +249,12 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     lo, hi = np.empty((L, lay.size)), np.empty((L, lay.size))
     _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, rows, lx, ly, step_node, reference,
                     world, north)
+    span_bounds(lay, lo, hi, motion, lv)
     again = min(SHAVE_RTOL * rtol / TRACK_RTOL, 0.5)
     lay.put(lo, hi, "shave_rtol", again, again)
 
     blocks, inst_step, companion = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node,
-                                              node_step, shaving)
+                                              node_step, shaving, span_nodes)
     problem = _assemble(lay.names, lay.offsets, blocks)
     win = -1 if window is None else int(window)
     if win < -1:
@@ -329,11 +332,15 @@ def _free_poses(lay):
 
 def _node_events(motion, times):
     """The nodes of the step times, odometry samples, measurements (both ends) and initial poses:
-    ``(nodes, step_node (S, n), from_node, to_node)`` (``to_node`` -1 for a landmark)."""
+    ``(nodes, step_node (S, n), from_node, to_node, (span start nodes, span end nodes))`` (``to_node``
+    -1 for a landmark)."""
     n, S = motion.n, len(times)
     robot_meas = motion.meas_to < n
     ev_r = [np.repeat(np.arange(n), S), motion.odo_robot, motion.meas_from, motion.meas_to[robot_meas]]
     ev_t = [np.tile(times, n), motion.odo_t, motion.meas_t, motion.meas_t[robot_meas]]
+    sr, st = span_events(motion)
+    ev_r.append(sr)
+    ev_t.append(st)
     if motion.initial_t is not None:
         ev_r.append(np.arange(n))
         ev_t.append(np.full(n, float(motion.initial_t)))
@@ -344,7 +351,9 @@ def _node_events(motion, times):
     k += len(motion.meas_t)
     to_node = np.full(len(motion.meas_t), -1, dtype=np.int64)
     to_node[robot_meas] = nodes.of_event[k:k + int(robot_meas.sum())]
-    return nodes, step_node, from_node, to_node
+    k += int(robot_meas.sum())
+    spans = nodes.of_event[k:k + len(sr)]
+    return nodes, step_node, from_node, to_node, (spans[:len(sr) // 2], spans[len(sr) // 2:])
 
 
 def _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, rows, lx, ly, step_node, reference,
@@ -395,20 +404,23 @@ def _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, 
     lay.put(lo, hi, "shave", -np.inf, np.inf)
 
 
-def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step, shaving):
-    """The motion, measurement and (with ``shaving``, a :class:`_ShaveRows`) SHAVE instances, the time
-    step of each, and the SHAVE instance holding each measurement instance (-1: none; ``None``
+def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step, shaving, span_nodes):
+    """The motion, span, measurement and (with ``shaving``, a :class:`_ShaveRows`) SHAVE instances, the
+    time step of each, and the SHAVE instance holding each measurement instance (-1: none; ``None``
     without SHAVE instances)."""
     blocks, steps, companion = [], [], None
+    # shaving narrows a heading to one branch: the motion relations must then see headings
+    # modulo 2π too (every other relation does)
+    motion_kind = K.MOTION_MOD if shaving is not None and shaving.count > 0 else K.MOTION
     if len(seg_a):
         cols = [lay.var("x", seg_a), lay.var("y", seg_a), lay.var("heading", seg_a), lay.var("x", seg_b),
                 lay.var("y", seg_b), lay.var("heading", seg_b), lay.var("v", sample), lay.var("omega", sample),
                 lay.var("h", np.arange(len(seg_a)))]
-        # shaving narrows a heading to one branch: the motion relation must then see headings
-        # modulo 2π too (every other relation does)
-        modular = shaving is not None and shaving.count > 0
-        blocks.append((K.MOTION_MOD if modular else K.MOTION, np.stack(cols, axis=1)))
+        blocks.append((motion_kind, np.stack(cols, axis=1)))
         steps.append(node_step[seg_b])
+    b, s = span_blocks(lay, motion, *span_nodes, node_step, motion_kind)  # before the POSE block (SHAVE follows it)
+    blocks += b
+    steps += s
     M = len(motion.meas_t)
     if M:
         n = motion.n

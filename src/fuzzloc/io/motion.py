@@ -17,7 +17,8 @@ truth::
 
 Fuzzy numbers are written as in scenario files (:func:`fuzzloc.scenario.parse_entry`:
 a number, ``tfn``, ``gfn``, ``trap``, ``interval``, ``cuts``); ``null`` in ``initial``
-means unknown. Every problem is one :class:`MotionError` line naming the file, the
+means unknown. An optional ``"spans"`` list bounds the odometry over spans of time as a
+whole (:mod:`fuzzloc.io.motion_spans`). Every problem is one :class:`MotionError` line naming the file, the
 entry (``odometry[12].v``, ``measurements[3].to``, ``truth.t[7]``) and the reason.
 
 In memory a :class:`Motion` holds the times and indices in arrays and the fuzzy
@@ -40,6 +41,7 @@ from ..entries import FuzzyEntries
 from ..intervals import IntervalArray
 from ..names import POSE_KEYS
 from ..scenario import ScenarioError, _Collector, _entries_json, _kind, read_json
+from .motion_spans import Spans, check_spans, empty_spans, parse_spans, spans_json
 
 __all__ = [
     "MOTION_FORMAT",
@@ -58,7 +60,7 @@ __all__ = [
 MOTION_FORMAT = "fuzzloc-motion/1"
 KINDS = ("azimuth", "bearing", "distance")
 """The measurement kinds, as keys of a ``measurements`` item."""
-_TOP_KEYS = ("format", "n", "name", "meta", "landmarks", "initial", "odometry", "measurements", "truth")
+_TOP_KEYS = ("format", "n", "name", "meta", "landmarks", "initial", "odometry", "measurements", "spans", "truth")
 _REQUIRED = ("n", "odometry", "measurements")
 _ODO_KEYS = ("t", "robot", "v", "omega")
 _MEAS_KEYS = ("t", "from", "to", *KINDS)
@@ -153,6 +155,8 @@ class Motion:
     initial_t: float | None = None
     truth: MotionTruth | None = None
     meta: dict = field(default_factory=dict)
+    #: bounds over spans of time (``fuzzloc.io.motion_spans``; none by default)
+    spans: Spans = field(default_factory=empty_spans)
     # The fuzzy numbers, as 1-D sequences (see `sequence`): "v", "omega" (rows = odometry
     # rows), the kinds present (rows = the measurements that have it), "landmark_x",
     # "landmark_y", and "initial_x", "initial_y", "initial_heading" (rows = robots known).
@@ -166,6 +170,7 @@ class Motion:
         if self.initial_t is not None:
             object.__setattr__(self, "initial_t", float(self.initial_t))
         _check_motion(self)
+        check_spans(self.spans, self.n)
 
     def __repr__(self):
         return (f"Motion(n={self.n}, name={self.name!r}, {len(self.odo_t)} odometry samples, "
@@ -195,6 +200,10 @@ class Motion:
         e = self._numbers.get(kind, _EMPTY)
         return e.i.astype(np.int64), _cuts(e, levels, lambda k: (
             f"the {kind} from robot {self.meas_from[k]} to {self._target_name(self.meas_to[k])} at t = {float(self.meas_t[k])!r}"))
+
+    def span_cuts(self, kind, levels) -> tuple[np.ndarray, IntervalArray]:
+        """The spans with ``kind`` (``"turn"``, ``"sweep"``, ``"distance"``): their rows and cuts ``(L, rows)``."""
+        return self.spans.cuts(kind, levels, _cuts)
 
     def landmark_cuts(self, levels) -> tuple[IntervalArray, IntervalArray]:
         """The cuts of the landmarks' positions: ``x``, ``y``, each ``(L, landmarks)``."""
@@ -312,7 +321,8 @@ def _reindex(e: FuzzyEntries, new_row) -> FuzzyEntries:
     return FuzzyEntries(1, np.asarray(new_row)[e.i], np.zeros(len(e), dtype=np.intp), e.family, e.params, e.others)
 
 
-def build_motion(n, odometry, measurements, name="", landmarks=None, initial=None, truth=None, meta=None) -> Motion:
+def build_motion(n, odometry, measurements, name="", landmarks=None, initial=None, truth=None, meta=None,
+                 spans=None) -> Motion:
     """A :class:`Motion` from arrays in any order (sorted here).
 
     Parameters
@@ -328,6 +338,7 @@ def build_motion(n, odometry, measurements, name="", landmarks=None, initial=Non
         ``numbers``: dict ``"x" | "y" | "heading"`` -> sequence whose rows are the robots known.
     truth : MotionTruth, optional
     meta : dict, optional
+    spans : Spans, optional
 
     Raises
     ------
@@ -361,7 +372,8 @@ def build_motion(n, odometry, measurements, name="", landmarks=None, initial=Non
     return Motion(n=int(n), name=name, odo_t=ot[order], odo_robot=orob[order], meas_t=mt[morder],
                   meas_from=np.asarray(mfrom, dtype=np.int64).reshape(-1)[morder],
                   meas_to=np.asarray(mto, dtype=np.int64).reshape(-1)[morder], landmarks=count,
-                  initial_t=initial_t, truth=truth, meta=dict(meta or {}), _numbers=nums)
+                  initial_t=initial_t, truth=truth, meta=dict(meta or {}), _numbers=nums,
+                  spans=empty_spans() if spans is None else spans)
 
 
 # ---------------------------------------------------------------- reading
@@ -377,7 +389,7 @@ def parse_motion(data: Any, source: str = "<motion>") -> Motion:
     """Validate a decoded motion file (a dict) and build a :class:`Motion`.
 
     Checks run section by section (format, keys, ``n``, ``name``, ``meta``, ``landmarks``,
-    ``initial``, ``odometry``, ``measurements``, ``truth``); within a list, the items'
+    ``initial``, ``odometry``, ``measurements``, ``spans``, ``truth``); within a list, the items'
     structure and indices first, then the fuzzy numbers' parameters.
     """
     try:
@@ -414,9 +426,12 @@ def _parse(data, source) -> Motion:
     measurements = _parse_measurements(data["measurements"], n, count, source)
     if not len(odometry[0]) and not len(measurements[0]):
         raise MotionError(source, "odometry", "the file has neither odometry nor measurements: nothing happens over time")
+    spans = None
+    if data.get("spans") is not None:
+        spans = parse_spans(data["spans"], n, source, MotionError, _items, _reals, _robots, _numbers)
     truth = _parse_truth(data["truth"], n, source) if data.get("truth") is not None else None
     return build_motion(n, odometry, measurements, name=name, landmarks=landmarks, initial=initial, truth=truth,
-                        meta=meta)
+                        meta=meta, spans=spans)
 
 
 def _show(v, limit=60) -> str:
@@ -687,6 +702,8 @@ def motion_to_dict(motion: Motion) -> dict:
         for row, v in zip(e.i.tolist(), _entries_json(e)):
             items[row][kind] = v
     out["measurements"] = items
+    if len(m.spans):
+        out["spans"] = spans_json(m.spans, _entries_json)
     if m.truth is not None:
         out["truth"] = {"t": m.truth.t.tolist(), **{k: getattr(m.truth, k).tolist() for k in POSE_KEYS}}
     return out

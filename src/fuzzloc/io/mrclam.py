@@ -23,6 +23,7 @@ import numpy as np
 from ..scenario import ScenarioError
 from .mrclam_files import FIRST_LANDMARK_SUBJECT, ROBOTS, MrclamDataset, read_dataset
 from .mrclam_model import MrclamErrorModel, merge_odometry, trap_params
+from .mrclam_spans import span_commands, span_times
 from .mrclam_truth import poses_at
 
 __all__ = ["import_mrclam", "MrclamErrorModel"]
@@ -94,6 +95,9 @@ def import_mrclam(dataset_dir, start, duration, error_model: MrclamErrorModel | 
         "odometry": odometry,
         "measurements": measurements,
     }
+    spans = _spans(ds, ws, we, model)
+    if spans:
+        out["spans"] = spans
     if truth is not None:
         out["truth"] = truth
     return out
@@ -109,6 +113,27 @@ def _odometry(ds: MrclamDataset, ws, we, model):
         w = trap_params(model.omega, *m["omega"]).tolist()
         items += [{"t": t, "robot": r, "v": {"trap": a}, "omega": {"trap": b}} for t, a, b in zip(m["t"].tolist(), v, w)]
     return items, raw
+
+
+def _spans(ds: MrclamDataset, ws, we, model):
+    """The spans of every robot and span length of the model, starting every merge period (0.5 s
+    without merging) from the window's start, as file items sorted by (robot, length, t0)."""
+    items = []
+    every = model.merge if model.merge > 0 else 0.5
+    for r, odo in enumerate(ds.odometry):
+        if not len(odo):
+            continue
+        for sp in model.spans:
+            t0, t1 = span_times(ws, we, every, sp.length, float(odo[0, 0]), model.span_lag)
+            if not len(t0):
+                continue
+            c = span_commands(odo, t0, t1, model.span_lag)
+            turn = trap_params(sp.turn, c["turn"], c["turn"]).tolist()
+            sweep = trap_params(sp.sweep, *c["sweep"]).tolist()
+            adv = trap_params(sp.advance, c["distance"], c["distance"]).tolist()
+            items += [{"robot": r, "t0": a, "t1": b, "turn": {"trap": p}, "sweep": {"trap": q}, "advance": {"trap": d}}
+                      for a, b, p, q, d in zip(t0.tolist(), t1.tolist(), turn, sweep, adv)]
+    return items
 
 
 def _measurements(ds: MrclamDataset, ws, we, model):

@@ -7,7 +7,7 @@ landmarks) has a :class:`Spread`. For measured values whose hull is ``[lo, hi]``
     ``a = lo - (below_abs + below_rel |lo|)``,   ``d = hi + (above_abs + above_rel |hi|)``
 
 and the core ``[b, c] = [core(lo'), core(hi')]``, ``core(m) = m (1 + core_rel) + core_abs``
-(clipped into the support), where ``[lo', hi']`` is the hull of the values the core stands
+(a support that does not reach its core is widened to it), where ``[lo', hi']`` is the hull of the values the core stands
 for (for odometry: the sample's own commands, without the response lag). Both ends are
 monotone in the measured value, so the number of a hull contains the number of every value in it
 at every level. Bounds are rounded outward to 1e-6 (the files stay small; nothing is lost).
@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Spread", "MrclamErrorModel", "trap_params", "merge_odometry", "SPREADS"]
+__all__ = ["Spread", "SpanSpread", "MrclamErrorModel", "trap_params", "merge_odometry", "SPREADS", "DEFAULT_SPANS"]
 
 _QUANTUM = 1e-6
 
@@ -64,6 +64,30 @@ class Spread:
                                    above_abs=self.above_abs * factor, above_rel=self.above_rel * factor)
 
 
+@dataclass(frozen=True)
+class SpanSpread:
+    """The supports of what the commands say over spans of ``length`` s (``fuzzloc.io.mrclam_spans``):
+    the true ``turn`` (heading change), ``sweep`` (heading changes from the span's start to any
+    instant and from it to the end) and ``advance`` (the displacement along the headings on the way)
+    around the commanded ones (the advance around the commanded distance)."""
+
+    length: float
+    turn: Spread
+    sweep: Spread
+    advance: Spread
+
+    def __post_init__(self):
+        if isinstance(self.length, bool) or not isinstance(self.length, (int, float)) or not (np.isfinite(self.length) and self.length > 0):
+            raise ValueError(f"span length: expected a number of seconds > 0, got {self.length!r}")
+        for name in ("turn", "sweep", "advance"):
+            if not isinstance(getattr(self, name), Spread):
+                raise ValueError(f"span {name}: expected a Spread")
+
+    def widened(self, factor: float) -> "SpanSpread":
+        return dataclasses.replace(self, turn=self.turn.widened(factor), sweep=self.sweep.widened(factor),
+                                   advance=self.advance.widened(factor))
+
+
 # The defaults: the smallest terms holding every calibration sample of Datasets 6 and 7 (gross
 # outliers excluded), times MARGIN; cores at the median error. Regenerate with
 # tools/calibrate_mrclam.py (it prints these lines).
@@ -72,6 +96,18 @@ MARGIN = 1.25
 
 def _default(*args):
     return field(default_factory=lambda: Spread(*args))
+
+
+#: ``(length s, turn, sweep, advance)`` spread terms of the default spans (tools/calibrate_mrclam.py)
+DEFAULT_SPANS = (
+    (2, (0.3372, 0.1938, 0.3885, 0.1063, -0.0025, 0.0000), (0.2050, 0.2313, 0.1737, 0.1750, 0.0000, 0.0000), (0.1239, 0.0000, 0.0447, 0.0000, 0.0000, -0.0398)),
+    (5, (0.6159, 0.0000, 0.4016, 0.2750, -0.0070, 0.0000), (0.3440, 0.5875, 0.1865, 0.3875, 0.0000, 0.0000), (0.1491, 0.0063, 0.1079, 0.0000, 0.0000, -0.0568)),
+    (10, (0.9167, 0.0000, 0.4610, 0.3563, -0.0177, 0.0000), (0.3766, 0.6000, 0.3796, 0.0000, 0.0000, 0.0000), (0.1411, 0.0125, 0.1859, 0.0000, 0.0000, -0.0723)),
+)
+
+
+def _default_spans():
+    return field(default_factory=lambda: tuple(SpanSpread(L, Spread(*t), Spread(*w), Spread(*d)) for L, t, w, d in DEFAULT_SPANS))
 
 
 @dataclass(frozen=True)
@@ -96,20 +132,30 @@ class MrclamErrorModel:
     landmark_sigmas : float
         A landmark's position is ``tfn(p - k σ, p, p + k σ)`` with its listed std-dev σ and this k
         (0: crisp).
+    spans : tuple of SpanSpread
+        The spans written for each robot, one of each length starting every merge period
+        (``fuzzloc.io.mrclam_spans``; empty: none).
+    span_lag : float
+        The lag of the commands integrated over a span (s).
     """
 
-    merge: float = 0.5
+    merge: float = 1.0
     lag: float = 0.3
-    v: Spread = _default(0.0143, 0.7813, 0.0736, 0.0, 0.0, 0.0126)
-    omega: Spread = _default(0.3373, 0.0, 0.2242, 0.1063, 0.0, -0.1335)
+    v: Spread = _default(0.0115, 0.6188, 0.0230, 0.0, 0.0, 0.0316)
+    omega: Spread = _default(0.1586, 0.0, 0.0902, 0.1875, 0.0, -0.3232)
     range: Spread = _default(0.1763, 0.0563, 0.0532, 0.1500, 0.0, -0.0162)
     bearing: Spread = _default(0.1113, 0.0, 0.1011, 0.0, 0.0023, 0.0)
     landmark_range: Spread = _default(0.0083, 0.1125, 0.0120, 0.2125, 0.0, -0.0034)
     landmark_bearing: Spread = _default(0.1116, 0.0, 0.1413, 0.0, 0.0014, 0.0)
     landmark_sigmas: float = 5.0
+    spans: tuple = _default_spans()
+    span_lag: float = 0.2
 
     def __post_init__(self):
-        for name in ("merge", "lag", "landmark_sigmas"):
+        object.__setattr__(self, "spans", tuple(self.spans))
+        if not all(isinstance(s, SpanSpread) for s in self.spans):
+            raise ValueError("spans: expected SpanSpread items")
+        for name in ("merge", "lag", "landmark_sigmas", "span_lag"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}: expected a finite number >= 0, got {v!r}")
@@ -121,7 +167,8 @@ class MrclamErrorModel:
         """Every support widened by ``factor`` (cores kept)."""
         if not (np.isfinite(factor) and factor > 0):
             raise ValueError(f"widen: expected a factor > 0, got {factor!r}")
-        return dataclasses.replace(self, **{k: getattr(self, k).widened(factor) for k in SPREADS})
+        return dataclasses.replace(self, spans=tuple(s.widened(factor) for s in self.spans),
+                                   **{k: getattr(self, k).widened(factor) for k in SPREADS})
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -140,11 +187,14 @@ def trap_params(spread: Spread, lo, hi, core_lo=None, core_hi=None, floor=None) 
     core_hi = hi if core_hi is None else np.asarray(core_hi, dtype=np.float64)
     a = _outward(lo - (spread.below_abs + spread.below_rel * np.abs(lo)), -1)
     d = _outward(hi + (spread.above_abs + spread.above_rel * np.abs(hi)), +1)
+    b = np.round(core_lo * (1.0 + spread.core_rel) + spread.core_abs, 6)
+    c = np.round(core_hi * (1.0 + spread.core_rel) + spread.core_abs, 6)
     if floor is not None:
-        a = np.maximum(a, floor)
-    b = np.clip(np.round(core_lo * (1.0 + spread.core_rel) + spread.core_abs, 6), a, d)
-    c = np.clip(np.round(core_hi * (1.0 + spread.core_rel) + spread.core_abs, 6), b, d)
-    return np.column_stack([a, b, c, d])
+        a, b, c = np.maximum(a, floor), np.maximum(b, floor), np.maximum(c, floor)
+    # A support that does not reach its core (a large value with a relative core) is widened to it,
+    # rather than the core moved: each end stays increasing in the values, so the number of a hull
+    # still holds the number of every value in it at every level.
+    return np.column_stack([np.minimum(a, b), b, c, np.maximum(d, c)])
 
 
 def _outward(x, side):
