@@ -4,15 +4,17 @@ Usage: ``python -m bench.campaign_speed [GROUPS]`` prints the table (default 100
 
 A campaign of GROUPS simulated groups of 10 robots (azimuths and distances, bounded noise,
 levels 0.2 and 0.5, fuzzloc only) is run on this machine by ``fuzzloc.run_campaign`` on its
-LocalCluster (``fuzzloc.campaign.run.local_cluster``) of 1 and of 2 worker processes, one
-thread each, and by plain loops doing the same work per group as a task
+LocalCluster (``fuzzloc.campaign.run.local_cluster``) of 1 and of 2 worker processes (each
+computing one group at a time, a second thread holding the next), and by plain loops doing the
+same work per group as a task
 (``fuzzloc.campaign.task.run_task``: simulate, localize, score): one loop in this process, and
 two loops side by side in two processes (half the groups each), which keep the same 2 cores
 busy as 2 workers. Every ``localize`` runs the compiled engine on 1 thread (``threads=1``), so
-that a worker or a loop is one core. The workers and loops load the engine before the clock
-starts; the campaign's time runs from submitting the tasks to the last row written to
-Parquet (the rows are written in batches, no report), and the cluster's start is reported
-apart. Each way runs twice, in turn, and its best wall time is kept.
+that a worker or a loop is one core. The workers and loops load the engine (and import the
+campaign's modules) before the clock starts; the campaign's time runs from submitting the
+tasks to the last row written to Parquet (the rows are written in batches, no report), and the
+cluster's start is reported apart. Each way runs twice, in turn, and its best wall time is
+kept, with the 1-minute load average before and after that run ('load').
 'Overhead per task' is the campaign's wall time per group on 1 worker over the one loop's,
 minus 1 (the issue's target); 'with 2 cores busy', 2 workers over the two loops side by side.
 'CPU ms / group' adds the CPU time of every process of the way (the loops'; the workers' and
@@ -35,12 +37,12 @@ import psutil
 
 from fuzzloc.campaign import Spec, run_campaign
 from fuzzloc.campaign.rows import Rows
-from fuzzloc.campaign.run import local_cluster
+from fuzzloc.campaign.run import WORKER_THREADS, local_cluster
 from fuzzloc.campaign.store import Store
 from fuzzloc.campaign.task import run_task
 from fuzzloc.engine.warm import warm
 
-from .common import markdown_table
+from .common import load_average, markdown_table
 
 GROUPS, N, LEVELS, REPEAT = 1000, 10, (0.2, 0.5), 2
 
@@ -121,7 +123,10 @@ def on_cluster(s: Spec, workers: int) -> dict:
     t0 = time.perf_counter()
     with local_cluster(workers, quiet=True) as cluster, Client(cluster) as client, tempfile.TemporaryDirectory() as out:
         client.run(warm, verbose=False)
-        client.gather(client.map(time.sleep, [0.0] * workers, pure=False))  # the task threads started
+        client.gather(client.map(time.sleep, [0.0] * workers * WORKER_THREADS, pure=False))  # the task threads started
+        # The workers import this module (and so the campaign's modules and pyarrow, 0.3 s of CPU) at its
+        # first client.run, not in the campaign's CPU time: this process has them already.
+        client.run(_task_thread_cpu_s)
         started = time.perf_counter() - t0
         me = psutil.Process()
         procs = [me] + me.children(recursive=True)  # the worker processes (their nannies run in this one)
@@ -146,21 +151,27 @@ def _nothing(k: int) -> Rows:
 def empty_tasks(n: int) -> dict:
     """Dask's own cost per task: ``n`` tasks that do nothing, submitted, fetched and released the
     campaign's way (:func:`fuzzloc.campaign.run._finished`) on a LocalCluster of 1 worker."""
-    from dask.distributed import Client, as_completed
+    from dask.distributed import Client
 
     from fuzzloc.campaign.run import _finished
 
     with local_cluster(1, quiet=True) as cluster, Client(cluster) as client:
         client.gather(client.map(_nothing, [0, 1], pure=False))
+        client.run(_task_thread_cpu_s)  # the imports of this module, as in on_cluster
         me = psutil.Process()
         procs = [me] + me.children(recursive=True)
         c0, t0 = _split(procs, client), time.perf_counter()
         params = {f"nothing-{k}": k for k in range(n)}
-        done = sum(1 for _ in _finished(client, as_completed(client.map(_nothing, list(params.values()), key=list(params),
-                                                                        pure=False)), params))
+        futures = dict(zip(params, client.map(_nothing, list(params.values()), key=list(params), pure=False)))
+        done = sum(1 for _ in _finished(client, futures, params))
         seconds, c1 = time.perf_counter() - t0, _split(procs, client)
     assert done == n
     return {"tasks": n, "seconds": seconds, "cpu_split_s": {k: c1[k] - c0[k] for k in c0}}
+
+
+def _with_load(way, s) -> dict:
+    before = load_average()
+    return {**way(s), "load": (before, load_average())}
 
 
 def run(groups=GROUPS, repeat=REPEAT) -> dict:
@@ -168,7 +179,7 @@ def run(groups=GROUPS, repeat=REPEAT) -> dict:
     shared machine only ever slow a run down)."""
     s = spec(groups)
     ways = (loop, lambda s: on_cluster(s, 1), lambda s: on_cluster(s, 2), loops)
-    runs = [[way(s) for way in ways] for _ in range(repeat)]
+    runs = [[_with_load(way, s) for way in ways] for _ in range(repeat)]
     best = [min((r[k] for r in runs), key=lambda r: r["seconds"]) for k in range(len(ways))]
     for r in best:
         r["groups_per_s"] = r["groups"] / r["seconds"]
@@ -186,11 +197,12 @@ def markdown(d) -> str:
     rows = d["rows"] + ([d["loops_2"]] if "loops_2" in d else [])
     table = markdown_table(
         ["way", "workers", "groups", "wall s", "groups / s", "ms / group", "CPU ms / group", "localize in the task ms",
-         "cluster start s"],
+         "cluster start s", "load"],
         [[r["way"], r["workers"], r["groups"], f"{r['seconds']:.2f}", f"{r['groups_per_s']:.1f}", f"{r['ms_per_group']:.2f}",
           f"{1e3 * r['cpu_s'] / r['groups']:.2f}",
           f"{1e3 * r['localize_in_task_s']:.2f}" if "localize_in_task_s" in r else "",
-          f"{r['cluster_start_s']:.1f}" if "cluster_start_s" in r else ""] for r in rows], align="lrrrrrrrr")
+          f"{r['cluster_start_s']:.1f}" if "cluster_start_s" in r else "",
+          "{:.1f}-{:.1f}".format(*r["load"]) if "load" in r else ""] for r in rows], align="lrrrrrrrrl")
     split = markdown_table(
         ["workers", "task threads", "workers' other threads", "client, scheduler and nannies"],
         [[r["workers"]] + [f"{1e3 * v / r['groups']:.2f}" for v in (

@@ -265,6 +265,102 @@ def test_a_task_that_raised_outside_run_task_is_rows_with_its_error():
     assert _rows_of(SimpleNamespace(status="finished"), None, p) is None
 
 
+def test_slots_gate_from_the_environment(monkeypatch):
+    from fuzzloc.campaign import slots
+
+    monkeypatch.delenv(slots.ENVIRON, raising=False)
+    assert slots.gate() is None
+    monkeypatch.setenv(slots.ENVIRON, "1")
+    g = slots.gate()
+    assert g is slots.gate()  # one semaphore per process, shared by the worker's threads
+    assert g.acquire(blocking=False) and not g.acquire(blocking=False)  # one group at a time
+    g.release()
+    monkeypatch.setenv(slots.ENVIRON, "2")
+    two = slots.gate()
+    assert two.acquire(blocking=False) and two.acquire(blocking=False) and not two.acquire(blocking=False)
+    two.release(), two.release()
+    p = spec(methods=["fuzzloc"]).tasks()[0]
+    for bad in ("0", "one", "-1"):
+        monkeypatch.setenv(slots.ENVIRON, bad)
+        rows = task_rows(p).dicts()  # the task's rows carry the message; no exception
+        assert {r["status"] for r in rows} == {"error"}
+        assert rows[0]["error"] == f"ValueError: {slots.ENVIRON}={bad!r} in the worker's environment: not a whole number >= 1"
+
+
+def test_a_task_waits_for_the_group_before_it_under_one_slot(monkeypatch):
+    import threading
+    import time
+
+    from fuzzloc.campaign import slots
+
+    monkeypatch.setenv(slots.ENVIRON, "1")
+    s = spec(methods=["fuzzloc"], debug={"sleep": 0.2})
+    spans = []
+
+    def one(p):
+        t0 = time.perf_counter()
+        task_rows(p)
+        spans.append((t0, time.perf_counter()))
+
+    threads = [threading.Thread(target=one, args=(p,)) for p in s.tasks()[:2]]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    (a0, a1), (b0, b1) = sorted(spans, key=lambda s: s[1])
+    assert b1 - a1 >= 0.2 - 1e-3  # the second ran its 0.2 s only after the first ended
+
+
+class _Future:
+    """A future whose states follow a script: one state per look, the last one kept."""
+
+    def __init__(self, key, states):
+        self.key, self.states = key, list(states)
+
+    @property
+    def status(self):
+        return self.states.pop(0) if len(self.states) > 1 else self.states[0]
+
+    def exception(self):
+        return RuntimeError("worker died")
+
+
+def test_finished_yields_every_task_once_and_waits_again_for_a_lost_result(monkeypatch):
+    from fuzzloc.campaign import run
+
+    monkeypatch.setattr(run, "POLL_SECONDS", 0.001)
+    monkeypatch.setattr(run, "GATHER_SECONDS", 0.0)
+    s = spec(methods=["fuzzloc"])
+    params = {f"k{i}": p for i, p in enumerate(s.tasks()[:4])}
+    rows = {k: Rows.of(run.error_rows(p, "stand-in")) for k, p in params.items()}
+    lost_once = {"k1"}
+
+    class Client:
+        gathers = 0
+
+        def gather(self, futures, errors):
+            assert errors == "skip"
+            Client.gathers += 1
+            out = {}
+            for k, f in futures.items():
+                if k in lost_once:  # lost with its worker while fetched: computed again, finished later
+                    lost_once.discard(k)
+                    f.states = ["pending", "pending", "finished"]
+                else:
+                    out[k] = rows[k]
+            return out
+
+    futures = {"k0": _Future("k0", ["finished"]), "k1": _Future("k1", ["pending", "finished"]),
+               "k2": _Future("k2", ["pending", "pending", "error"]), "k3": _Future("k3", ["cancelled"])}
+    got = list(run._finished(Client(), futures, params))
+    keys = [next(k for k, p in params.items() if p is q) for q, _ in got]
+    assert sorted(keys) == ["k0", "k1", "k2", "k3"] and not futures  # each once; every future handed over
+    by = dict(zip(keys, (r for _, r in got)))
+    assert by["k0"] is rows["k0"] and by["k1"] is rows["k1"] and by["k3"] is None  # cancelled: left to a resume
+    assert by["k2"].dicts()[0]["error"] == "RuntimeError: worker died"
+    assert Client.gathers >= 2
+
+
 def test_gtsam_absent_is_skipped_with_a_reason(monkeypatch):
     monkeypatch.setitem(sys.modules, "gtsam", None)  # import gtsam now raises ImportError
     rows = run_task(spec().tasks()[0])

@@ -210,3 +210,28 @@ def test_local_cluster(tmp_path):
     assert r.stderr == ""  # --quiet: no progress
     _check_complete(load_spec(spec_path), _rows(out))
     assert "Campaign cluster-test" in (out / "index.html").read_text()
+
+
+def _worker_view(dask_worker):
+    from fuzzloc.campaign import slots
+
+    return dask_worker.state.nthreads, os.environ.get(slots.ENVIRON), dask_worker.batched_stream.interval
+
+
+def test_local_cluster_settings_reach_workers_and_scheduler():
+    # The local cluster's speed settings (docs/campaigns.md, Speed): if a Dask release renames what they
+    # set, this fails instead of the campaign silently running slower.
+    from distributed import Client
+
+    from fuzzloc.campaign.batching import MESSAGE_SECONDS
+    from fuzzloc.campaign.run import WORKER_THREADS, local_cluster
+
+    with local_cluster(1, quiet=True) as cluster, Client(cluster) as client:
+        assert list(client.run(_worker_view).values()) == [(WORKER_THREADS, "1", MESSAGE_SECONDS)]
+        client.gather(client.map(time.sleep, [0.0, 0.0], pure=False))
+        s = cluster.scheduler
+        assert [b.interval for b in s.stream_comms.values()] == [MESSAGE_SECONDS]
+        assert s.client_comms[client.id].interval == MESSAGE_SECONDS
+        client.restart()  # a worker restarted (as after a death) is set up the same way
+        assert list(client.run(_worker_view).values()) == [(WORKER_THREADS, "1", MESSAGE_SECONDS)]
+        assert [b.interval for b in s.stream_comms.values()] == [MESSAGE_SECONDS]

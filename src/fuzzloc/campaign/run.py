@@ -1,7 +1,8 @@
 """Running a campaign on Dask: the tasks, the cluster, the rows as tasks finish, resume.
 
 One Dask task per group (:func:`fuzzloc.campaign.task.task_rows`), given its parameters only. By
-default on a ``LocalCluster`` of this machine (one single-threaded worker process per core);
+default on a ``LocalCluster`` of this machine (one worker process per core, computing one group
+at a time while a second thread holds the next: :mod:`fuzzloc.campaign.slots`);
 with ``scheduler`` on an existing cluster (``dask scheduler`` / ``dask worker``, or any
 deployment). The results of finished tasks are fetched together every ``GATHER_SECONDS`` (one
 round trip, not one per task) and their rows written in batches to ``DIR/results.parquet``
@@ -25,6 +26,7 @@ from pathlib import Path
 from .errors import CampaignError
 from .rows import Rows
 from .spec import Spec, load_spec
+from .slots import ENVIRON as SLOTS_ENVIRON
 from .store import Store
 from .task import error_rows, task_rows
 
@@ -126,21 +128,29 @@ SETTINGS = {
     "distributed.admin.system-monitor.interval": "2s",
     "distributed.worker.memory.monitor-interval": "1s",
 }
-#: environment of the worker processes (read when they import distributed, so set before they start)
-WORKER_ENVIRON = {"DASK_DISTRIBUTED__COMM__OFFLOAD": "False"}
+#: environment of the worker processes (read when they import distributed, so set before they start):
+#: one group computed at a time (:mod:`fuzzloc.campaign.slots`)
+WORKER_ENVIRON = {"DASK_DISTRIBUTED__COMM__OFFLOAD": "False", SLOTS_ENVIRON: "1"}
+#: threads of a local worker: the group it computes and the next one, waiting for it
+WORKER_THREADS = 2
 
 
 def local_cluster(workers: int, quiet: bool = False):
-    """A LocalCluster of ``workers`` single-threaded processes for a campaign (closed with its client).
+    """A LocalCluster of ``workers`` processes for a campaign, one group at a time each (closed with its client).
 
     Every task is handed to a worker at once (``worker-saturation: inf``) instead of one at a time
     as workers finish: a campaign's tasks are independent and small, and each hand-off costs a
-    round trip through the scheduler. The worker's own work competes with the task's for the
+    round trip through the scheduler. Each worker has :data:`WORKER_THREADS` threads but computes
+    one group at a time (:mod:`fuzzloc.campaign.slots`): the next group waits in the second
+    thread and starts as the first ends, instead of after the worker's event loop has handled
+    it (about 2 ms of an idle core per group here). The worker's own work competes with the task's for the
     GIL and the cores, so it is kept small (:data:`SETTINGS`): no sampling profiler (it takes
     the GIL every 10 ms), the event loop's health check every 1 s instead of 20 ms, the system
     and memory monitors every 2 s and 1 s instead of 0.5 s and 0.1 s, and no size measured of
     every message the worker sends to decide whether to serialize it on another thread
-    (:data:`WORKER_ENVIRON`: a campaign's messages are small). Idle, a worker takes 5 ms of CPU
+    (:data:`WORKER_ENVIRON`: a campaign's messages are small); the messages of the workers and
+    the scheduler go in batches every 50 ms (:mod:`fuzzloc.campaign.batching`) instead of
+    one or two tasks' at a time. Idle, a worker takes 5 ms of CPU
     per second instead of 29, and the client, scheduler and nanny 10 instead of 50 (measured
     here). The dashboard (with bokeh) is on a free port. ``quiet``: Dask's own
     warnings (a worker slow to close, ...) are not shown, its errors are.
@@ -150,10 +160,15 @@ def local_cluster(workers: int, quiet: bool = False):
     import dask
     from dask.distributed import LocalCluster
 
+    from . import batching
+
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {})) | WORKER_ENVIRON
-    with dask.config.set({**SETTINGS, "distributed.nanny.pre-spawn-environ": environ}):
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
-                            silence_logs=logging.ERROR if quiet else logging.WARNING)
+    with dask.config.set({**SETTINGS, "distributed.nanny.pre-spawn-environ": environ,
+                          "distributed.worker.preload": batching.preload(dask.config)}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=WORKER_THREADS, processes=True,
+                               dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR if quiet else logging.WARNING)
+    batching.tune(cluster)
+    return cluster
 
 
 def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, threads=1,
@@ -228,31 +243,44 @@ def _rows_of(future, result, p) -> Rows | None:
     return None
 
 
-#: seconds between two fetches of finished results (one round trip for all of them) and between
-#: two looks for finished tasks while some wait to be fetched
+#: seconds between two fetches of finished results (one round trip for all of them), and at least
+#: between two looks at the futures' states while some run
 GATHER_SECONDS, POLL_SECONDS = 0.5, 0.02
+#: states of a future that is done (a "lost" one is being computed again)
+_DONE = ("finished", "error", "cancelled")
 
 
-def _finished(client, ac, params):
-    """Yield ``(params, rows)`` of the tasks of ``ac`` (an ``as_completed``) as they finish: their
-    results fetched together at most every ``GATHER_SECONDS``, not one round trip per task."""
-    pending, fetched = [], time.perf_counter()
-    while pending or not ac.is_empty():
-        pending += ac.next_batch(block=not pending)  # nothing to fetch: wait for the next task
-        if ac.is_empty() or time.perf_counter() - fetched >= GATHER_SECONDS:
-            ready = {f.key: f for f in pending if f.status == "finished"}
-            # A result lost with its worker is computed again by gather itself; one that then fails is None.
+def _finished(client, futures, params):
+    """Yield ``(params, rows)`` of the tasks of ``futures`` (key -> future; taken over: each future
+    is released once yielded) as they finish, their results fetched together at most every
+    ``GATHER_SECONDS``, not one round trip per task.
+
+    The futures' states are those the client keeps from the scheduler's reports, looked at here
+    on this thread: no coroutine per future on the client's event loop (as ``as_completed`` has,
+    about 0.5 ms of its CPU per task here). A look at many futures waits longer after it (at
+    most 5 % of this thread's time looking).
+    """
+    done, fetched = [], time.perf_counter()
+    while futures or done:
+        t0 = time.perf_counter()
+        finished = [k for k, f in futures.items() if f.status in _DONE]
+        done += [futures.pop(k) for k in finished]
+        looked = time.perf_counter() - t0
+        if done and (not futures or time.perf_counter() - fetched >= GATHER_SECONDS):
+            ready = {f.key: f for f in done if f.status == "finished"}
+            # A result lost with its worker is computed again by gather itself; one that then fails is skipped.
             values = client.gather(ready, errors="skip") if ready else {}
-            for f in pending:
-                yield params[f.key], _rows_of(f, values.get(f.key), params[f.key])
-            pending, fetched = [], time.perf_counter()
-        else:
-            time.sleep(POLL_SECONDS)
+            for f in done:
+                if f.key in values or f.status in ("error", "cancelled"):
+                    yield params[f.key], _rows_of(f, values.get(f.key), params[f.key])
+                else:  # lost, being computed again: waited for again
+                    futures[f.key] = f
+            done, fetched = [], time.perf_counter()
+        elif futures:
+            time.sleep(max(POLL_SECONDS, 20 * looked))
 
 
 def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds):
-    from dask.distributed import as_completed
-
     given, workers, scheduler = where
     client, cluster = (given, None) if given is not None else _connect(workers, scheduler, progress.quiet)
     if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
@@ -261,9 +289,9 @@ def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report
     params = {f"campaign-{t['task']}-{token}": t for t in todo}
     batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds), set()
     try:
-        # No list of the futures is kept: each is released once its rows are fetched.
-        ac = as_completed(client.map(task_rows, todo, key=list(params), pure=False))
-        for p, rows in _finished(client, ac, params):
+        # No other reference to the futures is kept: each is released once its rows are fetched.
+        futures = dict(zip(params, client.map(task_rows, todo, key=list(params), pure=False)))
+        for p, rows in _finished(client, futures, params):
             if rows is None:
                 continue
             failed = rows.failed()

@@ -18,7 +18,7 @@ import numpy as np
 from ..names import STATUS_OK
 from ..simulate import simulate
 from ..solve import localize
-from . import factor_graph, noise
+from . import factor_graph, noise, slots
 from .rows import Rows
 
 __all__ = ["run_task", "task_rows", "error_rows", "make_group", "GRID_COLUMNS"]
@@ -164,5 +164,16 @@ def run_task(p: dict) -> list[dict]:
 
 
 def task_rows(p: dict) -> Rows:
-    """:func:`run_task`'s rows as :class:`~fuzzloc.campaign.rows.Rows`: what a campaign's Dask task returns."""
-    return Rows.of(run_task(p))
+    """:func:`run_task`'s rows as :class:`~fuzzloc.campaign.rows.Rows`: what a campaign's Dask task returns.
+
+    Computed under the worker's :func:`~fuzzloc.campaign.slots.gate` when it has one: a task
+    handed to a spare thread waits there for the group before it to end.
+    """
+    try:
+        gate = slots.gate()
+    except ValueError as exc:
+        return Rows.of(error_rows(p, _message(exc)))
+    if gate is None:
+        return Rows.of(run_task(p))
+    with gate:
+        return Rows.of(run_task(p))
