@@ -1,6 +1,6 @@
 """Calibrate the MRCLAM error model on Datasets 6 and 7 against their ground truth, and check it.
 
-Run: .venv/bin/python tools/calibrate_mrclam.py [--data DIR] [--merge S] [--lag S] [--margin K]
+Run: .venv/bin/python tools/calibrate_mrclam.py [--data DIR] [--merge S] [--lag S] [--margin K] [--spans 2,5,10]
 
 DIR holds ``MRCLAM_Dataset6`` and ``MRCLAM_Dataset7`` (default ``$FUZZLOC_MRCLAM``, else
 ``../shared/data/real/mrclam``). For every quantity it prints the quantiles of the true value minus
@@ -13,6 +13,12 @@ Odometry: over each merged sample's interval the true speed and turn rate are th
 constant-input arc of eq. 1 between the interpolated ground-truth poses at its ends
 (``fuzzloc.io.mrclam_truth.true_motion``); the errors are measured against the hull of the commands
 (with the response lag) the sample's number is built from.
+
+Spans (``--spans L1,L2,...``, instead of the rest): per span length, the true turn, sweep and path
+length against the commands integrated over the span (``fuzzloc.io.mrclam_spans``), the fitted
+``SpanSpread`` times the margin (the advance's lower terms the least that keep the tracker's
+relation on every span's true poses), what falls outside, and the cross-check of one dataset's fit
+on the other (``docs/tracking.md``, "Spans").
 """
 
 from __future__ import annotations
