@@ -122,6 +122,6 @@ def mrclam_cmd(dataset_dir, start, duration, out_path, truth_rate, quiet, **opti
     if not quiet:
         meta = data["meta"]
         click.echo(f"wrote {out_path}: {motion.name}: {len(motion.odo_t)} odometry samples ({meta['odometry_raw_samples']} "
-                   f"raw, merged over {model.merge:g} s), {meta['measurements_robot']} robot and "
+                   f"raw, merged over {model.merge:g} s), {len(motion.spans)} spans, {meta['measurements_robot']} robot and "
                    f"{meta['measurements_landmark']} landmark measurements ({meta['dropped_unknown_barcode']} misread "
                    f"barcodes dropped), truth at {rate:g} Hz ({len(data.get('truth', {}).get('t', []))} times)")
