@@ -342,6 +342,46 @@ def _tuple_text(s):
     return "(" + ", ".join(f"{v:.4f}" for v in (*up, s.core_abs, s.core_rel)) + ")"
 
 
+def band_fit(e, b2, side):
+    """The tightest ``c + k b2`` (least mean over the samples) below (``side < 0``) or above every
+    relative error ``e`` at squared bearing ``b2``: ``(c, k)``, ``k`` on a grid of 0.005."""
+    best = None
+    for k in np.linspace(-1.5, 1.5, 601):
+        c = float(np.min(e - k * b2)) if side < 0 else float(np.max(e - k * b2))
+        w = -(c + k * float(np.mean(b2))) if side < 0 else c + k * float(np.mean(b2))
+        if best is None or w < best[0]:
+            best = (w, c, float(k))
+    return best[1], best[2]
+
+
+def report_range_by_bearing(per, margin):
+    """Range errors against the bearing they were read at (the camera reads a subject near the
+    edge of its image as nearer): binned quantiles, the band ``[L0 + L2 β², H0 + H2 β²]`` of the
+    relative error holding every sample, its mean width against the plain support's, and the
+    cross-check (the band fitted on one dataset, times the margin around its centre, on the other)."""
+    print("\nrange errors by bearing (relative, (true - read) / read), gross outliers left out:")
+    for kind in ("landmark", "robot"):
+        a = np.concatenate([p[kind] for p in per.values()])
+        e, b = (a[:, 5] - a[:, 3]) / a[:, 3], np.abs(a[:, 4])
+        for lo, hi in ((0, 0.1), (0.1, 0.2), (0.2, 0.3), (0.3, 0.4), (0.4, 0.5), (0.5, 2.0)):
+            k = (b >= lo) & (b < hi)
+            if k.any():
+                print(f"  {kind:8s} |bearing| {lo:.1f}-{hi:.1f} rad ({int(k.sum()):5d}): {_q(e[k])}")
+        (l0, l2), (h0, h2) = band_fit(e, b * b, -1), band_fit(e, b * b, 1)
+        width = float(np.mean((h0 - l0) + (h2 - l2) * b * b))
+        print(f"  {kind}: band L0 {l0:.4f} L2 {l2:.4f} H0 {h0:.4f} H2 {h2:.4f}, mean width {width:.4f} "
+              f"(one band for all bearings: {float(e.max() - e.min()):.4f})")
+        for f, g in ((6, 7), (7, 6)):
+            af, ag = per[f][kind], per[g][kind]
+            ef, bf = (af[:, 5] - af[:, 3]) / af[:, 3], af[:, 4] ** 2
+            eg, bg = (ag[:, 5] - ag[:, 3]) / ag[:, 3], ag[:, 4] ** 2
+            (l0, l2), (h0, h2) = band_fit(ef, bf, -1), band_fit(ef, bf, 1)
+            lo, hi = l0 + l2 * bg, h0 + h2 * bg
+            c = 0.5 * (lo + hi)
+            out = (eg < c - margin * (c - lo)) | (eg > c + margin * (hi - c))
+            print(f"    fitted on Dataset{f} alone (x {margin:g} around the band's centre): {int(out.sum())} of {len(eg)} of Dataset{g} outside")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=os.environ.get("FUZZLOC_MRCLAM", str(ROOT.parent / "shared" / "data" / "real" / "mrclam")))
@@ -349,6 +389,7 @@ def main(argv=None):
     ap.add_argument("--lag", type=float, default=MrclamErrorModel().lag)
     ap.add_argument("--margin", type=float, default=MARGIN)
     ap.add_argument("--spans", default="", help="span lengths (s, comma-separated) to calibrate instead of the rest")
+    ap.add_argument("--range-by-bearing", action="store_true", help="only the range errors against the bearing")
     args = ap.parse_args(argv)
     if not os.path.isdir(os.path.join(args.data, "MRCLAM_Dataset6")):
         print(f"{args.data}: no MRCLAM_Dataset6 here (give --data or set FUZZLOC_MRCLAM)", file=sys.stderr)
@@ -358,6 +399,9 @@ def main(argv=None):
         report_spans(args.data, [float(x) for x in args.spans.split(",")], model.span_lag, args.margin)
         return 0
     per, notes = collect(args.data, model)
+    if args.range_by_bearing:
+        report_range_by_bearing(per, args.margin)
+        return 0
     s = pooled(per)
     print(f"merge {model.merge} s, lag {model.lag} s")
     print("\n".join(notes))
