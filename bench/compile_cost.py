@@ -1,20 +1,31 @@
 """What the compiled engine costs to compile (first use after an install) and to load (every later process).
 
-Usage: ``python -m bench.compile_cost`` prints one JSON line.
+Usage: ``python -m bench.compile_cost [--top K]`` prints one JSON line.
 
-``python -m fuzzloc.engine.warm`` is run twice, each in its own process, with
-``NUMBA_CACHE_DIR`` set to a fresh temporary directory (numba then keeps its cache there,
-not beside the sources): the first run compiles every kernel into it (cold), the second
-loads them (warm). Both the whole process (interpreter start to exit) and the seconds that
-``warm`` prints (the engine alone) are reported. The project's own cache is not touched.
+Each step runs in its own process with ``NUMBA_CACHE_DIR`` set to one fresh temporary
+directory (numba then keeps its cache there, not beside the sources; the project's own cache
+is not touched):
+
+1. cold: ``fuzzloc.engine.warm.warm()`` (the engine of still groups, every relation) compiles
+   into the empty cache;
+2. tracking: the tiny ``fuzzloc.track`` that ``make demo`` / ``make test`` run after it
+   (``Makefile``'s ``WARM_TRACK``) compiles the tracking kernels (motion, shaving, outlier
+   variants) on top of the engine now cached;
+3. warm: ``python -m fuzzloc.engine.warm`` again, which loads everything from that cache.
+
+Each reports the whole process's wall and CPU (user + system) seconds and the seconds that
+``warm`` measured (the engine alone). The compiling steps also listen to numba's compile events
+(``numba:compile``, nested: each function's own time, its callees' excluded) and to its LLVM
+lock (``numba:llvm_lock``: optimisation and machine code, attributed to the function being
+compiled), so that the JSON names the functions that cost the most.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import pathlib
-import re
 import subprocess
 import sys
 import tempfile
@@ -22,26 +33,92 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
+#: the child of a compiling step: listens to numba's compile events, runs ``BODY``, prints JSON
+CHILD = """
+import json, resource, time
+from numba.core import event as ev
+own, llvm, stack, out = {}, {}, [], {}
+class Compile(ev.Listener):
+    def on_start(self, e):
+        f = e.data["dispatcher"].py_func
+        stack.append([f.__module__.rsplit(".", 1)[-1] + "." + f.__name__, time.perf_counter(), 0.0])
+    def on_end(self, e):
+        name, t0, inner = stack.pop()
+        dt = time.perf_counter() - t0
+        own[name] = own.get(name, 0.0) + dt - inner
+        if stack:
+            stack[-1][2] += dt
+class Llvm(ev.Listener):
+    def on_start(self, e):
+        self.t0 = time.perf_counter()
+    def on_end(self, e):
+        key = stack[-1][0] if stack else "(no function)"
+        llvm[key] = llvm.get(key, 0.0) + time.perf_counter() - self.t0
+ev.register("numba:compile", Compile())
+ev.register("numba:llvm_lock", Llvm())
+t0 = time.perf_counter()
+BODY
+out["step_s"] = time.perf_counter() - t0
+ru = resource.getrusage(resource.RUSAGE_SELF)
+out.update(cpu_s=ru.ru_utime + ru.ru_stime, compiled=len(own), compile_s=sum(own.values()), llvm_s=sum(llvm.values()),
+           functions=sorted(([k, own[k], llvm.get(k, 0.0)] for k in own), key=lambda r: -r[1]))
+print(json.dumps(out))
+"""
 
-def _warm(env) -> tuple[float, float]:
+ENGINE = "from fuzzloc.engine.warm import warm\nout['engine_s'] = warm(verbose=False)"
+TRACK = ("import fuzzloc\nfuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1), levels=[0.1, 0.5], window=2, "
+         "outliers=1)")
+
+
+def _run(cmd, env) -> tuple[float, str]:
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, "-m", "fuzzloc.engine.warm"], capture_output=True, text=True, env=env, cwd=ROOT)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT)
     wall = time.perf_counter() - t0
     if p.returncode != 0:
-        raise RuntimeError(f"fuzzloc.engine.warm failed:\n{p.stderr}")
-    m = re.search(r"ready in ([0-9.]+) s", p.stdout)
-    return wall, float(m.group(1)) if m else float("nan")
+        raise RuntimeError(f"{' '.join(cmd[:3])} failed:\n{p.stderr}")
+    return wall, p.stdout
 
 
-def run() -> dict:
+def _compiling(body, env, top) -> dict:
+    wall, out = _run([sys.executable, "-c", CHILD.replace("BODY", body)], env)
+    res = json.loads(out.strip().splitlines()[-1])
+    res["process_s"] = wall
+    res["functions"] = [{"function": f, "own_s": round(s, 3), "llvm_s": round(l, 3)} for f, s, l in res["functions"][:top]]
+    return res
+
+
+def _warm(env) -> dict:
+    code = ("import resource, runpy, time\nt0 = time.perf_counter()\nfrom fuzzloc.engine.warm import warm\ns = warm(verbose=False)\n"
+            "ru = resource.getrusage(resource.RUSAGE_SELF)\nprint(s, ru.ru_utime + ru.ru_stime)")
+    wall, out = _run([sys.executable, "-c", code], env)
+    engine, cpu = map(float, out.split())
+    return {"process_s": wall, "cpu_s": cpu, "engine_s": engine}
+
+
+def _files(tmp) -> int:
+    return sum(1 for _ in pathlib.Path(tmp).rglob("*.nbc"))
+
+
+def run(top: int = 12) -> dict:
     with tempfile.TemporaryDirectory(prefix="numba-cache-") as tmp:
         env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
-        cold_wall, cold_engine = _warm(env)
-        files = sum(1 for _ in pathlib.Path(tmp).rglob("*.nbc"))
-        warm_wall, warm_engine = _warm(env)
-    return {"cold_process_s": cold_wall, "cold_engine_s": cold_engine, "warm_process_s": warm_wall,
-            "warm_engine_s": warm_engine, "cache_files": files}
+        load = os.getloadavg()[0]
+        cold = _compiling(ENGINE, env, top)
+        cold["cache_files"] = _files(tmp)
+        track = _compiling(TRACK, env, top)
+        track["cache_files"] = _files(tmp) - cold["cache_files"]
+        warm = _warm(env)
+    # kept under the names the tables read (cold_process_s, ...), the details beside them
+    return {"cold_process_s": cold["process_s"], "cold_engine_s": cold["engine_s"], "warm_process_s": warm["process_s"],
+            "warm_engine_s": warm["engine_s"], "cache_files": cold["cache_files"], "load_before": load,
+            "cold": cold, "track": track, "warm": warm}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--top", type=int, default=12, help="functions listed per compiling step")
+    print(json.dumps(run(ap.parse_args(argv).top)))
 
 
 if __name__ == "__main__":
-    print(json.dumps(run()))
+    main()

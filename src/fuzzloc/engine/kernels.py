@@ -644,7 +644,8 @@ def shave(lo, hi, a):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+# inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
+@njit(cache=True, error_model="numpy", inline="always")
 def contract_still(kind, lo, hi, a):
     """Dispatch one instance of a relation of a group standing still (kinds SYM to POSE)."""
     if kind == LOS:

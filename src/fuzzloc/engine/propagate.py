@@ -54,7 +54,8 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
     return (lo1 - lo0) > tol or (hi0 - hi1) > tol or (lo1 != lo1 and lo0 == lo0)
 
 
-@njit(cache=True, error_model="numpy")
+# inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
+@njit(cache=True, error_model="numpy", inline="always")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
                args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None, made=None, moved=None):
     """Contract one level until its queue is empty, an instance is empty, or ``budget``
