@@ -107,7 +107,7 @@ def phases(repeat, fig) -> dict:
 def run(repeat=3) -> dict:
     """Best whole-process wall and CPU seconds of each case with and without ``--plot``, and of :data:`STEPS`."""
     fz = _fuzzloc()
-    out = {"cases": [], "steps": []}
+    out = {"cases": [], "steps": [], "load_before": os.getloadavg()[0]}
     with tempfile.TemporaryDirectory() as tmp:
         group = os.path.join(tmp, "group.json")
         subprocess.run(fz + ["simulate", "--robots", "10", "--seed", "1", "--measure", "bearing,distance", "--out", group],
@@ -138,6 +138,7 @@ def main(argv=None):
     if args.json:
         print(json.dumps(res))
         return
+    print(f"load average before: {res['load_before']:.2f}")
     print(f"{'case':32s} {'with --plot':>22s} {'without':>22s}")
     for r in res["cases"]:
         print(f"{r['case']:32s} {r['plot_s']:8.2f} s (cpu {r['plot_cpu_s']:5.2f}) {r['bare_s']:8.2f} s (cpu {r['bare_cpu_s']:5.2f})")

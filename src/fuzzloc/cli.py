@@ -177,6 +177,10 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
 def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, outliers,
                  engine, quiet):
     """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
+    if plot_path:  # matplotlib imported in a thread while the engine loads and solves (fuzzloc.plot.preload)
+        from .plot import preload
+
+        preload()
     from .solve import CONSTRAINTS, localize
 
     names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
