@@ -2,8 +2,8 @@
 
     python -m bench.tracking_boxes [6] [7] [--models NAME,...]
 
-For each dataset (6, 7) and error model (``MODELS``: the model before issue 12's round, its odometry
-merged over 1 s, spans added at 0.5 s, and the default: both), the whole dataset
+For each dataset (6, 7) and error model (:func:`models`: the model before issue 12's round, and
+with its odometry merged over 1 s, spans, ranges by bearing, up to the default: all three), the whole dataset
 (``import_mrclam(dir, 0, 2000)``) tracked at levels 0 and 0.5, window 10, one thread: the larger side
 of each position box and the width of each heading box at r = 0 and 0.5 (median, p90, over the
 consistent steps), the share of the robot-steps (truth known) whose true pose is inside, the CPU
@@ -36,10 +36,14 @@ def models():
     from fuzzloc.io.mrclam_model import MrclamErrorModel, Spread
 
     new = MrclamErrorModel()
-    old = dataclasses.replace(new, merge=0.5, v=Spread(*OLD_V), omega=Spread(*OLD_OMEGA))
-    return {"before (merge 0.5, no spans)": dataclasses.replace(old, spans=()),
-            "merge 1, no spans": dataclasses.replace(new, spans=()),
-            "merge 0.5, spans": old, "default (merge 1, spans)": new}
+    plain = dataclasses.replace(new, range_band=None, landmark_range_band=None)
+    old = dataclasses.replace(plain, merge=0.5, v=Spread(*OLD_V), omega=Spread(*OLD_OMEGA))
+    return {"before (merge 0.5, no spans, plain ranges)": dataclasses.replace(old, spans=()),
+            "merge 1, no spans, plain ranges": dataclasses.replace(plain, spans=()),
+            "merge 0.5, spans, plain ranges": old,
+            "merge 1, spans, plain ranges": plain,
+            "merge 1, no spans, ranges by bearing": dataclasses.replace(new, spans=()),
+            "default (merge 1, spans, ranges by bearing)": new}
 
 
 def unexplained(res, ds, window=WINDOW) -> tuple[int, int]:

@@ -28,7 +28,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = pathlib.Path(os.environ.get("FUZZLOC_MRCLAM", ROOT.parent / "shared" / "data" / "real" / "mrclam"))
 BARCODES = [5, 14, 41, 32, 23, 63, 81, 7, 70, 45, 27, 18, 54, 61, 90, 36, 16, 9, 72, 25]
 T0 = 1248446182.116
-ZERO = MrclamErrorModel(**{k: Spread(0.0, 0.0, 0.0, 0.0) for k in SPREADS}, landmark_sigmas=0.0)
+ZERO = MrclamErrorModel(**{k: Spread(0.0, 0.0, 0.0, 0.0) for k in SPREADS}, landmark_sigmas=0.0, range_band=None,
+                        landmark_range_band=None)
 
 
 def wrap(a):
@@ -342,16 +343,17 @@ def test_d7_spans_hold_the_ground_truth(d7):
 @need_data
 def test_d7_spans_narrow_the_boxes_and_keep_the_truth(dataset7):
     """A 60 s stretch tracked at r = 0 with and without spans: the truth inside at every step both
-    ways, the median box side narrower with them."""
+    ways, the boxes narrower with them, the headings much narrower (p90)."""
     from fuzzloc.track import track
 
-    sides = {}
+    sides, heading = {}, {}
     for spans in (True, False):
         model = MrclamErrorModel() if spans else dataclasses.replace(MrclamErrorModel(), spans=())
         res = track(parse_motion(import_mrclam(dataset7, 100.0, 60.0, error_model=model)), levels=(0.0,), window=10)
         assert res.status.all() and res.truth_inside().all(), spans
         sides[spans] = np.median(res.box_sides()[0])
-    assert sides[True] < 0.95 * sides[False], sides
+        heading[spans] = np.quantile(res.poses["heading"].hi[0] - res.poses["heading"].lo[0], 0.9)
+    assert sides[True] < 0.98 * sides[False] and heading[True] < 0.7 * heading[False], (sides, heading)
 
 
 @need_data
@@ -388,3 +390,29 @@ def test_model_options_are_checked():
     wide = MrclamErrorModel().widened(2.0)
     assert wide.range.above_abs == pytest.approx(2 * MrclamErrorModel().range.above_abs)
     assert dataclasses.asdict(wide)["range"]["core_rel"] == MrclamErrorModel().range.core_rel
+
+
+def test_range_bands_widen_fall_back_and_are_switched_off():
+    """A range's band by its bearing: inside the plain support near the image's centre, wider
+    where the band is widened, the plain spread beyond the calibrated bearings; ``--plain-ranges``,
+    or a range spread given on the command line, switch it off."""
+    from fuzzloc.cli_import import _model
+    from fuzzloc.io.mrclam_model import RangeBand, range_params
+
+    model = MrclamErrorModel()
+    m, beta = np.full(5, 3.0), np.array([0.0, 0.2, 0.4, 0.59, 1.2])
+    band = range_params(model, "landmark_", m, beta)
+    plain = trap_params(model.landmark_range, m, m, floor=0.0)
+    assert np.all((band[:4, 3] - band[:4, 0]) < (plain[:4, 3] - plain[:4, 0]))
+    np.testing.assert_array_equal(band[4], plain[4])  # beyond beta_max = 0.6
+    assert np.all(np.diff(band[:4, 0]) > 0)  # nearer the edge, read nearer: the truth further
+    wide = range_params(model.widened(1.5), "landmark_", m, beta)
+    assert np.all(wide[:, 0] <= band[:, 0]) and np.all(wide[:, 3] >= band[:, 3])
+    assert np.all(wide[:4, 3] - wide[:4, 0] > band[:4, 3] - band[:4, 0])
+    with pytest.raises(ValueError, match="hi0 >= lo0"):
+        RangeBand(0.1, 0.0, 0.0, 0.0)
+    opts = {k: None for k in ("merge", "lag", "landmark_sigmas", "widen", *SPREADS)} | {"no_spans": False, "plain_ranges": False}
+    assert _model(opts).landmark_range_band is not None and _model(opts).range_band is not None
+    assert _model(opts | {"plain_ranges": True}).landmark_range_band is None
+    given = _model(opts | {"range": "0.1,0,0.1,0"})
+    assert given.range_band is None and given.landmark_range_band is not None

@@ -35,7 +35,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from fuzzloc.io.mrclam_files import read_dataset  # noqa: E402
-from fuzzloc.io.mrclam_model import MARGIN, MrclamErrorModel, SpanSpread, Spread, merge_odometry, trap_params  # noqa: E402
+from fuzzloc.io.mrclam_model import (MARGIN, MrclamErrorModel, RangeBand, SpanSpread, Spread, merge_odometry,  # noqa: E402
+                                     range_params, trap_params)
 from fuzzloc.io.mrclam_spans import span_commands  # noqa: E402
 from fuzzloc.io.mrclam_truth import poses_at, true_measurements, true_motion, wrap  # noqa: E402
 
@@ -154,7 +155,10 @@ def outside(model, s):
         both = np.concatenate([a, g])
         either = np.zeros(len(both), dtype=bool)
         for kind, true, meas, floor in (("range", 5, 3, 0.0), ("bearing", 6, 4, None)):
-            p = trap_params(getattr(model, prefix + kind), both[:, meas], both[:, meas], floor=floor)
+            if kind == "range":  # by the bearing it was read at, where the model has a band
+                p = range_params(model, prefix, both[:, 3], both[:, 4])
+            else:
+                p = trap_params(getattr(model, prefix + kind), both[:, meas], both[:, meas], floor=floor)
             t = both[:, true] if kind == "range" else _angle_hull(both[:, true], both[:, meas])
             out = (t < p[:, 0]) | (t > p[:, 3])
             either |= out
@@ -354,6 +358,31 @@ def band_fit(e, b2, side):
     return best[1], best[2]
 
 
+def range_band(e, b):
+    """The exact-fit :class:`RangeBand` of relative range errors ``e`` at bearings ``b``: the band's
+    coefficients rounded outward to 1e-4 at ``β = 0`` (the ``β²`` terms as found), the core the
+    least-squares line of the errors in ``β²`` (their mean), ``abs`` 1 mm (the landmarks' listed
+    positions and the truth's noise)."""
+    b2 = b * b
+    (l0, l2), (h0, h2) = band_fit(e, b2, -1), band_fit(e, b2, 1)
+    c2, c0 = np.polyfit(b2, e, 1)
+    return RangeBand(float(np.floor(l0 * 1e4) / 1e4), l2, float(np.ceil(h0 * 1e4) / 1e4), h2, round(float(c0), 4),
+                     round(float(c2), 4), 0.001)
+
+
+def _band_text(band):
+    """The band's terms as code, each rounded outward to 1e-4 (the low ones down, the high ones up)."""
+    f, c = (lambda x: float(np.floor(round(x * 1e4, 6)) / 1e4)), (lambda x: float(np.ceil(round(x * 1e4, 6)) / 1e4))
+    terms = (f(band.lo0), f(band.lo2), c(band.hi0), c(band.hi2), round(band.core0, 4), round(band.core2, 4), c(band.abs))
+    return "(" + ", ".join(f"{x:.4f}" for x in terms) + ")"
+
+
+def band_of(samples, kind):
+    """The exact-fit :class:`RangeBand` of one dataset's ``kind`` (``"robot"``, ``"landmark"``) ranges."""
+    a = samples[kind]
+    return range_band((a[:, 5] - a[:, 3]) / a[:, 3], np.abs(a[:, 4]))
+
+
 def report_range_by_bearing(per, margin):
     """Range errors against the bearing they were read at (the camera reads a subject near the
     edge of its image as nearer): binned quantiles, the band ``[L0 + L2 β², H0 + H2 β²]`` of the
@@ -367,10 +396,13 @@ def report_range_by_bearing(per, margin):
             k = (b >= lo) & (b < hi)
             if k.any():
                 print(f"  {kind:8s} |bearing| {lo:.1f}-{hi:.1f} rad ({int(k.sum()):5d}): {_q(e[k])}")
-        (l0, l2), (h0, h2) = band_fit(e, b * b, -1), band_fit(e, b * b, 1)
+        band = range_band(e, b)
+        (l0, l2), (h0, h2) = (band.lo0, band.lo2), (band.hi0, band.hi2)
         width = float(np.mean((h0 - l0) + (h2 - l2) * b * b))
         print(f"  {kind}: band L0 {l0:.4f} L2 {l2:.4f} H0 {h0:.4f} H2 {h2:.4f}, mean width {width:.4f} "
               f"(one band for all bearings: {float(e.max() - e.min()):.4f})")
+        wide = band.widened(margin)
+        print(f"    x {margin:g} around its centre: {_band_text(wide)}")
         for f, g in ((6, 7), (7, 6)):
             af, ag = per[f][kind], per[g][kind]
             ef, bf = (af[:, 5] - af[:, 3]) / af[:, 3], af[:, 4] ** 2
@@ -413,7 +445,9 @@ def main(argv=None):
     print(f"\nthe model in the code (merge and lag as above), truth outside the support:")
     report_outside(outside(model, s))
     for a, b in ((6, 7), (7, 6)):
-        alone = dataclasses.replace(model, **{k: sp.widened(args.margin) for k, sp in fits(per[a]).items()})
+        alone = dataclasses.replace(model, **{k: sp.widened(args.margin) for k, sp in fits(per[a]).items()},
+                                    **{k: band_of(per[a], kind).widened(args.margin) if getattr(model, k) is not None else None
+                                       for k, kind in (("range_band", "robot"), ("landmark_range_band", "landmark"))})
         print(f"\ncross-check: fitted on Dataset{a} alone (x {args.margin}), truth of Dataset{b} outside the support:")
         report_outside(outside(alone, per[b]))
     report_relation(args.data, model)

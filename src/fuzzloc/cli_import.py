@@ -51,6 +51,10 @@ def _model(options) -> MrclamErrorModel:
     for name in SPREADS:
         if options[name] is not None:
             changes[name] = _spread(options[name], "--" + name.replace("_", "-"))
+            if name in ("range", "landmark_range"):  # a range spread given: that one, not the band
+                changes[name + "_band"] = None
+    if options["plain_ranges"]:
+        changes["range_band"] = changes["landmark_range_band"] = None
     if options["no_spans"]:
         changes["spans"] = ()
     model = dataclasses.replace(_DEFAULT, **changes)
@@ -83,6 +87,9 @@ def _mrclam_options(f):
         click.option("--landmark-sigmas", "landmark_sigmas", metavar="K",
                      help=f"landmark positions: listed position +- K std-devs (0: crisp) [default: {_DEFAULT.landmark_sigmas:g}]"),
         click.option("--widen", metavar="K", help="multiply every support term by K (> 1 widens)"),
+        click.option("--plain-ranges", "plain_ranges", is_flag=True,
+                     help="range supports by --range and --landmark-range alone, not by the bearing they were read at "
+                          "(docs/tracking.md, \"The MRCLAM error model\"; giving --range or --landmark-range does this for it)"),
         click.option("--no-spans", "no_spans", is_flag=True,
                      help="write no spans (the commands' turn, sweep and advance over "
                           + ", ".join(f"{sp.length:g}" for sp in _DEFAULT.spans) + " s: docs/tracking.md, \"Spans\")"),

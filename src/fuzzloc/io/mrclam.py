@@ -22,7 +22,7 @@ import numpy as np
 
 from ..scenario import ScenarioError
 from .mrclam_files import FIRST_LANDMARK_SUBJECT, ROBOTS, MrclamDataset, read_dataset
-from .mrclam_model import MrclamErrorModel, merge_odometry, trap_params
+from .mrclam_model import MrclamErrorModel, merge_odometry, range_params, trap_params
 from .mrclam_spans import span_commands, span_times
 from .mrclam_truth import poses_at
 
@@ -143,9 +143,9 @@ def _measurements(ds: MrclamDataset, ws, we, model):
     lm = to >= ROBOTS
     dist = np.empty((len(m), 4))
     brg = np.empty((len(m), 4))
-    for sel, rng_s, brg_s in ((~lm, model.range, model.bearing), (lm, model.landmark_range, model.landmark_bearing)):
-        dist[sel] = trap_params(rng_s, m[sel, 3], m[sel, 3], floor=0.0)
-        brg[sel] = trap_params(brg_s, m[sel, 4], m[sel, 4])
+    for sel, prefix in ((~lm, ""), (lm, "landmark_")):
+        dist[sel] = range_params(model, prefix, m[sel, 3], m[sel, 4])  # the range by the bearing read with it
+        brg[sel] = trap_params(getattr(model, prefix + "bearing"), m[sel, 4], m[sel, 4])
     target = [j if j < ROBOTS else f"L{j - ROBOTS}" for j in to.tolist()]
     items = [{"t": t, "from": i, "to": j, "distance": {"trap": d}, "bearing": {"trap": b}}
              for t, i, j, d, b in zip(m[:, 0].tolist(), m[:, 1].astype(np.int64).tolist(), target, dist.tolist(), brg.tolist())]

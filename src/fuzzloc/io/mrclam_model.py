@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Spread", "SpanSpread", "MrclamErrorModel", "trap_params", "merge_odometry", "SPREADS", "DEFAULT_SPANS"]
+__all__ = ["Spread", "SpanSpread", "RangeBand", "MrclamErrorModel", "trap_params", "range_params", "merge_odometry",
+           "SPREADS", "DEFAULT_SPANS"]
 
 _QUANTUM = 1e-6
 
@@ -88,6 +89,40 @@ class SpanSpread:
                                    advance=self.advance.widened(factor))
 
 
+@dataclass(frozen=True)
+class RangeBand:
+    """A range's support as a function of the bearing ``β`` it was read at: a range read as ``m``
+    has its truth in ``[m (1 + lo0 + lo2 β²) − abs, m (1 + hi0 + hi2 β²) + abs]`` (at least 0) and its
+    core at ``m (1 + core0 + core2 β²)`` (clipped into the support). The camera reads a subject near
+    the edge of its image as nearer: the relative error rises with ``β²``. Calibrated for
+    ``|β| <= beta_max`` only (the camera's field of view); beyond, the plain spread holds. The
+    importer meets it with the plain spread's support (:func:`range_params`)."""
+
+    lo0: float
+    lo2: float
+    hi0: float
+    hi2: float
+    core0: float = 0.0
+    core2: float = 0.0
+    abs: float = 0.0
+    beta_max: float = 0.6
+
+    def __post_init__(self):
+        for name in ("lo0", "lo2", "hi0", "hi2", "core0", "core2", "abs", "beta_max"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not np.isfinite(v):
+                raise ValueError(f"{name}: expected a finite number, got {v!r}")
+        if self.abs < 0 or self.hi0 < self.lo0 or self.lo0 <= -1:
+            raise ValueError("a range band needs abs >= 0, hi0 >= lo0 and lo0 > -1")
+
+    def widened(self, factor: float) -> "RangeBand":
+        """The band widened by ``factor`` around its centre (and ``abs`` times ``factor``)."""
+        c0, c2 = 0.5 * (self.lo0 + self.hi0), 0.5 * (self.lo2 + self.hi2)
+        return dataclasses.replace(self, lo0=c0 - factor * (c0 - self.lo0), lo2=c2 - factor * (c2 - self.lo2),
+                                   hi0=c0 + factor * (self.hi0 - c0), hi2=c2 + factor * (self.hi2 - c2),
+                                   abs=self.abs * factor)
+
+
 # The defaults: the smallest terms holding every calibration sample of Datasets 6 and 7 (gross
 # outliers excluded), times MARGIN; cores at the median error. Regenerate with
 # tools/calibrate_mrclam.py (it prints these lines).
@@ -96,6 +131,15 @@ MARGIN = 1.25
 
 def _default(*args):
     return field(default_factory=lambda: Spread(*args))
+
+
+#: ``(lo0, lo2, hi0, hi2, core0, core2, abs)`` of the default range bands (tools/calibrate_mrclam.py --range-by-bearing)
+DEFAULT_BANDS = {"range": (-0.1669, 0.5550, 0.0280, 0.5050, -0.0491, 0.4694, 0.0013, 0.6),
+                 "landmark_range": (-0.1091, 0.4293, 0.0294, 0.5857, -0.0338, 0.4873, 0.0013, 0.6)}
+
+def _band(name):
+    terms = DEFAULT_BANDS[name]
+    return None if terms is None else RangeBand(*terms)
 
 
 #: ``(length s, turn, sweep, advance)`` spread terms of the default spans (tools/calibrate_mrclam.py)
@@ -137,6 +181,9 @@ class MrclamErrorModel:
         (``fuzzloc.io.mrclam_spans``; empty: none).
     span_lag : float
         The lag of the commands integrated over a span (s).
+    range_band, landmark_range_band : RangeBand or None
+        The supports of robot -> robot and robot -> landmark ranges by the bearing they were read at
+        (default: calibrated); ``None``: the plain ``range`` / ``landmark_range`` spread.
     """
 
     merge: float = 1.0
@@ -150,6 +197,8 @@ class MrclamErrorModel:
     landmark_sigmas: float = 5.0
     spans: tuple = _default_spans()
     span_lag: float = 0.2
+    range_band: RangeBand | None = field(default_factory=lambda: _band("range"))
+    landmark_range_band: RangeBand | None = field(default_factory=lambda: _band("landmark_range"))
 
     def __post_init__(self):
         object.__setattr__(self, "spans", tuple(self.spans))
@@ -162,12 +211,17 @@ class MrclamErrorModel:
         for name in SPREADS:
             if not isinstance(getattr(self, name), Spread):
                 raise ValueError(f"{name}: expected a Spread")
+        for name in ("range_band", "landmark_range_band"):
+            if not (getattr(self, name) is None or isinstance(getattr(self, name), RangeBand)):
+                raise ValueError(f"{name}: expected a RangeBand or None")
 
     def widened(self, factor: float) -> "MrclamErrorModel":
         """Every support widened by ``factor`` (cores kept)."""
         if not (np.isfinite(factor) and factor > 0):
             raise ValueError(f"widen: expected a factor > 0, got {factor!r}")
-        return dataclasses.replace(self, spans=tuple(s.widened(factor) for s in self.spans),
+        bands = {k: None if getattr(self, k) is None else getattr(self, k).widened(factor)
+                 for k in ("range_band", "landmark_range_band")}
+        return dataclasses.replace(self, spans=tuple(s.widened(factor) for s in self.spans), **bands,
                                    **{k: getattr(self, k).widened(factor) for k in SPREADS})
 
     def to_dict(self) -> dict:
@@ -195,6 +249,25 @@ def trap_params(spread: Spread, lo, hi, core_lo=None, core_hi=None, floor=None) 
     # rather than the core moved: each end stays increasing in the values, so the number of a hull
     # still holds the number of every value in it at every level.
     return np.column_stack([np.minimum(a, b), b, c, np.maximum(d, c)])
+
+
+def range_params(model: "MrclamErrorModel", prefix: str, m, beta) -> np.ndarray:
+    """``(N, 4)`` trapezoids of ranges ``m`` read at bearings ``beta``: ``prefix`` ``""`` (robot ->
+    robot) or ``"landmark_"``; the support of the model's band met with that of its plain spread where
+    it has a band, else the plain spread's."""
+    band = getattr(model, prefix + "range_band")
+    plain = trap_params(getattr(model, prefix + "range"), m, m, floor=0.0)
+    if band is None:
+        return plain
+    m, beta = np.asarray(m, dtype=np.float64), np.asarray(beta, dtype=np.float64)
+    b2 = beta ** 2
+    # both supports hold every calibration sample: so does their intersection
+    a = np.maximum(_outward(m * (1.0 + band.lo0 + band.lo2 * b2) - band.abs, -1), plain[:, 0])
+    d = np.minimum(_outward(m * (1.0 + band.hi0 + band.hi2 * b2) + band.abs, +1), plain[:, 3])
+    core = np.clip(np.round(m * (1.0 + band.core0 + band.core2 * b2), 6), a, d)
+    # beyond the calibrated bearings, or where the two do not meet (a misread): the plain spread
+    use = ((np.abs(beta) <= band.beta_max) & (a <= d))[:, None]
+    return np.where(use, np.column_stack([a, core, core, d]), plain)
 
 
 def _outward(x, side):
