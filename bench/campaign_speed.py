@@ -116,8 +116,22 @@ def _split(procs, client) -> dict:
             "task_threads": sum(client.run(_task_thread_cpu_s).values())}
 
 
+def _worker_batches(dask_worker) -> int:
+    return dask_worker.batched_stream.batch_count
+
+
+def _scheduler_batches(dask_scheduler) -> int:
+    return sum(b.batch_count for b in [*dask_scheduler.stream_comms.values(), *dask_scheduler.client_comms.values()])
+
+
+def _messages(client) -> dict:
+    """Batches of messages sent so far (each wakes its receiver's event loop): by the workers to the
+    scheduler, and by the scheduler to the workers and clients."""
+    return {"workers": sum(client.run(_worker_batches).values()), "scheduler": client.run_on_scheduler(_scheduler_batches)}
+
+
 def on_cluster(s: Spec, workers: int) -> dict:
-    """The campaign on a LocalCluster of ``workers`` single-threaded processes."""
+    """The campaign on a LocalCluster of ``workers`` processes."""
     from dask.distributed import Client
 
     t0 = time.perf_counter()
@@ -130,9 +144,11 @@ def on_cluster(s: Spec, workers: int) -> dict:
         started = time.perf_counter() - t0
         me = psutil.Process()
         procs = [me] + me.children(recursive=True)  # the worker processes (their nannies run in this one)
+        m0 = _messages(client)
         c0, t0 = _split(procs, client), time.perf_counter()
         summary = run_campaign(s, out, client=client, quiet=True, report=False)
         seconds, c1 = time.perf_counter() - t0, _split(procs, client)
+        m1 = _messages(client)
         rows = Store(out).read(["status", "seconds"])
     status = np.array(rows.column("status").to_pylist())
     if summary["computed"] != s.groups or len(status) != s.groups * len(LEVELS) or (status == "error").any():
@@ -141,7 +157,8 @@ def on_cluster(s: Spec, workers: int) -> dict:
     split = {k: c1[k] - c0[k] for k in c0}
     return {"way": "fuzzloc.run_campaign, LocalCluster", "workers": workers, "seconds": seconds,
             "cpu_s": split["client_scheduler"] + split["workers"], "groups": s.groups,
-            "cluster_start_s": started, "localize_in_task_s": float(inner.mean()), "cpu_split_s": split}
+            "cluster_start_s": started, "localize_in_task_s": float(inner.mean()), "cpu_split_s": split,
+            "batches": {k: m1[k] - m0[k] for k in m0}}
 
 
 def _nothing(k: int) -> Rows:
@@ -209,6 +226,9 @@ def markdown(d) -> str:
             r["cpu_split_s"]["task_threads"], r["cpu_split_s"]["workers"] - r["cpu_split_s"]["task_threads"],
             r["cpu_split_s"]["client_scheduler"])] for r in d["rows"] if "cpu_split_s" in r],
         align="rrrr")
+    batches = "".join(
+        f" {r['workers']} worker{'s' if r['workers'] > 1 else ''}: {r['batches']['workers'] / r['groups']:.2f} from the workers, "
+        f"{r['batches']['scheduler'] / r['groups']:.2f} from the scheduler;" for r in d["rows"] if "batches" in r)
     two_cores = (f" With 2 cores busy, 2 workers against 2 plain loops side by side: {100 * d['overhead_2_cores']:.1f} % of "
                  f"wall time, {100 * d['cpu_overhead_2_cores']:.1f} % of CPU time." if "overhead_2_cores" in d else "")
     return (table + f"\n\n2 workers against 1: {d['speedup_2_workers']:.2f}x the groups per second (target: at least 1.8x). "
@@ -216,6 +236,7 @@ def markdown(d) -> str:
             f"most 10 %), {100 * d['cpu_overhead_per_task']:.1f} % of CPU time (every process: workers, client, scheduler "
             "and nannies)." + two_cores
             + ("\n\nCPU ms per group of the campaign's processes:\n\n" + split if "cpu_split_s" in d["rows"][1] else "")
+            + (f"\n\nBatches of Dask messages sent per group (each wakes an event loop):{batches[:-1]}." if batches else "")
             + (_empty_line(d["empty_tasks"]) if "empty_tasks" in d else ""))
 
 

@@ -243,8 +243,8 @@ def _rows_of(future, result, p) -> Rows | None:
     return None
 
 
-#: seconds between two fetches of finished results (one round trip for all of them), and at least
-#: between two looks at the futures' states while some run
+#: seconds between two fetches of finished results (one round trip for all of them), and between
+#: two looks at the futures' states once what is left may finish before the next fetch
 GATHER_SECONDS, POLL_SECONDS = 0.5, 0.02
 #: states of a future that is done (a "lost" one is being computed again)
 _DONE = ("finished", "error", "cancelled")
@@ -252,32 +252,32 @@ _DONE = ("finished", "error", "cancelled")
 
 def _finished(client, futures, params):
     """Yield ``(params, rows)`` of the tasks of ``futures`` (key -> future; taken over: each future
-    is released once yielded) as they finish, their results fetched together at most every
+    is released once yielded) as they finish, their results fetched together every
     ``GATHER_SECONDS``, not one round trip per task.
 
     The futures' states are those the client keeps from the scheduler's reports, looked at here
-    on this thread: no coroutine per future on the client's event loop (as ``as_completed`` has,
-    about 0.5 ms of its CPU per task here). A look at many futures waits longer after it (at
-    most 5 % of this thread's time looking).
+    on this thread: no coroutine per future on the client's event loop (as ``as_completed`` has),
+    and this thread wakes once per fetch, every ``POLL_SECONDS`` only once fewer tasks are left
+    than finished in the last fetch (the end of the campaign is seen at once).
     """
-    done, fetched = [], time.perf_counter()
+    done, fetched, last = [], time.perf_counter(), 0
     while futures or done:
-        t0 = time.perf_counter()
-        finished = [k for k, f in futures.items() if f.status in _DONE]
-        done += [futures.pop(k) for k in finished]
-        looked = time.perf_counter() - t0
+        done += [futures.pop(k) for k in [k for k, f in futures.items() if f.status in _DONE]]
         if done and (not futures or time.perf_counter() - fetched >= GATHER_SECONDS):
             ready = {f.key: f for f in done if f.status == "finished"}
             # A result lost with its worker is computed again by gather itself; one that then fails is skipped.
             values = client.gather(ready, errors="skip") if ready else {}
+            last = 0
             for f in done:
                 if f.key in values or f.status in ("error", "cancelled"):
+                    last += 1
                     yield params[f.key], _rows_of(f, values.get(f.key), params[f.key])
                 else:  # lost, being computed again: waited for again
                     futures[f.key] = f
             done, fetched = [], time.perf_counter()
-        elif futures:
-            time.sleep(max(POLL_SECONDS, 20 * looked))
+        if futures:
+            wait = GATHER_SECONDS - (time.perf_counter() - fetched)
+            time.sleep(POLL_SECONDS if len(futures) <= last else max(POLL_SECONDS, wait))
 
 
 def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds):
