@@ -21,7 +21,7 @@ import pytest
 from fuzzloc.io.motion import parse_motion
 from fuzzloc.io.mrclam import import_mrclam
 from fuzzloc.io.mrclam_files import read_dataset
-from fuzzloc.io.mrclam_model import SPREADS, MrclamErrorModel, Spread, merge_odometry, trap_params
+from fuzzloc.io.mrclam_model import SPREADS, MrclamErrorModel, Spread, calibrated_spans, merge_odometry, trap_params
 from fuzzloc.scenario import ScenarioError
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -106,8 +106,10 @@ def test_tiny_times_stay_in_the_dataset_time_base(tiny):
     robots = [o["robot"] for o in d["odometry"]]
     assert robots == sorted(robots) and 5 <= robots.count(2) <= 7
     assert d["meta"]["dt"] == 1.0
+    assert "spans" not in d  # no 10 s span (the default) fits in 6 s
     # spans of 2, 5 and 10 s starting every second, inside the window, after the robot's first command
-    spans = d["spans"]
+    model = dataclasses.replace(MrclamErrorModel(), spans=calibrated_spans((2, 5, 10)))
+    spans = import_mrclam(tiny, start=5.0, duration=6.0, error_model=model)["spans"]
     assert {round(s["t1"] - s["t0"], 6) for s in spans} == {2.0, 5.0}  # no 10 s span fits in 6 s
     assert all(ws <= s["t0"] < s["t1"] <= we for s in spans) and {"turn", "sweep", "advance"} <= set(spans[0])
 
@@ -209,6 +211,8 @@ def test_cli_writes_a_loadable_file(tiny, tmp_path):
     (("TINY", "--start", 0, "--duration", 5, "--range", "0,0,0,x"), "--range: not a number in '0,0,0,x'"),
     (("TINY", "--start", 0, "--duration", 5, "--merge", "-1"), "--merge: expected a finite number >= 0"),
     (("TINY", "--start", 0, "--duration", 5, "--widen", "0"), "--widen: expected a finite number > 0"),
+    (("TINY", "--start", 0, "--duration", 5, "--spans", "3"), "--spans: no calibrated span of 3 s (calibrated: 2, 5, 10 s)"),
+    (("TINY", "--start", 0, "--duration", 5, "--spans", "ten"), "--spans: not a number in 'ten'"),
     (("TINY", "--start", 0, "--duration", 5, "--out", "NO/m.json"), "cannot write"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tiny, tmp_path, args, needle):
@@ -318,11 +322,13 @@ def test_d7_every_measurement_truth_in_its_support(d7):
 
 
 @need_data
-def test_d7_spans_hold_the_ground_truth(d7):
+def test_d7_spans_hold_the_ground_truth(d7, dataset7):
     """Each span's turn holds the true heading change (raw Vicon, interpolated here), and the true
     poses at its ends, each allowed 3 mm and 0.03 rad (the truth's own noise), keep its advance
     relation (``x_b − x_a ∈ A cos Φ``, ``y_b − y_a ∈ A sin Φ``, Φ the headings the sweep allows)."""
     default, m, zero, gt, meas = d7
+    model = dataclasses.replace(MrclamErrorModel(), spans=calibrated_spans((2, 5, 10)))
+    m = parse_motion(import_mrclam(dataset7, START, DURATION, error_model=model))
     (T,), (W,), (A,) = ([m.span_cuts(k, [0.0])[1]] for k in ("turn", "sweep", "advance"))
     sp = m.spans
     assert len(sp) > 5 * 3 * 40 and {round(float(x), 6) for x in sp.t1 - sp.t0} == {2.0, 5.0, 10.0}
@@ -411,8 +417,10 @@ def test_range_bands_widen_fall_back_and_are_switched_off():
     assert np.all(wide[:4, 3] - wide[:4, 0] > band[:4, 3] - band[:4, 0])
     with pytest.raises(ValueError, match="hi0 >= lo0"):
         RangeBand(0.1, 0.0, 0.0, 0.0)
-    opts = {k: None for k in ("merge", "lag", "landmark_sigmas", "widen", *SPREADS)} | {"no_spans": False, "plain_ranges": False}
+    opts = {k: None for k in ("merge", "lag", "landmark_sigmas", "widen", *SPREADS)} | {"spans": None, "plain_ranges": False}
     assert _model(opts).landmark_range_band is not None and _model(opts).range_band is not None
     assert _model(opts | {"plain_ranges": True}).landmark_range_band is None
     given = _model(opts | {"range": "0.1,0,0.1,0"})
     assert given.range_band is None and given.landmark_range_band is not None
+    assert [sp.length for sp in _model(opts).spans] == [10]
+    assert [sp.length for sp in _model(opts | {"spans": "2,10"}).spans] == [2, 10] and _model(opts | {"spans": "none"}).spans == ()

@@ -12,7 +12,7 @@ import math
 import click
 
 from .cli_common import fail as _fail
-from .io.mrclam_model import SPREADS, MrclamErrorModel, Spread
+from .io.mrclam_model import CALIBRATED_SPANS, SPREADS, MrclamErrorModel, Spread, calibrated_spans
 
 _DEFAULT = MrclamErrorModel()
 
@@ -43,6 +43,17 @@ def _spread(text, option) -> Spread:
         _fail(f"{option}: {reason}")
 
 
+def _spans(text):
+    """``--spans``: ``none`` or comma-separated lengths (s) among the calibrated ones."""
+    if text.strip().lower() == "none":
+        return ()
+    try:
+        return calibrated_spans(tuple(float(p) for p in text.split(",")))
+    except ValueError as exc:
+        reason = str(exc) if "calibrated" in str(exc) else f"not a number in {text!r}"
+        _fail(f"--spans: {reason}")
+
+
 def _model(options) -> MrclamErrorModel:
     changes = {}
     for name in ("merge", "lag", "landmark_sigmas"):
@@ -55,8 +66,8 @@ def _model(options) -> MrclamErrorModel:
                 changes[name + "_band"] = None
     if options["plain_ranges"]:
         changes["range_band"] = changes["landmark_range_band"] = None
-    if options["no_spans"]:
-        changes["spans"] = ()
+    if options["spans"] is not None:
+        changes["spans"] = _spans(options["spans"])
     model = dataclasses.replace(_DEFAULT, **changes)
     if options["widen"] is not None:
         model = model.widened(_number(options["widen"], "--widen", strict=True))
@@ -90,9 +101,10 @@ def _mrclam_options(f):
         click.option("--plain-ranges", "plain_ranges", is_flag=True,
                      help="range supports by --range and --landmark-range alone, not by the bearing they were read at "
                           "(docs/tracking.md, \"The MRCLAM error model\"; giving --range or --landmark-range does this for it)"),
-        click.option("--no-spans", "no_spans", is_flag=True,
-                     help="write no spans (the commands' turn, sweep and advance over "
-                          + ", ".join(f"{sp.length:g}" for sp in _DEFAULT.spans) + " s: docs/tracking.md, \"Spans\")"),
+        click.option("--spans", "spans", metavar="S[,S...]|none",
+                     help="the spans written (the commands' turn, sweep and advance over S seconds, docs/tracking.md, "
+                          "\"Spans\"): lengths among the calibrated " + ", ".join(f"{c[0]:g}" for c in CALIBRATED_SPANS)
+                          + " s, or none [default: " + ",".join(f"{sp.length:g}" for sp in _DEFAULT.spans) + "]"),
         click.option("--truth-rate", "truth_rate", default="10", show_default=True, metavar="HZ", help="ground-truth resampling rate"),
         click.option("--quiet", "-q", is_flag=True, help="print nothing but errors"),
     ]

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["Spread", "SpanSpread", "RangeBand", "MrclamErrorModel", "trap_params", "range_params", "merge_odometry",
-           "SPREADS", "DEFAULT_SPANS"]
+           "SPREADS", "CALIBRATED_SPANS", "DEFAULT_SPAN_LENGTHS", "calibrated_spans"]
 
 _QUANTUM = 1e-6
 
@@ -142,16 +142,30 @@ def _band(name):
     return None if terms is None else RangeBand(*terms)
 
 
-#: ``(length s, turn, sweep, advance)`` spread terms of the default spans (tools/calibrate_mrclam.py)
-DEFAULT_SPANS = (
+#: ``(length s, turn, sweep, advance)`` spread terms of the calibrated spans (tools/calibrate_mrclam.py --spans)
+CALIBRATED_SPANS = (
     (2, (0.3372, 0.1938, 0.3885, 0.1063, -0.0025, 0.0000), (0.2050, 0.2313, 0.1737, 0.1750, 0.0000, 0.0000), (0.1239, 0.0000, 0.0447, 0.0000, 0.0000, -0.0398)),
     (5, (0.6159, 0.0000, 0.4016, 0.2750, -0.0070, 0.0000), (0.3440, 0.5875, 0.1865, 0.3875, 0.0000, 0.0000), (0.1491, 0.0063, 0.1079, 0.0000, 0.0000, -0.0568)),
     (10, (0.9167, 0.0000, 0.4610, 0.3563, -0.0177, 0.0000), (0.3766, 0.6000, 0.3796, 0.0000, 0.0000, 0.0000), (0.1411, 0.0125, 0.1859, 0.0000, 0.0000, -0.0723)),
 )
 
 
+#: the lengths of the default spans: 10 s only (on the whole of Dataset 7, 2, 5 and 10 s narrow the r = 0
+#: boxes 1.9 % more for 50 % more contractions: docs/tracking.md, "Box sides")
+DEFAULT_SPAN_LENGTHS = (10,)
+
+
+def calibrated_spans(lengths=DEFAULT_SPAN_LENGTHS) -> tuple:
+    """The :class:`SpanSpread` of each of ``lengths`` (seconds, among those of :data:`CALIBRATED_SPANS`)."""
+    known = {L: SpanSpread(L, Spread(*t), Spread(*w), Spread(*d)) for L, t, w, d in CALIBRATED_SPANS}
+    bad = [L for L in lengths if L not in known]
+    if bad:
+        raise ValueError(f"no calibrated span of {bad[0]:g} s (calibrated: {', '.join(f'{L:g}' for L in known)} s)")
+    return tuple(known[L] for L in lengths)
+
+
 def _default_spans():
-    return field(default_factory=lambda: tuple(SpanSpread(L, Spread(*t), Spread(*w), Spread(*d)) for L, t, w, d in DEFAULT_SPANS))
+    return field(default_factory=calibrated_spans)
 
 
 @dataclass(frozen=True)
@@ -178,7 +192,8 @@ class MrclamErrorModel:
         (0: crisp).
     spans : tuple of SpanSpread
         The spans written for each robot, one of each length starting every merge period
-        (``fuzzloc.io.mrclam_spans``; empty: none).
+        (``fuzzloc.io.mrclam_spans``; empty: none). Default: the calibrated 10 s one
+        (:func:`calibrated_spans` gives those of 2 and 5 s too).
     span_lag : float
         The lag of the commands integrated over a span (s).
     range_band, landmark_range_band : RangeBand or None
