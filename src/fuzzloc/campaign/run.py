@@ -143,17 +143,17 @@ def local_cluster(workers: int, quiet: bool = False):
     round trip through the scheduler. Each worker has :data:`WORKER_THREADS` threads but computes
     one group at a time (:mod:`fuzzloc.campaign.slots`): the next group waits in the second
     thread and starts as the first ends, instead of after the worker's event loop has handled
-    it (about 2 ms of an idle core per group here). The worker's own work competes with the task's for the
-    GIL and the cores, so it is kept small (:data:`SETTINGS`): no sampling profiler (it takes
-    the GIL every 10 ms), the event loop's health check every 1 s instead of 20 ms, the system
-    and memory monitors every 2 s and 1 s instead of 0.5 s and 0.1 s, and no size measured of
-    every message the worker sends to decide whether to serialize it on another thread
-    (:data:`WORKER_ENVIRON`: a campaign's messages are small); the messages of the workers and
-    the scheduler go in batches every 50 ms (:mod:`fuzzloc.campaign.batching`) instead of
-    one or two tasks' at a time. Idle, a worker takes 5 ms of CPU
-    per second instead of 29, and the client, scheduler and nanny 10 instead of 50 (measured
-    here). The dashboard (with bokeh) is on a free port. ``quiet``: Dask's own
-    warnings (a worker slow to close, ...) are not shown, its errors are.
+    it (about 2 ms of an idle core per group here). The worker's own work competes with the
+    task's for the GIL and the cores, so it is kept small (:data:`SETTINGS`): no sampling
+    profiler (it takes the GIL every 10 ms), the event loop's health check every 1 s instead of
+    20 ms, the system and memory monitors every 2 s and 1 s instead of 0.5 s and 0.1 s, no size
+    measured of every message the worker sends to decide whether to serialize it on another
+    thread (:data:`WORKER_ENVIRON`: a campaign's messages are small), and the messages of the
+    workers and the scheduler sent in batches every 50 ms instead of one or two tasks' at a time
+    (:mod:`fuzzloc.campaign.batching`). Idle, a worker takes 5 ms of CPU per second instead of
+    29, and the client, scheduler and nanny 10 instead of 50 (measured here). The dashboard
+    (with bokeh) is on a free port. ``quiet``: Dask's own warnings (a worker slow to close,
+    ...) are not shown, its errors are.
     """
     import logging
 
