@@ -11,13 +11,18 @@ is not touched):
 2. tracking: the tiny ``fuzzloc.track`` that ``make demo`` / ``make test`` run after it
    (``Makefile``'s ``WARM_TRACK``) compiles the tracking kernels (motion, shaving, outlier
    variants) on top of the engine now cached;
-3. warm: ``python -m fuzzloc.engine.warm`` again, which loads everything from that cache.
+3. warm: ``python -m fuzzloc.engine.warm`` again, which loads everything from that cache;
+4. first calls: what a user's first calls compile after that warm-up (nothing, if it covers them):
+   ``contract`` and ``localize`` with every relation set, ``track`` with and without outliers,
+   as a smoother, without restarts or shaving.
 
 Each reports the whole process's wall and CPU (user + system) seconds and the seconds that
-``warm`` measured (the engine alone). The compiling steps also listen to numba's compile events
+``warm`` measured (the engine alone); ``package_cpu_s`` is the CPU of the two compiling steps
+(the whole package's cold compile). The compiling steps also listen to numba's compile events
 (``numba:compile``, nested: each function's own time, its callees' excluded) and to its LLVM
 lock (``numba:llvm_lock``: optimisation and machine code, attributed to the function being
-compiled), so that the JSON names the functions that cost the most.
+compiled), so that the JSON names the functions that cost the most, and the project's functions
+compiled more than once (``specialised``: one machine code per signature).
 """
 
 from __future__ import annotations
@@ -37,11 +42,13 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CHILD = """
 import json, resource, time
 from numba.core import event as ev
-own, llvm, stack, out = {}, {}, [], {}
+own, llvm, stack, out, times = {}, {}, [], {}, {}
 class Compile(ev.Listener):
     def on_start(self, e):
         f = e.data["dispatcher"].py_func
         stack.append([f.__module__.rsplit(".", 1)[-1] + "." + f.__name__, time.perf_counter(), 0.0])
+        if f.__module__.startswith("fuzzloc"):
+            times[stack[-1][0]] = times.get(stack[-1][0], 0) + 1
     def on_end(self, e):
         name, t0, inner = stack.pop()
         dt = time.perf_counter() - t0
@@ -61,13 +68,26 @@ BODY
 out["step_s"] = time.perf_counter() - t0
 ru = resource.getrusage(resource.RUSAGE_SELF)
 out.update(cpu_s=ru.ru_utime + ru.ru_stime, compiled=len(own), compile_s=sum(own.values()), llvm_s=sum(llvm.values()),
-           functions=sorted(([k, own[k], llvm.get(k, 0.0)] for k in own), key=lambda r: -r[1]))
+           functions=sorted(([k, own[k], llvm.get(k, 0.0)] for k in own), key=lambda r: -r[1]),
+           specialised={k: c for k, c in sorted(times.items()) if c > 1})
 print(json.dumps(out))
 """
 
 ENGINE = "from fuzzloc.engine.warm import warm\nout['engine_s'] = warm(verbose=False)"
 TRACK = ("import fuzzloc\nfuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1), levels=[0.1, 0.5], window=2, "
          "outliers=1)")
+#: a user's first calls after the warm-up (they should compile nothing)
+FIRST = """import fuzzloc
+from fuzzloc.simulate import simulate
+for cs, meas in ((("az", "dist", "azdist"), ["azimuth", "distance"]), (("br", "dist", "brdist"), ["bearing", "distance"]),
+                 (("az", "azloop", "dist"), ["azimuth", "distance"]), (("br", "brcos", "dist"), ["bearing", "distance"])):
+    sc = simulate(6, seed=2, measure=meas, truth_level=0.5)
+    fuzzloc.localize(sc, cs, levels=(0.2, 0.6, 1.0))
+    fuzzloc.contract(sc, cs, levels=(0.2, 0.6, 1.0))
+m = fuzzloc.simulate_motion(4, 6, 0.5, landmarks=2, seed=3)
+for q in (0, 1, 2):
+    fuzzloc.track(m, levels=[0.2, 0.6], window=3, outliers=q)
+fuzzloc.track(m, levels=[0.2], window=None, restart=False, shave=False)"""
 
 
 def _run(cmd, env) -> tuple[float, str]:
@@ -108,10 +128,12 @@ def run(top: int = 12) -> dict:
         track = _compiling(TRACK, env, top)
         track["cache_files"] = _files(tmp) - cold["cache_files"]
         warm = _warm(env)
+        first = _compiling(FIRST, env, top)
     # kept under the names the tables read (cold_process_s, ...), the details beside them
     return {"cold_process_s": cold["process_s"], "cold_engine_s": cold["engine_s"], "warm_process_s": warm["process_s"],
             "warm_engine_s": warm["engine_s"], "cache_files": cold["cache_files"], "load_before": load,
-            "cold": cold, "track": track, "warm": warm}
+            "package_cpu_s": cold["cpu_s"] + track["cpu_s"], "cold": cold, "track": track, "warm": warm,
+            "first_calls": {k: first[k] for k in ("compiled", "compile_s", "cpu_s", "process_s", "functions")}}
 
 
 def main(argv=None):

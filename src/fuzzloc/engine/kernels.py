@@ -535,7 +535,8 @@ def _split(cl, ch, w, k0, n, s):
     return min(ch, max(cl, (k0 + s) * w))
 
 
-@_jit
+# inlined into its caller by numba (one layer fewer compiling pose_pair again: docs/engine.md, Compile cost)
+@njit(cache=True, error_model="numpy", inline="always")
 def _shave_slice(wlo, whi, rows, nrows):
     """Contract local copies by the rows' pose_pair relations, :data:`SHAVE_ROUNDS` passes (a fixed
     number: the shave stays monotone); False if empty."""
@@ -578,7 +579,8 @@ def _turn_heading(tl, th, rl, rh):
     return ol, oh
 
 
-@_jit
+# inlined into its caller by numba (one layer fewer compiling pose_pair again: docs/engine.md, Compile cost)
+@njit(cache=True, error_model="numpy", inline="always")
 def _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi):
     """Contract a copy of ``llo, lhi`` per cell of ``[cl, ch]`` (:func:`_cells`); the hull of the
     non-empty cells' results into ``acc_lo, acc_hi``. Returns each cell's heading ``(rl, rh)`` in
@@ -667,7 +669,8 @@ def contract_still(kind, lo, hi, a):
     return symmetric(lo, hi, a)
 
 
-@njit(cache=True, error_model="numpy")
+# inlined into the propagation's code (one layer fewer compiling the kernel tree again: docs/engine.md, Compile cost)
+@njit(cache=True, error_model="numpy", inline="always")
 def contract_instance(kind, lo, hi, a):
     """Dispatch one instance of relation ``kind`` (any of the kinds above, motion and shaving too)."""
     if kind == MOTION:

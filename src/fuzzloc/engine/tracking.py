@@ -117,15 +117,18 @@ def _propagate(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start
     times the tolerance. Either is a way of stopping early, which keeps every solution."""
     budget = passes * max(active, 1)
     fine = min(budget, int(slow[0] * max(active, 1)))
-    status = _run_level(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
-                        block_argbase, args, inc_ptr, inc_inst, rtol, fine, step_of, first, k)
-    if status == RUNNING and budget > fine:
+    tol, left, status = rtol, fine, RUNNING
+    for phase in range(2):  # one call site: _run_level's code (inlined) is compiled once here
+        if phase == 1:
+            if status != RUNNING or budget <= fine:
+                break
+            tol, left = slow[1] * rtol, budget - fine
         status = _run_level(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
-                            block_argbase, args, inc_ptr, inc_inst, slow[1] * rtol, budget - fine, step_of, first, k)
+                            block_argbase, args, inc_ptr, inc_inst, tol, left, step_of, first, k)
     return status
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
                   block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1, rtol,
                   passes, empty_at, empty, seg_start, restart, rs, slow):
@@ -258,7 +261,7 @@ def _leave_out(skip, step_of, inst_step, meas, order, ptr, c, companion, out):
                     step_of[t] = -1 if out else inst_step[t]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity, block_argbase,
                       args, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of, first, k,
                       rtol, passes, q, slow):
@@ -305,7 +308,18 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
     instance (the SHAVE instance holding it, if any) with it. Only the window's variables are
     saved, restored and joined: the window's instances hold no other. A step whose every variant
     is empty is marked in ``empty``; with ``restart`` its window's variables are put back and the
-    level restarts at the next step, as in :func:`_track_levels`."""
+    level restarts at the next step, as in :func:`_track_levels`.
+
+    With ``q = 0``, :func:`_track_levels`. This is the one compiled entry of tracking, with
+    :func:`_track_levels` and :func:`_hull_of_variants` inlined: numba links a callee's module into
+    its caller's and optimises and emits it again there, so each dispatcher above the kernels
+    compiles their whole tree once more (``docs/engine.md``, Compile cost); one warm-up compiles
+    both ways."""
+    if q <= 0:
+        _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
+                      block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1, rtol,
+                      passes, empty_at, empty, seg_start, restart, rs, slow)
+        return
     for idx in range(levels.shape[0]):
         l = levels[idx]
         skip = np.zeros(queue.shape[1], np.uint8)
@@ -485,18 +499,11 @@ class TrackPropagation:
         threads = min(self.threads, L) if p.instances >= PARALLEL_INSTANCES else 1
 
         def run(l, a, b):
-            levels = np.array([l], np.int64)
-            if self.outliers:
-                _relaxed_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
-                                p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr,
-                                p.inc_inst, self.inst_step, self.step_ptr, self.step_inst, self.group, self.companion,
-                                self.window, a, b, self.rtol, self.passes, self.outliers, self.empty_at, self.empty,
-                                self.seg_start, self.restart, self.rs, self.slow)
-                return
-            _track_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
-                          p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                          self.inst_step, self.step_ptr, self.step_inst, self.window, a, b, self.rtol, self.passes,
-                          self.empty_at, self.empty, self.seg_start, self.restart, self.rs, self.slow)
+            _relaxed_levels(np.array([l], np.int64), self.lo, self.hi, self.base_lo, self.base_hi, self.queue,
+                            self.inq, self.state, p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args,
+                            p.inc_ptr, p.inc_inst, self.inst_step, self.step_ptr, self.step_inst, self.group,
+                            self.companion, self.window, a, b, self.rtol, self.passes, self.outliers, self.empty_at,
+                            self.empty, self.seg_start, self.restart, self.rs, self.slow)
 
         run_chains(run, L, k0, k1, threads, CHUNK_STEPS, _pool(threads) if threads > 1 else None, self.level_seconds)
         self.done_steps = k1
