@@ -776,6 +776,8 @@ ATAN2_BOX = interval_strategy(MODERATE, empty=False, unbounded=False)
 @example(yy=(-1.0, 0.0), xx=(0.0, 1.0))
 @example(yy=(-0.0, 2.0), xx=(-0.0, 0.0))
 @example(yy=(0.0, 0.0), xx=(-1.0, 1.0))
+@example(yy=(1.5e-323, 1.5e-323), xx=(4.0, 4.0))  # a subnormal angle: the lower bound stops at 0
+@example(yy=(-1.5e-323, -1.5e-323), xx=(4.0, 4.0))
 def test_atan2_tightness(yy, xx):
     """Within 2 ATAN2_ULPS + 2 doubles of the exact hull of the box without the origin (the
     whole circle, [-PI_HI, PI_HI], when the origin is inside or the box crosses the cut)."""

@@ -282,7 +282,9 @@ def atan2(yl, yh, xl, xh):
     for c in (_corner(yl, xl), _corner(yl, xh), _corner(yh, xl), _corner(yh, xh)):
         if c == c:
             lo, hi = min(lo, c), max(hi, c)
-    # A bound 0 is exact where the box lies on that side of the x axis (all angles >= 0 or <= 0).
-    lo = 0.0 if (lo == 0.0 and yl >= 0.0) else max(down_n(lo, ATAN2_ULPS), -PI_HI)
-    hi = 0.0 if (hi == 0.0 and yh <= 0.0) else min(up_n(hi, ATAN2_ULPS), PI_HI)
+    # The box in y >= 0 has every angle in [0, π]; in y <= 0 with no corner on the cut (its
+    # largest angle <= 0), every angle in [-π, 0]: the outward steps stop at 0 there (a tiny angle
+    # of a subnormal y would otherwise step below 0).
+    lo = max(down_n(lo, ATAN2_ULPS), 0.0 if yl >= 0.0 else -PI_HI)
+    hi = min(up_n(hi, ATAN2_ULPS), 0.0 if (yh <= 0.0 and hi <= 0.0) else PI_HI)
     return lo, hi
