@@ -567,8 +567,10 @@ def targets(R) -> str:
                      f"cold {c['cold_process_s']:.1f} s (engine {c['cold_engine_s']:.1f} s); warm {c['warm_process_s']:.2f} s "
                      f"(engine {c['warm_engine_s']:.1f} s)", _yes(ok),
                      "" if ok else f"{c['cold_process_s'] - 20:.1f} s over: numba compiles the {c['cache_files']} cached functions "
-                     "(kernels, their arithmetic and reverse projections, the propagation loops) with LLVM, "
-                     f"{c['cold_engine_s'] / max(c['cache_files'], 1):.2f} s each on average"])
+                     "(kernels, their arithmetic and reverse projections, the propagation loops) with LLVM, and links "
+                     "each callee's module into every caller, where it is optimised and emitted again (two layers now, "
+                     "`docs/engine.md`)" + (f"; the whole package with the tracking kernels: {c['package_cpu_s']:.1f} s "
+                                             "of CPU" if c.get("package_cpu_s") else "")])
     # 7. plot
     if "plot" in R:
         p = R["plot"]
