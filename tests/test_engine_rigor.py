@@ -1337,13 +1337,15 @@ def _check_direction(F, S, A, cands, what, exact_turns=False):
                 assert turns, what
 
 
-def test_sin_point_is_the_interval_sine_of_a_point():
-    """``sin_point(x)`` (one libm call) returns ``sin([x, x])`` bit for bit (enclosed above)."""
+
+def test_sin_of_a_point_encloses_it():
+    """``sin([x, x])`` takes one libm call (the law of sines' skip test): it must still enclose
+    ``sin x``, near the extrema and the branch of the fast path too."""
     rng = np.random.default_rng(11)
-    edges = [0.0, -0.0, TINY, -TINY, MAXF, -MAXF, INF, -INF, NAN, 1e300, RO.TRIG_SAFE_MAX, nudge(RO.TRIG_SAFE_MAX, 1)]
+    xs = [0.0, -0.0, TINY, -TINY, 1e-300, RO.TRIG_SAFE_MAX]
     for c in (math.pi / 2, -math.pi / 2, math.pi, 3 * math.pi / 2, 2 * math.pi, 1e6):
-        edges += [nudge(c, k) for k in range(-3, 4)]
-    xs = edges + list(rng.uniform(-8, 8, 3000)) + list(rng.uniform(-1e7, 1e7, 300))
-    for x in xs:
-        got, want = EA.sin_point(float(x)), EA.sin(float(x), float(x))
-        assert struct.pack("<2d", *got) == struct.pack("<2d", *want), x
+        xs += [nudge(c, k) for k in range(-3, 4)]
+    for x in xs + list(rng.uniform(-8, 8, 2000)):
+        lo, hi = call(EA.sin, float(x), float(x))
+        exact = MP.sin(mpf(float(x)))
+        assert lo <= exact <= hi, (x, lo, hi)

@@ -196,26 +196,12 @@ def sin(al, ah):
         return NAN, NAN
     if _trig_wide(al, ah, TWO_PI_LO):
         return -1.0, 1.0
-    fa, fb = math.sin(al), math.sin(ah)
+    fa = math.sin(al)
+    fb = fa if ah == al else math.sin(ah)  # a point (the law of sines' skip test): one libm call
     if -HALF_PI_LO < al and ah < HALF_PI_LO:  # increasing there: no extremum inside
         return max(_lib_down(fa, al), -1.0), min(_lib_up(fb, ah), 1.0)
     lo = -1.0 if _may_contain(al, ah, -HALF_PI_LO) else max(min(_lib_down(fa, al), _lib_down(fb, ah)), -1.0)
     hi = 1.0 if _may_contain(al, ah, HALF_PI_LO) else min(max(_lib_up(fa, al), _lib_up(fb, ah)), 1.0)
-    return lo, hi
-
-
-@_jit
-def sin_point(x):
-    """``sin(x, x)``, the enclosure of ``sin x``, with one libm call instead of two."""
-    if x != x:
-        return NAN, NAN
-    if _trig_wide(x, x, TWO_PI_LO):
-        return -1.0, 1.0
-    f = math.sin(x)
-    if -HALF_PI_LO < x and x < HALF_PI_LO:
-        return max(_lib_down(f, x), -1.0), min(_lib_up(f, x), 1.0)
-    lo = -1.0 if _may_contain(x, x, -HALF_PI_LO) else max(_lib_down(f, x), -1.0)
-    hi = 1.0 if _may_contain(x, x, HALF_PI_LO) else min(_lib_up(f, x), 1.0)
     return lo, hi
 
 
