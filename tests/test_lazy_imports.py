@@ -57,7 +57,9 @@ def test_the_names_imported_late_are_the_functions_and_the_packages():
         [sys.executable, "-c", "import fuzzloc; fuzzloc.nothing"], capture_output=True, text=True).stderr
 
 
-def test_localize_with_a_figure_imports_matplotlib_but_not_pyplot(tmp_path):
+def test_localize_with_a_figure_draws_it_in_its_own_process(tmp_path):
+    # The figure's process imports matplotlib (never pyplot) while this one solves; this
+    # one imports neither, and still has its PNG.
     fig = tmp_path / "g.png"
     code = ("import sys, json, fuzzloc.cli as cli\n"
             "try:\n"
@@ -65,7 +67,7 @@ def test_localize_with_a_figure_imports_matplotlib_but_not_pyplot(tmp_path):
             "except SystemExit:\n"
             "    pass\n"
             "print(json.dumps([m in sys.modules for m in ('matplotlib', 'matplotlib.pyplot', 'fuzzloc.track', 'fuzzloc.campaign')]))")
-    assert json.loads(_python(code)) == [True, False, False, False]
+    assert json.loads(_python(code)) == [False, False, False, False]
     assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -77,25 +79,3 @@ def test_a_stand_in_assigned_to_a_late_name_replaces_it(monkeypatch):
     assert fuzzloc.track is len
     monkeypatch.undo()
     assert fuzzloc.track is track
-
-
-def test_the_figure_imports_start_in_a_thread_only_for_a_figure(tmp_path):
-    # localize without --plot never imports matplotlib; plot.preload() imports what the
-    # figures draw with (never pyplot) in a daemon thread, and a failed import stays silent there.
-    code = ("import sys, json, fuzzloc.cli as cli\n"
-            "try:\n"
-            "    cli.main(['localize', 'examples/paper-example-4.json', '-q'])\n"
-            "except SystemExit:\n"
-            "    pass\n"
-            "before = 'matplotlib' in sys.modules\n"
-            "from fuzzloc import plot\n"
-            "t = plot.preload()\n"
-            "t.join()\n"
-            "print(json.dumps([before, t.daemon, all(m in sys.modules for m in plot._MODULES), 'matplotlib.pyplot' in sys.modules]))")
-    assert json.loads(_python(code)) == [False, True, True, False]
-    # Without matplotlib the thread ends quietly (no "Exception in thread" on stderr): the
-    # figure's own import reports it.
-    code = ("import sys\nsys.modules['matplotlib'] = None  # an import of it raises ImportError\n"
-            "from fuzzloc import plot\nt = plot.preload()\nt.join()\nprint('joined')")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
-    assert (r.returncode, r.stdout.strip(), r.stderr) == (0, "joined", "")

@@ -177,20 +177,22 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
 def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, outliers,
                  engine, quiet):
     """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
-    if plot_path:  # matplotlib imported in a thread while the engine loads and solves (fuzzloc.plot.preload)
-        from .plot import preload
+    from contextlib import nullcontext
 
-        preload()
-    from .solve import CONSTRAINTS, localize
+    from .figure_process import FigureProcess
 
-    names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
-    lv = _levels(levels)
-    sc, res = _solve(localize, scenario, names, lv, quiet, reference=reference, max_sweeps=max_sweeps,
-                     max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers, engine=engine)
-    if out_path:
-        _write_json(res.to_dict(), out_path)
-    if plot_path:
-        _save_plot(res, plot_path, paving_depth)
+    # The figure's process imports matplotlib while this one loads the engine and solves.
+    with FigureProcess() if plot_path else nullcontext() as figure:
+        from .solve import CONSTRAINTS, localize
+
+        names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
+        lv = _levels(levels)
+        sc, res = _solve(localize, scenario, names, lv, quiet, reference=reference, max_sweeps=max_sweeps,
+                         max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers, engine=engine)
+        if out_path:
+            _write_json(res.to_dict(), out_path)
+        if plot_path:
+            _save_plot(res, plot_path, paving_depth, figure)
     if not quiet:
         _report(sc, scenario, names, lv, res, out_path, reference_given=reference is not None)
         if plot_path:
@@ -198,14 +200,16 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
     sys.exit(EXIT_EMPTY if res.any_empty else EXIT_OK)
 
 
-def _save_plot(res, plot_path, paving_depth):
-    from .plot import localization_figure
+def _save_plot(res, plot_path, paving_depth, figure=None):
+    """Save the localization figure: drawn by ``figure`` (a :class:`FigureProcess`) where it
+    can, here otherwise."""
+    from .figure_process import save_localization_figure
 
-    fig = localization_figure(res, paving_depth=paving_depth)
-    try:
-        fig.savefig(plot_path, dpi=130)
-    except (OSError, ValueError) as exc:
-        _fail(f"{plot_path}: cannot write the figure ({exc})")
+    done, error = figure.draw(res, plot_path, paving_depth) if figure is not None else (False, None)
+    if not done:
+        error = save_localization_figure(res, plot_path, paving_depth)
+    if error:
+        _fail(f"{plot_path}: {error}")
 
 
 @main.command("plot")

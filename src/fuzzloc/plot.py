@@ -8,36 +8,11 @@ from .names import POSE_KEYS
 from .poses import gauge_robots
 from .regions import pavings
 
-__all__ = ["membership_axes", "membership_figure", "save_figure", "preload"]
+__all__ = ["membership_axes", "membership_figure", "save_figure"]
 
-#: what the figures of this module import from matplotlib (never pyplot)
+#: what the figures of this module import from matplotlib (never pyplot; ``figure_process`` imports them first)
 _MODULES = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotlib.collections", "matplotlib.patches",
             "matplotlib.colors", "matplotlib.cm")
-
-
-def preload():
-    """Start importing what the figures draw with, in a background thread, and return the thread.
-
-    Importing matplotlib takes about as long as loading the compiled engine; a caller that
-    will draw (``fuzzloc localize --plot``) starts this first, so that the import runs while
-    the main thread's engine load and fixed point leave the interpreter free (numba's cache
-    loads and the compiled propagation release the GIL). A figure started before the thread
-    is done waits on the import lock of the modules in progress; an import that failed here
-    fails again, with its message, where the figure imports it.
-    """
-    import importlib
-    import threading
-
-    def run():
-        try:
-            for name in _MODULES:
-                importlib.import_module(name)
-        except Exception:  # raised again, where it can be reported, by the figure's own import
-            pass
-
-    thread = threading.Thread(target=run, name="fuzzloc-matplotlib", daemon=True)
-    thread.start()
-    return thread
 
 
 def _figure(figsize, **kw):
