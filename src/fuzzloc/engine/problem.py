@@ -26,6 +26,7 @@ from ..constraints.triples import Triples
 from ..names import POSE_KEYS
 from ..pairs import Pairs
 from . import kernels as K
+from .locality import instance_order, robot_order, variable_order
 
 __all__ = ["Problem", "build_problem", "RELATIONS", "POSE_KEYS"]
 
@@ -55,6 +56,8 @@ class Problem:
     args: np.ndarray  # int32: the instances' variable indices, block after block (-1: absent)
     inc_ptr: np.ndarray  # int64 (V + 1,): CSR of the instances of each variable
     inc_inst: np.ndarray  # int32
+    #: int64 (V,): the layout's variable at each flat position (``None``: the layout of ``offsets``)
+    order: np.ndarray | None = None
     _starts: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # L -> start templates
 
     @property
@@ -84,15 +87,23 @@ class Problem:
         return sum(s for _, s in self.offsets.values())
 
     def flatten(self, box: dict):
-        """The box as flat bounds ``(L, V)`` (new arrays)."""
+        """The box as flat bounds ``(L, V)`` (new arrays), in the tables' variable order."""
         if not self.names:
             L = next(iter(box.values())).shape[0] if box else 0
             return np.empty((L, 0)), np.empty((L, 0))
-        return (np.concatenate([box[name].lo for name in self.names], axis=1, dtype=np.float64),
-                np.concatenate([box[name].hi for name in self.names], axis=1, dtype=np.float64))
+        lo = np.concatenate([box[name].lo for name in self.names], axis=1, dtype=np.float64)
+        hi = np.concatenate([box[name].hi for name in self.names], axis=1, dtype=np.float64)
+        if self.order is not None:
+            lo, hi = lo.take(self.order, axis=1), hi.take(self.order, axis=1)
+        return lo, hi
 
     def unflatten(self, lo, hi) -> dict:
-        """name -> (lo, hi) views of the flat bounds."""
+        """name -> (lo, hi): views of the flat bounds, or with a locality layout (``order``) of
+        their copy in the layout of ``offsets``."""
+        if self.order is not None:
+            ulo, uhi = np.empty_like(lo), np.empty_like(hi)
+            ulo[:, self.order], uhi[:, self.order] = lo, hi
+            lo, hi = ulo, uhi
         return {name: (lo[:, s:s + n], hi[:, s:s + n]) for name, (s, n) in self.offsets.items()}
 
 
@@ -104,6 +115,9 @@ def _triple_block(pairs, canonical, roles_by_matrix, var):
 
 #: the largest start (levels times instances) whose templates a Problem keeps
 _START_CACHED = 1 << 16
+#: instances from which a sparse group's tables are laid out for locality (``engine/locality.py``):
+#: below, tables and bounds fit the caches whatever their order, and the layout is left as built
+LOCALITY_MIN_INSTANCES = 20_000
 #: the tables kept: at most this many structures ...
 CACHE_ENTRIES = 32
 #: ... and this many bytes of tables and keys in all (larger tables are built each time:
@@ -143,6 +157,7 @@ def _structure_key(constraints, pairs, box, pose_matrices) -> tuple:
 def _remember(key, problem: Problem) -> None:
     size = len(key[3]) + sum(a.nbytes for a in (problem.block_kind, problem.block_start, problem.block_arity,
                                                 problem.block_argbase, problem.args, problem.inc_ptr, problem.inc_inst))
+    size += problem.order.nbytes if problem.order is not None else 0
     if size > CACHE_BYTES // 4:
         return
     with _CACHE_LOCK:
@@ -206,10 +221,15 @@ def _build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Pr
         for m in ("azimuth", "bearing", "distance"):
             cols.append(var(m, np.arange(E)) if m in pose_matrices else np.full(E, -1, np.int32))
         blocks.append((K.POSE, np.stack(cols, axis=1)))
-    return _assemble(names, offsets, blocks)
+    order = None
+    if not pairs.complete and sum(len(b) for _, b in blocks) >= LOCALITY_MIN_INSTANCES:
+        order = variable_order(offsets, POSE_KEYS, pairs, robot_order(pairs))
+    return _assemble(names, offsets, blocks, order)
 
 
-def _assemble(names, offsets, blocks) -> Problem:
+def _assemble(names, offsets, blocks, order=None) -> Problem:
+    """The tables of ``blocks`` (kind, argument rows); with ``order`` (new position -> variable),
+    the variables renumbered so and each block's instances sorted by their first variable."""
     kinds = np.array([k for k, _ in blocks], dtype=np.int64)
     counts = np.array([len(b) for _, b in blocks], dtype=np.int64)
     arity = np.array([b.shape[1] for _, b in blocks], dtype=np.int64)
@@ -217,8 +237,12 @@ def _assemble(names, offsets, blocks) -> Problem:
     argbase = np.concatenate(([0], np.cumsum(counts * arity)[:-1])).astype(np.int64) if len(blocks) else np.zeros(0, np.int64)
     args = np.concatenate([b.ravel() for _, b in blocks]).astype(np.int32) if blocks else np.zeros(0, np.int32)
     V = sum(s for _, s in offsets.values())
+    if order is not None:
+        new = np.empty(V, np.int32)
+        new[order] = np.arange(V, dtype=np.int32)
+        args = instance_order(block_start, arity, argbase, np.where(args >= 0, new[np.maximum(args, 0)], args))
     ptr, inst = _incidence(V, block_start, arity, argbase, args)
-    return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst)
+    return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst, order)
 
 
 @njit(cache=True, error_model="numpy")
