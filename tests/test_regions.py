@@ -89,8 +89,9 @@ def _box_set(bx, by):
 # ---------------------------------------------------------------- the guarantee
 
 
+@pytest.mark.parametrize("passes", [1, 2])  # 1: the figure's (plot._PAVING_PASSES)
 @pytest.mark.parametrize("case", range(len(CASES)))
-def test_pavings_keep_the_true_positions(case):
+def test_pavings_keep_the_true_positions(case, passes):
     """On random simulated groups, every robot's true position lies in a kept box of its
     paving at every level (both levels are at most the truth level)."""
     checked = 0
@@ -99,7 +100,7 @@ def test_pavings_keep_the_true_positions(case):
         if res.status != ["ok", "ok"]:
             continue
         t = res.truth_in_frame()
-        pv = pavings(res, depth=5)
+        pv = pavings(res, depth=5, passes=passes)
         n = len(t["x"])
         for level in range(len(LEVELS)):
             for robot in range(n):

@@ -127,7 +127,8 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     levels : list of int, optional
         Level indices to draw (default: every consistent level).
     paving_depth : int
-        0 draws the position boxes; more draws the guaranteed pavings (finer shapes).
+        0 draws the position boxes; more draws the guaranteed pavings (finer shapes), one
+        pass of the pair relations per test (:data:`_PAVING_PASSES`).
     title : str, optional
     heading_radius : float, optional
         Radius of the heading arcs (default: 4 % of the plot's extent).
@@ -185,12 +186,19 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     return fig
 
 
+#: passes of the pair relations per paving test in the figure: one pass (each candidate box
+#: against its robot's pairs) draws 3 % more area than two at depth 6 on the paper's example 4
+#: (2545 boxes against 2495) in a third of the time (0.27 s against 0.93 s of CPU); the
+#: regions stay guaranteed either way, and ``pavings`` itself keeps two by default
+_PAVING_PASSES = 1
+
+
 def _region_boxes(result, order, paving_depth):
     """``(level, bx, by)`` of the boxes drawn: the position boxes, or with ``paving_depth`` the
     pavings of every region of every level in one batch (the unbounded ones are left as boxes)."""
     X, Y = result.poses["x"].cuts, result.poses["y"].cuts
     if paving_depth > 0 and order:
-        pv = pavings(result, levels=order, depth=paving_depth)
+        pv = pavings(result, levels=order, depth=paving_depth, passes=_PAVING_PASSES)
         return pv.level, pv.x, pv.y
     ll, rr = np.meshgrid(np.asarray(order, dtype=int), np.arange(X.shape[1]), indexing="ij")
     return ll.ravel(), X[ll.ravel(), rr.ravel()], Y[ll.ravel(), rr.ravel()]
