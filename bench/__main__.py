@@ -582,9 +582,10 @@ def targets(R) -> str:
         ph = {k: p.get("phases", {}).get(k, float("nan")) for k in ("pavings", "build the figure", "savefig (draw, PNG)")}
         cause = "" if ok else (
             f"{c['plot_s'] - 2:.2f} s over. Without --plot the same command takes {c['bare_s']:.2f} s (a process that only "
-            f"loads the engine: {eng:.2f} s); the figure adds {c['plot_s'] - c['bare_s']:.2f} s: importing matplotlib "
-            f"{mpl:.2f} s in a process of its own; in one process, the pavings {ph['pavings']:.2f} s, building the figure "
-            f"{ph['build the figure']:.2f} s, drawing and saving it {ph['savefig (draw, PNG)']:.2f} s.")
+            f"loads the engine: {eng:.2f} s); the figure adds {c['plot_s'] - c['bare_s']:.2f} s. It is drawn in a process "
+            f"of its own, started first, whose import of matplotlib ({mpl:.2f} s alone) runs beside the engine; after the "
+            f"fixed point it paves ({ph['pavings']:.2f} s), builds the figure ({ph['build the figure']:.2f} s), draws and "
+            f"saves it ({ph['savefig (draw, PNG)']:.2f} s), one after the other.")
         rows.append(["7. `fuzzloc localize examples/paper-example-4.json --plot g.png`, whole process, at most 2 s",
                      f"{c['plot_s']:.2f} s", _yes(ok), cause])
     # 8. campaigns

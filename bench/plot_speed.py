@@ -15,8 +15,12 @@ processes: the interpreter alone (``python -c pass``), importing the CLI
 with (``matplotlib.figure`` and its Agg canvas; no pyplot). The figure's own phases are
 timed inside one process per repeat, after ``localize`` of the paper's example 4 (best of
 the repeats): importing matplotlib, the pavings of every consistent level at the CLI's
-default depth (``fuzzloc.regions.pavings``), building the figure from them and saving it
-(``savefig``, PNG at 130 dpi, as the CLI does).
+default depth and with the figure's passes (``fuzzloc.regions.pavings``, ``passes=1``),
+building the figure from them and saving it (``savefig``, PNG at 130 dpi, as the CLI does).
+With ``--plot`` the CLI draws the figure in a process of its own (``fuzzloc.figure_process``),
+started before the fixed point: its import of matplotlib runs beside the engine's load and
+fixed point, so on two free cores the figure adds its pavings, building and saving to the
+command, and its import only where it takes longer than the parent's work.
 """
 
 from __future__ import annotations
@@ -81,7 +85,7 @@ t0 = time.perf_counter()
 t["import matplotlib"] = time.perf_counter() - t0
 levels = np.flatnonzero(res.ok_levels).tolist()
 t0 = time.perf_counter()
-pv = P.pavings(res, levels=levels, depth={PAVING_DEPTH})
+pv = P.pavings(res, levels=levels, depth={PAVING_DEPTH}, passes=P._PAVING_PASSES)
 t["pavings"] = time.perf_counter() - t0
 P.pavings = lambda *a, **k: pv  # the figure draws these
 t0 = time.perf_counter()
