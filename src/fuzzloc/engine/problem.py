@@ -58,6 +58,9 @@ class Problem:
     inc_inst: np.ndarray  # int32
     #: int64 (V,): the layout's variable at each flat position (``None``: the layout of ``offsets``)
     order: np.ndarray | None = None
+    #: int64 (V, 2): where each variable's instances that its lower bound alone can narrow end and
+    #: those that its upper bound alone can narrow start (see :func:`_incidence_by_side`)
+    inc_sides: np.ndarray | None = None
     _starts: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # L -> start templates
 
     @property
@@ -157,7 +160,7 @@ def _structure_key(constraints, pairs, box, pose_matrices) -> tuple:
 def _remember(key, problem: Problem) -> None:
     size = len(key[3]) + sum(a.nbytes for a in (problem.block_kind, problem.block_start, problem.block_arity,
                                                 problem.block_argbase, problem.args, problem.inc_ptr, problem.inc_inst))
-    size += problem.order.nbytes if problem.order is not None else 0
+    size += sum(a.nbytes for a in (problem.order, problem.inc_sides) if a is not None)
     if size > CACHE_BYTES // 4:
         return
     with _CACHE_LOCK:
@@ -224,12 +227,13 @@ def _build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Pr
     order = None
     if not pairs.complete and sum(len(b) for _, b in blocks) >= LOCALITY_MIN_INSTANCES:
         order = variable_order(offsets, POSE_KEYS, pairs, robot_order(pairs))
-    return _assemble(names, offsets, blocks, order)
+    return _assemble(names, offsets, blocks, order, sides=True)
 
 
-def _assemble(names, offsets, blocks, order=None) -> Problem:
+def _assemble(names, offsets, blocks, order=None, sides=False) -> Problem:
     """The tables of ``blocks`` (kind, argument rows); with ``order`` (new position -> variable),
-    the variables renumbered so and each block's instances sorted by their first variable."""
+    the variables renumbered so and each block's instances sorted by their first variable; with
+    ``sides``, each variable's instances grouped by the bound whose narrowing can narrow them."""
     kinds = np.array([k for k, _ in blocks], dtype=np.int64)
     counts = np.array([len(b) for _, b in blocks], dtype=np.int64)
     arity = np.array([b.shape[1] for _, b in blocks], dtype=np.int64)
@@ -241,8 +245,12 @@ def _assemble(names, offsets, blocks, order=None) -> Problem:
         new = np.empty(V, np.int32)
         new[order] = np.arange(V, dtype=np.int32)
         args = instance_order(block_start, arity, argbase, np.where(args >= 0, new[np.maximum(args, 0)], args))
-    ptr, inst = _incidence(V, block_start, arity, argbase, args)
-    return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst, order)
+    if sides:
+        ptr, inst, by_side = _incidence_by_side(V, kinds, block_start, arity, argbase, args, K.TRI)
+    else:
+        ptr, inst = _incidence(V, block_start, arity, argbase, args)
+        by_side = None
+    return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst, order, by_side)
 
 
 @njit(cache=True, error_model="numpy")
@@ -269,3 +277,45 @@ def _incidence(V, block_start, arity, argbase, args):
                     inst[fill[v]] = t
                     fill[v] += 1
     return ptr, inst
+
+
+@njit(cache=True, error_model="numpy")
+def _incidence_by_side(V, kinds, block_start, arity, argbase, args, tri):
+    """The CSR of :func:`_incidence` with each variable's instances in three runs: those that only a
+    rise of its lower bound can narrow, those that either bound can, those that only a fall of its
+    upper bound can (each run in instance order); and ``(V, 2)``: where the first run ends and the
+    last begins.
+
+    Only the triangle ``d_ij <= d_ik + d_kj`` is one-sided: it reads ``lo(d_ij)``, ``hi(d_ik)``,
+    ``hi(d_kj)`` and nothing else (and is idempotent), so a change of any other bound of its
+    entries cannot narrow it, and waking it then is a contraction that moves nothing."""
+    count = np.zeros(3 * V + 1, np.int64)  # bucket 3 v + side: 0 lower bound only, 1 both, 2 upper only
+    for b in range(len(arity)):
+        for t in range(block_start[b], block_start[b + 1]):
+            base = argbase[b] + (t - block_start[b]) * arity[b]
+            for r in range(arity[b]):
+                v = args[base + r]
+                if v >= 0:
+                    side = (0 if r == 0 else 2) if kinds[b] == tri else 1
+                    count[3 * v + side + 1] += 1
+    for k in range(3 * V):
+        count[k + 1] += count[k]
+    fill = count[:-1].copy()
+    inst = np.empty(count[3 * V], np.int32)
+    for b in range(len(arity)):
+        for t in range(block_start[b], block_start[b + 1]):
+            base = argbase[b] + (t - block_start[b]) * arity[b]
+            for r in range(arity[b]):
+                v = args[base + r]
+                if v >= 0:
+                    k = 3 * v + ((0 if r == 0 else 2) if kinds[b] == tri else 1)
+                    inst[fill[k]] = t
+                    fill[k] += 1
+    ptr = np.empty(V + 1, np.int64)
+    sides = np.empty((V, 2), np.int64)
+    for v in range(V):
+        ptr[v] = count[3 * v]
+        sides[v, 0] = count[3 * v + 1]
+        sides[v, 1] = count[3 * v + 2]
+    ptr[V] = count[3 * V]
+    return ptr, inst, sides

@@ -57,7 +57,8 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
 # inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
 @njit(cache=True, error_model="numpy", inline="always")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
-               args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None, made=None, moved=None):
+               args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None, made=None, moved=None,
+               sides=None):
     """Contract one level until its queue is empty, an instance is empty, or ``budget``
     contractions; ``state`` = [head, count, contractions, status]. A variable that moved wakes
     only the instances ``w`` with ``step_lo <= inst_step[w] <= step_hi`` (a window of time steps
@@ -66,7 +67,9 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     numba prunes the branch of an argument left ``None`` at compile time, so the static engine
     is compiled without the motion and shaving kernels. Given ``made`` and ``moved`` (arrays over
     the relation kinds), each contraction is counted in ``made`` and, when it moved a variable
-    beyond the tolerance, in ``moved`` (a diagnostic: ``bench/wakeups.py``)."""
+    beyond the tolerance, in ``moved`` (a diagnostic: ``bench/wakeups.py``). Given ``sides``
+    (``Problem.inc_sides``), a variable whose bound moved on one side only wakes the instances that
+    a change of that side can narrow (the incidence grouped so by ``problem._incidence_by_side``)."""
     N = queue.shape[0]
     # The kernels get views without reference counts: no atomic counter per call (borrow.py).
     lo, hi, args = borrowed(lo), borrowed(hi), borrowed(args)
@@ -99,9 +102,15 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
             if v < 0 or not _moved(base_lo[v], base_hi[v], lo[v], hi[v], rtol):
                 continue
             any_moved = True
+            p0, p1 = inc_ptr[v], inc_ptr[v + 1]
+            if sides is not None:
+                if not hi[v] < base_hi[v]:  # only the lower bound rose
+                    p1 = sides[v, 1]
+                elif not lo[v] > base_lo[v]:  # only the upper bound fell
+                    p0 = sides[v, 0]
             base_lo[v] = lo[v]
             base_hi[v] = hi[v]
-            for p in range(inc_ptr[v], inc_ptr[v + 1]):
+            for p in range(p0, p1):
                 w = inc_inst[p]
                 if inq[w] == 0 and (still is not None or step_lo <= inst_step[w] <= step_hi):
                     inq[w] = 1
@@ -120,14 +129,15 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step):
+                block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides):
     """Contract the ``levels`` one after the other (without the GIL: threads run other levels),
     each until its fixed point, an empty instance or ``budget`` more contractions."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
         if state[l, 3] == RUNNING:
             _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
-                       block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0, True)
+                       block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0, True,
+                       sides=inc_sides)
 
 
 class Propagation:
@@ -163,6 +173,9 @@ class Propagation:
         self.base_lo, self.base_hi = lo.copy(), hi.copy()
         self.queue, self.inq, self.state = problem.start(L)  # every instance queued, in order
         self.inst_step = np.zeros(N, dtype=np.int32)
+        # tables built without the sides (every instance woken by either bound)
+        self.inc_sides = problem.inc_sides if problem.inc_sides is not None else np.stack(
+            (problem.inc_ptr[:-1], problem.inc_ptr[1:]), axis=1)
         if N == 0:
             self.state[:, 3] = DONE
         self.seconds = 0.0
@@ -207,7 +220,7 @@ class Propagation:
             before = int(self.state[rows, 2].sum())
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                        self.rtol, int(budget), self.inst_step)
+                        self.rtol, int(budget), self.inst_step, self.inc_sides)
             self.thread_contractions[worker] += int(self.state[rows, 2].sum()) - before
 
         if threads <= 1:

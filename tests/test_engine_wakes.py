@@ -1,0 +1,65 @@
+"""One-sided wake-ups (``problem._incidence_by_side``, ``propagate._run_level``'s ``sides``).
+
+The triangle reads the lower bound of its first entry and the upper bounds of the other two: a
+change of any other bound cannot narrow it. The incidence keeps every instance of every variable,
+in three runs by side, and a triangle woken by a bound it reads is contracted as before.
+"""
+
+import numpy as np
+
+import fuzzloc.engine.kernels as K
+import fuzzloc.engine.problem as P
+from fuzzloc.engine.propagate import Propagation
+from fuzzloc.simulate import simulate
+from fuzzloc.solve import initial_box
+
+CONSTRAINTS = ("az", "dist", "azdist")
+
+
+def _problem(n=12, seed=2, poses=True):
+    sc = simulate(n, seed=seed, measure=("azimuth", "distance"), truth_level=0.5)
+    box, pairs = initial_box(sc, CONSTRAINTS, levels=(0.3,), poses=poses)
+    return P._build_problem(CONSTRAINTS, pairs, box, ("azimuth", "distance") if poses else ()), box
+
+
+def _role(p, t, v):
+    b = int(np.searchsorted(p.block_start, t, side="right") - 1)
+    ar = p.block_arity[b]
+    row = p.args[p.block_argbase[b] + (t - p.block_start[b]) * ar:][:ar]
+    return int(p.block_kind[b]), int(np.flatnonzero(row == v)[0])
+
+
+def test_every_instance_of_every_variable_in_the_run_of_its_side():
+    p, _ = _problem()
+    ptr, inst = P._incidence(p.size, p.block_start, p.block_arity, p.block_argbase, p.args)
+    assert np.array_equal(p.inc_ptr, ptr)
+    tri_first = tri_rest = 0
+    for v in range(p.size):
+        mine = p.inc_inst[p.inc_ptr[v]:p.inc_ptr[v + 1]]
+        assert sorted(mine.tolist()) == sorted(inst[ptr[v]:ptr[v + 1]].tolist()), v
+        a, b = p.inc_sides[v] - p.inc_ptr[v]
+        for pos, t in enumerate(mine.tolist()):
+            kind, role = _role(p, t, v)
+            side = 0 if pos < a else (1 if pos < b else 2)
+            expect = (0 if role == 0 else 2) if kind == K.TRI else 1
+            assert side == expect, (v, t, kind, role)
+            tri_first += kind == K.TRI and role == 0
+            tri_rest += kind == K.TRI and role > 0
+    assert tri_first and tri_rest
+
+
+def test_one_sided_wakes_reach_the_same_fixed_point_with_fewer_contractions():
+    p, box = _problem(n=14, seed=5, poses=False)
+    both = P.Problem(p.names, p.offsets, p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args,
+                     p.inc_ptr, p.inc_inst, p.order, None)  # every instance woken by either bound
+    out = []
+    for q in (p, both):
+        lo, hi = q.flatten(box)
+        run = Propagation(q, lo, hi, 1e-9, threads=1)
+        run.run(10**7)
+        assert run.finished and (run.status == 1).all()
+        out.append((lo, hi, int(run.contractions.sum())))
+    (lo1, hi1, c1), (lo2, hi2, c2) = out
+    assert c1 < c2
+    w1, w2 = (hi1 - lo1).sum(), (hi2 - lo2).sum()
+    assert abs(w1 - w2) <= 1e-9 * w2
