@@ -591,7 +591,8 @@ def _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi):
     wlo, whi = np.empty(m), np.empty(m)
     any_ok = False
     for s in range(n):
-        wlo[:], whi[:] = llo, lhi
+        for i in range(m):  # not wlo[:] = llo: an array's slice assignment compiles numba's string formatting
+            wlo[i], whi[i] = llo[i], lhi[i]
         wlo[2], whi[2] = _split(cl, ch, w, k0, n, s), _split(cl, ch, w, k0, n, s + 1)
         if not _shave_slice(wlo, whi, rows, nrows):
             continue

@@ -232,12 +232,35 @@ def _drain(queue, inq, st):
 
 
 @njit(cache=True, error_model="numpy")
+def _stable_order(g):
+    """The stable ascending order of ``g``, as ``np.argsort(g, kind="mergesort")`` (a bottom-up merge
+    sort: numba's own compiles its typed sort machinery for seconds, docs/engine.md, Compile cost)."""
+    n = g.shape[0]
+    a, b = np.arange(n), np.empty(n, np.int64)
+    width = 1
+    while width < n:
+        for start in range(0, n, 2 * width):
+            mid, end = min(start + width, n), min(start + 2 * width, n)
+            i, j = start, mid
+            for k in range(start, end):
+                if i < mid and (j >= end or g[a[i]] <= g[a[j]]):
+                    b[k] = a[i]
+                    i += 1
+                else:
+                    b[k] = a[j]
+                    j += 1
+        a, b = b, a
+        width *= 2
+    return a
+
+
+@njit(cache=True, error_model="numpy")
 def _units(meas, group):
     """The window's measurement instances ``meas`` by unit: ``(order, ptr)``, unit ``u`` being
     ``meas[order[ptr[u]:ptr[u + 1]]]`` (the instances of one ``group`` id: one measurement, or one
     episode of a pair's measurements)."""
     g = group[meas]
-    order = np.argsort(g, kind="mergesort")
+    order = _stable_order(g)
     ptr = np.empty(meas.shape[0] + 1, np.int64)
     u = 0
     for i in range(meas.shape[0]):
@@ -248,7 +271,8 @@ def _units(meas, group):
     return order, ptr[:u + 1]
 
 
-@njit(cache=True, error_model="numpy")
+# inlined (numba compiles a function once per literal argument: True and False were two dispatchers)
+@njit(cache=True, error_model="numpy", inline="always")
 def _leave_out(skip, step_of, inst_step, meas, order, ptr, c, companion, out):
     """Leave the units ``c`` out (each instance and its companion moved out of every window), or
     put them back (``out`` False)."""
