@@ -21,6 +21,17 @@ def best_time(fn, repeat=7, number=1):
     return best
 
 
+def warm_tracking():
+    """Load the compiled engine and the tracking kernels (from numba's cache) before a timed
+    ``track``: one tiny track, as ``make``'s warm-up runs (the motion, shaving and outlier
+    kernels; about 0.3 s of CPU warm, a minute cold), so that no timing holds that load."""
+    import fuzzloc
+    from fuzzloc.engine.warm import warm
+
+    warm(verbose=False)
+    fuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1), levels=[0.1, 0.5], window=2, outliers=1)
+
+
 def run_case(module_args, cwd=None) -> dict:
     """Run ``python -m module_args...`` in its own process (its own memory and rounding mode)
     and read the JSON line it prints last."""

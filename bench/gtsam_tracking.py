@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from .common import markdown_table
+from .common import markdown_table, warm_tracking
 from .mrclam_stretches import DATASETS, DURATION, STARTS, data_dir, missing_reason, quantile, section_main
 
 SIGMAS_PER_SUPPORT = 3.0  # a support's half-width is this many sigmas
@@ -331,10 +331,9 @@ def run(starts=None) -> dict:
     root = data_dir()
     if root is None:
         return {"skipped": missing_reason()}
-    from fuzzloc.engine.warm import warm
     from fuzzloc.io.mrclam_files import read_dataset
 
-    warm(verbose=False)
+    warm_tracking()
     rows, pooled_rows = [], []
     for name in DATASETS:
         ds = read_dataset(root / name)

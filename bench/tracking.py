@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from .common import markdown_table
+from .common import markdown_table, warm_tracking
 from .mrclam_stretches import (DATASETS, DURATION, STARTS, data_dir, gross_misreads, missing_reason, pooled, section_main, sides,
                                truth_report)
 
@@ -53,13 +53,12 @@ BOUNDS_MARGIN = 1.25
 def speed(root, duration=2000.0, restart=True) -> dict:
     """The whole of Dataset 7 (``duration`` s from its start), 5 levels, window 10: import and
     tracking seconds, real-time ratio."""
-    from fuzzloc.engine.warm import warm
     from fuzzloc.io.motion import parse_motion
     from fuzzloc.io.mrclam import import_mrclam
     from fuzzloc.io.mrclam_files import read_dataset
     from fuzzloc.track import track
 
-    warm(verbose=False)
+    warm_tracking()
     t0 = time.perf_counter()
     ds = read_dataset(root / "MRCLAM_Dataset7")
     t1 = time.perf_counter()
