@@ -5,7 +5,9 @@ line (run in its own process so that the peak memory is its own). The compiled e
 loaded from numba's cache before the timing. With ``--progress`` every round of the
 fixed point (4 passes' worth of contractions per level) prints a JSON line on stderr:
 seconds since the fixed point started and the passes of the busiest level so far, so that
-a case stopped before its end still tells its time per pass.
+a case stopped before its end still tells its time per pass. On a machine shared with other jobs
+the wall times drift with the load: the line also gives the process's CPU seconds for the
+localization (both threads' work) and the load average before and after it.
 """
 
 from __future__ import annotations
@@ -57,11 +59,12 @@ def main(argv):
                 t_fp[0] = time.perf_counter()
             print(json.dumps({"seconds": time.perf_counter() - t2, "passes": sweep}), file=sys.stderr, flush=True)
 
-    t2 = time.perf_counter()
+    load_before = _load()
+    t2, c2 = time.perf_counter(), time.process_time()
     with EngineStats() as es:
         res = fuzzloc.localize(sc, ("az", "dist", "azdist"), levels=levels, max_sweeps=200, engine=engine, progress=progress,
                                max_robots=max(5000, n))
-    t_solve = time.perf_counter() - t2
+    t_solve, c_solve = time.perf_counter() - t2, time.process_time() - c2
     t = res.truth_in_frame()
     kept = bool((I.contains(res.poses["x"].cuts, t["x"]) & I.contains(res.poses["y"].cuts, t["y"])).all())
     kept &= bool(truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}, pairs=res.pairs).all())
@@ -71,9 +74,17 @@ def main(argv):
     stats = es.summary()
     stats.pop("instances_by_kind", None)
     print(json.dumps({"n": n, "levels": L, "engine": engine, "mean_degree": deg, "file_mb": mb, "simulate_s": t_sim,
-                      "load_s": t_load, "localize_s": t_solve, "fixed_point_s": res.seconds, "sweeps": res.sweeps,
+                      "load_s": t_load, "localize_s": t_solve, "localize_cpu_s": c_solve, "fixed_point_s": res.seconds, "sweeps": res.sweeps,
                       "converged": res.converged, "peak_rss_mb": peak_rss_mb(), "truth_kept": kept, "robots_bounded": bounded,
-                      "total_s": time.perf_counter() - t0, **stats}))
+                      "total_s": time.perf_counter() - t0, "load": [load_before, _load()], **stats}))
+
+
+def _load() -> float:
+    """The 1-minute load average (NaN where /proc/loadavg is absent)."""
+    try:
+        return float(pathlib.Path("/proc/loadavg").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return float("nan")
 
 
 if __name__ == "__main__":

@@ -69,6 +69,21 @@ def _push(queue, ring, w, split):
         ring[3] += 1
 
 
+# inlined into its caller's code by numba
+@njit(cache=True, error_model="numpy", inline="always")
+def _pop(queue, ring, split):
+    """The instance at the head of the first ring (:func:`_push`), or of the second if the first is empty."""
+    if ring[1] > 0:
+        t = queue[ring[0]]
+        ring[0] = ring[0] + 1 if ring[0] + 1 < split else 0
+        ring[1] -= 1
+    else:
+        t = queue[ring[2]]
+        ring[2] = ring[2] + 1 if ring[2] + 1 < queue.shape[0] else split
+        ring[3] -= 1
+    return t
+
+
 # inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
 @njit(cache=True, error_model="numpy", inline="always")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
@@ -98,14 +113,7 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     done = 0
     status = RUNNING
     while ring[1] + ring[3] > 0 and done < budget:
-        if ring[1] > 0:
-            t = queue[ring[0]]
-            ring[0] = ring[0] + 1 if ring[0] + 1 < S else 0
-            ring[1] -= 1
-        else:
-            t = queue[ring[2]]
-            ring[2] = ring[2] + 1 if ring[2] + 1 < N else S
-            ring[3] -= 1
+        t = _pop(queue, ring, S)
         inq[t] = 0
         b = 0
         while t >= block_start[b + 1]:
