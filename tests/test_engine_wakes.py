@@ -29,14 +29,37 @@ def _role(p, t, v):
     return int(p.block_kind[b]), int(np.flatnonzero(row == v)[0])
 
 
+def _holders(p):
+    """variable -> the sorted instances holding it, from the argument rows (numpy, no CSR)."""
+    held = {}
+    for b in range(len(p.block_kind)):
+        count, ar = p.block_start[b + 1] - p.block_start[b], p.block_arity[b]
+        rows = p.args[p.block_argbase[b]:p.block_argbase[b] + count * ar].reshape(count, ar)
+        for t, v in zip(np.repeat(np.arange(p.block_start[b], p.block_start[b + 1]), ar), rows.ravel()):
+            if v >= 0:
+                held.setdefault(int(v), []).append(int(t))
+    return held
+
+
+def _fixed_point(q, box):
+    """Total finite width and contractions of ``q`` propagated to rtol 1e-9 on one thread."""
+    lo, hi = q.flatten(box)
+    run = Propagation(q, lo, hi, 1e-9, threads=1)
+    run.run(10**7)
+    assert run.finished and (run.status == 1).all()
+    return (hi - lo)[np.isfinite(hi - lo)].sum(), int(run.contractions.sum())
+
+
 def test_every_instance_of_every_variable_in_the_run_of_its_side():
     p, _ = _problem()
-    ptr, inst = P._incidence(p.size, p.block_start, p.block_arity, p.block_argbase, p.args)
-    assert np.array_equal(p.inc_ptr, ptr)
+    held = _holders(p)
+    plain_ptr, plain_inst = P._incidence(p.size, p.block_start, p.block_arity, p.block_argbase, p.args)
+    assert np.array_equal(p.inc_ptr, plain_ptr)
     tri_first = tri_rest = 0
     for v in range(p.size):
         mine = p.inc_inst[p.inc_ptr[v]:p.inc_ptr[v + 1]]
-        assert sorted(mine.tolist()) == sorted(inst[ptr[v]:ptr[v + 1]].tolist()), v
+        assert sorted(mine.tolist()) == held.get(v, []), v
+        assert plain_inst[plain_ptr[v]:plain_ptr[v + 1]].tolist() == held.get(v, []), v  # in instance order
         a, b = p.inc_sides[v] - p.inc_ptr[v]
         for pos, t in enumerate(mine.tolist()):
             kind, role = _role(p, t, v)
@@ -52,16 +75,8 @@ def test_one_sided_wakes_reach_the_same_fixed_point_with_fewer_contractions():
     p, box = _problem(n=14, seed=5, poses=False)
     both = P.Problem(p.names, p.offsets, p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args,
                      p.inc_ptr, p.inc_inst, p.order, None)  # every instance woken by either bound
-    out = []
-    for q in (p, both):
-        lo, hi = q.flatten(box)
-        run = Propagation(q, lo, hi, 1e-9, threads=1)
-        run.run(10**7)
-        assert run.finished and (run.status == 1).all()
-        out.append((lo, hi, int(run.contractions.sum())))
-    (lo1, hi1, c1), (lo2, hi2, c2) = out
+    (w1, c1), (w2, c2) = _fixed_point(p, box), _fixed_point(both, box)
     assert c1 < c2
-    w1, w2 = (hi1 - lo1).sum(), (hi2 - lo2).sum()
     assert abs(w1 - w2) <= 1e-9 * w2
 
 
@@ -74,11 +89,5 @@ def test_the_pose_relations_wait_in_a_second_ring_and_reach_the_same_fixed_point
     queue, inq, state = p.start(2)
     assert (state[:, [0, 1, 4, 5]] == [0, p.low_start, p.low_start, N - p.low_start]).all()
     fifo = dataclasses.replace(p, low_start=N)  # one ring: every relation in one FIFO queue
-    out = []
-    for q in (p, fifo):
-        lo, hi = q.flatten(box)
-        run = Propagation(q, lo, hi, 1e-9, threads=1)
-        run.run(10**7)
-        assert run.finished and (run.status == 1).all()
-        out.append((hi - lo)[np.isfinite(hi - lo)].sum())
-    assert abs(out[0] - out[1]) <= 1e-9 * out[1]
+    (w1, _), (w2, _) = _fixed_point(p, box), _fixed_point(fifo, box)
+    assert abs(w1 - w2) <= 1e-9 * w2

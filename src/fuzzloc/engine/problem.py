@@ -251,47 +251,26 @@ def _assemble(names, offsets, blocks, order=None, sides=False) -> Problem:
         new = np.empty(V, np.int32)
         new[order] = np.arange(V, dtype=np.int32)
         args = instance_order(block_start, arity, argbase, np.where(args >= 0, new[np.maximum(args, 0)], args))
-    if sides:
-        ptr, inst, by_side = _incidence_by_side(V, kinds, block_start, arity, argbase, args, K.TRI)
-    else:
-        ptr, inst = _incidence(V, block_start, arity, argbase, args)
-        by_side = None
+    ptr, inst, by_side = _incidence_by_side(V, kinds, block_start, arity, argbase, args, K.TRI if sides else -1)
+    by_side = by_side if sides else None
     low = block_start[-2] if len(blocks) and kinds[-1] == K.POSE else block_start[-1]
     return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst, order, by_side, int(low))
 
 
-@njit(cache=True, error_model="numpy")
 def _incidence(V, block_start, arity, argbase, args):
-    """CSR ``variable -> instances`` (counting sort, one pass to count and one to fill)."""
-    ptr = np.zeros(V + 1, np.int64)
-    for b in range(len(arity)):
-        for t in range(block_start[b], block_start[b + 1]):
-            base = argbase[b] + (t - block_start[b]) * arity[b]
-            for r in range(arity[b]):
-                v = args[base + r]
-                if v >= 0:
-                    ptr[v + 1] += 1
-    for v in range(V):
-        ptr[v + 1] += ptr[v]
-    fill = ptr[:-1].copy()
-    inst = np.empty(ptr[V], np.int32)
-    for b in range(len(arity)):
-        for t in range(block_start[b], block_start[b + 1]):
-            base = argbase[b] + (t - block_start[b]) * arity[b]
-            for r in range(arity[b]):
-                v = args[base + r]
-                if v >= 0:
-                    inst[fill[v]] = t
-                    fill[v] += 1
+    """CSR ``variable -> instances``, each variable's instances in instance order (no side is told
+    apart: :func:`_incidence_by_side` with every instance in its middle run)."""
+    ptr, inst, _ = _incidence_by_side(V, np.zeros(len(arity), np.int64), block_start, arity, argbase, args, -1)
     return ptr, inst
 
 
 @njit(cache=True, error_model="numpy")
 def _incidence_by_side(V, kinds, block_start, arity, argbase, args, tri):
-    """The CSR of :func:`_incidence` with each variable's instances in three runs: those that only a
-    rise of its lower bound can narrow, those that either bound can, those that only a fall of its
-    upper bound can (each run in instance order); and ``(V, 2)``: where the first run ends and the
-    last begins.
+    """CSR ``variable -> instances`` (counting sort, one pass to count and one to fill), each
+    variable's instances in three runs: those that only a rise of its lower bound can narrow, those
+    that either bound can, those that only a fall of its upper bound can (each run in instance
+    order); and ``(V, 2)``: where the first run ends and the last begins. ``tri``: the kind of the
+    triangles (``-1``: none told apart, every instance in the middle run).
 
     Only the triangle ``d_ij <= d_ik + d_kj`` is one-sided: it reads ``lo(d_ij)``, ``hi(d_ik)``,
     ``hi(d_kj)`` and nothing else (and is idempotent), so a change of any other bound of its
