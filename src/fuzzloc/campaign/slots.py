@@ -60,7 +60,20 @@ class Pool:
                 done.set_exception(exc)
 
     def run(self, fn, arg):
-        """``fn(arg)`` computed on one of the pool's threads, once those before it have started; its result."""
+        """``fn(arg)`` computed on one of the pool's threads, once the calls before it have started.
+
+        Parameters
+        ----------
+        fn : callable
+            Called with ``arg`` alone.
+        arg : object
+            Its argument.
+
+        Returns
+        -------
+        object
+            What ``fn`` returned (what it raised is raised here).
+        """
         done: concurrent.futures.Future = concurrent.futures.Future()
         self._calls.put((fn, arg, done))
         return done.result()
