@@ -5,6 +5,7 @@ killed while the campaign runs, a campaign interrupted and resumed, and the loca
 import json
 import os
 import pathlib
+import re
 import signal
 import subprocess
 import sys
@@ -207,9 +208,15 @@ def test_local_cluster(tmp_path):
     r = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "campaign", str(spec_path), "--out", str(out),
                         "--workers", "1", "--quiet"], capture_output=True, text=True, timeout=WAIT_S)
     assert r.returncode == 0, r.stderr
-    assert r.stderr == ""  # --quiet: no progress
+    # --quiet: no progress. (A worker process may log a Dask warning of its own before its
+    # logging is set, e.g. an event loop slow on a loaded machine: not fuzzloc's output.)
+    assert [line for line in r.stderr.splitlines() if not _DASK_LOG.match(line)] == [], r.stderr
     _check_complete(load_spec(spec_path), _rows(out))
     assert "Campaign cluster-test" in (out / "index.html").read_text()
+
+
+#: a line of Dask's logging: "2026-12-16 21:50:00,123 - distributed.core - WARNING - ..."
+_DASK_LOG = re.compile(r"^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3} - (distributed|tornado|asyncio)[.\w]* - ")
 
 
 def _worker_view(dask_worker):
