@@ -56,32 +56,27 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
 
 # inlined into its caller's code by numba
 @njit(cache=True, error_model="numpy", inline="always")
-def _push(queue, ring, w, split):
-    """Queue instance ``w`` at the tail of its ring: ``queue[:split]`` (``ring[0]`` head, ``ring[1]``
-    count) for ``w < split``, ``queue[split:]`` (``ring[2]``, ``ring[3]``) for the others."""
+def _push(queue, h0, c0, h1, c1, w, split):
+    """Queue instance ``w`` at the tail of its ring: ``queue[:split]`` (head ``h0``, count ``c0``) for
+    ``w < split``, ``queue[split:]`` (``h1``, ``c1``) for the others; returns the new counts (the
+    ring's state in scalars, which the compiled loop keeps in registers)."""
     if w < split:
-        tail = ring[0] + ring[1]
+        tail = h0 + c0
         queue[tail - split if tail >= split else tail] = w
-        ring[1] += 1
-    else:
-        tail = ring[2] + ring[3]
-        queue[tail - (queue.shape[0] - split) if tail >= queue.shape[0] else tail] = w
-        ring[3] += 1
+        return c0 + 1, c1
+    tail = h1 + c1
+    queue[tail - (queue.shape[0] - split) if tail >= queue.shape[0] else tail] = w
+    return c0, c1 + 1
 
 
 # inlined into its caller's code by numba
 @njit(cache=True, error_model="numpy", inline="always")
-def _pop(queue, ring, split):
-    """The instance at the head of the first ring (:func:`_push`), or of the second if the first is empty."""
-    if ring[1] > 0:
-        t = queue[ring[0]]
-        ring[0] = ring[0] + 1 if ring[0] + 1 < split else 0
-        ring[1] -= 1
-    else:
-        t = queue[ring[2]]
-        ring[2] = ring[2] + 1 if ring[2] + 1 < queue.shape[0] else split
-        ring[3] -= 1
-    return t
+def _pop(queue, h0, c0, h1, c1, split):
+    """The instance at the head of the first ring (:func:`_push`), or of the second if the first is
+    empty, and the rings' new heads and counts."""
+    if c0 > 0:
+        return queue[h0], (h0 + 1 if h0 + 1 < split else 0), c0 - 1, h1, c1
+    return queue[h1], h0, c0, (h1 + 1 if h1 + 1 < queue.shape[0] else split), c1 - 1
 
 
 # inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
@@ -105,15 +100,13 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     N = queue.shape[0]
     # The kernels get views without reference counts: no atomic counter per call (borrow.py).
     lo, hi, args = borrowed(lo), borrowed(hi), borrowed(args)
-    S = N
-    ring = np.array([state[0], state[1], N, 0])
+    S, h0, c0, h1, c1 = N, state[0], state[1], N, 0
     if split is not None:
-        S = split
-        ring[2], ring[3] = state[4], state[5]
+        S, h1, c1 = split, state[4], state[5]
     done = 0
     status = RUNNING
-    while ring[1] + ring[3] > 0 and done < budget:
-        t = _pop(queue, ring, S)
+    while c0 + c1 > 0 and done < budget:
+        t, h0, c0, h1, c1 = _pop(queue, h0, c0, h1, c1, S)
         inq[t] = 0
         b = 0
         while t >= block_start[b + 1]:
@@ -148,14 +141,14 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
                 w = inc_inst[p]
                 if inq[w] == 0 and (still is not None or step_lo <= inst_step[w] <= step_hi):
                     inq[w] = 1
-                    _push(queue, ring, w, S)
+                    c0, c1 = _push(queue, h0, c0, h1, c1, w, S)
         if moved is not None:
             moved[block_kind[b]] += any_moved
-    if status == RUNNING and ring[1] + ring[3] == 0:
+    if status == RUNNING and c0 + c1 == 0:
         status = DONE
-    state[0], state[1] = ring[0], ring[1]
+    state[0], state[1] = h0, c0
     if split is not None:
-        state[4], state[5] = ring[2], ring[3]
+        state[4], state[5] = h1, c1
     state[2] += done
     state[3] = status
     return status
