@@ -23,7 +23,13 @@ Each reports the whole process's wall and CPU (user + system) seconds and the se
 (``numba:compile``, nested: each function's own time, its callees' excluded) and to its LLVM
 lock (``numba:llvm_lock``: optimisation and machine code, attributed to the function being
 compiled), so that the JSON names the functions that cost the most, and the project's functions
-compiled more than once (``specialised``: one machine code per signature).
+compiled more than once (``specialised``: one machine code per signature). ``compiles`` counts
+every compilation (one per function and signature), ``numba_compiles`` and ``numba_s`` those of
+numba's own implementations (``np.empty``, ``min``, sorts, ...: one per signature, compiled for
+the project's functions that call them) and their own seconds. ``phases_cpu_s`` splits the
+compiling thread's CPU inside the compilations into numba's own passes in Python (``numba``:
+typing, lowering, inlining) and LLVM's function passes, module passes and machine code (timed
+around numba's code library methods of those names).
 """
 
 from __future__ import annotations
@@ -43,13 +49,14 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CHILD = """
 import json, resource, time
 from numba.core import event as ev
-own, llvm, stack, out, times = {}, {}, [], {}, {}
+own, llvm, stack, out, times, numba_own = {}, {}, [], {}, {}, set()
 class Compile(ev.Listener):
     def on_start(self, e):
         f = e.data["dispatcher"].py_func
         stack.append([f.__module__.rsplit(".", 1)[-1] + "." + f.__name__, time.perf_counter(), 0.0])
-        if f.__module__.startswith("fuzzloc"):
-            times[stack[-1][0]] = times.get(stack[-1][0], 0) + 1
+        times[stack[-1][0]] = times.get(stack[-1][0], 0) + 1
+        if not f.__module__.startswith("fuzzloc"):
+            numba_own.add(stack[-1][0])
     def on_end(self, e):
         name, t0, inner = stack.pop()
         dt = time.perf_counter() - t0
@@ -64,13 +71,40 @@ class Llvm(ev.Listener):
         llvm[key] = llvm.get(key, 0.0) + time.perf_counter() - self.t0
 ev.register("numba:compile", Compile())
 ev.register("numba:llvm_lock", Llvm())
+# LLVM's phases on the compiling thread's CPU clock, around the code library's own steps
+from numba.core import codegen as cg
+phases = {"compile": 0.0, "function passes": 0.0, "module passes": 0.0, "machine code": 0.0}
+def timed(cls, meth, phase):
+    orig = getattr(cls, meth)
+    def run(self, *a, **k):
+        c0 = time.thread_time()
+        try:
+            return orig(self, *a, **k)
+        finally:
+            phases[phase] += time.thread_time() - c0
+    setattr(cls, meth, run)
+timed(cg.CPUCodeLibrary, "_optimize_functions", "function passes")
+timed(cg.CPUCodeLibrary, "_optimize_final_module", "module passes")
+timed(cg.JITCodeLibrary, "_finalize_specific", "machine code")
+class Outer(ev.Listener):  # the thread's CPU inside the outermost compilations
+    def on_start(self, e):
+        if len(stack) == 1:
+            self.c0 = time.thread_time()
+    def on_end(self, e):
+        if not stack:
+            phases["compile"] += time.thread_time() - self.c0
+ev.register("numba:compile", Outer())
 t0 = time.perf_counter()
 BODY
 out["step_s"] = time.perf_counter() - t0
 ru = resource.getrusage(resource.RUSAGE_SELF)
 out.update(cpu_s=ru.ru_utime + ru.ru_stime, compiled=len(own), compile_s=sum(own.values()), llvm_s=sum(llvm.values()),
            functions=sorted(([k, own[k], llvm.get(k, 0.0)] for k in own), key=lambda r: -r[1]),
-           specialised={k: c for k, c in sorted(times.items()) if c > 1})
+           specialised={k: c for k, c in sorted(times.items()) if c > 1 and k not in numba_own},
+           compiles=sum(times.values()), numba_compiles=sum(times[k] for k in numba_own),
+           numba_s=sum(own[k] for k in numba_own))
+llvm_cpu = phases["function passes"] + phases["module passes"] + phases["machine code"]
+out["phases_cpu_s"] = dict(phases, numba=phases.pop("compile") - llvm_cpu)
 print(json.dumps(out))
 """
 

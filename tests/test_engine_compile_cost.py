@@ -25,3 +25,15 @@ def test_units_group_the_instances_of_each_id():
     units = [sorted(meas[order[ptr[u]:ptr[u + 1]]].tolist()) for u in range(len(ptr) - 1)]
     assert units == [[4], [2, 5, 6], [0, 3], [8]]  # by id 0, 3, 5, 9; each unit in instance order
     assert [meas[order[ptr[u]:ptr[u + 1]]].tolist() for u in range(len(ptr) - 1)] == units
+
+
+def test_pair_is_searchsorted_membership():
+    from fuzzloc.engine.scatter import _pair
+
+    rng = np.random.default_rng(3)
+    for size in (0, 1, 2, 7, 40):
+        flat = np.unique(rng.integers(0, 60, size)).astype(np.int64)
+        for key in range(-2, 64):
+            e = int(np.searchsorted(flat, key))
+            want = e if e < len(flat) and flat[e] == key else -1
+            assert _pair(flat, np.int64(key)) == want

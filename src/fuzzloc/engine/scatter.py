@@ -73,9 +73,16 @@ def scatter_gauss(lo, hi, measured, family, gfn, params, starts, rows, ei, ej, n
 
 @njit(cache=True, error_model="numpy")
 def _pair(flat, key):
-    """The index of ``key`` among the sorted keys ``flat``, ``-1`` where absent (as :meth:`Pairs.find`)."""
-    e = np.searchsorted(flat, key)
-    return e if e < flat.shape[0] and flat[e] == key else -1
+    """The index of ``key`` among the sorted keys ``flat``, ``-1`` where absent (as :meth:`Pairs.find`).
+    A binary search of its own: numba's ``np.searchsorted`` compiles seven functions of its own."""
+    a, b = 0, flat.shape[0]
+    while a < b:  # the first index whose key is >= key (searchsorted's side "left")
+        mid = (a + b) >> 1
+        if flat[mid] < key:
+            a = mid + 1
+        else:
+            b = mid
+    return a if a < flat.shape[0] and flat[a] == key else -1
 
 
 @njit(cache=True, error_model="numpy")

@@ -388,7 +388,7 @@ def _step_tables(inc_ptr, inc_inst, inst_step, steps):
     ptr = np.zeros(steps + 1, np.int64)
     for v in range(V):
         for p in range(inc_ptr[v], inc_ptr[v + 1]):
-            k = inst_step[inc_inst[p]]
+            k = np.int64(inst_step[inc_inst[p]])  # min and max of int64 and int32 would compile two more
             first[v], last[v] = min(first[v], k), max(last[v], k)
             if seen[k] != v:
                 seen[k] = v
