@@ -5,8 +5,8 @@ Usage: ``python -m bench.campaign_speed [GROUPS]`` prints the table (default 100
 A campaign of GROUPS simulated groups of 10 robots (azimuths and distances, bounded noise,
 levels 0.2 and 0.5, fuzzloc only) is run on this machine by ``fuzzloc.run_campaign`` on its
 LocalCluster (``fuzzloc.campaign.run.local_cluster``) of 1 and of 2 worker processes (each
-computing one group at a time on a thread of fuzzloc's own, a second Dask thread holding the
-next: ``fuzzloc.campaign.slots``), and by plain loops doing the same work per group as a task
+computing one group at a time, a second thread holding the next), and by plain loops doing the
+same work per group as a task
 (``fuzzloc.campaign.task.run_task``: simulate, localize, score): one loop in this process, and
 two loops side by side in two processes (half the groups each), which keep the same 2 cores
 busy as 2 workers. Every ``localize`` runs the compiled engine on 1 thread (``threads=1``), so
@@ -20,12 +20,8 @@ minus 1 (the issue's target); 'with 2 cores busy', 2 workers over the two loops 
 'CPU ms / group' adds the CPU time of every process of the way (the loops'; the workers' and
 this process's, which holds the client, the scheduler and the workers' nannies), which other
 jobs on the machine do not inflate as much as the wall time; it is split below into the
-workers' group threads (the groups' own work: a plain loop's, plus making the task's ``Rows``),
-their Dask task threads (Dask's work around each task, and waiting for the group), their other
-threads (Dask's event loop) and this process. The plain loops do what a group thread does but
-for the ``Rows`` (about 0.03 ms a group): the comparison is the same work per group.
-'localize in the task' is the mean of the rows' ``seconds`` (the ``localize`` call inside the
-workers). Dask's own cost per task is
+workers' task threads, their other threads (Dask's event loop) and this process. 'localize in the task' is the mean of
+the rows' ``seconds`` (the ``localize`` call inside the workers). Dask's own cost per task is
 measured apart, with as many tasks that do nothing, submitted and fetched the campaign's way.
 """
 
@@ -105,27 +101,19 @@ def loops(s: Spec, n: int = 2) -> dict:
             "groups": len(tasks)}
 
 
-def _task_thread_cpu_s() -> dict:
-    """CPU seconds so far of this worker's threads that compute groups (``fuzzloc.campaign.slots``'s
-    pool) and of its task threads (Dask's executor: waiting for the pool, and Dask's own work
-    around each task; the groups themselves on a worker without a pool)."""
+def _task_thread_cpu_s() -> float:
+    """CPU seconds so far of this worker's task threads (Dask's executor)."""
     import threading
 
-    from fuzzloc.campaign.slots import THREAD_NAME
-
-    def cpu(name):
-        return sum(time.clock_gettime(time.pthread_getcpuclockid(t.ident)) for t in threading.enumerate() if name in t.name)
-
-    return {"groups": cpu(THREAD_NAME), "dask": cpu("Dask-Default-Threads")}
+    return sum(time.clock_gettime(time.pthread_getcpuclockid(t.ident)) for t in threading.enumerate()
+               if "Dask-Default-Threads" in t.name)
 
 
 def _split(procs, client) -> dict:
     """CPU seconds so far of this process (the client, the scheduler and the nannies of a
-    LocalCluster), of the worker processes, of their threads that compute the groups and of
-    their Dask task threads."""
-    threads = list(client.run(_task_thread_cpu_s).values())
+    LocalCluster), of the worker processes, and of the workers' task threads."""
     return {"client_scheduler": _cpu_s(procs[:1]), "workers": _cpu_s(procs[1:]),
-            "group_threads": sum(t["groups"] for t in threads), "task_threads": sum(t["dask"] for t in threads)}
+            "task_threads": sum(client.run(_task_thread_cpu_s).values())}
 
 
 def _worker_batches(dask_worker) -> int:
@@ -233,10 +221,11 @@ def markdown(d) -> str:
           f"{r['cluster_start_s']:.1f}" if "cluster_start_s" in r else "",
           "{:.1f}-{:.1f}".format(*r["load"]) if "load" in r else ""] for r in rows], align="lrrrrrrrrl")
     split = markdown_table(
-        ["workers", "group threads", "Dask's task threads", "workers' other threads", "client, scheduler and nannies"],
-        [[r["workers"]] + [f"{1e3 * v / r['groups']:.2f}" for v in _thread_split(r["cpu_split_s"])]
-         for r in d["rows"] if "cpu_split_s" in r],
-        align="rrrrr")
+        ["workers", "task threads", "workers' other threads", "client, scheduler and nannies"],
+        [[r["workers"]] + [f"{1e3 * v / r['groups']:.2f}" for v in (
+            r["cpu_split_s"]["task_threads"], r["cpu_split_s"]["workers"] - r["cpu_split_s"]["task_threads"],
+            r["cpu_split_s"]["client_scheduler"])] for r in d["rows"] if "cpu_split_s" in r],
+        align="rrrr")
     batches = "".join(
         f" {r['workers']} worker{'s' if r['workers'] > 1 else ''}: {r['batches']['workers'] / r['groups']:.2f} from the workers, "
         f"{r['batches']['scheduler'] / r['groups']:.2f} from the scheduler;" for r in d["rows"] if "batches" in r)
@@ -249,12 +238,6 @@ def markdown(d) -> str:
             + ("\n\nCPU ms per group of the campaign's processes:\n\n" + split if "cpu_split_s" in d["rows"][1] else "")
             + (f"\n\nBatches of Dask messages sent per group (each wakes an event loop):{batches[:-1]}." if batches else "")
             + (_empty_line(d["empty_tasks"]) if "empty_tasks" in d else ""))
-
-
-def _thread_split(c) -> tuple:
-    """CPU seconds of the group threads, Dask's task threads, the workers' other threads and the client's process."""
-    groups, dask = c.get("group_threads", 0.0), c["task_threads"]
-    return groups, dask, c["workers"] - groups - dask, c["client_scheduler"]
 
 
 def _empty_line(e) -> str:

@@ -265,39 +265,20 @@ def test_a_task_that_raised_outside_run_task_is_rows_with_its_error():
     assert _rows_of(SimpleNamespace(status="finished"), None, p) is None
 
 
-@pytest.fixture
-def switch_interval():
-    """The process's GIL switch interval as it was before the test (a slots pool raises it)."""
-    before = sys.getswitchinterval()
-    yield before
-    sys.setswitchinterval(before)
-
-
-def test_slots_pool_from_the_environment(monkeypatch, switch_interval):
-    import threading
-
+def test_slots_gate_from_the_environment(monkeypatch):
     from fuzzloc.campaign import slots
 
-    monkeypatch.setattr(slots, "_POOLS", {})  # as in a new worker process
     monkeypatch.delenv(slots.ENVIRON, raising=False)
-    assert slots.pool() is None
+    assert slots.gate() is None
     monkeypatch.setenv(slots.ENVIRON, "1")
-    one = slots.pool()
-    assert one is slots.pool() and one.threads == 1  # one pool per process, shared by the worker's threads
-    assert sys.getswitchinterval() == max(switch_interval, slots.SWITCH_SECONDS)
-    names = {one.run(lambda _: threading.current_thread().name, None) for _ in range(3)}
-    assert names == {f"{slots.THREAD_NAME}-0"}  # every group on the same thread of the pool
-    with pytest.raises(ZeroDivisionError):  # an exception of the call reaches the caller; the pool goes on
-        one.run(lambda x: 1 / x, 0)
-    assert one.run(lambda x: x + 1, 1) == 2
+    g = slots.gate()
+    assert g is slots.gate()  # one semaphore per process, shared by the worker's threads
+    assert g.acquire(blocking=False) and not g.acquire(blocking=False)  # one group at a time
+    g.release()
     monkeypatch.setenv(slots.ENVIRON, "2")
-    two, meet = slots.pool(), threading.Barrier(3, timeout=10)
-    callers = [threading.Thread(target=two.run, args=(lambda _: meet.wait(), None)) for _ in range(2)]
-    for t in callers:
-        t.start()
-    meet.wait()  # both calls are computed at once (a pool of one thread would time out here)
-    for t in callers:
-        t.join()
+    two = slots.gate()
+    assert two.acquire(blocking=False) and two.acquire(blocking=False) and not two.acquire(blocking=False)
+    two.release(), two.release()
     p = spec(methods=["fuzzloc"]).tasks()[0]
     for bad in ("0", "one", "-1"):
         monkeypatch.setenv(slots.ENVIRON, bad)
@@ -306,7 +287,7 @@ def test_slots_pool_from_the_environment(monkeypatch, switch_interval):
         assert rows[0]["error"] == f"ValueError: {slots.ENVIRON}={bad!r} in the worker's environment: not a whole number >= 1"
 
 
-def test_a_task_waits_for_the_group_before_it_under_one_slot(monkeypatch, switch_interval):
+def test_a_task_waits_for_the_group_before_it_under_one_slot(monkeypatch):
     import threading
     import time
 

@@ -225,14 +225,6 @@ def _worker_view(dask_worker):
     return dask_worker.state.nthreads, os.environ.get(slots.ENVIRON), dask_worker.batched_stream.interval
 
 
-def _group_threads(dask_worker):
-    import threading
-
-    from fuzzloc.campaign import slots
-
-    return sorted(t.name for t in threading.enumerate() if slots.THREAD_NAME in t.name), sys.getswitchinterval()
-
-
 def test_local_cluster_settings_reach_workers_and_scheduler():
     # The local cluster's speed settings (docs/campaigns.md, Speed): if a Dask release renames what they
     # set, this fails instead of the campaign silently running slower.
@@ -247,15 +239,6 @@ def test_local_cluster_settings_reach_workers_and_scheduler():
         s = cluster.scheduler
         assert [b.interval for b in s.stream_comms.values()] == [MESSAGE_SECONDS]
         assert s.client_comms[client.id].interval == MESSAGE_SECONDS
-        # A campaign's task computes its group on the worker's own thread, the GIL handed over every 20 ms.
-        from fuzzloc.campaign import Spec, slots
-        from fuzzloc.campaign.task import task_rows
-
-        p = Spec(name="t", groups=1, levels=(0.5,), robots=(4,)).tasks()[0]
-        there = client.submit(task_rows, p, pure=False).result().dicts()
-        assert [{k: v for k, v in r.items() if k != "seconds"} for r in there] == \
-            [{k: v for k, v in r.items() if k != "seconds"} for r in run_task(p)]
-        assert list(client.run(_group_threads).values()) == [([f"{slots.THREAD_NAME}-0"], slots.SWITCH_SECONDS)]
         client.restart()  # a worker restarted (as after a death) is set up the same way
         assert list(client.run(_worker_view).values()) == [(WORKER_THREADS, "1", MESSAGE_SECONDS)]
         assert [b.interval for b in s.stream_comms.values()] == [MESSAGE_SECONDS]

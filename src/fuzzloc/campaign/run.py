@@ -141,12 +141,10 @@ def local_cluster(workers: int, quiet: bool = False):
     Every task is handed to a worker at once (``worker-saturation: inf``) instead of one at a time
     as workers finish: a campaign's tasks are independent and small, and each hand-off costs a
     round trip through the scheduler. Each worker has :data:`WORKER_THREADS` threads but computes
-    one group at a time (:mod:`fuzzloc.campaign.slots`), every group on the same thread of
-    fuzzloc's own: the next group waits in the second thread and starts as the first ends,
-    instead of after the worker's event loop has handled it (about 2 ms of an idle core per
-    group here), and Dask's work around each task runs beside the next group, not between two.
-    The worker's own work competes with the task's for the GIL and the cores, so it is kept
-    small (:data:`SETTINGS`): no sampling
+    one group at a time (:mod:`fuzzloc.campaign.slots`): the next group waits in the second
+    thread and starts as the first ends, instead of after the worker's event loop has handled
+    it (about 2 ms of an idle core per group here). The worker's own work competes with the
+    task's for the GIL and the cores, so it is kept small (:data:`SETTINGS`): no sampling
     profiler (it takes the GIL every 10 ms), the event loop's health check every 1 s instead of
     20 ms, the system and memory monitors every 2 s and 1 s instead of 0.5 s and 0.1 s, no size
     measured of every message the worker sends to decide whether to serialize it on another

@@ -163,21 +163,17 @@ def run_task(p: dict) -> list[dict]:
     return rows
 
 
-def _task_rows(p: dict) -> Rows:
-    return Rows.of(run_task(p))
-
-
 def task_rows(p: dict) -> Rows:
     """:func:`run_task`'s rows as :class:`~fuzzloc.campaign.rows.Rows`: what a campaign's Dask task returns.
 
-    Computed on the worker's :func:`~fuzzloc.campaign.slots.pool` when it has one (the Dask
-    thread waits for the rows: a task handed to a spare thread waits for the group before it to
-    end), else on the calling thread.
+    Computed under the worker's :func:`~fuzzloc.campaign.slots.gate` when it has one: a task
+    handed to a spare thread waits there for the group before it to end.
     """
     try:
-        groups = slots.pool()
+        gate = slots.gate()
     except ValueError as exc:
         return Rows.of(error_rows(p, _message(exc)))
-    if groups is None:
-        return _task_rows(p)
-    return groups.run(_task_rows, p)
+    if gate is None:
+        return Rows.of(run_task(p))
+    with gate:
+        return Rows.of(run_task(p))
