@@ -78,3 +78,14 @@ def test_leaving_the_block_ends_the_process_without_a_result():
     # Bad input with --plot: the command fails at once, as without a figure.
     r = CliRunner().invoke(main, ["localize", str(ROOT / "examples" / "no-such-file.json"), "--plot", "g.png"])
     assert r.exit_code == 2 and "no-such-file.json" in r.output
+
+
+def test_a_membership_figure_that_cannot_be_written_is_reported_with_its_file(tmp_path):
+    result = tmp_path / "r.json"
+    r = CliRunner().invoke(main, ["localize", EXAMPLE, "-q", "--out", str(result)])
+    assert result.exists(), r.output
+    path = tmp_path / "missing-folder" / "m.png"
+    r = CliRunner().invoke(main, ["plot", str(result), "--entry", "azimuth:0:2", "--out", str(path)])
+    assert r.exit_code == 2
+    assert f"{path}: cannot write the figure" in r.output
+    assert "Traceback" not in r.output
