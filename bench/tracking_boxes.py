@@ -3,7 +3,8 @@
     python -m bench.tracking_boxes [6] [7] [--models NAME,...]
 
 For each dataset (6, 7) and error model (:func:`models`: the model before issue 12's round, and
-with its odometry merged over 1 s, spans, ranges by bearing, up to the default: all three), the whole dataset
+with its odometry merged over 1 s, spans, ranges by bearing, up to the default: all three; and the
+default with every support at its exact fit, ``widened(0.8)``), the whole dataset
 (``import_mrclam(dir, 0, 2000)``) tracked at levels 0 and 0.5, window 10, one thread: the larger side
 of each position box and the width of each heading box at r = 0 and 0.5 (median, p90, over the
 consistent steps), the share of the robot-steps (truth known) whose true pose is inside, the CPU
@@ -43,7 +44,10 @@ def models():
             "merge 0.5, spans, plain ranges": old,
             "merge 1, spans, plain ranges": plain,
             "merge 1, no spans, ranges by bearing": dataclasses.replace(new, spans=()),
-            "default (merge 1, spans, ranges by bearing)": new}
+            "default (merge 1, spans, ranges by bearing)": new,
+            # the bound of this model family: every support at its exact fit (the margin 1.25 taken
+            # out), which still holds every calibration sample
+            "default at the exact fits (widen 0.8)": new.widened(0.8)}
 
 
 def unexplained(res, ds, window=WINDOW) -> tuple[int, int]:
