@@ -1,10 +1,13 @@
 """``fuzzloc localize --plot`` draws its figure in a process started before the fixed point
-(``fuzzloc.figure_process``); where that process cannot start or fails, the figure is drawn
-in-process, with the same file and the same messages."""
+(``fuzzloc.figure_process``: a fork on Linux, a new interpreter elsewhere), which builds the
+figure's frame while this process computes the pavings; where that process cannot start or
+fails, the figure is drawn in-process, with the same file and the same messages."""
 
 from __future__ import annotations
 
+import os
 import pathlib
+import pickle
 import sys
 
 import numpy as np
@@ -18,6 +21,8 @@ from fuzzloc.figure_process import FigureProcess
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 EXAMPLE = str(ROOT / "examples" / "paper-example-4.json")
 PNG = b"\x89PNG\r\n\x1a\n"
+#: how the process starts: a fork of this one, or a new interpreter
+MODES = ["fork", "spawn"] if figure_process._can_fork() else ["spawn"]
 
 
 def _localize(*args):
@@ -30,11 +35,16 @@ def _pixels(path):
     return image.imread(path)
 
 
+def _mode(monkeypatch, mode):
+    monkeypatch.setattr(figure_process, "_can_fork", lambda: mode == "fork")
+
+
 @pytest.fixture(scope="module")
 def in_process_figure(tmp_path_factory):
     """The figure drawn in this process (no figure process), to compare with."""
     path = tmp_path_factory.mktemp("fig") / "here.png"
     mp = pytest.MonkeyPatch()
+    _mode(mp, "spawn")
     mp.setattr(figure_process, "_command", lambda: ["/nonexistent/python"])  # Popen raises OSError
     try:
         r = _localize("--plot", str(path))
@@ -45,17 +55,42 @@ def in_process_figure(tmp_path_factory):
     return path
 
 
-def test_the_process_draws_the_same_figure_as_this_process(tmp_path, in_process_figure):
+@pytest.mark.parametrize("mode", MODES)
+def test_the_process_draws_the_same_figure_as_this_process(tmp_path, monkeypatch, in_process_figure, mode):
+    _mode(monkeypatch, mode)
+    drawn = []
+    draw = FigureProcess.draw
+    monkeypatch.setattr(FigureProcess, "draw", lambda self, *a: drawn.append(draw(self, *a)) or drawn[-1])
     path = tmp_path / "there.png"
     r = _localize("--plot", str(path))
     assert r.exit_code in (0, 1), r.output
     assert f"wrote {path}" in r.output
+    assert drawn and drawn[0][0], drawn  # the process drew it, not this one
     np.testing.assert_array_equal(_pixels(path), _pixels(in_process_figure))
 
 
-def test_a_process_that_fails_leaves_the_figure_to_this_one(tmp_path, monkeypatch, in_process_figure):
+def _dies_before_the_result():
+    os._exit(3)
+
+
+def _dies_with_the_result(stream):
+    pickle.load(stream)  # the result, not the boxes
+    os._exit(3)
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("when", ["before the result", "with the result"])
+def test_a_process_that_fails_leaves_the_figure_to_this_one(tmp_path, monkeypatch, in_process_figure, mode, when):
     # It dies before it answers (a crash, a missing module there): no traceback, same figure.
-    monkeypatch.setattr(figure_process, "_command", lambda: [sys.executable, "-c", "import sys; sys.exit(3)"])
+    _mode(monkeypatch, mode)
+    if mode == "spawn":
+        code = "import sys; sys.exit(3)" if when == "before the result" else \
+            "import os, pickle, sys; pickle.load(sys.stdin.buffer); os._exit(3)"
+        monkeypatch.setattr(figure_process, "_command", lambda: [sys.executable, "-c", code])
+    elif when == "before the result":  # the forked process runs this module's functions as they are now
+        monkeypatch.setattr(figure_process, "_prepare", _dies_before_the_result)
+    else:
+        monkeypatch.setattr(figure_process, "_answer", _dies_with_the_result)
     path = tmp_path / "fallback.png"
     r = _localize("--plot", str(path))
     assert r.exit_code in (0, 1), r.output
@@ -63,7 +98,9 @@ def test_a_process_that_fails_leaves_the_figure_to_this_one(tmp_path, monkeypatc
     np.testing.assert_array_equal(_pixels(path), _pixels(in_process_figure))
 
 
-def test_a_figure_that_cannot_be_written_is_reported_with_its_file(tmp_path):
+@pytest.mark.parametrize("mode", MODES)
+def test_a_figure_that_cannot_be_written_is_reported_with_its_file(tmp_path, monkeypatch, mode):
+    _mode(monkeypatch, mode)
     path = tmp_path / "missing-folder" / "g.png"
     r = _localize("--plot", str(path))
     assert r.exit_code == 2
@@ -71,11 +108,26 @@ def test_a_figure_that_cannot_be_written_is_reported_with_its_file(tmp_path):
     assert "Traceback" not in r.output
 
 
-def test_leaving_the_block_ends_the_process_without_a_result():
-    with FigureProcess() as figure:
-        assert figure._proc.poll() is None  # importing matplotlib
-    assert figure._proc.poll() is not None
+def _running(figure):
+    if figure._pid is not None:
+        return os.waitpid(figure._pid, os.WNOHANG) == (0, 0)
+    return figure._proc.poll() is None
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_leaving_the_block_ends_the_process_without_a_result(monkeypatch, mode):
+    with FigureProcess(fork=mode == "fork") as figure:
+        pid, proc = figure._pid, figure._proc
+        assert (pid if mode == "fork" else proc) is not None
+        assert _running(figure)  # importing matplotlib
+    assert figure._pid is None and figure._proc is None
+    if mode == "fork":
+        with pytest.raises(ChildProcessError):  # ended and reaped
+            os.waitpid(pid, os.WNOHANG)
+    else:
+        assert proc.poll() is not None
     # Bad input with --plot: the command fails at once, as without a figure.
+    _mode(monkeypatch, mode)
     r = CliRunner().invoke(main, ["localize", str(ROOT / "examples" / "no-such-file.json"), "--plot", "g.png"])
     assert r.exit_code == 2 and "no-such-file.json" in r.output
 

@@ -7,6 +7,7 @@ Exit status: 0 success, 1 the result is empty at some level (inconsistent measur
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
@@ -54,6 +55,31 @@ class _Commands(click.Group):
         if name in self.LATE and name not in self.commands:
             self.add_command(self.LATE[name](), name)
         return super().get_command(ctx, name)
+
+    #: commands that leave by ``os._exit`` once their output is flushed, when run as the
+    #: console command (``main()``; CliRunner calls ``main.main``): the interpreter's shutdown
+    #: after the compiled engine is loaded (numba's and LLVM's objects freed one by one) took
+    #: 0.35-0.5 s of a 1.6-2 s ``localize``, and they leave nothing (files are closed, no
+    #: worker to stop) for it to do
+    QUICK_EXIT = frozenset({"localize", "contract"})
+
+    def resolve_command(self, ctx, args):
+        name, cmd, rest = super().resolve_command(ctx, args)
+        self._invoked = name
+        return name, cmd, rest
+
+    def __call__(self, *args, **kwargs):
+        try:
+            return self.main(*args, **kwargs)
+        except SystemExit as exc:
+            if getattr(self, "_invoked", None) in self.QUICK_EXIT and isinstance(exc.code, (int, type(None))):
+                try:
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                except (OSError, ValueError):  # a closed pipe: the interpreter reports it as usual
+                    raise exc from None
+                os._exit(exc.code or 0)
+            raise
 
 
 @click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
@@ -205,9 +231,9 @@ def _save_plot(res, plot_path, paving_depth, figure=None):
     can, here otherwise."""
     from .figure_process import save_localization_figure
 
-    done, error = figure.draw(res, plot_path, paving_depth) if figure is not None else (False, None)
+    done, error, boxes = figure.draw(res, plot_path, paving_depth) if figure is not None else (False, None, None)
     if not done:
-        error = save_localization_figure(res, plot_path, paving_depth)
+        error = save_localization_figure(res, plot_path, paving_depth, boxes)
     if error:
         _fail(f"{plot_path}: {error}")
 

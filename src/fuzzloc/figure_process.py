@@ -4,20 +4,36 @@ Importing matplotlib costs about as much as loading the compiled engine (about 1
 1.5 s on the 2-core machine of ``docs/benchmarks.md``), and both hold the interpreter: in
 one process they add up, even with the import in a thread. ``fuzzloc localize --plot``
 starts this process first. It imports what the figure draws with while the parent reads
-the scenario, loads the engine and solves; then it receives the result through its stdin
-(pickled: the parent's own objects, never a file's), draws it, saves it and answers one
-line on its stdout: ``ok``, or the reason the figure file could not be written. Where the
-process cannot start or fails in any other way, the parent draws the figure itself, as
-before (and reports what goes wrong there).
+the scenario, loads the engine and solves; then it receives the result (pickled: the
+parent's own objects, never a file's) and builds the figure's frame from it
+(:func:`fuzzloc.plot.localization_frame`: axes, limits, labels, colour bar), while the
+parent computes the pavings of the regions (:func:`fuzzloc.plot.region_boxes`, no
+matplotlib there) and sends them as a second pickle. The process adds them, saves the
+figure and answers one line: ``ok``, or the reason the figure file could not be written.
+Where the process cannot start or fails in any other way, the parent draws the figure
+itself, as before (and reports what goes wrong there).
+
+On Linux the process is a fork of the parent: it starts with numpy and fuzzloc imported
+(half a second of CPU that a new interpreter spends again) and talks through two pipes.
+Elsewhere (no ``fork``, or macOS, where system libraries may not survive one) it is a new
+interpreter running this module, talking through its stdin and stdout:
 
     python -m fuzzloc.figure_process   # the process's side; nothing for users to call
+
+Either way the process leaves with ``os._exit`` once its answer is written: the
+interpreter's own shutdown (freeing every module and object) would add about 0.3 s to the
+command, which waits for that answer.
 """
 
 from __future__ import annotations
 
+import os
 import pickle
+import signal
 import subprocess
 import sys
+import threading
+import warnings
 
 __all__ = ["FigureProcess", "DPI"]
 
@@ -26,63 +42,201 @@ DPI = 130
 _OK = "ok"
 
 
-def save_localization_figure(result, path, paving_depth):
+def save_localization_figure(result, path, paving_depth, boxes=None):
     """Draw ``result``'s localization figure and save it to ``path``; ``None``, or the
-    reason the file could not be written."""
-    from .plot import localization_figure
+    reason the file could not be written. ``boxes``: its regions, if computed already
+    (:func:`fuzzloc.plot.region_boxes`)."""
+    from .plot import add_regions, localization_frame, region_boxes
 
-    fig = localization_figure(result, paving_depth=paving_depth)
+    frame = localization_frame(result)
+    return _save(add_regions(frame, region_boxes(result, None, paving_depth) if boxes is None else boxes), path)
+
+
+def _save(fig, path):
+    from .plot import save_options
+
     try:
-        fig.savefig(path, dpi=DPI)
+        fig.savefig(path, dpi=DPI, **save_options(path))
     except (OSError, ValueError) as exc:
         return f"cannot write the figure ({exc})"
     return None
 
 
 def _command():
-    """The figure process's command line: this module, by the parent's interpreter."""
+    """The spawned process's command line: this module, by the parent's interpreter."""
     return [sys.executable, "-m", __name__]
+
+
+def _can_fork():
+    return hasattr(os, "fork") and sys.platform.startswith("linux")
+
+
+def _prepare():
+    """Import what the figure draws with (before the result arrives)."""
+    from . import plot
+
+    for name in plot._MODULES:
+        __import__(name)
+
+
+def _answer(stream):
+    """Draw the result read from ``stream`` (a pickle, then its regions' boxes in a second
+    one); the line to answer, or ``None`` for none (the parent stopped before it had a result)."""
+    from .plot import add_regions, localization_frame
+
+    try:
+        result, path = pickle.load(stream)
+    except EOFError:
+        return None
+    frame = localization_frame(result)  # while the parent computes the pavings
+    return (_save(add_regions(frame, pickle.load(stream)), path) or _OK) + "\n"
+
+
+def _forked_child(payload_fd, answer_fd, parent_fds):
+    """The forked process's side: never returns into the parent's code."""
+    code = 1
+    try:
+        for fd in parent_fds:  # the parent's ends: the payload's end of file comes from the parent alone
+            os.close(fd)
+        null = os.open(os.devnull, os.O_RDWR)
+        os.dup2(null, 1)  # what the parent's stdout and stderr show is the parent's
+        os.dup2(null, 2)
+        _prepare()
+        with os.fdopen(payload_fd, "rb") as stream:
+            line = _answer(stream)
+        if line is not None:
+            os.write(answer_fd, line.encode("utf-8"))
+        code = 0
+    finally:
+        os._exit(code)  # also on any exception: the parent draws then
+
+
+class _Writer(threading.Thread):
+    """Writes ``data`` to ``stream`` beside the caller; :meth:`join` raises what writing raised."""
+
+    def __init__(self, stream, data):
+        super().__init__(daemon=True)
+        self._stream, self._data, self._error = stream, data, None
+        self.start()
+
+    def run(self):
+        try:
+            self._stream.write(self._data)
+        except OSError as exc:  # the process has ended (it failed): the caller draws
+            self._error = exc
+
+    def join(self, timeout=None):
+        super().join(timeout)
+        if self._error is not None:
+            raise self._error
 
 
 class FigureProcess:
     """A process that imports matplotlib now and draws one figure later (:meth:`draw`).
 
     Use it as a context manager: leaving the block (a result drawn, bad input, an
-    interrupt) ends the process.
+    interrupt) ends the process. ``fork``: fork this process (default: on Linux) rather
+    than start a new interpreter.
     """
 
-    def __init__(self):
+    def __init__(self, fork: bool | None = None):
+        self._proc = self._pid = self._payload_w = self._answer_r = None
         try:
-            self._proc = subprocess.Popen(_command(), stdin=subprocess.PIPE,
-                                          stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            if _can_fork() if fork is None else fork:
+                self._fork()
+            else:
+                self._proc = subprocess.Popen(_command(), stdin=subprocess.PIPE,
+                                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
         except OSError:  # no process to spare: the parent draws
-            self._proc = None
+            self._close_pipes()
+            self._proc = self._pid = None
+
+    def _fork(self):
+        payload_r, self._payload_w = os.pipe()
+        self._answer_r, answer_w = os.pipe()
+        with warnings.catch_warnings():
+            # Python 3.12+ warns of a fork with threads running (numpy's BLAS threads): the
+            # child uses none of them, nor any lock they may hold (numpy and matplotlib on
+            # its one thread, then os._exit).
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+        if pid == 0:
+            _forked_child(payload_r, answer_w, (self._payload_w, self._answer_r))
+        os.close(payload_r)
+        os.close(answer_w)
+        self._pid = pid
 
     def draw(self, result, path, paving_depth):
-        """Send the result to the process and wait for its figure.
+        """Send the result to the process, compute the regions' boxes here and send them,
+        and wait for its figure.
 
-        Returns ``(done, error)``: ``done`` is False where the process could not draw it
-        (the caller draws in-process then); ``error``, the reason the file could not be
-        written, or ``None``.
+        Returns ``(done, error, boxes)``: ``done`` is False where the process could not draw
+        it (the caller draws in-process then, with ``boxes`` where they were computed);
+        ``error``, the reason the file could not be written, or ``None``.
         """
-        if self._proc is None:
-            return False, None
+        from .plot import region_boxes
+
+        if self._pid is None and self._proc is None:
+            return False, None, None
+        boxes, line = None, ""
         try:
-            out, _ = self._proc.communicate(pickle.dumps((result, str(path), paving_depth), protocol=pickle.HIGHEST_PROTOCOL))
+            with self._payload_stream() as stream:
+                # The result is written by a thread: a pipe holds 64 KB, and while the process
+                # still imports, a larger result would keep this one from computing the boxes.
+                sent = _Writer(stream, pickle.dumps((result, str(path)), protocol=pickle.HIGHEST_PROTOCOL))
+                boxes = region_boxes(result, None, paving_depth)
+                sent.join()
+                stream.write(pickle.dumps(boxes, protocol=pickle.HIGHEST_PROTOCOL))
+            with self._answer_stream() as answer:
+                line = answer.read().decode("utf-8", "replace").strip()
         except (OSError, pickle.PicklingError):
-            return False, None
-        line = out.decode("utf-8", "replace").strip()
-        if self._proc.returncode != 0 or not line:
-            return False, None
-        return True, (None if line == _OK else line)
+            pass
+        if not self._finish() or not line:
+            return False, None, boxes
+        return True, (None if line == _OK else line), boxes
+
+    def _payload_stream(self):
+        if self._pid is None:
+            return self._proc.stdin
+        fd, self._payload_w = self._payload_w, None
+        return os.fdopen(fd, "wb")
+
+    def _answer_stream(self):
+        if self._pid is None:
+            return self._proc.stdout
+        fd, self._answer_r = self._answer_r, None
+        return os.fdopen(fd, "rb")
+
+    def _finish(self):
+        """Wait for the process to end (it has answered, or failed); True if it ended well."""
+        if self._pid is not None:
+            pid, self._pid = self._pid, None
+            self._close_pipes()
+            return os.waitpid(pid, 0)[1] == 0
+        proc, self._proc = self._proc, None
+        for f in (proc.stdin, proc.stdout):
+            f.close()
+        return proc.wait() == 0
+
+    def _close_pipes(self):
+        for fd in (self._payload_w, self._answer_r):
+            if fd is not None:
+                os.close(fd)
+        self._payload_w = self._answer_r = None
 
     def close(self):
         """End the process (if it still runs) and close its pipes."""
-        if self._proc is None:
-            return
-        if self._proc.poll() is None:
-            self._proc.kill()
-        self._proc.communicate()  # waits, and closes the pipes
+        if self._pid is not None:
+            self._close_pipes()
+            if os.waitpid(self._pid, os.WNOHANG) == (0, 0):  # still importing or drawing
+                os.kill(self._pid, signal.SIGKILL)
+                os.waitpid(self._pid, 0)
+            self._pid = None
+        if self._proc is not None:
+            if self._proc.poll() is None:
+                self._proc.kill()
+            self._proc.communicate()  # waits, and closes the pipes
+            self._proc = None
 
     def __enter__(self):
         return self
@@ -93,19 +247,14 @@ class FigureProcess:
 
 
 def _serve():
-    """The process's side: import the figure's modules, then draw the one result sent."""
-    from . import plot
-
-    for name in plot._MODULES:
-        __import__(name)
-    payload = sys.stdin.buffer.read()
-    if not payload:  # the parent stopped before it had a result (bad input, an interrupt)
-        return 0
-    result, path, paving_depth = pickle.loads(payload)
-    error = save_localization_figure(result, path, paving_depth)
-    sys.stdout.write((error or _OK) + "\n")
-    return 0
+    """The spawned process's side: import the figure's modules, then draw the one result sent."""
+    _prepare()
+    line = _answer(sys.stdin.buffer)
+    if line is not None:
+        sys.stdout.write(line)
+    sys.stdout.flush()
+    os._exit(0)
 
 
 if __name__ == "__main__":
-    sys.exit(_serve())
+    _serve()

@@ -2,17 +2,29 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .names import POSE_KEYS
 from .poses import gauge_robots
 from .regions import pavings
 
-__all__ = ["membership_axes", "membership_figure", "save_figure"]
+__all__ = ["membership_axes", "membership_figure", "save_figure", "save_options"]
 
 #: what the figures of this module import from matplotlib (never pyplot; ``figure_process`` imports them first)
 _MODULES = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotlib.collections", "matplotlib.patches",
             "matplotlib.colors", "matplotlib.cm")
+
+
+#: zlib level of the PNG files of :func:`save_options`: level 1 encodes the localization figure
+#: (910 x 806 pixels) in 0.04 s against 0.065 s at PIL's default 6, for a file 20 % larger
+_PNG_LEVEL = 1
+
+
+def save_options(path):
+    """Keyword arguments of ``savefig`` for ``path``: a faster zlib level for a PNG file."""
+    return {"pil_kwargs": {"compress_level": _PNG_LEVEL}} if str(path).lower().endswith(".png") else {}
 
 
 def _figure(figsize, **kw):
@@ -133,6 +145,30 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     heading_radius : float, optional
         Radius of the heading arcs (default: 4 % of the plot's extent).
     """
+    frame = localization_frame(result, levels, title=title, heading_radius=heading_radius)
+    return add_regions(frame, region_boxes(result, levels, paving_depth))
+
+
+@dataclass
+class Frame:
+    """A localization figure without its regions (:func:`localization_frame`): what
+    :func:`add_regions` completes."""
+
+    fig: object
+    ax: object
+    result: object
+    levels: list
+    truth: object
+    outlined: bool = True
+    cmap: object = None
+    norm: object = None
+
+
+def localization_frame(result, levels=None, title=None, heading_radius=None) -> Frame:
+    """Everything of :func:`localization_figure` that the result alone decides: the axes and
+    their limits, the reference and the true positions, the headings, the robots' names,
+    the labels, the colour bar and the title (the regions and the legend come with
+    :func:`add_regions`; ``fuzzloc.figure_process`` builds this while the pavings are computed)."""
     import matplotlib
     from matplotlib import cm, colors
 
@@ -145,13 +181,6 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     fig = _figure(_FIGSIZE)
     ax, cax = fig.add_axes(_AXES_RECT), fig.add_axes(_COLORBAR_RECT)
     X, Y = result.poses["x"].cuts, result.poses["y"].cuts
-    order = sorted(levels, key=lambda l: result.levels[l])  # higher levels drawn on top
-    bl, bx, by = _region_boxes(result, order, paving_depth)
-    drawn = np.isfinite(bx.lo) & np.isfinite(bx.hi) & np.isfinite(by.lo) & np.isfinite(by.hi)
-    for l in order:
-        sel = drawn & (bl == l)
-        if sel.any():
-            ax.add_collection(_boxes(bx[sel], by[sel], cmap(norm(result.levels[l])), outlined=paving_depth <= 0))
     truth = result.truth_in_frame()
     ax.plot([0.0], [0.0], "o", color="black", ms=5, label=f"reference R{result.reference + 1}", zorder=6)
     if truth is not None:
@@ -173,17 +202,30 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
     pos = ax.get_position()
     cax.set_position((pos.x1 + _COLORBAR_RECT[0] - _AXES_RECT[0] - _AXES_RECT[2], pos.y0, _COLORBAR_RECT[2], pos.height))
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax, label="level r")
+    ax.set_title(title or f"Localization ({', '.join(result.constraints)})", fontsize=11)
+    return Frame(fig, ax, result, levels, truth, cmap=cmap, norm=norm)
+
+
+def add_regions(frame: Frame, boxes):
+    """Complete ``frame`` with the regions ``boxes`` (:func:`region_boxes`) and the legend;
+    returns the figure."""
+    result, ax = frame.result, frame.ax
+    bl, bx, by, outlined = boxes
+    drawn = np.isfinite(bx.lo) & np.isfinite(bx.hi) & np.isfinite(by.lo) & np.isfinite(by.hi)
+    for l in sorted(frame.levels, key=lambda l: result.levels[l]):  # higher levels drawn on top
+        sel = drawn & (bl == l)
+        if sel.any():
+            ax.add_collection(_boxes(bx[sel], by[sel], frame.cmap(frame.norm(result.levels[l])), outlined=outlined))
     handles, _ = ax.get_legend_handles_labels()
     if handles:
         # Matplotlib's loc="best" tests every path of every collection (seconds for a
         # paving): the corner that meets the fewest boxes and true positions instead.
         x0, x1, y0, y1 = bx.lo[drawn], bx.hi[drawn], by.lo[drawn], by.hi[drawn]
-        if truth is not None:
-            tx, ty = np.asarray(truth["x"], float), np.asarray(truth["y"], float)
+        if frame.truth is not None:
+            tx, ty = np.asarray(frame.truth["x"], float), np.asarray(frame.truth["y"], float)
             x0, x1, y0, y1 = np.r_[x0, tx], np.r_[x1, tx], np.r_[y0, ty], np.r_[y1, ty]
         ax.legend(loc=_legend_corner(ax.get_xlim(), ax.get_ylim(), x0, x1, y0, y1, len(handles)), fontsize=8)
-    ax.set_title(title or f"Localization ({', '.join(result.constraints)})", fontsize=11)
-    return fig
+    return frame.fig
 
 
 #: passes of the pair relations per paving test in the figure: one pass (each candidate box
@@ -193,15 +235,19 @@ def localization_figure(result, levels=None, paving_depth: int = 0, title=None, 
 _PAVING_PASSES = 1
 
 
-def _region_boxes(result, order, paving_depth):
-    """``(level, bx, by)`` of the boxes drawn: the position boxes, or with ``paving_depth`` the
+def region_boxes(result, levels=None, paving_depth: int = 0):
+    """``(level, bx, by, outlined)``: the boxes of the regions of :func:`localization_figure`
+    (no matplotlib here): the position boxes (``outlined``), or with ``paving_depth`` the
     pavings of every region of every level in one batch (the unbounded ones are left as boxes)."""
     X, Y = result.poses["x"].cuts, result.poses["y"].cuts
+    if levels is None:
+        levels = np.flatnonzero(result.ok_levels).tolist()
+    order = sorted(levels, key=lambda l: result.levels[l])
     if paving_depth > 0 and order:
         pv = pavings(result, levels=order, depth=paving_depth, passes=_PAVING_PASSES)
-        return pv.level, pv.x, pv.y
+        return pv.level, pv.x, pv.y, False
     ll, rr = np.meshgrid(np.asarray(order, dtype=int), np.arange(X.shape[1]), indexing="ij")
-    return ll.ravel(), X[ll.ravel(), rr.ravel()], Y[ll.ravel(), rr.ravel()]
+    return ll.ravel(), X[ll.ravel(), rr.ravel()], Y[ll.ravel(), rr.ravel()], True
 
 
 def _extent(X, Y, levels, truth):
@@ -218,6 +264,11 @@ def _extent(X, Y, levels, truth):
     return lo_x, hi_x, lo_y, hi_y
 
 
+#: the heading wedges above the regions (collections, zorder 1; added after the wedges) and
+#: below the grid (1.5)
+_WEDGE_ZORDER = 1.2
+
+
 def _heading_wedges(ax, result, levels, radius):
     """Each robot's heading arc at the lowest drawn level, as a wedge at its box's centre."""
     from matplotlib.patches import Wedge
@@ -229,7 +280,7 @@ def _heading_wedges(ax, result, levels, radius):
     shown = np.isfinite(cx) & np.isfinite(cy) & ~np.isnan(H.lo[l0]) & (t2 - t1 < 360)
     for k, i in enumerate(np.flatnonzero(shown)):
         ax.add_patch(Wedge((cx[i], cy[i]), radius, t1[i], t2[i], facecolor="orange", edgecolor="darkorange", alpha=0.8,
-                           label="heading (lowest level)" if k == 0 else None))
+                           label="heading (lowest level)" if k == 0 else None, zorder=_WEDGE_ZORDER))
 
 
 def _frame_labels(ax, result, n):
