@@ -2,7 +2,8 @@
 
 Usage: ``python -m bench.large_sparse [N] [LEVELS] [ENGINE] [--progress]``; prints one JSON
 line (run in its own process so that the peak memory is its own). The compiled engine is
-loaded from numba's cache before the timing. With ``--progress`` every round of the
+loaded from numba's cache before the timing (a tiny dense box, then a small sparse group for
+what only a sparse group uses). With ``--progress`` every round of the
 fixed point (4 passes' worth of contractions per level) prints a JSON line on stderr:
 seconds since the fixed point started and the passes of the busiest level so far, so that
 a case stopped before its end still tells its time per pass. On a machine shared with other jobs
@@ -37,6 +38,7 @@ def main(argv):
         from fuzzloc.engine.warm import warm
 
         warm(verbose=False)
+        _warm_sparse()
     size = 100.0 * np.sqrt(n / 200)  # constant density: about 12 neighbours within the range
     t0 = time.perf_counter()
     sc = simulate(n, seed=1, measure=("azimuth", "distance"), sensing_range=14.0, size=size, truth_level=0.5)
@@ -77,6 +79,17 @@ def main(argv):
                       "load_s": t_load, "localize_s": t_solve, "localize_cpu_s": c_solve, "fixed_point_s": res.seconds, "sweeps": res.sweeps,
                       "converged": res.converged, "peak_rss_mb": peak_rss_mb(), "truth_kept": kept, "robots_bounded": bounded,
                       "total_s": time.perf_counter() - t0, "load": [load_before, _load()], **stats}))
+
+
+def _warm_sparse() -> None:
+    """Load what a large sparse group uses beyond :func:`~fuzzloc.engine.warm.warm`'s tiny dense box
+    (the cuts' scatter, the locality layout, the nesting of pair-form results: 0.15 s from numba's
+    cache): a sparse group of 200 robots (above the locality threshold), 2 levels."""
+    import fuzzloc
+    from fuzzloc.simulate import simulate
+
+    sc = simulate(200, seed=2, measure=("azimuth", "distance"), sensing_range=14.0, size=100.0, truth_level=0.5)
+    fuzzloc.localize(sc, ("az", "dist", "azdist"), levels=(0.2, 0.5))
 
 
 def _load() -> float:

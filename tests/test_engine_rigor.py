@@ -1282,6 +1282,25 @@ def test_bwd_direction_wide_and_far_arcs():
         assert out[4:] == (a, a) and not is_empty(out[0:2]) and not is_empty(out[2:4]), (a, out)
 
 
+def test_bwd_direction_narrows_an_arc_across_the_cut():
+    """A box across atan2's cut (s < 0, f of both signs) narrows an arc around ±π as its mirror image
+    narrows the arc around 0 (its directions read from the opposite box), and keeps every solution."""
+    F, S = (-0.1, 0.1), (-10.0, -9.0)
+    spread = math.atan(0.1 / 9.0)
+    for A in ((-3.3, -2.9), (2.9, 3.5), (-3.3 + 2 * math.pi, -2.9 + 2 * math.pi)):
+        out = call(ER.bwd_direction, *F, *S, *A)
+        centre = math.pi * round((A[0] + A[1]) / 2 / math.pi)
+        assert centre - spread - 1e-9 <= out[4] and out[5] <= centre + spread + 1e-9, (A, out)
+        assert out[5] - out[4] < 0.1 * (A[1] - A[0]), (A, out)
+        rnd = np.random.default_rng(5)
+        cands = [(Fraction(s), Fraction(f)) for s, f in zip(rnd.uniform(*S, 40), rnd.uniform(*F, 40))]
+        cands += [(Fraction(s), Fraction(f)) for s in S for f in F]
+        _check_direction(F, S, A, cands, f"bwd_direction across the cut, A={A}")
+    # The mirror image: the arc around 0 narrowed alike.
+    out = call(ER.bwd_direction, *F, 9.0, 10.0, -0.2, 0.3)
+    assert -spread - 1e-9 <= out[4] and out[5] <= spread + 1e-9, out
+
+
 @budget(80)
 @given(data=st.data())
 def test_bwd_direction_complete_and_contracting(data):

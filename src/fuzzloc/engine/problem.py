@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from ..constraints.triples import Triples
 from ..names import POSE_KEYS
 from ..pairs import Pairs
 from . import kernels as K
+from . import triangles as T3
 from .locality import instance_order, robot_order, variable_order
 
 __all__ = ["Problem", "build_problem", "RELATIONS", "POSE_KEYS"]
@@ -116,10 +116,10 @@ class Problem:
         return {name: (lo[:, s:s + n], hi[:, s:s + n]) for name, (s, n) in self.offsets.items()}
 
 
-def _triple_block(pairs, canonical, roles_by_matrix, var):
-    """Argument columns of the triples of ``pairs`` that ``canonical`` keeps."""
-    t = Triples(pairs, canonical)
-    return np.stack([var(m, t.eid[r]) for m, r in roles_by_matrix], axis=1) if len(t) else None
+def _triple_block(pairs, keep, roles_by_matrix, var):
+    """Argument columns of the triples of ``pairs`` that ``keep`` (a code of :mod:`.triangles`) keeps."""
+    eid = T3.triple_roles(pairs, keep)
+    return np.stack([var(m, eid[:, T3.ROLES.index(r)]) for m, r in roles_by_matrix], axis=1) if len(eid) else None
 
 
 #: the largest start (levels times instances) whose templates a Problem keeps
@@ -197,8 +197,8 @@ def _build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Pr
         if len(half):
             blocks.append((kind, np.stack([var(m, half), var(m, pairs.rev[half])], axis=1)))
 
-    def triple_block(kind, canonical, roles):
-        cols = _triple_block(pairs, canonical, roles, var)
+    def triple_block(kind, keep, roles):
+        cols = _triple_block(pairs, keep, roles, var)
         if cols is not None:
             blocks.append((kind, cols))
 
@@ -209,31 +209,46 @@ def _build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Pr
             pair_block(K.AZ, "azimuth")
         elif name == "dist":
             pair_block(K.DSYM, "distance")
-            triple_block(K.TRI, lambda i, j, k: i < j, [("distance", r) for r in ("ij", "ik", "kj")])
+            triple_block(K.TRI, T3.I_LT_J, [("distance", r) for r in ("ij", "ik", "kj")])
         elif name in ("azdist", "brdist"):
             angle = "azimuth" if name == "azdist" else "bearing"
             roles = [(angle, r) for r in ("ik", "ij", "kj", "ki")] + [("distance", "ij"), ("distance", "kj")]
-            triple_block(K.LOS, lambda i, j, k: i < k, roles)
+            triple_block(K.LOS, T3.I_LT_K, roles)
         elif name == "br":
-            triple_block(K.BR, lambda i, j, k: (i < j) & (j < k), [("bearing", r) for r in ("ij", "ik", "jk", "ji", "ki", "kj")])
+            triple_block(K.BR, T3.I_LT_J_LT_K, [("bearing", r) for r in ("ij", "ik", "jk", "ji", "ki", "kj")])
         elif name == "azloop":
             roles = [("azimuth", r) for r in ("ij", "jk", "ki")] + [("distance", r) for r in ("ij", "jk", "ki")]
-            triple_block(K.LOOP, lambda i, j, k: (i < j) & (i < k), roles)
+            triple_block(K.LOOP, T3.I_LT_J_AND_K, roles)
         elif name == "brcos":
             roles = [("distance", r) for r in ("ij", "ik", "jk")] + [("bearing", "ik"), ("bearing", "ij")]
-            triple_block(K.COS, None, roles)
+            triple_block(K.COS, T3.ALL, roles)
         else:
             raise ValueError(f"unknown constraint {name!r} (known: {', '.join(RELATIONS)})")
     if pose_matrices and E:
-        cols = [var("x", pairs.ei), var("x", pairs.ej), var("y", pairs.ei), var("y", pairs.ej)]
-        cols.append(var("heading", pairs.ei) if "bearing" in pose_matrices else np.full(E, -1, np.int32))
+        rows = half if _one_way_poses(constraints, pose_matrices) else np.arange(E)
+        ei, ej, none = pairs.ei[rows], pairs.ej[rows], np.full(len(rows), -1, np.int32)
+        cols = [var("x", ei), var("x", ej), var("y", ei), var("y", ej)]
+        cols.append(var("heading", ei) if "bearing" in pose_matrices else none)
         for m in ("azimuth", "bearing", "distance"):
-            cols.append(var(m, np.arange(E)) if m in pose_matrices else np.full(E, -1, np.int32))
+            cols.append(var(m, rows) if m in pose_matrices else none)
         blocks.append((K.POSE, np.stack(cols, axis=1)))
     order = None
     if not pairs.complete and sum(len(b) for _, b in blocks) >= LOCALITY_MIN_INSTANCES:
         order = variable_order(offsets, POSE_KEYS, pairs, robot_order(pairs))
     return _assemble(names, offsets, blocks, order, sides=True)
+
+
+#: the pair relation that ties each pose matrix's two directions of a pair together (az: α_ji ~ α_ij + π,
+#: dist: d_ji = d_ij); bearings have none (β_ji is measured from robot j's heading)
+_PAIR_RELATION = {"azimuth": "az", "distance": "dist"}
+
+
+def _one_way_poses(constraints, pose_matrices) -> bool:
+    """Whether one pose relation per unordered pair suffices: when every matrix the pose relations
+    use has its pair relation among ``constraints``, the relation of ``(j, i)`` states what that of
+    ``(i, j)`` does (``x_i - x_j = -(x_j - x_i)``, ``u(α + π) = -u(α)``, the same distance), and
+    contracting both adds only rounding (half the pose contractions, the costliest relation)."""
+    return all(_PAIR_RELATION.get(m) in constraints for m in pose_matrices)
 
 
 def _assemble(names, offsets, blocks, order=None, sides=False) -> Problem:

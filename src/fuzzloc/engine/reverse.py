@@ -219,6 +219,21 @@ def bwd_atan2(zl, zh, yl, yh, xl, xh):
 
 
 @_jit
+def _direction_in(zl, zh, fl, fh, sl, sh):
+    """The hull of ``{α in Z : α ≡ atan2(f, s) mod 2π}`` over the box (``Z`` within ``[-π, π]``).
+
+    A box across the cut of atan2 (``s < 0``, ``f`` of both signs) has every angle of ``[-π, π]``
+    as its hull, which would not narrow ``Z``: its directions are then read from the opposite box,
+    ``atan2(f, s) ≡ atan2(-f, -s) + π``, whose directions lie around 0."""
+    gl, gh = A.atan2(fl, fh, sl, sh)
+    if not (gl == -PI_HI and gh == PI_HI):
+        return A.meet(zl, zh, gl, gh)
+    rl, rh = A.atan2(-fh, -fl, -sh, -sl)
+    rl, rh = A.add(rl, rh, PI_LO, PI_HI)
+    return hull_in_periodic(zl, zh, rl, rh)
+
+
+@_jit
 def bwd_direction(fl, fh, sl, sh, al, ah):
     """Contract ``α ~ atan2(f, s)`` for an angle ``α`` of any representative: the hulls of
     ``{f, s, α : α ≡ atan2(f, s) mod 2π}`` over the box; returns ``(f', s', α')``.
@@ -252,8 +267,7 @@ def bwd_direction(fl, fh, sl, sh, al, ah):
         f2l, f2h, s2l, s2h = bwd_atan2(zl, zh, fl, fh, sl, sh)
         ofl, ofh = A.join(ofl, ofh, f2l, f2h)
         osl, osh = A.join(osl, osh, s2l, s2h)
-        gl, gh = A.atan2(f2l, f2h, s2l, s2h)
-        gl, gh = A.meet(zl, zh, gl, gh)
+        gl, gh = _direction_in(zl, zh, f2l, f2h, s2l, s2h)
         if turn != 0.0 and gl == gl:
             gl, gh = A.add(gl, gh, tl, th)
         oal, oah = A.join(oal, oah, gl, gh)
