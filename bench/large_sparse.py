@@ -50,7 +50,10 @@ def main(argv):
         t1 = time.perf_counter()
         sc = fuzzloc.load_scenario(path)
         t_load = time.perf_counter() - t1
-    deg = float(np.mean([sum(x is not None for x in row) for row in sc.distance])) if n <= 2000 else float("nan")
+    # From the measured entries: ``sc.distance`` would make the matrix a dense object array, which
+    # the solver then reads back entry by entry (about 1 s of the localization at n = 1000).
+    e = sc.entries("distance")
+    deg = np.count_nonzero(e.i != e.j) / n
     levels = tuple(np.linspace(0.2, 0.5, L))
     progress = None
     if "--progress" in flags:
@@ -71,8 +74,6 @@ def main(argv):
     kept = bool((I.contains(res.poses["x"].cuts, t["x"]) & I.contains(res.poses["y"].cuts, t["y"])).all())
     kept &= bool(truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}, pairs=res.pairs).all())
     bounded = int(np.isfinite(res.poses["x"].cuts.hi[0]).sum())
-    if res.pairs is not None and not np.isfinite(deg):
-        deg = len(res.pairs) / n
     stats = es.summary()
     stats.pop("instances_by_kind", None)
     print(json.dumps({"n": n, "levels": L, "engine": engine, "mean_degree": deg, "file_mb": mb, "simulate_s": t_sim,
