@@ -357,6 +357,10 @@ def render_plot(d):
         t2 += "\n\n" + markdown_table(["the figure's phase (paper-example-4, one process)", "s"],
                                        [[k, f"{v:.0f}" if k == "boxes" else f"{v:.3f}"] for k, v in d["phases"].items()],
                                        align="lr")
+    if d.get("timeline"):  # one localize --plot of paper-example-4, stamped in both processes
+        t2 += "\n\n" + markdown_table(["s since the start", "cpu s of the process", "process", "event (localize --plot, paper-example-4)"],
+                                       [[f"{r['wall_s']:.3f}", f"{r['cpu_s']:.3f}", r["process"], r["event"]] for r in d["timeline"]],
+                                       align="rrll")
     return ("## Whole-process time of `fuzzloc localize ... --plot`\n\n"
             f"Command: {_run_cmd('plot')} (`bench/plot_speed.py`, or `.venv/bin/python -m bench.plot_speed` for a printout). "
             + " ".join(p.replace("\n", " ") for p in _doc_paragraphs(plot_speed.__doc__, 1).split("\n\n")

@@ -15,12 +15,17 @@ processes: the interpreter alone (``python -c pass``), importing the CLI
 with (``matplotlib.figure`` and its Agg canvas; no pyplot). The figure's own phases are
 timed inside one process per repeat, after ``localize`` of the paper's example 4 (best of
 the repeats): importing matplotlib, the pavings of every consistent level at the CLI's
-default depth and with the figure's passes (``fuzzloc.regions.pavings``, ``passes=1``),
-building the figure from them and saving it (``savefig``, PNG at 130 dpi, as the CLI does).
-With ``--plot`` the CLI draws the figure in a process of its own (``fuzzloc.figure_process``),
-started before the fixed point: its import of matplotlib runs beside the engine's load and
-fixed point, so on two free cores the figure adds its pavings, building and saving to the
-command, and its import only where it takes longer than the parent's work.
+default depth and with the figure's passes (``fuzzloc.plot.region_boxes``: the regions
+of ``fuzzloc.regions.pavings``, ``passes=1``), the figure's frame (axes, labels, colour
+bar: ``localization_frame``), its regions and legend (``add_regions``) and saving it
+(``savefig``, PNG at 130 dpi and zlib level 1, as the CLI does).
+With ``--plot`` the CLI draws the figure in a process of its own (``fuzzloc.figure_process``,
+a fork on Linux), started before the fixed point: its import of matplotlib runs beside the
+engine's load and fixed point; once the result is sent, the process builds the frame while
+the CLI computes the pavings, then adds them and saves the figure. The timeline is one
+such command (the run of the repeats that ended first) with a time stamp at each of these
+points in both processes: seconds since the command started, and the CPU seconds of the
+process that stamped (the figure's process counts from its fork).
 """
 
 from __future__ import annotations
@@ -78,25 +83,77 @@ import json, sys, time
 import numpy as np
 import fuzzloc
 import fuzzloc.plot as P
+from fuzzloc.figure_process import DPI
 res = fuzzloc.localize(fuzzloc.load_scenario("examples/paper-example-4.json"), levels=(0.2, 0.4, 0.6, 0.8, 1.0))
 t = {{}}
 t0 = time.perf_counter()
 {MPL_IMPORT}
 t["import matplotlib"] = time.perf_counter() - t0
-levels = np.flatnonzero(res.ok_levels).tolist()
 t0 = time.perf_counter()
-pv = P.pavings(res, levels=levels, depth={PAVING_DEPTH}, passes=P._PAVING_PASSES)
+boxes = P.region_boxes(res, None, {PAVING_DEPTH})
 t["pavings"] = time.perf_counter() - t0
-P.pavings = lambda *a, **k: pv  # the figure draws these
 t0 = time.perf_counter()
-fig = P.localization_figure(res, paving_depth={PAVING_DEPTH})
-t["build the figure"] = time.perf_counter() - t0
+frame = P.localization_frame(res)
+t["the figure's frame"] = time.perf_counter() - t0
 t0 = time.perf_counter()
-fig.savefig(sys.argv[1], dpi=130)
+fig = P.add_regions(frame, boxes)
+t["its regions and legend"] = time.perf_counter() - t0
+t0 = time.perf_counter()
+fig.savefig(sys.argv[1], dpi=DPI, **P.save_options(sys.argv[1]))
 t["savefig (draw, PNG)"] = time.perf_counter() - t0
-t["boxes"] = len(pv)
+t["boxes"] = len(boxes[0])
 print(json.dumps(t))
 """
+
+#: ``fuzzloc localize ARGS`` in this process, with time stamps in it and in its figure's
+#: process (appended to the file ``argv[1]`` as JSON lines: process, event, wall, cpu)
+TIMELINE = """
+import json, os, sys, time
+T0, LOG = time.time(), sys.argv[1]
+def stamp(who, what):
+    with open(LOG, "a") as f:
+        f.write(json.dumps([who, what, time.time() - T0, time.process_time()]) + "\\n")
+import fuzzloc.cli as cli
+import fuzzloc.plot as P
+from fuzzloc import figure_process as fp
+stamp("command", "CLI imported")
+def wrap(owner, name, who, before, after):
+    f = getattr(owner, name)
+    def g(*a, **k):
+        if before: stamp(who, before)
+        r = f(*a, **k)
+        stamp(who, after)
+        return r
+    setattr(owner, name, g)
+wrap(fp.FigureProcess, "__init__", "command", None, "figure process started")
+wrap(fp, "_prepare", "figure", "forked", "matplotlib imported")
+wrap(P, "localization_frame", "figure", "result received", "frame built")
+wrap(P, "add_regions", "figure", "boxes received", "regions added")
+wrap(fp, "_save", "figure", None, "figure saved")
+wrap(P, "region_boxes", "command", "result sent, pavings start", "pavings end")
+wrap(fp.FigureProcess, "_finish", "command", None, "figure process ended")
+import fuzzloc.solve as S
+wrap(S, "localize", "command", "localize start", "localize end")
+try:
+    cli.main(sys.argv[2:], standalone_mode=False)
+except SystemExit:
+    pass
+stamp("command", "done")
+"""
+
+
+def timeline(repeat, fig) -> list:
+    """The stamps of :data:`TIMELINE` for the paper's example 4 (the run that ended first)."""
+    best = None
+    for _ in range(repeat):
+        with tempfile.NamedTemporaryFile("r", suffix=".jsonl") as log:
+            subprocess.run([sys.executable, "-c", TIMELINE, log.name, "localize", "examples/paper-example-4.json", "-q",
+                            "--plot", fig], cwd=ROOT, capture_output=True, text=True, check=False)
+            rows = [json.loads(line) for line in log.read().splitlines()]
+        rows.sort(key=lambda r: r[2])
+        if rows and (best is None or rows[-1][2] < best[-1][2]):
+            best = rows
+    return [{"process": w, "event": e, "wall_s": t, "cpu_s": c} for w, e, t, c in best or []]
 
 
 def phases(repeat, fig) -> dict:
@@ -127,6 +184,7 @@ def run(repeat=3) -> dict:
             w_bare, c_bare = best(base, repeat)
             out["cases"].append({"case": name, "plot_s": w_plot, "plot_cpu_s": c_plot, "bare_s": w_bare, "bare_cpu_s": c_bare})
         out["phases"] = phases(repeat, fig)
+        out["timeline"] = timeline(repeat, fig)
     for name, cmd in STEPS:
         w, c = best(cmd, repeat)
         out["steps"].append({"step": name, "wall_s": w, "cpu_s": c})
@@ -151,6 +209,9 @@ def main(argv=None):
     print("the figure's phases in one process (paper example 4, best of the repeats):")
     for k, v in res["phases"].items():
         print(f"  {k:46s} {v:6.0f}" if k == "boxes" else f"  {k:46s} {v:6.3f} s")
+    print("timeline of localize --plot (paper example 4; wall since the start, CPU of the process):")
+    for r in res["timeline"]:
+        print(f"  {r['wall_s']:6.3f} s  cpu {r['cpu_s']:6.3f}  {r['process']:8s} {r['event']}")
 
 
 if __name__ == "__main__":
