@@ -21,8 +21,9 @@ bar: ``localization_frame``), its regions and legend (``add_regions``) and savin
 (``savefig``, PNG at 130 dpi and zlib level 1, as the CLI does).
 With ``--plot`` the CLI draws the figure in a process of its own (``fuzzloc.figure_process``,
 a fork on Linux), started before the fixed point: its import of matplotlib runs beside the
-engine's load and fixed point; once the result is sent, the process builds the frame while
-the CLI computes the pavings, then adds them and saves the figure. The timeline is one
+engine's load and fixed point; once the result is sent, the process builds the frame (and
+lays its texts out while it waits) while the CLI computes the pavings, then adds them and
+saves the figure. The timeline is one
 such command (the run of the repeats that ended first) with a time stamp at each of these
 points in both processes: seconds since the command started, and the CPU seconds of the
 process that stamped (the figure's process counts from its fork).
@@ -128,6 +129,7 @@ def wrap(owner, name, who, before, after):
 wrap(fp.FigureProcess, "__init__", "command", None, "figure process started")
 wrap(fp, "_prepare", "figure", "forked", "matplotlib imported")
 wrap(P, "localization_frame", "figure", "result received", "frame built")
+wrap(P, "lay_out", "figure", None, "texts laid out (waiting for the boxes)")
 wrap(P, "add_regions", "figure", "boxes received", "regions added")
 wrap(fp, "_save", "figure", None, "figure saved")
 wrap(P, "region_boxes", "command", "result sent, pavings start", "pavings end")

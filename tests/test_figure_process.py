@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import pathlib
-import pickle
 import sys
 
 import numpy as np
@@ -73,8 +72,8 @@ def _dies_before_the_result():
     os._exit(3)
 
 
-def _dies_with_the_result(stream):
-    pickle.load(stream)  # the result, not the boxes
+def _dies_with_the_result(fd):
+    figure_process._receive(fd)  # the result, not the boxes
     os._exit(3)
 
 
@@ -85,7 +84,7 @@ def test_a_process_that_fails_leaves_the_figure_to_this_one(tmp_path, monkeypatc
     _mode(monkeypatch, mode)
     if mode == "spawn":
         code = "import sys; sys.exit(3)" if when == "before the result" else \
-            "import os, pickle, sys; pickle.load(sys.stdin.buffer); os._exit(3)"
+            "import os; from fuzzloc.figure_process import _receive; _receive(0); os._exit(3)"
         monkeypatch.setattr(figure_process, "_command", lambda: [sys.executable, "-c", code])
     elif when == "before the result":  # the forked process runs this module's functions as they are now
         monkeypatch.setattr(figure_process, "_prepare", _dies_before_the_result)
@@ -141,3 +140,20 @@ def test_a_membership_figure_that_cannot_be_written_is_reported_with_its_file(tm
     assert r.exit_code == 2
     assert f"{path}: cannot write the figure" in r.output
     assert "Traceback" not in r.output
+
+
+def test_laying_the_texts_out_first_changes_no_pixel(tmp_path):
+    # The process lays the frame's texts out while it waits for the boxes (plot.lay_out).
+    from fuzzloc import localize, plot
+    from fuzzloc.scenario import load_scenario
+
+    res = localize(load_scenario(EXAMPLE), levels=(0.2, 0.6))
+    boxes = plot.region_boxes(res, None, 2)
+    paths = []
+    for first in (False, True):
+        frame = plot.localization_frame(res)
+        if first:
+            plot.lay_out(frame, figure_process.DPI)
+        paths.append(tmp_path / f"{first}.png")
+        assert figure_process._save(plot.add_regions(frame, boxes), paths[-1]) is None
+    np.testing.assert_array_equal(_pixels(paths[0]), _pixels(paths[1]))

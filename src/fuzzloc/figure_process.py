@@ -6,9 +6,10 @@ one process they add up, even with the import in a thread. ``fuzzloc localize --
 starts this process first. It imports what the figure draws with while the parent reads
 the scenario, loads the engine and solves; then it receives the result (pickled: the
 parent's own objects, never a file's) and builds the figure's frame from it
-(:func:`fuzzloc.plot.localization_frame`: axes, limits, labels, colour bar), while the
-parent computes the pavings of the regions (:func:`fuzzloc.plot.region_boxes`, no
-matplotlib there) and sends them as a second pickle. The process adds them, saves the
+(:func:`fuzzloc.plot.localization_frame`: axes, limits, labels, colour bar; and lays its
+texts out, :func:`fuzzloc.plot.lay_out`, if it is still waiting), while the parent
+computes the pavings of the regions (:func:`fuzzloc.plot.region_boxes`, no matplotlib
+there) and sends them as a second pickle. The process adds them, saves the
 figure and answers one line: ``ok``, or the reason the figure file could not be written.
 Where the process cannot start or fails in any other way, the parent draws the figure
 itself, as before (and reports what goes wrong there).
@@ -29,7 +30,9 @@ from __future__ import annotations
 
 import os
 import pickle
+import select
 import signal
+import struct
 import subprocess
 import sys
 import threading
@@ -79,17 +82,60 @@ def _prepare():
         __import__(name)
 
 
-def _answer(stream):
-    """Draw the result read from ``stream`` (a pickle, then its regions' boxes in a second
-    one); the line to answer, or ``None`` for none (the parent stopped before it had a result)."""
-    from .plot import add_regions, localization_frame
+def _message(obj):
+    """``obj`` pickled, after its length (8 bytes): read by :func:`_receive`."""
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    return struct.pack("<Q", len(data)) + data
 
-    try:
-        result, path = pickle.load(stream)
-    except EOFError:
+
+def _read(fd, n):
+    chunks, got = [], 0
+    while got < n:
+        chunk = os.read(fd, n - got)
+        if not chunk:
+            break
+        chunks.append(chunk)
+        got += len(chunk)
+    return b"".join(chunks)
+
+
+def _receive(fd):
+    """The next object of :func:`_message` on the file descriptor ``fd``, ``None`` at its end
+    (read without a buffer: :func:`_arrived` tells what the pipe holds)."""
+    head = _read(fd, 8)
+    if not head:
         return None
+    size = struct.unpack("<Q", head)[0] if len(head) == 8 else -1
+    data = _read(fd, size) if size > 0 else b""
+    if len(data) != size:
+        raise EOFError("the parent ended within a message")
+    return pickle.loads(data)
+
+
+def _arrived(fd):
+    """True if something can be read from ``fd`` now (or the pipe cannot tell: no select)."""
+    try:
+        return bool(select.select([fd], [], [], 0)[0])
+    except (OSError, ValueError):  # select on a pipe: not on Windows
+        return True
+
+
+def _answer(fd):
+    """Draw the result read from ``fd`` (then its regions' boxes, in a second message); the
+    line to answer, or ``None`` for none (the parent stopped before it had a result)."""
+    from .plot import add_regions, lay_out, localization_frame
+
+    first = _receive(fd)
+    if first is None:
+        return None
+    result, path = first
     frame = localization_frame(result)  # while the parent computes the pavings
-    return (_save(add_regions(frame, pickle.load(stream)), path) or _OK) + "\n"
+    if not _arrived(fd):  # and lay its texts out if they still run
+        lay_out(frame, DPI)
+    boxes = _receive(fd)
+    if boxes is None:
+        raise EOFError("the parent ended before the boxes")
+    return (_save(add_regions(frame, boxes), path) or _OK) + "\n"
 
 
 def _forked_child(payload_fd, answer_fd, parent_fds):
@@ -102,8 +148,7 @@ def _forked_child(payload_fd, answer_fd, parent_fds):
         os.dup2(null, 1)  # what the parent's stdout and stderr show is the parent's
         os.dup2(null, 2)
         _prepare()
-        with os.fdopen(payload_fd, "rb") as stream:
-            line = _answer(stream)
+        line = _answer(payload_fd)
         if line is not None:
             os.write(answer_fd, line.encode("utf-8"))
         code = 0
@@ -183,10 +228,10 @@ class FigureProcess:
             with self._payload_stream() as stream:
                 # The result is written by a thread: a pipe holds 64 KB, and while the process
                 # still imports, a larger result would keep this one from computing the boxes.
-                sent = _Writer(stream, pickle.dumps((result, str(path)), protocol=pickle.HIGHEST_PROTOCOL))
+                sent = _Writer(stream, _message((result, str(path))))
                 boxes = region_boxes(result, None, paving_depth)
                 sent.join()
-                stream.write(pickle.dumps(boxes, protocol=pickle.HIGHEST_PROTOCOL))
+                stream.write(_message(boxes))
             with self._answer_stream() as answer:
                 line = answer.read().decode("utf-8", "replace").strip()
         except (OSError, pickle.PicklingError):
@@ -249,7 +294,7 @@ class FigureProcess:
 def _serve():
     """The spawned process's side: import the figure's modules, then draw the one result sent."""
     _prepare()
-    line = _answer(sys.stdin.buffer)
+    line = _answer(sys.stdin.fileno())
     if line is not None:
         sys.stdout.write(line)
     sys.stdout.flush()

@@ -206,6 +206,21 @@ def localization_frame(result, levels=None, title=None, heading_radius=None) -> 
     return Frame(fig, ax, result, levels, truth, cmap=cmap, norm=norm)
 
 
+def lay_out(frame: Frame, dpi):
+    """Lay out the frame's tick labels, labels and title at ``dpi`` (what drawing it computes
+    first): matplotlib keeps the ticks and caches the texts' extents, which the drawing of the
+    finished figure at that resolution then reuses. ``fuzzloc.figure_process`` does this
+    while the pavings are computed (0.15 s there, 0.07 s less for drawing after)."""
+    fig, saved = frame.fig, frame.fig.dpi
+    fig.set_dpi(dpi)
+    try:
+        renderer = fig.canvas.get_renderer()
+        for ax in fig.axes:
+            ax.get_tightbbox(renderer)
+    finally:
+        fig.set_dpi(saved)
+
+
 def add_regions(frame: Frame, boxes):
     """Complete ``frame`` with the regions ``boxes`` (:func:`region_boxes`) and the legend;
     returns the figure."""
