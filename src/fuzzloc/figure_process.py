@@ -74,12 +74,27 @@ def _can_fork():
     return hasattr(os, "fork") and sys.platform.startswith("linux")
 
 
+#: matplotlib.projections imports matplotlib's 3D toolkit where it can (0.1 s of this
+#: process's CPU: 0.658 -> 0.558 s for the imports, min of 8 alternated processes); the
+#: localization figure has no 3D axes, so the process's import of it is made to fail
+_NOT_IMPORTED = "mpl_toolkits.mplot3d"
+
+
 def _prepare():
     """Import what the figure draws with (before the result arrives)."""
     from . import plot
 
-    for name in plot._MODULES:
-        __import__(name)
+    blocked = sys.modules.setdefault(_NOT_IMPORTED, None) is None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # matplotlib's "Unable to import Axes3D"
+            for name in plot._MODULES:
+                __import__(name)
+    except ImportError:  # a matplotlib that needs it after all
+        if blocked:
+            del sys.modules[_NOT_IMPORTED]
+        for name in plot._MODULES:
+            __import__(name)
 
 
 def _message(obj):
