@@ -46,3 +46,13 @@ def test_bad_input_still_exits_2_with_its_message():
     p = _console("localize", str(ROOT / "examples" / "no-such-file.json"))
     assert p.returncode == 2
     assert "no-such-file.json" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_main_called_from_python_with_its_arguments_returns_by_systemexit():
+    code = ("import fuzzloc.cli as c\n"
+            "try:\n"
+            f"    c.main(['localize', {EXAMPLE!r}, '-q', '--levels', '0.2'])\n"
+            "except SystemExit as exc:\n"
+            "    print('returned', exc.code)\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert p.returncode == 0 and p.stdout.split() == ["returned", "0"], (p.stdout, p.stderr)

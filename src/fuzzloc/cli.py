@@ -57,7 +57,8 @@ class _Commands(click.Group):
         return super().get_command(ctx, name)
 
     #: commands that leave by ``os._exit`` once their output is flushed, when run as the
-    #: console command (``main()``; CliRunner calls ``main.main``): the interpreter's shutdown
+    #: console command (``main()``, its arguments from ``sys.argv``; not ``main([...])`` from
+    #: Python, nor CliRunner, which calls ``main.main``): the interpreter's shutdown
     #: after the compiled engine is loaded (numba's and LLVM's objects freed one by one) took
     #: 0.35-0.5 s of a 1.6-2 s ``localize``, and they leave nothing (files are closed, no
     #: worker to stop) for it to do
@@ -69,10 +70,11 @@ class _Commands(click.Group):
         return name, cmd, rest
 
     def __call__(self, *args, **kwargs):
+        console = not args and kwargs.get("args") is None
         try:
             return self.main(*args, **kwargs)
         except SystemExit as exc:
-            if getattr(self, "_invoked", None) in self.QUICK_EXIT and isinstance(exc.code, (int, type(None))):
+            if console and getattr(self, "_invoked", None) in self.QUICK_EXIT and isinstance(exc.code, (int, type(None))):
                 try:
                     sys.stdout.flush()
                     sys.stderr.flush()
