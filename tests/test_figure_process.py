@@ -97,6 +97,27 @@ def test_a_process_that_fails_leaves_the_figure_to_this_one(tmp_path, monkeypatc
     np.testing.assert_array_equal(_pixels(path), _pixels(in_process_figure))
 
 
+def _hangs(fd):
+    import time
+
+    time.sleep(600)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_a_process_that_hangs_is_killed_and_the_figure_drawn_here(tmp_path, monkeypatch, in_process_figure, mode):
+    _mode(monkeypatch, mode)
+    monkeypatch.setattr(figure_process, "DRAW_TIMEOUT_S", 1.0)
+    if mode == "spawn":
+        monkeypatch.setattr(figure_process, "_command", lambda: [sys.executable, "-c", "import time; time.sleep(600)"])
+    else:  # the forked process runs this module's functions as they are now
+        monkeypatch.setattr(figure_process, "_answer", _hangs)
+    path = tmp_path / "after-the-timeout.png"
+    r = _localize("--plot", str(path))
+    assert r.exit_code in (0, 1), r.output
+    assert "Traceback" not in r.output
+    np.testing.assert_array_equal(_pixels(path), _pixels(in_process_figure))
+
+
 @pytest.mark.parametrize("mode", MODES)
 def test_a_figure_that_cannot_be_written_is_reported_with_its_file(tmp_path, monkeypatch, mode):
     _mode(monkeypatch, mode)

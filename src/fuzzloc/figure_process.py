@@ -43,6 +43,10 @@ __all__ = ["FigureProcess", "DPI"]
 #: the resolution of the localization figure (PNG)
 DPI = 130
 _OK = "ok"
+#: seconds the process has to answer once :meth:`FigureProcess.draw` starts sending; one that
+#: has not answered by then (hung: a fork can inherit a lock another thread held) is killed,
+#: and the parent draws the figure itself
+DRAW_TIMEOUT_S = 120.0
 
 
 def save_localization_figure(result, path, paving_depth, boxes=None):
@@ -239,6 +243,10 @@ class FigureProcess:
         if self._pid is None and self._proc is None:
             return False, None, None
         boxes, line = None, ""
+        # Killing a hung process ends its pipes: the writes and the read below then return.
+        watchdog = threading.Timer(DRAW_TIMEOUT_S, self._kill, (self._pid, self._proc))
+        watchdog.daemon = True
+        watchdog.start()
         try:
             with self._payload_stream() as stream:
                 # The result is written by a thread: a pipe holds 64 KB, and while the process
@@ -251,9 +259,23 @@ class FigureProcess:
                 line = answer.read().decode("utf-8", "replace").strip()
         except (OSError, pickle.PicklingError):
             pass
+        finally:
+            watchdog.cancel()
+            watchdog.join()  # a kill under way ends before the process is reaped
         if not self._finish() or not line:
             return False, None, boxes
         return True, (None if line == _OK else line), boxes
+
+    @staticmethod
+    def _kill(pid, proc):
+        """Kill the process (not yet reaped: :meth:`_finish` reaps it after the watchdog stops)."""
+        try:
+            if pid is not None:
+                os.kill(pid, signal.SIGKILL)
+            else:
+                proc.kill()
+        except OSError:  # it has just ended
+            pass
 
     def _payload_stream(self):
         if self._pid is None:
