@@ -77,6 +77,14 @@ def _dies_with_the_result(fd):
     os._exit(3)
 
 
+def _assert_drawn_here(path, in_process_figure):
+    """``localize --plot path`` ends well, without a traceback, with the in-process figure."""
+    r = _localize("--plot", str(path))
+    assert r.exit_code in (0, 1), r.output
+    assert "Traceback" not in r.output
+    np.testing.assert_array_equal(_pixels(path), _pixels(in_process_figure))
+
+
 @pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("when", ["before the result", "with the result"])
 def test_a_process_that_fails_leaves_the_figure_to_this_one(tmp_path, monkeypatch, in_process_figure, mode, when):
@@ -90,11 +98,7 @@ def test_a_process_that_fails_leaves_the_figure_to_this_one(tmp_path, monkeypatc
         monkeypatch.setattr(figure_process, "_prepare", _dies_before_the_result)
     else:
         monkeypatch.setattr(figure_process, "_answer", _dies_with_the_result)
-    path = tmp_path / "fallback.png"
-    r = _localize("--plot", str(path))
-    assert r.exit_code in (0, 1), r.output
-    assert "Traceback" not in r.output
-    np.testing.assert_array_equal(_pixels(path), _pixels(in_process_figure))
+    _assert_drawn_here(tmp_path / "fallback.png", in_process_figure)
 
 
 def _hangs(fd):
@@ -111,11 +115,7 @@ def test_a_process_that_hangs_is_killed_and_the_figure_drawn_here(tmp_path, monk
         monkeypatch.setattr(figure_process, "_command", lambda: [sys.executable, "-c", "import time; time.sleep(600)"])
     else:  # the forked process runs this module's functions as they are now
         monkeypatch.setattr(figure_process, "_answer", _hangs)
-    path = tmp_path / "after-the-timeout.png"
-    r = _localize("--plot", str(path))
-    assert r.exit_code in (0, 1), r.output
-    assert "Traceback" not in r.output
-    np.testing.assert_array_equal(_pixels(path), _pixels(in_process_figure))
+    _assert_drawn_here(tmp_path / "after-the-timeout.png", in_process_figure)
 
 
 @pytest.mark.parametrize("mode", MODES)
