@@ -5,6 +5,7 @@ print or write may be lost, and the exit status is the command's."""
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 import re
 import subprocess
@@ -56,3 +57,15 @@ def test_main_called_from_python_with_its_arguments_returns_by_systemexit():
             "    print('returned', exc.code)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert p.returncode == 0 and p.stdout.split() == ["returned", "0"], (p.stdout, p.stderr)
+
+
+@pytest.mark.parametrize("closed", [1, 2])
+def test_a_command_started_with_stdout_or_stderr_closed_ends_well(tmp_path, closed):
+    # Started with that descriptor closed (``>&-``), Python has None for the stream.
+    out = tmp_path / "r.json"
+    keep = {1: {"stderr": subprocess.PIPE}, 2: {"stdout": subprocess.PIPE}}[closed]
+    p = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "contract", EXAMPLE, "--levels", "0.2", "--out", str(out)],
+                       cwd=ROOT, preexec_fn=lambda: os.close(closed), **keep)
+    assert p.returncode == 0, p
+    assert b"Traceback" not in (p.stderr or p.stdout)
+    assert json.loads(out.read_text())["levels"] == [0.2]

@@ -76,8 +76,9 @@ class _Commands(click.Group):
         except SystemExit as exc:
             if console and getattr(self, "_invoked", None) in self.QUICK_EXIT and isinstance(exc.code, (int, type(None))):
                 try:
-                    sys.stdout.flush()
-                    sys.stderr.flush()
+                    for stream in (sys.stdout, sys.stderr):
+                        if stream is not None:  # None: started with that descriptor closed
+                            stream.flush()
                 except (OSError, ValueError):  # a closed pipe: the interpreter reports it as usual
                     raise exc from None
                 os._exit(exc.code or 0)
