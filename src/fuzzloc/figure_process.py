@@ -43,8 +43,8 @@ __all__ = ["FigureProcess", "DPI"]
 #: the resolution of the localization figure (PNG)
 DPI = 130
 _OK = "ok"
-#: seconds the process has to answer once :meth:`FigureProcess.draw` starts sending; one that
-#: has not answered by then (hung: a fork can inherit a lock another thread held) is killed,
+#: seconds the process has to answer once :meth:`FigureProcess.draw` has computed the boxes; one
+#: that has not answered by then (hung: a fork can inherit a lock another thread held) is killed,
 #: and the parent draws the figure itself
 DRAW_TIMEOUT_S = 120.0
 
@@ -223,7 +223,12 @@ class FigureProcess:
             # child uses none of them, nor any lock they may hold (numpy and matplotlib on
             # its one thread, then os._exit).
             warnings.simplefilter("ignore", DeprecationWarning)
-            pid = os.fork()
+            try:
+                pid = os.fork()
+            except OSError:  # the caller closes the parent's ends
+                os.close(payload_r)
+                os.close(answer_w)
+                raise
         if pid == 0:
             _forked_child(payload_r, answer_w, (self._payload_w, self._answer_r))
         os.close(payload_r)
@@ -242,26 +247,29 @@ class FigureProcess:
 
         if self._pid is None and self._proc is None:
             return False, None, None
-        boxes, line = None, ""
-        # Killing a hung process ends its pipes: the writes and the read below then return.
-        watchdog = threading.Timer(DRAW_TIMEOUT_S, self._kill, (self._pid, self._proc))
-        watchdog.daemon = True
-        watchdog.start()
+        boxes, line, watchdog = None, "", None
         try:
             with self._payload_stream() as stream:
                 # The result is written by a thread: a pipe holds 64 KB, and while the process
                 # still imports, a larger result would keep this one from computing the boxes.
                 sent = _Writer(stream, _message((result, str(path))))
                 boxes = region_boxes(result, None, paving_depth)
+                # From here the process has DRAW_TIMEOUT_S to take both messages and answer (the
+                # pavings above are this process's time, however long): killing a hung one ends
+                # its pipes, so the writes and the read below return.
+                watchdog = threading.Timer(DRAW_TIMEOUT_S, self._kill, (self._pid, self._proc))
+                watchdog.daemon = True
+                watchdog.start()
                 sent.join()
                 stream.write(_message(boxes))
             with self._answer_stream() as answer:
                 line = answer.read().decode("utf-8", "replace").strip()
-        except (OSError, pickle.PicklingError):
+        except Exception:  # noqa: BLE001 - the process failed, or the result would not pickle: drawn here
             pass
         finally:
-            watchdog.cancel()
-            watchdog.join()  # a kill under way ends before the process is reaped
+            if watchdog is not None:
+                watchdog.cancel()
+                watchdog.join()  # a kill under way ends before the process is reaped
         if not self._finish() or not line:
             return False, None, boxes
         return True, (None if line == _OK else line), boxes
