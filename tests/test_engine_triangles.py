@@ -71,3 +71,30 @@ def test_one_pose_row_per_unordered_pair_only_where_pair_relations_tie_both_dire
     # Bearings are measured from each robot's own heading: no pair relation ties β_ij to β_ji.
     br = ("bearing", "distance")
     assert _pose_rows(("br", "dist", "brdist"), br, br, pairs) == E
+
+
+def _pose_widths(sc, levels, one_way, monkeypatch):
+    from fuzzloc.solve import localize
+
+    monkeypatch.setattr(P, "_one_way_poses", P._one_way_poses if one_way else (lambda *a: False))
+    P._CACHE.clear()  # the tables are cached by structure, which does not name this choice
+    r = localize(sc, levels=levels, rtol=1e-9)
+    X, Y = r.poses["x"].cuts, r.poses["y"].cuts
+    return r, np.nansum((X.hi - X.lo) + (Y.hi - Y.lo), axis=(1,))
+
+
+@pytest.mark.parametrize("seed, n, sensing_range, drop", [(1, 8, None, 0.3), (3, 12, None, 0.5), (2, 40, 35.0, 0.3)])
+def test_one_way_pose_relations_reach_the_two_way_fixed_point(monkeypatch, seed, n, sensing_range, drop):
+    # Groups measured one way only on many pairs (drop): the relation of (j, i) left out, the
+    # result still holds the truth and is no wider than with both directions contracted.
+    from fuzzloc.simulate import simulate
+
+    sc = simulate(n, seed=seed, measure=("azimuth", "distance"), sensing_range=sensing_range, drop=drop)
+    levels = [0.2, 0.5, 0.8]
+    one, w1 = _pose_widths(sc, levels, True, monkeypatch)
+    two, w2 = _pose_widths(sc, levels, False, monkeypatch)
+    P._CACHE.clear()
+    assert list(one.status) == list(two.status)
+    assert (one.truth_kept() == two.truth_kept()).all() and one.truth_kept()[:2].all()
+    ok = np.array(one.status) == "ok"
+    assert (w1[ok] <= w2[ok] * (1 + 1e-7) + 1e-12).all(), (w1, w2)
