@@ -237,9 +237,11 @@ def main(argv):
     ap.add_argument("max_sweeps", type=int, nargs="?", default=200, help="per level")
     ap.add_argument("--centered", action="store_true", help="CtcInverse with Codac's centered form")
     ap.add_argument("--save", help="write the contracted cuts lo, hi (L, 2, n, n) to this .npz")
+    ap.add_argument("--repeat", type=int, default=1, help="solve this many times, each from the same cuts; the best time is kept")
     a = ap.parse_args(argv)
     case = setup(a.n)  # before import codac: fuzzloc's own rounding
-    res = solve(case, a.max_sweeps, a.centered)
+    runs = [solve(case, a.max_sweeps, a.centered) for _ in range(max(a.repeat, 1))]
+    res = min(runs, key=lambda r: r["seconds"])
     inside = truth_kept(case, res["lo"], res["hi"])
     if a.save:
         np.savez(a.save, lo=res["lo"], hi=res["hi"], levels=case["levels"])
@@ -248,6 +250,7 @@ def main(argv):
         "levels": len(case["levels"]),
         "centered_form": a.centered,
         "seconds": res["seconds"],
+        "repeat": len(runs),
         "build_seconds": res["build_seconds"],
         "sweeps": res["sweeps"],
         "converged": all(res["converged"]),

@@ -9,12 +9,16 @@ after two sweeps in a row that move no bound by more than 1e-4. fuzzloc contract
 instances stacked in one ``CtcCartProd`` over local copies) solves each level separately. Each side runs in its own process: ``import codac`` switches its
 process to upward rounding for good, so this module never imports it.
 
-fuzzloc's time is that of its second ``contract`` call in its process (the first, timed too,
-loads the compiled engine from numba's cache and sets up its thread pool); the numpy
-reference engine (``engine="reference"``) is timed the same way, as the "before".
+Each side's time is the best of ``REPEATS[n]`` runs in its process (3 for n = 4 and 14, 1 for
+n = 50, where Codac takes minutes): for fuzzloc, ``contract`` calls after a first one (timed
+too: it loads the compiled engine from numba's cache and sets up its thread pool); for Codac,
+its whole solve (building its contractors, then every level) again from the same initial
+cuts. The numpy reference engine (``engine="reference"``) is timed as fuzzloc is, as the
+"before". Other jobs on a shared machine only ever slow a run down, so the best run is the
+one they disturbed least.
 
 Usage: ``python -m bench.codac_compare`` prints the markdown table;
-``python -m bench.codac_compare fuzzloc N MAX_SWEEPS PATH [ENGINE]`` is the fuzzloc side of one case.
+``python -m bench.codac_compare fuzzloc N MAX_SWEEPS PATH [ENGINE [REPEAT]]`` is the fuzzloc side of one case.
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ from .common import markdown_table, run_case, total_width
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CASES = (4, 14, 50)
 LEVELS = 10
+#: runs of each side per case, the best kept (one for cases not named)
+REPEATS = {4: 3, 14: 3, 50: 1}
 
 
 def available() -> bool:
@@ -40,9 +46,9 @@ def available() -> bool:
     return importlib.util.find_spec("codac") is not None
 
 
-def fuzzloc_case(n, max_sweeps, save, engine="compiled"):
-    """The fuzzloc side of one case (in its own process): timing (first and second call),
-    widths, truth; cuts saved to ``save``."""
+def fuzzloc_case(n, max_sweeps, save, engine="compiled", repeat=1):
+    """The fuzzloc side of one case (in its own process): timing (the first call, and the best
+    of ``repeat`` calls after it), widths, truth; cuts saved to ``save``."""
     import fuzzloc
     from fuzzloc.simulate import simulate, truth_contained
 
@@ -55,10 +61,12 @@ def fuzzloc_case(n, max_sweeps, save, engine="compiled"):
     t0 = time.perf_counter()
     call()
     first = time.perf_counter() - t0
-    with EngineStats() as es:
-        t0 = time.perf_counter()
-        res = call()
-        seconds = time.perf_counter() - t0
+    seconds = float("inf")
+    for _ in range(int(repeat)):
+        with EngineStats() as es:
+            t0 = time.perf_counter()
+            res = call()
+            seconds = min(seconds, time.perf_counter() - t0)
     lo = np.stack([res.matrices[m].cuts.lo for m in ("azimuth", "distance")], axis=1)
     hi = np.stack([res.matrices[m].cuts.hi for m in ("azimuth", "distance")], axis=1)
     np.savez(save, lo=lo, hi=hi, levels=levels)
@@ -101,11 +109,13 @@ def run(cases=CASES, max_sweeps=200, centered=False):
         for n in cases:
             print(f"  fuzzloc vs codac n={n} ...", flush=True)
             fz_path, cd_path = f"{tmp}/fuzzloc-{n}.npz", f"{tmp}/codac-{n}.npz"
-            fz = run_case(["bench.codac_compare", "fuzzloc", str(n), str(max_sweeps), fz_path], cwd=ROOT)
-            ref = run_case(["bench.codac_compare", "fuzzloc", str(n), str(max_sweeps), f"{tmp}/ref-{n}.npz", "reference"], cwd=ROOT)
-            cd = run_case(["bench.codac_case", str(n), str(max_sweeps), "--save", cd_path] + (["--centered"] if centered else []), cwd=ROOT)
+            k = str(REPEATS.get(n, 1))
+            fz = run_case(["bench.codac_compare", "fuzzloc", str(n), str(max_sweeps), fz_path, "compiled", k], cwd=ROOT)
+            ref = run_case(["bench.codac_compare", "fuzzloc", str(n), str(max_sweeps), f"{tmp}/ref-{n}.npz", "reference", k], cwd=ROOT)
+            cd = run_case(["bench.codac_case", str(n), str(max_sweeps), "--save", cd_path, "--repeat", k]
+                          + (["--centered"] if centered else []), cwd=ROOT)
             rows.append({
-                "n": n,
+                "n": n, "repeat": int(k),
                 "fuzzloc_s": fz["seconds"], "fuzzloc_first_s": fz["first_call_s"], "reference_s": ref["seconds"],
                 "codac_s": cd["seconds"], "codac_build_s": cd["build_seconds"],
                 "time_ratio": cd["seconds"] / fz["seconds"], "time_ratio_first": cd["seconds"] / fz["first_call_s"],
@@ -142,6 +152,6 @@ def markdown(rows) -> str:
 if __name__ == "__main__":
     if sys.argv[1:2] == ["fuzzloc"]:
         n, max_sweeps, save = int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-        print(json.dumps(fuzzloc_case(n, max_sweeps, save, *sys.argv[5:6])))
+        print(json.dumps(fuzzloc_case(n, max_sweeps, save, *sys.argv[5:7])))
     else:
         print(markdown(run()))
