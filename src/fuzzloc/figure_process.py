@@ -186,6 +186,7 @@ class _Writer(threading.Thread):
     def run(self):
         try:
             self._stream.write(self._data)
+            self._stream.flush()  # a small result would wait in the buffer for the boxes
         except OSError as exc:  # the process has ended (it failed): the caller draws
             self._error = exc
 
