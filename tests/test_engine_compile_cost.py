@@ -27,13 +27,15 @@ def test_units_group_the_instances_of_each_id():
     assert [meas[order[ptr[u]:ptr[u + 1]]].tolist() for u in range(len(ptr) - 1)] == units
 
 
-def test_pair_is_searchsorted_membership():
-    from fuzzloc.engine.scatter import _pair
+def test_find_sorted_is_searchsorted_membership():
+    from fuzzloc.engine.search import find_sorted
 
     rng = np.random.default_rng(3)
     for size in (0, 1, 2, 7, 40):
         flat = np.unique(rng.integers(0, 60, size)).astype(np.int64)
-        for key in range(-2, 64):
-            e = int(np.searchsorted(flat, key))
-            want = e if e < len(flat) and flat[e] == key else -1
-            assert _pair(flat, np.int64(key)) == want
+        for start, end in ((0, len(flat)), (len(flat) // 3, len(flat) - len(flat) // 4)):
+            part = flat[start:end]
+            for key in range(-2, 64):
+                e = int(np.searchsorted(part, key))
+                want = start + e if e < len(part) and part[e] == key else -1
+                assert find_sorted(flat, start, end, np.int64(key)) == want

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from ..fuzzy.gauss_kernel import entry_cut, in_range, level_splits
+from .search import find_sorted
 
 __all__ = ["scatter_entries", "scatter_gauss", "first_wide"]
 
@@ -33,7 +34,7 @@ def scatter_entries(lo, hi, measured, c_lo, c_hi, starts, rows, ei, ej, n, flat,
     for g in range(rows.shape[0]):
         k = rows[g]
         for m in range(starts[g], starts[g + 1]):
-            e = _pair(flat, ei[m] * n + ej[m])
+            e = find_sorted(flat, 0, flat.shape[0], ei[m] * n + ej[m])
             if e < 0:  # not a stored pair (the generic matrix's diagonal)
                 continue
             for l in range(L):
@@ -60,7 +61,7 @@ def scatter_gauss(lo, hi, measured, family, gfn, params, starts, rows, ei, ej, n
     for g in range(rows.shape[0]):
         k = rows[g]
         for m in range(starts[g], starts[g + 1]):
-            e = _pair(flat, ei[m] * n + ej[m])
+            e = find_sorted(flat, 0, flat.shape[0], ei[m] * n + ej[m])
             if e < 0:
                 continue
             a, s1, s2 = params[m, 0], params[m, 1], params[m, 2]
@@ -69,20 +70,6 @@ def scatter_gauss(lo, hi, measured, family, gfn, params, starts, rows, ei, ej, n
             measured[k, e] = True
     _nonnegative(lo, hi, distance)
     return True
-
-
-@njit(cache=True, error_model="numpy")
-def _pair(flat, key):
-    """The index of ``key`` among the sorted keys ``flat``, ``-1`` where absent (as :meth:`Pairs.find`).
-    A binary search of its own: numba's ``np.searchsorted`` compiles seven functions of its own."""
-    a, b = 0, flat.shape[0]
-    while a < b:  # the first index whose key is >= key (searchsorted's side "left")
-        mid = (a + b) >> 1
-        if flat[mid] < key:
-            a = mid + 1
-        else:
-            b = mid
-    return a if a < flat.shape[0] and flat[a] == key else -1
 
 
 @njit(cache=True, error_model="numpy")

@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .search import find_sorted
+
 __all__ = ["ROLES", "ALL", "I_LT_J", "I_LT_K", "I_LT_J_LT_K", "I_LT_J_AND_K", "triple_roles"]
 
 #: the roles of a triple's entries, the columns of :func:`triple_roles`
@@ -43,27 +45,14 @@ def _rows(ei, n):
 
 
 @njit(cache=True, error_model="numpy")
-def _find(ej, start, end, k):
-    """The position of ``k`` among the sorted ``ej[start:end]``, -1 if absent."""
-    lo, hi = start, end
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if ej[mid] < k:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo if lo < end and ej[lo] == k else -1
-
-
-@njit(cache=True, error_model="numpy")
 def _kept(keep, i, j, k):
-    if keep == 1:
+    if keep == I_LT_J:
         return i < j
-    if keep == 2:
+    if keep == I_LT_K:
         return i < k
-    if keep == 3:
+    if keep == I_LT_J_LT_K:
         return i < j and j < k
-    if keep == 4:
+    if keep == I_LT_J_AND_K:
         return i < j and i < k
     return True
 
@@ -79,7 +68,7 @@ def _walk(ei, ej, rev, row, keep, out):
             k = ej[ik]
             if k == j or not _kept(keep, i, j, k):
                 continue
-            jk = _find(ej, row[j], row[j + 1], k)
+            jk = find_sorted(ej, row[j], row[j + 1], k)
             if jk < 0:
                 continue
             if fill:
