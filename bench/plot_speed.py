@@ -84,7 +84,6 @@ import json, sys, time
 import numpy as np
 import fuzzloc
 import fuzzloc.plot as P
-from fuzzloc.figure_process import DPI
 res = fuzzloc.localize(fuzzloc.load_scenario("examples/paper-example-4.json"), levels=(0.2, 0.4, 0.6, 0.8, 1.0))
 t = {{}}
 t0 = time.perf_counter()
@@ -100,7 +99,7 @@ t0 = time.perf_counter()
 fig = P.add_regions(frame, boxes)
 t["its regions and legend"] = time.perf_counter() - t0
 t0 = time.perf_counter()
-fig.savefig(sys.argv[1], dpi=DPI, **P.save_options(sys.argv[1]))
+assert P.write_figure(fig, sys.argv[1]) is None
 t["savefig (draw, PNG)"] = time.perf_counter() - t0
 t["boxes"] = len(boxes[0])
 print(json.dumps(t))
@@ -131,7 +130,7 @@ wrap(fp, "_prepare", "figure", "forked", "matplotlib imported")
 wrap(P, "localization_frame", "figure", "result received", "frame built")
 wrap(P, "lay_out", "figure", None, "texts laid out (waiting for the boxes)")
 wrap(P, "add_regions", "figure", "boxes received", "regions added")
-wrap(fp, "_save", "figure", None, "figure saved")
+wrap(P, "write_figure", "figure", None, "figure saved")
 wrap(P, "region_boxes", "command", "result sent, pavings start", "pavings end")
 wrap(fp.FigureProcess, "_finish", "command", None, "figure process ended")
 import fuzzloc.solve as S

@@ -174,7 +174,7 @@ def test_laying_the_texts_out_first_changes_no_pixel(tmp_path):
     for first in (False, True):
         frame = plot.localization_frame(res)
         if first:
-            plot.lay_out(frame, figure_process.DPI)
+            plot.lay_out(frame, plot.DPI)
         paths.append(tmp_path / f"{first}.png")
-        assert figure_process._save(plot.add_regions(frame, boxes), paths[-1]) is None
+        assert plot.write_figure(plot.add_regions(frame, boxes), paths[-1]) is None
     np.testing.assert_array_equal(_pixels(paths[0]), _pixels(paths[1]))

@@ -249,8 +249,7 @@ def _save_plot(res, plot_path, paving_depth, figure=None):
 @click.option("--paving-depth", default=0, show_default=True, type=click.IntRange(0, 14))
 def plot_cmd(result, out_path, scenario, entry, paving_depth):
     """Draw a result file: the localized group, or one matrix entry's membership (--entry)."""
-    from .figure_process import DPI
-    from .plot import membership_figure
+    from .plot import membership_figure, write_figure
     from .result import Result
 
     try:
@@ -279,10 +278,9 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
         c = res.entry(name, i, j)  # full or pair form
         fig = membership_figure([(f"{name}[{i}][{j}] contracted", res.levels, c.lo, c.hi, {"color": "tab:red"})],
                                 xlabel=name)
-        try:
-            fig.savefig(out_path, dpi=DPI)
-        except (OSError, ValueError) as exc:
-            _fail(f"{out_path}: cannot write the figure ({exc})")
+        error = write_figure(fig, out_path)
+        if error:
+            _fail(f"{out_path}: {error}")
     else:
         if not res.poses:
             _fail(f"{result}: the result has no poses (make it with 'fuzzloc localize')")

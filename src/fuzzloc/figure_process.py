@@ -38,10 +38,8 @@ import sys
 import threading
 import warnings
 
-__all__ = ["FigureProcess", "DPI"]
+__all__ = ["FigureProcess"]
 
-#: the resolution of the localization figure (PNG)
-DPI = 130
 _OK = "ok"
 #: seconds the process has to answer once :meth:`FigureProcess.draw` has computed the boxes; one
 #: that has not answered by then (hung: a fork can inherit a lock another thread held) is killed,
@@ -53,20 +51,10 @@ def save_localization_figure(result, path, paving_depth, boxes=None):
     """Draw ``result``'s localization figure and save it to ``path``; ``None``, or the
     reason the file could not be written. ``boxes``: its regions, if computed already
     (:func:`fuzzloc.plot.region_boxes`)."""
-    from .plot import add_regions, localization_frame, region_boxes
+    from .plot import add_regions, localization_frame, region_boxes, write_figure
 
     frame = localization_frame(result)
-    return _save(add_regions(frame, region_boxes(result, None, paving_depth) if boxes is None else boxes), path)
-
-
-def _save(fig, path):
-    from .plot import save_options
-
-    try:
-        fig.savefig(path, dpi=DPI, **save_options(path))
-    except (OSError, ValueError) as exc:
-        return f"cannot write the figure ({exc})"
-    return None
+    return write_figure(add_regions(frame, region_boxes(result, None, paving_depth) if boxes is None else boxes), path)
 
 
 def _command():
@@ -142,7 +130,7 @@ def _arrived(fd):
 def _answer(fd):
     """Draw the result read from ``fd`` (then its regions' boxes, in a second message); the
     line to answer, or ``None`` for none (the parent stopped before it had a result)."""
-    from .plot import add_regions, lay_out, localization_frame
+    from .plot import DPI, add_regions, lay_out, localization_frame, write_figure
 
     first = _receive(fd)
     if first is None:
@@ -154,7 +142,7 @@ def _answer(fd):
     boxes = _receive(fd)
     if boxes is None:
         raise EOFError("the parent ended before the boxes")
-    return (_save(add_regions(frame, boxes), path) or _OK) + "\n"
+    return (write_figure(add_regions(frame, boxes), path) or _OK) + "\n"
 
 
 def _forked_child(payload_fd, answer_fd, parent_fds):

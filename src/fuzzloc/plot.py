@@ -10,12 +10,15 @@ from .names import POSE_KEYS
 from .poses import gauge_robots
 from .regions import pavings
 
-__all__ = ["membership_axes", "membership_figure", "save_figure", "save_options"]
+__all__ = ["membership_axes", "membership_figure", "save_figure", "save_options", "write_figure", "DPI"]
 
 #: what the figures of this module import from matplotlib (never pyplot; ``figure_process`` imports them first)
 _MODULES = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotlib.collections", "matplotlib.patches",
             "matplotlib.colors", "matplotlib.cm")
 
+
+#: the resolution of the figure files (PNG)
+DPI = 130
 
 #: zlib level of the PNG files of :func:`save_options`: level 1 encodes the localization figure
 #: (910 x 806 pixels) in 0.04 s against 0.065 s at PIL's default 6, for a file 20 % larger
@@ -25,6 +28,16 @@ _PNG_LEVEL = 1
 def save_options(path):
     """Keyword arguments of ``savefig`` for ``path``: a faster zlib level for a PNG file."""
     return {"pil_kwargs": {"compress_level": _PNG_LEVEL}} if str(path).lower().endswith(".png") else {}
+
+
+def write_figure(fig, path):
+    """Save ``fig`` to ``path`` (at :data:`DPI`, :func:`save_options`); ``None``, or the reason the
+    file could not be written."""
+    try:
+        fig.savefig(path, dpi=DPI, **save_options(path))
+    except (OSError, ValueError) as exc:
+        return f"cannot write the figure ({exc})"
+    return None
 
 
 def _figure(figsize, **kw):
@@ -89,7 +102,7 @@ def save_figure(fig, path_stem):
     """Save as ``path_stem.png`` and ``path_stem.svg``; returns the two paths."""
     paths = [f"{path_stem}.png", f"{path_stem}.svg"]
     for p in paths:
-        fig.savefig(p, dpi=130)
+        fig.savefig(p, dpi=DPI)
     if fig.canvas.manager is not None:  # a pyplot figure: let pyplot forget it
         import matplotlib.pyplot as plt
 
