@@ -27,8 +27,7 @@ def _count(lo, hi, p, rtol, made, moved) -> bool:
     queue, inq, state = p.start(1)
     status = _run_level(lo, hi, lo.copy(), hi.copy(), queue[0], inq[0], state[0], p.block_kind, p.block_start,
                         p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst, rtol, np.iinfo(np.int64).max,
-                        np.zeros(p.instances, np.int32), 0, 0, True, made, moved, p.inc_sides,
-                        p.low_start)
+                        np.zeros(p.instances, np.int32), 0, 0, True, made, moved, p.inc_sides)
     return status != EMPTY
 
 

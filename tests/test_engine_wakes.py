@@ -79,15 +79,3 @@ def test_one_sided_wakes_reach_the_same_fixed_point_with_fewer_contractions():
     assert c1 < c2
     assert abs(w1 - w2) <= 1e-9 * w2
 
-
-def test_the_pose_relations_wait_in_a_second_ring_and_reach_the_same_fixed_point():
-    import dataclasses
-
-    p, box = _problem(n=10, seed=4, poses=True)
-    N = p.instances
-    assert p.block_kind[-1] == K.POSE and p.low_start == p.block_start[-2] < N
-    queue, inq, state = p.start(2)
-    assert (state[:, [0, 1, 4, 5]] == [0, p.low_start, p.low_start, N - p.low_start]).all()
-    fifo = dataclasses.replace(p, low_start=N)  # one ring: every relation in one FIFO queue
-    (w1, _), (w2, _) = _fixed_point(p, box), _fixed_point(fifo, box)
-    assert abs(w1 - w2) <= 1e-9 * w2

@@ -61,9 +61,6 @@ class Problem:
     #: int64 (V, 2): where each variable's instances that its lower bound alone can narrow end and
     #: those that its upper bound alone can narrow start (see :func:`_incidence_by_side`)
     inc_sides: np.ndarray | None = None
-    #: the first instance of the pose relations (the last block), taken after every other relation
-    #: is at rest (the propagation's second ring); the instance count where there are none
-    low_start: int = -1
     _starts: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # L -> start templates
 
     @property
@@ -72,19 +69,16 @@ class Problem:
 
     def start(self, L: int):
         """The start of a propagation over ``L`` levels, new arrays: the queue ``(L, N)`` (every instance,
-        in order), its in-queue flags (all set) and the state ``(L, 6)``: the first ring's head 0 and
-        count ``low_start``, no contraction, status 0, the second ring's head ``low_start`` and count
-        ``N - low_start``. Copies of templates remembered per ``L`` for small problems (a campaign or a
-        track contracts many groups of one structure)."""
+        in order), its in-queue flags (all set) and the state ``(L, 4)``: head 0, count ``N``, no
+        contraction, status 0. Copies of templates remembered per ``L`` for small problems (a campaign
+        or a track contracts many groups of one structure)."""
         t = self._starts.get(L)
         if t is None:
             N = self.instances
-            split = self.low_start if 0 <= self.low_start <= N else N
             queue = np.empty((L, N), dtype=np.int32)
             queue[...] = np.arange(N, dtype=np.int32)
-            state = np.zeros((L, 6), dtype=np.int64)
-            state[:, 1] = state[:, 4] = split
-            state[:, 5] = N - split
+            state = np.zeros((L, 4), dtype=np.int64)
+            state[:, 1] = N
             t = (queue, np.ones((L, N), dtype=np.uint8), state)
             if L * N > _START_CACHED:
                 return t
@@ -268,8 +262,7 @@ def _assemble(names, offsets, blocks, order=None, sides=False) -> Problem:
         args = instance_order(block_start, arity, argbase, np.where(args >= 0, new[np.maximum(args, 0)], args))
     ptr, inst, by_side = _incidence_by_side(V, kinds, block_start, arity, argbase, args, K.TRI if sides else -1)
     by_side = by_side if sides else None
-    low = block_start[-2] if len(blocks) and kinds[-1] == K.POSE else block_start[-1]
-    return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst, order, by_side, int(low))
+    return Problem(tuple(names), offsets, kinds, block_start, arity, argbase, args, ptr, inst, order, by_side)
 
 
 def _incidence(V, block_start, arity, argbase, args):

@@ -54,36 +54,11 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
     return (lo1 - lo0) > tol or (hi0 - hi1) > tol or (lo1 != lo1 and lo0 == lo0)
 
 
-# inlined into its caller's code by numba
-@njit(cache=True, error_model="numpy", inline="always")
-def _push(queue, h0, c0, h1, c1, w, split):
-    """Queue instance ``w`` at the tail of its ring: ``queue[:split]`` (head ``h0``, count ``c0``) for
-    ``w < split``, ``queue[split:]`` (``h1``, ``c1``) for the others; returns the new counts (the
-    ring's state in scalars, which the compiled loop keeps in registers)."""
-    if w < split:
-        tail = h0 + c0
-        queue[tail - split if tail >= split else tail] = w
-        return c0 + 1, c1
-    tail = h1 + c1
-    queue[tail - (queue.shape[0] - split) if tail >= queue.shape[0] else tail] = w
-    return c0, c1 + 1
-
-
-# inlined into its caller's code by numba
-@njit(cache=True, error_model="numpy", inline="always")
-def _pop(queue, h0, c0, h1, c1, split):
-    """The instance at the head of the first ring (:func:`_push`), or of the second if the first is
-    empty, and the rings' new heads and counts."""
-    if c0 > 0:
-        return queue[h0], (h0 + 1 if h0 + 1 < split else 0), c0 - 1, h1, c1
-    return queue[h1], h0, c0, (h1 + 1 if h1 + 1 < queue.shape[0] else split), c1 - 1
-
-
 # inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
 @njit(cache=True, error_model="numpy", inline="always")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
                args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None, made=None, moved=None,
-               sides=None, split=None):
+               sides=None):
     """Contract one level until its queue is empty, an instance is empty, or ``budget``
     contractions; ``state`` = [head, count, contractions, status]. A variable that moved wakes
     only the instances ``w`` with ``step_lo <= inst_step[w] <= step_hi`` (a window of time steps
@@ -94,19 +69,17 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     the relation kinds), each contraction is counted in ``made`` and, when it moved a variable
     beyond the tolerance, in ``moved`` (a diagnostic: ``bench/wakeups.py``). Given ``sides``
     (``Problem.inc_sides``), a variable whose bound moved on one side only wakes the instances that
-    a change of that side can narrow (the incidence grouped so by ``problem._incidence_by_side``).
-    Given ``split`` (``Problem.low_start``), the instances from ``split`` on wait in a second ring
-    (``state[4]`` head, ``state[5]`` count), taken only when the first is empty."""
+    a change of that side can narrow (the incidence grouped so by ``problem._incidence_by_side``)."""
     N = queue.shape[0]
     # The kernels get views without reference counts: no atomic counter per call (borrow.py).
     lo, hi, args = borrowed(lo), borrowed(hi), borrowed(args)
-    S, h0, c0, h1, c1 = N, state[0], state[1], N, 0
-    if split is not None:
-        S, h1, c1 = split, state[4], state[5]
+    head, count = state[0], state[1]
     done = 0
     status = RUNNING
-    while c0 + c1 > 0 and done < budget:
-        t, h0, c0, h1, c1 = _pop(queue, h0, c0, h1, c1, S)
+    while count > 0 and done < budget:
+        t = queue[head]
+        head = head + 1 if head + 1 < N else 0
+        count -= 1
         inq[t] = 0
         b = 0
         while t >= block_start[b + 1]:
@@ -141,14 +114,14 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
                 w = inc_inst[p]
                 if inq[w] == 0 and (still is not None or step_lo <= inst_step[w] <= step_hi):
                     inq[w] = 1
-                    c0, c1 = _push(queue, h0, c0, h1, c1, w, S)
+                    tail = head + count  # the ring's tail (its state in scalars, kept in registers)
+                    queue[tail - N if tail >= N else tail] = w
+                    count += 1
         if moved is not None:
             moved[block_kind[b]] += any_moved
-    if status == RUNNING and c0 + c1 == 0:
+    if status == RUNNING and count == 0:
         status = DONE
-    state[0], state[1] = h0, c0
-    if split is not None:
-        state[4], state[5] = h1, c1
+    state[0], state[1] = head, count
     state[2] += done
     state[3] = status
     return status
@@ -156,7 +129,7 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides, split):
+                block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides):
     """Contract the ``levels`` one after the other (without the GIL: threads run other levels),
     each until its fixed point, an empty instance or ``budget`` more contractions."""
     for idx in range(levels.shape[0]):
@@ -164,7 +137,7 @@ def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind,
         if state[l, 3] == RUNNING:
             _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
                        block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0, True,
-                       sides=inc_sides, split=split)
+                       sides=inc_sides)
 
 
 class Propagation:
@@ -200,7 +173,6 @@ class Propagation:
         self.base_lo, self.base_hi = lo.copy(), hi.copy()
         self.queue, self.inq, self.state = problem.start(L)  # every instance queued, in order
         self.inst_step = np.zeros(N, dtype=np.int32)
-        self.split = problem.low_start if 0 <= problem.low_start <= N else N  # the pose relations' ring
         # tables built without the sides (every instance woken by either bound)
         self.inc_sides = problem.inc_sides if problem.inc_sides is not None else np.stack(
             (problem.inc_ptr[:-1], problem.inc_ptr[1:]), axis=1)
@@ -248,7 +220,7 @@ class Propagation:
             before = int(self.state[rows, 2].sum())
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                        self.rtol, int(budget), self.inst_step, self.inc_sides, self.split)
+                        self.rtol, int(budget), self.inst_step, self.inc_sides)
             self.thread_contractions[worker] += int(self.state[rows, 2].sum()) - before
 
         if threads <= 1:
