@@ -202,8 +202,9 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ScenarioError(source, "n", f"must be a positive integer, got {n!r}")
     name = data.get("name", "")
-    if not isinstance(name, str):
-        raise ScenarioError(source, "name", f"must be a string, got {_kind(name)}")
+    for key, kind in (("name", str), ("source", str), ("description", str), ("meta", dict)):
+        if key in data and not isinstance(data[key], kind):  # kept and written back: never silently of another type
+            raise ScenarioError(source, key, f"must be {'a string' if kind is str else 'an object'}, got {_kind(data[key])}")
     entries = {}
     for key in MATRIX_KEYS:
         if data.get(key) is not None:
@@ -505,7 +506,10 @@ def _number(p, where, source, allow_inf=False, unbounded=None):
 
 
 def _finite(p, where, source):
-    p = float(p)
+    try:
+        p = float(p)
+    except OverflowError:  # an integer beyond the largest float
+        raise ScenarioError(source, where, "an integer beyond the largest float (1.8e308) is not a finite number") from None
     if not math.isfinite(p):
         raise ScenarioError(source, where, f"{p} is not a finite number")
     return p

@@ -229,6 +229,8 @@ class _Validator:
     def _real(self, x, key, check, what):
         if isinstance(x, bool) or not isinstance(x, (int, float)):
             self.fail(key, f"expected a number {what}, got {x!r}")
+        if isinstance(x, int) and abs(x) > sys.float_info.max:  # float(x) would overflow
+            self.fail(key, f"an integer beyond the largest float (1.8e308) is not {what}")
         if not (math.isfinite(x) and check(float(x))):
             self.fail(key, f"{x!r} is not {what}")
         return float(x)

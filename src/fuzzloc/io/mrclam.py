@@ -85,6 +85,9 @@ def import_mrclam(dataset_dir, start, duration, error_model: MrclamErrorModel | 
     if not odometry and not measurements:
         raise ScenarioError(where, "start, duration", f"the window [{start:g}, {start + duration:g}] s "
                             "holds neither odometry nor measurements")
+    if (we - ws) * truth_rate > MAX_TRUTH_ROWS:  # the grid is built whole: refuse it before, not as a MemoryError
+        raise ScenarioError(where, "duration, truth_rate", f"{duration:g} s of truth at {truth_rate:g} Hz is "
+                            f"{(we - ws) * truth_rate:.3g} rows, more than {MAX_TRUTH_ROWS:.0e}")
     truth, truth_dropped = _truth(ds, ws, we, truth_rate)
     out = {
         "format": FORMAT,
@@ -159,6 +162,10 @@ def _landmarks(ds: MrclamDataset, model):
     for x, y, sx, sy in ds.landmarks.tolist():
         out.append({key: ({"tfn": [p - k * s, p, p + k * s]} if k * s > 0 else p) for key, p, s in (("x", x, sx), ("y", y, sy))})
     return out
+
+
+#: the most rows of the resampled ground truth an import builds (5 robots, 3 numbers each)
+MAX_TRUTH_ROWS = 10**7
 
 
 def _truth(ds: MrclamDataset, ws, we, rate):

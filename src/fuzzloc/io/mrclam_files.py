@@ -95,11 +95,18 @@ def _table(directory, stem, kind) -> np.ndarray:
     return a
 
 
+def _integers(column):
+    """A column of indices as int64; a number that is no index (a fraction, or beyond int64,
+    which the cast would turn into garbage with a warning) becomes -1."""
+    whole = (column == np.floor(column)) & (np.abs(column) < 2.0**62)
+    return np.where(whole, column, -1).astype(np.int64)
+
+
 def _subjects(directory):
     """Barcode -> subject index (0-based: robots 0-4, landmarks 5-19) as a lookup array."""
     path = _path(directory, "Barcodes")
     b = _table(directory, "Barcodes", "Barcodes")
-    subj, code = b[:, 0].astype(np.int64), b[:, 1].astype(np.int64)
+    subj, code = _integers(b[:, 0]), _integers(b[:, 1])
     if set(subj.tolist()) != set(range(1, 21)) or len(subj) != 20 or code.min() < 0 or len(set(code.tolist())) != 20:
         raise ScenarioError(path, None, "expected subjects 1..20, each with its own non-negative barcode")
     lookup = np.full(int(code.max()) + 1, -1, dtype=np.int64)
@@ -121,7 +128,7 @@ def _measurements(directory, lookup):
     rows, unknown, own = [], [], []
     for r in range(ROBOTS):
         m = _table(directory, f"Robot{r + 1}_Measurement", "Measurement")
-        code = m[:, 1].astype(np.int64)
+        code = _integers(m[:, 1])
         known = (code >= 0) & (code < len(lookup)) & (code == m[:, 1])
         subj = np.full(len(m), -1, dtype=np.int64)
         subj[known] = lookup[code[known]]
