@@ -93,11 +93,58 @@ def test_scenario_values_once_accepted_or_crashing(tmp_path, path, value, needle
         parse_scenario(_mutated(path, value), "s.json")
 
 
+def test_an_angle_cut_of_infinite_width_is_refused_without_a_warning(tmp_path):
+    """The width of the refused cut overflowed in numpy: a RuntimeWarning before the error line."""
+    p = _file(tmp_path, _mutated(("azimuth", 0, 1), {"gfn": [PI / 2, 1e308, 1e308]}))
+    r = _invoke("contract", p, "--engine", "reference", "--levels", "0.5", "-q")
+    _one_line_exit_2(r, "azimuth[0][1]", "spans inf rad")
+
+
 def test_a_huge_integer_in_a_motion_file_is_an_error_line(tmp_path, moving):
     d = json.loads(moving.read_text())
     d["odometry"][0]["v"] = 10 ** 400
     r = _invoke("track", _file(tmp_path, d, "m.json"), "--levels", "0.5", "-q")
     _one_line_exit_2(r, "odometry[", ".v", "beyond the largest float")
+
+
+def test_a_window_longer_than_any_int64_is_the_whole_run(moving):
+    """--window 99999999999999999999999 overflowed int64 in the compiled tracker."""
+    m = fuzzloc.load_motion(moving)
+    steps = len(fuzzloc.track(m, levels=(0.5,), window=0).times)
+    huge = fuzzloc.track(m, levels=(0.5,), window=10 ** 30)
+    full = fuzzloc.track(m, levels=(0.5,), window=steps)
+    for k in ("x", "y"):
+        assert np.array_equal(huge.poses[k].lo, full.poses[k].lo) and np.array_equal(huge.poses[k].hi, full.poses[k].hi)
+    r = _invoke("track", moving, "--levels", "0.5", "--window", "99999999999999999999999", "-q")
+    assert r.exit_code == 0 and r.exception is None, r.output
+
+
+@pytest.mark.parametrize("kw, needle", [
+    (dict(window=-1), "window must be an integer >= 0"),  # -1 passed as the whole run
+    (dict(window=1.5), "window must be an integer >= 0"),  # was truncated to 1
+    (dict(dt=math.inf), "dt must be a positive finite number"),  # a RuntimeWarning, then one step
+    (dict(reference=1.5), "reference robot 1.5"),  # accepted
+    (dict(outliers=1.5), "outliers must be an integer"),  # accepted
+])
+def test_track_api_arguments(moving, kw, needle):
+    with pytest.raises(ValueError, match=needle):
+        fuzzloc.track(fuzzloc.load_motion(moving), levels=(0.5,), **kw)
+
+
+@pytest.mark.parametrize("fn", [fuzzloc.contract, fuzzloc.localize])
+@pytest.mark.parametrize("kw, needle", [
+    (dict(outliers=1.5), "outliers must be an integer"),  # was a TypeError from the variants' count
+    (dict(max_memory_mb=math.nan), "max_memory_mb must be a positive number"),  # refused nothing
+])
+def test_solver_api_arguments(group, fn, kw, needle):
+    with pytest.raises(ValueError, match=needle):
+        fn(fuzzloc.load_scenario(group), levels=(0.5,), engine="reference", **kw)
+
+
+def test_localize_reference_not_an_integer(group):
+    """An IndexError from numpy before."""
+    with pytest.raises(ValueError, match="reference robot 1.5 is not in 0..2"):
+        fuzzloc.localize(fuzzloc.load_scenario(group), levels=(0.5,), reference=1.5, engine="reference")
 
 
 @pytest.mark.parametrize("key", ["truth_level", "angle_spread", "distance_spread", "gtsam_sigmas"])

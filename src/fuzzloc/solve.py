@@ -120,8 +120,8 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
                 raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
     if poses:
         reference = best_connected(scenario) if reference is None else reference
-        if not 0 <= reference < scenario.n:
-            raise ValueError(f"reference robot {reference} is not in 0..{scenario.n - 1}")
+        if isinstance(reference, bool) or not isinstance(reference, (int, np.integer)) or not 0 <= reference < scenario.n:
+            raise ValueError(f"reference robot {reference!r} is not in 0..{scenario.n - 1}")
     return constraints, lv, (reference if poses else None), (pose_matrices if poses else None)
 
 
@@ -180,7 +180,7 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
     if at >= 0:
         k, e = divmod(at, len(pairs))
         i, j = int(pairs.ei[e]), int(pairs.ej[e])
-        w = float(hi[k, 0, e] - lo[k, 0, e])
+        w = float(hi[k, 0, e]) - float(lo[k, 0, e])  # Python floats: an overflow is inf, without a warning
         raise ScenarioError(
             scenario.source, f"{names[k]}[{i}][{j}]",
             f"an angle entry wider than pi: its cut at r = {levels[0]:g} spans {w:.3g} rad "
@@ -214,6 +214,8 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     the measured cuts in pair form, the poses' domains, and the outlier variants."""
     constraints, levels, reference, pose_matrices = _checked_request(
         scenario, constraints, levels, poses, reference, pose_matrices, engine)
+    if not isinstance(outliers, (int, np.integer)) or outliers < 0:
+        raise ValueError(f"outliers must be an integer >= 0, got {outliers!r}")
     needed = sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
     _check_measurements(scenario, constraints, levels)
     pairs = storage_pairs(scenario, needed)

@@ -68,8 +68,8 @@ def _check_levels(levels):
 
 def step_times(motion, dt: float) -> np.ndarray:
     """``t_start + k dt`` up to the end of the data (and the truth), the end itself as last step."""
-    if not dt > 0:
-        raise ValueError(f"dt must be positive, got {dt}")
+    if not (dt > 0 and np.isfinite(dt)):
+        raise ValueError(f"dt must be a positive finite number, got {dt}")
     t0 = motion.t_start
     t1 = motion.t_end if motion.truth is None else max(motion.t_end, float(motion.truth.t[-1]))
     k = int(np.floor((t1 - t0) / dt + 1e-9)) + 1
@@ -222,8 +222,8 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     world, north = _frame(motion, lv)
     if reference is None:
         reference = best_connected_robot(motion)
-    if not 0 <= reference < n:
-        raise ValueError(f"reference robot {reference} is not in 0..{n - 1}")
+    if isinstance(reference, bool) or not isinstance(reference, (int, np.integer)) or not 0 <= reference < n:
+        raise ValueError(f"reference robot {reference!r} is not in 0..{n - 1}")
 
     nodes, step_node, from_node, to_node, span_nodes = _node_events(motion, times)
     N = len(nodes)
@@ -256,9 +256,9 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     blocks, inst_step, companion = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node,
                                               node_step, shaving, span_nodes)
     problem = _assemble(lay.names, lay.offsets, blocks)
-    win = -1 if window is None else int(window)
-    if win < -1:
-        raise ValueError(f"window must be >= 0 (or None for the whole run), got {window}")
+    if window is not None and (isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 0):
+        raise ValueError(f"window must be an integer >= 0 (or None for the whole run), got {window!r}")
+    win = -1 if window is None else min(int(window), S)  # a window longer than the run is the run
     is_meas, group = _outlier_units(problem, motion, rows, outliers, outlier_unit, episode_gap)
     free = _free_poses(lay) if restart else None
     run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas, companion,
@@ -289,8 +289,8 @@ def _outlier_units(problem, motion, rows, outliers, unit, gap):
     """``(is_measurement, group)`` per instance: the POSE instances (one per measurement row with
     some kind, in row order) and, for ``unit == "episode"``, their episodes (else ``None``: each
     measurement its own unit)."""
-    if int(outliers) < 0:
-        raise ValueError(f"outliers must be >= 0, got {outliers}")
+    if not isinstance(outliers, (int, np.integer)) or outliers < 0:
+        raise ValueError(f"outliers must be an integer >= 0, got {outliers!r}")
     if unit not in OUTLIER_UNITS:
         raise ValueError(f"outlier unit must be one of {', '.join(OUTLIER_UNITS)}, got {unit!r}")
     if not gap > 0:
