@@ -68,6 +68,36 @@ def moving(tmp_path_factory):
     return p
 
 
+# ---------------------------------------------------------------- click's own usage errors
+
+@pytest.mark.parametrize("args, needles", [
+    (("contract", "GROUP", "--outliers", "-1"), ("--outliers", "-1 is not in the range")),
+    (("localize", "GROUP", "--engine", "bogus"), ("--engine", "'bogus' is not one of")),
+    (("localize", "GROUP", "--reference", "1.5"), ("--reference", "not a valid integer")),
+    (("contract", "GROUP", "--threads", "0"), ("No such option", "--threads")),
+    (("contract", "DIR"), ("SCENARIO", "is a directory")),
+    (("localize", "GROUP", "--out", "DIR"), ("--out", "is a directory")),
+    (("simulate", "-n", "1", "--out", "X.json"), ("--robots", "1 is not in the range")),
+    (("track", "MOVING", "--outlier-unit", "bogus"), ("--outlier-unit", "'bogus' is not one of")),
+    (("bogus",), ("No such command 'bogus'",)),
+    (("--bogus",), ("No such option", "--bogus")),
+    (("import", "bogus"), ("No such command 'bogus'",)),
+])
+def test_usage_errors_are_one_line(tmp_path, group, moving, args, needles):
+    """click printed the usage, a hint and the error on four lines."""
+    where = {"GROUP": group, "MOVING": moving, "DIR": tmp_path, "X.json": tmp_path / "x.json"}
+    r = _invoke(*(where.get(a, a) for a in args))
+    _one_line_exit_2(r, *needles)
+    assert "--help" in r.stderr  # where to look next
+
+
+def test_no_command_still_shows_the_help():
+    r = _invoke()
+    assert "Usage" in r.output and "Commands" in r.output
+
+
+# ---------------------------------------------------------------- scenario files
+
 def _mutated(path, value):
     d = copy.deepcopy(GROUP)
     x = d
@@ -100,11 +130,35 @@ def test_an_angle_cut_of_infinite_width_is_refused_without_a_warning(tmp_path):
     _one_line_exit_2(r, "azimuth[0][1]", "spans inf rad")
 
 
+# ---------------------------------------------------------------- motion files and track
+
 def test_a_huge_integer_in_a_motion_file_is_an_error_line(tmp_path, moving):
     d = json.loads(moving.read_text())
     d["odometry"][0]["v"] = 10 ** 400
     r = _invoke("track", _file(tmp_path, d, "m.json"), "--levels", "0.5", "-q")
     _one_line_exit_2(r, "odometry[", ".v", "beyond the largest float")
+
+
+@pytest.mark.parametrize("args, needles", [
+    (("--dt", "inf"), ("--dt", "not a finite number")),  # was a RuntimeWarning, then one step
+    (("--episode-gap", "inf"), ("--episode-gap", "not a finite number")),
+    (("--plot", "FIG"), ("--plot", "ending in .png or .svg")),  # was written as a PNG
+    (("--plot", "FIG.pdf"), ("--plot", "ending in .png or .svg")),
+    (("--animate", "FIG.png"), ("--animate", "ending in .gif")),  # was a GIF named .png
+    (("--plot", "NO/t.png"), ("NO/t.png", "cannot write the figure")),  # was a traceback
+    (("--animate", "NO/t.gif"), ("NO/t.gif", "cannot write the figure")),
+])
+def test_track_options(tmp_path, moving, args, needles):
+    sub = {"FIG": str(tmp_path / "fig"), "NO": str(tmp_path / "no")}
+
+    def fill(a):
+        for k, v in sub.items():
+            a = a.replace(k, v)
+        return a
+
+    r = _invoke("track", moving, "--levels", "0.5", "--window", "2", "-q", *map(fill, args))
+    _one_line_exit_2(r, *map(fill, needles))
+    assert not (tmp_path / "fig").exists() and not (tmp_path / "fig.png").exists()
 
 
 def test_a_window_longer_than_any_int64_is_the_whole_run(moving):
@@ -131,6 +185,32 @@ def test_track_api_arguments(moving, kw, needle):
         fuzzloc.track(fuzzloc.load_motion(moving), levels=(0.5,), **kw)
 
 
+# ---------------------------------------------------------------- contract, localize, plot, simulate
+
+@pytest.mark.parametrize("args, needles", [
+    (("contract", "GROUP", "--max-memory", "nan"), ("--max-memory", "not a finite number")),  # refused nothing
+    (("localize", "GROUP", "--plot", "FIG"), ("--plot", "ending in .png or .svg")),  # was a PNG named FIG
+    (("simulate", "-n", "3", "--measure", "", "--out", "FIG.json"), ("--measure", "nothing given")),  # was the default
+])
+def test_command_options(tmp_path, group, args, needles):
+    where = {"GROUP": group, "FIG": tmp_path / "fig", "FIG.json": tmp_path / "fig.json"}
+    r = _invoke(*(where.get(a, a) for a in args), "-q")
+    _one_line_exit_2(r, *needles)
+    assert not (tmp_path / "fig").exists() and not (tmp_path / "fig.json").exists()
+
+
+def test_plot_refuses_a_scenario_of_another_group(tmp_path, group):
+    """The truth of 14 robots was drawn over a result of 3."""
+    res = tmp_path / "r.json"
+    r = _invoke("localize", group, "--levels", "0.5", "--engine", "reference", "--out", res, "-q")
+    assert r.exit_code == 0, r.output
+    other = pathlib.Path(__file__).resolve().parents[1] / "examples" / "paper-example-4.json"
+    r = _invoke("plot", res, "--scenario", other, "--out", tmp_path / "p.png")
+    _one_line_exit_2(r, "--scenario", "has 14 robots, the result 3")
+    r = _invoke("plot", res, "--out", tmp_path / "p")
+    _one_line_exit_2(r, "--out", "ending in .png or .svg")
+
+
 @pytest.mark.parametrize("fn", [fuzzloc.contract, fuzzloc.localize])
 @pytest.mark.parametrize("kw, needle", [
     (dict(outliers=1.5), "outliers must be an integer"),  # was a TypeError from the variants' count
@@ -146,6 +226,8 @@ def test_localize_reference_not_an_integer(group):
     with pytest.raises(ValueError, match="reference robot 1.5 is not in 0..2"):
         fuzzloc.localize(fuzzloc.load_scenario(group), levels=(0.5,), reference=1.5, engine="reference")
 
+
+# ---------------------------------------------------------------- campaign specs, MRCLAM folders
 
 @pytest.mark.parametrize("key", ["truth_level", "angle_spread", "distance_spread", "gtsam_sigmas"])
 def test_spec_huge_integer(key):

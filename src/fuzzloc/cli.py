@@ -10,6 +10,7 @@ import json
 import os
 import sys
 import time
+from contextlib import contextmanager
 
 import click
 import numpy as np
@@ -18,7 +19,7 @@ from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
 
 from .cli_common import EXIT_BAD_INPUT, EXIT_EMPTY, EXIT_OK, fail as _fail, parse_levels as _levels  # noqa: F401
-from .cli_common import write_json as _write_json
+from .cli_common import FiniteFloat, figure_path, write_json as _write_json
 
 def _names(text: str, known, option: str):
     names = [t.strip() for t in text.split(",") if t.strip()]
@@ -42,6 +43,19 @@ def _track_cmd():
     return track_cmd
 
 
+@contextmanager
+def _one_line_usage():
+    """click's usage errors (an option's bad value, an unknown option or command) as the one line
+    of every bad input, instead of the usage, a hint and the error on four lines."""
+    try:
+        yield
+    except getattr(click.exceptions, "NoArgsIsHelpError", ()):  # no command given: the help, as usual
+        raise
+    except click.UsageError as exc:
+        hint = f" (see '{exc.ctx.command_path} --help')" if exc.ctx is not None else ""
+        _fail(f"{exc.format_message()}{hint}")
+
+
 class _Commands(click.Group):
     """The commands; ``fuzzloc import`` and ``fuzzloc track`` loaded when named (or listed by
     --help): their modules (the MRCLAM error model, motion files) are not imported for the others."""
@@ -63,6 +77,14 @@ class _Commands(click.Group):
     #: 0.35-0.5 s of a 1.6-2 s ``localize``, and they leave nothing (files are closed, no
     #: worker to stop) for it to do
     QUICK_EXIT = frozenset({"localize", "contract"})
+
+    def parse_args(self, ctx, args):
+        with _one_line_usage():
+            return super().parse_args(ctx, args)
+
+    def invoke(self, ctx):
+        with _one_line_usage():  # the subcommands' own arguments are parsed in here
+            return super().invoke(ctx)
 
     def resolve_command(self, ctx, args):
         name, cmd, rest = super().resolve_command(ctx, args)
@@ -166,7 +188,7 @@ def _solver_options(f):
         click.option("--levels", default="0.2,0.4,0.6,0.8,1", show_default=True, help="comma-separated r-levels"),
         click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1)),
         click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups"),
-        click.option("--max-memory", type=click.FloatRange(min=1), help="refuse runs estimated above this many MB (default: 80% of RAM)"),
+        click.option("--max-memory", type=FiniteFloat(min=1, allow_inf=True), help="refuse runs estimated above this many MB (default: 80% of RAM)"),
         click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0),
                      help="tolerate up to this many wrong measurements"),
         click.option("--engine", type=click.Choice(["compiled", "reference"]), default="compiled", show_default=True,
@@ -210,6 +232,7 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
 
     from .figure_process import FigureProcess
 
+    figure_path(plot_path, "--plot")
     # The figure's process imports matplotlib while this one loads the engine and solves.
     with FigureProcess() if plot_path else nullcontext() as figure:
         from .solve import CONSTRAINTS, localize
@@ -252,6 +275,8 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
     from .plot import membership_figure, write_figure
     from .result import Result
 
+    figure_path(out_path, "--out")
+
     try:
         with open(result, encoding="utf-8") as fh:
             res = Result.from_dict(json.load(fh))
@@ -261,9 +286,12 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
         _fail(f"{result}: not a fuzzloc-result/1 file ({exc.__class__.__name__}: {exc})")
     if scenario:
         try:
-            res.truth = load_scenario(scenario).truth
+            sc = load_scenario(scenario)
         except ScenarioError as exc:
             _fail(str(exc))
+        if sc.n != res.n:  # its truth would mark other robots than the result's
+            _fail(f"--scenario: {scenario} has {sc.n} robots, the result {res.n}")
+        res.truth = sc.truth
     if entry:
         try:
             name, i, j = entry.split(":")
@@ -316,7 +344,7 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
 
     motion = dict(dt=dt, landmarks=landmarks, rate=rate, odometry_rate=odometry_rate, silent=silent)
     default = "azimuth,distance,bearing" if steps is None else "bearing,distance"
-    names = _names(measure or default, ["azimuth", "distance", "bearing"], "--measure")
+    names = _names(default if measure is None else measure, ["azimuth", "distance", "bearing"], "--measure")
     if steps is not None:
         from .cli_simulate_motion import write_moving_group
 

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import math
+import os
 import sys
 
 import click
 
-__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json"]
+__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "figure_path", "FiniteFloat"]
 
 EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -42,3 +44,27 @@ def write_json(d, out_path):
             fh.write("\n")
     except OSError as exc:
         fail(f"{out_path}: cannot write ({exc.strerror})")
+
+
+def figure_path(path, option: str, suffixes=(".png", ".svg")):
+    """``path`` if it names a figure file of one of ``suffixes`` (checked before any work is done:
+    a figure written under another name would be another format than the name says), or one
+    error line."""
+    if path is not None and os.path.splitext(str(path))[1].lower() not in suffixes:
+        fail(f"{option}: {path}: expected a file name ending in {' or '.join(suffixes)}")
+    return path
+
+
+class FiniteFloat(click.FloatRange):
+    """click's ``FloatRange`` that also refuses NaN (which passes every range comparison) and,
+    unless ``allow_inf``, the infinities."""
+
+    def __init__(self, *args, allow_inf: bool = False, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.allow_inf = allow_inf
+
+    def convert(self, value, param, ctx):
+        rv = super().convert(value, param, ctx)
+        if math.isnan(rv) or (math.isinf(rv) and not self.allow_inf):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return rv

@@ -7,7 +7,7 @@ import time
 import click
 import numpy as np
 
-from .cli_common import EXIT_EMPTY, EXIT_OK, fail, parse_levels, write_json
+from .cli_common import EXIT_EMPTY, EXIT_OK, FiniteFloat, fail, figure_path, parse_levels, write_json
 
 
 class _StepProgress:
@@ -78,11 +78,11 @@ def _report(motion, res, out_path):
               help="at most this many wrong measurements (or episodes) per window")
 @click.option("--outlier-unit", type=click.Choice(["measurement", "episode"]), default="measurement", show_default=True,
               help="what --outliers counts: single measurements, or episodes (a pair's run of measurements, left out whole)")
-@click.option("--episode-gap", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
+@click.option("--episode-gap", type=FiniteFloat(min=0, min_open=True), default=1.0, show_default=True,
               help="seconds: a (from, to) pair's measurements closer than this are one episode")
 @click.option("--restart/--no-restart", default=True, show_default=True,
               help="a level found empty at a step is tracked again from the next step (docs/tracking.md, Restarts)")
-@click.option("--dt", type=click.FloatRange(min=0, min_open=True), help="step in seconds (default: the file's meta.dt, else 0.5)")
+@click.option("--dt", type=FiniteFloat(min=0, min_open=True), help="step in seconds (default: the file's meta.dt, else 0.5)")
 @click.option("--reference", type=int, help="without landmarks or initial poses: the robot at the origin (default: best connected)")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the fuzzloc-track/1 JSON here")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="trajectories with their boxes (.png or .svg)")
@@ -99,6 +99,8 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
 
     lv = sorted(parse_levels(levels))
     window = _window(window_text)
+    figure_path(plot_path, "--plot")
+    figure_path(gif_path, "--animate", (".gif",))
     progress = _StepProgress(quiet)
     try:
         motion = load_motion(motion_file)
@@ -116,10 +118,11 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
     if plot_path or gif_path:
         from . import plot_track
 
-        if plot_path:
-            plot_track.track_figure(res, plot_path)
-            click.echo(f"  wrote {plot_path}")
-        if gif_path:
-            plot_track.track_animation(res, gif_path)
-            click.echo(f"  wrote {gif_path}")
+        for path, draw in ((plot_path, plot_track.track_figure), (gif_path, plot_track.track_animation)):
+            if path:
+                try:
+                    draw(res, path)
+                except (OSError, ValueError) as exc:  # a missing folder, no permission, a full disk
+                    fail(f"{path}: cannot write the figure ({exc.__class__.__name__}: {exc})")
+                click.echo(f"  wrote {path}")
     raise SystemExit(EXIT_OK if res.status.all() else EXIT_EMPTY)
