@@ -252,3 +252,9 @@ def test_mrclam_truth_grid_too_large_names_duration_and_rate(tmp_path):
     d = tiny_dataset(tmp_path / "MRCLAM_Tiny")
     r = _invoke("import", "mrclam", d, "--start", 0, "--duration", "1e300", "--out", tmp_path / "m.json", "-q")
     _one_line_exit_2(r, str(d), "duration, truth_rate", "rows, more than")
+
+
+def test_track_at_level_0_of_an_unbounded_number_names_the_file(tmp_path, moving):
+    """The error named the odometry sample but not the file it came from."""
+    r = _invoke("track", moving, "--levels", "0,0.5", "-q")
+    _one_line_exit_2(r, f"{moving}: the ", "whose support is unbounded", "levels must be > 0")

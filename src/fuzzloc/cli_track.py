@@ -93,6 +93,7 @@ def _report(motion, res, out_path):
 def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_gap, restart, dt, reference, out_path,
               plot_path, gif_path, shave, quiet):
     """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
+    from .fuzzy import FuzzyNumberError
     from .io.motion import load_motion
     from .scenario import ScenarioError
     from .track import track
@@ -108,6 +109,8 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
             fail(f"--reference: robot {reference} is not in 0..{motion.n - 1}")
         res = track(motion, levels=lv, window=window, outliers=outliers, dt=dt, reference=reference, progress=progress,
                     shave=shave, restart=restart, outlier_unit=outlier_unit, episode_gap=episode_gap)
+    except FuzzyNumberError as exc:  # the file's number that has no cut at the levels asked: name the file too
+        fail(f"{motion_file}: {exc}")
     except (ScenarioError, ValueError) as exc:
         fail(str(exc))
     finally:
