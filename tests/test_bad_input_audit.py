@@ -258,3 +258,14 @@ def test_track_at_level_0_of_an_unbounded_number_names_the_file(tmp_path, moving
     """The error named the odometry sample but not the file it came from."""
     r = _invoke("track", moving, "--levels", "0,0.5", "-q")
     _one_line_exit_2(r, f"{moving}: the ", "whose support is unbounded", "levels must be > 0")
+
+
+def test_demo_folders(tmp_path):
+    """A --mrclam folder without the dataset fell back to another copy (or skipped the section
+    after every other example had run); an --out under a file was a NotADirectoryError."""
+    r = _invoke("demo", "--out", tmp_path / "out", "--mrclam", tmp_path / "none")
+    _one_line_exit_2(r, "--mrclam", "no MRCLAM_Dataset7 folder in it")
+    (tmp_path / "file").write_text("x")
+    r = _invoke("demo", "--out", tmp_path / "file" / "sub")
+    _one_line_exit_2(r, "file/sub: cannot create the folder")
+    assert not (tmp_path / "out").exists()

@@ -420,6 +420,12 @@ def demo_cmd(out, mrclam):
     """Reproduce the paper's examples and the tracking examples into OUT (tables, figures, index.html)."""
     from .demo import main as demo_main
 
+    if mrclam is not None and not os.path.isdir(os.path.join(mrclam, "MRCLAM_Dataset7")):  # else another copy, or none, is used
+        _fail(f"--mrclam: {mrclam}: no MRCLAM_Dataset7 folder in it")
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as exc:
+        _fail(f"{out}: cannot create the folder ({exc.strerror})")
     sys.exit(demo_main(["--out", out] + (["--mrclam", mrclam] if mrclam else [])))
 
 
