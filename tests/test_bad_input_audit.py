@@ -269,3 +269,19 @@ def test_demo_folders(tmp_path):
     r = _invoke("demo", "--out", tmp_path / "file" / "sub")
     _one_line_exit_2(r, "file/sub: cannot create the folder")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("module, function, args", [
+    ("fuzzloc.simulate", "simulate", ()),
+    ("fuzzloc.cli_simulate_motion", "write_moving_group", ("--steps", "3")),
+])
+def test_simulate_out_of_memory_is_one_line(tmp_path, monkeypatch, module, function, args):
+    """simulate -n 300000 (9e10 pairs) ended in numpy's MemoryError traceback."""
+    import importlib
+
+    def too_large(*a, **k):
+        raise MemoryError
+
+    monkeypatch.setattr(importlib.import_module(module), function, too_large)
+    r = _invoke("simulate", "-n", "300000", *args, "--out", tmp_path / "s.json", "-q")
+    _one_line_exit_2(r, "--robots", "not enough memory to simulate 300000 robots")

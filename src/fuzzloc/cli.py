@@ -354,6 +354,8 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
                                          sensing_range=sensing_range, drop=drop, size=size, out_path=out_path, **motion)
         except ValueError as exc:
             _fail(str(exc))
+        except MemoryError:
+            _fail(f"--robots, --steps: not enough memory to simulate {robots} robots over {steps} steps")
         if not quiet:
             click.echo(summary)
         return
@@ -376,6 +378,8 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
         )
     except ValueError as exc:
         _fail(str(exc))
+    except MemoryError:  # n^2 pairs without --sensing-range
+        _fail(f"--robots: not enough memory to simulate {robots} robots")
     form = "list" if sensing_range is not None else "matrix"  # a sparse group never as n x n matrices
     try:
         save_scenario(sc, out_path, form=form)
