@@ -285,3 +285,18 @@ def test_simulate_out_of_memory_is_one_line(tmp_path, monkeypatch, module, funct
     monkeypatch.setattr(importlib.import_module(module), function, too_large)
     r = _invoke("simulate", "-n", "300000", *args, "--out", tmp_path / "s.json", "-q")
     _one_line_exit_2(r, "--robots", "not enough memory to simulate 300000 robots")
+
+
+def test_track_out_of_memory_is_one_line(tmp_path, moving, monkeypatch):
+    """n = 10**9 in a motion file: numpy's MemoryError traceback (7.45 GiB for one count per robot)."""
+    import importlib
+
+    def too_large(*a, **k):
+        raise MemoryError
+
+    d = json.loads(moving.read_text())
+    d["n"] = 10 ** 9
+    d.pop("truth")  # its rows hold 2 robots
+    monkeypatch.setattr(importlib.import_module("fuzzloc.track"), "track", too_large)  # the package's name is the function
+    r = _invoke("track", _file(tmp_path, d, "m.json"), "--levels", "0.5", "-q")
+    _one_line_exit_2(r, "m.json: not enough memory to track its 1000000000 robots")

@@ -103,6 +103,7 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
     figure_path(plot_path, "--plot")
     figure_path(gif_path, "--animate", (".gif",))
     progress = _StepProgress(quiet)
+    motion = None
     try:
         motion = load_motion(motion_file)
         if reference is not None and not 0 <= reference < motion.n:
@@ -113,6 +114,8 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
         fail(f"{motion_file}: {exc}")
     except (ScenarioError, ValueError) as exc:
         fail(str(exc))
+    except MemoryError:  # arrays over every robot: n = 10**9 in the file
+        fail(f"{motion_file}: not enough memory to " + (f"track its {motion.n} robots" if motion else "read it"))
     finally:
         progress.close()
     if out_path:
