@@ -135,12 +135,14 @@ class Result:
     def truth_kept(self):
         """Per level, whether every true pose lies in its box (``None`` without a truth or poses).
 
-        ``x`` and ``y`` must lie in their intervals, a heading in its arc modulo 2π (within
-        1e-12 rad). An empty level keeps nothing: ``False`` there.
+        ``x`` and ``y`` must lie in their intervals, within the rounding of the frame's
+        transform (:meth:`_frame_slack`), a heading in its arc modulo 2π (within 1e-12 rad).
+        An empty level keeps nothing: ``False`` there.
         """
         t = self.truth_in_frame()
         if t is None or "x" not in self.poses:
             return None
+        slack = self._frame_slack(t)
         kept = np.ones(len(self.levels), dtype=bool)
         for k in POSE_KEYS:
             if k not in self.poses or t.get(k) is None:
@@ -150,16 +152,27 @@ class Result:
                 if k == "heading":
                     inside = (np.mod(v - c.lo + 1e-12, 2 * np.pi) <= (c.hi - c.lo) + 2e-12) | ((c.hi - c.lo) >= 2 * np.pi)
                 else:
-                    inside = (c.lo <= v) & (v <= c.hi)
+                    inside = (c.lo - slack <= v) & (v <= c.hi + slack)
             kept &= inside.all(axis=1)
         return kept
+
+    @staticmethod
+    def _frame_slack(t):
+        """Per robot, how far the computed true position in the frame may lie from the exact one.
+
+        The offsets, the rotation (``atan2``, ``cos``, ``sin``, two products and a sum) round:
+        a few ulps of the distance to the reference. Without it a box contracted exactly onto
+        the truth (crisp distances of collinear robots: ``y = [0, 0]``) read as lost.
+        """
+        return 16.0 * np.finfo(float).eps * np.hypot(t["x"], t["y"])
 
     def robots_outside(self, level: int) -> np.ndarray:
         """The robots whose true position is outside its box at level index ``level``."""
         t = self.truth_in_frame()
         X, Y = self.poses["x"].cuts[level], self.poses["y"].cuts[level]
+        e = self._frame_slack(t)  # as truth_kept
         with np.errstate(invalid="ignore"):
-            inside = (X.lo <= t["x"]) & (t["x"] <= X.hi) & (Y.lo <= t["y"]) & (t["y"] <= Y.hi)
+            inside = (X.lo - e <= t["x"]) & (t["x"] <= X.hi + e) & (Y.lo - e <= t["y"]) & (t["y"] <= Y.hi + e)
         return np.flatnonzero(~inside)
 
     def membership(self, robot: int, x, y, refine: bool = True):
