@@ -300,3 +300,10 @@ def test_track_out_of_memory_is_one_line(tmp_path, moving, monkeypatch):
     monkeypatch.setattr(importlib.import_module("fuzzloc.track"), "track", too_large)  # the package's name is the function
     r = _invoke("track", _file(tmp_path, d, "m.json"), "--levels", "0.5", "-q")
     _one_line_exit_2(r, "m.json: not enough memory to track its 1000000000 robots")
+
+
+def test_a_group_over_the_robot_limit_names_the_file(tmp_path):
+    """'1000000000 robots exceed the limit of 5000' named no file."""
+    p = _file(tmp_path, {"format": "fuzzloc-scenario/1", "n": 10 ** 9, "measurements": [{"from": 0, "to": 1, "distance": 3}]})
+    r = _invoke("contract", p, "-q")
+    _one_line_exit_2(r, f"{p}: 1000000000 robots exceed the limit of 5000", "--max-robots")

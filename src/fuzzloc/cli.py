@@ -165,6 +165,7 @@ def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
 
 def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
     """Load the scenario and run ``solver`` with a progress line; bad input exits 2."""
+    from .limits import ResourceLimitError
     progress = _Progress(quiet)
     try:
         sc = load_scenario(scenario)
@@ -173,6 +174,8 @@ def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
                 _fail(f"--reference: robot {reference} is not in 0..{sc.n - 1}")
             kw["reference"] = reference
         res = solver(sc, constraints=names, levels=levels, progress=progress, **kw)
+    except ResourceLimitError as exc:  # the file's group against the options' limits: name both
+        _fail(f"{scenario}: {exc}")
     except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
     finally:
