@@ -27,7 +27,7 @@ from fuzzloc.solve import CONSTRAINTS
 from fuzzloc.truth import exact_measurements, truth_contained
 
 GEOMETRIES = ("scaled", "offset", "collinear", "near", "coincident", "axis")
-GROUPS = 22  # dense groups per geometry
+GROUPS = 30  # dense groups per geometry
 KINDS = [("azimuth",), ("bearing",), ("distance",), ("azimuth", "distance"), ("bearing", "distance"),
          ("azimuth", "bearing", "distance"), ("azimuth", "bearing")]
 PATTERNS = ("full", "drop", "oneway", "nobody", "split")
@@ -126,8 +126,10 @@ def _reach(family, rt, left, right, core):
     return left, right
 
 
-def _entry(v, angle, rng, rt, family, spread, exact):
-    """A scenario entry whose cut at ``rt`` holds ``v`` with a margin (none if ``v`` is exact)."""
+def _entry(v, kind, rng, rt, family, spread, exact):
+    """A scenario entry whose cut at ``rt`` holds ``v`` with a margin (none if ``v`` is exact);
+    ``kind``: ``"angle"`` (peaks may be written turns away), ``"distance"`` (peaks >= 0) or ``"real"``."""
+    angle = kind == "angle"
     shift = 2 * math.pi * float(rng.choice([-3, -1, 1, 2])) if angle and not exact and rng.random() < 0.2 else 0.0
     margin = 0.0 if exact else 4 * np.spacing(abs(v)) + (4e-15 + 8 * np.spacing(abs(shift)) if angle else 0.0)
     if family == "crisp" and exact:
@@ -147,7 +149,7 @@ def _entry(v, angle, rng, rt, family, spread, exact):
     else:
         delta = rng.uniform(-(reach_r - gap), reach_l - gap) * 0.999 if rng.random() < 0.8 else 0.0
     p = v + delta
-    if not angle:
+    if kind == "distance":
         p = max(p, 0.0)  # a distance's peak is not below 0; moving it towards v keeps v inside
     p += shift
     if family == "tfn":
@@ -157,7 +159,7 @@ def _entry(v, angle, rng, rt, family, spread, exact):
     if family == "trap":
         return {"trap": [p - core / 2 - left, p - core / 2, p + core / 2, p + core / 2 + right]}
     lo = p - left
-    if not angle and lo < 0:  # the file wants the interval's midpoint >= 0
+    if kind == "distance" and lo < 0:  # the file wants the interval's midpoint >= 0
         lo = max(lo, -(p + right))
     return {"interval": [lo, p + right]}
 
@@ -185,7 +187,7 @@ def _group(kind, n, rng, pattern=None):
             if masks[k][i, j]:
                 f = FAMILIES[rng.integers(5)] if family == "mix" else family
                 f = "tfn" if f == "gfn" and rt == 0 else f
-                item[k] = _entry(float(exact[k][i, j]), k != "distance", rng, rt, f, spread[k], bool(exact_ok[k][i, j]))
+                item[k] = _entry(float(exact[k][i, j]), "distance" if k == "distance" else "angle", rng, rt, f, spread[k], bool(exact_ok[k][i, j]))
         if item:
             items.append({"from": i, "to": j, **item})
     d = {"format": "fuzzloc-scenario/1", "n": n, "measurements": items,
@@ -223,9 +225,9 @@ def _kept(d, exact, rt, levels, constraints, engine, threads, poses, reference=N
     if poses:
         kept = res.truth_kept()
         assert kept[upto].all(), f"true poses lost at levels {lv[upto & ~kept]} (frame {res.frame}): {what}"
-    widths = [np.nansum(np.minimum(f.cuts.hi - f.cuts.lo, 1e6)) for f in (res.initial, res.matrices) for f in f.values()]
-    half = len(widths) // 2
-    return sum(widths[half:]) < sum(widths[:half])
+    with np.errstate(invalid="ignore"):  # empty levels: nan bounds
+        return any(((f.cuts.lo > res.initial[k].cuts.lo) | (f.cuts.hi < res.initial[k].cuts.hi))[upto].any()
+                   for k, f in res.matrices.items())
 
 
 def _run_groups(kind, count, seed, n_range, pattern=None):
@@ -258,9 +260,9 @@ def test_edge_geometries_keep_the_truth(kind):
     assert contracted > runs // 4, f"{kind}: only {contracted}/{runs} runs contracted anything"
 
 
-@pytest.mark.parametrize("kind", ("scaled", "near", "coincident"))
+@pytest.mark.parametrize("kind", ("scaled", "collinear", "near", "coincident"))
 def test_sparse_edge_groups_keep_the_truth(kind):
-    runs, refused, contracted = _run_groups(kind, 2, 32_000 + len(kind), (SPARSE_MIN_ROBOTS, SPARSE_MIN_ROBOTS + 8), "range")
+    runs, refused, contracted = _run_groups(kind, 3, 32_000 + len(kind), (SPARSE_MIN_ROBOTS, SPARSE_MIN_ROBOTS + 8), "range")
     assert runs - refused >= 1 and contracted >= 1, f"{kind}: {runs} runs, {refused} refused, {contracted} contracted"
 
 
@@ -287,3 +289,30 @@ def test_truth_kept_by_a_box_contracted_exactly_onto_it(engine):
     res.poses["x"].cuts.lo[0, 3] = res.poses["x"].cuts.hi[0, 3] = 17.0 * (1 + 1e-9)
     assert res.truth_kept().tolist() == [False] and res.robots_outside(0).tolist() == [3]
     res.poses["x"].cuts.lo[:], res.poses["x"].cuts.hi[:] = moved
+
+
+def test_sym_keeps_a_symmetric_truth():
+    """``sym`` on the generic matrix: every family, zero-width and wide cuts, entries missing one
+    way; the contracted cuts hold the symmetric truth at every level up to the truth level."""
+    rng = np.random.default_rng(33_000)
+    contracted = 0
+    for g in range(12):
+        n, rt = int(rng.integers(2, 7)), float(rng.choice([0.3, 0.5, 1.0]))
+        m = rng.normal(0, 10.0 ** rng.uniform(-6, 9), (n, n))
+        zero = rng.random((n, n)) < 0.3
+        m = np.where(zero | zero.T, 0.0, m + m.T)  # exact zeros: crisp entries
+        rows = [[None if i == j or rng.random() < 0.15 else
+                 _entry(float(m[i, j]), "real", rng, rt, FAMILIES[rng.integers(5)], 10.0 ** rng.uniform(-12, 1), m[i, j] == 0)
+                 for j in range(n)] for i in range(n)]
+        sc = parse_scenario({"format": "fuzzloc-scenario/1", "n": n, "matrix": rows}, source="sym.json")
+        levels = [0.2, rt, 1.0] if rt < 1 else [0.2, 1.0]
+        for engine in ("compiled", "reference"):
+            res = fuzzloc.contract(sc, constraints=("sym",), levels=levels, engine=engine, threads=1 + g % 2)
+            c = res.dense("matrix").cuts
+            upto = np.asarray(res.levels) <= rt
+            off = ~np.eye(n, dtype=bool)
+            ok = ((c.lo <= m) & (m <= c.hi))[:, off]
+            assert ok[upto].all(), f"{engine}: the symmetric truth lost: {rows}"
+            start = res.dense("matrix", initial=True).cuts
+            contracted += bool(((c.lo > start.lo) | (c.hi < start.hi)).any())
+    assert contracted > 6, f"sym contracted only {contracted} of 24 runs"
