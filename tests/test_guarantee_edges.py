@@ -15,6 +15,7 @@ the contracted matrices and poses must keep it at every level up to there.
 
 import itertools
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -164,6 +165,21 @@ def _entry(v, kind, rng, rt, family, spread, exact):
     return {"interval": [lo, p + right]}
 
 
+def _exact_entries(truth, exact):
+    """The entries whose double is the real value: azimuth 0 (due north) and the distance along
+    a vertical or horizontal line, checked in rationals (hypot(1e-300, 1) = 1.0 is not exact,
+    nor atan2(1e-320, 1e10) = 0.0)."""
+    n = len(truth.x)
+    ok = {"azimuth": np.zeros((n, n), bool), "bearing": np.zeros((n, n), bool), "distance": np.zeros((n, n), bool)}
+    for i, j in itertools.permutations(range(n), 2):
+        dx = Fraction(float(truth.x[j])) - Fraction(float(truth.x[i]))
+        dy = Fraction(float(truth.y[j])) - Fraction(float(truth.y[i]))
+        d = Fraction(float(exact["distance"][i, j]))
+        ok["distance"][i, j] = dx * dx + dy * dy == d * d
+        ok["azimuth"][i, j] = dx == 0 and dy > 0 and exact["azimuth"][i, j] == 0.0
+    return ok
+
+
 def _group(kind, n, rng, pattern=None):
     """A scenario (as its JSON object), its exact measurements, the truth level and the levels."""
     truth, exact = _truth(kind, n, rng)
@@ -177,9 +193,7 @@ def _group(kind, n, rng, pattern=None):
     scale = float(np.max(np.hypot(truth.x - truth.x.mean(), truth.y - truth.y.mean()))) or 1.0
     spread = {"azimuth": float(rng.choice(ANGLE_SPREADS)), "distance": float(rng.choice([1e-12, 1e-6, 0.01, 0.1])) * scale}
     spread["bearing"] = spread["azimuth"]
-    # exactly representable values: azimuth 0 (due north), whole distances along an axis
-    exact_ok = {"azimuth": exact["azimuth"] == 0.0, "bearing": np.zeros((n, n), bool),
-                "distance": (exact["distance"] == np.round(exact["distance"])) & (kind in ("collinear", "axis"))}
+    exact_ok = _exact_entries(truth, exact)
     items = []
     for i, j in itertools.permutations(range(n), 2):
         item = {}
