@@ -175,7 +175,10 @@ def _exact_entries(truth, exact):
         dx = Fraction(float(truth.x[j])) - Fraction(float(truth.x[i]))
         dy = Fraction(float(truth.y[j])) - Fraction(float(truth.y[i]))
         d = Fraction(float(exact["distance"][i, j]))
-        ok["distance"][i, j] = dx * dx + dy * dy == d * d
+        # Not a crisp 0: with both ends pinned together the direction relations meet atan2 of
+        # the point (0, 0), empty in IEEE 1788, and the level is reported empty (a cut [0, 5e-323]
+        # keeps the truth). Coincident robots are measured with such cuts here.
+        ok["distance"][i, j] = dx * dx + dy * dy == d * d and d > 0
         ok["azimuth"][i, j] = dx == 0 and dy > 0 and exact["azimuth"][i, j] == 0.0
     return ok
 
