@@ -20,7 +20,7 @@ import sys
 
 from . import bandwidth, codac_compare, compile_cost, fixpoint_scaling, intervals_throughput, plot_speed, pose_widths, small_groups
 from . import gtsam_tracking, track_plot_speed, tracking
-from .common import git_rev, load_average, machine, markdown_table, run_case, run_case_timed
+from .common import best_level_split, git_rev, load_average, machine, markdown_table, run_case, run_case_timed
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
@@ -463,12 +463,17 @@ def targets(R) -> str:
         ph = c["phases_s"]
         ok = c["best_s"] <= limit
         rest = c["best_wrapped_s"] - ph["propagation"]
+        split = best_level_split(c["contractions_per_level"], c["threads"]) if c.get("contractions_per_level") else None
         cause = "" if ok else (
             f"{c['best_s'] / limit:.1f}x over. Of the best call ({1e3 * c['best_wrapped_s']:.2f} ms with the phase wrappers): "
             f"propagation {1e3 * ph['propagation']:.2f} ms ({c['contractions']} contractions, "
             f"{c['thread_ns_per_contraction']:.0f} ns each on the busiest thread, {100 * c['busiest_thread_share']:.0f} % of them "
             f"on it); the rest, {1e3 * rest:.2f} ms, is Python and numpy around it: initial cuts {1e3 * ph['start']:.2f} ms, "
-            f"engine tables {1e3 * ph['tables']:.2f} ms, result {1e3 * ph['result']:.2f} ms")
+            f"engine tables {1e3 * ph['tables']:.2f} ms, result {1e3 * ph['result']:.2f} ms"
+            + (f". Levels are shared whole: the best split over {c['threads']} threads leaves {split} contractions "
+               f"({100 * split / c['contractions']:.0f} %) on one, {1e3 * split * c['thread_ns_per_contraction'] * 1e-9 + 1e3 * rest:.1f} ms "
+               f"with the rest at these costs; the narrowest consistent level alone has "
+               f"{max(c['contractions_per_level'])}" if split and c["threads"] > 1 else ""))
         rows.append([f"2. n = {n} in at most {limit * 1e3:g} ms (one fixed point, in-process, warm)",
                      f"compiled {1e3 * c['best_s']:.2f} ms" + (f"; reference {1e3 * ref['best_s']:.1f} ms" if ref else ""),
                      _yes(ok), cause])

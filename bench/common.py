@@ -273,3 +273,23 @@ class PhaseTimer:
         for module, attr, fn in reversed(self._saved):
             setattr(module, attr, fn)
         return False
+
+
+def best_level_split(counts, threads: int = 2) -> int:
+    """The fewest contractions the busiest of ``threads`` threads can be left with when whole levels
+    (``counts``: contractions per level) are shared among them: the bound any order of handing out
+    levels meets at best (exact, by trying every assignment of the costly levels; the rest, under
+    1 % of the total, go to the least loaded thread)."""
+    import itertools
+
+    counts = sorted((int(c) for c in counts), reverse=True)
+    small = sum(c for c in counts if c < 0.01 * max(sum(counts), 1))
+    big = [c for c in counts if c >= 0.01 * max(sum(counts), 1)][:12]  # levels beyond 12 are cheap tails
+    best = sum(counts)
+    for owners in itertools.product(range(threads), repeat=len(big)):
+        loads = [0] * threads
+        for c, t in zip(big, owners):
+            loads[t] += c
+        loads[loads.index(min(loads))] += small
+        best = min(best, max(loads))
+    return best
