@@ -307,3 +307,29 @@ def test_a_group_over_the_robot_limit_names_the_file(tmp_path):
     p = _file(tmp_path, {"format": "fuzzloc-scenario/1", "n": 10 ** 9, "measurements": [{"from": 0, "to": 1, "distance": 3}]})
     r = _invoke("contract", p, "-q")
     _one_line_exit_2(r, f"{p}: 1000000000 robots exceed the limit of 5000", "--max-robots")
+
+
+# --- the Python API given the wrong kind of object (a path instead of a scenario, levels not numbers)
+
+@pytest.mark.parametrize("given", ["examples/paper-example-4.json", {"n": 3}, None])
+def test_localize_and_contract_name_the_object_they_expect(given):
+    for call in (fuzzloc.localize, fuzzloc.contract):
+        with pytest.raises(TypeError, match="expected a fuzzloc.Scenario, got .*load_scenario"):
+            call(given)
+
+
+@pytest.mark.parametrize("levels", [None, "abc", [0.5, "x"], [[0.2], [0.5, 0.6]]])
+def test_levels_that_are_not_numbers_are_one_value_error(levels):
+    sc = fuzzloc.simulate(4, seed=1)
+    with pytest.raises(ValueError, match="levels must be"):
+        fuzzloc.contract(sc, levels=levels)
+
+
+def test_track_names_the_object_it_expects():
+    with pytest.raises(TypeError, match="expected a fuzzloc motion"):
+        fuzzloc.track("motion.json")
+    with pytest.raises(TypeError, match="expected a fuzzloc motion"):
+        fuzzloc.track(fuzzloc.simulate(4, seed=1))
+    motion = fuzzloc.simulate_motion(3, 4, 0.5, seed=1)
+    with pytest.raises(ValueError, match="levels must be"):
+        fuzzloc.track(motion, levels="abc")

@@ -96,13 +96,19 @@ def default_constraints(scenario: Scenario) -> tuple:
 def _checked_request(scenario, constraints, levels, poses, reference, pose_matrices, engine):
     """Every argument of :func:`contract` checked once, here: ``(constraints, levels, reference,
     pose_matrices)`` as the rest of the solver takes them (levels sorted, read-only)."""
+    if not all(hasattr(scenario, a) for a in ("n", "kinds", "entries", "source")):  # a path, a dict, ...
+        raise TypeError(f"expected a fuzzloc.Scenario, got {type(scenario).__name__} "
+                        "(read a file with fuzzloc.load_scenario, or build one with fuzzloc.simulate)")
     constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
     _check_names(constraints)
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
     # A few floats: checked in Python, faster than numpy passes (a real array read at once).
     real = isinstance(levels, np.ndarray) and levels.ndim == 1 and levels.dtype.kind in "biuf"
-    values = sorted(map(float, levels.tolist() if real else levels))
+    try:
+        values = sorted(map(float, levels.tolist() if real else levels))
+    except (TypeError, ValueError):
+        raise ValueError(f"levels must be numbers in [0, 1], got {levels!r}") from None
     if not values:
         raise ValueError("no level given")
     if values[0] < 0 or values[-1] > 1 or any(map(math.isnan, values)):

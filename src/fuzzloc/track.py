@@ -60,7 +60,10 @@ _ROUND_STEPS = 200  # steps per compiled call between progress reports
 
 
 def _check_levels(levels):
-    lv = np.atleast_1d(np.asarray(levels, dtype=float))
+    try:
+        lv = np.atleast_1d(np.asarray(levels, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"levels must be increasing numbers in [0, 1], got {levels!r}") from None
     if lv.ndim != 1 or not len(lv) or not np.all((lv >= 0) & (lv <= 1)) or np.any(np.diff(lv) <= 0):
         raise ValueError(f"levels must be increasing numbers in [0, 1], got {list(np.ravel(levels))}")
     return lv
@@ -214,6 +217,8 @@ class _Plan:
 def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers=0, shave=True, restart=True,
             outlier_unit="measurement", episode_gap=DEFAULT_EPISODE_GAP):
     """The tracking problem of ``motion`` and its propagation, not yet run."""
+    if not all(hasattr(motion, a) for a in ("n", "odo_t", "meas_t", "t_start")):  # a path, a scenario, ...
+        raise TypeError(f"expected a fuzzloc motion (fuzzloc.load_motion, fuzzloc.simulate_motion), got {type(motion).__name__}")
     lv = _check_levels(levels)
     n, L = motion.n, len(lv)
     dt = float(dt if dt is not None else motion.meta.get("dt", DEFAULT_DT))
