@@ -54,6 +54,16 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
     return (lo1 - lo0) > tol or (hi0 - hi1) > tol or (lo1 != lo1 and lo0 == lo0)
 
 
+# inlined into its callers' code by numba
+@njit(cache=True, error_model="numpy", inline="always")
+def enqueue(queue, head, count, w):
+    """Instance ``w`` at the tail of the ring ``queue`` (``count`` queued from ``head``); returns
+    the new count (the ring's state in scalars, which a compiled loop keeps in registers)."""
+    tail = head + count
+    queue[tail - queue.shape[0] if tail >= queue.shape[0] else tail] = w
+    return count + 1
+
+
 # inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
 @njit(cache=True, error_model="numpy", inline="always")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
@@ -114,9 +124,7 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
                 w = inc_inst[p]
                 if inq[w] == 0 and (still is not None or step_lo <= inst_step[w] <= step_hi):
                     inq[w] = 1
-                    tail = head + count  # the ring's tail (its state in scalars, kept in registers)
-                    queue[tail - N if tail >= N else tail] = w
-                    count += 1
+                    count = enqueue(queue, head, count, w)
         if moved is not None:
             moved[block_kind[b]] += any_moved
     if status == RUNNING and count == 0:

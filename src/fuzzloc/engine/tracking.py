@@ -26,7 +26,7 @@ from numba import njit
 
 from .chains import run_chains
 from .problem import Problem
-from .propagate import DONE, EMPTY, RUNNING, _pool, _run_level
+from .propagate import DONE, EMPTY, RUNNING, _pool, _run_level, enqueue
 from .rounding import add_down, add_up
 
 __all__ = ["TrackPropagation", "durations", "CHUNK_STEPS"]
@@ -184,14 +184,11 @@ def _next_subset(c, m):
 @njit(cache=True, error_model="numpy")
 def _seed(queue, inq, st, insts, skip):
     """Put ``insts`` (but those marked in ``skip``) in a level's queue."""
-    N = queue.shape[0]
     head, count = st[0], st[1]
     for w in insts:
         if inq[w] == 0 and skip[w] == 0:
             inq[w] = 1
-            tail = head + count
-            queue[tail - N if tail >= N else tail] = w
-            count += 1
+            count = enqueue(queue, head, count, w)
     st[1] = count
 
 
