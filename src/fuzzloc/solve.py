@@ -9,6 +9,7 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
+from .arguments import check_count, check_robot
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
 from .errors import ScenarioError
@@ -126,8 +127,7 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
                 raise ScenarioError(scenario.source, m, "the pose relations need this matrix, which the scenario lacks")
     if poses:
         reference = best_connected(scenario) if reference is None else reference
-        if isinstance(reference, bool) or not isinstance(reference, (int, np.integer)) or not 0 <= reference < scenario.n:
-            raise ValueError(f"reference robot {reference!r} is not in 0..{scenario.n - 1}")
+        check_robot(reference, scenario.n)
     return constraints, lv, (reference if poses else None), (pose_matrices if poses else None)
 
 
@@ -220,8 +220,7 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     the measured cuts in pair form, the poses' domains, and the outlier variants."""
     constraints, levels, reference, pose_matrices = _checked_request(
         scenario, constraints, levels, poses, reference, pose_matrices, engine)
-    if not isinstance(outliers, (int, np.integer)) or outliers < 0:
-        raise ValueError(f"outliers must be an integer >= 0, got {outliers!r}")
+    check_count(outliers, "outliers")
     needed = sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
     _check_measurements(scenario, constraints, levels)
     pairs = storage_pairs(scenario, needed)

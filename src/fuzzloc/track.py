@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .angles import same_angle
+from .arguments import check_count, check_robot
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
@@ -227,8 +228,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     world, north = _frame(motion, lv)
     if reference is None:
         reference = best_connected_robot(motion)
-    if isinstance(reference, bool) or not isinstance(reference, (int, np.integer)) or not 0 <= reference < n:
-        raise ValueError(f"reference robot {reference!r} is not in 0..{n - 1}")
+    check_robot(reference, n)
 
     nodes, step_node, from_node, to_node, span_nodes = _node_events(motion, times)
     N = len(nodes)
@@ -261,8 +261,8 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     blocks, inst_step, companion = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node,
                                               node_step, shaving, span_nodes)
     problem = _assemble(lay.names, lay.offsets, blocks)
-    if window is not None and (isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 0):
-        raise ValueError(f"window must be an integer >= 0 (or None for the whole run), got {window!r}")
+    if window is not None:
+        check_count(window, "window", " (or None for the whole run)")
     win = -1 if window is None else min(int(window), S)  # a window longer than the run is the run
     is_meas, group = _outlier_units(problem, motion, rows, outliers, outlier_unit, episode_gap)
     free = _free_poses(lay) if restart else None
@@ -294,8 +294,7 @@ def _outlier_units(problem, motion, rows, outliers, unit, gap):
     """``(is_measurement, group)`` per instance: the POSE instances (one per measurement row with
     some kind, in row order) and, for ``unit == "episode"``, their episodes (else ``None``: each
     measurement its own unit)."""
-    if not isinstance(outliers, (int, np.integer)) or outliers < 0:
-        raise ValueError(f"outliers must be an integer >= 0, got {outliers!r}")
+    check_count(outliers, "outliers")
     if unit not in OUTLIER_UNITS:
         raise ValueError(f"outlier unit must be one of {', '.join(OUTLIER_UNITS)}, got {unit!r}")
     if not gap > 0:
