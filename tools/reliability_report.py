@@ -101,7 +101,7 @@ def bad_inputs():
             rc, err, path = _run(text, args)
             lines = err.strip().splitlines()
             ok = rc == 2 and len(lines) == 1 and "Traceback" not in err
-            if text is not None and not args[-1].replace(",", "").replace(".", "").isalpha() and "--levels" not in args:
+            if "--levels" not in args:  # a bad --levels is named by its option, every other input by its file
                 ok = ok and path in err
             if entry:
                 ok = ok and entry in err
