@@ -24,7 +24,8 @@ def _first_paragraph(doc):
     return doc.split("\n\n")[0].replace("\n", " ") if doc else ""
 
 
-def main():
+def render() -> str:
+    """The text of docs/api.md, from the docstrings of the modules imported now."""
     lines = ["# API reference", "", "Generated from the docstrings by `tools/make_api_doc.py`; `help(name)` shows the full text.", ""]
     for modname in MODULES:
         mod = importlib.import_module(modname)
@@ -46,8 +47,13 @@ def main():
             else:
                 lines.append(f"- `{name}`: {type(obj).__name__}")
         lines.append("")
-    (ROOT / "docs" / "api.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote docs/api.md ({len(lines)} lines)")
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    text = render()
+    (ROOT / "docs" / "api.md").write_text(text)
+    print(f"wrote docs/api.md ({text.count(chr(10))} lines)")
 
 
 if __name__ == "__main__":
