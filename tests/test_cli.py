@@ -152,3 +152,11 @@ def test_default_reference_is_the_best_connected_robot(tmp_path):
     rc, so, se = run("localize", path, "--levels", "0.5", "--reference", 1)
     assert rc == 0, se
     assert "reference robot 1\n" in so
+
+
+def test_plot_of_a_file_that_is_not_a_result_names_its_format(tmp_path):
+    """A scenario given to ``fuzzloc plot`` for its result: one line naming the file and its format."""
+    rc, so, se = run("plot", EX / "paper-example-4.json", "--out", tmp_path / "f.png")
+    assert rc == 2 and "Traceback" not in se and len(se.strip().splitlines()) == 1, se
+    assert "paper-example-4.json: format: 'fuzzloc-scenario/1' is not a result (fuzzloc-result/1" in se
+    assert not (tmp_path / "f.png").exists()

@@ -276,13 +276,17 @@ def _save_plot(res, plot_path, paving_depth, figure=None):
 def plot_cmd(result, out_path, scenario, entry, paving_depth):
     """Draw a result file: the localized group, or one matrix entry's membership (--entry)."""
     from .plot import membership_figure, write_figure
-    from .result import Result
+    from .result import RESULT_FORMAT, Result
 
     figure_path(out_path, "--out")
 
     try:
         with open(result, encoding="utf-8") as fh:
-            res = Result.from_dict(json.load(fh))
+            data = json.load(fh)
+        tag = data.get("format", RESULT_FORMAT) if isinstance(data, dict) else RESULT_FORMAT
+        if tag != RESULT_FORMAT:  # a scenario given for its result, most likely: say so, not KeyError: 'levels'
+            _fail(f"{result}: format: {tag!r} is not a result ({RESULT_FORMAT}; 'fuzzloc localize --out' writes one)")
+        res = Result.from_dict(data)
     except FileNotFoundError:
         _fail(f"{result}: no such file")
     except (OSError, ValueError, KeyError, TypeError) as exc:
