@@ -160,3 +160,10 @@ def test_plot_of_a_file_that_is_not_a_result_names_its_format(tmp_path):
     assert rc == 2 and "Traceback" not in se and len(se.strip().splitlines()) == 1, se
     assert "paper-example-4.json: format: 'fuzzloc-scenario/1' is not a result (fuzzloc-result/1" in se
     assert not (tmp_path / "f.png").exists()
+
+
+def test_simulate_angle_spread_zero_is_refused_by_its_option(tmp_path):
+    """The help's range is the simulator's: angle spreads must be > 0 (the option named, not angle_spread)."""
+    rc, so, se = run("simulate", "-n", "3", "--angle-spread", "0", "--out", tmp_path / "s.json")
+    assert rc == 2 and "'--angle-spread': 0.0 is not in the range x>0" in se and len(se.strip().splitlines()) == 1, se
+    assert not (tmp_path / "s.json").exists()

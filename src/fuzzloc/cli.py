@@ -328,9 +328,9 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--measure", help="matrices to measure  [default: azimuth,distance,bearing; with --steps: bearing,distance]")
 @click.option("--family", default="gfn", show_default=True, type=click.Choice(["gfn", "tfn"]))
-@click.option("--angle-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="radians")
+@click.option("--angle-spread", default=0.05, show_default=True, type=click.FloatRange(min=0, min_open=True), help="radians")
 @click.option("--distance-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="relative")
-@click.option("--truth-level", default=0.5, show_default=True, type=click.FloatRange(0, 1), help="cuts up to this level hold the truth")
+@click.option("--truth-level", default=0.5, show_default=True, type=click.FloatRange(0, 1), help="cuts up to this level hold the truth (> 0 with gfn)")
 @click.option("--sensing-range", type=click.FloatRange(min=0),
               help="pairs farther apart are not measured (the file then lists the measured pairs)")
 @click.option("--drop", default=0.0, show_default=True, type=click.FloatRange(0, 1), help="probability to drop a measurement")
