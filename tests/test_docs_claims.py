@@ -217,6 +217,26 @@ def test_a_zero_distance_with_a_measured_direction(distance, status):
     assert fuzzloc.contract(sc, levels=(0.5, 1)).status == ["ok"] * 2
 
 
+GFN_BAD = {"gfn": [1, -1, 1]}  # its own parameters wrong
+
+
+@pytest.mark.parametrize("data, named", [
+    ({"distance": [[None, GFN_BAD, None], [None] * 3, [None]]}, "distance[2]: has 1 entries"),  # structure first
+    ({"distance": [[None, -2.0, None], [GFN_BAD, None, None], [None] * 3]}, "distance[1][0]: gfn"),  # then parameters
+    ({"measurements": [{"from": 0, "to": 1, "distance": GFN_BAD}, {"from": 0, "to": 9}]}, "measurements[1].to"),
+    ({"measurements": [{"from": 0, "to": 1, "distance": -1.0}, {"from": 1, "to": 0, "distance": GFN_BAD}]},
+     "measurements[1].distance: gfn"),
+    ({"azimuth": [[None, {"interval": [0, 4]}, None], [None] * 3, [None] * 3],  # the first matrix first
+      "distance": [[None, GFN_BAD, None], [None] * 3, [None]]}, "azimuth[0][1]: an angle entry wider than pi"),
+    ({"distance": [[None, -2.0, None], [None] * 3, [None] * 3], "measurements": [{"from": 0, "to": 1, "azimuth": GFN_BAD}]},
+     "distance[0][1]: a distance must not be below 0"),
+])
+def test_the_problem_named_among_several(data, named):
+    # docs/conventions.md, Scenario files: which of several problems a file's error names
+    with pytest.raises(fuzzloc.ScenarioError, match=re.escape(f"several.json: {named}")):
+        parse_scenario({"format": "fuzzloc-scenario/1", "n": 3, **data}, "several.json")
+
+
 def test_result_files_have_the_keys_the_conventions_name():
     for measure, heading in ((("azimuth", "distance"), set()), (("bearing", "distance"), {"heading"})):
         sc = fuzzloc.simulate(4, seed=1, measure=measure)
