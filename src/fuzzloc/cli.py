@@ -189,7 +189,8 @@ def _solver_options(f):
         click.option("--constraints", help="comma-separated constraint names (default: those of the scenario's matrices: "
                      "az,dist,azdist for azimuths and distances, br,dist,brdist for bearings and distances, ...)"),
         click.option("--levels", default="0.2,0.4,0.6,0.8,1", show_default=True, help="comma-separated r-levels"),
-        click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1)),
+        click.option("--max-sweeps", default=1000, show_default=True, type=click.IntRange(min=1),
+                     help="stop the fixed point after this many sweeps (reported as the sweep limit)"),
         click.option("--max-robots", default=5000, show_default=True, type=click.IntRange(min=1), help="refuse larger groups"),
         click.option("--max-memory", type=FiniteFloat(min=1, allow_inf=True), help="refuse runs estimated above this many MB (default: 80% of RAM)"),
         click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0),
@@ -272,7 +273,8 @@ def _save_plot(res, plot_path, paving_depth, figure=None):
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="figure file (.png or .svg)")
 @click.option("--scenario", type=click.Path(dir_okay=False), help="the scenario, to mark the true positions")
 @click.option("--entry", help="plot one entry's membership instead, e.g. azimuth:0:2 (0-based, as in files)")
-@click.option("--paving-depth", default=0, show_default=True, type=click.IntRange(0, 14))
+@click.option("--paving-depth", default=0, show_default=True, type=click.IntRange(0, 14),
+              help="bisections per region (0: the position boxes alone)")
 def plot_cmd(result, out_path, scenario, entry, paving_depth):
     """Draw a result file: the localized group, or one matrix entry's membership (--entry)."""
     from .plot import membership_figure, write_figure
@@ -325,9 +327,9 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
 
 @main.command("simulate")
 @click.option("--robots", "-n", required=True, type=click.IntRange(min=2), help="number of robots")
-@click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--seed", default=0, show_default=True, type=int, help="seed of everything random: the same seed, the same group")
 @click.option("--measure", help="matrices to measure  [default: azimuth,distance,bearing; with --steps: bearing,distance]")
-@click.option("--family", default="gfn", show_default=True, type=click.Choice(["gfn", "tfn"]))
+@click.option("--family", default="gfn", show_default=True, type=click.Choice(["gfn", "tfn"]), help="the measurements' fuzzy numbers")
 @click.option("--angle-spread", default=0.05, show_default=True, type=click.FloatRange(min=0, min_open=True), help="radians")
 @click.option("--distance-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="relative")
 @click.option("--truth-level", default=0.5, show_default=True, type=click.FloatRange(0, 1), help="cuts up to this level hold the truth (> 0 with gfn)")
@@ -341,8 +343,9 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
 @click.option("--rate", type=click.FloatRange(min=0), help="with --steps: measurement events per robot and second  [default: 1]")
 @click.option("--odometry-rate", type=click.FloatRange(min=0, min_open=True), help="with --steps: odometry samples per robot and second  [default: 1/dt]")
 @click.option("--silent", type=click.FloatRange(0, 1), help="with --steps: probability of a step without measurements  [default: 0.2]")
-@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False))
-@click.option("--quiet", "-q", is_flag=True)
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False),
+              help="the scenario file to write (with --steps, the motion file)")
+@click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
 def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, truth_level, sensing_range, drop, size,
                  steps, dt, landmarks, rate, odometry_rate, silent, out_path, quiet):
     """Write a random group with ground truth and fuzzy measurements to a scenario file
@@ -425,7 +428,7 @@ def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
 
 
 @main.command("demo")
-@click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False))
+@click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False), help="the folder to write into")
 @click.option("--mrclam", type=click.Path(file_okay=False), help="folder holding MRCLAM_Dataset7, for the real-data tracking section")
 def demo_cmd(out, mrclam):
     """Reproduce the paper's examples and the tracking examples into OUT (tables, figures, index.html)."""
