@@ -193,6 +193,23 @@ def test_the_cli_defaults_are_the_librarys():
             assert shown == f"{values[0]:g}", opt
 
 
+def test_every_option_of_every_command_says_what_it_does():
+    # README: "`fuzzloc CMD --help` documents every option"
+    import click
+
+    from fuzzloc.cli import main
+
+    ctx = click.Context(main)
+    silent = []
+    for name in main.list_commands(ctx):
+        command = main.get_command(ctx, name)
+        subs = [command.get_command(ctx, s) for s in command.list_commands(ctx)] if isinstance(command, click.Group) else [command]
+        for c in subs:
+            silent += [f"{name} {c.name} {p.opts[0]}" for p in c.params
+                       if isinstance(p, click.Option) and not p.help and "--help" not in p.opts]
+    assert not silent, f"options without a help text: {silent}"
+
+
 # ------------------------------------------------------------------ conventions
 
 
