@@ -263,6 +263,18 @@ def test_result_files_have_the_keys_the_conventions_name():
         assert set(d["matrices"]["distance"]) == {"lo", "hi"} and np.shape(d["matrices"]["distance"]["lo"]) == (2, 4, 4)
 
 
+def test_the_motion_file_example_tracks_with_its_truth_inside(tmp_path):
+    # docs/conventions.md, Moving groups: the example file is valid, consistent, and runs as it is
+    (example,) = re.findall(r"^## Moving groups.*?^```json\n(.*?)^```", _text("docs/conventions.md"), re.S | re.M)
+    (tmp_path / "run.json").write_text(example, encoding="utf-8")
+    p = subprocess.run([sys.executable, "-m", "fuzzloc", "track", "run.json", "-q"], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stdout + p.stderr
+    levels = [line for line in p.stdout.splitlines() if line.strip().startswith("r = ")]
+    assert len(levels) == 2 and all("2/2 steps ok" in line and "truth inside" in line for line in levels), p.stdout
+    assert "LOST" not in p.stdout
+
+
 # ------------------------------------------------------------------ the API reference
 
 
