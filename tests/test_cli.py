@@ -167,3 +167,15 @@ def test_simulate_angle_spread_zero_is_refused_by_its_option(tmp_path):
     rc, so, se = run("simulate", "-n", "3", "--angle-spread", "0", "--out", tmp_path / "s.json")
     assert rc == 2 and "'--angle-spread': 0.0 is not in the range x>0" in se and len(se.strip().splitlines()) == 1, se
     assert not (tmp_path / "s.json").exists()
+
+
+def test_outlier_budget_names_the_file_and_the_option_that_lifts_it(tmp_path):
+    """Too many variants: the file and the remedy named (--max-variants exists), exit status 2; raised, it runs."""
+    sc = tmp_path / "g.json"
+    assert run("simulate", "-n", "4", "--seed", "1", "--measure", "azimuth,distance", "--out", sc)[0] == 0  # 24 entries
+    rc, so, se = run("contract", sc, "--outliers", "1", "--max-variants", "10", "--levels", "0.5")
+    assert rc == 2 and len(se.strip().splitlines()) == 1, se
+    assert f"{sc}: tolerating 1 wrong measurement(s) among 24 takes 24 variants, above the limit of 10" in se
+    assert "--max-variants" in se
+    rc, so, se = run("contract", sc, "--outliers", "1", "--max-variants", "24", "--levels", "0.5")
+    assert rc == 0, se

@@ -171,7 +171,7 @@ def test_the_cli_defaults_are_the_librarys():
         c = main.commands[cmd]
         assert tuple(float(v) for v in _option(c, "--levels").default.split(",")) == DEFAULT_LEVELS
         for opt, arg in (("--max-sweeps", "max_sweeps"), ("--max-robots", "max_robots"), ("--outliers", "outliers"),
-                         ("--engine", "engine")):
+                         ("--max-variants", "max_variants"), ("--engine", "engine")):
             assert _option(c, opt).default == solve[arg].default, (cmd, opt)
     sim = main.commands["simulate"]
     still = inspect.signature(fuzzloc.simulate).parameters

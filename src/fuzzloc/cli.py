@@ -166,6 +166,8 @@ def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
 def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
     """Load the scenario and run ``solver`` with a progress line; bad input exits 2."""
     from .limits import ResourceLimitError
+    from .outliers import OutlierBudgetError
+
     progress = _Progress(quiet)
     try:
         sc = load_scenario(scenario)
@@ -174,7 +176,7 @@ def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
                 _fail(f"--reference: robot {reference} is not in 0..{sc.n - 1}")
             kw["reference"] = reference
         res = solver(sc, constraints=names, levels=levels, progress=progress, **kw)
-    except ResourceLimitError as exc:  # the file's group against the options' limits: name both
+    except (ResourceLimitError, OutlierBudgetError) as exc:  # the file's group against the options' limits: name both
         _fail(f"{scenario}: {exc}")
     except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
@@ -195,6 +197,8 @@ def _solver_options(f):
         click.option("--max-memory", type=FiniteFloat(min=1, allow_inf=True), help="refuse runs estimated above this many MB (default: 80% of RAM)"),
         click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0),
                      help="tolerate up to this many wrong measurements"),
+        click.option("--max-variants", default=5000, show_default=True, type=click.IntRange(min=1),
+                     help="with --outliers: refuse runs of more variants (ways of discarding that many measurements)"),
         click.option("--engine", type=click.Choice(["compiled", "reference"]), default="compiled", show_default=True,
                      help="fixed-point engine: compiled (numba, propagation) or the numpy reference"),
         click.option("--quiet", "-q", is_flag=True, help="print nothing but errors"),
@@ -207,14 +211,15 @@ def _solver_options(f):
 @click.argument("scenario", type=click.Path(dir_okay=False))
 @_solver_options
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), help="write the fuzzloc-result/1 JSON here")
-def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots, max_memory, outliers, engine, quiet):
+def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots, max_memory, outliers, max_variants, engine,
+                 quiet):
     """Contract the measurement matrices of SCENARIO to the fixed point of the constraints."""
     from .solve import CONSTRAINTS, contract
 
     names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
     lv = _levels(levels)
     sc, res = _solve(contract, scenario, names, lv, quiet, max_sweeps=max_sweeps, max_robots=max_robots,
-                     max_memory_mb=max_memory, outliers=outliers, engine=engine)
+                     max_memory_mb=max_memory, outliers=outliers, max_variants=max_variants, engine=engine)
     if out_path:
         _write_json(res.to_dict(), out_path)
     if not quiet:
@@ -230,7 +235,7 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="save the localization figure (.png or .svg)")
 @click.option("--paving-depth", default=6, show_default=True, type=click.IntRange(0, 14), help="bisections per region in the figure")
 def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, paving_depth, max_sweeps, max_robots, max_memory, outliers,
-                 engine, quiet):
+                 max_variants, engine, quiet):
     """Localize every robot of SCENARIO (poses jointly with the matrices) in a relative frame."""
     from contextlib import nullcontext
 
@@ -244,7 +249,8 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
         names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
         lv = _levels(levels)
         sc, res = _solve(localize, scenario, names, lv, quiet, reference=reference, max_sweeps=max_sweeps,
-                         max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers, engine=engine)
+                         max_robots=max_robots, max_memory_mb=max_memory, outliers=outliers, max_variants=max_variants,
+                         engine=engine)
         if out_path:
             _write_json(res.to_dict(), out_path)
         if plot_path:

@@ -52,7 +52,7 @@ def variant_count(measured: int, q: int, max_variants: int = 5000) -> int:
     if count > max_variants:
         raise OutlierBudgetError(
             f"tolerating {q} wrong measurement(s) among {measured} takes {count:,} variants, above the limit of "
-            f"{max_variants:,} (lower --outliers, or raise max_variants)"
+            f"{max_variants:,} (lower outliers / --outliers, or raise max_variants / --max-variants)"
         )
     return count
 
