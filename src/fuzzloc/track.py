@@ -574,14 +574,21 @@ def _meet_upwards(poses, status, seg, modular):
 
 
 def _truth_in_frame(motion, plan):
-    """The truth at the step times, moved to the result's frame."""
+    """The truth at the step times, moved to the result's frame.
+
+    In a robot's frame, with the ``slack`` of :class:`TrackTruth`: the file's world coordinates
+    are the true ones rounded (half an ulp each), so their offsets from the reference are off by
+    up to an ulp of the coordinates themselves, not of the offsets, and the rotation adds a few
+    ulps of those. A box contracted onto the exact truth (crisp data) would read as lost."""
     if motion.truth is None:
         return None
     at = motion.truth.at(plan.times)
     x, y, th = np.asarray(at["x"]), np.asarray(at["y"]), np.asarray(at["heading"])
+    slack = None
     if not plan.world:
         r = plan.reference
         x0, y0 = x[0, r], y[0, r]
+        slack = 16.0 * np.finfo(float).eps * (np.abs(x) + np.abs(y) + abs(x0) + abs(y0))
         x, y = x - x0, y - y0
         if not plan.north:
             a = th[0, r]
@@ -589,4 +596,4 @@ def _truth_in_frame(motion, plan):
             x, y = c * x + s * y, -s * x + c * y
             th = th - a
             x[0, r] = y[0, r] = th[0, r] = 0.0
-    return TrackTruth(plan.times, x, y, th)
+    return TrackTruth(plan.times, x, y, th, slack)

@@ -17,12 +17,18 @@ _TWO_PI = 2 * np.pi
 
 @dataclass(frozen=True)
 class TrackTruth:
-    """True poses at the step times, in the result's frame: ``x``, ``y``, ``heading`` of shape ``(S, n)``."""
+    """True poses at the step times, in the result's frame: ``x``, ``y``, ``heading`` of shape ``(S, n)``.
+
+    ``slack`` (``(S, n)``, or ``None``: 0) is how far the computed ``x``, ``y`` may lie from the
+    exact ones: in a robot's frame the truth is moved from the world frame in floating point, from
+    world coordinates that are themselves rounded (see :func:`fuzzloc.track._truth_in_frame`).
+    """
 
     t: np.ndarray
     x: np.ndarray
     y: np.ndarray
     heading: np.ndarray | None = None
+    slack: np.ndarray | None = None
 
 
 def _json_bounds(a):
@@ -70,14 +76,16 @@ class TrackResult:
         return self.poses["x"].lo.shape[2]
 
     def truth_inside(self) -> np.ndarray | None:
-        """``(L, S, n)`` bool: the true position inside its box and the true heading in its arc
-        modulo 2π (within 1e-12 rad); ``None`` without a truth. An empty level keeps nothing."""
+        """``(L, S, n)`` bool: the true position inside its box (within the truth's ``slack``) and
+        the true heading in its arc modulo 2π (within 1e-12 rad); ``None`` without a truth. An
+        empty level keeps nothing."""
         t = self.truth
         if t is None:
             return None
         X, Y = self.poses["x"], self.poses["y"]
+        e = 0.0 if t.slack is None else t.slack
         with np.errstate(invalid="ignore"):
-            inside = (X.lo <= t.x) & (t.x <= X.hi) & (Y.lo <= t.y) & (t.y <= Y.hi)
+            inside = (X.lo - e <= t.x) & (t.x <= X.hi + e) & (Y.lo - e <= t.y) & (t.y <= Y.hi + e)
             if t.heading is not None and "heading" in self.poses:
                 H = self.poses["heading"]
                 w = H.hi - H.lo
@@ -104,7 +112,8 @@ class TrackResult:
         if self.landmarks is not None:
             d["landmarks"] = self.landmarks.tolist()
         if self.truth is not None:
-            d["truth"] = {k: getattr(self.truth, k).tolist() for k in POSE_KEYS if getattr(self.truth, k) is not None}
+            d["truth"] = {k: getattr(self.truth, k).tolist() for k in (*POSE_KEYS, "slack")
+                          if getattr(self.truth, k) is not None}
             kept = self.truth_inside()
             d["truth_inside"] = kept.all(axis=2).tolist()
         if self.info:
@@ -125,7 +134,8 @@ class TrackResult:
         if "truth" in d:
             t = d["truth"]
             truth = TrackTruth(times, np.asarray(t["x"], float), np.asarray(t["y"], float),
-                               np.asarray(t["heading"], float) if "heading" in t else None)
+                               np.asarray(t["heading"], float) if "heading" in t else None,
+                               np.asarray(t["slack"], float) if "slack" in t else None)
         lm = np.asarray(d["landmarks"], float) if "landmarks" in d else None
         return cls(times, np.asarray(d["levels"], float), d["frame"], poses, status, truth, d.get("name", ""), lm,
                    d.get("info", {}))
