@@ -229,3 +229,22 @@ def test_the_check_sees_a_truth_outside_the_cuts(monkeypatch):
     caught = [bool(lost or empty) for name in ("axis", "random") for seed in range(6)
               for _, lost, empty, _, _ in [_run(name, seed)]]
     assert sum(caught) >= 10, caught
+
+
+def test_a_step_finer_than_the_times_is_refused(tmp_path):
+    """Regression: 1e-8 s steps at Unix times (doubles 2.4e-7 s apart there) rounded onto each
+    other (477 step times, 21 distinct) and tracking failed in numpy ('operands could not be
+    broadcast together'); now one ValueError naming dt and the times' resolution (CLI: exit 2)."""
+    from click.testing import CliRunner
+
+    from fuzzloc.cli import main
+    from fuzzloc.io.motion import save_motion
+
+    d, _ = build(1, n=2, steps=5, dt=1e-6, t0=1.7e9, landmarks=1, tau=0.5)
+    motion = parse_motion(d)
+    with pytest.raises(ValueError, match=r"dt = 1e-08 s is finer than the times can tell apart .*2\.38419e-07 s apart"):
+        track(motion, levels=(0.5,), dt=1e-8)
+    assert track(motion, levels=(0.5,), dt=1e-6).status.all()  # the file's own step is fine
+    save_motion(motion, tmp_path / "m.json")
+    r = CliRunner().invoke(main, ["track", str(tmp_path / "m.json"), "--dt", "1e-8", "--levels", "0.5", "-q"])
+    assert r.exit_code == 2 and "finer than the times can tell apart" in r.output and "Traceback" not in r.output

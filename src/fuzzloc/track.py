@@ -80,6 +80,9 @@ def step_times(motion, dt: float) -> np.ndarray:
     times = t0 + np.arange(k) * dt
     if times[-1] < t1 - 1e-9 * dt:
         times = np.append(times, t1)
+    if np.any(np.diff(times) <= 0):  # rounded onto each other: a step narrower than the times' ulp
+        raise ValueError(f"dt = {dt:g} s is finer than the times can tell apart (around t = {t0:.17g}, consecutive "
+                         f"doubles are {np.spacing(max(abs(t0), abs(t1))):g} s apart): steps would coincide")
     return times
 
 
