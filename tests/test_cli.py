@@ -179,3 +179,14 @@ def test_outlier_budget_names_the_file_and_the_option_that_lifts_it(tmp_path):
     assert "--max-variants" in se
     rc, so, se = run("contract", sc, "--outliers", "1", "--max-variants", "24", "--levels", "0.5")
     assert rc == 0, se
+
+
+def test_a_simulated_moving_group_tracks_with_the_default_levels(tmp_path):
+    """``fuzzloc simulate --steps`` then ``fuzzloc track`` (default levels 0, 0.5): tfn numbers, whose 0-cut is
+    bounded (a gfn's is the whole line, and the track refused the file)."""
+    m = tmp_path / "m.json"
+    rc, so, se = run("simulate", "-n", "3", "--steps", "6", "--dt", "0.5", "--seed", "2", "--out", m)
+    assert rc == 0, se
+    assert '"tfn"' in m.read_text() and '"gfn"' not in m.read_text()
+    rc, so, se = run("track", m, "-q")
+    assert rc == 0 and "r = 0: 7/7 steps ok" in so and "truth inside" in so, so + se

@@ -175,17 +175,19 @@ def test_the_cli_defaults_are_the_librarys():
             assert _option(c, opt).default == solve[arg].default, (cmd, opt)
     sim = main.commands["simulate"]
     still = inspect.signature(fuzzloc.simulate).parameters
-    for opt, arg in (("--seed", "seed"), ("--family", "family"), ("--angle-spread", "angle_spread"),
+    for opt, arg in (("--seed", "seed"), ("--angle-spread", "angle_spread"),
                      ("--distance-spread", "distance_spread"), ("--truth-level", "truth_level"), ("--drop", "drop")):
         assert _option(sim, opt).default == still[arg].default, opt
     moving = inspect.signature(simulate_motion).parameters
     # the defaults the help states in its text: the simulators' own
     stated = {"--size": (still["size"], moving["size"]), "--measure": (still["measure"], moving["measure"]),
-              "--landmarks": (moving["landmarks"],), "--rate": (moving["rate"],), "--silent": (moving["silent"],)}
+              "--family": (still["family"],), "--landmarks": (moving["landmarks"],), "--rate": (moving["rate"],), "--silent": (moving["silent"],)}
     for opt, params in stated.items():
         shown = re.search(r"\[default: ([^\]]*)\]", _option(sim, opt).help).group(1)
         values = [p.default for p in params]
-        if opt == "--measure":
+        if opt == "--family":  # moving groups: tfn, as fuzzloc track's default level 0 needs
+            assert shown.startswith(f"{values[0]}; with --steps: tfn,")
+        elif opt == "--measure":
             assert shown == f"{','.join(values[0])}; with --steps: {','.join(values[1])}"
         elif opt == "--size":
             assert shown == f"{values[0]:g}; with --steps: {values[1]:g}"

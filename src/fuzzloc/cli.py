@@ -335,7 +335,8 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
 @click.option("--robots", "-n", required=True, type=click.IntRange(min=2), help="number of robots")
 @click.option("--seed", default=0, show_default=True, type=int, help="seed of everything random: the same seed, the same group")
 @click.option("--measure", help="matrices to measure  [default: azimuth,distance,bearing; with --steps: bearing,distance]")
-@click.option("--family", default="gfn", show_default=True, type=click.Choice(["gfn", "tfn"]), help="the measurements' fuzzy numbers")
+@click.option("--family", type=click.Choice(["gfn", "tfn"]),
+              help="the fuzzy numbers  [default: gfn; with --steps: tfn, whose 0-cut fuzzloc track's default level 0 takes]")
 @click.option("--angle-spread", default=0.05, show_default=True, type=click.FloatRange(min=0, min_open=True), help="radians")
 @click.option("--distance-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="relative")
 @click.option("--truth-level", default=0.5, show_default=True, type=click.FloatRange(0, 1), help="cuts up to this level hold the truth (> 0 with gfn)")
@@ -360,6 +361,7 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
 
     motion = dict(dt=dt, landmarks=landmarks, rate=rate, odometry_rate=odometry_rate, silent=silent)
     default = "azimuth,distance,bearing" if steps is None else "bearing,distance"
+    family = family or ("gfn" if steps is None else "tfn")  # a gfn has no 0-cut: a track at r = 0 would refuse it
     names = _names(default if measure is None else measure, ["azimuth", "distance", "bearing"], "--measure")
     if steps is not None:
         from .cli_simulate_motion import write_moving_group
