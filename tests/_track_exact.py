@@ -90,7 +90,10 @@ def fuzzy(A, B, family, tau, rng, spread, edge=None, nonneg=False):
         return {"tfn": [lo, lo + (hi - lo) * rng.uniform(0, 1), hi]}
     if family == "tfn" and tau < 1:  # the cut [b - (1 - tau)(b - a), b + (1 - tau)(c - b)], 5 % to spare
         b = lo + rng.uniform(0.05, 0.95) * (hi - lo)
-        return {"tfn": [floor(b - (b - lo) / (1 - tau) * 1.05 - s1), b, b + (hi - b) / (1 - tau) * 1.05 + s2]}
+        a = b - (b - lo) / (1 - tau) * 1.05 - s1
+        if floor(a) > a:  # a support cut at 0 moves the cut's low end up to tau b: the peak at lo keeps it <= lo
+            a, b = 0.0, lo
+        return {"tfn": [a, b, b + (hi - b) / (1 - tau) * 1.05 + s2]}
     if family == "gfn" and tau < 1:  # the cut b -/+ s sqrt(-2 ln tau)
         k = math.sqrt(-2 * math.log(tau))
         b = lo + rng.uniform(0.05, 0.95) * (hi - lo)
@@ -209,10 +212,31 @@ def _measurements(rng, truth, events, n, marks, kinds, family, tau, spread, edge
     return meas
 
 
+def _spans(rng, truth, count, t0, end, family, tau, spread, edge):
+    """``count`` spans per robot whose speed is never below 0 on them: the exact turn, sweep
+    (the extremes of the piecewise-linear heading, at the pieces' ends) and path length."""
+    out = []
+    for r, ps in enumerate(truth.pieces):
+        for _ in range(count):
+            a, b = sorted(float(t) for t in rng.uniform(t0, end, 2))
+            inside = [p for k, p in enumerate(ps) if p[0] < b and (k + 1 == len(ps) or ps[k + 1][0] > a)]
+            if a == b or any(p[1] < 0 for p in inside):
+                continue
+            ends = [a, b] + [p[0] for p in inside if a < p[0] < b]
+            th = {t: truth.at(r, t)[2] for t in ends}
+            sweep = [th[t] - th[a] for t in ends] + [th[b] - th[t] for t in ends]
+            bounds = [max(p[0], a) for p in inside] + [b]
+            advance = sum(MP.mpf(p[1]) * (MP.mpf(bounds[k + 1]) - MP.mpf(bounds[k])) for k, p in enumerate(inside))
+            out.append({"robot": r, "t0": a, "t1": b, "turn": fuzzy(th[b] - th[a], th[b] - th[a], family, tau, rng, spread, edge),
+                        "sweep": fuzzy(min(sweep), max(sweep), family, tau, rng, spread, edge),
+                        "advance": fuzzy(advance, advance, family, tau, rng, spread, edge, nonneg=True)})
+    return out
+
+
 def build(seed, n=3, steps=40, dt=0.5, t0=0.0, modes=None, odo="grid", odo_family="tfn", odo_spread=0.05,
           kinds=("bearing", "distance"), rate=1.0, when="off", meas_family="tfn", meas_spread=0.05, edge=None,
           landmarks=0, lm_fuzzy=False, initial=None, silent=0.2, oneway=False, tau=0.5, late_odometry=False,
-          size=10.0, vary=False, peaks_turns=0):
+          size=10.0, vary=False, peaks_turns=0, spans=0):
     """A ``fuzzloc-motion/1`` dict (no truth yet) and its exact :class:`Trajectories`."""
     rng = np.random.default_rng(seed)
     modes = modes or ["random"] * n
@@ -240,6 +264,8 @@ def build(seed, n=3, steps=40, dt=0.5, t0=0.0, modes=None, odo="grid", odo_famil
          "odometry": odometry, "measurements": meas}
     if lms:
         d["landmarks"] = lms
+    if spans:
+        d["spans"] = _spans(rng, truth, spans, t0, end, odo_family, tau, odo_spread, edge)
     if initial is not None:  # "all" or "some" robots' poses at t0
         known = [initial == "all" or rng.random() < 0.5 for _ in range(n)]
         d["initial"] = {"t": t0, **{key: [fuzzy(MP.mpf(c[r]), MP.mpf(c[r]), odo_family, tau, rng, 0.1) if known[r] else None

@@ -4,13 +4,13 @@ Robots standing still (crisp zero inputs), spinning on the spot, turning by abou
 step (headings across ±pi many times), running straight along the axes (headings exactly 0,
 ±pi/2, ±pi, crisp odometry and the tightest measurements), thousands of steps of drift, steps of
 1e-6 s at Unix times and of 1000 s, odometry at irregular times, four times a step, every few
-steps, late (inputs unknown at first), inputs changing inside their cuts; measurements of every
-kind alone and mixed, none for a while, on the step grid, at odometry times, one way, to
-landmarks or not, with peaks written turns away; crisp, interval, triangular, trapezoidal and
-two-spread gaussian numbers, the truth at the very end of a support (level 0) or of a core
-(level 1); windows 0, 1, 2, 10 and the whole run, restarts or not, an outlier budget with no
-outlier, one and two threads, early stops (``passes``, ``rtol``), another step than the file's,
-the reference robot chosen, shaving or not.
+steps, late (inputs unknown at first), inputs changing inside their cuts, spans of odometry (the
+exact turns, sweeps and path lengths); measurements of every kind alone and mixed, none for a
+while, on the step grid, at odometry times, one way, to landmarks or not, with peaks written
+turns away; crisp, interval, triangular, trapezoidal and two-spread gaussian numbers, the truth
+at the very end of a support (level 0) or of a core (level 1); windows 0, 1, 2, 10 and the whole
+run, restarts or not, an outlier budget with no outlier, one and two threads, early stops
+(``passes``, ``rtol``), another step than the file's, the reference robot chosen, shaving or not.
 
 The truth is exact (:mod:`_track_exact`: arcs of eq. 1 in mpmath from double inputs); every box
 of every step of every level up to the truth level must hold it, in the result's frame, and no
@@ -35,7 +35,8 @@ from fuzzloc.track_result import TrackResult
 FAMILIES = ["tfn", "trap", "gfn", "crisp", "interval"]
 KINDSETS = [("bearing",), ("azimuth",), ("distance",), ("bearing", "distance"), ("azimuth", "distance"),
             ("azimuth", "bearing", "distance"), ("azimuth", "bearing")]
-RUNS = {"still": 14, "spin": 10, "axis": 16, "edge": 12, "measurements": 14, "odometry": 10, "dt": 10, "random": 10}
+RUNS = {"still": 14, "spin": 10, "axis": 16, "edge": 12, "measurements": 14, "odometry": 10, "dt": 10, "random": 10,
+        "spans": 6}
 
 
 def _options(rng):
@@ -113,6 +114,9 @@ def _family(name, rng):
         kw.update(odo_family=fam, meas_family=fam, edge=str(rng.choice(["lo", "hi"])), vary=bool(rng.random() < 0.4),
                   modes=_modes(rng, n, ["random", "axis", "still", "fast"]), when=str(rng.choice(["off", "grid", "mixed"])),
                   odo=str(rng.choice(["irregular", "grid"])))
+    elif name == "spans":  # the exact turn, sweep and path length over 1-5 spans per robot (speeds >= 0)
+        kw.update(modes=_modes(rng, n, ["random", "fast", "spin", "still", "axis"]), spans=int(rng.integers(1, 6)),
+                  odo=str(rng.choice(["irregular", "grid", "fine"])), vary=bool(rng.random() < 0.4))
     else:  # random: everything at once
         kw.update(modes=_modes(rng, n, ["random", "reverse", "fast", "spin", "still", "axis"]),
                   odo=str(rng.choice(["irregular", "sparse", "fine", "grid"])),
