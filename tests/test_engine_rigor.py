@@ -1358,13 +1358,17 @@ def _check_direction(F, S, A, cands, what, exact_turns=False):
 
 
 def test_sin_of_a_point_encloses_it():
-    """``sin([x, x])`` takes one libm call (the law of sines' skip test): it must still enclose
-    ``sin x``, near the extrema and the branch of the fast path too."""
+    """``sin([x, x])`` and ``sin_point(x)`` take one libm call (the law of sines' skip test): they
+    must still enclose ``sin x``, near the extrema and the branch of the fast path too."""
     rng = np.random.default_rng(11)
     xs = [0.0, -0.0, TINY, -TINY, 1e-300, RO.TRIG_SAFE_MAX]
     for c in (math.pi / 2, -math.pi / 2, math.pi, 3 * math.pi / 2, 2 * math.pi, 1e6):
         xs += [nudge(c, k) for k in range(-3, 4)]
     for x in xs + list(rng.uniform(-8, 8, 2000)):
-        lo, hi = call(EA.sin, float(x), float(x))
         exact = MP.sin(mpf(float(x)))
-        assert lo <= exact <= hi, (x, lo, hi)
+        for lo, hi in (call(EA.sin, float(x), float(x)), call(EA.sin_point, float(x))):
+            assert lo <= exact <= hi, (x, lo, hi)
+            assert ulps(lo, rd(exact)) <= LIBM_SLACK and ulps(hi, ru(exact)) <= LIBM_SLACK, (x, lo, hi)
+    for x in (math.inf, -math.inf, 2.0 * RO.TRIG_SAFE_MAX):
+        assert call(EA.sin_point, x) == (-1.0, 1.0)
+    assert is_empty(call(EA.sin_point, math.nan))

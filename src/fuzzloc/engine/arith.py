@@ -100,6 +100,12 @@ def mul(al, ah, bl, bh):
     """``A * B``."""
     if al != al or bl != bl:
         return NAN, NAN
+    if bl >= 0.0:  # B >= 0 (a distance): the two products that are the extremes, by A's sign
+        if al >= 0.0:
+            return _mul_down(_prod(al, bl)), _mul_up(_prod(ah, bh))
+        if ah <= 0.0:
+            return _mul_down(_prod(al, bh)), _mul_up(_prod(ah, bl))
+        return _mul_down(_prod(al, bh)), _mul_up(_prod(ah, bh))
     p1, p2, p3, p4 = _prod(al, bl), _prod(al, bh), _prod(ah, bl), _prod(ah, bh)
     return _mul_down(min(min(p1, p2), min(p3, p4))), _mul_up(max(max(p1, p2), max(p3, p4)))
 
@@ -133,6 +139,18 @@ def div(al, ah, bl, bh):
         lo = down(ah / bl) if ah <= 0.0 else -INF
         hi = up(al / bl) if al >= 0.0 else INF
         return lo, hi
+    if bl > 0.0:  # B > 0: the two quotients that are the extremes, by A's sign (no inf / inf here)
+        if al >= 0.0:
+            return down(al / bh), up(ah / bl)
+        if ah <= 0.0:
+            return down(al / bl), up(ah / bh)
+        return down(al / bl), up(ah / bl)
+    if bh < 0.0:  # B < 0
+        if al >= 0.0:
+            return down(ah / bh), up(al / bl)
+        if ah <= 0.0:
+            return down(ah / bl), up(al / bh)
+        return down(ah / bh), up(al / bh)
     q1, q2, q3, q4 = _quot(al, bl), _quot(al, bh), _quot(ah, bl), _quot(ah, bh)
     return down(min(min(q1, q2), min(q3, q4))), up(max(max(q1, q2), max(q3, q4)))
 
@@ -168,6 +186,8 @@ def _lib_up(f, x):
 
 
 _INV_TWO_PI = 1.0 / TWO_PI_LO
+#: a double below 3π/2 (3 HALF_PI_LO is within an ulp of it; the margin makes the side certain)
+_THREE_HALF_PI_LO = 3.0 * HALF_PI_LO - 1e-12
 
 
 @_jit
@@ -200,9 +220,20 @@ def sin(al, ah):
     fb = fa if ah == al else math.sin(ah)  # a point (the law of sines' skip test): one libm call
     if -HALF_PI_LO < al and ah < HALF_PI_LO:  # increasing there: no extremum inside
         return max(_lib_down(fa, al), -1.0), min(_lib_up(fb, ah), 1.0)
+    if (HALF_PI_HI < al and ah < _THREE_HALF_PI_LO) or (-_THREE_HALF_PI_LO < al and ah < -HALF_PI_HI):
+        return max(down_n(fb, LIBM_ULPS), -1.0), min(up_n(fa, LIBM_ULPS), 1.0)  # decreasing
     lo = -1.0 if _may_contain(al, ah, -HALF_PI_LO) else max(min(_lib_down(fa, al), _lib_down(fb, ah)), -1.0)
     hi = 1.0 if _may_contain(al, ah, HALF_PI_LO) else min(max(_lib_up(fa, al), _lib_up(fb, ah)), 1.0)
     return lo, hi
+
+
+@_jit
+def sin_point(x):
+    """``sin x`` enclosed (a point has no extremum inside: no region to tell apart)."""
+    if not (-TRIG_SAFE_MAX <= x <= TRIG_SAFE_MAX):
+        return (NAN, NAN) if x != x else (-1.0, 1.0)
+    f = math.sin(x)
+    return max(_lib_down(f, x), -1.0), min(_lib_up(f, x), 1.0)
 
 
 @_jit
@@ -213,6 +244,10 @@ def cos(al, ah):
     if _trig_wide(al, ah, TWO_PI_LO):
         return -1.0, 1.0
     fa, fb = math.cos(al), math.cos(ah)
+    if 0.0 < al and ah < PI_LO:  # decreasing there
+        return max(down_n(fb, LIBM_ULPS), -1.0), min(up_n(fa, LIBM_ULPS), 1.0)
+    if -PI_LO < al and ah < 0.0:  # increasing
+        return max(down_n(fa, LIBM_ULPS), -1.0), min(up_n(fb, LIBM_ULPS), 1.0)
     lo = -1.0 if _may_contain(al, ah, PI_LO) else max(down_n(min(fa, fb), LIBM_ULPS), -1.0)
     hi = 1.0 if _may_contain(al, ah, 0.0) else min(up_n(max(fa, fb), LIBM_ULPS), 1.0)
     return lo, hi

@@ -123,8 +123,8 @@ def _sin_keeps_difference(tl, th, sl, sh, al, ah, bl, bh):
     m = min(ah - al, bh - bl) * (1.0 - 2.0**-30) - 2.0**-50 * mag
     if not m > 0.0 or not mag < INF:
         return False
-    pl, ph = A.sin(sl + m, sl + m)
-    ql, qh = A.sin(sh - m, sh - m)
+    pl, ph = A.sin_point(sl + m)
+    ql, qh = A.sin_point(sh - m)
     return tl <= pl and ph <= th and tl <= ql and qh <= th
 
 

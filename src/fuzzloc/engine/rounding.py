@@ -58,18 +58,27 @@ def down(x):
 
 @njit(cache=True, error_model="numpy")
 def up_n(x, n):
-    """``up`` applied ``n`` times."""
-    for _ in range(n):
-        x = up(x)
-    return x
+    """A double at least ``n`` doubles above ``x`` (at most about ``2 n + 1``), in one step;
+    ``+inf`` and nan stay.
+
+    For a normal ``x``, ``2 n φ |x|`` (rounded to nearest, monotone) is at least ``n`` ulps of
+    ``x``, the double ``n 2^(e-52)`` (an ulp is at most ``2^-52 |x|``, and at most ``2 n`` of
+    them at the top of a binade); for a subnormal one, ``n η`` is ``n`` of its ulps. The sum
+    is at least ``x`` plus ``n`` ulps, a double when it stays in the binade, and rounding to
+    nearest cannot fall below it; a step into the next binade up is at least ``n`` of its
+    (doubled) ulps.
+    """
+    if n <= 0 or not x < np.inf:  # nan and +inf stay
+        return x
+    if x == -np.inf:  # the first double above -inf is -MAX_DOUBLE
+        x, n = -MAX_DOUBLE, n - 1
+    return x + max(2.0 * n * _PHI * abs(x), n * _ETA)
 
 
 @njit(cache=True, error_model="numpy")
 def down_n(x, n):
-    """``down`` applied ``n`` times."""
-    for _ in range(n):
-        x = down(x)
-    return x
+    """A double at least ``n`` doubles below ``x`` (at most about ``2 n + 1``), in one step."""
+    return -up_n(-x, n)
 
 
 @njit(cache=True, error_model="numpy")
