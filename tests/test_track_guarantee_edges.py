@@ -201,7 +201,7 @@ def _dead_reckoning(x0, v, steps=4):
 def test_a_box_contracted_onto_the_truth_in_a_robot_frame_is_not_reported_lost():
     """Regression: in a robot's frame the truth is the file's world coordinates minus the
     reference's, each rounded, so off by ulps of 5.3, not of the offset 0.05: ``truth_inside``
-    (and ``fuzzloc track``'s report) read the exact boxes of crisp dead reckoning [0.05, 0.05] as
+    (and ``fuzzloc track``'s report) read the boxes of crisp dead reckoning, [0.05, 0.05] to a few ulps, as
     TRUTH LOST (truth 0.04999999999999982). The slack of the frame's transform keeps it."""
     res = track(parse_motion(_dead_reckoning(5.3, 0.1)), levels=(0.0,), window=0)
     x = res.poses["x"]
