@@ -251,6 +251,8 @@ BAD = [
     (_set(("truth", "heading", 1, 2), None), "truth.heading[1][2]", "must be a finite number, got null"),
     (_set(("truth", "heading"), DEL), "truth.heading", "is required"),
     (lambda d: {**d, "odometry": [], "measurements": []}, "odometry", "neither odometry nor measurements"),
+    (lambda d: {**d, "landmarks": d["landmarks"][:1]}, "measurements[0].to",
+     "L1 is not a landmark: the file has 1 landmark (L0)"),
 ]
 
 

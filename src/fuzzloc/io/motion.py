@@ -520,7 +520,8 @@ def _target_code(v, o, n, landmarks, source) -> int:
         raise MotionError(source, where, f'must be a robot index in 0..{n - 1} or "L<k>" for landmark k, got {_show(v)}')
     k = int(match.group(1))
     if k >= landmarks:
-        have = f"{landmarks} landmarks (L0..L{landmarks - 1})" if landmarks else "no landmarks"
+        have = ("no landmarks" if not landmarks else "1 landmark (L0)" if landmarks == 1
+                else f"{landmarks} landmarks (L0..L{landmarks - 1})")
         raise MotionError(source, where, f"{v} is not a landmark: the file has {have}")
     return n + k
 
