@@ -254,6 +254,20 @@ def test_up_n_down_n(x, n):
         assert d == -INF
 
 
+def test_up_n_down_n_at_binade_edges():
+    """The one-step ``up_n`` near powers of two (where the spacing of doubles halves or doubles
+    within the step), the subnormal boundary and the largest double: at least n, at most 2n."""
+    xs = [0.0, -0.0, MAXF, -MAXF, MINNORM, -MINNORM]
+    for e in (-1074, -1073, -1022, -1021, -1, 0, 1, 52, 53, 1023):
+        p = math.ldexp(1.0, e)
+        xs += [s * nudge(p, k) for s in (1.0, -1.0) for k in range(-14, 15)]
+    for x in xs:
+        for n in range(1, 7):
+            u, d = float(RO.up_n(x, n)), float(RO.down_n(x, n))
+            assert nudge(x, n) <= u <= nudge(x, 2 * n), (x, n, u)
+            assert nudge(x, -2 * n) <= d <= nudge(x, -n), (x, n, d)
+
+
 def test_rounding_constants():
     assert PI_LO < MP.pi < PI_HI and nudge(PI_LO, 1) == PI_HI
     assert RO.HALF_PI_LO < MP.pi / 2 < RO.HALF_PI_HI
