@@ -252,3 +252,4 @@ def test_a_step_finer_than_the_times_is_refused(tmp_path):
     save_motion(motion, tmp_path / "m.json")
     r = CliRunner().invoke(main, ["track", str(tmp_path / "m.json"), "--dt", "1e-8", "--levels", "0.5", "-q"])
     assert r.exit_code == 2 and "finer than the times can tell apart" in r.output and "Traceback" not in r.output
+    assert f"{tmp_path / 'm.json'}: dt = 1e-08 s" in r.output  # the CLI names the file

@@ -112,8 +112,9 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
                     shave=shave, restart=restart, outlier_unit=outlier_unit, episode_gap=episode_gap)
     except FuzzyNumberError as exc:  # the file's number that has no cut at the levels asked: name the file too
         fail(f"{motion_file}: {exc}")
-    except (ScenarioError, ValueError) as exc:
-        fail(str(exc))
+    except (ScenarioError, ValueError) as exc:  # the reader's errors name the file; track's are about its data
+        text = str(exc)
+        fail(text if motion is None or str(motion_file) in text else f"{motion_file}: {text}")
     except MemoryError:  # arrays over every robot: n = 10**9 in the file
         fail(f"{motion_file}: not enough memory to " + (f"track its {motion.n} robots" if motion else "read it"))
     finally:
