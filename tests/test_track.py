@@ -158,3 +158,30 @@ def test_the_public_api_tracks_as_the_docs_write_it():
     assert fuzzloc.track is track and isinstance(res, fuzzloc.TrackResult)
     again = track(m, levels=(0.2, 0.5), window=2).to_dict()
     assert {k: v for k, v in res.to_dict().items() if k != "info"} == {k: v for k, v in again.items() if k != "info"}
+
+
+def test_truth_inside_allows_the_rounding_of_large_headings():
+    """A heading arc 1e5 rad along (a robot that spun for hours) and a true heading on the branch
+    near 0, inside the arc by less than an ulp of 1e5 (1.5e-11 rad): the difference and the
+    reduction modulo 2π round by ulps of 1e5, which a fixed 1e-12 rad did not cover (it read
+    outside); a truth 1e-8 rad outside still reads outside."""
+    import mpmath
+
+    from fuzzloc.intervals import IntervalArray
+    from fuzzloc.track_result import TrackResult, TrackTruth
+
+    mpmath.mp.prec = 300
+    times, z = np.array([0.0]), np.zeros((1, 1))
+    for c in (1e5, 3.3e5):
+        lo, hi = c - 1e-10, c + 1e-10
+        k = int(c / (2 * np.pi))
+        poses = {"x": IntervalArray(z[None] - 1, z[None] + 1), "y": IntervalArray(z[None] - 1, z[None] + 1),
+                 "heading": IntervalArray(np.full((1, 1, 1), lo), np.full((1, 1, 1), hi))}
+        for off, inside in ((0.0, True), (-1e-8, False)):
+            target = mpmath.mpf(lo) + off - 2 * mpmath.pi * k  # the arc's low end (or below it), k turns back
+            t0 = float(target)
+            if (mpmath.mpf(t0) < target) == inside:  # inside: the double at or above it; outside: at or below
+                t0 = float(np.nextafter(t0, np.inf if inside else -np.inf))
+            truth = TrackTruth(times, z, z, np.full((1, 1), t0))
+            res = TrackResult(times, np.array([0.0]), "world", poses, np.ones((1, 1), bool), truth)
+            assert bool(res.truth_inside()[0, 0, 0]) is inside, (c, off, t0)

@@ -77,8 +77,8 @@ class TrackResult:
 
     def truth_inside(self) -> np.ndarray | None:
         """``(L, S, n)`` bool: the true position inside its box (within the truth's ``slack``) and
-        the true heading in its arc modulo 2π (within 1e-12 rad); ``None`` without a truth. An
-        empty level keeps nothing."""
+        the true heading in its arc modulo 2π (within 1e-12 rad and 16 ulps of the headings);
+        ``None`` without a truth. An empty level keeps nothing."""
         t = self.truth
         if t is None:
             return None
@@ -89,7 +89,9 @@ class TrackResult:
             if t.heading is not None and "heading" in self.poses:
                 H = self.poses["heading"]
                 w = H.hi - H.lo
-                arc = (np.mod(t.heading - H.lo + 1e-12, _TWO_PI) <= w + 2e-12) | (w >= _TWO_PI)
+                # the difference and the reduction round by ulps of the headings' magnitude
+                tol = 1e-12 + 2.0**-48 * np.maximum(np.abs(t.heading), np.maximum(np.abs(H.lo), np.abs(H.hi)))
+                arc = (np.mod(t.heading - H.lo + tol, _TWO_PI) <= w + 2.0 * tol) | (w >= _TWO_PI)
                 inside &= arc
         return inside & self.status[:, :, None]
 
