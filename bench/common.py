@@ -29,7 +29,7 @@ def warm_tracking():
     from fuzzloc.engine.warm import warm
 
     warm(verbose=False)
-    fuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1), levels=[0.1, 0.5], window=2, outliers=1)
+    fuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family="gfn"), levels=[0.1, 0.5], window=2, outliers=1)
 
 
 def run_case(module_args, cwd=None) -> dict:

@@ -109,7 +109,7 @@ print(json.dumps(out))
 """
 
 ENGINE = "from fuzzloc.engine.warm import warm\nout['engine_s'] = warm(verbose=False)"
-TRACK = ("import fuzzloc\nfuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5])\nfuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1), levels=[0.1, 0.5], window=2, "
+TRACK = ("import fuzzloc\nfuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5])\nfuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family="gfn"), levels=[0.1, 0.5], window=2, "
          "outliers=1)")
 #: a user's first calls after the warm-up (they should compile nothing)
 FIRST = """import fuzzloc
@@ -119,7 +119,7 @@ for cs, meas in ((("az", "dist", "azdist"), ["azimuth", "distance"]), (("br", "d
     sc = simulate(6, seed=2, measure=meas, truth_level=0.5)
     fuzzloc.localize(sc, cs, levels=(0.2, 0.6, 1.0))
     fuzzloc.contract(sc, cs, levels=(0.2, 0.6, 1.0))
-m = fuzzloc.simulate_motion(4, 6, 0.5, landmarks=2, seed=3)
+m = fuzzloc.simulate_motion(4, 6, 0.5, landmarks=2, seed=3, family="gfn")
 for q in (0, 1, 2):
     fuzzloc.track(m, levels=[0.2, 0.6], window=3, outliers=q)
 fuzzloc.track(m, levels=[0.2], window=None, restart=False, shave=False)"""

@@ -42,7 +42,7 @@ def best(fn, repeat):
 
 def run(samples=300_000, repeat=3) -> dict:
     steps = max(1, samples // ROBOTS - 1)  # samples at 0, every step, and at the end
-    motion = simulate_motion(ROBOTS, steps=steps, dt=PERIOD, seed=1, landmarks=LANDMARKS, silent=0.0)
+    motion = simulate_motion(ROBOTS, steps=steps, dt=PERIOD, seed=1, landmarks=LANDMARKS, silent=0.0, family="gfn")
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp) / "motion.json"
         save_s, _ = best(lambda: save_motion(motion, path), repeat)

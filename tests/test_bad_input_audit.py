@@ -64,7 +64,7 @@ def group(tmp_path_factory):
 @pytest.fixture(scope="module")
 def moving(tmp_path_factory):
     p = tmp_path_factory.mktemp("moving") / "m.json"
-    fuzzloc.save_motion(fuzzloc.simulate_motion(2, 4, 0.5, seed=1, landmarks=1), p)
+    fuzzloc.save_motion(fuzzloc.simulate_motion(2, 4, 0.5, seed=1, landmarks=1, family="gfn"), p)  # no 0-cut
     return p
 
 

@@ -196,7 +196,7 @@ def test_same_seed_same_group_other_seed_other_group():
 @pytest.mark.parametrize("kw, match", [
     (dict(n=0), "n must be"), (dict(steps=0), "steps must be"), (dict(dt=0.0), "dt must be"),
     (dict(measure=("speed",)), "measure must be"), (dict(v_range=(1.0, 0.0)), "v_range"),
-    (dict(silent=1.5), "silent"), (dict(truth_level=0.0), "truth_level"), (dict(odometry_rate=-1.0), "odometry_rate"),
+    (dict(silent=1.5), "silent"), (dict(truth_level=0.0, family="gfn"), "truth_level"), (dict(truth_level=1.5), "truth_level"), (dict(odometry_rate=-1.0), "odometry_rate"),
     (dict(landmarks=-1), "landmarks"), (dict(initial_spread=math.inf), "initial_spread"),
 ])
 def test_bad_arguments(kw, match):
@@ -219,3 +219,13 @@ def test_cli_writes_a_moving_group_or_a_still_one(tmp_path):
     for args, needle in ((["--dt", "0.5"], "--dt: only for a moving group"), (["--steps", "4"], "give the step too")):
         r = CliRunner().invoke(main, ["simulate", "--robots", "3", "--out", str(still), *args])
         assert r.exit_code == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_the_defaults_of_simulate_motion_and_track_go_together():
+    """``fuzzloc.track(fuzzloc.simulate_motion(...))`` with both functions' defaults: triangular
+    numbers, which have the 0-cut that track's default levels start from (gfn ones refused it)."""
+    import fuzzloc
+
+    res = fuzzloc.track(fuzzloc.simulate_motion(3, 6, 0.5, seed=2, landmarks=1))
+    assert res.levels[0] == 0.0 and res.status.all()
+    assert res.truth_inside().all()

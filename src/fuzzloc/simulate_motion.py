@@ -216,7 +216,7 @@ def _check(p):
 def simulate_motion(n, steps, dt, seed=0, landmarks=0, measure=("bearing", "distance"), sensing_range=None,
                     rate=1.0, odometry_rate=None, async_odometry=False, v_range=(0.0, 1.0), omega_range=(-0.5, 0.5),
                     speed_spread=0.05, turn_spread=0.05, angle_spread=0.05, distance_spread=0.05, distance_floor=0.1,
-                    landmark_spread=0.0, initial_spread=None, family="gfn", truth_level=0.5, asymmetry=0.5,
+                    landmark_spread=0.0, initial_spread=None, family="tfn", truth_level=0.5, asymmetry=0.5,
                     drop=0.0, silent=0.2, size=20.0, noise=True, min_level=0.01) -> Motion:
     """A simulated moving group whose fuzzy data hold the truth up to ``truth_level``.
 
@@ -249,7 +249,10 @@ def simulate_motion(n, steps, dt, seed=0, landmarks=0, measure=("bearing", "dist
     speed_spread, turn_spread : float
         Spread scales of the fuzzy speeds and turn rates (0: crisp, exactly the truth).
     angle_spread, distance_spread, distance_floor, family, asymmetry, min_level, noise
-        The measurements' fuzzy numbers, as in :func:`fuzzloc.simulate.simulate`.
+        The measurements' fuzzy numbers, as in :func:`fuzzloc.simulate.simulate`, but
+        ``family`` is ``"tfn"`` by default (as ``fuzzloc simulate --steps``): triangular numbers
+        have a 0-cut, and :func:`fuzzloc.track` tracks from level 0 by default (a ``"gfn"``
+        group needs levels above 0).
     landmark_spread : float
         0: crisp landmark positions; otherwise fuzzy ones of this spread (m).
     initial_spread : float, optional
