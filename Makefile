@@ -26,7 +26,7 @@ BYTECODE := $(BIN)/python -m compileall -q src/fuzzloc
 # The compiled engine is compiled once (about a minute here) into numba's cache; later runs load it.
 # The tracking kernels (motion, shaving, outlier variants) are compiled by one tiny track, and the
 # passes around a fixed point (initial cuts, nesting, dense results) by one tiny localize.
-WARM_CALLS := import fuzzloc; fuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5]); fuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family="gfn"), levels=[0.1, 0.5], window=2, outliers=1)
+WARM_CALLS := import fuzzloc; fuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5]); fuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family='gfn'), levels=[0.1, 0.5], window=2, outliers=1)
 warm: $(STAMP)
 	$(BYTECODE)
 	$(BIN)/python -m fuzzloc.engine.warm

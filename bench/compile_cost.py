@@ -109,7 +109,7 @@ print(json.dumps(out))
 """
 
 ENGINE = "from fuzzloc.engine.warm import warm\nout['engine_s'] = warm(verbose=False)"
-TRACK = ("import fuzzloc\nfuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5])\nfuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family="gfn"), levels=[0.1, 0.5], window=2, "
+TRACK = ("import fuzzloc\nfuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5])\nfuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family='gfn'), levels=[0.1, 0.5], window=2, "
          "outliers=1)")
 #: a user's first calls after the warm-up (they should compile nothing)
 FIRST = """import fuzzloc
