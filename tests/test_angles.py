@@ -126,3 +126,19 @@ def test_eq33_is_not_used_because_it_accepts_half_turns():
     B = I.IntervalArray(1.0 + math.pi - 1e-9, 1.0 + math.pi + 1e-9)
     assert abs(math.sin(1.0 - (1.0 + math.pi))) < 1e-15
     assert I.is_empty(same_angle(A, B))
+
+
+def test_in_arc_is_the_one_heading_check_of_results():
+    """``in_arc``, which Result.truth_kept and TrackResult.truth_inside both use: an angle a turn
+    away is inside, one 1e-9 rad beyond the arc is not, a full turn holds everything, and its
+    tolerance grows with the magnitudes (an arc 1e5 rad along and a truth near 0)."""
+    from fuzzloc.angles import in_arc
+
+    lo, hi = np.array([0.5]), np.array([0.6])
+    assert in_arc(0.55 + 2 * np.pi, lo, hi).all() and in_arc(0.6 - 4 * np.pi, lo, hi).all()
+    assert not in_arc(0.6 + 1e-9, lo, hi).any() and not in_arc(0.5 - 1e-9, lo, hi).any()
+    assert in_arc(3.0, np.array([-1.0]), np.array([-1.0 + 2 * np.pi])).all()
+    big = 1e5
+    k = round(big / (2 * np.pi))
+    assert in_arc(big - 2 * np.pi * k, np.array([big - 1e-10]), np.array([big + 1e-10])).all()
+    assert not in_arc(big - 2 * np.pi * k + 1e-7, np.array([big - 1e-10]), np.array([big + 1e-10])).any()

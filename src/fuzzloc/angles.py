@@ -16,7 +16,7 @@ from . import intervals as I
 from .intervals import PI_HI, TWO_PI_LO, IntervalArray, as_interval
 from .reverse import hull_in_periodic
 
-__all__ = ["TURN", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch"]
+__all__ = ["TURN", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch", "in_arc"]
 
 #: the whole turn ``[-π, π]``, outward: every angle has a representative in it (a missing
 #: angle is that turn; unlike ``[-inf, inf]``, the periodic backward projections can narrow it)
@@ -27,6 +27,18 @@ def wrap(theta):
     """Float angles mapped into ``[-π, π)`` (plain floating point, for display and data)."""
     t = np.asarray(theta, dtype=float)
     return (t + np.pi) % (2 * np.pi) - np.pi
+
+
+def in_arc(theta, lo, hi):
+    """Whether the float angles ``theta`` lie in the arcs ``[lo, hi]`` modulo 2π (a check of a
+    computed truth against a box, not a contractor), within 1e-12 rad and 16 ulps of the
+    magnitudes: the difference and the reduction by 2π round by ulps of the largest of them
+    (1.5e-11 rad for a heading 1e5 rad along). An arc a turn wide or wider holds every angle."""
+    theta, lo, hi = (np.asarray(a, dtype=float) for a in (theta, lo, hi))
+    with np.errstate(invalid="ignore"):
+        w = hi - lo
+        tol = 1e-12 + 2.0**-48 * np.maximum(np.abs(theta), np.maximum(np.abs(lo), np.abs(hi)))
+        return (np.mod(theta - lo + tol, 2 * np.pi) <= w + 2.0 * tol) | (w >= 2 * np.pi)
 
 
 def wrap_once(theta):

@@ -93,7 +93,6 @@ def _report(motion, res, out_path):
 def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_gap, restart, dt, reference, out_path,
               plot_path, gif_path, shave, quiet):
     """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
-    from .fuzzy import FuzzyNumberError
     from .io.motion import load_motion
     from .scenario import ScenarioError
     from .track import track
@@ -110,11 +109,9 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
             fail(f"--reference: robot {reference} is not in 0..{motion.n - 1}")
         res = track(motion, levels=lv, window=window, outliers=outliers, dt=dt, reference=reference, progress=progress,
                     shave=shave, restart=restart, outlier_unit=outlier_unit, episode_gap=episode_gap)
-    except FuzzyNumberError as exc:  # the file's number that has no cut at the levels asked: name the file too
-        fail(f"{motion_file}: {exc}")
-    except (ScenarioError, ValueError) as exc:  # the reader's errors name the file; track's are about its data
-        text = str(exc)
-        fail(text if motion is None or str(motion_file) in text else f"{motion_file}: {text}")
+    except (ScenarioError, ValueError) as exc:  # the reader's errors name the file; track's (a number without a
+        text = str(exc)                        # cut at the levels asked, a dt too fine) are about its data: name it
+        fail(text if str(motion_file) in text else f"{motion_file}: {text}")
     except MemoryError:  # arrays over every robot: n = 10**9 in the file
         fail(f"{motion_file}: not enough memory to " + (f"track its {motion.n} robots" if motion else "read it"))
     finally:

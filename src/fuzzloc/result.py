@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .angles import in_arc
 from .contractors import empty_out_levels
 from .fuzzy import FuzzyArray
 from .intervals import IntervalArray
@@ -136,7 +137,7 @@ class Result:
         """Per level, whether every true pose lies in its box (``None`` without a truth or poses).
 
         ``x`` and ``y`` must lie in their intervals, within the rounding of the frame's
-        transform (:meth:`_frame_slack`), a heading in its arc modulo 2π (within 1e-12 rad).
+        transform (:meth:`_frame_slack`), a heading in its arc modulo 2π (:func:`~fuzzloc.angles.in_arc`).
         An empty level keeps nothing: ``False`` there.
         """
         t = self.truth_in_frame()
@@ -150,7 +151,7 @@ class Result:
             c, v = self.poses[k].cuts, np.asarray(t[k], float)[None, :]
             with np.errstate(invalid="ignore"):
                 if k == "heading":
-                    inside = (np.mod(v - c.lo + 1e-12, 2 * np.pi) <= (c.hi - c.lo) + 2e-12) | ((c.hi - c.lo) >= 2 * np.pi)
+                    inside = in_arc(v, c.lo, c.hi)
                 else:
                     inside = (c.lo - slack <= v) & (v <= c.hi + slack)
             kept &= inside.all(axis=1)

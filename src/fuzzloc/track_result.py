@@ -6,13 +6,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .angles import in_arc
 from .intervals import IntervalArray
 from .names import POSE_KEYS, STATUS_EMPTY, STATUS_OK
 
 __all__ = ["TrackResult", "TRACK_FORMAT", "TrackTruth"]
 
 TRACK_FORMAT = "fuzzloc-track/1"
-_TWO_PI = 2 * np.pi
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ class TrackResult:
 
     def truth_inside(self) -> np.ndarray | None:
         """``(L, S, n)`` bool: the true position inside its box (within the truth's ``slack``) and
-        the true heading in its arc modulo 2π (within 1e-12 rad and 16 ulps of the headings);
+        the true heading in its arc modulo 2π (:func:`~fuzzloc.angles.in_arc`);
         ``None`` without a truth. An empty level keeps nothing."""
         t = self.truth
         if t is None:
@@ -88,11 +88,7 @@ class TrackResult:
             inside = (X.lo - e <= t.x) & (t.x <= X.hi + e) & (Y.lo - e <= t.y) & (t.y <= Y.hi + e)
             if t.heading is not None and "heading" in self.poses:
                 H = self.poses["heading"]
-                w = H.hi - H.lo
-                # the difference and the reduction round by ulps of the headings' magnitude
-                tol = 1e-12 + 2.0**-48 * np.maximum(np.abs(t.heading), np.maximum(np.abs(H.lo), np.abs(H.hi)))
-                arc = (np.mod(t.heading - H.lo + tol, _TWO_PI) <= w + 2.0 * tol) | (w >= _TWO_PI)
-                inside &= arc
+                inside &= in_arc(t.heading, H.lo, H.hi)
         return inside & self.status[:, :, None]
 
     def box_sides(self) -> np.ndarray:
