@@ -19,7 +19,7 @@ from __future__ import annotations
 import itertools
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 
 import numpy as np
 from numba import njit
@@ -243,5 +243,12 @@ class Propagation:
                 while (i := next(ticket)) < len(order):
                     run(order[i:i + 1], k)
 
-            list(_pool(threads).map(worker, range(threads)))
+            # the calling thread is one of the workers: one thread fewer to wake and wait for
+            others = [_pool(threads - 1).submit(worker, k) for k in range(1, threads)]
+            try:
+                worker(0)
+            finally:
+                wait(others)  # they contract rows of the same arrays: never return before them
+            for f in others:
+                f.result()
         self.seconds += time.perf_counter() - t0
