@@ -112,7 +112,17 @@ def triangle(lo, hi, a):
     return ok and put(lo, hi, kj, A.down(lo[ij] - hi[ik]), INF)
 
 
-@_jit
+# The law of sines' arithmetic, inlined into it by numba (the same functions, one more copy each:
+# the calls' convention costs more than their work at the fixed point, where most contractions end)
+_inline = njit(cache=True, error_model="numpy", inline="always")
+_sin = _inline(A.sin.py_func)
+_mul = _inline(A.mul.py_func)
+_sub = _inline(A.sub.py_func)
+_sin_point = _inline(A.sin_point.py_func)
+_mul_rev = _inline(R.mul_rev.py_func)
+
+
+@_inline
 def _sin_keeps_difference(tl, th, sl, sh, al, ah, bl, bh):
     """Whether ``sin s in T`` cannot narrow ``A`` or ``B`` through ``S = A − B`` (so that the
     inverse sine need not be evaluated): ``A − B`` projected back from ``S' ⊆ S`` narrows one of
@@ -123,8 +133,8 @@ def _sin_keeps_difference(tl, th, sl, sh, al, ah, bl, bh):
     m = min(ah - al, bh - bl) * (1.0 - 2.0**-30) - 2.0**-50 * mag
     if not m > 0.0 or not mag < INF:
         return False
-    pl, ph = A.sin_point(sl + m)
-    ql, qh = A.sin_point(sh - m)
+    pl, ph = _sin_point(sl + m)
+    ql, qh = _sin_point(sh - m)
     return tl <= pl and ph <= th and tl <= ql and qh <= th
 
 
@@ -134,7 +144,8 @@ def _los_side(lo, hi, ql, qh, fl, fh, sl, sh, va, vb, vd):
     ``α_va``, ``α_vb`` through the sine (``F``, ``S``: the sine and difference it was evaluated at).
     Most of the time the sine's narrowing cannot reach the azimuths (:func:`_sin_keeps_difference`),
     and the inverse sine is skipped."""
-    tl, th, dl, dh = R.bwd_mul(ql, qh, fl, fh, lo[vd], hi[vd])
+    tl, th = _mul_rev(lo[vd], hi[vd], ql, qh, fl, fh)  # R.bwd_mul's two projections
+    dl, dh = _mul_rev(tl, th, ql, qh, lo[vd], hi[vd])
     if not put(lo, hi, vd, dl, dh):
         return False
     if not _narrowed(tl, th, fl, fh) or _sin_keeps_difference(tl, th, sl, sh, lo[va], hi[va], lo[vb], hi[vb]):
@@ -153,12 +164,12 @@ def law_of_sines(lo, hi, a):
     could only give back the same bounds (most wake-ups end there, after the forward pass).
     """
     aik, aij, akj, aki, dij, dkj = a[0], a[1], a[2], a[3], a[4], a[5]
-    s1l, s1h = A.sub(lo[aik], hi[aik], lo[aij], hi[aij])
-    s2l, s2h = A.sub(lo[akj], hi[akj], lo[aki], hi[aki])
-    f1l, f1h = A.sin(s1l, s1h)
-    f2l, f2h = A.sin(s2l, s2h)
-    p1l, p1h = A.mul(f1l, f1h, lo[dij], hi[dij])
-    p2l, p2h = A.mul(f2l, f2h, lo[dkj], hi[dkj])
+    s1l, s1h = _sub(lo[aik], hi[aik], lo[aij], hi[aij])
+    s2l, s2h = _sub(lo[akj], hi[akj], lo[aki], hi[aki])
+    f1l, f1h = _sin(s1l, s1h)
+    f2l, f2h = _sin(s2l, s2h)
+    p1l, p1h = _mul(f1l, f1h, lo[dij], hi[dij])
+    p2l, p2h = _mul(f2l, f2h, lo[dkj], hi[dkj])
     ql, qh = A.meet(p1l, p1h, p2l, p2h)
     if ql != ql:
         return False

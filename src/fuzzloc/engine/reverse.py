@@ -48,6 +48,10 @@ def bwd_sub(zl, zh, xl, xh, yl, yh):
     return xl, xh, yl, yh
 
 
+# the quotient of Y of one sign, inlined into mul_rev by numba (its common case: no call)
+_div = njit(cache=True, error_model="numpy", inline="always")(A.div.py_func)
+
+
 @_jit
 def mul_rev(yl, yh, zl, zh, xl, xh):
     """The hull of ``{x in X : ∃y in Y, x y in Z}`` (Y split at 0 when it straddles 0)."""
@@ -61,7 +65,7 @@ def mul_rev(yl, yh, zl, zh, xl, xh):
         pl, ph = A.div(zl, zh, 0.0, yh)
         pl, ph = A.meet(xl, xh, pl, ph)
         return A.join(nl, nh, pl, ph)
-    ql, qh = A.div(zl, zh, yl, yh)
+    ql, qh = _div(zl, zh, yl, yh)
     return A.meet(xl, xh, ql, qh)
 
 
