@@ -8,9 +8,14 @@ Usage:
   sine narrowed less than the inverse sine can pass on (the skip test), inverse sine needed.
   ``python -m bench.law_of_sines_costs sines``: thread-CPU nanoseconds per interval sine
   (``engine.arith.sin``) and per pair of libm calls, in a compiled loop over 10^6 random
-  intervals at most 0.05 wide, best of 3, on three ranges.
+  intervals at most 0.05 wide, best of 3, on three ranges; and per outward step ``up_n(x, 3)``.
   ``python -m bench.law_of_sines_costs levels``: ``contract`` of that group at each level
   r = 0.1 ... 0.6 alone, one thread, best of 15 calls (run it once per tree to compare trees).
+  ``python -m bench.law_of_sines_costs threads [N]``: thread-CPU ms per ``contract`` of the group
+  (10 levels, one thread each), best and median of 60 calls: alone, then in two Python threads at
+  once, each with its own bounds (whether two threads slow each other, or the machine's cores differ).
+  ``python -m bench.law_of_sines_costs loop [N]``: 1500 such calls one after the other, for a profiler
+  (``perf record -F 1000 .venv/bin/python -m bench.law_of_sines_costs loop``).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from numba import njit
 from fuzzloc.engine import arith as A
 from fuzzloc.engine import kernels as K
 from fuzzloc.engine import reverse as R
+from fuzzloc.engine.rounding import LIBM_ULPS, up_n
 
 
 def _group(n):
@@ -98,6 +104,14 @@ def _libm_pairs(L, H):
     return s
 
 
+@njit(cache=False)
+def _steps(L):
+    s = 0.0
+    for i in range(L.shape[0]):
+        s += up_n(L[i], LIBM_ULPS)
+    return s
+
+
 def sines() -> dict:
     rng = np.random.default_rng(1)
     out = {}
@@ -108,6 +122,8 @@ def sines() -> dict:
             f(L[:8], H[:8])
             best = min(_timed(f, L, H) for _ in range(3))
             out[f"[{a}, {b}] {name}"] = round(best / L.size * 1e9, 1)
+    _steps(L[:8])
+    out["up_n(x, LIBM_ULPS) ns"] = round(min(_timed(_steps, L) for _ in range(3)) / L.size * 1e9, 2)
     return out
 
 
@@ -128,12 +144,51 @@ def levels(n: int = 14) -> dict:
     return out
 
 
+def _ten_levels(n):
+    import fuzzloc
+
+    sc = _group(n)
+    kw = dict(constraints=("az", "dist", "azdist"), levels=np.linspace(0.1, 1.0, 10), max_sweeps=200, threads=1)
+    fuzzloc.contract(sc, **kw)
+    return lambda: fuzzloc.contract(sc, **kw)
+
+
+def threads(n: int = 14) -> dict:
+    import threading
+
+    call = _ten_levels(n)
+
+    def calls(out, k):
+        out[k] = [_timed(call) * 1e3 for _ in range(60)]
+
+    def summary(ts):
+        return f"best {min(ts):.2f}, median {float(np.median(ts)):.2f}"
+
+    alone, both = {}, {}
+    calls(alone, 0)
+    pair = [threading.Thread(target=calls, args=(both, k)) for k in range(2)]
+    for t in pair:
+        t.start()
+    for t in pair:
+        t.join()
+    return {"alone ms": summary(alone[0]), "thread 1 of 2 ms": summary(both[0]), "thread 2 of 2 ms": summary(both[1])}
+
+
+def loop(n: int = 14) -> dict:
+    call = _ten_levels(n)
+    t0 = time.perf_counter()
+    for _ in range(1500):
+        call()
+    return {"calls": 1500, "ms per call": round((time.perf_counter() - t0) / 1500 * 1e3, 2)}
+
+
 def main(argv) -> int:
-    if not argv or argv[0] not in ("sides", "sines", "levels"):
+    commands = {"sides": sides, "sines": sines, "levels": levels, "threads": threads, "loop": loop}
+    if not argv or argv[0] not in commands:
         print(__doc__.split("\n\n")[1], file=sys.stderr)
         return 2
     what, rest = argv[0], [int(a) for a in argv[1:]]
-    print({"sides": sides, "sines": sines, "levels": levels}[what](*rest))
+    print(commands[what](*rest))
     return 0
 
 
