@@ -53,11 +53,11 @@ def _float(typingctx, b):
 
 @njit(cache=True, error_model="numpy")
 def _next_up(x):
-    """``numpy.nextafter(x, inf)`` of a finite ``x``, on its bits."""
-    if x == 0.0:
-        return 5e-324
-    b = _bits(x)
-    return _float(b + 1 if x > 0.0 else b - 1)
+    """``numpy.nextafter(x, inf)`` of a finite ``x``, on its bits, without a branch: the bits of a
+    double read as an int64 step up by one when it is positive, down when negative (``x + 0.0``
+    makes ``-0`` the ``+0`` whose next double is the smallest subnormal)."""
+    b = _bits(x + 0.0)
+    return _float(b + ((b >> 63) | 1))
 
 
 @njit(cache=True, error_model="numpy")
@@ -74,14 +74,19 @@ def _split(x):
     return h, x - h
 
 
+# The directed roundings below compute both candidates and select one: the sign of an exact error
+# is data, and a branch on it mispredicts about every other entry (3x the kernel's time).
+
+
 @njit(cache=True, error_model="numpy")
 def _mul_up(x, xh, xl, y, yh, yl, tight):
     """The backend's upper bound of ``x y`` (``xh + xl``, ``yh + yl``: the splits of ``x``, ``y``):
     Dekker's exact error ``x y - p`` (no overflow, no underflow) tells whether to step."""
     p = x * y
-    if tight and ((xh * yh - p) + xh * yl + xl * yh) + xl * yl <= 0.0:
-        return p
-    return _next_up(p)
+    q = _next_up(p)
+    if not tight:
+        return q
+    return p if ((xh * yh - p) + xh * yl + xl * yh) + xl * yl <= 0.0 else q
 
 
 @njit(cache=True, error_model="numpy")
@@ -94,21 +99,21 @@ def _sum_error(a, b, s):
 @njit(cache=True, error_model="numpy")
 def _add_down(a, b, tight):
     s = a + b
+    d = _next_down(s)
     if not tight:
-        return _next_down(s)
-    if s == 0.0:  # an exact zero (no underflow in a sum): +0, as crival gives every zero
-        return 0.0
-    return _next_down(s) if _sum_error(a, b, s) < 0.0 else s
+        return d
+    r = d if _sum_error(a, b, s) < 0.0 else s
+    return r if s != 0.0 else 0.0  # an exact zero (no underflow in a sum): +0, as crival gives every zero
 
 
 @njit(cache=True, error_model="numpy")
 def _add_up(a, b, tight):
     s = a + b
+    u = _next_up(s)
     if not tight:
-        return _next_up(s)
-    if s == 0.0:
-        return 0.0
-    return _next_up(s) if _sum_error(a, b, s) > 0.0 else s
+        return u
+    r = u if _sum_error(a, b, s) > 0.0 else s
+    return r if s != 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy")
