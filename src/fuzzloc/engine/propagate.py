@@ -33,6 +33,8 @@ __all__ = ["Propagation", "RUNNING", "DONE", "EMPTY"]
 RUNNING, DONE, EMPTY = 0, 1, 2
 #: instances x levels below which the levels are contracted in one thread
 _PARALLEL_MIN_WORK = 20_000
+#: contractions per level of a threaded run's first round, all levels in one call on the calling thread
+_PROBE = 16
 _POOL = None
 
 
@@ -213,35 +215,45 @@ class Propagation:
 
         Levels are independent problems, each contracted from its own cuts (starting one from
         the fixed point of the level below saves no contractions: measured, ``docs/engine.md``),
-        so the result does not depend on how they are shared. With several threads, each takes
-        the next level of a list, highest first: the narrowest consistent level costs the most
-        (longest first balances the cores), and the levels above it are found empty at once.
+        so the result does not depend on how they are shared. With several threads, the calling
+        thread first gives every level a few contractions in one compiled call (``_PROBE``): the
+        levels above the narrowest consistent one are found empty there, without a thread
+        hand-off each. Then each thread takes the next level of a list, highest first: the
+        narrowest consistent level costs the most (longest first balances the cores).
         """
         p = self.problem
         t0 = time.perf_counter()
         running = (self.status == RUNNING).nonzero()[0]
         # A small problem in one compiled call: starting threads would cost more than it saves.
         threads = min(self.threads, len(running)) if p.instances * len(running) >= _PARALLEL_MIN_WORK else 1
+        start = self.state[:, 2].copy()
 
-        def run(levels, worker):
-            rows = slice(None) if threads <= 1 else levels  # one thread: no other level moves meanwhile
-            before = int(self.state[rows, 2].sum())
+        def run(levels, allowed):
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                        self.rtol, int(budget), self.inst_step, self.inc_sides)
-            self.thread_contractions[worker] += int(self.state[rows, 2].sum()) - before
+                        self.rtol, int(allowed), self.inst_step, self.inc_sides)
 
+        rank = running % self.group if self.group > 0 else running
+        order = running[np.argsort(-rank, kind="stable")]  # highest first
+        if threads > 1 and budget > _PROBE:
+            run(order, _PROBE)  # a level still running has made exactly _PROBE contractions
+            budget -= _PROBE
+            order = order[self.state[order, 3] == RUNNING]
+            threads = min(threads, len(order))
+        probed = self.state[:, 2].copy()
+        self.thread_contractions[0] += int((probed - start).sum())
         if threads <= 1:
-            if len(running):
-                run(running, 0)
+            if len(order):
+                run(order, budget)
+            self.thread_contractions[0] += int((self.state[:, 2] - probed).sum())
         else:
-            rank = running % self.group if self.group > 0 else running
-            order = running[np.argsort(-rank, kind="stable")]
             ticket = itertools.count()  # next() on it is atomic under the GIL
+            taken = [[] for _ in range(threads)]  # the levels each thread contracted
 
             def worker(k):
                 while (i := next(ticket)) < len(order):
-                    run(order[i:i + 1], k)
+                    taken[k].append(order[i])
+                    run(order[i:i + 1], budget)
 
             # the calling thread is one of the workers: one thread fewer to wake and wait for
             others = [_pool(threads - 1).submit(worker, k) for k in range(1, threads)]
@@ -251,4 +263,6 @@ class Propagation:
                 wait(others)  # they contract rows of the same arrays: never return before them
             for f in others:
                 f.result()
+            for k, levels in enumerate(taken):
+                self.thread_contractions[k] += int((self.state[levels, 2] - probed[levels]).sum())
         self.seconds += time.perf_counter() - t0
