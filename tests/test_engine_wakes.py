@@ -2,7 +2,8 @@
 
 The triangle reads the lower bound of its first entry and the upper bounds of the other two: a
 change of any other bound cannot narrow it. The incidence keeps every instance of every variable,
-in three runs by side, and a triangle woken by a bound it reads is contracted as before.
+in three runs by side, and a triangle woken by a bound it reads is queued unless its contraction
+would change no bound (``propagate._triangle_idle``).
 """
 
 import numpy as np
@@ -71,11 +72,36 @@ def test_every_instance_of_every_variable_in_the_run_of_its_side():
     assert tri_first and tri_rest
 
 
-def test_one_sided_wakes_reach_the_same_fixed_point_with_fewer_contractions():
+def test_one_sided_wakes_reach_the_same_fixed_point_with_no_more_contractions():
+    # A triangle woken by a bound it does not read is idle (the test below), so it is not queued
+    # either way: one-sided wakes now save the idle tests, not contractions.
     p, box = _problem(n=14, seed=5, poses=False)
     both = P.Problem(p.names, p.offsets, p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args,
                      p.inc_ptr, p.inc_inst, p.order, None)  # every instance woken by either bound
     (w1, c1), (w2, c2) = _fixed_point(p, box), _fixed_point(both, box)
-    assert c1 < c2
+    assert c1 <= c2
     assert abs(w1 - w2) <= 1e-9 * w2
+
+
+def test_a_triangle_is_idle_exactly_when_its_contraction_changes_no_bound():
+    from fuzzloc.engine.propagate import _triangle_idle
+
+    rng = np.random.default_rng(8)
+    idle = busy = 0
+    for _ in range(3000):
+        lo = rng.uniform(0, 10, 3)
+        hi = lo + rng.choice([0.0, 1e-12, 0.5, 3.0, np.inf], 3)
+        if rng.random() < 0.3:  # near the equality d_ij = d_ik + d_kj, where rounding decides
+            lo[0] = hi[1] + hi[2] - rng.choice([0.0, 1e-15, 1e-9])
+            hi[0] = max(hi[0], lo[0])
+        if rng.random() < 0.02:
+            lo[rng.integers(3)] = np.nan
+        nl, nh = lo.copy(), hi.copy()
+        K.triangle(nl, nh, np.arange(3, dtype=np.int32))
+        same = np.array_equal(nl, lo, equal_nan=True) and np.array_equal(nh, hi, equal_nan=True)
+        got = _triangle_idle(lo, hi, 0, 1, 2)
+        assert got == (same and not np.isnan(lo).any()), (lo, hi, nl, nh)
+        idle += got
+        busy += not got
+    assert idle > 300 and busy > 300
 
