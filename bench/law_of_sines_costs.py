@@ -17,11 +17,11 @@ Usage:
   ``python -m bench.law_of_sines_costs loop [N]``: 1500 such calls one after the other, for a profiler
   (``perf record -F 1000 .venv/bin/python -m bench.law_of_sines_costs loop``).
   ``python -m bench.law_of_sines_costs repeats [N]``: whether remembering sines would pay. Level 0.5
-  of that group propagated by a copy of the engine's queue loop (FIFO, its tolerance and one-sided
-  wake-ups; the same contractions), counting the law-of-sines sides whose angle difference (the
-  interval the sine is evaluated at) is the one the same side had at its instance's last
-  contraction, or the one the same angle (the same two azimuths) had at its last evaluation by any
-  instance: the sines a memo could give back.
+  of that group propagated by a copy of the engine's queue loop (FIFO, its tolerance, one-sided
+  wake-ups and idle triangles; checked to make the engine's contractions), counting the
+  law-of-sines sides whose angle difference (the interval the sine is evaluated at) is the one the
+  same side had at its instance's last contraction, or the one the same angle (the same two
+  azimuths) had at its last evaluation by any instance: the sines a memo could give back.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from numba import njit
 from fuzzloc.engine import arith as A
 from fuzzloc.engine import kernels as K
 from fuzzloc.engine import reverse as R
-from fuzzloc.engine.propagate import _moved, enqueue
+from fuzzloc.engine.propagate import _moved, _triangle_idle, enqueue
 from fuzzloc.engine.rounding import LIBM_ULPS, up_n
 
 
@@ -192,10 +192,14 @@ def loop(n: int = 14) -> dict:
 @njit(cache=False)
 def _count_repeats(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
                    args, inc_ptr, inc_inst, rtol, sides, side_angle, out):
-    """The engine's queue loop (``propagate._run_level`` without budget or steps) on one level, counting
+    """The engine's queue loop (``propagate._run_level`` without budget or steps; checked by the caller
+    to make the engine's contractions) on one level, counting
     in ``out``: contractions, law-of-sines sides, sides repeating their instance's last difference,
     sides repeating their angle's last difference (``side_angle`` ``(N, 2)``: each side's angle id)."""
     Nq = queue.shape[0]
+    tri = 0
+    while block_kind[tri] != K.TRI:  # the triangles' block (az, dist, azdist has one)
+        tri += 1
     by_side = np.full((2 * side_angle.shape[0], 2), np.nan)
     by_angle = np.full((2 * side_angle.shape[0], 2), np.nan)
     head, count = state[0], state[1]
@@ -235,6 +239,10 @@ def _count_repeats(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, bloc
             for q in range(p0, p1):
                 w = inc_inst[q]
                 if inq[w] == 0:
+                    if block_start[tri] <= w < block_start[tri + 1]:
+                        c = block_argbase[tri] + (w - block_start[tri]) * 3
+                        if _triangle_idle(lo, hi, args[c], args[c + 1], args[c + 2]):
+                            continue
                     inq[w] = 1
                     count = enqueue(queue, head, count, w)
 
@@ -255,9 +263,13 @@ def repeats(n: int = 14) -> dict:
         for s in range(2):
             side_angle[t, s] = angles.setdefault((int(a[2 * s]), int(a[2 * s + 1])), len(angles))
     out = np.zeros(4, np.int64)
+    engine = Propagation(p, lo.copy(), hi.copy(), COMPILED_WAKE_RTOL, threads=1)
+    engine.run(10**12)
     _count_repeats(run.lo[0], run.hi[0], run.base_lo[0], run.base_hi[0], run.queue[0], run.inq[0], run.state[0],
                    p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
                    run.rtol, run.inc_sides, side_angle, out)
+    if out[0] != engine.contractions[0]:  # the copy of the loop no longer the engine's
+        raise RuntimeError(f"{out[0]} contractions counted, the engine makes {engine.contractions[0]}")
     return {"n": n, "contractions": int(out[0]), "law-of-sines sides": int(out[1]), "angles": len(angles),
             "same difference as the side's last": round(float(out[2]) / max(int(out[1]), 1), 3),
             "same difference as the angle's last": round(float(out[3]) / max(int(out[1]), 1), 3)}
