@@ -239,10 +239,9 @@ def _count_repeats(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, bloc
             for q in range(p0, p1):
                 w = inc_inst[q]
                 if inq[w] == 0:
-                    if block_start[tri] <= w < block_start[tri + 1]:
-                        c = block_argbase[tri] + (w - block_start[tri]) * 3
-                        if _triangle_idle(lo, hi, args[c], args[c + 1], args[c + 2]):
-                            continue
+                    c = block_argbase[tri] + (w - block_start[tri]) * 3
+                    if block_start[tri] <= w < block_start[tri + 1] and _triangle_idle(lo, hi, args, c):
+                        continue
                     inq[w] = 1
                     count = enqueue(queue, head, count, w)
 

@@ -99,7 +99,7 @@ def test_a_triangle_is_idle_exactly_when_its_contraction_changes_no_bound():
         nl, nh = lo.copy(), hi.copy()
         K.triangle(nl, nh, np.arange(3, dtype=np.int32))
         same = np.array_equal(nl, lo, equal_nan=True) and np.array_equal(nh, hi, equal_nan=True)
-        got = _triangle_idle(lo, hi, 0, 1, 2)
+        got = _triangle_idle(lo, hi, np.arange(3, dtype=np.int32), 0)
         assert got == (same and not np.isnan(lo).any()), (lo, hi, nl, nh)
         idle += got
         busy += not got

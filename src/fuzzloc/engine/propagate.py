@@ -59,10 +59,21 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
 
 # inlined into its callers' code by numba
 @njit(cache=True, error_model="numpy", inline="always")
-def _triangle_idle(lo, hi, a0, a1, a2):
-    """Whether ``kernels.triangle`` on ``(d_a0, d_a1, d_a2)`` would leave every bound as it is: its
-    three projections computed, nothing written (a nan compares false: not idle)."""
+def _triangle_idle(lo, hi, args, c):
+    """Whether ``kernels.triangle`` on the entries ``args[c:c + 3]`` would leave every bound as it is:
+    its three projections computed, nothing written (a nan compares false: not idle)."""
+    a0, a1, a2 = args[c], args[c + 1], args[c + 2]
     return up(hi[a1] + hi[a2]) >= hi[a0] and down(lo[a0] - hi[a2]) <= lo[a1] and down(lo[a0] - hi[a1]) <= lo[a2]
+
+
+# inlined into its callers' code by numba
+@njit(cache=True, error_model="numpy", inline="always")
+def _triangle_block(block_kind, block_start, block_arity, block_argbase):
+    """``(first, end, argbase)`` of the block of triangle inequalities, ``(0, 0, 0)`` without one."""
+    for b in range(block_kind.shape[0]):
+        if block_kind[b] == TRI and block_arity[b] == 3:
+            return block_start[b], block_start[b + 1], block_argbase[b]
+    return 0, 0, 0
 
 
 # inlined into its callers' code by numba
@@ -94,14 +105,10 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     N = queue.shape[0]
     # The kernels get views without reference counts: no atomic counter per call (borrow.py).
     lo, hi, args = borrowed(lo), borrowed(hi), borrowed(args)
-    # A still group's triangle inequalities (one block) are woken only when their contraction would
-    # narrow a bound: at the fixed point almost none does, and the test reads what it would read.
+    # A still group's triangle is queued only if its contraction would narrow a bound (most do not).
     t0, t1, tbase = 0, 0, 0
     if still is not None:
-        for b in range(block_kind.shape[0]):
-            if block_kind[b] == TRI and block_arity[b] == 3:
-                t0, t1, tbase = block_start[b], block_start[b + 1], block_argbase[b]
-                break
+        t0, t1, tbase = _triangle_block(block_kind, block_start, block_arity, block_argbase)
     head, count = state[0], state[1]
     done = 0
     status = RUNNING
@@ -142,10 +149,8 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
             for p in range(p0, p1):
                 w = inc_inst[p]
                 if inq[w] == 0 and (still is not None or step_lo <= inst_step[w] <= step_hi):
-                    if t0 <= w < t1:
-                        c = tbase + (w - t0) * 3
-                        if _triangle_idle(lo, hi, args[c], args[c + 1], args[c + 2]):
-                            continue
+                    if t0 <= w < t1 and _triangle_idle(lo, hi, args, tbase + (w - t0) * 3):
+                        continue
                     inq[w] = 1
                     count = enqueue(queue, head, count, w)
         if moved is not None:
