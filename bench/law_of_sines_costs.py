@@ -21,7 +21,9 @@ Usage:
   wake-ups and idle triangles; checked to make the engine's contractions), counting the
   law-of-sines sides whose angle difference (the interval the sine is evaluated at) is the one the
   same side had at its instance's last contraction, or the one the same angle (the same two
-  azimuths) had at its last evaluation by any instance: the sines a memo could give back.
+  azimuths) had at its last evaluation by any instance: the sines a memo could give back. Also
+  counts the wake-up tests (``propagate._moved``) whose variable is bit for bit as it was when it
+  last woke its instances.
 """
 
 from __future__ import annotations
@@ -195,7 +197,8 @@ def _count_repeats(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, bloc
     """The engine's queue loop (``propagate._run_level`` without budget or steps; checked by the caller
     to make the engine's contractions) on one level, counting
     in ``out``: contractions, law-of-sines sides, sides repeating their instance's last difference,
-    sides repeating their angle's last difference (``side_angle`` ``(N, 2)``: each side's angle id)."""
+    sides repeating their angle's last difference (``side_angle`` ``(N, 2)``: each side's angle id),
+    wake-up tests, tests of a variable untouched since it last woke."""
     Nq = queue.shape[0]
     tri = 0
     while block_kind[tri] != K.TRI:  # the triangles' block (az, dist, azdist has one)
@@ -228,6 +231,9 @@ def _count_repeats(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, bloc
             return
         for r in range(ar):
             v = a[r]
+            if v >= 0:  # a wake-up test, and whether its variable is as it was when it last woke
+                out[4] += 1
+                out[5] += lo[v] == base_lo[v] and hi[v] == base_hi[v]
             if v < 0 or not _moved(base_lo[v], base_hi[v], lo[v], hi[v], rtol):
                 continue
             p0, p1 = inc_ptr[v], inc_ptr[v + 1]
@@ -261,7 +267,7 @@ def repeats(n: int = 14) -> dict:
         a = p.args[p.block_argbase[b] + (t - p.block_start[b]) * p.block_arity[b]:][:4]
         for s in range(2):
             side_angle[t, s] = angles.setdefault((int(a[2 * s]), int(a[2 * s + 1])), len(angles))
-    out = np.zeros(4, np.int64)
+    out = np.zeros(6, np.int64)
     engine = Propagation(p, lo.copy(), hi.copy(), COMPILED_WAKE_RTOL, threads=1)
     engine.run(10**12)
     _count_repeats(run.lo[0], run.hi[0], run.base_lo[0], run.base_hi[0], run.queue[0], run.inq[0], run.state[0],
@@ -271,7 +277,8 @@ def repeats(n: int = 14) -> dict:
         raise RuntimeError(f"{out[0]} contractions counted, the engine makes {engine.contractions[0]}")
     return {"n": n, "contractions": int(out[0]), "law-of-sines sides": int(out[1]), "angles": len(angles),
             "same difference as the side's last": round(float(out[2]) / max(int(out[1]), 1), 3),
-            "same difference as the angle's last": round(float(out[3]) / max(int(out[1]), 1), 3)}
+            "same difference as the angle's last": round(float(out[3]) / max(int(out[1]), 1), 3),
+            "wake-up tests": int(out[4]), "of a variable untouched since it last woke": int(out[5])}
 
 
 def main(argv) -> int:
