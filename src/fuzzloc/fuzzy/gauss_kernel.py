@@ -75,7 +75,7 @@ def _split(x):
 
 
 # The directed roundings below compute both candidates and select one: the sign of an exact error
-# is data, and a branch on it mispredicts about every other entry (3x the kernel's time).
+# is data, and a branch on it mispredicts about every other entry (it doubled the kernel's time).
 
 
 @njit(cache=True, error_model="numpy")
