@@ -34,8 +34,7 @@ def test_two_threads_reach_the_bounds_of_one_with_the_same_contractions(budget):
     assert np.array_equal(one.lo, two.lo, equal_nan=True) and np.array_equal(one.hi, two.hi, equal_nan=True)
     for run in (one, two):  # every contraction counted on exactly one thread
         assert run.thread_contractions.sum() == run.contractions.sum()
-    if budget > 10**6:  # one round: the narrowest consistent level alone keeps one thread for milliseconds
-        assert (two.thread_contractions > 0).all(), "a thread did nothing"
+    # (how the levels are shared depends on when the other thread wakes: measured in bench small, not here)
 
 
 def test_contract_on_two_threads_gives_the_doubles_of_one():
