@@ -17,13 +17,12 @@ Usage:
   ``python -m bench.law_of_sines_costs loop [N]``: 1500 such calls one after the other, for a profiler
   (``perf record -F 1000 .venv/bin/python -m bench.law_of_sines_costs loop``).
   ``python -m bench.law_of_sines_costs repeats [N]``: whether remembering sines would pay. Level 0.5
-  of that group propagated by a copy of the engine's queue loop (FIFO, its tolerance, one-sided
-  wake-ups and idle triangles; checked to make the engine's contractions), counting the
-  law-of-sines sides whose angle difference (the interval the sine is evaluated at) is the one the
-  same side had at its instance's last contraction, or the one the same angle (the same two
-  azimuths) had at its last evaluation by any instance: the sines a memo could give back. Also
-  counts the wake-up tests (``propagate._moved``) whose variable is bit for bit as it was when it
-  last woke its instances.
+  of that group propagated by the engine one contraction at a time, counting the law-of-sines
+  sides whose angle difference (the interval the sine is evaluated at) is the one the same side
+  had at its instance's last contraction, or the one the same angle (the same two azimuths) had at
+  its last evaluation by any instance: the sines a memo could give back. Also counts the wake-up
+  tests (``propagate._moved``) whose variable is bit for bit as it was when it last woke its
+  instances.
 """
 
 from __future__ import annotations
@@ -37,7 +36,6 @@ from numba import njit
 from fuzzloc.engine import arith as A
 from fuzzloc.engine import kernels as K
 from fuzzloc.engine import reverse as R
-from fuzzloc.engine.propagate import _moved, _triangle_idle, enqueue
 from fuzzloc.engine.rounding import LIBM_ULPS, up_n
 
 
@@ -191,94 +189,43 @@ def loop(n: int = 14) -> dict:
     return {"calls": 1500, "ms per call": round((time.perf_counter() - t0) / 1500 * 1e3, 2)}
 
 
-@njit(cache=False)
-def _count_repeats(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
-                   args, inc_ptr, inc_inst, rtol, sides, side_angle, out):
-    """The engine's queue loop (``propagate._run_level`` without budget or steps; checked by the caller
-    to make the engine's contractions) on one level, counting
-    in ``out``: contractions, law-of-sines sides, sides repeating their instance's last difference,
-    sides repeating their angle's last difference (``side_angle`` ``(N, 2)``: each side's angle id),
-    wake-up tests, tests of a variable untouched since it last woke."""
-    Nq = queue.shape[0]
-    tri = 0
-    while block_kind[tri] != K.TRI:  # the triangles' block (az, dist, azdist has one)
-        tri += 1
-    by_side = np.full((2 * side_angle.shape[0], 2), np.nan)
-    by_angle = np.full((2 * side_angle.shape[0], 2), np.nan)
-    head, count = state[0], state[1]
-    while count > 0:
-        t = queue[head]
-        head = head + 1 if head + 1 < Nq else 0
-        count -= 1
-        inq[t] = 0
-        b = 0
-        while t >= block_start[b + 1]:
-            b += 1
-        ar = block_arity[b]
-        base = block_argbase[b] + (t - block_start[b]) * ar
-        a = args[base:base + ar]
-        out[0] += 1
-        if block_kind[b] == K.LOS:
-            for s in range(2):
-                sl, sh = A.sub(lo[a[2 * s]], hi[a[2 * s]], lo[a[2 * s + 1]], hi[a[2 * s + 1]])
-                i, g = 2 * t + s, side_angle[t, s]
-                out[1] += 1
-                out[2] += by_side[i, 0] == sl and by_side[i, 1] == sh
-                out[3] += by_angle[g, 0] == sl and by_angle[g, 1] == sh
-                by_side[i, 0], by_side[i, 1] = sl, sh
-                by_angle[g, 0], by_angle[g, 1] = sl, sh
-        if not K.contract_still(block_kind[b], lo, hi, a):
-            return
-        for r in range(ar):
-            v = a[r]
-            if v >= 0:  # a wake-up test, and whether its variable is as it was when it last woke
-                out[4] += 1
-                out[5] += lo[v] == base_lo[v] and hi[v] == base_hi[v]
-            if v < 0 or not _moved(base_lo[v], base_hi[v], lo[v], hi[v], rtol):
-                continue
-            p0, p1 = inc_ptr[v], inc_ptr[v + 1]
-            if not hi[v] < base_hi[v]:
-                p1 = sides[v, 1]
-            elif not lo[v] > base_lo[v]:
-                p0 = sides[v, 0]
-            base_lo[v], base_hi[v] = lo[v], hi[v]
-            for q in range(p0, p1):
-                w = inc_inst[q]
-                if inq[w] == 0:
-                    c = block_argbase[tri] + (w - block_start[tri]) * 3
-                    if block_start[tri] <= w < block_start[tri + 1] and _triangle_idle(lo, hi, args, c):
-                        continue
-                    inq[w] = 1
-                    count = enqueue(queue, head, count, w)
-
-
 def repeats(n: int = 14) -> dict:
     from fuzzloc.engine.problem import build_problem
-    from fuzzloc.engine.propagate import Propagation
+    from fuzzloc.engine.propagate import EMPTY, Propagation
     from fuzzloc.solve import COMPILED_WAKE_RTOL, _prepare
 
     plan = _prepare(_group(n), ("az", "dist", "azdist"), np.array([0.5]))
     p = build_problem(plan.constraints, plan.pairs, plan.box, ())
     lo, hi = p.flatten(plan.box)
     run = Propagation(p, lo, hi, COMPILED_WAKE_RTOL, threads=1)
-    side_angle, angles = np.full((p.instances, 2), -1, np.int64), {}
-    b = list(p.block_kind).index(K.LOS)
-    for t in range(p.block_start[b], p.block_start[b + 1]):  # a diagnostic's table, built once
-        a = p.args[p.block_argbase[b] + (t - p.block_start[b]) * p.block_arity[b]:][:4]
-        for s in range(2):
-            side_angle[t, s] = angles.setdefault((int(a[2 * s]), int(a[2 * s + 1])), len(angles))
-    out = np.zeros(6, np.int64)
-    engine = Propagation(p, lo.copy(), hi.copy(), COMPILED_WAKE_RTOL, threads=1)
-    engine.run(10**12)
-    _count_repeats(run.lo[0], run.hi[0], run.base_lo[0], run.base_hi[0], run.queue[0], run.inq[0], run.state[0],
-                   p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                   run.rtol, run.inc_sides, side_angle, out)
-    if out[0] != engine.contractions[0]:  # the copy of the loop no longer the engine's
-        raise RuntimeError(f"{out[0]} contractions counted, the engine makes {engine.contractions[0]}")
-    return {"n": n, "contractions": int(out[0]), "law-of-sines sides": int(out[1]), "angles": len(angles),
-            "same difference as the side's last": round(float(out[2]) / max(int(out[1]), 1), 3),
-            "same difference as the angle's last": round(float(out[3]) / max(int(out[1]), 1), 3),
-            "wake-up tests": int(out[4]), "of a variable untouched since it last woke": int(out[5])}
+    los = list(p.block_kind).index(K.LOS)
+    last_of_side, last_of_angle = {}, {}
+    sides = same_side = same_angle = tests = untouched = 0
+    # The engine's own propagation, one contraction per call (a diagnostic: Python between them):
+    # the instance at the head of its queue is looked at before, its variables' wake-up tests after.
+    while not run.finished:
+        t = int(run.queue[0, run.state[0, 0]])
+        b = int(np.searchsorted(p.block_start, t, side="right") - 1)
+        ar = int(p.block_arity[b])
+        row = p.args[p.block_argbase[b] + (t - p.block_start[b]) * ar:][:ar]
+        if b == los:
+            for s in range(2):
+                x, y = int(row[2 * s]), int(row[2 * s + 1])
+                diff = A.sub(run.lo[0, x], run.hi[0, x], run.lo[0, y], run.hi[0, y])
+                sides += 1
+                same_side += last_of_side.get((t, s)) == diff
+                same_angle += last_of_angle.get((x, y)) == diff
+                last_of_side[t, s] = last_of_angle[x, y] = diff
+        held = row[row >= 0]
+        base = run.base_lo[0, held].copy(), run.base_hi[0, held].copy()  # what each test compares with
+        run.run(1)
+        if run.status[0] != EMPTY:
+            tests += len(held)
+            untouched += int(((run.lo[0, held] == base[0]) & (run.hi[0, held] == base[1])).sum())
+    return {"n": n, "contractions": int(run.contractions[0]), "law-of-sines sides": sides,
+            "angles": len(last_of_angle), "same difference as the side's last": round(same_side / max(sides, 1), 3),
+            "same difference as the angle's last": round(same_angle / max(sides, 1), 3),
+            "wake-up tests": tests, "of a variable untouched since it last woke": untouched}
 
 
 def main(argv) -> int:

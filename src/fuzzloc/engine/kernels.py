@@ -103,13 +103,21 @@ def distance_pair(lo, hi, a):
     return put(lo, hi, a[0], l, h) and put(lo, hi, a[1], l, h)
 
 
+# inlined into its callers' code by numba (the triangle, and the propagation's test of an idle one)
+@njit(cache=True, error_model="numpy", inline="always")
+def triangle_bounds(lo, hi, ij, ik, kj):
+    """What ``d_ij <= d_ik + d_kj`` projects: an upper bound of ``d_ij``, lower bounds of ``d_ik``,
+    ``d_kj``. Each projection reads bounds the others do not write (``hi(d_ij)`` is not read, nor
+    the lower bounds of ``d_ik`` and ``d_kj``), so all three come from the bounds before any."""
+    return A.up(hi[ik] + hi[kj]), A.down(lo[ij] - hi[kj]), A.down(lo[ij] - hi[ik])
+
+
 @njit(cache=True, error_model="numpy")
 def triangle(lo, hi, a):
     """``d_ij <= d_ik + d_kj`` (eq. 35): an upper bound of ``d_ij``, lower bounds of ``d_ik``, ``d_kj``."""
     ij, ik, kj = a[0], a[1], a[2]
-    ok = put(lo, hi, ij, -INF, A.up(hi[ik] + hi[kj]))
-    ok = ok and put(lo, hi, ik, A.down(lo[ij] - hi[kj]), INF)
-    return ok and put(lo, hi, kj, A.down(lo[ij] - hi[ik]), INF)
+    u, l1, l2 = triangle_bounds(lo, hi, ij, ik, kj)
+    return put(lo, hi, ij, -INF, u) and put(lo, hi, ik, l1, INF) and put(lo, hi, kj, l2, INF)
 
 
 # The law of sines' arithmetic, inlined into it by numba (the same functions, one more copy each:

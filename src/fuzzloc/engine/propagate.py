@@ -25,8 +25,7 @@ import numpy as np
 from numba import njit
 
 from .borrow import borrowed
-from .arith import down, up
-from .kernels import TRI, contract_instance, contract_still
+from .kernels import TRI, contract_instance, contract_still, triangle_bounds
 from .problem import Problem
 
 __all__ = ["Propagation", "RUNNING", "DONE", "EMPTY"]
@@ -61,9 +60,11 @@ def _moved(lo0, hi0, lo1, hi1, rtol):
 @njit(cache=True, error_model="numpy", inline="always")
 def _triangle_idle(lo, hi, args, c):
     """Whether ``kernels.triangle`` on the entries ``args[c:c + 3]`` would leave every bound as it is:
-    its three projections computed, nothing written (a nan compares false: not idle)."""
+    its projections (``kernels.triangle_bounds``) computed, nothing written (a nan compares false:
+    not idle)."""
     a0, a1, a2 = args[c], args[c + 1], args[c + 2]
-    return up(hi[a1] + hi[a2]) >= hi[a0] and down(lo[a0] - hi[a2]) <= lo[a1] and down(lo[a0] - hi[a1]) <= lo[a2]
+    u, l1, l2 = triangle_bounds(lo, hi, a0, a1, a2)
+    return u >= hi[a0] and l1 <= lo[a1] and l2 <= lo[a2]
 
 
 # inlined into its callers' code by numba
