@@ -19,8 +19,9 @@ Usage:
   ``python -m bench.law_of_sines_costs repeats [N]``: whether remembering sines would pay. Level 0.5
   of that group propagated by the engine one contraction at a time, counting the law-of-sines
   sides whose angle difference (the interval the sine is evaluated at) is the one the same side
-  had at its instance's last contraction, or the one the same angle (the same two azimuths) had at
-  its last evaluation by any instance: the sines a memo could give back. Also counts the wake-up
+  had at its instance's last contraction, or the one the same angle (the same two azimuths, in
+  either order: the difference negated) had at its last evaluation by either of the two instances
+  that hold it: the sines a memo could give back. Also counts the wake-up
   tests (``propagate._moved``) whose variable is bit for bit as it was when it last woke its
   instances.
 """
@@ -213,9 +214,11 @@ def repeats(n: int = 14) -> dict:
                 x, y = int(row[2 * s]), int(row[2 * s + 1])
                 diff = A.sub(run.lo[0, x], run.hi[0, x], run.lo[0, y], run.hi[0, y])
                 sides += 1
+                # an angle is held by two laws of sines, one of them with its azimuths the other way
+                angle, held = ((x, y), diff) if x < y else ((y, x), (-diff[1], -diff[0]))
                 same_side += last_of_side.get((t, s)) == diff
-                same_angle += last_of_angle.get((x, y)) == diff
-                last_of_side[t, s] = last_of_angle[x, y] = diff
+                same_angle += last_of_angle.get(angle) == held
+                last_of_side[t, s], last_of_angle[angle] = diff, held
         held = row[row >= 0]
         base = run.base_lo[0, held].copy(), run.base_hi[0, held].copy()  # what each test compares with
         run.run(1)
