@@ -272,8 +272,8 @@ def test_demo_folders(tmp_path):
 
 
 @pytest.mark.parametrize("module, function, args", [
-    ("fuzzloc.simulate", "simulate", ()),
-    ("fuzzloc.cli_simulate_motion", "write_moving_group", ("--steps", "3")),
+    ("fuzzloc.simulate", "simulate", ("-n", "5000")),  # more robots are refused before (test_bad_input_limits)
+    ("fuzzloc.cli_simulate_motion", "write_moving_group", ("-n", "300000", "--steps", "3")),
 ])
 def test_simulate_out_of_memory_is_one_line(tmp_path, monkeypatch, module, function, args):
     """simulate -n 300000 (9e10 pairs) ended in numpy's MemoryError traceback."""
@@ -283,8 +283,8 @@ def test_simulate_out_of_memory_is_one_line(tmp_path, monkeypatch, module, funct
         raise MemoryError
 
     monkeypatch.setattr(importlib.import_module(module), function, too_large)
-    r = _invoke("simulate", "-n", "300000", *args, "--out", tmp_path / "s.json", "-q")
-    _one_line_exit_2(r, "--robots", "not enough memory to simulate 300000 robots")
+    r = _invoke("simulate", *args, "--out", tmp_path / "s.json", "-q")
+    _one_line_exit_2(r, "--robots", f"not enough memory to simulate {args[1]} robots")
 
 
 def test_track_out_of_memory_is_one_line(tmp_path, moving, monkeypatch):

@@ -14,7 +14,8 @@ MODULES = [  # in the order of the README's layer table
     "fuzzloc", "fuzzloc.names", "fuzzloc.intervals", "fuzzloc.reverse", "fuzzloc.angles", "fuzzloc.fuzzy",
     "fuzzloc.contractors", "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.engine", "fuzzloc.errors", "fuzzloc.entries",
     "fuzzloc.measurements", "fuzzloc.truth", "fuzzloc.outliers", "fuzzloc.poses", "fuzzloc.regions", "fuzzloc.result",
-    "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.scenario", "fuzzloc.simulate", "fuzzloc.plot", "fuzzloc.cli",
+    "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.scenario", "fuzzloc.result_file", "fuzzloc.simulate", "fuzzloc.plot",
+    "fuzzloc.cli",
     "fuzzloc.campaign",
 ]
 

@@ -14,6 +14,7 @@ import types as _types
 from .contractors import Contractor, FunctionContractor, fixpoint, lift
 from .fuzzy import FuzzyArray, crisp, from_cuts, gfn, interval_fn, tfn, trap
 from .intervals import IntervalArray
+from .result_file import ResultError, load_result
 from .result import Result
 from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
 from .simulate import simulate
@@ -119,6 +120,8 @@ __all__ = [
     "localize",
     "CONSTRAINTS",
     "Result",
+    "ResultError",
+    "load_result",
     "track",
     "TrackResult",
     "run_campaign",

@@ -6,7 +6,7 @@ Exit status: 0 success, 1 the result is empty at some level (inconsistent measur
 
 from __future__ import annotations
 
-import json
+import math
 import os
 import sys
 import time
@@ -15,6 +15,7 @@ from contextlib import contextmanager
 import click
 import numpy as np
 
+from .errors import one_line
 from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
 
@@ -138,7 +139,7 @@ class _Progress:
 
 def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
     chosen = "" if names else " (chosen from the scenario's matrices)"
-    click.echo(f"{sc.name or scenario}: {', '.join(res.constraints)}{chosen} on {sc.n} robots, {len(lv)} levels")
+    click.echo(f"{one_line(sc.name or scenario)}: {', '.join(res.constraints)}{chosen} on {sc.n} robots, {len(lv)} levels")
     click.echo(f"  sweeps {res.sweeps} ({'converged' if res.converged else 'sweep limit'}), {res.seconds:.3f} s")
     kept = res.truth_kept() if res.poses else None
     if res.reference is not None:
@@ -283,22 +284,15 @@ def _save_plot(res, plot_path, paving_depth, figure=None):
               help="bisections per region (0: the position boxes alone)")
 def plot_cmd(result, out_path, scenario, entry, paving_depth):
     """Draw a result file: the localized group, or one matrix entry's membership (--entry)."""
+    from .result_file import load_result
     from .plot import membership_figure, write_figure
-    from .result import RESULT_FORMAT, Result
 
     figure_path(out_path, "--out")
 
     try:
-        with open(result, encoding="utf-8") as fh:
-            data = json.load(fh)
-        tag = data.get("format", RESULT_FORMAT) if isinstance(data, dict) else RESULT_FORMAT
-        if tag != RESULT_FORMAT:  # a scenario given for its result, most likely: say so, not KeyError: 'levels'
-            _fail(f"{result}: format: {tag!r} is not a result ({RESULT_FORMAT}; 'fuzzloc localize --out' writes one)")
-        res = Result.from_dict(data)
-    except FileNotFoundError:
-        _fail(f"{result}: no such file")
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        _fail(f"{result}: not a fuzzloc-result/1 file ({exc.__class__.__name__}: {exc})")
+        res = load_result(result)
+    except ScenarioError as exc:
+        _fail(str(exc))
     if scenario:
         try:
             sc = load_scenario(scenario)
@@ -331,9 +325,39 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
     click.echo(f"wrote {out_path}")
 
 
+#: the most records (measured pairs; or poses, odometry samples and measurements) a simulation writes
+_SIMULATE_MAX_RECORDS = 50_000_000
+
+
+def _check_group_size(robots, sensing_range, size):
+    """Refuse at once a still group whose file would hold more than :data:`_SIMULATE_MAX_RECORDS` pairs."""
+    share = 1.0 if sensing_range is None else min(1.0, math.pi * sensing_range**2 / size**2)
+    pairs = robots * (robots - 1) * share
+    if pairs > _SIMULATE_MAX_RECORDS:
+        given = "--robots" if sensing_range is None else "--robots, --sensing-range, --size"
+        hint = "give --sensing-range for a sparse group" if sensing_range is None else "a shorter range or a larger --size"
+        _fail(f"{given}: about {pairs:,.0f} measured pairs, more than {_SIMULATE_MAX_RECORDS:,} ({hint})")
+
+
+def _check_motion_size(robots, steps, dt, landmarks, rate, odometry_rate):
+    """Refuse at once a moving group whose file would hold more than :data:`_SIMULATE_MAX_RECORDS`
+    records (the simulator's defaults for the options left out: 1 event per robot and second, one
+    odometry sample per step)."""
+    if dt is None:
+        return  # write_moving_group says so
+    seconds = steps * dt
+    records = (robots * (steps + 1) + (landmarks or 0) + robots * (seconds * odometry_rate if odometry_rate else steps)
+               + robots * seconds * (1.0 if rate is None else rate) * (robots - 1 + (landmarks or 0)))
+    if records > _SIMULATE_MAX_RECORDS:
+        _fail(f"--robots, --steps, --dt, --rate, --odometry-rate, --landmarks: about {records:,.0f} poses, odometry "
+              f"samples and measurements, more than {_SIMULATE_MAX_RECORDS:,} (fewer robots, steps or landmarks, or "
+              "lower rates)")
+
+
 @main.command("simulate")
 @click.option("--robots", "-n", required=True, type=click.IntRange(min=2), help="number of robots")
-@click.option("--seed", default=0, show_default=True, type=int, help="seed of everything random: the same seed, the same group")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+              help="seed of everything random: the same seed, the same group")
 @click.option("--measure", help="matrices to measure  [default: azimuth,distance,bearing; with --steps: bearing,distance]")
 @click.option("--family", type=click.Choice(["gfn", "tfn"]),
               help="the fuzzy numbers  [default: gfn; with --steps: tfn, whose 0-cut fuzzloc track's default level 0 takes]")
@@ -366,6 +390,7 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
     if steps is not None:
         from .cli_simulate_motion import write_moving_group
 
+        _check_motion_size(robots, steps, dt, landmarks, rate, odometry_rate)
         try:
             summary = write_moving_group(robots, steps, names, seed=seed, family=family, angle_spread=angle_spread,
                                          distance_spread=distance_spread, truth_level=truth_level,
@@ -381,6 +406,7 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
     if given is not None:
         _fail(f"--{given.replace('_', '-')}: only for a moving group (give --steps)")
     size = 100.0 if size is None else size
+    _check_group_size(robots, sensing_range, size)
     try:
         sc = simulate(
             robots,

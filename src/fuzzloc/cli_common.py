@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import sys
 
 import click
+
+from .errors import one_line
 
 __all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "figure_path", "FiniteFloat"]
 
@@ -16,16 +19,19 @@ EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
 
 def fail(msg: str):
     """One line on stderr (``fuzzloc: error: ...``) and exit status 2 (bad input)."""
-    click.echo(f"fuzzloc: error: {msg}", err=True)
+    click.echo(f"fuzzloc: error: {one_line(msg)}", err=True)
     sys.exit(EXIT_BAD_INPUT)
+
+
+_DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
 def parse_levels(text: str) -> list:
     """The levels of ``--levels`` (comma-separated, in [0, 1], distinct), or one error line."""
-    try:
-        levels = [float(t) for t in text.split(",") if t.strip()]
-    except ValueError:
+    parts = [t.strip() for t in text.split(",") if t.strip()]
+    if not all(_DECIMAL.fullmatch(t) for t in parts):  # float() would also take '0_5' (5.0), 'nan', 'inf'
         fail(f"--levels: expected comma-separated numbers in [0, 1], got {text!r}")
+    levels = [float(t) for t in parts]
     if not levels:
         fail("--levels: no level given")
     bad = [r for r in levels if not (0.0 <= r <= 1.0)]

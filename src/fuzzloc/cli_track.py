@@ -8,6 +8,7 @@ import click
 import numpy as np
 
 from .cli_common import EXIT_EMPTY, EXIT_OK, FiniteFloat, fail, figure_path, parse_levels, write_json
+from .errors import one_line
 
 
 class _StepProgress:
@@ -43,12 +44,12 @@ def _window(text: str):
 
 def _report(motion, res, out_path):
     unit = f" {res.info['outlier_unit']}" if res.info.get("outliers") else ""
-    click.echo(f"{motion.name or 'motion'}: {motion.n} robots, {len(res.times)} steps of {res.info['dt']:g} s, "
+    click.echo(f"{one_line(motion.name or 'motion')}: {motion.n} robots, {len(res.times)} steps of {res.info['dt']:g} s, "
                f"window {res.info['window']}, {res.info['outliers']}{unit} outlier(s) per window, "
                f"{res.info['seconds']:.3f} s")
     click.echo(f"  frame: {res.frame}")
     restarts = res.info.get("restarts") or [[] for _ in res.levels]
-    inside = res.truth_inside()
+    inside, known = res.truth_inside(), res.truth_known()
     sides = res.box_sides()
     for l, r in enumerate(res.levels):
         ok = res.status[l]
@@ -61,9 +62,12 @@ def _report(motion, res, out_path):
             line += f", box side median {np.median(s[fin]):.3g} m, p90 {np.percentile(s[fin], 90):.3g} m"
         if (~fin).any():
             line += f", {int((~fin).sum())} robot-steps unbounded"
-        if inside is not None and ok.any():
-            frac = inside[l][ok].mean()
+        held = ok[:, None] & known if known is not None else None  # robot-steps with a truth on ok steps
+        if held is not None and held.any():
+            frac = inside[l][held].mean()
             line += ", truth inside" if frac == 1 else f", TRUTH LOST in {100 * (1 - frac):.2f} % of robot-steps"
+            if not held[ok].all():
+                line += f" (of the {int(held.sum())} the truth covers)"
         click.echo(line)
     if out_path:
         click.echo(f"  wrote {out_path}")

@@ -33,7 +33,7 @@ def find_mrclam(given=None) -> pathlib.Path | None:
 
 def _summary(res) -> str:
     """Per level: steps ok, box sides, the share of robot-steps whose truth is inside."""
-    inside = res.truth_inside()
+    inside, known = res.truth_inside(), res.truth_known()
     sides = res.box_sides()
     lines = []
     for l, r in enumerate(res.levels):
@@ -42,8 +42,8 @@ def _summary(res) -> str:
         line = f"r = {r:g}: {int(res.status[l].sum())}/{res.status.shape[1]} steps ok"
         if len(fin):
             line += f", box side median {np.median(fin):.3g} m, p90 {np.percentile(fin, 90):.3g} m"
-        if inside is not None:
-            frac = float(inside[l].mean())
+        if inside is not None and known.any():
+            frac = float(inside[l][known].mean())
             line += f", truth inside in {100 * frac:.1f} % of robot-steps"
         lines.append(line)
     return "\n".join(lines)
@@ -57,9 +57,9 @@ def _section(out, stem, motion, res, title, caption, truth_level):
     track_animation(res, out / gif)
     (out / f"{stem}.json").write_text(json.dumps(res.to_dict()))
     text = _summary(res)
-    inside = res.truth_inside()
+    inside, known = res.truth_inside(), res.truth_known()
     upto = res.levels <= truth_level
-    if inside is not None and not inside[upto].all():
+    if inside is not None and not (inside[upto] | ~known).all():
         raise SystemExit(f"{title}: the truth left a box at a level up to {truth_level:g}; this is a bug, please report it")
     return {"title": title, "caption": caption, "text": f"{motion.name}: {motion.n} robots, {len(res.times)} steps\n{text}",
             "images": [(png, "trajectories with their boxes per level, and box sides over time"),

@@ -195,8 +195,10 @@ class FuzzyEntries:
                 (CRISP, p[:, 0], p[:, 0]),
                 (TFN, p[:, 1], p[:, 2]),
                 (GFN, p[:, 0], np.where(p[:, 2] > 0, np.inf, p[:, 0])),
-                (TRAP, 0.5 * (p[:, 1] + p[:, 2]), p[:, 3]),
-                (INTERVAL, np.where(np.isfinite(p[:, 0] + p[:, 1]), 0.5 * (p[:, 0] + p[:, 1]), p[:, 1]), p[:, 1]),
+                # halves first: the sum of two bounds near the largest double would overflow
+                (TRAP, 0.5 * p[:, 1] + 0.5 * p[:, 2], p[:, 3]),
+                (INTERVAL, np.where(np.isfinite(p[:, 0]) & np.isfinite(p[:, 1]), 0.5 * p[:, 0] + 0.5 * p[:, 1], p[:, 1]),
+                 p[:, 1]),
             ):
                 sel = f == code
                 peak[sel], top[sel] = pk[sel], tp[sel]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["ScenarioError"]
+__all__ = ["ScenarioError", "one_line"]
 
 
 class ScenarioError(ValueError):
@@ -19,11 +19,14 @@ class ScenarioError(ValueError):
 
     def __init__(self, source: str, entry: str | None, reason: str):
         self.source, self.entry, self.reason = source, entry, reason
-        where = f"{source}: {_one_line(entry)}" if entry else source
-        super().__init__(f"{where}: {_one_line(reason)}")
+        where = f"{one_line(source)}: {one_line(entry)}" if entry else one_line(source)
+        super().__init__(f"{where}: {one_line(reason)}")
 
 
-def _one_line(text: str) -> str:
-    """``text`` with its control characters escaped (a key read from a file may hold a newline)."""
+def one_line(text: str) -> str:
+    """``text`` with its control and format characters escaped (a key or a name read from a file may
+    hold a newline or a right-to-left override); printable characters of any script stay."""
     text = str(text)
-    return text if text.isprintable() else text.encode("unicode_escape").decode("ascii")
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)

@@ -243,6 +243,8 @@ class Result:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Result":
+        """The result of a ``fuzzloc-result/1`` object already validated (files are read and validated
+        by :func:`fuzzloc.load_result`, which names the entry of any problem)."""
         levels = np.asarray(d["levels"], dtype=float)
         status = list(d["status"])
         mats, poses = {}, {}

@@ -36,7 +36,7 @@ import numpy as np
 from . import fuzzy
 from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries
 from .errors import ScenarioError
-from .names import ANGLE_KEYS, MATRIX_KEYS, MEASUREMENT_KEYS, POSE_KEYS
+from .names import ANGLE_KEYS, MATRIX_KEYS, MAX_ROBOTS, MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, sparse_pairs
 
 __all__ = ["ScenarioError", "Scenario", "Truth", "load_scenario", "parse_scenario", "save_scenario", "entry_to_json"]
@@ -181,11 +181,27 @@ def read_json(path, what: str = "a scenario file", error=None):
     try:
         # NaN / Infinity (not JSON, but common) are read as floats, so that the validation
         # can reject them naming their entry.
-        return json.loads(text), source
+        return json.loads(text, object_pairs_hook=_object_once), source
+    except _DuplicateKey as exc:
+        raise error(source, exc.key, "given twice in one object (JSON would keep the last silently)") from None
     except json.JSONDecodeError as exc:
         raise error(source, None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
     except RecursionError:
         raise error(source, None, "not valid JSON (nested too deeply)") from None
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key):
+        self.key = key
+
+
+def _object_once(pairs):
+    """A JSON object as a dict, refusing a key given twice (``json`` keeps the last one)."""
+    d = dict(pairs)
+    if len(d) != len(pairs):
+        seen = set()
+        raise _DuplicateKey(next(k for k, _ in pairs if k in seen or seen.add(k)))
+    return d
 
 
 def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
@@ -199,8 +215,8 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     if unknown:
         raise ScenarioError(source, unknown[0], f"unknown key (known: {', '.join(sorted(KNOWN_KEYS))})")
     n = data.get("n")
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ScenarioError(source, "n", f"must be a positive integer, got {n!r}")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_ROBOTS:
+        raise ScenarioError(source, "n", f"must be a positive integer up to {MAX_ROBOTS}, got {n!r}")
     name = data.get("name", "")
     for key, kind in (("name", str), ("source", str), ("description", str), ("meta", dict)):
         if key in data and not isinstance(data[key], kind):  # kept and written back: never silently of another type

@@ -58,6 +58,8 @@ TRACK_SLOW_FACTOR = 10.0
 SHAVE_RTOL = 0.2
 _KINDS = ("azimuth", "bearing", "distance")
 _ROUND_STEPS = 200  # steps per compiled call between progress reports
+#: the most time steps of a run (about 42 days at 0.1 s; the times alone would take 80 MB)
+MAX_STEPS = 10**7
 
 
 def _check_levels(levels):
@@ -76,7 +78,11 @@ def step_times(motion, dt: float) -> np.ndarray:
         raise ValueError(f"dt must be a positive finite number, got {dt}")
     t0 = motion.t_start
     t1 = motion.t_end if motion.truth is None else max(motion.t_end, float(motion.truth.t[-1]))
-    k = int(np.floor((t1 - t0) / dt + 1e-9)) + 1
+    span = (t1 - t0) / dt  # inf when the data's times are far apart and dt tiny
+    if not span < MAX_STEPS:
+        raise ValueError(f"dt = {dt:g} s over the data's {t1 - t0:g} s (t = {t0:.17g} to {t1:.17g}) makes {span:.3g} steps, "
+                         f"more than {MAX_STEPS:,}: give a larger dt (--dt), or the stretch of interest alone")
+    k = int(np.floor(span + 1e-9)) + 1
     times = t0 + np.arange(k) * dt
     if times[-1] < t1 - 1e-9 * dt:
         times = np.append(times, t1)

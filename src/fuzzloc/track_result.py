@@ -78,7 +78,8 @@ class TrackResult:
     def truth_inside(self) -> np.ndarray | None:
         """``(L, S, n)`` bool: the true position inside its box (within the truth's ``slack``) and
         the true heading in its arc modulo 2π (:func:`~fuzzloc.angles.in_arc`);
-        ``None`` without a truth. An empty level keeps nothing."""
+        ``None`` without a truth. An empty level keeps nothing. A robot-step the truth does not cover
+        (nan: before or after its times) is False: count only those :meth:`truth_known` holds."""
         t = self.truth
         if t is None:
             return None
@@ -90,6 +91,12 @@ class TrackResult:
                 H = self.poses["heading"]
                 inside &= in_arc(t.heading, H.lo, H.hi)
         return inside & self.status[:, :, None]
+
+    def truth_known(self) -> np.ndarray | None:
+        """``(S, n)`` bool: the truth covers the robot-step (its position is a number there);
+        ``None`` without a truth."""
+        t = self.truth
+        return None if t is None else np.isfinite(t.x) & np.isfinite(t.y)
 
     def box_sides(self) -> np.ndarray:
         """``(L, S, n)``: the larger side of each position box (inf where unbounded)."""
@@ -112,8 +119,10 @@ class TrackResult:
         if self.truth is not None:
             d["truth"] = {k: getattr(self.truth, k).tolist() for k in (*POSE_KEYS, "slack")
                           if getattr(self.truth, k) is not None}
-            kept = self.truth_inside()
-            d["truth_inside"] = kept.all(axis=2).tolist()
+            kept, known = self.truth_inside(), self.truth_known()
+            # per level and step: every robot the truth covers inside its box (null: it covers none)
+            held, covered = (kept | ~known).all(axis=2).tolist(), known.any(axis=1).tolist()
+            d["truth_inside"] = [[h if c else None for h, c in zip(row, covered)] for row in held]
         if self.info:
             d["info"] = self.info
         return d

@@ -116,6 +116,8 @@ def load_spec(path) -> Spec:
         raise SpecError(source, None, f"cannot be read ({exc.strerror})") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SpecError(source, None, f"not valid TOML ({exc})") from None
+    except RecursionError:
+        raise SpecError(source, None, "not valid TOML (nested too deeply)") from None
     default = os.path.splitext(os.path.basename(source))[0]
     return parse_spec(data, source, default_name=default)
 

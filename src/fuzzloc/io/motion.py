@@ -39,7 +39,7 @@ import numpy as np
 from .. import fuzzy
 from ..entries import FuzzyEntries
 from ..intervals import IntervalArray
-from ..names import POSE_KEYS
+from ..names import MAX_ROBOTS, POSE_KEYS
 from ..scenario import ScenarioError, _Collector, _entries_json, _kind, read_json
 from .motion_spans import Spans, check_spans, empty_spans, parse_spans, spans_json
 
@@ -413,8 +413,8 @@ def _parse(data, source) -> Motion:
     if missing:
         raise MotionError(source, missing[0], "is required")
     n = data["n"]
-    if type(n) is not int or n < 1:
-        raise MotionError(source, "n", f"must be a positive integer, got {_show(n)}")
+    if type(n) is not int or not 1 <= n <= MAX_ROBOTS:
+        raise MotionError(source, "n", f"must be a positive integer up to {MAX_ROBOTS}, got {_show(n)}")
     name = data.get("name", "")
     if not isinstance(name, str):
         raise MotionError(source, "name", f"must be a string, got {_kind(name)}")

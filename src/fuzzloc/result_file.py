@@ -1,0 +1,215 @@
+"""Result files (``fuzzloc-result/1``, what ``fuzzloc contract`` and ``localize`` write with ``--out``),
+read back and validated to the standard of scenario files: every problem names the file, the entry
+and the reason (:class:`ResultError`).
+
+What a valid file holds (as :meth:`fuzzloc.Result.to_dict` writes it):
+
+* ``format``: ``"fuzzloc-result/1"``;
+* ``levels``: distinct numbers in [0, 1], ascending; ``status``: ``"ok"`` or ``"empty"`` per level;
+* ``constraints``: a list of strings; ``sweeps`` (an integer >= 0), ``seconds`` (a number >= 0)
+  and ``truth_kept`` (a boolean per level) optional;
+* ``matrices``: each of ``azimuth``, ``distance``, ``bearing``, ``matrix`` it holds as ``{"lo": [level][i][j],
+  "hi": ...}``, or in pair form ``{"n": n, "pairs": [[i, j], ...], "lo": [level][pair], "hi": ...}``
+  (all matrices of a file in one form, on the same pairs);
+* ``poses`` (optional): ``reference`` (a robot), ``frame`` (``world``, ``reference`` or ``distances``)
+  and ``x``, ``y``, ``heading`` as ``{"lo": [level][robot], "hi": ...}``.
+
+A bound is a number or ``null`` (unbounded, or anything on an empty level); on a level reported
+``ok`` no lower bound may exceed its upper bound.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+import numpy as np
+
+from .errors import ScenarioError
+from .names import MATRIX_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
+from .result import RESULT_FORMAT, Result
+from .scenario import read_json
+
+__all__ = ["ResultError", "load_result", "parse_result"]
+
+#: the frames a localization result may be given in (``fuzzloc.poses.pose_frame``)
+FRAMES = ("world", "reference", "distances")
+_TOP = {"format", "levels", "constraints", "status", "sweeps", "seconds", "matrices", "poses", "truth_kept"}
+
+
+class ResultError(ScenarioError):
+    """A result file that cannot be used: names the file, the entry and the reason."""
+
+
+def load_result(path) -> Result:
+    """Read and validate a result file; raises :class:`ResultError` on any problem."""
+    data, source = read_json(path, "a result file", ResultError)
+    return parse_result(data, source)
+
+
+def parse_result(data, source: str = "<result>") -> Result:
+    """Validate a decoded result file (a dict) and build its :class:`~fuzzloc.Result`."""
+
+    def fail(entry, reason):
+        raise ResultError(source, entry, reason)
+
+    if not isinstance(data, dict):
+        fail(None, f"the top level must be a JSON object, got {type(data).__name__}")
+    if data.get("format") != RESULT_FORMAT:  # a scenario given for its result, most likely: say so
+        got = "missing" if "format" not in data else f"{data['format']!r} is not a result"
+        fail("format", f"{got} ({RESULT_FORMAT}; 'fuzzloc localize --out' writes one)")
+    unknown = sorted(set(data) - _TOP)
+    if unknown:
+        fail(unknown[0], f"unknown key (known: {', '.join(sorted(_TOP))})")
+    for key in ("levels", "constraints", "status", "matrices"):
+        if key not in data:
+            fail(key, "missing")
+    levels = _levels(data["levels"], fail)
+    L = len(levels)
+    status = _strings(data["status"], "status", fail)
+    if len(status) != L or any(s not in (STATUS_OK, STATUS_EMPTY) for s in status):
+        fail("status", f"expected {STATUS_OK!r} or {STATUS_EMPTY!r} for each of the {L} levels, got {data['status']!r}")
+    constraints = _strings(data["constraints"], "constraints", fail)
+    sweeps, seconds = data.get("sweeps", 0), data.get("seconds", 0.0)
+    if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 0:
+        fail("sweeps", f"expected an integer >= 0, got {sweeps!r}")
+    if not _number(seconds) or not seconds >= 0:
+        fail("seconds", f"expected a number >= 0, got {seconds!r}")
+    kept = data.get("truth_kept", [True] * L)
+    if not isinstance(kept, list) or len(kept) != L or not all(isinstance(k, bool) for k in kept):
+        fail("truth_kept", f"expected a boolean for each of the {L} levels")
+    ok = np.array([s == STATUS_OK for s in status])
+    d = {"levels": levels.tolist(), "status": status, "constraints": constraints, "sweeps": sweeps,
+         "seconds": float(seconds), "matrices": data["matrices"]}
+    n = _matrices(data["matrices"], L, ok, fail)
+    if "poses" in data:
+        d["poses"] = _poses(data["poses"], L, n, ok, fail)
+    return Result.from_dict(d)
+
+
+def _matrices(matrices, L, ok, fail):
+    """Check the ``matrices`` object (all full, or all in pair form on the same pairs); returns their robots
+    (``None`` without a matrix)."""
+    if not isinstance(matrices, dict):
+        fail("matrices", f"expected an object of matrices, got {type(matrices).__name__}")
+    n, pairs = None, None
+    for name, m in matrices.items():
+        if name not in MATRIX_KEYS:
+            fail(f"matrices.{name}", f"unknown matrix (known: {', '.join(MATRIX_KEYS)})")
+        entry = f"matrices.{name}"
+        _keys(m, {"lo", "hi", "n", "pairs"} if isinstance(m, dict) and "pairs" in m else {"lo", "hi"}, entry, fail)
+        if ("pairs" in m) != (pairs is not None) and n is not None:
+            fail(entry, "the matrices must all be full or all in pair form")
+        if "pairs" in m:
+            size, form = _pairs(m, entry, fail)
+            if pairs is not None and (size, form) != pairs:
+                fail(entry, "the matrices must all be in pair form on the same pairs")
+            pairs, shape = (size, form), (L, len(form))
+        else:
+            size = _robots(m["lo"], f"{entry}.lo", fail)
+            if n is not None and size != n:
+                fail(entry, f"a matrix of {size} robots beside one of {n}")
+            shape = (L, size, size)
+        n = size
+        _bounds(m, shape, ok, entry, fail)
+    return n
+
+
+def _levels(value, fail):
+    if not isinstance(value, list) or not value or not all(_number(r) for r in value):
+        fail("levels", f"expected a non-empty list of numbers, got {value!r}")
+    lv = np.array(value, dtype=float)
+    if not ((lv >= 0) & (lv <= 1)).all() or (np.diff(lv) <= 0).any():
+        fail("levels", f"expected distinct numbers in [0, 1] in ascending order, got {value!r}")
+    return lv
+
+
+def _strings(value, entry, fail):
+    if not isinstance(value, list) or not all(isinstance(s, str) for s in value):
+        fail(entry, f"expected a list of strings, got {value!r}")
+    return list(value)
+
+
+def _number(x) -> bool:
+    return isinstance(x, Real) and not isinstance(x, bool)
+
+
+def _keys(m, known, entry, fail):
+    if not isinstance(m, dict):
+        fail(entry, f"expected an object with lo and hi, got {type(m).__name__}")
+    for k in sorted(known - {"n", "pairs"}):
+        if k not in m:
+            fail(f"{entry}.{k}", "missing")
+    unknown = sorted(set(m) - known)
+    if unknown:
+        fail(f"{entry}.{unknown[0]}", f"unknown key (known: {', '.join(sorted(known))})")
+
+
+def _robots(lo, entry, fail):
+    """The robots of bounds ``[level][i]...`` (their whole shape is checked by :func:`_bounds`)."""
+    if not isinstance(lo, list) or not lo or not isinstance(lo[0], list):
+        fail(entry, "expected a list of levels, each a list over the robots")
+    return len(lo[0])
+
+
+def _pairs(m, entry, fail):
+    n, ij = m.get("n"), m.get("pairs")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 2**31 - 1:
+        fail(f"{entry}.n", f"expected the number of robots, a positive integer, got {n!r}")
+    if not isinstance(ij, list) or not all(isinstance(p, list) and len(p) == 2 and all(
+            isinstance(i, int) and not isinstance(i, bool) for i in p) for p in ij):
+        fail(f"{entry}.pairs", "expected a list of [i, j] pairs of robot indices")
+    for k, (i, j) in enumerate(ij):
+        if not (0 <= i < n and 0 <= j < n) or i == j:
+            fail(f"{entry}.pairs[{k}]", f"expected two distinct robots in 0..{n - 1}, got {[i, j]}")
+    if len({(i, j) for i, j in ij}) != len(ij):
+        fail(f"{entry}.pairs", "a pair is given twice")
+    if {(j, i) for i, j in ij} != {(i, j) for i, j in ij}:
+        fail(f"{entry}.pairs", "each pair must be given with its reverse")
+    return n, tuple(map(tuple, ij))
+
+
+def _bounds(m, shape, ok, entry, fail):
+    """``m``'s ``lo`` and ``hi``: of ``shape``, numbers or null, and on the ``ok`` levels ``lo <= hi``."""
+    arrays = []
+    for side in ("lo", "hi"):
+        try:
+            a = np.array(m[side], dtype=object)
+        except ValueError:  # ragged rows numpy cannot even hold as objects
+            a = None
+        if a is None or a.shape != shape:
+            fail(f"{entry}.{side}", f"expected {' x '.join(map(str, shape))} bounds (levels first)")
+        bad = [x for x in a.ravel().tolist() if x is not None and not (_number(x) and not math.isnan(x))]
+        if bad:
+            fail(f"{entry}.{side}", f"expected numbers or null, got {bad[0]!r}")
+        arrays.append(np.where(a == None, np.nan, a).astype(float))  # noqa: E711 (elementwise)
+    lo, hi = arrays
+    ok = ok.reshape((-1,) + (1,) * (lo.ndim - 1))
+    crossed = ok & (lo > hi)
+    if crossed.any():
+        where = np.argwhere(crossed)[0].tolist()
+        fail(f"{entry}{''.join(f'[{k}]' for k in where)}", f"lower bound {float(lo[tuple(where)])!r} above upper bound {float(hi[tuple(where)])!r} on a level reported ok")
+
+
+def _poses(p, L, n, ok, fail):
+    if not isinstance(p, dict):
+        fail("poses", f"expected an object, got {type(p).__name__}")
+    known = {"reference", "frame", *POSE_KEYS}
+    unknown = sorted(set(p) - known)
+    if unknown:
+        fail(f"poses.{unknown[0]}", f"unknown key (known: {', '.join(sorted(known))})")
+    for k in ("reference", "frame", "x", "y"):
+        if k not in p:
+            fail(f"poses.{k}", "missing")
+    _keys(p["x"], {"lo", "hi"}, "poses.x", fail)
+    n = _robots(p["x"]["lo"], "poses.x.lo", fail) if n is None else n
+    ref = p["reference"]
+    if isinstance(ref, bool) or not isinstance(ref, int) or not 0 <= ref < n:
+        fail("poses.reference", f"expected a robot in 0..{n - 1}, got {ref!r}")
+    if p["frame"] not in FRAMES:
+        fail("poses.frame", f"expected one of {', '.join(FRAMES)}, got {p['frame']!r}")
+    for k in POSE_KEYS:
+        if k in p:
+            _keys(p[k], {"lo", "hi"}, f"poses.{k}", fail)
+            _bounds(p[k], (L, n), ok, f"poses.{k}", fail)
+    return p

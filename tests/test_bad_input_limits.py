@@ -1,0 +1,149 @@
+"""Bad input found by the second audit of the input surfaces: keys given twice, sizes beyond what
+the tables can index, time spans beyond any grid of steps, a truth that covers only part of a run,
+names with control characters. Each refused in one line naming the file, the entry (or option)
+and the reason, exit status 2, no traceback, no warning; or, for the truth, reported as it is."""
+
+from __future__ import annotations
+
+import copy
+import json
+import pathlib
+import sys
+import warnings
+
+import numpy as np
+import pytest
+import fuzzloc
+from fuzzloc.errors import one_line
+from fuzzloc.names import MAX_ROBOTS
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from test_bad_input_audit import _invoke, _one_line_exit_2  # noqa: E402 -- the first audit's helpers
+
+#: two robots with odometry, a landmark, one measurement, and a truth over t = 0 .. 0.5
+MOTION = {
+    "format": "fuzzloc-motion/1", "name": "two robots", "n": 2, "meta": {"dt": 0.5},
+    "landmarks": [{"x": 3.0, "y": {"tfn": [0.9, 1.0, 1.1]}}],
+    "initial": {"t": 0.0, "x": [0.0, None], "y": [0.0, None], "heading": [{"tfn": [0.05, 0.1, 0.15]}, None]},
+    "odometry": [{"t": 0.0, "robot": 0, "v": {"tfn": [0.45, 0.5, 0.55]}, "omega": {"tfn": [0.08, 0.1, 0.12]}},
+                 {"t": 0.0, "robot": 1, "v": 0.3, "omega": 0.0}],
+    "measurements": [{"t": 0.27, "from": 0, "to": 1, "bearing": {"tfn": [-0.15, -0.05, 0.05]},
+                      "distance": {"tfn": [0.8, 0.87, 0.95]}}],
+    "truth": {"t": [0.0, 0.5], "x": [[0.0, 1.0], [0.248, 1.0001]], "y": [[0.0, 0.0], [0.0312, 0.15]],
+              "heading": [[0.1, 1.57], [0.15, 1.57]]},
+}
+SCENARIO = '{"format": "fuzzloc-scenario/1", "n": 2, "distance": [[null, {"tfn": [9, 10, 11]}], [DUP, null]]}'
+
+
+@pytest.mark.parametrize("text, key", [
+    (SCENARIO.replace("DUP", '{"tfn": [9, 10, 11], "tfn": [1, 2, 3]}'), "tfn"),
+    (SCENARIO.replace("DUP", "null").replace('"n": 2,', '"n": 2, "n": 3,'), "n"),
+])
+def test_a_key_given_twice_is_refused_not_resolved_to_the_last(tmp_path, text, key):
+    p = tmp_path / "s.json"
+    p.write_text(text)
+    with pytest.raises(fuzzloc.ScenarioError, match=f"{key}: given twice in one object"):
+        fuzzloc.load_scenario(p)
+    _one_line_exit_2(_invoke("contract", p, "-q"), str(p), key, "given twice")
+
+
+def test_a_motion_key_given_twice_is_refused(tmp_path):
+    p = tmp_path / "m.json"
+    p.write_text(json.dumps(MOTION).replace('"v": 0.3', '"v": 0.3, "v": 30.0'))
+    with pytest.raises(fuzzloc.MotionError, match="v: given twice"):
+        fuzzloc.load_motion(p)
+
+
+@pytest.mark.parametrize("n", [MAX_ROBOTS + 1, 2**33, 2**70])
+def test_a_robot_count_beyond_the_tables_is_refused(tmp_path, n):
+    """2**70 once raised an OverflowError; 2**33 made two different pairs collide in their int64 keys."""
+    p = tmp_path / "s.json"
+    p.write_text(json.dumps({"format": "fuzzloc-scenario/1", "n": n, "measurements": [
+        {"from": 0, "to": 5, "distance": 3.0}, {"from": 2**31, "to": 5, "distance": 3.0}]}))
+    _one_line_exit_2(_invoke("contract", p, "-q"), "n: must be a positive integer up to 2147483647")
+    m = tmp_path / "m.json"
+    m.write_text(json.dumps(dict(MOTION, n=n)))
+    with pytest.raises(fuzzloc.MotionError, match="n: must be a positive integer up to"):
+        fuzzloc.load_motion(m)
+
+
+@pytest.mark.parametrize("change, args, needle", [
+    (("measurements", 0, "t"), (), "1e+308 s"),  # a measurement at t = 1e308: once an OverflowError
+    (("meta", "dt"), (), "dt = 1e-300 s"),  # once numpy's "Maximum allowed size exceeded"
+    (None, ("--dt", "1e-12"), "makes 5e+11 steps"),  # once "not enough memory to track its 2 robots"
+])
+def test_a_grid_of_too_many_steps_is_refused_with_its_count(tmp_path, change, args, needle):
+    d = copy.deepcopy(MOTION)
+    if change is not None:
+        x = d
+        for k in change[:-1]:
+            x = x[k]
+        x[change[-1]] = 1e308 if change[-1] == "t" else 1e-300
+    p = tmp_path / "m.json"
+    p.write_text(json.dumps(d))
+    _one_line_exit_2(_invoke("track", p, "-q", *args), str(p), needle, "more than 10,000,000")
+
+
+def test_steps_the_truth_does_not_cover_are_not_counted_as_lost(tmp_path):
+    """An odometry sample at t = -1 adds steps before the truth's first time: those have no truth,
+    which once read as TRUTH LOST in half of the robot-steps."""
+    d = copy.deepcopy(MOTION)
+    d["odometry"].append({"t": -1.0, "robot": 0, "v": 0.4, "omega": 0.0})
+    p, out = tmp_path / "m.json", tmp_path / "t.json"
+    p.write_text(json.dumps(d))
+    r = _invoke("track", p, "-q", "--out", out)
+    assert r.exit_code == 0 and "TRUTH LOST" not in r.output, r.output
+    assert "truth inside (of the 4 the truth covers)" in r.output, r.output
+    res = fuzzloc.track(fuzzloc.load_motion(p), levels=[0.5])
+    known = res.truth_known()
+    assert known.tolist() == [[False, False], [False, False], [True, True], [True, True]]
+    assert res.truth_inside()[0][known].all()
+    assert json.loads(out.read_text())["truth_inside"] == [[None, None, True, True], [None, None, True, True]]
+
+
+@pytest.mark.parametrize("args, needles", [
+    (("-n", "200000"), ("--robots", "measured pairs, more than 50,000,000", "--sensing-range")),
+    (("-n", "3", "--steps", "1000000000", "--dt", "0.5"), ("--steps", "more than 50,000,000")),
+    (("-n", "3", "--steps", "3", "--dt", "0.5", "--rate", "1e12"), ("--rate",)),
+    (("-n", "3", "--steps", "3", "--dt", "0.5", "--landmarks", "1000000000"), ("--landmarks",)),
+    (("-n", "3", "--seed", "-1"), ("--seed",)),
+])
+def test_a_simulation_too_large_is_refused_at_once(tmp_path, args, needles):
+    """Once refused only after tens of seconds, by a MemoryError, naming other options."""
+    _one_line_exit_2(_invoke("simulate", *args, "--out", tmp_path / "x.json"), *needles)
+    assert not (tmp_path / "x.json").exists()
+
+
+@pytest.mark.parametrize("text", ["0_5", "nan", "inf", "0x1", "1e"])
+def test_levels_are_decimal_numbers(tmp_path, text):
+    """float() also reads '0_5' (as 5.0), 'nan' and 'inf'."""
+    p = tmp_path / "s.json"
+    p.write_text(SCENARIO.replace("DUP", "null"))
+    _one_line_exit_2(_invoke("contract", p, "-q", "--levels", text), "--levels: expected comma-separated numbers")
+
+
+def test_names_with_control_characters_are_escaped_on_one_line(tmp_path):
+    assert one_line("ロボット\n\u202eevil") == "ロボット\\n\\u202eevil"  # printable scripts kept
+    d = json.loads(SCENARIO.replace("DUP", "null"))
+    d["name"] = "two\nrobots"
+    p = tmp_path / "s.json"
+    p.write_text(json.dumps(d))
+    r = _invoke("contract", p, "--levels", "0.5")
+    assert r.stdout.splitlines()[0].startswith("two\\nrobots: "), r.stdout
+    bad = tmp_path / "a\nb.json"
+    bad.write_text("{")
+    _one_line_exit_2(_invoke("contract", bad, "-q"), "a\\nb.json", "not valid JSON")
+
+
+def test_bounds_near_the_largest_double_warn_nothing(tmp_path):
+    """The midpoint of an interval or a trapezoid once overflowed (numpy's RuntimeWarning on stderr)."""
+    big = 1.5e308
+    d = {"format": "fuzzloc-scenario/1", "n": 2,
+         "distance": [[None, {"interval": [big, 1.7e308]}], [{"trap": [big, 1.6e308, 1.65e308, 1.7e308]}, None]]}
+    p = tmp_path / "s.json"
+    p.write_text(json.dumps(d))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sc = fuzzloc.load_scenario(p)
+        res = fuzzloc.contract(sc, ("dist",), levels=[0.5])
+    assert np.isfinite(res.matrices["distance"].cuts.lo[0, 0, 1])

@@ -1,0 +1,138 @@
+"""Result files read back (``fuzzloc.load_result``, ``fuzzloc plot``): what ``--out`` wrote loads as it
+was; a file that is not a valid ``fuzzloc-result/1`` is refused naming the file, the entry and the
+reason (``ResultError``), never a traceback from the drawing code, never drawn as if valid."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import fuzzloc
+from fuzzloc.cli import main
+from fuzzloc.result_file import ResultError, parse_result
+
+
+@pytest.fixture(scope="module")
+def dense():
+    sc = fuzzloc.simulate(4, seed=3, measure=["azimuth", "distance"], truth_level=0.5)
+    return fuzzloc.localize(sc, levels=[0.2, 0.5, 0.9]).to_dict()
+
+
+@pytest.fixture(scope="module")
+def sparse():
+    # at least 30 robots, under half the pairs measured: stored in pair form (solve.storage_pairs)
+    sc = fuzzloc.simulate(30, seed=2, measure=["azimuth", "distance"], sensing_range=25.0, size=80.0)
+    res = fuzzloc.contract(sc, ("az", "dist"), levels=[0.3, 0.6])
+    assert res.pairs is not None, "the fixture should be a sparse group"
+    return res.to_dict()
+
+
+def _same(a, b):
+    for k in a.matrices:
+        np.testing.assert_array_equal(a.matrices[k].cuts.lo, b.matrices[k].cuts.lo)
+        np.testing.assert_array_equal(a.matrices[k].cuts.hi, b.matrices[k].cuts.hi)
+    for k in a.poses:
+        np.testing.assert_array_equal(a.poses[k].cuts.lo, b.poses[k].cuts.lo)
+
+
+@pytest.mark.parametrize("which", ["dense", "sparse"])
+def test_a_written_result_loads_as_it_was(tmp_path, which, request):
+    d = request.getfixturevalue(which)
+    p = tmp_path / "r.json"
+    p.write_text(json.dumps(d))
+    res = fuzzloc.load_result(p)
+    _same(res, fuzzloc.Result.from_dict(json.loads(p.read_text())))
+    assert res.status == d["status"] and list(res.levels) == d["levels"]
+    assert (res.pairs is None) == (which == "dense")
+
+
+def _set(d, path, value):
+    d = copy.deepcopy(d)
+    x = d
+    for k in path[:-1]:
+        x = x[k]
+    if value is _DELETE:
+        del x[path[-1]]
+    else:
+        x[path[-1]] = value
+    return d
+
+
+_DELETE = object()
+
+
+@pytest.mark.parametrize("path, value, needles", [
+    (("format",), _DELETE, ("format", "missing")),
+    (("format",), "fuzzloc-track/1", ("format", "is not a result")),
+    (("levels",), ["0.2", "0.5", "0.9"], ("levels", "list of numbers")),
+    (("levels",), [0.5, 0.2, 0.9], ("levels", "ascending")),
+    (("status",), ["ok", "ok"], ("status", "each of the 3 levels")),
+    (("status",), ["ok", "okay", "ok"], ("status",)),
+    (("constraints",), 5, ("constraints", "list of strings")),
+    (("sweeps",), "many", ("sweeps", "integer")),
+    (("truth_kept",), [True], ("truth_kept",)),
+    (("extra",), 1, ("extra", "unknown key")),
+    (("matrices",), [], ("matrices", "object")),
+    (("matrices", "azimut"), {"lo": [], "hi": []}, ("matrices.azimut", "unknown matrix")),
+    (("matrices", "distance", "lo", 0, 0, 1), "9.5", ("matrices.distance.lo", "numbers or null")),
+    (("matrices", "distance", "hi", 1), [[1.0]], ("matrices.distance.hi", "3 x 4 x 4")),
+    (("matrices", "distance", "hi"), _DELETE, ("matrices.distance.hi", "missing")),
+    (("poses",), "x", ("poses", "object")),
+    (("poses", "x"), _DELETE, ("poses.x", "missing")),
+    (("poses", "reference"), 99, ("poses.reference", "0..3")),
+    (("poses", "reference"), "zero", ("poses.reference",)),
+    (("poses", "frame"), "mars", ("poses.frame", "world")),
+    (("poses", "y", "lo", 0), [0.0, 1.0], ("poses.y.lo", "3 x 4")),
+    (("poses", "x", "lo", 1, 1), float("nan"), ("poses.x.lo", "numbers or null, got nan")),
+])
+def test_a_bad_result_names_its_entry(dense, path, value, needles):
+    with pytest.raises(ResultError) as e:
+        parse_result(_set(dense, path, value), "r.json")
+    assert str(e.value).startswith("r.json: ") and all(n in str(e.value) for n in needles), str(e.value)
+
+
+def test_crossed_bounds_on_an_ok_level_are_refused_and_on_an_empty_one_ignored(dense):
+    d = _set(dense, ("poses", "x", "lo", 1, 2), 1e9)  # far above its upper bound
+    with pytest.raises(ResultError, match=r"poses\.x\[1\]\[2\]: lower bound 1000000000\.0 above upper bound"):
+        parse_result(d, "r.json")
+    d["status"] = ["ok", "empty", "ok"]  # the bounds of an empty level mean nothing
+    assert parse_result(d, "r.json").status[1] == "empty"
+
+
+@pytest.mark.parametrize("path, value, needles", [
+    (("matrices", "distance", "pairs", 0), [0, 99], ("pairs[0]", "distinct robots in 0..29")),
+    (("matrices", "distance", "pairs"), "all", ("matrices.distance.pairs", "[i, j] pairs")),
+    (("matrices", "distance", "n"), True, ("matrices.distance.n", "positive integer")),
+])
+def test_a_bad_pair_form_names_its_entry(sparse, path, value, needles):
+    with pytest.raises(ResultError) as e:
+        parse_result(_set(sparse, path, value), "r.json")
+    assert all(n in str(e.value) for n in needles), str(e.value)
+
+
+def test_pairs_without_their_reverse_or_on_other_pairs_are_refused(sparse):
+    d = copy.deepcopy(sparse)
+    m = d["matrices"]["distance"]
+    m["pairs"], m["lo"], m["hi"] = m["pairs"][1:], [r[1:] for r in m["lo"]], [r[1:] for r in m["hi"]]
+    with pytest.raises(ResultError, match="with its reverse"):
+        parse_result(d, "r.json")
+
+
+def test_plot_refuses_a_bad_result_in_one_line(tmp_path, dense):
+    p = tmp_path / "r.json"
+    p.write_text(json.dumps(_set(dense, ("poses", "x"), _DELETE)))
+    r = CliRunner().invoke(main, ["plot", str(p), "--out", str(tmp_path / "f.png")])
+    lines = r.stderr.strip().splitlines()
+    assert r.exit_code == 2 and len(lines) == 1 and "poses.x: missing" in lines[0], r.stderr
+    assert not (tmp_path / "f.png").exists()
+
+
+def test_plot_refuses_a_result_nested_too_deeply(tmp_path):
+    p = tmp_path / "deep.json"
+    p.write_text("[" * 100_000 + "]" * 100_000)
+    r = CliRunner().invoke(main, ["plot", str(p), "--out", str(tmp_path / "f.png")])
+    assert r.exit_code == 2 and "nested too deeply" in r.stderr, r.stderr
