@@ -147,3 +147,13 @@ def test_bounds_near_the_largest_double_warn_nothing(tmp_path):
         sc = fuzzloc.load_scenario(p)
         res = fuzzloc.contract(sc, ("dist",), levels=[0.5])
     assert np.isfinite(res.matrices["distance"].cuts.lo[0, 0, 1])
+
+
+@pytest.mark.parametrize("levels", [0.5, [True], ["0.5"], "0.5", np.array([True]), np.array([[0.5]])])
+def test_levels_are_a_sequence_of_numbers_for_every_solver(levels):
+    """``track`` once took a bare number and ``contract`` a bool (as 1.0) or a string (as its number)."""
+    sc = fuzzloc.simulate(3, seed=1, measure=["distance"])
+    with pytest.raises(ValueError, match="levels must be a sequence of numbers"):
+        fuzzloc.contract(sc, levels=levels)
+    with pytest.raises(ValueError, match="levels must be a sequence of numbers"):
+        fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, seed=1), levels=levels)

@@ -1,14 +1,15 @@
 """Checks of the solvers' arguments shared by ``contract`` / ``localize`` and ``track``.
 
 An index or a count must be an integer of the right range: a bool is refused (``True`` is 1 to
-Python), and so is a float (``1.5`` would be truncated or fail deep inside the engine).
+Python), and so is a float (``1.5`` would be truncated or fail deep inside the engine). Levels
+are a sequence of real numbers: neither a bare number, nor bools, nor strings (``"0.5"``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["is_integer", "check_robot", "check_count"]
+__all__ = ["is_integer", "check_robot", "check_count", "level_values"]
 
 
 def is_integer(x) -> bool:
@@ -26,3 +27,19 @@ def check_count(value, name: str, note: str = "") -> None:
     """Raise ``ValueError`` unless ``value`` is an integer ``>= 0`` (``note``: what else it may be)."""
     if not is_integer(value) or value < 0:
         raise ValueError(f"{name} must be an integer >= 0{note}, got {value!r}")
+
+
+def level_values(levels) -> list:
+    """The floats of a sequence of levels (a list, a tuple, a 1-D numeric array, any iterable of
+    numbers), or ``ValueError`` naming what was given instead; their range and order are the
+    caller's to check."""
+    if isinstance(levels, np.ndarray) and levels.ndim == 1 and levels.dtype.kind in "iuf":
+        return levels.tolist()  # read at once (a bool or string array is looked at below)
+    try:
+        values = list(levels) if not isinstance(levels, (str, bytes)) else None
+    except TypeError:  # a bare number
+        values = None
+    if values is None or not all(isinstance(r, (int, float, np.integer, np.floating))
+                                 and not isinstance(r, (bool, np.bool_)) for r in values):
+        raise ValueError(f"levels must be a sequence of numbers in [0, 1], got {levels!r}")
+    return [float(r) for r in values]

@@ -9,7 +9,7 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
-from .arguments import check_count, check_robot
+from .arguments import check_count, check_robot, level_values
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
 from .errors import ScenarioError
@@ -105,11 +105,7 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
     # A few floats: checked in Python, faster than numpy passes (a real array read at once).
-    real = isinstance(levels, np.ndarray) and levels.ndim == 1 and levels.dtype.kind in "biuf"
-    try:
-        values = sorted(map(float, levels.tolist() if real else levels))
-    except (TypeError, ValueError):
-        raise ValueError(f"levels must be numbers in [0, 1], got {levels!r}") from None
+    values = sorted(level_values(levels))
     if not values:
         raise ValueError("no level given")
     if values[0] < 0 or values[-1] > 1 or any(map(math.isnan, values)):

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .angles import same_angle
-from .arguments import check_count, check_robot
+from .arguments import check_count, check_robot, level_values
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
@@ -63,10 +63,7 @@ MAX_STEPS = 10**7
 
 
 def _check_levels(levels):
-    try:
-        lv = np.atleast_1d(np.asarray(levels, dtype=float))
-    except (TypeError, ValueError):
-        raise ValueError(f"levels must be increasing numbers in [0, 1], got {levels!r}") from None
+    lv = np.array(level_values(levels), dtype=float)
     if lv.ndim != 1 or not len(lv) or not np.all((lv >= 0) & (lv <= 1)) or np.any(np.diff(lv) <= 0):
         raise ValueError(f"levels must be increasing numbers in [0, 1], got {list(np.ravel(levels))}")
     return lv
