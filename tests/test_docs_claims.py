@@ -226,13 +226,17 @@ def test_the_default_reference_is_the_best_connected_robot():
     assert res.truth_kept().all()
 
 
-@pytest.mark.parametrize("distance, status", [(0.0, "empty"), ({"interval": [0, 1e-9]}, "ok")])
-def test_a_zero_distance_with_a_measured_direction(distance, status):
-    # docs/conventions.md, Scenario files: localize reports the level empty; contract does not see it
+@pytest.mark.parametrize("distance", [0.0, {"interval": [0, 1e-9]}])
+def test_a_zero_distance_with_a_measured_direction(distance):
+    # docs/conventions.md, Scenario files: where the robots may coincide, every direction is kept
     ms = [{"from": 0, "to": 1, "distance": distance, "azimuth": 0.5},
           {"from": 1, "to": 2, "distance": 2.0, "azimuth": 1.0}, {"from": 0, "to": 2, "distance": 2.0}]
     sc = parse_scenario({"format": "fuzzloc-scenario/1", "n": 3, "measurements": ms}, "zero.json")
-    assert fuzzloc.localize(sc, levels=(0.5, 1)).status == [status] * 2
+    for engine in ("compiled", "reference"):
+        res = fuzzloc.localize(sc, levels=(0.5, 1), engine=engine)
+        assert res.status == ["ok"] * 2
+        x, y = res.poses["x"].cuts, res.poses["y"].cuts  # robot 1 on robot 0 (the reference) when the 0 is crisp
+        assert distance != 0.0 or (x.lo[:, 1] == 0).all() and (x.hi[:, 1] == 0).all() and (y.hi[:, 1] == 0).all()
     assert fuzzloc.contract(sc, levels=(0.5, 1)).status == ["ok"] * 2
 
 

@@ -175,10 +175,8 @@ def _exact_entries(truth, exact):
         dx = Fraction(float(truth.x[j])) - Fraction(float(truth.x[i]))
         dy = Fraction(float(truth.y[j])) - Fraction(float(truth.y[i]))
         d = Fraction(float(exact["distance"][i, j]))
-        # Not a crisp 0: with both ends pinned together the direction relations meet atan2 of
-        # the point (0, 0), empty in IEEE 1788, and the level is reported empty (a cut [0, 5e-323]
-        # keeps the truth). Coincident robots are measured with such cuts here.
-        ok["distance"][i, j] = dx * dx + dy * dy == d * d and d > 0
+        # A crisp 0 too: coincident robots keep every direction (docs/conventions.md).
+        ok["distance"][i, j] = dx * dx + dy * dy == d * d
         ok["azimuth"][i, j] = dx == 0 and dy > 0 and exact["azimuth"][i, j] == 0.0
     return ok
 
@@ -333,3 +331,40 @@ def test_sym_keeps_a_symmetric_truth():
             start = res.dense("matrix", initial=True).cuts
             contracted += bool(((c.lo > start.lo) | (c.hi < start.hi)).any())
     assert contracted > 6, f"sym contracted only {contracted} of 24 runs"
+
+
+def _coincident_group(kinds, measured_between, robots_together=2):
+    """Robots 0 .. robots_together - 1 at (1, 2), the last one at (4, 6): exact distances (0 and 5),
+    directions within 1e-6 of the truth; between the coincident robots a crisp distance 0 and, if
+    ``measured_between``, a direction (any: there is none)."""
+    n = robots_together + 1
+    x, y, th = [1.0] * robots_together + [4.0], [2.0] * robots_together + [6.0], [0.3, -1.0, 2.0, 0.7][:n]
+    items = []
+    for i, j in itertools.permutations(range(n), 2):
+        dx, dy = x[j] - x[i], y[j] - y[i]
+        together = i < robots_together and j < robots_together
+        item = {"from": i, "to": j, "distance": 0.0 if together else 5.0}
+        if measured_between or not together:
+            az = math.atan2(dx, dy) if not together else 0.4 + (math.pi if i > j else 0.0)
+            if "azimuth" in kinds:
+                item["azimuth"] = {"interval": [az - 1e-6, az + 1e-6]}
+            if "bearing" in kinds:
+                b = math.pi / 2 - az - th[i]
+                item["bearing"] = {"interval": [b - 1e-6, b + 1e-6]}
+        items.append(item)
+    return parse_scenario({"format": "fuzzloc-scenario/1", "n": n, "measurements": items,
+                           "truth": {"x": x, "y": y, "heading": th}}, source="coincident.json")
+
+
+@pytest.mark.parametrize("engine", ["compiled", "reference"])
+@pytest.mark.parametrize("kinds, measured_between, together", [
+    (("azimuth",), False, 2), (("bearing",), False, 2), (("azimuth",), True, 2), (("bearing",), True, 2),
+    (("azimuth", "bearing"), True, 2), (("azimuth",), False, 3),
+])
+def test_coincident_robots_at_a_crisp_distance_0_keep_the_truth(engine, kinds, measured_between, together):
+    """The second audit: two robots at one place, their distance a crisp 0 and no direction measured
+    between them, made localize report every level empty (the pose relation took the direction of
+    the point (0, 0)), on both engines; with a direction measured too, it was empty by convention."""
+    sc = _coincident_group(kinds, measured_between, together)
+    res = fuzzloc.localize(sc, levels=[0.5, 1.0], engine=engine, reference=0)
+    assert res.status == ["ok", "ok"] and res.truth_kept().tolist() == [True, True], (res.status, res.truth_kept())

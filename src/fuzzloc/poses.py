@@ -150,7 +150,7 @@ class PoseContractor(MatrixContractor):
         if "azimuth" in box:
             A = entry(box["azimuth"])
             # α ~ atan2(dx, dy): the direction cone (the azimuth's atan2 takes (east, north)).
-            dx, dy, A = _cone(dx, dy, A, east_first=True)
+            dx, dy, A = _cone(dx, dy, A, east_first=True, origin=d.lo <= 0)
             s0, c0 = I.sin(A), I.cos(A)
             dx, dy, d, s, c = _polar(dx, dy, d, s0, c0)
             A = _bwd_sincos(s, s0, c, c0, A)
@@ -159,7 +159,7 @@ class PoseContractor(MatrixContractor):
             B = entry(box["bearing"])
             th_i, _ = on.ends(box["heading"])
             phi = B + th_i
-            dx, dy, phi = _cone(dx, dy, phi, east_first=False)
+            dx, dy, phi = _cone(dx, dy, phi, east_first=False, origin=d.lo <= 0)
             s0, c0 = I.sin(phi), I.cos(phi)
             dx, dy, d, c, s = _polar(dx, dy, d, c0, s0)
             phi = _bwd_sincos(s, s0, c, c0, phi)
@@ -197,13 +197,16 @@ class PoseContractor(MatrixContractor):
         return f"PoseContractor({', '.join(v for v in self.variables if v not in POSE_KEYS)})"
 
 
-def _cone(dx, dy, angle, east_first):
-    """Contract ``angle ~ atan2(dx, dy)`` (azimuth) or ``angle ~ atan2(dy, dx)`` (CCW angle).
+def _cone(dx, dy, angle, east_first, origin):
+    """Contract ``angle ~ atan2(dx, dy)`` (azimuth) or ``angle ~ atan2(dy, dx)`` (CCW angle) between
+    two distinct places; where ``origin`` (the pair's distance may be 0), the point ``(0, 0)`` too,
+    with any angle (coincident robots have no direction to bind the angle to).
 
     ``bwd_atan2`` reads its angle within ``[-π, π]``: the arc is moved to the branch whose
     midpoint is nearest 0, cut into the three turns it may overlap, and the results are
     joined and moved back. An arc of width >= 2π constrains nothing.
     """
+    zero = origin & dx.contains(0.0) & dy.contains(0.0)
     first, second = (dx, dy) if east_first else (dy, dx)  # atan2(first, second)
     k = _branch_index(angle)
     shift = as_turns(k)
@@ -223,9 +226,19 @@ def _cone(dx, dy, angle, east_first):
         fwd = I.intersect(z, I.atan2(f2, s2))
         ang_out[part] = I.hull(ang_out[part], fwd + turns * I.TWO_PI if turns else fwd)
     ang_out = I.intersect(angle, ang_out + shift)
+    if zero.any():  # the robots may coincide: (0, 0) kept, and every angle with it
+        f_out, s_out = _with_zero(f_out, zero), _with_zero(s_out, zero)
+        a = angle.broadcast_to(ang_out.shape)
+        ang_out = IntervalArray.wrap(np.where(zero, a.lo, ang_out.lo), np.where(zero, a.hi, ang_out.hi), check=False)
     if east_first:
         return f_out, s_out, ang_out
     return s_out, f_out, ang_out
+
+
+def _with_zero(x, where):
+    """``x`` joined with the point 0 where ``where`` (an empty ``x`` becomes ``[0, 0]``)."""
+    return IntervalArray.wrap(np.where(where, np.fmin(x.lo, 0.0), x.lo), np.where(where, np.fmax(x.hi, 0.0), x.hi),
+                              check=False)
 
 
 def _branch_index(angle):

@@ -392,6 +392,13 @@ def simulate(
     ``[-pi, pi)``; the exact angle then lies in the cut up to a multiple of 2 pi (see
     :func:`truth_contained`). Distance peaks are at least 0.
 
+    The exact value is a double: ``atan2`` and ``hypot`` of the true poses, rounded. Below
+    membership 1 the noise's margin (:data:`_NOISE_SHRINK`) covers that rounding, so the real
+    value lies in every cut up to ``truth_level < 1``. At membership 1 (``truth_level = 1``, or
+    ``noise=False``) the one-point core of a tfn or a gfn is that double alone, which misses the
+    real value by its rounding: a contraction at ``r = 1`` may then find the level empty (the
+    second audit's finding; no cut below 1 is concerned).
+
     Parameters
     ----------
     n : int
@@ -416,7 +423,7 @@ def simulate(
         must be > 0.
     truth_level : float
         The exact value has membership at least this, in ``(0, 1]`` (``[0, 1]`` for tfn).
-        ``1`` puts every peak on the exact value.
+        ``1`` puts every peak on the exact value (the double: see above).
     asymmetry : float
         Relative spread randomness, in ``[0, 1)``; 0 gives symmetric numbers.
     sensing_range : float, optional
@@ -427,7 +434,7 @@ def simulate(
     size : float
         Side of the square the robots are placed in (see :func:`random_poses`).
     noise : bool
-        If false, peaks are the exact values (membership 1).
+        If false, peaks are the exact values (membership 1; the doubles, see above).
     min_level : float
         Lowest level the cuts will be used at, for the angle-width clipping, in ``(0, 1)``.
     min_separation, heading_separation : float, optional

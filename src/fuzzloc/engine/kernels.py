@@ -301,17 +301,32 @@ def _polar(dxl, dxh, dyl, dyh, dl, dh, fl, fh, sl, sh):
     return dxl, dxh, dyl, dyh, dl, dh, fl, fh, sl, sh
 
 
+@_jit
+def _direction(fl, fh, sl, sh, al, ah, origin):
+    """``α ~ atan2(f, s)`` between two distinct places; with ``origin`` (their distance may be 0), the
+    point ``(0, 0)`` too, with any ``α`` (coincident robots have no direction to bind ``α`` to): the
+    hull of ``{(f, s, α) : (f, s) ≠ 0, α ≡ atan2(f, s)} ∪ ({0} × {0} × A)`` over the box."""
+    f2l, f2h, s2l, s2h, a2l, a2h = R.bwd_direction(fl, fh, sl, sh, al, ah)
+    if origin and fl <= 0.0 <= fh and sl <= 0.0 <= sh:
+        f2l, f2h = A.join(f2l, f2h, 0.0, 0.0)
+        s2l, s2h = A.join(s2l, s2h, 0.0, 0.0)
+        return f2l, f2h, s2l, s2h, al, ah
+    return f2l, f2h, s2l, s2h, a2l, a2h
+
+
 @njit(cache=True, error_model="numpy")
 def pose_pair(lo, hi, a):
     """The pair relations between poses and one measured pair (see :mod:`fuzzloc.poses`):
-    ``(dx, dy) = d u``, the direction ``~ atan2``, ``dx² + dy² = d²`` and the compass link."""
+    ``(dx, dy) = d u``, the direction ``~ atan2`` (unless the robots coincide: :func:`_direction`),
+    ``dx² + dy² = d²`` and the compass link."""
     xi, xj, yi, yj, ti, va, vb, vd = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
     dxl, dxh = A.sub(lo[xj], hi[xj], lo[xi], hi[xi])
     dyl, dyh = A.sub(lo[yj], hi[yj], lo[yi], hi[yi])
     dl, dh = (lo[vd], hi[vd]) if vd >= 0 else (0.0, INF)
+    origin = dl <= 0.0  # the robots may coincide
     al, ah = 0.0, 0.0
     if va >= 0:
-        dxl, dxh, dyl, dyh, al, ah = R.bwd_direction(dxl, dxh, dyl, dyh, lo[va], hi[va])
+        dxl, dxh, dyl, dyh, al, ah = _direction(dxl, dxh, dyl, dyh, lo[va], hi[va], origin)
         s0l, s0h = A.sin(al, ah)
         c0l, c0h = A.cos(al, ah)
         dxl, dxh, dyl, dyh, dl, dh, sl, sh, cl, ch = _polar(dxl, dxh, dyl, dyh, dl, dh, s0l, s0h, c0l, c0h)
@@ -322,7 +337,7 @@ def pose_pair(lo, hi, a):
             return False
     if vb >= 0:
         pl, ph = A.add(lo[vb], hi[vb], lo[ti], hi[ti])
-        dyl, dyh, dxl, dxh, pl, ph = R.bwd_direction(dyl, dyh, dxl, dxh, pl, ph)
+        dyl, dyh, dxl, dxh, pl, ph = _direction(dyl, dyh, dxl, dxh, pl, ph, origin)
         s0l, s0h = A.sin(pl, ph)
         c0l, c0h = A.cos(pl, ph)
         dxl, dxh, dyl, dyh, dl, dh, cl, ch, sl, sh = _polar(dxl, dxh, dyl, dyh, dl, dh, c0l, c0h, s0l, s0h)
