@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import copy
 import json
+import pathlib
+import sys
 
 import numpy as np
 import pytest
@@ -14,6 +16,9 @@ from click.testing import CliRunner
 import fuzzloc
 from fuzzloc.cli import main
 from fuzzloc.result_file import ResultError, parse_result
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from test_motion_io import DEL as _DELETE, _set as mutation  # noqa: E402 -- the motion files' mutations
 
 
 @pytest.fixture(scope="module")
@@ -51,18 +56,8 @@ def test_a_written_result_loads_as_it_was(tmp_path, which, request):
 
 
 def _set(d, path, value):
-    d = copy.deepcopy(d)
-    x = d
-    for k in path[:-1]:
-        x = x[k]
-    if value is _DELETE:
-        del x[path[-1]]
-    else:
-        x[path[-1]] = value
-    return d
-
-
-_DELETE = object()
+    """A copy of ``d`` with ``path`` (keys and indices) set to ``value`` (``_DELETE``: removed)."""
+    return mutation(path, value)(copy.deepcopy(d))
 
 
 @pytest.mark.parametrize("path, value, needles", [
