@@ -20,7 +20,6 @@ A bound is a number or ``null`` (unbounded, or anything on an empty level); on a
 
 from __future__ import annotations
 
-import math
 from numbers import Real
 
 import numpy as np
@@ -101,10 +100,10 @@ def _matrices(matrices, L, ok, fail):
         if ("pairs" in m) != (pairs is not None) and n is not None:
             fail(entry, "the matrices must all be full or all in pair form")
         if "pairs" in m:
-            size, form = _pairs(m, entry, fail)
-            if pairs is not None and (size, form) != pairs:
+            size, keys = _pairs(m, entry, fail)
+            if pairs is not None and (size != pairs[0] or not np.array_equal(keys, pairs[1])):
                 fail(entry, "the matrices must all be in pair form on the same pairs")
-            pairs, shape = (size, form), (L, len(form))
+            pairs, shape = (size, keys), (L, len(keys))
         else:
             size = _robots(m["lo"], f"{entry}.lo", fail)
             if n is not None and size != n:
@@ -159,14 +158,17 @@ def _pairs(m, entry, fail):
     if not isinstance(ij, list) or not all(isinstance(p, list) and len(p) == 2 and all(
             isinstance(i, int) and not isinstance(i, bool) for i in p) for p in ij):
         fail(f"{entry}.pairs", "expected a list of [i, j] pairs of robot indices")
-    for k, (i, j) in enumerate(ij):
-        if not (0 <= i < n and 0 <= j < n) or i == j:
-            fail(f"{entry}.pairs[{k}]", f"expected two distinct robots in 0..{n - 1}, got {[i, j]}")
-    if len({(i, j) for i, j in ij}) != len(ij):
+    a = np.array(ij, dtype=np.int64).reshape(-1, 2)
+    bad = (a < 0).any(axis=1) | (a >= n).any(axis=1) | (a[:, 0] == a[:, 1])
+    if bad.any():
+        k = int(np.argmax(bad))
+        fail(f"{entry}.pairs[{k}]", f"expected two distinct robots in 0..{n - 1}, got {ij[k]}")
+    keys = a[:, 0] * n + a[:, 1]  # below 2**62: n <= 2**31 - 1
+    if len(np.unique(keys)) != len(keys):
         fail(f"{entry}.pairs", "a pair is given twice")
-    if {(j, i) for i, j in ij} != {(i, j) for i, j in ij}:
+    if not np.array_equal(np.sort(keys), np.sort(a[:, 1] * n + a[:, 0])):
         fail(f"{entry}.pairs", "each pair must be given with its reverse")
-    return n, tuple(map(tuple, ij))
+    return n, keys
 
 
 def _bounds(m, shape, ok, entry, fail):
@@ -179,10 +181,18 @@ def _bounds(m, shape, ok, entry, fail):
             a = None
         if a is None or a.shape != shape:
             fail(f"{entry}.{side}", f"expected {' x '.join(map(str, shape))} bounds (levels first)")
-        bad = [x for x in a.ravel().tolist() if x is not None and not (_number(x) and not math.isnan(x))]
-        if bad:
-            fail(f"{entry}.{side}", f"expected numbers or null, got {bad[0]!r}")
-        arrays.append(np.where(a == None, np.nan, a).astype(float))  # noqa: E711 (elementwise)
+        # JSON gives floats and ints exactly (no bool, no str); type() is a fast test, isinstance against an ABC is not
+        odd = next((x for x in a.ravel().tolist() if type(x) is not float and type(x) is not int and x is not None), a)
+        if odd is not a:
+            fail(f"{entry}.{side}", f"expected numbers or null, got {odd!r}")
+        null = np.equal(a, None)
+        try:
+            v = np.where(null, np.nan, a).astype(float)
+        except OverflowError:  # an integer beyond the largest double
+            fail(f"{entry}.{side}", "a number beyond the largest float")
+        if np.isnan(v[~null]).any():
+            fail(f"{entry}.{side}", "expected numbers or null, got nan")
+        arrays.append(v)
     lo, hi = arrays
     ok = ok.reshape((-1,) + (1,) * (lo.ndim - 1))
     crossed = ok & (lo > hi)
