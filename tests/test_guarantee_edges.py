@@ -364,7 +364,9 @@ def _coincident_group(kinds, measured_between, robots_together=2):
 def test_coincident_robots_at_a_crisp_distance_0_keep_the_truth(engine, kinds, measured_between, together):
     """The second audit: two robots at one place, their distance a crisp 0 and no direction measured
     between them, made localize report every level empty (the pose relation took the direction of
-    the point (0, 0)), on both engines; with a direction measured too, it was empty by convention."""
+    the point (0, 0)), on both engines; with a direction measured too, it was empty by convention.
+    Left free only at that point: a first fix that freed the direction wherever the box held the
+    origin doubled the pose widths of bearing-only groups (no distances: every distance may be 0)."""
     sc = _coincident_group(kinds, measured_between, together)
     res = fuzzloc.localize(sc, levels=[0.5, 1.0], engine=engine, reference=0)
     assert res.status == ["ok", "ok"] and res.truth_kept().tolist() == [True, True], (res.status, res.truth_kept())

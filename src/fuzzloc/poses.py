@@ -198,15 +198,16 @@ class PoseContractor(MatrixContractor):
 
 
 def _cone(dx, dy, angle, east_first, origin):
-    """Contract ``angle ~ atan2(dx, dy)`` (azimuth) or ``angle ~ atan2(dy, dx)`` (CCW angle) between
-    two distinct places; where ``origin`` (the pair's distance may be 0), the point ``(0, 0)`` too,
-    with any angle (coincident robots have no direction to bind the angle to).
+    """Contract ``angle ~ atan2(dx, dy)`` (azimuth) or ``angle ~ atan2(dy, dx)`` (CCW angle); where
+    ``origin`` (the pair's distance may be 0) and the box is the point ``(0, 0)`` itself (the two
+    robots pinned together), the box and the angle are left as they are: coincident robots have no
+    direction to bind the angle to (a larger box keeps the origin in the hull of its cone).
 
     ``bwd_atan2`` reads its angle within ``[-π, π]``: the arc is moved to the branch whose
     midpoint is nearest 0, cut into the three turns it may overlap, and the results are
     joined and moved back. An arc of width >= 2π constrains nothing.
     """
-    zero = origin & dx.contains(0.0) & dy.contains(0.0)
+    zero = origin & (dx.lo == 0) & (dx.hi == 0) & (dy.lo == 0) & (dy.hi == 0)
     first, second = (dx, dy) if east_first else (dy, dx)  # atan2(first, second)
     k = _branch_index(angle)
     shift = as_turns(k)
@@ -226,7 +227,7 @@ def _cone(dx, dy, angle, east_first, origin):
         fwd = I.intersect(z, I.atan2(f2, s2))
         ang_out[part] = I.hull(ang_out[part], fwd + turns * I.TWO_PI if turns else fwd)
     ang_out = I.intersect(angle, ang_out + shift)
-    if zero.any():  # the robots may coincide: (0, 0) kept, and every angle with it
+    if zero.any():  # the robots pinned together: (0, 0) kept, and every angle with it
         f_out, s_out = _with_zero(f_out, zero), _with_zero(s_out, zero)
         a = angle.broadcast_to(ang_out.shape)
         ang_out = IntervalArray.wrap(np.where(zero, a.lo, ang_out.lo), np.where(zero, a.hi, ang_out.hi), check=False)

@@ -303,15 +303,13 @@ def _polar(dxl, dxh, dyl, dyh, dl, dh, fl, fh, sl, sh):
 
 @_jit
 def _direction(fl, fh, sl, sh, al, ah, origin):
-    """``α ~ atan2(f, s)`` between two distinct places; with ``origin`` (their distance may be 0), the
-    point ``(0, 0)`` too, with any ``α`` (coincident robots have no direction to bind ``α`` to): the
-    hull of ``{(f, s, α) : (f, s) ≠ 0, α ≡ atan2(f, s)} ∪ ({0} × {0} × A)`` over the box."""
-    f2l, f2h, s2l, s2h, a2l, a2h = R.bwd_direction(fl, fh, sl, sh, al, ah)
-    if origin and fl <= 0.0 <= fh and sl <= 0.0 <= sh:
-        f2l, f2h = A.join(f2l, f2h, 0.0, 0.0)
-        s2l, s2h = A.join(s2l, s2h, 0.0, 0.0)
-        return f2l, f2h, s2l, s2h, al, ah
-    return f2l, f2h, s2l, s2h, a2l, a2h
+    """``α ~ atan2(f, s)``; with ``origin`` (the pair's distance may be 0) and the box the point
+    ``(0, 0)`` itself (the two robots pinned together), the box and ``α`` as they are: coincident
+    robots have no direction to bind ``α`` to. (A larger box keeps the origin in the hull of its
+    directions' cone, so only the point would lose it.)"""
+    if origin and fl == 0.0 and fh == 0.0 and sl == 0.0 and sh == 0.0:
+        return fl, fh, sl, sh, al, ah
+    return R.bwd_direction(fl, fh, sl, sh, al, ah)
 
 
 @njit(cache=True, error_model="numpy")
