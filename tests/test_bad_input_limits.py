@@ -157,3 +157,50 @@ def test_levels_are_a_sequence_of_numbers_for_every_solver(levels):
         fuzzloc.contract(sc, levels=levels)
     with pytest.raises(ValueError, match="levels must be a sequence of numbers"):
         fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, seed=1), levels=levels)
+
+
+@pytest.mark.parametrize("kw, needle", [
+    (dict(rtol=float("nan")), "rtol must be a finite number >= 0"),  # once: one sweep, called converged
+    (dict(rtol=-1.0), "rtol must be"),
+    (dict(max_sweeps=0), "max_sweeps must be an integer >= 1"),  # once: inconsistent levels reported ok
+    (dict(max_sweeps=1.5), "max_sweeps must be"),
+    (dict(threads=0), "threads must be an integer >= 1 or None"),
+    (dict(max_robots=float("nan")), "max_robots must be"),  # once: no limit at all
+    (dict(max_variants=float("nan")), "max_variants must be"),
+    (dict(constraints=()), "no constraint given"),
+    (dict(constraints="az"), "got the string 'az'"),  # once: the constraints 'a' and 'z'
+    (dict(reference=2), "reference: only with the poses"),  # once: ignored
+    (dict(poses="no"), "poses must be True or False"),  # once: poses computed
+])
+def test_solver_arguments_are_checked(kw, needle):
+    """The third audit (the Python API): arguments once ignored, misread or failing deep inside."""
+    sc = fuzzloc.simulate(4, seed=1, measure=["azimuth", "distance"])
+    with pytest.raises(ValueError, match=needle):
+        fuzzloc.contract(sc, **{"levels": [0.5], **kw})
+
+
+def test_fixpoint_and_track_tolerances_are_checked():
+    sc = fuzzloc.simulate(3, seed=1, measure=["distance"])
+    box, _ = fuzzloc.solve.initial_box(sc, ("dist",), [0.5])
+    c = fuzzloc.solve._joint_contractor(("dist",), fuzzloc.solve.storage_pairs(sc, ["distance"]))
+    for kw in (dict(rtol=float("nan")), dict(atol=-1.0), dict(max_sweeps=0)):
+        with pytest.raises(ValueError, match="must be"):
+            fuzzloc.fixpoint(c, box, **kw)
+    motion = fuzzloc.simulate_motion(2, 3, 0.5, seed=1)
+    for kw in (dict(rtol=float("nan")), dict(passes=0), dict(threads=-1)):
+        with pytest.raises(ValueError, match="must be"):
+            fuzzloc.track(motion, **kw)
+
+
+def test_result_accessors_check_their_arguments():
+    """robots_outside(None) once listed robots 9 to 19 of a group of 4; entry(-1, 0) read robot 3's."""
+    res = fuzzloc.localize(fuzzloc.simulate(4, seed=1, measure=["azimuth", "distance"]), levels=[0.2, 0.5])
+    for level in (None, True, -1, 2, 0.5):
+        with pytest.raises(ValueError, match="level index"):
+            res.robots_outside(level)
+    for i in (-1, 4, True, 1.5, None):
+        with pytest.raises(ValueError, match="robot"):
+            res.entry("azimuth", i, 0)
+    with pytest.raises(ValueError, match="no matrix 'bearing'"):
+        res.dense("bearing")
+    assert res.robots_outside(1).tolist() == []

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["is_integer", "check_robot", "check_count", "level_values"]
+__all__ = ["is_integer", "check_robot", "check_count", "check_positive", "check_tolerance", "level_values"]
 
 
 def is_integer(x) -> bool:
@@ -27,6 +27,22 @@ def check_count(value, name: str, note: str = "") -> None:
     """Raise ``ValueError`` unless ``value`` is an integer ``>= 0`` (``note``: what else it may be)."""
     if not is_integer(value) or value < 0:
         raise ValueError(f"{name} must be an integer >= 0{note}, got {value!r}")
+
+
+def check_positive(value, name: str, allow_none: bool = False) -> None:
+    """Raise ``ValueError`` unless ``value`` is an integer ``>= 1`` (or ``None`` if ``allow_none``)."""
+    if value is None and allow_none:
+        return
+    if not is_integer(value) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1{' or None' if allow_none else ''}, got {value!r}")
+
+
+def check_tolerance(value, name: str) -> None:
+    """Raise ``ValueError`` unless ``value`` is a real number ``>= 0`` and finite (nan compares false:
+    a fixed point would stop at once and call itself converged)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not 0 <= value < np.inf:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
 
 
 def level_values(levels) -> list:

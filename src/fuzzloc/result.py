@@ -73,10 +73,15 @@ class Result:
             return f.cuts.shape[-1]
         return None
 
+    def _matrix_named(self, name):
+        if name not in self.matrices:
+            raise ValueError(f"no matrix {name!r} in the result (it has {', '.join(self.matrices) or 'none'})")
+
     def dense(self, name: str, initial: bool = False) -> FuzzyArray:
         """Matrix ``name`` (of ``initial`` with ``initial=True``) as a full ``(L, n, n)`` fuzzy
         array: the stored entries, the others missing (any angle, any distance >= 0), the
         diagonal 0, every entry empty on a level reported ``"empty"``. O(L n²) memory."""
+        self._matrix_named(name)
         f = (self.initial if initial else self.matrices)[name]
         if self.pairs is None:
             return f
@@ -87,6 +92,9 @@ class Result:
 
     def entry(self, name: str, i: int, j: int) -> IntervalArray:
         """The cuts ``(L,)`` of entry ``(i, j)`` of matrix ``name``, in either form."""
+        self._matrix_named(name)
+        _check_index(i, self.n, "robot")
+        _check_index(j, self.n, "robot")
         c = self.matrices[name].cuts
         if self.pairs is None:
             return c[:, i, j]
@@ -169,6 +177,9 @@ class Result:
 
     def robots_outside(self, level: int) -> np.ndarray:
         """The robots whose true position is outside its box at level index ``level``."""
+        _check_index(level, len(self.levels), "level index")
+        if not self.poses:
+            raise ValueError("robots_outside: the result has no poses (make it with fuzzloc.localize)")
         t = self.truth_in_frame()
         X, Y = self.poses["x"].cuts[level], self.poses["y"].cuts[level]
         e = self._frame_slack(t)  # as truth_kept
@@ -280,6 +291,13 @@ class Result:
             frame=d.get("poses", {}).get("frame"),
             pairs=pairs,
         )
+
+
+def _check_index(value, size, name):
+    """``ValueError`` unless ``value`` is an integer ``0..size-1`` (a bool, a float, ``None`` or a negative
+    index would be read by numpy as a mask, a slice or from the end: another entry, silently)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not 0 <= value < size:
+        raise ValueError(f"{name} {value!r} is not in 0..{size - 1}")
 
 
 def _pair_form(name, m, lo, hi, pairs):

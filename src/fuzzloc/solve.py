@@ -9,7 +9,7 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
-from .arguments import check_count, check_robot, level_values
+from .arguments import check_count, check_positive, check_robot, check_tolerance, level_values
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
 from .errors import ScenarioError
@@ -100,7 +100,11 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     if not all(hasattr(scenario, a) for a in ("n", "kinds", "entries", "source")):  # a path, a dict, ...
         raise TypeError(f"expected a fuzzloc.Scenario, got {type(scenario).__name__} "
                         "(read a file with fuzzloc.load_scenario, or build one with fuzzloc.simulate)")
+    if isinstance(constraints, str):  # tuple('az') would be ('a', 'z')
+        raise ValueError(f"constraints must be a sequence of names, e.g. ({constraints!r},), got the string {constraints!r}")
     constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
+    if not constraints:
+        raise ValueError(f"no constraint given (known: {', '.join(CONSTRAINTS)})")
     _check_names(constraints)
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
@@ -115,6 +119,9 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     lv = np.array(values, dtype=float)
     lv.setflags(write=False)
     if poses and pose_matrices is not None:
+        if isinstance(pose_matrices, str):
+            raise ValueError(f"pose_matrices must be a sequence of names, e.g. ({pose_matrices!r},), got the string "
+                             f"{pose_matrices!r}")
         pose_matrices = tuple(pose_matrices)
         for m in pose_matrices:
             if m not in POSE_MATRICES:
@@ -217,6 +224,9 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     constraints, levels, reference, pose_matrices = _checked_request(
         scenario, constraints, levels, poses, reference, pose_matrices, engine)
     check_count(outliers, "outliers")
+    check_positive(max_robots, "max_robots")
+    check_positive(max_variants, "max_variants")
+    check_positive(threads, "threads", allow_none=True)
     needed = sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
     _check_measurements(scenario, constraints, levels)
     pairs = storage_pairs(scenario, needed)
@@ -419,6 +429,13 @@ def contract(
     Result
         Inconsistent levels are reported ``"empty"`` in ``result.status``.
     """
+    check_tolerance(rtol, "rtol")
+    check_positive(max_sweeps, "max_sweeps")
+    if not isinstance(poses, (bool, np.bool_)):
+        raise ValueError(f"poses must be True or False, got {poses!r}")
+    if not poses and (reference is not None or pose_matrices is not None):  # else silently unused
+        raise ValueError(f"{'reference' if reference is not None else 'pose_matrices'}: only with the poses "
+                         "(fuzzloc.localize, or poses=True)")
     plan = _prepare(scenario, constraints, levels, poses, reference, pose_matrices, max_robots, max_memory_mb,
                     outliers, max_variants, engine, threads)
     box, info = _solve(plan, rtol, max_sweeps, progress)

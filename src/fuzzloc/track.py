@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .angles import same_angle
-from .arguments import check_count, check_robot, level_values
+from .arguments import check_count, check_positive, check_robot, check_tolerance, level_values
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
@@ -227,6 +227,9 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     if not all(hasattr(motion, a) for a in ("n", "odo_t", "meas_t", "t_start")):  # a path, a scenario, ...
         raise TypeError(f"expected a fuzzloc motion (fuzzloc.load_motion, fuzzloc.simulate_motion), got {type(motion).__name__}")
     lv = _check_levels(levels)
+    check_tolerance(rtol, "rtol")
+    check_positive(passes, "passes")
+    check_positive(threads, "threads", allow_none=True)
     n, L = motion.n, len(lv)
     dt = float(dt if dt is not None else motion.meta.get("dt", DEFAULT_DT))
     times = step_times(motion, dt)

@@ -40,7 +40,7 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
     lo, hi = problem.flatten(box)
     run = Propagation(problem, lo, hi, rtol, threads or _CORES, group)
     N = max(problem.instances, 1)
-    limit = int(max_sweeps) * N
+    limit = min(int(max_sweeps) * N, 2**62)  # the engine counts in int64
     if progress is None:  # one round: each level until its fixed point or its budget
         if limit > 0:  # (a level finished already is left as it is)
             run.run(limit)
