@@ -8,6 +8,7 @@ from __future__ import annotations
 import copy
 import json
 import pathlib
+import re
 import sys
 import warnings
 
@@ -204,3 +205,16 @@ def test_result_accessors_check_their_arguments():
     with pytest.raises(ValueError, match="no matrix 'bearing'"):
         res.dense("bearing")
     assert res.robots_outside(1).tolist() == []
+
+
+@pytest.mark.parametrize("edit, entry, reason", [
+    (("distance", 0, 1, "tfn", (-3, -2, -1)), "distance[0][1]", "must not be below 0"),  # once: every level empty
+    (("distance", 0, 0, "tfn", (1, 2, 3)), "distance[0][0]", "diagonal entry must be null or 0"),  # once: ignored
+    (("azimuth", 1, 1, "tfn", (1, 2, 3)), "azimuth[1][1]", "diagonal entry"),
+])
+def test_entries_edited_in_memory_are_checked_as_in_files(edit, entry, reason):
+    sc = fuzzloc.simulate(4, seed=3, measure=["azimuth", "distance"])
+    m, i, j, family, params = edit
+    getattr(sc, m)[i, j] = getattr(fuzzloc, family)(*params)
+    with pytest.raises(fuzzloc.ScenarioError, match=f"{re.escape(entry)}: .*{reason}"):
+        fuzzloc.contract(sc, levels=[0.5])
