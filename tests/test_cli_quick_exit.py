@@ -67,5 +67,6 @@ def test_a_command_started_with_stdout_or_stderr_closed_ends_well(tmp_path, clos
     p = subprocess.run([sys.executable, "-m", "fuzzloc.cli", "contract", EXAMPLE, "--levels", "0.2", "--out", str(out)],
                        cwd=ROOT, preexec_fn=lambda: os.close(closed), **keep)
     assert p.returncode == 0, p
-    assert b"Traceback" not in (p.stderr or p.stdout)
+    # the open stream may stay empty (a quick run prints no progress): check what was captured
+    assert all(b"Traceback" not in stream for stream in (p.stdout, p.stderr) if stream is not None)
     assert json.loads(out.read_text())["levels"] == [0.2]
