@@ -218,3 +218,20 @@ def test_entries_edited_in_memory_are_checked_as_in_files(edit, entry, reason):
     getattr(sc, m)[i, j] = getattr(fuzzloc, family)(*params)
     with pytest.raises(fuzzloc.ScenarioError, match=f"{re.escape(entry)}: .*{reason}"):
         fuzzloc.contract(sc, levels=[0.5])
+
+
+@pytest.mark.parametrize("kw, needle", [
+    (dict(n=2, azimuth=np.full((3, 3), None, object)), "azimuth: expected a matrix of 2 x 2"),  # once: robot 2 dropped
+    (dict(n=-1), "n must be a number of robots"),
+    (dict(n=1.5), "n must be"), (dict(n="3"), "n must be"), (dict(n=True), "n must be"),
+    (dict(n=3, azimuth="x"), "azimuth: expected a matrix of 3 x 3"),
+    (dict(n=3, truth="abc"), "truth must be a Truth of 3 positions"),  # once: failed in truth_kept
+])
+def test_the_scenario_constructor_checks_what_it_is_given(kw, needle):
+    from fuzzloc.scenario import Scenario
+
+    with pytest.raises(ValueError, match=needle):
+        Scenario(**kw)
+    sc = fuzzloc.simulate(4, seed=1)
+    with pytest.raises(ValueError, match="distance: expected a matrix of 4 x 4"):
+        sc.distance = "x"

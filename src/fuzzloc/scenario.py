@@ -70,11 +70,20 @@ def _matrix_property(kind):
         if value is None:
             self._dense.pop(kind, None)
         else:
-            self._dense[kind] = value
+            self._dense[kind] = _square(kind, value, self.n)
 
     return property(get, set, doc=f"The {kind} matrix as an ``n x n`` object array (``None`` = missing), or None.\n\n"
                                   "Built on first access from the measured entries (O(n^2): for small groups and "
                                   "editing; the solver reads :meth:`Scenario.entries`). Edits to it are seen by the solver.")
+
+
+def _square(kind, value, n):
+    """``value`` as the ``n x n`` object array of matrix ``kind`` (the same array if it is one already, so
+    that edits to it are seen), or ``ValueError`` naming the matrix and the shape it has."""
+    a = value if isinstance(value, np.ndarray) and value.dtype == object else np.array(value, dtype=object)
+    if a.shape != (n, n):
+        raise ValueError(f"{kind}: expected a matrix of {n} x {n} fuzzy numbers (None: missing), got shape {a.shape}")
+    return a
 
 
 class Scenario:
@@ -101,6 +110,13 @@ class Scenario:
     def __init__(self, n: int, name: str = "", azimuth=None, distance=None, bearing=None, matrix=None,
                  truth: Truth | None = None, source: str = "<scenario>", meta: dict | None = None,
                  entries: dict | None = None):
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_ROBOTS:
+            raise ValueError(f"n must be a number of robots, an integer in 1..{MAX_ROBOTS}, got {n!r}")
+        if not isinstance(name, str) or not isinstance(source, str):
+            raise ValueError(f"name and source must be strings, got {name!r} and {source!r}")
+        if truth is not None and not (isinstance(truth, Truth) and np.shape(truth.x) == (n,) == np.shape(truth.y)):
+            raise ValueError(f"truth must be a Truth of {n} positions, got {truth!r}")
+        n = int(n)
         self.n, self.name, self.truth, self.source = n, name, truth, source
         self.meta = dict(meta or {})
         self._dense: dict = {}
@@ -112,7 +128,7 @@ class Scenario:
         for k, v in zip(MATRIX_KEYS, (azimuth, distance, bearing, matrix)):
             if v is not None:
                 self._entries.pop(k, None)
-                self._dense[k] = v
+                self._dense[k] = _square(k, v, n)
 
     azimuth = _matrix_property("azimuth")
     distance = _matrix_property("distance")
