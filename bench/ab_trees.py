@@ -2,7 +2,10 @@
 
 Usage: ``python -m bench.ab_trees REV_A REV_B [N] [ROUNDS] [THREADS]`` (defaults 14, 20, 1);
 ``python -m bench.ab_trees REV_A REV_B --bounds``: whether both revisions give the same bounds, bit
-for bit (40 ``localize`` and ``contract`` calls on small groups, azimuths or bearings, hashed).
+for bit (40 ``localize`` and ``contract`` calls on small groups, azimuths or bearings, hashed);
+``python -m bench.ab_trees REV_A REV_B --poses``: the same for 48 ``localize`` calls on every set of
+measurements (bearings or azimuths alone, with distances, both), with and without missing entries:
+the pose relations' cases that ``--bounds`` leaves out (``localize`` there meets azimuths only).
 
 On a machine shared with other jobs, timings taken one after the other drift with the load; calls
 of both revisions alternated in one process see the same load. Each revision's ``src/fuzzloc`` is
@@ -57,6 +60,23 @@ def same_bounds(mods) -> str:
     return f"40 calls, digests {hexes}: " + ("the same bounds" if len(set(hexes)) == 1 else "DIFFERENT bounds")
 
 
+def same_poses(mods) -> str:
+    """The bounds of each module's ``localize`` on 48 small groups of every set of measurements, hashed."""
+    digests = [hashlib.sha256() for _ in mods]
+    sets = (["bearing"], ["azimuth"], ["bearing", "distance"], ["azimuth", "distance"], ["azimuth", "bearing"],
+            ["azimuth", "bearing", "distance"])
+    for seed in range(48):
+        for m, h in zip(mods, digests):
+            sim = importlib.import_module(f"{m.__name__}.simulate").simulate
+            sc = sim(3 + seed % 7, seed=seed, measure=sets[seed % 6], truth_level=0.5, drop=0.3 if seed % 12 >= 6 else 0.0)
+            r = m.localize(sc, levels=np.linspace(0.1, 1, 5))
+            for _, fa in sorted(r.matrices.items()) + sorted(r.poses.items()):
+                h.update(np.ascontiguousarray(fa.cuts.lo).tobytes())
+                h.update(np.ascontiguousarray(fa.cuts.hi).tobytes())
+    hexes = [h.hexdigest()[:16] for h in digests]
+    return f"48 localize calls, digests {hexes}: " + ("the same bounds" if len(set(hexes)) == 1 else "DIFFERENT bounds")
+
+
 def load(revs, root: Path) -> list:
     """The revisions' ``src/fuzzloc`` exported under ``root`` and imported, as ``fuzzloc_0``, ``fuzzloc_1``."""
     names = [f"fuzzloc_{k}" for k in range(len(revs))]
@@ -90,8 +110,8 @@ def main(argv) -> int:
     revs = argv[:2]
     with tempfile.TemporaryDirectory() as tmp:
         mods = load(revs, Path(tmp))
-        if argv[2:] == ["--bounds"]:
-            print(f"{revs[0]} / {revs[1]}: " + same_bounds(mods))
+        if argv[2:] in (["--bounds"], ["--poses"]):
+            print(f"{revs[0]} / {revs[1]}: " + (same_bounds if argv[2] == "--bounds" else same_poses)(mods))
             return 0
         n, rounds, threads = (int(a) for a in (argv[2:] + ["14", "20", "1"][len(argv) - 2:])[:3])
         times = timed_calls(mods, n, rounds, threads)
