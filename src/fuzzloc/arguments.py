@@ -1,4 +1,4 @@
-"""Checks of the solvers' arguments shared by ``contract`` / ``localize`` and ``track``.
+"""Checks of arguments shared by the layers: the fixed point, results, ``contract`` / ``localize`` and ``track``.
 
 An index or a count must be an integer of the right range: a bool is refused (``True`` is 1 to
 Python), and so is a float (``1.5`` would be truncated or fail deep inside the engine). Levels
@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["is_integer", "check_robot", "check_count", "check_positive", "check_tolerance", "level_values"]
+__all__ = ["is_integer", "check_index", "check_robot", "check_count", "check_positive", "check_tolerance",
+           "level_values"]
 
 
 def is_integer(x) -> bool:
@@ -17,10 +18,16 @@ def is_integer(x) -> bool:
     return isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
 
 
+def check_index(value, size: int, name: str) -> None:
+    """Raise ``ValueError`` unless ``value`` is an integer index ``0..size-1`` (a bool, a float, ``None``
+    or a negative index would be read by numpy as a mask, a slice or from the end: another entry)."""
+    if not is_integer(value) or not 0 <= value < size:
+        raise ValueError(f"{name} {value!r} is not in 0..{size - 1}")
+
+
 def check_robot(reference, n: int) -> None:
     """Raise ``ValueError`` unless ``reference`` is a robot index ``0..n-1``."""
-    if not is_integer(reference) or not 0 <= reference < n:
-        raise ValueError(f"reference robot {reference!r} is not in 0..{n - 1}")
+    check_index(reference, n, "reference robot")
 
 
 def check_count(value, name: str, note: str = "") -> None:

@@ -24,6 +24,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from . import intervals as I
+from .arguments import check_positive, check_tolerance
 from .fuzzy import FuzzyArray
 from .intervals import IntervalArray
 
@@ -306,12 +307,9 @@ def fixpoint(
     -------
     box, FixpointInfo
     """
-    for name, value in (("rtol", rtol), ("atol", atol)):  # nan would stop at once, called converged
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                or not 0 <= value < np.inf:
-            raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    if isinstance(max_sweeps, (bool, np.bool_)) or not isinstance(max_sweeps, (int, np.integer)) or max_sweeps < 1:
-        raise ValueError(f"max_sweeps must be an integer >= 1, got {max_sweeps!r}")
+    check_tolerance(rtol, "rtol")
+    check_tolerance(atol, "atol")
+    check_positive(max_sweeps, "max_sweeps")
     t0 = time.perf_counter()
     info = FixpointInfo()
     shapes = [v.shape for v in box.values()]

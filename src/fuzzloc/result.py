@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .angles import in_arc
+from .arguments import check_index
 from .contractors import empty_out_levels
 from .fuzzy import FuzzyArray
 from .intervals import IntervalArray
@@ -93,8 +94,8 @@ class Result:
     def entry(self, name: str, i: int, j: int) -> IntervalArray:
         """The cuts ``(L,)`` of entry ``(i, j)`` of matrix ``name``, in either form."""
         self._matrix_named(name)
-        _check_index(i, self.n, "robot")
-        _check_index(j, self.n, "robot")
+        check_index(i, self.n, "robot")
+        check_index(j, self.n, "robot")
         c = self.matrices[name].cuts
         if self.pairs is None:
             return c[:, i, j]
@@ -177,7 +178,7 @@ class Result:
 
     def robots_outside(self, level: int) -> np.ndarray:
         """The robots whose true position is outside its box at level index ``level``."""
-        _check_index(level, len(self.levels), "level index")
+        check_index(level, len(self.levels), "level index")
         if not self.poses:
             raise ValueError("robots_outside: the result has no poses (make it with fuzzloc.localize)")
         t = self.truth_in_frame()
@@ -291,13 +292,6 @@ class Result:
             frame=d.get("poses", {}).get("frame"),
             pairs=pairs,
         )
-
-
-def _check_index(value, size, name):
-    """``ValueError`` unless ``value`` is an integer ``0..size-1`` (a bool, a float, ``None`` or a negative
-    index would be read by numpy as a mask, a slice or from the end: another entry, silently)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not 0 <= value < size:
-        raise ValueError(f"{name} {value!r} is not in 0..{size - 1}")
 
 
 def _pair_form(name, m, lo, hi, pairs):

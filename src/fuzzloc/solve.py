@@ -12,7 +12,6 @@ from . import outliers as relax
 from .arguments import check_count, check_positive, check_robot, check_tolerance, level_values
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
-from .entries import CRISP
 from .errors import ScenarioError
 from .fuzzy import FuzzyArray
 from .intervals import PI_LO, IntervalArray
@@ -142,22 +141,11 @@ def _check_names(constraints):
 
 
 def _check_measurements(scenario, constraints, levels):
-    """Reject measurements the constraints cannot contract at ``levels``, naming the entry and the reason;
-    and those a file could not hold, edited in memory (a diagonal entry, a distance below 0)."""
+    """Reject measurements the constraints cannot contract at ``levels``, naming the entry and the reason."""
     for name in constraints:
         for m in CONSTRAINTS[name][0]:
             if not scenario.has(m):
                 raise ScenarioError(scenario.source, m, f"constraint {name!r} needs the {m!r} matrix, which the scenario lacks")
-    for m in scenario.kinds:
-        e = scenario.entries(m)
-        bad = (e.i == e.j) & ~((e.family == CRISP) & (e.params[:, 0] == 0.0)) if m != "matrix" else np.zeros(len(e.i), bool)
-        reason = "a diagonal entry must be null or 0"
-        if m == "distance" and not bad.any():
-            peak, top = e.peak_and_top()
-            bad, reason = (peak < 0) | (top < 0), "a distance must not be below 0"
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
-            raise ScenarioError(scenario.source, f"{m}[{e.i[k]}][{e.j[k]}]", reason)
     if levels[0] <= 0:
         for m in scenario.kinds:
             e = scenario.entries(m)

@@ -121,8 +121,9 @@ class TrackResult:
                           if getattr(self.truth, k) is not None}
             kept, known = self.truth_inside(), self.truth_known()
             # per level and step: every robot the truth covers inside its box (null: it covers none)
-            held, covered = (kept | ~known).all(axis=2).tolist(), known.any(axis=1).tolist()
-            d["truth_inside"] = [[h if c else None for h, c in zip(row, covered)] for row in held]
+            held = (kept | ~known).all(axis=2).astype(object)  # Python bools, and None where no robot has a truth
+            held[:, ~known.any(axis=1)] = None
+            d["truth_inside"] = held.tolist()
         if self.info:
             d["info"] = self.info
         return d
