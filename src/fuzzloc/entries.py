@@ -17,9 +17,10 @@ import itertools
 import numpy as np
 
 from . import fuzzy
+from .errors import ScenarioError
 from .intervals import IntervalArray
 
-__all__ = ["FuzzyEntries", "family_cuts", "CRISP", "TFN", "GFN", "TRAP", "INTERVAL", "OTHER", "FAMILIES"]
+__all__ = ["FuzzyEntries", "family_cuts", "check_edited", "CRISP", "TFN", "GFN", "TRAP", "INTERVAL", "OTHER", "FAMILIES"]
 
 CRISP, TFN, GFN, TRAP, INTERVAL, OTHER = range(6)
 #: family code -> (class, number of parameters); OTHER entries are objects
@@ -288,3 +289,18 @@ def _table_cut(family, params, lv) -> IntervalArray:
         return cls.table_cut(params, lv)
     c = cls.family_cut(*params[:, :arity].T, lv[:, None])
     return IntervalArray.wrap(c.lo, c.hi, check=False)  # a family's (canonical) cut
+
+
+def check_edited(kind, e, source):
+    """Raise for the entries ``e`` of a matrix held as an array (edited in memory, perhaps) the
+    ``ScenarioError`` a file's entry would give: a diagonal entry other than 0 (the solver would ignore
+    it) or a distance below 0 (every level would be found empty). The other rules of files are the
+    solver's own checks (angles, levels)."""
+    bad = (e.i == e.j) & ~((e.family == CRISP) & (e.params[:, 0] == 0.0)) if kind != "matrix" else np.zeros(len(e.i), bool)
+    reason = "a diagonal entry must be null or 0"
+    if kind == "distance" and not bad.any():
+        peak, top = e.peak_and_top()
+        bad, reason = (peak < 0) | (top < 0), "a distance must not be below 0"
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ScenarioError(source, f"{kind}[{e.i[k]}][{e.j[k]}]", reason)

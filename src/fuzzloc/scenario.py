@@ -77,21 +77,6 @@ def _matrix_property(kind):
                                   "editing; the solver reads :meth:`Scenario.entries`). Edits to it are seen by the solver.")
 
 
-def _checked_edits(kind, e, source):
-    """The entries ``e`` of a matrix held as an array (edited in memory, perhaps), or the ``ScenarioError``
-    a file's entry would give: a diagonal entry other than 0 (it would be ignored) or a distance below 0
-    (every level would be found empty). The other rules of files are the solver's (angles, levels)."""
-    bad = (e.i == e.j) & ~((e.family == CRISP) & (e.params[:, 0] == 0.0)) if kind != "matrix" else np.zeros(len(e.i), bool)
-    reason = "a diagonal entry must be null or 0"
-    if kind == "distance" and not bad.any():
-        peak, top = e.peak_and_top()
-        bad, reason = (peak < 0) | (top < 0), "a distance must not be below 0"
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise ScenarioError(source, f"{kind}[{e.i[k]}][{e.j[k]}]", reason)
-    return e
-
-
 def _square(kind, value, n):
     """``value`` as the ``n x n`` object array of matrix ``kind`` (the same array if it is one already, so
     that edits to it are seen), or ``ValueError`` naming the matrix and the shape it has."""
@@ -161,9 +146,14 @@ class Scenario:
 
     def entries(self, kind: str) -> FuzzyEntries | None:
         """The measured entries of matrix ``kind`` (``None`` if the scenario lacks it)."""
-        if kind in self._dense:  # read afresh: the array may have been edited, so checked as a file's entries
-            return _checked_edits(kind, FuzzyEntries.from_dense(self._dense[kind]), self.source)
+        if kind in self._dense:
+            return FuzzyEntries.from_dense(self._dense[kind])  # read afresh: the array may have been edited
         return self._entries.get(kind)
+
+    def held_as_array(self, kind: str) -> bool:
+        """Whether matrix ``kind`` is held as its ``n x n`` array (built on access, to edit it): its
+        entries may then be ones no file check has seen (:func:`fuzzloc.entries.check_edited`)."""
+        return kind in self._dense
 
     def matrices(self) -> dict[str, np.ndarray]:
         """The matrices present, by name, as ``n x n`` object arrays (built: O(n^2))."""

@@ -12,6 +12,7 @@ from . import outliers as relax
 from .arguments import check_count, check_positive, check_robot, check_tolerance, level_values
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
+from .entries import check_edited
 from .errors import ScenarioError
 from .fuzzy import FuzzyArray
 from .intervals import PI_LO, IntervalArray
@@ -141,11 +142,15 @@ def _check_names(constraints):
 
 
 def _check_measurements(scenario, constraints, levels):
-    """Reject measurements the constraints cannot contract at ``levels``, naming the entry and the reason."""
+    """Reject measurements the constraints cannot contract at ``levels``, and entries edited in memory that
+    a file could not hold, naming the entry and the reason."""
     for name in constraints:
         for m in CONSTRAINTS[name][0]:
             if not scenario.has(m):
                 raise ScenarioError(scenario.source, m, f"constraint {name!r} needs the {m!r} matrix, which the scenario lacks")
+    for m in scenario.kinds:  # a matrix read from a file or simulated was checked when it was made
+        if scenario.held_as_array(m):
+            check_edited(m, scenario.entries(m), scenario.source)
     if levels[0] <= 0:
         for m in scenario.kinds:
             e = scenario.entries(m)
