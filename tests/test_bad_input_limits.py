@@ -235,3 +235,42 @@ def test_the_scenario_constructor_checks_what_it_is_given(kw, needle):
     sc = fuzzloc.simulate(4, seed=1)
     with pytest.raises(ValueError, match="distance: expected a matrix of 4 x 4"):
         sc.distance = "x"
+
+
+def test_the_robot_count_of_a_scenario_is_fixed():
+    sc = fuzzloc.simulate(4, seed=1)
+    with pytest.raises(AttributeError):  # once: taken, and localize returned a group of 5 robots, one never measured
+        sc.n = 5
+    assert sc.n == 4
+
+
+@pytest.mark.parametrize("value", ["x", 3.0, object()])
+def test_a_wrongly_typed_entry_names_its_matrix_and_entry(value):
+    sc = fuzzloc.simulate(4, seed=1, measure=["azimuth", "distance"])
+    sc.azimuth[2, 1] = value  # once: "entry 0 is 'x'", the matrix and the robots unnamed
+    with pytest.raises(TypeError, match=r"simulated-n4-seed1: azimuth\[2\]\[1\] is .*not a fuzzy number or None"):
+        fuzzloc.localize(sc, levels=[0.5])
+
+
+@pytest.mark.parametrize("call, error, needle", [
+    (lambda: fuzzloc.tfn(1, 2, 3).cut("0.5"), "LevelError", "levels must be real numbers, got '0.5'"),  # once: 0.5
+    (lambda: fuzzloc.tfn(1, 2, 3).cut(True), "LevelError", "got True"),  # once: the 1-cut
+    (lambda: fuzzloc.tfn(1, 2, 3).cut(np.array(["0.5"])), "LevelError", "levels must be real numbers"),
+    (lambda: fuzzloc.tfn(True, 2, 3), "FuzzyNumberError", "needs real numbers, got a=True"),  # once: tfn(1, 2, 3)
+    (lambda: fuzzloc.gfn(1, np.True_, 2), "FuzzyNumberError", "got s1=np.True_"),
+    (lambda: fuzzloc.IntervalArray("1"), "TypeError", "interval bounds must be real numbers, got '1'"),  # once: [1, 1]
+    (lambda: fuzzloc.IntervalArray(0.0, [True]), "TypeError", "interval bounds must be real numbers"),
+    (lambda: fuzzloc.IntervalArray(np.array([1, "2"], dtype=object)), "TypeError", "real numbers"),
+])
+def test_strings_and_booleans_are_not_numbers(call, error, needle):
+    with pytest.raises(Exception, match=re.escape(needle)) as caught:
+        call()
+    assert type(caught.value).__name__ == error
+
+
+def test_numbers_of_every_real_type_are_still_numbers():
+    from fractions import Fraction
+
+    assert fuzzloc.tfn(np.int64(1), Fraction(2), np.float32(3)).cut(np.float32(0.5)).lo == 1.5
+    x = fuzzloc.IntervalArray(np.arange(3), np.array([Fraction(7, 2)] * 3, dtype=object))
+    assert x.lo.tolist() == [0.0, 1.0, 2.0] and x.hi.tolist() == [3.5] * 3

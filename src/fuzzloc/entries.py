@@ -18,6 +18,7 @@ import numpy as np
 
 from . import fuzzy
 from .errors import ScenarioError
+from .fuzzy.levels import short
 from .intervals import IntervalArray
 
 __all__ = ["FuzzyEntries", "family_cuts", "check_edited", "CRISP", "TFN", "GFN", "TRAP", "INTERVAL", "OTHER", "FAMILIES"]
@@ -81,8 +82,8 @@ class FuzzyEntries:
         return cls(n, _EMPTY_I, _EMPTY_I, np.zeros(0, np.int8), np.zeros((0, 4)))
 
     @classmethod
-    def from_numbers(cls, n: int, i, j, numbers) -> "FuzzyEntries":
-        """From fuzzy sets (objects), one per entry."""
+    def from_numbers(cls, n: int, i, j, numbers, name: str = "entry") -> "FuzzyEntries":
+        """From fuzzy sets (objects), one per entry (``name``: the matrix, in a wrong entry's error)."""
         numbers = list(numbers)
         M = len(numbers)
         family = np.full(M, OTHER, dtype=np.int8)
@@ -92,7 +93,7 @@ class FuzzyEntries:
             code = _CODE.get(type(f))
             if code is None:
                 if not isinstance(f, fuzzy.FuzzySet):
-                    raise TypeError(f"entry {k} is {f!r}, not a fuzzy number")
+                    raise TypeError(f"{name}[{i[k]}][{j[k]}] is {short(f)}, not a fuzzy number or None")
                 others[k] = f
                 continue
             family[k] = code
@@ -100,13 +101,14 @@ class FuzzyEntries:
         return cls(n, i, j, family, params, others)
 
     @classmethod
-    def from_dense(cls, numbers) -> "FuzzyEntries":
-        """From an ``n x n`` object array of fuzzy sets and ``None`` (missing)."""
+    def from_dense(cls, numbers, name: str = "entry") -> "FuzzyEntries":
+        """From an ``n x n`` object array of fuzzy sets and ``None`` (missing); ``name``: the matrix,
+        in a wrong entry's error."""
         numbers = np.asarray(numbers, dtype=object)
         n = numbers.shape[0]
         flat = numbers.reshape(-1)
         present = np.flatnonzero(np.fromiter((x is not None for x in flat), dtype=bool, count=flat.size))
-        return cls.from_numbers(n, present // n, present % n, flat[present])
+        return cls.from_numbers(n, present // n, present % n, flat[present], name)
 
     @classmethod
     def concatenate(cls, n: int, parts) -> "FuzzyEntries":

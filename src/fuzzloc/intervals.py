@@ -118,7 +118,13 @@ def backend(name: str):
 
 
 def _f64(v):
-    return np.asarray(v, dtype=np.float64)
+    """``v`` as float64; strings and booleans are refused (numpy would read ``"1"`` as 1.0, ``True`` as 1.0)."""
+    a = np.asarray(v)
+    if a.dtype.kind not in "fiu" and (a.dtype.kind in "bUSV" or (a.dtype.kind == "O" and any(
+            isinstance(x, (str, bytes, bool, np.bool_)) for x in a.flat))):
+        text = repr(v)
+        raise TypeError(f"interval bounds must be real numbers, got {text if len(text) <= 72 else text[:69] + '...'}")
+    return a if a.dtype == np.float64 else a.astype(np.float64)
 
 
 class IntervalArray:

@@ -35,7 +35,7 @@ import numpy as np
 
 from . import fuzzy
 from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries
-from .errors import ScenarioError
+from .errors import ScenarioError, one_line
 from .names import ANGLE_KEYS, MATRIX_KEYS, MAX_ROBOTS, MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, sparse_pairs
 
@@ -117,7 +117,7 @@ class Scenario:
         if truth is not None and not (isinstance(truth, Truth) and np.shape(truth.x) == (n,) == np.shape(truth.y)):
             raise ValueError(f"truth must be a Truth of {n} positions, got {truth!r}")
         n = int(n)
-        self.n, self.name, self.truth, self.source = n, name, truth, source
+        self._n, self.name, self.truth, self.source = n, name, truth, source
         self.meta = dict(meta or {})
         self._dense: dict = {}
         self._entries: dict = {}
@@ -129,6 +129,11 @@ class Scenario:
             if v is not None:
                 self._entries.pop(k, None)
                 self._dense[k] = _square(k, v, n)
+
+    @property
+    def n(self) -> int:
+        """The number of robots (fixed: every matrix and the truth are sized by it)."""
+        return self._n
 
     azimuth = _matrix_property("azimuth")
     distance = _matrix_property("distance")
@@ -147,7 +152,8 @@ class Scenario:
     def entries(self, kind: str) -> FuzzyEntries | None:
         """The measured entries of matrix ``kind`` (``None`` if the scenario lacks it)."""
         if kind in self._dense:
-            return FuzzyEntries.from_dense(self._dense[kind])  # read afresh: the array may have been edited
+            # read afresh: the array may have been edited
+            return FuzzyEntries.from_dense(self._dense[kind], f"{one_line(self.source)}: {kind}")
         return self._entries.get(kind)
 
     def held_as_array(self, kind: str) -> bool:

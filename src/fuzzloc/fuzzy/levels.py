@@ -33,7 +33,7 @@ def short(obj, limit: int = 72) -> str:
 
 def real(family: str, name: str, value, allow_inf: bool = False) -> float:
     """``value`` as a float, or a :class:`FuzzyNumberError` naming the family and parameter."""
-    scalar = isinstance(value, numbers.Real) or (
+    scalar = (isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))) or (
         isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
     )
     if not scalar:
@@ -48,15 +48,25 @@ def real(family: str, name: str, value, allow_inf: bool = False) -> float:
     return f
 
 
+def _real_array(levels, error, who: str) -> np.ndarray:
+    """``levels`` as float64, or ``error`` naming ``who``: strings and booleans are not levels
+    (numpy would read ``"0.5"`` as 0.5 and ``True`` as 1.0)."""
+    a = np.asarray(levels) if not isinstance(levels, np.ndarray) else levels
+    kind = a.dtype.kind
+    if kind in "bUSV" or (kind == "O" and any(isinstance(x, (str, bytes, bool, np.bool_)) for x in a.flat)):
+        raise error(f"{who}: levels must be real numbers, got {short(levels)}")
+    try:
+        return np.asarray(a, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise error(f"{who}: levels must be real numbers, got {short(levels)}") from None
+
+
 def check_cut_levels(r, min_level, who: str) -> np.ndarray:
     """``r`` (any shape) as a float64 array, after checking every level lies in the accepted range.
 
     ``min_level`` is 0.0 (levels in [0, 1]) or None (levels in (0, 1]).
     """
-    try:
-        r = np.asarray(r, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise LevelError(f"{who}: levels must be real numbers, got {r!r}") from None
+    r = _real_array(r, LevelError, who)
     with np.errstate(invalid="ignore"):
         low_ok = (r > 0) if min_level is None else (r >= 0)
         bad = ~(low_ok & (r <= 1))  # nan fails both comparisons
@@ -85,10 +95,7 @@ def check_levels(levels, who: str = "FuzzyArray") -> np.ndarray:
     FuzzyNumberError
         Naming ``who``, the first level at fault and why.
     """
-    try:
-        lv = np.array(levels, dtype=np.float64, ndmin=1)
-    except (TypeError, ValueError):
-        raise FuzzyNumberError(f"{who}: levels must be real numbers, got {levels!r}") from None
+    lv = np.array(_real_array(levels, FuzzyNumberError, who), ndmin=1)
     if lv.ndim != 1 or lv.size == 0:
         raise FuzzyNumberError(f"{who}: levels must be a non-empty 1-D array, got shape {lv.shape}")
     if not (lv.min() >= 0 and lv.max() <= 1):  # nan fails both
