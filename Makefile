@@ -24,25 +24,23 @@ $(DEVSTAMP): $(BIN)/python pyproject.toml
 BYTECODE := $(BIN)/python -m compileall -q src/fuzzloc
 
 # The compiled engine is compiled once (about a minute here) into numba's cache; later runs load it.
-# The tracking kernels (motion, shaving, outlier variants) are compiled by one tiny track, and the
-# passes around a fixed point (initial cuts, nesting, dense results) by one tiny localize.
-WARM_CALLS := import fuzzloc; fuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5]); fuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family='gfn'), levels=[0.1, 0.5], window=2, outliers=1)
+# `python -m fuzzloc.engine.warm` compiles the engine of still groups and prints its time; `fuzzloc
+# warm` then the tracking kernels (motion, shaving, outlier variants: one tiny track) and the passes
+# around a fixed point (initial cuts, nesting, dense results: one tiny localize).
+WARM := $(BIN)/python -m fuzzloc.engine.warm && $(BIN)/python -m fuzzloc warm
 warm: $(STAMP)
 	$(BYTECODE)
-	$(BIN)/python -m fuzzloc.engine.warm
-	$(BIN)/python -c "$(WARM_CALLS)"
+	$(WARM)
 
 demo: $(STAMP)
 	$(BYTECODE)
-	$(BIN)/python -m fuzzloc.engine.warm
-	$(BIN)/python -c "$(WARM_CALLS)"
+	$(WARM)
 	$(BIN)/python -m fuzzloc.demo --out out
 
 test: $(DEVSTAMP)
 	$(BIN)/pip install -q 'gtsam>=4.2' || echo "gtsam not installable here: the campaign tests of its method are skipped"
 	$(BYTECODE)
-	$(BIN)/python -m fuzzloc.engine.warm
-	$(BIN)/python -c "$(WARM_CALLS)"
+	$(WARM)
 	$(BIN)/python -m pytest -n auto
 
 bench: $(DEVSTAMP)

@@ -8,8 +8,8 @@ is not touched):
 
 1. cold: ``fuzzloc.engine.warm.warm()`` (the engine of still groups, every relation) compiles
    into the empty cache;
-2. tracking: the tiny ``fuzzloc.localize`` and ``fuzzloc.track`` that ``make demo`` /
-   ``make test`` run after it (``Makefile``'s ``WARM_CALLS``) compile the passes around a fixed
+2. tracking: the tiny ``fuzzloc.localize`` and ``fuzzloc.track`` that ``fuzzloc warm`` (run by
+   ``make demo`` / ``make test``; ``cli_setup.warm_calls``) runs after it compile the passes around a fixed
    point (initial cuts, nesting, dense results) and the tracking kernels (motion, shaving,
    outlier variants) on top of the engine now cached;
 3. warm: ``python -m fuzzloc.engine.warm`` again, which loads everything from that cache;
@@ -109,8 +109,7 @@ print(json.dumps(out))
 """
 
 ENGINE = "from fuzzloc.engine.warm import warm\nout['engine_s'] = warm(verbose=False)"
-TRACK = ("import fuzzloc\nfuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5])\nfuzzloc.track(fuzzloc.simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family='gfn'), levels=[0.1, 0.5], window=2, "
-         "outliers=1)")
+TRACK = "from fuzzloc.cli_setup import warm_calls\nwarm_calls()"  # the engine loaded, then the tiny localize and track
 #: a user's first calls after the warm-up (they should compile nothing)
 FIRST = """import fuzzloc
 from fuzzloc.simulate import simulate

@@ -92,7 +92,7 @@ def test_steps_the_truth_does_not_cover_are_not_counted_as_lost(tmp_path):
     d["odometry"].append({"t": -1.0, "robot": 0, "v": 0.4, "omega": 0.0})
     p, out = tmp_path / "m.json", tmp_path / "t.json"
     p.write_text(json.dumps(d))
-    r = _invoke("track", p, "-q", "--out", out)
+    r = _invoke("track", p, "--out", out)
     assert r.exit_code == 0 and "TRUTH LOST" not in r.output, r.output
     assert "truth inside (of the 4 the truth covers)" in r.output, r.output
     res = fuzzloc.track(fuzzloc.load_motion(p), levels=[0.5])

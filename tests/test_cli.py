@@ -188,5 +188,5 @@ def test_a_simulated_moving_group_tracks_with_the_default_levels(tmp_path):
     rc, so, se = run("simulate", "-n", "3", "--steps", "6", "--dt", "0.5", "--seed", "2", "--out", m)
     assert rc == 0, se
     assert '"tfn"' in m.read_text() and '"gfn"' not in m.read_text()
-    rc, so, se = run("track", m, "-q")
+    rc, so, se = run("track", m)
     assert rc == 0 and "r = 0: 7/7 steps ok" in so and "truth inside" in so, so + se

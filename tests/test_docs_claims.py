@@ -273,7 +273,7 @@ def test_the_motion_file_example_tracks_with_its_truth_inside(tmp_path):
     # docs/conventions.md, Moving groups: the example file is valid, consistent, and runs as it is
     (example,) = re.findall(r"^## Moving groups.*?^```json\n(.*?)^```", _text("docs/conventions.md"), re.S | re.M)
     (tmp_path / "run.json").write_text(example, encoding="utf-8")
-    p = subprocess.run([sys.executable, "-m", "fuzzloc", "track", "run.json", "-q"], cwd=tmp_path, capture_output=True,
+    p = subprocess.run([sys.executable, "-m", "fuzzloc", "track", "run.json"], cwd=tmp_path, capture_output=True,
                        text=True, timeout=120)
     assert p.returncode == 0, p.stdout + p.stderr
     levels = [line for line in p.stdout.splitlines() if line.strip().startswith("r = ")]

@@ -27,12 +27,12 @@ def _loaded(names) -> str:
 
 def test_import_fuzzloc_and_its_cli_load_no_engine_tracking_or_figures():
     assert json.loads(_python("import fuzzloc; " + _loaded(LATE))) == []
-    # `fuzzloc import` and `fuzzloc track` are loaded when named.
-    late_commands = LATE + ("fuzzloc.cli_import", "fuzzloc.cli_track")
+    # `fuzzloc import`, `track`, `warm` and `examples` are loaded when named.
+    late_commands = LATE + ("fuzzloc.cli_import", "fuzzloc.cli_track", "fuzzloc.cli_setup")
     assert json.loads(_python("import fuzzloc.cli; " + _loaded(late_commands))) == []
     code = ("import fuzzloc.cli as c, click; ctx = click.Context(c.main); "
             "print(sorted(c.main.list_commands(ctx)), c.main.get_command(ctx, 'track').name)")
-    assert _python(code) == str(sorted(["campaign", "contract", "demo", "import", "localize", "plot", "simulate", "track"])) + " track"
+    assert _python(code) == str(sorted(["campaign", "contract", "demo", "examples", "import", "localize", "plot", "simulate", "track", "warm"])) + " track"
 
 
 def test_the_names_imported_late_are_the_functions_and_the_packages():

@@ -136,10 +136,10 @@ def test_cli_track(tmp_path):
     path = tmp_path / "m.json"
     save_motion(motion, path)
     out = tmp_path / "t.json"
-    r = CliRunner().invoke(main, ["track", str(path), "--levels", "0,0.5", "--window", "3", "--out", str(out), "-q"])
+    r = CliRunner().invoke(main, ["track", str(path), "--levels", "0,0.5", "--window", "3", "--out", str(out)])
     assert r.exit_code == 0, r.output
     assert "truth inside" in r.output and json.loads(out.read_text())["format"] == "fuzzloc-track/1"
-    r = CliRunner().invoke(main, ["track", str(path), "--levels", "0", "--no-shave", "-q"])
+    r = CliRunner().invoke(main, ["track", str(path), "--levels", "0", "--no-shave"])
     assert r.exit_code == 0 and "truth inside" in r.output, r.output
     r = CliRunner().invoke(main, ["track", str(path), "--window", "soon"])
     assert r.exit_code == 2 and "--window" in r.output

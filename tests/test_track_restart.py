@@ -343,7 +343,7 @@ def test_cli_restart_and_episode_flags(tmp_path):
     save_motion(motion, path)
     out = tmp_path / "t.json"
     def run(*a):
-        return CliRunner().invoke(main, ["track", str(path), "--levels", "0", "--window", "2", "-q", *a])
+        return CliRunner().invoke(main, ["track", str(path), "--levels", "0", "--window", "2", *a])
 
     r = run("--out", str(out))
     assert r.exit_code == 1 and "1 restart after an empty step" in r.output, r.output  # some step empty: exit 1

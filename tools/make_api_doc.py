@@ -14,8 +14,8 @@ MODULES = [  # in the order of the README's layer table
     "fuzzloc", "fuzzloc.names", "fuzzloc.intervals", "fuzzloc.reverse", "fuzzloc.angles", "fuzzloc.fuzzy",
     "fuzzloc.contractors", "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.engine", "fuzzloc.errors", "fuzzloc.entries",
     "fuzzloc.measurements", "fuzzloc.truth", "fuzzloc.outliers", "fuzzloc.poses", "fuzzloc.regions", "fuzzloc.result",
-    "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.scenario", "fuzzloc.result_file", "fuzzloc.simulate", "fuzzloc.plot",
-    "fuzzloc.cli",
+    "fuzzloc.track_result", "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.track", "fuzzloc.scenario", "fuzzloc.result_file",
+    "fuzzloc.io.motion", "fuzzloc.simulate", "fuzzloc.simulate_motion", "fuzzloc.plot", "fuzzloc.plot_track", "fuzzloc.cli",
     "fuzzloc.campaign",
 ]
 
@@ -23,6 +23,27 @@ MODULES = [  # in the order of the README's layer table
 def _first_paragraph(doc):
     doc = inspect.cleandoc(doc or "")
     return doc.split("\n\n")[0].replace("\n", " ") if doc else ""
+
+
+def _members(cls) -> list:
+    """The public methods and properties a class defines itself (not its bases'), one line each."""
+    out = []
+    for name, member in vars(cls).items():
+        if name.startswith("_"):
+            continue
+        func = member.__func__ if isinstance(member, (classmethod, staticmethod)) else member
+        doc = getattr(func, "__doc__", None)
+        if not doc and any(name in vars(base) for base in cls.__mro__[1:]):
+            continue  # an override, documented where it is first defined
+        if isinstance(member, property):
+            out.append(f"  - `.{name}` (property)" + (f": {_first_paragraph(doc)}" if doc else ""))
+        elif inspect.isfunction(func):
+            try:
+                sig = str(inspect.signature(func)).replace("(self, ", "(").replace("(self)", "()").replace("(cls, ", "(")
+            except (TypeError, ValueError):
+                sig = "(...)"
+            out.append(f"  - `.{name}{sig}`" + (f": {_first_paragraph(doc)}" if doc else ""))
+    return out
 
 
 def render() -> str:
@@ -45,6 +66,8 @@ def render() -> str:
                 except (TypeError, ValueError):
                     sig = "(...)"
                 lines.append(f"- **`{name}{sig}`**: {_first_paragraph(obj.__doc__)}")
+                if inspect.isclass(obj):
+                    lines += _members(obj)
             else:
                 lines.append(f"- `{name}`: {type(obj).__name__}")
         lines.append("")

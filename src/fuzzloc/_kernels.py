@@ -30,6 +30,7 @@ Both are checked by the same rigor suite (``tests/test_intervals_rigor.py``).
 from __future__ import annotations
 
 import os
+import warnings
 from types import SimpleNamespace
 
 import numpy as np
@@ -377,11 +378,15 @@ def _load_crival():
 crival_backend = _load_crival()
 
 _requested = os.environ.get("FUZZLOC_KERNELS", "").strip().lower()
+#: what is wrong with ``FUZZLOC_KERNELS`` (None if nothing): the ``fuzzloc`` command refuses to run
+#: on it (exit status 2); ``import fuzzloc`` warns and takes the default backend
+REQUEST_ERROR = None
+if _requested not in ("", "crival", "numpy"):
+    REQUEST_ERROR = f"FUZZLOC_KERNELS={_requested!r}: expected 'crival' or 'numpy'"
+    warnings.warn(f"{REQUEST_ERROR}; using the default", stacklevel=2)
 if _requested == "numpy" or crival_backend is None:
     backend = numpy_backend
-elif _requested in ("", "crival"):
-    backend = crival_backend
 else:
-    raise ImportError(f"FUZZLOC_KERNELS={_requested!r}: expected 'crival' or 'numpy'")
+    backend = crival_backend
 
 BACKEND_NAME = backend.name

@@ -20,7 +20,8 @@ from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
 
 from .cli_common import EXIT_BAD_INPUT, EXIT_EMPTY, EXIT_OK, fail as _fail, parse_levels as _levels  # noqa: F401
-from .cli_common import FiniteFloat, figure_path, write_json as _write_json
+from .cli_common import FiniteFloat, compile_notice, figure_path, one_line_warnings, progress_shown
+from .cli_common import write_json as _write_json
 
 def _names(text: str, known, option: str):
     names = [t.strip() for t in text.split(",") if t.strip()]
@@ -44,6 +45,18 @@ def _track_cmd():
     return track_cmd
 
 
+def _warm_cmd():
+    from .cli_setup import warm_cmd
+
+    return warm_cmd
+
+
+def _examples_cmd():
+    from .cli_setup import examples_cmd
+
+    return examples_cmd
+
+
 @contextmanager
 def _one_line_usage():
     """click's usage errors (an option's bad value, an unknown option or command) as the one line
@@ -61,7 +74,7 @@ class _Commands(click.Group):
     """The commands; ``fuzzloc import`` and ``fuzzloc track`` loaded when named (or listed by
     --help): their modules (the MRCLAM error model, motion files) are not imported for the others."""
 
-    LATE = {"import": _import_group, "track": _track_cmd}
+    LATE = {"import": _import_group, "track": _track_cmd, "warm": _warm_cmd, "examples": _examples_cmd}
 
     def list_commands(self, ctx):
         return sorted(set(super().list_commands(ctx)) | set(self.LATE))
@@ -112,18 +125,23 @@ class _Commands(click.Group):
 @click.version_option(package_name="fuzzloc")
 def main():
     """Guaranteed localization of robot groups by fuzzy matrix contractors."""
+    from . import _kernels
+
+    one_line_warnings()
+    if _kernels.REQUEST_ERROR:
+        _fail(_kernels.REQUEST_ERROR)
 
 
 class _Progress:
     """A one-line progress report on stderr, shown once a run has lasted half a second."""
 
     def __init__(self, quiet: bool):
-        self.quiet = quiet
+        self.hidden = not progress_shown(quiet)
         self.t0 = time.perf_counter()
         self.shown = False
 
     def __call__(self, sweep, box):
-        if self.quiet or time.perf_counter() - self.t0 < 0.5:
+        if self.hidden or time.perf_counter() - self.t0 < 0.5:
             return
         total = 0.0
         for v in box.values():
@@ -137,9 +155,14 @@ class _Progress:
             click.echo("", err=True)
 
 
+def _count(k: int, noun: str) -> str:
+    return f"{k} {noun}{'' if k == 1 else 's'}"
+
+
 def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
     chosen = "" if names else " (chosen from the scenario's matrices)"
-    click.echo(f"{one_line(sc.name or scenario)}: {', '.join(res.constraints)}{chosen} on {sc.n} robots, {len(lv)} levels")
+    click.echo(f"{one_line(sc.name or scenario)}: {', '.join(res.constraints)}{chosen} on {_count(sc.n, 'robot')}, "
+               f"{_count(len(lv), 'level')}")
     click.echo(f"  sweeps {res.sweeps} ({'converged' if res.converged else 'sweep limit'}), {res.seconds:.3f} s")
     kept = res.truth_kept() if res.poses else None
     if res.reference is not None:
@@ -149,10 +172,14 @@ def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
         if st == STATUS_OK and res.poses:
             X, Y = res.poses["x"].cuts, res.poses["y"].cuts
             w = (X.hi[l] - X.lo[l]) + (Y.hi[l] - Y.lo[l])
-            fin = np.isfinite(w)
-            line += f", mean position box half-perimeter {np.mean(w[fin]):.4g}" if fin.any() else ""
-            if (~fin).any():
-                line += f", {int((~fin).sum())} robot(s) unbounded"
+            others = np.arange(len(w)) != (res.reference if res.reference is not None else -1)  # the reference's box is a point
+            fin = np.isfinite(w) & others
+            if fin.any():
+                line += f", mean position box half-perimeter {np.mean(w[fin]):.4g} over {_count(int(fin.sum()), 'other robot')}"
+            if (~np.isfinite(w)).any():
+                line += f", {int((~np.isfinite(w)).sum())} robot(s) unbounded"
+                if not fin.any() and "distance" not in res.matrices:
+                    line += " (no distance measured: angles alone fix no scale)"
         if kept is not None:
             lost = res.robots_outside(l) if not kept[l] and st == STATUS_OK else ()
             line += ", truth inside" if kept[l] else (f", TRUTH LOST (robots {', '.join(map(str, lost))})" if len(lost) else "")
@@ -170,6 +197,11 @@ def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
     from .outliers import OutlierBudgetError
 
     progress = _Progress(quiet)
+    if kw.get("engine") == "compiled":
+        from .engine import propagate
+        from .engine.warm import cached
+
+        compile_notice(quiet, "the engine", cached(propagate._run_levels))
     try:
         sc = load_scenario(scenario)
         if reference is not None:
@@ -282,7 +314,8 @@ def _save_plot(res, plot_path, paving_depth, figure=None):
 @click.option("--entry", help="plot one entry's membership instead, e.g. azimuth:0:2 (0-based, as in files)")
 @click.option("--paving-depth", default=0, show_default=True, type=click.IntRange(0, 14),
               help="bisections per region (0: the position boxes alone)")
-def plot_cmd(result, out_path, scenario, entry, paving_depth):
+@click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
+def plot_cmd(result, out_path, scenario, entry, paving_depth, quiet):
     """Draw a result file: the localized group, or one matrix entry's membership (--entry)."""
     from .result_file import load_result
     from .plot import membership_figure, write_figure
@@ -322,7 +355,8 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth):
         if not res.poses:
             _fail(f"{result}: the result has no poses (make it with 'fuzzloc localize')")
         _save_plot(res, out_path, paving_depth)
-    click.echo(f"wrote {out_path}")
+    if not quiet:
+        click.echo(f"wrote {out_path}")
 
 
 #: the most records (measured pairs; or poses, odometry samples and measurements) a simulation writes

@@ -7,12 +7,14 @@ import math
 import os
 import re
 import sys
+import warnings
 
 import click
 
 from .errors import one_line
 
-__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "figure_path", "FiniteFloat"]
+__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "figure_path", "FiniteFloat",
+           "progress_shown", "compile_notice", "one_line_warnings"]
 
 EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -21,6 +23,32 @@ def fail(msg: str):
     """One line on stderr (``fuzzloc: error: ...``) and exit status 2 (bad input)."""
     click.echo(f"fuzzloc: error: {one_line(msg)}", err=True)
     sys.exit(EXIT_BAD_INPUT)
+
+
+def progress_shown(quiet: bool) -> bool:
+    """Whether a progress line goes to stderr: not with ``--quiet``, and only on a terminal (a log
+    file or a pipe would keep every carriage-return update of the line)."""
+    try:
+        return not quiet and sys.stderr is not None and sys.stderr.isatty()
+    except (AttributeError, ValueError):  # a replaced or closed stream
+        return False
+
+
+def compile_notice(quiet: bool, what: str, cached) -> None:
+    """One line on stderr when numba is about to compile ``what`` (``cached`` is False: the first
+    run after an install), so that a minute of compiling is not taken for the run's own time."""
+    if not quiet and cached is False:
+        click.echo(f"fuzzloc: compiling {what} into numba's cache: once after an install, about a minute "
+                   "('fuzzloc warm' does it ahead)", err=True)
+
+
+def one_line_warnings() -> None:
+    """The library's warnings (an angle given in degrees, perhaps) as one line each on stderr,
+    ``fuzzloc: warning: ...``, instead of Python's two lines with a source line."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        click.echo(f"fuzzloc: warning: {one_line(str(message))}", err=True)
+
+    warnings.showwarning = show
 
 
 _DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")

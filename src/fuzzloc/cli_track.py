@@ -7,7 +7,7 @@ import time
 import click
 import numpy as np
 
-from .cli_common import EXIT_EMPTY, EXIT_OK, FiniteFloat, fail, figure_path, parse_levels, write_json
+from .cli_common import EXIT_EMPTY, EXIT_OK, FiniteFloat, compile_notice, fail, figure_path, parse_levels, progress_shown, write_json
 from .errors import one_line
 
 
@@ -15,11 +15,11 @@ class _StepProgress:
     """``steps done/total`` and the time left on stderr, once a run has lasted half a second."""
 
     def __init__(self, quiet: bool):
-        self.quiet, self.t0, self.shown = quiet, time.perf_counter(), False
+        self.hidden, self.t0, self.shown = not progress_shown(quiet), time.perf_counter(), False
 
     def __call__(self, done, total):
         elapsed = time.perf_counter() - self.t0
-        if self.quiet or elapsed < 0.5 or not done:
+        if self.hidden or elapsed < 0.5 or not done:
             return
         left = elapsed * (total - done) / done
         click.echo(f"\r  step {done}/{total}, {left:.0f} s left   ", err=True, nl=False)
@@ -93,10 +93,12 @@ def _report(motion, res, out_path):
 @click.option("--animate", "gif_path", type=click.Path(dir_okay=False), help="an animation of the group over time (.gif)")
 @click.option("--shave/--no-shave", default=True, show_default=True,
               help="shave the heading of nodes with two measurements or more (docs/tracking.md, Shaving)")
-@click.option("--quiet", "-q", is_flag=True, help="no progress line")
+@click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
 def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_gap, restart, dt, reference, out_path,
               plot_path, gif_path, shave, quiet):
     """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
+    from .engine import tracking
+    from .engine.warm import cached
     from .io.motion import load_motion
     from .scenario import ScenarioError
     from .track import track
@@ -106,6 +108,7 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
     figure_path(plot_path, "--plot")
     figure_path(gif_path, "--animate", (".gif",))
     progress = _StepProgress(quiet)
+    compile_notice(quiet, "the tracking kernels", cached(tracking._relaxed_levels))
     motion = None
     try:
         motion = load_motion(motion_file)
@@ -122,7 +125,8 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
         progress.close()
     if out_path:
         write_json(res.to_dict(), out_path)
-    _report(motion, res, out_path)
+    if not quiet:
+        _report(motion, res, out_path)
     if plot_path or gif_path:
         from . import plot_track
 
@@ -132,5 +136,6 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
                     draw(res, path)
                 except (OSError, ValueError) as exc:  # a missing folder, no permission, a full disk
                     fail(f"{path}: cannot write the figure ({exc.__class__.__name__}: {exc})")
-                click.echo(f"  wrote {path}")
+                if not quiet:
+                    click.echo(f"  wrote {path}")
     raise SystemExit(EXIT_OK if res.status.all() else EXIT_EMPTY)

@@ -10,7 +10,7 @@ from .names import POSE_KEYS
 from .poses import gauge_robots
 from .regions import pavings
 
-__all__ = ["membership_axes", "membership_figure", "save_figure", "save_options", "write_figure", "DPI"]
+__all__ = ["localization_figure", "membership_axes", "membership_figure", "save_figure", "save_options", "write_figure", "DPI"]
 
 #: what the figures of this module import from matplotlib (never pyplot; ``figure_process`` imports them first)
 _MODULES = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotlib.collections", "matplotlib.patches",

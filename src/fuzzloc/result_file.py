@@ -56,6 +56,8 @@ def parse_result(data, source: str = "<result>") -> Result:
         fail(None, f"the top level must be a JSON object, got {type(data).__name__}")
     if data.get("format") != RESULT_FORMAT:  # a scenario given for its result, most likely: say so
         got = "missing" if "format" not in data else f"{data['format']!r} is not a result"
+        if data.get("format") == "fuzzloc-track/1":  # a track's figures are drawn by the run itself
+            fail("format", f"{got} of a still group: a track is drawn by 'fuzzloc track --plot FILE' or '--animate FILE'")
         fail("format", f"{got} ({RESULT_FORMAT}; 'fuzzloc localize --out' writes one)")
     unknown = sorted(set(data) - _TOP)
     if unknown:

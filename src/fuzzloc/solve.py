@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Iterable
 
@@ -200,6 +201,21 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
             f"an angle entry wider than pi: its cut at r = {levels[0]:g} spans {w:.3g} rad "
             "(use a higher level, or narrower spreads)",
         )
+    _warn_degrees(scenario, [names[k] for k in rows], lo[rows, -1], hi[rows, -1], mask[rows], pairs, levels[-1])
+
+
+def _warn_degrees(scenario, kinds, lo, hi, mask, pairs, level):
+    """Warn when an angle's cut at the top level lies beyond 2π on both ends: angles are in radians,
+    and an angle given in degrees (90 for a quarter turn) would be read, silently, as 90 radians."""
+    with np.errstate(invalid="ignore"):
+        beyond = mask & (np.minimum(np.abs(lo), np.abs(hi)) > 2 * math.pi) & (np.sign(lo) == np.sign(hi))
+    if beyond.any():
+        k, e = divmod(int(np.flatnonzero(beyond)[0]), beyond.shape[1])
+        i, j = int(pairs.ei[e]), int(pairs.ej[e])
+        count = int(beyond.sum())
+        others = f" (as {count - 1} other angle entries are)" if count > 1 else ""
+        warnings.warn(f"{scenario.source}: {kinds[k]}[{i}][{j}]: its cut at r = {level:g} lies beyond 2π{others}: "
+                      "angles are in radians; degrees would be taken for radians", stacklevel=4)
 
 
 @dataclass

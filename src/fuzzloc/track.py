@@ -31,6 +31,8 @@ from .intervals import IntervalArray
 from .track_result import TrackResult, TrackTruth
 from .track_spans import span_blocks, span_bounds, span_events, span_sizes
 
+__all__ = ["track", "best_connected_robot", "DEFAULT_LEVELS", "DEFAULT_WINDOW", "MAX_STEPS"]
+
 __all__ = ["track", "DEFAULT_DT", "DEFAULT_WINDOW", "OUTLIER_UNITS", "DEFAULT_EPISODE_GAP", "episodes"]
 
 DEFAULT_DT = 0.5

@@ -14,7 +14,7 @@ import numpy as np
 from ..intervals import IntervalArray
 from ..pairs import Pairs
 
-__all__ = ["warm"]
+__all__ = ["warm", "cached"]
 
 
 def _tiny_box(n=4, L=2):
@@ -34,6 +34,17 @@ def _tiny_box(n=4, L=2):
     lo, hi = np.full((L, n), -np.pi - 1e-9), np.full((L, n), np.pi + 1e-9)
     box["heading"] = IntervalArray(lo, hi)
     return pairs, box
+
+
+def cached(dispatcher):
+    """Whether numba's cache holds machine code of ``dispatcher`` (an ``njit(cache=True)``
+    function) for its current source: False before its first compile after an install or a
+    change of its file; None where that cannot be told (numba's cache index is not a public API,
+    or compiling is disabled)."""
+    try:
+        return bool(dispatcher._cache._cache_file._load_index())
+    except Exception:  # any numba version's internals: unknown, not an error
+        return None
 
 
 def warm(verbose: bool = True) -> float:

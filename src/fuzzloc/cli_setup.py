@@ -1,0 +1,54 @@
+"""``fuzzloc warm`` and ``fuzzloc examples``: the set-up of a new install (added to the command by :mod:`fuzzloc.cli`)."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import click
+
+from .cli_common import fail
+
+
+def warm_calls() -> None:
+    """Compile (or load from numba's cache) everything the library runs: the engine of still
+    groups with every relation, the passes around a fixed point (one tiny ``localize``) and the
+    tracking kernels (one tiny ``track``, with an outlier: its variants too)."""
+    from .engine.warm import warm
+    from .simulate import simulate
+    from .simulate_motion import simulate_motion
+    from .solve import localize
+    from .track import track
+
+    warm(verbose=False)
+    localize(simulate(4, seed=1), levels=[0.2, 0.5])
+    track(simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family="gfn"), levels=[0.1, 0.5], window=2, outliers=1)
+
+
+@click.command("warm")
+def warm_cmd():
+    """Compile the engine and the tracking kernels into numba's cache ahead of the first run
+    (about a minute once after an install; later processes load them in about a second)."""
+    t0 = time.perf_counter()
+    warm_calls()
+    click.echo(f"fuzzloc ready in {time.perf_counter() - t0:.1f} s (compiled, or loaded from numba's cache)")
+
+
+@click.command("examples")
+@click.argument("folder", type=click.Path(file_okay=False))
+def examples_cmd(folder):
+    """Copy the paper's example scenarios (shipped with the package) into FOLDER, to run
+    ``fuzzloc localize FOLDER/paper-example-4.json`` and the like from anywhere."""
+    from importlib import resources
+
+    data = resources.files("fuzzloc") / "data"
+    names = sorted(p.name for p in data.iterdir() if p.name.endswith(".json"))
+    try:
+        os.makedirs(folder, exist_ok=True)
+        for name in names:
+            target = os.path.join(folder, name)
+            with open(target, "wb") as fh:
+                fh.write((data / name).read_bytes())
+            click.echo(f"wrote {target}")
+    except OSError as exc:
+        fail(f"{exc.filename or folder}: cannot write ({exc.strerror})")
