@@ -104,3 +104,23 @@ def test_a_bearings_only_group_says_why_it_is_unbounded(tmp_path):
     rc, so, se = run("localize", tmp_path / "b.json", "--levels", "0.2")
     assert rc == 0 and "half-perimeter" not in so, so
     assert "r = 0.2: ok, 4 robot(s) unbounded (no distance measured: angles alone fix no scale)" in so, so
+
+
+def test_the_compile_notice_follows_numbas_cache(tmp_path, capsys):
+    """The first ``track`` after an install compiled for 35 s and reported it as its own time."""
+    from fuzzloc.cli_common import compile_notice
+    from fuzzloc.engine.warm import cached
+
+    (tmp_path / "tiny_kernel.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef twice(x):\n    return 2 * x\n")
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import tiny_kernel as t; from fuzzloc.engine.warm import cached; "
+            "before = cached(t.twice); t.twice(1.0); print(before, cached(t.twice))")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    p = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, env=env, timeout=120)
+    assert p.stdout.split() == ["False", "True"], p.stdout + p.stderr
+    assert cached(print) is None  # not a numba function: unknown, never a notice
+    for state, shown in ((False, True), (True, False), (None, False)):
+        compile_notice(False, "the tracking kernels", state)
+        err = capsys.readouterr().err
+        assert ("compiling the tracking kernels into numba's cache" in err) == shown, err
+    compile_notice(True, "the engine", False)
+    assert capsys.readouterr().err == ""
