@@ -7,9 +7,11 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import fuzzloc
+import fuzzloc.errors
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -83,17 +85,23 @@ def test_angles_given_in_degrees_are_warned_about(tmp_path):
     p = tmp_path / "deg.json"
     p.write_text(json.dumps(deg))
     rc, so, se = run("localize", p, "--levels", "0.5", "-q")
-    assert f"fuzzloc: warning: {p}: azimuth[0][1]: its cut at r = 0.5 lies beyond 2π (as 1 other angle" in se, se
+    assert f"fuzzloc: warning: {p}: azimuth[0][1]: its cut at r = 0.5 lies beyond two turns (4π) (as 1 other" in se, se
     assert "angles are in radians" in se and se.count("\n") == 1
     sc = fuzzloc.simulate(4, seed=1)
-    with pytest.warns(UserWarning, match="angles are in radians"):
+    with pytest.warns(fuzzloc.errors.AngleUnitWarning, match="angles are in radians"):
         sc2 = fuzzloc.load_scenario(p)
         fuzzloc.localize(sc2, levels=[0.5])
     import warnings
 
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # angles in [-2π, 2π]: nothing to say
+        warnings.simplefilter("error")  # angles within two turns (unwrapped bearings too): nothing to say
         fuzzloc.localize(sc, levels=[0.5])
+        unwrapped = fuzzloc.simulate(4, seed=1, measure=["bearing"])
+        for i, j in zip(*np.nonzero(unwrapped.bearing != None)):  # noqa: E711 (object array)
+            b = unwrapped.bearing[i, j]
+            if i != j:  # one more turn (within two): still no warning
+                unwrapped.bearing[i, j] = fuzzloc.gfn(b.params[0] + 2 * np.pi, *b.params[1:])
+        fuzzloc.localize(unwrapped, levels=[0.5])
 
 
 def test_a_bearings_only_group_says_why_it_is_unbounded(tmp_path):

@@ -689,6 +689,8 @@ def _exact_hull_binary(name, a, b, c, d):
 @example(ab=(TINY, 3 * TINY), cd=(-TINY, TINY))
 @example(ab=(0.0, 0.0), cd=(-1e300, 1e300))
 @example(ab=(-0.0, 1.0), cd=(-0.0, -0.0))
+# a sum in [2^-1021, 2^-1020), where the branch-free step skipped a double (found by this test)
+@example(ab=(5.263031660590257e-308, 5.263031660590257e-308), cd=(3.4652967125163667e-308, 3.465296712516367e-308))
 def test_arithmetic_tightness(name, ab, cd):
     """+ and -: the tightest doubles (TwoSum tells the side of the exact sum); * and /: at
     most two doubles (one outward step of Rump et al.) beyond them; a zero product exact."""

@@ -3,11 +3,13 @@
 import copy
 import json
 import pathlib
+import warnings
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import fuzzloc
+from fuzzloc.errors import AngleUnitWarning
 from fuzzloc.scenario import ScenarioError, load_scenario, parse_scenario
 
 EX = pathlib.Path(__file__).resolve().parents[1] / "examples"
@@ -98,7 +100,9 @@ def test_mutated_scenarios_are_rejected_cleanly_or_contracted(data):
     if cs is None:
         return
     try:
-        res = fuzzloc.contract(sc, constraints=cs, levels=(0.3, 0.7), max_sweeps=50)
+        with warnings.catch_warnings():  # a mutated angle far beyond two turns: warned about, then contracted
+            warnings.simplefilter("ignore", AngleUnitWarning)
+            res = fuzzloc.contract(sc, constraints=cs, levels=(0.3, 0.7), max_sweeps=50)
     except ScenarioError as exc:
         assert str(exc).startswith("fuzz.json")
         return

@@ -27,6 +27,9 @@ from fuzzloc.scenario import ScenarioError, Truth, parse_scenario
 from fuzzloc.solve import CONSTRAINTS
 from fuzzloc.truth import exact_measurements, truth_contained
 
+# The entries' peaks are written up to three turns away on purpose (``_entry``): radians, not degrees.
+pytestmark = pytest.mark.filterwarnings("ignore::fuzzloc.errors.AngleUnitWarning")
+
 GEOMETRIES = ("scaled", "offset", "collinear", "near", "coincident", "axis")
 GROUPS = 30  # dense groups per geometry
 KINDS = [("azimuth",), ("bearing",), ("distance",), ("azimuth", "distance"), ("bearing", "distance"),

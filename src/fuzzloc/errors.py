@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-__all__ = ["ScenarioError", "one_line"]
+__all__ = ["ScenarioError", "AngleUnitWarning", "one_line"]
+
+
+class AngleUnitWarning(UserWarning):
+    """Angles that look like degrees: cuts beyond two turns (4π) on both ends. fuzzloc reads every
+    angle in radians; a warning, not an error, since such a value is a valid (unwrapped) angle."""
 
 
 class ScenarioError(ValueError):

@@ -14,7 +14,7 @@ from .arguments import check_count, check_positive, check_robot, check_tolerance
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
 from .entries import check_edited
-from .errors import ScenarioError
+from .errors import AngleUnitWarning, ScenarioError
 from .fuzzy import FuzzyArray
 from .intervals import PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
@@ -205,17 +205,20 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
 
 
 def _warn_degrees(scenario, kinds, lo, hi, mask, pairs, level):
-    """Warn when an angle's cut at the top level lies beyond 2π on both ends: angles are in radians,
-    and an angle given in degrees (90 for a quarter turn) would be read, silently, as 90 radians."""
+    """Warn (:class:`~fuzzloc.errors.AngleUnitWarning`) when an angle's cut at the top level lies
+    beyond two turns on both ends: angles are in radians, and an angle given in degrees (90 for a
+    quarter turn) would be read, silently, as 90 radians. Unwrapped angles (a bearing ``atan2 -
+    heading`` spans ``(-2π, 2π)``) stay within two turns."""
     with np.errstate(invalid="ignore"):
-        beyond = mask & (np.minimum(np.abs(lo), np.abs(hi)) > 2 * math.pi) & (np.sign(lo) == np.sign(hi))
+        beyond = mask & (np.minimum(np.abs(lo), np.abs(hi)) > 4 * math.pi) & (np.sign(lo) == np.sign(hi))
     if beyond.any():
         k, e = divmod(int(np.flatnonzero(beyond)[0]), beyond.shape[1])
         i, j = int(pairs.ei[e]), int(pairs.ej[e])
         count = int(beyond.sum())
         others = f" (as {count - 1} other angle entries are)" if count > 1 else ""
-        warnings.warn(f"{scenario.source}: {kinds[k]}[{i}][{j}]: its cut at r = {level:g} lies beyond 2π{others}: "
-                      "angles are in radians; degrees would be taken for radians", stacklevel=4)
+        warnings.warn(f"{scenario.source}: {kinds[k]}[{i}][{j}]: its cut at r = {level:g} lies beyond two turns "
+                      f"(4π){others}: angles are in radians; degrees would be taken for radians", AngleUnitWarning,
+                      stacklevel=4)
 
 
 @dataclass

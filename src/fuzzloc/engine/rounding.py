@@ -83,6 +83,11 @@ def down_n(x, n):
     return -up_n(-x, n)
 
 
+#: below this magnitude (to 2^-1022) η is a quarter of an ulp or more, and :func:`down` may step
+#: two doubles; everywhere else (subnormals included) it steps exactly one
+_ONE_STEP_MIN = 2.0**-1020
+
+
 @njit(cache=True, error_model="numpy")
 def add_down(a, b):
     """The largest double ``<= a + b`` (exact): TwoSum's error tells the side of the exact sum."""
@@ -90,7 +95,8 @@ def add_down(a, b):
     bb = s - a
     err = (a - (s - bb)) + (b - bb)  # a + b - s exactly (Knuth), nan when an infinity is involved
     if err < 0.0 or (err != err and s == s):
-        return down(s)
+        # the predecessor of s: the branch-free step, exact but for |s| in [2^-1022, 2^-1020)
+        return down(s) if not abs(s) < _ONE_STEP_MIN else np.nextafter(s, -np.inf)
     return s
 
 
