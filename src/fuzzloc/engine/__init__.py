@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 
+from .. import jit_cache  # noqa: F401 (first: numba's cache stamped before any njit here)
 from ..contractors import DEFAULT_RTOL, FixpointInfo
 from ..intervals import IntervalArray
 from .nesting import settle, settle_run

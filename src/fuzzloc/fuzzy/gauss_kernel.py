@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from .. import jit_cache  # noqa: F401 (numba's cache stamped before the njit below)
 from numba.core import types
 from numba.extending import intrinsic
 

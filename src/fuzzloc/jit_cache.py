@@ -1,0 +1,68 @@
+"""numba's cache of fuzzloc's compiled code, made stale by a change to any compiled module.
+
+numba keys a function's cached machine code on the function's own source file, yet that
+code holds the functions it calls from other files, compiled into it: after an edit of
+``engine/rounding.py`` (a ``git pull``, a fix), the kernels of ``engine/kernels.py`` would
+load the old rounding from the cache, silently. So every function of fuzzloc is stamped with
+one hash of all the package's modules that compile code (those that mention ``njit``): a change
+to any of them compiles them all again. Installed once, before the first ``njit`` decorator of
+the package runs (``engine/__init__.py`` and ``fuzzy/gauss_kernel.py`` import this module first).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+from numba.core import caching
+
+__all__ = ["compiled_sources", "package_stamp", "install"]
+
+_ROOT = Path(__file__).resolve().parent
+
+
+def compiled_sources(root: Path = _ROOT) -> list:
+    """The package's modules that compile code with numba (their text mentions ``njit``), sorted."""
+    return sorted(p for p in root.rglob("*.py") if b"njit" in p.read_bytes())
+
+
+def package_stamp(files, root: Path = _ROOT) -> bytes:
+    """One SHA-256 of the files' names (relative to ``root``) and contents."""
+    h = hashlib.sha256()
+    for f in files:
+        h.update(os.path.relpath(f, root).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.digest()
+
+
+def _stamped(base, files: frozenset, stamp: bytes):
+    """numba's locator ``base`` (where the cache lives: in-tree, NUMBA_CACHE_DIR or user-wide), for
+    fuzzloc's files only, with the package's stamp in place of the file's own."""
+
+    class Locator(base):
+        def get_source_stamp(self):
+            return ("fuzzloc", stamp)
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if os.path.realpath(py_file) not in files:
+                return None  # not fuzzloc's: numba's own locators decide
+            return super().from_function(py_func, py_file)
+
+    Locator.__name__ = Locator.__qualname__ = f"Fuzzloc{base.__name__}"
+    return Locator
+
+
+def install() -> None:
+    """Put the stamped locators first in numba's list (once per process)."""
+    impl = caching.CompileResultCacheImpl
+    if any(c.__name__.startswith("Fuzzloc") for c in impl._locator_classes):
+        return
+    files = compiled_sources()
+    stamp = package_stamp(files)
+    names = frozenset(os.path.realpath(f) for f in files)
+    bases = [c for c in impl._locator_classes if issubclass(c, caching._SourceFileBackedLocatorMixin)]
+    impl._locator_classes = [_stamped(b, names, stamp) for b in bases] + list(impl._locator_classes)
+
+
+install()
