@@ -62,3 +62,16 @@ def test_an_edit_of_another_compiled_module_makes_the_cache_stale(tmp_path):
     assert run() == ["True", "True"]  # loaded
     (copy / "engine" / "arith.py").write_text((copy / "engine" / "arith.py").read_text() + "\n# an edit\n")
     assert run() == ["False", "True"]  # numba's own stamp would have said True: rounding.py is as it was
+
+
+def test_a_numba_without_those_internals_keeps_its_own_stamps(monkeypatch):
+    from numba.core import caching
+
+    monkeypatch.delattr(caching, "_SourceFileBackedLocatorMixin")
+    monkeypatch.setattr(caching.CompileResultCacheImpl, "_locator_classes",
+                        [c for c in caching.CompileResultCacheImpl._locator_classes if not c.__name__.startswith("Fuzzloc")])
+    import pytest
+
+    with pytest.warns(UserWarning, match="cannot stamp numba's cache"):
+        jit_cache.install()
+    assert not any(c.__name__.startswith("Fuzzloc") for c in caching.CompileResultCacheImpl._locator_classes)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import warnings
 from pathlib import Path
 
 from numba.core import caching
@@ -54,14 +55,21 @@ def _stamped(base, files: frozenset, stamp: bytes):
 
 
 def install() -> None:
-    """Put the stamped locators first in numba's list (once per process)."""
-    impl = caching.CompileResultCacheImpl
-    if any(c.__name__.startswith("Fuzzloc") for c in impl._locator_classes):
+    """Put the stamped locators first in numba's list (once per process). A numba whose cache
+    internals differ keeps its own stamps, with a warning: nothing else changes."""
+    try:
+        impl = caching.CompileResultCacheImpl
+        if any(c.__name__.startswith("Fuzzloc") for c in impl._locator_classes):
+            return
+        mixin = caching._SourceFileBackedLocatorMixin
+        bases = [c for c in impl._locator_classes if issubclass(c, mixin)]
+    except AttributeError as exc:  # numba's internals, not a public API
+        warnings.warn(f"fuzzloc cannot stamp numba's cache ({exc}): after an edit of one compiled module, "
+                      "clear the __pycache__ folders of fuzzloc (or NUMBA_CACHE_DIR)", stacklevel=2)
         return
     files = compiled_sources()
     stamp = package_stamp(files)
     names = frozenset(os.path.realpath(f) for f in files)
-    bases = [c for c in impl._locator_classes if issubclass(c, caching._SourceFileBackedLocatorMixin)]
     impl._locator_classes = [_stamped(b, names, stamp) for b in bases] + list(impl._locator_classes)
 
 
