@@ -274,3 +274,19 @@ def test_numbers_of_every_real_type_are_still_numbers():
     assert fuzzloc.tfn(np.int64(1), Fraction(2), np.float32(3)).cut(np.float32(0.5)).lo == 1.5
     x = fuzzloc.IntervalArray(np.arange(3), np.array([Fraction(7, 2)] * 3, dtype=object))
     assert x.lo.tolist() == [0.0, 1.0, 2.0] and x.hi.tolist() == [3.5] * 3
+
+
+def test_a_matrix_held_as_an_array_is_read_once_per_solve(monkeypatch):
+    """Each read of an edited array is a pass over its n² objects: the checks of edited entries once
+    read them again, and the solver read them several times more."""
+    from fuzzloc.entries import FuzzyEntries
+
+    sc = fuzzloc.simulate(6, seed=2, measure=["azimuth", "distance"])
+    sc.azimuth[0, 1] = sc.azimuth[0, 1]  # both held as arrays, as after an edit
+    sc.distance[0, 1] = sc.distance[0, 1]
+    reads = []
+    original = FuzzyEntries.from_dense.__func__
+    monkeypatch.setattr(FuzzyEntries, "from_dense", classmethod(lambda cls, *a, **k: reads.append(1) or original(cls, *a, **k)))
+    res = fuzzloc.localize(sc, levels=[0.5], outliers=1, max_variants=10**6)
+    assert res.status == ["ok"] and len(reads) == 2
+    assert sc.held_as_array("azimuth")  # the caller's scenario is left as it was

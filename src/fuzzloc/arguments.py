@@ -9,13 +9,20 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["is_integer", "check_index", "check_robot", "check_count", "check_positive", "check_tolerance",
+__all__ = ["is_integer", "not_numbers", "check_index", "check_robot", "check_count", "check_positive", "check_tolerance",
            "level_values"]
 
 
 def is_integer(x) -> bool:
     """Whether ``x`` is a Python or numpy integer (not a bool)."""
     return isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
+
+
+def not_numbers(a: np.ndarray) -> bool:
+    """Whether the array ``a`` holds strings or booleans, which numpy would convert to floats
+    (``"1"`` to 1.0, ``True`` to 1.0); an object array is looked at entry by entry."""
+    kind = a.dtype.kind
+    return kind in "bUSV" or (kind == "O" and any(isinstance(x, (str, bytes, bool, np.bool_)) for x in a.flat))
 
 
 def check_index(value, size: int, name: str) -> None:

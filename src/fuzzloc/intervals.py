@@ -27,6 +27,7 @@ import contextlib
 import numpy as np
 
 from . import _kernels
+from .arguments import not_numbers
 from ._kernels import PI_HI, PI_LO, TWO_PI_LO
 
 __all__ = [
@@ -120,8 +121,7 @@ def backend(name: str):
 def _f64(v):
     """``v`` as float64; strings and booleans are refused (numpy would read ``"1"`` as 1.0, ``True`` as 1.0)."""
     a = np.asarray(v)
-    if a.dtype.kind not in "fiu" and (a.dtype.kind in "bUSV" or (a.dtype.kind == "O" and any(
-            isinstance(x, (str, bytes, bool, np.bool_)) for x in a.flat))):
+    if a.dtype.kind not in "fiu" and not_numbers(a):
         text = repr(v)
         raise TypeError(f"interval bounds must be real numbers, got {text if len(text) <= 72 else text[:69] + '...'}")
     return a if a.dtype == np.float64 else a.astype(np.float64)

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import fuzzy
-from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries
+from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries, check_edited
 from .errors import ScenarioError, one_line
 from .names import ANGLE_KEYS, MATRIX_KEYS, MAX_ROBOTS, MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, sparse_pairs
@@ -160,6 +160,18 @@ class Scenario:
         """Whether matrix ``kind`` is held as its ``n x n`` array (built on access, to edit it): its
         entries may then be ones no file check has seen (:func:`fuzzloc.entries.check_edited`)."""
         return kind in self._dense
+
+    def snapshot(self) -> "Scenario":
+        """This scenario with each matrix held as an array read into its entries once, and those
+        checked as a file's would be (:func:`fuzzloc.entries.check_edited`); itself if none is. A
+        solver reads the entries several times: each read of an array is a pass over its n² objects."""
+        if not self._dense:
+            return self
+        entries = dict(self._entries)
+        for k in self._dense:
+            entries[k] = self.entries(k)
+            check_edited(k, entries[k], self.source)
+        return Scenario(self.n, self.name, truth=self.truth, source=self.source, meta=self.meta, entries=entries)
 
     def matrices(self) -> dict[str, np.ndarray]:
         """The matrices present, by name, as ``n x n`` object arrays (built: O(n^2))."""

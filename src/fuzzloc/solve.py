@@ -13,7 +13,6 @@ from . import outliers as relax
 from .arguments import check_count, check_positive, check_robot, check_tolerance, level_values
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
-from .entries import check_edited
 from .errors import AngleUnitWarning, ScenarioError
 from .fuzzy import FuzzyArray
 from .intervals import PI_LO, IntervalArray
@@ -143,15 +142,12 @@ def _check_names(constraints):
 
 
 def _check_measurements(scenario, constraints, levels):
-    """Reject measurements the constraints cannot contract at ``levels``, and entries edited in memory that
-    a file could not hold, naming the entry and the reason."""
+    """Reject measurements the constraints cannot contract at ``levels``, naming the entry and the reason
+    (entries edited in memory were checked by :meth:`Scenario.snapshot`)."""
     for name in constraints:
         for m in CONSTRAINTS[name][0]:
             if not scenario.has(m):
                 raise ScenarioError(scenario.source, m, f"constraint {name!r} needs the {m!r} matrix, which the scenario lacks")
-    for m in scenario.kinds:  # a matrix read from a file or simulated was checked when it was made
-        if scenario.held_as_array(m):
-            check_edited(m, scenario.entries(m), scenario.source)
     if levels[0] <= 0:
         for m in scenario.kinds:
             e = scenario.entries(m)
@@ -245,6 +241,7 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
              max_memory_mb=None, outliers=0, max_variants=5000, engine="compiled", threads=None) -> _Plan:
     """Check the request once, choose the stored pairs, refuse a run too large, and build the start:
     the measured cuts in pair form, the poses' domains, and the outlier variants."""
+    scenario = scenario.snapshot() if hasattr(scenario, "snapshot") else scenario  # arrays read once, checked
     constraints, levels, reference, pose_matrices = _checked_request(
         scenario, constraints, levels, poses, reference, pose_matrices, engine)
     check_count(outliers, "outliers")

@@ -7,6 +7,8 @@ import numbers
 
 import numpy as np
 
+from ..arguments import not_numbers
+
 # The package's own helpers (check_cut_levels, real, fmt, short) are not re-exported by fuzzloc.fuzzy.
 __all__ = ["FuzzyNumberError", "LevelError", "check_levels"]
 
@@ -51,9 +53,8 @@ def real(family: str, name: str, value, allow_inf: bool = False) -> float:
 def _real_array(levels, error, who: str) -> np.ndarray:
     """``levels`` as float64, or ``error`` naming ``who``: strings and booleans are not levels
     (numpy would read ``"0.5"`` as 0.5 and ``True`` as 1.0)."""
-    a = np.asarray(levels) if not isinstance(levels, np.ndarray) else levels
-    kind = a.dtype.kind
-    if kind in "bUSV" or (kind == "O" and any(isinstance(x, (str, bytes, bool, np.bool_)) for x in a.flat)):
+    a = np.asarray(levels)
+    if not_numbers(a):
         raise error(f"{who}: levels must be real numbers, got {short(levels)}")
     try:
         return np.asarray(a, dtype=np.float64)
