@@ -3,8 +3,9 @@
 Any order of contraction reaches the same greatest fixed point of the same relations: the
 compiled engine (queue propagation, in place) must keep the truth wherever the reference
 does, and be at least as tight, within 1e-9 of the total width, when both run to
-``rtol = 1e-9``. Dense and sparse groups, every constraint set, missing entries, with and
-without the pose relations.
+``rtol = 1e-9``, and no tighter than the reference by more than 1e-8 of it (the same fixed
+point). Dense and sparse groups, every constraint set, missing entries, with and without the
+pose relations (whose true poses are checked too).
 """
 
 import json
@@ -20,6 +21,7 @@ CONSTRAINT_SETS = GUARANTEE_SETS  # every constraint set the guarantee test cove
 SCENARIOS = 216  # 24 per constraint set: 16 dense, 4 dense with poses, 4 sparse with poses
 LEVELS = (0.1, 0.3, 0.5)  # the measurements hold the truth up to r = 0.5
 RTOL = 1e-9
+SAME_FIXED_POINT = 1e-8  # how much tighter than the reference the compiled engine may end
 
 
 def _scenario(seed, kind):
@@ -50,10 +52,18 @@ def _compare(sc, constraints, poses, label):
                                  pairs=getattr(res, "pairs", None))
         for m, ok in inside.items():
             assert ok.all(), f"{label}: the {name} engine lost the truth in {m} at levels {np.array(LEVELS)[~ok]}"
+        if poses:
+            kept = res.truth_kept()
+            assert kept.all(), f"{label}: the {name} engine lost the true poses at levels {np.array(LEVELS)[~kept]}"
     for group in ("matrices", "poses"):
         for k, f in getattr(ref, group).items():
             w_ref, w_new = _total_width(f.cuts), _total_width(getattr(new, group)[k].cuts)
             assert w_new <= w_ref * (1 + 1e-9) + 1e-12, f"{label}: {k} total width {w_new!r} > the reference's {w_ref!r}"
+            # Two-sided: the same fixed point, so not much tighter either (an engine far tighter
+            # than the other contracts by a relation the other lacks, or beyond its relations).
+            # The widest gap seen on these groups: 2.7e-10 of the width.
+            assert w_new >= w_ref * (1 - SAME_FIXED_POINT) - 1e-12, \
+                f"{label}: {k} total width {w_new!r} < the reference's {w_ref!r} by over {SAME_FIXED_POINT} of it"
     return sum(_total_width(f.cuts) for f in new.matrices.values()) < sum(_total_width(f.cuts) for f in new.initial.values())
 
 

@@ -107,3 +107,29 @@ def test_result_json_roundtrip_with_poses(tmp_path):
     back = fuzzloc.Result.from_dict(json.loads(json.dumps(d)))
     assert np.array_equal(back.poses["heading"].cuts.lo, res.poses["heading"].cuts.lo)
     assert np.array_equal(back.matrices["distance"].cuts.hi, res.matrices["distance"].cuts.hi)
+
+
+def test_direction_cone_narrows_an_arc_across_the_cut():
+    """The reference engine's direction relation, as the compiled one's: a box across atan2's cut
+    (dx < 0, dy of both signs) narrows an arc around ±π as its mirror box narrows the arc around 0,
+    and keeps the direction of every point of the box (exact: the box's corners and samples)."""
+    from fuzzloc.poses import _cone
+
+    dx, dy = I.interval([-10.0], [-9.0]), I.interval([-0.1], [0.1])  # one pair
+    spread = np.arctan(0.1 / 9.0)
+    rnd = np.random.default_rng(5)
+    xs = np.concatenate([rnd.uniform(-10, -9, 200), [-10, -10, -9, -9]])
+    ys = np.concatenate([rnd.uniform(-0.1, 0.1, 200), [-0.1, 0.1, -0.1, 0.1]])
+    # Arcs up to 4π and beyond (an arc beyond three turns is kept whole).
+    for lo, hi in ((-3.3, -2.9), (2.9, 3.5), (-3.3 + 2 * np.pi, -2.9 + 2 * np.pi), (-0.2 - np.pi, 0.3 + np.pi), (-9.0, 9.3), (-20.0, 3.0)):
+        _, _, out = _cone(dx, dy, I.interval([lo], [hi]), east_first=False, origin=np.array([False]))
+        if hi - lo < np.pi:  # an arc holding one representative of the box's directions: narrowed to it
+            centre = np.pi * np.round((lo + hi) / 2 / np.pi)
+            assert centre - spread - 1e-9 <= out.lo and out.hi <= centre + spread + 1e-9, (lo, hi, out)
+        for turns in range(-2, 3):  # every representative of every point's direction within the arc stays
+            a = np.arctan2(ys, xs) + 2 * np.pi * turns
+            a = a[(lo <= a) & (a <= hi)]
+            assert ((out.lo <= a) & (a <= out.hi)).all(), (lo, hi, out, turns)
+    # The mirror box, around 0, narrows alike.
+    _, _, out = _cone(-dx, dy, I.interval([-0.2], [0.3]), east_first=False, origin=np.array([False]))
+    assert -spread - 1e-9 <= out.lo and out.hi <= spread + 1e-9, out

@@ -197,6 +197,9 @@ class PoseContractor(MatrixContractor):
         return f"PoseContractor({', '.join(v for v in self.variables if v not in POSE_KEYS)})"
 
 
+_THREE_TURNS = 9.42  # just below 3π: an arc within it meets at most three turns
+
+
 def _cone(dx, dy, angle, east_first, origin):
     """Contract ``angle ~ atan2(dx, dy)`` (azimuth) or ``angle ~ atan2(dy, dx)`` (CCW angle); where
     ``origin`` (the pair's distance may be 0) and the box is the point ``(0, 0)`` itself (the two
@@ -205,7 +208,9 @@ def _cone(dx, dy, angle, east_first, origin):
 
     ``bwd_atan2`` reads its angle within ``[-π, π]``: the arc is moved to the branch whose
     midpoint is nearest 0, cut into the three turns it may overlap, and the results are
-    joined and moved back. An arc of width >= 2π constrains nothing.
+    joined and moved back. An arc of width >= 2π constrains nothing; one the move leaves
+    reaching beyond ``±3π`` (wider than about 4π: more turns than three) keeps the box and
+    the angle as they are.
     """
     zero = origin & (dx.lo == 0) & (dx.hi == 0) & (dy.lo == 0) & (dy.hi == 0)
     first, second = (dx, dy) if east_first else (dy, dx)  # atan2(first, second)
@@ -224,9 +229,14 @@ def _cone(dx, dy, angle, east_first, origin):
         z = z[part]
         f2, s2 = bwd_atan2(z, first[part], second[part])
         f_out[part], s_out[part] = I.hull(f_out[part], f2), I.hull(s_out[part], s2)
-        fwd = I.intersect(z, I.atan2(f2, s2))
+        fwd = _directions_in(z, f2, s2)
         ang_out[part] = I.hull(ang_out[part], fwd + turns * I.TWO_PI if turns else fwd)
     ang_out = I.intersect(angle, ang_out + shift)
+    beyond = (near.lo < -_THREE_TURNS) | (near.hi > _THREE_TURNS)
+    if beyond.any():
+        keep = lambda x, old: IntervalArray.wrap(np.where(beyond, old.lo, x.lo), np.where(beyond, old.hi, x.hi),  # noqa: E731
+                                                 check=False)
+        f_out, s_out, ang_out = keep(f_out, first), keep(s_out, second), keep(ang_out, angle.broadcast_to(shape))
     if zero.any():  # the robots pinned together: (0, 0) kept, and every angle with it
         f_out, s_out = _with_zero(f_out, zero), _with_zero(s_out, zero)
         a = angle.broadcast_to(ang_out.shape)
@@ -234,6 +244,23 @@ def _cone(dx, dy, angle, east_first, origin):
     if east_first:
         return f_out, s_out, ang_out
     return s_out, f_out, ang_out
+
+
+def _directions_in(z, first, second):
+    """The hull of ``{α in Z : α ≡ atan2(first, second) mod 2π}`` over the box (``Z`` within ``[-π, π]``).
+
+    A box across the cut of atan2 (``second < 0``, ``first`` of both signs) has every angle of
+    ``[-π, π]`` as its hull, which would not narrow ``Z``: its directions are then read from the
+    opposite box, ``atan2(f, s) ≡ atan2(-f, -s) + π``, whose directions lie around 0 (as the
+    compiled engine's ``reverse._direction_in``).
+    """
+    g = I.atan2(first, second)
+    direct = I.intersect(z, g)
+    across = (g.lo == -PI_HI) & (g.hi == PI_HI)
+    if not across.any():
+        return direct
+    via = same_angle(z, I.atan2(-first, -second) + I.PI)
+    return IntervalArray.wrap(np.where(across, via.lo, direct.lo), np.where(across, via.hi, direct.hi), check=False)
 
 
 def _with_zero(x, where):
