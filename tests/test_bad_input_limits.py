@@ -163,9 +163,9 @@ def test_levels_are_a_sequence_of_numbers_for_every_solver(levels):
 @pytest.mark.parametrize("kw, needle", [
     (dict(rtol=float("nan")), "rtol must be a finite number >= 0"),  # once: one sweep, called converged
     (dict(rtol=-1.0), "rtol must be"),
-    (dict(max_sweeps=0), "max_sweeps must be an integer >= 1"),  # once: inconsistent levels reported ok
+    (dict(max_sweeps=0), "max_sweeps must be an integer from 1 to"),  # once: inconsistent levels reported ok
     (dict(max_sweeps=1.5), "max_sweeps must be"),
-    (dict(threads=0), "threads must be an integer >= 1 or None"),
+    (dict(threads=0), "threads must be an integer from 1 to 2147483647 or None"),
     (dict(max_robots=float("nan")), "max_robots must be"),  # once: no limit at all
     (dict(max_variants=float("nan")), "max_variants must be"),
     (dict(constraints=()), "no constraint given"),

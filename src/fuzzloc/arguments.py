@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["is_integer", "not_numbers", "check_index", "check_robot", "check_count", "check_positive", "check_tolerance",
-           "level_values"]
+           "check_flag", "check_indices", "level_values"]
 
 
 def is_integer(x) -> bool:
@@ -32,23 +32,49 @@ def check_index(value, size: int, name: str) -> None:
         raise ValueError(f"{name} {value!r} is not in 0..{size - 1}")
 
 
+def check_indices(values, size: int, name: str) -> list:
+    """``values`` (one index or a sequence of them) as a list of indices ``0..size-1``; raise
+    ``ValueError`` for any other (a negative index, a float level such as ``0.5``, a bool)."""
+    seq = [values] if is_integer(values) else values
+    try:
+        out = list(seq)
+    except TypeError:
+        raise ValueError(f"{name} must be indices in 0..{size - 1}, got {values!r}") from None
+    for v in out:
+        check_index(v, size, name)
+    return [int(v) for v in out]
+
+
 def check_robot(reference, n: int) -> None:
     """Raise ``ValueError`` unless ``reference`` is a robot index ``0..n-1``."""
     check_index(reference, n, "reference robot")
 
 
-def check_count(value, name: str, note: str = "") -> None:
-    """Raise ``ValueError`` unless ``value`` is an integer ``>= 0`` (``note``: what else it may be)."""
-    if not is_integer(value) or value < 0:
-        raise ValueError(f"{name} must be an integer >= 0{note}, got {value!r}")
+#: the largest count taken (the compiled engine holds counts in machine integers)
+COUNT_MAX = 2**31 - 1
+
+
+def check_count(value, name: str, note: str = "", most: int | None = COUNT_MAX) -> None:
+    """Raise ``ValueError`` unless ``value`` is an integer ``0..most`` (``most=None``: any ``>= 0``;
+    ``note``: what else it may be)."""
+    if not is_integer(value) or value < 0 or (most is not None and value > most):
+        bound = ">= 0" if most is None else f"from 0 to {most}"
+        raise ValueError(f"{name} must be an integer {bound}{note}, got {value!r}")
 
 
 def check_positive(value, name: str, allow_none: bool = False) -> None:
-    """Raise ``ValueError`` unless ``value`` is an integer ``>= 1`` (or ``None`` if ``allow_none``)."""
+    """Raise ``ValueError`` unless ``value`` is an integer ``1..COUNT_MAX`` (or ``None`` if ``allow_none``)."""
     if value is None and allow_none:
         return
-    if not is_integer(value) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1{' or None' if allow_none else ''}, got {value!r}")
+    if not is_integer(value) or not 1 <= value <= COUNT_MAX:
+        raise ValueError(f"{name} must be an integer from 1 to {COUNT_MAX}{' or None' if allow_none else ''}, got {value!r}")
+
+
+def check_flag(value, name: str) -> None:
+    """Raise ``ValueError`` unless ``value`` is ``True`` or ``False`` (a string such as ``"no"`` is
+    truthy to Python: it would switch the option on)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
 
 
 def check_tolerance(value, name: str) -> None:

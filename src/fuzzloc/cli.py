@@ -167,22 +167,29 @@ def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
     kept = res.truth_kept() if res.poses else None
     if res.reference is not None:
         click.echo(f"  frame: {res.frame}, reference robot {res.reference}{'' if reference_given else ' (the best connected)'}")
+        if kept is None and sc.truth is not None:
+            click.echo(f"  truth not checked: the frame turns with robot {res.reference}'s heading, which the truth does not give")
     for l, (r, st) in enumerate(zip(res.levels, res.status)):
         line = f"  r = {r:g}: {st}"
         if st == STATUS_OK and res.poses:
             X, Y = res.poses["x"].cuts, res.poses["y"].cuts
-            w = (X.hi[l] - X.lo[l]) + (Y.hi[l] - Y.lo[l])
-            others = np.arange(len(w)) != (res.reference if res.reference is not None else -1)  # the reference's box is a point
-            fin = np.isfinite(w) & others
-            if fin.any():
-                line += f", mean position box half-perimeter {np.mean(w[fin]):.4g} over {_count(int(fin.sum()), 'other robot')}"
-            if (~np.isfinite(w)).any():
-                line += f", {int((~np.isfinite(w)).sum())} robot(s) unbounded"
+            bounded = np.isfinite(X.lo[l]) & np.isfinite(X.hi[l]) & np.isfinite(Y.lo[l]) & np.isfinite(Y.hi[l])
+            with np.errstate(over="ignore"):  # bounds near the largest double: their width is no double
+                w = (X.hi[l] - X.lo[l]) + (Y.hi[l] - Y.lo[l])
+                others = np.arange(len(w)) != (res.reference if res.reference is not None else -1)  # the reference's box is a point
+                fin = bounded & others
+                if fin.any():
+                    line += f", mean position box half-perimeter {np.mean(w[fin]):.4g} over {_count(int(fin.sum()), 'other robot')}"
+            if (~bounded).any():
+                line += f", {int((~bounded).sum())} robot(s) unbounded"
                 if not fin.any() and "distance" not in res.matrices:
                     line += " (no distance measured: angles alone fix no scale)"
         if kept is not None:
             lost = res.robots_outside(l) if not kept[l] and st == STATUS_OK else ()
-            line += ", truth inside" if kept[l] else (f", TRUTH LOST (robots {', '.join(map(str, lost))})" if len(lost) else "")
+            if kept[l]:
+                line += ", truth inside"
+            elif st == STATUS_OK:  # an empty level says so already
+                line += f", TRUTH LOST (robots {', '.join(map(str, lost))})" if len(lost) else ", TRUTH LOST (a heading)"
         click.echo(line)
     if res.any_empty:
         c = res.consistency
@@ -213,6 +220,8 @@ def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
         _fail(f"{scenario}: {exc}")
     except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
+    except MemoryError:  # the limits lifted (--max-robots, --max-memory inf) on a group too large
+        _fail(f"{scenario}: out of memory (the group is too large for this machine; --max-memory bounds it ahead)")
     finally:
         progress.close()
     return sc, res

@@ -21,7 +21,7 @@ from .errors import ScenarioError
 from .fuzzy.levels import short
 from .intervals import IntervalArray
 
-__all__ = ["FuzzyEntries", "family_cuts", "check_edited", "CRISP", "TFN", "GFN", "TRAP", "INTERVAL", "OTHER", "FAMILIES"]
+__all__ = ["FuzzyEntries", "family_cuts", "check_edited", "check_given", "bad_parameters", "CRISP", "TFN", "GFN", "TRAP", "INTERVAL", "OTHER", "FAMILIES"]
 
 CRISP, TFN, GFN, TRAP, INTERVAL, OTHER = range(6)
 #: family code -> (class, number of parameters); OTHER entries are objects
@@ -306,3 +306,42 @@ def check_edited(kind, e, source):
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         raise ScenarioError(source, f"{kind}[{e.i[k]}][{e.j[k]}]", reason)
+
+
+def bad_parameters(family, p):
+    """Which rows of the parameters ``p`` ``(M, 4)`` the constructor of their ``family`` code would
+    refuse: parameters not finite or not ordered (an interval may be unbounded), a negative spread."""
+    with np.errstate(invalid="ignore"):
+        finite = np.isfinite(p)
+        bad = (family == CRISP) & ~finite[:, 0]
+        bad |= (family == TFN) & ~(finite[:, :3].all(axis=1) & (p[:, 0] <= p[:, 1]) & (p[:, 1] <= p[:, 2]))
+        bad |= (family == GFN) & ~(finite[:, :3].all(axis=1) & (p[:, 1] >= 0) & (p[:, 2] >= 0))
+        bad |= (family == TRAP) & ~(finite.all(axis=1) & (p[:, 0] <= p[:, 1]) & (p[:, 1] <= p[:, 2]) & (p[:, 2] <= p[:, 3]))
+        bad |= (family == INTERVAL) & ~((p[:, 0] <= p[:, 1]) & (p[:, 0] < np.inf) & (p[:, 1] > -np.inf))
+    return bad
+
+
+def check_given(kind, e, n, source):
+    """Raise the ``ScenarioError`` a file would give for entries ``e`` handed to a scenario of ``n``
+    robots in memory: entries of another group size or outside ``0..n-1`` (they would land on
+    another pair), unknown family codes, parameters their family refuses, fuzzy sets that are not
+    ones, and what :func:`check_edited` checks."""
+    if not isinstance(e, FuzzyEntries):
+        raise ScenarioError(source, kind, f"must be a FuzzyEntries, got {type(e).__name__}")
+    if e.n != n:
+        raise ScenarioError(source, kind, f"entries of a group of {e.n} robots, not {n}")
+    out = (e.i < 0) | (e.i >= n) | (e.j < 0) | (e.j >= n)
+    if out.any():
+        k = int(np.flatnonzero(out)[0])
+        raise ScenarioError(source, f"{kind}[{e.i[k]}][{e.j[k]}]", f"outside 0..{n - 1}")
+    unknown = ~np.isin(e.family, list(FAMILIES) + [OTHER])
+    unknown |= (e.family == OTHER) & ~np.isin(np.arange(len(e.i)), list(e.others))
+    bad = bad_parameters(e.family, e.params)
+    for k, v in e.others.items():
+        unknown[k] |= not isinstance(v, fuzzy.FuzzySet) or e.family[k] != OTHER
+    for what, rows in (("is not a fuzzy number of a known family", unknown), ("has parameters its family refuses "
+                       "(not finite, not ordered, or a negative spread)", bad)):
+        if rows.any():
+            k = int(np.flatnonzero(rows)[0])
+            raise ScenarioError(source, f"{kind}[{e.i[k]}][{e.j[k]}]", what)
+    check_edited(kind, e, source)

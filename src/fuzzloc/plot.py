@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arguments import check_indices
 from .names import POSE_KEYS
 from .poses import gauge_robots
 from .regions import pavings
@@ -185,8 +186,11 @@ def localization_frame(result, levels=None, title=None, heading_radius=None) -> 
     import matplotlib
     from matplotlib import cm, colors
 
+    if not result.poses:
+        raise ValueError("localization_figure: the result has no poses (make it with fuzzloc.localize)")
     if levels is None:
         levels = np.flatnonzero(result.ok_levels).tolist()
+    levels = check_indices(levels, len(result.levels), "level index")
     norm = colors.Normalize(vmin=0.0, vmax=1.0)
     cmap = matplotlib.colormaps["viridis"]
     # A fixed layout: matplotlib's constrained layout measures every tick label and text
@@ -289,7 +293,13 @@ def _extent(X, Y, levels, truth):
     if truth is not None:
         lo_x, hi_x = min(lo_x, truth["x"].min()), max(hi_x, truth["x"].max())
         lo_y, hi_y = min(lo_y, truth["y"].min()), max(hi_y, truth["y"].max())
-    return lo_x, hi_x, lo_y, hi_y
+    # Limits, their span and pad stay doubles (matplotlib refuses infinite ones): beyond
+    # ±DRAWN_MAX a box is drawn cut at the axes' edge.
+    return tuple(float(np.clip(v, -DRAWN_MAX, DRAWN_MAX)) for v in (lo_x, hi_x, lo_y, hi_y))
+
+
+#: the largest coordinate an axis limit reaches
+DRAWN_MAX = 1e100
 
 
 #: the heading wedges above the regions (collections, zorder 1; added after the wedges) and
@@ -316,7 +326,8 @@ def _frame_labels(ax, result, n):
     if result.frame == "world":
         frame = "east"
     elif result.frame == "distances":
-        frame = f"towards R{gauge_robots(n, result.reference)[0] + 1}"
+        towards = gauge_robots(n, result.reference)[0]
+        frame = "any direction" if towards is None else f"towards R{towards + 1}"  # one robot: no axis to fix
     else:
         frame = f"along R{result.reference + 1}'s heading"
     ax.set_xlabel(f"x ({frame}), relative to R{result.reference + 1}")

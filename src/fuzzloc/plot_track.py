@@ -10,6 +10,7 @@ import re
 
 import numpy as np
 
+from .arguments import check_indices
 from .plot import _figure
 
 __all__ = ["track_figure", "track_animation"]
@@ -28,8 +29,10 @@ def _selection(result, levels, robots):
     status = np.asarray(result.status, bool)
     if levels is None:
         levels = [l for l in range(L) if status[l].any()] or list(range(L))
-    levels = sorted((int(l) for l in levels), key=lambda l: result.levels[l])
-    robots = np.arange(n) if robots is None else np.asarray(robots, dtype=int)
+    levels = sorted(check_indices(levels, L, "level index"), key=lambda l: result.levels[l])
+    if not levels:
+        raise ValueError("levels: no level index to draw")
+    robots = np.arange(n) if robots is None else np.asarray(check_indices(robots, n, "robot"), dtype=int)
     return levels, robots, levels[0]
 
 

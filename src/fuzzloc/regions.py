@@ -44,6 +44,7 @@ import numpy as np
 
 from . import intervals as I
 from .angles import same_angle
+from .arguments import check_indices
 from .contractors import bounds_moved
 from .intervals import IntervalArray
 from .names import MEASUREMENT_KEYS, POSE_KEYS
@@ -389,8 +390,10 @@ def _split(xlo, xhi, ylo, yhi):
     """Bisect boxes along their wider side into two closed halves (sharing the cut line); a
     box of zero width there (a point, a segment) stays whole. Returns the new bounds and,
     for each new box, the index of the box it came from."""
-    wide_x = (xhi - xlo) >= (yhi - ylo)
-    mx, my = 0.5 * (xlo + xhi), 0.5 * (ylo + yhi)
+    # In halves: sums and widths of bounds near the largest double would overflow (any cut
+    # strictly inside the box is a valid bisection).
+    wide_x = (0.5 * xhi - 0.5 * xlo) >= (0.5 * yhi - 0.5 * ylo)
+    mx, my = 0.5 * xlo + 0.5 * xhi, 0.5 * ylo + 0.5 * yhi
     split = np.where(wide_x, (xlo < mx) & (mx < xhi), (ylo < my) & (my < yhi))
     s = np.flatnonzero(split)
     first_x, first_y = np.where(split & wide_x, mx, xhi), np.where(split & ~wide_x, my, yhi)
@@ -472,8 +475,8 @@ def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 
     """
     X, Y = result.poses["x"].cuts, result.poses["y"].cuts
     L, n = X.shape
-    robots = np.arange(n) if robots is None else np.atleast_1d(np.asarray(robots, dtype=np.intp))
-    levels = np.arange(L) if levels is None else np.atleast_1d(np.asarray(levels, dtype=np.intp))
+    robots = np.arange(n) if robots is None else np.asarray(check_indices(robots, n, "robot"), dtype=np.intp)
+    levels = np.arange(L) if levels is None else np.asarray(check_indices(levels, L, "level index"), dtype=np.intp)
     gl, gr = (g.ravel() for g in np.meshgrid(levels, robots, indexing="ij"))
     b = X.lo[gl, gr], X.hi[gl, gr], Y.lo[gl, gr], Y.hi[gl, gr]
     pave = result.ok_levels[gl] & np.isfinite(b[0]) & np.isfinite(b[1]) & np.isfinite(b[2]) & np.isfinite(b[3])

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .angles import in_arc
-from .arguments import check_index
+from .arguments import check_index, not_numbers
 from .contractors import empty_out_levels
 from .fuzzy import FuzzyArray
 from .intervals import IntervalArray
@@ -119,9 +119,10 @@ class Result:
                        initial={k: self.dense(k, initial=True) for k in self.initial}, pairs=None)
 
     def truth_in_frame(self):
-        """The true poses in the result's relative frame (``None`` without a truth)."""
+        """The true poses in the result's relative frame (``None`` without a truth, or in the frame of
+        the reference robot's heading when the truth has no headings: its rotation is then unknown)."""
         t = self.truth
-        if t is None or self.reference is None:
+        if t is None or self.reference is None or (self.frame not in ("world", "distances") and t.heading is None):
             return None
         r = self.reference
         dx, dy = np.asarray(t.x) - t.x[r], np.asarray(t.y) - t.y[r]
@@ -174,7 +175,9 @@ class Result:
         a few ulps of the distance to the reference. Without it a box contracted exactly onto
         the truth (crisp distances of collinear robots: ``y = [0, 0]``) read as lost.
         """
-        return 16.0 * np.finfo(float).eps * np.hypot(t["x"], t["y"])
+        e = 16.0 * np.finfo(float).eps * np.hypot(t["x"], t["y"])
+        # An offset that overflowed (a truth edited in memory) is no slack: it reads as outside.
+        return np.where(np.isfinite(e), e, 0.0)
 
     def robots_outside(self, level: int) -> np.ndarray:
         """The robots whose true position is outside its box at level index ``level``."""
@@ -198,6 +201,10 @@ class Result:
         """
         if "x" not in self.poses:
             raise ValueError("this result has no poses: use fuzzloc.localize")
+        check_index(robot, self.poses["x"].cuts.shape[1], "robot")
+        for name, v in (("x", x), ("y", y)):
+            if not_numbers(np.asarray(v)):
+                raise ValueError(f"membership: {name} must be numbers, got {v!r}")
         if refine:
             return np.minimum(point_membership(self, robot, x, y), self.membership(robot, x, y, refine=False))
         X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]

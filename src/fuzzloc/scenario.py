@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import fuzzy
-from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries, check_edited
+from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries, bad_parameters, check_edited, check_given
 from .errors import ScenarioError, one_line
 from .names import ANGLE_KEYS, MATRIX_KEYS, MAX_ROBOTS, MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, sparse_pairs
@@ -124,6 +124,7 @@ class Scenario:
         for k, e in (entries or {}).items():
             if k not in MATRIX_KEYS:
                 raise ValueError(f"unknown matrix {k!r} (known: {', '.join(MATRIX_KEYS)})")
+            check_given(k, e, n, source)
             self._entries[k] = e
         for k, v in zip(MATRIX_KEYS, (azimuth, distance, bearing, matrix)):
             if v is not None:
@@ -220,13 +221,19 @@ def read_json(path, what: str = "a scenario file", error=None):
     try:
         # NaN / Infinity (not JSON, but common) are read as floats, so that the validation
         # can reject them naming their entry.
-        return json.loads(text, object_pairs_hook=_object_once), source
+        return json.loads(text, object_pairs_hook=_object_once, parse_int=_json_int), source
     except _DuplicateKey as exc:
         raise error(source, exc.key, "given twice in one object (JSON would keep the last silently)") from None
     except json.JSONDecodeError as exc:
         raise error(source, None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
     except RecursionError:
         raise error(source, None, "not valid JSON (nested too deeply)") from None
+
+
+def _json_int(digits: str):
+    """An integer literal: a Python int, or beyond the digits Python converts (4300) a float
+    (then inf), which the validation refuses naming its entry instead of failing in the parser."""
+    return int(digits) if len(digits) <= 4000 else float(digits)
 
 
 class _DuplicateKey(Exception):
@@ -271,6 +278,18 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         sc.truth = _parse_truth(data["truth"], n, source)
     sc.meta = {k: data[k] for k in ("source", "description", "meta") if k in data}
     return sc
+
+
+def _show(v, limit=60) -> str:
+    """A value as its JSON, shortened (its repr if it is not JSON: a dict built in Python; its kind if
+    it is nested too deeply to write)."""
+    try:
+        text = json.dumps(v)
+    except (TypeError, ValueError):
+        text = repr(v)
+    except RecursionError:
+        text = f"{_kind(v)} nested too deeply to show"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _kind(v) -> str:
@@ -411,13 +430,7 @@ class _Collector:
         objects = {len(origin) - len(others) + k: v for k, (_, v) in enumerate(others)}
         # What the families' constructors check (finite parameters, ordered; an interval may
         # be unbounded), and an entry failing it parsed on its own for the message.
-        with np.errstate(invalid="ignore"):
-            finite = np.isfinite(p)
-            bad = (fam == CRISP) & ~finite[:, 0]
-            bad |= (fam == TFN) & ~(finite[:, :3].all(axis=1) & (p[:, 0] <= p[:, 1]) & (p[:, 1] <= p[:, 2]))
-            bad |= (fam == GFN) & ~(finite[:, :3].all(axis=1) & (p[:, 1] >= 0) & (p[:, 2] >= 0))
-            bad |= (fam == TRAP) & ~(finite.all(axis=1) & (p[:, 0] <= p[:, 1]) & (p[:, 1] <= p[:, 2]) & (p[:, 2] <= p[:, 3]))
-            bad |= (fam == INTERVAL) & ~((p[:, 0] <= p[:, 1]) & (p[:, 0] < np.inf) & (p[:, 1] > -np.inf))
+        bad = bad_parameters(fam, p)
         self._fail_first(origin[bad], lambda o, value, where: parse_entry(value, where, self.source))
         i, j = self.ij(origin)
         if diagonal == "zero" and len(origin):
@@ -512,7 +525,7 @@ def _bad_ends(item, o, n, source):
     for end in ("from", "to"):
         v = item.get(end)
         if type(v) is not int or not 0 <= v < n:
-            what = "is required" if v is None else f"must be a robot index in 0..{n - 1}, got {json.dumps(v)}"
+            what = "is required" if v is None else f"must be a robot index in 0..{n - 1}, got {_show(v)}"
             raise ScenarioError(source, f"measurements[{o}].{end}", what)
     raise ScenarioError(source, f"measurements[{o}]", f"from and to are both {item['from']}: a robot does not measure itself")
 
@@ -537,7 +550,7 @@ def parse_entry(value, where: str, source: str):
         if arity is None:
             raise ScenarioError(source, where, f"unknown fuzzy number {family!r} (known: tfn, gfn, trap, interval, cuts)")
         if not isinstance(params, list) or len(params) != arity:
-            raise ScenarioError(source, where, f"{family} needs a list of {arity} numbers, got {json.dumps(params)}")
+            raise ScenarioError(source, where, f"{family} needs a list of {arity} numbers, got {_show(params)}")
         if family == "interval":  # null: an unbounded endpoint
             nums = [_number(p, where, source, allow_inf=True, unbounded=end) for p, end in zip(params, (-math.inf, math.inf))]
         else:
@@ -554,7 +567,7 @@ def _number(p, where, source, allow_inf=False, unbounded=None):
     if p is None and unbounded is not None:
         return unbounded
     if isinstance(p, bool) or not isinstance(p, (int, float)):
-        raise ScenarioError(source, where, f"expected a number, got {json.dumps(p)}")
+        raise ScenarioError(source, where, f"expected a number, got {_show(p)}")
     if allow_inf and p in (math.inf, -math.inf):
         return float(p)
     return _finite(p, where, source)
@@ -636,7 +649,21 @@ def _parse_truth(t, n, source):
         if not isinstance(v, list) or len(v) != n:
             raise ScenarioError(source, f"truth.{k}", f"must be a list of n = {n} numbers")
         vals[k] = np.array([_finite(_number(p, f"truth.{k}[{i}]", source), f"truth.{k}[{i}]", source) for i, p in enumerate(v)])
+        if k != "heading":
+            _check_truth_span(vals[k], f"truth.{k}", source)
     return Truth(vals["x"], vals["y"], vals.get("heading"))
+
+
+def _check_truth_span(v, entry, source, error=ScenarioError):
+    """Refuse true coordinates ``v`` whose differences overflow: the truth is checked in a robot's
+    frame, from the offsets between robots, which would then be infinite (and read as anywhere)."""
+    v = np.asarray(v, float)
+    if v.size:
+        with np.errstate(over="ignore", invalid="ignore"):
+            span = float(np.max(v)) - float(np.min(v))
+        if not math.isfinite(span):
+            raise error(source, entry, f"spans {float(np.min(v)):g} to {float(np.max(v)):g}: the offsets between "
+                                       "robots overflow a double")
 
 
 # ---------------------------------------------------------------- writing

@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 from .angles import wrap_once as _wrap_once
+from .arguments import check_flag
 from .entries import GFN, TFN, FuzzyEntries
 from .names import MEASUREMENT_KEYS
 from .scenario import MATRIX_KEYS, Scenario, Truth
@@ -455,6 +456,7 @@ def simulate(
         On an invalid argument.
     """
     n = _check_n(n)
+    check_flag(noise, "noise")
     measure = tuple(measure)
     unknown = [m for m in measure if m not in MEASUREMENTS]
     if unknown or len(set(measure)) != len(measure):

@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from .arguments import check_flag
 from .entries import CRISP, GFN, TFN
 from .io.motion import Motion, MotionTruth, build_motion, sequence
 from .scenario import Truth
@@ -201,6 +202,8 @@ def _check(p):
         lo, hi = p[name]
         if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
             raise ValueError(f"{name} must be (low, high) with low <= high, got {p[name]!r}")
+    for name in ("noise", "async_odometry"):
+        check_flag(p[name], name)
     for name in ("silent", "drop"):
         if not 0.0 <= p[name] <= 1.0:
             raise ValueError(f"{name} must be in [0, 1], got {p[name]!r}")

@@ -10,7 +10,7 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
-from .arguments import check_count, check_positive, check_robot, check_tolerance, level_values
+from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
 from .errors import AngleUnitWarning, ScenarioError
@@ -452,8 +452,7 @@ def contract(
     """
     check_tolerance(rtol, "rtol")
     check_positive(max_sweeps, "max_sweeps")
-    if not isinstance(poses, (bool, np.bool_)):
-        raise ValueError(f"poses must be True or False, got {poses!r}")
+    check_flag(poses, "poses")
     if not poses and (reference is not None or pose_matrices is not None):  # else silently unused
         raise ValueError(f"{'reference' if reference is not None else 'pose_matrices'}: only with the poses "
                          "(fuzzloc.localize, or poses=True)")

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .angles import same_angle
-from .arguments import check_count, check_positive, check_robot, check_tolerance, level_values
+from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
@@ -233,7 +233,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     check_positive(passes, "passes")
     check_positive(threads, "threads", allow_none=True)
     n, L = motion.n, len(lv)
-    dt = float(dt if dt is not None else motion.meta.get("dt", DEFAULT_DT))
+    dt = _checked_options(motion, dt, shave, restart)
     times = step_times(motion, dt)
     S = len(times)
     world, north = _frame(motion, lv)
@@ -273,7 +273,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
                                               node_step, shaving, span_nodes)
     problem = _assemble(lay.names, lay.offsets, blocks)
     if window is not None:
-        check_count(window, "window", " (or None for the whole run)")
+        check_count(window, "window", " (or None for the whole run)", most=None)  # beyond the run: the run
     win = -1 if window is None else min(int(window), S)  # a window longer than the run is the run
     is_meas, group = _outlier_units(problem, motion, rows, outliers, outlier_unit, episode_gap)
     free = _free_poses(lay) if restart else None
@@ -299,6 +299,16 @@ def episodes(motion, rows, gap: float) -> np.ndarray:
     ids = np.empty(len(order), dtype=np.int64)
     ids[order] = np.cumsum(new) - 1
     return ids
+
+
+def _checked_options(motion, dt, shave, restart) -> float:
+    """The step ``dt`` (the motion's own by default), after the checks of the flags: a string such
+    as ``"no"`` would switch an option on, and ``"0.5"`` would be read as a step."""
+    check_flag(shave, "shave")
+    check_flag(restart, "restart")
+    if dt is not None and (isinstance(dt, (str, bytes, bool, np.bool_)) or not isinstance(dt, (int, float, np.number))):
+        raise ValueError(f"dt must be a positive finite number, got {dt!r}")
+    return float(dt if dt is not None else motion.meta.get("dt", DEFAULT_DT))
 
 
 def _outlier_units(problem, motion, rows, outliers, unit, gap):

@@ -24,6 +24,7 @@ import os
 import sys
 from dataclasses import dataclass, field
 
+from ..errors import one_line
 from . import noise as noise_models
 
 if sys.version_info >= (3, 11):
@@ -116,6 +117,8 @@ def load_spec(path) -> Spec:
         raise SpecError(source, None, f"cannot be read ({exc.strerror})") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SpecError(source, None, f"not valid TOML ({exc})") from None
+    except ValueError as exc:  # an integer of more digits than Python converts
+        raise SpecError(source, None, f"not valid TOML: {one_line(str(exc)).split(';')[0]}") from None
     except RecursionError:
         raise SpecError(source, None, "not valid TOML (nested too deeply)") from None
     default = os.path.splitext(os.path.basename(source))[0]

@@ -117,12 +117,6 @@ def mul_scalar(c, al, ah):
 
 
 @_jit
-def _quot(a, b):
-    q = a / b
-    return 0.0 if q != q else q  # inf / inf cannot be a bound of a hull over b != 0
-
-
-@_jit
 def div(al, ah, bl, bh):
     """The hull of ``{a / b : a in A, b in B, b != 0}``."""
     if al != al or bl != bl or (bl == 0.0 and bh == 0.0):
@@ -145,14 +139,12 @@ def div(al, ah, bl, bh):
         if ah <= 0.0:
             return down(al / bl), up(ah / bh)
         return down(al / bl), up(ah / bl)
-    if bh < 0.0:  # B < 0
-        if al >= 0.0:
-            return down(ah / bh), up(al / bl)
-        if ah <= 0.0:
-            return down(ah / bl), up(al / bh)
-        return down(ah / bh), up(al / bh)
-    q1, q2, q3, q4 = _quot(al, bl), _quot(al, bh), _quot(ah, bl), _quot(ah, bh)
-    return down(min(min(q1, q2), min(q3, q4))), up(max(max(q1, q2), max(q3, q4)))
+    # B < 0: the cases above leave no other
+    if al >= 0.0:
+        return down(ah / bh), up(al / bl)
+    if ah <= 0.0:
+        return down(ah / bl), up(al / bh)
+    return down(ah / bh), up(al / bh)
 
 
 @_jit

@@ -40,7 +40,7 @@ from .. import fuzzy
 from ..entries import FuzzyEntries
 from ..intervals import IntervalArray
 from ..names import MAX_ROBOTS, POSE_KEYS
-from ..scenario import ScenarioError, _Collector, _entries_json, _kind, read_json
+from ..scenario import ScenarioError, _check_truth_span, _Collector, _entries_json, _kind, _show, read_json
 from .motion_spans import Spans, check_spans, empty_spans, parse_spans, spans_json
 
 __all__ = [
@@ -434,15 +434,6 @@ def _parse(data, source) -> Motion:
                         meta=meta, spans=spans)
 
 
-def _show(v, limit=60) -> str:
-    """A value as its JSON, shortened (its repr if it is not JSON: a dict built in Python)."""
-    try:
-        text = json.dumps(v)
-    except (TypeError, ValueError):
-        text = repr(v)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def _seq_ij(origins):
     # A sequence has no diagonal: column -1 keeps the collector's diagonal checks off.
     return np.asarray(origins, dtype=np.intp), np.full(len(origins), -1, dtype=np.intp)
@@ -671,6 +662,8 @@ def _parse_truth(tr, n, source) -> MotionTruth:
             raise MotionError(source, f"truth.{key}[{k}]", f"must be a list of n = {n} numbers, got {got}")
         flat = [v for r in rows for v in r]
         poses[key] = _reals(flat, lambda k, key=key: f"truth.{key}[{k // n}][{k % n}]", source).reshape(T, n)
+        if key != "heading":
+            _check_truth_span(poses[key], f"truth.{key}", source, MotionError)
     return MotionTruth(t, poses["x"], poses["y"], poses["heading"])
 
 

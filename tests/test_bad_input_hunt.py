@@ -1,0 +1,203 @@
+"""Bad input found by a second adversarial hunt (files, options and the Python API): each case
+was a traceback, an obscure numpy or numba error, or a silently wrong answer, and is now a clear
+message (exit status 2 from the command) or the right answer.
+
+The commands run in process (click's CliRunner), small inputs only.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import fuzzloc
+from fuzzloc.cli import main
+from fuzzloc.entries import TFN, FuzzyEntries
+from fuzzloc.scenario import Scenario, ScenarioError, Truth
+from test_bad_input_audit import GROUP, _one_line_exit_2  # tests/ is on sys.path
+
+P = np.array([[9.0, 10.0, 11.0, np.nan]])
+MOTION = {"format": "fuzzloc-motion/1", "name": "two robots", "n": 2, "meta": {"dt": 0.5},
+          "odometry": [{"t": 0.0, "robot": 0, "v": {"tfn": [0.45, 0.5, 0.55]}, "omega": {"tfn": [0.08, 0.1, 0.12]}},
+                       {"t": 0.0, "robot": 1, "v": 0.3, "omega": 0.0}],
+          "measurements": [{"t": 0.27, "from": 0, "to": 1, "bearing": {"tfn": [-0.15, -0.05, 0.05]},
+                            "distance": {"tfn": [0.8, 0.87, 0.95]}}],
+          "truth": {"t": [0.0, 0.5], "x": [[0.0, 1.0], [0.248, 1.0001]], "y": [[0.0, 0.0], [0.0312, 0.15]],
+                    "heading": [[0.1, 1.57], [0.15, 1.57]]}}
+
+
+def _invoke(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def _file(tmp_path, data, name="s.json"):
+    p = tmp_path / name
+    p.write_text(data if isinstance(data, str) else json.dumps(data))
+    return p
+
+
+# ---------------------------------------------------------------- silently wrong answers, once
+
+def test_a_truth_whose_offsets_overflow_is_refused_not_read_as_kept(tmp_path):
+    """x = [-1e308, 1e308, ...]: the offset from the reference overflowed to inf, the check's slack
+    (a few ulps of it) became inf, and every box "held" the truth: "truth inside", exit 0."""
+    data = copy.deepcopy(GROUP)
+    data["truth"]["x"] = [-1e308, 1e308, -1e308]
+    _one_line_exit_2(_invoke("localize", _file(tmp_path, data), "--levels", "0.5"), "s.json", "truth.x", "overflow")
+    motion = copy.deepcopy(MOTION)
+    motion["truth"]["x"] = [[-1e308, 1e308], [-1e308, 1e308]]
+    _one_line_exit_2(_invoke("track", _file(tmp_path, motion, "m.json"), "--levels", "0.5"), "m.json", "truth.x",
+                     "overflow")
+
+
+def test_a_truth_edited_to_infinity_reads_as_lost():
+    sc = fuzzloc.simulate(4, seed=1, measure=["azimuth", "distance"])
+    assert fuzzloc.localize(sc, levels=[0.5]).truth_kept().all()
+    sc.truth.x[1] = np.inf
+    res = fuzzloc.localize(sc, levels=[0.5])
+    assert not res.truth_kept().any() and 1 in res.robots_outside(0)
+
+
+@pytest.mark.parametrize("entries, needle", [
+    (lambda: FuzzyEntries(3, [0], [5], [TFN], P), "distance[0][5]: outside 0..2"),  # once put on pair (1, 2)
+    (lambda: FuzzyEntries(3, [0], [1], [TFN], P[:, ::-1][:, [1, 2, 3, 0]]), "distance[0][1]: has parameters"),
+    (lambda: FuzzyEntries(3, [0], [1], [TFN], np.full((1, 4), np.nan)), "distance[0][1]: has parameters"),
+    (lambda: FuzzyEntries(3, [1], [1], [TFN], P), "distance[1][1]: a diagonal entry"),  # once ignored
+    (lambda: FuzzyEntries(3, [0], [1], [TFN], -P), "distance[0][1]: "),  # once a silent "empty"
+    (lambda: FuzzyEntries(3, [0], [1], [9], P), "is not a fuzzy number of a known family"),
+    (lambda: fuzzloc.simulate(4, seed=1, measure=["distance"]).entries("distance"), "a group of 4 robots, not 3"),
+    (lambda: "x", "must be a FuzzyEntries"),
+])
+def test_entries_given_in_memory_are_checked_as_a_file(entries, needle):
+    with pytest.raises(ScenarioError, match=None) as err:
+        Scenario(3, entries={"distance": entries()})
+    assert needle in str(err.value), err.value
+
+
+def test_strings_are_not_flags_nor_steps():
+    m = fuzzloc.simulate_motion(2, 3, 0.5, seed=1)
+    for kw, needle in ((dict(restart="no"), "restart must be True or False"), (dict(shave="no"), "shave must be"),
+                       (dict(dt="0.5"), "dt must be a positive finite number"), (dict(dt=True), "dt must be")):
+        with pytest.raises(ValueError, match=needle):
+            fuzzloc.track(m, levels=(0.5,), **kw)
+    with pytest.raises(ValueError, match="noise must be True or False"):
+        fuzzloc.simulate(3, noise="no")
+    for name in ("noise", "async_odometry"):
+        with pytest.raises(ValueError, match=f"{name} must be True or False"):
+            fuzzloc.simulate_motion(2, 3, 0.5, **{name: "no"})
+
+
+@pytest.fixture(scope="module")
+def located():
+    return fuzzloc.localize(fuzzloc.simulate(3, seed=2, measure=["azimuth", "distance"]), levels=[0.2, 0.5])
+
+
+def test_indices_of_robots_and_levels_are_checked_where_figures_take_them(located):
+    """A negative index drew the last robot or level, a level 0.5 drew level 0."""
+    from fuzzloc import plot, regions
+
+    for call in (lambda: regions.paving(located, 1, -1), lambda: regions.paving(located, -1, 0),
+                 lambda: regions.pavings(located, levels=[0.5]), lambda: regions.pavings(located, robots=[3]),
+                 lambda: plot.localization_figure(located, levels=[-1])):
+        with pytest.raises(ValueError, match="not in 0.."):
+            call()
+    with pytest.raises(ValueError, match="no poses"):
+        plot.localization_figure(fuzzloc.contract(fuzzloc.simulate(3, seed=2), levels=[0.5]))
+
+
+def test_track_figure_checks_its_levels_and_robots():
+    from fuzzloc.plot_track import track_figure
+
+    res = fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, seed=1), levels=(0.2, 0.5))
+    for kw in (dict(levels=[-1]), dict(levels=[0.5]), dict(levels=[5]), dict(robots=[-1]), dict(robots=[7])):
+        with pytest.raises(ValueError, match="not in 0.."):
+            track_figure(res, **kw)
+
+
+def test_membership_checks_its_robot_and_points(located):
+    for robot in (-1, 3, 1.0, True):
+        with pytest.raises(ValueError, match="robot .* is not in 0..2"):
+            located.membership(robot, 10.0, 0.0)
+    with pytest.raises(ValueError, match="x must be numbers"):
+        located.membership(1, "10", 0.0)  # was read as 10
+
+
+@pytest.mark.parametrize("call", [
+    lambda m, sc: fuzzloc.track(m, levels=(0.5,), outliers=2**63),  # a numba TypingError
+    lambda m, sc: fuzzloc.track(m, levels=(0.5,), passes=2**70),  # an OverflowError
+    lambda m, sc: fuzzloc.contract(sc, levels=(0.5,), threads=2**70),  # "Maximum allowed dimension exceeded"
+])
+def test_counts_beyond_machine_integers_are_refused(call):
+    with pytest.raises(ValueError, match="must be an integer from [01] to 2147483647"):
+        call(fuzzloc.simulate_motion(2, 3, 0.5, seed=1), fuzzloc.simulate(3, seed=1))
+
+
+# ---------------------------------------------------------------- tracebacks from the command, once
+
+def test_a_bearing_truth_without_headings_is_not_checked_rather_than_a_crash(tmp_path):
+    """The frame turns with the reference robot's heading: a truth without headings cannot be put
+    in it (a TypeError from the report, the result's truth_kept and plot --scenario)."""
+    data = {"format": "fuzzloc-scenario/1", "n": 3, "truth": {"x": [0, 10, 0], "y": [0, 0, 10]},
+            "bearing": [[None, {"tfn": [-0.05, 0, 0.05]}, {"tfn": [1.52, 1.5708, 1.62]}],
+                        [{"tfn": [3.09, 3.1416, 3.19]}, None, {"tfn": [2.31, 2.3562, 2.40]}],
+                        [{"tfn": [-1.62, -1.5708, -1.52]}, {"tfn": [-0.83, -0.7854, -0.74]}, None]],
+            "distance": GROUP["distance"]}
+    path = _file(tmp_path, data)
+    r = _invoke("localize", path, "--levels", "0.5", "--out", tmp_path / "r.json")
+    assert r.exit_code == 0 and "truth not checked: the frame turns with robot 0's heading" in r.stdout, r.output
+    assert fuzzloc.localize(fuzzloc.load_scenario(path), levels=[0.5]).truth_kept() is None
+    r = _invoke("plot", tmp_path / "r.json", "--scenario", path, "--out", tmp_path / "p.png")
+    assert r.exit_code == 0 and (tmp_path / "p.png").stat().st_size > 0, r.output
+
+
+def test_figures_of_one_robot_and_of_bounds_near_the_largest_double(tmp_path):
+    one = _file(tmp_path, {"format": "fuzzloc-scenario/1", "n": 1, "distance": [[None]]}, "one.json")
+    wide = _file(tmp_path, {"format": "fuzzloc-scenario/1", "n": 3, "measurements": [
+        {"from": 0, "to": 1, "distance": {"interval": [0, 1.7e308]}},
+        {"from": 0, "to": 2, "distance": {"interval": [0, 1.7e308]}},
+        {"from": 1, "to": 0, "azimuth": {"interval": [0, 3]}}]}, "wide.json")
+    for path in (one, wide):  # "Axis limits cannot be NaN or Inf"; a TypeError naming the frame's axis
+        out = tmp_path / (path.stem + ".png")
+        r = _invoke("localize", path, "--levels", "0.5", "--plot", out, "--out", tmp_path / "r.json")
+        assert r.exit_code == 0 and out.stat().st_size > 0, r.output
+        r = _invoke("plot", tmp_path / "r.json", "--out", tmp_path / "again.png")
+        assert r.exit_code == 0, r.output
+
+
+def test_integers_of_more_digits_than_python_converts(tmp_path):
+    big = "1" + "0" * 5000
+    _one_line_exit_2(_invoke("contract", _file(tmp_path, f'{{"format": "fuzzloc-scenario/1", "n": {big}}}')),
+                     "s.json", "n: ")
+    res = tmp_path / "r.json"
+    assert _invoke("localize", _file(tmp_path, GROUP, "g.json"), "--levels", "0.5", "--out", res).exit_code == 0
+    text = res.read_text().replace('"sweeps": ', f'"sweeps": {big}, "_": ', 1)
+    _one_line_exit_2(_invoke("plot", _file(tmp_path, text, "big.json"), "--out", tmp_path / "p.png"), "big.json")
+    spec = _file(tmp_path, f"groups = {big}\n", "c.toml")
+    _one_line_exit_2(_invoke("campaign", spec, "--out", tmp_path / "camp"), "c.toml", "not valid TOML")
+
+
+def test_a_deeply_nested_or_huge_value_is_shown_short(tmp_path):
+    from fuzzloc.scenario import _show
+
+    deep = json.dumps(MOTION).replace('"v": 0.3', '"v": ' + "[" * 980 + "0.5" + "]" * 980)
+    # A RecursionError while writing the message (or, with less stack, while parsing: also one line).
+    _one_line_exit_2(_invoke("track", _file(tmp_path, deep, "m.json")), "m.json", "nested too deeply")
+    value = 0.5
+    for _ in range(100_000):
+        value = [value]
+    assert _show(value) == "a list nested too deeply to show"
+    assert len(_show(list(range(200_000)))) == 60
+    data = copy.deepcopy(GROUP)
+    data["distance"][0][1] = {"tfn": list(range(200_000))}  # a 1.5 MB line
+    r = _invoke("contract", _file(tmp_path, data))
+    _one_line_exit_2(r, "s.json", "distance[0][1]")
+    assert len(r.stderr) < 300, len(r.stderr)
+
+
+def test_outliers_beyond_machine_integers_from_the_command(tmp_path):
+    r = _invoke("track", _file(tmp_path, MOTION, "m.json"), "--outliers", "99999999999999999999")
+    _one_line_exit_2(r, "outliers must be an integer from 0 to 2147483647")
