@@ -201,3 +201,17 @@ def test_a_deeply_nested_or_huge_value_is_shown_short(tmp_path):
 def test_outliers_beyond_machine_integers_from_the_command(tmp_path):
     r = _invoke("track", _file(tmp_path, MOTION, "m.json"), "--outliers", "99999999999999999999")
     _one_line_exit_2(r, "outliers must be an integer from 0 to 2147483647")
+
+
+def test_strings_and_booleans_are_not_cut_bounds_values_or_points():
+    from fuzzloc import FuzzyArray
+    from fuzzloc.fuzzy import FuzzyNumberError
+
+    for call in (lambda: fuzzloc.from_cuts(["0.5", "1"], [0, 1], [2, 1.5]), lambda: fuzzloc.from_cuts([True], [0], [1]),
+                 lambda: fuzzloc.from_cuts([0.5, 1], ["0", 1], [2, 1.5]), lambda: FuzzyArray.crisp(["1"], [0.5]),
+                 lambda: FuzzyArray.crisp([True], [0.5]), lambda: fuzzloc.tfn(0, 1, 2).membership("0.5"),
+                 lambda: fuzzloc.gfn(0, 1, 2).membership(["0.5"]), lambda: fuzzloc.trap(0, 1, 2, 3).membership(True),
+                 lambda: FuzzyArray.crisp([1.0], [0.5]).membership("1")):
+        with pytest.raises(FuzzyNumberError, match="real numbers"):
+            call()
+    assert fuzzloc.tfn(0, 1, 2).membership(0.5) == 0.5 and fuzzloc.tfn(0, 1, 2).membership(np.float32(1.5)) == 0.5

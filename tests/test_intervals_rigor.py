@@ -1004,3 +1004,34 @@ def test_is_subset(a, b):
     assert I.is_subset(a, I.hull(a, b)).all() and I.is_subset(b, a | b).all()
     assert I.is_subset(a & b, a).all() and I.is_subset(a & b, b).all()
     assert I.is_subset(I.empty(4), a).all()
+
+
+def test_bounds_that_are_no_doubles_are_widened_outward():
+    """``IntervalArray(Fraction(1, 3))`` was the nearest double alone, which does not hold 1/3: the
+    constructor, ``as_interval`` and ``contains`` enclose exact numbers (fractions, decimals,
+    integers beyond 2^53, long doubles), and keep doubles as they are."""
+    from decimal import Decimal
+
+    cases = [Fraction(1, 3), Fraction(-2, 7), 2**53 + 1, -(2**60) - 3, 2**70 + 1, Decimal("0.1"), 10**400, -(10**400),
+             Fraction(1, 10**400)]
+    for v in cases:
+        for x in (I.IntervalArray(np.array([v], dtype=object)), I.as_interval(np.array([v], dtype=object))):
+            exact, lo, hi = Fraction(v), float(x.lo[0]), float(x.hi[0])
+            assert lo < hi == math.nextafter(lo, math.inf), (v, x)  # the two neighbours
+            assert (lo == -np.inf or Fraction(lo) <= exact) and (hi == np.inf or exact <= Fraction(hi)), (v, x)
+    ints = np.array([2**53 + 1, 2**53, -(2**62) - 1, 3], dtype=np.int64)
+    x = I.IntervalArray(ints)
+    assert all(Fraction(float(a)) <= int(v) <= Fraction(float(b)) for a, b, v in zip(x.lo, x.hi, ints)), x
+    assert x.lo[1] == x.hi[1] == 2.0**53 and x.lo[3] == x.hi[3] == 3.0
+    third = np.longdouble(1) / np.longdouble(3)
+    if np.finfo(np.longdouble).nmant > 52:  # a real long double here
+        x = I.IntervalArray(np.array([third]))
+        assert x.lo[0] < x.hi[0] and np.longdouble(x.lo[0]) <= third <= np.longdouble(x.hi[0])
+    for v in (0.1, np.float32(0.1), 7, -0.0):  # doubles (and what converts exactly) stay points
+        x = I.IntervalArray(v)
+        assert x.lo == x.hi == float(v)
+    assert I.contains(I.IntervalArray(float(Fraction(1, 3)), float(np.nextafter(1 / 3, 1))), Fraction(1, 3))
+    assert not I.contains(I.IntervalArray(float(Fraction(1, 3))), Fraction(1, 3))
+    for bad in (1j, np.array([1 + 2j]), np.datetime64("2020-01-01"), np.array([1], dtype="m8[s]")):
+        with pytest.raises(TypeError, match="interval bounds must be real numbers"):
+            I.IntervalArray(bad)

@@ -23,6 +23,7 @@ are allowed as bounds (the interval is then unbounded, never containing infinity
 from __future__ import annotations
 
 import contextlib
+import math
 
 import numpy as np
 
@@ -118,13 +119,54 @@ def backend(name: str):
         _K = saved
 
 
-def _f64(v):
-    """``v`` as float64; strings and booleans are refused (numpy would read ``"1"`` as 1.0, ``True`` as 1.0)."""
+def _bounds(v):
+    """The doubles ``(below, above)`` enclosing the real numbers ``v``: ``v`` itself where it is a
+    double (float64, float32, integers up to 2^53), else its neighbours on either side (an integer
+    beyond 2^53, a ``Fraction``, a ``Decimal``, a long double: numpy's conversion rounds to nearest).
+    Strings, booleans, complex numbers and dates are refused (numpy would read ``"1"`` and ``True``
+    as 1.0, drop an imaginary part)."""
     a = np.asarray(v)
-    if a.dtype.kind not in "fiu" and not_numbers(a):
+    kind = a.dtype.kind
+    if kind in "bUSVcmM" or (kind == "O" and not_numbers(a)) or kind not in "fiuO":
         text = repr(v)
         raise TypeError(f"interval bounds must be real numbers, got {text if len(text) <= 72 else text[:69] + '...'}")
-    return a if a.dtype == np.float64 else a.astype(np.float64)
+    if a.dtype == np.float64 or (kind == "f" and a.dtype.itemsize < 8) or (kind in "iu" and a.dtype.itemsize <= 4):
+        f = a.astype(np.float64, copy=False)
+        return f, f
+    if kind == "O":
+        return _object_bounds(a)
+    with np.errstate(over="ignore"):
+        f = a.astype(np.float64)
+    if kind in "iu" and not (np.abs(f) >= 2.0**53).any():  # 2^53 + 1 converts to 2^53
+        return f, f
+    if kind == "f":  # a long double: compared in its own precision
+        with np.errstate(over="ignore"):  # beyond the largest double: inf, as outward rounding gives
+            below = np.where(f.astype(a.dtype) > a, np.nextafter(f, -np.inf), f)
+            above = np.where(f.astype(a.dtype) < a, np.nextafter(f, np.inf), f)
+        return below, above
+    return _object_bounds(a.astype(object))  # 64-bit integers beyond 2^53: exactly, one by one
+
+
+def _object_bounds(a):
+    """:func:`_bounds` of an object array, entry by entry against exact fractions (input only)."""
+    from fractions import Fraction
+
+    below, above = np.empty(a.shape), np.empty(a.shape)
+    for k, x in enumerate(a.flat):
+        try:
+            exact = Fraction(int(x)) if isinstance(x, (int, np.integer)) else Fraction(*x.as_integer_ratio())
+        except (AttributeError, TypeError, ValueError, OverflowError):  # None, nan, inf: no exact value
+            below.flat[k] = above.flat[k] = np.nan if x is None else float(x)
+            continue
+        try:
+            f = float(exact)
+        except OverflowError:  # beyond the largest double
+            f = np.inf if exact > 0 else -np.inf
+        below.flat[k] = math.nextafter(f, -math.inf) if f > exact else f  # math's: no overflow warning
+        above.flat[k] = math.nextafter(f, math.inf) if f < exact else f
+    return below, above
+
+
 
 
 class IntervalArray:
@@ -148,8 +190,8 @@ class IntervalArray:
     __array_priority__ = 1000  # numpy arrays defer binary operators to us
 
     def __init__(self, lo, hi=None):
-        lo = _f64(lo)
-        hi = lo if hi is None else _f64(hi)
+        lo, up = _bounds(lo)  # outward: a bound that is no double is widened to the next one
+        hi = up if hi is None else _bounds(hi)[1]
         lo, hi = np.broadcast_arrays(lo, hi)
         with np.errstate(invalid="ignore"):
             bad = ~(lo <= hi) | (lo == np.inf) | (hi == -np.inf)
@@ -323,8 +365,8 @@ def as_interval(value) -> IntervalArray:
     """An :class:`IntervalArray` from an interval array, or degenerate intervals from numbers."""
     if isinstance(value, IntervalArray):
         return value
-    v = _f64(value)
-    return IntervalArray(v, v)
+    lo, hi = _bounds(value)
+    return IntervalArray(lo, hi)
 
 
 def interval(lo, hi=None) -> IntervalArray:
@@ -513,9 +555,9 @@ def magnitude(x):
 def contains(x, value):
     """Whether each interval contains ``value`` (a number or array; False for empty)."""
     x = as_interval(x)
-    v = _f64(value)
+    below, above = _bounds(value)  # a number that is no double lies strictly between the two
     # An unbounded interval never contains an infinity (IEEE 1788 isMember).
-    return (x.lo <= v) & (v <= x.hi) & np.isfinite(v)
+    return (x.lo <= below) & (above <= x.hi) & np.isfinite(below) & np.isfinite(above)
 
 
 def is_empty(x):

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import intervals as iv
 from ..intervals import IntervalArray
-from .levels import FuzzyNumberError, check_levels, fmt, short
+from .levels import FuzzyNumberError, _real_array, check_levels, fmt, points, short
 from .numbers import CutsFN, FuzzyNumber
 from .ops import FuzzySet
 
@@ -122,7 +122,7 @@ class FuzzyArray:
         levels : array_like, shape (L,)
         """
         lv = check_levels(levels, "FuzzyArray.crisp")
-        v = np.asarray(values, dtype=np.float64)
+        v = _real_array(values, FuzzyNumberError, "FuzzyArray.crisp", "values")
         if not np.all(np.isfinite(v)):
             raise FuzzyNumberError("FuzzyArray.crisp needs finite values")
         b = np.broadcast_to(v, (lv.size,) + v.shape).copy()
@@ -180,7 +180,7 @@ class FuzzyArray:
         numpy.ndarray
             Of the broadcast shape of ``x`` and the entries.
         """
-        x = np.asarray(x, dtype=np.float64)
+        x = points(x, "FuzzyArray.membership")
         target = np.broadcast_shapes(x.shape, self.shape)
         pad = (1,) * (len(target) - self.ndim)  # align the entry axes to the right
         c = self._cuts.reshape((self.L,) + pad + self.shape)

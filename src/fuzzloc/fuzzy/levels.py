@@ -50,16 +50,22 @@ def real(family: str, name: str, value, allow_inf: bool = False) -> float:
     return f
 
 
-def _real_array(levels, error, who: str) -> np.ndarray:
+def _real_array(levels, error, who: str, what: str = "levels") -> np.ndarray:
     """``levels`` as float64, or ``error`` naming ``who``: strings and booleans are not levels
-    (numpy would read ``"0.5"`` as 0.5 and ``True`` as 1.0)."""
+    (numpy would read ``"0.5"`` as 0.5 and ``True`` as 1.0), nor points (``what``)."""
     a = np.asarray(levels)
     if not_numbers(a):
-        raise error(f"{who}: levels must be real numbers, got {short(levels)}")
+        raise error(f"{who}: {what} must be real numbers, got {short(levels)}")
     try:
         return np.asarray(a, dtype=np.float64)
     except (TypeError, ValueError):
-        raise error(f"{who}: levels must be real numbers, got {short(levels)}") from None
+        raise error(f"{who}: {what} must be real numbers, got {short(levels)}") from None
+
+
+def points(x, who: str = "membership") -> np.ndarray:
+    """The points ``x`` a membership is asked at, as float64 (a :class:`FuzzyNumberError` for strings
+    and booleans)."""
+    return _real_array(x, FuzzyNumberError, who, "points")
 
 
 def check_cut_levels(r, min_level, who: str) -> np.ndarray:

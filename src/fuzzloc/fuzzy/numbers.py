@@ -18,8 +18,9 @@ from typing import ClassVar
 import numpy as np
 
 from .. import intervals as iv
+from ..arguments import not_numbers
 from ..intervals import IntervalArray
-from .levels import FuzzyNumberError, check_cut_levels, fmt, real, short
+from .levels import FuzzyNumberError, check_cut_levels, fmt, points, real, short
 from .ops import FuzzySet
 
 __all__ = [
@@ -101,7 +102,7 @@ def _linear_cut(a, b, c, d, r) -> IntervalArray:
 
 def _linear_membership(a, b, c, d, x):
     """Plain-float trapezoid membership (eqs. 7-8), 1 on a vertical side's foot."""
-    x = np.asarray(x, dtype=np.float64)
+    x = points(x)
     with np.errstate(all="ignore"):
         left = (x - a) / (b - a) if b > a else np.ones_like(x)
         right = (d - x) / (d - c) if d > c else np.ones_like(x)
@@ -356,7 +357,7 @@ class GaussianFN(FuzzyNumber):
         return 0.0 if self.s1 == 0 and self.s2 == 0 else None
 
     def membership(self, x):
-        x = np.asarray(x, dtype=np.float64)
+        x = points(x)
         with np.errstate(all="ignore"):  # overflow / 0-spread divisions give the right limits
             z = x - self.a
             s = np.where(z < 0, self.s1, self.s2)
@@ -378,7 +379,7 @@ class CrispFN(FuzzyNumber):
     family_cut: ClassVar = staticmethod(_crisp_cut)
 
     def membership(self, x):
-        return np.where(np.asarray(x, dtype=np.float64) == self.v, 1.0, 0.0)[()]
+        return np.where(points(x) == self.v, 1.0, 0.0)[()]
 
 
 @dataclass(frozen=True, repr=False)
@@ -401,7 +402,7 @@ class IntervalFN(FuzzyNumber):
         return f"lo <= hi, lo < inf and hi > -inf, got lo={fmt(lo)}, hi={fmt(hi)}"
 
     def membership(self, x):
-        x = np.asarray(x, dtype=np.float64)
+        x = points(x)
         return np.where((self.lo <= x) & (x <= self.hi), 1.0, 0.0)[()]
 
 
@@ -465,7 +466,7 @@ class CutsFN(FuzzyNumber):
         return IntervalArray(np.where(k >= 0, self.lo[kk], -np.inf), np.where(k >= 0, self.hi[kk], np.inf))
 
     def membership(self, x):
-        x = np.asarray(x, dtype=np.float64)[..., None]
+        x = points(x)[..., None]
         inside = (self.lo <= x) & (x <= self.hi)
         return np.max(np.where(inside, self.levels, 0.0), axis=-1)[()]
 
@@ -477,6 +478,8 @@ def _checked_cuts(levels, lo, hi):
     """The arrays of :class:`CutsFN`, or the :class:`FuzzyNumberError` of the first rule they break."""
     who = "from_cuts(levels, lo, hi)"
     try:
+        if any(not_numbers(np.asarray(v)) for v in (levels, lo, hi)):  # "0.5" and True read as numbers
+            raise TypeError
         lv, lo, hi = (np.array(v, dtype=np.float64, ndmin=1) for v in (levels, lo, hi))
     except (TypeError, ValueError):
         raise FuzzyNumberError(f"{who} needs arrays of real numbers") from None
