@@ -215,3 +215,40 @@ def test_strings_and_booleans_are_not_cut_bounds_values_or_points():
         with pytest.raises(FuzzyNumberError, match="real numbers"):
             call()
     assert fuzzloc.tfn(0, 1, 2).membership(0.5) == 0.5 and fuzzloc.tfn(0, 1, 2).membership(np.float32(1.5)) == 0.5
+
+
+# ---------------------------------------------------------------- the command's words, once Python's
+
+def test_simulate_names_its_options_not_its_parameters(tmp_path):
+    out = tmp_path / "s.json"
+    for args, needle in ((["--measure", "distance,distance"], "--measure: 'distance' is given twice"),
+                         (["--angle-spread", "inf"], "--angle-spread must be"),
+                         (["--distance-spread", "inf"], "--distance-spread must be finite"),
+                         (["--size", "inf"], "--size must be"), (["--truth-level", "0", "--family", "gfn"], "--truth-level must")):
+        r = _invoke("simulate", "-n", "3", *args, "--out", out)
+        _one_line_exit_2(r, needle)
+        assert "_spread" not in r.stderr and "distance_floor" not in r.stderr, r.stderr
+
+
+def test_levels_and_names_are_read_strictly(tmp_path):
+    path = _file(tmp_path, GROUP)
+    for levels, needle in (("0.5,", "expected comma-separated numbers"), (",0.5", "expected"), ("0.5,,0.6", "expected"),
+                           ("1e-400", "1e-400 is below the smallest double")):
+        _one_line_exit_2(_invoke("contract", path, f"--levels={levels}"), "--levels", needle)
+    r = _invoke("contract", path, "--levels=-0,0.5")  # the group's gfn have no 0-cut: the message names r = 0
+    _one_line_exit_2(r, "got r = 0")
+    assert "r = -0" not in r.stderr, r.stderr
+    _one_line_exit_2(_invoke("contract", path, "--constraints", "az,az", "--levels", "0.5"), "--constraints: 'az' is given twice")
+
+
+def test_an_output_that_is_the_input_is_refused(tmp_path):
+    path = _file(tmp_path, GROUP)
+    before = path.read_text()
+    _one_line_exit_2(_invoke("contract", path, "--levels", "0.5", "--out", path), "--out", "is the input file")
+    _one_line_exit_2(_invoke("localize", path, "--levels", "0.5", "--out", path), "--out", "is the input file")
+    assert path.read_text() == before
+
+
+def test_an_error_of_the_group_against_the_options_names_the_file(tmp_path):
+    data = {"format": "fuzzloc-scenario/1", "n": 2, "matrix": [[0, 1], [1, 0]]}
+    _one_line_exit_2(_invoke("localize", _file(tmp_path, data), "--levels", "0.5"), "s.json: ", "nothing to localize")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 import time
 from contextlib import contextmanager
@@ -25,12 +26,21 @@ from .cli_common import write_json as _write_json
 
 def _names(text: str, known, option: str):
     names = [t.strip() for t in text.split(",") if t.strip()]
-    for n in names:
+    for k, n in enumerate(names):
         if n not in known:
             _fail(f"{option}: unknown name {n!r} (known: {', '.join(known)})")
+        if n in names[:k]:
+            _fail(f"{option}: {n!r} is given twice")
     if not names:
         _fail(f"{option}: nothing given")
     return tuple(names)
+
+
+def _not_the_input(source, *outputs):
+    """One error line if an output option names the input file itself (it would be overwritten)."""
+    for option, path in outputs:
+        if path and os.path.exists(path) and os.path.exists(source) and os.path.samefile(path, source):
+            _fail(f"{option} {path}: is the input file {source} itself (it would be overwritten)")
 
 
 def _import_group():
@@ -218,8 +228,10 @@ def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
         res = solver(sc, constraints=names, levels=levels, progress=progress, **kw)
     except (ResourceLimitError, OutlierBudgetError) as exc:  # the file's group against the options' limits: name both
         _fail(f"{scenario}: {exc}")
-    except (ScenarioError, ValueError) as exc:
+    except ScenarioError as exc:  # names its file
         _fail(str(exc))
+    except ValueError as exc:  # the group against the options (constraints, levels, ...): name the file too
+        _fail(f"{scenario}: {exc}")
     except MemoryError:  # the limits lifted (--max-robots, --max-memory inf) on a group too large
         _fail(f"{scenario}: out of memory (the group is too large for this machine; --max-memory bounds it ahead)")
     finally:
@@ -260,6 +272,7 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
 
     names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
     lv = _levels(levels)
+    _not_the_input(scenario, ("--out", out_path))
     sc, res = _solve(contract, scenario, names, lv, quiet, max_sweeps=max_sweeps, max_robots=max_robots,
                      max_memory_mb=max_memory, outliers=outliers, max_variants=max_variants, engine=engine)
     if out_path:
@@ -284,6 +297,7 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
     from .figure_process import FigureProcess
 
     figure_path(plot_path, "--plot")
+    _not_the_input(scenario, ("--out", out_path), ("--plot", plot_path))
     # The figure's process imports matplotlib while this one loads the engine and solves.
     with FigureProcess() if plot_path else nullcontext() as figure:
         from .solve import CONSTRAINTS, localize
@@ -397,6 +411,19 @@ def _check_motion_size(robots, steps, dt, landmarks, rate, odometry_rate):
               "lower rates)")
 
 
+#: simulate's parameters named in its messages, as the options that give them
+_SIMULATE_OPTIONS = ("angle_spread", "distance_spread", "truth_level", "sensing_range", "measure", "family", "drop",
+                     "size", "odometry_rate", "silent", "rate", "landmarks", "dt", "steps")
+
+
+def _as_options(message: str) -> str:
+    """A message of :func:`fuzzloc.simulate` in the command's words: ``angle_spread`` as ``--angle-spread``
+    (``distance_floor``, which no option sets, left out)."""
+    message = message.replace("distance_spread and distance_floor", "distance_spread")
+    return re.sub(r"\b(" + "|".join(_SIMULATE_OPTIONS) + r")\b(?= (must|and|=))",
+                  lambda m: "--" + m.group(1).replace("_", "-"), message)
+
+
 @main.command("simulate")
 @click.option("--robots", "-n", required=True, type=click.IntRange(min=2), help="number of robots")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
@@ -439,7 +466,7 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
                                          distance_spread=distance_spread, truth_level=truth_level,
                                          sensing_range=sensing_range, drop=drop, size=size, out_path=out_path, **motion)
         except ValueError as exc:
-            _fail(str(exc))
+            _fail(_as_options(str(exc)))
         except MemoryError:
             _fail(f"--robots, --steps: not enough memory to simulate {robots} robots over {steps} steps")
         if not quiet:
@@ -464,7 +491,7 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
             size=size,
         )
     except ValueError as exc:
-        _fail(str(exc))
+        _fail(_as_options(str(exc)))
     except MemoryError:  # n^2 pairs without --sensing-range
         _fail(f"--robots: not enough memory to simulate {robots} robots")
     form = "list" if sensing_range is not None else "matrix"  # a sparse group never as n x n matrices

@@ -56,12 +56,16 @@ _DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 def parse_levels(text: str) -> list:
     """The levels of ``--levels`` (comma-separated, in [0, 1], distinct), or one error line."""
-    parts = [t.strip() for t in text.split(",") if t.strip()]
-    if not all(_DECIMAL.fullmatch(t) for t in parts):  # float() would also take '0_5' (5.0), 'nan', 'inf'
-        fail(f"--levels: expected comma-separated numbers in [0, 1], got {text!r}")
-    levels = [float(t) for t in parts]
-    if not levels:
+    parts = [t.strip() for t in text.split(",")]
+    if not any(parts):
         fail("--levels: no level given")
+    if not all(_DECIMAL.fullmatch(t) for t in parts):  # float() would also take '0_5' (5.0), 'nan', 'inf'; '' a typo
+        fail(f"--levels: expected comma-separated numbers in [0, 1], got {text!r}")
+    levels = [float(t) + 0.0 for t in parts]  # + 0.0: -0 is 0
+    # A level that is not 0 but reads as 0 (its digits are not all zeros): below the smallest double.
+    tiny = next((t for t, r in zip(parts, levels) if r == 0.0 and any(c in "123456789" for c in re.split("[eE]", t)[0])), None)
+    if tiny is not None:
+        fail(f"--levels: {tiny} is below the smallest double: give 0 or a level of at least 5e-324")
     bad = [r for r in levels if not (0.0 <= r <= 1.0)]
     if bad:
         fail(f"--levels: {bad[0]} is outside [0, 1]")
