@@ -252,3 +252,71 @@ def test_an_output_that_is_the_input_is_refused(tmp_path):
 def test_an_error_of_the_group_against_the_options_names_the_file(tmp_path):
     data = {"format": "fuzzloc-scenario/1", "n": 2, "matrix": [[0, 1], [1, 0]]}
     _one_line_exit_2(_invoke("localize", _file(tmp_path, data), "--levels", "0.5"), "s.json: ", "nothing to localize")
+
+
+# ---------------------------------------------------------------- accepted silently, once
+
+def test_a_reference_robot_the_frame_does_not_use_is_refused():
+    m = fuzzloc.simulate_motion(2, 3, 0.5, seed=1, landmarks=2)  # landmarks: the world's frame
+    with pytest.raises(ValueError, match="reference: the landmarks or the initial positions fix the frame"):
+        fuzzloc.track(m, levels=(0.5,), reference=1)
+
+
+def test_a_truth_set_later_is_checked_as_one_given_at_construction():
+    sc = fuzzloc.simulate(3, seed=1)
+    for bad in ("abc", Truth(np.zeros(2), np.zeros(3)), Truth(np.array(["a", "b", "c"]), np.zeros(3)),
+                Truth(np.zeros(3), np.zeros(3), np.zeros(2))):
+        with pytest.raises(ValueError, match="truth must be a Truth of 3 real positions"):
+            sc.truth = bad
+    sc.truth = None
+    assert sc.truth is None
+
+
+@pytest.mark.parametrize("call, needle", [
+    (lambda sc, m: fuzzloc.contract(sc, levels=[0.5], max_memory_mb="10"), "max_memory_mb must be a positive number"),
+    (lambda sc, m: fuzzloc.contract(sc, constraints=5, levels=[0.5]), "constraints must be a sequence of names"),
+    (lambda sc, m: fuzzloc.track(m, levels=[0.5], outliers=1, outlier_unit="episode", episode_gap="1"),
+     "episode gap must be a positive number"),
+    (lambda sc, m: Scenario(4, meta=[1, 2]), "meta must be a dict"),
+])
+def test_arguments_of_the_wrong_type_get_a_message_not_a_type_error(call, needle):
+    with pytest.raises(ValueError, match=needle):
+        call(fuzzloc.simulate(3, seed=1), fuzzloc.simulate_motion(2, 3, 0.5, seed=1))
+
+
+def test_animation_rates_and_byte_paths(tmp_path):
+    from fuzzloc.plot_track import track_animation
+
+    res = fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, seed=1), levels=(0.5,))
+    for kw in (dict(fps=0), dict(fps=-5), dict(fps="10"), dict(dpi=0)):  # a ZeroDivisionError, an OverflowError
+        with pytest.raises(ValueError, match="must be a positive number"):
+            track_animation(res, tmp_path / "a.gif", **kw)
+    path = _file(tmp_path, GROUP)
+    assert fuzzloc.load_scenario(str(path).encode()).n == 3  # "name and source must be strings"
+
+
+def test_landmarks_must_be_bounded_and_initial_headings_narrower_than_pi(tmp_path):
+    base = dict(MOTION, landmarks=[{"x": 3.0, "y": {"tfn": [0.9, 1.0, 1.1]}}],
+                initial={"t": 0.0, "x": [0.0, None], "y": [0.0, None], "heading": [{"tfn": [0.05, 0.1, 0.15]}, None]})
+    assert _invoke("track", _file(tmp_path, base, "m.json"), "--levels", "0.5", "-q").exit_code == 0
+    lm = copy.deepcopy(base)
+    lm["landmarks"][0]["y"] = {"interval": [None, None]}  # "invalid value encountered in add", and frame "world"
+    _one_line_exit_2(_invoke("track", _file(tmp_path, lm, "m.json"), "--levels", "0.5"), "landmarks[0].y", "bounded")
+    hd = copy.deepcopy(base)
+    hd["initial"]["heading"][0] = {"interval": [0, 7]}
+    _one_line_exit_2(_invoke("track", _file(tmp_path, hd, "m.json"), "--levels", "0.5"), "initial.heading[0]",
+                     "wider than pi")
+
+
+def test_a_result_file_with_an_empty_box_on_an_ok_level_or_infinite_seconds(tmp_path):
+    res = tmp_path / "r.json"
+    assert _invoke("localize", _file(tmp_path, GROUP), "--levels", "0.5", "--out", res).exit_code == 0
+    data = json.loads(res.read_text())
+    data["poses"]["x"]["lo"][0][1] = data["poses"]["x"]["hi"][0][1] = 1e400  # Infinity: [inf, inf] is empty
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    _one_line_exit_2(_invoke("plot", path, "--out", tmp_path / "p.png"), "poses.x[0][1]", "an empty interval")
+    data = json.loads(res.read_text())
+    data["seconds"] = 1e400
+    path.write_text(json.dumps(data))
+    _one_line_exit_2(_invoke("plot", path, "--out", tmp_path / "p.png"), "seconds", "finite")

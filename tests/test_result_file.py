@@ -94,7 +94,7 @@ def test_a_bad_result_names_its_entry(dense, path, value, needles):
 
 def test_crossed_bounds_on_an_ok_level_are_refused_and_on_an_empty_one_ignored(dense):
     d = _set(dense, ("poses", "x", "lo", 1, 2), 1e9)  # far above its upper bound
-    with pytest.raises(ResultError, match=r"poses\.x\[1\]\[2\]: lower bound 1000000000\.0 above upper bound"):
+    with pytest.raises(ResultError, match=r"poses\.x\[1\]\[2\]: an empty interval \(lower bound 1000000000\.0, upper bound"):
         parse_result(d, "r.json")
     d["status"] = ["ok", "empty", "ok"]  # the bounds of an empty level mean nothing
     assert parse_result(d, "r.json").status[1] == "empty"

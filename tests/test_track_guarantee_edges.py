@@ -137,6 +137,9 @@ def _run(name, seed):
     if "dt_factor" in opts:
         opts["dt"] = kw["dt"] * opts.pop("dt_factor")
     d, truth = build(seed, **kw)
+    initial = d.get("initial") or {}
+    if d.get("landmarks") or any(v is not None for k in ("x", "y") for v in initial.get(k) or ()):
+        opts.pop("reference", None)  # the world's frame: no reference robot to choose (one is refused)
     lost, empty, res, robot_steps = check(d, truth, tau, levels, **opts)
     return (kw, opts, levels), lost, empty, res, robot_steps
 

@@ -45,8 +45,9 @@ def check_resources(n: int, L: int, variables: int, max_robots: int, max_memory_
     """Raise :class:`ResourceLimitError` if ``n`` robots exceed ``max_robots``, or the estimated
     memory (:func:`estimated_memory_mb`) of ``L`` levels exceeds ``max_memory_mb`` (default: 80 %
     of the machine's memory)."""
-    if max_memory_mb is not None and not max_memory_mb > 0:  # NaN too: it would refuse nothing
-        raise ValueError(f"max_memory_mb must be a positive number of MB, got {max_memory_mb}")
+    if max_memory_mb is not None and (isinstance(max_memory_mb, (str, bytes, bool)) or not max_memory_mb > 0):
+        # NaN too: it would refuse nothing; a string does not compare
+        raise ValueError(f"max_memory_mb must be a positive number of MB, got {max_memory_mb!r}")
     if n > max_robots:
         raise ResourceLimitError(f"{n} robots exceed the limit of {max_robots} (raise max_robots / --max-robots)")
     if max_memory_mb is None:

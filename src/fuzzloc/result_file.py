@@ -20,6 +20,7 @@ A bound is a number or ``null`` (unbounded, or anything on an empty level); on a
 
 from __future__ import annotations
 
+import math
 from numbers import Real
 
 import numpy as np
@@ -74,8 +75,8 @@ def parse_result(data, source: str = "<result>") -> Result:
     sweeps, seconds = data.get("sweeps", 0), data.get("seconds", 0.0)
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 0:
         fail("sweeps", f"expected an integer >= 0, got {sweeps!r}")
-    if not _number(seconds) or not seconds >= 0:
-        fail("seconds", f"expected a number >= 0, got {seconds!r}")
+    if not _number(seconds) or not 0 <= seconds < math.inf:
+        fail("seconds", f"expected a finite number >= 0, got {seconds!r}")
     kept = data.get("truth_kept", [True] * L)
     if not isinstance(kept, list) or len(kept) != L or not all(isinstance(k, bool) for k in kept):
         fail("truth_kept", f"expected a boolean for each of the {L} levels")
@@ -197,10 +198,11 @@ def _bounds(m, shape, ok, entry, fail):
         arrays.append(v)
     lo, hi = arrays
     ok = ok.reshape((-1,) + (1,) * (lo.ndim - 1))
-    crossed = ok & (lo > hi)
+    crossed = ok & ((lo > hi) | (lo == np.inf) | (hi == -np.inf))  # Infinity on the wrong side: empty too
     if crossed.any():
         where = np.argwhere(crossed)[0].tolist()
-        fail(f"{entry}{''.join(f'[{k}]' for k in where)}", f"lower bound {float(lo[tuple(where)])!r} above upper bound {float(hi[tuple(where)])!r} on a level reported ok")
+        fail(f"{entry}{''.join(f'[{k}]' for k in where)}", f"an empty interval (lower bound {float(lo[tuple(where)])!r}, "
+             f"upper bound {float(hi[tuple(where)])!r}) on a level reported ok")
 
 
 def _poses(p, L, n, ok, fail):

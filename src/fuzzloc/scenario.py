@@ -114,10 +114,11 @@ class Scenario:
             raise ValueError(f"n must be a number of robots, an integer in 1..{MAX_ROBOTS}, got {n!r}")
         if not isinstance(name, str) or not isinstance(source, str):
             raise ValueError(f"name and source must be strings, got {name!r} and {source!r}")
-        if truth is not None and not (isinstance(truth, Truth) and np.shape(truth.x) == (n,) == np.shape(truth.y)):
-            raise ValueError(f"truth must be a Truth of {n} positions, got {truth!r}")
         n = int(n)
-        self._n, self.name, self.truth, self.source = n, name, truth, source
+        self._n, self.name, self.source = n, name, source
+        self.truth = truth
+        if meta is not None and not isinstance(meta, dict):
+            raise ValueError(f"meta must be a dict, got {type(meta).__name__}")
         self.meta = dict(meta or {})
         self._dense: dict = {}
         self._entries: dict = {}
@@ -130,6 +131,22 @@ class Scenario:
             if v is not None:
                 self._entries.pop(k, None)
                 self._dense[k] = _square(k, v, n)
+
+    @property
+    def truth(self) -> "Truth | None":
+        """The ground truth, or None; set it to a :class:`Truth` of ``n`` real positions (and headings)."""
+        return self._truth
+
+    @truth.setter
+    def truth(self, truth):
+        n = self._n
+        if truth is not None:
+            ok = isinstance(truth, Truth) and all(
+                np.shape(v) == (n,) and np.asarray(v).dtype.kind in "iuf"
+                for v in (truth.x, truth.y) + (() if truth.heading is None else (truth.heading,)))
+            if not ok:
+                raise ValueError(f"truth must be a Truth of {n} real positions (and headings), got {truth!r}")
+        self._truth = truth
 
     @property
     def n(self) -> int:
@@ -209,6 +226,8 @@ def read_json(path, what: str = "a scenario file", error=None):
     of file expected (for a directory given instead)."""
     error = error or ScenarioError
     source = os.fspath(path)
+    if not isinstance(source, str):  # bytes: the messages name files as text
+        source = os.fsdecode(source)
     try:
         with open(source, encoding="utf-8") as fh:
             text = fh.read()

@@ -103,6 +103,8 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
                         "(read a file with fuzzloc.load_scenario, or build one with fuzzloc.simulate)")
     if isinstance(constraints, str):  # tuple('az') would be ('a', 'z')
         raise ValueError(f"constraints must be a sequence of names, e.g. ({constraints!r},), got the string {constraints!r}")
+    if constraints is not None and not isinstance(constraints, (list, tuple)):
+        raise ValueError(f"constraints must be a sequence of names, e.g. ('az', 'dist'), got {constraints!r}")
     constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
     if not constraints:
         raise ValueError(f"no constraint given (known: {', '.join(CONSTRAINTS)})")

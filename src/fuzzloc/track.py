@@ -156,6 +156,19 @@ def _frame(motion, levels):
     return world, world or north
 
 
+def _frame_and_reference(motion, levels, reference):
+    """:func:`_frame` and the reference robot (default: the best connected); one given where the
+    world's frame is fixed would be silently unused: refused."""
+    world, north = _frame(motion, levels)
+    if world and reference is not None:
+        raise ValueError("reference: the landmarks or the initial positions fix the frame (the world's); "
+                         "a reference robot is for a group without them")
+    if reference is None:
+        reference = best_connected_robot(motion)
+    check_robot(reference, motion.n)
+    return world, north, reference
+
+
 def best_connected_robot(motion) -> int:
     """The robot in the most robot-robot measurements (ties: the lowest index)."""
     robot_to = motion.meas_to[motion.meas_to < motion.n]
@@ -236,10 +249,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     dt = _checked_options(motion, dt, shave, restart)
     times = step_times(motion, dt)
     S = len(times)
-    world, north = _frame(motion, lv)
-    if reference is None:
-        reference = best_connected_robot(motion)
-    check_robot(reference, n)
+    world, north, reference = _frame_and_reference(motion, lv, reference)
 
     nodes, step_node, from_node, to_node, span_nodes = _node_events(motion, times)
     N = len(nodes)
@@ -318,8 +328,8 @@ def _outlier_units(problem, motion, rows, outliers, unit, gap):
     check_count(outliers, "outliers")
     if unit not in OUTLIER_UNITS:
         raise ValueError(f"outlier unit must be one of {', '.join(OUTLIER_UNITS)}, got {unit!r}")
-    if not gap > 0:
-        raise ValueError(f"episode gap must be positive, got {gap}")
+    if isinstance(gap, (str, bytes, bool, np.bool_)) or not gap > 0:
+        raise ValueError(f"episode gap must be a positive number, got {gap!r}")
     is_meas = np.zeros(problem.instances, np.uint8)
     group = None
     for b, kind in enumerate(problem.block_kind):

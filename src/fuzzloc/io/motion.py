@@ -569,7 +569,14 @@ def _parse_landmarks(items, source):
     if items is None:
         return None
     _items(items, "landmarks", ("x", "y"), ("x", "y"), source)
-    return tuple(_required_numbers([it[k] for it in items], "landmarks", k, source) for k in ("x", "y"))
+    coords = tuple(_required_numbers([it[k] for it in items], "landmarks", k, source) for k in ("x", "y"))
+    for k, e in zip(("x", "y"), coords):
+        core = e.cuts([1.0])
+        bad = np.flatnonzero(~(np.isfinite(core.lo[0]) & np.isfinite(core.hi[0])))
+        if len(bad):  # it would fix the world frame to nothing (and its sums would be nan)
+            raise MotionError(source, f"landmarks[{int(e.i[bad[0]])}].{k}",
+                              "a landmark's position must be known within a bounded core (an unbounded one is no landmark)")
+    return coords
 
 
 def _parse_initial(init, n, source):
@@ -593,6 +600,14 @@ def _parse_initial(init, n, source):
             raise MotionError(source, f"initial.{key}", f"must be a list of n = {n} entries (a fuzzy number or null per robot), got {got}")
         known[key] = _numbers(values, [i for i, v in enumerate(values) if v is not None], key,
                               lambda i, key=key: f"initial.{key}[{i}]", "keep", source)
+    if "heading" in known:  # as a measured angle: an arc of more than half a turn is refused
+        e = known["heading"]
+        core = e.cuts([1.0])
+        wide = np.flatnonzero(~(core.hi[0] - core.lo[0] <= np.pi))
+        if len(wide):
+            k = int(e.i[wide[0]])
+            raise MotionError(source, f"initial.heading[{k}]", f"an angle wider than pi at its core (width "
+                              f"{float(core.hi[0][wide[0]] - core.lo[0][wide[0]]):.3g}; null: unknown)")
     return t, known
 
 
