@@ -133,3 +133,24 @@ def test_direction_cone_narrows_an_arc_across_the_cut():
     # The mirror box, around 0, narrows alike.
     _, _, out = _cone(-dx, dy, I.interval([-0.2], [0.3]), east_first=False, origin=np.array([False]))
     assert -spread - 1e-9 <= out.lo and out.hi <= spread + 1e-9, out
+
+
+@pytest.mark.parametrize("pose_matrices", [("distance",), ("bearing",), ("azimuth",), ("bearing", "distance"),
+                                           ("azimuth", "distance"), ("azimuth", "bearing")])
+def test_poses_from_some_of_the_matrices_keep_the_truth(pose_matrices):
+    """``pose_matrices`` fixes the frame; the other matrices' pair relations do not hold in it. The
+    reference engine applied them all (the level emptied: a bearing relation in the mirrorable
+    "distances" frame, an azimuth one in a turned frame), and so did the regions of a result."""
+    for seed in range(3):
+        sc = simulate(4, seed=seed, angle_spread=0.05, distance_spread=0.05, truth_level=0.5)  # every matrix
+        for constraints in (("az", "dist"), ("br", "dist", "brdist"), ("az", "br", "dist", "azdist")):
+            widths = []
+            for engine in ("reference", "compiled"):
+                res = localize(sc, constraints, levels=LEVELS, pose_matrices=pose_matrices, engine=engine, rtol=1e-9)
+                label = (seed, constraints, pose_matrices, engine)
+                assert res.ok_levels.all() and res.truth_kept().all(), label
+                t = res.truth_in_frame()
+                for i in range(sc.n):  # the truth's membership: at least the level it is kept at
+                    assert res.membership(i, t["x"][i], t["y"][i]) >= LEVELS[-1], (label, i)
+                widths.append(sum(float(np.nansum(np.minimum(f.cuts.hi - f.cuts.lo, 1e6))) for f in res.poses.values()))
+            assert abs(widths[1] - widths[0]) <= 1e-6 * widths[0] + 1e-9, (seed, constraints, widths)

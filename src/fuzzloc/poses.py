@@ -48,6 +48,19 @@ def pose_frame(matrices) -> str:
     return "reference" if "bearing" in matrices else "distances"
 
 
+def frame_matrices(frame: str, with_heading: bool) -> tuple:
+    """The measurement matrices whose pair relations hold in ``frame`` (:func:`pose_frame`): distances
+    in any (a rigid motion keeps them); azimuths in the world's alone (a rotated frame turns its
+    directions); bearings where the poses hold headings, but not in the ``"distances"`` frame (its
+    mirror image reverses the turn of every angle)."""
+    kept = ["distance"]
+    if frame == "world":
+        kept.append("azimuth")
+    if with_heading and frame != "distances":
+        kept.append("bearing")
+    return tuple(k for k in ("azimuth", "bearing", "distance") if k in kept)
+
+
 def gauge_robots(n: int, reference: int):
     """The robots that fix the ``"distances"`` frame: (on the x axis, on the y >= 0 side)."""
     others = [i for i in range(n) if i != reference]
@@ -106,6 +119,7 @@ class PoseContractor(MatrixContractor):
     def __init__(self, matrices, pairs: Pairs | None = None):
         super().__init__(pairs)
         matrices = tuple(matrices)
+        self.matrices = matrices  # the relations' own: a box may hold other matrices, whose frame is not this one
         self.with_heading = "bearing" in matrices
         self.variables = matrices + POSE_KEYS[:2] + (POSE_KEYS[2:] if self.with_heading else ())
         self._tracker = DirtyTracker()
@@ -143,11 +157,12 @@ class PoseContractor(MatrixContractor):
         yi, yj = on.ends(box["y"])
         dx = xj - xi
         dy = yj - yi
-        D = entry(box["distance"]) if "distance" in box else None
+        uses = {k for k in self.matrices if k in box}
+        D = entry(box["distance"]) if "distance" in uses else None
         d = D if D is not None else IntervalArray(0.0, np.inf)
         upd = {}
 
-        if "azimuth" in box:
+        if "azimuth" in uses:
             A = entry(box["azimuth"])
             # α ~ atan2(dx, dy): the direction cone (the azimuth's atan2 takes (east, north)).
             dx, dy, A = _cone(dx, dy, A, east_first=True, origin=d.lo <= 0)
@@ -155,7 +170,7 @@ class PoseContractor(MatrixContractor):
             dx, dy, d, s, c = _polar(dx, dy, d, s0, c0)
             A = _bwd_sincos(s, s0, c, c0, A)
             upd["azimuth"] = A
-        if "bearing" in box:
+        if "bearing" in uses:
             B = entry(box["bearing"])
             th_i, _ = on.ends(box["heading"])
             phi = B + th_i
@@ -163,7 +178,7 @@ class PoseContractor(MatrixContractor):
             s0, c0 = I.sin(phi), I.cos(phi)
             dx, dy, d, c, s = _polar(dx, dy, d, c0, s0)
             phi = _bwd_sincos(s, s0, c, c0, phi)
-            if "azimuth" in box:
+            if "azimuth" in uses:
                 # β_ij + θ_i ~ π/2 − α_ij: the compass links headings to the azimuths.
                 phi_az = I.HALF_PI - upd["azimuth"]
                 phi = same_angle(phi, phi_az)

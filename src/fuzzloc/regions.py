@@ -49,7 +49,7 @@ from .contractors import bounds_moved
 from .intervals import IntervalArray
 from .names import MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import Pairs
-from .poses import PoseContractor
+from .poses import PoseContractor, frame_matrices
 from .reverse import bwd_sqr, bwd_sub
 
 __all__ = ["Paving", "pavings", "paving", "feasible", "point_membership", "CONE_MAX", "MOVED_RTOL"]
@@ -142,7 +142,10 @@ class _Relations:
         self.ok = result.ok_levels
         self.L, self.n = result.poses["x"].cuts.shape
         self.names = tuple(k for k in POSE_KEYS if k in result.poses)
-        mats = tuple(k for k in MEASUREMENT_KEYS if k in result.matrices)
+        # The matrices whose relations hold in the result's frame: its poses may come from some of
+        # them only (pose_matrices), and the others' relations would be wrong there.
+        valid = frame_matrices(result.frame, "heading" in result.poses)
+        mats = tuple(k for k in MEASUREMENT_KEYS if k in result.matrices and k in valid)
         pairs = getattr(result, "pairs", None)
         if pairs is None:  # full matrices (L, n, n)
             pairs = Pairs(self.n)
