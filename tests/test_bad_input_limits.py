@@ -225,7 +225,7 @@ def test_entries_edited_in_memory_are_checked_as_in_files(edit, entry, reason):
     (dict(n=-1), "n must be a number of robots"),
     (dict(n=1.5), "n must be"), (dict(n="3"), "n must be"), (dict(n=True), "n must be"),
     (dict(n=3, azimuth="x"), "azimuth: expected a matrix of 3 x 3"),
-    (dict(n=3, truth="abc"), "truth must be a Truth of 3 positions"),  # once: failed in truth_kept
+    (dict(n=3, truth="abc"), "truth must be a Truth of 3 real positions"),  # once: failed in truth_kept
 ])
 def test_the_scenario_constructor_checks_what_it_is_given(kw, needle):
     from fuzzloc.scenario import Scenario

@@ -368,8 +368,32 @@ def test_coincident_robots_at_a_crisp_distance_0_keep_the_truth(engine, kinds, m
     """The second audit: two robots at one place, their distance a crisp 0 and no direction measured
     between them, made localize report every level empty (the pose relation took the direction of
     the point (0, 0)), on both engines; with a direction measured too, it was empty by convention.
-    Left free only at that point: a first fix that freed the direction wherever the box held the
-    origin doubled the pose widths of bearing-only groups (no distances: every distance may be 0)."""
+    The direction is now left free wherever the box holds the origin (and the distance may be 0):
+    see the next test for why the point alone was not enough."""
     sc = _coincident_group(kinds, measured_between, together)
     res = fuzzloc.localize(sc, levels=[0.5, 1.0], engine=engine, reference=0)
     assert res.status == ["ok", "ok"] and res.truth_kept().tolist() == [True, True], (res.status, res.truth_kept())
+
+
+@pytest.mark.parametrize("engine", ["compiled", "reference"])
+def test_robots_at_one_place_with_the_origin_on_an_edge_of_their_box(engine):
+    """Two guarantee hunts: the origin kept only when the box of (dx, dy) was the point (0, 0) lost
+    coincident robots whose box held it on an edge while every other point's direction missed the
+    angle (robots 1 and 2 at one place, their azimuth measured; three robots at the origin), on both
+    engines: the level was found empty."""
+    from fuzzloc.scenario import Scenario, Truth
+
+    A = np.empty((3, 3), object)
+    A[:] = None
+    A[0, 1] = A[0, 2] = fuzzloc.crisp(0.0)  # (dx, dy) = (0, 5) exactly
+    A[1, 0] = A[2, 0] = fuzzloc.interval_fn(3.1, 3.2)
+    A[1, 2], A[2, 1] = fuzzloc.interval_fn(0.99, 1.01), fuzzloc.interval_fn(0.99 + math.pi, 1.01 + math.pi)
+    together = Scenario(3, azimuth=A, truth=Truth(np.zeros(3), np.array([0.0, 5.0, 5.0])))
+    B = np.empty((3, 3), object)
+    B[:] = None
+    for (i, j), a in {(0, 1): 0.3, (0, 2): -1.2, (1, 2): 1.0}.items():
+        B[i, j], B[j, i] = fuzzloc.interval_fn(a - 0.01, a + 0.01), fuzzloc.interval_fn(a + math.pi - 0.01, a + math.pi + 0.01)
+    origin = Scenario(3, azimuth=B, truth=Truth(np.zeros(3), np.zeros(3)))
+    for sc in (together, origin):
+        res = fuzzloc.localize(sc, constraints=("az",), levels=[0.5], reference=0, engine=engine)
+        assert res.status == ["ok"] and res.truth_kept().all(), (res.status, res.truth_kept())

@@ -217,9 +217,9 @@ _THREE_TURNS = 9.42  # just below 3π: an arc within it meets at most three turn
 
 def _cone(dx, dy, angle, east_first, origin):
     """Contract ``angle ~ atan2(dx, dy)`` (azimuth) or ``angle ~ atan2(dy, dx)`` (CCW angle); where
-    ``origin`` (the pair's distance may be 0) and the box is the point ``(0, 0)`` itself (the two
-    robots pinned together), the box and the angle are left as they are: coincident robots have no
-    direction to bind the angle to (a larger box keeps the origin in the hull of its cone).
+    ``origin`` (the pair's distance may be 0) and the box holds ``(0, 0)``, the robots may be at one
+    place, which no direction binds: the hull of that point with every angle and of the other
+    points' contraction (perhaps empty: their directions may all miss the angle), the angle as it is.
 
     ``bwd_atan2`` reads its angle within ``[-π, π]``: the arc is moved to the branch whose
     midpoint is nearest 0, cut into the three turns it may overlap, and the results are
@@ -227,7 +227,7 @@ def _cone(dx, dy, angle, east_first, origin):
     reaching beyond ``±3π`` (wider than about 4π: more turns than three) keeps the box and
     the angle as they are.
     """
-    zero = origin & (dx.lo == 0) & (dx.hi == 0) & (dy.lo == 0) & (dy.hi == 0)
+    zero = origin & (dx.lo <= 0) & (0 <= dx.hi) & (dy.lo <= 0) & (0 <= dy.hi)
     first, second = (dx, dy) if east_first else (dy, dx)  # atan2(first, second)
     k = _branch_index(angle)
     shift = as_turns(k)
@@ -252,7 +252,7 @@ def _cone(dx, dy, angle, east_first, origin):
         keep = lambda x, old: IntervalArray.wrap(np.where(beyond, old.lo, x.lo), np.where(beyond, old.hi, x.hi),  # noqa: E731
                                                  check=False)
         f_out, s_out, ang_out = keep(f_out, first), keep(s_out, second), keep(ang_out, angle.broadcast_to(shape))
-    if zero.any():  # the robots pinned together: (0, 0) kept, and every angle with it
+    if zero.any():  # the robots may be at one place: (0, 0) kept, and every angle with it
         f_out, s_out = _with_zero(f_out, zero), _with_zero(s_out, zero)
         a = angle.broadcast_to(ang_out.shape)
         ang_out = IntervalArray.wrap(np.where(zero, a.lo, ang_out.lo), np.where(zero, a.hi, ang_out.hi), check=False)

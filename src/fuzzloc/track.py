@@ -160,6 +160,8 @@ def _frame_and_reference(motion, levels, reference):
     """:func:`_frame` and the reference robot (default: the best connected); one given where the
     world's frame is fixed would be silently unused: refused."""
     world, north = _frame(motion, levels)
+    if reference is not None:
+        check_robot(reference, motion.n)
     if world and reference is not None:
         raise ValueError("reference: the landmarks or the initial positions fix the frame (the world's); "
                          "a reference robot is for a group without them")

@@ -303,12 +303,15 @@ def _polar(dxl, dxh, dyl, dyh, dl, dh, fl, fh, sl, sh):
 
 @_jit
 def _direction(fl, fh, sl, sh, al, ah, origin):
-    """``α ~ atan2(f, s)``; with ``origin`` (the pair's distance may be 0) and the box the point
-    ``(0, 0)`` itself (the two robots pinned together), the box and ``α`` as they are: coincident
-    robots have no direction to bind ``α`` to. (A larger box keeps the origin in the hull of its
-    directions' cone, so only the point would lose it.)"""
-    if origin and fl == 0.0 and fh == 0.0 and sl == 0.0 and sh == 0.0:
-        return fl, fh, sl, sh, al, ah
+    """``α ~ atan2(f, s)``, or with ``origin`` (the pair's distance may be 0) the robots at one place:
+    ``(0, 0)`` with every ``α`` (coincident robots have no direction to bind ``α`` to). Where the box
+    holds the origin, the hull of both: the other points' contraction (perhaps empty: their
+    directions may all miss ``α``) joined with ``(0, 0)``, and ``α`` as it is."""
+    if origin and fl <= 0.0 <= fh and sl <= 0.0 <= sh:
+        f2l, f2h, s2l, s2h, _, _ = R.bwd_direction(fl, fh, sl, sh, al, ah)
+        f2l, f2h = A.join(f2l, f2h, 0.0, 0.0)
+        s2l, s2h = A.join(s2l, s2h, 0.0, 0.0)
+        return f2l, f2h, s2l, s2h, al, ah
     return R.bwd_direction(fl, fh, sl, sh, al, ah)
 
 
