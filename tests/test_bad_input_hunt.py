@@ -320,3 +320,14 @@ def test_a_result_file_with_an_empty_box_on_an_ok_level_or_infinite_seconds(tmp_
     data["seconds"] = 1e400
     path.write_text(json.dumps(data))
     _one_line_exit_2(_invoke("plot", path, "--out", tmp_path / "p.png"), "seconds", "finite")
+
+
+def test_outliers_of_a_group_without_measurements_are_refused():
+    """``contract(sc, ("sym",), outliers=1)`` made no variant (the generic matrix is no measurement)
+    and reported an inconsistent group empty as if a wrong entry had been allowed for."""
+    M = np.empty((2, 2), object)
+    M[:] = None
+    M[0, 1], M[1, 0] = fuzzloc.tfn(0.5, 1, 1.5), fuzzloc.tfn(4.5, 5, 5.5)
+    with pytest.raises(ValueError, match="outliers: count wrong azimuths, bearings or distances"):
+        fuzzloc.contract(Scenario(2, matrix=M), ("sym",), levels=(0.5,), outliers=1)
+    assert fuzzloc.contract(Scenario(2, matrix=M), ("sym",), levels=(0.5,)).status == ["empty"]

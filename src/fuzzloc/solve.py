@@ -255,6 +255,9 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     pairs = storage_pairs(scenario, needed)
     discardable = [k for k in needed if k != "matrix" and scenario.has(k)]
     variants = 0
+    if outliers and not discardable:  # else silently no variant at all
+        raise ValueError("outliers: count wrong azimuths, bearings or distances; the constraints use none "
+                         "(the generic matrix of sym is no measurement)")
     if outliers:
         measured_entries = sum(int(np.count_nonzero(e.i != e.j)) for e in map(scenario.entries, discardable))
         variants = relax.variant_count(measured_entries, outliers, max_variants)
