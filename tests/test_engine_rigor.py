@@ -1388,3 +1388,21 @@ def test_sin_of_a_point_encloses_it():
     for x in (math.inf, -math.inf, 2.0 * RO.TRIG_SAFE_MAX):
         assert call(EA.sin_point, x) == (-1.0, 1.0)
     assert is_empty(call(EA.sin_point, math.nan))
+
+
+def test_sums_near_the_largest_double_are_tight():
+    """TwoSum's ``s - a`` overflows for terms of opposite signs near the largest double: its error was
+    nan there and the sum stepped one double outward (61 of 91 000 sums near MAX, a rounding hunt's
+    find); the error is now taken on the halves. Each bound is the double next to the exact sum."""
+    rng = np.random.default_rng(11)
+    big = MAXF * rng.uniform(0.5, 1.0, 4000)
+    other = -MAXF * rng.uniform(0.0, 1e-3, 4000) * rng.choice([1.0, 2.0 ** -20, 2.0 ** -40], 4000)
+    pairs = [(-float.fromhex("0x1.38aa19e8cd860p+1017"), MAXF)] + list(zip(other.tolist(), big.tolist()))
+    pairs += [(-b, -a) for a, b in pairs]
+    for a, b in pairs:
+        exact = Fraction(a) + Fraction(b)
+        lo, hi = RO.add_down(a, b), RO.add_up(a, b)
+        assert Fraction(lo) <= exact <= Fraction(hi), (a.hex(), b.hex())
+        assert math.nextafter(lo, math.inf) > exact or Fraction(lo) == exact, ("add_down loose", a.hex(), b.hex())
+        assert math.nextafter(hi, -math.inf) < exact or Fraction(hi) == exact, ("add_up loose", a.hex(), b.hex())
+    assert RO.add_up(-float.fromhex("0x1.38aa19e8cd860p+1017"), MAXF) == float.fromhex("0x1.fb1d57985cc9ep+1023")

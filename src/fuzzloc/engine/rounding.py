@@ -94,6 +94,13 @@ def add_down(a, b):
     s = a + b
     bb = s - a
     err = (a - (s - bb)) + (b - bb)  # a + b - s exactly (Knuth), nan when an infinity is involved
+    if err != err and abs(s) < np.inf and a == a and b == b:
+        # s - a overflowed (opposite signs near the largest double): the same TwoSum on the halves,
+        # exact there, gives the error's sign ((a + b) / 2 rounds to s / 2)
+        a2, b2 = 0.5 * a, 0.5 * b
+        s2 = a2 + b2
+        bb = s2 - a2
+        err = (a2 - (s2 - bb)) + (b2 - bb)
     if err < 0.0 or (err != err and s == s):
         # the predecessor of s: the branch-free step, exact but for |s| in [2^-1022, 2^-1020)
         return down(s) if not abs(s) < _ONE_STEP_MIN else np.nextafter(s, -np.inf)
