@@ -331,3 +331,18 @@ def test_outliers_of_a_group_without_measurements_are_refused():
     with pytest.raises(ValueError, match="outliers: count wrong azimuths, bearings or distances"):
         fuzzloc.contract(Scenario(2, matrix=M), ("sym",), levels=(0.5,), outliers=1)
     assert fuzzloc.contract(Scenario(2, matrix=M), ("sym",), levels=(0.5,)).status == ["empty"]
+
+
+def test_options_that_would_be_unused_are_refused(tmp_path):
+    path = _file(tmp_path, GROUP)
+    motion = _file(tmp_path, MOTION, "m.json")
+    for args, needle in ((("localize", path, "--paving-depth", "3"), "--paving-depth: only with --plot"),
+                         (("localize", path, "--max-variants", "10"), "--max-variants: only with --outliers"),
+                         (("contract", path, "--max-variants", "10"), "--max-variants: only with --outliers"),
+                         (("track", motion, "--outlier-unit", "episode"), "--outlier-unit: only with --outliers"),
+                         (("track", motion, "--outliers", "1", "--episode-gap", "2"), "--episode-gap: only with"),
+                         (("plot", path, "--out", tmp_path / "p.png", "--entry", "distance:0:1", "--paving-depth", "2"),
+                          "--paving-depth: only with a figure of the group")):
+        _one_line_exit_2(_invoke(*args, "--levels", "0.5") if args[0] != "plot" else _invoke(*args), needle)
+    r = _invoke("track", motion, "--outliers", "1", "--outlier-unit", "episode", "--episode-gap", "2", "--levels", "0.5", "-q")
+    assert r.exit_code == 0, r.output

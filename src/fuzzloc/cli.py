@@ -21,7 +21,7 @@ from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
 
 from .cli_common import EXIT_BAD_INPUT, EXIT_EMPTY, EXIT_OK, fail as _fail, parse_levels as _levels  # noqa: F401
-from .cli_common import FiniteFloat, compile_notice, figure_path, one_line_warnings, progress_shown
+from .cli_common import FiniteFloat, compile_notice, figure_path, one_line_warnings, only_with, progress_shown
 from .cli_common import write_json as _write_json
 
 def _names(text: str, known, option: str):
@@ -273,6 +273,7 @@ def contract_cmd(scenario, constraints, levels, out_path, max_sweeps, max_robots
     names = _names(constraints, list(CONSTRAINTS), "--constraints") if constraints is not None else None
     lv = _levels(levels)
     _not_the_input(scenario, ("--out", out_path))
+    only_with("--max-variants", "--outliers", not outliers)
     sc, res = _solve(contract, scenario, names, lv, quiet, max_sweeps=max_sweeps, max_robots=max_robots,
                      max_memory_mb=max_memory, outliers=outliers, max_variants=max_variants, engine=engine)
     if out_path:
@@ -298,6 +299,8 @@ def localize_cmd(scenario, constraints, levels, reference, out_path, plot_path, 
 
     figure_path(plot_path, "--plot")
     _not_the_input(scenario, ("--out", out_path), ("--plot", plot_path))
+    only_with("--paving-depth", "--plot", not plot_path)
+    only_with("--max-variants", "--outliers", not outliers)
     # The figure's process imports matplotlib while this one loads the engine and solves.
     with FigureProcess() if plot_path else nullcontext() as figure:
         from .solve import CONSTRAINTS, localize
@@ -344,6 +347,7 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth, quiet):
     from .plot import membership_figure, write_figure
 
     figure_path(out_path, "--out")
+    only_with("--paving-depth", "a figure of the group (not --entry)", bool(entry))
 
     try:
         res = load_result(result)

@@ -25,6 +25,14 @@ def fail(msg: str):
     sys.exit(EXIT_BAD_INPUT)
 
 
+def only_with(option: str, needed: str, when: bool) -> None:
+    """One error line if ``option`` was given on the command line but ``when`` (the option it
+    serves, ``needed``, is absent) says it would be silently unused."""
+    ctx = click.get_current_context()
+    if when and ctx.get_parameter_source(option.lstrip("-").replace("-", "_")) == click.core.ParameterSource.COMMANDLINE:
+        fail(f"{option}: only with {needed} (it would be unused)")
+
+
 def progress_shown(quiet: bool) -> bool:
     """Whether a progress line goes to stderr: not with ``--quiet``, and only on a terminal (a log
     file or a pipe would keep every carriage-return update of the line)."""

@@ -7,7 +7,8 @@ import time
 import click
 import numpy as np
 
-from .cli_common import EXIT_EMPTY, EXIT_OK, FiniteFloat, compile_notice, fail, figure_path, parse_levels, progress_shown, write_json
+from .cli_common import (EXIT_EMPTY, EXIT_OK, FiniteFloat, compile_notice, fail, figure_path, only_with, parse_levels,
+                         progress_shown, write_json)
 from .errors import one_line
 
 
@@ -104,6 +105,8 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
     from .track import track
 
     lv = sorted(parse_levels(levels))
+    only_with("--outlier-unit", "--outliers", not outliers)
+    only_with("--episode-gap", "--outliers and --outlier-unit episode", not outliers or outlier_unit != "episode")
     window = _window(window_text)
     figure_path(plot_path, "--plot")
     figure_path(gif_path, "--animate", (".gif",))
