@@ -177,7 +177,9 @@ class IntervalArray:
     lo, hi : array_like
         Broadcastable arrays of bounds. ``hi`` defaults to ``lo`` (degenerate
         intervals). Entries with ``lo > hi``, a nan bound, ``lo = +inf`` or
-        ``hi = -inf`` are empty.
+        ``hi = -inf`` are empty. A bound that is no double (a ``Fraction``, a
+        ``Decimal``, an integer beyond 2^53, a long double) is widened outward to
+        the double next to it.
 
     Examples
     --------
