@@ -299,6 +299,8 @@ def exact_in_frame(truth, res, motion):
 
 def _heading_in(lo, hi, th):
     """Whether some ``th + 2πk`` lies in ``[lo, hi]`` (exactly)."""
+    if lo != lo or hi != hi:  # an empty box holds nothing
+        return False
     if not (math.isfinite(lo) and math.isfinite(hi)) or hi - lo >= 6.3:
         return True
     k = MP.ceil((MP.mpf(lo) - th) / (2 * MP.pi))

@@ -172,3 +172,51 @@ def test_spans_tighten_a_long_dead_reckoning():
     assert plain.truth_inside().all() and tight.truth_inside().all()
     a, b = plain.box_sides()[0, 20:, 0], tight.box_sides()[0, 20:, 0]
     assert np.median(b) < 0.7 * np.median(a), (np.median(a), np.median(b))
+
+
+def _spinning_robot(t1, turn, landmark, odometry_from=20.0, measurements=()):
+    """One robot at (1, 2) turning at 0.5 rad/s until t = 20 (v = 0), its odometry from
+    ``odometry_from``; one span from t = 2 to ``t1`` with its true turn (every number exact)."""
+    T = [k * 0.5 for k in range(49)]
+    d = {"format": "fuzzloc-motion/1", "n": 1, "meta": {"dt": 0.5},
+         "odometry": [{"t": t, "robot": 0, "v": 0.0, "omega": 0.5 if t < 20.0 else 0.0}
+                      for t in (T if odometry_from == 0.0 else [odometry_from])],
+         "measurements": list(measurements),
+         "spans": [{"robot": 0, "t0": 2.0, "t1": t1, "turn": {"tfn": [turn - 0.1, turn, turn + 0.1]}}],
+         "truth": {"t": T, "x": [[1.0]] * len(T), "y": [[2.0]] * len(T), "heading": [[0.5 * min(t, 20.0)] for t in T]}}
+    if landmark:  # a landmark and a known initial pose: the world's frame
+        d["landmarks"] = [{"x": 0.0, "y": 0.0}, {"x": 3.0, "y": 2.0}]
+        d["initial"] = {"t": 0.0, "x": [1.0], "y": [2.0], "heading": [0.0]}
+    return parse_motion(d)
+
+
+@pytest.mark.parametrize("t1, turn", [(8.0, 3.0), (16.0, 7.0)])
+@pytest.mark.parametrize("landmark", [False, True])
+def test_a_span_across_headings_on_branches_of_their_own_keeps_the_truth(t1, turn, landmark):
+    """A tracking hunt: before a robot's first odometry sample each node's heading is set free on a
+    branch of its own, and a span compared two such nodes by a plain difference: the truth lost
+    (a turn of 3 rad) or both levels found empty (7 rad, beyond a turn). Spans see headings modulo 2π."""
+    res = track(_spinning_robot(t1, turn, landmark), levels=(0.0, 0.5), window=None)
+    assert res.status.all() and res.truth_inside().all(), (res.status.all(axis=1), res.truth_inside().all(axis=(1, 2)))
+
+
+@pytest.mark.parametrize("window", [0, 2, None])
+def test_a_span_across_a_restart_keeps_the_truth_after_it(window):
+    """The same hunt: a misread at t = 10 empties step 20, and the level restarts at 21; the restart
+    sets the span's start node free, and the span's plain difference lost the truth from then on.
+    One robot at (1, 2), v = 0, ω = 0.5 (crisp), distances to two landmarks."""
+    T = [k * 0.5 for k in range(49)]
+    marks = [(0.0, 0.0), (4.0, 6.0)]
+    meas = [{"t": t, "from": 0, "to": f"L{j}", "distance": {"tfn": [d - 0.1, d, d + 0.1]}}
+            for t in (4.0, 12.0, 18.0, 22.0) for j, d in enumerate(np.hypot(x - 1.0, y - 2.0) for x, y in marks)]
+    meas.append({"t": 10.0, "from": 0, "to": "L0", "distance": {"tfn": [10.0, 10.5, 11.0]}})  # truth: sqrt(5)
+    m = parse_motion({"format": "fuzzloc-motion/1", "n": 1, "meta": {"dt": 0.5},
+                      "landmarks": [{"x": x, "y": y} for x, y in marks],
+                      "initial": {"t": 0.0, "x": [1.0], "y": [2.0], "heading": [0.0]},
+                      "odometry": [{"t": 0.0, "robot": 0, "v": 0.0, "omega": 0.5}], "measurements": meas,
+                      "spans": [{"robot": 0, "t0": 2.0, "t1": 16.0, "turn": {"tfn": [6.9, 7.0, 7.1]}}],
+                      "truth": {"t": T, "x": [[1.0]] * len(T), "y": [[2.0]] * len(T), "heading": [[0.5 * t] for t in T]}})
+    res = track(m, levels=(0.0, 0.5), window=window, shave=False)
+    assert res.info["restarts"][0] == [21], res.info["restarts"]
+    after = np.arange(21, len(res.times))
+    assert res.status[0, after].all() and res.truth_inside()[0, after, 0].all(), window

@@ -455,7 +455,10 @@ def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_nod
                 lay.var("h", np.arange(len(seg_a)))]
         blocks.append((motion_kind, np.stack(cols, axis=1)))
         steps.append(node_step[seg_b])
-    b, s = span_blocks(lay, motion, *span_nodes, node_step, motion_kind)  # before the POSE block (SHAVE follows it)
+    # A span links two nodes that need not be on one branch of the heading: a stretch of unknown
+    # turn rate between them, or a restart, sets each node free on a branch of its own; so spans
+    # always see headings modulo 2π (with plain differences they lost the truth: a hunt's case).
+    b, s = span_blocks(lay, motion, *span_nodes, node_step, K.MOTION_MOD)  # before the POSE block (SHAVE follows it)
     blocks += b
     steps += s
     M = len(motion.meas_t)
@@ -604,6 +607,14 @@ def _meet_upwards(poses, status, seg, modular):
             else:
                 a, b = np.maximum(lo[l], lo[l - 1]), np.minimum(hi[l], hi[l - 1])
             lo[l], hi[l] = np.where(below[:, None], a, lo[l]), np.where(below[:, None], b, hi[l])
+        # A meet found empty (disjoint boxes: inconsistent levels) is an empty step, not an ok one
+        # with nan or crossed boxes.
+        with np.errstate(invalid="ignore"):
+            void = below & np.any([~(poses[k][0][l] <= poses[k][1][l]) & status[l][:, None] for k in poses], axis=(0, 2))
+        if void.any():
+            status[l] &= ~void
+            for lo, hi in poses.values():
+                lo[l][void], hi[l][void] = np.nan, np.nan
 
 
 def _truth_in_frame(motion, plan):
