@@ -220,3 +220,18 @@ def test_a_span_across_a_restart_keeps_the_truth_after_it(window):
     assert res.info["restarts"][0] == [21], res.info["restarts"]
     after = np.arange(21, len(res.times))
     assert res.status[0, after].all() and res.truth_inside()[0, after, 0].all(), window
+
+
+@pytest.mark.parametrize("modular", [False, True])
+def test_a_meet_of_levels_found_empty_is_an_empty_step(modular):
+    """Disjoint boxes at two levels (inconsistent levels: only another defect makes them) were met
+    into nan (modular) or crossed bounds at an ok step; that step is now empty at the upper level."""
+    from fuzzloc.track import _meet_upwards
+
+    L, S, n = 2, 3, 2
+    poses = {k: (np.zeros((L, S, n)), np.ones((L, S, n))) for k in ("x", "y", "heading")}
+    poses["heading"][0][1, 1, 0], poses["heading"][1][1, 1, 0] = 2.0, 3.0  # level 1, step 1, robot 0: [2, 3] vs [0, 1]
+    status, seg = np.ones((L, S), bool), np.zeros((L, S), np.int64)
+    _meet_upwards(poses, status, seg, modular)
+    assert status.tolist() == [[True, True, True], [True, False, True]]
+    assert np.isnan(poses["x"][0][1, 1]).all() and (poses["x"][0][1, [0, 2]] == 0).all()
