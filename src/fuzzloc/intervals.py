@@ -134,6 +134,9 @@ def _bounds(v):
         f = a.astype(np.float64, copy=False)
         return f, f
     if kind == "O":
+        if all(type(x) is float for x in a.flat):  # doubles held as objects (a list with None, ...)
+            f = a.astype(np.float64)
+            return f, f
         return _object_bounds(a)
     with np.errstate(over="ignore"):
         f = a.astype(np.float64)
