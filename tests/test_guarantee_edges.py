@@ -395,5 +395,5 @@ def test_robots_at_one_place_with_the_origin_on_an_edge_of_their_box(engine):
         B[i, j], B[j, i] = fuzzloc.interval_fn(a - 0.01, a + 0.01), fuzzloc.interval_fn(a + math.pi - 0.01, a + math.pi + 0.01)
     origin = Scenario(3, azimuth=B, truth=Truth(np.zeros(3), np.zeros(3)))
     for sc in (together, origin):
-        res = fuzzloc.localize(sc, constraints=("az",), levels=[0.5], reference=0, engine=engine)
-        assert res.status == ["ok"] and res.truth_kept().all(), (res.status, res.truth_kept())
+        res = fuzzloc.localize(sc, constraints=("az",), levels=[0.2, 0.5, 1.0], reference=0, engine=engine)
+        assert res.status == ["ok"] * 3 and res.truth_kept().all(), (res.status, res.truth_kept())

@@ -217,9 +217,9 @@ def test_a_span_across_a_restart_keeps_the_truth_after_it(window):
                       "spans": [{"robot": 0, "t0": 2.0, "t1": 16.0, "turn": {"tfn": [6.9, 7.0, 7.1]}}],
                       "truth": {"t": T, "x": [[1.0]] * len(T), "y": [[2.0]] * len(T), "heading": [[0.5 * t] for t in T]}})
     res = track(m, levels=(0.0, 0.5), window=window, shave=False)
-    assert res.info["restarts"][0] == [21], res.info["restarts"]
+    assert res.info["restarts"] == [[21], [21]], res.info["restarts"]  # both levels
     after = np.arange(21, len(res.times))
-    assert res.status[0, after].all() and res.truth_inside()[0, after, 0].all(), window
+    assert res.status[:, after].all() and res.truth_inside()[:, after, 0].all(), window
 
 
 @pytest.mark.parametrize("modular", [False, True])

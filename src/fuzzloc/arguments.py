@@ -9,13 +9,19 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["is_integer", "not_numbers", "check_index", "check_robot", "check_count", "check_positive", "check_tolerance",
+__all__ = ["is_integer", "is_real", "not_numbers", "check_index", "check_robot", "check_count", "check_positive", "check_tolerance",
            "check_flag", "check_indices", "level_values"]
 
 
 def is_integer(x) -> bool:
     """Whether ``x`` is a Python or numpy integer (not a bool)."""
     return isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
+
+
+def is_real(x) -> bool:
+    """Whether ``x`` is one real number: a Python or numpy integer or float (not a bool, nor a string
+    that numpy or ``float()`` would read as one)."""
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
 
 
 def not_numbers(a: np.ndarray) -> bool:
@@ -80,8 +86,7 @@ def check_flag(value, name: str) -> None:
 def check_tolerance(value, name: str) -> None:
     """Raise ``ValueError`` unless ``value`` is a real number ``>= 0`` and finite (nan compares false:
     a fixed point would stop at once and call itself converged)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not 0 <= value < np.inf:
+    if not is_real(value) or not 0 <= value < np.inf:
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
 
 

@@ -28,7 +28,6 @@ import math
 import numpy as np
 
 from . import _kernels
-from .arguments import not_numbers
 from ._kernels import PI_HI, PI_LO, TWO_PI_LO
 
 __all__ = [
@@ -127,14 +126,15 @@ def _bounds(v):
     as 1.0, drop an imaginary part)."""
     a = np.asarray(v)
     kind = a.dtype.kind
-    if kind in "bUSVcmM" or (kind == "O" and not_numbers(a)) or kind not in "fiuO":
+    types = {type(x) for x in a.flat} if kind == "O" else ()  # one pass over an object array
+    if kind in "bUSVcmM" or kind not in "fiuO" or any(issubclass(t, (str, bytes, bool, np.bool_)) for t in types):
         text = repr(v)
         raise TypeError(f"interval bounds must be real numbers, got {text if len(text) <= 72 else text[:69] + '...'}")
     if a.dtype == np.float64 or (kind == "f" and a.dtype.itemsize < 8) or (kind in "iu" and a.dtype.itemsize <= 4):
         f = a.astype(np.float64, copy=False)
         return f, f
     if kind == "O":
-        if all(type(x) is float for x in a.flat):  # doubles held as objects (a list with None, ...)
+        if types <= {float}:  # doubles held as objects
             f = a.astype(np.float64)
             return f, f
         return _object_bounds(a)

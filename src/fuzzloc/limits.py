@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from functools import lru_cache
 
+from .arguments import is_real
 from .constraints.triples import DEFAULT_BUDGET
 
 __all__ = ["ResourceLimitError", "estimated_memory_mb", "check_resources"]
@@ -45,7 +46,7 @@ def check_resources(n: int, L: int, variables: int, max_robots: int, max_memory_
     """Raise :class:`ResourceLimitError` if ``n`` robots exceed ``max_robots``, or the estimated
     memory (:func:`estimated_memory_mb`) of ``L`` levels exceeds ``max_memory_mb`` (default: 80 %
     of the machine's memory)."""
-    if max_memory_mb is not None and (isinstance(max_memory_mb, (str, bytes, bool)) or not max_memory_mb > 0):
+    if max_memory_mb is not None and (not is_real(max_memory_mb) or not max_memory_mb > 0):
         # NaN too: it would refuse nothing; a string does not compare
         raise ValueError(f"max_memory_mb must be a positive number of MB, got {max_memory_mb!r}")
     if n > max_robots:

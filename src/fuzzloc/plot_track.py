@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 
-from .arguments import check_indices
+from .arguments import check_indices, is_real
 from .plot import _figure
 
 __all__ = ["track_figure", "track_animation"]
@@ -485,7 +485,7 @@ def track_animation(result, path, levels=None, robots=None, every=None, fps=10, 
     from .gif import CanvasGifWriter, freeze
 
     for name, v in (("fps", fps), ("dpi", dpi)):
-        if isinstance(v, (str, bytes, bool)) or not (isinstance(v, (int, float, np.number)) and 0 < v < np.inf):
+        if not (is_real(v) and 0 < v < np.inf):
             raise ValueError(f"track_animation: {name} must be a positive number, got {v!r}")
     levels, robots, _ = _selection(result, levels, robots)
     S = len(result.times)

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import fuzzy
-from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries, bad_parameters, check_edited, check_given
+from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries, bad_parameters, check_given
 from .errors import ScenarioError, one_line
 from .names import ANGLE_KEYS, MATRIX_KEYS, MAX_ROBOTS, MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, sparse_pairs
@@ -188,7 +188,7 @@ class Scenario:
         entries = dict(self._entries)
         for k in self._dense:
             entries[k] = self.entries(k)
-            check_edited(k, entries[k], self.source)
+        # the constructor checks them (entries.check_given, check_edited among its rules)
         return Scenario(self.n, self.name, truth=self.truth, source=self.source, meta=self.meta, entries=entries)
 
     def matrices(self) -> dict[str, np.ndarray]:

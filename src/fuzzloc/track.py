@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .angles import same_angle
-from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values
+from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, is_real, level_values
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
@@ -318,7 +318,7 @@ def _checked_options(motion, dt, shave, restart) -> float:
     as ``"no"`` would switch an option on, and ``"0.5"`` would be read as a step."""
     check_flag(shave, "shave")
     check_flag(restart, "restart")
-    if dt is not None and (isinstance(dt, (str, bytes, bool, np.bool_)) or not isinstance(dt, (int, float, np.number))):
+    if dt is not None and not is_real(dt):
         raise ValueError(f"dt must be a positive finite number, got {dt!r}")
     return float(dt if dt is not None else motion.meta.get("dt", DEFAULT_DT))
 
@@ -330,7 +330,7 @@ def _outlier_units(problem, motion, rows, outliers, unit, gap):
     check_count(outliers, "outliers")
     if unit not in OUTLIER_UNITS:
         raise ValueError(f"outlier unit must be one of {', '.join(OUTLIER_UNITS)}, got {unit!r}")
-    if isinstance(gap, (str, bytes, bool, np.bool_)) or not gap > 0:
+    if not is_real(gap) or not gap > 0:
         raise ValueError(f"episode gap must be a positive number, got {gap!r}")
     is_meas = np.zeros(problem.instances, np.uint8)
     group = None
