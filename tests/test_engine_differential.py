@@ -5,15 +5,19 @@ compiled engine (queue propagation, in place) must keep the truth wherever the r
 does, and be at least as tight, within 1e-9 of the total width, when both run to
 ``rtol = 1e-9``, and no tighter than the reference by more than 1e-8 of it (the same fixed
 point). Dense and sparse groups, every constraint set, missing entries, with and without the
-pose relations (whose true poses are checked too).
+pose relations (whose true poses are checked too). The compiled engine runs both ways: by its
+queue alone (what it chooses for groups this small), and by sweeps first, then its queue (what it
+chooses where variables are in many instances: ``propagate.SWEEP_MIN_INCIDENCE``).
 """
 
+import contextlib
 import json
 
 import numpy as np
 import pytest
 
 import fuzzloc
+from fuzzloc.engine import propagate
 from fuzzloc.simulate import simulate, truth_contained
 from test_guarantee import CONSTRAINT_SETS as GUARANTEE_SETS  # tests/ is on sys.path
 
@@ -37,6 +41,17 @@ def _scenario(seed, kind):
     return simulate(n, seed=seed, family=family, angle_spread=spread, distance_spread=spread, truth_level=0.5, drop=drop)
 
 
+@contextlib.contextmanager
+def sweeps_first():
+    """Every level of the compiled engine contracted by sweeps before its queue, whatever its size."""
+    saved = propagate.SWEEP_MIN_INCIDENCE
+    propagate.SWEEP_MIN_INCIDENCE = 0
+    try:
+        yield
+    finally:
+        propagate.SWEEP_MIN_INCIDENCE = saved
+
+
 def _total_width(cuts):
     return float(np.nansum(np.minimum(cuts.hi - cuts.lo, 1e6)))
 
@@ -46,6 +61,14 @@ def _compare(sc, constraints, poses, label):
     run = fuzzloc.localize if poses else fuzzloc.contract
     ref = run(sc, engine="reference", **kw)
     new = run(sc, engine="compiled", **kw)
+    with sweeps_first():
+        swept = run(sc, engine="compiled", **kw)
+    for res, how in ((new, "queue"), (swept, "sweeps first")):
+        _check(sc, ref, res, poses, f"{label}, {how}")
+    return sum(_total_width(f.cuts) for f in new.matrices.values()) < sum(_total_width(f.cuts) for f in new.initial.values())
+
+
+def _check(sc, ref, new, poses, label):
     assert new.status == ref.status, f"{label}: status {new.status} against the reference's {ref.status}"
     for res, name in ((ref, "reference"), (new, "compiled")):
         inside = truth_contained(sc.truth, {k: f.cuts for k, f in res.matrices.items()}, by_name=True,
@@ -64,7 +87,6 @@ def _compare(sc, constraints, poses, label):
             # The widest gap seen on these groups: 2.7e-10 of the width.
             assert w_new >= w_ref * (1 - SAME_FIXED_POINT) - 1e-12, \
                 f"{label}: {k} total width {w_new!r} < the reference's {w_ref!r} by over {SAME_FIXED_POINT} of it"
-    return sum(_total_width(f.cuts) for f in new.matrices.values()) < sum(_total_width(f.cuts) for f in new.initial.values())
 
 
 @pytest.mark.parametrize("block", range(len(CONSTRAINT_SETS)))
@@ -92,6 +114,9 @@ def test_compiled_engine_reports_an_empty_level(tmp_path):
     sc = fuzzloc.load_scenario(path)
     ref = fuzzloc.contract(sc, ("dist",), LEVELS, engine="reference")
     new = fuzzloc.contract(sc, ("dist",), LEVELS, engine="compiled")
-    assert new.status == ref.status == ["empty"] * len(LEVELS)
-    for f in new.matrices.values():
-        assert np.isnan(f.cuts.lo).all()
+    with sweeps_first():
+        swept = fuzzloc.contract(sc, ("dist",), LEVELS, engine="compiled")
+    for res in (new, swept):
+        assert res.status == ref.status == ["empty"] * len(LEVELS)
+        for f in res.matrices.values():
+            assert np.isnan(f.cuts.lo).all()

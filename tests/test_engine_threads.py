@@ -10,23 +10,24 @@ from fuzzloc.simulate import simulate
 from fuzzloc.solve import COMPILED_WAKE_RTOL, _prepare
 
 
-def _run(sc, levels, threads, budget, poses=False):
+def _run(sc, levels, threads, budget, poses=False, sweep_first=False):
     plan = _prepare(sc, ("az", "dist", "azdist"), np.asarray(levels, dtype=float), poses=poses)
     p = build_problem(plan.constraints, plan.pairs, plan.box, plan.pose_matrices)
     lo, hi = p.flatten(plan.box)
-    run = propagate.Propagation(p, lo, hi, COMPILED_WAKE_RTOL, threads=threads)
+    run = propagate.Propagation(p, lo, hi, COMPILED_WAKE_RTOL, threads=threads, sweep_first=sweep_first)
     while not run.finished and run.contractions.max() < 400 * p.instances:
         run.run(budget)
     return run, p
 
 
+@pytest.mark.parametrize("sweep_first", [False, True])
 @pytest.mark.parametrize("budget", [10**9, 5, propagate._PROBE + 1, 1500])
-def test_two_threads_reach_the_bounds_of_one_with_the_same_contractions(budget):
+def test_two_threads_reach_the_bounds_of_one_with_the_same_contractions(budget, sweep_first):
     # levels up to 1: the cuts hold the truth up to 0.5, so the upper levels are empty (found by the first round)
     sc = simulate(14, seed=14, measure=["azimuth", "distance"], truth_level=0.5)
     levels = np.linspace(0.1, 1.0, 10)
-    one, p = _run(sc, levels, 1, budget)
-    two, _ = _run(sc, levels, 2, budget)
+    one, p = _run(sc, levels, 1, budget, sweep_first=sweep_first)
+    two, _ = _run(sc, levels, 2, budget, sweep_first=sweep_first)
     assert p.instances * len(levels) >= propagate._PARALLEL_MIN_WORK, "too small to be threaded"
     assert (one.status == propagate.EMPTY).any() and (one.status == propagate.DONE).any()
     assert np.array_equal(one.status, two.status)

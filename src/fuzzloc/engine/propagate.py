@@ -10,6 +10,12 @@ contracted too: a forward-backward pass is not idempotent). The level is at its 
 point (within the tolerance) when the queue is empty, and has no solution when an
 instance finds an empty domain.
 
+Where a variable is in hundreds of instances (dense groups of more than about 60 robots), a
+level is first contracted by sweeps over its instances in order, each instance testing whether
+a bound it reads has moved since its last contraction (stamps), so that the first passes, where
+nearly every variable moves, pay no incidence scans; once a sweep contracts less than half of
+the instances, those still to contract are queued and the queue goes on.
+
 The queue state lives in arrays the caller keeps (:class:`Propagation`), so a run can be
 cut into rounds of a bounded number of contractions, with progress reported between them.
 """
@@ -33,6 +39,8 @@ __all__ = ["Propagation", "RUNNING", "DONE", "EMPTY"]
 RUNNING, DONE, EMPTY = 0, 1, 2
 #: instances x levels below which the levels are contracted in one thread
 _PARALLEL_MIN_WORK = 20_000
+#: instances per variable (mean) from which a level is contracted by sweeps before its queue
+SWEEP_MIN_INCIDENCE = 128
 #: contractions per level of a threaded run's first round, all levels in one call on the calling thread
 _PROBE = 16
 _POOL = None
@@ -164,6 +172,119 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
     return status
 
 
+#: a sweep that contracts fewer than this share of the instances hands its level over to the queue
+_SWEEP_TO_QUEUE = 0.5
+#: the clock of a sweeping level stays below this (its stamps are int32)
+_CLOCK_MAX = 2**31 - 2
+
+
+# inlined into its callers' code by numba
+@njit(cache=True, error_model="numpy", inline="always")
+def _dirty(args, base, ar, tri, vstamp, s):
+    """Whether a bound that the instance of entries ``args[base:base + ar]`` reads has moved at or
+    after clock ``s`` (``tri``: a triangle, which reads ``lo`` of its first entry and ``hi`` of the others)."""
+    for r in range(ar):
+        v = args[base + r]
+        if v >= 0:
+            if tri:
+                if vstamp[v, 0 if r == 0 else 1] >= s:
+                    return True
+            elif vstamp[v, 0] >= s or vstamp[v, 1] >= s:
+                return True
+    return False
+
+
+# inlined into its caller's code by numba
+@njit(cache=True, error_model="numpy", inline="always")
+def _hand_over(queue, inq, vstamp, block_kind, block_start, block_arity, block_argbase, args):
+    """The instances still to contract (their stamps in ``queue``) queued in order, in place: the
+    count never passes ``t``, and stamp ``t`` is read before slot ``t`` is written. Returns the count."""
+    count = 0
+    b = 0
+    for t in range(queue.shape[0]):
+        while t >= block_start[b + 1]:
+            b += 1
+        ar = block_arity[b]
+        base = block_argbase[b] + (t - block_start[b]) * ar
+        dirty = _dirty(args, base, ar, block_kind[b] == TRI and ar == 3, vstamp, queue[t])
+        inq[t] = dirty
+        if dirty:
+            queue[count] = t
+            count += 1
+    return count
+
+
+# inlined into its caller's code by numba
+@njit(cache=True, error_model="numpy", inline="always")
+def _sweep_level(lo, hi, base_lo, base_hi, vstamp, sweep, state, queue, inq, block_kind, block_start, block_arity,
+                 block_argbase, args, rtol, budget):
+    """Contract one level by sweeps over its instances in order, until a sweep contracts fewer than
+    ``_SWEEP_TO_QUEUE`` of them, a whole sweep none, an instance is empty, or ``budget``
+    contractions; returns the contractions made. At the hand-over, the instances still to contract
+    are queued in order and ``sweep[3]`` is set: :func:`_run_level` goes on from there.
+
+    An instance is contracted when a bound it reads has moved beyond the tolerance since its last
+    contraction began, the queue's wake-up test made by the instance instead of by scans of the
+    variables' incidence: a move stamps the variable's side (``vstamp[v, 0]`` its lower bound,
+    ``[v, 1]`` its upper) with the clock (the level's contraction count), and until the hand-over
+    ``queue[t]`` holds the clock at instance ``t``'s last contraction (-1: never). ``sweep`` =
+    [position, instances found clean in a row, contractions of this sweep, hand-over done]."""
+    T = queue.shape[0]
+    lo, hi, args = borrowed(lo), borrowed(hi), borrowed(args)
+    pos, quiet, swept = sweep[0], sweep[1], sweep[2]
+    clock = state[2]
+    done = 0
+    status = RUNNING
+    handover = False
+    b = 0
+    while done < budget:
+        if quiet >= T:  # every instance found clean since the last contraction
+            status = DONE
+            break
+        if pos == 0:
+            if 0 < swept < _SWEEP_TO_QUEUE * T or clock + T > _CLOCK_MAX:
+                handover = True
+                break
+            swept = 0
+            b = 0
+        t = pos
+        pos = pos + 1 if pos + 1 < T else 0
+        while t >= block_start[b + 1]:
+            b += 1
+        ar = block_arity[b]
+        base = block_argbase[b] + (t - block_start[b]) * ar
+        if not _dirty(args, base, ar, block_kind[b] == TRI and ar == 3, vstamp, queue[t]):
+            quiet += 1
+            continue
+        quiet = 0
+        clock += 1
+        done += 1
+        swept += 1
+        queue[t] = clock
+        a = args[base:base + ar]
+        if not contract_still(block_kind[b], lo, hi, a):
+            status = EMPTY
+            break
+        for r in range(ar):
+            v = a[r]
+            if v < 0 or not _moved(base_lo[v], base_hi[v], lo[v], hi[v], rtol):
+                continue
+            if not lo[v] <= base_lo[v]:  # (a nan too)
+                vstamp[v, 0] = clock
+            if not hi[v] >= base_hi[v]:
+                vstamp[v, 1] = clock
+            base_lo[v], base_hi[v] = lo[v], hi[v]
+    if handover:
+        count = _hand_over(queue, inq, vstamp, block_kind, block_start, block_arity, block_argbase, args)
+        state[0], state[1] = 0, count
+        sweep[3] = 1
+        status = RUNNING if count > 0 else DONE
+    sweep[0], sweep[1], sweep[2] = pos, quiet, swept
+    state[2] = clock
+    state[3] = status
+    return done
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
                 block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides):
@@ -174,6 +295,22 @@ def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind,
         if state[l, 3] == RUNNING:
             _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
                        block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0, True,
+                       sides=inc_sides)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _sweep_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, vstamp, sweep, block_kind, block_start,
+                  block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides):
+    """:func:`_run_levels`, each level by sweeps first (:func:`_sweep_level`), then by its queue."""
+    for idx in range(levels.shape[0]):
+        l = levels[idx]
+        left = budget
+        if state[l, 3] == RUNNING and sweep[l, 3] == 0:
+            left -= _sweep_level(lo[l], hi[l], base_lo[l], base_hi[l], vstamp[l], sweep[l], state[l], queue[l],
+                                 inq[l], block_kind, block_start, block_arity, block_argbase, args, rtol, budget)
+        if state[l, 3] == RUNNING and sweep[l, 3] == 1 and left > 0:
+            _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
+                       block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, left, inst_step, 0, 0, True,
                        sides=inc_sides)
 
 
@@ -193,6 +330,12 @@ class Propagation:
     group : int
         If > 0, the leading axis is groups of ``group`` levels in ascending order (nested cuts):
         the threads take the highest levels of the groups first (see :meth:`run`).
+    sweep_first : bool, optional
+        Contract each level by sweeps over its instances before its queue takes over
+        (:func:`_sweep_level`). Default: where a variable is in ``SWEEP_MIN_INCIDENCE`` instances or
+        more on average, where the queue's wake-ups (scans of the variables' incidence) cost the
+        most (``docs/engine.md``, "Sweeps first"). Either way the level ends at a fixed point
+        within the tolerance.
 
     Attributes
     ----------
@@ -200,7 +343,8 @@ class Propagation:
         Contractions made by each thread so far (the busiest one sets the wall time).
     """
 
-    def __init__(self, problem: Problem, lo, hi, rtol: float, threads: int | None = None, group: int = 0):
+    def __init__(self, problem: Problem, lo, hi, rtol: float, threads: int | None = None, group: int = 0,
+                 sweep_first: bool | None = None):
         self.problem = problem
         self.group = int(group)
         self.threads = max(1, threads or os.cpu_count() or 1)
@@ -209,6 +353,13 @@ class Propagation:
         L, N = lo.shape[0], problem.instances
         self.base_lo, self.base_hi = lo.copy(), hi.copy()
         self.queue, self.inq, self.state = problem.start(L)  # every instance queued, in order
+        if sweep_first is None:
+            sweep_first = problem.inc_inst.shape[0] >= SWEEP_MIN_INCIDENCE * max(lo.shape[1], 1)
+        self.sweep_first = bool(sweep_first)
+        if self.sweep_first:  # the queue holds each instance's stamp until the hand-over: none yet
+            self.queue[...] = -1
+            self.vstamp = np.zeros((L, lo.shape[1], 2), dtype=np.int32)
+            self.sweep_state = np.zeros((L, 4), dtype=np.int64)
         self.inst_step = np.zeros(N, dtype=np.int32)
         # tables built without the sides (every instance woken by either bound)
         self.inc_sides = problem.inc_sides if problem.inc_sides is not None else np.stack(
@@ -256,6 +407,11 @@ class Propagation:
         start = self.state[:, 2].copy()
 
         def run(levels, allowed):
+            if self.sweep_first:
+                return _sweep_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq,
+                                     self.state, self.vstamp, self.sweep_state, p.block_kind, p.block_start,
+                                     p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst, self.rtol,
+                                     int(allowed), self.inst_step, self.inc_sides)
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
                         self.rtol, int(allowed), self.inst_step, self.inc_sides)
