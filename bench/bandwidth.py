@@ -8,12 +8,14 @@ Usage: ``python -m bench.bandwidth [sparse] N`` prints one JSON line (its own pr
   per second here.
 * **One pass**: every instance of ``az, dist, azdist`` on a dense group of ``N`` robots,
   contracted once, at one level (r = 0.5, from the initial cuts), in one thread: the
-  engine's own propagation loop (``Propagation.run`` with a budget of one pass), queue and
-  wake-ups included. Best of 3, from fresh bounds each time. The same pass restricted to the
-  instances of one relation gives its nanoseconds per contraction; the same pass with an
-  infinite wake-up tolerance (no instance put back in the queue) the time of the kernels
-  alone, and the difference the time of the wake-ups (the scans of the incidence lists of
-  the variables that moved).
+  engine's own propagation loop (``Propagation.run`` with a budget of one pass), as the engine
+  runs that group: by its queue, wake-ups included, or where it sweeps first (``sweep_first``:
+  dense n = 100) by its first sweep, the stamp tests included. Best of 3, from fresh bounds
+  each time. The same pass restricted to the instances of one relation gives its nanoseconds
+  per contraction; the same pass with an infinite wake-up tolerance (no variable counted as
+  moved) the time of the kernels alone (and of the queue's pops or the sweep's tests), and
+  the difference the time of the wake-ups (the scans of the incidence lists of the variables
+  that moved, or the stamps a sweep writes).
 * **Bytes the pass must move**: each instance of arity ``a`` reads its ``a`` indices
   (4 bytes each) and its ``a`` entries (lo and hi, 16 bytes) and writes the ``a`` contracted
   entries back (16 bytes), and the queue hands it out (4-byte index, 1-byte flag):
@@ -79,7 +81,7 @@ def one_pass(problem, lo, hi, first=0, last=None, repeat=3, wake=True):
     ``wake=False`` runs with an infinite wake-up tolerance: no contraction puts any instance
     back in the queue, so the time is that of the kernels (and the queue's pops) alone.
     """
-    from fuzzloc.engine.propagate import Propagation
+    from fuzzloc.engine.propagate import _CLOCK_MAX, Propagation
     from fuzzloc.solve import COMPILED_WAKE_RTOL
 
     last = problem.instances if last is None else last
@@ -87,10 +89,14 @@ def one_pass(problem, lo, hi, first=0, last=None, repeat=3, wake=True):
     best = float("inf")
     for _ in range(repeat):
         run = Propagation(problem, lo.copy(), hi.copy(), COMPILED_WAKE_RTOL if wake else np.inf, threads=1)
-        run.queue[0, :len(ids)] = ids
-        run.inq[0] = 0
-        run.inq[0, ids] = 1
-        run.state[0, 0], run.state[0, 1] = 0, len(ids)
+        if run.sweep_first:  # until the hand-over the queue holds stamps: the others contracted "after" any move
+            run.queue[0] = _CLOCK_MAX
+            run.queue[0, ids] = -1
+        else:
+            run.queue[0, :len(ids)] = ids
+            run.inq[0] = 0
+            run.inq[0, ids] = 1
+            run.state[0, 0], run.state[0, 1] = 0, len(ids)
         run.run(len(ids))
         assert run.contractions[0] == len(ids)
         best = min(best, run.seconds)
@@ -116,7 +122,11 @@ def measure(n, sparse=False):
         per_kind[KIND_NAMES[int(kind)]] = {"instances": e - s, "arity": a, "seconds": t, "ns_per_contraction": 1e9 * t / (e - s),
                                            "kernel_ns": 1e9 * k / (e - s), "wake_ns": 1e9 * (t - k) / (e - s)}
     compulsory = problem.args.nbytes + 5 * N + 2 * 16 * problem.size
-    return {"n": n, "group": "sparse, with poses" if sparse else "dense", "instances": N, "variables": problem.size, "pass_s": seconds, "ns_per_contraction": 1e9 * seconds / N,
+    from fuzzloc.engine.propagate import Propagation
+    from fuzzloc.solve import COMPILED_WAKE_RTOL
+
+    sweep_first = Propagation(problem, lo[:1].copy(), hi[:1].copy(), COMPILED_WAKE_RTOL, threads=1).sweep_first
+    return {"n": n, "group": "sparse, with poses" if sparse else "dense", "sweep_first": sweep_first, "instances": N, "variables": problem.size, "pass_s": seconds, "ns_per_contraction": 1e9 * seconds / N,
             "kernels_s": kernels, "wake_s": seconds - kernels,
             "must_bytes": must, "compulsory_bytes": int(compulsory), "per_kind": per_kind}
 
