@@ -326,7 +326,8 @@ def render_bandwidth(d):
             f"Command: {_run_cmd('bandwidth')} (`bench/bandwidth.py`; one case: `.venv/bin/python -m bench.bandwidth [sparse] N`).\n\n"
             + _doc_paragraphs(bandwidth.__doc__, 2) + _note_load(d) + "\n\n" + t1
             + "\n\nThe same pass, one relation at a time (the wake-ups put back in the queue the instances of the variables "
-            "that moved; a pair moves variables that hundreds of triples hold):\n\n" + t2)
+            "that moved, and a pair moves variables that hundreds of triples hold; in a group swept first, the wake-ups are "
+            "the stamps its moves write):\n\n" + t2)
 
 
 def run_compile():
@@ -483,6 +484,7 @@ def targets(R) -> str:
         if "gtsam_s" in x:
             ok = x["fuzzloc_s"] <= x["gtsam_s"]
             los = kind_ns(100, "law of sines")
+            bw_100 = bw.get(("dense", 100), {})
             cause = "" if ok else (
                 f"{x['fuzzloc_s'] / x['gtsam_s']:.0f}x slower. Process: {x['fuzzloc_import_s']:.2f} s importing, "
                 f"{x['fuzzloc_localize_s']:.1f} s in `localize`, {x['fuzzloc_fixed_point_s']:.1f} s of it propagating: "
@@ -491,7 +493,8 @@ def targets(R) -> str:
                 "of them on it" + (": the other thread's levels, r >= 0.6, are found empty at once, so one core idles"
                                    if x["busiest_thread_share"] > 0.9 else "") + ")"
                 + (f"; one law-of-sines contraction (one pass at n = 100): {los['kernel_ns']:.0f} ns kernel + "
-                   f"{_wake_ns(los['wake_ns'])} ns wake-ups" if los else "")
+                   f"{_wake_ns(los['wake_ns'])} ns " + ("of stamps (the group is swept first: no incidence scans)"
+                                                       if bw_100.get("sweep_first") else "wake-ups") if los else "")
                 + ". GTSAM solves least squares over the 9900 pair factors; fuzzloc contracts the n(n-1)(n-2) = 970200 "
                 "triangle and law-of-sines instances, several passes per level.")
             rows.append(["3. dense n = 100, matrices and poses, whole process, no more time than GTSAM optimisation + marginals",
@@ -559,7 +562,10 @@ def targets(R) -> str:
         cause = "" if ok else (
             f"{r['x_must'] / 3:.0f}x beyond 3x. The pass is bound by computation, not memory: "
             f"{r['ns_per_contraction']:.0f} ns per contraction against {r['must_gb'] * 1e9 / r['instances'] / r['bandwidth_gb_s']:.0f} ns "
-            f"to move its bytes; wake-ups (incidence scans) are {_share(r['wake_s'], r['pass_s'])} of the pass"
+            f"to move its bytes; "
+            + (f"the engine sweeps this group first, so the pass scans no incidence (the stamps its moves write: "
+               f"{_share(r['wake_s'], r['pass_s'])} of it)" if r.get("sweep_first") else
+               f"wake-ups (incidence scans) are {_share(r['wake_s'], r['pass_s'])} of the pass")
             + (f"; a law-of-sines kernel takes {los['kernel_ns']:.0f} ns for {36 * los['arity'] + 5} bytes" if los else "") + ".")
         rows.append([f"5. one pass within 3x of the memory-bandwidth bound, dense n = {n}, one level",
                      f"{r['x_must']:.0f}x ({r['pass_s']:.3f} s against {r['bound_must_s']:.4f} s at {r['bandwidth_gb_s']:.1f} GB/s)",
