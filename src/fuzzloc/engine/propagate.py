@@ -287,21 +287,11 @@ def _sweep_level(lo, hi, base_lo, base_hi, vstamp, sweep, state, queue, inq, blo
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides):
+                block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides, vstamp, sweep):
     """Contract the ``levels`` one after the other (without the GIL: threads run other levels),
-    each until its fixed point, an empty instance or ``budget`` more contractions."""
-    for idx in range(levels.shape[0]):
-        l = levels[idx]
-        if state[l, 3] == RUNNING:
-            _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
-                       block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, 0, 0, True,
-                       sides=inc_sides)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _sweep_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, vstamp, sweep, block_kind, block_start,
-                  block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides):
-    """:func:`_run_levels`, each level by sweeps first (:func:`_sweep_level`), then by its queue."""
+    each until its fixed point, an empty instance or ``budget`` more contractions: by sweeps
+    (:func:`_sweep_level`) while ``sweep[l, 3] == 0``, then by its queue (:func:`_run_level`).
+    One compiled function for both ways, so that the kernels are compiled in one layer above them."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
         left = budget
@@ -356,10 +346,14 @@ class Propagation:
         if sweep_first is None:
             sweep_first = problem.inc_inst.shape[0] >= SWEEP_MIN_INCIDENCE * max(lo.shape[1], 1)
         self.sweep_first = bool(sweep_first)
+        # [position, clean in a row, contractions of this sweep, handed over to the queue] (_sweep_level)
+        self.sweep_state = np.zeros((L, 4), dtype=np.int64)
         if self.sweep_first:  # the queue holds each instance's stamp until the hand-over: none yet
             self.queue[...] = -1
             self.vstamp = np.zeros((L, lo.shape[1], 2), dtype=np.int32)
-            self.sweep_state = np.zeros((L, 4), dtype=np.int64)
+        else:
+            self.sweep_state[:, 3] = 1
+            self.vstamp = np.zeros((L, 0, 2), dtype=np.int32)
         self.inst_step = np.zeros(N, dtype=np.int32)
         # tables built without the sides (every instance woken by either bound)
         self.inc_sides = problem.inc_sides if problem.inc_sides is not None else np.stack(
@@ -407,14 +401,9 @@ class Propagation:
         start = self.state[:, 2].copy()
 
         def run(levels, allowed):
-            if self.sweep_first:
-                return _sweep_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq,
-                                     self.state, self.vstamp, self.sweep_state, p.block_kind, p.block_start,
-                                     p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst, self.rtol,
-                                     int(allowed), self.inst_step, self.inc_sides)
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                        self.rtol, int(allowed), self.inst_step, self.inc_sides)
+                        self.rtol, int(allowed), self.inst_step, self.inc_sides, self.vstamp, self.sweep_state)
 
         rank = running % self.group if self.group > 0 else running
         order = running[np.argsort(-rank, kind="stable")]  # highest first
