@@ -137,13 +137,14 @@ def build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Pro
     Remembered by structure (see the module docstring): the Problem returned may be shared
     with other calls of the same structure, and is never to be modified.
     """
-    key = _structure_key(constraints, pairs, box, pose_matrices)
+    pose_rows = _pose_rows(constraints, pairs, box, pose_matrices)
+    key = _structure_key(constraints, pairs, box, pose_matrices) + (pose_rows.tobytes(),)
     with _CACHE_LOCK:
         hit = _CACHE.get(key)
         if hit is not None:
             _CACHE.move_to_end(key)
             return hit[0]
-    problem = _build_problem(constraints, pairs, box, pose_matrices)
+    problem = _build_problem(constraints, pairs, box, pose_matrices, pose_rows)
     _remember(key, problem)
     return problem
 
@@ -171,8 +172,37 @@ def _remember(key, problem: Problem) -> None:
             total -= s
 
 
-def _build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Problem:
-    """The tables of :func:`build_problem`, built."""
+def _pose_rows(constraints, pairs: Pairs, box: dict, pose_matrices) -> np.ndarray:
+    """The stored pairs whose pose relations are contracted: every pair, or with
+    :func:`_one_way_poses` one direction of each unordered pair, the one whose azimuth is the
+    narrower (at its widest level; ``(i, j)`` with ``i < j`` on a tie), and both where neither
+    azimuth is measured. The antipodal relation
+    cannot carry a measured ``α_ji`` to an unmeasured ``α_ij`` (``[-π, π]``) when ``α_ji + π``
+    crosses ±π (two arcs, whose hull is the whole turn): the pose relation of ``(i, j)`` would
+    then see no direction, where that of ``(j, i)`` does."""
+    E = len(pairs)
+    if not (pose_matrices and E):
+        return np.zeros(0, np.int64)
+    if not _one_way_poses(constraints, pose_matrices):
+        return np.arange(E)
+    half = np.flatnonzero(np.arange(E) < pairs.rev)
+    if "azimuth" not in pose_matrices or "azimuth" not in box:
+        return half
+    az = box["azimuth"]
+    width = np.max(np.asarray(az.hi, dtype=float) - np.asarray(az.lo, dtype=float), axis=0) if az.lo.shape[0] else \
+        np.zeros(E)
+    width = np.where(np.isnan(width), np.inf, width)
+    rev = pairs.rev[half]
+    rows = np.where(width[half] > width[rev], rev, half)
+    # Neither azimuth measured: the positions give the direction, and only the direction whose arc
+    # does not cross ±π can hold it (which one depends on the geometry): both relations.
+    both = np.minimum(width[half], width[rev]) >= 2 * np.pi
+    return np.sort(np.concatenate((rows, rev[both])))
+
+
+def _build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=(), pose_rows=None) -> Problem:
+    """The tables of :func:`build_problem`, built (the pose relations of the stored pairs
+    ``pose_rows``: :func:`_pose_rows` by default)."""
     names = tuple(k for k in box)
     offsets, start = {}, 0
     for k in names:
@@ -219,7 +249,7 @@ def _build_problem(constraints, pairs: Pairs, box: dict, pose_matrices=()) -> Pr
         else:
             raise ValueError(f"unknown constraint {name!r} (known: {', '.join(RELATIONS)})")
     if pose_matrices and E:
-        rows = half if _one_way_poses(constraints, pose_matrices) else np.arange(E)
+        rows = _pose_rows(constraints, pairs, box, pose_matrices) if pose_rows is None else pose_rows
         ei, ej, none = pairs.ei[rows], pairs.ej[rows], np.full(len(rows), -1, np.int32)
         cols = [var("x", ei), var("x", ej), var("y", ei), var("y", ej)]
         cols.append(var("heading", ei) if "bearing" in pose_matrices else none)
