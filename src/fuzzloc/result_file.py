@@ -28,7 +28,7 @@ import numpy as np
 from .errors import ScenarioError
 from .names import MATRIX_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
 from .result import RESULT_FORMAT, Result
-from .scenario import read_json
+from .scenario import _show, read_json
 
 __all__ = ["ResultError", "load_result", "parse_result"]
 
@@ -75,8 +75,8 @@ def parse_result(data, source: str = "<result>") -> Result:
     sweeps, seconds = data.get("sweeps", 0), data.get("seconds", 0.0)
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 0:
         fail("sweeps", f"expected an integer >= 0, got {sweeps!r}")
-    if not _number(seconds) or not 0 <= seconds < math.inf:
-        fail("seconds", f"expected a finite number >= 0, got {seconds!r}")
+    if not _number(seconds) or not 0 <= seconds < math.inf or not _within_float(seconds):
+        fail("seconds", f"expected a finite number >= 0, got {_show(seconds)}")
     kept = data.get("truth_kept", [True] * L)
     if not isinstance(kept, list) or len(kept) != L or not all(isinstance(k, bool) for k in kept):
         fail("truth_kept", f"expected a boolean for each of the {L} levels")
@@ -104,7 +104,7 @@ def _matrices(matrices, L, ok, fail):
             fail(entry, "the matrices must all be full or all in pair form")
         if "pairs" in m:
             size, keys = _pairs(m, entry, fail)
-            if pairs is not None and (size != pairs[0] or not np.array_equal(keys, pairs[1])):
+            if pairs is not None and (size != pairs[0] or not np.array_equal(np.sort(keys), np.sort(pairs[1]))):
                 fail(entry, "the matrices must all be in pair form on the same pairs")
             pairs, shape = (size, keys), (L, len(keys))
         else:
@@ -119,7 +119,10 @@ def _matrices(matrices, L, ok, fail):
 
 def _levels(value, fail):
     if not isinstance(value, list) or not value or not all(_number(r) for r in value):
-        fail("levels", f"expected a non-empty list of numbers, got {value!r}")
+        fail("levels", f"expected a non-empty list of numbers, got {_show(value)}")
+    big = next((k for k, r in enumerate(value) if not _within_float(r)), None)
+    if big is not None:
+        fail(f"levels[{big}]", "a number beyond the largest float")
     lv = np.array(value, dtype=float)
     if not ((lv >= 0) & (lv <= 1)).all() or (np.diff(lv) <= 0).any():
         fail("levels", f"expected distinct numbers in [0, 1] in ascending order, got {value!r}")
@@ -134,6 +137,15 @@ def _strings(value, entry, fail):
 
 def _number(x) -> bool:
     return isinstance(x, Real) and not isinstance(x, bool)
+
+
+def _within_float(x) -> bool:
+    """Whether a number converts to a double (a JSON integer may be beyond the largest)."""
+    try:
+        float(x)
+    except OverflowError:
+        return False
+    return True
 
 
 def _keys(m, known, entry, fail):
@@ -161,6 +173,9 @@ def _pairs(m, entry, fail):
     if not isinstance(ij, list) or not all(isinstance(p, list) and len(p) == 2 and all(
             isinstance(i, int) and not isinstance(i, bool) for i in p) for p in ij):
         fail(f"{entry}.pairs", "expected a list of [i, j] pairs of robot indices")
+    big = next((k for k, p in enumerate(ij) if not all(0 <= i < n for i in p)), None)
+    if big is not None:  # (before numpy, which holds no integer beyond int64)
+        fail(f"{entry}.pairs[{big}]", f"expected two distinct robots in 0..{n - 1}, got {_show(ij[big])}")
     a = np.array(ij, dtype=np.int64).reshape(-1, 2)
     bad = (a < 0).any(axis=1) | (a >= n).any(axis=1) | (a[:, 0] == a[:, 1])
     if bad.any():

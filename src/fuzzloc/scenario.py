@@ -752,17 +752,25 @@ def _list_json(sc: Scenario, kinds) -> list:
     return items
 
 
+def _listable(e: FuzzyEntries) -> bool:
+    """Whether the list form holds these entries as they are: it names a matrix only through its
+    measured pairs (a matrix without any would be lost) and has no pair of a robot with itself (a
+    diagonal entry, such as a distance 0, would not be read back)."""
+    return len(e) > 0 and not bool((e.i == e.j).any())
+
+
 def scenario_to_dict(sc: Scenario, form: str = "auto") -> dict:
     """The JSON form of a scenario; ``form``: ``"matrix"``, ``"list"`` (the measurements as
-    a list of measured pairs; the generic matrix stays a matrix) or ``"auto"`` (the list for
-    a :attr:`~Scenario.sparse` group)."""
+    a list of measured pairs; the generic matrix stays a matrix, and so does a matrix with no
+    measured entry or with an entry on its diagonal, which the list cannot hold) or ``"auto"``
+    (the list for a :attr:`~Scenario.sparse` group)."""
     if form not in ("auto", "matrix", "list"):
         raise ValueError(f"form must be 'auto', 'matrix' or 'list', got {form!r}")
     if form == "auto":
         form = "list" if sc.sparse else "matrix"
     out: dict = {"format": FORMAT, "name": sc.name, "n": sc.n}
     out.update({k: v for k, v in sc.meta.items() if k in ("source", "description", "meta")})
-    listed = [k for k in LIST_KEYS if sc.has(k)] if form == "list" else []
+    listed = [k for k in LIST_KEYS if sc.has(k) and _listable(sc.entries(k))] if form == "list" else []
     for key in sc.kinds:
         if key not in listed:
             out[key] = _matrix_json(sc.entries(key), sc.n)

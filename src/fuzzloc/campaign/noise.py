@@ -66,7 +66,16 @@ def parse(name: str) -> tuple[str, float | int | None]:
 def canonical(name: str) -> str:
     """The model's name without a default amount (``"biased:1"`` -> ``"biased"``)."""
     kind, amount = parse(name)
-    return kind if amount == KINDS[kind][1] else f"{kind}:{amount:g}"
+    return kind if amount == KINDS[kind][1] else f"{kind}:{_exact(amount)}"
+
+
+def _exact(amount) -> str:
+    """The amount written so that it reads back the same (it names the task and is parsed again):
+    an integer in full, a float's shortest round-trip digits (``2.0`` as ``2``)."""
+    if isinstance(amount, int):
+        return str(amount)
+    text = repr(float(amount))
+    return text[:-2] if text.endswith(".0") else text
 
 
 def apply(scenario: Scenario, name: str, truth_level: float, rng) -> tuple[Scenario, int]:
