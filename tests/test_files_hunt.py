@@ -1,4 +1,4 @@
-"""Defects found by a hunt of the files and the campaign specs (each test failed before its fix)."""
+"""Defects found by a hunt of the files, the API's edges and the campaign specs (each test failed before its fix)."""
 
 import json
 
@@ -84,3 +84,33 @@ def test_two_close_biases_are_two_models():
     spec = parse_spec({"groups": 1, "levels": [0.5], "grid": {"robots": [4], "noise": ["biased:1.5", "biased:1.5000001"]}},
                       source="s.toml")
     assert len({t["noise"] for t in spec.tasks()}) == 2
+
+
+def test_regions_refuse_what_they_cannot_pave_by_name():
+    from fuzzloc import regions
+    from fuzzloc.intervals import IntervalArray
+
+    sc = fuzzloc.simulate(4, seed=1, measure=["azimuth", "distance"], truth_level=0.5)
+    z = IntervalArray(np.zeros(1))
+    r = fuzzloc.localize(sc, levels=(0.2, 0.5))
+    cases = [(lambda: regions.pavings(fuzzloc.contract(sc, levels=(0.5,))), "no poses: use fuzzloc.localize"),
+             (lambda: regions.feasible(r, 7, 0, z, z), "level index 7 is not in 0..1"),
+             (lambda: regions.feasible(r, 0, 9, z, z), "robot 9 is not in 0..3"),
+             (lambda: regions.pavings(r, depth=1.5), "depth must be an integer")]
+    for call, message in cases:
+        with pytest.raises(ValueError, match=message):
+            call()
+    t = r.truth_in_frame()  # one point, not a batch of candidates, is taken too
+    assert regions.feasible(r, 1, 1, IntervalArray(float(t["x"][1])), IntervalArray(float(t["y"][1]))).tolist() == [True]
+
+
+@pytest.mark.parametrize("kw, error, message", [
+    (dict(threads=0), ValueError, "threads must be an integer"),
+    (dict(workers=0), ValueError, "workers must be an integer"),
+    (dict(spec={"groups": 1}), TypeError, "a spec file's path or a Spec"),
+])
+def test_run_campaign_refuses_bad_arguments_before_any_task(tmp_path, kw, error, message):
+    spec = kw.pop("spec", None) or parse_spec({"groups": 1, "levels": [0.5], "grid": {"robots": [4]}}, source="s.toml")
+    with pytest.raises(error, match=message):
+        fuzzloc.run_campaign(spec, tmp_path / "c", quiet=True, **kw)
+    assert not (tmp_path / "c").exists()

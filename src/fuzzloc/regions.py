@@ -44,7 +44,7 @@ import numpy as np
 
 from . import intervals as I
 from .angles import same_angle
-from .arguments import check_indices
+from .arguments import check_count, check_indices
 from .contractors import bounds_moved
 from .intervals import IntervalArray
 from .names import MEASUREMENT_KEYS, POSE_KEYS
@@ -476,7 +476,8 @@ def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 
     Returns a :class:`Paving`: for each (robot, level), boxes whose union encloses every
     position of the robot consistent with the measurements at that level.
     """
-    X, Y = result.poses["x"].cuts, result.poses["y"].cuts
+    X, Y = _positions(result)
+    check_count(depth, "depth")
     L, n = X.shape
     robots = np.arange(n) if robots is None else np.asarray(check_indices(robots, n, "robot"), dtype=np.intp)
     levels = np.arange(L) if levels is None else np.asarray(check_indices(levels, L, "level index"), dtype=np.intp)
@@ -500,6 +501,18 @@ def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 
     return Paving(l[order].astype(np.intp), r[order].astype(np.intp), _ia(xlo[order], xhi[order]), _ia(ylo[order], yhi[order]))
 
 
+def _positions(result):
+    """The position cuts ``(x, y)`` of a result, refused clearly without poses."""
+    if "x" not in result.poses:
+        raise ValueError("this result has no poses: use fuzzloc.localize")
+    return result.poses["x"].cuts, result.poses["y"].cuts
+
+
+def _listed(indices):
+    """One index or an array of them, as ``check_indices`` takes them."""
+    return np.asarray(indices).ravel().tolist() if isinstance(indices, np.ndarray) else indices
+
+
 def paving(result, robot: int, level: int, depth: int = 10, max_boxes: int = 20000):
     """Bisect the robot's position box at ``level`` ``depth`` times, keeping feasible sub-boxes.
 
@@ -516,10 +529,12 @@ def feasible(result, level, robot, bx: IntervalArray, by: IntervalArray, passes:
     ``passes`` passes of the pair relations, all candidates at once: the first over the
     pairs of the robot, each next one over the pairs with an end that the pass before moved.
     """
-    bx, by = I.as_interval(bx), I.as_interval(by)
+    L, n = _positions(result)[0].shape
+    bx, by = (I.as_interval(b) for b in (bx, by))
+    bx, by = (IntervalArray.wrap(np.atleast_1d(b.lo), np.atleast_1d(b.hi), check=False) for b in (bx, by))
     m = bx.shape[0]
-    cl = np.broadcast_to(np.asarray(level, dtype=np.intp), (m,)).copy()
-    cr = np.broadcast_to(np.asarray(robot, dtype=np.intp), (m,)).copy()
+    cl = np.broadcast_to(np.asarray(check_indices(_listed(level), L, "level index"), dtype=np.intp), (m,)).copy()
+    cr = np.broadcast_to(np.asarray(check_indices(_listed(robot), n, "robot"), dtype=np.intp), (m,)).copy()
     rel = _Relations(result)
     keep, _ = _test(rel, rel.start(cl, cr, bx, by), cl, cr, max(int(passes), 1))
     return keep

@@ -23,6 +23,7 @@ import time
 import uuid
 from pathlib import Path
 
+from ..arguments import check_positive
 from .errors import CampaignError
 from .rows import Rows
 from .spec import Spec, load_spec
@@ -174,6 +175,11 @@ def local_cluster(workers: int, quiet: bool = False):
 def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, threads=1,
             flush_seconds=1.0, report_seconds=30.0, report=True, client=None):
     """Run (or resume) the campaign ``spec`` into the directory ``out``; see :func:`fuzzloc.run_campaign`."""
+    check_positive(threads, "threads")  # before any task: each would fail on it
+    check_positive(workers, "workers", allow_none=True)
+    if not isinstance(spec, (Spec, str, os.PathLike)):
+        raise TypeError(f"spec: expected a spec file's path or a Spec (fuzzloc.campaign.parse_spec), got "
+                        f"{type(spec).__name__}")
     spec = spec if isinstance(spec, Spec) else load_spec(spec)
     out, store = Path(out), Store(out)
     _check_dir(out, spec, resume, store)
