@@ -114,3 +114,14 @@ def test_run_campaign_refuses_bad_arguments_before_any_task(tmp_path, kw, error,
     with pytest.raises(error, match=message):
         fuzzloc.run_campaign(spec, tmp_path / "c", quiet=True, **kw)
     assert not (tmp_path / "c").exists()
+
+
+def test_meta_a_file_cannot_hold_is_refused_not_dropped(tmp_path):
+    D = np.empty((3, 3), object)
+    D[0, 1] = D[1, 0] = fuzzloc.tfn(1, 2, 3)
+    sc = fuzzloc.Scenario(3, distance=D, meta={"seed": 7, "description": "kept"})
+    with pytest.raises(ValueError, match=r'meta: \["seed"\] has no place in a scenario file'):
+        fuzzloc.save_scenario(sc, tmp_path / "m.json")
+    ok = fuzzloc.Scenario(3, distance=D, meta={"meta": {"seed": 7}, "description": "kept"})
+    fuzzloc.save_scenario(ok, tmp_path / "m.json")
+    assert fuzzloc.load_scenario(tmp_path / "m.json").meta == ok.meta

@@ -44,6 +44,7 @@ __all__ = ["ScenarioError", "Scenario", "Truth", "load_scenario", "parse_scenari
 FORMAT = "fuzzloc-scenario/1"
 LIST_KEYS = MEASUREMENT_KEYS
 """The kinds the ``measurements`` list can give (the generic ``matrix`` is a matrix only)."""
+_META_KEYS = ("source", "description", "meta")  # what a file holds of Scenario.meta
 KNOWN_KEYS = {"format", "name", "source", "n", "truth", "meta", "description", "measurements", *MATRIX_KEYS}
 _ITEM_KEYS = ("from", "to", *LIST_KEYS)
 
@@ -99,6 +100,8 @@ class Scenario:
     source : str
         Where it comes from (named in error messages).
     meta : dict, optional
+        The file's own keys ``source``, ``description`` and ``meta`` (a dict of anything JSON
+        holds); a file has no place for any other, and :func:`save_scenario` refuses them.
     entries : dict of str -> FuzzyEntries, optional
         The matrices given by their measured entries instead (the form files are read to).
 
@@ -769,7 +772,11 @@ def scenario_to_dict(sc: Scenario, form: str = "auto") -> dict:
     if form == "auto":
         form = "list" if sc.sparse else "matrix"
     out: dict = {"format": FORMAT, "name": sc.name, "n": sc.n}
-    out.update({k: v for k, v in sc.meta.items() if k in ("source", "description", "meta")})
+    other = sorted(str(k) for k in sc.meta if k not in _META_KEYS)
+    if other:  # never dropped without a word
+        raise ValueError(f"meta: {_show(other)} has no place in a scenario file (it holds {', '.join(_META_KEYS)}): "
+                         "put it in meta['meta']")
+    out.update({k: v for k, v in sc.meta.items() if k in _META_KEYS})
     listed = [k for k in LIST_KEYS if sc.has(k) and _listable(sc.entries(k))] if form == "list" else []
     for key in sc.kinds:
         if key not in listed:
