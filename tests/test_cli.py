@@ -158,7 +158,7 @@ def test_plot_of_a_file_that_is_not_a_result_names_its_format(tmp_path):
     """A scenario given to ``fuzzloc plot`` for its result: one line naming the file and its format."""
     rc, so, se = run("plot", EX / "paper-example-4.json", "--out", tmp_path / "f.png")
     assert rc == 2 and "Traceback" not in se and len(se.strip().splitlines()) == 1, se
-    assert "paper-example-4.json: format: 'fuzzloc-scenario/1' is not a result (fuzzloc-result/1" in se
+    assert "paper-example-4.json: format: \"fuzzloc-scenario/1\" is not a result (fuzzloc-result/1" in se
     assert not (tmp_path / "f.png").exists()
 
 

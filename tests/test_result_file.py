@@ -76,7 +76,7 @@ def _set(d, path, value):
     (("matrices", "distance", "lo", 0, 0, 1), "9.5", ("matrices.distance.lo", "numbers or null")),
     (("matrices", "distance", "hi", 1), [[1.0]], ("matrices.distance.hi", "3 x 4 x 4")),
     (("matrices", "distance", "hi", 1, 0, 1), 10**400, ("matrices.distance.hi", "beyond the largest float")),
-    (("matrices", "distance", "hi", 1, 0, 1), True, ("matrices.distance.hi", "got True")),
+    (("matrices", "distance", "hi", 1, 0, 1), True, ("matrices.distance.hi", "got true")),
     (("matrices", "distance", "hi"), _DELETE, ("matrices.distance.hi", "missing")),
     (("poses",), "x", ("poses", "object")),
     (("poses", "x"), _DELETE, ("poses.x", "missing")),

@@ -56,7 +56,7 @@ def parse_result(data, source: str = "<result>") -> Result:
     if not isinstance(data, dict):
         fail(None, f"the top level must be a JSON object, got {type(data).__name__}")
     if data.get("format") != RESULT_FORMAT:  # a scenario given for its result, most likely: say so
-        got = "missing" if "format" not in data else f"{data['format']!r} is not a result"
+        got = "missing" if "format" not in data else f"{_show(data['format'])} is not a result"
         if data.get("format") == "fuzzloc-track/1":  # a track's figures are drawn by the run itself
             fail("format", f"{got} of a still group: a track is drawn by 'fuzzloc track --plot FILE' or '--animate FILE'")
         fail("format", f"{got} ({RESULT_FORMAT}; 'fuzzloc localize --out' writes one)")
@@ -70,11 +70,11 @@ def parse_result(data, source: str = "<result>") -> Result:
     L = len(levels)
     status = _strings(data["status"], "status", fail)
     if len(status) != L or any(s not in (STATUS_OK, STATUS_EMPTY) for s in status):
-        fail("status", f"expected {STATUS_OK!r} or {STATUS_EMPTY!r} for each of the {L} levels, got {data['status']!r}")
+        fail("status", f"expected {STATUS_OK!r} or {STATUS_EMPTY!r} for each of the {L} levels, got {_show(data['status'])}")
     constraints = _strings(data["constraints"], "constraints", fail)
     sweeps, seconds = data.get("sweeps", 0), data.get("seconds", 0.0)
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 0:
-        fail("sweeps", f"expected an integer >= 0, got {sweeps!r}")
+        fail("sweeps", f"expected an integer >= 0, got {_show(sweeps)}")
     if not _number(seconds) or not 0 <= seconds < math.inf or not _within_float(seconds):
         fail("seconds", f"expected a finite number >= 0, got {_show(seconds)}")
     kept = data.get("truth_kept", [True] * L)
@@ -125,13 +125,13 @@ def _levels(value, fail):
         fail(f"levels[{big}]", "a number beyond the largest float")
     lv = np.array(value, dtype=float)
     if not ((lv >= 0) & (lv <= 1)).all() or (np.diff(lv) <= 0).any():
-        fail("levels", f"expected distinct numbers in [0, 1] in ascending order, got {value!r}")
+        fail("levels", f"expected distinct numbers in [0, 1] in ascending order, got {_show(value)}")
     return lv
 
 
 def _strings(value, entry, fail):
     if not isinstance(value, list) or not all(isinstance(s, str) for s in value):
-        fail(entry, f"expected a list of strings, got {value!r}")
+        fail(entry, f"expected a list of strings, got {_show(value)}")
     return list(value)
 
 
@@ -169,7 +169,7 @@ def _robots(lo, entry, fail):
 def _pairs(m, entry, fail):
     n, ij = m.get("n"), m.get("pairs")
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 2**31 - 1:
-        fail(f"{entry}.n", f"expected the number of robots, a positive integer, got {n!r}")
+        fail(f"{entry}.n", f"expected the number of robots, a positive integer, got {_show(n)}")
     if not isinstance(ij, list) or not all(isinstance(p, list) and len(p) == 2 and all(
             isinstance(i, int) and not isinstance(i, bool) for i in p) for p in ij):
         fail(f"{entry}.pairs", "expected a list of [i, j] pairs of robot indices")
@@ -202,7 +202,7 @@ def _bounds(m, shape, ok, entry, fail):
         # JSON gives floats and ints exactly (no bool, no str); type() is a fast test, isinstance against an ABC is not
         odd = next((x for x in a.ravel().tolist() if type(x) is not float and type(x) is not int and x is not None), a)
         if odd is not a:
-            fail(f"{entry}.{side}", f"expected numbers or null, got {odd!r}")
+            fail(f"{entry}.{side}", f"expected numbers or null, got {_show(odd)}")
         null = np.equal(a, None)
         try:
             v = np.where(null, np.nan, a).astype(float)
@@ -234,9 +234,9 @@ def _poses(p, L, n, ok, fail):
     n = _robots(p["x"]["lo"], "poses.x.lo", fail) if n is None else n
     ref = p["reference"]
     if isinstance(ref, bool) or not isinstance(ref, int) or not 0 <= ref < n:
-        fail("poses.reference", f"expected a robot in 0..{n - 1}, got {ref!r}")
+        fail("poses.reference", f"expected a robot in 0..{n - 1}, got {_show(ref)}")
     if p["frame"] not in FRAMES:
-        fail("poses.frame", f"expected one of {', '.join(FRAMES)}, got {p['frame']!r}")
+        fail("poses.frame", f"expected one of {', '.join(FRAMES)}, got {_show(p['frame'])}")
     for k in POSE_KEYS:
         if k in p:
             _keys(p[k], {"lo", "hi"}, f"poses.{k}", fail)
