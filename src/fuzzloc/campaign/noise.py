@@ -3,7 +3,7 @@
 ``bounded``
     The simulator's own noise: every cut up to the truth level holds the truth.
 ``biased`` or ``biased:B``
-    Every distance peak moved below the truth by ``B`` times as far as the cut at the truth level
+    Every distance peak moved below the truth by ``B`` (0 to 10⁶) times as far as the cut at the truth level
     allows (``B = 1``: the truth on the upper side of that cut, still inside; ``B > 1``: outside it,
     inside the wider cuts of the lower levels while they reach it).
 ``outlier`` or ``outlier:K``
@@ -27,6 +27,8 @@ from ..simulate import exact_at
 __all__ = ["KINDS", "parse", "canonical", "apply", "biased", "outlier"]
 
 #: noise model -> (kind of amount, default amount)
+#: the largest bias, in half-widths of the cut (far beyond, the shift overflowed, and the report's axes)
+BIAS_MAX = 1e6
 KINDS = {"bounded": (None, None), "biased": (float, 1.0), "outlier": (int, 1)}
 #: shrink of the largest admissible shift, as the simulator's: rounding cannot push the truth out
 _SHRINK = 0.999
@@ -56,8 +58,8 @@ def parse(name: str) -> tuple[str, float | int | None]:
         value = typ(amount)
     except ValueError:
         raise ValueError(f"{name!r}: the amount must be {'a number' if typ is float else 'an integer'}") from None
-    if typ is float and not (math.isfinite(value) and value >= 0):
-        raise ValueError(f"{name!r}: the bias must be a finite number >= 0")
+    if typ is float and not (math.isfinite(value) and 0 <= value <= BIAS_MAX):
+        raise ValueError(f"{name!r}: the bias must be a number from 0 to {BIAS_MAX:g}")
     if typ is int and value < 1:
         raise ValueError(f"{name!r}: the number of outliers must be at least 1")
     return kind, value
