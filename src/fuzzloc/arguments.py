@@ -41,6 +41,12 @@ def check_index(value, size: int, name: str) -> None:
 def check_indices(values, size: int, name: str) -> list:
     """``values`` (one index or a sequence of them) as a list of indices ``0..size-1``; raise
     ``ValueError`` for any other (a negative index, a float level such as ``0.5``, a bool)."""
+    if isinstance(values, np.ndarray) and values.dtype.kind in "iu":  # a batch: whole-array tests
+        flat = values.ravel()
+        bad = (flat < 0) | (flat >= size)
+        if bad.any():
+            raise ValueError(f"{name} {int(flat[np.argmax(bad)])} is not in 0..{size - 1}")
+        return flat.tolist()
     seq = [values] if is_integer(values) else values
     try:
         out = list(seq)

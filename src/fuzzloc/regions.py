@@ -508,11 +508,6 @@ def _positions(result):
     return result.poses["x"].cuts, result.poses["y"].cuts
 
 
-def _listed(indices):
-    """One index or an array of them, as ``check_indices`` takes them."""
-    return np.asarray(indices).ravel().tolist() if isinstance(indices, np.ndarray) else indices
-
-
 def paving(result, robot: int, level: int, depth: int = 10, max_boxes: int = 20000):
     """Bisect the robot's position box at ``level`` ``depth`` times, keeping feasible sub-boxes.
 
@@ -533,8 +528,8 @@ def feasible(result, level, robot, bx: IntervalArray, by: IntervalArray, passes:
     bx, by = (I.as_interval(b) for b in (bx, by))
     bx, by = (IntervalArray.wrap(np.atleast_1d(b.lo), np.atleast_1d(b.hi), check=False) for b in (bx, by))
     m = bx.shape[0]
-    cl = np.broadcast_to(np.asarray(check_indices(_listed(level), L, "level index"), dtype=np.intp), (m,)).copy()
-    cr = np.broadcast_to(np.asarray(check_indices(_listed(robot), n, "robot"), dtype=np.intp), (m,)).copy()
+    cl = np.broadcast_to(np.asarray(check_indices(level, L, "level index"), dtype=np.intp), (m,)).copy()
+    cr = np.broadcast_to(np.asarray(check_indices(robot, n, "robot"), dtype=np.intp), (m,)).copy()
     rel = _Relations(result)
     keep, _ = _test(rel, rel.start(cl, cr, bx, by), cl, cr, max(int(passes), 1))
     return keep

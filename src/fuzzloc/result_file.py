@@ -120,10 +120,10 @@ def _matrices(matrices, L, ok, fail):
 def _levels(value, fail):
     if not isinstance(value, list) or not value or not all(_number(r) for r in value):
         fail("levels", f"expected a non-empty list of numbers, got {_show(value)}")
-    big = next((k for k, r in enumerate(value) if not _within_float(r)), None)
-    if big is not None:
-        fail(f"levels[{big}]", "a number beyond the largest float")
-    lv = np.array(value, dtype=float)
+    try:
+        lv = np.array(value, dtype=float)
+    except OverflowError:  # an integer beyond the largest double: name it
+        fail(f"levels[{next(k for k, r in enumerate(value) if not _within_float(r))}]", "a number beyond the largest float")
     if not ((lv >= 0) & (lv <= 1)).all() or (np.diff(lv) <= 0).any():
         fail("levels", f"expected distinct numbers in [0, 1] in ascending order, got {_show(value)}")
     return lv
@@ -173,10 +173,11 @@ def _pairs(m, entry, fail):
     if not isinstance(ij, list) or not all(isinstance(p, list) and len(p) == 2 and all(
             isinstance(i, int) and not isinstance(i, bool) for i in p) for p in ij):
         fail(f"{entry}.pairs", "expected a list of [i, j] pairs of robot indices")
-    big = next((k for k, p in enumerate(ij) if not all(0 <= i < n for i in p)), None)
-    if big is not None:  # (before numpy, which holds no integer beyond int64)
-        fail(f"{entry}.pairs[{big}]", f"expected two distinct robots in 0..{n - 1}, got {_show(ij[big])}")
-    a = np.array(ij, dtype=np.int64).reshape(-1, 2)
+    try:
+        a = np.array(ij, dtype=np.int64).reshape(-1, 2)
+    except OverflowError:  # an index beyond int64: name its pair
+        k = next(k for k, p in enumerate(ij) if not all(0 <= i < n for i in p))
+        fail(f"{entry}.pairs[{k}]", f"expected two distinct robots in 0..{n - 1}, got {_show(ij[k])}")
     bad = (a < 0).any(axis=1) | (a >= n).any(axis=1) | (a[:, 0] == a[:, 1])
     if bad.any():
         k = int(np.argmax(bad))

@@ -114,10 +114,7 @@ def _connect(workers, scheduler, quiet=False):
             return Client(scheduler, timeout="20s"), None
         except (OSError, TimeoutError, ValueError) as exc:
             raise CampaignError(f"--scheduler {scheduler}: cannot connect ({' '.join(str(exc).split())})") from None
-    n = int(workers or os.cpu_count() or 1)
-    if n < 1:
-        raise CampaignError(f"--workers: {n} (at least 1)")
-    cluster = local_cluster(n, quiet)
+    cluster = local_cluster(int(workers or os.cpu_count() or 1), quiet)  # workers checked by execute
     return Client(cluster), cluster
 
 
