@@ -1,6 +1,8 @@
 """One fixed-point benchmark case, run in its own process so that its peak memory is its own.
 
 Usage: python -m bench.fixpoint_case N CONSTRAINTS LEVELS [MAX_SWEEPS [ENGINE]]; prints one JSON line.
+ENGINE: ``compiled`` (the default), ``reference``, or ``compiled-queue``: the compiled engine with
+its queue alone, no sweeps first (``propagate.SWEEP_MIN_INCIDENCE`` out of reach), to compare.
 The compiled engine is loaded from numba's cache first (not timed); the time is that of
 ``fuzzloc.contract`` alone. For the compiled engine the line has its counters too
 (``bench.common.EngineStats``: contractions per level, passes, ns per contraction).
@@ -20,7 +22,12 @@ def main(argv):
     constraints = tuple(argv[1].split(","))
     L = int(argv[2])
     max_sweeps = int(argv[3]) if len(argv) > 3 else 200
-    engine = argv[4] if len(argv) > 4 else "compiled"
+    engine = label = argv[4] if len(argv) > 4 else "compiled"
+    if engine == "compiled-queue":
+        from fuzzloc.engine import propagate
+
+        propagate.SWEEP_MIN_INCIDENCE = 2**62
+        engine = "compiled"
     import fuzzloc
     from fuzzloc.simulate import simulate, truth_contained
 
@@ -49,7 +56,7 @@ def main(argv):
                 "n": n,
                 "constraints": ",".join(constraints),
                 "levels": L,
-                "engine": engine,
+                "engine": label,
                 "sweeps": res.sweeps,
                 "converged": res.converged,
                 "seconds": seconds,
