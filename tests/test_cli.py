@@ -181,6 +181,18 @@ def test_outlier_budget_names_the_file_and_the_option_that_lifts_it(tmp_path):
     assert rc == 0, se
 
 
+def test_more_outliers_than_measurements_are_refused(tmp_path):
+    """Asking to tolerate more wrong measurements than the group holds is a mistake, not a request (the
+    result would carry no measurement at all): one line naming the file and the count, exit status 2;
+    as many as there are still runs (nothing trusted: the prior box)."""
+    sc = tmp_path / "g.json"
+    assert run("simulate", "-n", "2", "--measure", "azimuth,distance", "--out", sc)[0] == 0  # 4 entries
+    rc, so, se = run("localize", sc, "--outliers", "5", "--levels", "0.5")
+    assert rc == 2 and len(se.strip().splitlines()) == 1, se
+    assert f"{sc}: outliers: 5 wrong measurements asked for" in se and "hold 4 measured entries" in se
+    assert run("localize", sc, "--outliers", "4", "--levels", "0.5")[0] == 0
+
+
 def test_a_simulated_moving_group_tracks_with_the_default_levels(tmp_path):
     """``fuzzloc simulate --steps`` then ``fuzzloc track`` (default levels 0, 0.5): tfn numbers, whose 0-cut is
     bounded (a gfn's is the whole line, and the track refused the file)."""

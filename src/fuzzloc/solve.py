@@ -260,6 +260,9 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
                          "(the generic matrix of sym is no measurement)")
     if outliers:
         measured_entries = sum(int(np.count_nonzero(e.i != e.j)) for e in map(scenario.entries, discardable))
+        if outliers > measured_entries:  # a typo rather than a request: the result would say nothing
+            raise ValueError(f"outliers: {outliers} wrong measurements asked for, but the {', '.join(discardable)} "
+                             f"matrices hold {measured_entries} measured entries (at most {measured_entries})")
         variants = relax.variant_count(measured_entries, outliers, max_variants)
     check_resources(scenario.n, len(levels) * max(variants, 1), len(needed) + (3 if poses else 0), max_robots,
                     max_memory_mb, len(pairs))
@@ -436,7 +439,8 @@ def contract(
     outliers : int
         Tolerate up to this many wrong measurements (cuts that miss the truth): the
         result is the hull over every way of discarding that many measured entries
-        (:mod:`fuzzloc.outliers`), at most ``max_variants`` of them.
+        (:mod:`fuzzloc.outliers`), at most ``max_variants`` of them. More than the
+        group's measured entries raises ``ValueError``.
     max_robots, max_memory_mb : int, float, optional
         Resource limits: a larger group, or an estimated peak memory above
         ``max_memory_mb`` (default: 80 % of the machine's memory), raises
