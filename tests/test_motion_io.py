@@ -167,6 +167,16 @@ def test_truth_at_interpolates_unwraps_and_is_nan_outside():
     assert one.at([2.0])["y"].tolist() == [[2.0]] and np.isnan(one.at([2.5])["y"]).all()
 
 
+def test_an_in_memory_truth_refuses_what_a_file_refuses():
+    """A nan heading at one time made every later heading of that robot nan (``at`` unwraps along time),
+    so the truth read as lost or unknown at steps where it was given; a file cannot hold one."""
+    th = np.array([[0.0, 1.0], [np.nan, 1.0], [0.5, 1.0]])
+    with pytest.raises(ValueError, match=r"truth heading\[1\]\[0\] is nan: true poses must be finite"):
+        MotionTruth([0.0, 1.0, 2.0], np.zeros((3, 2)), np.zeros((3, 2)), th)
+    with pytest.raises(ValueError, match=r"truth x\[0\]\[1\] is inf"):
+        MotionTruth([0.0], [[0.0, np.inf]], [[0.0, 0.0]], [[0.0, 0.0]])
+
+
 def test_build_motion_sorts_and_checks():
     g = sequence(GFN, [[1.0, 0.1, 0.1, np.nan], [2.0, 0.1, 0.1, np.nan], [3.0, 0.1, 0.1, np.nan]])
     w = sequence(TFN, [[-1, 0, 1, np.nan]] * 3)

@@ -95,6 +95,9 @@ class MotionTruth:
             a = np.asarray(getattr(self, key), dtype=np.float64)
             if a.ndim != 2 or a.shape[0] != len(t) or a.shape != np.shape(self.x):
                 raise ValueError(f"truth {key} has shape {a.shape}, expected (T, n) with T = {len(t)}")
+            if not np.all(np.isfinite(a)):  # as a file's: a nan heading would spread through the unwrap of ``at``
+                bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+                raise ValueError(f"truth {key}[{bad[0]}][{bad[1]}] is {float(a[bad])!r}: true poses must be finite")
             object.__setattr__(self, key, a)
 
     @property
