@@ -278,20 +278,30 @@ def example3(out: pathlib.Path) -> dict:
     }
 
 
-def _group_example(out, n, file, angle, figs_name, fig_stem, title, caption, image_caption) -> dict:
-    """Examples 4 and 5: the angle contractor alone, then jointly with dist and the mixed one."""
+def _group_example(out, n, file, angle, figs, title, caption, image_caption) -> dict:
+    """Examples 4 and 5: the angle contractor alone, then jointly with dist and the mixed one.
+
+    ``figs``: ``((name, stem), (name, stem))`` of the angle-alone figure and the joint one."""
     sc = load_scenario(find_data(file))
     short, mixed = ("az", "azdist") if angle == "azimuth" else ("br", "brdist")
     stem = f"table_example{4 if angle == 'azimuth' else 5}"
     text = _width_table(out, stem, f"{title.split(':')[0]} ({n} robots): mean cut width of the off-diagonal entries, "
                         "before -> after", sc, [(short,), (short, "dist", mixed)], [0.2, 0.4, 0.6, 0.8, 1.0])
-    png, loc = _localization(out, fig_stem, sc, (short, "dist", mixed), [0.2, 0.4, 0.6, 0.8],
-                             f"{figs_name}: {n} robots, C_{short}, C_dist, C_{mixed}")
+    (alone_name, alone_stem), (joint_name, joint_stem) = figs
+    # An angle alone fixes no scale: its contracted cuts are localized with the measured distances as they are
+    # (not contracted), as the paper's figure of that contractor alone, and as Fig. 12 for Example 2.
+    png_alone, loc_alone = _localization(out, alone_stem, sc, (short,), [0.2, 0.4, 0.6, 0.8],
+                                         f"{alone_name}: {n} robots, C_{short} (scale from the measured distances)",
+                                         pose_matrices=(angle, "distance"))
+    png, loc = _localization(out, joint_stem, sc, (short, "dist", mixed), [0.2, 0.4, 0.6, 0.8],
+                             f"{joint_name}: {n} robots, C_{short}, C_dist, C_{mixed}")
     return {
-        "images": [(png, image_caption)],
+        "images": [(png_alone, f"The {angle}s contracted by C_{short} alone, localized with the measured distances "
+                    "(not contracted): wider regions than the joint fixed point's below."),
+                   (png, image_caption)],
         "title": title,
-        "text": text + "\n\n" + loc,
-        "files": [f"{stem}.txt", f"{stem}.csv", png],
+        "text": text + "\n\n" + loc_alone + "\n" + loc,
+        "files": [f"{stem}.txt", f"{stem}.csv", png_alone, png],
         "caption": caption,
     }
 
@@ -299,7 +309,7 @@ def _group_example(out, n, file, angle, figs_name, fig_stem, title, caption, ima
 def example4(out: pathlib.Path) -> dict:
     """Example 4: 14 robots, az alone, then with dist and azdist (scenario shipped in examples/)."""
     return _group_example(
-        out, 14, "paper-example-4.json", "azimuth", "Figs. 16-17", "fig16_17_example4",
+        out, 14, "paper-example-4.json", "azimuth", (("Fig. 15", "fig15_example4_az"), ("Figs. 16-17", "fig16_17_example4")),
         "Example 4: 14 robots, C_az then C_dist and C_azdist",
         "Simulated 14-robot group (examples/paper-example-4.json, peaks at the true values). The joint fixed point "
         "narrows the distances of far robots through near ones; at r = 1 the crisp float values are inconsistent by "
@@ -311,7 +321,7 @@ def example4(out: pathlib.Path) -> dict:
 def example5(out: pathlib.Path) -> dict:
     """Example 5: 10 robots, br alone, then with dist and brdist."""
     return _group_example(
-        out, 10, "paper-example-5.json", "bearing", "Figs. 20-21", "fig20_21_example5",
+        out, 10, "paper-example-5.json", "bearing", (("Fig. 19", "fig19_example5_br"), ("Figs. 20-21", "fig20_21_example5")),
         "Example 5: 10 robots, C_br then C_dist and C_brdist (eqs. 39-40, corrected)",
         "Simulated 10-robot group (examples/paper-example-5.json) with bearings and distances only.",
         "10 robots without compass: positions in R1's frame (x along R1's heading), headings as orange arcs at the "

@@ -536,10 +536,11 @@ def feasible(result, level, robot, bx: IntervalArray, by: IntervalArray, passes:
 
 
 def point_membership(result, robot: int, x, y) -> np.ndarray:
-    """Membership of points in the robot's fuzzy region: the highest level at which the
-    point passes the pair relations with every other robot (0 if none). An upper bound of
-    the exact membership (the tests only ever keep solutions). Points and levels are
-    tested in one batch."""
+    """Membership of points in the robot's fuzzy region: the highest computed level at which
+    the point passes the pair relations with every other robot (0 if none). Never below the
+    exact membership read at the same levels (the tests only ever keep solutions); the exact
+    membership is at most the next computed level above it. Points and levels are tested in
+    one batch."""
     x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
     P, L = x.size, len(result.levels)
     levels = np.repeat(np.arange(L), P)

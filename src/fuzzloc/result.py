@@ -194,10 +194,13 @@ class Result:
     def membership(self, robot: int, x, y, refine: bool = True):
         """The membership of points ``(x, y)`` in the fuzzy region of ``robot``.
 
-        The highest level at which the point may be the robot's position (0 if none): it
-        lies in the robot's position box and, with ``refine``, passes the pair relations
-        with every other robot. It is never below the exact membership (only impossible
-        positions are excluded).
+        The highest computed level at which the point may be the robot's position (0 if
+        none): it lies in the robot's position box and, with ``refine``, passes the pair
+        relations with every other robot (the paper's ``sup r chi`` over the computed
+        levels). Only impossible positions are excluded, so it is never below the exact
+        membership read at the same levels. The exact membership itself may lie between
+        two computed levels: it is at most the next computed level above this value (1
+        above the highest level).
         """
         if "x" not in self.poses:
             raise ValueError("this result has no poses: use fuzzloc.localize")

@@ -1,4 +1,4 @@
-"""Relations the planar geometry implies but the paper lacks (``docs/paper-notes.md``, S4 and S10).
+"""Relations the planar geometry implies but the paper lacks (``docs/paper-notes.md``, S4 and S13).
 
 ``azloop``: the triangle closes, ``d_ij u(α_ij) + d_jk u(α_jk) + d_ki u(α_ki) = 0`` with
 ``u(α) = (sin α, cos α)`` (complete for a triangle: it implies the law of sines).
