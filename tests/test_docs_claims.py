@@ -12,6 +12,7 @@ import contextlib
 import importlib.util
 import inspect
 import io
+import json
 import os
 import pathlib
 import re
@@ -23,6 +24,7 @@ import numpy as np
 import pytest
 
 import fuzzloc
+from fuzzloc.result_file import parse_result
 from fuzzloc.scenario import parse_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -260,11 +262,29 @@ def test_the_problem_named_among_several(data, named):
         parse_scenario({"format": "fuzzloc-scenario/1", "n": 3, **data}, "several.json")
 
 
+def test_a_result_read_back_says_what_the_run_said(tmp_path):
+    """A run stopped by its sweep limit read back as converged, and the file's truth_kept was dropped
+    (truth_kept() answered None): both now come back as written."""
+    res = fuzzloc.localize(fuzzloc.load_scenario(ROOT / "examples" / "paper-example-4.json"), levels=(0.5,), max_sweeps=1)
+    assert not res.converged and res.truth_kept().tolist() == [True]
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps(res.to_dict()))
+    back = fuzzloc.load_result(path)
+    assert back.converged is False and back.truth_kept().tolist() == [True]
+    d = res.to_dict()
+    d.pop("converged"), d.pop("truth_kept")  # a file without them: converged, nothing recorded
+    back = parse_result(d)
+    assert back.converged is True and back.truth_kept() is None
+    with pytest.raises(fuzzloc.ResultError, match="converged: expected true or false, got 1"):
+        parse_result({**d, "converged": 1}, "r.json")
+
+
 def test_result_files_have_the_keys_the_conventions_name():
     for measure, heading in ((("azimuth", "distance"), set()), (("bearing", "distance"), {"heading"})):
         sc = fuzzloc.simulate(4, seed=1, measure=measure)
         d = fuzzloc.localize(sc, levels=(0.2, 0.5)).to_dict()
-        assert set(d) == {"format", "levels", "constraints", "status", "sweeps", "seconds", "matrices", "poses", "truth_kept"}
+        assert set(d) == {"format", "levels", "constraints", "status", "sweeps", "converged", "seconds", "matrices", "poses",
+                          "truth_kept"}
         assert d["format"] == "fuzzloc-result/1" and set(d["poses"]) == {"reference", "frame", "x", "y"} | heading
         assert set(d["matrices"]["distance"]) == {"lo", "hi"} and np.shape(d["matrices"]["distance"]["lo"]) == (2, 4, 4)
 

@@ -64,6 +64,9 @@ class Result:
     frame: str | None = None
     truth: object = None
     pairs: object = None
+    #: per level, whether the run that wrote a result file found the truth inside (the file's
+    #: ``truth_kept``; ``None`` otherwise): what :meth:`truth_kept` answers without a truth
+    recorded_truth_kept: tuple | None = None
 
     @property
     def n(self) -> int | None:
@@ -148,11 +151,13 @@ class Result:
 
         ``x`` and ``y`` must lie in their intervals, within the rounding of the frame's
         transform (:meth:`_frame_slack`), a heading in its arc modulo 2π (:func:`~fuzzloc.angles.in_arc`).
-        An empty level keeps nothing: ``False`` there.
+        An empty level keeps nothing: ``False`` there. A result read from a file without its
+        truth answers what the file records (``recorded_truth_kept``).
         """
         t = self.truth_in_frame()
         if t is None or "x" not in self.poses:
-            return None
+            kept = self.recorded_truth_kept if t is None else None
+            return None if kept is None else np.array(kept, dtype=bool)
         slack = self._frame_slack(t)
         kept = np.ones(len(self.levels), dtype=bool)
         for k in POSE_KEYS:
@@ -249,6 +254,7 @@ class Result:
             "constraints": list(self.constraints),
             "status": list(self.status),
             "sweeps": int(self.sweeps),
+            "converged": bool(self.converged),
             "seconds": float(self.seconds),
             "matrices": matrices,
             **({"poses": self._poses_dict()} if self.poses else {}),
@@ -297,6 +303,8 @@ class Result:
             status=status,
             sweeps=int(d.get("sweeps", 0)),
             seconds=float(d.get("seconds", 0.0)),
+            converged=bool(d.get("converged", True)),
+            recorded_truth_kept=None if d.get("truth_kept") is None else tuple(bool(k) for k in d["truth_kept"]),
             poses=poses,
             reference=d.get("poses", {}).get("reference"),
             frame=d.get("poses", {}).get("frame"),

@@ -6,8 +6,9 @@ What a valid file holds (as :meth:`fuzzloc.Result.to_dict` writes it):
 
 * ``format``: ``"fuzzloc-result/1"``;
 * ``levels``: distinct numbers in [0, 1], ascending; ``status``: ``"ok"`` or ``"empty"`` per level;
-* ``constraints``: a list of strings; ``sweeps`` (an integer >= 0), ``seconds`` (a number >= 0)
-  and ``truth_kept`` (a boolean per level) optional;
+* ``constraints``: a list of strings; ``sweeps`` (an integer >= 0), ``converged`` (a boolean:
+  ``false`` for a run stopped by its sweep limit; ``true`` where absent), ``seconds`` (a number
+  >= 0) and ``truth_kept`` (a boolean per level) optional;
 * ``matrices``: each of ``azimuth``, ``distance``, ``bearing``, ``matrix`` it holds as ``{"lo": [level][i][j],
   "hi": ...}``, or in pair form ``{"n": n, "pairs": [[i, j], ...], "lo": [level][pair], "hi": ...}``
   (all matrices of a file in one form, on the same pairs);
@@ -34,7 +35,7 @@ __all__ = ["ResultError", "load_result", "parse_result"]
 
 #: the frames a localization result may be given in (``fuzzloc.poses.pose_frame``)
 FRAMES = ("world", "reference", "distances")
-_TOP = {"format", "levels", "constraints", "status", "sweeps", "seconds", "matrices", "poses", "truth_kept"}
+_TOP = {"format", "levels", "constraints", "status", "sweeps", "converged", "seconds", "matrices", "poses", "truth_kept"}
 
 
 class ResultError(ScenarioError):
@@ -77,12 +78,15 @@ def parse_result(data, source: str = "<result>") -> Result:
         fail("sweeps", f"expected an integer >= 0, got {_show(sweeps)}")
     if not _number(seconds) or not 0 <= seconds < math.inf or not _within_float(seconds):
         fail("seconds", f"expected a finite number >= 0, got {_show(seconds)}")
-    kept = data.get("truth_kept", [True] * L)
-    if not isinstance(kept, list) or len(kept) != L or not all(isinstance(k, bool) for k in kept):
+    kept = data.get("truth_kept")
+    if kept is not None and (not isinstance(kept, list) or len(kept) != L or not all(isinstance(k, bool) for k in kept)):
         fail("truth_kept", f"expected a boolean for each of the {L} levels")
+    converged = data.get("converged", True)
+    if not isinstance(converged, bool):
+        fail("converged", f"expected true or false, got {_show(converged)}")
     ok = np.array([s == STATUS_OK for s in status])
     d = {"levels": levels.tolist(), "status": status, "constraints": constraints, "sweeps": sweeps,
-         "seconds": float(seconds), "matrices": data["matrices"]}
+         "converged": converged, "seconds": float(seconds), "matrices": data["matrices"], "truth_kept": kept}
     n = _matrices(data["matrices"], L, ok, fail)
     if "poses" in data:
         d["poses"] = _poses(data["poses"], L, n, ok, fail)
