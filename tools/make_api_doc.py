@@ -14,8 +14,8 @@ MODULES = [  # in the order of the README's layer table
     "fuzzloc", "fuzzloc.names", "fuzzloc.intervals", "fuzzloc.reverse", "fuzzloc.angles", "fuzzloc.fuzzy",
     "fuzzloc.contractors", "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.engine", "fuzzloc.errors", "fuzzloc.entries",
     "fuzzloc.measurements", "fuzzloc.truth", "fuzzloc.outliers", "fuzzloc.poses", "fuzzloc.regions", "fuzzloc.result",
-    "fuzzloc.track_result", "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.track", "fuzzloc.scenario", "fuzzloc.result_file",
-    "fuzzloc.io.motion", "fuzzloc.simulate", "fuzzloc.simulate_motion", "fuzzloc.plot", "fuzzloc.plot_track", "fuzzloc.cli",
+    "fuzzloc.track_result", "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.motion", "fuzzloc.track", "fuzzloc.scenario",
+    "fuzzloc.result_file", "fuzzloc.io.motion", "fuzzloc.io.mrclam", "fuzzloc.simulate", "fuzzloc.simulate_motion", "fuzzloc.plot", "fuzzloc.plot_track", "fuzzloc.cli",
     "fuzzloc.campaign",
 ]
 
@@ -52,7 +52,13 @@ def render() -> str:
     for modname in MODULES:
         mod = importlib.import_module(modname)
         lines += [f"## `{modname}`", "", _first_paragraph(mod.__doc__), ""]
+        package, _, short = modname.rpartition(".")
+        if package == "fuzzloc" and inspect.isfunction(getattr(importlib.import_module("fuzzloc"), short, None)):
+            lines += [f"`fuzzloc.{short}` is this module's function of that name (the package's attribute hides the "
+                      f"module): take the other names with `from fuzzloc.{short} import ...`.", ""]
         names = getattr(mod, "__all__", [])
+        if not names and modname == "fuzzloc.cli":
+            lines += ["The commands and their options: `fuzzloc --help`, `fuzzloc COMMAND --help`.", ""]
         if modname == "fuzzloc":
             lines += ["Public names: " + ", ".join(f"`{n}`" for n in names), ""]
             continue

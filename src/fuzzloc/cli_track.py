@@ -10,6 +10,7 @@ import numpy as np
 from .cli_common import (EXIT_EMPTY, EXIT_OK, FiniteFloat, compile_notice, fail, figure_path, only_with, parse_levels,
                          progress_shown, write_json)
 from .errors import one_line
+from .names import TRACK_LEVELS
 
 
 class _StepProgress:
@@ -76,7 +77,8 @@ def _report(motion, res, out_path):
 
 @click.command("track")
 @click.argument("motion_file", type=click.Path(dir_okay=False))
-@click.option("--levels", default="0,0.5", show_default=True, help="comma-separated levels in [0, 1]")
+@click.option("--levels", default=",".join(f"{r:g}" for r in TRACK_LEVELS), show_default=True,
+              help="comma-separated levels in [0, 1]")
 @click.option("--window", "window_text", default="10", show_default=True,
               help="steps whose relations are contracted again (0: filter; 'all': smoothing of the whole run)")
 @click.option("--outliers", default=0, show_default=True, type=click.IntRange(min=0),

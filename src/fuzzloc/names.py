@@ -6,7 +6,7 @@ spells them the same way.
 
 from __future__ import annotations
 
-__all__ = ["MATRIX_KEYS", "MEASUREMENT_KEYS", "ANGLE_KEYS", "POSE_KEYS", "STATUS_OK", "STATUS_EMPTY", "MAX_ROBOTS"]
+__all__ = ["MATRIX_KEYS", "MEASUREMENT_KEYS", "ANGLE_KEYS", "POSE_KEYS", "STATUS_OK", "STATUS_EMPTY", "MAX_ROBOTS", "TRACK_LEVELS"]
 
 #: the matrices a scenario may hold: the three measurements and the generic matrix of ``sym``
 MATRIX_KEYS = ("azimuth", "distance", "bearing", "matrix")
@@ -23,3 +23,6 @@ STATUS_EMPTY = "empty"
 #: the most robots a file may declare: robot indices are 32-bit integers in the engine's tables, and
 #: a pair's key ``i n + j`` must fit in 64 bits (a run is refused long before, by its resources)
 MAX_ROBOTS = 2**31 - 1
+#: the levels a moving group is tracked at by default (``fuzzloc.track``, ``fuzzloc track``): the support,
+#: whose cuts carry the guarantee of the error model's bounds, and the middle
+TRACK_LEVELS = (0.0, 0.5)

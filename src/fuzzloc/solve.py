@@ -419,7 +419,9 @@ def contract(
         Names from :data:`CONSTRAINTS` (``sym``, ``az``, ``dist``, ``azdist``, ``br``, ``brdist``, ...);
         by default those of the matrices the scenario has (:func:`default_constraints`).
     levels : iterable of float
-        The r-levels, all contracted at once (in one array operation per contractor).
+        The r-levels, all contracted at once (in one array operation per contractor):
+        distinct, in [0, 1], in any order. They are sorted: the result's ``levels``
+        (ascending) index its cuts.
     rtol : float
         A level is at its fixed point when two sweeps in a row move none of its bounds by
         more than ``rtol`` times the interval's width; it is then no longer contracted (nor

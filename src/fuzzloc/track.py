@@ -28,6 +28,7 @@ from .engine.problem import _assemble
 from .engine.rounding import PI_HI
 from .engine.tracking import TrackPropagation, durations
 from .intervals import IntervalArray
+from .names import TRACK_LEVELS
 from .track_result import TrackResult, TrackTruth
 from .track_spans import span_blocks, span_bounds, span_events, span_sizes
 
@@ -42,7 +43,7 @@ OUTLIER_UNITS = ("measurement", "episode")
 #: an episode: one (from, to) pair's measurements, each less than this many seconds after the one
 #: before (MRCLAM's bursts of misreads: one pair read every 0.24 s, gaps up to 0.69 s)
 DEFAULT_EPISODE_GAP = 1.0
-DEFAULT_LEVELS = (0.0, 0.25, 0.5, 0.75)
+DEFAULT_LEVELS = TRACK_LEVELS
 #: wake tolerance: a bound that moved by less than this share of its width wakes nothing (it decides
 #: what is recomputed, never what is kept; 1e-6 does 4x the work for boxes within 0.3 % of these)
 TRACK_RTOL = 1e-3
@@ -65,9 +66,14 @@ MAX_STEPS = 10**7
 
 
 def _check_levels(levels):
+    """The levels sorted, as :func:`fuzzloc.contract` takes them: distinct numbers in [0, 1]."""
     lv = np.array(level_values(levels), dtype=float)
-    if lv.ndim != 1 or not len(lv) or not np.all((lv >= 0) & (lv <= 1)) or np.any(np.diff(lv) <= 0):
-        raise ValueError(f"levels must be increasing numbers in [0, 1], got {list(np.ravel(levels))}")
+    shown = [float(r) for r in np.ravel(lv)]
+    if lv.ndim != 1 or not len(lv) or not np.all((lv >= 0) & (lv <= 1)):
+        raise ValueError(f"levels must be numbers in [0, 1], got {shown}")
+    lv = np.sort(lv)
+    if np.any(np.diff(lv) == 0):
+        raise ValueError(f"levels must be distinct, got {shown}")
     return lv
 
 
@@ -189,7 +195,9 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
     ----------
     motion : fuzzloc.io.motion.Motion
     levels : sequence of float
-        Increasing levels in [0, 1].
+        Distinct levels in [0, 1], in any order: they are sorted, and the result's ``levels``
+        (ascending) index its boxes. By default the support (0, whose cuts carry the error
+        model's bounds) and 0.5, as ``fuzzloc track``.
     window : int or None
         Steps before the current one whose relations are contracted again (0: a filter;
         ``None``: the whole run, a smoother).
