@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import copy
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -17,6 +19,7 @@ from click.testing import CliRunner
 import fuzzloc
 from fuzzloc.cli import main
 from fuzzloc.entries import TFN, FuzzyEntries
+from fuzzloc.errors import AngleUnitWarning
 from fuzzloc.scenario import Scenario, ScenarioError, Truth
 from test_bad_input_audit import GROUP, _one_line_exit_2  # tests/ is on sys.path
 
@@ -346,3 +349,26 @@ def test_options_that_would_be_unused_are_refused(tmp_path):
         _one_line_exit_2(_invoke(*args, "--levels", "0.5") if args[0] != "plot" else _invoke(*args), needle)
     r = _invoke("track", motion, "--outliers", "1", "--outlier-unit", "episode", "--episode-gap", "2", "--levels", "0.5", "-q")
     assert r.exit_code == 0, r.output
+
+
+@pytest.mark.parametrize("where, named", [
+    (("measurements", 0, "bearing", {"tfn": [43.0, 45.0, 47.0]}), "the bearing from robot 0 at t = 0.27"),
+    (("initial", None, None, {"t": 0.0, "x": [0.0, None], "y": [0.0, None], "heading": [{"tfn": [85, 90, 95]}, None]}),
+     "the initial heading of robot 0"),
+])
+def test_angles_of_a_motion_file_in_degrees_are_warned_about(tmp_path, where, named):
+    """A scenario's angles beyond two turns were warned about, a motion file's were read silently as
+    radians (a bearing of 45 'degrees' lost the truth at r = 0.5 without a word)."""
+    data = copy.deepcopy(MOTION)
+    key, k, kind, value = where
+    if k is None:
+        data[key] = value
+    else:
+        data[key][k][kind] = value
+    with pytest.warns(AngleUnitWarning, match=f"two robots: {named}: its cut at r = 0.5 lies beyond two turns"):
+        fuzzloc.track(fuzzloc.io.parse_motion(data), levels=(0.0, 0.5))
+    p = subprocess.run([sys.executable, "-m", "fuzzloc", "track", str(_file(tmp_path, data, "m.json")), "-q"],
+                       capture_output=True, text=True, timeout=300)
+    assert f"fuzzloc: warning: two robots: {named}: its cut" in p.stderr and p.returncode in (0, 1), p.stderr
+    assert p.stderr.count("\n") == 1, p.stderr
+    fuzzloc.track(fuzzloc.io.parse_motion(MOTION), levels=(0.0, 0.5))  # radians: no warning (warnings are errors here)

@@ -19,6 +19,9 @@ empty at a step restarts at the next one from what is known without its past (``
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import numpy as np
 
 from .angles import same_angle
@@ -27,6 +30,7 @@ from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
 from .engine.tracking import TrackPropagation, durations
+from .errors import AngleUnitWarning
 from .intervals import IntervalArray
 from .names import TRACK_LEVELS
 from .track_result import TrackResult, TrackTruth
@@ -75,6 +79,32 @@ def _check_levels(levels):
     if np.any(np.diff(lv) == 0):
         raise ValueError(f"levels must be distinct, got {shown}")
     return lv
+
+
+def _warn_degrees(motion, rows, levels):
+    """Warn (:class:`~fuzzloc.errors.AngleUnitWarning`) when an angle measurement's or an initial
+    heading's cut at the top level lies beyond two turns on both ends, as a scenario's angles are
+    checked: angles are in radians, and one given in degrees would be read, silently, as radians."""
+    found = []
+    for kind in ("azimuth", "bearing"):
+        idx, cuts = rows[kind]
+        lo, hi = cuts.lo[-1], cuts.hi[-1]
+        with np.errstate(invalid="ignore"):
+            beyond = (np.minimum(np.abs(lo), np.abs(hi)) > 4 * math.pi) & (np.sign(lo) == np.sign(hi))
+        if beyond.any():
+            k = int(idx[np.argmax(beyond)])
+            found.append((int(beyond.sum()), f"the {kind} from robot {int(motion.meas_from[k])} at t = {float(motion.meas_t[k])!r}"))
+    head = motion.initial_cuts(levels[-1:])["heading"]
+    with np.errstate(invalid="ignore"):
+        beyond = (np.minimum(np.abs(head.lo[0]), np.abs(head.hi[0])) > 4 * math.pi) & (np.sign(head.lo[0]) == np.sign(head.hi[0]))
+    if beyond.any():
+        found.append((int(beyond.sum()), f"the initial heading of robot {int(np.argmax(beyond))}"))
+    if found:
+        count = sum(c for c, _ in found)
+        others = f" (as {count - 1} other angles are)" if count > 1 else ""
+        warnings.warn(f"{motion.name or 'motion'}: {found[0][1]}: its cut at r = {levels[-1]:g} lies beyond two turns "
+                      f"(4π){others}: angles are in radians; degrees would be taken for radians", AngleUnitWarning,
+                      stacklevel=4)
 
 
 def step_times(motion, dt: float) -> np.ndarray:
@@ -273,6 +303,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     v, w = motion.odometry_cuts(lv)
     Kn = len(motion.odo_t)
     rows = {kind: motion.measurement_cuts(kind, lv) for kind in _KINDS}
+    _warn_degrees(motion, rows, lv)
     lx, ly = motion.landmark_cuts(lv) if motion.landmarks else (None, None)
     sizes = {"x": N, "y": N, "heading": N, "v": Kn + 1, "omega": Kn + 1, "h": len(seg_a)}
     sizes.update({kind: len(rows[kind][0]) for kind in _KINDS})
