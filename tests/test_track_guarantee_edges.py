@@ -32,6 +32,9 @@ from fuzzloc.io.motion import parse_motion
 from fuzzloc.track import track
 from fuzzloc.track_result import TrackResult
 
+# Angle peaks are written up to three turns away on purpose (``peaks_turns``): radians, not degrees.
+pytestmark = pytest.mark.filterwarnings("ignore::fuzzloc.errors.AngleUnitWarning")
+
 FAMILIES = ["tfn", "trap", "gfn", "crisp", "interval"]
 KINDSETS = [("bearing",), ("azimuth",), ("distance",), ("bearing", "distance"), ("azimuth", "distance"),
             ("azimuth", "bearing", "distance"), ("azimuth", "bearing")]

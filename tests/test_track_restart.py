@@ -178,6 +178,45 @@ def test_an_empty_step_is_undone():
     assert old.status[0, :7].all() and old.poses["x"].hi[0, 6, 0] < 4.0 and not old.truth_inside()[0, 6].all()
 
 
+def _spanned_still_robot(late_misread, span, second_misread=False):
+    """A robot standing at (3, 4) between crisp landmarks (0, 0) and (10, 0), 1 s steps: a right
+    range at 0.5 s, a misread at 2.5 s (step 3 empty, a restart at 4), and with ``late_misread`` a
+    right and a wrong range at 10.5 s, after the restart; with ``span``, an odometry span from
+    t = 1 s (step 1's node) to 10 s (step 10), which crosses the restart."""
+    iv = lambda a, b: {"interval": [a, b]}  # noqa: E731
+    meas = [{"t": 0.5, "from": 0, "to": "L0", "distance": iv(4.99, 5.01)},
+            {"t": 2.5, "from": 0, "to": "L0", "distance": iv(7.5, 7.6)}]
+    meas += [{"t": 1.5, "from": 0, "to": "L0", "distance": iv(4.99, 5.01)},  # two right, two wrong: q = 1 is not enough
+             {"t": 2.6, "from": 0, "to": "L0", "distance": iv(7.5, 7.6)}] if second_misread else []
+    meas += [{"t": 10.5, "from": 0, "to": "L0", "distance": iv(4.99, 5.01)},
+             {"t": 10.5, "from": 0, "to": "L1", "distance": iv(4.99, 5.01)}] if late_misread else []  # truth 8.06
+    d = {"format": "fuzzloc-motion/1", "n": 1, "meta": {"dt": 1.0}, "landmarks": [{"x": 0.0, "y": 0.0}, {"x": 10.0, "y": 0.0}],
+         "odometry": [{"t": 0.0, "robot": 0, "v": iv(0.0, 0.001), "omega": iv(-0.001, 0.001)}], "measurements": meas,
+         "truth": {"t": [0.0, 12.0], "x": [[3.0], [3.0]], "y": [[4.0], [4.0]], "heading": [[0.0], [0.0]]}}
+    if span:
+        d["spans"] = [{"robot": 0, "t0": 1.0, "t1": 10.0, "turn": iv(-0.01, 0.01), "sweep": iv(-0.01, 0.01),
+                       "advance": iv(0.0, 0.02)}]
+    return parse_motion(d)
+
+
+@pytest.mark.parametrize("outliers", [0, 1])
+def test_a_span_crossing_a_restart_leaves_the_boxes_before_it_alone(outliers):
+    """A span from a node before an empty step to one after it belonged to the new run: the restart
+    set its start node (step 1's box) free, and the new run narrowed it from its own data, so a
+    misread after the restart moved the truth out of step 1's box, whose steps' data held it (a
+    guarantee hunt's find, also on MRCLAM Dataset 7 from +300 s). Such a span is now left out of the
+    new run: the boxes before the empty step are those of a run without it."""
+    late = outliers == 0  # with one outlier tolerated, the late wrong range is left out by the hull itself
+    spanned = track(_spanned_still_robot(late, True, outliers > 0), levels=(0.0,), window=10, outliers=outliers, threads=1)
+    plain = track(_spanned_still_robot(late, False, outliers > 0), levels=(0.0,), window=10, outliers=outliers, threads=1)
+    assert np.flatnonzero(~spanned.status[0]).tolist() == [3] and spanned.info["restarts"] == [[4]]
+    assert spanned.truth_inside()[0, :3, 0].all()
+    for key in ("x", "y"):
+        np.testing.assert_array_equal(spanned.poses[key].lo[0, :3], plain.poses[key].lo[0, :3])
+        np.testing.assert_array_equal(spanned.poses[key].hi[0, :3], plain.poses[key].hi[0, :3])
+    assert np.isfinite(spanned.box_sides()[0, 1])  # the box of step 1, not set free by the restart
+
+
 def test_a_restart_in_a_robot_frame_leaves_the_robots_unbounded():
     """Without landmarks nothing fixes the frame after a restart: the boxes are unbounded."""
     motion = simulate_motion(3, 30, 0.5, seed=7, rate=3.0, family="tfn", truth_level=1.0)

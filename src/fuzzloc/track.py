@@ -320,8 +320,8 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     again = min(SHAVE_RTOL * rtol / TRACK_RTOL, 0.5)
     lay.put(lo, hi, "shave_rtol", again, again)
 
-    blocks, inst_step, companion = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node,
-                                              node_step, shaving, span_nodes)
+    blocks, inst_step, companion, spans = _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node,
+                                                     node_step, shaving, span_nodes)
     problem = _assemble(lay.names, lay.offsets, blocks)
     if window is not None:
         check_count(window, "window", " (or None for the whole run)", most=None)  # beyond the run: the run
@@ -329,7 +329,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     is_meas, group = _outlier_units(problem, motion, rows, outliers, outlier_unit, episode_gap)
     free = _free_poses(lay) if restart else None
     run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas, companion,
-                           group, free, (TRACK_SLOW_PASSES, TRACK_SLOW_FACTOR))
+                           group, free, (TRACK_SLOW_PASSES, TRACK_SLOW_FACTOR), spans)
     plan = _Plan()
     plan.__dict__.update(levels=lv, times=times, step_node=step_node, layout=lay, world=world, north=north,
                          reference=reference, dt=dt, window=window, nodes=N, restart=bool(restart),
@@ -482,8 +482,8 @@ def _initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, 
 
 def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step, shaving, span_nodes):
     """The motion, span, measurement and (with ``shaving``, a :class:`_ShaveRows`) SHAVE instances, the
-    time step of each, and the SHAVE instance holding each measurement instance (-1: none; ``None``
-    without SHAVE instances)."""
+    time step of each, the SHAVE instance holding each measurement instance (-1: none; ``None``
+    without SHAVE instances), and the spans' instances with the steps of their start nodes."""
     blocks, steps, companion = [], [], None
     # shaving narrows a heading to one branch: the motion relations must then see headings
     # modulo 2π too (every other relation does)
@@ -497,9 +497,12 @@ def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_nod
     # A span links two nodes that need not be on one branch of the heading: a stretch of unknown
     # turn rate between them, or a restart, sets each node free on a branch of its own; so spans
     # always see headings modulo 2π (with plain differences they lost the truth: a hunt's case).
-    b, s = span_blocks(lay, motion, *span_nodes, node_step, K.MOTION_MOD)  # before the POSE block (SHAVE follows it)
+    first_span = sum(len(a) for _, a in blocks)
+    b, s, reach = span_blocks(lay, motion, *span_nodes, node_step, K.MOTION_MOD)  # before the POSE block (SHAVE follows it)
     blocks += b
     steps += s
+    reach = np.concatenate(reach).astype(np.int64) if reach else np.zeros(0, np.int64)
+    spans = (np.arange(first_span, first_span + len(reach), dtype=np.int64), reach)
     M = len(motion.meas_t)
     if M:
         n = motion.n
@@ -520,7 +523,7 @@ def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_nod
         if shaving is not None and shaving.count:
             companion = _shave_instances(lay, shaving, args[measured], from_node[measured], node_step, blocks, steps)
     inst_step = np.concatenate(steps).astype(np.int32) if steps else np.zeros(0, np.int32)
-    return blocks, inst_step, companion
+    return blocks, inst_step, companion, spans
 
 
 class _ShaveRows:

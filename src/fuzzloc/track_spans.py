@@ -53,13 +53,14 @@ def span_bounds(lay, lo, hi, motion, lv):
 
 
 def span_blocks(lay, motion, node_a, node_b, node_step, kind):
-    """The motion instances of the spans (``kind``: ``MOTION`` or ``MOTION_MOD``) and their steps:
-    ``(blocks, steps)``; ``node_a``, ``node_b`` the nodes of each span's ends."""
+    """The motion instances of the spans (``kind``: ``MOTION`` or ``MOTION_MOD``), their steps (of
+    their end nodes) and their reaches (the steps of their start nodes): ``(blocks, steps,
+    reaches)``; ``node_a``, ``node_b`` the nodes of each span's ends."""
     s = motion.spans
     if not len(s):
-        return [], []
+        return [], [], []
     one, free = lay.var("span_const", 0), lay.var("span_const", 1)
-    blocks, steps = [], []
+    blocks, steps, reaches = [], [], []
     rows = _rows(s, "turn")
     if len(rows):  # 1: the headings only (positions: the unbounded constant)
         a, b = node_a[rows], node_b[rows]
@@ -68,6 +69,7 @@ def span_blocks(lay, motion, node_a, node_b, node_step, kind):
                 np.full(len(rows), one, np.int32)]
         blocks.append((kind, np.stack(cols, axis=1)))
         steps.append(node_step[b])
+        reaches.append(node_step[a])
     rows = _rows(s, "advance")
     if len(rows):  # 2 and 3: the sweep of the row, its advance
         sweep_rows = _rows(s, "sweep")
@@ -77,7 +79,8 @@ def span_blocks(lay, motion, node_a, node_b, node_step, kind):
                 lay.var("span_sweep", np.searchsorted(sweep_rows, rows)), np.full(len(rows), one, np.int32)]
         blocks.append((kind, np.stack(cols, axis=1)))
         steps.append(node_step[b])
-    return blocks, steps
+        reaches.append(node_step[a])
+    return blocks, steps, reaches
 
 
 def _rows(spans, kind):

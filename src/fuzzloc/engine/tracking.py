@@ -98,6 +98,24 @@ def _restart(lo, hi, base_lo, base_hi, rs, l, r):
 
 
 @njit(cache=True, error_model="numpy")
+def _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg):
+    """Leave out of every window the spans of the run starting at step ``seg`` (after the empty
+    step ``seg - 1``) whose start node is of a step before ``seg - 1`` (``rs[11]``: the spans'
+    instances, ``rs[12]``: their start nodes' steps). Such a span links a node of the past, whose
+    box is the fixed point before the restart, to the new run: kept, the new run's data would
+    narrow that box (a misread after the restart moved the truth out of a box whose own steps'
+    data held it). The new run loses nothing by it: that node is of its past, forgotten anyway. A
+    span from a node of the empty step itself stays: that node is set free by the restart, as a
+    robot's last node before it, and is the new run's to narrow (:func:`_restart`)."""
+    spans, reach = rs[11], rs[12]
+    for i in range(spans.shape[0]):
+        t = spans[i]
+        if reach[i] + 1 < seg <= inst_step[t]:
+            skip[t] = 1
+            step_of[t] = -1
+
+
+@njit(cache=True, error_model="numpy")
 def _forget(lo, hi, base_lo, base_hi, rs, l, v):
     """Variable ``v`` of level ``l`` back to its domain at a restart (see :func:`_restart`)."""
     if rs[2][v] == rs[2][v]:  # a pose variable (NaN: any other)
@@ -140,7 +158,9 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
     at the next step (:func:`_restart`; ``seg_start``: the first step of each level's run)."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
-        none = np.zeros(queue.shape[1], np.uint8)  # no instance left out
+        skip = np.zeros(queue.shape[1], np.uint8)  # the spans crossing the run's start, left out
+        step_of = inst_step.copy() if rs[11].shape[0] else inst_step
+        _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg_start[l])
         for k in range(k0, k1):
             if empty_at[l] >= 0 and not restart:
                 break
@@ -150,11 +170,11 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
             if restart:  # the variables this step's propagation may narrow, as they are
                 vs = rs[8][rs[7][_queued_from(queue[l], st, inst_step, first)]:rs[7][k + 1]]
             snap = _snapshot(vs, lo[l], hi[l], base_lo[l], base_hi[l])
-            _seed(queue[l], inq[l], st, step_inst[step_ptr[k]:step_ptr[k + 1]], none)
+            _seed(queue[l], inq[l], st, step_inst[step_ptr[k]:step_ptr[k + 1]], skip)
             st[3] = RUNNING
             status = _propagate(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], st, block_kind, block_start,
                                 block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, passes, slow,
-                                step_ptr[k + 1] - step_ptr[first], inst_step, first, k)
+                                step_ptr[k + 1] - step_ptr[first], step_of, first, k)
             if status == EMPTY:
                 empty[l, k] = 1
                 empty_at[l] = k if empty_at[l] < 0 else empty_at[l]
@@ -164,6 +184,7 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
                 _restore(vs, snap, lo[l], hi[l], base_lo[l], base_hi[l])
                 _restart(lo[l], hi[l], base_lo[l], base_hi[l], rs, l, k + 1)
                 seg_start[l] = k + 1
+                _leave_crossing_spans_out(skip, step_of, inst_step, rs, k + 1)
 
 
 @njit(cache=True, error_model="numpy")
@@ -346,6 +367,7 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
         skip = np.zeros(queue.shape[1], np.uint8)
         mark = np.zeros(lo.shape[1], np.uint8)
         step_of = inst_step.copy()  # instances left out are moved out of every window
+        _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg_start[l])
         for k in range(k0, k1):
             if empty_at[l] >= 0 and not restart:
                 break
@@ -371,13 +393,16 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
             if not any_ok and restart:
                 _restart(lo[l], hi[l], base_lo[l], base_hi[l], rs, l, k + 1)
                 seg_start[l] = k + 1
+                _leave_crossing_spans_out(skip, step_of, inst_step, rs, k + 1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_tables(inc_ptr, inc_inst, inst_step, steps):
+def _step_tables(inc_ptr, inc_inst, inst_step, steps, held_at):
     """From the incidence (variable -> instances): the first and last step holding each variable
-    (``int64`` max and -1 for none), and the CSR ``step -> variables its instances hold``, each
-    once, in increasing order (a counting sort by step: one pass to count, one to fill)."""
+    (``int64`` max and -1 for none), an instance ``t`` holding its variables at step ``held_at[t]``
+    (its own step, or for a span the step after its start node's: see :func:`_restart_tables`),
+    and the CSR ``step -> variables its instances hold`` (at their own steps), each once, in
+    increasing order (a counting sort by step: one pass to count, one to fill)."""
     V = inc_ptr.shape[0] - 1
     first = np.full(V, _NEVER, np.int64)
     last = np.full(V, -1, np.int64)
@@ -386,7 +411,8 @@ def _step_tables(inc_ptr, inc_inst, inst_step, steps):
     for v in range(V):
         for p in range(inc_ptr[v], inc_ptr[v + 1]):
             k = np.int64(inst_step[inc_inst[p]])  # min and max of int64 and int32 would compile two more
-            first[v], last[v] = min(first[v], k), max(last[v], k)
+            h = np.int64(held_at[inc_inst[p]])
+            first[v], last[v] = min(first[v], h), max(last[v], h)
             if seen[k] != v:
                 seen[k] = v
                 ptr[k + 1] += 1
@@ -410,23 +436,33 @@ def _step_tables(inc_ptr, inc_inst, inst_step, steps):
 _LONG_LIVED = 8
 
 
-def _restart_tables(problem: Problem, inst_step, lo, hi, free, steps):
+def _restart_tables(problem: Problem, inst_step, lo, hi, free, steps, spans):
     """The arrays :func:`_restart` and the snapshots read: initial bounds, the free pose domains
     ``free = (free_lo, free_hi)`` (``(V,)``, NaN where not a pose variable), the long-lived
     variables held by instances of more than one step, the first and last step holding each
-    variable, the CSR ``step -> variables its instances hold`` (``sv_ptr``, ``sv``), and the CSR
-    ``boundary r -> the other variables held before r and from r on`` (``cross_ptr``, ``cross``).
-    ``free = None``: empty tables of the same types (no restart; one compiled version)."""
+    variable, the CSR ``step -> variables its instances hold`` (``sv_ptr``, ``sv``), the CSR
+    ``boundary r -> the other variables held before r and from r on`` (``cross_ptr``, ``cross``),
+    and the spans (their instances and their start nodes' steps, ``spans``). A span is left out
+    of a run that starts after the step following its start node's
+    (:func:`_leave_crossing_spans_out`), so its variables are shared only across that one
+    boundary: for the first and last steps a span holds them at the step after its start node's
+    (its own, if sooner). ``free = None``: empty tables of the same types (no restart; one
+    compiled version)."""
     if free is None:
         z, zi = np.zeros(0), np.zeros(0, np.int64)
         none = np.zeros((lo.shape[0], 0))
-        return (none, none, z, z, zi, zi, zi, np.zeros(steps + 1, np.int64), zi, np.zeros(steps + 2, np.int64), zi)
-    first, last, sv_ptr, sv = _step_tables(problem.inc_ptr, problem.inc_inst, np.asarray(inst_step, np.int32), steps)
+        return (none, none, z, z, zi, zi, zi, np.zeros(steps + 1, np.int64), zi, np.zeros(steps + 2, np.int64), zi, zi, zi)
+    span_inst, reach = (np.asarray(a, np.int64) for a in spans)
+    inst_step = np.asarray(inst_step, np.int32)
+    held_at = inst_step.copy()
+    held_at[span_inst] = np.minimum(reach + 1, inst_step[span_inst])
+    first, last, sv_ptr, sv = _step_tables(problem.inc_ptr, problem.inc_inst, inst_step, steps, held_at)
     free_lo, free_hi = (np.asarray(f, float) for f in free)
-    span = np.flatnonzero(first < last).astype(np.int64)
-    long_lived = last[span] - first[span] > _LONG_LIVED
-    cross_ptr, cross = _crossings(span[~long_lived], first, last, steps)
-    return (lo.copy(), hi.copy(), free_lo, free_hi, span[long_lived], first, last, sv_ptr, sv, cross_ptr, cross)
+    held = np.flatnonzero(first < last).astype(np.int64)
+    long_lived = last[held] - first[held] > _LONG_LIVED
+    cross_ptr, cross = _crossings(held[~long_lived], first, last, steps)
+    return (lo.copy(), hi.copy(), free_lo, free_hi, held[long_lived], first, last, sv_ptr, sv, cross_ptr, cross,
+            span_inst, reach)
 
 
 def _crossings(vs, first, last, steps):
@@ -472,11 +508,14 @@ class TrackPropagation:
     slow : (float, float), optional
         ``(passes, factor)``: after that many passes over a step's window, only moves of ``factor``
         times ``rtol`` wake (:func:`_propagate`). ``None``: ``rtol`` throughout.
+    spans : (int array, int array), optional
+        The instances linking a node to a later one over many steps (odometry spans) and the
+        steps of their start nodes: one crossing a restart is left out of the new run.
     """
 
     def __init__(self, problem: Problem, lo, hi, inst_step, window: int, rtol: float, passes: int = 50,
                  threads: int | None = None, outliers: int = 0, is_measurement=None, companion=None, group=None,
-                 restart=None, slow=None):
+                 restart=None, slow=None, spans=None):
         self.problem, self.lo, self.hi = problem, lo, hi
         self.window, self.rtol, self.passes = int(window), float(rtol), int(passes)
         self.threads = max(1, threads or os.cpu_count() or 1)
@@ -495,7 +534,8 @@ class TrackPropagation:
         self.empty = np.zeros((L, max(self.steps, 1)), dtype=np.uint8)
         self.seg_start = np.zeros(L, dtype=np.int64)
         self.restart = restart is not None
-        self.rs = _restart_tables(problem, self.inst_step, lo, hi, restart, self.steps)
+        no_spans = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        self.rs = _restart_tables(problem, self.inst_step, lo, hi, restart, self.steps, no_spans if spans is None else spans)
         self.outliers = int(outliers)
         is_meas = np.zeros(N, bool) if is_measurement is None else np.asarray(is_measurement, bool)
         self.group = np.where(is_meas, np.arange(N), -1) if group is None else np.where(is_meas, group, -1)
