@@ -11,7 +11,8 @@ consistent steps), the share of the robot-steps (truth known) whose true pose is
 seconds of the tracking, and the guarantee's check: every robot-step outside its r = 0 box on a
 consistent step must have a gross misread (the README's rule: bearing 0.2 rad or range 20 % off
 the truth at its time) or a measurement no truth judges among the measurements its box depends on
-(steps ``R_j .. j + W + 1``, docs/tracking.md, "Restarts"). Prints one JSON line per run.
+(steps ``R_j .. min(j + W + 1, e_j - 1)``, ``e_j`` the next empty step, docs/tracking.md,
+"Restarts"; the default model's 10 s spans end within ``j + W + 1``). Prints one JSON line per run.
 """
 
 from __future__ import annotations
@@ -66,10 +67,13 @@ def unexplained(res, ds, window=WINDOW) -> tuple[int, int]:
     status = res.status[0]
     last = np.maximum.accumulate(np.where(~status, np.arange(S), -1))
     first = np.r_[0, last[:-1] + 1]  # the step each run started from
+    after = np.minimum.accumulate(np.where(~status, np.arange(S), S)[::-1])[::-1]  # e_j: the next empty step
     known = np.isfinite(res.truth.x) & np.isfinite(res.truth.heading)
     out = np.argwhere(status[:, None] & ~res.truth_inside()[0] & known)
     j = out[:, 0]
-    held = cum[np.minimum(j + window + 2, len(cum) - 1)] - cum[first[j]]
+    # steps R_j .. min(j + W + 1, e_j - 1): the spans (10 s, 1 s steps) end within j + W + 1
+    upto = np.minimum(np.minimum(j + window + 1, after[j] - 1) + 1, len(cum) - 1)
+    held = cum[upto] - cum[first[j]]
     return int(len(out)), int(np.sum(held == 0))
 
 
