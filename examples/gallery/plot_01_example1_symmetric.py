@@ -21,6 +21,7 @@ expected = fuzzloc.tfn(1, 3, 4).cut(levels)
 if not (np.allclose(s21.lo, expected.lo) and np.allclose(s21.hi, expected.hi)):
     sys.exit("plot_01: C_sym(tfn(-1,3,5)) is not tfn(1,3,4), as the paper's Table 1 has it")
 out = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else HERE
+out.mkdir(parents=True, exist_ok=True)
 before = res.initial["matrix"].cuts[:, 1, 0]
 fig = membership_figure([("before", levels, before.lo, before.hi, {}), ("after", levels, s21.lo, s21.hi, {"lw": 2})], xlabel="S21")
 save_figure(fig, str(out / "gallery_example1"))

@@ -22,4 +22,5 @@ for r, w in zip(res.levels, (X.hi - X.lo).mean(axis=1)):
     print(f"r = {r:.2f}: mean x-width of the position boxes {w:.3f}")
 print("membership of robot 3's true position:", res.membership(3, truth["x"][3], truth["y"][3]))
 out = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else pathlib.Path(__file__).resolve().parent
+out.mkdir(parents=True, exist_ok=True)
 save_figure(localization_figure(res, paving_depth=4), str(out / "gallery_localize"))
