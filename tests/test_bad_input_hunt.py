@@ -372,3 +372,11 @@ def test_angles_of_a_motion_file_in_degrees_are_warned_about(tmp_path, where, na
     assert f"fuzzloc: warning: two robots: {named}: its cut" in p.stderr and p.returncode in (0, 1), p.stderr
     assert p.stderr.count("\n") == 1, p.stderr
     fuzzloc.track(fuzzloc.io.parse_motion(MOTION), levels=(0.0, 0.5))  # radians: no warning (warnings are errors here)
+
+
+def test_a_constraint_given_twice_is_refused_by_the_api_as_by_the_command():
+    """``--constraints az,az`` was refused, ``contract(sc, ("az", "az"))`` ran and recorded both."""
+    sc = fuzzloc.simulate(4, seed=1, measure=["azimuth", "distance"])
+    with pytest.raises(ValueError, match="constraint 'az' is given twice"):
+        fuzzloc.contract(sc, constraints=("az", "dist", "az"), levels=(0.5,))
+    assert fuzzloc.contract(sc, constraints=("az", "dist"), levels=(0.5,)).constraints == ("az", "dist")

@@ -294,7 +294,7 @@ class IntervalArray:
         return f"IntervalArray(lo={self.lo!r}, hi={self.hi!r})"
 
     def tolist(self):
-        """Nested lists of ``(lo, hi)`` tuples (empty as ``(nan, nan)``)."""
+        """Nested lists ending in ``[lo, hi]`` pairs, as lists (empty as ``[nan, nan]``)."""
         return np.stack([self.lo, self.hi], axis=-1).tolist()
 
     # ------------------------------------------------------------ predicates and measures

@@ -109,6 +109,9 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     if not constraints:
         raise ValueError(f"no constraint given (known: {', '.join(CONSTRAINTS)})")
     _check_names(constraints)
+    twice = next((c for k, c in enumerate(constraints) if c in constraints[:k]), None)
+    if twice is not None:  # as the command line's --constraints: a repeat is a slip, not a request
+        raise ValueError(f"constraint {twice!r} is given twice")
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
     # A few floats: checked in Python, faster than numpy passes (a real array read at once).
