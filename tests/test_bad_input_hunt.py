@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 import subprocess
 import sys
 
@@ -20,6 +21,7 @@ import fuzzloc
 from fuzzloc.cli import main
 from fuzzloc.entries import TFN, FuzzyEntries
 from fuzzloc.errors import AngleUnitWarning
+from fuzzloc.result_file import parse_result
 from fuzzloc.scenario import Scenario, ScenarioError, Truth
 from test_bad_input_audit import GROUP, _one_line_exit_2  # tests/ is on sys.path
 
@@ -380,3 +382,12 @@ def test_a_constraint_given_twice_is_refused_by_the_api_as_by_the_command():
     with pytest.raises(ValueError, match="constraint 'az' is given twice"):
         fuzzloc.contract(sc, constraints=("az", "dist", "az"), levels=(0.5,))
     assert fuzzloc.contract(sc, constraints=("az", "dist"), levels=(0.5,)).constraints == ("az", "dist")
+
+
+@pytest.mark.parametrize("value, reason", [(float("nan"), "got nan"), ("1.5", 'got "1.5"')])
+def test_a_result_file_names_the_bound_it_refuses(tmp_path, value, reason):
+    """A nan or a string among a result file's bounds named the whole array (``poses.x.lo``)."""
+    d = fuzzloc.localize(fuzzloc.simulate(3, seed=2, measure=["azimuth", "distance"]), levels=(0.2, 0.5)).to_dict()
+    d["poses"]["x"]["lo"][1][2] = value
+    with pytest.raises(fuzzloc.ResultError, match=re.escape(f"r.json: poses.x.lo[1][2]: expected a number or null, {reason}")):
+        parse_result(d, "r.json")

@@ -205,16 +205,18 @@ def _bounds(m, shape, ok, entry, fail):
         if a is None or a.shape != shape:
             fail(f"{entry}.{side}", f"expected {' x '.join(map(str, shape))} bounds (levels first)")
         # JSON gives floats and ints exactly (no bool, no str); type() is a fast test, isinstance against an ABC is not
-        odd = next((x for x in a.ravel().tolist() if type(x) is not float and type(x) is not int and x is not None), a)
-        if odd is not a:
-            fail(f"{entry}.{side}", f"expected numbers or null, got {_show(odd)}")
+        flat = a.ravel().tolist()
+        odd = next((k for k, x in enumerate(flat) if type(x) is not float and type(x) is not int and x is not None), None)
+        if odd is not None:
+            fail(_element(entry, side, shape, odd), f"expected a number or null, got {_show(flat[odd])}")
         null = np.equal(a, None)
         try:
             v = np.where(null, np.nan, a).astype(float)
         except OverflowError:  # an integer beyond the largest double
             fail(f"{entry}.{side}", "a number beyond the largest float")
-        if np.isnan(v[~null]).any():
-            fail(f"{entry}.{side}", "expected numbers or null, got nan")
+        nan = np.isnan(v) & ~null
+        if nan.any():
+            fail(_element(entry, side, shape, int(np.flatnonzero(nan)[0])), "expected a number or null, got nan")
         arrays.append(v)
     lo, hi = arrays
     ok = ok.reshape((-1,) + (1,) * (lo.ndim - 1))
@@ -223,6 +225,11 @@ def _bounds(m, shape, ok, entry, fail):
         where = np.argwhere(crossed)[0].tolist()
         fail(f"{entry}{''.join(f'[{k}]' for k in where)}", f"an empty interval (lower bound {float(lo[tuple(where)])!r}, "
              f"upper bound {float(hi[tuple(where)])!r}) on a level reported ok")
+
+
+def _element(entry, side, shape, flat_index) -> str:
+    """The name of one bound of a file, ``poses.x.lo[1][2]``, from its index in the flattened array."""
+    return f"{entry}.{side}" + "".join(f"[{k}]" for k in np.unravel_index(flat_index, shape))
 
 
 def _poses(p, L, n, ok, fail):
