@@ -435,7 +435,8 @@ def _as_options(message: str) -> str:
 @click.option("--measure", help="matrices to measure  [default: azimuth,distance,bearing; with --steps: bearing,distance]")
 @click.option("--family", type=click.Choice(["gfn", "tfn"]),
               help="the fuzzy numbers  [default: gfn; with --steps: tfn, whose 0-cut fuzzloc track's default level 0 takes]")
-@click.option("--angle-spread", default=0.05, show_default=True, type=click.FloatRange(min=0, min_open=True), help="radians")
+@click.option("--angle-spread", default=0.05, show_default=True, type=click.FloatRange(min=0, min_open=True),
+              help="radians; an entry's spreads are clipped so that its lowest cut is at most pi wide")
 @click.option("--distance-spread", default=0.05, show_default=True, type=click.FloatRange(min=0), help="relative")
 @click.option("--truth-level", default=0.5, show_default=True, type=click.FloatRange(0, 1), help="cuts up to this level hold the truth (> 0 with gfn)")
 @click.option("--sensing-range", type=click.FloatRange(min=0),
