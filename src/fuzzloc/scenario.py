@@ -95,7 +95,8 @@ class Scenario:
     n : int
     name : str
     azimuth, distance, bearing, matrix : object array (n, n), optional
-        Fuzzy numbers (``None`` = missing), as matrices.
+        Fuzzy numbers (``None`` = missing, the diagonal too), as matrices. A plain number is
+        refused (``TypeError``): a file's ``1.5`` is ``fuzzloc.crisp(1.5)`` here.
     truth : Truth, optional
     source : str
         Where it comes from (named in error messages).
