@@ -50,21 +50,21 @@ def test_stopping_slow_steps_early_keeps_the_truth(monkeypatch, seed):
 
 
 def test_the_step_tables_are_their_definition():
-    """First and last step of each variable, its instances holding it at their ``held_at`` steps
-    (a span's: the step after its start node's), and each step's variables (at the instances' own
-    steps) once in increasing order, from a random incidence (variables held by no instance, or by
-    several of a step)."""
+    """First and last step of each variable, its instances counting at their own steps for the
+    first and at their ``held_last`` steps for the last (a span's: the step after its start
+    node's), and each step's variables once in increasing order, from a random incidence
+    (variables held by no instance, or by several of a step)."""
     rng = np.random.default_rng(0)
     V, N, S = 60, 40, 9
     inst_step = rng.integers(0, S, N).astype(np.int32)
-    held_at = np.where(rng.random(N) < 0.2, rng.integers(0, S, N), inst_step).astype(np.int32)
+    held_last = np.where(rng.random(N) < 0.2, rng.integers(0, S, N), inst_step).astype(np.int32)
     held = [np.sort(rng.choice(N, int(rng.integers(0, 6)), replace=False)) for _ in range(V)]
     inc_ptr = np.r_[0, np.cumsum([len(h) for h in held])].astype(np.int64)
     inc_inst = np.concatenate(held).astype(np.int32)
-    first, last, ptr, sv = _step_tables(inc_ptr, inc_inst, inst_step, S, held_at)
+    first, last, ptr, sv = _step_tables(inc_ptr, inc_inst, inst_step, S, held_last)
     for v in range(V):
-        steps = held_at[held[v]]
-        assert (first[v], last[v]) == ((steps.min(), steps.max()) if len(steps) else (np.iinfo(np.int64).max, -1))
+        own, at_last = inst_step[held[v]], held_last[held[v]]
+        assert (first[v], last[v]) == ((own.min(), at_last.max()) if len(own) else (np.iinfo(np.int64).max, -1))
     for k in range(S):
         assert sv[ptr[k]:ptr[k + 1]].tolist() == [v for v in range(V) if k in inst_step[held[v]]]
 

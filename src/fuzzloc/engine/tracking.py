@@ -397,12 +397,12 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
 
 
 @njit(cache=True, error_model="numpy")
-def _step_tables(inc_ptr, inc_inst, inst_step, steps, held_at):
+def _step_tables(inc_ptr, inc_inst, inst_step, steps, held_last):
     """From the incidence (variable -> instances): the first and last step holding each variable
-    (``int64`` max and -1 for none), an instance ``t`` holding its variables at step ``held_at[t]``
-    (its own step, or for a span the step after its start node's: see :func:`_restart_tables`),
-    and the CSR ``step -> variables its instances hold`` (at their own steps), each once, in
-    increasing order (a counting sort by step: one pass to count, one to fill)."""
+    (``int64`` max and -1 for none), an instance ``t`` counting at its own step for the first and
+    at ``held_last[t]`` for the last (its own step, or for a span the step after its start
+    node's: see :func:`_restart_tables`), and the CSR ``step -> variables its instances hold``,
+    each once, in increasing order (a counting sort by step: one pass to count, one to fill)."""
     V = inc_ptr.shape[0] - 1
     first = np.full(V, _NEVER, np.int64)
     last = np.full(V, -1, np.int64)
@@ -411,8 +411,7 @@ def _step_tables(inc_ptr, inc_inst, inst_step, steps, held_at):
     for v in range(V):
         for p in range(inc_ptr[v], inc_ptr[v + 1]):
             k = np.int64(inst_step[inc_inst[p]])  # min and max of int64 and int32 would compile two more
-            h = np.int64(held_at[inc_inst[p]])
-            first[v], last[v] = min(first[v], h), max(last[v], h)
+            first[v], last[v] = min(first[v], k), max(last[v], np.int64(held_last[inc_inst[p]]))
             if seen[k] != v:
                 seen[k] = v
                 ptr[k + 1] += 1
@@ -444,19 +443,19 @@ def _restart_tables(problem: Problem, inst_step, lo, hi, free, steps, spans):
     ``boundary r -> the other variables held before r and from r on`` (``cross_ptr``, ``cross``),
     and the spans (their instances and their start nodes' steps, ``spans``). A span is left out
     of a run that starts after the step following its start node's
-    (:func:`_leave_crossing_spans_out`), so its variables are shared only across that one
-    boundary: for the first and last steps a span holds them at the step after its start node's
-    (its own, if sooner). ``free = None``: empty tables of the same types (no restart; one
-    compiled version)."""
+    (:func:`_leave_crossing_spans_out`), so its start node is shared only across that one
+    boundary: a span counts at its own step for a variable's first step (its end node's, its
+    inputs'), and at the step after its start node's (its own, if sooner) for the last (its start
+    node's). ``free = None``: empty tables of the same types (no restart; one compiled version)."""
     if free is None:
         z, zi = np.zeros(0), np.zeros(0, np.int64)
         none = np.zeros((lo.shape[0], 0))
         return (none, none, z, z, zi, zi, zi, np.zeros(steps + 1, np.int64), zi, np.zeros(steps + 2, np.int64), zi, zi, zi)
     span_inst, reach = (np.asarray(a, np.int64) for a in spans)
     inst_step = np.asarray(inst_step, np.int32)
-    held_at = inst_step.copy()
-    held_at[span_inst] = np.minimum(reach + 1, inst_step[span_inst])
-    first, last, sv_ptr, sv = _step_tables(problem.inc_ptr, problem.inc_inst, inst_step, steps, held_at)
+    held_last = inst_step.copy()
+    held_last[span_inst] = np.minimum(reach + 1, inst_step[span_inst])
+    first, last, sv_ptr, sv = _step_tables(problem.inc_ptr, problem.inc_inst, inst_step, steps, held_last)
     free_lo, free_hi = (np.asarray(f, float) for f in free)
     held = np.flatnonzero(first < last).astype(np.int64)
     long_lived = last[held] - first[held] > _LONG_LIVED
