@@ -148,10 +148,10 @@ def test_default_reference_is_the_best_connected_robot(tmp_path):
     path.write_text(json.dumps({"format": "fuzzloc-scenario/1", "name": "iso", "n": 4, "measurements": meas}))
     rc, so, se = run("localize", path, "--levels", "0.5")
     assert rc == 0, se
-    assert "reference robot 2 (the best connected)" in so
+    assert "reference robot 2 (R3 in figures), the best connected" in so
     rc, so, se = run("localize", path, "--levels", "0.5", "--reference", 1)
     assert rc == 0, se
-    assert "reference robot 1\n" in so
+    assert "reference robot 1 (R2 in figures)\n" in so
 
 
 def test_plot_of_a_file_that_is_not_a_result_names_its_format(tmp_path):

@@ -176,7 +176,8 @@ def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
     click.echo(f"  sweeps {res.sweeps} ({'converged' if res.converged else 'sweep limit'}), {res.seconds:.3f} s")
     kept = res.truth_kept() if res.poses else None
     if res.reference is not None:
-        click.echo(f"  frame: {res.frame}, reference robot {res.reference}{'' if reference_given else ' (the best connected)'}")
+        click.echo(f"  frame: {res.frame}, reference robot {res.reference} (R{res.reference + 1} in figures)"
+                   f"{'' if reference_given else ', the best connected'}")
         if kept is None and sc.truth is not None:
             click.echo(f"  truth not checked: the frame turns with robot {res.reference}'s heading, which the truth does not give")
     for l, (r, st) in enumerate(zip(res.levels, res.status)):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import time
 
 import click
@@ -49,7 +50,8 @@ def _report(motion, res, out_path):
     click.echo(f"{one_line(motion.name or 'motion')}: {motion.n} robots, {len(res.times)} steps of {res.info['dt']:g} s, "
                f"window {res.info['window']}, {res.info['outliers']}{unit} outlier(s) per window, "
                f"{res.info['seconds']:.3f} s")
-    click.echo(f"  frame: {res.frame}")
+    frame = re.sub(r"^robot (\d+)", lambda m: f"robot {m[1]} (R{int(m[1]) + 1} in figures)", res.frame)
+    click.echo(f"  frame: {frame}")
     restarts = res.info.get("restarts") or [[] for _ in res.levels]
     inside, known = res.truth_inside(), res.truth_known()
     sides = res.box_sides()
