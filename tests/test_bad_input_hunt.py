@@ -153,7 +153,7 @@ def test_a_bearing_truth_without_headings_is_not_checked_rather_than_a_crash(tmp
             "distance": GROUP["distance"]}
     path = _file(tmp_path, data)
     r = _invoke("localize", path, "--levels", "0.5", "--out", tmp_path / "r.json")
-    assert r.exit_code == 0 and "truth not checked: the frame turns with robot 0's heading" in r.stdout, r.output
+    assert r.exit_code == 0 and "truth not checked: the frame turns with robot 0's (R1's) heading" in r.stdout, r.output
     assert fuzzloc.localize(fuzzloc.load_scenario(path), levels=[0.5]).truth_kept() is None
     r = _invoke("plot", tmp_path / "r.json", "--scenario", path, "--out", tmp_path / "p.png")
     assert r.exit_code == 0 and (tmp_path / "p.png").stat().st_size > 0, r.output

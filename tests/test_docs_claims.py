@@ -9,6 +9,7 @@ fails here.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import importlib.util
 import inspect
 import io
@@ -272,9 +273,9 @@ def test_a_result_read_back_says_what_the_run_said(tmp_path):
     back = fuzzloc.load_result(path)
     assert back.converged is False and back.truth_kept().tolist() == [True]
     d = res.to_dict()
-    d.pop("converged"), d.pop("truth_kept")  # a file without them: converged, nothing recorded
+    d.pop("converged"), d.pop("truth_kept")  # a file without them: not known, nothing recorded
     back = parse_result(d)
-    assert back.converged is True and back.truth_kept() is None
+    assert back.converged is None and back.truth_kept() is None and "converged" not in back.to_dict()
     with pytest.raises(fuzzloc.ResultError, match="converged: expected true or false, got 1"):
         parse_result({**d, "converged": 1}, "r.json")
 
@@ -315,3 +316,23 @@ def test_python_m_fuzzloc_is_the_command():
     p = subprocess.run([sys.executable, "-m", "fuzzloc", "--version"], capture_output=True, text=True,
                        env={**os.environ, "PYTHONWARNINGS": "ignore"}, timeout=60)
     assert p.returncode == 0 and p.stdout.startswith("fuzzloc, version"), p.stdout + p.stderr
+
+
+def test_a_result_file_s_truth_record_is_checked_and_answered_only_for_itself():
+    """A file's truth_kept answered for a result given another truth later (a bearings result, a
+    truth without headings: "not checked", not the file's record); robots_outside on a read-back
+    result was a TypeError; a record true on an empty level, or without poses, was taken as read."""
+    sc = fuzzloc.simulate(4, seed=1, measure=("bearing", "distance"))
+    d = fuzzloc.localize(sc, levels=(0.2, 0.5)).to_dict()
+    d["truth_kept"] = [False, False]
+    back = parse_result(d)
+    assert back.truth_kept().tolist() == [False, False]
+    with pytest.raises(ValueError, match="robots_outside: the result has no truth in its frame"):
+        back.robots_outside(0)
+    no_heading = fuzzloc.scenario.Truth(sc.truth.x, sc.truth.y, None)
+    assert dataclasses.replace(back, truth=no_heading).truth_kept() is None
+    with pytest.raises(fuzzloc.ResultError, match=r"truth_kept\[1\]: true on a level reported empty"):
+        parse_result({**d, "status": ["ok", "empty"], "truth_kept": [True, True]}, "r.json")
+    bare = {k: v for k, v in d.items() if k != "poses"}
+    with pytest.raises(fuzzloc.ResultError, match="truth_kept: only with poses"):
+        parse_result(bare, "r.json")

@@ -73,7 +73,7 @@ def _set(d, path, value):
     (("extra",), 1, ("extra", "unknown key")),
     (("matrices",), [], ("matrices", "object")),
     (("matrices", "azimut"), {"lo": [], "hi": []}, ("matrices.azimut", "unknown matrix")),
-    (("matrices", "distance", "lo", 0, 0, 1), "9.5", ("matrices.distance.lo", "numbers or null")),
+    (("matrices", "distance", "lo", 0, 0, 1), "9.5", ("matrices.distance.lo[0][0][1]", "a number or null")),
     (("matrices", "distance", "hi", 1), [[1.0]], ("matrices.distance.hi", "3 x 4 x 4")),
     (("matrices", "distance", "hi", 1, 0, 1), 10**400, ("matrices.distance.hi", "beyond the largest float")),
     (("matrices", "distance", "hi", 1, 0, 1), True, ("matrices.distance.hi", "got true")),
@@ -84,7 +84,7 @@ def _set(d, path, value):
     (("poses", "reference"), "zero", ("poses.reference",)),
     (("poses", "frame"), "mars", ("poses.frame", "world")),
     (("poses", "y", "lo", 0), [0.0, 1.0], ("poses.y.lo", "3 x 4")),
-    (("poses", "x", "lo", 1, 1), float("nan"), ("poses.x.lo", "numbers or null, got nan")),
+    (("poses", "x", "lo", 1, 1), float("nan"), ("poses.x.lo[1][1]", "a number or null, got nan")),
 ])
 def test_a_bad_result_names_its_entry(dense, path, value, needles):
     with pytest.raises(ResultError) as e:
@@ -97,6 +97,7 @@ def test_crossed_bounds_on_an_ok_level_are_refused_and_on_an_empty_one_ignored(d
     with pytest.raises(ResultError, match=r"poses\.x\[1\]\[2\]: an empty interval \(lower bound 1000000000\.0, upper bound"):
         parse_result(d, "r.json")
     d["status"] = ["ok", "empty", "ok"]  # the bounds of an empty level mean nothing
+    d["truth_kept"][1] = False  # an empty level holds no truth
     assert parse_result(d, "r.json").status[1] == "empty"
 
 

@@ -179,7 +179,8 @@ def _report(sc, scenario, names, lv, res, out_path, reference_given=True):
         click.echo(f"  frame: {res.frame}, reference robot {res.reference} (R{res.reference + 1} in figures)"
                    f"{'' if reference_given else ', the best connected'}")
         if kept is None and sc.truth is not None:
-            click.echo(f"  truth not checked: the frame turns with robot {res.reference}'s heading, which the truth does not give")
+            click.echo(f"  truth not checked: the frame turns with robot {res.reference}'s (R{res.reference + 1}'s) heading, "
+                       "which the truth does not give")
     for l, (r, st) in enumerate(zip(res.levels, res.status)):
         line = f"  r = {r:g}: {st}"
         if st == STATUS_OK and res.poses:

@@ -58,7 +58,7 @@ class Result:
     status: list = field(default_factory=list)
     sweeps: int = 0
     seconds: float = 0.0
-    converged: bool = True
+    converged: bool | None = True
     poses: dict = field(default_factory=dict)
     reference: int | None = None
     frame: str | None = None
@@ -154,10 +154,12 @@ class Result:
         An empty level keeps nothing: ``False`` there. A result read from a file without its
         truth answers what the file records (``recorded_truth_kept``).
         """
+        if self.truth is None:  # read from a file without its scenario: the file's record, if any
+            kept = self.recorded_truth_kept if "x" in self.poses else None
+            return None if kept is None else np.array(kept, dtype=bool)
         t = self.truth_in_frame()
         if t is None or "x" not in self.poses:
-            kept = self.recorded_truth_kept if t is None else None
-            return None if kept is None else np.array(kept, dtype=bool)
+            return None
         slack = self._frame_slack(t)
         kept = np.ones(len(self.levels), dtype=bool)
         for k in POSE_KEYS:
@@ -190,6 +192,10 @@ class Result:
         if not self.poses:
             raise ValueError("robots_outside: the result has no poses (make it with fuzzloc.localize)")
         t = self.truth_in_frame()
+        if t is None:
+            raise ValueError("robots_outside: the result has no truth in its frame ("
+                             + ("a file records only truth_kept per level: give its scenario" if self.truth is None else
+                                "the frame turns with the reference robot's heading, which the truth lacks") + ")")
         X, Y = self.poses["x"].cuts[level], self.poses["y"].cuts[level]
         e = self._frame_slack(t)  # as truth_kept
         with np.errstate(invalid="ignore"):
@@ -254,7 +260,7 @@ class Result:
             "constraints": list(self.constraints),
             "status": list(self.status),
             "sweeps": int(self.sweeps),
-            "converged": bool(self.converged),
+            **({} if self.converged is None else {"converged": bool(self.converged)}),
             "seconds": float(self.seconds),
             "matrices": matrices,
             **({"poses": self._poses_dict()} if self.poses else {}),
@@ -303,7 +309,7 @@ class Result:
             status=status,
             sweeps=int(d.get("sweeps", 0)),
             seconds=float(d.get("seconds", 0.0)),
-            converged=bool(d.get("converged", True)),
+            converged=None if d.get("converged") is None else bool(d["converged"]),  # None: a file that does not say
             recorded_truth_kept=None if d.get("truth_kept") is None else tuple(bool(k) for k in d["truth_kept"]),
             poses=poses,
             reference=d.get("poses", {}).get("reference"),

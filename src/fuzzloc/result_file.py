@@ -7,8 +7,9 @@ What a valid file holds (as :meth:`fuzzloc.Result.to_dict` writes it):
 * ``format``: ``"fuzzloc-result/1"``;
 * ``levels``: distinct numbers in [0, 1], ascending; ``status``: ``"ok"`` or ``"empty"`` per level;
 * ``constraints``: a list of strings; ``sweeps`` (an integer >= 0), ``converged`` (a boolean:
-  ``false`` for a run stopped by its sweep limit; ``true`` where absent), ``seconds`` (a number
-  >= 0) and ``truth_kept`` (a boolean per level) optional;
+  ``false`` for a run stopped by its sweep limit; where absent the result's ``converged`` is
+  ``None``, not known), ``seconds`` (a number >= 0) and ``truth_kept`` (a boolean per level, with
+  poses) optional;
 * ``matrices``: each of ``azimuth``, ``distance``, ``bearing``, ``matrix`` it holds as ``{"lo": [level][i][j],
   "hi": ...}``, or in pair form ``{"n": n, "pairs": [[i, j], ...], "lo": [level][pair], "hi": ...}``
   (all matrices of a file in one form, on the same pairs);
@@ -81,8 +82,13 @@ def parse_result(data, source: str = "<result>") -> Result:
     kept = data.get("truth_kept")
     if kept is not None and (not isinstance(kept, list) or len(kept) != L or not all(isinstance(k, bool) for k in kept)):
         fail("truth_kept", f"expected a boolean for each of the {L} levels")
-    converged = data.get("converged", True)
-    if not isinstance(converged, bool):
+    if kept is not None and "poses" not in data:
+        fail("truth_kept", "only with poses: a true pose is checked against its box")
+    if kept is not None and any(k and s == STATUS_EMPTY for k, s in zip(kept, status)):
+        l = next(i for i, (k, s) in enumerate(zip(kept, status)) if k and s == STATUS_EMPTY)
+        fail(f"truth_kept[{l}]", "true on a level reported empty, which holds nothing")
+    converged = data.get("converged")
+    if converged is not None and not isinstance(converged, bool):
         fail("converged", f"expected true or false, got {_show(converged)}")
     ok = np.array([s == STATUS_OK for s in status])
     d = {"levels": levels.tolist(), "status": status, "constraints": constraints, "sweeps": sweeps,

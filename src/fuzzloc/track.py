@@ -73,7 +73,9 @@ def _check_levels(levels):
     """The levels sorted, as :func:`fuzzloc.contract` takes them: distinct numbers in [0, 1]."""
     lv = np.array(level_values(levels), dtype=float)
     shown = [float(r) for r in np.ravel(lv)]
-    if lv.ndim != 1 or not len(lv) or not np.all((lv >= 0) & (lv <= 1)):
+    if lv.ndim == 1 and not len(lv):
+        raise ValueError("no level given")
+    if lv.ndim != 1 or not np.all((lv >= 0) & (lv <= 1)):
         raise ValueError(f"levels must be numbers in [0, 1], got {shown}")
     lv = np.sort(lv)
     if np.any(np.diff(lv) == 0):
