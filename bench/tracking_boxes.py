@@ -11,8 +11,8 @@ consistent steps), the share of the robot-steps (truth known) whose true pose is
 seconds of the tracking, and the guarantee's check: every robot-step outside its r = 0 box on a
 consistent step must have a gross misread (the README's rule: bearing 0.2 rad or range 20 % off
 the truth at its time) or a measurement no truth judges among the measurements its box depends on
-(steps ``R_j .. min(j + W + 1, e_j - 1)``, ``e_j`` the next empty step, docs/tracking.md,
-"Restarts"; the default model's 10 s spans end within ``j + W + 1``). Prints one JSON line per run.
+(steps ``R_j .. min(max(j + W + 1, s_j + W), e_j - 1)``, ``e_j`` the next empty step, ``s_j`` the
+last end step of the spans from ``t_j``: docs/tracking.md, "Restarts"). Prints one JSON line per run.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ def models():
             "default at the exact fits (widen 0.8)": new.widened(0.8)}
 
 
-def unexplained(res, ds, window=WINDOW) -> tuple[int, int]:
+def unexplained(res, ds, window=WINDOW, spans=None) -> tuple[int, int]:
     """``(outside, unexplained)``: robot-steps (truth known, level 0 consistent) outside their box,
     and those with no gross misread nor measurement without truth among their box's data."""
     from fuzzloc.io.mrclam_truth import true_measurements, wrap
@@ -71,8 +71,14 @@ def unexplained(res, ds, window=WINDOW) -> tuple[int, int]:
     known = np.isfinite(res.truth.x) & np.isfinite(res.truth.heading)
     out = np.argwhere(status[:, None] & ~res.truth_inside()[0] & known)
     j = out[:, 0]
-    # steps R_j .. min(j + W + 1, e_j - 1): the spans (10 s, 1 s steps) end within j + W + 1
-    upto = np.minimum(np.minimum(j + window + 1, after[j] - 1) + 1, len(cum) - 1)
+    # steps R_j .. min(max(j + W + 1, s_j + W), e_j - 1), s_j the last end step of the spans from t_j
+    reach = j + window + 1
+    if spans is not None and len(spans):
+        s_end = np.full(S, -1, np.int64)
+        np.maximum.at(s_end, np.minimum(np.searchsorted(times, spans.t0, side="left"), S - 1),
+                      np.searchsorted(times, spans.t1, side="left"))
+        reach = np.maximum(reach, s_end[j] + window)
+    upto = np.minimum(np.minimum(reach, after[j] - 1) + 1, len(cum) - 1)
     held = cum[upto] - cum[first[j]]
     return int(len(out)), int(np.sum(held == 0))
 
@@ -90,7 +96,7 @@ def run_one(ds, name, model) -> dict:
     sides, heading = res.box_sides(), res.poses["heading"].hi - res.poses["heading"].lo
     known = np.isfinite(res.truth.x) & np.isfinite(res.truth.heading)
     q = lambda a: [round(float(np.quantile(a, p, method="inverted_cdf")), 3) for p in (0.5, 0.9)]  # noqa: E731
-    out, lost = unexplained(res, ds)
+    out, lost = unexplained(res, ds, spans=motion.spans)
     row = {"dataset": ds.name, "model": name, "steps": len(res.times), "spans": len(motion.spans), "load": load,
            "track_cpu_s": round(cpu, 2), "contractions": res.info["contractions"],
            "inside": [round(float(res.truth_inside()[l][known].mean()), 5) for l in range(len(LEVELS))],

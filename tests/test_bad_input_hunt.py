@@ -354,7 +354,7 @@ def test_options_that_would_be_unused_are_refused(tmp_path):
 
 
 @pytest.mark.parametrize("where, named", [
-    (("measurements", 0, "bearing", {"tfn": [43.0, 45.0, 47.0]}), "the bearing from robot 0 at t = 0.27"),
+    (("measurements", 0, "bearing", {"tfn": [43.0, 45.0, 47.0]}), "the bearing from robot 0 to robot 1 at t = 0.27"),
     (("initial", None, None, {"t": 0.0, "x": [0.0, None], "y": [0.0, None], "heading": [{"tfn": [85, 90, 95]}, None]}),
      "the initial heading of robot 0"),
 ])
@@ -367,11 +367,12 @@ def test_angles_of_a_motion_file_in_degrees_are_warned_about(tmp_path, where, na
         data[key] = value
     else:
         data[key][k][kind] = value
-    with pytest.warns(AngleUnitWarning, match=f"two robots: {named}: its cut at r = 0.5 lies beyond two turns"):
-        fuzzloc.track(fuzzloc.io.parse_motion(data), levels=(0.0, 0.5))
-    p = subprocess.run([sys.executable, "-m", "fuzzloc", "track", str(_file(tmp_path, data, "m.json")), "-q"],
-                       capture_output=True, text=True, timeout=300)
-    assert f"fuzzloc: warning: two robots: {named}: its cut" in p.stderr and p.returncode in (0, 1), p.stderr
+    with pytest.warns(AngleUnitWarning, match=f"^m.json: {named}: its cut at r = 0.5 lies beyond two turns"):
+        fuzzloc.track(fuzzloc.io.parse_motion(data, "m.json"), levels=(0.0, 0.5))
+    path = _file(tmp_path, data, "m.json")
+    p = subprocess.run([sys.executable, "-m", "fuzzloc", "track", str(path), "-q"], capture_output=True, text=True,
+                       timeout=300)
+    assert f"fuzzloc: warning: {path}: {named}: its cut" in p.stderr and p.returncode in (0, 1), p.stderr
     assert p.stderr.count("\n") == 1, p.stderr
     fuzzloc.track(fuzzloc.io.parse_motion(MOTION), levels=(0.0, 0.5))  # radians: no warning (warnings are errors here)
 

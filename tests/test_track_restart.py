@@ -217,6 +217,62 @@ def test_a_span_crossing_a_restart_leaves_the_boxes_before_it_alone(outliers):
     assert np.isfinite(spanned.box_sides()[0, 1])  # the box of step 1, not set free by the restart
 
 
+def _still_with_span(misread_at):
+    """A robot known within 1 cm at (3, 4), standing still (odometry within 1e-5), a span from t = 1
+    to 10 s (steps 1 to 10), and one slightly wrong range to a landmark at ``misread_at`` (4.004 ..
+    4.02 m, true 4 m): consistent, it moves the boxes it reaches off the truth."""
+    iv = lambda a, b: {"interval": [a, b]}  # noqa: E731
+    return parse_motion({
+        "format": "fuzzloc-motion/1", "n": 1, "meta": {"dt": 1.0},
+        "landmarks": [{"x": 3.0, "y": 0.0}, {"x": 0.0, "y": 4.0}],
+        "odometry": [{"t": 0.0, "robot": 0, "v": iv(0.0, 1e-5), "omega": iv(-1e-5, 1e-5)}],
+        "measurements": [{"t": misread_at, "from": 0, "to": "L0", "distance": iv(4.004, 4.02)}],
+        "initial": {"t": 0.0, "x": [iv(2.99, 3.01)], "y": [iv(3.99, 4.01)], "heading": [iv(-1e-3, 1e-3)]},
+        "spans": [{"robot": 0, "t0": 1.0, "t1": 10.0, "turn": iv(-1e-4, 1e-4), "sweep": iv(-1e-4, 1e-4),
+                   "advance": iv(0.0, 1e-4)}],
+        "truth": {"t": [0.0, 25.0], "x": [[3.0], [3.0]], "y": [[4.0], [4.0]], "heading": [[0.0], [0.0]]}})
+
+
+def test_a_span_extends_the_steps_a_box_depends_on_to_its_end_plus_the_window():
+    """The guarantee's range (docs/tracking.md, "The guarantee after a restart"): with window W = 10
+    the box of step 1 depends on the steps up to max(1 + W + 1, s_1 + W) = 20, s_1 = 10 the end of
+    the span from t = 1 s: the span wakes while its own step is in the window. A misread at step 20
+    reaches step 1's box through it, one at step 21 does not (a review's case: the range said 12)."""
+    for t, reached in ((19.5, True), (20.5, False)):
+        res = track(_still_with_span(t), levels=(0.0,), window=10, threads=1)
+        assert res.status[0].all()
+        assert bool(res.truth_inside()[0, 1, 0]) is not reached, t
+
+
+def test_a_span_from_the_empty_step_s_own_node_serves_the_new_run():
+    """A span starting at the empty step's node (t = 3 s, step 3) stays in the run restarted at
+    step 4: the restart sets that node free, the new run localizes it again (three ranges at
+    3.5 s, as at 0.5 s before the misread at 2.5 s), and the span (an advance within 2 cm) carries
+    that to step 8, where the loose odometry (0.5 m/s) alone leaves the box metres wide. Left out,
+    the box of step 8 would be the latter."""
+    iv = lambda a, b: {"interval": [a, b]}  # noqa: E731
+    ring = lambda t, to, d: {"t": t, "from": 0, "to": to, "distance": iv(d - 0.01, d + 0.01)}  # noqa: E731
+
+    def motion(span):
+        d = {"format": "fuzzloc-motion/1", "n": 1, "meta": {"dt": 1.0},
+             "landmarks": [{"x": 0.0, "y": 0.0}, {"x": 10.0, "y": 0.0}, {"x": 0.0, "y": 10.0}],
+             "odometry": [{"t": 0.0, "robot": 0, "v": iv(0.0, 0.5), "omega": iv(-0.1, 0.1)}],
+             "measurements": [ring(0.5, "L0", 5.0), ring(0.5, "L1", 65 ** 0.5), ring(0.5, "L2", 45 ** 0.5),
+                              {"t": 2.5, "from": 0, "to": "L0", "distance": iv(7.5, 7.6)},
+                              ring(3.5, "L0", 5.0), ring(3.5, "L1", 65 ** 0.5), ring(3.5, "L2", 45 ** 0.5)],
+             "truth": {"t": [0.0, 12.0], "x": [[3.0], [3.0]], "y": [[4.0], [4.0]], "heading": [[0.0], [0.0]]}}
+        if span:
+            d["spans"] = [{"robot": 0, "t0": 3.0, "t1": 8.0, "turn": iv(-0.01, 0.01), "sweep": iv(-0.01, 0.01),
+                           "advance": iv(0.0, 0.02)}]
+        return parse_motion(d)
+
+    spanned, plain = (track(motion(s), levels=(0.0,), window=10, threads=1) for s in (True, False))
+    for res in (spanned, plain):
+        assert np.flatnonzero(~res.status[0]).tolist() == [3] and res.info["restarts"] == [[4]]
+        assert res.truth_inside()[0, 4:, 0].all()
+    assert spanned.box_sides()[0, 8, 0] < 1.0 < 4.0 < plain.box_sides()[0, 8, 0]
+
+
 def test_a_restart_in_a_robot_frame_leaves_the_robots_unbounded():
     """Without landmarks nothing fixes the frame after a restart: the boxes are unbounded."""
     motion = simulate_motion(3, 30, 0.5, seed=7, rate=3.0, family="tfn", truth_level=1.0)

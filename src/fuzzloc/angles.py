@@ -16,7 +16,11 @@ from . import intervals as I
 from .intervals import PI_HI, TWO_PI_LO, IntervalArray, as_interval
 from .reverse import hull_in_periodic
 
-__all__ = ["TURN", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch", "in_arc"]
+__all__ = ["TURN", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch", "in_arc",
+           "beyond_two_turns", "DEGREES_HINT"]
+
+#: what a warning about an angle beyond two turns says (:func:`beyond_two_turns`)
+DEGREES_HINT = "lies beyond two turns (4π){others}: angles are in radians; degrees would be taken for radians"
 
 #: the whole turn ``[-π, π]``, outward: every angle has a representative in it (a missing
 #: angle is that turn; unlike ``[-inf, inf]``, the periodic backward projections can narrow it)
@@ -39,6 +43,15 @@ def in_arc(theta, lo, hi):
         w = hi - lo
         tol = 1e-12 + 2.0**-48 * np.maximum(np.abs(theta), np.maximum(np.abs(lo), np.abs(hi)))
         return (np.mod(theta - lo + tol, 2 * np.pi) <= w + 2.0 * tol) | (w >= 2 * np.pi)
+
+
+def beyond_two_turns(lo, hi):
+    """Where a cut ``[lo, hi]`` lies beyond two turns on both ends (``min(|lo|, |hi|) > 4π``, one
+    sign): an angle given in degrees, most likely (90 for a quarter turn), since unwrapped angles
+    (a bearing ``atan2 - heading`` spans ``(-2π, 2π)``) stay within two turns. NaN: ``False``."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    with np.errstate(invalid="ignore"):
+        return (np.minimum(np.abs(lo), np.abs(hi)) > 4 * np.pi) & (np.sign(lo) == np.sign(hi))
 
 
 def wrap_once(theta):

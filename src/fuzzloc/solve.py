@@ -10,6 +10,7 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
+from .angles import DEGREES_HINT, beyond_two_turns
 from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
@@ -210,16 +211,14 @@ def _warn_degrees(scenario, kinds, lo, hi, mask, pairs, level):
     beyond two turns on both ends: angles are in radians, and an angle given in degrees (90 for a
     quarter turn) would be read, silently, as 90 radians. Unwrapped angles (a bearing ``atan2 -
     heading`` spans ``(-2π, 2π)``) stay within two turns."""
-    with np.errstate(invalid="ignore"):
-        beyond = mask & (np.minimum(np.abs(lo), np.abs(hi)) > 4 * math.pi) & (np.sign(lo) == np.sign(hi))
+    beyond = mask & beyond_two_turns(lo, hi)
     if beyond.any():
         k, e = divmod(int(np.flatnonzero(beyond)[0]), beyond.shape[1])
         i, j = int(pairs.ei[e]), int(pairs.ej[e])
         count = int(beyond.sum())
         others = f" (as {count - 1} other angle entries are)" if count > 1 else ""
-        warnings.warn(f"{scenario.source}: {kinds[k]}[{i}][{j}]: its cut at r = {level:g} lies beyond two turns "
-                      f"(4π){others}: angles are in radians; degrees would be taken for radians", AngleUnitWarning,
-                      stacklevel=4)
+        warnings.warn(f"{scenario.source}: {kinds[k]}[{i}][{j}]: its cut at r = {level:g} "
+                      + DEGREES_HINT.format(others=others), AngleUnitWarning, stacklevel=4)
 
 
 @dataclass

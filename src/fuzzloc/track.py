@@ -19,12 +19,11 @@ empty at a step restarts at the next one from what is known without its past (``
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
 
-from .angles import same_angle
+from .angles import DEGREES_HINT, beyond_two_turns, same_angle
 from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, is_real, level_values
 from .engine import kernels as K
 from .engine.problem import _assemble
@@ -90,23 +89,20 @@ def _warn_degrees(motion, rows, levels):
     found = []
     for kind in ("azimuth", "bearing"):
         idx, cuts = rows[kind]
-        lo, hi = cuts.lo[-1], cuts.hi[-1]
-        with np.errstate(invalid="ignore"):
-            beyond = (np.minimum(np.abs(lo), np.abs(hi)) > 4 * math.pi) & (np.sign(lo) == np.sign(hi))
+        beyond = beyond_two_turns(cuts.lo[-1], cuts.hi[-1])
         if beyond.any():
             k = int(idx[np.argmax(beyond)])
-            found.append((int(beyond.sum()), f"the {kind} from robot {int(motion.meas_from[k])} at t = {float(motion.meas_t[k])!r}"))
+            found.append((int(beyond.sum()), f"the {kind} from robot {int(motion.meas_from[k])} to "
+                                             f"{motion._target_name(motion.meas_to[k])} at t = {float(motion.meas_t[k])!r}"))
     head = motion.initial_cuts(levels[-1:])["heading"]
-    with np.errstate(invalid="ignore"):
-        beyond = (np.minimum(np.abs(head.lo[0]), np.abs(head.hi[0])) > 4 * math.pi) & (np.sign(head.lo[0]) == np.sign(head.hi[0]))
+    beyond = beyond_two_turns(head.lo[0], head.hi[0])
     if beyond.any():
         found.append((int(beyond.sum()), f"the initial heading of robot {int(np.argmax(beyond))}"))
     if found:
         count = sum(c for c, _ in found)
         others = f" (as {count - 1} other angles are)" if count > 1 else ""
-        warnings.warn(f"{motion.name or 'motion'}: {found[0][1]}: its cut at r = {levels[-1]:g} lies beyond two turns "
-                      f"(4π){others}: angles are in radians; degrees would be taken for radians", AngleUnitWarning,
-                      stacklevel=4)
+        warnings.warn(f"{motion.source}: {found[0][1]}: its cut at r = {levels[-1]:g} " + DEGREES_HINT.format(others=others),
+                      AngleUnitWarning, stacklevel=4)
 
 
 def step_times(motion, dt: float) -> np.ndarray:

@@ -104,9 +104,10 @@ def _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg):
     instances, ``rs[12]``: their start nodes' steps). Such a span links a node of the past, whose
     box is the fixed point before the restart, to the new run: kept, the new run's data would
     narrow that box (a misread after the restart moved the truth out of a box whose own steps'
-    data held it). The new run loses nothing by it: that node is of its past, forgotten anyway. A
-    span from a node of the empty step itself stays: that node is set free by the restart, as a
-    robot's last node before it, and is the new run's to narrow (:func:`_restart`)."""
+    data held it). The new run loses nothing by it: from a node of a past it neither knows nor may
+    narrow, the span would tell it nothing. A span from a node of the empty step itself stays: the
+    restart sets that node free, as every node of the empty step held after it, and it is the new
+    run's to narrow (:func:`_restart`)."""
     spans, reach = rs[11], rs[12]
     for i in range(spans.shape[0]):
         t = spans[i]

@@ -160,6 +160,8 @@ class Motion:
     meta: dict = field(default_factory=dict)
     #: bounds over spans of time (``fuzzloc.io.motion_spans``; none by default)
     spans: Spans = field(default_factory=empty_spans)
+    #: where it comes from (the file read, named in warnings about its data)
+    source: str = "<motion>"
     # The fuzzy numbers, as 1-D sequences (see `sequence`): "v", "omega" (rows = odometry
     # rows), the kinds present (rows = the measurements that have it), "landmark_x",
     # "landmark_y", and "initial_x", "initial_y", "initial_heading" (rows = robots known).
@@ -325,7 +327,7 @@ def _reindex(e: FuzzyEntries, new_row) -> FuzzyEntries:
 
 
 def build_motion(n, odometry, measurements, name="", landmarks=None, initial=None, truth=None, meta=None,
-                 spans=None) -> Motion:
+                 spans=None, source="<motion>") -> Motion:
     """A :class:`Motion` from arrays in any order (sorted here).
 
     Parameters
@@ -342,6 +344,8 @@ def build_motion(n, odometry, measurements, name="", landmarks=None, initial=Non
     truth : MotionTruth, optional
     meta : dict, optional
     spans : Spans, optional
+    source : str, optional
+        Where it comes from (a file's path), named in warnings about its data.
 
     Raises
     ------
@@ -376,7 +380,7 @@ def build_motion(n, odometry, measurements, name="", landmarks=None, initial=Non
                   meas_from=np.asarray(mfrom, dtype=np.int64).reshape(-1)[morder],
                   meas_to=np.asarray(mto, dtype=np.int64).reshape(-1)[morder], landmarks=count,
                   initial_t=initial_t, truth=truth, meta=dict(meta or {}), _numbers=nums,
-                  spans=empty_spans() if spans is None else spans)
+                  spans=empty_spans() if spans is None else spans, source=str(source))
 
 
 # ---------------------------------------------------------------- reading
@@ -434,7 +438,7 @@ def _parse(data, source) -> Motion:
         spans = parse_spans(data["spans"], n, source, MotionError, _items, _reals, _robots, _numbers)
     truth = _parse_truth(data["truth"], n, source) if data.get("truth") is not None else None
     return build_motion(n, odometry, measurements, name=name, landmarks=landmarks, initial=initial, truth=truth,
-                        meta=meta, spans=spans)
+                        meta=meta, spans=spans, source=source)
 
 
 def _seq_ij(origins):
