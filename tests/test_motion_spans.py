@@ -232,6 +232,6 @@ def test_a_meet_of_levels_found_empty_is_an_empty_step(modular):
     poses = {k: (np.zeros((L, S, n)), np.ones((L, S, n))) for k in ("x", "y", "heading")}
     poses["heading"][0][1, 1, 0], poses["heading"][1][1, 1, 0] = 2.0, 3.0  # level 1, step 1, robot 0: [2, 3] vs [0, 1]
     status, seg = np.ones((L, S), bool), np.zeros((L, S), np.int64)
-    _meet_upwards(poses, status, seg, modular)
+    _meet_upwards(poses, status, seg, modular, np.arange(S) + 2)  # every step's box depends on two more
     assert status.tolist() == [[True, True, True], [True, False, True]]
     assert np.isnan(poses["x"][0][1, 1]).all() and (poses["x"][0][1, [0, 2]] == 0).all()

@@ -273,6 +273,46 @@ def test_a_span_from_the_empty_step_s_own_node_serves_the_new_run():
     assert spanned.box_sides()[0, 8, 0] < 1.0 < 4.0 < plain.box_sides()[0, 8, 0]
 
 
+def test_a_level_is_met_with_the_one_below_only_where_the_data_it_depends_on_are_this_level_s():
+    """A robot at (3, 4), two right ranges at 0.5 s and at 2.5 s a range that misses the truth but
+    holds the mirror point (3, -4) at r = 0 (not at 0.5). Level 0.5 is found empty at step 3 and
+    restarts; level 0 takes the misread in (consistent) and puts the robot at the mirror. Its box of
+    step 1 depends on step 3's data, which level 0.5's box of step 1 does not: met with it, level
+    0.5 lost the truth at steps 0-2 (a guarantee hunt's find; disjoint boxes made them "empty")."""
+    iv = lambda a, b: {"interval": [a, b]}  # noqa: E731
+    motion = parse_motion({
+        "format": "fuzzloc-motion/1", "n": 1, "meta": {"dt": 1.0},
+        "landmarks": [{"x": 0.0, "y": 0.0}, {"x": 10.0, "y": 0.0}, {"x": 3.0, "y": -10.0}],
+        "odometry": [{"t": 0.0, "robot": 0, "v": iv(0.0, 0.001), "omega": iv(-0.001, 0.001)}],
+        "measurements": [{"t": 0.5, "from": 0, "to": "L0", "distance": iv(4.99, 5.01)},
+                         {"t": 0.5, "from": 0, "to": "L1", "distance": iv(8.05, 8.07)},
+                         {"t": 2.5, "from": 0, "to": "L2", "distance": {"trap": [5.9, 6.5, 6.6, 7.0]}}],
+        "truth": {"t": [0.0, 8.0], "x": [[3.0], [3.0]], "y": [[4.0], [4.0]], "heading": [[0.0], [0.0]]}})
+    both = track(motion, levels=(0.0, 0.5), window=10, threads=1)
+    alone = track(motion, levels=(0.5,), window=10, threads=1)
+    assert both.info["restarts"] == [[], [4]] and not both.truth_inside()[0, :3, 0].any()  # level 0: the mirror
+    assert both.status[1, :3].all() and both.truth_inside()[1, :3, 0].all()
+    for key in ("x", "y"):
+        np.testing.assert_array_equal(both.poses[key].lo[1, :3], alone.poses[key].lo[0, :3])
+
+
+@pytest.mark.parametrize("shave", [False, True])
+def test_motion_links_beside_spans_see_headings_modulo_a_turn(shave):
+    """A robot standing still, heading 3.19 rad (beyond pi), its inputs unknown for a second, and a
+    span of its turn from 0 to 2 s: the span put a heading on the branch of [-pi, pi], and the plain
+    motion link beside it (no node shaved) cut the truth out, [3.10, pi] (a guarantee hunt's find)."""
+    iv = lambda a, b: {"interval": [a, b]}  # noqa: E731
+    h0 = 3.19
+    motion = parse_motion({
+        "format": "fuzzloc-motion/1", "n": 1, "meta": {"dt": 1.0},
+        "initial": {"t": 0.0, "x": [0.0], "y": [0.0], "heading": [h0]},
+        "odometry": [{"t": 1.0, "robot": 0, "v": iv(0.0, 0.01), "omega": iv(0.1, 0.2)}], "measurements": [],
+        "truth": {"t": [0.0, 1.0, 2.0, 3.0], "x": [[0.0]] * 4, "y": [[0.0]] * 4, "heading": [[h0], [h0], [h0 + 0.12], [h0 + 0.24]]},
+        "spans": [{"robot": 0, "t0": 0.0, "t1": 2.0, "turn": iv(0.11, 0.13)}]})
+    res = track(motion, levels=(0.0,), window=10, shave=shave, threads=1)
+    assert res.status[0].all() and res.truth_inside()[0, :, 0].all()
+
+
 def test_a_restart_in_a_robot_frame_leaves_the_robots_unbounded():
     """Without landmarks nothing fixes the frame after a restart: the boxes are unbounded."""
     motion = simulate_motion(3, 30, 0.5, seed=7, rate=3.0, family="tfn", truth_level=1.0)

@@ -333,8 +333,21 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
                          reference=reference, dt=dt, window=window, nodes=N, restart=bool(restart),
                          outlier_unit=outlier_unit, episode_gap=float(episode_gap),
                          modular=bool((problem.block_kind == K.MOTION_MOD).any()),
-                         shaved_nodes=shaving.count if shaving is not None else 0)
+                         shaved_nodes=shaving.count if shaving is not None else 0,
+                         reach=_reach(S, window, inst_step, spans))
     return run, plan
+
+
+def _reach(S, window, inst_step, spans):
+    """Per step ``j``, the last step whose data the box of ``j`` may depend on, empty steps aside:
+    ``max(j + W + 1, s_j + W)``, ``s_j`` the last end step of the spans from a node of step ``j``
+    (a relation wakes while its own step is in the window); the run's end with ``window=None``."""
+    j = np.arange(S, dtype=np.int64)
+    if window is None:
+        return np.full(S, np.iinfo(np.int64).max // 2)
+    span_end = np.full(S, -1, np.int64)
+    np.maximum.at(span_end, spans[1], np.asarray(inst_step, np.int64)[spans[0]])
+    return np.maximum(j + int(window) + 1, np.where(span_end >= 0, span_end + int(window), -1))
 
 
 def episodes(motion, rows, gap: float) -> np.ndarray:
@@ -483,9 +496,10 @@ def _instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_nod
     time step of each, the SHAVE instance holding each measurement instance (-1: none; ``None``
     without SHAVE instances), and the spans' instances with the steps of their start nodes."""
     blocks, steps, companion = [], [], None
-    # shaving narrows a heading to one branch: the motion relations must then see headings
-    # modulo 2π too (every other relation does)
-    motion_kind = K.MOTION_MOD if shaving is not None and shaving.count > 0 else K.MOTION
+    # shaving narrows a heading to one branch, and a span may put it on a branch of its own (below):
+    # the motion relations must then see headings modulo 2π too (every other relation does); with
+    # plain differences beside a span a hunt found the truth lost (a heading of 3.19 cut to 3.1416)
+    motion_kind = K.MOTION_MOD if (shaving is not None and shaving.count > 0) or len(motion.spans) else K.MOTION
     if len(seg_a):
         cols = [lay.var("x", seg_a), lay.var("y", seg_a), lay.var("heading", seg_a), lay.var("x", seg_b),
                 lay.var("y", seg_b), lay.var("heading", seg_b), lay.var("v", sample), lay.var("omega", sample),
@@ -591,7 +605,7 @@ def assemble(motion, plan, run) -> TrackResult:
     for key in ("x", "y", "heading"):
         s = plan.layout.offsets[key][0]
         poses[key] = (run.lo[:, s + plan.step_node].copy(), run.hi[:, s + plan.step_node].copy())  # (L, S, n)
-    _meet_upwards(poses, status, seg, plan.modular)
+    _meet_upwards(poses, status, seg, plan.modular, plan.reach)
     # a box left empty by a level found inconsistent later: that step is not ok either
     for lo, hi in poses.values():
         status &= ~np.isnan(lo).any(axis=2)
@@ -631,13 +645,21 @@ def _status(run, S):
     return ~empty, seg
 
 
-def _meet_upwards(poses, status, seg, modular):
+def _meet_upwards(poses, status, seg, modular, reach):
     """Each level's boxes met with those of the level below it (nested cuts: every solution at a
-    level is one at the levels below), in place, where the level below has run since the same step
-    or later (its data are then a part of this level's, and hold the truth when this level's do);
-    there a level below found empty makes this one empty too."""
+    level is one at the levels below), in place, where the data the level below's box depends on
+    are a part of this level's, and so hold the truth when this level's do: its run started at the
+    same step or later, and it ends no later within the steps the box may depend on (``reach``:
+    see :func:`_reach`; a level below running on past this level's next empty step may take in a
+    misread there, consistent with its wider cuts). There a level below found empty makes this one
+    empty too."""
+    S = status.shape[1]
+    steps = np.arange(S)
+    # per level and step j, the last step before the next one found empty after j (tracking's own)
+    nxt = np.minimum.accumulate(np.where(~status, steps, S)[:, ::-1], axis=1)[:, ::-1]
+    upto = np.minimum(reach[None, :], np.concatenate([nxt[:, 1:], np.full((status.shape[0], 1), S)], axis=1) - 1)
     for l in range(1, status.shape[0]):  # a few levels, each over every step and robot at once
-        below = seg[l - 1] >= seg[l]
+        below = (seg[l - 1] >= seg[l]) & (upto[l - 1] <= upto[l])
         status[l] &= status[l - 1] | ~below
         for key, (lo, hi) in poses.items():
             if key == "heading" and modular:  # the levels may hold a heading on different branches
