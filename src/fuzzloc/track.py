@@ -345,9 +345,10 @@ def _reach(S, window, inst_step, spans):
     j = np.arange(S, dtype=np.int64)
     if window is None:
         return np.full(S, np.iinfo(np.int64).max // 2)
+    w = min(int(window), S)  # a window longer than the run is the run (as the propagation takes it)
     span_end = np.full(S, -1, np.int64)
     np.maximum.at(span_end, spans[1], np.asarray(inst_step, np.int64)[spans[0]])
-    return np.maximum(j + int(window) + 1, np.where(span_end >= 0, span_end + int(window), -1))
+    return np.maximum(j + w + 1, np.where(span_end >= 0, span_end + w, -1))
 
 
 def episodes(motion, rows, gap: float) -> np.ndarray:
