@@ -45,7 +45,7 @@ def test_a_bad_kernels_variable_is_one_line_and_exit_2(tmp_path):
     """Once an ImportError traceback, and exit status 1 (which means "some level is empty")."""
     rc, so, se = run("localize", ROOT / "examples" / "paper-example-1.json", env={"FUZZLOC_KERNELS": "bogus"})
     assert rc == 2 and "Traceback" not in se, se
-    assert se.splitlines()[-1] == "fuzzloc: error: FUZZLOC_KERNELS='bogus': expected 'crival' or 'numpy'", se
+    assert se == "fuzzloc: error: FUZZLOC_KERNELS='bogus': expected 'crival' or 'numpy'\n", se  # no import warning above it
     p = subprocess.run([sys.executable, "-c", "import fuzzloc; print(fuzzloc.IntervalArray(1.0, 2.0).hi)"],
                        capture_output=True, text=True, env={**os.environ, "FUZZLOC_KERNELS": "bogus"})
     assert p.returncode == 0 and p.stdout == "2.0\n" and "expected 'crival' or 'numpy'; using the default" in p.stderr

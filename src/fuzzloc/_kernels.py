@@ -30,6 +30,7 @@ Both are checked by the same rigor suite (``tests/test_intervals_rigor.py``).
 from __future__ import annotations
 
 import os
+import sys
 import warnings
 from types import SimpleNamespace
 
@@ -383,7 +384,11 @@ _requested = os.environ.get("FUZZLOC_KERNELS", "").strip().lower()
 REQUEST_ERROR = None
 if _requested not in ("", "crival", "numpy"):
     REQUEST_ERROR = f"FUZZLOC_KERNELS={_requested!r}: expected 'crival' or 'numpy'"
-    warnings.warn(f"{REQUEST_ERROR}; using the default", stacklevel=2)
+    # the command says so in one line and exits 2; this import runs before it can format a warning
+    _command = os.path.basename(sys.argv[0] if sys.argv else "") == "fuzzloc" or \
+        list(getattr(sys, "orig_argv", [])[1:3]) == ["-m", "fuzzloc"]
+    if not _command:
+        warnings.warn(f"{REQUEST_ERROR}; using the default", stacklevel=2)
 if _requested == "numpy" or crival_backend is None:
     backend = numpy_backend
 else:
