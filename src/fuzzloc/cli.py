@@ -522,7 +522,8 @@ def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
     """Localize and score the simulated groups of a TOML grid on Dask (see docs/campaigns.md).
 
     Exit status 0 when every task is in OUT (a task that failed is a row with its error),
-    1 when some did not finish (run again with --resume), 2 for a bad spec or directory.
+    1 when some did not finish (run again with --resume), 2 for a bad spec or directory, or a
+    --scheduler that cannot be reached within 20 s.
     """
     from .campaign import CampaignError, SpecError, load_spec, run_campaign
 
