@@ -279,13 +279,13 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(source, None, f"the top level must be a JSON object, got {_kind(data)}")
     fmt = data.get("format")
     if fmt != FORMAT:
-        raise ScenarioError(source, "format", f"expected {FORMAT!r}, got {fmt!r}")
+        raise ScenarioError(source, "format", f"expected {FORMAT!r}, got {'nothing' if 'format' not in data else _show(fmt)}")
     unknown = sorted(set(data) - KNOWN_KEYS)
     if unknown:
         raise ScenarioError(source, unknown[0], f"unknown key (known: {', '.join(sorted(KNOWN_KEYS))})")
     n = data.get("n")
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_ROBOTS:
-        raise ScenarioError(source, "n", f"must be a positive integer up to {MAX_ROBOTS}, got {n!r}")
+        raise ScenarioError(source, "n", f"must be a positive integer up to {MAX_ROBOTS}, got {_show(n)}")
     name = data.get("name", "")
     for key, kind in (("name", str), ("source", str), ("description", str), ("meta", dict)):
         if key in data and not isinstance(data[key], kind):  # kept and written back: never silently of another type

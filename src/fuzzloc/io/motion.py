@@ -412,7 +412,7 @@ def _parse(data, source) -> Motion:
         raise MotionError(source, None, f"the top level must be a JSON object, got {_kind(data)}")
     fmt = data.get("format")
     if fmt != MOTION_FORMAT:
-        raise MotionError(source, "format", f"expected {MOTION_FORMAT!r}, got {fmt!r}")
+        raise MotionError(source, "format", f"expected {MOTION_FORMAT!r}, got {'nothing' if 'format' not in data else _show(fmt)}")
     unknown = [k for k in data if k not in _TOP_KEYS]
     if unknown:
         raise MotionError(source, unknown[0], f"unknown key (known: {', '.join(_TOP_KEYS)})")
