@@ -166,16 +166,30 @@ def test_an_empty_step_is_undone():
     """A robot known within [3, 7] x [1, 5] (truth (5, 3)) reads its range to (0, 0) as 4 m at
     t = 3.1 s, then truly at 3.4 s, in the same step. Before the contradiction is found, the first
     range narrows the robot's node at 3.0 s (step 6) backwards through the motion relation to
-    x <= 3.98; the restart puts that back, so step 6 keeps the fixed point of its own data. Without
-    restarts (as before them) that box is left narrowed, and misses the truth."""
+    x <= 3.98; the step found empty is undone, so step 6 keeps the fixed point of its own data, with
+    restarts or without (without, that box was once left narrowed and missed the truth: a hunt's
+    find, the guarantee's range ends before the empty step either way)."""
     motion = _still_robot([{"x": 0, "y": 0}, {"x": 10, "y": 0}],
                           [(3.1, "L0", 4.0), (3.4, "L0", TRUE_RANGE), (4.0, "L1", TRUE_RANGE), (5.0, "L0", TRUE_RANGE)],
                           initial=({"interval": [3, 7]}, {"interval": [1, 5]}, 0.3))
     res = track(motion, levels=(0.0,), window=3)
     assert np.flatnonzero(~res.status[0]).tolist() == [7]
     assert res.truth_inside()[0, :7].all() and res.poses["x"].hi[0, 6, 0] > 7.0
-    old = track(motion, levels=(0.0,), window=3, restart=False)
-    assert old.status[0, :7].all() and old.poses["x"].hi[0, 6, 0] < 4.0 and not old.truth_inside()[0, 6].all()
+    still = track(motion, levels=(0.0,), window=3, restart=False)
+    assert still.status[0, :7].all() and not still.status[0, 7:].any()
+    assert still.truth_inside()[0, :7].all() and still.poses["x"].hi[0, 6, 0] > 7.0
+
+
+@pytest.mark.parametrize("unit", ["measurement", "episode"])
+def test_without_restart_the_steps_before_an_empty_one_keep_their_boxes_with_outliers(unit):
+    """With outliers and no restart, a step whose every variant is empty (two gross misreads in
+    step 7, one outlier allowed) set its whole window's variables to nan: the steps before it,
+    whose data hold the truth, were reported empty too (a hunt's find)."""
+    ok = [(t, lm, TRUE_RANGE) for t in (0.2, 0.7, 1.2, 1.7, 2.2, 2.7, 3.2) for lm in ("L0", "L1")]
+    motion = _still_robot([{"x": 0, "y": 0}, {"x": 10, "y": 0}], ok + [(3.1, "L0", 30.0), (3.15, "L1", 30.0)])
+    res = track(motion, levels=(0.0, 0.5), window=2, outliers=1, outlier_unit=unit, restart=False, threads=1)
+    assert res.status[:, :7].all() and not res.status[:, 7:].any()
+    assert res.truth_inside()[:, :7].all()
 
 
 def _spanned_still_robot(late_misread, span, second_misread=False):

@@ -153,10 +153,10 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
                   passes, empty_at, empty, seg_start, restart, rs, slow):
     """Steps ``k0 .. k1 - 1`` of each of ``levels`` (without the GIL: threads run other levels).
 
-    A step found empty is marked in ``empty``. Without ``restart`` the level stops there; with
-    it, the variables the step's propagation touched are put back as they were before it (the
-    boxes of the steps before keep the fixed point of the step before), and the level restarts
-    at the next step (:func:`_restart`; ``seg_start``: the first step of each level's run)."""
+    A step found empty is marked in ``empty``, and the variables its propagation touched are put
+    back as they were before it (the boxes of the steps before keep the fixed point of the step
+    before). Without ``restart`` the level stops there; with it, the level restarts at the next
+    step (:func:`_restart`; ``seg_start``: the first step of each level's run)."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
         skip = np.zeros(queue.shape[1], np.uint8)  # the spans crossing the run's start, left out
@@ -167,9 +167,8 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
                 break
             st = state[l]
             first = max(k - window, seg_start[l]) if window >= 0 else seg_start[l]
-            vs = rs[8][:0]
-            if restart:  # the variables this step's propagation may narrow, as they are
-                vs = rs[8][rs[7][_queued_from(queue[l], st, inst_step, first)]:rs[7][k + 1]]
+            # the variables this step's propagation may narrow, as they are: a step found empty is undone
+            vs = rs[8][rs[7][_queued_from(queue[l], st, inst_step, first)]:rs[7][k + 1]]
             snap = _snapshot(vs, lo[l], hi[l], base_lo[l], base_hi[l])
             _seed(queue[l], inq[l], st, step_inst[step_ptr[k]:step_ptr[k + 1]], skip)
             st[3] = RUNNING
@@ -179,10 +178,10 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
             if status == EMPTY:
                 empty[l, k] = 1
                 empty_at[l] = k if empty_at[l] < 0 else empty_at[l]
-                if not restart:
-                    break
                 _drain(queue[l], inq[l], st)
                 _restore(vs, snap, lo[l], hi[l], base_lo[l], base_hi[l])
+                if not restart:
+                    break
                 _restart(lo[l], hi[l], base_lo[l], base_hi[l], rs, l, k + 1)
                 seg_start[l] = k + 1
                 _leave_crossing_spans_out(skip, step_of, inst_step, rs, k + 1)
@@ -350,7 +349,7 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
     out every wrong one, and keeps the truth). A measurement left out takes its ``companion``
     instance (the SHAVE instance holding it, if any) with it. Only the window's variables are
     saved, restored and joined: the window's instances hold no other. A step whose every variant
-    is empty is marked in ``empty``; with ``restart`` its window's variables are put back and the
+    is empty is marked in ``empty`` and its window's variables are put back; with ``restart`` the
     level restarts at the next step, as in :func:`_track_levels`.
 
     With ``q = 0``, :func:`_track_levels`. This is the one compiled entry of tracking, with
@@ -380,13 +379,10 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
                 lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start, block_arity,
                 block_argbase, args, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of,
                 first, k, rtol, passes, q, slow)
-            if not any_ok:  # every variant empty: more than q wrong units in the window
+            if not any_ok:  # every variant empty: more than q wrong units in the window; undone
                 empty[l, k] = 1
                 empty_at[l] = k if empty_at[l] < 0 else empty_at[l]
-                if restart:
-                    acc_lo, acc_hi = save_lo, save_hi
-                else:
-                    acc_lo, acc_hi = np.full(wv.shape[0], np.nan), np.full(wv.shape[0], np.nan)
+                acc_lo, acc_hi = save_lo, save_hi
             for i in range(wv.shape[0]):
                 v = wv[i]
                 lo[l, v], hi[l, v] = acc_lo[i], acc_hi[i]
@@ -448,12 +444,13 @@ def _restart_tables(problem: Problem, inst_step, lo, hi, free, steps, spans):
     boundary: a span counts at its own step for a variable's first step (its end node's, its
     inputs'), and at the step after its start node's (its own, if sooner) for the last (its start
     node's). ``free = None``: empty tables of the same types (no restart; one compiled version)."""
-    if free is None:
+    inst_step = np.asarray(inst_step, np.int32)
+    if free is None:  # no restart: only the step -> variables CSR, for undoing a step found empty
         z, zi = np.zeros(0), np.zeros(0, np.int64)
         none = np.zeros((lo.shape[0], 0))
-        return (none, none, z, z, zi, zi, zi, np.zeros(steps + 1, np.int64), zi, np.zeros(steps + 2, np.int64), zi, zi, zi)
+        _, _, sv_ptr, sv = _step_tables(problem.inc_ptr, problem.inc_inst, inst_step, steps, inst_step)
+        return (none, none, z, z, zi, zi, zi, sv_ptr, sv, np.zeros(steps + 2, np.int64), zi, zi, zi)
     span_inst, reach = (np.asarray(a, np.int64) for a in spans)
-    inst_step = np.asarray(inst_step, np.int32)
     held_last = inst_step.copy()
     held_last[span_inst] = np.minimum(reach + 1, inst_step[span_inst])
     first, last, sv_ptr, sv = _step_tables(problem.inc_ptr, problem.inc_inst, inst_step, steps, held_last)
