@@ -17,10 +17,7 @@ from .intervals import PI_HI, TWO_PI_LO, IntervalArray, as_interval
 from .reverse import hull_in_periodic
 
 __all__ = ["TURN", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch", "in_arc",
-           "beyond_two_turns", "DEGREES_HINT"]
-
-#: what a warning about an angle beyond two turns says (:func:`beyond_two_turns`)
-DEGREES_HINT = "lies beyond two turns (4π){others}: angles are in radians; degrees would be taken for radians"
+           "beyond_two_turns"]
 
 #: the whole turn ``[-π, π]``, outward: every angle has a representative in it (a missing
 #: angle is that turn; unlike ``[-inf, inf]``, the periodic backward projections can narrow it)

@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
-__all__ = ["ScenarioError", "AngleUnitWarning", "one_line"]
+import warnings
+
+__all__ = ["ScenarioError", "AngleUnitWarning", "warn_degrees", "one_line"]
 
 
 class AngleUnitWarning(UserWarning):
     """Angles that look like degrees: cuts beyond two turns (4π) on both ends. fuzzloc reads every
     angle in radians; a warning, not an error, since such a value is a valid (unwrapped) angle."""
+
+
+def warn_degrees(where: str, level: float, count: int, noun: str = "angles", stacklevel: int = 5) -> None:
+    """Warn (:class:`AngleUnitWarning`) that the angle ``where`` (and ``count - 1`` other ``noun``)
+    has its cut at ``level`` beyond two turns (:func:`fuzzloc.angles.beyond_two_turns`)."""
+    others = f" (as {count - 1} other {noun} are)" if count > 1 else ""
+    warnings.warn(f"{where}: its cut at r = {level:g} lies beyond two turns (4π){others}: angles are in radians; "
+                  "degrees would be taken for radians", AngleUnitWarning, stacklevel=stacklevel)
 
 
 class ScenarioError(ValueError):

@@ -84,9 +84,9 @@ def parse_result(data, source: str = "<result>") -> Result:
         fail("truth_kept", f"expected a boolean for each of the {L} levels")
     if kept is not None and "poses" not in data:
         fail("truth_kept", "only with poses: a true pose is checked against its box")
-    if kept is not None and any(k and s == STATUS_EMPTY for k, s in zip(kept, status)):
-        l = next(i for i, (k, s) in enumerate(zip(kept, status)) if k and s == STATUS_EMPTY)
-        fail(f"truth_kept[{l}]", "true on a level reported empty, which holds nothing")
+    held_empty = None if kept is None else next((l for l, (k, s) in enumerate(zip(kept, status)) if k and s == STATUS_EMPTY), None)
+    if held_empty is not None:
+        fail(f"truth_kept[{held_empty}]", "true on a level reported empty, which holds nothing")
     converged = data.get("converged")
     if converged is not None and not isinstance(converged, bool):
         fail("converged", f"expected true or false, got {_show(converged)}")

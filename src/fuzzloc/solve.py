@@ -3,18 +3,17 @@
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 from typing import Iterable
 
 import numpy as np
 
 from . import outliers as relax
-from .angles import DEGREES_HINT, beyond_two_turns
+from .angles import beyond_two_turns
 from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
-from .errors import AngleUnitWarning, ScenarioError
+from .errors import ScenarioError, warn_degrees
 from .fuzzy import FuzzyArray
 from .intervals import PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
@@ -215,10 +214,7 @@ def _warn_degrees(scenario, kinds, lo, hi, mask, pairs, level):
     if beyond.any():
         k, e = divmod(int(np.flatnonzero(beyond)[0]), beyond.shape[1])
         i, j = int(pairs.ei[e]), int(pairs.ej[e])
-        count = int(beyond.sum())
-        others = f" (as {count - 1} other angle entries are)" if count > 1 else ""
-        warnings.warn(f"{scenario.source}: {kinds[k]}[{i}][{j}]: its cut at r = {level:g} "
-                      + DEGREES_HINT.format(others=others), AngleUnitWarning, stacklevel=4)
+        warn_degrees(f"{scenario.source}: {kinds[k]}[{i}][{j}]", level, int(beyond.sum()), "angle entries")
 
 
 @dataclass

@@ -19,17 +19,15 @@ empty at a step restarts at the next one from what is known without its past (``
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
-from .angles import DEGREES_HINT, beyond_two_turns, same_angle
+from .angles import beyond_two_turns, same_angle
 from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, is_real, level_values
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
 from .engine.tracking import TrackPropagation, durations
-from .errors import AngleUnitWarning
+from .errors import warn_degrees
 from .intervals import IntervalArray
 from .names import TRACK_LEVELS
 from .track_result import TrackResult, TrackTruth
@@ -99,10 +97,7 @@ def _warn_degrees(motion, rows, levels):
     if beyond.any():
         found.append((int(beyond.sum()), f"the initial heading of robot {int(np.argmax(beyond))}"))
     if found:
-        count = sum(c for c, _ in found)
-        others = f" (as {count - 1} other angles are)" if count > 1 else ""
-        warnings.warn(f"{motion.source}: {found[0][1]}: its cut at r = {levels[-1]:g} " + DEGREES_HINT.format(others=others),
-                      AngleUnitWarning, stacklevel=4)
+        warn_degrees(f"{motion.source}: {found[0][1]}", levels[-1], sum(c for c, _ in found))
 
 
 def step_times(motion, dt: float) -> np.ndarray:
