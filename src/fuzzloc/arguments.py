@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["is_integer", "is_real", "not_numbers", "check_index", "check_robot", "check_count", "check_positive", "check_tolerance",
-           "check_flag", "check_indices", "level_values"]
+           "check_flag", "check_indices", "check_seed", "check_names", "level_values"]
 
 
 def is_integer(x) -> bool:
@@ -87,6 +87,28 @@ def check_flag(value, name: str) -> None:
     truthy to Python: it would switch the option on)."""
     if not isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{name} must be True or False, got {value!r}")
+
+
+def check_seed(value) -> None:
+    """Raise ``ValueError`` unless ``value`` is an integer ``>= 0``, the seed of a simulation
+    (numpy's own message would not name the argument)."""
+    if not is_integer(value) or value < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {value!r}")
+
+
+def check_names(values, known: tuple, name: str) -> tuple:
+    """``values`` as a tuple of distinct names among ``known``, or ``ValueError`` naming ``name``
+    (a string is refused: ``tuple("azimuth")`` is its letters)."""
+    if isinstance(values, str):
+        hint = tuple(p.strip() for p in values.split(",") if p.strip())
+        raise ValueError(f"{name} must be a sequence of names, e.g. {hint!r}, got the string {values!r}")
+    try:
+        out = tuple(values)
+    except TypeError:
+        raise ValueError(f"{name} must be a sequence of names among {known}, got {values!r}") from None
+    if not out or any(m not in known for m in out) or len(set(out)) != len(out):
+        raise ValueError(f"{name} must be distinct names among {known}, got {out!r}")
+    return out
 
 
 def check_tolerance(value, name: str) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
@@ -12,6 +11,7 @@ import warnings
 import click
 
 from .errors import one_line
+from .scenario import dumps, write_text
 
 __all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "figure_path", "FiniteFloat",
            "progress_shown", "compile_notice", "one_line_warnings"]
@@ -84,10 +84,9 @@ def parse_levels(text: str) -> list:
 
 def write_json(d, out_path):
     """``d`` as JSON into ``out_path``, or one error line."""
+    text = dumps(d) + "\n"  # whole before the file is opened
     try:
-        with open(out_path, "w", encoding="utf-8") as fh:
-            json.dump(d, fh)
-            fh.write("\n")
+        write_text(out_path, text)
     except OSError as exc:
         fail(f"{out_path}: cannot write ({exc.strerror})")
 

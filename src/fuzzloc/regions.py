@@ -527,6 +527,8 @@ def feasible(result, level, robot, bx: IntervalArray, by: IntervalArray, passes:
     L, n = _positions(result)[0].shape
     bx, by = (I.as_interval(b) for b in (bx, by))
     bx, by = (IntervalArray.wrap(np.atleast_1d(b.lo), np.atleast_1d(b.hi), check=False) for b in (bx, by))
+    if bx.shape != by.shape or bx.ndim != 1:
+        raise ValueError(f"feasible: bx and by must be one box each, or as many (1-D), got shapes {bx.shape} and {by.shape}")
     m = bx.shape[0]
     cl = np.broadcast_to(np.asarray(check_indices(level, L, "level index"), dtype=np.intp), (m,)).copy()
     cr = np.broadcast_to(np.asarray(check_indices(robot, n, "robot"), dtype=np.intp), (m,)).copy()

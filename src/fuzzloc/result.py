@@ -86,6 +86,9 @@ class Result:
         array: the stored entries, the others missing (any angle, any distance >= 0), the
         diagonal 0, every entry empty on a level reported ``"empty"``. O(L n²) memory."""
         self._matrix_named(name)
+        if initial and name not in self.initial:  # a result read back: its file holds no initial cuts
+            raise ValueError(f"dense({name!r}, initial=True): the result holds no initial cuts (a result file records "
+                             "only the contracted ones: contract its scenario again, or cut its measurements)")
         f = (self.initial if initial else self.matrices)[name]
         if self.pairs is None:
             return f
@@ -194,7 +197,8 @@ class Result:
         t = self.truth_in_frame()
         if t is None:
             raise ValueError("robots_outside: the result has no truth in its frame ("
-                             + ("a file records only truth_kept per level: give its scenario" if self.truth is None else
+                             + ("no truth was given: its scenario has none, or a result file, which records only "
+                                "truth_kept per level, was read without its scenario" if self.truth is None else
                                 "the frame turns with the reference robot's heading, which the truth lacks") + ")")
         X, Y = self.poses["x"].cuts[level], self.poses["y"].cuts[level]
         e = self._frame_slack(t)  # as truth_kept
@@ -219,10 +223,14 @@ class Result:
         for name, v in (("x", x), ("y", y)):
             if not_numbers(np.asarray(v)):
                 raise ValueError(f"membership: {name} must be numbers, got {v!r}")
+        try:
+            x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+        except ValueError:
+            raise ValueError(f"membership: x and y must have shapes that broadcast together, got {np.shape(x)} and "
+                             f"{np.shape(y)}") from None
         if refine:
             return np.minimum(point_membership(self, robot, x, y), self.membership(robot, x, y, refine=False))
         X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]
-        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
         inside = (X.lo.reshape((-1,) + (1,) * x.ndim) <= x) & (x <= X.hi.reshape((-1,) + (1,) * x.ndim))
         inside &= (Y.lo.reshape((-1,) + (1,) * y.ndim) <= y) & (y <= Y.hi.reshape((-1,) + (1,) * y.ndim))
         lv = self.levels.reshape((-1,) + (1,) * x.ndim)

@@ -78,6 +78,24 @@ def _matrix_property(kind):
                                   "editing; the solver reads :meth:`Scenario.entries`). Edits to it are seen by the solver.")
 
 
+def _checked_truth(truth, n):
+    """``truth`` with float arrays (lists and integers accepted), or ``ValueError`` naming the entry:
+    ``n`` finite reals per pose, as a file's truth (a nan would read as the truth lost)."""
+    poses = (truth.x, truth.y) + (() if truth.heading is None else (truth.heading,)) if isinstance(truth, Truth) else ()
+    if not poses or not all(np.shape(v) == (n,) and np.asarray(v).dtype.kind in "iuf" for v in poses):
+        raise ValueError(f"truth must be a Truth of {n} real positions (and headings), got {truth!r}")
+    arrays = [np.array(v, dtype=float) for v in poses]
+    for key, v in zip(POSE_KEYS, arrays):
+        bad = np.flatnonzero(~np.isfinite(v))
+        if bad.size:
+            raise ValueError(f"truth.{key}[{bad[0]}]: {v[bad[0]]} is not a finite number")
+        if key != "heading":
+            _check_truth_span(v, f"truth.{key}", None, lambda _, entry, why: ValueError(f"{entry}: {why}"))
+    if all(isinstance(v, np.ndarray) and v.dtype == float for v in poses):
+        return truth  # the caller's own object, as given
+    return Truth(*arrays) if len(arrays) == 3 else Truth(arrays[0], arrays[1])
+
+
 def _square(kind, value, n):
     """``value`` as the ``n x n`` object array of matrix ``kind`` (the same array if it is one already, so
     that edits to it are seen), or ``ValueError`` naming the matrix and the shape it has."""
@@ -143,14 +161,7 @@ class Scenario:
 
     @truth.setter
     def truth(self, truth):
-        n = self._n
-        if truth is not None:
-            ok = isinstance(truth, Truth) and all(
-                np.shape(v) == (n,) and np.asarray(v).dtype.kind in "iuf"
-                for v in (truth.x, truth.y) + (() if truth.heading is None else (truth.heading,)))
-            if not ok:
-                raise ValueError(f"truth must be a Truth of {n} real positions (and headings), got {truth!r}")
-        self._truth = truth
+        self._truth = None if truth is None else _checked_truth(truth, self._n)
 
     @property
     def n(self) -> int:
@@ -795,23 +806,39 @@ def save_scenario(sc: Scenario, path, form: str = "auto") -> None:
     """Write a scenario as a ``fuzzloc-scenario/1`` JSON file (readable by :func:`load_scenario`).
 
     ``form``: ``"matrix"`` (``n x n`` matrices), ``"list"`` (the measured pairs, one per
-    line) or ``"auto"`` (the list for a sparse group, see :attr:`Scenario.sparse`).
+    line) or ``"auto"`` (the list for a sparse group, see :attr:`Scenario.sparse`). The
+    text is made whole before the file is opened: a value JSON cannot hold leaves an
+    existing file as it was.
     """
     d = scenario_to_dict(sc, form)
     items = d.pop("measurements", None)
+    if items is None:
+        text = dumps(d, indent=1)
+    else:
+        # One measured pair per line, the truth one array per line: large groups stay readable.
+        truth = d.pop("truth", None)
+        parts = ["{\n"]
+        parts += [f" {dumps(k)}: {dumps(v, indent=1) if isinstance(v, list) else dumps(v)},\n" for k, v in d.items()]
+        parts += [' "measurements": [', ",".join("\n  " + dumps(it) for it in items), "\n ]"]
+        if truth is not None:
+            parts.append(',\n "truth": {' + ",".join(f"\n  {dumps(k)}: {dumps(v)}" for k, v in truth.items()) + "\n }")
+        text = "".join(parts) + "\n}"
+    write_text(path, text + "\n")
+
+
+def _json_value(value):
+    """A numpy number or array (a seed from ``np.arange``, a spread in float32) as JSON can hold it."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not a JSON value: {value!r}")
+
+
+def dumps(value, **kw) -> str:
+    """``json.dumps`` of ``value``, numpy numbers and arrays written as plain ones."""
+    return json.dumps(value, default=_json_value, **kw)
+
+
+def write_text(path, text: str) -> None:
+    """``text`` into the file ``path`` (made whole first by the callers: no half-written file)."""
     with open(path, "w", encoding="utf-8") as fh:
-        if items is None:
-            json.dump(d, fh, indent=1)
-        else:
-            # One measured pair per line, the truth one array per line: large groups stay readable.
-            truth = d.pop("truth", None)
-            fh.write("{\n")
-            for k, v in d.items():
-                fh.write(f" {json.dumps(k)}: {json.dumps(v, indent=1) if isinstance(v, list) else json.dumps(v)},\n")
-            fh.write(' "measurements": [')
-            fh.write(",".join("\n  " + json.dumps(it) for it in items))
-            fh.write("\n ]")
-            if truth is not None:
-                fh.write(',\n "truth": {' + ",".join(f"\n  {json.dumps(k)}: {json.dumps(v)}" for k, v in truth.items()) + "\n }")
-            fh.write("\n}")
-        fh.write("\n")
+        fh.write(text)

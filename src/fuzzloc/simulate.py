@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from .angles import wrap_once as _wrap_once
-from .arguments import check_flag
+from .arguments import check_flag, check_names, check_seed
 from .entries import GFN, TFN, FuzzyEntries
 from .names import MEASUREMENT_KEYS
 from .scenario import MATRIX_KEYS, Scenario, Truth
@@ -457,10 +457,8 @@ def simulate(
     """
     n = _check_n(n)
     check_flag(noise, "noise")
-    measure = tuple(measure)
-    unknown = [m for m in measure if m not in MEASUREMENTS]
-    if unknown or len(set(measure)) != len(measure):
-        raise ValueError(f"measure must be distinct names among {MEASUREMENTS}, got {measure!r}")
+    check_seed(seed)
+    measure = check_names(measure, MEASUREMENTS, "measure")
     _check_fuzzy(family, truth_level, min_level, angle_spread, distance_spread, distance_floor, asymmetry)
     if not (0.0 <= drop <= 1.0):
         raise ValueError(f"drop must be in [0, 1], got {drop!r}")

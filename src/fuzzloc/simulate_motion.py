@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from .arguments import check_flag
+from .arguments import check_flag, check_names, check_seed
 from .entries import CRISP, GFN, TFN
 from .io.motion import Motion, MotionTruth, build_motion, sequence
 from .scenario import Truth
@@ -207,9 +207,7 @@ def _check(p):
     for name in ("silent", "drop"):
         if not 0.0 <= p[name] <= 1.0:
             raise ValueError(f"{name} must be in [0, 1], got {p[name]!r}")
-    measure = p["measure"]
-    if not measure or any(m not in MEASUREMENTS for m in measure) or len(set(measure)) != len(measure):
-        raise ValueError(f"measure must be distinct names among {MEASUREMENTS}, got {measure!r}")
+    check_seed(p["seed"])
     if p["sensing_range"] is not None and not p["sensing_range"] >= 0:
         raise ValueError(f"sensing_range must be >= 0, got {p['sensing_range']!r}")
     _check_fuzzy(p["family"], p["truth_level"], p["min_level"], p["angle_spread"], p["distance_spread"],
@@ -278,7 +276,7 @@ def simulate_motion(n, steps, dt, seed=0, landmarks=0, measure=("bearing", "dist
         "simulate": every parameter}``.
     """
     p = dict(locals())
-    p["measure"] = tuple(measure)
+    p["measure"] = check_names(measure, MEASUREMENTS, "measure")
     _check(p)
     streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(_STREAMS))]
     start = random_poses(n, streams[_STREAMS["poses"]], size=size)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 from typing import Iterable
@@ -95,6 +96,11 @@ def default_constraints(scenario: Scenario) -> tuple:
     return tuple(chosen)
 
 
+def _as_names(text: str) -> tuple:
+    """The names a string of them means, as the sequence the API takes ("az, dist" -> ('az', 'dist'))."""
+    return tuple(p.strip() for p in text.split(",") if p.strip()) or (text,)
+
+
 def _checked_request(scenario, constraints, levels, poses, reference, pose_matrices, engine):
     """Every argument of :func:`contract` checked once, here: ``(constraints, levels, reference,
     pose_matrices)`` as the rest of the solver takes them (levels sorted, read-only)."""
@@ -102,7 +108,8 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
         raise TypeError(f"expected a fuzzloc.Scenario, got {type(scenario).__name__} "
                         "(read a file with fuzzloc.load_scenario, or build one with fuzzloc.simulate)")
     if isinstance(constraints, str):  # tuple('az') would be ('a', 'z')
-        raise ValueError(f"constraints must be a sequence of names, e.g. ({constraints!r},), got the string {constraints!r}")
+        raise ValueError(f"constraints must be a sequence of names, e.g. {_as_names(constraints)!r}, got the string "
+                         f"{constraints!r}")
     if constraints is not None and not isinstance(constraints, (list, tuple)):
         raise ValueError(f"constraints must be a sequence of names, e.g. ('az', 'dist'), got {constraints!r}")
     constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
@@ -126,8 +133,8 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     lv.setflags(write=False)
     if poses and pose_matrices is not None:
         if isinstance(pose_matrices, str):
-            raise ValueError(f"pose_matrices must be a sequence of names, e.g. ({pose_matrices!r},), got the string "
-                             f"{pose_matrices!r}")
+            raise ValueError(f"pose_matrices must be a sequence of names, e.g. {_as_names(pose_matrices)!r}, got the "
+                             f"string {pose_matrices!r}")
         pose_matrices = tuple(pose_matrices)
         for m in pose_matrices:
             if m not in POSE_MATRICES:
@@ -137,6 +144,7 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     if poses:
         reference = best_connected(scenario) if reference is None else reference
         check_robot(reference, scenario.n)
+        reference = int(reference)  # a numpy integer would reach the result's JSON
     return constraints, lv, (reference if poses else None), (pose_matrices if poses else None)
 
 
@@ -426,8 +434,11 @@ def contract(
         is a level found empty), and the iteration ends when every level is.
     max_sweeps : int
     progress : callable, optional
-        ``progress(sweep, box)`` after each sweep; ``box`` holds the levels still
-        contracted, the matrices in pair form (see :mod:`fuzzloc.pairs`).
+        ``progress(sweep, box)`` as the fixed point goes: the reference engine calls it
+        after each sweep, the compiled engine after every round of about four passes'
+        worth of contractions per level (``sweep`` then counts the busiest level's passes);
+        ``box`` holds the levels still contracted, the matrices in pair form (see
+        :mod:`fuzzloc.pairs`).
     poses : bool
         Also localize the robots (see :func:`localize`), jointly with the matrices.
     reference : int, optional
@@ -478,4 +489,12 @@ def localize(scenario: Scenario, constraints: Iterable[str] | None = None, level
     x axis is the reference robot's heading. ``result.poses`` holds fuzzy arrays ``x``,
     ``y`` (and ``heading`` with bearings) of shape ``(n,)`` per level.
     """
+    unknown = sorted(set(kw) - _LOCALIZE_OPTIONS)
+    if unknown:  # else contract() would be named
+        raise TypeError(f"localize() got an unexpected keyword argument {unknown[0]!r}")
     return contract(scenario, constraints, levels, poses=True, reference=reference, **kw)
+
+
+#: what :func:`localize` passes on to :func:`contract`
+_LOCALIZE_OPTIONS = frozenset(inspect.signature(contract).parameters) - {"scenario", "constraints", "levels", "poses",
+                                                                         "reference"}

@@ -28,7 +28,6 @@ numbers as :class:`~fuzzloc.entries.FuzzyEntries` used as 1-D sequences (see
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from dataclasses import dataclass, field
@@ -40,7 +39,8 @@ from .. import fuzzy
 from ..entries import FuzzyEntries
 from ..intervals import IntervalArray
 from ..names import MAX_ROBOTS, POSE_KEYS
-from ..scenario import ScenarioError, _check_truth_span, _Collector, _entries_json, _kind, _show, read_json
+from ..scenario import (ScenarioError, _check_truth_span, _Collector, _entries_json, _kind, _show, dumps, read_json,
+                        write_text)
 from .motion_spans import Spans, check_spans, empty_spans, parse_spans, spans_json
 
 __all__ = [
@@ -726,22 +726,22 @@ def motion_to_dict(motion: Motion) -> dict:
 
 
 def save_motion(motion: Motion, path) -> None:
-    """Write a motion as a ``fuzzloc-motion/1`` file: one sample, measurement or truth row per line."""
+    """Write a motion as a ``fuzzloc-motion/1`` file: one sample, measurement or truth row per line
+    (the text made whole before the file is opened)."""
     d = motion_to_dict(motion)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write("{")
-        for k, (key, value) in enumerate(d.items()):
-            fh.write(("," if k else "") + f"\n {json.dumps(key)}: ")
-            if type(value) is list and value:
-                # One encoder call for the whole list (several times faster than one per item),
-                # then a line per item: "}, {" occurs only between items (their values are
-                # numbers, "L<k>" and fuzzy numbers, whose objects never follow one another).
-                fh.write("[\n  " + json.dumps(value)[1:-1].replace("}, {", "},\n  {") + "\n ]")
-            elif key == "truth":
-                # A row of numbers per line ("], [" occurs only between rows).
-                fh.write("{" + ",".join(f"\n  {json.dumps(a)}: " + (json.dumps(v) if a == "t" else
-                                        "[\n   " + json.dumps(v)[1:-1].replace("], [", "],\n   [") + "\n  ]")
+    parts = ["{"]
+    for k, (key, value) in enumerate(d.items()):
+        parts.append(("," if k else "") + f"\n {dumps(key)}: ")
+        if type(value) is list and value:
+            # One encoder call for the whole list (several times faster than one per item),
+            # then a line per item: "}, {" occurs only between items (their values are
+            # numbers, "L<k>" and fuzzy numbers, whose objects never follow one another).
+            parts.append("[\n  " + dumps(value)[1:-1].replace("}, {", "},\n  {") + "\n ]")
+        elif key == "truth":
+            # A row of numbers per line ("], [" occurs only between rows).
+            parts.append("{" + ",".join(f"\n  {dumps(a)}: " + (dumps(v) if a == "t" else
+                                        "[\n   " + dumps(v)[1:-1].replace("], [", "],\n   [") + "\n  ]")
                                         for a, v in value.items()) + "\n }")
-            else:
-                fh.write(json.dumps(value))
-        fh.write("\n}\n")
+        else:
+            parts.append(dumps(value))
+    write_text(path, "".join(parts) + "\n}\n")

@@ -1,0 +1,113 @@
+"""The Python API as a new user drives it (the API hunt of session 16): numpy scalars in, files
+written whole, a truth checked as a file's is, and errors that name the argument."""
+
+import json
+
+import numpy as np
+import pytest
+
+import fuzzloc
+from fuzzloc.scenario import Truth
+
+
+@pytest.fixture(scope="module")
+def group():
+    return fuzzloc.simulate(4, seed=2, measure=("azimuth", "distance"))
+
+
+def test_numpy_scalars_are_saved_as_plain_numbers(tmp_path):
+    sc = fuzzloc.simulate(4, seed=np.int64(1), measure=("azimuth", "distance"), angle_spread=np.float32(0.05))
+    path = tmp_path / "g.json"
+    fuzzloc.save_scenario(sc, path)
+    back = fuzzloc.load_scenario(path)
+    assert back.meta["meta"]["seed"] == 1 and isinstance(back.meta["meta"]["seed"], int)
+    m = fuzzloc.simulate_motion(3, steps=3, dt=np.float32(0.5), seed=np.int64(1))
+    fuzzloc.save_motion(m, tmp_path / "m.json")
+    assert fuzzloc.load_motion(tmp_path / "m.json").n == 3
+
+
+def test_a_value_json_cannot_hold_leaves_the_file_as_it_was(tmp_path, group):
+    path = tmp_path / "g.json"
+    fuzzloc.save_scenario(group, path)
+    before = path.read_text()
+    group.meta["meta"]["odd"] = object()
+    try:
+        with pytest.raises(TypeError, match="not a JSON value"):
+            fuzzloc.save_scenario(group, path)
+    finally:
+        del group.meta["meta"]["odd"]
+    assert path.read_text() == before
+
+
+def test_a_numpy_reference_robot_is_a_plain_int_in_the_result(group):
+    r = fuzzloc.localize(group, levels=(0.2, 0.5), reference=np.int64(1))
+    assert type(r.reference) is int
+    json.dumps(r.to_dict())
+
+
+def test_truth_of_lists_is_taken_as_arrays(tmp_path, group):
+    sc = fuzzloc.Scenario(4, azimuth=group.azimuth, distance=group.distance,
+                          truth=Truth(group.truth.x.tolist(), group.truth.y.tolist()))
+    assert sc.truth.x.dtype == float
+    fuzzloc.save_scenario(sc, tmp_path / "t.json")
+    assert fuzzloc.load_scenario(tmp_path / "t.json").truth.x.tolist() == group.truth.x.tolist()
+
+
+@pytest.mark.parametrize("bad, message", [(np.nan, r"truth.x\[2\]: nan is not a finite number"),
+                                          (np.inf, r"truth.x\[2\]: inf is not a finite number")])
+def test_a_non_finite_truth_is_refused_as_a_file_refuses_it(group, bad, message):
+    x = group.truth.x.copy()
+    x[2] = bad
+    with pytest.raises(ValueError, match=message):
+        fuzzloc.Scenario(4, azimuth=group.azimuth, truth=Truth(x, group.truth.y))
+    with pytest.raises(ValueError, match="offsets between robots overflow"):
+        fuzzloc.Scenario(4, azimuth=group.azimuth, truth=Truth(np.array([0, 1e308, -1e308, 0]), group.truth.y))
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, "1", True])
+def test_a_bad_seed_is_named(seed):
+    with pytest.raises(ValueError, match="seed must be an integer >= 0"):
+        fuzzloc.simulate(3, seed=seed)
+    with pytest.raises(ValueError, match="seed must be an integer >= 0"):
+        fuzzloc.simulate_motion(3, steps=2, dt=0.5, seed=seed)
+
+
+def test_names_given_as_one_string_get_a_hint_that_works(group):
+    with pytest.raises(ValueError, match=r"e\.g\. \('azimuth', 'distance'\), got the string"):
+        fuzzloc.simulate(3, measure="azimuth,distance")
+    with pytest.raises(ValueError, match=r"e\.g\. \('az', 'dist'\), got the string"):
+        fuzzloc.contract(group, constraints="az, dist")
+    fuzzloc.contract(group, constraints=("az", "dist"), levels=(0.5,))  # the hint, followed
+
+
+def test_localize_names_itself_for_an_unknown_keyword(group):
+    with pytest.raises(TypeError, match=r"localize\(\) got an unexpected keyword argument 'foo'"):
+        fuzzloc.localize(group, foo=1)
+
+
+def test_membership_names_x_and_y_for_shapes_that_do_not_broadcast(group):
+    r = fuzzloc.localize(group, levels=(0.2, 0.5))
+    for refine in (True, False):
+        with pytest.raises(ValueError, match=r"membership: x and y must have shapes that broadcast together, got \(3,\) and \(2,\)"):
+            r.membership(1, [0, 1, 2], [0, 1], refine=refine)
+    from fuzzloc.intervals import IntervalArray
+    from fuzzloc.regions import feasible
+    with pytest.raises(ValueError, match="bx and by must be one box each, or as many"):
+        feasible(r, 0, 1, IntervalArray(np.array([1.0, 2.0])), IntervalArray(np.array([1.0, 2.0, 3.0])))
+
+
+def test_a_result_read_back_says_it_holds_no_initial_cuts(tmp_path, group):
+    r = fuzzloc.localize(group, levels=(0.2, 0.5))
+    assert r.dense("azimuth", initial=True).cuts.shape == (2, 4, 4)
+    back = fuzzloc.Result.from_dict(json.loads(json.dumps(r.to_dict())))
+    with pytest.raises(ValueError, match="holds no initial cuts"):
+        back.dense("azimuth", initial=True)
+    assert back.dense("azimuth").cuts.shape == (2, 4, 4)
+
+
+def test_robots_outside_without_a_truth_does_not_blame_a_file():
+    sc = fuzzloc.simulate(4, seed=3, measure=("azimuth", "distance"))
+    sc.truth = None
+    r = fuzzloc.localize(sc, constraints=("az", "dist", "azdist"), levels=(0.2,))
+    with pytest.raises(ValueError, match="no truth was given: its scenario has none"):
+        r.robots_outside(0)
