@@ -111,3 +111,22 @@ def test_robots_outside_without_a_truth_does_not_blame_a_file():
     r = fuzzloc.localize(sc, constraints=("az", "dist", "azdist"), levels=(0.2,))
     with pytest.raises(ValueError, match="no truth was given: its scenario has none"):
         r.robots_outside(0)
+
+
+@pytest.mark.filterwarnings("ignore::fuzzloc.errors.AngleUnitWarning")
+@pytest.mark.parametrize("turns", [1e9, 1e12, 1e13])
+def test_the_truth_check_of_a_cut_written_many_turns_out_misses_a_wrong_angle(turns):
+    """A slack of 1e-12 rad per turn was 1 rad at 1e12 turns: a cut 0.9 rad from the truth read as
+    holding it, while ``angles.in_arc`` (the check of ``truth_kept``) said no."""
+    from fuzzloc.angles import in_arc
+    from fuzzloc.intervals import IntervalArray
+    from fuzzloc.truth import truth_contained
+
+    truth = Truth(np.array([0.0, 0.0]), np.array([0.0, 1.0]))  # robot 1 due north: azimuth 0
+    shift = 2 * np.pi * turns
+    lo = np.array([[[0.0, 0.9 + shift], [np.pi - 0.1, 0.0]]])
+    hi = np.array([[[0.0, 1.1 + shift], [np.pi + 0.1, 0.0]]])
+    assert truth_contained(truth, {"azimuth": IntervalArray(lo, hi)}).tolist() == [False]
+    assert not in_arc(0.0, lo[0, 0, 1], hi[0, 0, 1])
+    near = np.array([[[0.0, -1e-3 + shift], [np.pi - 0.1, 0.0]]])  # holding 0 by a margin far above the rounding
+    assert truth_contained(truth, {"azimuth": IntervalArray(near, hi)}).tolist() == [True]

@@ -244,7 +244,7 @@ def test_mrclam_barcode_beyond_int64_is_one_line(tmp_path):
     lines[1] = "1 1e300"
     (d / "Barcodes.dat").write_text("\n".join(lines) + "\n")
     r = _invoke("import", "mrclam", d, "--start", 0, "--duration", 5, "--out", tmp_path / "m.json", "-q")
-    _one_line_exit_2(r, "Barcodes.dat", "expected subjects 1..20")
+    _one_line_exit_2(r, "Barcodes.dat", "data row 1: holds a number beyond 1e+15")
 
 
 def test_mrclam_truth_grid_too_large_names_duration_and_rate(tmp_path):

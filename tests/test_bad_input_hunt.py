@@ -392,3 +392,72 @@ def test_a_result_file_names_the_bound_it_refuses(tmp_path, value, reason):
     d["poses"]["x"]["lo"][1][2] = value
     with pytest.raises(fuzzloc.ResultError, match=re.escape(f"r.json: poses.x.lo[1][2]: expected a number or null, {reason}")):
         parse_result(d, "r.json")
+
+
+# ---------------------------------------------------------------- the CLI hunt of session 16
+
+def test_track_and_its_figures_never_overwrite_the_motion_file(tmp_path):
+    path = _file(tmp_path, MOTION, "m.json")
+    before = path.read_text()
+    for option in ("--out", "--plot", "--animate"):
+        same = tmp_path / {"--out": "m.json", "--plot": "m.png", "--animate": "m.gif"}[option]
+        if option != "--out":  # a figure's name must end as one: the input given under such a name
+            same.write_text(before)
+        _one_line_exit_2(_invoke("track", same if option != "--out" else path, "--levels", "0.5", option, same),
+                         option, "is the input file")
+    assert path.read_text() == before
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("localize", "S", "--constraints", "az", "--constraints", "dist"), "--constraints: given twice"),
+    (("contract", "S", "--levels", "0.2", "--levels=0.5"), "--levels: given twice"),
+    (("track", "M", "--window", "2", "--window", "all"), "--window: given twice"),
+    (("track", "M", "--restart", "--no-restart"), "--restart and --no-restart: give one of them"),
+    (("localize", "S", "--max-sweeps", "1_0"), "--max-sweeps: '1_0' is not a number"),
+    (("simulate", "--robots", "1_0", "--out", "X"), "--robots: '1_0' is not a number"),
+    (("track", "M", "--window", "1_0"), "--window: expected a number of steps >= 0 or 'all', got '1_0'"),
+    (("campaign", "C", "--scheduler", "", "--out", "X"), "--scheduler: an empty address"),
+])
+def test_options_given_twice_or_with_an_underscore_are_refused(tmp_path, args, needle):
+    """click kept the last of two values and dropped the first without a word (``dist`` alone
+    ran); Python reads ``1_0`` as 10; an empty --scheduler ran on a local cluster."""
+    files = {"S": _file(tmp_path, GROUP), "M": _file(tmp_path, MOTION, "m.json"), "C": tmp_path / "c.toml",
+             "X": tmp_path / "out"}
+    files["C"].write_text("groups = 1\nlevels = [0.5]\n[grid]\nrobots = [3]\n")
+    _one_line_exit_2(_invoke(*[files.get(a, a) for a in args]), needle)
+
+
+def test_flags_may_repeat_and_values_may_look_like_options(tmp_path):
+    path = _file(tmp_path, GROUP)
+    assert _invoke("contract", path, "--levels", "0.5", "-q", "--quiet").exit_code == 0
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="a file size limit (RLIMIT_FSIZE) makes the write fail part-way")
+@pytest.mark.parametrize("command", [["simulate", "--robots", "30", "--out", "OUT"],
+                                     ["localize", "IN", "--levels", "0.5", "--out", "OUT"]])
+def test_a_write_that_fails_part_way_leaves_the_older_file_whole(tmp_path, command):
+    import resource
+
+    inp, out = tmp_path / "s.json", tmp_path / "out.json"
+    fuzzloc.save_scenario(fuzzloc.simulate(8, seed=1, measure=("azimuth", "distance")), inp)  # a result of 20 kB
+    out.write_text('{"older": true}\n')
+    args = [str(inp) if a == "IN" else str(out) if a == "OUT" else a for a in command]
+    limit = lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (1024, 1024))  # noqa: E731
+    p = subprocess.run([sys.executable, "-m", "fuzzloc.cli", *args], capture_output=True, text=True, preexec_fn=limit,
+                       cwd=tmp_path)
+    assert p.returncode == 2 and "cannot write (File too large)" in p.stderr, p.stderr
+    assert out.read_text() == '{"older": true}\n'
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["out.json", "s.json"]  # no temporary file left
+
+
+def test_writes_go_through_links_and_to_devices(tmp_path):
+    from fuzzloc.scenario import write_text
+
+    target = tmp_path / "target.json"
+    target.write_text("old")
+    target.chmod(0o640)
+    (tmp_path / "link.json").symlink_to(target)
+    write_text(tmp_path / "link.json", "new")
+    assert (tmp_path / "link.json").is_symlink() and target.read_text() == "new"
+    assert target.stat().st_mode & 0o777 == 0o640  # the file keeps its permissions
+    write_text("/dev/null", "to a device, in place")

@@ -446,3 +446,14 @@ def test_report_aggregates(tmp_path):
     md = (tmp_path / "summary.md").read_text()
     assert "| fuzzloc | bounded | 0.2 | 3 | 33.3 % | 50.0 % | 1 | 0 |" in md and "![" in md
     assert (tmp_path / "coverage.png").stat().st_size > 1000 and "<table>" in (tmp_path / "index.html").read_text()
+
+
+def test_a_file_named_as_the_rows_folder_is_refused_before_any_task(tmp_path):
+    """It was found only when the first rows were written: every task ran, then a traceback."""
+    import fuzzloc
+    from fuzzloc.campaign import CampaignError
+
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "results.parquet").write_text("")
+    with pytest.raises(CampaignError, match="results.parquet: is a file, not the folder of a campaign's rows"):
+        fuzzloc.run_campaign(spec(), tmp_path / "out", quiet=True)

@@ -169,6 +169,13 @@ def test_outward_rounding_never_tightens():
     (lambda d: (d / "Robot1_Groundtruth.dat.gz").write_bytes(b"\x1f\x8b\x08garbage"), "Robot1_Groundtruth.dat.gz: not a MRCLAM table"),
     (lambda d: (d / "Barcodes.dat").write_text("1 5\n2 14\n"), "Barcodes.dat: expected subjects 1..20"),
     (lambda d: (d / "Robot1_Measurement.dat").write_text("5 14 1 0\n4 14 1 0\n"), "Robot1_Measurement.dat: data row 2: time goes backwards"),
+    # a range below 0 was clipped to a certain 0 (the robots at one place): the truth was lost
+    (lambda d: (d / "Robot1_Measurement.dat").write_text("5 14 1 0\n6 14 -1 0\n"), "Robot1_Measurement.dat: data row 2: a range below 0"),
+    # a finite number that overflows the error model named the motion's entry, not the table's row
+    (lambda d: (d / "Robot1_Measurement.dat").write_text("5 14 1e308 0\n"), "Robot1_Measurement.dat: data row 1: holds a number beyond"),
+    (lambda d: _write(d / "Landmark_Groundtruth.dat", "Subject # x y sx sy",
+                      [(6.7 if k == 0 else 6 + k, float(k), float(-k), 1e-4, 2e-4) for k in range(15)], gz=False),
+     "Landmark_Groundtruth.dat: expected landmarks 6..20 once each"),  # 6.7 was read as 6
 ])
 def test_bad_files_name_the_file_and_the_reason(tiny, damage, needle):
     damage(tiny)
@@ -214,6 +221,12 @@ def test_cli_writes_a_loadable_file(tiny, tmp_path):
     (("TINY", "--start", 0, "--duration", 5, "--spans", "3"), "--spans: no calibrated span of 3 s (calibrated: 2, 5, 10 s)"),
     (("TINY", "--start", 0, "--duration", 5, "--spans", "ten"), "--spans: not a number in 'ten'"),
     (("TINY", "--start", 0, "--duration", 5, "--out", "NO/m.json"), "cannot write"),
+    (("TINY", "--start", "1_0", "--duration", 5), "--start: expected a finite number >= 0, got '1_0'"),
+    (("TINY", "--start", 0, "--duration", 5, "--spans", "2,2"), "--spans: the span of 2 s is given twice"),
+    (("TINY", "--start", 0, "--duration", 5, "--range", "0,0,0,1_0"), "--range: not a number in '0,0,0,1_0'"),
+    (("TINY", "--start", 0, "--duration", 5, "--merge", "1", "--merge", "2"), "--merge: given twice"),
+    (("TINY", "--start", 0, "--duration", 5, "--out", "TINY/Barcodes.dat"), "is in the dataset's folder"),
+    (("TINY", "--start", 0, "--duration", 5, "--out", "TINY/new.json"), "is in the dataset's folder"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tiny, tmp_path, args, needle):
     from click.testing import CliRunner

@@ -21,8 +21,8 @@ from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
 
 from .cli_common import EXIT_BAD_INPUT, EXIT_EMPTY, EXIT_OK, fail as _fail, parse_levels as _levels  # noqa: F401
-from .cli_common import FiniteFloat, compile_notice, figure_path, one_line_warnings, only_with, progress_shown
-from .cli_common import write_json as _write_json
+from .cli_common import FiniteFloat, compile_notice, figure_path, one_line_warnings, only_with, progress_shown, check_options
+from .cli_common import not_the_input as _not_the_input, write_json as _write_json
 
 def _names(text: str, known, option: str):
     names = [t.strip() for t in text.split(",") if t.strip()]
@@ -34,13 +34,6 @@ def _names(text: str, known, option: str):
     if not names:
         _fail(f"{option}: nothing given")
     return tuple(names)
-
-
-def _not_the_input(source, *outputs):
-    """One error line if an output option names the input file itself (it would be overwritten)."""
-    for option, path in outputs:
-        if path and os.path.exists(path) and os.path.exists(source) and os.path.samefile(path, source):
-            _fail(f"{option} {path}: is the input file {source} itself (it would be overwritten)")
 
 
 def _import_group():
@@ -112,6 +105,8 @@ class _Commands(click.Group):
 
     def resolve_command(self, ctx, args):
         name, cmd, rest = super().resolve_command(ctx, args)
+        if cmd is not None:
+            check_options(ctx, cmd, rest)
         self._invoked = name
         return name, cmd, rest
 
@@ -527,6 +522,8 @@ def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
     """
     from .campaign import CampaignError, SpecError, load_spec, run_campaign
 
+    if scheduler is not None and not scheduler.strip():  # else read as none given: a local cluster
+        _fail("--scheduler: an empty address (give e.g. tcp://HOST:PORT, or leave the option out for a local cluster)")
     try:
         s = run_campaign(load_spec(spec), out_dir, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet)
     except (SpecError, CampaignError) as exc:

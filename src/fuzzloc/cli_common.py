@@ -13,7 +13,7 @@ import click
 from .errors import one_line
 from .scenario import dumps, write_text
 
-__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "figure_path", "FiniteFloat",
+__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "not_the_input", "check_options", "figure_path", "FiniteFloat",
            "progress_shown", "compile_notice", "one_line_warnings"]
 
 EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
@@ -89,6 +89,53 @@ def write_json(d, out_path):
         write_text(out_path, text)
     except OSError as exc:
         fail(f"{out_path}: cannot write ({exc.strerror})")
+
+
+def check_options(ctx, command, args) -> None:
+    """One error line if ``args`` give an option of ``command`` twice, or a number with an
+    underscore. click would keep the last value of a repeat and drop the first without a word
+    (``--constraints az --constraints dist`` would run ``dist`` alone); a flag may repeat itself,
+    not its opposite (``--restart --no-restart``). Python reads ``1_0`` as 10: a typo, refused as
+    ``--levels`` refuses ``0_5``. For a group (``fuzzloc import``), its subcommand's options."""
+    if isinstance(command, click.Group):
+        name = next((a for a in args if not a.startswith("-")), None)
+        sub = command.get_command(ctx, name) if name is not None else None
+        if sub is not None:
+            check_options(ctx, sub, args[args.index(name) + 1:])
+        return
+    names = {}
+    for p in command.params:
+        if isinstance(p, click.Option) and not p.multiple and not p.count and not p.is_eager:
+            names.update({o: (p, False) for o in p.opts})
+            names.update({o: (p, True) for o in p.secondary_opts})
+    seen, k = {}, 0
+    while k < len(args) and args[k] != "--":
+        token, _, value = args[k].partition("=") if args[k].startswith("--") else (args[k], "", "")
+        k += 1
+        if token not in names:
+            continue
+        param, negated = names[token]
+        first = seen.setdefault(param.name, (token, negated))
+        if param.is_flag:
+            if first[1] != negated:
+                fail(f"{first[0]} and {token}: give one of them")
+            continue
+        if first != (token, negated) or seen.get("_" + param.name):
+            fail(f"{token}: given twice{'' if first[0] == token else f' (also as {first[0]})'} (one value is used): "
+                 "give it once")
+        seen["_" + param.name] = True
+        if not value and param.nargs == 1 and k < len(args):
+            value, k = args[k], k + 1
+        if "_" in value and isinstance(param.type, (click.types.IntParamType, click.types.FloatParamType)):
+            fail(f"{token}: {value!r} is not a number (an underscore: a typo?)")
+
+
+def not_the_input(source, *outputs):
+    """One error line if an output option names the input file itself (it would be overwritten):
+    ``outputs`` are ``(option, path)`` pairs."""
+    for option, path in outputs:
+        if path and os.path.exists(path) and os.path.exists(source) and os.path.samefile(path, source):
+            fail(f"{option} {path}: is the input file {source} itself (it would be overwritten)")
 
 
 def figure_path(path, option: str, suffixes=(".png", ".svg")):

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 
 import click
+import numpy as np
 
 from .cli_common import fail as _fail
 from .io.mrclam_model import CALIBRATED_SPANS, SPREADS, MrclamErrorModel, Spread, calibrated_spans
@@ -22,7 +24,7 @@ _DEFAULT = MrclamErrorModel()
 def _number(text, option, minimum=0.0, strict=False):
     """A finite number from an option's text, or one error line and exit 2."""
     try:
-        value = float(text)
+        value = float(text) if "_" not in text else math.nan  # float() reads 1_0 as 10
     except (TypeError, ValueError):
         value = math.nan
     if not math.isfinite(value) or value < minimum or (strict and value == minimum):
@@ -36,8 +38,9 @@ def _spread(text, option) -> Spread:
     try:
         if len(parts) not in (4, 6):
             raise ValueError("expected 4 or 6 comma-separated numbers: below_abs,below_rel,above_abs,above_rel[,core_abs,core_rel]")
-        values = [float(p) for p in parts]
-        return Spread(*values)
+        if any("_" in p for p in parts):  # float("1_0") is 10
+            raise ValueError(text)
+        return Spread(*[float(p) for p in parts])
     except ValueError as exc:
         reason = str(exc) if "expected" in str(exc) or "must" in str(exc) else f"not a number in {text!r}"
         _fail(f"{option}: {reason}")
@@ -48,6 +51,8 @@ def _spans(text):
     if text.strip().lower() == "none":
         return ()
     try:
+        if "_" in text:  # float("1_0") is 10
+            raise ValueError(text)
         return calibrated_spans(tuple(float(p) for p in text.split(",")))
     except ValueError as exc:
         reason = str(exc) if "calibrated" in str(exc) else f"not a number in {text!r}"
@@ -113,6 +118,15 @@ def _mrclam_options(f):
     return f
 
 
+def _not_a_dataset_file(dataset_dir, out_path):
+    """One error line if ``out_path`` lies in the dataset's folder: it could overwrite one of its
+    tables, or shadow one (a ``Barcodes.dat`` is read before ``Barcodes.dat.gz``)."""
+    folder = os.path.dirname(os.path.abspath(out_path))
+    if os.path.isdir(dataset_dir) and os.path.isdir(folder) and os.path.samefile(folder, dataset_dir):
+        _fail(f"--out {out_path}: is in the dataset's folder {dataset_dir} (it could overwrite or shadow one of its "
+              "tables): write it elsewhere")
+
+
 @import_group.command("mrclam")
 @click.argument("dataset_dir", metavar="DATASET_DIR")
 @_mrclam_options
@@ -129,9 +143,12 @@ def mrclam_cmd(dataset_dir, start, duration, out_path, truth_rate, quiet, **opti
     s, d = _number(start, "--start"), _number(duration, "--duration", strict=True)
     rate = _number(truth_rate, "--truth-rate", strict=True)
     model = _model(options)
+    _not_a_dataset_file(dataset_dir, out_path)
     try:
-        data = import_mrclam(dataset_dir, s, d, error_model=model, truth_rate=rate)
-        motion = parse_motion(data, source=out_path)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, by its entry
+            data = import_mrclam(dataset_dir, s, d, error_model=model, truth_rate=rate)
+        # its checks name the entry of the motion made (nothing is written yet)
+        motion = parse_motion(data, source=f"{dataset_dir} (imported)")
     except (ScenarioError, ValueError) as exc:
         _fail(str(exc))
     try:

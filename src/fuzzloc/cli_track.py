@@ -8,8 +8,8 @@ import time
 import click
 import numpy as np
 
-from .cli_common import (EXIT_EMPTY, EXIT_OK, FiniteFloat, compile_notice, fail, figure_path, only_with, parse_levels,
-                         progress_shown, write_json)
+from .cli_common import (EXIT_EMPTY, EXIT_OK, FiniteFloat, compile_notice, fail, figure_path, not_the_input, only_with,
+                         parse_levels, progress_shown, write_json)
 from .errors import one_line
 from .names import TRACK_LEVELS
 
@@ -37,7 +37,7 @@ def _window(text: str):
     if text == "all":
         return None
     try:
-        w = int(text)
+        w = int(text) if "_" not in text else -1  # int() reads 1_0 as 10
     except ValueError:
         w = -1
     if w < 0:
@@ -114,6 +114,7 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
     window = _window(window_text)
     figure_path(plot_path, "--plot")
     figure_path(gif_path, "--animate", (".gif",))
+    not_the_input(motion_file, ("--out", out_path), ("--plot", plot_path), ("--animate", gif_path))
     progress = _StepProgress(quiet)
     compile_notice(quiet, "the tracking kernels", cached(tracking._relaxed_levels))
     motion = None

@@ -125,6 +125,11 @@ def _bounds(v):
     Strings, booleans, complex numbers and dates are refused (numpy would read ``"1"`` and ``True``
     as 1.0, drop an imaginary part)."""
     a = np.asarray(v)
+    if isinstance(v, (list, tuple)) and a.dtype.kind == "f":
+        # numpy read a mix as floats: an integer beyond 2^53 rounded to nearest, True as 1.0
+        o = np.asarray(v, dtype=object)
+        if o.shape == a.shape and not all(isinstance(x, float) for x in o.flat):
+            a = o
     kind = a.dtype.kind
     types = {type(x) for x in a.flat} if kind == "O" else ()  # one pass over an object array
     if kind in "bUSVcmM" or kind not in "fiuO" or any(issubclass(t, (str, bytes, bool, np.bool_)) for t in types):

@@ -23,11 +23,14 @@ arrays: a sparse group never becomes an ``n x n`` array on the way to the solver
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
 import operator
 import os
+import secrets
+import stat
 from dataclasses import dataclass
 from typing import Any
 
@@ -839,6 +842,35 @@ def dumps(value, **kw) -> str:
 
 
 def write_text(path, text: str) -> None:
-    """``text`` into the file ``path`` (made whole first by the callers: no half-written file)."""
+    """``text`` into the file ``path``, whole or not at all.
+
+    A regular file (or a new one) is written beside itself under a temporary name and then
+    renamed into place, so that a write that fails (a full disk, a quota) leaves no half file
+    and an older file as it was. A device or a pipe (``/dev/stdout``), and a file in a folder
+    that takes no new file, are written in place."""
+    path = os.fspath(path)
+    if os.path.exists(path) and not os.path.isfile(path):
+        return _write_in_place(path, text)
+    path = os.path.realpath(path)  # through a link: its target is replaced
+    tmp = f"{path}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies, as to open()
+    except PermissionError:
+        if os.path.isfile(path):
+            return _write_in_place(path, text)
+        raise
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        if os.path.isfile(path):
+            os.chmod(tmp, stat.S_IMODE(os.stat(path).st_mode))  # the file keeps its permissions
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _write_in_place(path, text):
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)

@@ -427,7 +427,9 @@ def contract(
     levels : iterable of float
         The r-levels, all contracted at once (in one array operation per contractor):
         distinct, in [0, 1], in any order. They are sorted: the result's ``levels``
-        (ascending) index its cuts.
+        (ascending) index its cuts. An angle entry whose cut at the lowest level is
+        wider than pi raises :class:`~fuzzloc.scenario.ScenarioError` naming it (the
+        matrix contractors hold for arcs of at most pi).
     rtol : float
         A level is at its fixed point when two sweeps in a row move none of its bounds by
         more than ``rtol`` times the interval's width; it is then no longer contracted (nor

@@ -1,7 +1,7 @@
 """The ground truth of a group: its exact measurements, and whether cuts hold them.
 
 The checks of every guarantee test: a cut *holds the truth* when the exact value lies in it
-(an angle modulo 2π, with a slack of :data:`ANGLE_TOLERANCE` per turn of shift). Exact
+(an angle modulo 2π, within :data:`ANGLE_TOLERANCE` and 16 ulps of the magnitudes). Exact
 values follow ``docs/conventions.md``: azimuth ``atan2(x_j - x_i, y_j - y_i)`` (clockwise
 from north), bearing ``atan2(y_j - y_i, x_j - x_i) - θ_i`` in ``[-π, π)``, distance
 ``‖p_j - p_i‖``, 0 on the diagonal. A truth is anything with arrays ``x``, ``y`` and
@@ -20,7 +20,7 @@ from .names import MEASUREMENT_KEYS
 __all__ = ["ANGLE_TOLERANCE", "exact_measurements", "exact_at", "truth_inside", "truth_contained"]
 
 ANGLE_TOLERANCE = 1e-12
-"""Absolute slack of the angle test in :func:`truth_contained` (per turn of shift, see there)."""
+"""Absolute slack of the angle test in :func:`truth_contained`, beside 16 ulps of the magnitudes (see there)."""
 
 TWO_PI = 2.0 * math.pi
 
@@ -128,9 +128,10 @@ def truth_inside(truth, cuts, pairs=None):
     ``a + 2 k pi`` lies in it: any cut at least 2 pi wide (or unbounded) contains every
     angle; otherwise ``k`` is the smallest integer with ``a + 2 k pi >= lo - tol``
     (computed with ``ceil``) and the test is ``a + 2 k pi <= hi + tol``. The tolerance
-    ``tol = ANGLE_TOLERANCE * (1 + |k|)`` (``1e-12`` per turn) covers the floating-point
-    rounding of the shift and of ``pi``; it is applied only to angles. An empty cut
-    (``nan`` bounds) contains nothing.
+    ``tol = ANGLE_TOLERANCE + 2**-48 * max(|a|, |lo|, |hi|)`` covers the floating-point
+    rounding of the shift and of ``pi`` (which grow with the turns, as :func:`fuzzloc.angles.in_arc`
+    allows; a slack per turn grew faster: 1 rad for a cut written 1e12 turns out); it is
+    applied only to angles. An empty cut (``nan`` bounds) contains nothing.
     """
     exact = _exact_of(truth, pairs)
     out = {}
@@ -151,7 +152,8 @@ def truth_inside(truth, cuts, pairs=None):
             whole = (hi - lo) >= TWO_PI  # also unbounded cuts; False for empty ones
             finite = np.isfinite(lo) & np.isfinite(hi)
             base = np.where(finite, lo, 0.0) - e
-            tol = ANGLE_TOLERANCE * (1.0 + np.abs(np.ceil(base / TWO_PI)))
+            size = np.maximum(np.abs(e), np.where(finite, np.maximum(np.abs(lo), np.abs(hi)), 0.0))
+            tol = ANGLE_TOLERANCE + 2.0**-48 * size
             k = np.ceil((base - tol) / TWO_PI)
             shifted = e + k * TWO_PI
             out[name] = whole | (finite & (shifted >= lo - tol) & (shifted <= hi + tol))

@@ -83,6 +83,9 @@ class Progress:
 def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
     """Refuse a directory holding another campaign's rows; record this campaign's settings."""
     meta = out / "campaign.json"
+    if store.path.exists() and not store.path.is_dir():  # else found only when the first rows are written
+        raise CampaignError(f"{store.path}: is a file, not the folder of a campaign's rows (remove it, or choose "
+                            "another directory)")
     has_rows = bool(store.parts())
     if has_rows and not resume:
         raise CampaignError(f"{out}: already holds a campaign's results; pass --resume (resume=True) to compute only "

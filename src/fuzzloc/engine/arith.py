@@ -5,7 +5,10 @@ bounds may be infinite (never containing infinity itself), as in :mod:`fuzzloc.i
 Every function returns an enclosure of the exact real result set (its hull), with the
 outward steps of :mod:`fuzzloc.engine.rounding`; ``meet`` (intersection), ``join`` (hull),
 negation, ``min`` and ``max`` are exact. They are ``numba.njit`` functions: callable from
-Python one interval at a time (the tests do), and inlined into the relation kernels.
+Python one interval at a time (the tests do), and inlined into the relation kernels. Their
+bounds are floats: given Python integers, numba would compile a version for machine
+integers, whose arithmetic wraps around without a word (``mul(2**62, 2**62, 4, 4)`` is 0);
+the package passes floats only.
 """
 
 from __future__ import annotations

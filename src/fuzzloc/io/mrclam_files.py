@@ -89,10 +89,24 @@ def _table(directory, stem, kind) -> np.ndarray:
     bad = ~np.isfinite(a).all(axis=1)
     if bad.any():
         raise ScenarioError(path, f"data row {int(np.argmax(bad)) + 1}", "is not finite")
+    _refuse_rows(path, (np.abs(a) > _LARGEST).any(axis=1), f"holds a number beyond {_LARGEST:g}, as no entry of a "
+                                                             "recording does (the error model would overflow)")
+    if kind == "Measurement":  # a range below 0 would be clipped to a certain 0: the robots at one place
+        _refuse_rows(path, a[:, 2] < 0, "a range below 0")
     if kind in ("Groundtruth", "Measurement", "Odometry") and np.any(np.diff(a[:, 0]) < 0):
         row = int(np.argmax(np.diff(a[:, 0]) < 0)) + 2
         raise ScenarioError(path, f"data row {row}", "time goes backwards")
     return a
+
+
+#: the largest magnitude a table may hold (times are about 1.2e9 s)
+_LARGEST = 1e15
+
+
+def _refuse_rows(path, bad, reason):
+    """A ``ScenarioError`` naming the first row of ``bad`` and ``reason``, if any row is bad."""
+    if bad.any():
+        raise ScenarioError(path, f"data row {int(np.argmax(bad)) + 1}", reason)
 
 
 def _integers(column):
@@ -117,7 +131,7 @@ def _subjects(directory):
 def _landmarks(directory):
     path = _path(directory, "Landmark_Groundtruth")
     a = _table(directory, "Landmark_Groundtruth", "Landmark_Groundtruth")
-    subj = a[:, 0].astype(np.int64)
+    subj = _integers(a[:, 0])  # 6.7 is no subject (a cast would read it as 6)
     if sorted(subj.tolist()) != list(range(FIRST_LANDMARK_SUBJECT, 21)) or np.any(a[:, 3:] < 0):
         raise ScenarioError(path, None, "expected landmarks 6..20 once each, with std-devs >= 0")
     return a[np.argsort(subj), 1:]

@@ -161,6 +161,9 @@ def calibrated_spans(lengths=DEFAULT_SPAN_LENGTHS) -> tuple:
     bad = [L for L in lengths if L not in known]
     if bad:
         raise ValueError(f"no calibrated span of {bad[0]:g} s (calibrated: {', '.join(f'{L:g}' for L in known)} s)")
+    twice = [L for k, L in enumerate(lengths) if L in lengths[:k]]
+    if twice:  # the same spans written twice would be one relation counted twice
+        raise ValueError(f"the span of {twice[0]:g} s is given twice (calibrated: {', '.join(f'{L:g}' for L in known)} s)")
     return tuple(known[L] for L in lengths)
 
 
