@@ -461,3 +461,10 @@ def test_writes_go_through_links_and_to_devices(tmp_path):
     assert (tmp_path / "link.json").is_symlink() and target.read_text() == "new"
     assert target.stat().st_mode & 0o777 == 0o640  # the file keeps its permissions
     write_text("/dev/null", "to a device, in place")
+
+
+def test_simulate_warns_of_robots_in_no_measured_pair(tmp_path):
+    r = _invoke("simulate", "--robots", "4", "--drop", "1", "--out", tmp_path / "g.json")
+    assert r.exit_code == 0 and r.stderr == "fuzzloc: warning: robots 0, 1, 2, 3 are in no measured pair (localize leaves them unbounded)\n"
+    r = _invoke("simulate", "--robots", "4", "--out", tmp_path / "g.json")
+    assert r.exit_code == 0 and r.stderr == ""

@@ -504,6 +504,22 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
     if not quiet:
         count = sum(len(sc.entries(k)) for k in sc.kinds)
         click.echo(f"wrote {out_path}: {robots} robots, {', '.join(names)}, {count} measurements ({form} form)")
+        _warn_unmeasured(sc)
+
+
+def _warn_unmeasured(sc):
+    """A warning naming the robots in no measured pair (``--drop 1``, a short ``--sensing-range``):
+    ``localize`` would leave them unbounded, which a group simulated to be localized rarely means."""
+    seen = np.zeros(sc.n, dtype=bool)
+    for k in sc.kinds:
+        e = sc.entries(k)
+        seen[e.i] = seen[e.j] = True
+    alone = np.flatnonzero(~seen)
+    if len(alone):
+        listed = ", ".join(map(str, alone[:5])) + (f" and {len(alone) - 5} more" if len(alone) > 5 else "")
+        click.echo(f"fuzzloc: warning: robot{'s' if len(alone) > 1 else ''} {listed} {'are' if len(alone) > 1 else 'is'} "
+                   "in no measured pair "
+                   "(localize leaves them unbounded)", err=True)
 
 
 @main.command("campaign")
