@@ -344,6 +344,9 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth, quiet):
     from .plot import membership_figure, write_figure
 
     figure_path(out_path, "--out")
+    _not_the_input(result, ("--out", out_path))
+    if scenario:
+        _not_the_input(scenario, ("--out", out_path))
     only_with("--paving-depth", "a figure of the group (not --entry)", bool(entry))
 
     try:
