@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import re
 import subprocess
 import sys
@@ -417,6 +418,11 @@ def test_track_and_its_figures_never_overwrite_the_motion_file(tmp_path):
     (("simulate", "--robots", "1_0", "--out", "X"), "--robots: '1_0' is not a number"),
     (("track", "M", "--window", "1_0"), "--window: expected a number of steps >= 0 or 'all', got '1_0'"),
     (("campaign", "C", "--scheduler", "", "--out", "X"), "--scheduler: an empty address"),
+    (("simulate", "-n5", "-n", "6", "--out", "X"), "-n: given twice"),  # a short option's value attached
+    (("simulate", "--robots", "5", "-n6", "--out", "X"), "-n: given twice (also as --robots)"),
+    (("simulate", "-qn1_0", "--out", "X"), "-n: '1_0' is not a number"),
+    (("localize", "S", "--reference", "-1", "--reference", "2"), "--reference: given twice"),  # values like options
+    (("localize", "S", "--levels", "0.5", "--levels=-0.5"), "--levels: given twice"),
 ])
 def test_options_given_twice_or_with_an_underscore_are_refused(tmp_path, args, needle):
     """click kept the last of two values and dropped the first without a word (``dist`` alone
@@ -427,15 +433,32 @@ def test_options_given_twice_or_with_an_underscore_are_refused(tmp_path, args, n
     _one_line_exit_2(_invoke(*[files.get(a, a) for a in args]), needle)
 
 
-def test_flags_may_repeat_and_values_may_look_like_options(tmp_path):
+def test_flags_may_repeat_and_help_is_help(tmp_path):
     path = _file(tmp_path, GROUP)
     assert _invoke("contract", path, "--levels", "0.5", "-q", "--quiet").exit_code == 0
+    r = _invoke("localize", path, "--levels", "0.5", "--levels", "0.2", "--help")
+    assert r.exit_code == 0 and r.stdout.startswith("Usage: "), r.stderr
+    _one_line_exit_2(_invoke("localize", path, "--levels", "-0.5"), "--levels: -0.5 is outside [0, 1]")
+
+
+def test_plot_entry_indices_are_plain_integers(tmp_path):
+    path = _file(tmp_path, GROUP)
+    assert _invoke("contract", path, "--levels", "0.5", "--out", tmp_path / "r.json", "-q").exit_code == 0
+    _one_line_exit_2(_invoke("plot", tmp_path / "r.json", "--entry", "azimuth:0:1_0", "--out", tmp_path / "e.png"),
+                     "--entry: expected MATRIX:I:J")
+
+
+def test_a_truth_list_with_a_boolean_is_refused():
+    sc = fuzzloc.simulate(3, seed=1)
+    with pytest.raises(ValueError, match="truth must be a Truth of 3 real positions"):
+        sc.truth = Truth([0.0, True, 2.0], [0.0, 1.0, 2.0])
 
 
 @pytest.mark.skipif(sys.platform != "linux", reason="a file size limit (RLIMIT_FSIZE) makes the write fail part-way")
 @pytest.mark.parametrize("command", [["simulate", "--robots", "30", "--out", "OUT"],
                                      ["localize", "IN", "--levels", "0.5", "--out", "OUT"]])
-def test_a_write_that_fails_part_way_leaves_the_older_file_whole(tmp_path, command):
+def test_a_write_that_fails_part_way_leaves_no_half_file(tmp_path, command):
+    """It left the first kilobyte under the output's name, a file that read as a truncated JSON."""
     import resource
 
     inp, out = tmp_path / "s.json", tmp_path / "out.json"
@@ -446,12 +469,11 @@ def test_a_write_that_fails_part_way_leaves_the_older_file_whole(tmp_path, comma
     p = subprocess.run([sys.executable, "-m", "fuzzloc.cli", *args], capture_output=True, text=True, preexec_fn=limit,
                        cwd=tmp_path)
     assert p.returncode == 2 and "cannot write (File too large)" in p.stderr, p.stderr
-    assert out.read_text() == '{"older": true}\n'
-    assert sorted(f.name for f in tmp_path.iterdir()) == ["out.json", "s.json"]  # no temporary file left
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["s.json"]
 
 
-def test_writes_go_through_links_and_to_devices(tmp_path):
-    from fuzzloc.scenario import write_text
+def test_writes_go_through_links_and_to_devices_in_place(tmp_path):
+    from fuzzloc.fileio import write_text
 
     target = tmp_path / "target.json"
     target.write_text("old")
@@ -461,6 +483,8 @@ def test_writes_go_through_links_and_to_devices(tmp_path):
     assert (tmp_path / "link.json").is_symlink() and target.read_text() == "new"
     assert target.stat().st_mode & 0o777 == 0o640  # the file keeps its permissions
     write_text("/dev/null", "to a device, in place")
+    with pytest.raises(IsADirectoryError):
+        write_text(str(tmp_path / "folder") + os.sep, "a folder was meant")
 
 
 def test_simulate_warns_of_robots_in_no_measured_pair(tmp_path):

@@ -170,7 +170,7 @@ def test_outward_rounding_never_tightens():
     (lambda d: (d / "Barcodes.dat").write_text("1 5\n2 14\n"), "Barcodes.dat: expected subjects 1..20"),
     (lambda d: (d / "Robot1_Measurement.dat").write_text("5 14 1 0\n4 14 1 0\n"), "Robot1_Measurement.dat: data row 2: time goes backwards"),
     # a range below 0 was clipped to a certain 0 (the robots at one place): the truth was lost
-    (lambda d: (d / "Robot1_Measurement.dat").write_text("5 14 1 0\n6 14 -1 0\n"), "Robot1_Measurement.dat: data row 2: a range below 0"),
+    (lambda d: (d / "Robot1_Measurement.dat").write_text("5 14 1 0\n6 14 -1 0\n"), "Robot1_Measurement.dat: data row 2: has a range below 0: -1"),
     # a finite number that overflows the error model named the motion's entry, not the table's row
     (lambda d: (d / "Robot1_Measurement.dat").write_text("5 14 1e308 0\n"), "Robot1_Measurement.dat: data row 1: holds a number beyond"),
     (lambda d: _write(d / "Landmark_Groundtruth.dat", "Subject # x y sx sy",
@@ -227,18 +227,23 @@ def test_cli_writes_a_loadable_file(tiny, tmp_path):
     (("TINY", "--start", 0, "--duration", 5, "--merge", "1", "--merge", "2"), "--merge: given twice"),
     (("TINY", "--start", 0, "--duration", 5, "--out", "TINY/Barcodes.dat"), "is in the dataset's folder"),
     (("TINY", "--start", 0, "--duration", 5, "--out", "TINY/new.json"), "is in the dataset's folder"),
+    (("TINY", "--start", 0, "--duration", 5, "--out", "LINK"), "is in the dataset's folder"),  # a link to its table
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tiny, tmp_path, args, needle):
     from click.testing import CliRunner
 
     from fuzzloc.cli import main
 
-    args = [str(a).replace("TINY", str(tiny)).replace("NO", str(tmp_path / "no")) for a in args]
+    (tmp_path / "link.json").symlink_to(tiny / "Barcodes.dat")
+    before = (tiny / "Barcodes.dat").read_text()
+    args = [str(a).replace("TINY", str(tiny)).replace("NO", str(tmp_path / "no")).replace("LINK", str(tmp_path / "link.json"))
+            for a in args]
     if "--out" not in args:
         args += ["--out", str(tmp_path / "m.json")]
     r = CliRunner().invoke(main, ["import", "mrclam", *args])
     assert r.exit_code == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert r.exception is None or isinstance(r.exception, SystemExit)
+    assert (tiny / "Barcodes.dat").read_text() == before
 
 
 # ---------------------------------------------------------------- the real recordings

@@ -30,15 +30,29 @@ def wrap(theta):
     return (t + np.pi) % (2 * np.pi) - np.pi
 
 
+#: the absolute part of :func:`angle_slack` (rad)
+ANGLE_SLACK = 1e-12
+
+
+def angle_slack(*angles):
+    """The slack of a check of computed angles against arcs: :data:`ANGLE_SLACK` and 16 ulps of the
+    largest magnitude (the difference and the reduction by 2π round by ulps of it: 1.5e-11 rad
+    for a heading 1e5 rad along); non-finite magnitudes count as 0."""
+    size = np.zeros(np.broadcast_shapes(*(np.shape(a) for a in angles)))
+    for a in angles:
+        a = np.abs(np.asarray(a, dtype=float))
+        size = np.maximum(size, np.where(np.isfinite(a), a, 0.0))
+    return ANGLE_SLACK + 2.0**-48 * size
+
+
 def in_arc(theta, lo, hi):
     """Whether the float angles ``theta`` lie in the arcs ``[lo, hi]`` modulo 2π (a check of a
-    computed truth against a box, not a contractor), within 1e-12 rad and 16 ulps of the
-    magnitudes: the difference and the reduction by 2π round by ulps of the largest of them
-    (1.5e-11 rad for a heading 1e5 rad along). An arc a turn wide or wider holds every angle."""
+    computed truth against a box, not a contractor), within :func:`angle_slack`. An arc a turn
+    wide or wider holds every angle."""
     theta, lo, hi = (np.asarray(a, dtype=float) for a in (theta, lo, hi))
     with np.errstate(invalid="ignore"):
         w = hi - lo
-        tol = 1e-12 + 2.0**-48 * np.maximum(np.abs(theta), np.maximum(np.abs(lo), np.abs(hi)))
+        tol = angle_slack(theta, lo, hi)
         return (np.mod(theta - lo + tol, 2 * np.pi) <= w + 2.0 * tol) | (w >= 2 * np.pi)
 
 

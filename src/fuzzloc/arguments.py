@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["is_integer", "is_real", "not_numbers", "check_index", "check_robot", "check_count", "check_positive", "check_tolerance",
-           "check_flag", "check_indices", "check_seed", "check_names", "level_values"]
+           "check_flag", "check_indices", "check_seed", "check_names", "names_in", "refuse_string", "level_values"]
 
 
 def is_integer(x) -> bool:
@@ -96,12 +96,23 @@ def check_seed(value) -> None:
         raise ValueError(f"seed must be an integer >= 0, got {value!r}")
 
 
+def names_in(text: str) -> tuple:
+    """The names of a comma-separated string ("az, dist" -> ``('az', 'dist')``; blanks dropped)."""
+    return tuple(p.strip() for p in text.split(",") if p.strip())
+
+
+def refuse_string(values, name: str) -> None:
+    """Raise ``ValueError`` if ``values`` is a string where a sequence of names is taken
+    (``tuple("az")`` is its letters), with the sequence it likely means as the example."""
+    if isinstance(values, str):
+        raise ValueError(f"{name} must be a sequence of names, e.g. {names_in(values) or (values,)!r}, got the string "
+                         f"{values!r}")
+
+
 def check_names(values, known: tuple, name: str) -> tuple:
     """``values`` as a tuple of distinct names among ``known``, or ``ValueError`` naming ``name``
     (a string is refused: ``tuple("azimuth")`` is its letters)."""
-    if isinstance(values, str):
-        hint = tuple(p.strip() for p in values.split(",") if p.strip())
-        raise ValueError(f"{name} must be a sequence of names, e.g. {hint!r}, got the string {values!r}")
+    refuse_string(values, name)
     try:
         out = tuple(values)
     except TypeError:

@@ -16,16 +16,17 @@ from contextlib import contextmanager
 import click
 import numpy as np
 
+from .arguments import names_in
 from .errors import one_line
 from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
 
 from .cli_common import EXIT_BAD_INPUT, EXIT_EMPTY, EXIT_OK, fail as _fail, parse_levels as _levels  # noqa: F401
 from .cli_common import FiniteFloat, compile_notice, figure_path, one_line_warnings, only_with, progress_shown, check_options
-from .cli_common import not_the_input as _not_the_input, write_json as _write_json
+from .cli_common import not_the_input as _not_the_input, number_text, write_json as _write_json
 
 def _names(text: str, known, option: str):
-    names = [t.strip() for t in text.split(",") if t.strip()]
+    names = names_in(text)
     for k, n in enumerate(names):
         if n not in known:
             _fail(f"{option}: unknown name {n!r} (known: {', '.join(known)})")
@@ -33,7 +34,7 @@ def _names(text: str, known, option: str):
             _fail(f"{option}: {n!r} is given twice")
     if not names:
         _fail(f"{option}: nothing given")
-    return tuple(names)
+    return names
 
 
 def _import_group():
@@ -364,6 +365,8 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth, quiet):
     if entry:
         try:
             name, i, j = entry.split(":")
+            if not (number_text(i) and number_text(j)):
+                raise ValueError(entry)
             i, j = int(i), int(j)
             if name not in res.matrices:
                 raise KeyError(name)

@@ -11,9 +11,9 @@ import warnings
 import click
 
 from .errors import one_line
-from .scenario import dumps, write_text
+from .fileio import dumps, write_text
 
-__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "not_the_input", "check_options", "figure_path", "FiniteFloat",
+__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "not_the_input", "check_options", "number_text", "figure_path", "FiniteFloat",
            "progress_shown", "compile_notice", "one_line_warnings"]
 
 EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
@@ -91,12 +91,34 @@ def write_json(d, out_path):
         fail(f"{out_path}: cannot write ({exc.strerror})")
 
 
+def number_text(text: str) -> bool:
+    """Whether an option's text may be read as a number: Python's ``int()`` and ``float()`` also
+    read ``1_0`` as 10, a typo refused here (as ``--levels`` refuses ``0_5``)."""
+    return "_" not in text
+
+
+def _short_options(token, names):
+    """The options of one ``-abc`` token as ``(name, attached value or "")``, as click reads them:
+    flags one letter each, and the first option taking a value takes the rest of the token."""
+    out = []
+    for k, letter in enumerate(token[1:], start=1):
+        name = "-" + letter
+        if name not in names:
+            return out
+        if not names[name][0].is_flag:
+            return out + [(name, token[k + 1:])]
+        out.append((name, ""))
+    return out
+
+
 def check_options(ctx, command, args) -> None:
     """One error line if ``args`` give an option of ``command`` twice, or a number with an
-    underscore. click would keep the last value of a repeat and drop the first without a word
-    (``--constraints az --constraints dist`` would run ``dist`` alone); a flag may repeat itself,
-    not its opposite (``--restart --no-restart``). Python reads ``1_0`` as 10: a typo, refused as
-    ``--levels`` refuses ``0_5``. For a group (``fuzzloc import``), its subcommand's options."""
+    underscore (:func:`number_text`). click would keep the last value of a repeat and drop the
+    first without a word (``--constraints az --constraints dist`` would run ``dist`` alone); a
+    flag may repeat itself, not its opposite (``--restart --no-restart``). For a group (``fuzzloc
+    import``), its subcommand's options. Not while completing or with ``--help``."""
+    if ctx.resilient_parsing or any(a in ctx.help_option_names for a in args):
+        return
     if isinstance(command, click.Group):
         name = next((a for a in args if not a.startswith("-")), None)
         sub = command.get_command(ctx, name) if name is not None else None
@@ -110,24 +132,30 @@ def check_options(ctx, command, args) -> None:
             names.update({o: (p, True) for o in p.secondary_opts})
     seen, k = {}, 0
     while k < len(args) and args[k] != "--":
-        token, _, value = args[k].partition("=") if args[k].startswith("--") else (args[k], "", "")
-        k += 1
-        if token not in names:
-            continue
-        param, negated = names[token]
-        first = seen.setdefault(param.name, (token, negated))
-        if param.is_flag:
-            if first[1] != negated:
-                fail(f"{first[0]} and {token}: give one of them")
-            continue
-        if first != (token, negated) or seen.get("_" + param.name):
-            fail(f"{token}: given twice{'' if first[0] == token else f' (also as {first[0]})'} (one value is used): "
-                 "give it once")
-        seen["_" + param.name] = True
-        if not value and param.nargs == 1 and k < len(args):
-            value, k = args[k], k + 1
-        if "_" in value and isinstance(param.type, (click.types.IntParamType, click.types.FloatParamType)):
-            fail(f"{token}: {value!r} is not a number (an underscore: a typo?)")
+        token, k = args[k], k + 1
+        given = ([tuple(token.split("=", 1)) if "=" in token else (token, "")] if token.startswith("--") else
+                 _short_options(token, names) if token.startswith("-") and len(token) > 1 else [])
+        for name, value in given:
+            if name not in names:
+                continue
+            if not value and not names[name][0].is_flag and k < len(args):
+                value, k = args[k], k + 1
+            _seen_once(seen, name, value, *names[name])
+
+
+def _seen_once(seen, token, value, param, negated):
+    """:func:`check_options` for one option as given: ``seen`` maps what was given before."""
+    first = seen.setdefault(param.name, (token, negated))
+    if param.is_flag:
+        if first[1] != negated:
+            fail(f"{first[0]} and {token}: give one of them")
+        return
+    if first != (token, negated) or seen.get("_" + param.name):
+        fail(f"{token}: given twice{'' if first[0] == token else f' (also as {first[0]})'} (one value is used): "
+             "give it once")
+    seen["_" + param.name] = True
+    if not number_text(value) and isinstance(param.type, (click.types.IntParamType, click.types.FloatParamType)):
+        fail(f"{token}: {value!r} is not a number (an underscore: a typo?)")
 
 
 def not_the_input(source, *outputs):

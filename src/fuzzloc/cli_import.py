@@ -13,7 +13,7 @@ import os
 import click
 import numpy as np
 
-from .cli_common import fail as _fail
+from .cli_common import fail as _fail, number_text
 from .io.mrclam_model import CALIBRATED_SPANS, SPREADS, MrclamErrorModel, Spread, calibrated_spans
 
 _DEFAULT = MrclamErrorModel()
@@ -24,7 +24,7 @@ _DEFAULT = MrclamErrorModel()
 def _number(text, option, minimum=0.0, strict=False):
     """A finite number from an option's text, or one error line and exit 2."""
     try:
-        value = float(text) if "_" not in text else math.nan  # float() reads 1_0 as 10
+        value = float(text) if number_text(text) else math.nan
     except (TypeError, ValueError):
         value = math.nan
     if not math.isfinite(value) or value < minimum or (strict and value == minimum):
@@ -38,7 +38,7 @@ def _spread(text, option) -> Spread:
     try:
         if len(parts) not in (4, 6):
             raise ValueError("expected 4 or 6 comma-separated numbers: below_abs,below_rel,above_abs,above_rel[,core_abs,core_rel]")
-        if any("_" in p for p in parts):  # float("1_0") is 10
+        if not number_text(text):
             raise ValueError(text)
         return Spread(*[float(p) for p in parts])
     except ValueError as exc:
@@ -51,7 +51,7 @@ def _spans(text):
     if text.strip().lower() == "none":
         return ()
     try:
-        if "_" in text:  # float("1_0") is 10
+        if not number_text(text):
             raise ValueError(text)
         return calibrated_spans(tuple(float(p) for p in text.split(",")))
     except ValueError as exc:
@@ -121,7 +121,7 @@ def _mrclam_options(f):
 def _not_a_dataset_file(dataset_dir, out_path):
     """One error line if ``out_path`` lies in the dataset's folder: it could overwrite one of its
     tables, or shadow one (a ``Barcodes.dat`` is read before ``Barcodes.dat.gz``)."""
-    folder = os.path.dirname(os.path.abspath(out_path))
+    folder = os.path.dirname(os.path.realpath(out_path))  # a link's target: what is written
     if os.path.isdir(dataset_dir) and os.path.isdir(folder) and os.path.samefile(folder, dataset_dir):
         _fail(f"--out {out_path}: is in the dataset's folder {dataset_dir} (it could overwrite or shadow one of its "
               "tables): write it elsewhere")

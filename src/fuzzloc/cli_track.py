@@ -8,8 +8,8 @@ import time
 import click
 import numpy as np
 
-from .cli_common import (EXIT_EMPTY, EXIT_OK, FiniteFloat, compile_notice, fail, figure_path, not_the_input, only_with,
-                         parse_levels, progress_shown, write_json)
+from .cli_common import (EXIT_EMPTY, EXIT_OK, FiniteFloat, compile_notice, fail, figure_path, not_the_input, number_text,
+                         only_with, parse_levels, progress_shown, write_json)
 from .errors import one_line
 from .names import TRACK_LEVELS
 
@@ -37,7 +37,7 @@ def _window(text: str):
     if text == "all":
         return None
     try:
-        w = int(text) if "_" not in text else -1  # int() reads 1_0 as 10
+        w = int(text) if number_text(text) else -1
     except ValueError:
         w = -1
     if w < 0:

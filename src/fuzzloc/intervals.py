@@ -125,11 +125,10 @@ def _bounds(v):
     Strings, booleans, complex numbers and dates are refused (numpy would read ``"1"`` and ``True``
     as 1.0, drop an imaginary part)."""
     a = np.asarray(v)
-    if isinstance(v, (list, tuple)) and a.dtype.kind == "f":
+    if a.dtype.kind == "f" and a.ndim and not isinstance(v, np.ndarray) and not _floats_only(v):
         # numpy read a mix as floats: an integer beyond 2^53 rounded to nearest, True as 1.0
         o = np.asarray(v, dtype=object)
-        if o.shape == a.shape and not all(isinstance(x, float) for x in o.flat):
-            a = o
+        a = o if o.shape == a.shape else a
     kind = a.dtype.kind
     types = {type(x) for x in a.flat} if kind == "O" else ()  # one pass over an object array
     if kind in "bUSVcmM" or kind not in "fiuO" or any(issubclass(t, (str, bytes, bool, np.bool_)) for t in types):
@@ -139,9 +138,17 @@ def _bounds(v):
         f = a.astype(np.float64, copy=False)
         return f, f
     if kind == "O":
-        if types <= {float}:  # doubles held as objects
-            f = a.astype(np.float64)
-            return f, f
+        try:  # doubles, narrower floats and integers held as objects: exact but the large integers
+            f = a.astype(np.float64) if types <= _AS_DOUBLES else None
+        except OverflowError:  # an integer beyond the largest double
+            f = None
+        if f is not None:
+            large = np.abs(f) >= 2.0**53
+            if not large.any():
+                return f, f
+            below, above = f.copy(), f.copy()
+            below[large], above[large] = _object_bounds(a[large])
+            return below, above
         return _object_bounds(a)
     with np.errstate(over="ignore"):
         f = a.astype(np.float64)
@@ -153,6 +160,23 @@ def _bounds(v):
             above = np.where(f.astype(a.dtype) < a, np.nextafter(f, np.inf), f)
         return below, above
     return _object_bounds(a.astype(object))  # 64-bit integers beyond 2^53: exactly, one by one
+
+
+#: the types of numbers a double holds exactly (integers up to 2^53)
+_AS_DOUBLES = frozenset({float, int, np.float64, np.float32, np.float16, np.int8, np.int16, np.int32, np.int64, np.uint8,
+                         np.uint16, np.uint32, np.uint64})
+
+
+def _floats_only(v) -> bool:
+    """Whether a sequence that numpy read as floats holds Python floats only (nested lists are
+    looked at through numpy's object form): the common case, checked in one pass of ``type``."""
+    if isinstance(v, list):
+        types = set(map(type, v))
+        if types <= {float}:
+            return True
+        if not types & {list, tuple}:
+            return False
+    return all(type(x) is float for x in np.asarray(v, dtype=object).flat)
 
 
 def _object_bounds(a):

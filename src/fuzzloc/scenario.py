@@ -23,22 +23,21 @@ arrays: a sparse group never becomes an ``n x n`` array on the way to the solver
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import json
 import math
 import operator
 import os
-import secrets
-import stat
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from . import fuzzy
+from .arguments import not_numbers
 from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries, bad_parameters, check_given
 from .errors import ScenarioError, one_line
+from .fileio import dumps, write_text
 from .names import ANGLE_KEYS, MATRIX_KEYS, MAX_ROBOTS, MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import SPARSE_MAX_FRACTION, SPARSE_MIN_ROBOTS, sparse_pairs
 
@@ -81,11 +80,19 @@ def _matrix_property(kind):
                                   "editing; the solver reads :meth:`Scenario.entries`). Edits to it are seen by the solver.")
 
 
+def _reals(v, n) -> bool:
+    """Whether ``v`` is ``n`` real numbers (an array of them, or a sequence without a bool in it:
+    numpy reads ``[0.0, True]`` as floats)."""
+    if np.shape(v) != (n,) or np.asarray(v).dtype.kind not in "iuf":
+        return False
+    return isinstance(v, np.ndarray) or not not_numbers(np.asarray(v, dtype=object))
+
+
 def _checked_truth(truth, n):
     """``truth`` with float arrays (lists and integers accepted), or ``ValueError`` naming the entry:
     ``n`` finite reals per pose, as a file's truth (a nan would read as the truth lost)."""
     poses = (truth.x, truth.y) + (() if truth.heading is None else (truth.heading,)) if isinstance(truth, Truth) else ()
-    if not poses or not all(np.shape(v) == (n,) and np.asarray(v).dtype.kind in "iuf" for v in poses):
+    if not poses or not all(_reals(v, n) for v in poses):
         raise ValueError(f"truth must be a Truth of {n} real positions (and headings), got {truth!r}")
     arrays = [np.array(v, dtype=float) for v in poses]
     for key, v in zip(POSE_KEYS, arrays):
@@ -829,48 +836,3 @@ def save_scenario(sc: Scenario, path, form: str = "auto") -> None:
     write_text(path, text + "\n")
 
 
-def _json_value(value):
-    """A numpy number or array (a seed from ``np.arange``, a spread in float32) as JSON can hold it."""
-    if isinstance(value, (np.generic, np.ndarray)):
-        return value.tolist()
-    raise TypeError(f"{type(value).__name__} is not a JSON value: {value!r}")
-
-
-def dumps(value, **kw) -> str:
-    """``json.dumps`` of ``value``, numpy numbers and arrays written as plain ones."""
-    return json.dumps(value, default=_json_value, **kw)
-
-
-def write_text(path, text: str) -> None:
-    """``text`` into the file ``path``, whole or not at all.
-
-    A regular file (or a new one) is written beside itself under a temporary name and then
-    renamed into place, so that a write that fails (a full disk, a quota) leaves no half file
-    and an older file as it was. A device or a pipe (``/dev/stdout``), and a file in a folder
-    that takes no new file, are written in place."""
-    path = os.fspath(path)
-    if os.path.exists(path) and not os.path.isfile(path):
-        return _write_in_place(path, text)
-    path = os.path.realpath(path)  # through a link: its target is replaced
-    tmp = f"{path}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
-    try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies, as to open()
-    except PermissionError:
-        if os.path.isfile(path):
-            return _write_in_place(path, text)
-        raise
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        if os.path.isfile(path):
-            os.chmod(tmp, stat.S_IMODE(os.stat(path).st_mode))  # the file keeps its permissions
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-def _write_in_place(path, text):
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(text)

@@ -14,12 +14,12 @@ import math
 
 import numpy as np
 
-from .angles import wrap_once
+from .angles import ANGLE_SLACK, angle_slack, wrap_once
 from .names import MEASUREMENT_KEYS
 
 __all__ = ["ANGLE_TOLERANCE", "exact_measurements", "exact_at", "truth_inside", "truth_contained"]
 
-ANGLE_TOLERANCE = 1e-12
+ANGLE_TOLERANCE = ANGLE_SLACK
 """Absolute slack of the angle test in :func:`truth_contained`, beside 16 ulps of the magnitudes (see there)."""
 
 TWO_PI = 2.0 * math.pi
@@ -128,10 +128,9 @@ def truth_inside(truth, cuts, pairs=None):
     ``a + 2 k pi`` lies in it: any cut at least 2 pi wide (or unbounded) contains every
     angle; otherwise ``k`` is the smallest integer with ``a + 2 k pi >= lo - tol``
     (computed with ``ceil``) and the test is ``a + 2 k pi <= hi + tol``. The tolerance
-    ``tol = ANGLE_TOLERANCE + 2**-48 * max(|a|, |lo|, |hi|)`` covers the floating-point
-    rounding of the shift and of ``pi`` (which grow with the turns, as :func:`fuzzloc.angles.in_arc`
-    allows; a slack per turn grew faster: 1 rad for a cut written 1e12 turns out); it is
-    applied only to angles. An empty cut (``nan`` bounds) contains nothing.
+    :func:`~fuzzloc.angles.angle_slack` of ``a``, ``lo``, ``hi`` (as :func:`fuzzloc.angles.in_arc`
+    allows) covers the floating-point rounding of the shift and of ``pi``; it is applied only to
+    angles. An empty cut (``nan`` bounds) contains nothing.
     """
     exact = _exact_of(truth, pairs)
     out = {}
@@ -152,8 +151,7 @@ def truth_inside(truth, cuts, pairs=None):
             whole = (hi - lo) >= TWO_PI  # also unbounded cuts; False for empty ones
             finite = np.isfinite(lo) & np.isfinite(hi)
             base = np.where(finite, lo, 0.0) - e
-            size = np.maximum(np.abs(e), np.where(finite, np.maximum(np.abs(lo), np.abs(hi)), 0.0))
-            tol = ANGLE_TOLERANCE + 2.0**-48 * size
+            tol = angle_slack(e, lo, hi)
             k = np.ceil((base - tol) / TWO_PI)
             shifted = e + k * TWO_PI
             out[name] = whole | (finite & (shifted >= lo - tol) & (shifted <= hi + tol))

@@ -39,8 +39,8 @@ from .. import fuzzy
 from ..entries import FuzzyEntries
 from ..intervals import IntervalArray
 from ..names import MAX_ROBOTS, POSE_KEYS
-from ..scenario import (ScenarioError, _check_truth_span, _Collector, _entries_json, _kind, _show, dumps, read_json,
-                        write_text)
+from ..fileio import dumps, write_text
+from ..scenario import ScenarioError, _check_truth_span, _Collector, _entries_json, _kind, _show, read_json
 from .motion_spans import Spans, check_spans, empty_spans, parse_spans, spans_json
 
 __all__ = [

@@ -86,13 +86,11 @@ def _table(directory, stem, kind) -> np.ndarray:
         a = np.empty((0, cols))
     if a.shape[1] != cols:
         raise ScenarioError(path, None, f"expected {cols} columns, got {a.shape[1]}")
-    bad = ~np.isfinite(a).all(axis=1)
-    if bad.any():
-        raise ScenarioError(path, f"data row {int(np.argmax(bad)) + 1}", "is not finite")
-    _refuse_rows(path, (np.abs(a) > _LARGEST).any(axis=1), f"holds a number beyond {_LARGEST:g}, as no entry of a "
-                                                             "recording does (the error model would overflow)")
+    _refuse_rows(path, ~np.isfinite(a).all(axis=1), "is not finite")
+    _refuse_rows(path, (np.abs(a) > _LARGEST).any(axis=1), f"holds a number beyond {_LARGEST:g} (no table of a "
+                                                             "recording holds one)")
     if kind == "Measurement":  # a range below 0 would be clipped to a certain 0: the robots at one place
-        _refuse_rows(path, a[:, 2] < 0, "a range below 0")
+        _refuse_rows(path, a[:, 2] < 0, "has a range below 0: {}", a[:, 2])
     if kind in ("Groundtruth", "Measurement", "Odometry") and np.any(np.diff(a[:, 0]) < 0):
         row = int(np.argmax(np.diff(a[:, 0]) < 0)) + 2
         raise ScenarioError(path, f"data row {row}", "time goes backwards")
@@ -103,10 +101,12 @@ def _table(directory, stem, kind) -> np.ndarray:
 _LARGEST = 1e15
 
 
-def _refuse_rows(path, bad, reason):
-    """A ``ScenarioError`` naming the first row of ``bad`` and ``reason``, if any row is bad."""
+def _refuse_rows(path, bad, reason, values=None):
+    """A ``ScenarioError`` naming the first row of ``bad`` and ``reason``, if any row is bad
+    (``reason`` formatted with that row's entry of ``values``, if given)."""
     if bad.any():
-        raise ScenarioError(path, f"data row {int(np.argmax(bad)) + 1}", reason)
+        row = int(np.argmax(bad))
+        raise ScenarioError(path, f"data row {row + 1}", reason if values is None else reason.format(f"{values[row]:g}"))
 
 
 def _integers(column):
