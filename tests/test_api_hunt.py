@@ -130,3 +130,26 @@ def test_the_truth_check_of_a_cut_written_many_turns_out_misses_a_wrong_angle(tu
     assert not in_arc(0.0, lo[0, 0, 1], hi[0, 0, 1])
     near = np.array([[[0.0, -1e-3 + shift], [np.pi - 0.1, 0.0]]])  # holding 0 by a margin far above the rounding
     assert truth_contained(truth, {"azimuth": IntervalArray(near, hi)}).tolist() == [True]
+
+
+@pytest.mark.parametrize("peak", [0.0, 0.05, -0.05, 1.2])
+def test_a_missing_azimuth_is_narrowed_by_its_reverse_across_the_turns_end(peak):
+    """Robot 1 sees robot 0 towards ``peak`` (near north): ``α_01`` lies near ``peak + π``, an arc
+    across ±π. The missing entry started as ``[-π, π]``, which splits that arc: the antipodal
+    relation (a hull in the entry's branch) left it the whole turn, on both engines."""
+    from fuzzloc.angles import in_arc
+    from fuzzloc.scenario import Scenario
+
+    A = np.full((2, 2), None, dtype=object)
+    A[1, 0] = fuzzloc.tfn(peak - 0.2, peak, peak + 0.2)
+    cuts = []
+    for engine in ("compiled", "reference"):
+        r = fuzzloc.contract(Scenario(2, azimuth=A), constraints=("az",), levels=[0.0, 0.5], engine=engine)
+        c = r.matrices["azimuth"].cuts
+        lo, hi = c.lo[:, 0, 1], c.hi[:, 0, 1]
+        assert np.allclose(hi - lo, [0.4, 0.2], atol=1e-9)
+        for true in (peak + np.pi, peak + np.pi - 0.19, peak + np.pi + 0.19):  # every α_01 the cut at 0 allows
+            assert in_arc(true, lo[0], hi[0])
+        assert abs(0.5 * (lo + hi)).max() <= np.pi + 1e-9  # the reported branch: within π of 0
+        cuts.append((lo.tolist(), hi.tolist()))
+    assert np.allclose(cuts[0], cuts[1], rtol=1e-13, atol=0)  # the engines round apart by ulps

@@ -10,13 +10,13 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
-from .angles import beyond_two_turns
-from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values
+from .angles import beyond_two_turns, wrap_once
+from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values, refuse_string
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
 from .errors import ScenarioError, warn_degrees
 from .fuzzy import FuzzyArray
-from .intervals import PI_LO, IntervalArray
+from .intervals import PI_HI, PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
 from .measurements import MISSING, dense_result, diagonal_cuts, pair_cuts
 from .names import ANGLE_KEYS, MEASUREMENT_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
@@ -96,20 +96,13 @@ def default_constraints(scenario: Scenario) -> tuple:
     return tuple(chosen)
 
 
-def _as_names(text: str) -> tuple:
-    """The names a string of them means, as the sequence the API takes ("az, dist" -> ('az', 'dist'))."""
-    return tuple(p.strip() for p in text.split(",") if p.strip()) or (text,)
-
-
 def _checked_request(scenario, constraints, levels, poses, reference, pose_matrices, engine):
     """Every argument of :func:`contract` checked once, here: ``(constraints, levels, reference,
     pose_matrices)`` as the rest of the solver takes them (levels sorted, read-only)."""
     if not all(hasattr(scenario, a) for a in ("n", "kinds", "entries", "source")):  # a path, a dict, ...
         raise TypeError(f"expected a fuzzloc.Scenario, got {type(scenario).__name__} "
                         "(read a file with fuzzloc.load_scenario, or build one with fuzzloc.simulate)")
-    if isinstance(constraints, str):  # tuple('az') would be ('a', 'z')
-        raise ValueError(f"constraints must be a sequence of names, e.g. {_as_names(constraints)!r}, got the string "
-                         f"{constraints!r}")
+    refuse_string(constraints, "constraints")
     if constraints is not None and not isinstance(constraints, (list, tuple)):
         raise ValueError(f"constraints must be a sequence of names, e.g. ('az', 'dist'), got {constraints!r}")
     constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
@@ -132,9 +125,7 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     lv = np.array(values, dtype=float)
     lv.setflags(write=False)
     if poses and pose_matrices is not None:
-        if isinstance(pose_matrices, str):
-            raise ValueError(f"pose_matrices must be a sequence of names, e.g. {_as_names(pose_matrices)!r}, got the "
-                             f"string {pose_matrices!r}")
+        refuse_string(pose_matrices, "pose_matrices")
         pose_matrices = tuple(pose_matrices)
         for m in pose_matrices:
             if m not in POSE_MATRICES:
@@ -275,6 +266,8 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     # The matrices in pair form (L, E) over the stored pairs, straight from the measured entries.
     box, measured, (lo, hi, mask) = pair_cuts(scenario, levels, needed, pairs)  # the levels are checked already
     _check_arcs(scenario, needed, lo, hi, mask, pairs, levels)
+    if "az" in constraints:
+        _center_missing_azimuths(needed, lo, hi, mask, pairs)
     plan = _Plan(scenario, constraints, levels, pairs, box, dict(box), reference, None, (), engine, threads, outliers, variants,
                  (lo, hi))
     if poses:
@@ -283,6 +276,25 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
         discards = relax.variants({k: measured[k] for k in discardable}, outliers, max_variants)
         plan.box = relax.expand(plan.box, discards, {k: MISSING[k] for k in discardable})
     return plan
+
+
+def _center_missing_azimuths(names, lo, hi, mask, pairs):
+    """A missing azimuth whose reverse is measured starts as the whole turn centred on the reverse's
+    direction plus π (at the top level), not on 0, in the buffers ``lo``, ``hi`` of :func:`pair_cuts`.
+    The turn ``[-π, π]`` holds every angle too, but it splits an arc that crosses ±π, and the
+    antipodal relation (the hull in the entry's own branch) then cannot narrow it: an ``α_ji``
+    measured near north left ``α_ij`` the whole turn. Every angle still: nothing is lost."""
+    k = names.index("azimuth") if "azimuth" in names else -1
+    if k < 0 or not len(pairs):
+        return
+    target = ~mask[k] & mask[k][pairs.rev]
+    rev = pairs.rev[target]
+    with np.errstate(invalid="ignore", over="ignore"):
+        centre = wrap_once(0.5 * lo[k, -1, rev] + 0.5 * hi[k, -1, rev] + np.pi)
+    centre = np.where(np.isfinite(centre), centre, 0.0)
+    # one step outward on each side: the width is at least 2 PI_HI >= 2π
+    lo[k][:, target] = np.nextafter(centre - PI_HI, -np.inf)
+    hi[k][:, target] = np.nextafter(centre + PI_HI, np.inf)
 
 
 def _add_poses(plan, pose_matrices):
