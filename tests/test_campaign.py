@@ -457,3 +457,50 @@ def test_a_file_named_as_the_rows_folder_is_refused_before_any_task(tmp_path):
     (tmp_path / "out" / "results.parquet").write_text("")
     with pytest.raises(CampaignError, match="results.parquet: is a file, not the folder of a campaign's rows"):
         fuzzloc.run_campaign(spec(), tmp_path / "out", quiet=True)
+
+
+def test_a_resume_with_fewer_tasks_reports_the_spec_s_tasks_and_the_methods_order_is_no_setting(tmp_path):
+    """The report counted every row in the directory ("48 of 24 tasks"); the same methods in
+    another order were refused as another setting."""
+    import fuzzloc
+
+    text = 'name = "s"\ngroups = 2\nlevels = [0.5]\nmethods = ["fuzzloc"]\n[grid]\nrobots = [3, 4]\n'
+    (tmp_path / "big.toml").write_text(text)
+    (tmp_path / "small.toml").write_text(text.replace("robots = [3, 4]", "robots = [3]"))
+    fuzzloc.run_campaign(tmp_path / "big.toml", tmp_path / "out", quiet=True, workers=1)
+    fuzzloc.run_campaign(tmp_path / "small.toml", tmp_path / "out", resume=True, quiet=True, workers=1)
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    assert "2 of 2 tasks in the directory" in summary, summary
+    from fuzzloc.campaign.run import _setting
+
+    assert _setting("methods", ["gtsam", "fuzzloc"]) == _setting("methods", ["fuzzloc", "gtsam"])
+    assert _setting("levels", [0.2, 0.5]) != _setting("levels", [0.5, 0.2])
+
+
+def test_an_outlier_budget_error_row_names_no_option_a_campaign_lacks():
+    from fuzzloc.campaign.task import _message
+    from fuzzloc.outliers import OutlierBudgetError
+
+    text = _message(OutlierBudgetError("tolerating 2 wrong measurement(s) among 112 takes 6,216 variants, above the "
+                                       "limit of 5,000 (lower outliers / --outliers, or raise max_variants / --max-variants)"))
+    assert "--outliers" not in text and "--max-variants" not in text and "6,216 variants" in text
+
+
+def test_a_campaign_stopped_by_sigterm_writes_its_report_and_says_to_resume(tmp_path):
+    """The report stayed at its last live version ("about 10 s left", reloading every 15 s), or
+    was never written before the first 30 s; SIGTERM killed the process without a word."""
+    import signal
+    import time
+
+    (tmp_path / "c.toml").write_text('name = "c"\ngroups = 40\nlevels = [0.5]\n[grid]\nrobots = [3]\n[debug]\nsleep = 0.4\n')
+    p = subprocess.Popen([sys.executable, "-m", "fuzzloc.cli", "campaign", str(tmp_path / "c.toml"), "--out",
+                          str(tmp_path / "out"), "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    rows = tmp_path / "out" / "results.parquet"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (rows.is_dir() and any(rows.iterdir())):
+        time.sleep(0.2)
+    p.send_signal(signal.SIGTERM)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 1 and "did not finish; run again with --resume" in err, err
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    assert "left" not in summary and "tasks in the directory" in summary

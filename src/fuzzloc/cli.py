@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import signal
 import sys
 import time
 from contextlib import contextmanager
@@ -528,6 +529,10 @@ def _warn_unmeasured(sc):
                    "(localize leaves them unbounded)", err=True)
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 @main.command("campaign")
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="the campaign directory")
@@ -546,12 +551,15 @@ def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
 
     if scheduler is not None and not scheduler.strip():  # else read as none given: a local cluster
         _fail("--scheduler: an empty address (give e.g. tcp://HOST:PORT, or leave the option out for a local cluster)")
+    stop = signal.signal(signal.SIGTERM, _interrupt)  # as Ctrl-C: the rows so far kept, the report written
     try:
         s = run_campaign(load_spec(spec), out_dir, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet)
     except (SpecError, CampaignError) as exc:
         _fail(str(exc))
     except ImportError as exc:
         _fail(f"campaigns need dask[distributed] and pyarrow ({exc}): pip install 'fuzzloc[campaign]'")
+    finally:
+        signal.signal(signal.SIGTERM, stop)
     click.echo(f"{out_dir}: {s['tasks']} tasks ({s['already']} already there, {s['computed']} computed, "
                f"{s['failed']} failed, {s['unfinished']} unfinished) in {s['seconds']:.1f} s; "
                f"report {out_dir}/summary.md, {out_dir}/index.html")

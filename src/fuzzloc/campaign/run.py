@@ -80,6 +80,11 @@ class Progress:
             print(("\n" if self.tty else "") + text, file=self.stream, flush=True)
 
 
+def _setting(key, value):
+    """A setting as a resume compares it: the methods as a set (their order changes no row)."""
+    return sorted(value) if key == "methods" and isinstance(value, list) else value
+
+
 def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
     """Refuse a directory holding another campaign's rows; record this campaign's settings."""
     meta = out / "campaign.json"
@@ -96,7 +101,7 @@ def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
         except (OSError, ValueError, KeyError, TypeError):
             raise CampaignError(f"{meta}: not a campaign record (expected {FORMAT})") from None
         for k, v in spec.settings().items():
-            if old.get(k) != v:
+            if _setting(k, old.get(k)) != _setting(k, v):
                 raise CampaignError(f"{spec.source}: {k}: {v!r} differs from {old.get(k)!r}, the setting of the campaign "
                                     f"in {out} (--resume needs the same {k})")
     try:
@@ -194,16 +199,18 @@ def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, 
     progress.say(f"{spec.name}: {len(tasks)} tasks, {len(done)} already in {out}, {len(todo)} to compute{again}")
     summary = {"tasks": len(tasks), "already": len(done), "retried": len(retried), "computed": 0, "failed": 0,
                "unfinished": len(todo), "seconds": 0.0, "computed_tasks": []}
-    if todo:
-        _run(spec, out, store, todo, (client, workers, scheduler), progress, summary, flush_seconds,
-             report_seconds if report else None)
-    summary["seconds"] = time.perf_counter() - progress.t0
-    if report:
-        from .report import write_report
+    try:
+        if todo:
+            _run(spec, out, store, todo, (client, workers, scheduler), progress, summary, flush_seconds,
+                 report_seconds if report else None, ids)
+    finally:  # also when interrupted: the report says what the directory holds, not "about 10 s left"
+        summary["seconds"] = time.perf_counter() - progress.t0
+        if report:
+            from .report import write_report
 
-        write_report(out, spec, store.read())
-    if summary["unfinished"]:
-        progress.say(f"{spec.name}: {summary['unfinished']} tasks did not finish; run again with --resume")
+            write_report(out, spec, store.read_tasks(ids))
+        if summary["unfinished"]:
+            progress.say(f"{spec.name}: {summary['unfinished']} tasks did not finish; run again with --resume")
     return summary
 
 
@@ -214,8 +221,8 @@ class _Batches:
 
     MAX_ROWS = 20_000
 
-    def __init__(self, store, out, spec, progress, flush_seconds, report_seconds):
-        self.store, self.out, self.spec, self.progress = store, out, spec, progress
+    def __init__(self, store, out, spec, progress, flush_seconds, report_seconds, ids):
+        self.store, self.out, self.spec, self.progress, self.ids = store, out, spec, progress, ids
         self.flush_seconds, self.report_seconds = flush_seconds, report_seconds
         self.values, self.flushed = [], time.perf_counter()
         self.reported = self.flushed
@@ -230,7 +237,8 @@ class _Batches:
 
             self.close()
             self.reported = now
-            write_report(self.out, self.spec, self.store.read(), progress=self.progress.line(), figures=False)
+            write_report(self.out, self.spec, self.store.read_tasks(self.ids), progress=self.progress.line(),
+                         figures=False)
 
     def close(self):
         self.store.write_values(self.values)
@@ -286,14 +294,14 @@ def _finished(client, futures, params):
             time.sleep(POLL_SECONDS if len(futures) <= last else max(POLL_SECONDS, wait))
 
 
-def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds):
+def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds, ids):
     given, workers, scheduler = where
     client, cluster = (given, None) if given is not None else _connect(workers, scheduler, progress.quiet)
     if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
         progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
     token = uuid.uuid4().hex[:8]  # keys unique to this run: a shared scheduler never hands back another run's result
     params = {f"campaign-{t['task']}-{token}": t for t in todo}
-    batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds), set()
+    batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds, ids), set()
     try:
         # No other reference to the futures is kept: each is released once its rows are fetched.
         futures = dict(zip(params, client.map(task_rows, todo, key=list(params), pure=False)))

@@ -60,6 +60,11 @@ class Store:
         except (pa.ArrowException, OSError) as exc:
             raise StoreError(f"{self.path}: cannot be read as a campaign's rows ({' '.join(str(exc).split())})") from None
 
+    def read_tasks(self, tasks) -> pa.Table:
+        """The rows of ``tasks`` alone (a resumed spec may name fewer tasks than the directory holds)."""
+        table = self.read()
+        return table.filter(pc.is_in(table.column("task"), value_set=pa.array(sorted(tasks), pa.string())))
+
     def done_tasks(self) -> set[str]:
         """The tasks whose rows are in the dataset."""
         return set(self.read(["task"]).column("task").to_pylist())

@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from ..names import STATUS_OK
+from ..outliers import OutlierBudgetError
 from ..simulate import simulate
 from ..solve import localize
 from . import factor_graph, noise, slots
@@ -43,6 +44,8 @@ def _base(p: dict) -> dict:
 
 def _message(exc: BaseException) -> str:
     text = " ".join(f"{type(exc).__name__}: {exc}".split())
+    if isinstance(exc, OutlierBudgetError):  # its cure names options of localize, not of a campaign
+        text = text.split(" (lower outliers")[0] + " (the default max_variants of localize: a smaller K, fewer robots or more drop)"
     return text if len(text) <= _MAX_ERROR else text[:_MAX_ERROR - 3] + "..."
 
 
@@ -96,7 +99,8 @@ def _gtsam_rows(sc, p, res):
     ok = [k for k, s in enumerate(res.status) if s == STATUS_OK]
     at = ok[0] if ok else 0
     cols = [res.poses[c].cuts[at] for c in ("x", "y", "heading") if c in res.poses]
-    init = np.stack([np.where(np.isfinite(c.hi - c.lo), 0.5 * (c.lo + c.hi), 0.0) for c in cols], axis=1)
+    with np.errstate(invalid="ignore"):  # -inf + inf of an unbounded box, replaced by 0
+        init = np.stack([np.where(np.isfinite(c.hi - c.lo), 0.5 * (c.lo + c.hi), 0.0) for c in cols], axis=1)
     graph, values = (factor_graph.azimuth_graph if kind == "azimuth" else factor_graph.bearing_graph)(sc, init, res.reference)
     t0 = time.perf_counter()
     result, marginals, iterations = factor_graph.solve(graph, values)
