@@ -153,3 +153,9 @@ def test_a_missing_azimuth_is_narrowed_by_its_reverse_across_the_turns_end(peak)
         assert abs(0.5 * (lo + hi)).max() <= np.pi + 1e-9  # the reported branch: within π of 0
         cuts.append((lo.tolist(), hi.tolist()))
     assert np.allclose(cuts[0], cuts[1], rtol=1e-13, atol=0)  # the engines round apart by ulps
+
+
+def test_empty_pose_matrices_are_named_not_the_constraints():
+    sc = fuzzloc.simulate(4, seed=1, measure=("bearing", "distance"))
+    with pytest.raises(ValueError, match="pose_matrices: none given"):
+        fuzzloc.localize(sc, constraints=("br", "dist"), levels=(0.2, 0.5), pose_matrices=())

@@ -127,6 +127,9 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     if poses and pose_matrices is not None:
         refuse_string(pose_matrices, "pose_matrices")
         pose_matrices = tuple(pose_matrices)
+        if not pose_matrices:  # else "nothing to localize" blamed the constraints
+            raise ValueError(f"pose_matrices: none given (name some of {', '.join(POSE_MATRICES)}, or leave it out: "
+                             "those of the constraints)")
         for m in pose_matrices:
             if m not in POSE_MATRICES:
                 raise ValueError(f"pose_matrices: {m!r} is not one of {', '.join(POSE_MATRICES)}")
