@@ -370,3 +370,15 @@ def test_truth_contained_angle_outside_every_branch(a, k, gap, w):
     exact = {"azimuth": np.array([[0.0, a], [0.0, 0.0]])}
     assume(gap + w < TWO_PI - 1e-9)
     assert truth_contained(exact, {"azimuth": cut}).tolist() == [False]
+
+
+def test_a_tfn_group_can_be_simulated_for_level_0():
+    """min_level had to be above 0, so a tfn group's cuts at r = 0 (its supports) were not clipped
+    to pi: localize refused the group at its natural lowest level."""
+    import fuzzloc
+
+    sc = simulate(6, seed=0, measure=("bearing", "distance"), family="tfn", angle_spread=0.5, min_level=0.0)
+    res = fuzzloc.localize(sc, levels=(0.0, 0.5))
+    assert res.status == ["ok", "ok"] and all(res.truth_kept())
+    with pytest.raises(ValueError, match=r"min_level must be in \(0, 1\)"):
+        simulate(4, family="gfn", min_level=0.0)

@@ -349,8 +349,8 @@ def _check_fuzzy(family, truth_level, min_level, angle_spread, distance_spread, 
         raise ValueError(f"family must be 'gfn' or 'tfn', got {family!r}")
     if not (0.0 <= truth_level <= 1.0) or (family == "gfn" and truth_level == 0.0):
         raise ValueError(f"truth_level must be in {'[0, 1]' if family == 'tfn' else '(0, 1]'}, got {truth_level!r}")
-    if not (0.0 < min_level < 1.0):
-        raise ValueError(f"min_level must be in (0, 1), got {min_level!r}")
+    if not ((0.0 <= min_level if family == "tfn" else 0.0 < min_level) and min_level < 1.0):  # a gfn's 0-cut: the line
+        raise ValueError(f"min_level must be in {'[0' if family == 'tfn' else '(0'}, 1), got {min_level!r}")
     if not (angle_spread > 0 and math.isfinite(angle_spread)):
         raise ValueError(f"angle_spread must be a positive finite number, got {angle_spread!r}")
     if not (distance_spread >= 0 and distance_floor >= 0 and distance_spread + distance_floor > 0):
@@ -437,7 +437,8 @@ def simulate(
     noise : bool
         If false, peaks are the exact values (membership 1; the doubles, see above).
     min_level : float
-        Lowest level the cuts will be used at, for the angle-width clipping, in ``(0, 1)``.
+        Lowest level the cuts will be used at, for the angle-width clipping, in ``(0, 1)``
+        (``[0, 1)`` for ``tfn``, whose cut at 0 is its support).
     min_separation, heading_separation : float, optional
         Passed to :func:`random_poses`.
 
