@@ -172,7 +172,8 @@ def storage_pairs(scenario, matrices) -> Pairs:
     (at least 30 robots, under half the pairs measured), the measured pairs (both ways).
 
     An entry measured in neither direction is then left as it is (no triple holds it),
-    which removes no solution.
+    which removes no solution; the triangles through it are not contracted, so the answer may be
+    looser than a dense solve's (``docs/conventions.md``).
     """
     n = scenario.n
     if "matrix" in matrices:  # the generic matrix of ``sym`` is stored whole
