@@ -442,7 +442,8 @@ def test_flags_may_repeat_and_help_is_help(tmp_path):
 
 
 def test_plot_entry_indices_are_plain_integers(tmp_path):
-    path = _file(tmp_path, GROUP)
+    path = tmp_path / "g.json"
+    fuzzloc.save_scenario(fuzzloc.simulate(12, seed=1, measure=("azimuth", "distance")), path)  # 1_0 read as 10: a robot
     assert _invoke("contract", path, "--levels", "0.5", "--out", tmp_path / "r.json", "-q").exit_code == 0
     _one_line_exit_2(_invoke("plot", tmp_path / "r.json", "--entry", "azimuth:0:1_0", "--out", tmp_path / "e.png"),
                      "--entry: expected MATRIX:I:J")

@@ -1040,10 +1040,11 @@ def test_bounds_that_are_no_doubles_are_widened_outward():
 def test_integers_beyond_2_53_mixed_with_floats_in_a_list_are_widened():
     """numpy reads ``[2**53 + 1, 0.5]`` as floats (2^53 + 1 rounded to 2^53) before the bounds are
     seen: the interval was the point 2^53 and missed the exact value (the hunt of session 16)."""
+    import collections
     from fractions import Fraction
 
     n = 2**53 + 1
-    for given in ([n, 0.5], (0.5, n), [[n], [0.25]], [np.int64(2**60 + 1), 0.5]):
+    for given in ([n, 0.5], (0.5, n), [[n], [0.25]], [np.int64(2**60 + 1), 0.5], collections.deque([n, 0.5])):
         a = I.interval(given)
         exact = [Fraction(int(x)) if isinstance(x, (int, np.integer)) else Fraction(x) for x in np.ravel(np.asarray(given, dtype=object))]
         assert all(Fraction(lo) <= x <= Fraction(hi) for lo, hi, x in zip(a.lo.ravel(), a.hi.ravel(), exact)), given
