@@ -159,3 +159,47 @@ def test_empty_pose_matrices_are_named_not_the_constraints():
     sc = fuzzloc.simulate(4, seed=1, measure=("bearing", "distance"))
     with pytest.raises(ValueError, match="pose_matrices: none given"):
         fuzzloc.localize(sc, constraints=("br", "dist"), levels=(0.2, 0.5), pose_matrices=())
+
+
+def _facing(h1):
+    """Three robots with exact bearings and distances (tfn, half-width 0.05 and 0.1), robot 1's heading ``h1``."""
+    import math
+
+    x, y, h = [0.0, 10.0, 0.0], [0.0, 0.0, 10.0], [0.0, h1, 0.5]
+    B = np.full((3, 3), None, dtype=object)
+    D = np.full((3, 3), None, dtype=object)
+    for i in range(3):
+        for j in range(3):
+            if i != j:
+                b = (math.atan2(y[j] - y[i], x[j] - x[i]) - h[i] + math.pi) % (2 * math.pi) - math.pi
+                d = math.hypot(x[j] - x[i], y[j] - y[i])
+                B[i, j], D[i, j] = fuzzloc.tfn(b - 0.05, b, b + 0.05), fuzzloc.tfn(d - 0.1, d, d + 0.1)
+    return fuzzloc.Scenario(3, bearing=B, distance=D, truth=Truth(np.array(x), np.array(y), np.array(h)))
+
+
+@pytest.mark.parametrize("engine", ["compiled", "reference"])
+@pytest.mark.parametrize("h1", [np.pi - 0.02, -np.pi + 0.02, np.pi, 1.0])
+def test_a_heading_near_pi_is_narrowed_as_one_elsewhere(engine, h1):
+    """Robot 1's heading arc crosses ±π: the start turn [-π, π] split it, and its hull was the
+    whole turn (the same group with the heading at 1.0 gave an arc 0.2 wide)."""
+    from fuzzloc.angles import in_arc
+
+    r = fuzzloc.localize(_facing(h1), constraints=("br", "dist", "brdist"), levels=(0.0, 0.5), reference=0, engine=engine)
+    H = r.poses["heading"].cuts
+    assert r.status == ["ok", "ok"] and all(r.truth_kept())
+    assert (H.hi[:, 1] - H.lo[:, 1]).max() < 0.25
+    assert in_arc(h1, H.lo[:, 1], H.hi[:, 1]).all()
+    assert np.all(H.lo[1] >= H.lo[0]) and np.all(H.hi[1] <= H.hi[0])  # the levels nested in one branch
+
+
+def test_the_pose_relations_alone_are_a_request():
+    """``localize(sc, (), pose_matrices=...)`` (the pose relations alone, as ``bench.pose_widths``
+    asks for them) was refused as "no constraint given" since the arguments' third audit."""
+    sc = fuzzloc.simulate(5, seed=2, measure=("bearing", "distance"))
+    for engine in ("compiled", "reference"):
+        r = fuzzloc.localize(sc, (), levels=(0.2, 0.5), pose_matrices=("bearing", "distance"), engine=engine)
+        assert r.status == ["ok", "ok"] and all(r.truth_kept()) and r.constraints == ()
+    with pytest.raises(ValueError, match="no constraint given"):
+        fuzzloc.localize(sc, (), levels=(0.2,))
+    with pytest.raises(ValueError, match="no constraint given"):
+        fuzzloc.contract(sc, (), levels=(0.2,))

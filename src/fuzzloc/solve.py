@@ -13,9 +13,10 @@ from . import outliers as relax
 from .angles import beyond_two_turns, wrap_once
 from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values, refuse_string
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
-from .contractors import DEFAULT_RTOL, Composition, Contractor, empty_levels, empty_out_levels, fixpoint
+from .contractors import DEFAULT_RTOL, Composition, Contractor, FixpointInfo, empty_levels, empty_out_levels, fixpoint
 from .errors import ScenarioError, warn_degrees
 from .fuzzy import FuzzyArray
+from .headings import recentred_headings
 from .intervals import PI_HI, PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
 from .measurements import MISSING, dense_result, diagonal_cuts, pair_cuts
@@ -106,7 +107,7 @@ def _checked_request(scenario, constraints, levels, poses, reference, pose_matri
     if constraints is not None and not isinstance(constraints, (list, tuple)):
         raise ValueError(f"constraints must be a sequence of names, e.g. ('az', 'dist'), got {constraints!r}")
     constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
-    if not constraints:
+    if not constraints and not (poses and pose_matrices):  # the pose relations alone are a request
         raise ValueError(f"no constraint given (known: {', '.join(CONSTRAINTS)})")
     _check_names(constraints)
     twice = next((c for k, c in enumerate(constraints) if c in constraints[:k]), None)
@@ -439,7 +440,8 @@ def contract(
     scenario : Scenario
     constraints : iterable of str
         Names from :data:`CONSTRAINTS` (``sym``, ``az``, ``dist``, ``azdist``, ``br``, ``brdist``, ...);
-        by default those of the matrices the scenario has (:func:`default_constraints`).
+        by default those of the matrices the scenario has (:func:`default_constraints`). Empty
+        with the poses and ``pose_matrices``: the pose relations alone.
     levels : iterable of float
         The r-levels, all contracted at once (in one array operation per contractor):
         distinct, in [0, 1], in any order. They are sorted: the result's ``levels``
@@ -497,7 +499,22 @@ def contract(
     plan = _prepare(scenario, constraints, levels, poses, reference, pose_matrices, max_robots, max_memory_mb,
                     outliers, max_variants, engine, threads)
     box, info = _solve(plan, rtol, max_sweeps, progress)
+    again = recentred_headings(box, plan.pairs, plan.reference, plan.frame) if plan.pose_matrices and not plan.variants \
+        else None
+    if again is not None:  # headings near π, split by their start turn's ends: once more from the result
+        plan.box = again
+        box, more = _solve(plan, rtol, max_sweeps, progress)
+        info = _both(info, more)
     return _assemble(plan, box, info)
+
+
+def _both(first, second):
+    """The information of two fixed points run one after the other."""
+    info = FixpointInfo(sweeps=first.sweeps + second.sweeps, converged=second.converged,
+                        seconds=first.seconds + second.seconds)
+    if hasattr(first, "contractions"):
+        info.contractions = first.contractions + second.contractions
+    return info
 
 
 def localize(scenario: Scenario, constraints: Iterable[str] | None = None, levels=DEFAULT_LEVELS, reference=None, **kw) -> Result:
