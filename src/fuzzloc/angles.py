@@ -16,12 +16,19 @@ from . import intervals as I
 from .intervals import PI_HI, TWO_PI_LO, IntervalArray, as_interval
 from .reverse import hull_in_periodic
 
-__all__ = ["TURN", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch", "in_arc",
-           "beyond_two_turns"]
+__all__ = ["TURN", "turn_around", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch",
+           "in_arc", "angle_slack", "beyond_two_turns"]
 
 #: the whole turn ``[-π, π]``, outward: every angle has a representative in it (a missing
 #: angle is that turn; unlike ``[-inf, inf]``, the periodic backward projections can narrow it)
 TURN = IntervalArray(-PI_HI, PI_HI)
+
+
+def turn_around(centre):
+    """The whole turns ``[c - π, c + π]`` centred on the float angles ``centre``, one step outward
+    on each side (``lo``, ``hi`` arrays): every angle has a representative in each, as in :data:`TURN`
+    (the width is at least ``2 PI_HI >= 2π``), but an arc around ``c`` lies in it whole."""
+    return np.nextafter(centre - PI_HI, -np.inf), np.nextafter(centre + PI_HI, np.inf)
 
 
 def wrap(theta):

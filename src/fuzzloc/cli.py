@@ -524,8 +524,8 @@ def _warn_unmeasured(sc):
     alone = np.flatnonzero(~seen)
     if len(alone):
         listed = ", ".join(map(str, alone[:5])) + (f" and {len(alone) - 5} more" if len(alone) > 5 else "")
-        click.echo(f"fuzzloc: warning: robot{'s' if len(alone) > 1 else ''} {listed} {'are' if len(alone) > 1 else 'is'} "
-                   "in no measured pair "
+        many = len(alone) > 1
+        click.echo(f"fuzzloc: warning: robot{'s' if many else ''} {listed} {'are' if many else 'is'} in no measured pair "
                    "(localize leaves them unbounded)", err=True)
 
 

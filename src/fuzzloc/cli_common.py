@@ -13,8 +13,8 @@ import click
 from .errors import one_line
 from .fileio import dumps, write_text
 
-__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "not_the_input", "check_options", "number_text", "figure_path", "FiniteFloat",
-           "progress_shown", "compile_notice", "one_line_warnings"]
+__all__ = ["EXIT_OK", "EXIT_EMPTY", "EXIT_BAD_INPUT", "fail", "parse_levels", "write_json", "not_the_input", "check_options",
+           "number_text", "figure_path", "FiniteFloat", "progress_shown", "compile_notice", "one_line_warnings"]
 
 EXIT_OK, EXIT_EMPTY, EXIT_BAD_INPUT = 0, 1, 2
 

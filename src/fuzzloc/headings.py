@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .angles import wrap_once
-from .intervals import PI_HI, TWO_PI_LO, IntervalArray
+from .angles import turn_around, wrap_once
+from .intervals import TWO_PI_LO, IntervalArray
 
 __all__ = ["recentred_headings"]
 
@@ -47,10 +47,9 @@ def recentred_headings(box: dict, pairs, reference: int | None, frame: str | Non
     move = whole & (np.abs(centre) >= 0.5 * np.pi)[None, :]
     if not move.any():
         return None
+    turn_lo, turn_hi = turn_around(centre)
     out = dict(box)
-    # one step outward on each side: the width is at least 2 PI_HI >= 2π
-    out["heading"] = IntervalArray.wrap(np.where(move, np.nextafter(centre - PI_HI, -np.inf), lo),
-                                        np.where(move, np.nextafter(centre + PI_HI, np.inf), hi), check=False)
+    out["heading"] = IntervalArray.wrap(np.where(move, turn_lo, lo), np.where(move, turn_hi, hi), check=False)
     return out
 
 

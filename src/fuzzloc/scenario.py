@@ -300,7 +300,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(source, None, f"the top level must be a JSON object, got {_kind(data)}")
     fmt = data.get("format")
     if fmt != FORMAT:
-        raise ScenarioError(source, "format", f"expected {FORMAT!r}, got {'nothing' if 'format' not in data else _show(fmt)}")
+        raise ScenarioError(source, "format", f"expected {FORMAT!r}, got {_given(data, 'format')}")
     unknown = sorted(set(data) - KNOWN_KEYS)
     if unknown:
         raise ScenarioError(source, unknown[0], f"unknown key (known: {', '.join(sorted(KNOWN_KEYS))})")
@@ -322,6 +322,11 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         sc.truth = _parse_truth(data["truth"], n, source)
     sc.meta = {k: data[k] for k in ("source", "description", "meta") if k in data}
     return sc
+
+
+def _given(data: dict, key: str) -> str:
+    """What a file wrote for ``key``, as it wrote it (:func:`_show`), or "nothing"."""
+    return _show(data[key]) if key in data else "nothing"
 
 
 def _show(v, limit=60) -> str:

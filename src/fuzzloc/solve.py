@@ -10,14 +10,14 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
-from .angles import beyond_two_turns, wrap_once
+from .angles import beyond_two_turns, turn_around, wrap_once
 from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values, refuse_string
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, FixpointInfo, empty_levels, empty_out_levels, fixpoint
 from .errors import ScenarioError, warn_degrees
 from .fuzzy import FuzzyArray
 from .headings import recentred_headings
-from .intervals import PI_HI, PI_LO, IntervalArray
+from .intervals import PI_LO, IntervalArray
 from .limits import ResourceLimitError, check_resources, estimated_memory_mb
 from .measurements import MISSING, dense_result, diagonal_cuts, pair_cuts
 from .names import ANGLE_KEYS, MEASUREMENT_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
@@ -296,10 +296,7 @@ def _center_missing_azimuths(names, lo, hi, mask, pairs):
     rev = pairs.rev[target]
     with np.errstate(invalid="ignore", over="ignore"):
         centre = wrap_once(0.5 * lo[k, -1, rev] + 0.5 * hi[k, -1, rev] + np.pi)
-    centre = np.where(np.isfinite(centre), centre, 0.0)
-    # one step outward on each side: the width is at least 2 PI_HI >= 2π
-    lo[k][:, target] = np.nextafter(centre - PI_HI, -np.inf)
-    hi[k][:, target] = np.nextafter(centre + PI_HI, np.inf)
+    lo[k][:, target], hi[k][:, target] = turn_around(np.where(np.isfinite(centre), centre, 0.0))
 
 
 def _add_poses(plan, pose_matrices):

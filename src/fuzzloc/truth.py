@@ -10,19 +10,15 @@ optionally ``heading`` (a :class:`~fuzzloc.scenario.Truth`).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .angles import ANGLE_SLACK, angle_slack, wrap_once
+from .angles import ANGLE_SLACK, in_arc, wrap_once
 from .names import MEASUREMENT_KEYS
 
 __all__ = ["ANGLE_TOLERANCE", "exact_measurements", "exact_at", "truth_inside", "truth_contained"]
 
 ANGLE_TOLERANCE = ANGLE_SLACK
 """Absolute slack of the angle test in :func:`truth_contained`, beside 16 ulps of the magnitudes (see there)."""
-
-TWO_PI = 2.0 * math.pi
 
 
 def exact_measurements(truth):
@@ -125,12 +121,11 @@ def truth_inside(truth, cuts, pairs=None):
     -----
     The diagonal's exact value is 0. A distance ``d`` is inside ``[lo, hi]`` iff
     ``lo <= d <= hi`` (no tolerance). An angle ``a`` is inside ``[lo, hi]`` iff some
-    ``a + 2 k pi`` lies in it: any cut at least 2 pi wide (or unbounded) contains every
-    angle; otherwise ``k`` is the smallest integer with ``a + 2 k pi >= lo - tol``
-    (computed with ``ceil``) and the test is ``a + 2 k pi <= hi + tol``. The tolerance
-    :func:`~fuzzloc.angles.angle_slack` of ``a``, ``lo``, ``hi`` (as :func:`fuzzloc.angles.in_arc`
-    allows) covers the floating-point rounding of the shift and of ``pi``; it is applied only to
-    angles. An empty cut (``nan`` bounds) contains nothing.
+    ``a + 2 k pi`` lies in it (:func:`fuzzloc.angles.in_arc`, the check of ``truth_kept`` too):
+    any cut at least 2 pi wide (or unbounded) contains every angle; the slack,
+    :func:`~fuzzloc.angles.angle_slack` of ``a``, ``lo``, ``hi``, covers the floating-point
+    rounding of the shift and of ``pi``, and is applied only to angles. An empty cut (``nan``
+    bounds) contains nothing.
     """
     exact = _exact_of(truth, pairs)
     out = {}
@@ -148,13 +143,7 @@ def truth_inside(truth, cuts, pairs=None):
             out[name] = (lo <= e) & (e <= hi)
             continue
         with np.errstate(invalid="ignore", over="ignore"):
-            whole = (hi - lo) >= TWO_PI  # also unbounded cuts; False for empty ones
-            finite = np.isfinite(lo) & np.isfinite(hi)
-            base = np.where(finite, lo, 0.0) - e
-            tol = angle_slack(e, lo, hi)
-            k = np.ceil((base - tol) / TWO_PI)
-            shifted = e + k * TWO_PI
-            out[name] = whole | (finite & (shifted >= lo - tol) & (shifted <= hi + tol))
+            out[name] = in_arc(e, lo, hi)
     return out
 
 

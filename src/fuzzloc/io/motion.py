@@ -40,7 +40,7 @@ from ..entries import FuzzyEntries
 from ..intervals import IntervalArray
 from ..names import MAX_ROBOTS, POSE_KEYS
 from ..fileio import dumps, write_text
-from ..scenario import ScenarioError, _check_truth_span, _Collector, _entries_json, _kind, _show, read_json
+from ..scenario import ScenarioError, _check_truth_span, _Collector, _entries_json, _given, _kind, _show, read_json
 from .motion_spans import Spans, check_spans, empty_spans, parse_spans, spans_json
 
 __all__ = [
@@ -412,7 +412,7 @@ def _parse(data, source) -> Motion:
         raise MotionError(source, None, f"the top level must be a JSON object, got {_kind(data)}")
     fmt = data.get("format")
     if fmt != MOTION_FORMAT:
-        raise MotionError(source, "format", f"expected {MOTION_FORMAT!r}, got {'nothing' if 'format' not in data else _show(fmt)}")
+        raise MotionError(source, "format", f"expected {MOTION_FORMAT!r}, got {_given(data, 'format')}")
     unknown = [k for k in data if k not in _TOP_KEYS]
     if unknown:
         raise MotionError(source, unknown[0], f"unknown key (known: {', '.join(_TOP_KEYS)})")

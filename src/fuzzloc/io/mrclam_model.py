@@ -158,12 +158,13 @@ DEFAULT_SPAN_LENGTHS = (10,)
 def calibrated_spans(lengths=DEFAULT_SPAN_LENGTHS) -> tuple:
     """The :class:`SpanSpread` of each of ``lengths`` (seconds, among those of :data:`CALIBRATED_SPANS`)."""
     known = {L: SpanSpread(L, Spread(*t), Spread(*w), Spread(*d)) for L, t, w, d in CALIBRATED_SPANS}
+    calibrated = f"calibrated: {', '.join(f'{L:g}' for L in known)} s"
     bad = [L for L in lengths if L not in known]
     if bad:
-        raise ValueError(f"no calibrated span of {bad[0]:g} s (calibrated: {', '.join(f'{L:g}' for L in known)} s)")
+        raise ValueError(f"no calibrated span of {bad[0]:g} s ({calibrated})")
     twice = [L for k, L in enumerate(lengths) if L in lengths[:k]]
     if twice:  # the same spans written twice would be one relation counted twice
-        raise ValueError(f"the span of {twice[0]:g} s is given twice (calibrated: {', '.join(f'{L:g}' for L in known)} s)")
+        raise ValueError(f"the span of {twice[0]:g} s is given twice ({calibrated})")
     return tuple(known[L] for L in lengths)
 
 
