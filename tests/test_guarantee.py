@@ -54,3 +54,28 @@ def test_truth_stays_inside_every_contracted_cut(block):
         shrunk += after < before
     # The test must be able to fail the other way too: the contractors do contract.
     assert shrunk > per_set // 2, f"{constraints}: only {shrunk}/{per_set} scenarios contracted at all"
+
+
+@pytest.mark.parametrize("engine", ["compiled", "reference"])
+def test_localize_with_headings_recentred_keeps_the_truth(engine, monkeypatch):
+    """The second fixed point of :mod:`fuzzloc.headings` (headings near π moved to a turn that
+    holds their arc): positions, headings (modulo 2π) and every matrix entry keep the truth at
+    every level, and the groups where it ran are counted, so that the test cannot pass unused."""
+    import fuzzloc.solve as solve
+
+    moved = []
+    real = solve.recentred_headings
+    monkeypatch.setattr(solve, "recentred_headings", lambda *a: moved.append(real(*a)) or moved[-1])
+    levels = (0.1, 0.3, 0.5)
+    for seed in range(30):
+        measure = ("bearing", "distance") if seed % 2 else ("azimuth", "bearing", "distance")
+        sc = simulate(3 + seed % 8, seed=seed, measure=measure, drop=0.3 if seed % 4 == 0 else 0.0,
+                      angle_spread=0.2 if seed % 3 == 0 else 0.05, truth_level=0.5)
+        constraints = ("br", "dist", "brdist") if len(measure) == 2 else ("az", "br", "dist", "azdist", "brdist")
+        res = fuzzloc.localize(sc, constraints=constraints, levels=levels, engine=engine)
+        assert res.status == ["ok"] * 3 and res.truth_kept().all(), f"seed {seed}: {res.status}, {res.truth_kept()}"
+        inside = truth_contained(sc.truth, {k: res.dense(k).cuts for k in res.matrices}, by_name=True)
+        assert all(ok.all() for ok in inside.values()), f"seed {seed}: an entry lost the truth"
+        H = res.poses["heading"].cuts
+        assert np.all(H.lo[1:] >= H.lo[:-1]) and np.all(H.hi[1:] <= H.hi[:-1]), f"seed {seed}: levels not nested"
+    assert sum(m is not None for m in moved) >= 5, f"the second fixed point ran for {sum(m is not None for m in moved)} groups"
