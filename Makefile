@@ -23,7 +23,7 @@ $(DEVSTAMP): $(BIN)/python pyproject.toml
 # (0.3-0.7 s of every command here).
 BYTECODE := $(BIN)/python -m compileall -q src/fuzzloc
 
-# The compiled engine is compiled once (about a minute here) into numba's cache; later runs load it.
+# The compiled engine is compiled once (about 35 s here, shared among the cores) into numba's cache; later runs load it.
 # `python -m fuzzloc.engine.warm` compiles the engine of still groups and prints its time; `fuzzloc
 # warm` then the tracking kernels (motion, shaving, outlier variants: one tiny track) and the passes
 # around a fixed point (initial cuts, nesting, dense results: one tiny localize).

@@ -334,13 +334,30 @@ def run_compile():
     return compile_cost.run()
 
 
+def _tops(c) -> str:
+    """The own compile seconds of the two propagation loops (one process), which wait for their kernels."""
+    own = {f["function"]: f["own_s"] for step in ("cold", "track") for f in c.get(step, {}).get("functions", ())}
+    tops = [f"`{k}` {own[k]:.1f} s" for k in ("propagate._run_levels", "tracking._relaxed_levels") if k in own]
+    return ("; the propagation loops compile alone after their kernels: " + ", ".join(tops)) if tops else ""
+
+
 def render_compile(d):
+    rows = [["cold, one process (compile into an empty cache)", f"{d['cold_process_s']:.1f}", f"{d['cold_engine_s']:.1f}",
+             f"{d['cold']['cpu_s']:.1f}"]]
+    se, sp = d.get("shared_engine"), d.get("shared_package")
+    if se:
+        rows.append([f"cold, shared among {se['workers']} processes (compile plan)", f"{se['process_s']:.1f}", "",
+                     f"{se['cpu_s']:.1f}"])
+    rows.append(["warm (load from that cache)", f"{d['warm_process_s']:.2f}", f"{d['warm_engine_s']:.1f}", ""])
+    rows.append(["whole package cold, one process (the engine, then `fuzzloc warm`'s calls)",
+                 f"{d['cold_process_s'] + d['track']['process_s']:.1f}", "", f"{d['package_cpu_s']:.1f}"])
+    if sp:
+        rows.append([f"whole package cold, shared among {sp['workers']} processes (`fuzzloc warm`)", f"{sp['process_s']:.1f}",
+                     "", f"{sp['cpu_s']:.1f}"])
     return ("## Compile cost of the compiled engine\n\n"
             f"Command: {_run_cmd('compile')} (`bench/compile_cost.py`). " + _doc_paragraphs(compile_cost.__doc__, 2).replace("\n", " ")
             + _note_load(d) + "\n\n"
-            + markdown_table(["run", "whole process s", "engine s (printed by warm)"],
-                             [["cold (compile into an empty cache)", f"{d['cold_process_s']:.1f}", f"{d['cold_engine_s']:.1f}"],
-                              ["warm (load from that cache)", f"{d['warm_process_s']:.2f}", f"{d['warm_engine_s']:.1f}"]])
+            + markdown_table(["run", "whole process s", "engine s (printed by warm)", "CPU s (helpers included)"], rows)
             + f"\n\nThe cold run wrote {d['cache_files']} compiled functions (`.nbc` files) to the cache.")
 
 
@@ -577,15 +594,23 @@ def targets(R) -> str:
     # 6. compile
     if "compile" in R:
         c = R["compile"]
-        ok = c["cold_process_s"] < 20
-        rows.append(["6. compile cost under 20 s cold (`python -m fuzzloc.engine.warm`, empty NUMBA_CACHE_DIR)",
-                     f"cold {c['cold_process_s']:.1f} s (engine {c['cold_engine_s']:.1f} s); warm {c['warm_process_s']:.2f} s "
-                     f"(engine {c['warm_engine_s']:.1f} s)", _yes(ok),
-                     "" if ok else f"{c['cold_process_s'] - 20:.1f} s over: numba compiles the {c['cache_files']} cached functions "
-                     "(kernels, their arithmetic and reverse projections, the propagation loops) with LLVM, and links "
-                     "each callee's module into every caller, where it is optimised and emitted again (two layers now, "
-                     "`docs/engine.md`)" + (f"; the whole package with the tracking kernels: {c['package_cpu_s']:.1f} s "
-                                             "of CPU" if c.get("package_cpu_s") else "")])
+        se, sp = c.get("shared_engine"), c.get("shared_package")
+        cold = se["process_s"] if se else c["cold_process_s"]
+        ok = cold < 20
+        how = f"shared among {se['workers']} processes" if se else "one process"
+        rows.append(["6. compile cost under 20 s cold: the engine of still groups, what `contract` and `localize` compile "
+                     "(`python -m fuzzloc.engine.warm`, empty NUMBA_CACHE_DIR)",
+                     f"cold {cold:.1f} s ({how}; one process: {c['cold_process_s']:.1f} s); warm {c['warm_process_s']:.2f} s",
+                     _yes(ok), "" if ok else f"{cold - 20:.1f} s over: numba compiles the {c['cache_files']} cached functions "
+                     "one at a time in a process, and links each callee's module into every caller, where it is "
+                     "optimised and emitted again (`docs/engine.md`)"])
+        if sp:
+            ok = sp["process_s"] < 20
+            rows.append(["6. ... the whole package: the engine, the passes around it and the tracking kernels (`fuzzloc warm`)",
+                         f"cold {sp['process_s']:.1f} s shared among {sp['workers']} processes ({sp['cpu_s']:.1f} s of CPU; "
+                         f"one process: {c['package_cpu_s']:.1f} s of CPU)", _yes(ok),
+                         "" if ok else f"{sp['process_s'] - 20:.1f} s over: {sp['cpu_s']:.0f} s of compiling on "
+                         f"{sp['workers']} cores is at least {sp['cpu_s'] / sp['workers']:.0f} s" + _tops(c)])
     # 7. plot
     if "plot" in R:
         p = R["plot"]

@@ -4,7 +4,8 @@ Usage: ``python -m bench.compile_cost [--top K]`` prints one JSON line.
 
 Each step runs in its own process with ``NUMBA_CACHE_DIR`` set to one fresh temporary
 directory (numba then keeps its cache there, not beside the sources; the project's own cache
-is not touched):
+is not touched). Steps 1-4 compile in one process (``FUZZLOC_COMPILE_WORKERS=1``: each function
+compiled by the call that needs it), to see where the time goes:
 
 1. cold: ``fuzzloc.engine.warm.warm()`` (the engine of still groups, every relation) compiles
    into the empty cache;
@@ -16,6 +17,15 @@ is not touched):
 4. first calls: what a user's first calls compile after that warm-up (nothing, if it covers them):
    ``contract`` and ``localize`` with every relation set, ``track`` with and without outliers,
    as a smoother, without restarts or shaving.
+
+Steps 5 and 6 compile as a user's first run does, shared among the cores by the compile plan
+(``engine/parallel_warm.py``: one process per core, at most 4), each into another empty cache:
+
+5. shared engine: ``fuzzloc.engine.warm.warm()`` (what ``python -m fuzzloc.engine.warm`` runs), the whole process;
+6. shared package: ``fuzzloc warm`` (``cli_setup.warm_calls``: the engine, the tiny
+   ``localize`` and ``track``), the whole process.
+
+Their CPU seconds count the helper processes too.
 
 Each reports the whole process's wall and CPU (user + system) seconds and the seconds that
 ``warm`` measured (the engine alone); ``package_cpu_s`` is the CPU of the two compiling steps
@@ -149,13 +159,29 @@ def _warm(env) -> dict:
     return {"process_s": wall, "cpu_s": cpu, "engine_s": engine}
 
 
+SHARED = ("import resource, time\nt0 = time.perf_counter()\nfrom fuzzloc.engine.parallel_warm import workers_available\n"
+          "BODY\nself, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)\n"
+          "print(time.perf_counter() - t0, self.ru_utime + self.ru_stime + kids.ru_utime + kids.ru_stime, workers_available())")
+
+
+def _shared(body) -> dict:
+    """A cold compile shared among the cores, into an empty cache of its own: the whole process."""
+    with tempfile.TemporaryDirectory(prefix="numba-cache-") as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
+        env.pop("FUZZLOC_COMPILE_WORKERS", None)
+        wall, out = _run([sys.executable, "-c", SHARED.replace("BODY", body)], env)
+        inside, cpu, workers = out.split()[-3:]
+        return {"process_s": wall, "inside_s": float(inside), "cpu_s": float(cpu), "workers": int(workers),
+                "cache_files": _files(tmp)}
+
+
 def _files(tmp) -> int:
     return sum(1 for _ in pathlib.Path(tmp).rglob("*.nbc"))
 
 
 def run(top: int = 12) -> dict:
     with tempfile.TemporaryDirectory(prefix="numba-cache-") as tmp:
-        env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
+        env = dict(os.environ, NUMBA_CACHE_DIR=tmp, FUZZLOC_COMPILE_WORKERS="1")
         load = os.getloadavg()[0]
         cold = _compiling(ENGINE, env, top)
         cold["cache_files"] = _files(tmp)
@@ -163,11 +189,14 @@ def run(top: int = 12) -> dict:
         track["cache_files"] = _files(tmp) - cold["cache_files"]
         warm = _warm(env)
         first = _compiling(FIRST, env, top)
+    shared_engine = _shared("from fuzzloc.engine.warm import warm\nwarm(verbose=False)")
+    shared_package = _shared("from fuzzloc.cli_setup import warm_calls\nwarm_calls()")
     # kept under the names the tables read (cold_process_s, ...), the details beside them
     return {"cold_process_s": cold["process_s"], "cold_engine_s": cold["engine_s"], "warm_process_s": warm["process_s"],
             "warm_engine_s": warm["engine_s"], "cache_files": cold["cache_files"], "load_before": load,
             "package_cpu_s": cold["cpu_s"] + track["cpu_s"], "cold": cold, "track": track, "warm": warm,
-            "first_calls": {k: first[k] for k in ("compiled", "compile_s", "cpu_s", "process_s", "functions")}}
+            "first_calls": {k: first[k] for k in ("compiled", "compile_s", "cpu_s", "process_s", "functions")},
+            "shared_engine": shared_engine, "shared_package": shared_package}
 
 
 def main(argv=None):

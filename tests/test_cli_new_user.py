@@ -117,10 +117,10 @@ def test_a_bearings_only_group_says_why_it_is_unbounded(tmp_path):
 def test_the_compile_notice_follows_numbas_cache(tmp_path, capsys):
     """The first ``track`` after an install compiled for 35 s and reported it as its own time."""
     from fuzzloc.cli_common import compile_notice
-    from fuzzloc.engine.warm import cached
+    from fuzzloc.jit_cache import cached
 
     (tmp_path / "tiny_kernel.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef twice(x):\n    return 2 * x\n")
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import tiny_kernel as t; from fuzzloc.engine.warm import cached; "
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import tiny_kernel as t; from fuzzloc.jit_cache import cached; "
             "before = cached(t.twice); t.twice(1.0); print(before, cached(t.twice))")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
     p = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, env=env, timeout=120)

@@ -50,7 +50,7 @@ def test_an_edit_of_another_compiled_module_makes_the_cache_stale(tmp_path):
     copy = tmp_path / "fuzzloc"
     shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns("__pycache__"))
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(tmp_path)}
-    code = ("import fuzzloc, fuzzloc.engine.rounding as R; from fuzzloc.engine.warm import cached; "
+    code = ("import fuzzloc, fuzzloc.engine.rounding as R; from fuzzloc.jit_cache import cached; "
             "assert fuzzloc.__file__.startswith(%r); before = cached(R.up); R.up(1.0); print(before, cached(R.up))" % str(copy))
 
     def run():

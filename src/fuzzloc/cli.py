@@ -215,7 +215,7 @@ def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
     progress = _Progress(quiet)
     if kw.get("engine") == "compiled":
         from .engine import propagate
-        from .engine.warm import cached
+        from .jit_cache import cached
 
         compile_notice(quiet, "the engine", cached(propagate._run_levels))
     try:

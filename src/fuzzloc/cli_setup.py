@@ -10,25 +10,39 @@ import click
 from .cli_common import fail
 
 
-def warm_calls() -> None:
-    """Compile (or load from numba's cache) everything the library runs: the engine of still
-    groups with every relation, the passes around a fixed point (one tiny ``localize``) and the
-    tracking kernels (one tiny ``track``, with an outlier: its variants too)."""
+def warm_steps() -> tuple:
+    """The steps of ``fuzzloc warm``, each ``(stage, call)``: the stage of the compile plan
+    (``engine/compile_plan.py``) that its call compiles. The engine of still groups with every
+    relation; the passes around a fixed point (one tiny ``localize``: initial cuts, nesting,
+    dense results); the tracking kernels (one tiny ``track``, with an outlier: its variants too)."""
     from .engine.warm import warm
     from .simulate import simulate
     from .simulate_motion import simulate_motion
     from .solve import localize
     from .track import track
 
-    warm(verbose=False)
-    localize(simulate(4, seed=1), levels=[0.2, 0.5])
-    track(simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family="gfn"), levels=[0.1, 0.5], window=2, outliers=1)
+    return (("engine", lambda: warm(verbose=False)),
+            ("solve", lambda: localize(simulate(4, seed=1), levels=[0.2, 0.5])),
+            ("track", lambda: track(simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family="gfn"), levels=[0.1, 0.5],
+                                    window=2, outliers=1)))
+
+
+def warm_calls() -> None:
+    """Compile (or load from numba's cache) everything the library runs (:func:`warm_steps`), a
+    cold compile shared among the cores first."""
+    from .engine.parallel_warm import compile_ahead
+
+    steps = warm_steps()
+    compile_ahead(tuple(stage for stage, _ in steps))
+    for _, call in steps:
+        call()
 
 
 @click.command("warm")
 def warm_cmd():
     """Compile the engine and the tracking kernels into numba's cache ahead of the first run
-    (about a minute once after an install; later processes load them in about a second)."""
+    (once after an install: up to a minute, shared among the cores; later processes load them in
+    about a second)."""
     t0 = time.perf_counter()
     warm_calls()
     click.echo(f"fuzzloc ready in {time.perf_counter() - t0:.1f} s (compiled, or loaded from numba's cache)")

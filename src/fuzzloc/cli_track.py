@@ -103,7 +103,7 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
               plot_path, gif_path, shave, quiet):
     """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
     from .engine import tracking
-    from .engine.warm import cached
+    from .jit_cache import cached
     from .io.motion import load_motion
     from .scenario import ScenarioError
     from .track import track

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from numba.core import caching
 
-__all__ = ["compiled_sources", "package_stamp", "install"]
+__all__ = ["compiled_sources", "package_stamp", "install", "cached", "saved_signatures"]
 
 _ROOT = Path(__file__).resolve().parent
 
@@ -74,3 +74,22 @@ def install() -> None:
 
 
 install()
+
+
+def saved_signatures(dispatcher):
+    """The argument types (tuples of numba types) of the machine code numba's cache holds for
+    ``dispatcher`` (an ``njit(cache=True)`` function) and its current source; None where that
+    cannot be told (numba's cache index is not a public API, or compiling is disabled)."""
+    try:
+        index = dispatcher._cache._cache_file._load_index()  # keys: (signature, machine, code hashes)
+    except Exception:  # any numba version's internals: unknown, not an error
+        return None
+    return {key[0] for key in index}
+
+
+def cached(dispatcher):
+    """Whether numba's cache holds machine code of ``dispatcher`` for its current source: False
+    before its first compile after an install or a change of the package's compiled modules;
+    None where that cannot be told."""
+    saved = saved_signatures(dispatcher)
+    return None if saved is None else bool(saved)

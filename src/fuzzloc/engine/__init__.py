@@ -14,8 +14,9 @@ from .. import jit_cache  # noqa: F401 (first: numba's cache stamped before any 
 from ..contractors import DEFAULT_RTOL, FixpointInfo
 from ..intervals import IntervalArray
 from .nesting import settle, settle_run
+from .parallel_warm import before_first_call
 from .problem import POSE_KEYS, RELATIONS, build_problem
-from .propagate import EMPTY, RUNNING, Propagation
+from .propagate import EMPTY, RUNNING, Propagation, _run_levels
 
 __all__ = ["contract_box", "RELATIONS"]
 
@@ -37,6 +38,7 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
     Returns ``(box, FixpointInfo)``; the info's ``sweeps`` counts the contractions of the
     busiest level in passes over the instances.
     """
+    before_first_call(("engine",), _run_levels)  # a cold compile shared among the cores
     problem = build_problem(constraints, pairs, box, pose_matrices)
     lo, hi = problem.flatten(box)
     run = Propagation(problem, lo, hi, rtol, threads or _CORES, group)

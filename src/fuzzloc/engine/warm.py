@@ -14,7 +14,7 @@ import numpy as np
 from ..intervals import IntervalArray
 from ..pairs import Pairs
 
-__all__ = ["warm", "cached"]
+__all__ = ["warm"]
 
 
 def _tiny_box(n=4, L=2):
@@ -36,21 +36,14 @@ def _tiny_box(n=4, L=2):
     return pairs, box
 
 
-def cached(dispatcher):
-    """Whether numba's cache holds machine code of ``dispatcher`` (an ``njit(cache=True)``
-    function) for its current source: False before its first compile after an install or a
-    change of its file; None where that cannot be told (numba's cache index is not a public API,
-    or compiling is disabled)."""
-    try:
-        return bool(dispatcher._cache._cache_file._load_index())
-    except Exception:  # any numba version's internals: unknown, not an error
-        return None
-
-
 def warm(verbose: bool = True) -> float:
-    """Compile (or load) the whole engine; returns the seconds it took."""
+    """Compile (or load) the whole engine; returns the seconds it took. A cold compile is
+    shared among the cores first (``parallel_warm``)."""
     t0 = time.perf_counter()
     from . import contract_box
+    from .parallel_warm import compile_ahead
+
+    compile_ahead(("engine",))
     from .problem import RELATIONS
 
     pairs, box = _tiny_box()

@@ -1,0 +1,132 @@
+"""The plan of a cold compile shared among processes: which compiled functions, with which
+signatures, what each calls and what it cost where the plan was made.
+
+numba compiles one function at a time in a process (it holds a compiler lock), so a cold
+compile of fuzzloc keeps one core busy for the whole of it. Its functions form a graph (a
+kernel calls the interval arithmetic, the propagation calls the kernels), and functions
+that do not call each other can be compiled at once in separate processes, each saving its
+machine code to numba's cache, where the others (and every later process) load it. The
+plan is what those processes need to know beforehand: numba learns a function's argument
+types only by compiling its caller, so they are recorded from one cold compile
+(``tools/make_compile_plan.py``) into ``compile_plan.json`` beside this module.
+
+A plan only saves time: a function it names wrongly (renamed, other argument types) is
+compiled by the call that needs it, as without a plan. ``stale`` says whether the compiled
+modules changed since the plan was made.
+"""
+
+from __future__ import annotations
+
+import heapq
+import importlib
+import json
+import pkgutil
+from pathlib import Path
+
+from numba.core import types
+from numba.core.dispatcher import Dispatcher
+
+from .. import jit_cache
+
+__all__ = ["PLAN_FILE", "encode_type", "decode_type", "dispatchers", "load", "stale", "schedule"]
+
+PLAN_FILE = Path(__file__).with_name("compile_plan.json")
+
+#: the packages whose modules hold fuzzloc's compiled functions
+_PACKAGES = ("fuzzloc.engine", "fuzzloc.fuzzy")
+_TYPES = {**vars(types), "literal": types.literal, "__builtins__": {}}
+
+
+def encode_type(t) -> str:
+    """A numba type as text that :func:`decode_type` reads back (its repr, but for literals
+    and omitted arguments, whose reprs are not expressions)."""
+    if isinstance(t, types.Literal):
+        return f"literal({t.literal_value!r})"
+    if isinstance(t, types.Omitted):
+        return f"Omitted({t.value!r})"
+    return repr(t)
+
+
+def decode_type(text: str):
+    """The numba type that :func:`encode_type` wrote as ``text``."""
+    return eval(text, _TYPES)  # noqa: S307 (numba's type constructors and literals only)
+
+
+def dispatchers() -> dict:
+    """fuzzloc's compiled functions by name (``module:attribute``), each module of the compiled
+    packages imported; a function bound to several names keeps the first in sorted order."""
+    found, seen = {}, set()
+    for package in _PACKAGES:
+        root = importlib.import_module(package)
+        names = sorted(m.name for m in pkgutil.iter_modules(root.__path__, package + "."))
+        for module_name in [package, *names]:
+            module = importlib.import_module(module_name)
+            for attr, value in sorted(vars(module).items()):
+                if isinstance(value, Dispatcher) and id(value) not in seen and value.py_func.__module__ == module_name:
+                    seen.add(id(value))
+                    found[f"{module_name}:{attr}"] = value
+    return found
+
+
+def stale(plan: dict) -> bool:
+    """Whether the compiled modules changed since ``plan`` was recorded."""
+    return plan.get("stamp") != jit_cache.package_stamp(jit_cache.compiled_sources()).hex()
+
+
+def load(path: Path = PLAN_FILE):
+    """The plan at ``path``, or None where it is missing or unreadable."""
+    try:
+        plan = json.loads(Path(path).read_text())
+        return plan if isinstance(plan.get("functions"), dict) else None
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def schedule(functions: dict, workers: int) -> list:
+    """The functions (name -> ``{"cost", "callees"}``) dealt to ``workers`` processes, each list
+    in the order its process compiles them: a function once its callees are compiled, the one
+    with the longest chain of callers above it first, on the process free soonest (list
+    scheduling over the measured costs). Callees outside ``functions`` are ignored."""
+    callees = {f: [c for c in spec.get("callees", ()) if c in functions and c != f] for f, spec in functions.items()}
+    callers = {f: [] for f in functions}
+    for f, cs in callees.items():
+        for c in cs:
+            callers[c].append(f)
+    above = {}
+    for f in _callers_first(callers):
+        above[f] = functions[f].get("cost", 0.0) + max((above[p] for p in callers[f]), default=0.0)
+    waiting = {f: len(cs) for f, cs in callees.items()}
+    ready = [(-above[f], f) for f, n in waiting.items() if n == 0]
+    heapq.heapify(ready)
+    free_at, done_at, parts = [0.0] * workers, {}, [[] for _ in range(workers)]
+    while ready:
+        _, f = heapq.heappop(ready)
+        w = min(range(workers), key=free_at.__getitem__)
+        start = max([free_at[w]] + [done_at[c] for c in callees[f]])
+        free_at[w] = done_at[f] = start + functions[f].get("cost", 0.0)
+        parts[w].append(f)
+        for p in callers[f]:
+            waiting[p] -= 1
+            if waiting[p] == 0:
+                heapq.heappush(ready, (-above[p], p))
+    return [part for part in parts if part]
+
+
+def _callers_first(callers: dict) -> list:
+    """The functions ordered so that every caller comes before its callees (the graph of calls
+    has no cycles: numba compiles no recursion here)."""
+    order, state = [], {}
+
+    def visit(f):
+        if state.get(f) == 2:
+            return
+        state[f] = 1
+        for p in callers[f]:
+            if state.get(p) != 1:
+                visit(p)
+        state[f] = 2
+        order.append(f)
+
+    for f in sorted(callers):
+        visit(f)
+    return order

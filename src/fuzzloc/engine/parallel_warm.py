@@ -1,0 +1,175 @@
+"""A cold compile shared among processes, one per core, by the plan of ``compile_plan``.
+
+:func:`compile_ahead` deals the planned functions of the asked stages to the calling process
+and to helper processes (``python -m fuzzloc.engine.parallel_warm``), which compile their
+share into numba's cache, each function once its callees are there (compiled by itself or
+loaded from what another saved). The caller then makes its usual calls, which load it all.
+Nothing depends on the plan being right or the helpers succeeding: whatever is not in the
+cache by then is compiled by the call that needs it, as without them.
+
+``FUZZLOC_COMPILE_WORKERS`` sets the number of processes (``1``: no plan, each function
+compiled by the call that needs it, in the calling process); by default one per core
+available, at most :data:`MAX_WORKERS`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from .. import jit_cache
+from . import compile_plan
+
+__all__ = ["compile_ahead", "before_first_call", "compile_part", "workers_available", "MAX_WORKERS"]
+
+#: more processes than this gain little: each compiles numba's own helpers again
+MAX_WORKERS = 4
+#: how long a process waits for another's callee, beyond three times its planned cost, before
+#: compiling it itself
+_PATIENCE_S = 2.0
+
+
+def workers_available() -> int:
+    """``FUZZLOC_COMPILE_WORKERS`` if set (at least 1), else the cores this process may use,
+    at most :data:`MAX_WORKERS`."""
+    asked = os.environ.get("FUZZLOC_COMPILE_WORKERS", "").strip()
+    if asked:
+        try:
+            return max(int(asked), 1)
+        except ValueError:
+            return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, MAX_WORKERS))
+
+
+def _signatures(spec: dict) -> list:
+    """The argument types of a planned function's signatures (those that no longer decode left out)."""
+    out = []
+    for texts in spec.get("signatures", ()):
+        try:
+            out.append(tuple(compile_plan.decode_type(t) for t in texts))
+        except Exception:  # a plan from another numba: that signature is compiled when called
+            pass
+    return out
+
+
+def _in_cache(dispatcher, sigs) -> bool:
+    """Whether this process holds, or numba's cache saved, machine code of ``dispatcher`` for every
+    one of ``sigs``. True where numba's cache index cannot be read (nothing to wait for)."""
+    if all(sig in dispatcher.overloads for sig in sigs):
+        return True
+    saved = jit_cache.saved_signatures(dispatcher)
+    return saved is None or all(sig in saved for sig in sigs)
+
+
+def compile_part(names, plan: dict, registry: dict) -> int:
+    """Compile the planned functions ``names`` in order, each after its planned callees are in
+    numba's cache (or a while longer than they should take); returns how many compiled."""
+    functions, done = plan["functions"], 0
+    for name in names:
+        dispatcher, spec = registry.get(name), functions.get(name, {})
+        if dispatcher is None:
+            continue
+        for callee in spec.get("callees", ()):
+            other = registry.get(callee)
+            if other is not None and callee in functions:
+                limit = time.monotonic() + _PATIENCE_S + 3.0 * functions[callee].get("cost", 0.0)
+                sigs = _signatures(functions[callee])
+                while not _in_cache(other, sigs) and time.monotonic() < limit:
+                    time.sleep(0.005)
+        for sig in _signatures(spec):
+            try:
+                dispatcher.compile(sig)
+                done += 1
+            except Exception:  # a stale plan: the call that needs this function compiles it
+                pass
+    return done
+
+
+def _planned(stages, plan):
+    """The plan's functions of ``stages`` that numba's cache does not hold yet, and every
+    compiled function by name."""
+    registry = compile_plan.dispatchers()
+    chosen = {}
+    for name, spec in plan["functions"].items():
+        if spec.get("stage") in stages and name in registry and not _in_cache(registry[name], _signatures(spec)):
+            chosen[name] = spec
+    return chosen, registry
+
+
+def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=compile_plan.PLAN_FILE) -> int:
+    """Compile the planned functions of ``stages`` that numba's cache does not hold yet, shared
+    among ``workers`` processes (:func:`workers_available` by default); returns the number of
+    processes that took part (0: nothing to compile, no plan, or one process asked)."""
+    workers = workers or workers_available()
+    plan = compile_plan.load(plan_file) if workers > 1 else None
+    if plan is None:
+        return 0
+    chosen, registry = _planned(stages, plan)
+    if not chosen:
+        return 0
+    parts = compile_plan.schedule(chosen, workers)
+    helpers = [_start_helper(part, plan_file) for part in parts[1:]] if _can_start_helpers() else []
+    mine = [name for part in [parts[0]] + [p for p, h in zip(parts[1:], helpers) if h is None] for name in part]
+    compile_part(mine, plan, registry)
+    for helper in helpers:
+        if helper is not None:
+            helper.wait()
+    return 1 + sum(h is not None for h in helpers)
+
+
+_first_calls, _first_lock = set(), threading.Lock()
+
+
+def before_first_call(stages, probe) -> None:
+    """On a process's first call of a part of the package (once per ``stages``): when numba's
+    cache does not hold ``probe`` (the part's top function), a cold compile, so share it
+    among the cores (:func:`compile_ahead`) before the call compiles it alone."""
+    with _first_lock:
+        if stages in _first_calls:
+            return
+        _first_calls.add(stages)
+        if jit_cache.cached(probe) is False:
+            compile_ahead(stages)
+
+
+def _can_start_helpers() -> bool:
+    """Whether ``sys.executable`` is a Python interpreter to start helpers with (not an
+    application that embeds Python, nor a frozen program)."""
+    exe = os.path.basename(sys.executable or "").lower()
+    return exe.startswith("python") and not getattr(sys, "frozen", False)
+
+
+def _start_helper(names, plan_file):
+    """A helper process compiling ``names``, or None where it cannot start. It finds this very
+    fuzzloc first on its path, and numba's cache where this process does (the same environment)."""
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    try:
+        return subprocess.Popen([sys.executable, "-m", "fuzzloc.engine.parallel_warm", str(plan_file), json.dumps(names)],
+                                env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
+
+
+def _helper_main(argv) -> int:
+    """A helper: ``PLAN_FILE NAMES`` (a JSON list), compiled in that order."""
+    plan, names = compile_plan.load(argv[0]), json.loads(argv[1])
+    if plan is None:
+        return 1
+    compile_part(names, plan, compile_plan.dispatchers())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_helper_main(sys.argv[1:]))

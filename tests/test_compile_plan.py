@@ -1,0 +1,149 @@
+"""The plan of a cold compile shared among processes (engine/compile_plan.py, engine/parallel_warm.py)."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numba.core import types
+
+from fuzzloc.engine import compile_plan, parallel_warm
+
+
+def test_the_shipped_plan_is_current():
+    plan = compile_plan.load()
+    assert plan is not None, "src/fuzzloc/engine/compile_plan.json is missing or unreadable"
+    assert not compile_plan.stale(plan), (
+        "a compiled module changed since the compile plan was made: run .venv/bin/python tools/make_compile_plan.py")
+    registry = compile_plan.dispatchers()
+    for name, spec in plan["functions"].items():
+        assert name in registry, name
+        assert spec["stage"] in ("engine", "solve", "track")
+        assert all(c in plan["functions"] for c in spec["callees"]), name
+        for texts in spec["signatures"]:
+            assert len(texts) == registry[name].py_func.__code__.co_argcount, name
+            [compile_plan.decode_type(t) for t in texts]
+    # the kernels and the propagation are there, with the kernels among the propagation's callees
+    engine = plan["functions"]["fuzzloc.engine.propagate:_run_levels"]
+    assert engine["stage"] == "engine" and "fuzzloc.engine.kernels:law_of_sines" in engine["callees"]
+    assert plan["functions"]["fuzzloc.engine.tracking:_relaxed_levels"]["stage"] == "track"
+    assert plan["functions"]["fuzzloc.engine.scatter:scatter_gauss"]["stage"] == "solve"
+
+
+@pytest.mark.parametrize("t", [
+    types.float64, types.int32, types.boolean, types.none, types.Omitted(None), types.literal(3), types.literal(False),
+    types.Array(types.float64, 1, "C"), types.Array(types.int64, 2, "C", readonly=True), types.Array(types.float64, 1, "A"),
+    types.UniTuple(types.float64, 2), types.Tuple((types.Array(types.int32, 1, "C"), types.float64))])
+def test_types_read_back_as_written(t):
+    assert compile_plan.decode_type(compile_plan.encode_type(t)) == t
+
+
+def test_a_type_text_is_no_program():
+    with pytest.raises(Exception):
+        compile_plan.decode_type("__import__('os').getcwd()")
+
+
+@st.composite
+def call_graphs(draw):
+    n = draw(st.integers(1, 25))
+    functions = {}
+    for i in range(n):  # f_i calls only earlier ones: no cycle
+        callees = draw(st.lists(st.integers(0, i - 1), unique=True, max_size=4)) if i else []
+        functions[f"f{i}"] = {"cost": draw(st.floats(0, 3)), "callees": [f"f{c}" for c in callees] + ["outside"]}
+    return functions
+
+
+@settings(max_examples=150, deadline=None)
+@given(call_graphs(), st.integers(1, 4))
+def test_a_schedule_deals_each_function_once_after_its_callees(functions, workers):
+    parts = compile_plan.schedule(functions, workers)
+    dealt = [f for part in parts for f in part]
+    assert sorted(dealt) == sorted(functions) and len(parts) <= workers
+    # replayed on the planned costs: no function starts before its callees are done
+    done_at, free_at = {}, [0.0] * len(parts)
+    pending = [list(p) for p in parts]
+    while any(pending):
+        progressed = False
+        for w, part in enumerate(pending):
+            if part and all(c in done_at for c in functions[part[0]]["callees"] if c in functions):
+                f = part.pop(0)
+                start = max([free_at[w]] + [done_at[c] for c in functions[f]["callees"] if c in functions])
+                free_at[w] = done_at[f] = start + functions[f]["cost"]
+                progressed = True
+        assert progressed, "a process waits for a function dealt after it"
+    if workers == 1:
+        assert len(parts) == 1
+
+
+def test_a_stale_plan_compiles_what_it_can_and_raises_nothing():
+    plan = {"functions": {"fuzzloc.engine.rounding:up": {"callees": [], "signatures": [["float64", "float64"], ["nonsense("]]},
+                          "fuzzloc.engine.gone:away": {"callees": [], "signatures": [["float64"]]}}}
+    registry = compile_plan.dispatchers()
+    assert parallel_warm.compile_part(list(plan["functions"]), plan, registry) == 0
+
+
+@pytest.mark.parametrize("text, expected", [("3", 3), ("1", 1), ("0", 1), ("-2", 1), ("many", 1)])
+def test_the_number_of_processes_asked(monkeypatch, text, expected):
+    monkeypatch.setenv("FUZZLOC_COMPILE_WORKERS", text)
+    assert parallel_warm.workers_available() == expected
+
+
+def test_the_default_number_of_processes(monkeypatch):
+    monkeypatch.delenv("FUZZLOC_COMPILE_WORKERS", raising=False)
+    assert 1 <= parallel_warm.workers_available() <= parallel_warm.MAX_WORKERS
+
+
+def test_a_first_call_shares_a_cold_compile_once(monkeypatch):
+    from fuzzloc import jit_cache
+
+    calls = []
+    monkeypatch.setattr(parallel_warm, "compile_ahead", lambda stages: calls.append(stages))
+    monkeypatch.setattr(parallel_warm, "_first_calls", set())
+    monkeypatch.setattr(jit_cache, "cached", lambda probe: probe)
+    parallel_warm.before_first_call(("x",), False)  # not in the cache: shared
+    parallel_warm.before_first_call(("x",), False)  # once per process
+    parallel_warm.before_first_call(("y",), True)  # in the cache: nothing to do
+    parallel_warm.before_first_call(("z",), None)  # unknown (no cache): nothing to do
+    assert calls == [("x",)]
+
+
+HELPERS = textwrap.dedent("""
+    import json, sys
+    from fuzzloc import jit_cache
+    from fuzzloc.engine import compile_plan, parallel_warm
+    used = parallel_warm.compile_ahead(("engine",), workers=2, plan_file=sys.argv[1])
+    registry = compile_plan.dispatchers()
+    plan = compile_plan.load(sys.argv[1])
+    saved = {name: [list(s) for s in jit_cache.saved_signatures(registry[name])] for name in plan["functions"]}
+    here = {name: bool(registry[name].overloads) for name in plan["functions"]}
+    print(json.dumps({"used": used, "saved": {n: [[str(t) for t in s] for s in v] for n, v in saved.items()}, "here": here}))
+""")
+
+
+def test_helpers_compile_their_share_into_the_cache(tmp_path):
+    """Two processes, a small plan, an empty cache: each planned function's machine code is saved,
+    some of it by the helper (not compiled in the calling process)."""
+    full = compile_plan.load()["functions"]
+    names, todo = set(), ["fuzzloc.engine.arith:add", "fuzzloc.engine.arith:mul", "fuzzloc.engine.rounding:down_n"]
+    while todo:  # the small plan closed under calls
+        names.add(todo[-1])
+        todo = todo[:-1] + [c for c in full[todo[-1]]["callees"] if c not in names]
+    names = sorted(names)
+    plan = {"stamp": "", "numba": "", "functions": {n: dict(full[n], stage="engine") for n in names}}
+    for n in names:
+        plan["functions"][n]["callees"] = [c for c in full[n]["callees"] if c in names]
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(plan))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    out = subprocess.run([sys.executable, "-c", HELPERS, str(path)], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert res["used"] == 2
+    for n in names:
+        assert sorted(res["saved"][n]) == sorted([str(compile_plan.decode_type(t)) for t in sig] for sig in full[n]["signatures"]), n
+    assert not all(res["here"].values()), "the helper compiled none of the plan"
+    assert any(res["here"].values()), "the calling process compiled none of the plan"
