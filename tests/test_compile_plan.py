@@ -147,3 +147,43 @@ def test_helpers_compile_their_share_into_the_cache(tmp_path):
         assert sorted(res["saved"][n]) == sorted([str(compile_plan.decode_type(t)) for t in sig] for sig in full[n]["signatures"]), n
     assert not all(res["here"].values()), "the helper compiled none of the plan"
     assert any(res["here"].values()), "the calling process compiled none of the plan"
+
+
+def test_a_helper_that_cannot_start_leaves_its_share_to_the_caller(monkeypatch):
+    """The caller compiles what a helper that did not start was dealt, callees first."""
+    plan = {"functions": {"a": {"cost": 1.0, "callees": []}, "b": {"cost": 1.0, "callees": []},
+                          "c": {"cost": 1.0, "callees": ["a", "b"]}}}
+    compiled = []
+    monkeypatch.setattr(parallel_warm.compile_plan, "load", lambda path: plan)
+    monkeypatch.setattr(parallel_warm, "_planned", lambda stages, p: (p["functions"], {}))
+    monkeypatch.setattr(parallel_warm, "_can_start_helpers", lambda: True)
+    monkeypatch.setattr(parallel_warm, "_start_helper", lambda names, path: None)
+    monkeypatch.setattr(parallel_warm, "compile_part", lambda names, p, registry: compiled.extend(names))
+    assert parallel_warm.compile_ahead(("engine",), workers=2) == 1
+    assert sorted(compiled) == ["a", "b", "c"] and compiled[-1] == "c"
+
+
+def test_no_helper_outlives_an_interrupted_caller(monkeypatch):
+    class Helper:
+        killed = waited = False
+
+        def kill(self):
+            self.killed = True
+
+        def wait(self):
+            self.waited = True
+
+    helper = Helper()
+    plan = {"functions": {"a": {"cost": 1.0, "callees": []}, "b": {"cost": 1.0, "callees": []}}}
+    monkeypatch.setattr(parallel_warm.compile_plan, "load", lambda path: plan)
+    monkeypatch.setattr(parallel_warm, "_planned", lambda stages, p: (p["functions"], {}))
+    monkeypatch.setattr(parallel_warm, "_can_start_helpers", lambda: True)
+    monkeypatch.setattr(parallel_warm, "_start_helper", lambda names, path: helper)
+
+    def interrupted(names, p, registry):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(parallel_warm, "compile_part", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        parallel_warm.compile_ahead(("engine",), workers=2)
+    assert helper.killed and helper.waited

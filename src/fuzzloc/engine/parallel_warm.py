@@ -1,7 +1,7 @@
 """A cold compile shared among processes, one per core, by the plan of ``compile_plan``.
 
 :func:`compile_ahead` deals the planned functions of the asked stages to the calling process
-and to helper processes (``python -m fuzzloc.engine.parallel_warm``), which compile their
+and to helper processes (:func:`_helper_main`, one Python each), which compile their
 share into numba's cache, each function once its callees are there (compiled by itself or
 loaded from what another saved). The caller then makes its usual calls, which load it all.
 Nothing depends on the plan being right or the helpers succeeding: whatever is not in the
@@ -118,12 +118,20 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
         return 0
     parts = compile_plan.schedule(chosen, workers)
     helpers = [_start_helper(part, plan_file) for part in parts[1:]] if _can_start_helpers() else []
-    mine = [name for part in [parts[0]] + [p for p, h in zip(parts[1:], helpers) if h is None] for name in part]
-    compile_part(mine, plan, registry)
-    for helper in helpers:
-        if helper is not None:
+    started = [h for h in helpers if h is not None]
+    failed, mine = [p for p, h in zip(parts[1:], helpers) if h is None], parts[0]
+    if failed:  # a helper did not start: its share too, callees first
+        mine = compile_plan.schedule({name: chosen[name] for name in set(mine).union(*failed)}, 1)[0]
+    try:
+        compile_part(mine, plan, registry)
+    except BaseException:  # Ctrl-C, or a failure of this process: no helper goes on without it
+        for helper in started:
+            helper.kill()
+        raise
+    finally:
+        for helper in started:
             helper.wait()
-    return 1 + sum(h is not None for h in helpers)
+    return 1 + len(started)
 
 
 _first_calls, _first_lock = set(), threading.Lock()
@@ -148,16 +156,24 @@ def _can_start_helpers() -> bool:
     return exe.startswith("python") and not getattr(sys, "frozen", False)
 
 
+#: a helper's program: this very fuzzloc (the folder holding it, put first on the path only where
+#: another, or none, would be found), then its share of the plan
+_HELPER = ("import importlib.util, os, sys\n"
+           "root = sys.argv[1]\n"
+           "spec = importlib.util.find_spec('fuzzloc')\n"
+           "if spec is None or os.path.dirname(os.path.dirname(os.path.realpath(spec.origin))) != root:\n"
+           "    sys.path.insert(0, root)\n"
+           "from fuzzloc.engine.parallel_warm import _helper_main\n"
+           "sys.exit(_helper_main(sys.argv[2:]))\n")
+
+
 def _start_helper(names, plan_file):
-    """A helper process compiling ``names``, or None where it cannot start. It finds this very
-    fuzzloc first on its path, and numba's cache where this process does (the same environment)."""
-    env = dict(os.environ)
+    """A helper process compiling ``names``, or None where it cannot start. It imports this very
+    fuzzloc, and finds numba's cache where this process does (the same environment)."""
     root = str(Path(__file__).resolve().parents[2])
-    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     try:
-        return subprocess.Popen([sys.executable, "-m", "fuzzloc.engine.parallel_warm", str(plan_file), json.dumps(names)],
-                                env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
+        return subprocess.Popen([sys.executable, "-c", _HELPER, root, str(plan_file), json.dumps(names)],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     except OSError:
         return None
 
@@ -171,5 +187,5 @@ def _helper_main(argv) -> int:
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # python -m fuzzloc.engine.parallel_warm PLAN_FILE NAMES
     sys.exit(_helper_main(sys.argv[1:]))
