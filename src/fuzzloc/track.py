@@ -684,13 +684,17 @@ def _truth_in_frame(motion, plan):
     ulps of those. A box contracted onto the exact truth (crisp data) would read as lost."""
     if motion.truth is None:
         return None
-    at = motion.truth.at(plan.times)
+    at = motion.truth.judged_at(plan.times)
     x, y, th = np.asarray(at["x"]), np.asarray(at["y"]), np.asarray(at["heading"])
-    slack = None
+    # between the truth's times: how far its position may lie from the chord's (None: nowhere)
+    slack = at["slack"] if np.any(at["slack"]) else None
     if not plan.world:
         r = plan.reference
         x0, y0 = x[0, r], y[0, r]
+        # the frame is set by the reference's true pose at the first step: its slack moves everything
         slack = 16.0 * np.finfo(float).eps * (np.abs(x) + np.abs(y) + abs(x0) + abs(y0))
+        if at["slack"].any():  # the frame is set by the reference's true pose at the first step: its slack moves all
+            slack = slack + at["slack"] + at["slack"][0, r]
         x, y = x - x0, y - y0
         if not plan.north:
             a = th[0, r]

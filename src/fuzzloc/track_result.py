@@ -20,8 +20,10 @@ class TrackTruth:
     """True poses at the step times, in the result's frame: ``x``, ``y``, ``heading`` of shape ``(S, n)``.
 
     ``slack`` (``(S, n)``, or ``None``: 0) is how far the computed ``x``, ``y`` may lie from the
-    exact ones: in a robot's frame the truth is moved from the world frame in floating point, from
-    world coordinates that are themselves rounded (see :func:`fuzzloc.track._truth_in_frame`).
+    exact ones: at a step between the truth's own times, the distance from the chord to the arc
+    the robot drove (:meth:`fuzzloc.io.motion.MotionTruth.judged_at`); in a robot's frame, also the
+    rounding of the move from world coordinates that are themselves rounded (see
+    :func:`fuzzloc.track._truth_in_frame`). NaN poses are not judged.
     """
 
     t: np.ndarray

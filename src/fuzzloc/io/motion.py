@@ -134,6 +134,39 @@ class MotionTruth:
             out[key] = v
         return out
 
+    def judged_at(self, times) -> dict:
+        """The poses at ``times`` as a truth check takes them: :meth:`at`, with ``"slack"``
+        ``(len(times), n)``, how far the true position may lie from the interpolated one.
+
+        At a truth time the slack is 0. Between two truth times the robot is taken to drive
+        the arc of constant speed and turn rate joining their poses (the simulator's model
+        between its steps; the real robots' over a tenth of a second): at any time between,
+        its position lies within the arc's sagitta ``L tan(|φ| / 4) / 2`` of the chord's point
+        (``L`` the chord, ``φ`` the heading change, at most π; plus the rounding of the
+        interpolation), and its heading is the linear one. Between two truth poses whose
+        headings differ by more than π (a turn beyond half a turn, or headings written modulo
+        2π: they cannot be told apart) the pose is NaN: not judged.
+        """
+        out = self.at(times)
+        q, t = np.asarray(times, dtype=np.float64).reshape(-1), self.t
+        slack = np.zeros((len(q), self.n))
+        if len(t) == 1:
+            out["slack"] = slack
+            return out
+        k = np.clip(np.searchsorted(t, q, side="right") - 1, 0, len(t) - 2)
+        between = ((q > t[k]) & (q < t[k + 1]))[:, None]
+        chord = np.hypot(self.x[k + 1] - self.x[k], self.y[k + 1] - self.y[k])
+        turn = np.abs(self.heading[k + 1] - self.heading[k])
+        sagitta = 0.5 * chord * np.tan(np.minimum(turn, np.pi) / 4) * (1 + 1e-9)
+        rounding = 4 * np.finfo(float).eps * np.maximum(np.abs(self.x[k]) + np.abs(self.x[k + 1]),
+                                                        np.abs(self.y[k]) + np.abs(self.y[k + 1]))
+        slack = np.where(between, sagitta + rounding, 0.0)
+        unknown = between & ~(turn <= np.pi)
+        for key in ("x", "y", "heading"):
+            out[key] = np.where(unknown, np.nan, out[key])
+        out["slack"] = np.where(unknown, 0.0, slack)
+        return out
+
 
 @dataclass(frozen=True, eq=False)
 class Motion:
