@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba.core import types
 
+from fuzzloc import jit_cache
 from fuzzloc.engine import compile_plan, parallel_warm
 
 
@@ -22,16 +23,19 @@ def test_the_shipped_plan_is_current():
     registry = compile_plan.dispatchers()
     for name, spec in plan["functions"].items():
         assert name in registry, name
-        assert spec["stage"] in ("engine", "solve", "track")
+        assert spec["stages"] and set(spec["stages"]) <= {"engine", "solve", "track"}
         assert all(c in plan["functions"] for c in spec["callees"]), name
         for texts in spec["signatures"]:
             assert len(texts) == registry[name].py_func.__code__.co_argcount, name
             [compile_plan.decode_type(t) for t in texts]
     # the kernels and the propagation are there, with the kernels among the propagation's callees
-    engine = plan["functions"]["fuzzloc.engine.propagate:_run_levels"]
-    assert engine["stage"] == "engine" and "fuzzloc.engine.kernels:law_of_sines" in engine["callees"]
-    assert plan["functions"]["fuzzloc.engine.tracking:_relaxed_levels"]["stage"] == "track"
-    assert plan["functions"]["fuzzloc.engine.scatter:scatter_gauss"]["stage"] == "solve"
+    # each stage what its call compiles: the still propagation for localize, not for track
+    functions = plan["functions"]
+    engine = functions["fuzzloc.engine.propagate:_run_levels"]
+    assert set(engine["stages"]) == {"engine", "solve"} and "fuzzloc.engine.kernels:law_of_sines" in engine["callees"]
+    assert functions["fuzzloc.engine.tracking:_relaxed_levels"]["stages"] == ["track"]
+    assert "solve" in functions["fuzzloc.engine.scatter:scatter_gauss"]["stages"]
+    assert "track" in functions["fuzzloc.engine.kernels:law_of_sines"]["stages"]
 
 
 @pytest.mark.parametrize("t", [
@@ -86,10 +90,85 @@ def test_a_stale_plan_compiles_what_it_can_and_raises_nothing():
     assert parallel_warm.compile_part(list(plan["functions"]), plan, registry) == 0
 
 
-@pytest.mark.parametrize("text, expected", [("3", 3), ("1", 1), ("0", 1), ("-2", 1), ("many", 1)])
+@pytest.mark.parametrize("text, expected", [("2", 2), ("1", 1), ("0", 1), ("-2", 1), ("many", 1), ("100000", None)])
 def test_the_number_of_processes_asked(monkeypatch, text, expected):
     monkeypatch.setenv("FUZZLOC_COMPILE_WORKERS", text)
-    assert parallel_warm.workers_available() == expected
+    assert parallel_warm.workers_available() == min(expected or os.cpu_count(), os.cpu_count())
+
+
+@pytest.mark.parametrize("files, expected", [({"cpu.max": "150000 100000"}, 1), ({"cpu.max": "max 100000"}, None),
+                                             ({"cpu.max": "400000 100000"}, 4), ({"cpu/cpu.cfs_quota_us": "200000",
+                                                                                  "cpu/cpu.cfs_period_us": "100000"}, 2),
+                                             ({"cpu/cpu.cfs_quota_us": "-1", "cpu/cpu.cfs_period_us": "100000"}, None),
+                                             ({}, None), ({"cpu.max": "garbage"}, None)])
+def test_a_containers_cpu_quota(tmp_path, files, expected):
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text + "\n")
+    assert parallel_warm._cpu_quota(str(tmp_path)) == expected
+
+
+class _Never:
+    """A compiled function whose machine code never reaches the cache (another process died)."""
+    overloads = {}
+
+    def compile(self, sig):
+        pass
+
+
+def test_a_process_waits_in_vain_once_at_most(monkeypatch):
+    import time
+
+    monkeypatch.setattr(jit_cache, "saved_signatures", lambda d: set())
+    monkeypatch.setattr(parallel_warm, "_PATIENCE_S", 0.3)
+    plan = {"functions": {"c": {"cost": 0.0, "callees": [], "signatures": [["float64"]]},
+                          **{f: {"cost": 0.0, "callees": ["c"], "signatures": [["float64"]]} for f in "abde"}}}
+    registry = {f: _Never() for f in "abcde"}
+    t0 = time.monotonic()
+    assert parallel_warm.compile_part(list("abde"), plan, registry) == 4
+    assert 0.3 <= time.monotonic() - t0 < 0.9  # one wait, not four
+    t0 = time.monotonic()
+    parallel_warm.compile_part(list("abde"), plan, registry, others_alive=lambda: False)
+    assert time.monotonic() - t0 < 0.2  # nobody left to compile it: no wait
+    assert parallel_warm.compile_part(list("abde"), plan, registry, go_on=lambda: False) == 0
+
+
+def test_a_damaged_plan_keeps_its_well_formed_functions(tmp_path):
+    good = {"stages": ["engine"], "cost": 0.1, "callees": [], "signatures": [["float64"]]}
+    bad = ["a string", {**good, "cost": "1"}, {**good, "callees": None}, {**good, "stages": "engine"},
+           {**good, "signatures": [[1.0]]}, {**good, "cost": True}]
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps({"functions": {"good": good, **{f"bad{i}": b for i, b in enumerate(bad)}}}))
+    assert list(compile_plan.load(path)["functions"]) == ["good"]
+    for text in ("[]", '{"functions": []}', "{", '"x"'):
+        path.write_text(text)
+        assert compile_plan.load(path) is None
+
+
+def test_the_first_calls_share_their_stage(monkeypatch):
+    """localize and contract (stage solve), track (stage track) and the engine's entry (stage
+    engine) each ask once for the cold compile of what they need."""
+    import importlib
+
+    import fuzzloc
+    from fuzzloc import engine, measurements, solve
+
+    track_module = importlib.import_module("fuzzloc.track")
+
+    asked = []
+    monkeypatch.setattr(parallel_warm, "before_first_call", lambda stages, probe: asked.append((stages, probe)))
+    monkeypatch.setattr(engine, "before_first_call", parallel_warm.before_first_call)
+    monkeypatch.setattr(track_module, "before_first_call", parallel_warm.before_first_call)
+    monkeypatch.setattr(solve, "_ENGINE", None)
+    monkeypatch.setattr(measurements, "_ENGINE", None)
+    fuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5])
+    fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, landmarks=1, seed=1), levels=[0.1], window=2)
+    stages = {s for s, _ in asked}
+    assert {("solve",), ("engine",), ("track",)} <= stages
+    probes = {s: p for s, p in asked}
+    from fuzzloc.engine import propagate, scatter, tracking
+    assert probes[("solve",)] is scatter.scatter_gauss and probes[("engine",)] is propagate._run_levels
+    assert probes[("track",)] is tracking._relaxed_levels
 
 
 def test_the_default_number_of_processes(monkeypatch):
@@ -133,7 +212,8 @@ def test_helpers_compile_their_share_into_the_cache(tmp_path):
         names.add(todo[-1])
         todo = todo[:-1] + [c for c in full[todo[-1]]["callees"] if c not in names]
     names = sorted(names)
-    plan = {"stamp": "", "numba": "", "functions": {n: dict(full[n], stage="engine") for n in names}}
+    plan = {"stamp": jit_cache.package_stamp(jit_cache.compiled_sources()).hex(), "numba": "",
+            "functions": {n: dict(full[n], stages=["engine"]) for n in names}}
     for n in names:
         plan["functions"][n]["callees"] = [c for c in full[n]["callees"] if c in names]
     path = tmp_path / "plan.json"
@@ -156,9 +236,10 @@ def test_a_helper_that_cannot_start_leaves_its_share_to_the_caller(monkeypatch):
     compiled = []
     monkeypatch.setattr(parallel_warm.compile_plan, "load", lambda path: plan)
     monkeypatch.setattr(parallel_warm, "_planned", lambda stages, p: (p["functions"], {}))
+    monkeypatch.setattr(parallel_warm.compile_plan, "stale", lambda p: False)
     monkeypatch.setattr(parallel_warm, "_can_start_helpers", lambda: True)
     monkeypatch.setattr(parallel_warm, "_start_helper", lambda names, path: None)
-    monkeypatch.setattr(parallel_warm, "compile_part", lambda names, p, registry: compiled.extend(names))
+    monkeypatch.setattr(parallel_warm, "compile_part", lambda names, p, registry, *rest: compiled.extend(names))
     assert parallel_warm.compile_ahead(("engine",), workers=2) == 1
     assert sorted(compiled) == ["a", "b", "c"] and compiled[-1] == "c"
 
@@ -177,10 +258,11 @@ def test_no_helper_outlives_an_interrupted_caller(monkeypatch):
     plan = {"functions": {"a": {"cost": 1.0, "callees": []}, "b": {"cost": 1.0, "callees": []}}}
     monkeypatch.setattr(parallel_warm.compile_plan, "load", lambda path: plan)
     monkeypatch.setattr(parallel_warm, "_planned", lambda stages, p: (p["functions"], {}))
+    monkeypatch.setattr(parallel_warm.compile_plan, "stale", lambda p: False)
     monkeypatch.setattr(parallel_warm, "_can_start_helpers", lambda: True)
     monkeypatch.setattr(parallel_warm, "_start_helper", lambda names, path: helper)
 
-    def interrupted(names, p, registry):
+    def interrupted(names, p, registry, *rest):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(parallel_warm, "compile_part", interrupted)

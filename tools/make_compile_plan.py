@@ -1,10 +1,12 @@
 """Write src/fuzzloc/engine/compile_plan.json: the plan of a cold compile shared among processes.
 
 Run: .venv/bin/python tools/make_compile_plan.py   (after any change to a compiled module;
-tests/test_compile_plan.py says when the plan is stale). About a minute: it compiles the whole
-package once, in one process, into an empty temporary numba cache (the project's own cache is
-not touched), as ``fuzzloc warm`` does (``cli_setup.warm_steps``): the engine of still groups
-(stage ``engine``), one tiny ``localize`` (stage ``solve``), one tiny ``track`` (stage ``track``).
+tests/test_compile_plan.py says when the plan is stale). It compiles once for each step of
+``fuzzloc warm`` (``cli_setup.warm_steps``), each in a process of its own into an empty
+temporary numba cache (the project's own is not touched), so that each stage lists all its
+call compiles: the
+engine of still groups (stage ``engine``), one tiny ``localize`` (``solve``), one tiny
+``track`` (``track``). About two minutes.
 
 For each compiled function of fuzzloc it records its signatures, the fuzzloc functions whose
 machine code numba linked into it (its callees: they must be compiled first), and its own
@@ -44,10 +46,8 @@ event.register("numba:compile", Listen())
 from fuzzloc.engine import compile_plan
 from fuzzloc import cli_setup
 registry = compile_plan.dispatchers()
-stage_of = {}
-for stage, call in cli_setup.warm_steps():
-    call()
-    stage_of.update({name: stage for name, d in registry.items() if d.overloads and name not in stage_of})
+stage = sys.argv[1]
+dict(cli_setup.warm_steps())[stage]()
 owner = {}
 for name, d in registry.items():
     for cres in d.overloads.values():
@@ -62,7 +62,7 @@ for name, d in registry.items():
     sigs = [[compile_plan.encode_type(t) for t in sig] for sig in d.signatures]
     for sig, texts in zip(d.signatures, sigs):
         assert tuple(compile_plan.decode_type(t) for t in texts) == tuple(sig), (name, sig)
-    functions[name] = {"stage": stage_of[name], "cost": round(own.get(id(d), 0.0), 3),
+    functions[name] = {"stages": [stage], "cost": round(own.get(id(d), 0.0), 3),
                        "callees": sorted(callees - {name}), "signatures": sigs}
 from fuzzloc import jit_cache
 import numba
@@ -78,12 +78,31 @@ def _dumps(plan) -> str:
             + ",\n".join(lines) + "\n}}\n")
 
 
+def _merge(runs) -> dict:
+    """One plan of the stages' runs: a function's stages are those whose run compiled it, its
+    signatures and callees the union, its cost the first run's."""
+    plan = dict(runs[0], functions={})
+    for run in runs:
+        for name, spec in run["functions"].items():
+            have = plan["functions"].setdefault(name, spec)
+            if have is not spec:
+                have["stages"] = have["stages"] + spec["stages"]
+                have["callees"] = sorted(set(have["callees"]) | set(spec["callees"]))
+                have["signatures"] += [s for s in spec["signatures"] if s not in have["signatures"]]
+    return plan
+
+
 def main() -> None:
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, FUZZLOC_COMPILE_WORKERS="1")
-        out = subprocess.run([sys.executable, "-c", CHILD], env=env, cwd=ROOT, check=True,
-                             stdout=subprocess.PIPE, text=True).stdout
-    plan = json.loads(out)
+    from fuzzloc.cli_setup import warm_steps
+
+    runs = []
+    for stage, _ in warm_steps():  # each in a process of its own, from an empty cache: what that call needs
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache, FUZZLOC_COMPILE_WORKERS="1")
+            out = subprocess.run([sys.executable, "-c", CHILD, stage], env=env, cwd=ROOT, check=True,
+                                 stdout=subprocess.PIPE, text=True).stdout
+        runs.append(json.loads(out))
+    plan = _merge(runs)
     OUT.write_text(_dumps(plan))
     costs = [f["cost"] for f in plan["functions"].values()]
     print(f"wrote {OUT.relative_to(ROOT)}: {len(costs)} functions, {sum(costs):.1f} s of compile recorded")

@@ -110,7 +110,7 @@ def _engine():
         from .engine import dense, scatter  # noqa: F401  (the package's attributes from now on)
         from .engine.parallel_warm import before_first_call
 
-        before_first_call(("engine", "solve"), scatter.scatter_gauss)  # a cold compile shared among the cores
+        before_first_call(("solve",), scatter.scatter_gauss)  # a cold compile shared among the cores
 
         _ENGINE = engine
     return _ENGINE

@@ -26,7 +26,8 @@ from .arguments import check_count, check_flag, check_positive, check_robot, che
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
-from .engine.tracking import TrackPropagation, durations
+from .engine.parallel_warm import before_first_call
+from .engine.tracking import TrackPropagation, _relaxed_levels, durations
 from .errors import warn_degrees
 from .intervals import IntervalArray
 from .names import TRACK_LEVELS
@@ -283,6 +284,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     times = step_times(motion, dt)
     S = len(times)
     world, north, reference = _frame_and_reference(motion, lv, reference)
+    before_first_call(("track",), _relaxed_levels)  # the arguments checked: a cold compile shared among the cores
 
     nodes, step_node, from_node, to_node, span_nodes = _node_events(motion, times)
     N = len(nodes)

@@ -1,5 +1,6 @@
 """The plan of a cold compile shared among processes: which compiled functions, with which
-signatures, what each calls and what it cost where the plan was made.
+signatures, what each calls, what it cost where the plan was made, and which stages need it
+(``engine``: the engine of still groups; ``solve``: ``localize`` and ``contract``; ``track``).
 
 numba compiles one function at a time in a process (it holds a compiler lock), so a cold
 compile of fuzzloc keeps one core busy for the whole of it. Its functions form a graph (a
@@ -74,12 +75,26 @@ def stale(plan: dict) -> bool:
 
 
 def load(path: Path = PLAN_FILE):
-    """The plan at ``path``, or None where it is missing or unreadable."""
+    """The plan at ``path``, or None where it is missing or unreadable; a function whose entry is
+    not of the plan's form (the tool's) is left out."""
     try:
         plan = json.loads(Path(path).read_text())
-        return plan if isinstance(plan.get("functions"), dict) else None
-    except (OSError, ValueError, AttributeError):
+        functions = plan["functions"]
+        if not isinstance(functions, dict):
+            return None
+    except (OSError, ValueError, TypeError, KeyError):
         return None
+    plan["functions"] = {name: spec for name, spec in functions.items() if _well_formed(spec)}
+    return plan
+
+
+def _well_formed(spec) -> bool:
+    """Whether ``spec`` is a planned function as the tool writes it."""
+    return (isinstance(spec, dict) and isinstance(spec.get("stages"), list) and all(isinstance(t, str) for t in spec["stages"])
+            and isinstance(spec.get("cost"), (int, float)) and not isinstance(spec.get("cost"), bool)
+            and isinstance(spec.get("callees"), list) and all(isinstance(c, str) for c in spec["callees"])
+            and isinstance(spec.get("signatures"), list)
+            and all(isinstance(sig, list) and all(isinstance(t, str) for t in sig) for sig in spec["signatures"]))
 
 
 def schedule(functions: dict, workers: int) -> list:

@@ -35,19 +35,37 @@ _PATIENCE_S = 2.0
 
 
 def workers_available() -> int:
-    """``FUZZLOC_COMPILE_WORKERS`` if set (at least 1), else the cores this process may use,
-    at most :data:`MAX_WORKERS`."""
+    """``FUZZLOC_COMPILE_WORKERS`` if set (at least 1, at most the machine's cores), else the
+    cores this process may use (its CPU affinity, and a container's CPU quota), at most
+    :data:`MAX_WORKERS`."""
+    cores = os.cpu_count() or 1
     asked = os.environ.get("FUZZLOC_COMPILE_WORKERS", "").strip()
     if asked:
         try:
-            return max(int(asked), 1)
+            return max(1, min(int(asked), cores))
         except ValueError:
             return 1
     try:
         cores = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
-        cores = os.cpu_count() or 1
-    return max(1, min(cores, MAX_WORKERS))
+        pass
+    return max(1, min(cores, _cpu_quota() or cores, MAX_WORKERS))
+
+
+def _cpu_quota(root: str = "/sys/fs/cgroup"):
+    """The CPUs a Linux container's quota allows this process (cgroup v2 ``cpu.max``, or v1
+    ``cpu.cfs_quota_us`` over ``cpu.cfs_period_us``), rounded down; None where there is none."""
+    for quota_file, period_file in ((f"{root}/cpu.max", None),
+                                    (f"{root}/cpu/cpu.cfs_quota_us", f"{root}/cpu/cpu.cfs_period_us")):
+        try:
+            fields = Path(quota_file).read_text().split()
+            quota, period = fields[0], (fields[1] if period_file is None else Path(period_file).read_text().strip())
+            if quota in ("max", "-1"):
+                return None
+            return max(1, int(int(quota) // int(period)))
+        except (OSError, ValueError, IndexError, ZeroDivisionError):
+            continue
+    return None
 
 
 def _signatures(spec: dict) -> list:
@@ -70,20 +88,29 @@ def _in_cache(dispatcher, sigs) -> bool:
     return saved is None or all(sig in saved for sig in sigs)
 
 
-def compile_part(names, plan: dict, registry: dict) -> int:
+def compile_part(names, plan: dict, registry: dict, others_alive=lambda: True, go_on=lambda: True) -> int:
     """Compile the planned functions ``names`` in order, each after its planned callees are in
-    numba's cache (or a while longer than they should take); returns how many compiled."""
-    functions, done = plan["functions"], 0
+    numba's cache; returns how many compiled. A callee is waited for while ``others_alive()``
+    and for a little longer than it should take (:data:`_PATIENCE_S` plus three times its
+    planned cost); after one wait in vain (a process that died, a plan naming a signature no
+    call makes), this process waits no more and compiles what it needs itself. It stops before a
+    function once ``go_on()`` is false."""
+    functions, done, patient = plan["functions"], 0, True
     for name in names:
         dispatcher, spec = registry.get(name), functions.get(name, {})
+        if not go_on():
+            break
         if dispatcher is None:
             continue
-        for callee in spec.get("callees", ()):
+        for callee in spec.get("callees", ()) if patient else ():
             other = registry.get(callee)
             if other is not None and callee in functions:
                 limit = time.monotonic() + _PATIENCE_S + 3.0 * functions[callee].get("cost", 0.0)
                 sigs = _signatures(functions[callee])
-                while not _in_cache(other, sigs) and time.monotonic() < limit:
+                while not _in_cache(other, sigs):
+                    if not (time.monotonic() < limit and others_alive()):
+                        patient = False
+                        break
                     time.sleep(0.005)
         for sig in _signatures(spec):
             try:
@@ -95,23 +122,29 @@ def compile_part(names, plan: dict, registry: dict) -> int:
 
 
 def _planned(stages, plan):
-    """The plan's functions of ``stages`` that numba's cache does not hold yet, and every
-    compiled function by name."""
-    registry = compile_plan.dispatchers()
-    chosen = {}
-    for name, spec in plan["functions"].items():
-        if spec.get("stage") in stages and name in registry and not _in_cache(registry[name], _signatures(spec)):
-            chosen[name] = spec
+    """The plan's functions of ``stages`` and every function they call, those numba's cache does
+    not hold yet; and every compiled function by name."""
+    registry, functions = compile_plan.dispatchers(), plan["functions"]
+    todo = [name for name, spec in functions.items() if set(spec["stages"]) & set(stages)]
+    wanted = set(todo)
+    while todo:
+        for callee in functions[todo.pop()]["callees"]:
+            if callee in functions and callee not in wanted:
+                wanted.add(callee)
+                todo.append(callee)
+    chosen = {name: functions[name] for name in sorted(wanted)
+              if name in registry and not _in_cache(registry[name], _signatures(functions[name]))}
     return chosen, registry
 
 
 def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=compile_plan.PLAN_FILE) -> int:
     """Compile the planned functions of ``stages`` that numba's cache does not hold yet, shared
     among ``workers`` processes (:func:`workers_available` by default); returns the number of
-    processes that took part (0: nothing to compile, no plan, or one process asked)."""
+    processes that took part (0: nothing to compile, no plan or a stale one, or one process
+    asked)."""
     workers = workers or workers_available()
     plan = compile_plan.load(plan_file) if workers > 1 else None
-    if plan is None:
+    if plan is None or compile_plan.stale(plan):  # a plan of other sources could only cost time
         return 0
     chosen, registry = _planned(stages, plan)
     if not chosen:
@@ -123,7 +156,7 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
     if failed:  # a helper did not start: its share too, callees first
         mine = compile_plan.schedule({name: chosen[name] for name in set(mine).union(*failed)}, 1)[0]
     try:
-        compile_part(mine, plan, registry)
+        compile_part(mine, plan, registry, lambda: any(h.poll() is None for h in started))
     except BaseException:  # Ctrl-C, or a failure of this process: no helper goes on without it
         for helper in started:
             helper.kill()
@@ -169,21 +202,28 @@ _HELPER = ("import importlib.util, os, sys\n"
 
 def _start_helper(names, plan_file):
     """A helper process compiling ``names``, or None where it cannot start. It imports this very
-    fuzzloc, and finds numba's cache where this process does (the same environment)."""
+    fuzzloc, and saves to numba's cache where this process does (``numba.config.CACHE_DIR``, which
+    a program may have set itself, or the same environment)."""
+    from numba.core import config
+
     root = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ, NUMBA_CACHE_DIR=config.CACHE_DIR) if config.CACHE_DIR else None
     try:
-        return subprocess.Popen([sys.executable, "-c", _HELPER, root, str(plan_file), json.dumps(names)],
+        return subprocess.Popen([sys.executable, "-c", _HELPER, root, str(plan_file), json.dumps(names)], env=env,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     except OSError:
         return None
 
 
 def _helper_main(argv) -> int:
-    """A helper: ``PLAN_FILE NAMES`` (a JSON list), compiled in that order."""
+    """A helper: ``PLAN_FILE NAMES`` (a JSON list), compiled in that order while the process that
+    started it lives (an orphan stops at its next function)."""
     plan, names = compile_plan.load(argv[0]), json.loads(argv[1])
     if plan is None:
         return 1
-    compile_part(names, plan, compile_plan.dispatchers())
+    parent = os.getppid()
+    alive = lambda: os.getppid() == parent  # noqa: E731
+    compile_part(names, plan, compile_plan.dispatchers(), alive, alive)
     return 0
 
 

@@ -25,7 +25,6 @@ import numpy as np
 from numba import njit
 
 from .chains import run_chains
-from .parallel_warm import before_first_call
 from .problem import Problem
 from .propagate import DONE, EMPTY, RUNNING, _pool, _run_level, enqueue
 from .rounding import add_down, add_up
@@ -514,7 +513,6 @@ class TrackPropagation:
     def __init__(self, problem: Problem, lo, hi, inst_step, window: int, rtol: float, passes: int = 50,
                  threads: int | None = None, outliers: int = 0, is_measurement=None, companion=None, group=None,
                  restart=None, slow=None, spans=None):
-        before_first_call(("engine", "solve", "track"), _relaxed_levels)  # a cold compile shared among the cores
         self.problem, self.lo, self.hi = problem, lo, hi
         self.window, self.rtol, self.passes = int(window), float(rtol), int(passes)
         self.threads = max(1, threads or os.cpu_count() or 1)
