@@ -269,3 +269,20 @@ def test_no_helper_outlives_an_interrupted_caller(monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         parallel_warm.compile_ahead(("engine",), workers=2)
     assert helper.killed and helper.waited
+
+
+def test_signatures_that_are_no_types_are_left_out():
+    spec = {"signatures": [["float64"], ["[]"], ["{}"], ["float64", "(1, 2)"], ["float64", "int64"]]}
+    assert parallel_warm._signatures(spec) == [(types.float64,), (types.float64, types.int64)]
+
+
+def test_a_helper_ignores_the_working_folder_and_an_orphan_does_nothing(tmp_path):
+    """A ``pathlib.py`` in the working folder does not shadow the standard library's in a helper
+    (``-c`` puts that folder first on the path); a helper whose caller is gone compiles nothing."""
+    (tmp_path / "pathlib.py").write_text("raise ImportError('the working folder shadowed the standard library')\n")
+    names = json.dumps(["fuzzloc.engine.rounding:up"])
+    root = str(os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(compile_plan.__file__)))))
+    for caller, code in ((os.getpid(), 0), (1, 1)):  # this process, then one that is not its parent
+        out = subprocess.run([sys.executable, "-c", parallel_warm._HELPER, root, str(caller), str(compile_plan.PLAN_FILE),
+                              names], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert out.returncode == code, out.stderr

@@ -22,6 +22,8 @@ import threading
 import time
 from pathlib import Path
 
+from numba.core import types
+
 from .. import jit_cache
 from . import compile_plan
 
@@ -73,9 +75,11 @@ def _signatures(spec: dict) -> list:
     out = []
     for texts in spec.get("signatures", ()):
         try:
-            out.append(tuple(compile_plan.decode_type(t) for t in texts))
+            sig = tuple(compile_plan.decode_type(t) for t in texts)
         except Exception:  # a plan from another numba: that signature is compiled when called
-            pass
+            continue
+        if all(isinstance(t, types.Type) for t in sig):
+            out.append(sig)
     return out
 
 
@@ -150,12 +154,14 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
     if not chosen:
         return 0
     parts = compile_plan.schedule(chosen, workers)
-    helpers = [_start_helper(part, plan_file) for part in parts[1:]] if _can_start_helpers() else []
-    started = [h for h in helpers if h is not None]
-    failed, mine = [p for p, h in zip(parts[1:], helpers) if h is None], parts[0]
-    if failed:  # a helper did not start: its share too, callees first
-        mine = compile_plan.schedule({name: chosen[name] for name in set(mine).union(*failed)}, 1)[0]
+    started, mine = [], parts[0]
     try:
+        failed, can_start = [], _can_start_helpers()
+        for part in parts[1:]:  # each one counted as it starts: an interrupt kills those started
+            helper = _start_helper(part, plan_file) if can_start else None
+            (failed if helper is None else started).append(part if helper is None else helper)
+        if failed:  # a helper did not start: its share too, callees first
+            mine = compile_plan.schedule({name: chosen[name] for name in set(mine).union(*failed)}, 1)[0]
         compile_part(mine, plan, registry, lambda: any(h.poll() is None for h in started))
     except BaseException:  # Ctrl-C, or a failure of this process: no helper goes on without it
         for helper in started:
@@ -189,9 +195,13 @@ def _can_start_helpers() -> bool:
     return exe.startswith("python") and not getattr(sys, "frozen", False)
 
 
-#: a helper's program: this very fuzzloc (the folder holding it, put first on the path only where
-#: another, or none, would be found), then its share of the plan
-_HELPER = ("import importlib.util, os, sys\n"
+#: a helper's program: no module of the working folder (``-c`` puts it first on the path), this
+#: very fuzzloc (the folder holding it, put first only where another, or none, would be found),
+#: then its share of the plan
+_HELPER = ("import sys\n"
+           "if sys.path and sys.path[0] in ('', '.'):\n"
+           "    del sys.path[0]\n"
+           "import importlib.util, os\n"
            "root = sys.argv[1]\n"
            "spec = importlib.util.find_spec('fuzzloc')\n"
            "if spec is None or os.path.dirname(os.path.dirname(os.path.realpath(spec.origin))) != root:\n"
@@ -209,23 +219,23 @@ def _start_helper(names, plan_file):
     root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ, NUMBA_CACHE_DIR=config.CACHE_DIR) if config.CACHE_DIR else None
     try:
-        return subprocess.Popen([sys.executable, "-c", _HELPER, root, str(plan_file), json.dumps(names)], env=env,
+        return subprocess.Popen([sys.executable, "-c", _HELPER, root, str(os.getpid()), str(plan_file), json.dumps(names)], env=env,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     except OSError:
         return None
 
 
 def _helper_main(argv) -> int:
-    """A helper: ``PLAN_FILE NAMES`` (a JSON list), compiled in that order while the process that
-    started it lives (an orphan stops at its next function)."""
-    plan, names = compile_plan.load(argv[0]), json.loads(argv[1])
-    if plan is None:
-        return 1
-    parent = os.getppid()
+    """A helper: ``CALLER_PID PLAN_FILE NAMES`` (a JSON list), compiled in that order while the
+    process that started it lives (an orphan stops at its next function)."""
+    parent = int(argv[0])
     alive = lambda: os.getppid() == parent  # noqa: E731
+    plan, names = compile_plan.load(argv[1]), json.loads(argv[2])
+    if plan is None or not alive():
+        return 1
     compile_part(names, plan, compile_plan.dispatchers(), alive, alive)
     return 0
 
 
-if __name__ == "__main__":  # python -m fuzzloc.engine.parallel_warm PLAN_FILE NAMES
+if __name__ == "__main__":  # python -m fuzzloc.engine.parallel_warm CALLER_PID PLAN_FILE NAMES
     sys.exit(_helper_main(sys.argv[1:]))
