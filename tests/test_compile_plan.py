@@ -212,7 +212,7 @@ def test_helpers_compile_their_share_into_the_cache(tmp_path):
         names.add(todo[-1])
         todo = todo[:-1] + [c for c in full[todo[-1]]["callees"] if c not in names]
     names = sorted(names)
-    plan = {"stamp": jit_cache.package_stamp(jit_cache.compiled_sources()).hex(), "numba": "",
+    plan = {"stamp": compile_plan.current_stamp(), "numba": "",
             "functions": {n: dict(full[n], stages=["engine"]) for n in names}}
     for n in names:
         plan["functions"][n]["callees"] = [c for c in full[n]["callees"] if c in names]

@@ -64,10 +64,8 @@ for name, d in registry.items():
         assert tuple(compile_plan.decode_type(t) for t in texts) == tuple(sig), (name, sig)
     functions[name] = {"stages": [stage], "cost": round(own.get(id(d), 0.0), 3),
                        "callees": sorted(callees - {name}), "signatures": sigs}
-from fuzzloc import jit_cache
 import numba
-stamp = jit_cache.package_stamp(jit_cache.compiled_sources()).hex()
-json.dump({"stamp": stamp, "numba": numba.__version__, "functions": functions}, sys.stdout)
+json.dump({"stamp": compile_plan.current_stamp(), "numba": numba.__version__, "functions": functions}, sys.stdout)
 """
 
 

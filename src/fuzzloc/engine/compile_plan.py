@@ -29,7 +29,7 @@ from numba.core.dispatcher import Dispatcher
 
 from .. import jit_cache
 
-__all__ = ["PLAN_FILE", "encode_type", "decode_type", "dispatchers", "load", "stale", "schedule"]
+__all__ = ["PLAN_FILE", "encode_type", "decode_type", "dispatchers", "load", "current_stamp", "stale", "schedule"]
 
 PLAN_FILE = Path(__file__).with_name("compile_plan.json")
 
@@ -69,9 +69,15 @@ def dispatchers() -> dict:
     return found
 
 
+def current_stamp() -> str:
+    """The stamp a plan of today's sources carries: the hash of the compiled modules that keys
+    numba's cache of them (``jit_cache``), in hex."""
+    return jit_cache.package_stamp(jit_cache.compiled_sources()).hex()
+
+
 def stale(plan: dict) -> bool:
     """Whether the compiled modules changed since ``plan`` was recorded."""
-    return plan.get("stamp") != jit_cache.package_stamp(jit_cache.compiled_sources()).hex()
+    return plan.get("stamp") != current_stamp()
 
 
 def load(path: Path = PLAN_FILE):

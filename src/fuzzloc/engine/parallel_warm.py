@@ -159,7 +159,10 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
         failed, can_start = [], _can_start_helpers()
         for part in parts[1:]:  # each one counted as it starts: an interrupt kills those started
             helper = _start_helper(part, plan_file) if can_start else None
-            (failed if helper is None else started).append(part if helper is None else helper)
+            if helper is None:
+                failed.append(part)
+            else:
+                started.append(helper)
         if failed:  # a helper did not start: its share too, callees first
             mine = compile_plan.schedule({name: chosen[name] for name in set(mine).union(*failed)}, 1)[0]
         compile_part(mine, plan, registry, lambda: any(h.poll() is None for h in started))

@@ -115,17 +115,7 @@ class MotionTruth:
             ``"x"``, ``"y"``, ``"heading"``: arrays ``(len(times), n)``, NaN at times outside
             ``[t[0], t[-1]]``. At a truth time the stored pose itself (heading unwrapped).
         """
-        q = np.asarray(times, dtype=np.float64).reshape(-1)
-        t = self.t
-        inside = (q >= t[0]) & (q <= t[-1])
-        if len(t) == 1:
-            k, w = np.zeros(len(q), dtype=np.intp), np.zeros(len(q))
-            k1 = k
-        else:
-            k = np.clip(np.searchsorted(t, q, side="right") - 1, 0, len(t) - 2)
-            k1 = k + 1
-            with np.errstate(invalid="ignore"):
-                w = (q - t[k]) / (t[k1] - t[k])
+        inside, k, k1, w = self._bracket(times)
         w = np.where(inside, w, 0.0)[:, None]
         out = {}
         for key, a in (("x", self.x), ("y", self.y), ("heading", np.unwrap(self.heading, axis=0))):
@@ -133,6 +123,21 @@ class MotionTruth:
             v[~inside] = np.nan
             out[key] = v
         return out
+
+    def _bracket(self, times):
+        """For each of ``times``: whether it lies within the truth's times, the truth times ``k``
+        and ``k1`` around it and its fraction ``w`` of the way (``k = k1``, ``w = 0`` for a truth
+        of one time)."""
+        q = np.asarray(times, dtype=np.float64).reshape(-1)
+        t = self.t
+        inside = (q >= t[0]) & (q <= t[-1])
+        if len(t) == 1:
+            k = np.zeros(len(q), dtype=np.intp)
+            return inside, k, k, np.zeros(len(q))
+        k = np.clip(np.searchsorted(t, q, side="right") - 1, 0, len(t) - 2)
+        with np.errstate(invalid="ignore"):
+            w = (q - t[k]) / (t[k + 1] - t[k])
+        return inside, k, k + 1, w
 
     def judged_at(self, times) -> dict:
         """The poses at ``times`` as a truth check takes them: :meth:`at`, with ``"slack"``
@@ -148,18 +153,13 @@ class MotionTruth:
         2π: they cannot be told apart) the pose is NaN: not judged.
         """
         out = self.at(times)
-        q, t = np.asarray(times, dtype=np.float64).reshape(-1), self.t
-        slack = np.zeros((len(q), self.n))
-        if len(t) == 1:
-            out["slack"] = slack
-            return out
-        k = np.clip(np.searchsorted(t, q, side="right") - 1, 0, len(t) - 2)
-        between = ((q > t[k]) & (q < t[k + 1]))[:, None]
-        chord = np.hypot(self.x[k + 1] - self.x[k], self.y[k + 1] - self.y[k])
-        turn = np.abs(self.heading[k + 1] - self.heading[k])
+        _, k, k1, w = self._bracket(times)
+        between = ((w > 0) & (w < 1))[:, None]  # strictly between two truth times (none for one time)
+        chord = np.hypot(self.x[k1] - self.x[k], self.y[k1] - self.y[k])
+        turn = np.abs(self.heading[k1] - self.heading[k])
         sagitta = 0.5 * chord * np.tan(np.minimum(turn, np.pi) / 4) * (1 + 1e-9)
-        rounding = 4 * np.finfo(float).eps * np.maximum(np.abs(self.x[k]) + np.abs(self.x[k + 1]),
-                                                        np.abs(self.y[k]) + np.abs(self.y[k + 1]))
+        rounding = 4 * np.finfo(float).eps * np.maximum(np.abs(self.x[k]) + np.abs(self.x[k1]),
+                                                        np.abs(self.y[k]) + np.abs(self.y[k1]))
         slack = np.where(between, sagitta + rounding, 0.0)
         unknown = between & ~(turn <= np.pi)
         for key in ("x", "y", "heading"):
