@@ -9,6 +9,7 @@ import textwrap
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+import numba
 from numba.core import types
 
 from fuzzloc import jit_cache
@@ -212,7 +213,7 @@ def test_helpers_compile_their_share_into_the_cache(tmp_path):
         names.add(todo[-1])
         todo = todo[:-1] + [c for c in full[todo[-1]]["callees"] if c not in names]
     names = sorted(names)
-    plan = {"stamp": compile_plan.current_stamp(), "numba": "",
+    plan = {"stamp": compile_plan.current_stamp(), "numba": numba.__version__,
             "functions": {n: dict(full[n], stages=["engine"]) for n in names}}
     for n in names:
         plan["functions"][n]["callees"] = [c for c in full[n]["callees"] if c in names]
@@ -286,3 +287,33 @@ def test_a_helper_ignores_the_working_folder_and_an_orphan_does_nothing(tmp_path
         out = subprocess.run([sys.executable, "-c", parallel_warm._HELPER, root, str(caller), str(compile_plan.PLAN_FILE),
                               names], cwd=tmp_path, capture_output=True, text=True, timeout=300)
         assert out.returncode == code, out.stderr
+
+
+def test_a_plan_of_another_numba_release_is_stale():
+    plan = {"stamp": compile_plan.current_stamp(), "numba": numba.__version__}
+    assert not compile_plan.stale(plan)
+    major_minor = ".".join(numba.__version__.split(".")[:2])
+    assert not compile_plan.stale(dict(plan, numba=major_minor + ".99"))  # a patch release types alike
+    assert compile_plan.stale(dict(plan, numba="0.1.0"))
+    assert compile_plan.stale({"stamp": compile_plan.current_stamp()})
+
+
+@pytest.mark.parametrize("program, warned", [("import sys; sys.stderr.write('boom\\n'); sys.exit(3)", True),
+                                             ("import sys; sys.stderr.write('noise\\n')", False)])
+def test_a_helper_that_fails_is_reported(monkeypatch, caplog, program, warned):
+    """A helper that ends with an error is named in a warning with its last line of error output
+    (before, its failure was silent: only time was lost); one that ends well is not."""
+    plan = {"functions": {"a": {"cost": 1.0, "callees": []}, "b": {"cost": 1.0, "callees": []}}}
+    monkeypatch.setattr(parallel_warm.compile_plan, "load", lambda path: plan)
+    monkeypatch.setattr(parallel_warm, "_planned", lambda stages, p: (p["functions"], {}))
+    monkeypatch.setattr(parallel_warm.compile_plan, "stale", lambda p: False)
+    monkeypatch.setattr(parallel_warm, "_can_start_helpers", lambda: True)
+    monkeypatch.setattr(parallel_warm, "_HELPER", program)
+    monkeypatch.setattr(parallel_warm, "compile_part", lambda *args: 0)
+    with caplog.at_level("WARNING", logger="fuzzloc.engine.parallel_warm"):
+        assert parallel_warm.compile_ahead(("engine",), workers=2) == 2
+    messages = [r.getMessage() for r in caplog.records]
+    if warned:
+        assert len(messages) == 1 and "status 3: boom" in messages[0], messages
+    else:
+        assert messages == []

@@ -13,7 +13,7 @@ types only by compiling its caller, so they are recorded from one cold compile
 
 A plan only saves time: a function it names wrongly (renamed, other argument types) is
 compiled by the call that needs it, as without a plan. ``stale`` says whether the compiled
-modules changed since the plan was made.
+modules changed since the plan was made, or it was made under another numba release.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import json
 import pkgutil
 from pathlib import Path
 
+import numba
 from numba.core import types
 from numba.core.dispatcher import Dispatcher
 
@@ -76,8 +77,15 @@ def current_stamp() -> str:
 
 
 def stale(plan: dict) -> bool:
-    """Whether the compiled modules changed since ``plan`` was recorded."""
-    return plan.get("stamp") != current_stamp()
+    """Whether the compiled modules changed since ``plan`` was recorded, or it was recorded under
+    another numba release (its major and minor version: another release may type a call
+    otherwise, and helpers would compile signatures that no call makes)."""
+    return plan.get("stamp") != current_stamp() or _release(plan.get("numba")) != _release(numba.__version__)
+
+
+def _release(version) -> str:
+    """``"0.68"`` of ``"0.68.1"``."""
+    return ".".join(str(version).split(".")[:2])
 
 
 def load(path: Path = PLAN_FILE):

@@ -15,9 +15,11 @@ available, at most :data:`MAX_WORKERS`.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -34,6 +36,8 @@ MAX_WORKERS = 4
 #: how long a process waits for another's callee, beyond three times its planned cost, before
 #: compiling it itself
 _PATIENCE_S = 2.0
+
+_log = logging.getLogger(__name__)
 
 
 def workers_available() -> int:
@@ -173,7 +177,23 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
     finally:
         for helper in started:
             helper.wait()
+    _report_failed(started)
     return 1 + len(started)
+
+
+def _report_failed(helpers) -> None:
+    """A warning (``logging``) for each helper that did not end well, with the last line of its
+    error output: only time was lost (its share was compiled by the calls that needed it)."""
+    for helper in helpers:
+        log = getattr(helper, "log", None)
+        lines = []
+        if log is not None:
+            log.seek(0)
+            lines = log.read().decode(errors="replace").strip().splitlines()
+            log.close()
+        if helper.returncode:
+            _log.warning("a helper compiling fuzzloc ahead (pid %s) ended with status %s%s; the calls that needed its share "
+                         "compiled it, only time was lost", helper.pid, helper.returncode, f": {lines[-1]}" if lines else "")
 
 
 _first_calls, _first_lock = set(), threading.Lock()
@@ -221,11 +241,15 @@ def _start_helper(names, plan_file):
 
     root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ, NUMBA_CACHE_DIR=config.CACHE_DIR) if config.CACHE_DIR else None
+    log = tempfile.TemporaryFile()  # its error output, read should it fail (a pipe could fill and stall it)
     try:
-        return subprocess.Popen([sys.executable, "-c", _HELPER, root, str(os.getpid()), str(plan_file), json.dumps(names)], env=env,
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        helper = subprocess.Popen([sys.executable, "-c", _HELPER, root, str(os.getpid()), str(plan_file), json.dumps(names)],
+                                  env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log)
     except OSError:
+        log.close()
         return None
+    helper.log = log
+    return helper
 
 
 def _helper_main(argv) -> int:
@@ -234,7 +258,10 @@ def _helper_main(argv) -> int:
     parent = int(argv[0])
     alive = lambda: os.getppid() == parent  # noqa: E731
     plan, names = compile_plan.load(argv[1]), json.loads(argv[2])
-    if plan is None or not alive():
+    if not alive():
+        return 1
+    if plan is None:
+        print(f"the compile plan {argv[1]} is missing or unreadable", file=sys.stderr)
         return 1
     compile_part(names, plan, compile_plan.dispatchers(), alive, alive)
     return 0
