@@ -161,8 +161,8 @@ def on_cluster(s: Spec, workers: int) -> dict:
             "batches": {k: m1[k] - m0[k] for k in m0}}
 
 
-def _nothing(k: int) -> Rows:
-    return Rows(((k,),))
+def _nothing(ks: list) -> list:
+    return [Rows(((k,),)) for k in ks]
 
 
 def empty_tasks(n: int) -> dict:
@@ -173,12 +173,12 @@ def empty_tasks(n: int) -> dict:
     from fuzzloc.campaign.run import _finished
 
     with local_cluster(1, quiet=True) as cluster, Client(cluster) as client:
-        client.gather(client.map(_nothing, [0, 1], pure=False))
+        client.gather(client.map(_nothing, [[0], [1]], pure=False))
         client.run(_task_thread_cpu_s)  # the imports of this module, as in on_cluster
         me = psutil.Process()
         procs = [me] + me.children(recursive=True)
         c0, t0 = _split(procs, client), time.perf_counter()
-        params = {f"nothing-{k}": k for k in range(n)}
+        params = {f"nothing-{k}": [k] for k in range(n)}
         futures = dict(zip(params, client.map(_nothing, list(params.values()), key=list(params), pure=False)))
         done = sum(1 for _ in _finished(client, futures, params))
         seconds, c1 = time.perf_counter() - t0, _split(procs, client)

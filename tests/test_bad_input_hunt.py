@@ -418,6 +418,8 @@ def test_track_and_its_figures_never_overwrite_the_motion_file(tmp_path):
     (("simulate", "--robots", "1_0", "--out", "X"), "--robots: '1_0' is not a number"),
     (("track", "M", "--window", "1_0"), "--window: expected a number of steps >= 0 or 'all', got '1_0'"),
     (("campaign", "C", "--scheduler", "", "--out", "X"), "--scheduler: an empty address"),
+    (("campaign", "C", "--groups-per-task", "0", "--out", "X"), "--groups-per-task"),
+    (("campaign", "C", "--groups-per-task", "2", "--groups-per-task", "3", "--out", "X"), "--groups-per-task: given twice"),
     (("simulate", "-n5", "-n", "6", "--out", "X"), "-n: given twice"),  # a short option's value attached
     (("simulate", "--robots", "5", "-n6", "--out", "X"), "-n: given twice (also as --robots)"),
     (("simulate", "-qn1_0", "--out", "X"), "-n: '1_0' is not a number"),

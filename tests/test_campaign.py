@@ -17,7 +17,7 @@ from fuzzloc.campaign import factor_graph, noise  # noqa: E402
 from fuzzloc.campaign.report import columns, coverage_table, size_table  # noqa: E402
 from fuzzloc.campaign.store import SCHEMA, Store  # noqa: E402
 from fuzzloc.campaign.rows import COLUMNS, Rows  # noqa: E402
-from fuzzloc.campaign.task import make_group, run_task, task_rows  # noqa: E402
+from fuzzloc.campaign.task import chunk_rows, make_group, run_task, task_rows  # noqa: E402
 from fuzzloc.simulate import exact_at, simulate  # noqa: E402
 
 SPEC = """
@@ -254,16 +254,19 @@ def test_a_task_that_raised_outside_run_task_is_rows_with_its_error():
 
     from fuzzloc.campaign.run import _rows_of
 
-    p = spec().tasks()[0]
+    ps = spec().tasks()[:2]  # one Dask task of two groups
     exc = RuntimeError("Attempted to run task on 3 different workers,\n all died")
-    rows = _rows_of(SimpleNamespace(status="error", exception=lambda: exc), None, p).dicts()
-    assert len(rows) == 4 and {r["status"] for r in rows} == {"error"}
-    assert rows[0]["error"] == "RuntimeError: Attempted to run task on 3 different workers, all died"
-    assert _rows_of(SimpleNamespace(status="cancelled"), None, p) is None  # not written: a resume computes it
-    done = task_rows(p)
-    assert _rows_of(SimpleNamespace(status="finished"), done, p) is done
+    both = _rows_of(SimpleNamespace(status="error", exception=lambda: exc), None, ps)
+    for p, rows in zip(ps, both, strict=True):  # each group of the Dask task: its own rows, the same error
+        rows = rows.dicts()
+        assert len(rows) == 4 and {r["status"] for r in rows} == {"error"} and {r["task"] for r in rows} == {p["task"]}
+        assert rows[0]["error"] == "RuntimeError: Attempted to run task on 3 different workers, all died"
+    assert _rows_of(SimpleNamespace(status="cancelled"), None, ps) == [None, None]  # not written: a resume computes it
+    done = chunk_rows(ps)
+    assert _rows_of(SimpleNamespace(status="finished"), done, ps) is done
     # A result lost with its worker and not computed again: nothing written, a resume computes it.
-    assert _rows_of(SimpleNamespace(status="finished"), None, p) is None
+    assert _rows_of(SimpleNamespace(status="finished"), None, ps) == [None, None]
+    assert _rows_of(SimpleNamespace(status="finished"), done[:1], ps) == [None, None]  # not the Dask task's groups
 
 
 def test_slots_gate_from_the_environment(monkeypatch):
@@ -332,8 +335,8 @@ def test_finished_yields_every_task_once_and_waits_again_for_a_lost_result(monke
     monkeypatch.setattr(run, "POLL_SECONDS", 0.001)
     monkeypatch.setattr(run, "GATHER_SECONDS", 0.0)
     s = spec(methods=["fuzzloc"])
-    params = {f"k{i}": p for i, p in enumerate(s.tasks()[:4])}
-    rows = {k: Rows.of(run.error_rows(p, "stand-in")) for k, p in params.items()}
+    params = {f"k{i}": [p] for i, p in enumerate(s.tasks()[:4])}
+    rows = {k: [Rows.of(run.error_rows(p, "stand-in"))] for k, (p,) in params.items()}
     lost_once = {"k1"}
 
     class Client:
@@ -357,8 +360,8 @@ def test_finished_yields_every_task_once_and_waits_again_for_a_lost_result(monke
     keys = [next(k for k, p in params.items() if p is q) for q, _ in got]
     assert sorted(keys) == ["k0", "k1", "k2", "k3"] and not futures  # each once; every future handed over
     by = dict(zip(keys, (r for _, r in got)))
-    assert by["k0"] is rows["k0"] and by["k1"] is rows["k1"] and by["k3"] is None  # cancelled: left to a resume
-    assert by["k2"].dicts()[0]["error"] == "RuntimeError: worker died"
+    assert by["k0"] is rows["k0"] and by["k1"] is rows["k1"] and by["k3"] == [None]  # cancelled: left to a resume
+    assert by["k2"][0].dicts()[0]["error"] == "RuntimeError: worker died"
     assert Client.gathers >= 2
 
 

@@ -164,7 +164,8 @@ def test_resume_computes_only_what_is_missing_and_what_failed(cluster, tmp_path)
 
     spec_path = _spec(tmp_path, groups=12, sleep=0.3, fail=(1,), robots=(4,), noise=("bounded", "biased:2"))
     spec, out = load_spec(spec_path), tmp_path / "out"
-    run = _cli(spec_path, out, "--scheduler", cluster["address"])
+    # Dask tasks of 3 groups interrupted; the resumes deal theirs by default (one group each here).
+    run = _cli(spec_path, out, "--scheduler", cluster["address"], "--groups-per-task", "3")
     try:
         _until(lambda: Store(out).parts() or run.poll() is not None, "the first rows")
     finally:

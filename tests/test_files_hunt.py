@@ -107,6 +107,8 @@ def test_regions_refuse_what_they_cannot_pave_by_name():
 @pytest.mark.parametrize("kw, error, message", [
     (dict(threads=0), ValueError, "threads must be an integer"),
     (dict(workers=0), ValueError, "workers must be an integer"),
+    (dict(groups_per_task=0), ValueError, "groups_per_task must be an integer"),
+    (dict(groups_per_task=2.5), ValueError, "groups_per_task must be an integer"),
     (dict(spec={"groups": 1}), TypeError, "a spec file's path or a Spec"),
 ])
 def test_run_campaign_refuses_bad_arguments_before_any_task(tmp_path, kw, error, message):

@@ -540,7 +540,9 @@ def _interrupt(signum, frame):
 @click.option("--scheduler", help="run on this Dask scheduler instead, e.g. tcp://10.0.0.5:8786")
 @click.option("--resume", is_flag=True, help="compute only the tasks missing from --out, and those that failed")
 @click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
-def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
+@click.option("--groups-per-task", type=click.IntRange(min=1),
+              help="groups each Dask task computes (default: up to 16 groups of 10 robots; 1: one per task)")
+def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet, groups_per_task):
     """Localize and score the simulated groups of a TOML grid on Dask (see docs/campaigns.md).
 
     Exit status 0 when every task is in OUT (a task that failed is a row with its error),
@@ -553,7 +555,8 @@ def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet):
         _fail("--scheduler: an empty address (give e.g. tcp://HOST:PORT, or leave the option out for a local cluster)")
     stop = signal.signal(signal.SIGTERM, _interrupt)  # as Ctrl-C: the rows so far kept, the report written
     try:
-        s = run_campaign(load_spec(spec), out_dir, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet)
+        s = run_campaign(load_spec(spec), out_dir, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet,
+                         groups_per_task=groups_per_task)
     except (SpecError, CampaignError) as exc:
         _fail(str(exc))
     except ImportError as exc:

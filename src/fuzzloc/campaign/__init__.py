@@ -52,7 +52,10 @@ def run_campaign(spec, out, workers: int | None = None, scheduler: str | None = 
         ``flush_seconds`` (rows written at least this often, default 1), ``report_seconds``
         (summary.md and index.html rewritten this often while running, default 30),
         ``report`` (False: no report), ``client`` (a ``dask.distributed.Client`` of the caller's
-        to run on, left open; ``workers`` and ``scheduler`` are then ignored).
+        to run on, left open; ``workers`` and ``scheduler`` are then ignored),
+        ``groups_per_task`` (the groups each Dask task computes, each still a task of the
+        campaign with its own rows; default: up to 16 groups of 10 robots at 2 levels of work,
+        at least 8 Dask tasks per worker: :mod:`fuzzloc.campaign.chunks`; 1: a Dask task per group).
 
     Returns
     -------

@@ -1,6 +1,8 @@
 """Running a campaign on Dask: the tasks, the cluster, the rows as tasks finish, resume.
 
-One Dask task per group (:func:`fuzzloc.campaign.task.task_rows`), given its parameters only. By
+A Dask task computes a few consecutive groups, each a task of the campaign with its own rows
+(:mod:`fuzzloc.campaign.chunks`, :func:`fuzzloc.campaign.task.chunk_rows`), given their
+parameters only. By
 default on a ``LocalCluster`` of this machine (one worker process per core, computing one group
 at a time while a second thread holds the next: :mod:`fuzzloc.campaign.slots`);
 with ``scheduler`` on an existing cluster (``dask scheduler`` / ``dask worker``, or any
@@ -24,12 +26,13 @@ import uuid
 from pathlib import Path
 
 from ..arguments import check_positive
+from . import chunks
 from .errors import CampaignError
 from .rows import Rows
 from .spec import Spec, load_spec
 from .slots import ENVIRON as SLOTS_ENVIRON
 from .store import Store
-from .task import error_rows, task_rows
+from .task import chunk_rows, error_rows
 
 __all__ = ["execute", "local_cluster", "CampaignError", "Progress"]
 
@@ -178,10 +181,11 @@ def local_cluster(workers: int, quiet: bool = False):
 
 
 def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, threads=1,
-            flush_seconds=1.0, report_seconds=30.0, report=True, client=None):
+            flush_seconds=1.0, report_seconds=30.0, report=True, client=None, groups_per_task=None):
     """Run (or resume) the campaign ``spec`` into the directory ``out``; see :func:`fuzzloc.run_campaign`."""
     check_positive(threads, "threads")  # before any task: each would fail on it
     check_positive(workers, "workers", allow_none=True)
+    check_positive(groups_per_task, "groups_per_task", allow_none=True)
     if not isinstance(spec, (Spec, str, os.PathLike)):
         raise TypeError(f"spec: expected a spec file's path or a Spec (fuzzloc.campaign.parse_spec), got "
                         f"{type(spec).__name__}")
@@ -202,7 +206,7 @@ def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, 
     try:
         if todo:
             _run(spec, out, store, todo, (client, workers, scheduler), progress, summary, flush_seconds,
-                 report_seconds if report else None, ids)
+                 report_seconds if report else None, ids, groups_per_task)
     finally:  # also when interrupted: the report says what the directory holds, not "about 10 s left"
         summary["seconds"] = time.perf_counter() - progress.t0
         if report:
@@ -245,16 +249,18 @@ class _Batches:
         self.values, self.flushed = [], time.perf_counter()
 
 
-def _rows_of(future, result, p) -> Rows | None:
-    """A finished task's rows (``result``); error rows for one that raised outside ``run_task``'s
-    own handling (KilledWorker, ...); None for one cancelled (the scheduler went away: a resume
-    computes it)."""
-    if future.status == "finished" and isinstance(result, Rows):
+def _rows_of(future, result, ps) -> list:
+    """The rows of each task of ``ps`` that the Dask task ``future`` computed: its ``result``;
+    error rows for a Dask task that raised outside ``run_task``'s own handling (KilledWorker,
+    ...); None for one cancelled (the scheduler went away: a resume computes it)."""
+    if future.status == "finished" and isinstance(result, list) and len(result) == len(ps) \
+            and all(isinstance(r, Rows) for r in result):
         return result
     if future.status == "error":
         exc = future.exception()
-        return Rows.of(error_rows(p, " ".join(f"{type(exc).__name__}: {exc}".split())))
-    return None
+        message = " ".join(f"{type(exc).__name__}: {exc}".split())
+        return [Rows.of(error_rows(p, message)) for p in ps]
+    return [None] * len(ps)
 
 
 #: seconds between two fetches of finished results (one round trip for all of them), and between
@@ -294,28 +300,30 @@ def _finished(client, futures, params):
             time.sleep(POLL_SECONDS if len(futures) <= last else max(POLL_SECONDS, wait))
 
 
-def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds, ids):
+def _worker_count(client) -> int:
+    """The workers the scheduler knows now (at least 1): those a campaign deals its Dask tasks to."""
+    try:
+        return max(1, len(client.nthreads()))
+    except (OSError, TimeoutError, RuntimeError):  # a scheduler that does not answer: the tasks will tell
+        return 1
+
+
+def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds, ids, groups_per_task):
     given, workers, scheduler = where
     client, cluster = (given, None) if given is not None else _connect(workers, scheduler, progress.quiet)
     if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
         progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
     token = uuid.uuid4().hex[:8]  # keys unique to this run: a shared scheduler never hands back another run's result
-    params = {f"campaign-{t['task']}-{token}": t for t in todo}
+    dealt = chunks.deal(todo, groups_per_task, _worker_count(client))
+    params = {f"campaign-{ps[0]['task']}+{len(ps) - 1}-{token}": ps for ps in dealt}
     batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds, ids), set()
     try:
         # No other reference to the futures is kept: each is released once its rows are fetched.
-        futures = dict(zip(params, client.map(task_rows, todo, key=list(params), pure=False)))
-        for p, rows in _finished(client, futures, params):
-            if rows is None:
-                continue
-            failed = rows.failed()
-            summary["computed"] += 1
-            summary["unfinished"] -= 1
-            summary["failed"] += failed
-            summary["computed_tasks"].append(p["task"])
-            _tell_skips(rows, told, progress)
-            progress.update(failed)
-            batches.add(rows.values)
+        futures = dict(zip(params, client.map(chunk_rows, list(params.values()), key=list(params), pure=False)))
+        for ps, computed in _finished(client, futures, params):
+            for p, rows in zip(ps, computed):
+                if rows is not None:
+                    _take(p, rows, summary, told, progress, batches)
     finally:
         batches.close()  # whatever finished survives an interruption
         progress.update(False, final=True)
@@ -323,6 +331,18 @@ def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _take(p, rows, summary, told, progress, batches):
+    """The rows of the finished task ``p``: counted, told, written in the next batch."""
+    failed = rows.failed()
+    summary["computed"] += 1
+    summary["unfinished"] -= 1
+    summary["failed"] += failed
+    summary["computed_tasks"].append(p["task"])
+    _tell_skips(rows, told, progress)
+    progress.update(failed)
+    batches.add(rows.values)
 
 
 def _tell_skips(rows, told, progress):

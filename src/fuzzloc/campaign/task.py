@@ -2,8 +2,9 @@
 
 :func:`run_task` takes the task's parameters only (a dict of :meth:`Spec.tasks`; nothing else
 travels to a worker) and returns its rows, one per method and level (the columns of
-:data:`fuzzloc.campaign.store.SCHEMA`); :func:`task_rows`, what a Dask task runs, returns them as
-a compact :class:`~fuzzloc.campaign.rows.Rows`. It never raises: a method that fails gives rows with
+:data:`fuzzloc.campaign.store.SCHEMA`); :func:`task_rows` returns them as a compact
+:class:`~fuzzloc.campaign.rows.Rows`, and :func:`chunk_rows`, what a Dask task runs, those of
+several tasks. It never raises: a method that fails gives rows with
 ``status = "error"`` and its message, a task that fails as a whole gives such rows for every
 method. Everything is seeded by the task's ``seed``: the same parameters give the same rows
 (but for ``seconds``).
@@ -22,7 +23,7 @@ from ..solve import localize
 from . import factor_graph, noise, slots
 from .rows import Rows
 
-__all__ = ["run_task", "task_rows", "error_rows", "make_group", "GRID_COLUMNS"]
+__all__ = ["run_task", "task_rows", "chunk_rows", "error_rows", "make_group", "GRID_COLUMNS"]
 
 GRID_COLUMNS = ("robots", "measure", "noise", "drop")
 _WARM = []  # this process has loaded the compiled engine
@@ -168,7 +169,7 @@ def run_task(p: dict) -> list[dict]:
 
 
 def task_rows(p: dict) -> Rows:
-    """:func:`run_task`'s rows as :class:`~fuzzloc.campaign.rows.Rows`: what a campaign's Dask task returns.
+    """:func:`run_task`'s rows as :class:`~fuzzloc.campaign.rows.Rows`.
 
     Computed under the worker's :func:`~fuzzloc.campaign.slots.gate` when it has one: a task
     handed to a spare thread waits there for the group before it to end.
@@ -181,3 +182,17 @@ def task_rows(p: dict) -> Rows:
         return Rows.of(run_task(p))
     with gate:
         return Rows.of(run_task(p))
+
+
+def chunk_rows(ps: list) -> list:
+    """:func:`task_rows` of each task of ``ps`` in turn (one list of
+    :class:`~fuzzloc.campaign.rows.Rows` per Dask task: :mod:`fuzzloc.campaign.chunks`), under
+    the worker's gate once for all of them."""
+    try:
+        gate = slots.gate()
+    except ValueError as exc:
+        return [Rows.of(error_rows(p, _message(exc))) for p in ps]
+    if gate is None:
+        return [Rows.of(run_task(p)) for p in ps]
+    with gate:
+        return [Rows.of(run_task(p)) for p in ps]
