@@ -646,8 +646,9 @@ def targets(R) -> str:
                      "per group)", _yes(ok), "" if ok else (
                          f"localize inside the worker takes {1e3 * one['localize_in_task_s']:.1f} ms of wall time, the "
                          f"loop's whole group {base['ms_per_group']:.1f} ms; CPU per group {cpu['one']:.1f} ms (worker, "
-                         f"client, scheduler) against {cpu['base']:.1f} ms: Dask's hand-off of each task and the worker's "
-                         "own threads (event loop, heartbeats) beside the task's")])
+                         f"client, scheduler) against {cpu['base']:.1f} ms: Dask's hand-off of each Dask task (of up to 16 "
+                         "groups), the rows' way back (the worker's event loop, the client writing Parquet) and the "
+                         "worker's own threads (heartbeats) beside the task's")])
     # 9. tracking
     if "tracking" in R:
         rows += tracking.target_rows(R["tracking"])

@@ -5,7 +5,8 @@ Usage: ``python -m bench.campaign_speed [GROUPS]`` prints the table (default 100
 A campaign of GROUPS simulated groups of 10 robots (azimuths and distances, bounded noise,
 levels 0.2 and 0.5, fuzzloc only) is run on this machine by ``fuzzloc.run_campaign`` on its
 LocalCluster (``fuzzloc.campaign.run.local_cluster``) of 1 and of 2 worker processes (each
-computing one group at a time, a second thread holding the next), and by plain loops doing the
+computing one group at a time, a second thread holding the next; a Dask task computes 16
+consecutive groups, the default of ``fuzzloc.campaign.chunks``), and by plain loops doing the
 same work per group as a task
 (``fuzzloc.campaign.task.run_task``: simulate, localize, score): one loop in this process, and
 two loops side by side in two processes (half the groups each), which keep the same 2 cores
