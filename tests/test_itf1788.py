@@ -109,6 +109,7 @@ MIN_VECTORS = {
     "convexHull": 45, "isEmpty": 14, "mulRev": 170, "mulRevTen": 5, "mulRevToPair": 170, "sqrRev": 10,
     "sqrRevBin": 11, "sinRev": 6, "sinRevBin": 20, "cosRev": 6, "cosRevBin": 21,
     "absRev": 9, "absRevBin": 30, "abs": 20, "min": 15, "max": 15, "exp": 50, "log": 50,
+    "wid": 15, "mag": 15, "rad": 8, "mid": 20, "isMember": 30, "subset": 50, "pown": 150,
 }
 assert set(ENGINE) <= set(MIN_VECTORS)
 
@@ -370,3 +371,80 @@ def test_numpy_is_empty_itf1788():
     assert len(vecs) >= MIN_VECTORS["isEmpty"]
     got = I.is_empty(_ia([v.args[0] for v in vecs]))
     assert [bool(g) for g in got] == [v.expected[0] for v in vecs]
+
+
+# ---------------------------------------------------------------- numbers of an interval, sets, pown 2
+
+
+def _exact_half_width(iv):
+    from fractions import Fraction
+
+    return (Fraction(iv.hi) - Fraction(iv.lo)) / 2
+
+
+@pytest.mark.parametrize("op, fn", [("wid", I.width), ("mag", I.magnitude), ("mid", I.midpoint)])
+def test_numbers_of_an_interval_itf1788(op, fn):
+    """``width`` (hi - lo rounded up), ``magnitude`` and ``midpoint`` (rounded to nearest) give
+    the IEEE 1788 numbers exactly, nan for the empty set."""
+    vecs = vectors(op)
+    assert len(vecs) >= MIN_VECTORS[op]
+    got = fn(_ia([v.args[0] for v in vecs]))
+    wrong = [f"{v.where()}: got {g!r}, expected {v.expected[0]!r}" for v, g in zip(vecs, got)
+             if not (g == v.expected[0] or (math.isnan(g) and math.isnan(v.expected[0])))]
+    assert not wrong, "\n".join(wrong)
+
+
+def test_radius_itf1788_and_subnormal_widths():
+    """``radius`` is at least half the width, exactly (IEEE 1788 ``rad`` is relative to its
+    midpoint: not compared), and at most one double above it; subnormal widths too (the
+    vectors hold none)."""
+    vecs = [v for v in vectors("rad") if not v.args[0].empty and math.isfinite(v.args[0].hi - v.args[0].lo)]
+    assert len(vecs) >= MIN_VECTORS["rad"] // 2
+    tiny = 5e-324
+    ivs = [v.args[0] for v in vecs] + [Interval(0.0, k * tiny) for k in range(1, 12)] + [Interval(-3 * tiny, 0.0)]
+    got = I.radius(_ia(ivs))
+    for iv, r in zip(ivs, got):
+        half = _exact_half_width(iv)
+        assert r >= half and math.nextafter(float(r), -math.inf) < half, (iv, r)
+
+
+@pytest.mark.parametrize("op", ["isMember", "subset"])
+def test_set_relations_itf1788(op):
+    vecs = vectors(op)
+    assert len(vecs) >= MIN_VECTORS[op]
+    if op == "isMember":
+        got = [bool(I.contains(_ia([v.args[1]]), v.args[0])[0]) for v in vecs]
+    else:
+        got = [bool(b) for b in I.is_subset(_ia([v.args[0] for v in vecs]), _ia([v.args[1] for v in vecs]))]
+    wrong = [f"{v.where()}: got {g}" for v, g in zip(vecs, got) if g != v.expected[0]]
+    assert not wrong, "\n".join(wrong)
+
+
+def test_pown_2_is_sqr_itf1788(interval_backend):
+    """IEEE 1788 ``pown(x, 2)`` through ``sqr``, compiled and numpy: each result encloses the vector's."""
+    vecs = [v for v in vectors("pown") if v.args[1] == 2]
+    assert len(vecs) >= 10
+    res = I.sqr(_ia([v.args[0] for v in vecs]))
+    problems = []
+    for i, vec in enumerate(vecs):
+        problems += check_vector("sqr", vec, (float(res.lo[i]), float(res.hi[i])))
+        problems += check_vector("sqr", vec, _result_interval(EA.sqr(*_e(vec.args[0]))))
+    assert not problems, "\n".join(problems)
+
+
+def test_engine_sin_point_itf1788():
+    """``sin_point`` (the skip test's sine of one double) on the ``sin`` vectors of a point."""
+    vecs = [v for v in vectors("sin") if v.args[0].lo == v.args[0].hi]
+    assert len(vecs) >= 20
+    problems = [p for v in vecs for p in check_vector("sin", v, _result_interval(EA.sin_point(float(v.args[0].lo))))]
+    assert not problems, "\n".join(problems)
+
+
+def test_atan2_keeps_the_origin_only_where_z_meets_the_turn():
+    """The origin (any angle) is kept when ``Z`` meets ``[-π, π]``, and with no angle admissible
+    nothing is (both implementations alike; a review found the docstrings said otherwise)."""
+    for z, kept in (((0.1, 0.2), True), ((3.3, 3.6), False), ((-4.0, -3.5), False)):
+        yl, yh, xl, xh = ER.bwd_atan2(*z, 0.0, 0.0, -1.0, 0.0)
+        y, x = R.bwd_atan2(I.interval(*z), I.interval(0.0, 0.0), I.interval(-1.0, 0.0))
+        for lo, hi in ((yl, yh), (xl, xh), (float(y.lo), float(y.hi)), (float(x.lo), float(x.hi))):
+            assert (lo <= 0.0 <= hi) == kept and math.isnan(lo) == (not kept), (z, lo, hi)

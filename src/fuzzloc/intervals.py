@@ -559,15 +559,18 @@ def width(x):
 
 
 def midpoint(x):
-    """A point of each interval: ``(lo + hi) / 2``, 0 for the line, ±max float for half-lines.
+    """A point of each interval: ``(lo + hi) / 2`` rounded to nearest (IEEE 1788 ``mid``), 0 for
+    the line, ±max float for half-lines.
 
     nan for empty intervals.
     """
     x = as_interval(x)
     big = np.finfo(np.float64).max
     with np.errstate(invalid="ignore", over="ignore"):
-        m = 0.5 * x.lo + 0.5 * x.hi
-        # Halving a subnormal rounds (0.5 * 5e-324 is 0): keep m inside [lo, hi].
+        # lo + hi rounded, then halved: exact when the sum is normal, and a subnormal sum is
+        # exact, halved with one rounding; a sum past the largest double is halved first.
+        s = x.lo + x.hi
+        m = np.where(np.isfinite(s), 0.5 * s, 0.5 * x.lo + 0.5 * x.hi)
         m = np.minimum(np.maximum(m, x.lo), x.hi)
     m = np.where(np.isneginf(x.lo) & np.isposinf(x.hi), 0.0, m)
     m = np.where(np.isneginf(x.lo) & np.isfinite(x.hi), -big, m)
@@ -576,8 +579,12 @@ def midpoint(x):
 
 
 def radius(x):
-    """An upper bound of half the width."""
-    return width(x) / 2
+    """An upper bound of half the width (halving a subnormal width rounds: stepped up when it
+    rounded down)."""
+    w = width(x)
+    with np.errstate(invalid="ignore", over="ignore"):
+        h = 0.5 * w
+        return np.where(h + h < w, np.nextafter(h, np.inf), h)
 
 
 def magnitude(x):
