@@ -180,6 +180,18 @@ def test_solver_arguments_are_checked(kw, needle):
         fuzzloc.contract(sc, **{"levels": [0.5], **kw})
 
 
+def test_a_progress_that_is_no_function_is_refused_by_name():
+    """A hunt: ``progress=5`` raised ``'int' object is not callable`` from inside the fixed point."""
+    sc = fuzzloc.simulate(3, seed=1, measure=["distance"])
+    with pytest.raises(TypeError, match=r"progress must be a function progress\(sweep, box\) or None, got int 5"):
+        fuzzloc.localize(sc, levels=[0.5], progress=5)
+    with pytest.raises(TypeError, match=r"progress must be a function progress\(done_steps, total_steps\)"):
+        fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, seed=1), levels=[0.5], progress="yes")
+    seen = []
+    fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, seed=1), levels=[0.5], progress=lambda d, t: seen.append((d, t)))
+    assert seen and seen[-1][0] == seen[-1][1]
+
+
 def test_fixpoint_and_track_tolerances_are_checked():
     sc = fuzzloc.simulate(3, seed=1, measure=["distance"])
     box, _ = fuzzloc.solve.initial_box(sc, ("dist",), [0.5])

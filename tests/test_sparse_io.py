@@ -126,7 +126,11 @@ ERRORS = [
     (lambda d: _items(d)[3].update(to=3), "measurements[3]", "from and to are both 3"),
     (lambda d: _items(d).append({"from": 1, "to": 0, "distance": 2.0}), "measurements[4]",
      "repeats the pair from 1 to 0 of measurements[1]"),
-    (lambda d: _items(d).append({"from": 2, "to": 3}), "measurements[4]", "repeats the pair from 2 to 3 of measurements[2]"),
+    (lambda d: _items(d).append({"from": 2, "to": 3, "bearing": 0.5}), "measurements[4]",
+     "repeats the pair from 2 to 3 of measurements[2]"),
+    # A pair with no measurement, as motion files refuse it (a hunt found it read as nothing).
+    (lambda d: _items(d).append({"from": 2, "to": 0}), "measurements[4]", "has no measurement: give at least one of"),
+    (lambda d: _items(d).append({"from": 2, "to": 0, "azimuth": None}), "measurements[4]", "has no measurement"),
     (lambda d: d.update(distance=[[None] * 4 for _ in range(4)]), "measurements[0].distance",
      "also has the distance matrix"),
     (lambda d: _items(d)[0].update(distance={"tfn": [3, 2, 1]}), "measurements[0].distance", "a <= b <= c"),

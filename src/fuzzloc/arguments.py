@@ -82,6 +82,12 @@ def check_positive(value, name: str, allow_none: bool = False) -> None:
         raise ValueError(f"{name} must be an integer from 1 to {COUNT_MAX}{' or None' if allow_none else ''}, got {value!r}")
 
 
+def check_callback(value, name: str, call: str) -> None:
+    """Raise ``TypeError`` unless ``value`` is ``None`` or callable (as ``call``)."""
+    if value is not None and not callable(value):
+        raise TypeError(f"{name} must be a function {call} or None, got {type(value).__name__} {value!r}")
+
+
 def check_flag(value, name: str) -> None:
     """Raise ``ValueError`` unless ``value`` is ``True`` or ``False`` (a string such as ``"no"`` is
     truthy to Python: it would switch the option on)."""

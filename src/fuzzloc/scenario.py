@@ -550,6 +550,8 @@ def _parse_list(items, n, source, given) -> dict:
             _bad_ends(item, o, n, source)
         frm.append(i)
         to.append(j)
+        if all(item.get(kind) is None for kind in LIST_KEYS):  # as motion files: most likely a slip
+            raise ScenarioError(source, f"measurements[{o}]", f"has no measurement: give at least one of {', '.join(LIST_KEYS)}")
         for kind in LIST_KEYS:
             value = item.get(kind)
             if value is not None:

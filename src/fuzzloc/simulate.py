@@ -320,6 +320,18 @@ def _family_params(family, peak, s1, s2):
                      np.full_like(peak, np.nan)], axis=1)
 
 
+def finite_params(family, peak, s1, s2, name, angle):
+    """:func:`_family_params`, refusing (``ValueError``, by the options that set them) parameters
+    that passed the largest double: a simulated quantity ``name`` (``angle``: an angle, whose
+    spread is ``angle_spread``; else one whose spread grows with the group's distances)."""
+    params = _family_params(family, peak, s1, s2)
+    if not np.isfinite(params[:, :3]).all():  # the fourth column is nan: three parameters per number
+        spreads = "angle_spread" if angle else "distance_spread and distance_floor"
+        raise ValueError(f"{spreads} must be smaller: the simulated {name} entries pass the largest double"
+                         + ("" if angle else " (the spread times the group's distances; or give a smaller size)"))
+    return params
+
+
 def _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level):
     """Peaks and spreads of simulated entries, elementwise on the arrays given.
 
@@ -539,9 +551,10 @@ def _entry_params(truth, name, i, j, d, draws, family, angle_spread, distance_sp
     """The ``(M, 4)`` family parameters of the simulated entries ``(i, j)`` of matrix ``name``."""
     angle = name != "distance"
     exact = exact_at(truth, i, j, (name,))[name]
-    scale = angle_spread if angle else distance_spread * d + distance_floor
-    peak, s1, s2 = _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level)
-    return _family_params(family, peak, s1, s2)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused by the options' names
+        scale = angle_spread if angle else distance_spread * d + distance_floor
+        peak, s1, s2 = _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level)
+        return finite_params(family, peak, s1, s2, name, angle)
 
 
 def scenario_for(truth, measurements, name="", meta=None):

@@ -28,7 +28,7 @@ from .arguments import check_flag, check_names, check_seed
 from .entries import CRISP, GFN, TFN
 from .io.motion import Motion, MotionTruth, build_motion, sequence
 from .scenario import Truth
-from .simulate import (MEASUREMENTS, _check_fuzzy, _family_params, _fuzzy_entries, _noisy_peak, exact_at,
+from .simulate import (MEASUREMENTS, _check_fuzzy, _family_params, _fuzzy_entries, _noisy_peak, exact_at, finite_params,
                        random_poses)
 
 __all__ = ["simulate_motion", "arc"]
@@ -116,17 +116,23 @@ def _poses_at(odo, q_robot, q_t):
     return arc(x[k], y[k], theta[k], v[k], omega[k], q_t - t[k])
 
 
-def _noisy(rng, exact, scale, family, truth_level, noise, asymmetry):
+def _noisy(rng, exact, scale, family, truth_level, noise, asymmetry, what):
     """Fuzzy numbers (a sequence) holding the real quantities ``exact`` up to ``truth_level``:
-    peaks drawn as the static simulator's (:func:`fuzzloc.simulate._noisy_peak`); crisp if ``scale == 0``."""
+    peaks drawn as the static simulator's (:func:`fuzzloc.simulate._noisy_peak`); crisp if ``scale == 0``.
+    ``what``: the option giving ``scale`` (named where the numbers would pass the largest double)."""
     exact = np.asarray(exact, dtype=np.float64)
     f = rng.uniform(1.0 - asymmetry, 1.0 + asymmetry, (2, len(exact)))
     u = rng.random((2, len(exact)))
     if scale == 0:
         return sequence(CRISP, np.stack([exact] + [np.full_like(exact, np.nan)] * 3, axis=1))
-    s1, s2 = scale * f[0], scale * f[1]
-    peak = _noisy_peak(exact, s1, s2, u[0], u[1], family, truth_level, noise)
-    return sequence(GFN if family == "gfn" else TFN, _family_params(family, peak, s1, s2))
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused by the option's name
+        s1, s2 = scale * f[0], scale * f[1]
+        peak = _noisy_peak(exact, s1, s2, u[0], u[1], family, truth_level, noise)
+        params = _family_params(family, peak, s1, s2)
+    if not np.isfinite(params[:, :3]).all():
+        raise ValueError(f"{what} must be smaller: the simulated {what.removesuffix('_spread')} values pass the largest "
+                         "double (or give a smaller size)")
+    return sequence(GFN if family == "gfn" else TFN, params)
 
 
 def _measurement(rng, name, exact, distance, p):
@@ -134,10 +140,11 @@ def _measurement(rng, name, exact, distance, p):
     M = len(exact)
     draws = (*rng.uniform(1.0 - p["asymmetry"], 1.0 + p["asymmetry"], (2, M)), *rng.random((2, M)))
     angle = name != "distance"
-    scale = p["angle_spread"] if angle else p["distance_spread"] * distance + p["distance_floor"]
-    peak, s1, s2 = _fuzzy_entries(exact, scale, draws, p["family"], float(p["truth_level"]), p["noise"], angle,
-                                  float(p["min_level"]))
-    return sequence(GFN if p["family"] == "gfn" else TFN, _family_params(p["family"], peak, s1, s2))
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused by the options' names
+        scale = p["angle_spread"] if angle else p["distance_spread"] * distance + p["distance_floor"]
+        peak, s1, s2 = _fuzzy_entries(exact, scale, draws, p["family"], float(p["truth_level"]), p["noise"], angle,
+                                      float(p["min_level"]))
+        return sequence(GFN if p["family"] == "gfn" else TFN, finite_params(p["family"], peak, s1, s2, name, angle))
 
 
 def _events(streams, n, steps, dt, rate, silent):
@@ -293,16 +300,18 @@ def simulate_motion(n, steps, dt, seed=0, landmarks=0, measure=("bearing", "dist
     lm = streams[_STREAMS["landmarks"]].uniform(0.0, size, (2, landmarks))
     mt, mfrom, mto, exact = _targets(streams, odo, *_events(streams, n, steps, dt, rate, silent), lm, p)
     fuzzy = dict(family=family, truth_level=float(truth_level), noise=noise, asymmetry=asymmetry)
-    odometry = (t, robot, _noisy(streams[_STREAMS["noise-v"]], v, speed_spread, **fuzzy),
-                _noisy(streams[_STREAMS["noise-omega"]], omega, turn_spread, **fuzzy))
+    odometry = (t, robot, _noisy(streams[_STREAMS["noise-v"]], v, speed_spread, **fuzzy, what="speed_spread"),
+                _noisy(streams[_STREAMS["noise-omega"]], omega, turn_spread, **fuzzy, what="turn_spread"))
     numbers = {k: _measurement(streams[_STREAMS["noise-" + k]], k, exact[k], exact["distance"], p) for k in measure}
     noise_lm = streams[_STREAMS["noise-landmarks"]]
-    marks = tuple(_noisy(noise_lm, c, landmark_spread, **fuzzy) for c in lm) if landmarks else None
+    marks = tuple(_noisy(noise_lm, c, landmark_spread, **fuzzy, what="landmark_spread") for c in lm) if landmarks else None
     initial = None
     if initial_spread is not None:
         rng = streams[_STREAMS["noise-initial"]]
-        initial = (0.0, {"x": _noisy(rng, start.x, initial_spread, **fuzzy), "y": _noisy(rng, start.y, initial_spread, **fuzzy),
-                         "heading": _noisy(rng, start.heading, angle_spread if initial_spread else 0.0, **fuzzy)})
+        initial = (0.0, {"x": _noisy(rng, start.x, initial_spread, **fuzzy, what="initial_spread"),
+                         "y": _noisy(rng, start.y, initial_spread, **fuzzy, what="initial_spread"),
+                         "heading": _noisy(rng, start.heading, angle_spread if initial_spread else 0.0, **fuzzy,
+                                           what="angle_spread")})
     meta = {"dt": dt, "truth_level": truth_level, "seed": seed,
             "simulate": {k: list(v) if isinstance(v, tuple) else v for k, v in p.items()}}
     return build_motion(n, odometry, (mt, mfrom, mto, numbers), name=f"moving-n{n}-steps{steps}-seed{seed}",

@@ -11,7 +11,8 @@ import numpy as np
 
 from . import outliers as relax
 from .angles import beyond_two_turns, turn_around, wrap_once
-from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, level_values, refuse_string
+from .arguments import (check_callback, check_count, check_flag, check_positive, check_robot, check_tolerance, level_values,
+                        refuse_string)
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
 from .contractors import DEFAULT_RTOL, Composition, Contractor, FixpointInfo, empty_levels, empty_out_levels, fixpoint
 from .errors import ScenarioError, warn_degrees
@@ -493,6 +494,7 @@ def contract(
     check_tolerance(rtol, "rtol")
     check_positive(max_sweeps, "max_sweeps")
     check_flag(poses, "poses")
+    check_callback(progress, "progress", "progress(sweep, box)")
     if not poses and (reference is not None or pose_matrices is not None):  # else silently unused
         raise ValueError(f"{'reference' if reference is not None else 'pose_matrices'}: only with the poses "
                          "(fuzzloc.localize, or poses=True)")

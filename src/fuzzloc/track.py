@@ -22,7 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from .angles import beyond_two_turns, same_angle
-from .arguments import check_count, check_flag, check_positive, check_robot, check_tolerance, is_real, level_values
+from .arguments import (check_callback, check_count, check_flag, check_positive, check_robot, check_tolerance, is_real,
+                        level_values)
 from .engine import kernels as K
 from .engine.problem import _assemble
 from .engine.rounding import PI_HI
@@ -257,6 +258,7 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
     -------
     TrackResult
     """
+    check_callback(progress, "progress", "progress(done_steps, total_steps)")
     run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers, shave, restart,
                         outlier_unit, episode_gap)
     while not run.finished:

@@ -183,7 +183,8 @@ def bwd_atan2(zl, zh, yl, yh, xl, xh):
     """Contract ``z = atan2(y, x)``: the hulls of ``{y in Y : ∃x in X, atan2(y, x) in Z}`` and
     ``{x in X : ∃y in Y, atan2(y, x) in Z}``, ``Z`` read within ``[-π, π]``; returns ``(y', x')``.
 
-    The origin is kept whenever the box holds it. The angle range is cut into the sectors
+    The origin (where atan2 is undefined: any angle of ``[-π, π]``) is kept whenever the box
+    holds it and ``Z`` meets ``[-π, π]``. The angle range is cut into the sectors
     around the four half-axes; in each the constraint is ``y = x tan θ`` (east, west) or
     ``x = y cot θ`` (north, south) with a fixed sign of ``x`` or ``y``.
     """
