@@ -190,6 +190,10 @@ def test_a_progress_that_is_no_function_is_refused_by_name():
     seen = []
     fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, seed=1), levels=[0.5], progress=lambda d, t: seen.append((d, t)))
     assert seen and seen[-1][0] == seen[-1][1]
+    box, _ = fuzzloc.solve.initial_box(sc, ("dist",), [0.5])
+    c = fuzzloc.solve._joint_contractor(("dist",), fuzzloc.solve.storage_pairs(sc, ["distance"]))
+    with pytest.raises(TypeError, match="progress must be a function"):  # the public fixed point too
+        fuzzloc.fixpoint(c, box, progress=5)
 
 
 def test_fixpoint_and_track_tolerances_are_checked():

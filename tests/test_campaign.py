@@ -269,6 +269,18 @@ def test_a_task_that_raised_outside_run_task_is_rows_with_its_error():
     assert _rows_of(SimpleNamespace(status="finished"), done[:1], ps) == [None, None]  # not the Dask task's groups
 
 
+def test_a_group_that_raises_in_a_dask_task_fails_alone(monkeypatch):
+    """A Dask task's groups are tasks of their own: what escapes one (here its rows) is its error only."""
+    from fuzzloc.campaign import task
+
+    ps = spec(methods=["fuzzloc"]).tasks()[:3]
+    real = task.run_task
+    monkeypatch.setattr(task, "run_task", lambda p: 1 / 0 if p is ps[1] else real(p))
+    rows = [r.dicts() for r in task.chunk_rows(ps)]
+    assert [{r["status"] for r in rs} for rs in rows] == [{"ok"}, {"error"}, {"ok"}]
+    assert rows[1][0]["error"] == "ZeroDivisionError: division by zero" and rows[1][0]["task"] == ps[1]["task"]
+
+
 def test_slots_gate_from_the_environment(monkeypatch):
     from fuzzloc.campaign import slots
 

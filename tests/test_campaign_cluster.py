@@ -197,7 +197,8 @@ def test_resume_computes_only_what_is_missing_and_what_failed(cluster, tmp_path)
     assert set(s["computed_tasks"]) == seed1 and s["retried"] == 2 and s["failed"] == 0 and s["already"] == 22
     rows = _rows(out)
     _check_complete(spec, rows)  # the failed rows replaced, never there twice
-    assert all(r["status"] != "error" and r["error"] is None for r in rows if r["task"] in seed1)
+    # (gtsam's rows are "skipped", with their reason, where it is not installed)
+    assert all(r["status"] != "error" and (r["error"] is None or r["status"] == "skipped") for r in rows if r["task"] in seed1)
     _same_rows(rows, next(t for t in load_spec(fixed).tasks() if t["seed"] == 1))
     # A last resume has nothing left to do.
     assert fuzzloc.run_campaign(spec_path, out, scheduler=cluster["address"], resume=True, quiet=True)["computed"] == 0

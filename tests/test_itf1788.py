@@ -401,7 +401,9 @@ def test_radius_itf1788_and_subnormal_widths():
     vecs = [v for v in vectors("rad") if not v.args[0].empty and math.isfinite(v.args[0].hi - v.args[0].lo)]
     assert len(vecs) >= MIN_VECTORS["rad"] // 2
     tiny = 5e-324
-    ivs = [v.args[0] for v in vecs] + [Interval(0.0, k * tiny) for k in range(1, 12)] + [Interval(-3 * tiny, 0.0)]
+    big = np.finfo(float).max  # a width past the largest double, whose half is one
+    ivs = [v.args[0] for v in vecs] + [Interval(0.0, k * tiny) for k in range(1, 12)] + [Interval(-3 * tiny, 0.0)] \
+        + [Interval(-big, big), Interval(-big, big / 3), Interval(-big / 2, big)]
     got = I.radius(_ia(ivs))
     for iv, r in zip(ivs, got):
         half = _exact_half_width(iv)

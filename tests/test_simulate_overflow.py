@@ -37,3 +37,18 @@ def test_the_command_names_the_option(tmp_path, args):
     assert not out.exists()
     ok = CliRunner().invoke(main, ["simulate", "-n", "3", "--steps", "4", "--dt", "1", "--out", str(out)])
     assert ok.exit_code == 0 and "NaN" not in out.read_text() and json.loads(out.read_text())["measurements"]
+
+
+@pytest.mark.parametrize("spread", [1e308, 3e307, 1e300])
+def test_a_huge_angle_spread_is_clipped_not_crisp(spread):
+    """A review: the clip of angle spreads (a cut at the lowest level at most π wide) divided by a
+    width past the largest double, and the spreads became 0: crisp angles, the truth lost."""
+    sc = fuzzloc.simulate(4, seed=3, angle_spread=spread)
+    clipped = fuzzloc.simulate(4, seed=3, angle_spread=100.0)  # clipped too: the same spreads
+    for kind in ("azimuth", "bearing"):
+        got, ref = sc.entries(kind).params[:, 1:3], clipped.entries(kind).params[:, 1:3]
+        assert (got > 0).all() and abs(got - ref).max() <= 1e-12 * ref.max()
+    assert fuzzloc.localize(sc, levels=[0.2, 0.5]).truth_kept().all()
+    _, cuts = fuzzloc.simulate_motion(3, 4, 1.0, angle_spread=spread, seed=1).measurement_cuts("bearing", [0.5])
+    assert len(cuts.lo[0]) and (cuts.hi - cuts.lo > 0.1).all()  # not crisp
+

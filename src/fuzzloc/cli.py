@@ -17,7 +17,7 @@ from contextlib import contextmanager
 import click
 import numpy as np
 
-from .arguments import names_in
+from .arguments import COUNT_MAX, names_in
 from .errors import one_line
 from .names import STATUS_OK
 from .scenario import ScenarioError, load_scenario, save_scenario
@@ -536,11 +536,11 @@ def _interrupt(signum, frame):
 @main.command("campaign")
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="the campaign directory")
-@click.option("--workers", type=click.IntRange(min=1), help="local worker processes (default: the machine's cores)")
+@click.option("--workers", type=click.IntRange(min=1, max=COUNT_MAX), help="local worker processes (default: the machine's cores)")
 @click.option("--scheduler", help="run on this Dask scheduler instead, e.g. tcp://10.0.0.5:8786")
 @click.option("--resume", is_flag=True, help="compute only the tasks missing from --out, and those that failed")
 @click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
-@click.option("--groups-per-task", type=click.IntRange(min=1),
+@click.option("--groups-per-task", type=click.IntRange(min=1, max=COUNT_MAX),
               help="groups each Dask task computes (default: up to 16 groups of 10 robots; 1: one per task)")
 def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet, groups_per_task):
     """Localize and score the simulated groups of a TOML grid on Dask (see docs/campaigns.md).

@@ -24,7 +24,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from . import intervals as I
-from .arguments import check_positive, check_tolerance
+from .arguments import check_callback, check_positive, check_tolerance
 from .fuzzy import FuzzyArray
 from .intervals import IntervalArray
 
@@ -310,6 +310,7 @@ def fixpoint(
     check_tolerance(rtol, "rtol")
     check_tolerance(atol, "atol")
     check_positive(max_sweeps, "max_sweeps")
+    check_callback(progress, "progress", "progress(sweep, box)")
     t0 = time.perf_counter()
     info = FixpointInfo()
     shapes = [v.shape for v in box.values()]

@@ -579,12 +579,18 @@ def midpoint(x):
 
 
 def radius(x):
-    """An upper bound of half the width (halving a subnormal width rounds: stepped up when it
-    rounded down)."""
+    """An upper bound of half the width, within one double of it (halving a subnormal width
+    rounds: stepped up where it rounded down; a width past the largest double is halved first).
+
+    Half the width, not the distance from :func:`midpoint` (rounded): ``[midpoint - radius,
+    midpoint + radius]`` may miss an end by a rounding."""
+    x = as_interval(x)
     w = width(x)
     with np.errstate(invalid="ignore", over="ignore"):
         h = 0.5 * w
-        return np.where(h + h < w, np.nextafter(h, np.inf), h)
+        h = np.where(h + h < w, np.nextafter(h, np.inf), h)
+        huge = np.isinf(w) & np.isfinite(x.lo) & np.isfinite(x.hi)
+        return np.where(huge, width(IntervalArray.wrap(0.5 * x.lo, 0.5 * x.hi, check=False)), h)
 
 
 def magnitude(x):

@@ -343,9 +343,14 @@ def _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_l
     s2 = scale * f2
     if angle:
         # Clip so that the cut at min_level is at most pi wide.
-        width = (s1 + s2) * _cut_half_width(family, min_level)
+        half = _cut_half_width(family, min_level)
+        width = (s1 + s2) * half
         shrink = np.minimum(1.0, _ANGLE_WIDTH_CAP / width)
-        s1, s2 = s1 * shrink, s2 * shrink
+        # A width past the largest double would shrink the spreads to 0 (crisp angles, the truth
+        # lost): there the clip is that of the spread factors alone, which it comes to anyway.
+        clip = np.isinf(width)
+        s1 = np.where(clip, f1 * (_ANGLE_WIDTH_CAP / ((f1 + f2) * half)), s1 * shrink)
+        s2 = np.where(clip, f2 * (_ANGLE_WIDTH_CAP / ((f1 + f2) * half)), s2 * shrink)
     peak = _noisy_peak(exact, s1, s2, u, up, family, truth_level, noise)
     if angle:
         peak = _wrap_once(peak)

@@ -131,7 +131,7 @@ def _noisy(rng, exact, scale, family, truth_level, noise, asymmetry, what):
         params = _family_params(family, peak, s1, s2)
     if not np.isfinite(params[:, :3]).all():
         raise ValueError(f"{what} must be smaller: the simulated {what.removesuffix('_spread')} values pass the largest "
-                         "double (or give a smaller size)")
+                         "double")
     return sequence(GFN if family == "gfn" else TFN, params)
 
 

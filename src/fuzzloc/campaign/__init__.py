@@ -55,7 +55,8 @@ def run_campaign(spec, out, workers: int | None = None, scheduler: str | None = 
         to run on, left open; ``workers`` and ``scheduler`` are then ignored),
         ``groups_per_task`` (the groups each Dask task computes, each still a task of the
         campaign with its own rows; default: up to 16 groups of 10 robots at 2 levels of work,
-        at least 8 Dask tasks per worker: :mod:`fuzzloc.campaign.chunks`; 1: a Dask task per group).
+        at least 8 Dask tasks per worker thread: :mod:`fuzzloc.campaign.chunks`; 1: a Dask task
+        per group).
 
     Returns
     -------

@@ -300,12 +300,14 @@ def _finished(client, futures, params):
             time.sleep(POLL_SECONDS if len(futures) <= last else max(POLL_SECONDS, wait))
 
 
-def _worker_count(client) -> int:
-    """The workers the scheduler knows now (at least 1): those a campaign deals its Dask tasks to."""
+def _slots(client) -> int:
+    """The worker threads the scheduler knows now, that a campaign deals its Dask tasks to
+    (:data:`~fuzzloc.campaign.chunks.UNKNOWN_SLOTS` while it knows none: workers may join)."""
     try:
-        return max(1, len(client.nthreads()))
+        threads = sum(client.nthreads().values())
     except (OSError, TimeoutError, RuntimeError):  # a scheduler that does not answer: the tasks will tell
-        return 1
+        threads = 0
+    return threads or chunks.UNKNOWN_SLOTS
 
 
 def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds, ids, groups_per_task):
@@ -314,7 +316,7 @@ def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report
     if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
         progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
     token = uuid.uuid4().hex[:8]  # keys unique to this run: a shared scheduler never hands back another run's result
-    dealt = chunks.deal(todo, groups_per_task, _worker_count(client))
+    dealt = chunks.deal(todo, groups_per_task, _slots(client))
     params = {f"campaign-{ps[0]['task']}+{len(ps) - 1}-{token}": ps for ps in dealt}
     batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds, ids), set()
     try:

@@ -187,12 +187,20 @@ def task_rows(p: dict) -> Rows:
 def chunk_rows(ps: list) -> list:
     """:func:`task_rows` of each task of ``ps`` in turn (one list of
     :class:`~fuzzloc.campaign.rows.Rows` per Dask task: :mod:`fuzzloc.campaign.chunks`), under
-    the worker's gate once for all of them."""
+    the worker's gate once for all of them; a task that raises is its own error rows, the others
+    go on."""
     try:
         gate = slots.gate()
     except ValueError as exc:
         return [Rows.of(error_rows(p, _message(exc))) for p in ps]
     if gate is None:
-        return [Rows.of(run_task(p)) for p in ps]
+        return [_own_rows(p) for p in ps]
     with gate:
-        return [Rows.of(run_task(p)) for p in ps]
+        return [_own_rows(p) for p in ps]
+
+
+def _own_rows(p: dict) -> Rows:
+    try:
+        return Rows.of(run_task(p))
+    except Exception as exc:  # run_task handles its own; this is what escapes it (building the rows)
+        return Rows.of(error_rows(p, _message(exc)))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 
 from .. import jit_cache  # noqa: F401 (first: numba's cache stamped before any njit here)
+from ..arguments import check_callback
 from ..contractors import DEFAULT_RTOL, FixpointInfo
 from ..intervals import IntervalArray
 from .nesting import settle, settle_run
@@ -38,6 +39,7 @@ def contract_box(constraints, pairs, box: dict, pose_matrices=(), rtol: float = 
     Returns ``(box, FixpointInfo)``; the info's ``sweeps`` counts the contractions of the
     busiest level in passes over the instances.
     """
+    check_callback(progress, "progress", "progress(sweep, box)")
     before_first_call(("engine",), _run_levels)  # a cold compile shared among the cores
     problem = build_problem(constraints, pairs, box, pose_matrices)
     lo, hi = problem.flatten(box)

@@ -173,6 +173,8 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
     except BaseException:  # Ctrl-C, or a failure of this process: no helper goes on without it
         for helper in started:
             helper.kill()
+            if getattr(helper, "log", None) is not None:
+                helper.log.close()
         raise
     finally:
         for helper in started:
