@@ -519,3 +519,18 @@ def test_a_campaign_stopped_by_sigterm_writes_its_report_and_says_to_resume(tmp_
     assert p.returncode == 1 and "did not finish; run again with --resume" in err, err
     summary = (tmp_path / "out" / "summary.md").read_text()
     assert "left" not in summary and "tasks in the directory" in summary
+
+
+def test_a_scheduler_out_of_reach_runs_nothing_and_reports_nothing(monkeypatch, tmp_path, capsys):
+    """A hunt as a new user: it said "did not finish; run again with --resume" beside the
+    connection error, and wrote an empty report."""
+    from fuzzloc.campaign import run
+
+    def unreachable(workers, scheduler, quiet=False):
+        raise run.CampaignError(f"--scheduler {scheduler}: cannot connect (timed out)")
+
+    monkeypatch.setattr(run, "_connect", unreachable)
+    with pytest.raises(run.CampaignError, match="cannot connect"):
+        run.execute(spec(), tmp_path / "c", scheduler="tcp://127.0.0.1:1")
+    err = capsys.readouterr().err
+    assert "resume" not in err and not (tmp_path / "c" / "summary.md").exists() and not Store(tmp_path / "c").parts()

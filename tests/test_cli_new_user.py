@@ -27,8 +27,19 @@ def test_examples_copies_the_shipped_scenarios_into_any_folder(tmp_path):
     rc, so, se = run("examples", tmp_path / "ex", cwd=tmp_path)
     assert rc == 0, se
     names = sorted(p.name for p in (tmp_path / "ex").iterdir())
-    assert names == sorted(p.name for p in (ROOT / "src" / "fuzzloc" / "data").glob("*.json")) and len(names) == 4
+    data = ROOT / "src" / "fuzzloc" / "data"
+    assert names == sorted(p.name for p in [*data.glob("*.json"), *data.glob("*.toml")]) and len(names) == 5
     assert (tmp_path / "ex" / "paper-example-4.json").read_bytes() == (ROOT / "examples" / "paper-example-4.json").read_bytes()
+    assert (tmp_path / "ex" / "coverage.toml").read_bytes() == (ROOT / "examples" / "campaign" / "coverage.toml").read_bytes()
+    # An edited copy is kept, named, unless --force (a hunt's edited example was replaced without a word).
+    edited = tmp_path / "ex" / "paper-example-1.json"
+    edited.write_text(edited.read_text() + "\n")
+    mine = edited.read_bytes()
+    rc, so, se = run("examples", tmp_path / "ex", cwd=tmp_path)
+    assert rc == 2 and "paper-example-1.json: differs from the shipped copy" in se and "--force" in se, se
+    assert edited.read_bytes() == mine
+    rc, so, se = run("examples", tmp_path / "ex", "--force", cwd=tmp_path)
+    assert rc == 0 and edited.read_bytes() == (data / "paper-example-1.json").read_bytes(), se
     rc, so, se = run("localize", "ex/paper-example-4.json", "--levels", "0.5", cwd=tmp_path)
     assert rc == 0 and "on 14 robots, 1 level\n" in so and "truth inside" in so, so + se
     (tmp_path / "file").write_text("")

@@ -177,18 +177,25 @@ def test_the_default_number_of_processes(monkeypatch):
     assert 1 <= parallel_warm.workers_available() <= parallel_warm.MAX_WORKERS
 
 
-def test_a_first_call_shares_a_cold_compile_once(monkeypatch):
+def test_a_first_call_shares_a_cold_compile_once_and_says_so(monkeypatch, caplog):
+    """A hunt as a new user: the first Python call compiled for 30 s without a word."""
     from fuzzloc import jit_cache
 
     calls = []
     monkeypatch.setattr(parallel_warm, "compile_ahead", lambda stages: calls.append(stages))
     monkeypatch.setattr(parallel_warm, "_first_calls", set())
+    monkeypatch.setattr(parallel_warm, "_tell", [True])
     monkeypatch.setattr(jit_cache, "cached", lambda probe: probe)
-    parallel_warm.before_first_call(("x",), False)  # not in the cache: shared
-    parallel_warm.before_first_call(("x",), False)  # once per process
-    parallel_warm.before_first_call(("y",), True)  # in the cache: nothing to do
-    parallel_warm.before_first_call(("z",), None)  # unknown (no cache): nothing to do
-    assert calls == [("x",)]
+    with caplog.at_level("WARNING", logger="fuzzloc.engine.parallel_warm"):
+        parallel_warm.before_first_call(("track",), False)  # not in the cache: shared
+        parallel_warm.before_first_call(("track",), False)  # once per process
+        parallel_warm.before_first_call(("y",), True)  # in the cache: nothing to do
+        parallel_warm.before_first_call(("z",), None)  # unknown (no cache): nothing to do
+        parallel_warm.tell_cold_compiles(False)  # the command line says it its own way
+        parallel_warm.before_first_call(("engine",), False)
+    assert calls == [("track",), ("engine",)]
+    said = [r.getMessage() for r in caplog.records]
+    assert len(said) == 1 and said[0].startswith("fuzzloc: compiling the tracking kernels for this machine"), said
 
 
 HELPERS = textwrap.dedent("""

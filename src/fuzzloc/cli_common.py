@@ -45,6 +45,9 @@ def progress_shown(quiet: bool) -> bool:
 def compile_notice(quiet: bool, what: str, cached) -> None:
     """One line on stderr when numba is about to compile ``what`` (``cached`` is False: the first
     run after an install), so that a minute of compiling is not taken for the run's own time."""
+    from .engine.parallel_warm import tell_cold_compiles
+
+    tell_cold_compiles(False)  # this line instead of the library's (which --quiet could not silence)
     if not quiet and cached is False:
         click.echo(f"fuzzloc: compiling {what} into numba's cache: once after an install, up to a minute "
                    "('fuzzloc warm' does it ahead)", err=True)

@@ -50,19 +50,29 @@ def warm_cmd():
 
 @click.command("examples")
 @click.argument("folder", type=click.Path(file_okay=False))
-def examples_cmd(folder):
-    """Copy the paper's example scenarios (shipped with the package) into FOLDER, to run
-    ``fuzzloc localize FOLDER/paper-example-4.json`` and the like from anywhere."""
+@click.option("--force", is_flag=True, help="overwrite files of FOLDER that differ from the shipped ones")
+def examples_cmd(folder, force):
+    """Copy the paper's example scenarios and the example campaign spec (shipped with the package)
+    into FOLDER, to run ``fuzzloc localize FOLDER/paper-example-4.json`` and the like from anywhere.
+    A file of FOLDER that differs from the shipped one (an edited copy) is kept unless --force."""
     from importlib import resources
 
     data = resources.files("fuzzloc") / "data"
-    names = sorted(p.name for p in data.iterdir() if p.name.endswith(".json"))
+    shipped = {p.name: p.read_bytes() for p in data.iterdir() if p.name.endswith((".json", ".toml"))}
     try:
+        targets = {name: os.path.join(folder, name) for name in sorted(shipped)}
+        edited = [t for name, t in targets.items() if os.path.isfile(t) and _read(t) != shipped[name]]
+        if edited and not force:  # before anything is written
+            fail(f"{edited[0]}: differs from the shipped copy (an edited file?); pass --force to overwrite it")
         os.makedirs(folder, exist_ok=True)
-        for name in names:
-            target = os.path.join(folder, name)
+        for name, target in targets.items():
             with open(target, "wb") as fh:
-                fh.write((data / name).read_bytes())
+                fh.write(shipped[name])
             click.echo(f"wrote {target}")
     except OSError as exc:
         fail(f"{exc.filename or folder}: cannot write ({exc.strerror})")
+
+
+def _read(path) -> bytes:
+    with open(path, "rb") as fh:
+        return fh.read()

@@ -823,9 +823,11 @@ def save_scenario(sc: Scenario, path, form: str = "auto") -> None:
     """Write a scenario as a ``fuzzloc-scenario/1`` JSON file (readable by :func:`load_scenario`).
 
     ``form``: ``"matrix"`` (``n x n`` matrices), ``"list"`` (the measured pairs, one per
-    line) or ``"auto"`` (the list for a sparse group, see :attr:`Scenario.sparse`). The
-    text is made whole before the file is opened: a value JSON cannot hold leaves an
-    existing file as it was.
+    line) or ``"auto"`` (the list for a sparse group, see :attr:`Scenario.sparse`). Even as a
+    list, a matrix that the list cannot hold stays a matrix: the generic ``matrix`` of ``sym``,
+    a matrix with no measured entry, and one with an entry on its diagonal (such as a distance
+    ``0`` written there). The text is made whole before the file is opened: a value JSON cannot
+    hold leaves an existing file as it was.
     """
     d = scenario_to_dict(sc, form)
     items = d.pop("measurements", None)

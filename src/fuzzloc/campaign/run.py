@@ -203,9 +203,11 @@ def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, 
     progress.say(f"{spec.name}: {len(tasks)} tasks, {len(done)} already in {out}, {len(todo)} to compute{again}")
     summary = {"tasks": len(tasks), "already": len(done), "retried": len(retried), "computed": 0, "failed": 0,
                "unfinished": len(todo), "seconds": 0.0, "computed_tasks": []}
+    # Connected first: a scheduler that cannot be reached ran nothing, so no report and no "resume" advice.
+    connection = ((client, None) if client is not None else _connect(workers, scheduler, quiet)) if todo else None
     try:
         if todo:
-            _run(spec, out, store, todo, (client, workers, scheduler), progress, summary, flush_seconds,
+            _run(spec, out, store, todo, connection, client is None, progress, summary, flush_seconds,
                  report_seconds if report else None, ids, groups_per_task)
     finally:  # also when interrupted: the report says what the directory holds, not "about 10 s left"
         summary["seconds"] = time.perf_counter() - progress.t0
@@ -310,16 +312,18 @@ def _slots(client) -> int:
     return threads or chunks.UNKNOWN_SLOTS
 
 
-def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report_seconds, ids, groups_per_task):
-    given, workers, scheduler = where
-    client, cluster = (given, None) if given is not None else _connect(workers, scheduler, progress.quiet)
-    if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
-        progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
-    token = uuid.uuid4().hex[:8]  # keys unique to this run: a shared scheduler never hands back another run's result
-    dealt = chunks.deal(todo, groups_per_task, _slots(client))
-    params = {f"campaign-{ps[0]['task']}+{len(ps) - 1}-{token}": ps for ps in dealt}
+def _run(spec, out, store, todo, connection, own_client, progress, summary, flush_seconds, report_seconds, ids,
+         groups_per_task):
+    """The tasks ``todo`` on ``connection`` (a client and its local cluster or None), closed at
+    the end but for a client of the caller's (``own_client`` False)."""
+    client, cluster = connection
     batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds, ids), set()
     try:
+        if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
+            progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
+        token = uuid.uuid4().hex[:8]  # keys unique to this run: a shared scheduler never hands back another run's result
+        dealt = chunks.deal(todo, groups_per_task, _slots(client))
+        params = {f"campaign-{ps[0]['task']}+{len(ps) - 1}-{token}": ps for ps in dealt}
         # No other reference to the futures is kept: each is released once its rows are fetched.
         futures = dict(zip(params, client.map(chunk_rows, list(params.values()), key=list(params), pure=False)))
         for ps, computed in _finished(client, futures, params):
@@ -329,7 +333,7 @@ def _run(spec, out, store, todo, where, progress, summary, flush_seconds, report
     finally:
         batches.close()  # whatever finished survives an interruption
         progress.update(False, final=True)
-        if given is None:  # a client given by the caller stays open
+        if own_client:  # a client given by the caller stays open
             client.close()
         if cluster is not None:
             cluster.close()

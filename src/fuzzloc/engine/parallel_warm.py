@@ -29,7 +29,7 @@ from numba.core import types
 from .. import jit_cache
 from . import compile_plan
 
-__all__ = ["compile_ahead", "before_first_call", "compile_part", "workers_available", "MAX_WORKERS"]
+__all__ = ["compile_ahead", "before_first_call", "compile_part", "workers_available", "tell_cold_compiles", "MAX_WORKERS"]
 
 #: more processes than this gain little: each compiles numba's own helpers again
 MAX_WORKERS = 4
@@ -199,17 +199,32 @@ def _report_failed(helpers) -> None:
 
 
 _first_calls, _first_lock = set(), threading.Lock()
+#: what each stage compiles, in a cold compile's notice
+_STAGE_WORDS = {"engine": "the engine", "solve": "the engine and the passes around it", "track": "the tracking kernels"}
+_tell = [True]
+
+
+def tell_cold_compiles(on: bool) -> None:
+    """Whether a process's first call that compiles (a cold cache) says so: one line through
+    ``logging`` (logger ``fuzzloc.engine.parallel_warm``, a warning: shown on stderr where logging
+    is not set up); the command line turns it off and says it its own way."""
+    _tell[0] = bool(on)
 
 
 def before_first_call(stages, probe) -> None:
     """On a process's first call of a part of the package (once per ``stages``): when numba's
-    cache does not hold ``probe`` (the part's top function), a cold compile, so share it
-    among the cores (:func:`compile_ahead`) before the call compiles it alone."""
+    cache does not hold ``probe`` (the part's top function), a cold compile: say so
+    (:func:`tell_cold_compiles`), and share it among the cores (:func:`compile_ahead`) before the
+    call compiles it alone."""
     with _first_lock:
         if stages in _first_calls:
             return
         _first_calls.add(stages)
         if jit_cache.cached(probe) is False:
+            if _tell[0]:
+                what = " and ".join(_STAGE_WORDS.get(s, s) for s in stages)
+                _log.warning("fuzzloc: compiling %s for this machine into numba's cache: once after an install, "
+                             "15-60 s ('fuzzloc warm' does it ahead); later processes load it in about a second", what)
             compile_ahead(stages)
 
 
