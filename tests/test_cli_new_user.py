@@ -143,3 +143,16 @@ def test_the_compile_notice_follows_numbas_cache(tmp_path, capsys):
         assert ("compiling the tracking kernels into numba's cache" in err) == shown, err
     compile_notice(True, "the engine", False)
     assert capsys.readouterr().err == ""
+
+
+def test_a_folder_named_coverage_in_the_working_folder_is_harmless(tmp_path):
+    """A hunt as a new user: after ``fuzzloc campaign ... --out coverage`` every Python started in
+    that folder crashed inside numba (it imports ``coverage``, and found the plain folder)."""
+    (tmp_path / "coverage").mkdir()
+    code = ("import fuzzloc, sys; fuzzloc.localize(fuzzloc.simulate(3, seed=1), levels=[0.5]); "
+            "import coverage; print('ok', sys.modules['coverage'].__spec__.origin)")
+    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    # the name given back afterwards: the folder (a namespace package), or a coverage tool installed here
+    assert p.returncode == 0 and p.stdout.startswith("ok "), p.stderr
+    rc, so, se = run("simulate", "-n", "3", "--out", tmp_path / "s.json", "-q", cwd=tmp_path)  # python -m fuzzloc
+    assert rc == 0, se

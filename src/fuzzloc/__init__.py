@@ -11,6 +11,26 @@ The public API, re-exported names only::
 import sys as _sys
 import types as _types
 
+
+def _numba_beside_a_coverage_folder():
+    """numba imports ``coverage`` where it can, and fails on a plain folder of that name on the
+    path, a namespace package (a campaign's ``--out coverage`` in the working folder did it: every
+    Python started there crashed inside numba). Such a folder is no coverage tool: there numba is
+    imported with ``coverage`` unimportable, and the name given back afterwards."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("coverage")
+    if spec is None or spec.origin is not None or "coverage" in _sys.modules:  # none, a module, or imported
+        return
+    _sys.modules["coverage"] = None  # `import coverage` raises ImportError while numba reads it
+    try:
+        import numba  # noqa: F401
+    finally:
+        del _sys.modules["coverage"]
+
+
+_numba_beside_a_coverage_folder()
+
 from .contractors import Contractor, FunctionContractor, fixpoint, lift
 from .fuzzy import FuzzyArray, crisp, from_cuts, gfn, interval_fn, tfn, trap
 from .intervals import IntervalArray
