@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import time
+from pathlib import Path
 
 import click
 
@@ -61,7 +62,7 @@ def examples_cmd(folder, force):
     shipped = {p.name: p.read_bytes() for p in data.iterdir() if p.name.endswith((".json", ".toml"))}
     try:
         targets = {name: os.path.join(folder, name) for name in sorted(shipped)}
-        edited = [t for name, t in targets.items() if os.path.isfile(t) and _read(t) != shipped[name]]
+        edited = [t for name, t in targets.items() if os.path.isfile(t) and Path(t).read_bytes() != shipped[name]]
         if edited and not force:  # before anything is written
             fail(f"{edited[0]}: differs from the shipped copy (an edited file?); pass --force to overwrite it")
         os.makedirs(folder, exist_ok=True)
@@ -71,8 +72,3 @@ def examples_cmd(folder, force):
             click.echo(f"wrote {target}")
     except OSError as exc:
         fail(f"{exc.filename or folder}: cannot write ({exc.strerror})")
-
-
-def _read(path) -> bytes:
-    with open(path, "rb") as fh:
-        return fh.read()

@@ -590,7 +590,9 @@ def radius(x):
         h = 0.5 * w
         h = np.where(h + h < w, np.nextafter(h, np.inf), h)
         huge = np.isinf(w) & np.isfinite(x.lo) & np.isfinite(x.hi)
-        return np.where(huge, width(IntervalArray.wrap(0.5 * x.lo, 0.5 * x.hi, check=False)), h)
+        if huge.any():
+            h = np.where(huge, width(IntervalArray.wrap(0.5 * x.lo, 0.5 * x.hi, check=False)), h)
+        return h
 
 
 def magnitude(x):

@@ -550,15 +550,17 @@ def _parse_list(items, n, source, given) -> dict:
             _bad_ends(item, o, n, source)
         frm.append(i)
         to.append(j)
-        if all(item.get(kind) is None for kind in LIST_KEYS):  # as motion files: most likely a slip
-            raise ScenarioError(source, f"measurements[{o}]", f"has no measurement: give at least one of {', '.join(LIST_KEYS)}")
+        measured = False
         for kind in LIST_KEYS:
             value = item.get(kind)
             if value is not None:
+                measured = True
                 if kind in given:
                     raise ScenarioError(source, f"measurements[{o}].{kind}",
                                         f"the file also has the {kind} matrix: give each kind in one form only")
                 add[kind](value, o)
+        if not measured:  # as motion files: most likely a slip
+            raise ScenarioError(source, f"measurements[{o}]", f"has no measurement: give at least one of {', '.join(LIST_KEYS)}")
     if len(items) > 1:
         key = np.asarray(frm, dtype=np.intp) * n + np.asarray(to, dtype=np.intp)
         order = np.argsort(key, kind="stable")

@@ -320,16 +320,22 @@ def _family_params(family, peak, s1, s2):
                      np.full_like(peak, np.nan)], axis=1)
 
 
-def finite_params(family, peak, s1, s2, name, angle):
-    """:func:`_family_params`, refusing (``ValueError``, by the options that set them) parameters
-    that passed the largest double: a simulated quantity ``name`` (``angle``: an angle, whose
-    spread is ``angle_spread``; else one whose spread grows with the group's distances)."""
+def finite_params(family, peak, s1, s2, spreads: str, what: str):
+    """:func:`_family_params`, refusing (``ValueError``) parameters that passed the largest
+    double, by the options that set them (``spreads``) and what was simulated (``what``)."""
     params = _family_params(family, peak, s1, s2)
     if not np.isfinite(params[:, :3]).all():  # the fourth column is nan: three parameters per number
-        spreads = "angle_spread" if angle else "distance_spread and distance_floor"
-        raise ValueError(f"{spreads} must be smaller: the simulated {name} entries pass the largest double"
-                         + ("" if angle else " (the spread times the group's distances; or give a smaller size)"))
+        raise ValueError(f"{spreads} must be smaller: the simulated {what} pass the largest double")
     return params
+
+
+def entry_params(family, peak, s1, s2, name, angle):
+    """:func:`finite_params` of the simulated entries of matrix ``name`` (``angle``: an angle, whose
+    spread is ``angle_spread``; else a distance, whose spread grows with the group's distances)."""
+    if angle:
+        return finite_params(family, peak, s1, s2, "angle_spread", f"{name} entries")
+    return finite_params(family, peak, s1, s2, "distance_spread and distance_floor",
+                         f"{name} entries (the spread times the group's distances; or give a smaller size)")
 
 
 def _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level):
@@ -559,7 +565,7 @@ def _entry_params(truth, name, i, j, d, draws, family, angle_spread, distance_sp
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused by the options' names
         scale = angle_spread if angle else distance_spread * d + distance_floor
         peak, s1, s2 = _fuzzy_entries(exact, scale, draws, family, truth_level, noise, angle, min_level)
-        return finite_params(family, peak, s1, s2, name, angle)
+        return entry_params(family, peak, s1, s2, name, angle)
 
 
 def scenario_for(truth, measurements, name="", meta=None):

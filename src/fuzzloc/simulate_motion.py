@@ -28,7 +28,7 @@ from .arguments import check_flag, check_names, check_seed
 from .entries import CRISP, GFN, TFN
 from .io.motion import Motion, MotionTruth, build_motion, sequence
 from .scenario import Truth
-from .simulate import (MEASUREMENTS, _check_fuzzy, _family_params, _fuzzy_entries, _noisy_peak, exact_at, finite_params,
+from .simulate import (MEASUREMENTS, _check_fuzzy, _fuzzy_entries, _noisy_peak, entry_params, exact_at, finite_params,
                        random_poses)
 
 __all__ = ["simulate_motion", "arc"]
@@ -128,10 +128,7 @@ def _noisy(rng, exact, scale, family, truth_level, noise, asymmetry, what):
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused by the option's name
         s1, s2 = scale * f[0], scale * f[1]
         peak = _noisy_peak(exact, s1, s2, u[0], u[1], family, truth_level, noise)
-        params = _family_params(family, peak, s1, s2)
-    if not np.isfinite(params[:, :3]).all():
-        raise ValueError(f"{what} must be smaller: the simulated {what.removesuffix('_spread')} values pass the largest "
-                         "double")
+        params = finite_params(family, peak, s1, s2, what, f"{what.removesuffix('_spread')} values")
     return sequence(GFN if family == "gfn" else TFN, params)
 
 
@@ -144,7 +141,7 @@ def _measurement(rng, name, exact, distance, p):
         scale = p["angle_spread"] if angle else p["distance_spread"] * distance + p["distance_floor"]
         peak, s1, s2 = _fuzzy_entries(exact, scale, draws, p["family"], float(p["truth_level"]), p["noise"], angle,
                                       float(p["min_level"]))
-        return sequence(GFN if p["family"] == "gfn" else TFN, finite_params(p["family"], peak, s1, s2, name, angle))
+        return sequence(GFN if p["family"] == "gfn" else TFN, entry_params(p["family"], peak, s1, s2, name, angle))
 
 
 def _events(streams, n, steps, dt, rate, silent):

@@ -695,7 +695,6 @@ def _truth_in_frame(motion, plan):
     if not plan.world:
         r = plan.reference
         x0, y0 = x[0, r], y[0, r]
-        # the frame is set by the reference's true pose at the first step: its slack moves everything
         slack = 16.0 * np.finfo(float).eps * (np.abs(x) + np.abs(y) + abs(x0) + abs(y0))
         if at["slack"].any():  # the frame is set by the reference's true pose at the first step: its slack moves all
             slack = slack + at["slack"] + at["slack"][0, r]

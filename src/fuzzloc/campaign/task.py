@@ -169,19 +169,12 @@ def run_task(p: dict) -> list[dict]:
 
 
 def task_rows(p: dict) -> Rows:
-    """:func:`run_task`'s rows as :class:`~fuzzloc.campaign.rows.Rows`.
+    """:func:`run_task`'s rows as :class:`~fuzzloc.campaign.rows.Rows` (:func:`chunk_rows` of one task).
 
     Computed under the worker's :func:`~fuzzloc.campaign.slots.gate` when it has one: a task
     handed to a spare thread waits there for the group before it to end.
     """
-    try:
-        gate = slots.gate()
-    except ValueError as exc:
-        return Rows.of(error_rows(p, _message(exc)))
-    if gate is None:
-        return Rows.of(run_task(p))
-    with gate:
-        return Rows.of(run_task(p))
+    return chunk_rows([p])[0]
 
 
 def chunk_rows(ps: list) -> list:

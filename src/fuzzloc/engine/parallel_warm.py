@@ -158,7 +158,7 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
     if not chosen:
         return 0
     parts = compile_plan.schedule(chosen, workers)
-    started, mine = [], parts[0]
+    started, mine, interrupted = [], parts[0], True
     try:
         failed, can_start = [], _can_start_helpers()
         for part in parts[1:]:  # each one counted as it starts: an interrupt kills those started
@@ -170,22 +170,22 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
         if failed:  # a helper did not start: its share too, callees first
             mine = compile_plan.schedule({name: chosen[name] for name in set(mine).union(*failed)}, 1)[0]
         compile_part(mine, plan, registry, lambda: any(h.poll() is None for h in started))
+        interrupted = False
     except BaseException:  # Ctrl-C, or a failure of this process: no helper goes on without it
         for helper in started:
             helper.kill()
-            if getattr(helper, "log", None) is not None:
-                helper.log.close()
         raise
     finally:
         for helper in started:
             helper.wait()
-    _report_failed(started)
+        _ended(started, report=not interrupted)
     return 1 + len(started)
 
 
-def _report_failed(helpers) -> None:
-    """A warning (``logging``) for each helper that did not end well, with the last line of its
-    error output: only time was lost (its share was compiled by the calls that needed it)."""
+def _ended(helpers, report: bool) -> None:
+    """Close the helpers' error outputs; with ``report``, a warning (``logging``) for each helper
+    that did not end well, with the last line of its error output: only time was lost (its share
+    was compiled by the calls that needed it)."""
     for helper in helpers:
         log = getattr(helper, "log", None)
         lines = []
@@ -193,7 +193,7 @@ def _report_failed(helpers) -> None:
             log.seek(0)
             lines = log.read().decode(errors="replace").strip().splitlines()
             log.close()
-        if helper.returncode:
+        if report and helper.returncode:
             _log.warning("a helper compiling fuzzloc ahead (pid %s) ended with status %s%s; the calls that needed its share "
                          "compiled it, only time was lost", helper.pid, helper.returncode, f": {lines[-1]}" if lines else "")
 

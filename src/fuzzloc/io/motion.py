@@ -115,7 +115,10 @@ class MotionTruth:
             ``"x"``, ``"y"``, ``"heading"``: arrays ``(len(times), n)``, NaN at times outside
             ``[t[0], t[-1]]``. At a truth time the stored pose itself (heading unwrapped).
         """
-        inside, k, k1, w = self._bracket(times)
+        return self._interpolated(*self._bracket(times))
+
+    def _interpolated(self, inside, k, k1, w) -> dict:
+        """:meth:`at` on the bracketing of its times (:meth:`_bracket`)."""
         w = np.where(inside, w, 0.0)[:, None]
         out = {}
         for key, a in (("x", self.x), ("y", self.y), ("heading", np.unwrap(self.heading, axis=0))):
@@ -152,8 +155,8 @@ class MotionTruth:
         headings differ by more than π (a turn beyond half a turn, or headings written modulo
         2π: they cannot be told apart) the pose is NaN: not judged.
         """
-        out = self.at(times)
-        _, k, k1, w = self._bracket(times)
+        inside, k, k1, w = self._bracket(times)
+        out = self._interpolated(inside, k, k1, w)
         between = ((w > 0) & (w < 1))[:, None]  # strictly between two truth times (none for one time)
         chord = np.hypot(self.x[k1] - self.x[k], self.y[k1] - self.y[k])
         turn = np.abs(self.heading[k1] - self.heading[k])
