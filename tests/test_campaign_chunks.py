@@ -47,6 +47,19 @@ def test_each_method_is_work():
     assert max(map(len, chunks.deal(todo, None, 1))) == 8
 
 
+def test_the_variants_of_outliers_are_work():
+    """A group of 10 robots tolerating one wrong distance runs 180 variants (14-19 times the time
+    of one without: bench/outlier_work.py): a Dask task of its own, beside groups without outliers."""
+    plain = _tasks([10] * 40)
+    todo = [dict(p, measure="azimuth,distance", drop=0.0, noise="outlier" if i % 2 else "bounded")
+            for i, p in enumerate(plain)]
+    assert chunks.outlier_factor(todo[1]) == 19.0 and chunks.outlier_factor(todo[0]) == 1.0
+    assert all(len(part) == 1 for part in chunks.deal(todo, None, 1) if any(p["noise"] == "outlier" for p in part))
+    # past the limit of localize the variants are refused at once: no work
+    assert chunks.outlier_factor(dict(todo[1], noise="outlier:2")) == 1.0
+    assert chunks.outlier_factor(dict(todo[1], robots=6, noise="outlier:2")) == 178.0
+
+
 class _Client:
     def __init__(self, threads=None, error=None):
         self.threads, self.error = threads, error

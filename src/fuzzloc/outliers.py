@@ -23,14 +23,17 @@ import numpy as np
 
 from .intervals import IntervalArray
 
-__all__ = ["variants", "variant_count", "expand", "join", "OutlierBudgetError"]
+__all__ = ["variants", "variant_count", "expand", "join", "OutlierBudgetError", "MAX_VARIANTS"]
+
+#: the most variants a tolerance of outliers makes by default (``max_variants``)
+MAX_VARIANTS = 5000
 
 
 class OutlierBudgetError(ValueError):
     """Too many variants for the outlier tolerance asked."""
 
 
-def variants(measured: dict, q: int, max_variants: int = 5000):
+def variants(measured: dict, q: int, max_variants: int = MAX_VARIANTS):
     """The discard sets: every subset of ``q`` measured entries, as tuples of ``(matrix, *index)``.
 
     Subsets of exactly ``q`` suffice: if ``w <= q`` measurements are wrong, some size-q
@@ -44,7 +47,7 @@ def variants(measured: dict, q: int, max_variants: int = 5000):
     return list(combinations(entries, min(q, len(entries))))
 
 
-def variant_count(measured: int, q: int, max_variants: int = 5000) -> int:
+def variant_count(measured: int, q: int, max_variants: int = MAX_VARIANTS) -> int:
     """The number of discard sets of :func:`variants` among ``measured`` entries, known before
     any is built; an :class:`OutlierBudgetError` above ``max_variants``."""
     q = min(q, measured)

@@ -243,7 +243,7 @@ class _Plan:
 
 
 def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_matrices=None, max_robots=5000,
-             max_memory_mb=None, outliers=0, max_variants=5000, engine="compiled", threads=None) -> _Plan:
+             max_memory_mb=None, outliers=0, max_variants=relax.MAX_VARIANTS, engine="compiled", threads=None) -> _Plan:
     """Check the request once, choose the stored pairs, refuse a run too large, and build the start:
     the measured cuts in pair form, the poses' domains, and the outlier variants."""
     scenario = scenario.snapshot() if hasattr(scenario, "snapshot") else scenario  # arrays read once, checked
@@ -430,7 +430,7 @@ def contract(
     max_robots: int = 5000,
     max_memory_mb: float | None = None,
     outliers: int = 0,
-    max_variants: int = 5000,
+    max_variants: int = relax.MAX_VARIANTS,
     engine: str = "compiled",
     threads: int | None = None,
 ) -> Result:

@@ -12,7 +12,12 @@ loses the groups of the Dask tasks still running, finished or not (a resume comp
 
 from __future__ import annotations
 
-__all__ = ["deal", "work", "MAX_GROUPS_PER_TASK", "TASKS_PER_WORKER", "UNKNOWN_SLOTS"]
+from math import comb
+
+from ..outliers import MAX_VARIANTS
+from . import noise
+
+__all__ = ["deal", "work", "outlier_factor", "MAX_GROUPS_PER_TASK", "TASKS_PER_WORKER", "UNKNOWN_SLOTS"]
 
 #: the most groups of 10 robots at 2 levels (:func:`work`) that one Dask task computes
 MAX_GROUPS_PER_TASK = 16
@@ -25,9 +30,24 @@ UNKNOWN_SLOTS = 64
 
 def work(p: dict) -> float:
     """A group's work in groups of 10 robots at 2 levels by one method: a dense group's triples
-    grow as the cube of its robots, its contractions as its levels, and each method localizes it
-    (the variants of a tolerated outlier are not counted)."""
-    return (p["robots"] / 10) ** 3 * len(p["levels"]) / 2 * max(1, len(p.get("methods", ())))
+    grow as the cube of its robots, its contractions as its levels, and each method localizes it,
+    as many times over as its outliers make variants (:func:`outlier_factor`)."""
+    return (p["robots"] / 10) ** 3 * len(p["levels"]) / 2 * max(1, len(p.get("methods", ()))) * outlier_factor(p)
+
+
+def outlier_factor(p: dict) -> float:
+    """How many groups without outliers a group of the ``outlier:K`` noise costs: its ``C(M, K)``
+    variants (``M`` measured entries, as simulated) are contracted together, at about a tenth of
+    a group each (``python -m bench.outlier_work``: 10 robots, ``K = 1``, 180 variants, 14-19 times
+    the time; 6 robots, ``K = 2``, 1770 variants, 174-190 times); 1 where they pass the limit of
+    ``localize``, which refuses them at once."""
+    kind, k = noise.parse(p.get("noise", "bounded"))
+    if kind != "outlier":
+        return 1.0
+    n = p["robots"]
+    measured = round(n * (n - 1) * (1 - p.get("drop", 0.0))) * len(p["measure"].split(","))
+    count = comb(measured, min(k, measured))
+    return 1.0 if count > MAX_VARIANTS else 1.0 + count / 10
 
 
 def deal(todo: list, groups_per_task: int | None = None, slots: int = 1) -> list[list]:
