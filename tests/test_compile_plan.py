@@ -24,7 +24,7 @@ def test_the_shipped_plan_is_current():
     registry = compile_plan.dispatchers()
     for name, spec in plan["functions"].items():
         assert name in registry, name
-        assert spec["stages"] and set(spec["stages"]) <= {"engine", "solve", "track"}
+        assert spec["stages"] and set(spec["stages"]) <= {"engine", "solve", "track", "gauss"}
         assert all(c in plan["functions"] for c in spec["callees"]), name
         for texts in spec["signatures"]:
             assert len(texts) == registry[name].py_func.__code__.co_argcount, name
@@ -34,9 +34,12 @@ def test_the_shipped_plan_is_current():
     functions = plan["functions"]
     engine = functions["fuzzloc.engine.propagate:_run_levels"]
     assert set(engine["stages"]) == {"engine", "solve"} and "fuzzloc.engine.kernels:law_of_sines" in engine["callees"]
-    assert functions["fuzzloc.engine.tracking:_relaxed_levels"]["stages"] == ["track"]
+    assert functions["fuzzloc.engine.tracking:_relaxed_levels"]["stages"] == ["track", "gauss"]
     assert "solve" in functions["fuzzloc.engine.scatter:scatter_gauss"]["stages"]
     assert "track" in functions["fuzzloc.engine.kernels:law_of_sines"]["stages"]
+    # the tables of Gaussian numbers' cuts: not compiled by a first track of triangular numbers
+    assert functions["fuzzloc.fuzzy.gauss_kernel:_gauss_table"]["stages"] == ["gauss"]
+    assert "track" not in functions["fuzzloc.fuzzy.gauss_kernel:entry_cut"]["stages"]
 
 
 @pytest.mark.parametrize("t", [
@@ -164,8 +167,9 @@ def test_the_first_calls_share_their_stage(monkeypatch):
     monkeypatch.setattr(measurements, "_ENGINE", None)
     fuzzloc.localize(fuzzloc.simulate(4, seed=1), levels=[0.2, 0.5])
     fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, landmarks=1, seed=1), levels=[0.1], window=2)
+    fuzzloc.track(fuzzloc.simulate_motion(2, 3, 0.5, landmarks=1, seed=1, family="gfn"), levels=[0.1], window=2)
     stages = {s for s, _ in asked}
-    assert {("solve",), ("engine",), ("track",)} <= stages
+    assert {("solve",), ("engine",), ("track",), ("track", "gauss")} <= stages
     probes = {s: p for s, p in asked}
     from fuzzloc.engine import propagate, scatter, tracking
     assert probes[("solve",)] is scatter.scatter_gauss and probes[("engine",)] is propagate._run_levels

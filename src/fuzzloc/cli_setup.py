@@ -15,7 +15,9 @@ def warm_steps() -> tuple:
     """The steps of ``fuzzloc warm``, each ``(stage, call)``: the stage of the compile plan
     (``engine/compile_plan.py``) that its call compiles. The engine of still groups with every
     relation; the passes around a fixed point (one tiny ``localize``: initial cuts, nesting,
-    dense results); the tracking kernels (one tiny ``track``, with an outlier: its variants too)."""
+    dense results); the tracking kernels (one tiny ``track`` of triangular numbers, with an outlier:
+    its variants too); the cuts of Gaussian numbers' tables (a tiny ``track`` of them: a first
+    ``track`` of other numbers does not compile these)."""
     from .engine.warm import warm
     from .simulate import simulate
     from .simulate_motion import simulate_motion
@@ -24,8 +26,9 @@ def warm_steps() -> tuple:
 
     return (("engine", lambda: warm(verbose=False)),
             ("solve", lambda: localize(simulate(4, seed=1), levels=[0.2, 0.5])),
-            ("track", lambda: track(simulate_motion(3, 4, 0.5, landmarks=2, seed=1, family="gfn"), levels=[0.1, 0.5],
-                                    window=2, outliers=1)))
+            ("track", lambda: track(simulate_motion(3, 4, 0.5, landmarks=2, seed=1), levels=[0.1, 0.5], window=2,
+                                    outliers=1)),
+            ("gauss", lambda: track(simulate_motion(2, 2, 0.5, landmarks=1, seed=1, family="gfn"), levels=[0.5])))
 
 
 def warm_calls() -> None:

@@ -286,7 +286,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     times = step_times(motion, dt)
     S = len(times)
     world, north, reference = _frame_and_reference(motion, lv, reference)
-    before_first_call(("track",), _relaxed_levels)  # the arguments checked: a cold compile shared among the cores
+    before_first_call(("track", "gauss") if motion.has_gaussian_numbers() else ("track",), _relaxed_levels)  # shared
 
     nodes, step_node, from_node, to_node, span_nodes = _node_events(motion, times)
     N = len(nodes)

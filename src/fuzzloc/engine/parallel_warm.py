@@ -200,7 +200,8 @@ def _ended(helpers, report: bool) -> None:
 
 _first_calls, _first_lock = set(), threading.Lock()
 #: what each stage compiles, in a cold compile's notice
-_STAGE_WORDS = {"engine": "the engine", "solve": "the engine and the passes around it", "track": "the tracking kernels"}
+_STAGE_WORDS = {"engine": "the engine", "solve": "the engine and the passes around it", "track": "the tracking kernels",
+                "gauss": "the cuts of Gaussian numbers"}
 _tell = [True]
 
 

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from .. import fuzzy
-from ..entries import FuzzyEntries
+from ..entries import GFN, FuzzyEntries
 from ..intervals import IntervalArray
 from ..names import MAX_ROBOTS, POSE_KEYS
 from ..fileio import dumps, write_text
@@ -222,6 +222,10 @@ class Motion:
     def kinds(self) -> tuple:
         """The measurement kinds present, in the order of :data:`KINDS`."""
         return tuple(k for k in KINDS if k in self._numbers)
+
+    def has_gaussian_numbers(self) -> bool:
+        """Whether some number of the run is a ``gfn`` (whose cuts a compiled table routine computes)."""
+        return any(bool(np.any(e.family == GFN)) for e in self._numbers.values())
 
     def odometry_cuts(self, levels) -> tuple[IntervalArray, IntervalArray]:
         """The cuts of every sample's speed and turn rate: two ``(L, K)`` interval arrays."""
