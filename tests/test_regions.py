@@ -235,6 +235,58 @@ def test_sparse_result_paves_like_its_dense_view():
         assert _inside(*a.boxes(robot, 0), t["x"][robot], t["y"][robot])
 
 
+@pytest.mark.parametrize("passes", [1, 2, 3])
+@pytest.mark.parametrize("measure", [("bearing", "distance"), ("azimuth", "distance")])
+def test_tests_on_the_robots_they_reach_give_the_same_bounds(monkeypatch, measure, passes):
+    """A test of `passes` passes reads and writes only the robots within `passes` pairs of its
+    robot (region_batches): the copies restricted to them, in batches of nearby robots, pave to
+    the last bit as the copies of the whole group, one batch of everything (hunt J: a figure of
+    1000 robots took minutes, its copies and heading sines over every robot of every box)."""
+    from fuzzloc import regions
+
+    sc = simulate(60, seed=5, measure=measure, truth_level=0.5, sensing_range=5.0, size=20.0)
+    res = localize(sc, levels=(0.2, 0.5))
+    rel = regions._Relations(res)
+    assert len(rel.reach([0], passes)) < rel.n  # the restriction is at work here
+    X, Y = res.poses["x"].cuts, res.poses["y"].cuts  # points over robot 7's box at the lower level
+    points = np.meshgrid(np.linspace(X.lo[0, 7], X.hi[0, 7], 15), np.linspace(Y.lo[0, 7], Y.hi[0, 7], 15))
+    monkeypatch.setattr(regions, "_BATCH_ENTRIES", 1 << 12)  # batches of a few robots each
+    batches = list(regions._batches(rel, np.arange(2 * rel.n), np.tile(np.arange(rel.n), 2), 8, passes))
+    assert len(batches) > 4 and min(len(r) for _, r in batches) < rel.n
+    batched, membership = pavings(res, depth=3, passes=passes), point_membership(res, 7, *points)
+    monkeypatch.setattr(regions._Relations, "restricted", lambda self, robots: (self, np.arange(self.n)))
+    monkeypatch.setattr(regions, "_batches", lambda rel, sel, gr, boxes, passes: [(sel, np.arange(rel.n))])
+    whole = pavings(res, depth=3, passes=passes)
+    assert len(whole) < 8 * 2 * rel.n  # the tests dropped boxes
+    for k in ("level", "robot"):
+        assert np.array_equal(getattr(batched, k), getattr(whole, k))
+    for k in ("x", "y"):
+        assert np.array_equal(getattr(batched, k).lo, getattr(whole, k).lo)
+        assert np.array_equal(getattr(batched, k).hi, getattr(whole, k).hi)
+    assert np.array_equal(membership, point_membership(res, 7, *points))
+
+
+def test_the_balls_of_the_measurement_graph():
+    from fuzzloc.region_batches import ball, spatial_order
+
+    # a path 0 - 1 - 2 - 3 - 4 and a lone robot 5; each robot's pairs, as regions._Relations has them
+    ei, ej = np.array([0, 1, 2, 3]), np.array([1, 2, 3, 4])
+    ends = np.concatenate([ei, ej])
+    order = np.argsort(ends, kind="stable")
+    star_pairs = np.concatenate([np.arange(4), np.arange(4)])[order]
+    star_ptr = np.concatenate([[0], np.cumsum(np.bincount(ends, minlength=6))])
+    assert ball(star_ptr, star_pairs, ei, ej, np.array([0]), 0).tolist() == [0]
+    assert ball(star_ptr, star_pairs, ei, ej, np.array([0]), 2).tolist() == [0, 1, 2]
+    assert ball(star_ptr, star_pairs, ei, ej, np.array([4, 0]), 1).tolist() == [0, 1, 3, 4]
+    assert ball(star_ptr, star_pairs, ei, ej, np.array([5]), 3).tolist() == [5]
+    assert ball(star_ptr, star_pairs, ei, ej, np.array([2]), 9).tolist() == [0, 1, 2, 3, 4]
+    # nearby points close in the order; points with no finite centre last
+    x = np.array([0.0, 10.0, 0.1, np.nan, 10.1, 5.0])
+    y = np.array([0.0, 10.0, 0.1, 1.0, 10.1, np.inf])
+    o = spatial_order(x, y).tolist()
+    assert abs(o.index(0) - o.index(2)) == 1 and abs(o.index(1) - o.index(4)) == 1 and o[-2:] == [3, 5]
+
+
 # ---------------------------------------------------------------- the figure
 
 

@@ -18,6 +18,9 @@ that becomes empty proves the candidate holds no solution. The relations of all 
 are flat arrays of *items* (candidate, pair) contracted by whole-array interval operations,
 in chunks of bounded size; the contributions of the items are met per (candidate, robot).
 A kept box hands its contracted copy to its two halves: they start from what it proved.
+A copy holds only the robots its test can reach (within ``passes`` pairs of its robot), and a
+batch gathers the regions of nearby robots (:mod:`fuzzloc.region_batches`): in a sparse group
+a box's work does not grow with the group.
 
 The pair relations, with ``dx = x_j - x_i`` and ``dy = y_j - y_i``:
 
@@ -38,6 +41,7 @@ work only: skipping a relation never loses a point.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,6 +54,7 @@ from .intervals import IntervalArray
 from .names import MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import Pairs
 from .poses import PoseContractor, frame_matrices
+from .region_batches import ball, spatial_order
 from .reverse import bwd_sqr, bwd_sub
 
 __all__ = ["Paving", "pavings", "paving", "feasible", "point_membership", "CONE_MAX", "MOVED_RTOL"]
@@ -205,11 +210,38 @@ class _Relations:
                 c["sb1"], c["cb1"], c["sb2"], c["cb2"] = I.sin(blo), I.cos(blo), I.sin(bhi), I.cos(bhi)
                 self.use.add("bearing")
         self.table, self.layout = _pack(c)
-        # The pairs of each robot (as i or as j), for the first pass of its candidates.
+        self._stars()
+
+    def _stars(self):
+        """The pairs of each robot (as i or as j), for the first pass of its candidates."""
         ends = np.concatenate([self.ei, self.ej])
         order = np.argsort(ends, kind="stable")
-        self.star_pairs = np.concatenate([np.arange(P), np.arange(P)])[order]
+        self.star_pairs = np.concatenate([np.arange(self.P), np.arange(self.P)])[order]
         self.star_ptr = np.concatenate([[0], np.cumsum(np.bincount(ends, minlength=self.n))])
+
+    def reach(self, robots, passes: int) -> np.ndarray:
+        """The robots that tests of ``passes`` passes of candidates of ``robots`` read or write
+        (:func:`fuzzloc.region_batches.ball`), ascending."""
+        return ball(self.star_ptr, self.star_pairs, self.ei, self.ej, np.asarray(robots, dtype=np.intp), passes)
+
+    def restricted(self, robots):
+        """The relations among ``robots`` (ascending) alone, on columns ``0 .. len(robots) - 1``,
+        and the column of each robot (-1 outside): for candidates whose tests reach no other
+        robot (:meth:`reach`), the same bounds to the last bit (the pairs left out are never
+        contracted, and the meets are exact)."""
+        col = np.full(self.n, -1, dtype=np.intp)
+        col[robots] = np.arange(len(robots))
+        if len(robots) == self.n:
+            return self, col
+        sub = copy.copy(self)
+        keep = np.flatnonzero((col[self.ei] >= 0) & (col[self.ej] >= 0))
+        sub.n, sub.P = len(robots), len(keep)
+        sub.ei, sub.ej = col[self.ei[keep]], col[self.ej[keep]]
+        sub.base = {k: (lo[:, robots], hi[:, robots]) for k, (lo, hi) in self.base.items()}
+        columns = (np.arange(self.L)[:, None] * self.P + keep).reshape(-1)  # level * P + pair
+        sub.table = self.table[:, columns] if len(self.table) else np.zeros((0, len(columns)))
+        sub._stars()
+        return sub, col
 
     def start(self, cl, cr, bx, by, state=None):
         """The pose copies of the candidates (level ``cl``, robot ``cr``, box ``bx × by``): the
@@ -236,9 +268,10 @@ class _Relations:
         out = {k: [v[0].copy(), v[1].copy()] for k, v in state.items()}
         if M == 0 or P == 0:
             return out
-        trig = self._heading_trig(state) if "bearing" in self.use else None
+        items = list(self._items(cr, moved))
+        trig = self._heading_trig(state, items) if "bearing" in self.use else None
         star = moved is None
-        for cand, pair in self._items(cr, moved):
+        for cand, pair in items:
             self._contract_items(state, out, cand, pair, cl, trig, star)
         for lo, hi in out.values():
             with np.errstate(invalid="ignore"):
@@ -269,11 +302,19 @@ class _Relations:
             for s in range(0, len(cand), _CHUNK):
                 yield cand[s:s + _CHUNK] + a, pair[s:s + _CHUNK]
 
-    def _heading_trig(self, state):
-        """sin and cos of the headings' bounds (as points), per candidate and robot."""
+    def _heading_trig(self, state, items):
+        """sin and cos of the headings' bounds (as points) at the first ends of the ``items``
+        of a pass, once per (candidate, robot): ``(at, sin lo, cos lo, sin hi, cos hi)``, the
+        entry of flat (candidate, robot) ``k`` at ``at[k]``."""
         lo, hi = state["heading"]
-        t1, t2 = _ia(lo.reshape(-1)), _ia(hi.reshape(-1))
-        return I.sin(t1), I.cos(t1), I.sin(t2), I.cos(t2)
+        need = np.zeros(lo.size, dtype=bool)
+        for cand, pair in items:
+            need[cand * self.n + self.ei[pair]] = True
+        k = np.flatnonzero(need)
+        at = np.zeros(lo.size, dtype=np.intp)
+        at[k] = np.arange(len(k))
+        t1, t2 = _ia(lo.reshape(-1)[k]), _ia(hi.reshape(-1)[k])
+        return at, I.sin(t1), I.cos(t1), I.sin(t2), I.cos(t2)
 
     def _contract_items(self, state, out, cand, pair, cl, trig, star):
         """Contract the items ``(cand, pair)`` on ``state``, and meet their results into ``out``."""
@@ -293,7 +334,7 @@ class _Relations:
             dx, dy = _cut_by_half_plane(dx, dy, c["cone2"])
         if "bearing" in self.use:
             th = ends("heading", ia)
-            s1, c1, s2, c2 = (t[ia] for t in trig)
+            s1, c1, s2, c2 = (t[trig[0][ia]] for t in trig[1:])
             # sin and cos of the cone's edges β_lo + θ_lo and β_hi + θ_hi (addition formulas).
             sf1, cf1 = c["sb1"] * c1 + c["cb1"] * s1, c["cb1"] * c1 - c["sb1"] * s1
             sf2, cf2 = c["sb2"] * c2 + c["cb2"] * s2, c["cb2"] * c2 - c["sb2"] * s2
@@ -488,17 +529,44 @@ def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 
     sel = np.flatnonzero(pave)
     if depth > 0 and len(sel):
         rel = _Relations(result)
-        # Batches of regions, so that the copies of a round stay within _BATCH_ENTRIES
-        # (one batch but for large groups).
-        per = max(1, _BATCH_ENTRIES // (n * min(2 ** min(depth, 30), max(int(max_boxes), 1))))
-        for a in range(0, len(sel), per):
-            s = sel[a:a + per]
-            done += _pave(rel, gl[s], gr[s], tuple(v[s] for v in b), depth, max_boxes, passes)
+        for s, robots in _batches(rel, sel, gr, min(2 ** min(depth, 30), max(int(max_boxes), 1)), passes):
+            local, col = rel.restricted(robots)
+            for kept in _pave(local, gl[s], col[gr[s]], tuple(v[s] for v in b), depth, max_boxes, passes):
+                done.append((kept[0], robots[kept[1]]) + kept[2:])
     else:
         done.append((gl[sel], gr[sel]) + tuple(v[sel] for v in b))
     l, r, xlo, xhi, ylo, yhi = (np.concatenate(v) for v in zip(*done))
     order = np.lexsort((r, l))
     return Paving(l[order].astype(np.intp), r[order].astype(np.intp), _ia(xlo[order], xhi[order]), _ia(ylo[order], yhi[order]))
+
+
+def _batches(rel, sel, gr, boxes_per_region: int, passes: int):
+    """The regions ``sel`` (of robots ``gr[sel]``) in batches ``(regions, robots)``: regions of
+    nearby robots together (:func:`~fuzzloc.region_batches.spatial_order` of their boxes'
+    centres), with the robots their tests reach, so that a round's copies (a region's boxes
+    times those robots) stay within about :data:`_BATCH_ENTRIES`. The batch size starts as if
+    the tests reached every robot, halves above that, and doubles below half of it while the
+    batch reaches at most twice the robots that one of its robots does (every copy holds all
+    the robots its batch reaches: nearby robots share most of them, far ones few)."""
+    x, y = rel.base["x"], rel.base["y"]
+    first = int(np.flatnonzero(rel.ok)[0]) if rel.ok.any() else 0
+    rank = np.empty(rel.n, dtype=np.intp)
+    with np.errstate(invalid="ignore"):  # an unbounded box has no centre (nan: ordered last)
+        cx, cy = 0.5 * x[0][first] + 0.5 * x[1][first], 0.5 * y[0][first] + 0.5 * y[1][first]
+    rank[spatial_order(cx, cy)] = np.arange(rel.n)
+    order = sel[np.argsort(rank[gr[sel]], kind="stable")]
+    a, per = 0, max(1, _BATCH_ENTRIES // (rel.n * boxes_per_region))
+    while a < len(order):  # batches of bounded size: few for a group of any size
+        s = order[a:a + per]
+        robots = rel.reach(np.unique(gr[s]), passes)
+        size = len(s) * boxes_per_region * len(robots)
+        if size > _BATCH_ENTRIES and len(s) > 1:
+            per = max(1, len(s) // 2)
+            continue
+        yield s, robots
+        a += len(s)
+        if 2 * size <= _BATCH_ENTRIES and len(robots) <= 2 * len(rel.reach(gr[s[:1]], passes)):
+            per = 2 * len(s)
 
 
 def _positions(result):
@@ -533,7 +601,9 @@ def feasible(result, level, robot, bx: IntervalArray, by: IntervalArray, passes:
     cl = np.broadcast_to(np.asarray(check_indices(level, L, "level index"), dtype=np.intp), (m,)).copy()
     cr = np.broadcast_to(np.asarray(check_indices(robot, n, "robot"), dtype=np.intp), (m,)).copy()
     rel = _Relations(result)
-    keep, _ = _test(rel, rel.start(cl, cr, bx, by), cl, cr, max(int(passes), 1))
+    passes = max(int(passes), 1)
+    local, col = rel.restricted(rel.reach(np.unique(cr), passes))
+    keep, _ = _test(local, local.start(cl, col[cr], bx, by), cl, col[cr], passes)
     return keep
 
 
