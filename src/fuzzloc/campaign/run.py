@@ -98,6 +98,9 @@ def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
     if has_rows and not resume:
         raise CampaignError(f"{out}: already holds a campaign's results; pass --resume (resume=True) to compute only "
                             "the missing tasks, or choose another directory")
+    if resume and has_rows and not meta.exists():  # their settings unknown: a resume could not compare them
+        raise CampaignError(f"{meta}: missing, so the settings of the rows in {store.path} are unknown; a resume needs "
+                            "it (put it back, or choose another directory)")
     if resume and meta.exists():
         try:
             old = json.loads(meta.read_text())["settings"]
