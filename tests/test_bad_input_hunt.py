@@ -130,6 +130,22 @@ def test_membership_checks_its_robot_and_points(located):
             located.membership(robot, 10.0, 0.0)
     with pytest.raises(ValueError, match="x must be numbers"):
         located.membership(1, "10", 0.0)  # was read as 10
+    # hunt H: None, nan and inf answered 0, "impossible"
+    for x, said in ((None, "nan \\(or None\\)"), (float("nan"), "nan"), ([0.0, float("inf")], "inf")):
+        with pytest.raises(ValueError, match=f"x must be finite numbers, got {said}"):
+            located.membership(1, x, 0.0)
+    with pytest.raises(ValueError, match="y must be finite numbers"):
+        located.membership(1, 0.0, -float("inf"), refine=False)
+
+
+def test_a_paving_refuses_a_region_it_does_not_hold(located):
+    from fuzzloc.regions import pavings
+
+    pv = pavings(located, robots=[1], depth=2)
+    assert len(pv.boxes(1, 0)[0]) >= 1
+    for robot, level in ((9, 0), (0, 0), (1, 7)):  # hunt H: empty boxes, as of an empty region
+        with pytest.raises(ValueError, match=f"robot {robot} at level index {level} is not in this paving"):
+            pv.boxes(robot, level)
 
 
 @pytest.mark.parametrize("call", [

@@ -99,6 +99,36 @@ def test_outliers_are_tolerated():
     assert np.isfinite(relaxed.box_sides()).mean() > 0.5
 
 
+def test_a_run_of_too_many_variants_is_refused_before_it_starts(tmp_path):
+    """Hunt I: --outliers 50 on a window of a real recording ran silently for ever (C(m, 50) variants
+    a step); the busiest window is counted ahead, as localize counts its variants."""
+    import re
+    from math import comb
+
+    motion = simulate_motion(3, 12, 0.5, seed=8, landmarks=2, rate=2.0, family="tfn")
+    with pytest.raises(ValueError, match=r"outliers: leaving 2 of the \d+ measurements of the window at t = [\d.]+ out "
+                                         r"takes [\d,]+ variants, above the limit of 1 "):
+        track(motion, levels=(0.5,), window=3, outliers=2, max_variants=1)
+    m = int(re.search(r"of the (\d+) measurements", _refusal(motion, window=3)).group(1))
+    wider = re.search(r"of the (\d+) measurements", _refusal(motion, window=6))
+    assert int(wider.group(1)) >= m  # a longer window holds more
+    track(motion, levels=(0.5,), window=3, outliers=2, max_variants=comb(m, 2))  # the limit itself is allowed
+    with pytest.raises(ValueError, match="above the limit of"):
+        track(motion, levels=(0.5,), window=3, outliers=2, max_variants=comb(m, 2) - 1)
+    path = tmp_path / "m.json"
+    save_motion(motion, path)
+    r = CliRunner().invoke(main, ["track", str(path), "--outliers", "50", "--max-variants", "3", "-q"])
+    assert r.exit_code == 2 and "m.json: outliers: leaving 50 of the" in r.output and "--max-variants" in r.output
+    r = CliRunner().invoke(main, ["track", str(path), "--max-variants", "3", "-q"])
+    assert r.exit_code == 2 and "--max-variants" in r.output
+
+
+def _refusal(motion, window):
+    with pytest.raises(ValueError) as info:
+        track(motion, levels=(0.5,), window=window, outliers=2, max_variants=1)
+    return str(info.value)
+
+
 def test_frame_of_a_group_without_landmarks():
     motion = simulate_motion(3, 20, 0.5, seed=2, measure=("bearing", "distance"), rate=2.0, family="tfn")
     res = track(motion, levels=(0.0,), window=2, reference=1)

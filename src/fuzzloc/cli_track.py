@@ -89,6 +89,8 @@ def _report(motion, res, out_path):
               help="what --outliers counts: single measurements, or episodes (a pair's run of measurements, left out whole)")
 @click.option("--episode-gap", type=FiniteFloat(min=0, min_open=True), default=1.0, show_default=True,
               help="seconds: a (from, to) pair's measurements closer than this are one episode")
+@click.option("--max-variants", default=5000, show_default=True, type=click.IntRange(min=1),
+              help="with --outliers: refuse a window with more ways than this of leaving them out")
 @click.option("--restart/--no-restart", default=True, show_default=True,
               help="a level found empty at a step is tracked again from the next step (docs/tracking.md, Restarts)")
 @click.option("--dt", type=FiniteFloat(min=0, min_open=True), help="step in seconds (default: the file's meta.dt, else 0.5)")
@@ -99,8 +101,8 @@ def _report(motion, res, out_path):
 @click.option("--shave/--no-shave", default=True, show_default=True,
               help="shave the heading of nodes with two measurements or more (docs/tracking.md, Shaving)")
 @click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
-def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_gap, restart, dt, reference, out_path,
-              plot_path, gif_path, shave, quiet):
+def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_gap, max_variants, restart, dt, reference,
+              out_path, plot_path, gif_path, shave, quiet):
     """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
     from .engine import tracking
     from .jit_cache import cached
@@ -110,6 +112,7 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
 
     lv = sorted(parse_levels(levels))
     only_with("--outlier-unit", "--outliers", not outliers)
+    only_with("--max-variants", "--outliers", not outliers)
     only_with("--episode-gap", "--outliers and --outlier-unit episode", not outliers or outlier_unit != "episode")
     window = _window(window_text)
     figure_path(plot_path, "--plot")
@@ -123,7 +126,8 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
         if reference is not None and not 0 <= reference < motion.n:
             fail(f"--reference: robot {reference} is not in 0..{motion.n - 1}")
         res = track(motion, levels=lv, window=window, outliers=outliers, dt=dt, reference=reference, progress=progress,
-                    shave=shave, restart=restart, outlier_unit=outlier_unit, episode_gap=episode_gap)
+                    shave=shave, restart=restart, outlier_unit=outlier_unit, episode_gap=episode_gap,
+                    max_variants=max_variants)
     except (ScenarioError, ValueError) as exc:  # the reader's errors name the file; track's (a number without a
         text = str(exc)                        # cut at the levels asked, a dt too fine) are about its data: name it
         fail(text if str(motion_file) in text else f"{motion_file}: {text}")

@@ -498,9 +498,18 @@ class Paving:
         return len(self.level)
 
     def boxes(self, robot: int, level: int):
-        """``(bx, by)``: the boxes of ``robot`` at the level index ``level``."""
+        """``(bx, by)``: the boxes of ``robot`` at the level index ``level`` (every region paved
+        has one at least: a ``ValueError`` for a robot or level that was not paved)."""
         sel = (self.robot == robot) & (self.level == level)
+        if not sel.any():
+            raise ValueError(f"robot {robot!r} at level index {level!r} is not in this paving (robots "
+                             f"{_listed(self.robot)}, level indices {_listed(self.level)})")
         return self.x[sel], self.y[sel]
+
+
+def _listed(v) -> str:
+    u = np.unique(v)
+    return ", ".join(map(str, u[:8])) + (", ..." if len(u) > 8 else "")
 
 
 def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 20000, passes: int = 2) -> Paving:

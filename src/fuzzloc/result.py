@@ -225,9 +225,14 @@ class Result:
                 raise ValueError(f"membership: {name} must be numbers, got {v!r}")
         try:
             x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
-        except ValueError:
+        except (ValueError, TypeError):
             raise ValueError(f"membership: x and y must have shapes that broadcast together, got {np.shape(x)} and "
                              f"{np.shape(y)}") from None
+        for name, v in (("x", x), ("y", y)):
+            bad = ~np.isfinite(v)  # None reads as nan: a membership of 0 would say "impossible"
+            if bad.any():
+                got = float(v[bad].flat[0])
+                raise ValueError(f"membership: {name} must be finite numbers, got {got!r}{' (or None)' if got != got else ''}")
         if refine:
             return np.minimum(point_membership(self, robot, x, y), self.membership(robot, x, y, refine=False))
         X, Y = self.poses["x"].cuts[:, robot], self.poses["y"].cuts[:, robot]

@@ -265,7 +265,8 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
         measured_entries = sum(int(np.count_nonzero(e.i != e.j)) for e in map(scenario.entries, discardable))
         if outliers > measured_entries:  # a typo rather than a request: the result would say nothing
             raise ValueError(f"outliers: {outliers} wrong measurements asked for, but the {', '.join(discardable)} "
-                             f"matrices hold {measured_entries} measured entries (at most {measured_entries})")
+                             f"{'matrices hold' if len(discardable) > 1 else 'matrix holds'} {measured_entries} measured "
+                             f"entries (at most {measured_entries})")
         variants = relax.variant_count(measured_entries, outliers, max_variants)
     check_resources(scenario.n, len(levels) * max(variants, 1), len(needed) + (3 if poses else 0), max_robots,
                     max_memory_mb, len(pairs))

@@ -19,6 +19,8 @@ empty at a step restarts at the next one from what is known without its past (``
 
 from __future__ import annotations
 
+from math import comb
+
 import numpy as np
 
 from .angles import beyond_two_turns, same_angle
@@ -32,6 +34,7 @@ from .engine.tracking import TrackPropagation, _relaxed_levels, durations
 from .errors import warn_degrees
 from .intervals import IntervalArray
 from .names import TRACK_LEVELS
+from .outliers import MAX_VARIANTS
 from .track_result import TrackResult, TrackTruth
 from .track_spans import span_blocks, span_bounds, span_events, span_sizes
 
@@ -213,7 +216,7 @@ def best_connected_robot(motion) -> int:
 def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, outliers: int = 0, dt: float | None = None,
           reference: int | None = None, rtol: float = TRACK_RTOL, passes: int = 50, progress=None,
           threads: int | None = None, shave: bool = True, restart: bool = True, outlier_unit: str = "measurement",
-          episode_gap: float = DEFAULT_EPISODE_GAP) -> TrackResult:
+          episode_gap: float = DEFAULT_EPISODE_GAP, max_variants: int = MAX_VARIANTS) -> TrackResult:
     """Guaranteed boxes of every robot's pose at every step and level.
 
     Parameters
@@ -253,6 +256,10 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
         out whole.
     episode_gap : float
         Seconds: a pair's measurements less than this apart are one episode.
+    max_variants : int
+        With ``outliers``, the most ways of leaving them out of one window (``C(m, outliers)``
+        for ``m`` units in the window, each contracted): a larger run is refused before it
+        starts, naming its busiest window (as ``localize`` refuses its variants).
 
     Returns
     -------
@@ -260,7 +267,7 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
     """
     check_callback(progress, "progress", "progress(done_steps, total_steps)")
     run, plan = prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers, shave, restart,
-                        outlier_unit, episode_gap)
+                        outlier_unit, episode_gap, max_variants)
     while not run.finished:
         run.run(_ROUND_STEPS)
         if progress is not None:
@@ -273,7 +280,7 @@ class _Plan:
 
 
 def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outliers=0, shave=True, restart=True,
-            outlier_unit="measurement", episode_gap=DEFAULT_EPISODE_GAP):
+            outlier_unit="measurement", episode_gap=DEFAULT_EPISODE_GAP, max_variants=MAX_VARIANTS):
     """The tracking problem of ``motion`` and its propagation, not yet run."""
     if not all(hasattr(motion, a) for a in ("n", "odo_t", "meas_t", "t_start")):  # a path, a scenario, ...
         raise TypeError(f"expected a fuzzloc motion (fuzzloc.load_motion, fuzzloc.simulate_motion), got {type(motion).__name__}")
@@ -287,7 +294,6 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     S = len(times)
     world, north, reference = _frame_and_reference(motion, lv, reference)
     before_first_call(("track", "gauss") if motion.has_gaussian_numbers() else ("track",), _relaxed_levels)  # shared
-
     nodes, step_node, from_node, to_node, span_nodes = _node_events(motion, times)
     N = len(nodes)
     node_step = np.minimum(np.searchsorted(times, nodes.t, side="left"), S - 1)
@@ -324,6 +330,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
         check_count(window, "window", " (or None for the whole run)", most=None)  # beyond the run: the run
     win = -1 if window is None else min(int(window), S)  # a window longer than the run is the run
     is_meas, group = _outlier_units(problem, motion, rows, outliers, outlier_unit, episode_gap)
+    _check_variants(is_meas, group, inst_step, win, times, int(outliers), max_variants, outlier_unit)
     free = _free_poses(lay) if restart else None
     run = TrackPropagation(problem, lo, hi, inst_step, win, rtol, passes, threads, int(outliers), is_meas, companion,
                            group, free, (TRACK_SLOW_PASSES, TRACK_SLOW_FACTOR), spans)
@@ -392,6 +399,34 @@ def _outlier_units(problem, motion, rows, outliers, unit, gap):
                 group = np.full(problem.instances, -1, np.int64)
                 group[a:z] = episodes(motion, _measured_rows(motion, rows), gap)
     return is_meas, group
+
+
+def _check_variants(is_meas, group, inst_step, window, times, q, max_variants, unit):
+    """Refuse a run whose busiest window has more than ``max_variants`` ways of leaving ``q`` of
+    its units out: a unit counts in the window of step ``k`` (steps ``k - window .. k``, the whole
+    run so far for ``window < 0``) when its instances' steps span some of them (at least the
+    units of that window: a restart shortens windows, it never lengthens them)."""
+    check_positive(max_variants, "max_variants")
+    meas = np.flatnonzero(is_meas)
+    if q == 0 or len(meas) == 0:
+        return
+    ids = group[meas] if group is not None else np.arange(len(meas))
+    steps = np.asarray(inst_step, np.int64)[meas]
+    first, last = np.full(ids.max() + 1, np.iinfo(np.int64).max), np.full(ids.max() + 1, -1)
+    np.minimum.at(first, ids, steps)
+    np.maximum.at(last, ids, steps)
+    used = last >= 0
+    first, last = np.sort(first[used]), np.sort(last[used])
+    k = np.arange(len(times))
+    start = np.maximum(k - window, 0) if window >= 0 else np.zeros_like(k)
+    units = np.searchsorted(first, k, side="right") - np.searchsorted(last, start, side="left")
+    busiest = int(np.argmax(units))
+    m = int(units[busiest])
+    count = comb(m, min(q, m))
+    if count > max_variants:
+        raise ValueError(f"outliers: leaving {q} of the {m} {unit}s of the window at t = {times[busiest]:g} out takes "
+                         f"{count:,} variants, above the limit of {max_variants:,} (lower outliers / --outliers or the "
+                         f"window / --window, or raise max_variants / --max-variants)")
 
 
 def _measured_rows(motion, rows):
