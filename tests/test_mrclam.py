@@ -165,7 +165,10 @@ def test_outward_rounding_never_tightens():
 @pytest.mark.parametrize("damage, needle", [
     (lambda d: (d / "Robot2_Odometry.dat.gz").unlink(), "Robot2_Odometry.dat: no such file"),
     (lambda d: (d / "Robot1_Measurement.dat").write_text("1 2 3\n"), "Robot1_Measurement.dat: expected 4 columns, got 3"),
-    (lambda d: (d / "Robot1_Measurement.dat").write_text("1 2 x 4\n"), "Robot1_Measurement.dat: not a MRCLAM table"),
+    (lambda d: (d / "Robot1_Measurement.dat").write_text("1 2 x 4\n"), "Robot1_Measurement.dat: data row 1: not a MRCLAM table"),
+    # numpy's own row number counts from 0 (hunt I: "row 95" for data row 96); comments are no data row
+    (lambda d: (d / "Robot1_Measurement.dat").write_text("# header\n1 2 3 4\n2 14 x 0\n"),
+     "Robot1_Measurement.dat: data row 2: not a MRCLAM table"),
     (lambda d: (d / "Robot1_Groundtruth.dat.gz").write_bytes(b"\x1f\x8b\x08garbage"), "Robot1_Groundtruth.dat.gz: not a MRCLAM table"),
     (lambda d: (d / "Barcodes.dat").write_text("1 5\n2 14\n"), "Barcodes.dat: expected subjects 1..20"),
     (lambda d: (d / "Robot1_Measurement.dat").write_text("5 14 1 0\n4 14 1 0\n"), "Robot1_Measurement.dat: data row 2: time goes backwards"),

@@ -11,6 +11,7 @@ column (their header says "Subject #"): :func:`read_dataset` maps them through `
 from __future__ import annotations
 
 import os
+import re
 import warnings
 from dataclasses import dataclass
 
@@ -80,6 +81,10 @@ def _table(directory, stem, kind) -> np.ndarray:
             a = np.loadtxt(path, comments="#", ndmin=2, dtype=np.float64)
     except (ValueError, OSError, EOFError) as exc:  # gzip errors are OSError / EOFError
         reason = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
+        at = re.search(r" at row (\d+), column (\d+)\.?$", reason)  # numpy counts the data rows from 0
+        if at:
+            raise ScenarioError(path, f"data row {int(at.group(1)) + 1}",
+                                f"not a MRCLAM table ({reason[:at.start()]}, column {at.group(2)})") from None
         raise ScenarioError(path, None, f"not a MRCLAM table ({reason})") from None
     cols = _COLUMNS[kind]
     if a.size == 0:
