@@ -81,12 +81,19 @@ def test_spec_grid_and_stable_task_ids():
     ({"grid": {"size": [1]}}, "grid.size", "unknown key"),
     ({"grid": 3}, "grid", "expected a table"),
     ({"debug": {"fail_seeds": [-1]}}, "debug.fail_seeds[0]", "not in [0,"),
+    # hunt I: 10^7 groups grew the client to 6.5 GB before a task ran
+    ({"groups": 10**7}, "groups", "tasks, more than the 1,000,000 of one campaign (split it into several)"),
+    ({"groups": 50_000}, "groups", "50,000 groups at each of the grid's 24 points make 1,200,000 tasks"),
 ])
 def test_bad_spec_names_the_key_and_the_reason(change, key, needle):
     with pytest.raises(SpecError) as e:
         spec(**change)
     assert e.value.key == key and needle in e.value.reason
     assert str(e.value).startswith(f"spec.toml: {key}: ")
+
+
+def test_a_campaign_of_a_million_tasks_is_allowed():
+    assert spec(groups=41_666).groups == 41_666  # 999,984 tasks
 
 
 def test_bad_spec_files(tmp_path):

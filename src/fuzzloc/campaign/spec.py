@@ -36,6 +36,8 @@ __all__ = ["Spec", "SpecError", "load_spec", "parse_spec", "task_id", "METHODS",
 
 METHODS = ("fuzzloc", "gtsam")
 MEASUREMENTS = ("azimuth", "bearing", "distance")  # the canonical order of a measure
+#: the most tasks (groups times grid points) of one campaign: the client lists them all first
+MAX_TASKS = 10**6
 TOP_KEYS = ("name", "groups", "levels", "methods", "truth_level", "angle_spread", "distance_spread", "gtsam_sigmas",
             "grid", "debug")
 #: grid key -> default values
@@ -150,15 +152,21 @@ def parse_spec(data: dict, source: str = "<spec>", default_name: str = "campaign
     if needs and lacking:
         raise SpecError(source, "grid.noise", f"{needs[0]!r} changes distances, and grid.measure {lacking[0]!r} has none")
     sigmas = data.get("gtsam_sigmas")
+    groups, robots = v.integer(data, "groups", 1, 10**7), v.integers(grid, "robots", 2, 5000, "grid.")
+    drop = v.numbers(grid, "drop", lambda x: 0 <= x < 1, "in [0, 1)", "grid.")
+    tasks = groups * len(robots) * len(measure) * len(noise) * len(drop)
+    if tasks > MAX_TASKS:  # every task is listed (and its rows kept) before the first one runs
+        raise SpecError(source, "groups", f"{groups:,} groups at each of the grid's {tasks // groups:,} points make "
+                        f"{tasks:,} tasks, more than the {MAX_TASKS:,} of one campaign (split it into several)")
     return Spec(
         name=name.strip(),
-        groups=v.integer(data, "groups", 1, 10**7),
+        groups=groups,
         levels=tuple(sorted(levels)),
         methods=v.strings(data, "methods", _method, "", default=("fuzzloc",)),
-        robots=v.integers(grid, "robots", 2, 5000, "grid."),
+        robots=robots,
         measure=measure,
         noise=noise,
-        drop=v.numbers(grid, "drop", lambda x: 0 <= x < 1, "in [0, 1)", "grid."),
+        drop=drop,
         truth_level=truth_level,
         angle_spread=v.number(data, "angle_spread", 0.03, lambda x: 0 < x <= 1, "in (0, 1] (radians)"),
         distance_spread=v.number(data, "distance_spread", 0.04, lambda x: 0 < x <= 1, "in (0, 1] (relative)"),
