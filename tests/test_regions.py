@@ -290,6 +290,16 @@ def test_the_balls_of_the_measurement_graph():
 # ---------------------------------------------------------------- the figure
 
 
+def test_a_figure_names_the_robots_of_a_group_that_is_not_too_large(monkeypatch):
+    from fuzzloc import plot
+
+    res = localize(simulate(4, seed=2, measure=("azimuth", "distance"), truth_level=0.5), levels=(0.2,))
+    names = lambda: sorted(t.get_text() for t in plot.localization_frame(res).ax.texts)  # noqa: E731
+    assert names() == ["R1", "R2", "R3", "R4"]
+    monkeypatch.setattr(plot, "LABELS_MAX", 3)  # hunt J: 1000 names took 2.7 s to draw, a blot
+    assert names() == []
+
+
 @pytest.mark.parametrize("depth", [0, 3])
 def test_localization_figure_writes_a_png(tmp_path, depth):
     from matplotlib.collections import PolyCollection

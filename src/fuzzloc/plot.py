@@ -11,7 +11,8 @@ from .names import POSE_KEYS
 from .poses import gauge_robots
 from .regions import pavings
 
-__all__ = ["localization_figure", "membership_axes", "membership_figure", "save_figure", "save_options", "write_figure", "DPI"]
+__all__ = ["localization_figure", "membership_axes", "membership_figure", "save_figure", "save_options", "write_figure", "DPI",
+           "LABELS_MAX"]
 
 #: what the figures of this module import from matplotlib (never pyplot; ``figure_process`` imports them first)
 _MODULES = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotlib.collections", "matplotlib.patches",
@@ -56,6 +57,9 @@ def _figure(figsize, **kw):
 #: bottom, width, height) of its axes (room left for the tick labels, the axis labels and
 #: the title) and of the colour bar (and its label)
 _FIGSIZE = (7, 6.2)
+#: robots named on a figure of a still group at most: more names overlap into a blot, and take
+#: seconds to draw (1000 robots: 2.7 s of the 6.5 s of writing the figure, hunt J)
+LABELS_MAX = 200
 _AXES_RECT = (0.11, 0.08, 0.735, 0.87)
 _COLORBAR_RECT = (0.865, 0.08, 0.03, 0.87)
 
@@ -180,8 +184,8 @@ class Frame:
 
 def localization_frame(result, levels=None, title=None, heading_radius=None) -> Frame:
     """Everything of :func:`localization_figure` that the result alone decides: the axes and
-    their limits, the reference and the true positions, the headings, the robots' names,
-    the labels, the colour bar and the title (the regions and the legend come with
+    their limits, the reference and the true positions, the headings, the robots' names (in a
+    group of at most :data:`LABELS_MAX` robots), the labels, the colour bar and the title (the regions and the legend come with
     :func:`add_regions`; ``fuzzloc.figure_process`` builds this while the pavings are computed)."""
     import matplotlib
     from matplotlib import cm, colors
@@ -207,7 +211,8 @@ def localization_frame(result, levels=None, title=None, heading_radius=None) -> 
     if "heading" in result.poses:
         _heading_wedges(ax, result, levels, heading_radius or 0.04 * span)
     l0 = levels[0] if levels else 0
-    for i in np.flatnonzero(np.isfinite(X.hi[l0]) & np.isfinite(Y.hi[l0])):
+    labelled = np.flatnonzero(np.isfinite(X.hi[l0]) & np.isfinite(Y.hi[l0])) if X.shape[1] <= LABELS_MAX else ()
+    for i in labelled:
         ax.annotate(f"R{i + 1}", (X.hi[l0, i], Y.hi[l0, i]), fontsize=8, xytext=(2, 2), textcoords="offset points")
     pad = 0.06 * span
     ax.set_xlim(lo_x - pad, hi_x + pad)
