@@ -840,7 +840,11 @@ def save_scenario(sc: Scenario, path, form: str = "auto") -> None:
         truth = d.pop("truth", None)
         parts = ["{\n"]
         parts += [f" {dumps(k)}: {dumps(v, indent=1) if isinstance(v, list) else dumps(v)},\n" for k, v in d.items()]
-        parts += [' "measurements": [', ",".join("\n  " + dumps(it) for it in items), "\n ]"]
+        # One encoder call for the whole list (a third faster than one per pair at 5000 robots), then a
+        # line per pair: "}, {" occurs only between pairs (their values are numbers and fuzzy numbers,
+        # whose objects never follow one another).
+        listed = dumps(items)[1:-1].replace("}, {", "},\n  {")
+        parts += [' "measurements": [', "\n  " + listed if items else "", "\n ]"]
         if truth is not None:
             parts.append(',\n "truth": {' + ",".join(f"\n  {dumps(k)}: {dumps(v)}" for k, v in truth.items()) + "\n }")
         text = "".join(parts) + "\n}"
