@@ -268,10 +268,10 @@ class _Relations:
         out = {k: [v[0].copy(), v[1].copy()] for k, v in state.items()}
         if M == 0 or P == 0:
             return out
-        items = list(self._items(cr, moved))
-        trig = self._heading_trig(state, items) if "bearing" in self.use else None
+        # the items are made twice (for the sines, then contracted), never held all at once
+        trig = self._heading_trig(state, self._items(cr, moved)) if "bearing" in self.use else None
         star = moved is None
-        for cand, pair in items:
+        for cand, pair in self._items(cr, moved):
             self._contract_items(state, out, cand, pair, cl, trig, star)
         for lo, hi in out.values():
             with np.errstate(invalid="ignore"):
