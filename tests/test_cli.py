@@ -178,7 +178,17 @@ def test_outlier_budget_names_the_file_and_the_option_that_lifts_it(tmp_path):
     assert f"{sc}: tolerating 1 wrong measurement(s) among 24 takes 24 variants, above the limit of 10" in se
     assert "--max-variants" in se
     rc, so, se = run("contract", sc, "--outliers", "1", "--max-variants", "24", "--levels", "0.5")
-    assert rc == 0, se
+    assert rc == 0 and "variants" not in se, se
+
+
+def test_a_long_run_of_outlier_variants_says_so_first(tmp_path):
+    """Hunt H: 117,480 variants ran for minutes without a word (the progress line comes between
+    rounds of every variant)."""
+    sc = tmp_path / "g.json"
+    assert run("simulate", "-n", "6", "--seed", "1", "--measure", "azimuth,distance", "--out", sc)[0] == 0  # 60 entries
+    rc, so, se = run("localize", sc, "--outliers", "2", "--levels", "0.5")
+    assert rc == 0 and "tolerating 2 wrong measurement(s): 1,770 variants, each contracted at every level" in se, se
+    assert run("localize", sc, "--outliers", "2", "--levels", "0.5", "-q")[2] == ""
 
 
 def test_more_outliers_than_measurements_are_refused(tmp_path):

@@ -162,6 +162,24 @@ class _Progress:
             click.echo("", err=True)
 
 
+#: outlier variants from which a run says, before it starts, how many it contracts
+_MANY_VARIANTS = 1000
+
+
+def _say_variants(sc, names, kw, quiet):
+    """A long run of outlier variants said ahead (its progress line comes once every variant has
+    made a few passes): their number, from the same count that refuses too many."""
+    if not kw.get("outliers") or quiet:
+        return
+    from .outliers import MAX_VARIANTS
+    from .solve import outlier_variants
+
+    count = outlier_variants(sc, names, kw["outliers"], kw.get("max_variants", MAX_VARIANTS), kw.get("pose_matrices"))
+    if count >= _MANY_VARIANTS:
+        click.echo(f"  tolerating {kw['outliers']} wrong measurement(s): {count:,} variants, each contracted at every "
+                   "level (this may take long)", err=True)
+
+
 def _count(k: int, noun: str) -> str:
     return f"{k} {noun}{'' if k == 1 else 's'}"
 
@@ -224,6 +242,7 @@ def _solve(solver, scenario, names, levels, quiet, reference=None, **kw):
             if not 0 <= reference < sc.n:
                 _fail(f"--reference: robot {reference} is not in 0..{sc.n - 1}")
             kw["reference"] = reference
+        _say_variants(sc, names, kw, quiet)
         res = solver(sc, constraints=names, levels=levels, progress=progress, **kw)
     except (ResourceLimitError, OutlierBudgetError) as exc:  # the file's group against the options' limits: name both
         _fail(f"{scenario}: {exc}")

@@ -26,7 +26,8 @@ from .pairs import SPARSE_MIN_ROBOTS, Pairs, all_pairs, sparse_pairs
 from .poses import PoseContractor, initial_poses, pose_frame
 from .result import Result
 
-__all__ = ["contract", "localize", "initial_box", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS", "default_constraints", "best_connected"]
+__all__ = ["contract", "localize", "initial_box", "ResourceLimitError", "estimated_memory_mb", "CONSTRAINTS", "build_contractor", "DEFAULT_LEVELS", "default_constraints", "best_connected",
+           "outlier_variants"]
 
 DEFAULT_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0)
 
@@ -256,18 +257,7 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     needed = sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
     _check_measurements(scenario, constraints, levels)
     pairs = storage_pairs(scenario, needed)
-    discardable = [k for k in needed if k != "matrix" and scenario.has(k)]
-    variants = 0
-    if outliers and not discardable:  # else silently no variant at all
-        raise ValueError("outliers: count wrong azimuths, bearings or distances; the constraints use none "
-                         "(the generic matrix of sym is no measurement)")
-    if outliers:
-        measured_entries = sum(int(np.count_nonzero(e.i != e.j)) for e in map(scenario.entries, discardable))
-        if outliers > measured_entries:  # a typo rather than a request: the result would say nothing
-            raise ValueError(f"outliers: {outliers} wrong measurements asked for, but the {', '.join(discardable)} "
-                             f"{'matrices hold' if len(discardable) > 1 else 'matrix holds'} {measured_entries} measured "
-                             f"entries (at most {measured_entries})")
-        variants = relax.variant_count(measured_entries, outliers, max_variants)
+    discardable, variants = _variants(scenario, needed, outliers, max_variants)
     check_resources(scenario.n, len(levels) * max(variants, 1), len(needed) + (3 if poses else 0), max_robots,
                     max_memory_mb, len(pairs))
     # The matrices in pair form (L, E) over the stored pairs, straight from the measured entries.
@@ -283,6 +273,36 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
         discards = relax.variants({k: measured[k] for k in discardable}, outliers, max_variants)
         plan.box = relax.expand(plan.box, discards, {k: MISSING[k] for k in discardable})
     return plan
+
+
+def _variants(scenario, needed, outliers, max_variants):
+    """The measured matrices of ``needed`` whose entries ``outliers`` counts, and the number of
+    variants that tolerate them (0 without outliers); refused beyond ``max_variants``."""
+    discardable = [k for k in needed if k != "matrix" and scenario.has(k)]
+    if not outliers:
+        return discardable, 0
+    if not discardable:  # else silently no variant at all
+        raise ValueError("outliers: count wrong azimuths, bearings or distances; the constraints use none "
+                         "(the generic matrix of sym is no measurement)")
+    measured_entries = sum(int(np.count_nonzero(e.i != e.j)) for e in map(scenario.entries, discardable))
+    if outliers > measured_entries:  # a typo rather than a request: the result would say nothing
+        raise ValueError(f"outliers: {outliers} wrong measurements asked for, but the {', '.join(discardable)} "
+                         f"{'matrices hold' if len(discardable) > 1 else 'matrix holds'} {measured_entries} measured "
+                         f"entries (at most {measured_entries})")
+    return discardable, relax.variant_count(measured_entries, outliers, max_variants)
+
+
+def outlier_variants(scenario, constraints=None, outliers: int = 1, max_variants: int = relax.MAX_VARIANTS,
+                     pose_matrices=None) -> int:
+    """How many variants :func:`contract` and :func:`localize` contract to tolerate ``outliers``
+    wrong measurements (every way of discarding that many measured entries of the matrices the
+    constraints, and ``pose_matrices``, use), refused beyond ``max_variants`` as they refuse it.
+    Each variant is a fixed point of every level: a run's work grows with it."""
+    check_count(outliers, "outliers")
+    constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
+    _check_names(constraints)
+    needed = sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
+    return _variants(scenario, needed, outliers, max_variants)[1]
 
 
 def _center_missing_azimuths(names, lo, hi, mask, pairs):
