@@ -540,6 +540,7 @@ def test_a_campaign_stopped_by_sigterm_writes_its_report_and_says_to_resume(tmp_
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 1 and "did not finish; run again with --resume" in err, err
+    assert "Aborted!" not in err and err.rstrip().endswith("(run again with --resume for the rest)"), err
     summary = (tmp_path / "out" / "summary.md").read_text()
     assert "left" not in summary and "tasks in the directory" in summary
 

@@ -580,6 +580,10 @@ def campaign_cmd(spec, out_dir, workers, scheduler, resume, quiet, groups_per_ta
         _fail(str(exc))
     except ImportError as exc:
         _fail(f"campaigns need dask[distributed] and pyarrow ({exc}): pip install 'fuzzloc[campaign]'")
+    except KeyboardInterrupt:  # (click's "Aborted!" read as if nothing was kept: hunt I)
+        click.echo(f"fuzzloc: stopped; the rows so far are kept in {out_dir} (run again with --resume for the rest)",
+                   err=True)
+        sys.exit(EXIT_EMPTY)
     finally:
         signal.signal(signal.SIGTERM, stop)
     click.echo(f"{out_dir}: {s['tasks']} tasks ({s['already']} already there, {s['computed']} computed, "
