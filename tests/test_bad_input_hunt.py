@@ -136,6 +136,8 @@ def test_membership_checks_its_robot_and_points(located):
             located.membership(1, x, 0.0)
     with pytest.raises(ValueError, match="y must be finite numbers"):
         located.membership(1, 0.0, -float("inf"), refine=False)
+    with pytest.raises(ValueError, match=r"x and y must be real numbers, got \(1\+0j\)"):  # review K: "shapes"
+        located.membership(1, complex(1, 0), 0.0)
 
 
 def test_a_paving_refuses_a_region_it_does_not_hold(located):

@@ -2,6 +2,7 @@
 over every robot and level, never looser than the one-robot-at-a-time pavings they replace."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -264,6 +265,36 @@ def test_tests_on_the_robots_they_reach_give_the_same_bounds(monkeypatch, measur
         assert np.array_equal(getattr(batched, k).lo, getattr(whole, k).lo)
         assert np.array_equal(getattr(batched, k).hi, getattr(whole, k).hi)
     assert np.array_equal(membership, point_membership(res, 7, *points))
+
+
+def test_a_region_proven_empty_has_no_box_and_is_no_error():
+    """Review K: a consistent level whose paving proves a region empty (the contractors' fixed
+    point did not see it) raised 'not in this paving'; it has no box."""
+    res = localize(simulate(5, seed=28, truth_level=0.3, measure=("bearing", "distance")),
+                   levels=tuple(np.round(np.linspace(0.3, 1.0, 15), 3)))
+    pv = pavings(res, depth=10)
+    counts = {(r, l): len(pv.boxes(r, l)[0]) for r in range(5) for l in range(len(res.levels))}
+    assert sum(counts.values()) == len(pv) and 0 in counts.values()
+    assert len(paving(res, 4, 3)[0]) == counts[(4, 3)]
+
+
+def test_a_level_with_an_empty_robot_paves_alike_in_any_batches(monkeypatch):
+    """Review K: with a robot's box empty at a level marked ok (a result file edited by hand), a
+    region's boxes depended on whether its batch's copies held that robot."""
+    from fuzzloc import regions
+    from fuzzloc.result_file import parse_result
+
+    d = localize(simulate(60, seed=6, measure=("bearing", "distance"), sensing_range=22, size=100),
+                 levels=(0.2, 0.5)).to_dict()
+    d["poses"]["x"]["lo"][0][5], d["poses"]["x"]["hi"][0][5] = 1e4, 1e4 + 1  # robot 5 far from its pairs' reach
+    bad = parse_result(json.loads(json.dumps(d)))
+    whole = pavings(bad, depth=3, passes=1)
+    monkeypatch.setattr(regions, "_BATCH_ENTRIES", 1 << 12)
+    small = pavings(bad, depth=3, passes=1)
+    assert not (whole.level == 0).any()  # the level holds no solution: no region has a box there
+    for k in ("level", "robot"):
+        assert np.array_equal(getattr(whole, k), getattr(small, k))
+    assert np.array_equal(whole.x.lo, small.x.lo) and np.array_equal(whole.y.hi, small.y.hi)
 
 
 def test_the_balls_of_the_measurement_graph():

@@ -106,7 +106,7 @@ def test_a_run_of_too_many_variants_is_refused_before_it_starts(tmp_path):
     from math import comb
 
     motion = simulate_motion(3, 12, 0.5, seed=8, landmarks=2, rate=2.0, family="tfn")
-    with pytest.raises(ValueError, match=r"outliers: leaving 2 of the \d+ measurements of the window at t = [\d.]+ out "
+    with pytest.raises(ValueError, match=r"outliers: leaving 2 of the \d+ measurements of the window of step \d+ \(t = [\d.]+\) out "
                                          r"takes [\d,]+ variants, above the limit of 1 "):
         track(motion, levels=(0.5,), window=3, outliers=2, max_variants=1)
     m = int(re.search(r"of the (\d+) measurements", _refusal(motion, window=3)).group(1))

@@ -163,10 +163,14 @@ class _Relations:
             for _ in range(_BASE_PASSES):
                 box = ctc.contract(box)
         self.base = {}
+        # a level where some robot's box is empty holds no solution: every candidate there is
+        # empty (whichever robots its copy holds: restricted)
+        self.hollow = np.zeros(self.L, dtype=bool)
         for k in self.names:
             lo, hi = box[k].lo.copy(), box[k].hi.copy()
             lo[~self.ok], hi[~self.ok] = np.nan, np.nan
             self.base[k] = (lo, hi)
+            self.hollow |= np.isnan(lo).any(axis=1) | np.isnan(hi).any(axis=1)
         self._constants(box, mats, pairs)
 
     def _constants(self, box, mats, pairs):
@@ -253,7 +257,7 @@ class _Relations:
             lo, hi = state[k]
             nl, nh = np.maximum(lo[rows, cr], b.lo), np.minimum(hi[rows, cr], b.hi)
             with np.errstate(invalid="ignore"):
-                bad = ~(nl <= nh)
+                bad = ~(nl <= nh) | self.hollow[cl]
             nl[bad], nh[bad] = np.nan, np.nan
             lo[rows, cr], hi[rows, cr] = nl, nh
         return state
@@ -487,29 +491,36 @@ class Paving:
     ----------
     level, robot : ndarray of int, shape (m,)
     x, y : IntervalArray, shape (m,)
+    robots, levels : ndarray of int, optional
+        The robots and level indices paved (their regions, none of them boxes where a region
+        was proven empty); None: those of the boxes.
     """
 
     level: np.ndarray
     robot: np.ndarray
     x: IntervalArray
     y: IntervalArray
+    robots: np.ndarray | None = None
+    levels: np.ndarray | None = None
 
     def __len__(self):
         return len(self.level)
 
     def boxes(self, robot: int, level: int):
-        """``(bx, by)``: the boxes of ``robot`` at the level index ``level`` (every region paved
-        has one at least: a ``ValueError`` for a robot or level that was not paved)."""
-        sel = (self.robot == robot) & (self.level == level)
-        if not sel.any():
+        """``(bx, by)``: the boxes of ``robot`` at the level index ``level``: none where the
+        region was proven empty; a ``ValueError`` for a robot or level that was not paved."""
+        robots = np.unique(self.robot) if self.robots is None else self.robots
+        levels = np.unique(self.level) if self.levels is None else self.levels
+        if robot not in robots or level not in levels:
             raise ValueError(f"robot {robot!r} at level index {level!r} is not in this paving (robots "
-                             f"{_listed(self.robot)}, level indices {_listed(self.level)})")
+                             f"{_listed(robots)}; level indices {_listed(levels)})")
+        sel = (self.robot == robot) & (self.level == level)
         return self.x[sel], self.y[sel]
 
 
 def _listed(v) -> str:
     u = np.unique(v)
-    return ", ".join(map(str, u[:8])) + (", ..." if len(u) > 8 else "")
+    return (", ".join(map(str, u[:8])) + (", ..." if len(u) > 8 else "")) if len(u) else "none"
 
 
 def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 20000, passes: int = 2) -> Paving:
@@ -538,15 +549,16 @@ def pavings(result, robots=None, levels=None, depth: int = 10, max_boxes: int = 
     sel = np.flatnonzero(pave)
     if depth > 0 and len(sel):
         rel = _Relations(result)
-        for s, robots in _batches(rel, sel, gr, min(2 ** min(depth, 30), max(int(max_boxes), 1)), passes):
-            local, col = rel.restricted(robots)
+        for s, reached in _batches(rel, sel, gr, min(2 ** min(depth, 30), max(int(max_boxes), 1)), passes):
+            local, col = rel.restricted(reached)
             for kept in _pave(local, gl[s], col[gr[s]], tuple(v[s] for v in b), depth, max_boxes, passes):
-                done.append((kept[0], robots[kept[1]]) + kept[2:])
+                done.append((kept[0], reached[kept[1]]) + kept[2:])
     else:
         done.append((gl[sel], gr[sel]) + tuple(v[sel] for v in b))
     l, r, xlo, xhi, ylo, yhi = (np.concatenate(v) for v in zip(*done))
     order = np.lexsort((r, l))
-    return Paving(l[order].astype(np.intp), r[order].astype(np.intp), _ia(xlo[order], xhi[order]), _ia(ylo[order], yhi[order]))
+    return Paving(l[order].astype(np.intp), r[order].astype(np.intp), _ia(xlo[order], xhi[order]), _ia(ylo[order], yhi[order]),
+                  robots=np.unique(robots), levels=np.unique(levels))
 
 
 def _batches(rel, sel, gr, boxes_per_region: int, passes: int):

@@ -224,8 +224,12 @@ class Result:
             if not_numbers(np.asarray(v)):
                 raise ValueError(f"membership: {name} must be numbers, got {v!r}")
         try:
-            x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
-        except (ValueError, TypeError):
+            fx, fy = np.asarray(x, float), np.asarray(y, float)
+        except (ValueError, TypeError):  # a complex number, a ragged list, ...
+            raise ValueError(f"membership: x and y must be real numbers, got {x!r} and {y!r}"[:300]) from None
+        try:
+            x, y = np.broadcast_arrays(fx, fy)
+        except ValueError:
             raise ValueError(f"membership: x and y must have shapes that broadcast together, got {np.shape(x)} and "
                              f"{np.shape(y)}") from None
         for name, v in (("x", x), ("y", y)):

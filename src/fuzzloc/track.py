@@ -424,7 +424,8 @@ def _check_variants(is_meas, group, inst_step, window, times, q, max_variants, u
     m = int(units[busiest])
     count = comb(m, min(q, m))
     if count > max_variants:
-        raise ValueError(f"outliers: leaving {q} of the {m} {unit}s of the window at t = {times[busiest]:g} out takes "
+        raise ValueError(f"outliers: leaving {q} of the {m} {unit}s of the window of step {busiest} (t = "
+                         f"{times[busiest]:.3f}) out takes "
                          f"{count:,} variants, above the limit of {max_variants:,} (lower outliers / --outliers or the "
                          f"window / --window, or raise max_variants / --max-variants)")
 
