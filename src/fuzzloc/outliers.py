@@ -23,7 +23,8 @@ import numpy as np
 
 from .intervals import IntervalArray
 
-__all__ = ["variants", "variant_count", "expand", "join", "OutlierBudgetError", "MAX_VARIANTS"]
+__all__ = ["variants", "variant_count", "expand", "join", "OutlierBudgetError", "MAX_VARIANTS",
+           "discard_sets"]
 
 #: the most variants a tolerance of outliers makes by default (``max_variants``)
 MAX_VARIANTS = 5000
@@ -47,11 +48,17 @@ def variants(measured: dict, q: int, max_variants: int = MAX_VARIANTS):
     return list(combinations(entries, min(q, len(entries))))
 
 
+def discard_sets(measured: int, q: int) -> int:
+    """How many ways there are of discarding ``q`` of ``measured`` units (all of them if fewer):
+    ``C(measured, min(q, measured))``, the variants of :func:`variants` (and of a track's window)."""
+    return comb(measured, min(q, measured))
+
+
 def variant_count(measured: int, q: int, max_variants: int = MAX_VARIANTS) -> int:
     """The number of discard sets of :func:`variants` among ``measured`` entries, known before
     any is built; an :class:`OutlierBudgetError` above ``max_variants``."""
     q = min(q, measured)
-    count = comb(measured, q)
+    count = discard_sets(measured, q)
     if count > max_variants:
         raise OutlierBudgetError(
             f"tolerating {q} wrong measurement(s) among {measured} takes {count:,} variants, above the limit of "

@@ -16,17 +16,21 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ball", "spatial_order", "neighbours"]
+__all__ = ["ball", "spatial_order", "neighbours", "stars"]
+
+
+def stars(star_ptr, star_pairs, robots):
+    """The pairs of each of ``robots`` (robot ``r``'s being ``star_pairs[star_ptr[r]:star_ptr[r + 1]]``),
+    one after another: ``(pairs, count)``, ``count[k]`` of them ``robots[k]``'s."""
+    count = star_ptr[robots + 1] - star_ptr[robots]
+    first = np.cumsum(count) - count
+    return star_pairs[np.repeat(star_ptr[robots] - first, count) + np.arange(int(count.sum()))], count
 
 
 def neighbours(star_ptr, star_pairs, ei, ej, robots) -> np.ndarray:
-    """The other ends of the pairs of ``robots`` (robot ``r``'s pairs being
-    ``star_pairs[star_ptr[r]:star_ptr[r + 1]]``, pair ``p`` joining ``ei[p]`` and ``ej[p]``),
-    with repeats."""
-    count = star_ptr[robots + 1] - star_ptr[robots]
-    first = np.cumsum(count) - count
-    at = np.repeat(star_ptr[robots] - first, count) + np.arange(int(count.sum()))
-    p = star_pairs[at]
+    """The other ends of the pairs of ``robots`` (:func:`stars`; pair ``p`` joining ``ei[p]`` and
+    ``ej[p]``), with repeats."""
+    p, count = stars(star_ptr, star_pairs, robots)
     return ei[p] + ej[p] - np.repeat(robots, count)
 
 

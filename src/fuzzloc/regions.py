@@ -54,7 +54,7 @@ from .intervals import IntervalArray
 from .names import MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import Pairs
 from .poses import PoseContractor, frame_matrices
-from .region_batches import ball, spatial_order
+from .region_batches import ball, spatial_order, stars
 from .reverse import bwd_sqr, bwd_sub
 
 __all__ = ["Paving", "pavings", "paving", "feasible", "point_membership", "CONE_MAX", "MOVED_RTOL"]
@@ -288,15 +288,11 @@ class _Relations:
         M = len(cr)
         if moved is None:
             count = self.star_ptr[cr + 1] - self.star_ptr[cr]
-            first = np.cumsum(count) - count
             step = max(1, _CHUNK // max(int(count.max()), 1))
             for a in range(0, M, step):
                 b = min(a + step, M)
-                k = int(count[a:b].sum())
-                if k:
-                    local = np.arange(k) - np.repeat(first[a:b] - first[a], count[a:b])
-                    yield (np.repeat(np.arange(a, b), count[a:b]),
-                           self.star_pairs[np.repeat(self.star_ptr[cr[a:b]], count[a:b]) + local])
+                if count[a:b].any():
+                    yield np.repeat(np.arange(a, b), count[a:b]), stars(self.star_ptr, self.star_pairs, cr[a:b])[0]
             return
         step = max(1, _SCAN // self.P)
         for a in range(0, M, step):

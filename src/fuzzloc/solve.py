@@ -254,7 +254,7 @@ def _prepare(scenario, constraints, levels, poses=False, reference=None, pose_ma
     check_positive(max_robots, "max_robots")
     check_positive(max_variants, "max_variants")
     check_positive(threads, "threads", allow_none=True)
-    needed = sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
+    needed = _needed(constraints, pose_matrices)
     _check_measurements(scenario, constraints, levels)
     pairs = storage_pairs(scenario, needed)
     discardable, variants = _variants(scenario, needed, outliers, max_variants)
@@ -301,8 +301,12 @@ def outlier_variants(scenario, constraints=None, outliers: int = 1, max_variants
     check_count(outliers, "outliers")
     constraints = default_constraints(scenario) if constraints is None else tuple(constraints)
     _check_names(constraints)
-    needed = sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
-    return _variants(scenario, needed, outliers, max_variants)[1]
+    return _variants(scenario, _needed(constraints, pose_matrices), outliers, max_variants)[1]
+
+
+def _needed(constraints, pose_matrices) -> list:
+    """The matrices that ``constraints`` and the pose relations of ``pose_matrices`` use, sorted."""
+    return sorted({m for c in constraints for m in CONSTRAINTS[c][0]} | set(pose_matrices or ()))
 
 
 def _center_missing_azimuths(names, lo, hi, mask, pairs):

@@ -19,8 +19,6 @@ empty at a step restarts at the next one from what is known without its past (``
 
 from __future__ import annotations
 
-from math import comb
-
 import numpy as np
 
 from .angles import beyond_two_turns, same_angle
@@ -34,7 +32,7 @@ from .engine.tracking import TrackPropagation, _relaxed_levels, durations
 from .errors import warn_degrees
 from .intervals import IntervalArray
 from .names import TRACK_LEVELS
-from .outliers import MAX_VARIANTS
+from .outliers import MAX_VARIANTS, discard_sets
 from .track_result import TrackResult, TrackTruth
 from .track_spans import span_blocks, span_bounds, span_events, span_sizes
 
@@ -422,7 +420,7 @@ def _check_variants(is_meas, group, inst_step, window, times, q, max_variants, u
     units = np.searchsorted(first, k, side="right") - np.searchsorted(last, start, side="left")
     busiest = int(np.argmax(units))
     m = int(units[busiest])
-    count = comb(m, min(q, m))
+    count = discard_sets(m, q)
     if count > max_variants:
         raise ValueError(f"outliers: leaving {q} of the {m} {unit}s of the window of step {busiest} (t = "
                          f"{times[busiest]:.3f}) out takes "

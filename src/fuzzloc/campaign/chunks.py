@@ -12,9 +12,7 @@ loses the groups of the Dask tasks still running, finished or not (a resume comp
 
 from __future__ import annotations
 
-from math import comb
-
-from ..outliers import MAX_VARIANTS
+from ..outliers import MAX_VARIANTS, discard_sets
 from . import noise
 
 __all__ = ["deal", "work", "outlier_factor", "MAX_GROUPS_PER_TASK", "TASKS_PER_WORKER", "UNKNOWN_SLOTS"]
@@ -46,7 +44,7 @@ def outlier_factor(p: dict) -> float:
         return 1.0
     n = p["robots"]
     measured = round(n * (n - 1) * (1 - p.get("drop", 0.0))) * len(p["measure"].split(","))
-    count = comb(measured, min(k, measured))
+    count = discard_sets(measured, k)
     return 1.0 if count > MAX_VARIANTS else 1.0 + count / 10
 
 
