@@ -17,6 +17,7 @@ import json
 import sys
 
 import numpy as np
+from fuzzloc.engine.kernel_calls import addresses
 from fuzzloc.engine.propagate import EMPTY, _run_level
 
 from .common import KIND_NAMES
@@ -26,8 +27,8 @@ def _count(lo, hi, p, rtol, made, moved) -> bool:
     """Propagate one level to its fixed point with the engine's own loop, counting per relation."""
     queue, inq, state = p.start(1)
     status = _run_level(lo, hi, lo.copy(), hi.copy(), queue[0], inq[0], state[0], p.block_kind, p.block_start,
-                        p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst, rtol, np.iinfo(np.int64).max,
-                        np.zeros(p.instances, np.int32), 0, 0, True, made, moved, p.inc_sides)
+                        p.block_arity, p.block_argbase, p.args, addresses(), p.inc_ptr, p.inc_inst, rtol,
+                        np.iinfo(np.int64).max, np.zeros(p.instances, np.int32), 0, 0, True, made, moved, p.inc_sides)
     return status != EMPTY
 
 

@@ -29,12 +29,18 @@ def test_the_shipped_plan_is_current():
         for texts in spec["signatures"]:
             assert len(texts) == registry[name].py_func.__code__.co_argcount, name
             [compile_plan.decode_type(t) for t in texts]
-    # the kernels and the propagation are there, with the kernels among the propagation's callees
+    # the kernels are linked into their entries, not into the propagation loops (called by address),
     # each stage what its call compiles: the still propagation for localize, not for track
     functions = plan["functions"]
     engine = functions["fuzzloc.engine.propagate:_run_levels"]
-    assert set(engine["stages"]) == {"engine", "solve"} and "fuzzloc.engine.kernels:law_of_sines" in engine["callees"]
+    assert set(engine["stages"]) == {"engine", "solve"}
+    assert "fuzzloc.engine.kernels:law_of_sines" in functions["fuzzloc.engine.kernel_calls:still_kernels"]["callees"]
+    assert "fuzzloc.engine.kernels:shave" in functions["fuzzloc.engine.kernel_calls:moving_kernels"]["callees"]
+    for loop in ("fuzzloc.engine.propagate:_run_levels", "fuzzloc.engine.tracking:_relaxed_levels",
+                 "fuzzloc.engine.tracking:_propagate"):
+        assert not any(c.startswith("fuzzloc.engine.kernel") for c in functions[loop]["callees"]), loop
     assert functions["fuzzloc.engine.tracking:_relaxed_levels"]["stages"] == ["track", "gauss"]
+    assert "fuzzloc.engine.kernel_calls:moving_kernels" not in [n for n, f in functions.items() if "engine" in f["stages"]]
     assert "solve" in functions["fuzzloc.engine.scatter:scatter_gauss"]["stages"]
     assert "track" in functions["fuzzloc.engine.kernels:law_of_sines"]["stages"]
     # the tables of Gaussian numbers' cuts: not compiled by a first track of triangular numbers
@@ -45,7 +51,8 @@ def test_the_shipped_plan_is_current():
 @pytest.mark.parametrize("t", [
     types.float64, types.int32, types.boolean, types.none, types.Omitted(None), types.literal(3), types.literal(False),
     types.Array(types.float64, 1, "C"), types.Array(types.int64, 2, "C", readonly=True), types.Array(types.float64, 1, "A"),
-    types.UniTuple(types.float64, 2), types.Tuple((types.Array(types.int32, 1, "C"), types.float64))])
+    types.UniTuple(types.float64, 2), types.Tuple((types.Array(types.int32, 1, "C"), types.float64)),
+    types.CPointer(types.float64), types.CPointer(types.int32)])
 def test_types_read_back_as_written(t):
     assert compile_plan.decode_type(compile_plan.encode_type(t)) == t
 

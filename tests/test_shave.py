@@ -125,7 +125,7 @@ def test_the_shave_keeps_the_truth(seed):
         c, args, lifted = _random_case(rng)
         lo, hi = c.arrays()
         before = hi - lo
-        assert K.contract_instance(K.SHAVE, lo, hi, args), "a consistent node was found empty"
+        assert K.shave(lo, hi, args), "a consistent node was found empty"
         assert _keeps(c, lo, hi, lifted), (seed, c.lo, c.hi, lo.tolist(), hi.tolist())
         assert np.all(lo[3:6] == c.lo[:3]) and np.all(hi[3:6] == c.hi[:3])  # the pose as this shave found it
         contracted += bool(np.any(hi[:3] - lo[:3] < before[:3]))

@@ -46,6 +46,8 @@ def encode_type(t) -> str:
         return f"literal({t.literal_value!r})"
     if isinstance(t, types.Omitted):
         return f"Omitted({t.value!r})"
+    if isinstance(t, types.CPointer):
+        return f"CPointer({encode_type(t.dtype)})"
     return repr(t)
 
 

@@ -703,16 +703,3 @@ def contract_still(kind, lo, hi, a):
     if kind == COS:
         return law_of_cosines(lo, hi, a)
     return symmetric(lo, hi, a)
-
-
-# inlined into the propagation's code (one layer fewer compiling the kernel tree again: docs/engine.md, Compile cost)
-@njit(cache=True, error_model="numpy", inline="always")
-def contract_instance(kind, lo, hi, a):
-    """Dispatch one instance of relation ``kind`` (any of the kinds above, motion and shaving too)."""
-    if kind == MOTION:
-        return motion_step(lo, hi, a)
-    if kind == SHAVE:
-        return shave(lo, hi, a)
-    if kind == MOTION_MOD:
-        return motion_step_mod(lo, hi, a)
-    return contract_still(kind, lo, hi, a)

@@ -31,7 +31,8 @@ import numpy as np
 from numba import njit
 
 from .borrow import borrowed
-from .kernels import TRI, contract_instance, contract_still, triangle_bounds
+from .kernel_calls import addresses, call
+from .kernels import MOTION, TRI, triangle_bounds
 from .problem import Problem
 
 __all__ = ["Propagation", "RUNNING", "DONE", "EMPTY"]
@@ -98,15 +99,16 @@ def enqueue(queue, head, count, w):
 # inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
 @njit(cache=True, error_model="numpy", inline="always")
 def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity, block_argbase,
-               args, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None, made=None, moved=None,
-               sides=None):
+               args, kernels, inc_ptr, inc_inst, rtol, budget, inst_step, step_lo, step_hi, still=None, made=None,
+               moved=None, sides=None):
     """Contract one level until its queue is empty, an instance is empty, or ``budget``
     contractions; ``state`` = [head, count, contractions, status]. A variable that moved wakes
     only the instances ``w`` with ``step_lo <= inst_step[w] <= step_hi`` (a window of time steps
-    when tracking; every instance of a still group is at step 0). Given ``still`` (any value),
-    only the relations of a group standing still are dispatched, and the steps are not read:
-    numba prunes the branch of an argument left ``None`` at compile time, so the static engine
-    is compiled without the motion and shaving kernels. Given ``made`` and ``moved`` (arrays over
+    when tracking; every instance of a still group is at step 0). The kernels are called at their
+    addresses ``kernels`` (:func:`~fuzzloc.engine.kernel_calls.addresses`: the still relations', then
+    the moving ones'). Given ``still`` (any value), only the relations of a group standing still
+    are dispatched, and the steps are not read: numba prunes the branch of an argument left
+    ``None`` at compile time, so a still group needs the first address only. Given ``made`` and ``moved`` (arrays over
     the relation kinds), each contraction is counted in ``made`` and, when it moved a variable
     beyond the tolerance, in ``moved`` (a diagnostic: ``bench/wakeups.py``). Given ``sides``
     (``Problem.inc_sides``), a variable whose bound moved on one side only wakes the instances that
@@ -133,10 +135,8 @@ def _run_level(lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_st
         base = block_argbase[b] + (t - block_start[b]) * ar
         a = args[base:base + ar]
         done += 1
-        if still is None:
-            ok = contract_instance(block_kind[b], lo, hi, a)
-        else:
-            ok = contract_still(block_kind[b], lo, hi, a)
+        k = block_kind[b]
+        ok = call(kernels[1] if still is None and k >= MOTION else kernels[0], k, lo, hi, a)
         if made is not None:
             made[block_kind[b]] += 1
         if not ok:
@@ -217,7 +217,7 @@ def _hand_over(queue, inq, vstamp, block_kind, block_start, block_arity, block_a
 # inlined into its caller's code by numba
 @njit(cache=True, error_model="numpy", inline="always")
 def _sweep_level(lo, hi, base_lo, base_hi, vstamp, sweep, state, queue, inq, block_kind, block_start, block_arity,
-                 block_argbase, args, rtol, budget):
+                 block_argbase, args, kernels, rtol, budget):
     """Contract one level by sweeps over its instances in order, until a sweep contracts fewer than
     ``_SWEEP_TO_QUEUE`` of them, a whole sweep none, an instance is empty, or ``budget``
     contractions; returns the contractions made. At the hand-over, the instances still to contract
@@ -262,7 +262,7 @@ def _sweep_level(lo, hi, base_lo, base_hi, vstamp, sweep, state, queue, inq, blo
         swept += 1
         queue[t] = clock
         a = args[base:base + ar]
-        if not contract_still(block_kind[b], lo, hi, a):
+        if not call(kernels[0], block_kind[b], lo, hi, a):
             status = EMPTY
             break
         for r in range(ar):
@@ -287,20 +287,20 @@ def _sweep_level(lo, hi, base_lo, base_hi, vstamp, sweep, state, queue, inq, blo
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                block_argbase, args, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides, vstamp, sweep):
+                block_argbase, args, kernels, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides, vstamp, sweep):
     """Contract the ``levels`` one after the other (without the GIL: threads run other levels),
     each until its fixed point, an empty instance or ``budget`` more contractions: by sweeps
     (:func:`_sweep_level`) while ``sweep[l, 3] == 0``, then by its queue (:func:`_run_level`).
-    One compiled function for both ways, so that the kernels are compiled in one layer above them."""
+    The kernels are called at their addresses ``kernels`` (``kernel_calls``): not compiled in here."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
         left = budget
         if state[l, 3] == RUNNING and sweep[l, 3] == 0:
             left -= _sweep_level(lo[l], hi[l], base_lo[l], base_hi[l], vstamp[l], sweep[l], state[l], queue[l],
-                                 inq[l], block_kind, block_start, block_arity, block_argbase, args, rtol, budget)
+                                 inq[l], block_kind, block_start, block_arity, block_argbase, args, kernels, rtol, budget)
         if state[l, 3] == RUNNING and sweep[l, 3] == 1 and left > 0:
             _run_level(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start,
-                       block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, left, inst_step, 0, 0, True,
+                       block_arity, block_argbase, args, kernels, inc_ptr, inc_inst, rtol, left, inst_step, 0, 0, True,
                        sides=inc_sides)
 
 
@@ -399,11 +399,12 @@ class Propagation:
         # A small problem in one compiled call: starting threads would cost more than it saves.
         threads = min(self.threads, len(running)) if p.instances * len(running) >= _PARALLEL_MIN_WORK else 1
         start = self.state[:, 2].copy()
+        kernels = addresses()
 
         def run(levels, allowed):
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
-                        p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, p.inc_ptr, p.inc_inst,
-                        self.rtol, int(allowed), self.inst_step, self.inc_sides, self.vstamp, self.sweep_state)
+                        p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, kernels, p.inc_ptr,
+                        p.inc_inst, self.rtol, int(allowed), self.inst_step, self.inc_sides, self.vstamp, self.sweep_state)
 
         rank = running % self.group if self.group > 0 else running
         order = running[np.argsort(-rank, kind="stable")]  # highest first

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from .chains import run_chains
+from .kernel_calls import addresses
 from .problem import Problem
 from .propagate import DONE, EMPTY, RUNNING, _pool, _run_level, enqueue
 from .rounding import add_down, add_up
@@ -128,7 +129,7 @@ def _forget(lo, hi, base_lo, base_hi, rs, l, v):
 
 @njit(cache=True, error_model="numpy")
 def _propagate(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity, block_argbase, args,
-               inc_ptr, inc_inst, rtol, passes, slow, active, step_of, first, k):
+               kernels, inc_ptr, inc_inst, rtol, passes, slow, active, step_of, first, k):
     """One level's queue contracted with the instances of steps ``first .. k`` awake (``active`` of
     them), at most ``passes`` passes over them. After ``slow[0]`` passes a step still running is
     converging slowly (bounds creeping by a few tenths of a percent a pass, round motion chains
@@ -143,13 +144,13 @@ def _propagate(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start
                 break
             tol, left = slow[1] * rtol, budget - fine
         status = _run_level(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
-                            block_argbase, args, inc_ptr, inc_inst, tol, left, step_of, first, k)
+                            block_argbase, args, kernels, inc_ptr, inc_inst, tol, left, step_of, first, k)
     return status
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                  block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1, rtol,
+                  block_argbase, args, kernels, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1, rtol,
                   passes, empty_at, empty, seg_start, restart, rs, slow):
     """Steps ``k0 .. k1 - 1`` of each of ``levels`` (without the GIL: threads run other levels).
 
@@ -173,7 +174,7 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
             _seed(queue[l], inq[l], st, step_inst[step_ptr[k]:step_ptr[k + 1]], skip)
             st[3] = RUNNING
             status = _propagate(lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], st, block_kind, block_start,
-                                block_arity, block_argbase, args, inc_ptr, inc_inst, rtol, passes, slow,
+                                block_arity, block_argbase, args, kernels, inc_ptr, inc_inst, rtol, passes, slow,
                                 step_ptr[k + 1] - step_ptr[first], step_of, first, k)
             if status == EMPTY:
                 empty[l, k] = 1
@@ -305,7 +306,7 @@ def _leave_out(skip, step_of, inst_step, meas, order, ptr, c, companion, out):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity, block_argbase,
-                      args, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of, first, k,
+                      args, kernels, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of, first, k,
                       rtol, passes, q, slow):
     """One level's window ``insts`` contracted once per way of leaving ``q`` of its units out, each
     from the saved bounds of its variables ``wv``: ``(any_ok, save_lo, save_hi, acc_lo, acc_hi)``,
@@ -326,7 +327,8 @@ def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, bloc
         st[3] = RUNNING
         _seed(queue, inq, st, insts, skip)
         status = _propagate(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity,
-                            block_argbase, args, inc_ptr, inc_inst, rtol, passes, slow, insts.shape[0], step_of, first,
+                            block_argbase, args, kernels, inc_ptr, inc_inst, rtol, passes, slow, insts.shape[0], step_of,
+                            first,
                             k)
         _drain(queue, inq, st)
         if status != EMPTY:
@@ -341,7 +343,7 @@ def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, bloc
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                    block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, group, companion,
+                    block_argbase, args, kernels, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, group, companion,
                     window, k0, k1, rtol, passes, q, empty_at, empty, seg_start, restart, rs, slow):
     """Steps ``k0 .. k1 - 1`` with at most ``q`` wrong units per window (a unit: the measurement
     instances of one ``group`` id, ``-1`` for no measurement): at each step, the hull over every
@@ -353,14 +355,12 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
     level restarts at the next step, as in :func:`_track_levels`.
 
     With ``q = 0``, :func:`_track_levels`. This is the one compiled entry of tracking, with
-    :func:`_track_levels` and :func:`_hull_of_variants` inlined: numba links a callee's module into
-    its caller's and optimises and emits it again there, so each dispatcher above the kernels
-    compiles their whole tree once more (``docs/engine.md``, Compile cost); one warm-up compiles
-    both ways."""
+    :func:`_track_levels` and :func:`_hull_of_variants` inlined, so one warm-up compiles both ways.
+    The kernels are called at their addresses ``kernels`` (``kernel_calls``), not compiled in here."""
     if q <= 0:
         _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                      block_argbase, args, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1, rtol,
-                      passes, empty_at, empty, seg_start, restart, rs, slow)
+                      block_argbase, args, kernels, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, window, k0, k1,
+                      rtol, passes, empty_at, empty, seg_start, restart, rs, slow)
         return
     for idx in range(levels.shape[0]):
         l = levels[idx]
@@ -377,8 +377,8 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
             wv = _window_variables(insts, block_start, block_arity, block_argbase, args, mark)
             any_ok, save_lo, save_hi, acc_lo, acc_hi = _hull_of_variants(
                 lo[l], hi[l], base_lo[l], base_hi[l], queue[l], inq[l], state[l], block_kind, block_start, block_arity,
-                block_argbase, args, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip, step_of,
-                first, k, rtol, passes, q, slow)
+                block_argbase, args, kernels, inc_ptr, inc_inst, inst_step, insts, meas, group, companion, wv, skip,
+                step_of, first, k, rtol, passes, q, slow)
             if not any_ok:  # every variant empty: more than q wrong units in the window; undone
                 empty[l, k] = 1
                 empty_at[l] = k if empty_at[l] < 0 else empty_at[l]
@@ -555,11 +555,12 @@ class TrackPropagation:
         t0 = time.perf_counter()
         L = self.lo.shape[0]
         threads = min(self.threads, L) if p.instances >= PARALLEL_INSTANCES else 1
+        kernels = addresses(moving=True)
 
         def run(l, a, b):
             _relaxed_levels(np.array([l], np.int64), self.lo, self.hi, self.base_lo, self.base_hi, self.queue,
                             self.inq, self.state, p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args,
-                            p.inc_ptr, p.inc_inst, self.inst_step, self.step_ptr, self.step_inst, self.group,
+                            kernels, p.inc_ptr, p.inc_inst, self.inst_step, self.step_ptr, self.step_inst, self.group,
                             self.companion, self.window, a, b, self.rtol, self.passes, self.outliers, self.empty_at,
                             self.empty, self.seg_start, self.restart, self.rs, self.slow)
 
