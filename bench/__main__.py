@@ -335,10 +335,10 @@ def run_compile():
 
 
 def _tops(c) -> str:
-    """The own compile seconds of the two propagation loops (one process), which wait for their kernels."""
-    own = {f["function"]: f["own_s"] for step in ("cold", "track") for f in c.get(step, {}).get("functions", ())}
-    tops = [f"`{k}` {own[k]:.1f} s" for k in ("propagate._run_levels", "tracking._relaxed_levels") if k in own]
-    return ("; the propagation loops compile alone after their kernels: " + ", ".join(tops)) if tops else ""
+    """The functions that cost the most to compile (their own seconds, one process)."""
+    own = sorted(((f["own_s"], f["function"]) for step in ("cold", "track") for f in c.get(step, {}).get("functions", ())),
+                 reverse=True)[:3]
+    return ("; the costliest: " + ", ".join(f"`{name}` {s:.1f} s" for s, name in own)) if own else ""
 
 
 def render_compile(d):
@@ -358,7 +358,9 @@ def render_compile(d):
             f"Command: {_run_cmd('compile')} (`bench/compile_cost.py`). " + _doc_paragraphs(compile_cost.__doc__, 2).replace("\n", " ")
             + _note_load(d) + "\n\n"
             + markdown_table(["run", "whole process s", "engine s (printed by warm)", "CPU s (helpers included)"], rows)
-            + f"\n\nThe cold run wrote {d['cache_files']} compiled functions (`.nbc` files) to the cache.")
+            + f"\n\nThe cold run wrote {d['cache_files']} compiled functions (`.nbc` files) to the cache. This host runs "
+            "in slow and fast spells (the same compile up to 1.4x apart from one run to the next), so two trees compare only "
+            "in runs alternated within the hour (`docs/engine.md`, Compile cost).")
 
 
 def run_plot():
