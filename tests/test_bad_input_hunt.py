@@ -205,7 +205,7 @@ def test_integers_of_more_digits_than_python_converts(tmp_path):
 
 
 def test_a_deeply_nested_or_huge_value_is_shown_short(tmp_path):
-    from fuzzloc.scenario import _show
+    from fuzzloc.errors import shown as _show
 
     deep = json.dumps(MOTION).replace('"v": 0.3', '"v": ' + "[" * 980 + "0.5" + "]" * 980)
     # A RecursionError while writing the message (or, with less stack, while parsing: also one line).

@@ -36,7 +36,9 @@ from .fuzzy import FuzzyArray, crisp, from_cuts, gfn, interval_fn, tfn, trap
 from .intervals import IntervalArray
 from .result_file import ResultError, load_result
 from .result import Result
-from .scenario import Scenario, ScenarioError, load_scenario, save_scenario
+from .scenario import Scenario, ScenarioError
+from .scenario_read import load_scenario
+from .scenario_write import save_scenario
 from .simulate import simulate
 from .solve import CONSTRAINTS, contract, localize
 from .track_result import TrackResult

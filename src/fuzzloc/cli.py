@@ -20,7 +20,9 @@ import numpy as np
 from .arguments import COUNT_MAX, names_in
 from .errors import one_line
 from .names import STATUS_OK
-from .scenario import ScenarioError, load_scenario, save_scenario
+from .scenario import ScenarioError
+from .scenario_read import load_scenario
+from .scenario_write import save_scenario
 
 from .cli_common import EXIT_BAD_INPUT, EXIT_EMPTY, EXIT_OK, fail as _fail, parse_levels as _levels  # noqa: F401
 from .cli_common import FiniteFloat, compile_notice, figure_path, one_line_warnings, only_with, progress_shown, check_options

@@ -19,7 +19,7 @@ from .demo_tracking import moving_group, mrclam_stretch
 from . import fuzzy
 from .names import STATUS_OK
 from .plot import localization_figure, membership_figure, save_figure
-from .scenario import load_scenario
+from .scenario_read import load_scenario
 from .solve import contract, localize
 
 PAVING_DEPTH = 6  # bisections per region in the figures (finer shapes cost more)

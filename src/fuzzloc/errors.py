@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import warnings
 
 __all__ = ["ScenarioError", "AngleUnitWarning", "warn_degrees", "one_line"]
@@ -45,3 +46,27 @@ def one_line(text: str) -> str:
     if text.isprintable():
         return text
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
+def given_text(data: dict, key: str) -> str:
+    """What a file wrote for ``key``, as it wrote it (:func:`shown`), or "nothing"."""
+    return shown(data[key]) if key in data else "nothing"
+
+
+def shown(v, limit=60) -> str:
+    """A value as its JSON, shortened (its repr if it is not JSON: a dict built in Python; its kind if
+    it is nested too deeply to write)."""
+    try:
+        text = json.dumps(v)
+    except (TypeError, ValueError):
+        text = repr(v)
+    except RecursionError:
+        text = f"{kind_of(v)} nested too deeply to show"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def kind_of(v) -> str:
+    """What kind of JSON value ``v`` is, in words ("a list", "null", ...)."""
+    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean", type(None): "null"}.get(
+        type(v), type(v).__name__
+    )

@@ -27,10 +27,10 @@ from numbers import Real
 
 import numpy as np
 
-from .errors import ScenarioError
+from .errors import ScenarioError, shown
 from .names import MATRIX_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
 from .result import RESULT_FORMAT, Result
-from .scenario import _show, read_json
+from .scenario_read import read_json
 
 __all__ = ["ResultError", "load_result", "parse_result"]
 
@@ -58,7 +58,7 @@ def parse_result(data, source: str = "<result>") -> Result:
     if not isinstance(data, dict):
         fail(None, f"the top level must be a JSON object, got {type(data).__name__}")
     if data.get("format") != RESULT_FORMAT:  # a scenario given for its result, most likely: say so
-        got = "missing" if "format" not in data else f"{_show(data['format'])} is not a result"
+        got = "missing" if "format" not in data else f"{shown(data['format'])} is not a result"
         if data.get("format") == "fuzzloc-track/1":  # a track's figures are drawn by the run itself
             fail("format", f"{got} of a still group: a track is drawn by 'fuzzloc track --plot FILE' or '--animate FILE'")
         fail("format", f"{got} ({RESULT_FORMAT}; 'fuzzloc localize --out' writes one)")
@@ -72,13 +72,13 @@ def parse_result(data, source: str = "<result>") -> Result:
     L = len(levels)
     status = _strings(data["status"], "status", fail)
     if len(status) != L or any(s not in (STATUS_OK, STATUS_EMPTY) for s in status):
-        fail("status", f"expected {STATUS_OK!r} or {STATUS_EMPTY!r} for each of the {L} levels, got {_show(data['status'])}")
+        fail("status", f"expected {STATUS_OK!r} or {STATUS_EMPTY!r} for each of the {L} levels, got {shown(data['status'])}")
     constraints = _strings(data["constraints"], "constraints", fail)
     sweeps, seconds = data.get("sweeps", 0), data.get("seconds", 0.0)
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 0:
-        fail("sweeps", f"expected an integer >= 0, got {_show(sweeps)}")
+        fail("sweeps", f"expected an integer >= 0, got {shown(sweeps)}")
     if not _number(seconds) or not 0 <= seconds < math.inf or not _within_float(seconds):
-        fail("seconds", f"expected a finite number >= 0, got {_show(seconds)}")
+        fail("seconds", f"expected a finite number >= 0, got {shown(seconds)}")
     kept = data.get("truth_kept")
     if kept is not None and (not isinstance(kept, list) or len(kept) != L or not all(isinstance(k, bool) for k in kept)):
         fail("truth_kept", f"expected a boolean for each of the {L} levels")
@@ -89,7 +89,7 @@ def parse_result(data, source: str = "<result>") -> Result:
         fail(f"truth_kept[{held_empty}]", "true on a level reported empty, which holds nothing")
     converged = data.get("converged")
     if converged is not None and not isinstance(converged, bool):
-        fail("converged", f"expected true or false, got {_show(converged)}")
+        fail("converged", f"expected true or false, got {shown(converged)}")
     ok = np.array([s == STATUS_OK for s in status])
     d = {"levels": levels.tolist(), "status": status, "constraints": constraints, "sweeps": sweeps,
          "converged": converged, "seconds": float(seconds), "matrices": data["matrices"], "truth_kept": kept}
@@ -129,19 +129,19 @@ def _matrices(matrices, L, ok, fail):
 
 def _levels(value, fail):
     if not isinstance(value, list) or not value or not all(_number(r) for r in value):
-        fail("levels", f"expected a non-empty list of numbers, got {_show(value)}")
+        fail("levels", f"expected a non-empty list of numbers, got {shown(value)}")
     try:
         lv = np.array(value, dtype=float)
     except OverflowError:  # an integer beyond the largest double: name it
         fail(f"levels[{next(k for k, r in enumerate(value) if not _within_float(r))}]", "a number beyond the largest float")
     if not ((lv >= 0) & (lv <= 1)).all() or (np.diff(lv) <= 0).any():
-        fail("levels", f"expected distinct numbers in [0, 1] in ascending order, got {_show(value)}")
+        fail("levels", f"expected distinct numbers in [0, 1] in ascending order, got {shown(value)}")
     return lv
 
 
 def _strings(value, entry, fail):
     if not isinstance(value, list) or not all(isinstance(s, str) for s in value):
-        fail(entry, f"expected a list of strings, got {_show(value)}")
+        fail(entry, f"expected a list of strings, got {shown(value)}")
     return list(value)
 
 
@@ -179,7 +179,7 @@ def _robots(lo, entry, fail):
 def _pairs(m, entry, fail):
     n, ij = m.get("n"), m.get("pairs")
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 2**31 - 1:
-        fail(f"{entry}.n", f"expected the number of robots, a positive integer, got {_show(n)}")
+        fail(f"{entry}.n", f"expected the number of robots, a positive integer, got {shown(n)}")
     if not isinstance(ij, list) or not all(isinstance(p, list) and len(p) == 2 and all(
             isinstance(i, int) and not isinstance(i, bool) for i in p) for p in ij):
         fail(f"{entry}.pairs", "expected a list of [i, j] pairs of robot indices")
@@ -187,7 +187,7 @@ def _pairs(m, entry, fail):
         a = np.array(ij, dtype=np.int64).reshape(-1, 2)
     except OverflowError:  # an index beyond int64: name its pair
         k = next(k for k, p in enumerate(ij) if not all(0 <= i < n for i in p))
-        fail(f"{entry}.pairs[{k}]", f"expected two distinct robots in 0..{n - 1}, got {_show(ij[k])}")
+        fail(f"{entry}.pairs[{k}]", f"expected two distinct robots in 0..{n - 1}, got {shown(ij[k])}")
     bad = (a < 0).any(axis=1) | (a >= n).any(axis=1) | (a[:, 0] == a[:, 1])
     if bad.any():
         k = int(np.argmax(bad))
@@ -214,7 +214,7 @@ def _bounds(m, shape, ok, entry, fail):
         flat = a.ravel().tolist()
         odd = next((k for k, x in enumerate(flat) if type(x) is not float and type(x) is not int and x is not None), None)
         if odd is not None:
-            fail(_element(entry, side, shape, odd), f"expected a number or null, got {_show(flat[odd])}")
+            fail(_element(entry, side, shape, odd), f"expected a number or null, got {shown(flat[odd])}")
         null = np.equal(a, None)
         try:
             v = np.where(null, np.nan, a).astype(float)
@@ -252,9 +252,9 @@ def _poses(p, L, n, ok, fail):
     n = _robots(p["x"]["lo"], "poses.x.lo", fail) if n is None else n
     ref = p["reference"]
     if isinstance(ref, bool) or not isinstance(ref, int) or not 0 <= ref < n:
-        fail("poses.reference", f"expected a robot in 0..{n - 1}, got {_show(ref)}")
+        fail("poses.reference", f"expected a robot in 0..{n - 1}, got {shown(ref)}")
     if p["frame"] not in FRAMES:
-        fail("poses.frame", f"expected one of {', '.join(FRAMES)}, got {_show(p['frame'])}")
+        fail("poses.frame", f"expected one of {', '.join(FRAMES)}, got {shown(p['frame'])}")
     for k in POSE_KEYS:
         if k in p:
             _keys(p[k], {"lo", "hi"}, f"poses.{k}", fail)

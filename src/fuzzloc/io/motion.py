@@ -15,7 +15,7 @@ truth::
                       {"t": 0.31, "from": 1, "to": "L0", "distance": {"tfn": [2.9, 3.0, 3.2]}}, ...],
      "truth": {"t": [0.0, 0.5], "x": [[0.0, 1.0], [0.2, 1.1]], "y": ..., "heading": ...}}
 
-Fuzzy numbers are written as in scenario files (:func:`fuzzloc.scenario.parse_entry`:
+Fuzzy numbers are written as in scenario files (:func:`fuzzloc.scenario_read.parse_entry`:
 a number, ``tfn``, ``gfn``, ``trap``, ``interval``, ``cuts``); ``null`` in ``initial``
 means unknown. An optional ``"spans"`` list bounds the odometry over spans of time as a
 whole (:mod:`fuzzloc.io.motion_spans`). Every problem is one :class:`MotionError` line naming the file, the
@@ -40,7 +40,10 @@ from ..entries import GFN, FuzzyEntries
 from ..intervals import IntervalArray
 from ..names import MAX_ROBOTS, POSE_KEYS
 from ..fileio import dumps, write_text
-from ..scenario import ScenarioError, _check_truth_span, _Collector, _entries_json, _given, _kind, _show, read_json
+from ..errors import ScenarioError, given_text, kind_of, shown
+from ..scenario import _check_truth_span
+from ..scenario_read import _Collector, read_json
+from ..scenario_write import _entries_json
 from .motion_spans import Spans, check_spans, empty_spans, parse_spans, spans_json
 
 __all__ = [
@@ -449,10 +452,10 @@ def parse_motion(data: Any, source: str = "<motion>") -> Motion:
 
 def _parse(data, source) -> Motion:
     if not isinstance(data, dict):
-        raise MotionError(source, None, f"the top level must be a JSON object, got {_kind(data)}")
+        raise MotionError(source, None, f"the top level must be a JSON object, got {kind_of(data)}")
     fmt = data.get("format")
     if fmt != MOTION_FORMAT:
-        raise MotionError(source, "format", f"expected {MOTION_FORMAT!r}, got {_given(data, 'format')}")
+        raise MotionError(source, "format", f"expected {MOTION_FORMAT!r}, got {given_text(data, 'format')}")
     unknown = [k for k in data if k not in _TOP_KEYS]
     if unknown:
         raise MotionError(source, unknown[0], f"unknown key (known: {', '.join(_TOP_KEYS)})")
@@ -461,10 +464,10 @@ def _parse(data, source) -> Motion:
         raise MotionError(source, missing[0], "is required")
     n = data["n"]
     if type(n) is not int or not 1 <= n <= MAX_ROBOTS:
-        raise MotionError(source, "n", f"must be a positive integer up to {MAX_ROBOTS}, got {_show(n)}")
+        raise MotionError(source, "n", f"must be a positive integer up to {MAX_ROBOTS}, got {shown(n)}")
     name = data.get("name", "")
     if not isinstance(name, str):
-        raise MotionError(source, "name", f"must be a string, got {_kind(name)}")
+        raise MotionError(source, "name", f"must be a string, got {kind_of(name)}")
     meta = _parse_meta(data.get("meta"), source)
     landmarks = _parse_landmarks(data.get("landmarks"), source)
     count = 0 if landmarks is None else len(landmarks[0])
@@ -487,7 +490,7 @@ def _seq_ij(origins):
 
 
 def _collector(kind, source, locate):
-    """A bulk parser of one column of fuzzy numbers (origin = row), see ``scenario._Collector``."""
+    """A bulk parser of one column of fuzzy numbers (origin = row), see ``scenario_read._Collector``."""
     return _Collector(kind, 1, source, _seq_ij, locate)
 
 
@@ -502,12 +505,12 @@ def _reals(values, where, source) -> np.ndarray:
     """Finite floats from a list of JSON values; ``where(k)`` names value ``k``."""
     if not set(map(type, values)) <= {float, int}:
         k = next(k for k, v in enumerate(values) if type(v) is not float and type(v) is not int)
-        raise MotionError(source, where(k), f"must be a finite number, got {_show(values[k])}")
+        raise MotionError(source, where(k), f"must be a finite number, got {shown(values[k])}")
     try:
         a = np.array(values, dtype=np.float64)
     except OverflowError:  # an integer beyond the doubles
         k = next(k for k, v in enumerate(values) if not _fits_double(v))
-        raise MotionError(source, where(k), f"{_show(values[k])} is not a finite number") from None
+        raise MotionError(source, where(k), f"{shown(values[k])} is not a finite number") from None
     bad = np.flatnonzero(~np.isfinite(a))
     if len(bad):
         k = int(bad[0])
@@ -533,7 +536,7 @@ def _robots(values, n, where, source) -> np.ndarray:
         k = int(bad[0])
     else:
         k = next(k for k, v in enumerate(values) if type(v) is not int or not 0 <= v < n)
-    raise MotionError(source, where(k), f"must be a robot index in 0..{n - 1}, got {_show(values[k])}")
+    raise MotionError(source, where(k), f"must be a robot index in 0..{n - 1}, got {shown(values[k])}")
 
 
 def _targets(values, n, landmarks, source) -> np.ndarray:
@@ -555,7 +558,7 @@ def _target_code(v, o, n, landmarks, source) -> int:
     where = f"measurements[{o}].to"
     match = _LANDMARK.match(v) if type(v) is str else None
     if match is None:
-        raise MotionError(source, where, f'must be a robot index in 0..{n - 1} or "L<k>" for landmark k, got {_show(v)}')
+        raise MotionError(source, where, f'must be a robot index in 0..{n - 1} or "L<k>" for landmark k, got {shown(v)}')
     k = int(match.group(1))
     if k >= landmarks:
         have = ("no landmarks" if not landmarks else "1 landmark (L0)" if landmarks == 1
@@ -567,7 +570,7 @@ def _target_code(v, o, n, landmarks, source) -> int:
 def _items(items, section, keys, required, source):
     """Check that ``items`` is a list of objects with keys among ``keys``, ``required`` present."""
     if type(items) is not list:
-        raise MotionError(source, section, f"must be a list, got {_kind(items)}")
+        raise MotionError(source, section, f"must be a list, got {kind_of(items)}")
     known, need = set(keys), set(required)
     # At C speed for a good list: objects, no unknown key, the required ones present.
     if (set(map(type, items)) <= {dict} and all(map(known.issuperset, items))
@@ -575,7 +578,7 @@ def _items(items, section, keys, required, source):
         return
     for o, item in enumerate(items):  # the first bad item, for its message
         if type(item) is not dict:
-            raise MotionError(source, f"{section}[{o}]", f"must be an object with keys {', '.join(keys)}, got {_kind(item)}")
+            raise MotionError(source, f"{section}[{o}]", f"must be an object with keys {', '.join(keys)}, got {kind_of(item)}")
         if not known.issuperset(item):
             key = next(k for k in item if k not in known)
             raise MotionError(source, f"{section}[{o}].{key}", f"unknown key (known: {', '.join(keys)})")
@@ -604,11 +607,11 @@ def _parse_meta(meta, source) -> dict:
     if meta is None:
         return {}
     if type(meta) is not dict:
-        raise MotionError(source, "meta", f"must be an object, got {_kind(meta)}")
+        raise MotionError(source, "meta", f"must be an object, got {kind_of(meta)}")
     if "dt" in meta:  # the tracker's default step
         dt = meta["dt"]
         if type(dt) not in (int, float) or not _fits_double(dt) or not (math.isfinite(dt) and dt > 0):
-            raise MotionError(source, "meta.dt", f"must be a positive number of seconds, got {_show(dt)}")
+            raise MotionError(source, "meta.dt", f"must be a positive number of seconds, got {shown(dt)}")
     return dict(meta)
 
 
@@ -630,7 +633,7 @@ def _parse_initial(init, n, source):
     if init is None:
         return None
     if type(init) is not dict:
-        raise MotionError(source, "initial", f'must be an object {{"t": time, "x": [...], "y": [...], "heading": [...]}}, got {_kind(init)}')
+        raise MotionError(source, "initial", f'must be an object {{"t": time, "x": [...], "y": [...], "heading": [...]}}, got {kind_of(init)}')
     unknown = [k for k in init if k not in ("t", *POSE_KEYS)]
     if unknown:
         raise MotionError(source, f"initial.{unknown[0]}", "unknown key (known: t, x, y, heading)")
@@ -643,7 +646,7 @@ def _parse_initial(init, n, source):
         if values is None:  # every robot unknown
             continue
         if type(values) is not list or len(values) != n:
-            got = f"{len(values)} entries" if type(values) is list else _kind(values)
+            got = f"{len(values)} entries" if type(values) is list else kind_of(values)
             raise MotionError(source, f"initial.{key}", f"must be a list of n = {n} entries (a fuzzy number or null per robot), got {got}")
         known[key] = _numbers(values, [i for i, v in enumerate(values) if v is not None], key,
                               lambda i, key=key: f"initial.{key}[{i}]", "keep", source)
@@ -696,7 +699,7 @@ def _parse_measurements(items, n, landmarks, source):
 
 def _parse_truth(tr, n, source) -> MotionTruth:
     if type(tr) is not dict:
-        raise MotionError(source, "truth", f'must be an object {{"t": [...], "x": [...], "y": [...], "heading": [...]}}, got {_kind(tr)}')
+        raise MotionError(source, "truth", f'must be an object {{"t": [...], "x": [...], "y": [...], "heading": [...]}}, got {kind_of(tr)}')
     keys = ("t", *POSE_KEYS)
     unknown = [k for k in tr if k not in keys]
     if unknown:
@@ -716,11 +719,11 @@ def _parse_truth(tr, n, source) -> MotionTruth:
     for key in POSE_KEYS:
         rows = tr[key]
         if type(rows) is not list or len(rows) != T:
-            got = f"{len(rows)} rows" if type(rows) is list else _kind(rows)
+            got = f"{len(rows)} rows" if type(rows) is list else kind_of(rows)
             raise MotionError(source, f"truth.{key}", f"must be a list of one row per time ({T}, as truth.t), got {got}")
         k = next((k for k, r in enumerate(rows) if type(r) is not list or len(r) != n), None)
         if k is not None:
-            got = f"{len(rows[k])} numbers" if type(rows[k]) is list else _kind(rows[k])
+            got = f"{len(rows[k])} numbers" if type(rows[k]) is list else kind_of(rows[k])
             raise MotionError(source, f"truth.{key}[{k}]", f"must be a list of n = {n} numbers, got {got}")
         flat = [v for r in rows for v in r]
         poses[key] = _reals(flat, lambda k, key=key: f"truth.{key}[{k // n}][{k % n}]", source).reshape(T, n)
