@@ -291,7 +291,7 @@ def _timed(fn, *args):
 
 def stretch(ds, start, pool) -> dict:
     """GTSAM (batch and iSAM2) and fuzzloc on one 60 s stretch (their arrays go to ``pool``)."""
-    from fuzzloc.io.motion import parse_motion
+    from fuzzloc.io.motion_read import parse_motion
     from fuzzloc.io.mrclam import import_mrclam
     from fuzzloc.track import step_times, track
 

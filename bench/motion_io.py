@@ -23,7 +23,9 @@ import time
 
 import numpy as np
 
-from fuzzloc.io.motion import load_motion, save_motion
+from fuzzloc.io.motion import save_motion
+
+from fuzzloc.io.motion_read import load_motion
 from fuzzloc.simulate_motion import simulate_motion
 
 ROBOTS, LANDMARKS, PERIOD = 5, 15, 0.015

@@ -53,7 +53,7 @@ BOUNDS_MARGIN = 1.25
 def speed(root, duration=2000.0, restart=True) -> dict:
     """The whole of Dataset 7 (``duration`` s from its start), 5 levels, window 10: import and
     tracking seconds, real-time ratio."""
-    from fuzzloc.io.motion import parse_motion
+    from fuzzloc.io.motion_read import parse_motion
     from fuzzloc.io.mrclam import import_mrclam
     from fuzzloc.io.mrclam_files import read_dataset
     from fuzzloc.track import track
@@ -102,7 +102,8 @@ def truth_bounds(ds, rate=10.0, margin=BOUNDS_MARGIN):
 def bounds_only(d: dict, v_max: float, omega_max: float):
     """A motion object whose odometry says only ``|v| <= v_max`` and ``|omega| <= omega_max``
     (the samples' times kept, the spans dropped), through ``motion_to_dict`` and ``parse_motion``."""
-    from fuzzloc.io.motion import motion_to_dict, parse_motion
+    from fuzzloc.io.motion import motion_to_dict
+    from fuzzloc.io.motion_read import parse_motion
 
     out = motion_to_dict(parse_motion(d))
     v, w = {"interval": [-v_max, v_max]}, {"interval": [-omega_max, omega_max]}
@@ -138,7 +139,7 @@ def _runs(name, start):
 
 def stretch(ds, start, bounds, pools):
     """One 60 s stretch: tracked, as snapshots, and (Dataset 6) with outliers."""
-    from fuzzloc.io.motion import parse_motion
+    from fuzzloc.io.motion_read import parse_motion
     from fuzzloc.io.mrclam import import_mrclam
 
     d = import_mrclam(ds, start, DURATION)

@@ -84,7 +84,7 @@ def unexplained(res, ds, window=WINDOW, spans=None) -> tuple[int, int]:
 
 
 def run_one(ds, name, model) -> dict:
-    from fuzzloc.io.motion import parse_motion
+    from fuzzloc.io.motion_read import parse_motion
     from fuzzloc.io.mrclam import import_mrclam
     from fuzzloc.track import track
 

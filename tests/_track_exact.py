@@ -12,7 +12,7 @@ import math
 import mpmath
 import numpy as np
 
-from fuzzloc.io.motion import parse_motion
+from fuzzloc.io.motion_read import parse_motion
 from fuzzloc.track import step_times, track
 
 MP = mpmath.MPContext()

@@ -20,7 +20,8 @@ from click.testing import CliRunner
 import fuzzloc
 from fuzzloc.campaign.spec import SpecError, parse_spec
 from fuzzloc.cli import main
-from fuzzloc.scenario import ScenarioError, parse_scenario
+from fuzzloc.scenario import ScenarioError
+from fuzzloc.scenario_read import parse_scenario
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from test_mrclam import tiny_dataset  # noqa: E402 -- the fake MRCLAM folder of the importer's tests

@@ -26,7 +26,7 @@ import pytest
 
 import fuzzloc
 from fuzzloc.result_file import parse_result
-from fuzzloc.scenario import parse_scenario
+from fuzzloc.scenario_read import parse_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 #: the documents a user reads first (docs/benchmarks.md and docs/engine.md are measured reports)

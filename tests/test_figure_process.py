@@ -166,7 +166,7 @@ def test_a_membership_figure_that_cannot_be_written_is_reported_with_its_file(tm
 def test_laying_the_texts_out_first_changes_no_pixel(tmp_path):
     # The process lays the frame's texts out while it waits for the boxes (plot.lay_out).
     from fuzzloc import localize, plot
-    from fuzzloc.scenario import load_scenario
+    from fuzzloc.scenario_read import load_scenario
 
     res = localize(load_scenario(EXAMPLE), levels=(0.2, 0.6))
     boxes = plot.region_boxes(res, None, 2)

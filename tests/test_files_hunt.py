@@ -8,7 +8,7 @@ import pytest
 import fuzzloc
 from fuzzloc.campaign import noise, parse_spec
 from fuzzloc.result_file import parse_result
-from fuzzloc.scenario import scenario_to_dict
+from fuzzloc.scenario_write import scenario_to_dict
 
 N = None
 

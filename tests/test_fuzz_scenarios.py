@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 
 import fuzzloc
 from fuzzloc.errors import AngleUnitWarning
-from fuzzloc.scenario import ScenarioError, load_scenario, parse_scenario
+from fuzzloc.scenario import ScenarioError
+from fuzzloc.scenario_read import load_scenario, parse_scenario
 
 EX = pathlib.Path(__file__).resolve().parents[1] / "examples"
 BASES = [json.loads((EX / f).read_text()) for f in ("paper-example-1.json", "paper-examples-2-3.json", "paper-example-5.json")]

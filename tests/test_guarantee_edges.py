@@ -23,7 +23,8 @@ import pytest
 import fuzzloc
 from fuzzloc.angles import wrap_once
 from fuzzloc.pairs import SPARSE_MIN_ROBOTS
-from fuzzloc.scenario import ScenarioError, Truth, parse_scenario
+from fuzzloc.scenario import ScenarioError, Truth
+from fuzzloc.scenario_read import parse_scenario
 from fuzzloc.solve import CONSTRAINTS
 from fuzzloc.truth import exact_measurements, truth_contained
 

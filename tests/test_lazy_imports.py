@@ -40,7 +40,7 @@ def test_the_names_imported_late_are_the_functions_and_the_packages():
             "import fuzzloc.track, fuzzloc.simulate_motion  # the submodules first: the names stay the functions\n"
             "from fuzzloc.track import track\n"
             "from fuzzloc.simulate_motion import simulate_motion\n"
-            "from fuzzloc.io.motion import Motion, load_motion\n"
+            "from fuzzloc.io.motion import Motion\nfrom fuzzloc.io.motion_read import load_motion\n"
             "from fuzzloc.campaign import run_campaign\n"
             "ok = [fuzzloc.track is track, fuzzloc.simulate_motion is simulate_motion, fuzzloc.Motion is Motion,\n"
             "      fuzzloc.load_motion is load_motion, fuzzloc.run_campaign is run_campaign,\n"

@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import pytest
 
-from fuzzloc.io.motion import parse_motion
+from fuzzloc.io.motion_read import parse_motion
 from fuzzloc.io.mrclam import import_mrclam
 from fuzzloc.io.mrclam_files import read_dataset
 from fuzzloc.io.mrclam_model import SPREADS, MrclamErrorModel, Spread, calibrated_spans, merge_odometry, trap_params
@@ -203,7 +203,7 @@ def _cli(*args):
 
 
 def test_cli_writes_a_loadable_file(tiny, tmp_path):
-    from fuzzloc.io.motion import load_motion
+    from fuzzloc.io.motion_read import load_motion
 
     out = tmp_path / "m.json"
     rc, so, se = _cli(tiny, "--start", 1, "--duration", 10, "--out", out, "--widen", 2, "--bearing", "0.1,0,0.1,0")

@@ -357,7 +357,7 @@ def test_localization_figure_keeps_its_texts_inside_and_the_colour_bar_beside(ca
     import pathlib
 
     from fuzzloc.plot import localization_figure
-    from fuzzloc.scenario import load_scenario
+    from fuzzloc.scenario_read import load_scenario
 
     if case == "paper-example-4":
         sc = load_scenario(pathlib.Path(__file__).resolve().parents[1] / "examples" / "paper-example-4.json")

@@ -19,7 +19,8 @@ import pytest
 from _exact import MP, rd, ru  # noqa: E402  (tests/ is on sys.path)
 from fuzzloc.engine import kernels as K
 from fuzzloc.engine.rounding import PI_HI
-from fuzzloc.io.motion import motion_to_dict, parse_motion
+from fuzzloc.io.motion import motion_to_dict
+from fuzzloc.io.motion_read import parse_motion
 from fuzzloc.simulate_motion import simulate_motion
 from fuzzloc.track import prepare, track
 

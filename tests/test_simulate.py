@@ -10,7 +10,9 @@ from hypothesis import strategies as st
 from fuzzloc import intervals as I
 from fuzzloc.fuzzy import GaussianFN, TriangularFN
 from fuzzloc.intervals import IntervalArray
-from fuzzloc.scenario import Truth, load_scenario, save_scenario
+from fuzzloc.scenario import Truth
+from fuzzloc.scenario_read import load_scenario
+from fuzzloc.scenario_write import save_scenario
 from fuzzloc.simulate import (
     ANGLE_TOLERANCE,
     exact_measurements,

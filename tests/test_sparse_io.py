@@ -13,7 +13,9 @@ import pytest
 import fuzzloc
 from fuzzloc import intervals as I
 from fuzzloc.result import Result
-from fuzzloc.scenario import ScenarioError, load_scenario, parse_scenario, save_scenario, scenario_to_dict
+from fuzzloc.scenario import ScenarioError
+from fuzzloc.scenario_read import load_scenario, parse_scenario
+from fuzzloc.scenario_write import save_scenario, scenario_to_dict
 from fuzzloc.simulate import simulate, truth_contained
 from fuzzloc.solve import initial_box, storage_pairs
 
@@ -353,7 +355,7 @@ def test_simulated_entries_do_not_depend_on_how_the_pairs_are_found(monkeypatch)
 
 def test_save_scenario_keeps_meta(tmp_path):
     """A round trip through save_scenario keeps the file's `meta`, `source` and `description`."""
-    from fuzzloc.scenario import save_scenario
+    from fuzzloc.scenario_write import save_scenario
 
     src = tmp_path / "a.json"
     src.write_text(json.dumps({"format": "fuzzloc-scenario/1", "name": "m", "n": 2, "source": "s", "description": "d",
@@ -369,7 +371,7 @@ def test_save_scenario_keeps_meta(tmp_path):
 
 def test_unbounded_endpoints_are_null_and_read_back_infinite(tmp_path):
     """One convention for files: an unbounded endpoint is null, in scenarios as in results."""
-    from fuzzloc.scenario import save_scenario
+    from fuzzloc.scenario_write import save_scenario
 
     src = tmp_path / "a.json"
     src.write_text(json.dumps({"format": "fuzzloc-scenario/1", "name": "u", "n": 2, "distance": [

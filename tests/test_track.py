@@ -9,7 +9,8 @@ import pytest
 from click.testing import CliRunner
 
 from fuzzloc.cli import main
-from fuzzloc.io.motion import motion_to_dict, parse_motion, save_motion
+from fuzzloc.io.motion import motion_to_dict, save_motion
+from fuzzloc.io.motion_read import parse_motion
 from fuzzloc.simulate_motion import simulate_motion
 from fuzzloc.track import track
 from fuzzloc.track_result import TrackResult

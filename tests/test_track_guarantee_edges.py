@@ -28,7 +28,7 @@ import pytest
 
 from _track_exact import build, check, fuzzy
 import _track_exact
-from fuzzloc.io.motion import parse_motion
+from fuzzloc.io.motion_read import parse_motion
 from fuzzloc.track import track
 from fuzzloc.track_result import TrackResult
 

@@ -14,8 +14,8 @@ MODULES = [  # in the order of the README's layer table
     "fuzzloc", "fuzzloc.names", "fuzzloc.intervals", "fuzzloc.reverse", "fuzzloc.angles", "fuzzloc.fuzzy",
     "fuzzloc.contractors", "fuzzloc.pairs", "fuzzloc.constraints", "fuzzloc.engine", "fuzzloc.errors", "fuzzloc.entries",
     "fuzzloc.measurements", "fuzzloc.truth", "fuzzloc.outliers", "fuzzloc.poses", "fuzzloc.regions", "fuzzloc.result",
-    "fuzzloc.track_result", "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.motion", "fuzzloc.track", "fuzzloc.scenario",
-    "fuzzloc.result_file", "fuzzloc.io.motion", "fuzzloc.io.mrclam", "fuzzloc.simulate", "fuzzloc.simulate_motion", "fuzzloc.plot", "fuzzloc.plot_track", "fuzzloc.cli",
+    "fuzzloc.track_result", "fuzzloc.limits", "fuzzloc.solve", "fuzzloc.motion", "fuzzloc.track", "fuzzloc.scenario", "fuzzloc.scenario_read", "fuzzloc.scenario_write",
+    "fuzzloc.result_file", "fuzzloc.io.motion", "fuzzloc.io.motion_read", "fuzzloc.io.mrclam", "fuzzloc.simulate", "fuzzloc.simulate_motion", "fuzzloc.plot", "fuzzloc.plot_track", "fuzzloc.cli",
     "fuzzloc.campaign",
 ]
 

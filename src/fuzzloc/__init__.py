@@ -51,9 +51,9 @@ _MOTION = ("Motion", "MotionError", "load_motion", "save_motion")
 
 def __getattr__(name):
     if name in _MOTION:
-        from .io import motion
+        from . import io
 
-        globals().update({k: getattr(motion, k) for k in _MOTION})
+        globals().update({k: getattr(io, k) for k in _MOTION})
     elif name in ("run_campaign", "campaign"):
         from .campaign import run_campaign  # the import binds the package fuzzloc.campaign here
 

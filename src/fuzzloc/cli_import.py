@@ -136,7 +136,8 @@ def mrclam_cmd(dataset_dir, start, duration, out_path, truth_rate, quiet, **opti
     Robots 0-4 are the dataset's robots 1-5, landmarks L0-L14 its subjects 6-20. Error model
     defaults calibrated on Datasets 6 and 7 (docs/tracking.md, "The MRCLAM error model").
     """
-    from .io.motion import parse_motion, save_motion
+    from .io.motion import save_motion
+    from .io.motion_read import parse_motion
     from .io.mrclam import import_mrclam
     from .scenario import ScenarioError
 

@@ -106,7 +106,7 @@ def track_cmd(motion_file, levels, window_text, outliers, outlier_unit, episode_
     """Track a moving group (a fuzzloc-motion/1 file) over time, with boxes that keep the truth."""
     from .engine import tracking
     from .jit_cache import cached
-    from .io.motion import load_motion
+    from .io.motion_read import load_motion
     from .scenario import ScenarioError
     from .track import track
 

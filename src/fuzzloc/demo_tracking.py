@@ -87,7 +87,7 @@ def mrclam_stretch(out: pathlib.Path, folder=None) -> dict | None:
     if base is None:
         print("MRCLAM recordings not found (fuzzloc demo --mrclam DIR, or $FUZZLOC_MRCLAM): real-data section skipped")
         return None
-    from .io.motion import parse_motion
+    from .io.motion_read import parse_motion
     from .io.mrclam import import_mrclam
     from .track import track
 

@@ -6,7 +6,7 @@ generic ``matrix``), each as a :class:`~fuzzloc.entries.FuzzyEntries`: the measu
 their parameters in arrays, so that a sparse group never becomes an ``n x n`` array on the way to
 the solver. Files of the format ``fuzzloc-scenario/1`` are read by
 :mod:`fuzzloc.scenario_read` (:func:`load_scenario`, :func:`parse_scenario`) and written by
-:mod:`fuzzloc.scenario_write` (:func:`save_scenario`); those names are also reachable from here.
+:mod:`fuzzloc.scenario_write` (:func:`save_scenario`).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from .errors import ScenarioError, one_line
 from .names import MATRIX_KEYS, MAX_ROBOTS, MEASUREMENT_KEYS, POSE_KEYS
 from .pairs import SPARSE_MIN_ROBOTS, sparse_pairs
 
-__all__ = ["ScenarioError", "Scenario", "Truth", "load_scenario", "parse_scenario", "save_scenario", "entry_to_json"]
+__all__ = ["ScenarioError", "Scenario", "Truth"]
 
 FORMAT = "fuzzloc-scenario/1"
 LIST_KEYS = MEASUREMENT_KEYS
@@ -230,19 +230,3 @@ def _check_truth_span(v, entry, source, error=ScenarioError):
         if not math.isfinite(span):
             raise error(source, entry, f"spans {float(np.min(v)):g} to {float(np.max(v)):g}: the offsets between "
                                        "robots overflow a double")
-
-
-#: the names of the reading and writing modules reachable from here (as before they were split off)
-_ELSEWHERE = {"load_scenario": "scenario_read", "parse_scenario": "scenario_read", "read_json": "scenario_read",
-              "parse_entry": "scenario_read", "save_scenario": "scenario_write", "scenario_to_dict": "scenario_write",
-              "entry_to_json": "scenario_write"}
-
-
-def __getattr__(name):
-    """``load_scenario`` and the other reading and writing functions, imported on first use (their
-    modules import this one)."""
-    if name in _ELSEWHERE:
-        import importlib
-
-        return getattr(importlib.import_module(f"{__package__}.{_ELSEWHERE[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
