@@ -5,8 +5,9 @@ A :class:`Scenario` holds up to four matrices (``azimuth``, ``distance``, ``bear
 generic ``matrix``), each as a :class:`~fuzzloc.entries.FuzzyEntries`: the measured entries only,
 their parameters in arrays, so that a sparse group never becomes an ``n x n`` array on the way to
 the solver. Files of the format ``fuzzloc-scenario/1`` are read by
-:mod:`fuzzloc.scenario_read` (:func:`load_scenario`, :func:`parse_scenario`) and written by
-:mod:`fuzzloc.scenario_write` (:func:`save_scenario`).
+:mod:`fuzzloc.scenario_read` (:func:`~fuzzloc.scenario_read.load_scenario`,
+:func:`~fuzzloc.scenario_read.parse_scenario`) and written by :mod:`fuzzloc.scenario_write`
+(:func:`~fuzzloc.scenario_write.save_scenario`).
 """
 
 from __future__ import annotations
@@ -27,9 +28,6 @@ __all__ = ["ScenarioError", "Scenario", "Truth"]
 FORMAT = "fuzzloc-scenario/1"
 LIST_KEYS = MEASUREMENT_KEYS
 """The kinds the ``measurements`` list can give (the generic ``matrix`` is a matrix only)."""
-_META_KEYS = ("source", "description", "meta")  # what a file holds of Scenario.meta
-KNOWN_KEYS = {"format", "name", "source", "n", "truth", "meta", "description", "measurements", *MATRIX_KEYS}
-_ITEM_KEYS = ("from", "to", *LIST_KEYS)
 
 
 @dataclass
@@ -111,7 +109,7 @@ class Scenario:
         Where it comes from (named in error messages).
     meta : dict, optional
         The file's own keys ``source``, ``description`` and ``meta`` (a dict of anything JSON
-        holds); a file has no place for any other, and :func:`save_scenario` refuses them.
+        holds); a file has no place for any other, and :func:`~fuzzloc.scenario_write.save_scenario` refuses them.
     entries : dict of str -> FuzzyEntries, optional
         The matrices given by their measured entries instead (the form files are read to).
 

@@ -36,9 +36,12 @@ from . import fuzzy
 from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries, bad_parameters
 from .errors import ScenarioError, given_text, kind_of, shown
 from .names import MATRIX_KEYS, MAX_ROBOTS, POSE_KEYS
-from .scenario import _ITEM_KEYS, FORMAT, KNOWN_KEYS, LIST_KEYS, Scenario, Truth, _check_truth_span
+from .scenario import FORMAT, LIST_KEYS, Scenario, Truth, _check_truth_span
 
 __all__ = ["load_scenario", "read_json", "parse_scenario", "parse_entry"]
+
+KNOWN_KEYS = {"format", "name", "source", "n", "truth", "meta", "description", "measurements", *MATRIX_KEYS}
+_ITEM_KEYS = ("from", "to", *LIST_KEYS)
 
 
 def load_scenario(path) -> Scenario:

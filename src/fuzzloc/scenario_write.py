@@ -12,9 +12,11 @@ from . import fuzzy
 from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries
 from .errors import shown
 from .fileio import dumps, write_text
-from .scenario import _META_KEYS, FORMAT, LIST_KEYS, Scenario
+from .scenario import FORMAT, LIST_KEYS, Scenario
 
 __all__ = ["save_scenario", "scenario_to_dict", "entry_to_json"]
+
+_META_KEYS = ("source", "description", "meta")  # what a file holds of Scenario.meta
 
 
 
@@ -118,7 +120,7 @@ def scenario_to_dict(sc: Scenario, form: str = "auto") -> dict:
 
 
 def save_scenario(sc: Scenario, path, form: str = "auto") -> None:
-    """Write a scenario as a ``fuzzloc-scenario/1`` JSON file (readable by :func:`load_scenario`).
+    """Write a scenario as a ``fuzzloc-scenario/1`` JSON file (readable by :func:`~fuzzloc.scenario_read.load_scenario`).
 
     ``form``: ``"matrix"`` (``n x n`` matrices), ``"list"`` (the measured pairs, one per
     line) or ``"auto"`` (the list for a sparse group, see :attr:`Scenario.sparse`). Even as a

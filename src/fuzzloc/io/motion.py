@@ -21,8 +21,9 @@ means unknown. An optional ``"spans"`` list bounds the odometry over spans of ti
 whole (:mod:`fuzzloc.io.motion_spans`). Every problem is one :class:`MotionError` line naming the file, the
 entry (``odometry[12].v``, ``measurements[3].to``, ``truth.t[7]``) and the reason.
 
-Files are read by :mod:`fuzzloc.io.motion_read` (:func:`load_motion`, :func:`parse_motion`). In memory a :class:`Motion` holds the times and indices in arrays and the fuzzy
-numbers as :class:`~fuzzloc.entries.FuzzyEntries` used as 1-D sequences (see
+Files are read by :mod:`fuzzloc.io.motion_read` (:func:`~fuzzloc.io.motion_read.load_motion`,
+:func:`~fuzzloc.io.motion_read.parse_motion`). In memory a :class:`Motion` holds the times and
+indices in arrays and the fuzzy numbers as :class:`~fuzzloc.entries.FuzzyEntries` used as 1-D sequences (see
 :func:`sequence`): their cuts at all levels come in one vectorized call per family.
 """
 
@@ -174,8 +175,8 @@ class Motion:
     """A moving group: odometry and measurements over time (see the module's docstring).
 
     Build one with :func:`build_motion` (which sorts and checks) or read one with
-    :func:`load_motion`. Odometry samples are sorted by ``(robot, t)``, measurements by
-    ``t`` (stable). ``meas_to[k]`` is a robot index ``0..n-1``, or ``n + k`` for landmark
+    :func:`~fuzzloc.io.motion_read.load_motion`. Odometry samples are sorted by ``(robot, t)``,
+    measurements by ``t`` (stable). ``meas_to[k]`` is a robot index ``0..n-1``, or ``n + k`` for landmark
     ``k`` (``"L<k>"`` in files). An odometry sample holds from its time until the robot's
     next sample (the last one until :attr:`t_end`); before a robot's first sample its
     inputs are unknown.
@@ -425,8 +426,8 @@ def build_motion(n, odometry, measurements, name="", landmarks=None, initial=Non
 
 
 def motion_to_dict(motion: Motion) -> dict:
-    """The ``fuzzloc-motion/1`` JSON object of a motion (read back by :func:`parse_motion`
-    to the same arrays, numbers and ``meta``)."""
+    """The ``fuzzloc-motion/1`` JSON object of a motion (read back by
+    :func:`~fuzzloc.io.motion_read.parse_motion` to the same arrays, numbers and ``meta``)."""
     m, nums = motion, motion._numbers
     out: dict = {"format": MOTION_FORMAT, "name": m.name, "n": m.n}
     if m.meta:
