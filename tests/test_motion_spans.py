@@ -227,7 +227,7 @@ def test_a_span_across_a_restart_keeps_the_truth_after_it(window):
 def test_a_meet_of_levels_found_empty_is_an_empty_step(modular):
     """Disjoint boxes at two levels (inconsistent levels: only another defect makes them) were met
     into nan (modular) or crossed bounds at an ok step; that step is now empty at the upper level."""
-    from fuzzloc.track import _meet_upwards
+    from fuzzloc.track_assemble import _meet_upwards
 
     L, S, n = 2, 3, 2
     poses = {k: (np.zeros((L, S, n)), np.ones((L, S, n))) for k in ("x", "y", "heading")}

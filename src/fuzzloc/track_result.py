@@ -23,7 +23,7 @@ class TrackTruth:
     exact ones: at a step between the truth's own times, the distance from the chord to the arc
     the robot drove (:meth:`fuzzloc.io.motion.MotionTruth.judged_at`); in a robot's frame, also the
     rounding of the move from world coordinates that are themselves rounded (see
-    :func:`fuzzloc.track._truth_in_frame`). NaN poses are not judged.
+    :func:`fuzzloc.track_assemble._truth_in_frame`). NaN poses are not judged.
     """
 
     t: np.ndarray
