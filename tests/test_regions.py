@@ -244,10 +244,11 @@ def test_tests_on_the_robots_they_reach_give_the_same_bounds(monkeypatch, measur
     the last bit as the copies of the whole group, one batch of everything (hunt J: a figure of
     1000 robots took minutes, its copies and heading sines over every robot of every box)."""
     from fuzzloc import regions
+    from fuzzloc.region_relations import Relations
 
     sc = simulate(60, seed=5, measure=measure, truth_level=0.5, sensing_range=5.0, size=20.0)
     res = localize(sc, levels=(0.2, 0.5))
-    rel = regions._Relations(res)
+    rel = Relations(res)
     assert len(rel.reach([0], passes)) < rel.n  # the restriction is at work here
     X, Y = res.poses["x"].cuts, res.poses["y"].cuts  # points over robot 7's box at the lower level
     points = np.meshgrid(np.linspace(X.lo[0, 7], X.hi[0, 7], 15), np.linspace(Y.lo[0, 7], Y.hi[0, 7], 15))
@@ -255,7 +256,7 @@ def test_tests_on_the_robots_they_reach_give_the_same_bounds(monkeypatch, measur
     batches = list(regions._batches(rel, np.arange(2 * rel.n), np.tile(np.arange(rel.n), 2), 8, passes))
     assert len(batches) > 4 and min(len(r) for _, r in batches) < rel.n
     batched, membership = pavings(res, depth=3, passes=passes), point_membership(res, 7, *points)
-    monkeypatch.setattr(regions._Relations, "restricted", lambda self, robots: (self, np.arange(self.n)))
+    monkeypatch.setattr(Relations, "restricted", lambda self, robots: (self, np.arange(self.n)))
     monkeypatch.setattr(regions, "_batches", lambda rel, sel, gr, boxes, passes: [(sel, np.arange(rel.n))])
     whole = pavings(res, depth=3, passes=passes)
     assert len(whole) < 8 * 2 * rel.n  # the tests dropped boxes
@@ -300,7 +301,7 @@ def test_a_level_with_an_empty_robot_paves_alike_in_any_batches(monkeypatch):
 def test_the_balls_of_the_measurement_graph():
     from fuzzloc.region_batches import ball, spatial_order
 
-    # a path 0 - 1 - 2 - 3 - 4 and a lone robot 5; each robot's pairs, as regions._Relations has them
+    # a path 0 - 1 - 2 - 3 - 4 and a lone robot 5; each robot's pairs, as region_relations.Relations has them
     ei, ej = np.array([0, 1, 2, 3]), np.array([1, 2, 3, 4])
     ends = np.concatenate([ei, ej])
     order = np.argsort(ends, kind="stable")

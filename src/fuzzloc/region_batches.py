@@ -8,7 +8,7 @@ an end was contracted: the test of ``r`` reads and writes the robots of its ball
 ``passes`` in the measurement graph (:func:`ball`), and nothing else. In a sparse group that
 ball is small (a group of 1000 robots of about 20 neighbours each: 59 robots within 2 pairs, on
 average), so the copies of a batch of candidates hold those columns only
-(:meth:`fuzzloc.regions._Relations.restricted`), with the same bounds to the last bit, and the
+(:meth:`fuzzloc.region_relations.Relations.restricted`), with the same bounds to the last bit, and the
 batches gather the regions of nearby robots (:func:`spatial_order`), whose balls overlap.
 """
 
