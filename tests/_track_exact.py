@@ -236,8 +236,11 @@ def _spans(rng, truth, count, t0, end, family, tau, spread, edge):
 def build(seed, n=3, steps=40, dt=0.5, t0=0.0, modes=None, odo="grid", odo_family="tfn", odo_spread=0.05,
           kinds=("bearing", "distance"), rate=1.0, when="off", meas_family="tfn", meas_spread=0.05, edge=None,
           landmarks=0, lm_fuzzy=False, initial=None, silent=0.2, oneway=False, tau=0.5, late_odometry=False,
-          size=10.0, vary=False, peaks_turns=0, spans=0):
-    """A ``fuzzloc-motion/1`` dict (no truth yet) and its exact :class:`Trajectories`."""
+          size=10.0, vary=False, peaks_turns=0, spans=0, initial_at=None):
+    """A ``fuzzloc-motion/1`` dict (no truth yet) and its exact :class:`Trajectories`.
+
+    ``initial_at``: the initial poses at that fraction of the run instead of at its start, each
+    heading written up to a turn away from the truth's lift (any copy is a true heading)."""
     rng = np.random.default_rng(seed)
     modes = modes or ["random"] * n
     end = t0 + steps * dt
@@ -266,10 +269,15 @@ def build(seed, n=3, steps=40, dt=0.5, t0=0.0, modes=None, odo="grid", odo_famil
         d["landmarks"] = lms
     if spans:
         d["spans"] = _spans(rng, truth, spans, t0, end, odo_family, tau, odo_spread, edge)
-    if initial is not None:  # "all" or "some" robots' poses at t0
+    if initial is not None:  # "all" or "some" robots' poses at t0 (or later: initial_at)
         known = [initial == "all" or rng.random() < 0.5 for _ in range(n)]
-        d["initial"] = {"t": t0, **{key: [fuzzy(MP.mpf(c[r]), MP.mpf(c[r]), odo_family, tau, rng, 0.1) if known[r] else None
-                                          for r in range(n)] for key, c in zip(POSE, (x0, y0, th0))}}
+        ti, poses = t0, list(zip(x0, y0, th0))
+        if initial_at is not None:
+            ti = float(t0 + initial_at * (end - t0))
+            poses = [truth.at(r, ti) for r in range(n)]
+            poses = [(x, y, th + 2 * MP.pi * int(rng.integers(-1, 2))) for x, y, th in poses]
+        d["initial"] = {"t": ti, **{key: [fuzzy(MP.mpf(poses[r][c]), MP.mpf(poses[r][c]), odo_family, tau, rng, 0.1)
+                                          if known[r] else None for r in range(n)] for c, key in enumerate(POSE)}}
     return d, truth
 
 

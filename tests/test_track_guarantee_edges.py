@@ -3,7 +3,8 @@
 Robots standing still (crisp zero inputs), spinning on the spot, turning by about pi and more a
 step (headings across ±pi many times), running straight along the axes (headings exactly 0,
 ±pi/2, ±pi, crisp odometry and the tightest measurements), thousands of steps of drift, steps of
-1e-6 s at Unix times and of 1000 s, odometry at irregular times, four times a step, every few
+1e-6 s at Unix times and of 1000 s, initial poses known within the run (headings written turns
+away), odometry at irregular times, four times a step, every few
 steps, late (inputs unknown at first), inputs changing inside their cuts, spans of odometry (the
 exact turns, sweeps and path lengths); measurements of every kind alone and mixed, none for a
 while, on the step grid, at odometry times, one way, to landmarks or not, with peaks written
@@ -39,7 +40,7 @@ FAMILIES = ["tfn", "trap", "gfn", "crisp", "interval"]
 KINDSETS = [("bearing",), ("azimuth",), ("distance",), ("bearing", "distance"), ("azimuth", "distance"),
             ("azimuth", "bearing", "distance"), ("azimuth", "bearing")]
 RUNS = {"still": 14, "spin": 10, "axis": 16, "edge": 12, "measurements": 14, "odometry": 10, "dt": 10, "random": 10,
-        "spans": 6}
+        "spans": 6, "initial": 10}
 
 
 def _options(rng):
@@ -120,6 +121,9 @@ def _family(name, rng):
     elif name == "spans":  # the exact turn, sweep and path length over 1-5 spans per robot (speeds >= 0)
         kw.update(modes=_modes(rng, n, ["random", "fast", "spin", "still", "axis"]), spans=int(rng.integers(1, 6)),
                   odo=str(rng.choice(["irregular", "grid", "fine"])), vary=bool(rng.random() < 0.4))
+    elif name == "initial":  # the poses known at a time within the run, headings written turns away
+        kw.update(initial=str(rng.choice(["all", "some"])), initial_at=float(rng.uniform(0.05, 0.95)),
+                  modes=_modes(rng, n, ["random", "fast", "spin", "reverse"]), rate=float(rng.choice([0.0, 0.3, 1.0])))
     else:  # random: everything at once
         kw.update(modes=_modes(rng, n, ["random", "reverse", "fast", "spin", "still", "axis"]),
                   odo=str(rng.choice(["irregular", "sparse", "fine", "grid"])),
@@ -259,3 +263,30 @@ def test_a_step_finer_than_the_times_is_refused(tmp_path):
     r = CliRunner().invoke(main, ["track", str(tmp_path / "m.json"), "--dt", "1e-8", "--levels", "0.5", "-q"])
     assert r.exit_code == 2 and "finer than the times can tell apart" in r.output and "Traceback" not in r.output
     assert f"{tmp_path / 'm.json'}: dt = 1e-08 s" in r.output  # the CLI names the file
+
+
+@pytest.mark.parametrize("window", [None, 10])
+def test_initial_poses_within_the_run_are_used(window):
+    """Regression: the poses of ``initial`` were applied only where ``initial.t`` was each robot's
+    first record; at a later time they were dropped without a word (and, without landmarks, still
+    set the world's frame: every box unbounded). Known at t = 1 s of a crisp dead reckoning, they
+    pin every step, those before it too."""
+    exact = float(Fraction(5.3) + Fraction(0.1))  # the position at t = 1.0 (speed 0.1), rounded
+    later = dict(_dead_reckoning(5.3, 0.1), initial={"t": 1.0, "x": [exact], "y": [7.1], "heading": [0.0]})
+    res = track(parse_motion(later), levels=(0.0,), window=window)
+    assert res.frame == "world" and res.status.all() and res.truth_inside().all()
+    assert np.all(res.box_sides()[0] < 1e-12), res.box_sides()[0]
+
+
+def test_initial_poses_after_the_data_are_refused(tmp_path):
+    from click.testing import CliRunner
+
+    from fuzzloc.cli import main
+
+    after = dict(_dead_reckoning(5.3, 0.1), initial={"t": 50.0, "x": [5.3], "y": [7.1], "heading": [0.0]})
+    with pytest.raises(ValueError, match=r"initial\.t = 50\.0 is after the data's last record \(t = 2\.0\)"):
+        track(parse_motion(after), levels=(0.0,))
+    path = tmp_path / "after.json"
+    path.write_text(json.dumps(after))
+    r = CliRunner().invoke(main, ["track", str(path), "--levels", "0"])
+    assert r.exit_code == 2 and "after.json" in r.output and "initial.t" in r.output and "Traceback" not in r.output, r.output

@@ -234,6 +234,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     check_positive(threads, "threads", allow_none=True)
     L = len(lv)
     dt = _checked_options(motion, dt, shave, restart)
+    _check_initial_time(motion)
     times = step_times(motion, dt)
     S = len(times)
     world, north, reference = _frame_and_reference(motion, lv, reference)
@@ -312,6 +313,13 @@ def episodes(motion, rows, gap: float) -> np.ndarray:
     ids = np.empty(len(order), dtype=np.int64)
     ids[order] = np.cumsum(new) - 1
     return ids
+
+
+def _check_initial_time(motion):
+    """Refuse initial poses after the data: no step reaches them, and they would go unused."""
+    if motion.initial_t is not None and (len(motion.odo_t) or len(motion.meas_t)) and motion.initial_t > motion.t_end:
+        raise ValueError(f"{motion.source}: initial.t = {motion.initial_t!r} is after the data's last record "
+                         f"(t = {motion.t_end!r}): the initial poses would not be used")
 
 
 def _checked_options(motion, dt, shave, restart) -> float:

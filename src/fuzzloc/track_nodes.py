@@ -25,7 +25,8 @@ KINDS = ("azimuth", "bearing", "distance")
 
 
 class Nodes:
-    """The pose nodes of every robot, sorted by (robot, time), and the node of each event."""
+    """The pose nodes of every robot, sorted by (robot, time), and the node of each event
+    (``initial``: each robot's node at the initial time, set by :func:`node_events`)."""
 
     def __init__(self, robots, times):
         order = np.lexsort((times, robots))
@@ -36,6 +37,7 @@ class Nodes:
         self.robot, self.t = r[new], t[new]
         self.of_event = np.empty(len(order), dtype=np.int64)
         self.of_event[order] = ids
+        self.initial = None
 
     def __len__(self):
         return len(self.robot)
@@ -123,6 +125,9 @@ def node_events(motion, times):
     to_node[robot_meas] = nodes.of_event[k:k + int(robot_meas.sum())]
     k += int(robot_meas.sum())
     spans = nodes.of_event[k:k + len(sr)]
+    k += len(sr)
+    # each robot's node at the initial time (None without initial poses)
+    nodes.initial = nodes.of_event[k:k + n] if motion.initial_t is not None else None
     return nodes, step_node, from_node, to_node, (spans[:len(sr) // 2], spans[len(sr) // 2:])
 
 
@@ -142,18 +147,15 @@ def initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, r
     unknown[:, seg_b] = ~np.isfinite(w_all_hi[:, sample] - w_all_lo[:, sample])
     th_lo[unknown], th_hi[unknown] = -PI_HI, PI_HI
     lay.put(lo, hi, "heading", th_lo, th_hi)
-    if motion.initial_t is not None:
+    if motion.initial_t is not None:  # the poses at the initial time, at each robot's node there
         ini = motion.initial_cuts(lv)
-        first = np.flatnonzero(np.r_[True, nodes.robot[1:] != nodes.robot[:-1]])
-        at_init = first[nodes.t[first] == float(motion.initial_t)]
-        r = nodes.robot[at_init]
+        at_init = nodes.initial
         for key in ("x", "y", "heading"):
             s = lay.offsets[key][0]
-            c = ini[key]
-            cl, ch = c.lo[:, r], c.hi[:, r]
-            if key == "heading":  # unknown heading: any branch
+            cl, ch = ini[key].lo, ini[key].hi
+            if key == "heading":  # unknown: the node's own domain (any branch at a first node, else a lift)
                 bad = ~np.isfinite(ch - cl)
-                cl, ch = np.where(bad, -PI_HI, cl), np.where(bad, PI_HI, ch)
+                cl, ch = np.where(bad, lo[:, s + at_init], cl), np.where(bad, hi[:, s + at_init], ch)
             lo[:, s + at_init], hi[:, s + at_init] = cl, ch
     if not world:
         ref = step_node[0, reference]
@@ -174,6 +176,16 @@ def initial_bounds(lay, lo, hi, motion, lv, nodes, seg_a, seg_b, sample, v, w, r
     lay.put(lo, hi, "shave", -np.inf, np.inf)
 
 
+def initial_heading_later(motion, nodes) -> bool:
+    """Whether some robot's initial heading is known (at some level) on a node after its first one."""
+    if nodes.initial is None:
+        return False
+    first = np.searchsorted(nodes.robot, np.arange(motion.n))  # nodes are sorted by robot, then time
+    head = motion.initial_cuts([1.0])["heading"]  # the narrowest cut: bounded if any is
+    known = np.isfinite(head.hi[0] - head.lo[0])
+    return bool(np.any(known & (nodes.initial != first)))
+
+
 def instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node, node_step, shaving, span_nodes):
     """The motion, span, measurement and (with ``shaving``, a :class:`ShaveRows`) SHAVE instances, the
     time step of each, the SHAVE instance holding each measurement instance (-1: none; ``None``
@@ -182,7 +194,10 @@ def instances(lay, motion, nodes, seg_a, seg_b, sample, rows, from_node, to_node
     # shaving narrows a heading to one branch, and a span may put it on a branch of its own (below):
     # the motion relations must then see headings modulo 2π too (every other relation does); with
     # plain differences beside a span a hunt found the truth lost (a heading of 3.19 cut to 3.1416)
-    motion_kind = K.MOTION_MOD if (shaving is not None and shaving.count > 0) or len(motion.spans) else K.MOTION
+    # so must they where a known initial heading is on a node after a robot's first: the heading's
+    # lift there, from the first node's branch, may differ from the given angle by whole turns
+    modular = (shaving is not None and shaving.count > 0) or len(motion.spans) or initial_heading_later(motion, nodes)
+    motion_kind = K.MOTION_MOD if modular else K.MOTION
     if len(seg_a):
         cols = [lay.var("x", seg_a), lay.var("y", seg_a), lay.var("heading", seg_a), lay.var("x", seg_b),
                 lay.var("y", seg_b), lay.var("heading", seg_b), lay.var("v", sample), lay.var("omega", sample),
