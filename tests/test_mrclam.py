@@ -231,6 +231,8 @@ def test_cli_writes_a_loadable_file(tiny, tmp_path):
     (("TINY", "--start", 0, "--duration", 5, "--out", "TINY/Barcodes.dat"), "is in the dataset's folder"),
     (("TINY", "--start", 0, "--duration", 5, "--out", "TINY/new.json"), "is in the dataset's folder"),
     (("TINY", "--start", 0, "--duration", 5, "--out", "LINK"), "is in the dataset's folder"),  # a link to its table
+    (("TINY", "--start", 0, "--duration", 5, "--merge", "1e-18", "--spans", "2"),
+     "per robot, more than 1,000,000: give a longer merge period (--merge) or no spans (--spans none)"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tiny, tmp_path, args, needle):
     from click.testing import CliRunner
@@ -247,6 +249,19 @@ def test_cli_bad_input_is_one_line_and_exit_2(tiny, tmp_path, args, needle):
     assert r.exit_code == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert r.exception is None or isinstance(r.exception, SystemExit)
     assert (tiny / "Barcodes.dat").read_text() == before
+
+
+def test_span_times_at_tiny_periods():
+    """Regression (audit): a merge period of 1e-18 s made ``round(length / every)`` an integer
+    beyond int64 (a traceback), and a span every 1e-18 s an array beyond memory (numpy's message)."""
+    from fuzzloc.io.mrclam_spans import span_times
+
+    t0, t1 = span_times(0.0, 10.0, 1e-18, 10.0, 0.0, 0.0)
+    assert t0.tolist() == [0.0] and t1.tolist() == [10.0]
+    assert [a.tolist() for a in span_times(0.0, 10.0, 0.5, 2.0, 0.0, 0.0)] == [[0.5 * k for k in range(17)],
+                                                                            [0.5 * k + 2.0 for k in range(17)]]
+    with pytest.raises(ValueError, match="starting every 1e-18 s over 10 s would be 8e"):
+        span_times(0.0, 10.0, 1e-18, 2.0, 0.0, 0.0)
 
 
 # ---------------------------------------------------------------- the real recordings

@@ -23,6 +23,9 @@ from .mrclam_model import _range_extrema
 
 __all__ = ["integrals", "span_commands", "span_times"]
 
+#: the most spans of one length per robot (0.01 s apart over the 894 s of Dataset 7 make 89 400)
+MAX_SPANS = 10**6
+
 
 def integrals(odo, times):
     """``(∫v, ∫ω)`` of one robot's piecewise-constant commands from its first command to each of
@@ -82,8 +85,12 @@ def span_times(start: float, end: float, every: float, length: float, first_comm
     of the tracker's step time there: no node a rounding error away from another)."""
     if not (every > 0 and length > 0):
         return np.empty(0), np.empty(0)
-    k = np.arange(max(int(np.floor((end - length - start) / every + 1e-9)) + 1, 0))
-    m = round(length / every)
+    count = np.floor((end - length - start) / every + 1e-9) + 1
+    if not count <= MAX_SPANS:
+        raise ValueError(f"spans of {length:g} s starting every {every:g} s over {end - start:g} s would be {count:.3g} "
+                         f"per robot, more than {MAX_SPANS:,}: give a longer merge period (--merge) or no spans (--spans none)")
+    k = np.arange(max(int(count), 0))
+    m = float(round(length / every))  # a float: the same doubles below 2**53, no overflow beyond
     t0 = start + k * every
     t1 = start + (k + m) * every if abs(m * every - length) < 1e-9 * length else t0 + length
     keep = (t0 - lag >= first_command) & (t1 <= end)
