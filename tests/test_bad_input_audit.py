@@ -192,12 +192,31 @@ def test_track_api_arguments(moving, kw, needle):
     (("contract", "GROUP", "--max-memory", "nan"), ("--max-memory", "not a finite number")),  # refused nothing
     (("localize", "GROUP", "--plot", "FIG"), ("--plot", "ending in .png or .svg")),  # was a PNG named FIG
     (("simulate", "-n", "3", "--measure", "", "--out", "FIG.json"), ("--measure", "nothing given")),  # was the default
+    # the result was written, then the figure over it: exit 0 and no result left
+    (("localize", "GROUP", "--levels", "0.2", "--out", "FIG.png", "--plot", "FIG.png"), ("--plot", "is also the --out file")),
+    (("contract", "GROUP", "--out", ""), ("--out", "an empty file name")),  # was nothing written, exit 0
+    (("localize", "GROUP", "--out", ""), ("--out", "an empty file name")),
+    (("simulate", "-n", "3", "--out", ""), ("--out", "an empty file name")),  # was ": cannot write (...)"
 ])
 def test_command_options(tmp_path, group, args, needles):
-    where = {"GROUP": group, "FIG": tmp_path / "fig", "FIG.json": tmp_path / "fig.json"}
+    where = {"GROUP": group, "FIG": tmp_path / "fig", "FIG.json": tmp_path / "fig.json", "FIG.png": tmp_path / "fig.png"}
     r = _invoke(*(where.get(a, a) for a in args), "-q")
     _one_line_exit_2(r, *needles)
-    assert not (tmp_path / "fig").exists() and not (tmp_path / "fig.json").exists()
+    assert not any((tmp_path / f).exists() for f in ("fig", "fig.json", "fig.png"))
+
+
+def test_track_outputs_and_plot_entries(tmp_path, group, moving):
+    """Two outputs on one file, an empty output name, a diagonal or empty ``--entry``."""
+    fig = tmp_path / "t.png"
+    _one_line_exit_2(_invoke("track", moving, "--levels", "0.5", "--out", fig, "--plot", fig, "-q"),
+                     "--plot", "is also the --out file")
+    _one_line_exit_2(_invoke("track", moving, "--levels", "0.5", "--out", "", "-q"), "--out", "an empty file name")
+    assert not fig.exists()
+    res = tmp_path / "r.json"
+    assert _invoke("contract", group, "--levels", "0.2", "--out", res, "-q").exit_code == 0
+    _one_line_exit_2(_invoke("plot", res, "--entry", "azimuth:1:1", "--out", fig), "--entry", "azimuth:1:1 is on the diagonal")
+    _one_line_exit_2(_invoke("plot", res, "--entry", "", "--out", fig), "--entry", "expected MATRIX:I:J")
+    assert not fig.exists()
 
 
 def test_plot_refuses_a_scenario_of_another_group(tmp_path, group):

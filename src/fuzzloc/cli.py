@@ -370,7 +370,7 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth, quiet):
     _not_the_input(result, ("--out", out_path))
     if scenario:
         _not_the_input(scenario, ("--out", out_path))
-    only_with("--paving-depth", "a figure of the group (not --entry)", bool(entry))
+    only_with("--paving-depth", "a figure of the group (not --entry)", entry is not None)
 
     try:
         res = load_result(result)
@@ -384,7 +384,7 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth, quiet):
         if sc.n != res.n:  # its truth would mark other robots than the result's
             _fail(f"--scenario: {scenario} has {sc.n} robots, the result {res.n}")
         res.truth = sc.truth
-    if entry:
+    if entry is not None:
         try:
             name, i, j = entry.split(":")
             if not (number_text(i) and number_text(j)):
@@ -397,6 +397,8 @@ def plot_cmd(result, out_path, scenario, entry, paving_depth, quiet):
                 raise IndexError
         except (ValueError, KeyError, IndexError):
             _fail(f"--entry: expected MATRIX:I:J with a matrix of the result ({', '.join(res.matrices)}) and robots in 0..n-1, got {entry!r}")
+        if i == j:
+            _fail(f"--entry: {entry} is on the diagonal (a robot does not measure itself)")
         c = res.entry(name, i, j)  # full or pair form
         fig = membership_figure([(f"{name}[{i}][{j}] contracted", res.levels, c.lo, c.hi, {"color": "tab:red"})],
                                 xlabel=name)
@@ -486,6 +488,7 @@ def simulate_cmd(robots, seed, measure, family, angle_spread, distance_spread, t
     motion = dict(dt=dt, landmarks=landmarks, rate=rate, odometry_rate=odometry_rate, silent=silent)
     default = "azimuth,distance,bearing" if steps is None else "bearing,distance"
     family = family or ("gfn" if steps is None else "tfn")  # a gfn has no 0-cut: a track at r = 0 would refuse it
+    _not_the_input(None, ("--out", out_path))
     names = _names(default if measure is None else measure, ["azimuth", "distance", "bearing"], "--measure")
     if steps is not None:
         from .cli_simulate_motion import write_moving_group

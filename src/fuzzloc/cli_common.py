@@ -162,11 +162,25 @@ def _seen_once(seen, token, value, param, negated):
 
 
 def not_the_input(source, *outputs):
-    """One error line if an output option names the input file itself (it would be overwritten):
-    ``outputs`` are ``(option, path)`` pairs."""
-    for option, path in outputs:
-        if path and os.path.exists(path) and os.path.exists(source) and os.path.samefile(path, source):
+    """One error line if an output option is given an empty name, names the input file ``source``
+    itself (it would be overwritten), or names the file of another output option (one would
+    overwrite the other): ``outputs`` are ``(option, path)`` pairs, ``path`` None when not given."""
+    given = [(option, str(path)) for option, path in outputs if path is not None]
+    for k, (option, path) in enumerate(given):
+        if not path.strip():
+            fail(f"{option}: an empty file name")
+        if source is not None and _same_file(path, source):
             fail(f"{option} {path}: is the input file {source} itself (it would be overwritten)")
+        other = next((o for o, p in given[:k] if _same_file(path, p)), None)
+        if other is not None:
+            fail(f"{option} {path}: is also the {other} file (one would overwrite the other)")
+
+
+def _same_file(a, b) -> bool:
+    """Whether paths ``a`` and ``b`` name one file (the same path, or one existing file)."""
+    if os.path.abspath(a) == os.path.abspath(b):
+        return True
+    return os.path.exists(a) and os.path.exists(b) and os.path.samefile(a, b)
 
 
 def figure_path(path, option: str, suffixes=(".png", ".svg")):
