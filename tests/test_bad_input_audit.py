@@ -124,6 +124,32 @@ def test_scenario_values_once_accepted_or_crashing(tmp_path, path, value, needle
         parse_scenario(_mutated(path, value), "s.json")
 
 
+@pytest.mark.parametrize("path, value, entry", [
+    (("truth", "heading"), [1e308, 0.0, 0.0], "truth.heading[0]"),  # was "truth inside" (a slack of 1e293 rad)
+    (("azimuth", 0, 1), 1e308, "azimuth[0][1]"),  # was read, its sines [-1, 1]: the entry counted for nothing
+    (("azimuth", 0, 1), {"tfn": [-3e9 - 0.1, -3e9, -3e9 + 0.1]}, "azimuth[0][1]"),
+])
+def test_angles_beyond_2_to_the_30_are_refused(tmp_path, path, value, entry):
+    p = _file(tmp_path, _mutated(path, value))
+    for command in ("contract", "localize"):
+        _one_line_exit_2(_invoke(command, p, "--levels", "0.5", "-q"), str(p), entry, "beyond 2^30 rad")
+    inside = [2.0**30 - 1, 0.0, 0.0] if path[-1] == "heading" else {"tfn": [2.0**29, 2.0**29 + 0.1, 2.0**29 + 0.2]}
+    near = _file(tmp_path, _mutated(path, inside), "near.json")
+    r = _invoke("contract", near, "--levels", "0.5", "-q")  # within the bound: read (with a warning of degrees)
+    assert r.exit_code in (0, 1) and "beyond 2^30" not in r.stderr, r.stderr
+
+
+def test_huge_angles_of_a_motion_file_are_refused(tmp_path, moving):
+    d = json.loads(moving.read_text())
+    d["truth"]["heading"][1][1] = -1e300
+    _one_line_exit_2(_invoke("track", _file(tmp_path, d, "h.json"), "-q"), "truth.heading[1][1]", "beyond 2^30 rad")
+    d = json.loads(moving.read_text())
+    k = next(k for k, m in enumerate(d["measurements"]) if "bearing" in m)
+    d["measurements"][k]["bearing"] = 1e308
+    _one_line_exit_2(_invoke("track", _file(tmp_path, d, "b.json"), "--levels", "0.5", "-q"), "the bearing from robot",
+                     "beyond 2^30 rad")
+
+
 def test_an_angle_cut_of_infinite_width_is_refused_without_a_warning(tmp_path):
     """The width of the refused cut overflowed in numpy: a RuntimeWarning before the error line."""
     p = _file(tmp_path, _mutated(("azimuth", 0, 1), {"gfn": [PI / 2, 1e308, 1e308]}))

@@ -17,7 +17,7 @@ from .intervals import PI_HI, TWO_PI_LO, IntervalArray, as_interval
 from .reverse import hull_in_periodic
 
 __all__ = ["TURN", "turn_around", "wrap", "wrap_once", "normalize", "same_angle", "contract_same_angle", "nearest_branch",
-           "in_arc", "angle_slack", "beyond_two_turns"]
+           "in_arc", "angle_slack", "beyond_two_turns", "ANGLE_MAX", "angle_too_large", "too_large_text"]
 
 #: the whole turn ``[-π, π]``, outward: every angle has a representative in it (a missing
 #: angle is that turn; unlike ``[-inf, inf]``, the periodic backward projections can narrow it)
@@ -39,6 +39,10 @@ def wrap(theta):
 
 #: the absolute part of :func:`angle_slack` (rad)
 ANGLE_SLACK = 1e-12
+#: the largest magnitude of an angle read from a file (rad; 34 years of turning at 1 rad/s): beyond
+#: it the compiled sines and cosines answer [-1, 1], and a check modulo 2π would be off by more than
+#: its slack, 2^-18 rad (a truth heading of 1e308 read as inside every arc)
+ANGLE_MAX = 2.0**30
 
 
 def angle_slack(*angles):
@@ -61,6 +65,18 @@ def in_arc(theta, lo, hi):
         w = hi - lo
         tol = angle_slack(theta, lo, hi)
         return (np.mod(theta - lo + tol, 2 * np.pi) <= w + 2.0 * tol) | (w >= 2 * np.pi)
+
+
+def angle_too_large(v):
+    """Where the angles ``v`` exceed :data:`ANGLE_MAX` in magnitude (NaN: ``False``)."""
+    with np.errstate(invalid="ignore"):
+        return np.abs(np.asarray(v, float)) > ANGLE_MAX
+
+
+def too_large_text(value) -> str:
+    """Why an angle beyond :data:`ANGLE_MAX` is refused, for an error message."""
+    return (f"an angle of {value:g} rad, beyond 2^30 rad: its value modulo 2π is lost to rounding "
+            "(angles are in radians)")
 
 
 def beyond_two_turns(lo, hi):

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from . import fuzzy
+from .angles import angle_too_large, too_large_text
 from .entries import CRISP, GFN, INTERVAL, OTHER, TFN, TRAP, FuzzyEntries, bad_parameters
 from .errors import ScenarioError, given_text, kind_of, shown
 from .names import MATRIX_KEYS, MAX_ROBOTS, POSE_KEYS
@@ -486,4 +487,7 @@ def _parse_truth(t, n, source):
         vals[k] = np.array([_finite(_number(p, f"truth.{k}[{i}]", source), f"truth.{k}[{i}]", source) for i, p in enumerate(v)])
         if k != "heading":
             _check_truth_span(vals[k], f"truth.{k}", source)
+        elif angle_too_large(vals[k]).any():
+            i = int(np.argmax(angle_too_large(vals[k])))
+            raise ScenarioError(source, f"truth.heading[{i}]", too_large_text(vals[k][i]))
     return Truth(vals["x"], vals["y"], vals.get("heading"))

@@ -10,7 +10,7 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
-from .angles import beyond_two_turns, turn_around, wrap_once
+from .angles import angle_too_large, beyond_two_turns, too_large_text, turn_around, wrap_once
 from .arguments import (check_callback, check_count, check_flag, check_positive, check_robot, check_tolerance, level_values,
                         refuse_string)
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
@@ -208,7 +208,20 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
             f"an angle entry wider than pi: its cut at r = {levels[0]:g} spans {w:.3g} rad "
             "(use a higher level, or narrower spreads)",
         )
-    _warn_degrees(scenario, [names[k] for k in rows], lo[rows, -1], hi[rows, -1], mask[rows], pairs, levels[-1])
+    kinds = [names[k] for k in rows]
+    _refuse_huge_angles(scenario, kinds, lo[rows, -1], hi[rows, -1], mask[rows], pairs)
+    _warn_degrees(scenario, kinds, lo[rows, -1], hi[rows, -1], mask[rows], pairs, levels[-1])
+
+
+def _refuse_huge_angles(scenario, kinds, lo, hi, mask, pairs):
+    """Refuse an angle entry whose cut at the top level lies wholly beyond :data:`~fuzzloc.angles.ANGLE_MAX`:
+    its sines would be [-1, 1] (the entry would count for nothing, silently)."""
+    with np.errstate(invalid="ignore"):
+        huge = mask & angle_too_large(np.minimum(np.abs(lo), np.abs(hi))) & (np.sign(lo) == np.sign(hi))
+    if huge.any():
+        k, e = divmod(int(np.flatnonzero(huge)[0]), huge.shape[1])
+        raise ScenarioError(scenario.source, f"{kinds[k]}[{int(pairs.ei[e])}][{int(pairs.ej[e])}]",
+                            too_large_text(float(lo[k, e])))
 
 
 def _warn_degrees(scenario, kinds, lo, hi, mask, pairs, level):

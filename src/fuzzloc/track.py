@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .angles import beyond_two_turns
+from .angles import angle_too_large, beyond_two_turns, too_large_text
 from .arguments import (check_callback, check_count, check_flag, check_positive, check_robot, check_tolerance, is_real,
                         level_values)
 from .engine import kernels as K
@@ -89,7 +89,15 @@ def _warn_degrees(motion, rows, levels):
     found = []
     for kind in ("azimuth", "bearing"):
         idx, cuts = rows[kind]
-        beyond = beyond_two_turns(cuts.lo[-1], cuts.hi[-1])
+        lo, hi = cuts.lo[-1], cuts.hi[-1]
+        with np.errstate(invalid="ignore"):
+            huge = angle_too_large(np.minimum(np.abs(lo), np.abs(hi))) & (np.sign(lo) == np.sign(hi))
+        if huge.any():  # its sines would be [-1, 1]: the measurement would count for nothing, silently
+            k = int(idx[np.argmax(huge)])
+            raise ValueError(f"{motion.source}: the {kind} from robot {int(motion.meas_from[k])} to "
+                             f"{motion._target_name(motion.meas_to[k])} at t = {float(motion.meas_t[k])!r}: "
+                             f"{too_large_text(float(lo[np.argmax(huge)]))}")
+        beyond = beyond_two_turns(lo, hi)
         if beyond.any():
             k = int(idx[np.argmax(beyond)])
             found.append((int(beyond.sum()), f"the {kind} from robot {int(motion.meas_from[k])} to "
