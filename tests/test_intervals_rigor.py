@@ -469,6 +469,12 @@ def _ru_mp(v):
     return INF if v == MP.inf else ru(v)
 
 
+def _tight(backend, name):
+    """Whether ``backend`` gives the tightest doubles for kernel ``name`` (crival's correctly rounded
+    functions; its atan2 is libm's widened, as the numpy backend's)."""
+    return backend.name == "crival" and name not in _kernels.WIDENED_IN_CRIVAL
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("case", STRUCTURAL, ids=[f"{c[0]}{c[1]}" for c in STRUCTURAL])
 def test_structural_cases(backend, case):
@@ -483,7 +489,7 @@ def test_structural_cases(backend, case):
     wl, wh = want
     assert canonical(lo, hi)
     assert lo <= wl and wh <= hi, f"{backend.name}.{name}{args} = [{lo!r}, {hi!r}] does not enclose [{wl!r}, {wh!r}]"
-    if backend.name == "crival" or np_ulps is None:
+    if _tight(backend, name) or np_ulps is None:
         assert (lo, hi) == (wl, wh), f"{backend.name}.{name}{args} = [{lo!r}, {hi!r}], expected [{wl!r}, {wh!r}]"
     else:
         assert ulps(lo, wl) <= np_ulps and ulps(hi, wh) <= np_ulps, (
@@ -676,7 +682,7 @@ def test_atan2_tightness(backend, yy, xx):
     else:
         want = _atan2_hull(yl, yh, xl, xh)
     assert lo <= want[0] and want[1] <= hi, (yy, xx, (lo, hi), want)
-    allowed = 0 if backend.name == "crival" else _kernels.ATAN2_ULPS + 1
+    allowed = 0 if _tight(backend, "atan2") else _kernels.ATAN2_ULPS + 1
     assert ulps(lo, want[0]) <= allowed and ulps(hi, want[1]) <= allowed, (yy, xx, (lo, hi), want)
 
 
@@ -1053,3 +1059,25 @@ def test_integers_beyond_2_53_mixed_with_floats_in_a_list_are_widened():
     assert Fraction(s.lo[0]) <= 2**54 + 1 <= Fraction(s.hi[0])
     with pytest.raises(TypeError, match="interval bounds must be real numbers"):
         I.interval([True, 0.5])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_atan2_on_the_pair_that_ended_the_process(backend):
+    """Regression (a random guarantee audit): CORE-MATH's atan2 in crival 0.2.1 printed "Unexpected
+    worst-case found" and ended the process, exit status 1 and no exception, on this pair (a
+    localize of 15 collinear robots with the reference engine died with it). Run in a process of
+    its own: a relapse would end the test run."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np; from fuzzloc import _kernels as K; "
+            f"b = K.{'crival' if backend.name == 'crival' else 'numpy'}_backend; "
+            "y = float.fromhex('0x1.8000000000003p-49'); x = float.fromhex('0x1.0000000000003p+2'); "
+            "lo, hi = b.atan2(np.array([y]), np.array([y]), np.array([x]), np.array([x])); "
+            "print(repr(float(lo[0])), repr(float(hi[0])))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout + run.stderr
+    lo, hi = (float(v) for v in run.stdout.split())
+    with mpmath.workdps(60):
+        exact = mpmath.atan2(mpmath.mpf(float.fromhex("0x1.8000000000003p-49")), mpmath.mpf(float.fromhex("0x1.0000000000003p+2")))
+        assert mpmath.mpf(lo) <= exact <= mpmath.mpf(hi) and hi - lo < 1e-29

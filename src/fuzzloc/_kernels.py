@@ -11,7 +11,9 @@ Two backends implement the same functions:
     crnumerics' libival through the ``crival`` package (module ``ival``): IEEE 1788.1
     tight results built on CORE-MATH's correctly rounded functions. Every bound is the
     closest double on the outer side of the exact result. The library sets and restores
-    the rounding mode itself; the caller's FPU mode is never changed.
+    the rounding mode itself; the caller's FPU mode is never changed. ``atan2`` alone is
+    the numpy backend's: CORE-MATH's bivariate atan2 ends the whole process on an
+    argument pair outside its table of hard cases.
 ``numpy``
     Plain numpy, round-to-nearest, then every bound moved outward with
     ``numpy.nextafter``: by 1 ulp for the correctly rounded IEEE operations
@@ -49,6 +51,8 @@ TWO_PI_HI = 2 * PI_HI
 LIBM_ULPS = 3
 ATAN2_ULPS = 4
 TRIG_SAFE_MAX = 2.0**30
+#: the crival backend's functions that are the numpy backend's (libm widened): see its ``atan2``
+WIDENED_IN_CRIVAL = ("atan2",)
 
 
 def _down(x, ulps=1):
@@ -327,7 +331,10 @@ def _make_crival_backend():
         tan=unary("tan"),
         asin=unary("asin"),
         acos=unary("acos"),
-        atan2=binary("atan2"),
+        # not libival's atan2: CORE-MATH's (crival 0.2.1) ends the process, exit status 1 and no
+        # exception, on an argument pair outside its table of hard cases (y, x = 0x1.8000000000003p-49,
+        # 0x1.0000000000003p+2, found by a random audit); libm's widened by ATAN2_ULPS instead
+        atan2=_np_atan2,
     )
 
 
@@ -365,7 +372,7 @@ def _make_crival_public_backend(ival):
         tan=wrap1(ival.tan),
         asin=wrap1(ival.asin),
         acos=wrap1(ival.acos),
-        atan2=wrap2(ival.atan2),
+        atan2=_np_atan2,  # as above: CORE-MATH's atan2 may end the process
     )
 
 
