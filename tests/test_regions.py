@@ -288,6 +288,7 @@ def test_a_level_with_an_empty_robot_paves_alike_in_any_batches(monkeypatch):
     d = localize(simulate(60, seed=6, measure=("bearing", "distance"), sensing_range=22, size=100),
                  levels=(0.2, 0.5)).to_dict()
     d["poses"]["x"]["lo"][0][5], d["poses"]["x"]["hi"][0][5] = 1e4, 1e4 + 1  # robot 5 far from its pairs' reach
+    d["poses"]["x"]["lo"][1][5], d["poses"]["x"]["hi"][1][5] = 1e4 + 0.25, 1e4 + 0.75  # (the cuts still nested)
     bad = parse_result(json.loads(json.dumps(d)))
     whole = pavings(bad, depth=3, passes=1)
     monkeypatch.setattr(regions, "_BATCH_ENTRIES", 1 << 12)

@@ -92,13 +92,41 @@ def test_a_bad_result_names_its_entry(dense, path, value, needles):
     assert str(e.value).startswith("r.json: ") and all(n in str(e.value) for n in needles), str(e.value)
 
 
-def test_crossed_bounds_on_an_ok_level_are_refused_and_on_an_empty_one_ignored(dense):
+def test_crossed_bounds_on_an_ok_level_are_refused_and_an_empty_level_holds_nulls(dense):
     d = _set(dense, ("poses", "x", "lo", 1, 2), 1e9)  # far above its upper bound
     with pytest.raises(ResultError, match=r"poses\.x\[1\]\[2\]: an empty interval \(lower bound 1000000000\.0, upper bound"):
         parse_result(d, "r.json")
-    d["status"] = ["ok", "empty", "ok"]  # the bounds of an empty level mean nothing
+    d["status"] = ["ok", "empty", "ok"]
     d["truth_kept"][1] = False  # an empty level holds no truth
+    with pytest.raises(ResultError, match=r"\[1\]\[0\]\[0\]: a number on a level reported empty"):  # as written: null there
+        parse_result(d, "r.json")
+    for m in list(d["matrices"].values()) + [d["poses"][k] for k in ("x", "y", "heading") if k in d["poses"]]:
+        for side in ("lo", "hi"):
+            m[side][1] = np.full(np.shape(m[side][1]), None).tolist()
     assert parse_result(d, "r.json").status[1] == "empty"
+
+
+@pytest.mark.parametrize("path, value, needles", [
+    (("constraints",), ["az", "nope"], ("constraints[1]", "unknown constraint 'nope'")),
+    (("constraints",), ["az", "dist", "az"], ("constraints[2]", "'az' given twice")),
+    (("matrices", "distance", "lo", 0, 0, 1), -5.0, ("matrices.distance.lo[0][0][1]", "a negative distance (-5.0)")),
+    (("matrices", "distance", "hi", 0, 2, 2), 1.0, ("matrices.distance[0][2][2]", "distance to itself must be 0")),
+    (("matrices", "distance", "lo", 1, 0, 1), 0.0, ("matrices.distance[1][0][1]", "level index 1 is not inside the one at level index 0")),
+    (("poses", "y", "hi", 1, 1), 1e9, ("poses.y[1][1]", "level index 1 is not inside the one at level index 0")),
+])
+def test_impossible_contents_are_refused(dense, path, value, needles):
+    """Values no run writes (audit): a negative distance, a robot's distance to itself, cuts that are
+    not nested, unknown or repeated constraints."""
+    with pytest.raises(ResultError) as e:
+        parse_result(_set(dense, path, value), "r.json")
+    assert str(e.value).startswith("r.json: ") and all(n in str(e.value) for n in needles), str(e.value)
+
+
+def test_the_constraint_names_are_the_solver_s():
+    from fuzzloc.names import CONSTRAINT_NAMES
+    from fuzzloc.solve import CONSTRAINTS
+
+    assert tuple(CONSTRAINTS) == CONSTRAINT_NAMES
 
 
 @pytest.mark.parametrize("path, value, needles", [

@@ -6,7 +6,8 @@ spells them the same way.
 
 from __future__ import annotations
 
-__all__ = ["MATRIX_KEYS", "MEASUREMENT_KEYS", "ANGLE_KEYS", "POSE_KEYS", "STATUS_OK", "STATUS_EMPTY", "MAX_ROBOTS", "TRACK_LEVELS"]
+__all__ = ["MATRIX_KEYS", "MEASUREMENT_KEYS", "ANGLE_KEYS", "POSE_KEYS", "STATUS_OK", "STATUS_EMPTY", "MAX_ROBOTS", "TRACK_LEVELS",
+           "CONSTRAINT_NAMES"]
 
 #: the matrices a scenario may hold: the three measurements and the generic matrix of ``sym``
 MATRIX_KEYS = ("azimuth", "distance", "bearing", "matrix")
@@ -20,6 +21,8 @@ POSE_KEYS = ("x", "y", "heading")
 STATUS_OK = "ok"
 #: the status of a level found inconsistent: every cut there is empty
 STATUS_EMPTY = "empty"
+#: the constraint names of contract and localize (the keys of :data:`fuzzloc.solve.CONSTRAINTS`)
+CONSTRAINT_NAMES = ("sym", "az", "dist", "azdist", "br", "brdist", "azloop", "brcos")
 #: the most robots a file may declare: robot indices are 32-bit integers in the engine's tables, and
 #: a pair's key ``i n + j`` must fit in 64 bits (a run is refused long before, by its resources)
 MAX_ROBOTS = 2**31 - 1

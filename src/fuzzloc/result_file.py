@@ -6,7 +6,7 @@ What a valid file holds (as :meth:`fuzzloc.Result.to_dict` writes it):
 
 * ``format``: ``"fuzzloc-result/1"``;
 * ``levels``: distinct numbers in [0, 1], ascending; ``status``: ``"ok"`` or ``"empty"`` per level;
-* ``constraints``: a list of strings; ``sweeps`` (an integer >= 0), ``converged`` (a boolean:
+* ``constraints``: a list of distinct constraint names (``sym``, ``az``, ...); ``sweeps`` (an integer >= 0), ``converged`` (a boolean:
   ``false`` for a run stopped by its sweep limit; where absent the result's ``converged`` is
   ``None``, not known), ``seconds`` (a number >= 0) and ``truth_kept`` (a boolean per level, with
   poses) optional;
@@ -16,8 +16,10 @@ What a valid file holds (as :meth:`fuzzloc.Result.to_dict` writes it):
 * ``poses`` (optional): ``reference`` (a robot), ``frame`` (``world``, ``reference`` or ``distances``)
   and ``x``, ``y``, ``heading`` as ``{"lo": [level][robot], "hi": ...}``.
 
-A bound is a number or ``null`` (unbounded, or anything on an empty level); on a level reported
-``ok`` no lower bound may exceed its upper bound.
+A bound is a number or ``null`` (unbounded; every bound of an empty level is ``null``); on a level
+reported ``ok`` no lower bound may exceed its upper bound, and the cuts of the positions and the
+distances are nested (each inside the one of the ok level below it); a distance is never negative,
+and a robot's distance to itself is 0 (or ``null``).
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ from numbers import Real
 
 import numpy as np
 
-from .errors import ScenarioError, shown
-from .names import MATRIX_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
+from .errors import ScenarioError, kind_of, shown
+from .names import CONSTRAINT_NAMES, MATRIX_KEYS, POSE_KEYS, STATUS_EMPTY, STATUS_OK
 from .result import RESULT_FORMAT, Result
 from .scenario_read import read_json
 
@@ -56,7 +58,7 @@ def parse_result(data, source: str = "<result>") -> Result:
         raise ResultError(source, entry, reason)
 
     if not isinstance(data, dict):
-        fail(None, f"the top level must be a JSON object, got {type(data).__name__}")
+        fail(None, f"the top level must be a JSON object, got {kind_of(data)}")
     if data.get("format") != RESULT_FORMAT:  # a scenario given for its result, most likely: say so
         got = "missing" if "format" not in data else f"{shown(data['format'])} is not a result"
         if data.get("format") == "fuzzloc-track/1":  # a track's figures are drawn by the run itself
@@ -74,6 +76,11 @@ def parse_result(data, source: str = "<result>") -> Result:
     if len(status) != L or any(s not in (STATUS_OK, STATUS_EMPTY) for s in status):
         fail("status", f"expected {STATUS_OK!r} or {STATUS_EMPTY!r} for each of the {L} levels, got {shown(data['status'])}")
     constraints = _strings(data["constraints"], "constraints", fail)
+    for k, name in enumerate(constraints):
+        if name not in CONSTRAINT_NAMES:
+            fail(f"constraints[{k}]", f"unknown constraint {name!r} (known: {', '.join(CONSTRAINT_NAMES)})")
+        if name in constraints[:k]:
+            fail(f"constraints[{k}]", f"{name!r} given twice")
     sweeps, seconds = data.get("sweeps", 0), data.get("seconds", 0.0)
     if isinstance(sweeps, bool) or not isinstance(sweeps, int) or sweeps < 0:
         fail("sweeps", f"expected an integer >= 0, got {shown(sweeps)}")
@@ -103,12 +110,14 @@ def _matrices(matrices, L, ok, fail):
     """Check the ``matrices`` object (all full, or all in pair form on the same pairs); returns their robots
     (``None`` without a matrix)."""
     if not isinstance(matrices, dict):
-        fail("matrices", f"expected an object of matrices, got {type(matrices).__name__}")
+        fail("matrices", f"expected an object of matrices, got {kind_of(matrices)}")
     n, pairs = None, None
     for name, m in matrices.items():
         if name not in MATRIX_KEYS:
             fail(f"matrices.{name}", f"unknown matrix (known: {', '.join(MATRIX_KEYS)})")
         entry = f"matrices.{name}"
+        if isinstance(m, dict) and "n" in m and "pairs" not in m:
+            fail(f"{entry}.pairs", "missing (a matrix in pair form is n, pairs, lo and hi)")
         _keys(m, {"lo", "hi", "n", "pairs"} if isinstance(m, dict) and "pairs" in m else {"lo", "hi"}, entry, fail)
         if ("pairs" in m) != (pairs is not None) and n is not None:
             fail(entry, "the matrices must all be full or all in pair form")
@@ -123,8 +132,40 @@ def _matrices(matrices, L, ok, fail):
                 fail(entry, f"a matrix of {size} robots beside one of {n}")
             shape = (L, size, size)
         n = size
-        _bounds(m, shape, ok, entry, fail)
+        lo, hi = _bounds(m, shape, ok, entry, fail)
+        if name == "distance":
+            _distances(lo, hi, ok, entry, fail)
     return n
+
+
+def _distances(lo, hi, ok, entry, fail):
+    """Distances: never negative, nested over the ok levels, and (full matrices) 0 on the diagonal."""
+    with np.errstate(invalid="ignore"):
+        negative = ok.reshape((-1,) + (1,) * (lo.ndim - 1)) & (lo < 0)
+    if negative.any():
+        where = np.argwhere(negative)[0].tolist()
+        fail(f"{entry}.lo{''.join(f'[{k}]' for k in where)}", f"a negative distance ({float(lo[tuple(where)])!r})")
+    if lo.ndim == 3:
+        d = np.arange(lo.shape[1])
+        dl, dh = lo[:, d, d], hi[:, d, d]
+        with np.errstate(invalid="ignore"):
+            bad = ~((dl == 0) & (dh == 0)) & ~(np.isnan(dl) & np.isnan(dh))
+        if bad.any():
+            l, i = np.argwhere(bad)[0].tolist()
+            fail(f"{entry}[{l}][{i}][{i}]", f"a robot's distance to itself must be 0 (or null), got [{float(dl[l, i])!r}, {float(dh[l, i])!r}]")
+    _nested(lo, hi, ok, entry, fail)
+
+
+def _nested(lo, hi, ok, entry, fail):
+    """Each ok level's cuts inside those of the ok level below it (nested cuts; unbounded: null)."""
+    levels = np.flatnonzero(ok)
+    below, above = levels[:-1], levels[1:]
+    with np.errstate(invalid="ignore"):
+        out = (lo[above] < lo[below]) | (hi[above] > hi[below])
+    if out.any():
+        k, *where = np.argwhere(out)[0].tolist()
+        fail(f"{entry}[{above[k]}]{''.join(f'[{i}]' for i in where)}", f"the cut at level index {above[k]} is not inside "
+             f"the one at level index {below[k]} (cuts of a result are nested)")
 
 
 def _levels(value, fail):
@@ -160,7 +201,7 @@ def _within_float(x) -> bool:
 
 def _keys(m, known, entry, fail):
     if not isinstance(m, dict):
-        fail(entry, f"expected an object with lo and hi, got {type(m).__name__}")
+        fail(entry, f"expected an object with lo and hi, got {kind_of(m)}")
     for k in sorted(known - {"n", "pairs"}):
         if k not in m:
             fail(f"{entry}.{k}", "missing")
@@ -231,6 +272,11 @@ def _bounds(m, shape, ok, entry, fail):
         where = np.argwhere(crossed)[0].tolist()
         fail(f"{entry}{''.join(f'[{k}]' for k in where)}", f"an empty interval (lower bound {float(lo[tuple(where)])!r}, "
              f"upper bound {float(hi[tuple(where)])!r}) on a level reported ok")
+    given = ~ok & ~(np.isnan(lo) & np.isnan(hi))
+    if given.any():
+        where = np.argwhere(given)[0].tolist()
+        fail(f"{entry}{''.join(f'[{k}]' for k in where)}", "a number on a level reported empty, which holds nothing (null)")
+    return lo, hi
 
 
 def _element(entry, side, shape, flat_index) -> str:
@@ -240,7 +286,7 @@ def _element(entry, side, shape, flat_index) -> str:
 
 def _poses(p, L, n, ok, fail):
     if not isinstance(p, dict):
-        fail("poses", f"expected an object, got {type(p).__name__}")
+        fail("poses", f"expected an object, got {kind_of(p)}")
     known = {"reference", "frame", *POSE_KEYS}
     unknown = sorted(set(p) - known)
     if unknown:
@@ -258,5 +304,7 @@ def _poses(p, L, n, ok, fail):
     for k in POSE_KEYS:
         if k in p:
             _keys(p[k], {"lo", "hi"}, f"poses.{k}", fail)
-            _bounds(p[k], (L, n), ok, f"poses.{k}", fail)
+            lo, hi = _bounds(p[k], (L, n), ok, f"poses.{k}", fail)
+            if k != "heading":  # positions are plain reals (a heading's cuts may be on other branches)
+                _nested(lo, hi, ok, f"poses.{k}", fail)
     return p
