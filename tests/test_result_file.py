@@ -162,3 +162,22 @@ def test_plot_refuses_a_result_nested_too_deeply(tmp_path):
     p.write_text("[" * 100_000 + "]" * 100_000)
     r = CliRunner().invoke(main, ["plot", str(p), "--out", str(tmp_path / "f.png")])
     assert r.exit_code == 2 and "nested too deeply" in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("engine", ["compiled", "reference"])
+def test_what_every_run_writes_passes_the_checks(engine):
+    """Both engines, outliers (``outliers=K`` among the constraints), bearings with headings, gfn
+    and tfn numbers, levels found empty, dense and pair form: the stricter checks refuse none."""
+    runs = 0
+    for seed, (measure, constraints) in enumerate([(("azimuth", "distance"), ("az", "dist", "azdist")),
+                                                   (("bearing", "distance"), ("br", "dist", "brdist", "brcos"))]):
+        for n, kw in ((6, {}), (6, {"outliers": 1}), (32, {"sensing_range": 25.0, "size": 80.0})):
+            sc = fuzzloc.simulate(n, seed=seed, measure=measure, family=("gfn", "tfn")[seed],
+                                  **{k: v for k, v in kw.items() if k != "outliers"})
+            for fn in (fuzzloc.contract, fuzzloc.localize):
+                res = fn(sc, constraints=constraints, levels=(0.1, 0.5, 0.9, 1.0), engine=engine,
+                         outliers=kw.get("outliers", 0))
+                back = parse_result(json.loads(json.dumps(res.to_dict())), "r.json")
+                assert back.status == res.status
+                runs += 1
+    assert runs == 12

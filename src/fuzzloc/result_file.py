@@ -6,7 +6,7 @@ What a valid file holds (as :meth:`fuzzloc.Result.to_dict` writes it):
 
 * ``format``: ``"fuzzloc-result/1"``;
 * ``levels``: distinct numbers in [0, 1], ascending; ``status``: ``"ok"`` or ``"empty"`` per level;
-* ``constraints``: a list of distinct constraint names (``sym``, ``az``, ...); ``sweeps`` (an integer >= 0), ``converged`` (a boolean:
+* ``constraints``: a list of distinct constraint names (``sym``, ``az``, ..., and ``outliers=K``); ``sweeps`` (an integer >= 0), ``converged`` (a boolean:
   ``false`` for a run stopped by its sweep limit; where absent the result's ``converged`` is
   ``None``, not known), ``seconds`` (a number >= 0) and ``truth_kept`` (a boolean per level, with
   poses) optional;
@@ -25,6 +25,7 @@ and a robot's distance to itself is 0 (or ``null``).
 from __future__ import annotations
 
 import math
+import re
 from numbers import Real
 
 import numpy as np
@@ -77,8 +78,8 @@ def parse_result(data, source: str = "<result>") -> Result:
         fail("status", f"expected {STATUS_OK!r} or {STATUS_EMPTY!r} for each of the {L} levels, got {shown(data['status'])}")
     constraints = _strings(data["constraints"], "constraints", fail)
     for k, name in enumerate(constraints):
-        if name not in CONSTRAINT_NAMES:
-            fail(f"constraints[{k}]", f"unknown constraint {name!r} (known: {', '.join(CONSTRAINT_NAMES)})")
+        if name not in CONSTRAINT_NAMES and not re.fullmatch(r"outliers=[1-9][0-9]*", name):  # localize(outliers=K)
+            fail(f"constraints[{k}]", f"unknown constraint {name!r} (known: {', '.join(CONSTRAINT_NAMES)}, outliers=K)")
         if name in constraints[:k]:
             fail(f"constraints[{k}]", f"{name!r} given twice")
     sweeps, seconds = data.get("sweeps", 0), data.get("seconds", 0.0)
