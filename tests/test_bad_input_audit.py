@@ -223,6 +223,8 @@ def test_track_api_arguments(moving, kw, needle):
     (("contract", "GROUP", "--out", ""), ("--out", "an empty file name")),  # was nothing written, exit 0
     (("localize", "GROUP", "--out", ""), ("--out", "an empty file name")),
     (("simulate", "-n", "3", "--out", ""), ("--out", "an empty file name")),  # was ": cannot write (...)"
+    # robots drawn onto each other: a group its own solver found empty, "containing the truth up to 0.5"
+    (("simulate", "-n", "4", "--size", "5e-324", "--out", "FIG.json"), ("--size", "at least 1e-290")),
 ])
 def test_command_options(tmp_path, group, args, needles):
     where = {"GROUP": group, "FIG": tmp_path / "fig", "FIG.json": tmp_path / "fig.json", "FIG.png": tmp_path / "fig.png"}

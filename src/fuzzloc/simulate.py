@@ -186,6 +186,10 @@ def _close_to_earlier(n, distance_rows, separation):
     return bad
 
 
+#: the smallest square side :func:`random_poses` draws in (its uniform draws keep 53 bits above it)
+_SIZE_MIN = 1e-290
+
+
 def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separation=None, max_rounds=1000):
     """Random, pairwise distinct poses of ``n`` robots.
 
@@ -221,6 +225,9 @@ def random_poses(n, rng=None, size=100.0, min_separation=None, heading_separatio
     size = float(size)
     if not (size > 0 and math.isfinite(size)):
         raise ValueError(f"size must be a positive finite number, got {size!r}")
+    if size < _SIZE_MIN:  # uniform draws lose their bits near the subnormals: robots would coincide
+        raise ValueError(f"size must be at least {_SIZE_MIN:g}, got {size!r}: positions drawn in so small a square round "
+                         "onto each other")
     if min_separation is None:
         min_separation = size / (10.0 * math.sqrt(n))
     if heading_separation is None:

@@ -33,7 +33,7 @@ def assemble(motion, plan, run) -> TrackResult:
     landmarks = None
     if motion.landmarks:
         lx, ly = motion.landmark_cuts(lv[-1:])
-        landmarks = np.stack([(lx.lo[0] + lx.hi[0]) / 2, (ly.lo[0] + ly.hi[0]) / 2], axis=1)
+        landmarks = np.stack([0.5 * lx.lo[0] + 0.5 * lx.hi[0], 0.5 * ly.lo[0] + 0.5 * ly.hi[0]], axis=1)  # no overflow
     info = {"dt": plan.dt, "outliers": run.outliers, "window": "all" if plan.window is None else int(plan.window), "nodes": int(plan.nodes),
             "instances": int(run.problem.instances), "contractions": int(run.contractions.sum()),
             "seconds": round(run.seconds, 6), "level_seconds": [round(float(t), 6) for t in run.level_seconds],
