@@ -225,6 +225,8 @@ def test_track_api_arguments(moving, kw, needle):
     (("simulate", "-n", "3", "--out", ""), ("--out", "an empty file name")),  # was ": cannot write (...)"
     # robots drawn onto each other: a group its own solver found empty, "containing the truth up to 0.5"
     (("simulate", "-n", "4", "--size", "5e-324", "--out", "FIG.json"), ("--size", "at least 1e-290")),
+    (("contract", "GROUP", "--constraints", "az,"), ("--constraints", "an empty name in 'az,'")),  # was "az"
+    (("simulate", "-n", "3", "--measure", "azimuth,,distance", "--out", "FIG.json"), ("--measure", "an empty name")),
 ])
 def test_command_options(tmp_path, group, args, needles):
     where = {"GROUP": group, "FIG": tmp_path / "fig", "FIG.json": tmp_path / "fig.json", "FIG.png": tmp_path / "fig.png"}

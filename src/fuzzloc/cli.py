@@ -30,6 +30,8 @@ from .cli_common import not_the_input as _not_the_input, number_text, write_json
 
 def _names(text: str, known, option: str):
     names = names_in(text)
+    if names and len(names) != len(text.split(",")):  # "az," or "az,,dist": as --levels refuses "0.5,"
+        _fail(f"{option}: an empty name in {text!r}")
     for k, n in enumerate(names):
         if n not in known:
             _fail(f"{option}: unknown name {n!r} (known: {', '.join(known)})")
