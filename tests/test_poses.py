@@ -1,6 +1,7 @@
 """Poses: the true pose of every robot stays inside its enclosure at every level."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -154,3 +155,28 @@ def test_poses_from_some_of_the_matrices_keep_the_truth(pose_matrices):
                     assert res.membership(i, t["x"][i], t["y"][i]) >= LEVELS[-1], (label, i)
                 widths.append(sum(float(np.nansum(np.minimum(f.cuts.hi - f.cuts.lo, 1e6))) for f in res.poses.values()))
             assert abs(widths[1] - widths[0]) <= 1e-6 * widths[0] + 1e-9, (seed, constraints, widths)
+
+
+def test_the_distances_frame_takes_the_exact_side_of_its_gauge_robot():
+    """Regression (guarantee audit, seed 9278): in the frame of distances alone the truth is mirrored
+    when the gauge robot ``b`` lies below the axis through ``a``; that was read from its rounded y,
+    -2.6e-18, where the exact one is +1e-20 / |d_a|: the mirror image of the truth (robot 2 at
+    y = -0.0224), a false loss wherever the boxes hold one image only. Now decided in rationals."""
+    from fractions import Fraction
+
+    from fuzzloc.scenario_read import parse_scenario
+
+    x = [0.006462894446950362, 0.019388683340851087, 0.038777366681702174, 0.012925788893900725]
+    y = [0.011194061546072788, 0.03358218463821836, 0.022388123092145575, 0.022388123092145575]
+    pairs = [(0, 2), (0, 3), (1, 0), (2, 1), (3, 0), (3, 2)]
+    d = {"format": "fuzzloc-scenario/1", "n": 4, "truth": {"x": x, "y": y},
+         "measurements": [{"from": i, "to": j, "distance": {"interval": [math.hypot(x[j] - x[i], y[j] - y[i]) * (1 - 1e-9),
+                                                                         math.hypot(x[j] - x[i], y[j] - y[i]) * (1 + 1e-9)]}}
+                          for i, j in pairs]}
+    res = localize(parse_scenario(d), constraints=("dist",), levels=(0.0,), reference=3)
+    assert res.frame == "distances"
+    r, a, b = 3, 0, 1  # the reference and the gauge robots
+    cross = ((Fraction(x[a]) - Fraction(x[r])) * (Fraction(y[b]) - Fraction(y[r]))
+             - (Fraction(y[a]) - Fraction(y[r])) * (Fraction(x[b]) - Fraction(x[r])))
+    assert cross > 0 and res.truth_in_frame()["y"][b] < 0  # the rounded y of b on the other side
+    assert res.truth_in_frame()["y"][2] > 0.02  # not mirrored

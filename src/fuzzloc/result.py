@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import math
 from dataclasses import dataclass, field, replace
 
@@ -139,8 +141,10 @@ class Result:
             th = np.arctan2(dy[a], dx[a]) if a is not None else 0.0
             c, s = np.cos(th), np.sin(th)
             px, py = c * dx + s * dy, -s * dx + c * dy
-            if b is not None and py[b] < 0:
-                py = -py  # the mirror image: the frame keeps the third robot on the y >= 0 side
+            if b is not None and _exact_cross(t.x, t.y, r, a, b) < 0:
+                # the mirror image: the frame keeps the third robot on the y >= 0 side (decided
+                # exactly: a robot within rounding of the axis had its rounded y of the other sign)
+                py = -py
             if a is not None:
                 py[a] = 0.0  # on the axis by definition (the rotation above rounds)
             return {"x": px, "y": py, "heading": None}
@@ -354,3 +358,13 @@ def _pair_form(name, m, lo, hi, pairs):
     slo, shi = np.empty_like(lo), np.empty_like(hi)
     slo[:, order], shi[:, order] = lo, hi
     return (p if pairs is None else pairs), slo, shi
+
+
+def _exact_cross(x, y, r, a, b):
+    """The sign-exact cross product of the offsets of robots ``a`` and ``b`` from ``r`` (rationals:
+    its sign is the side of the axis through ``a`` that ``b`` lies on)."""
+    if a is None:
+        return Fraction(0)
+    dxa, dya = Fraction(float(x[a])) - Fraction(float(x[r])), Fraction(float(y[a])) - Fraction(float(y[r]))
+    dxb, dyb = Fraction(float(x[b])) - Fraction(float(x[r])), Fraction(float(y[b])) - Fraction(float(y[r]))
+    return dxa * dyb - dya * dxb
