@@ -282,11 +282,12 @@ def test_pair_form_result_through_the_cli(tmp_path):
     assert "pairs" in d["matrices"]["azimuth"] and fig.stat().st_size > 1000
     m = d["matrices"]["azimuth"]
     i, j = m["pairs"][0]
-    for entry in (f"azimuth:{i}:{j}", "distance:0:0", "distance:0:39"):
+    for entry in (f"azimuth:{i}:{j}", "distance:0:39"):
         rc, so, se = run("plot", out, "--out", tmp_path / "e.png", "--entry", entry)
         assert rc == 0, se
-    rc, so, se = run("plot", out, "--out", tmp_path / "e.png", "--entry", "distance:0:40")
-    assert rc == 2 and "--entry" in se
+    for entry in ("distance:0:40", "distance:0:0"):  # out of range; the diagonal (no robot measures itself)
+        rc, so, se = run("plot", out, "--out", tmp_path / "e.png", "--entry", entry)
+        assert rc == 2 and "--entry" in se
     rc, so, se = run("plot", out, "--out", tmp_path / "g.png", "--scenario", tmp_path / "s.json")
     assert rc == 0, se
 
