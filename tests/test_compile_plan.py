@@ -35,7 +35,7 @@ def test_the_shipped_plan_is_current():
     engine = functions["fuzzloc.engine.propagate:_run_levels"]
     assert set(engine["stages"]) == {"engine", "solve"}
     assert "fuzzloc.engine.kernels:law_of_sines" in functions["fuzzloc.engine.kernel_calls:still_kernels"]["callees"]
-    assert "fuzzloc.engine.kernels:shave" in functions["fuzzloc.engine.kernel_calls:moving_kernels"]["callees"]
+    assert "fuzzloc.engine.shaving:shave" in functions["fuzzloc.engine.kernel_calls:moving_kernels"]["callees"]
     for loop in ("fuzzloc.engine.propagate:_run_levels", "fuzzloc.engine.tracking:_relaxed_levels",
                  "fuzzloc.engine.tracking:_propagate"):
         assert not any(c.startswith("fuzzloc.engine.kernel") for c in functions[loop]["callees"]), loop

@@ -17,6 +17,8 @@ from numba import njit
 from numba.core.errors import TypingError
 
 from fuzzloc.engine import kernels as K
+from fuzzloc.engine.motion_kernels import motion_step, motion_step_mod
+from fuzzloc.engine.shaving import shave
 from fuzzloc.engine.kernel_calls import addresses, call
 from fuzzloc.engine.problem import build_problem
 from fuzzloc.simulate import simulate
@@ -26,7 +28,7 @@ from fuzzloc.solve import initial_box
 _DOUBLES = ctypes.POINTER(ctypes.c_double)
 _ENTRY = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, _DOUBLES, _DOUBLES, ctypes.POINTER(ctypes.c_int32),
                           ctypes.c_int64, ctypes.c_int64)
-_MOVING = {K.MOTION: K.motion_step, K.MOTION_MOD: K.motion_step_mod, K.SHAVE: K.shave}
+_MOVING = {K.MOTION: motion_step, K.MOTION_MOD: motion_step_mod, K.SHAVE: shave}
 
 
 def _through(entry, kind, lo, hi, a) -> bool:

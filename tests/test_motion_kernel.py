@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from fuzzloc import intervals as I
-from fuzzloc.engine import kernels as K
+from fuzzloc.engine import motion_kernels as M
 from fuzzloc.engine.tracking import durations
 from fuzzloc.motion import predict
 
@@ -74,7 +74,7 @@ def test_prediction_and_smoothing_keep_the_true_poses(seed):
         a_box = [(s - ri, s + ri) for s, ri in zip(start, r)]
         # forward: b unknown
         lo, hi = _bounds(h, V, W, a_box, [free, free, free])
-        assert K.motion_step(lo, hi, ARGS)
+        assert M.motion_step(lo, hi, ARGS)
         assert _inside(lo, hi, (3, 4, 5), end), (h, V, W, start, pieces, lo, hi)
         assert _inside(lo, hi, (0, 1, 2), start)
         # backward: a unknown, b a box around the exact end
@@ -82,18 +82,18 @@ def test_prediction_and_smoothing_keep_the_true_poses(seed):
         b_box = [(e - ri, e + ri) for e, ri in zip(end_f, rb)]
         b_box = [(np.nextafter(l, -np.inf), np.nextafter(u, np.inf)) for l, u in b_box]  # holds the exact end
         lo, hi = _bounds(h, V, W, [free, free, free], b_box)
-        assert K.motion_step(lo, hi, ARGS)
+        assert M.motion_step(lo, hi, ARGS)
         assert _inside(lo, hi, (0, 1, 2), [mpmath.mpf(s) for s in start]), (h, V, W, start, pieces, lo, hi)
 
 
 def test_the_step_contracts_what_it_can():
     """Both ways narrow: a known start bounds the end; a narrow end narrows a wide start."""
     lo, hi = _bounds(1.0, (1.0, 1.0), (0.0, 0.0), [(0, 0), (0, 0), (0, 0)], [(-9, 9)] * 3)
-    assert K.motion_step(lo, hi, ARGS)
+    assert M.motion_step(lo, hi, ARGS)
     assert lo[3] <= 1.0 <= hi[3] and hi[3] - lo[3] < 1e-12  # one metre straight along x
     assert abs(lo[4]) < 1e-12 and abs(hi[4]) < 1e-12 and lo[5] == 0.0 == hi[5]
     lo, hi = _bounds(1.0, (0.9, 1.1), (-0.1, 0.1), [(-5, 5), (-5, 5), (-0.2, 0.2)], [(1, 1), (0, 0), (0, 0)])
-    assert K.motion_step(lo, hi, ARGS)
+    assert M.motion_step(lo, hi, ARGS)
     # x_a in 1 - [0.9, 1.1] cos([-0.2, 0.2]) = [-0.1, 0.12], θ_a in [-0.1, 0.1]
     assert -0.11 < lo[0] and hi[0] < 0.13 and hi[2] - lo[2] < 0.2 + 1e-9 and abs(hi[1]) < 0.23
 
@@ -101,12 +101,12 @@ def test_the_step_contracts_what_it_can():
 def test_an_impossible_step_is_empty():
     """Ten metres in one second at at most 1 m/s: no trajectory, the level has no solution."""
     lo, hi = _bounds(1.0, (0.0, 1.0), (0.0, 0.0), [(0, 0), (0, 0), (0, 0)], [(10, 10), (0, 0), (0, 0)])
-    assert not K.motion_step(lo, hi, ARGS)
+    assert not M.motion_step(lo, hi, ARGS)
 
 
 def test_unknown_inputs_leave_the_end_free():
     lo, hi = _bounds(0.5, (-np.inf, np.inf), (-np.inf, np.inf), [(0, 0), (0, 0), (0, 0)], [(-np.inf, np.inf)] * 3)
-    assert K.motion_step(lo, hi, ARGS)
+    assert M.motion_step(lo, hi, ARGS)
     assert np.all(np.isinf(lo[3:6])) and np.all(np.isinf(hi[3:6]))
 
 
@@ -116,7 +116,7 @@ def test_numpy_prediction_matches_the_kernel():
         h, V, W, start, pieces = _case(rng)
         a_box = [(s - 0.1, s + 0.1) for s in start]
         lo, hi = _bounds(h, V, W, a_box, [(-np.inf, np.inf)] * 3)
-        K.motion_step(lo, hi, ARGS)
+        M.motion_step(lo, hi, ARGS)
         hb = I.interval(lo[8], hi[8])
         px, py, pt = predict(*(I.interval(*b) for b in a_box), I.interval(*V), I.interval(*W), hb)
         end = _exact_end(*start, pieces)
@@ -160,7 +160,7 @@ def test_the_modular_step_keeps_the_true_poses_modulo_a_turn(seed):
         a_box = [(s - ri, s + ri) for s, ri in zip(start[:2], r)] + [_heading_box(rng, start[2])]
         b_box = [free, free, _heading_box(rng, end[2])]
         lo, hi = _bounds(h, V, W, a_box, b_box)
-        assert K.motion_step_mod(lo, hi, ARGS)
+        assert M.motion_step_mod(lo, hi, ARGS)
         assert _inside(lo, hi, (3, 4), end[:2]) and _inside(lo, hi, (0, 1), start[:2]), (h, V, W, start, lo, hi)
         assert _inside_mod(lo, hi, 2, mpmath.mpf(start[2])) is not False and _inside_mod(lo, hi, 5, end[2]) is not False
         narrowed += bool(b_box[2][1] - b_box[2][0] >= 2 * np.pi and hi[5] - lo[5] < 2 * np.pi)
@@ -168,7 +168,7 @@ def test_the_modular_step_keeps_the_true_poses_modulo_a_turn(seed):
         b_box = [(float(e) - ri, float(e) + ri) for e, ri in zip(end[:2], rb)] + [_heading_box(rng, end[2])]
         b_box = [(np.nextafter(l, -np.inf), np.nextafter(u, np.inf)) for l, u in b_box]
         lo, hi = _bounds(h, V, W, [free, free, _heading_box(rng, start[2])], b_box)
-        assert K.motion_step_mod(lo, hi, ARGS)
+        assert M.motion_step_mod(lo, hi, ARGS)
         assert _inside(lo, hi, (0, 1), [mpmath.mpf(s) for s in start[:2]])
         assert _inside_mod(lo, hi, 2, mpmath.mpf(start[2])) is not False and _inside_mod(lo, hi, 5, end[2]) is not False
     assert narrowed > 10  # a heading a turn wide is narrowed to one branch, not only kept
@@ -184,6 +184,6 @@ def test_the_modular_step_is_the_lifted_one_on_one_branch():
         b_box = [(e - 0.5, e + 0.3) for e in end[:2]] + [(end[2] - 0.3, end[2] + 0.4)]
         lifted = _bounds(h, V, W, a_box, b_box)
         modular = _bounds(h, V, W, a_box, b_box)
-        assert K.motion_step(*lifted, ARGS) and K.motion_step_mod(*modular, ARGS)
+        assert M.motion_step(*lifted, ARGS) and M.motion_step_mod(*modular, ARGS)
         np.testing.assert_allclose(modular[0], lifted[0], rtol=0, atol=1e-12)
         np.testing.assert_allclose(modular[1], lifted[1], rtol=0, atol=1e-12)

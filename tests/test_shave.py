@@ -18,6 +18,7 @@ import pytest
 
 from _exact import MP, rd, ru  # noqa: E402  (tests/ is on sys.path)
 from fuzzloc.engine import kernels as K
+from fuzzloc.engine import shaving as SH
 from fuzzloc.engine.rounding import PI_HI
 from fuzzloc.io.motion import motion_to_dict
 from fuzzloc.io.motion_read import parse_motion
@@ -79,7 +80,7 @@ def _random_case(rng):
     ti = c.var(tl, th_hi, MP.mpf(th))
     head = [xi, yi, ti] + [c.var(-INF, INF) for _ in range(3)] + [c.var(TOLERANCE, TOLERANCE)]
     rows = []
-    for p in range(int(rng.integers(2, K.SHAVE_ROWS + 1))):
+    for p in range(int(rng.integers(2, SH.SHAVE_ROWS + 1))):
         ox, oy = rng.uniform(-12, 12, 2)
         if rng.random() < 0.5:  # a landmark (crisp or a small box) or another robot (a box)
             xj = c.var(ox, ox, MP.mpf(ox)) if rng.random() < 0.5 else c.var(ox - 0.1, ox + 0.2, MP.mpf(ox))
@@ -98,7 +99,7 @@ def _random_case(rng):
         if rng.random() < 0.8 or va < 0 and vb < 0:
             vd = c.cut(MP.sqrt(dx * dx + dy * dy), spread * rng.random(), spread * rng.random())
         rows.append([xi, xj, yi, yj, ti, va, vb, vd])
-    P = int(rng.integers(len(rows), K.SHAVE_ROWS + 1))  # padded with -1 rows
+    P = int(rng.integers(len(rows), SH.SHAVE_ROWS + 1))  # padded with -1 rows
     args = head + sum(rows, []) + [-1] * 8 * (P - len(rows))
     return c, np.array(args, dtype=np.int32), tl > -INF and th_hi - tl < 2 * math.pi
 
@@ -126,7 +127,7 @@ def test_the_shave_keeps_the_truth(seed):
         c, args, lifted = _random_case(rng)
         lo, hi = c.arrays()
         before = hi - lo
-        assert K.shave(lo, hi, args), "a consistent node was found empty"
+        assert SH.shave(lo, hi, args), "a consistent node was found empty"
         assert _keeps(c, lo, hi, lifted), (seed, c.lo, c.hi, lo.tolist(), hi.tolist())
         assert np.all(lo[3:6] == c.lo[:3]) and np.all(hi[3:6] == c.hi[:3])  # the pose as this shave found it
         contracted += bool(np.any(hi[:3] - lo[:3] < before[:3]))
@@ -169,7 +170,7 @@ def test_the_shave_contracts_more_than_hc4():
     _hc4(*hc4, rows)
     sh = c.arrays()
     for _ in range(10):  # the propagation: the shave wakes again while its node narrows
-        assert K.shave(*sh, args)
+        assert SH.shave(*sh, args)
         _hc4(*sh, rows)
     for lo, hi in (hc4, sh):
         assert _keeps(c, lo, hi, lifted=True)
@@ -182,7 +183,7 @@ def test_a_heading_wider_than_a_turn_is_narrowed_to_one_branch():
     c, args, rows = _two_landmarks(box=1.0)
     lo, hi = c.arrays()
     lo[2], hi[2] = -20.0, 15.0  # a heading unwrapped over many turns: every angle, several times
-    assert K.shave(lo, hi, args)
+    assert SH.shave(lo, hi, args)
     assert hi[2] - lo[2] < 1.0 and -20.0 <= lo[2] and hi[2] <= 15.0
     assert _keeps(c, lo, hi, lifted=False)
 
@@ -195,7 +196,7 @@ def test_a_node_is_shaved_again_only_once_it_narrowed():
     calls = 0
     while True:
         before = (lo.copy(), hi.copy())
-        assert K.shave(lo, hi, args)
+        assert SH.shave(lo, hi, args)
         calls += 1
         if np.array_equal(before[0], lo) and np.array_equal(before[1], hi):
             break
@@ -204,7 +205,7 @@ def test_a_node_is_shaved_again_only_once_it_narrowed():
     for share, again in ((0.05, False), (0.2, True)):
         lo[0], hi[0] = lo[0] + share / 2 * (hi[0] - lo[0]), hi[0] - share / 2 * (hi[0] - lo[0])  # stays around x = 1
         before = (lo.copy(), hi.copy())
-        assert K.shave(lo, hi, args)
+        assert SH.shave(lo, hi, args)
         assert np.array_equal(lo[3:6], before[0][:3]) == again  # the copies move only with a shave
         assert _keeps(c, lo, hi, lifted=True)
 
@@ -219,7 +220,7 @@ def test_inconsistent_measurements_leave_no_slice():
         xj, yj = c.var(lx, lx), c.var(0.0, 0.0)
         rows += [head[0], xj, head[1], yj, head[2], -1, c.var(-PI_HI, PI_HI), c.var(0.9, 1.1)]
     lo, hi = c.arrays()
-    assert not K.shave(lo, hi, np.array(head + rows, dtype=np.int32))
+    assert not SH.shave(lo, hi, np.array(head + rows, dtype=np.int32))
 
 
 def test_a_narrower_domain_is_shaved_inside_a_wider_one():
@@ -237,7 +238,7 @@ def test_a_narrower_domain_is_shaved_inside_a_wider_one():
                 t = t + 2 * MP.pi * (MP.floor((MP.mpf(lo) - t) / (2 * MP.pi)) + 1)
             narrow[0][v] = rd(t - (t - lo) * rng.random()) if np.isfinite(lo) else rd(t - 50 * rng.random())
             narrow[1][v] = ru(t + (hi - t) * rng.random()) if np.isfinite(hi) else ru(t + 50 * rng.random())
-        ok_w, ok_n = K.shave(*wide, args), K.shave(*narrow, args)
+        ok_w, ok_n = SH.shave(*wide, args), SH.shave(*narrow, args)
         assert ok_w and ok_n
         for v in (0, 1):
             tol = 1e-9 * (1 + abs(narrow[0][v]) + abs(narrow[1][v]))
@@ -262,16 +263,16 @@ def test_the_tracker_shaves_nodes_with_two_measurements_or_more():
     expected = np.intersect1d(heading[count >= 2], with_bearing)
     assert sorted(table[:, 2]) == sorted(expected) and len(expected)
     for row in table:  # each instance holds its node's rows (up to SHAVE_ROWS), the copies and tolerance
-        rows = row[K.SHAVE_HEAD:].reshape(-1, 8)
+        rows = row[SH.SHAVE_HEAD:].reshape(-1, 8)
         rows = rows[rows[:, 0] >= 0]
         mine = pose[pose[:, 4] == row[2]]
-        assert len(rows) == min(len(mine), K.SHAVE_ROWS)
+        assert len(rows) == min(len(mine), SH.SHAVE_ROWS)
         assert all((mine == r).all(axis=1).any() for r in rows)
         assert (rows[:, [0, 2, 4]] == row[:3]).all()
     companion = run.companion[p.block_start[pb]:p.block_start[pb + 1]]
     for k, comp in enumerate(companion):  # a measurement left out takes its SHAVE instance with it
         if comp >= 0:
-            rows = table[comp - p.block_start[b], K.SHAVE_HEAD:].reshape(-1, 8)
+            rows = table[comp - p.block_start[b], SH.SHAVE_HEAD:].reshape(-1, 8)
             assert (rows == pose[k]).all(axis=1).any()
     assert (p.block_kind == K.MOTION_MOD).any() and not (p.block_kind == K.MOTION).any()
     run, plan = prepare(motion, (0.0,), 3, None, None, 1e-3, 50, None, shave=False)

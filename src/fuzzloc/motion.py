@@ -20,7 +20,7 @@ next. The duration's bounds enclose the exact difference of the two times (TwoSu
 are real numbers on one continuous branch; where nothing bounds a turn rate, the next heading
 may take any branch and starts in :math:`[-\pi, \pi]` (every relation after it sees headings
 modulo :math:`2\pi` or through differences). The compiled contractor is
-:func:`fuzzloc.engine.kernels.motion_step`; :func:`predict` is the same forward enclosure in
+:func:`fuzzloc.engine.motion_kernels.motion_step`; :func:`predict` is the same forward enclosure in
 numpy, over arrays of steps.
 """
 

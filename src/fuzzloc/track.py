@@ -2,12 +2,12 @@
 
 Each robot's trajectory is sampled at *nodes*: the step times, its odometry sample times (the
 inputs are constant cuts between them), and the times of the measurements it takes part in.
-Consecutive nodes of a robot are linked by :func:`fuzzloc.engine.kernels.motion_step` (see
+Consecutive nodes of a robot are linked by :func:`fuzzloc.engine.motion_kernels.motion_step` (see
 :mod:`fuzzloc.motion`); a measurement links the nodes of both robots at its own time (or a
 robot's node and a landmark) by the pose relations of still groups. Nothing is snapped to the
 step grid: a measurement between two steps is related to them through the motion enclosure.
 A node that takes two measurements or more at once (one camera frame) is also shaved
-(:func:`fuzzloc.engine.kernels.shave`): its heading cut into slices, each contracted by the
+(:func:`fuzzloc.engine.shaving.shave`): its heading cut into slices, each contracted by the
 node's measurements, which breaks the deadlock of a wide position and a wide heading; headings
 are then seen modulo 2π by the motion relation too (``motion_step_mod``).
 
@@ -190,7 +190,7 @@ def track(motion, levels=DEFAULT_LEVELS, window: int | None = DEFAULT_WINDOW, ou
         Levels tracked at once (default: the machine's cores).
     shave : bool
         Also contract each node that takes two measurements or more at once by shaving its
-        heading (:func:`fuzzloc.engine.kernels.shave`, ``docs/tracking.md``, "Shaving").
+        heading (:func:`fuzzloc.engine.shaving.shave`, ``docs/tracking.md``, "Shaving").
     restart : bool
         A level found empty at a step is tracked again from the next step on, from what is known
         without its past (landmarks; robots unbounded): ``docs/tracking.md``, "Restarts".

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .engine import kernels as K
+from .engine.shaving import SHAVE_HEAD, SHAVE_ROWS
 from .engine.rounding import PI_HI
 from .engine.tracking import durations
 from .track_spans import span_blocks, span_events
@@ -241,7 +242,7 @@ class ShaveRows:
         group = np.repeat(np.arange(len(start)), count)
         rank = np.arange(len(nd)) - start[group]
         keep = (count >= 2) & (np.bincount(group, weights=bearing[order], minlength=len(start)) >= 1)
-        self.rows = int(min(count[keep].max(), K.SHAVE_ROWS)) if keep.any() else 0
+        self.rows = int(min(count[keep].max(), SHAVE_ROWS)) if keep.any() else 0
         sel = keep[group] & (rank < self.rows)
         inst = np.cumsum(keep) - 1  # the instance of each kept node
         self.count = int(keep.sum())
@@ -253,11 +254,11 @@ class ShaveRows:
     def table(self, args, memo, tolerance):
         """The SHAVE argument rows: the node's x, y, θ, its copies ``memo`` (3 per instance), the
         ``tolerance`` variable, the rows."""
-        table = np.full((self.count, K.SHAVE_HEAD + 8 * self.rows), -1, np.int32)
+        table = np.full((self.count, SHAVE_HEAD + 8 * self.rows), -1, np.int32)
         table[:, :3] = args[self.first_row][:, [0, 2, 4]]
         table[:, 3:6] = memo.reshape(self.count, 3)
         table[:, 6] = tolerance
-        table[self.inst[:, None], K.SHAVE_HEAD + 8 * self.rank[:, None] + np.arange(8)] = args[self.row]
+        table[self.inst[:, None], SHAVE_HEAD + 8 * self.rank[:, None] + np.arange(8)] = args[self.row]
         return table
 
 

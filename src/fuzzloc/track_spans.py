@@ -11,7 +11,7 @@ advance ``D`` along the headings on the way. With ``a``, ``b`` the robot's nodes
    has each coordinate between ``∫ v`` times the least and the greatest of ``cos`` (``sin``) over
    ``Φ``: so ``∫ v ∈ D`` implies it).
 
-These are the motion relation of one step (:func:`fuzzloc.engine.kernels.motion_step`) with a
+These are the motion relation of one step (:func:`fuzzloc.engine.motion_kernels.motion_step`) with a
 duration of exactly 1, turn rate ``W`` and speed ``D`` (2 and 3), and the same with turn rate ``T``
 and an unknown speed (1: the positions it reads are one unbounded variable, so it only links the
 headings). So spans reuse the compiled motion kernel, modulo 2π where the other motion relations

@@ -24,7 +24,9 @@ from numba import carray, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .kernels import MOTION, MOTION_MOD, SHAVE, contract_still, motion_step, motion_step_mod, shave
+from .kernels import MOTION, MOTION_MOD, SHAVE, contract_still
+from .motion_kernels import motion_step, motion_step_mod
+from .shaving import shave
 
 __all__ = ["still_kernels", "moving_kernels", "addresses", "call", "ENTRY_SIGNATURE"]
 

@@ -8,39 +8,28 @@ never enlarges a domain. It returns False when some entry became empty (the leve
 solution). The trees are those of the numpy reference engine (``fuzzloc.constraints``,
 ``fuzzloc.poses``), so both engines contract each instance alike; the arithmetic is the
 outward-rounded scalar arithmetic of :mod:`fuzzloc.engine.arith`.
+
+Here: the relations of a group standing still, and :func:`put`, the write-back every kernel
+uses. The motion relation of eq. 1 is in :mod:`fuzzloc.engine.motion_kernels`, the shaving of
+a pose node in :mod:`fuzzloc.engine.shaving`, and the headings seen modulo 2π they share in
+:mod:`fuzzloc.engine.headings`.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from . import arith as A
 from . import reverse as R
-from .rounding import HALF_PI_HI, HALF_PI_LO, PI_HI, PI_LO, TWO_PI_HI, TWO_PI_LO
+from .rounding import HALF_PI_HI, HALF_PI_LO, PI_HI, PI_LO
 
 INF = math.inf
 _jit = njit(cache=True, error_model="numpy")
 
 # Instance kinds (the order of the rows of the problem's tables).
 SYM, AZ, DSYM, TRI, LOS, BR, LOOP, COS, POSE, MOTION, SHAVE, MOTION_MOD = range(12)
-
-#: pose_pair rows a SHAVE instance holds at most (its arity is ``SHAVE_HEAD + 8 * rows``)
-SHAVE_ROWS = 6
-#: leading arguments of a SHAVE instance: the node's x, y, θ, their copies at its last shave, and
-#: the variable holding the share of its width a pose must narrow by to be shaved again
-SHAVE_HEAD = 7
-#: heading slices of a SHAVE contraction at most (cells of a dyadic grid of the turn, see _cells)
-SHAVE_SLICES = 16
-#: the coarsest grid: 2**SHAVE_LEVEL0 cells per turn (a domain a turn wide or wider is cut into these)
-SHAVE_LEVEL0 = 4
-#: the finest grid: 2**SHAVE_LEVEL_MAX cells per turn
-SHAVE_LEVEL_MAX = 12
-#: passes over the rows in each slice
-SHAVE_ROUNDS = 2
-_GRID_MAX = 2.0**40  # headings beyond: one slice (the grid's cell indices would lose their meaning)
 
 
 @_jit
@@ -377,309 +366,6 @@ def pose_pair(lo, hi, a):
         return False
     pl, ph, ql, qh = R.bwd_sub(dyl, dyh, lo[yj], hi[yj], lo[yi], hi[yi])
     return put(lo, hi, yj, pl, ph) and put(lo, hi, yi, ql, qh)
-
-
-@_jit
-def _turns(k, al, ah):
-    """``A + 2kπ`` (outward) for a whole number ``k``."""
-    sl, sh = A.mul(k, k, TWO_PI_LO, TWO_PI_HI)
-    return A.add(al, ah, sl, sh)
-
-
-@_jit
-def _copy_inside(xl, xh, al, ah):
-    """A copy ``A + 2kπ`` inside ``X`` (``A`` itself if it is, else the one nearest ``X``'s middle),
-    empty if none is. For a heading every relation sees modulo 2π, ``X ∩ (A + 2πℤ)`` may be
-    replaced by it: each solution has a representative there."""
-    if al != al or xl != xl:
-        return math.nan, math.nan
-    if xl <= al and ah <= xh:
-        return al, ah
-    if not (ah - al < TWO_PI_LO and xh - xl < INF and ah - al <= xh - xl):
-        return math.nan, math.nan
-    k0 = math.floor(((0.5 * xl + 0.5 * xh) - (0.5 * al + 0.5 * ah)) / TWO_PI_LO + 0.5)
-    for dk in (0.0, -1.0, 1.0):
-        cl, ch = _turns(k0 + dk, al, ah)
-        if xl <= cl and ch <= xh:
-            return cl, ch
-    return math.nan, math.nan
-
-
-@_jit
-def angle_meet(xl, xh, al, ah):
-    """Contract a heading ``θ in X`` by ``θ ~ A`` (headings are seen modulo 2π by every relation):
-    a copy of ``A`` inside ``X`` if there is one (:func:`_copy_inside`), else the hull of the
-    members of ``X`` congruent to members of ``A``."""
-    cl, ch = _copy_inside(xl, xh, al, ah)
-    if cl == cl:
-        return cl, ch
-    return R.hull_in_periodic(xl, xh, al, ah)
-
-
-@_jit
-def _step_headings(lo, hi, ta, tb, w, hl, hh, modular):
-    """Contract both headings of a step by ``θb − θa ∈ H Ω`` (``θb ~ θa + H Ω`` with ``modular``, by
-    :func:`angle_meet`) and return ``Φ``, the headings on the way on a's branch (empty: no solution)."""
-    tl, th = A.mul(hl, hh, lo[w], hi[w])
-    nl, nh = A.add(lo[ta], hi[ta], tl, th)
-    if modular:
-        nl, nh = angle_meet(lo[tb], hi[tb], nl, nh)
-    if not put(lo, hi, tb, nl, nh):
-        return math.nan, math.nan
-    nl, nh = A.sub(lo[tb], hi[tb], tl, th)
-    if modular:
-        nl, nh = angle_meet(lo[ta], hi[ta], nl, nh)
-    if not put(lo, hi, ta, nl, nh):
-        return math.nan, math.nan
-    sl, sh = A.mul(0.0, hh, lo[w], hi[w])  # [0, h] Ω
-    pl, ph = A.add(lo[ta], hi[ta], sl, sh)
-    ql, qh = A.sub(lo[tb], hi[tb], sl, sh)
-    if modular:  # the members of the first sweep congruent to members of the second
-        return R.hull_in_periodic(pl, ph, ql, qh)
-    return A.meet(pl, ph, ql, qh)
-
-
-@_jit
-def _motion(lo, hi, a, modular):
-    """:func:`motion_step` (``modular`` False) or :func:`motion_step_mod` (True)."""
-    xa, ya, ta, xb, yb, tb, v, w, h = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]
-    hl, hh = lo[h], hi[h]
-    fl, fh = _step_headings(lo, hi, ta, tb, w, hl, hh, modular)
-    if fl != fl:
-        return False
-    cl, ch = A.cos(fl, fh)
-    snl, snh = A.sin(fl, fh)
-    gl, gh = A.mul(hl, hh, lo[v], hi[v])
-    dl, dh = A.mul(gl, gh, cl, ch)
-    nl, nh = A.add(lo[xa], hi[xa], dl, dh)
-    if not put(lo, hi, xb, nl, nh):
-        return False
-    nl, nh = A.sub(lo[xb], hi[xb], dl, dh)
-    if not put(lo, hi, xa, nl, nh):
-        return False
-    dl, dh = A.mul(gl, gh, snl, snh)
-    nl, nh = A.add(lo[ya], hi[ya], dl, dh)
-    if not put(lo, hi, yb, nl, nh):
-        return False
-    nl, nh = A.sub(lo[yb], hi[yb], dl, dh)
-    return put(lo, hi, ya, nl, nh)
-
-
-@njit(cache=True, error_model="numpy")
-def motion_step(lo, hi, a):
-    """Eq. 1 over one step: every trajectory whose inputs stay in ``V`` and ``Ω`` at every instant
-    of a duration ``h ∈ H`` (see :mod:`fuzzloc.motion`).
-
-    ``θb − θa ∈ H Ω``; the headings on the way lie in ``Φ = (θa + [0, h] Ω) ∩ (θb − [0, h] Ω)``;
-    ``xb − xa ∈ H V cos Φ`` and ``yb − ya ∈ H V sin Φ`` (the mean of the integrand lies in the hull
-    of its values). Contracts both poses, forward (prediction) and backward (smoothing); the inputs
-    and the duration are read only (an input cut holds the input at every instant, not one value).
-    Headings are real numbers on one branch (the lift of the true heading).
-    """
-    return _motion(lo, hi, a, False)
-
-
-@njit(cache=True, error_model="numpy")
-def motion_step_mod(lo, hi, a):
-    """:func:`motion_step` with headings seen modulo 2π, as every other relation sees them:
-    ``θb ~ θa + H Ω`` (:func:`angle_meet`), ``Φ`` the members of ``θa + [0, h] Ω`` congruent to
-    members of ``θb − [0, h] Ω``. It keeps every solution up to a whole turn of each heading, so
-    that a heading a turn wide can be narrowed to one branch (:func:`shave`, :func:`angle_meet`);
-    a step never loses a solution modulo 2π, but the headings' lifts are not kept.
-    """
-    return _motion(lo, hi, a, True)
-
-
-@_jit
-def _local_index(glob, count, v):
-    """The local index of global variable ``v`` among ``glob[:count]`` (``count`` if new)."""
-    for i in range(count):
-        if glob[i] == v:
-            return i
-    return count
-
-
-@_jit
-def _shave_gather(a):
-    """The distinct variables of a SHAVE instance's rows (``glob``, the node's x, y, θ first), the
-    rows in local indices, and their number."""
-    P = (a.shape[0] - SHAVE_HEAD) // 8
-    glob = np.empty(a.shape[0], np.int64)
-    for i in range(3):
-        glob[i] = a[i]
-    count = 3
-    rows = np.full((P, 8), -1, np.int32)
-    nrows = 0
-    for p in range(P):
-        base = SHAVE_HEAD + 8 * p
-        if a[base] < 0:
-            break
-        nrows += 1
-        for r in range(8):
-            v = a[base + r]
-            if v < 0:
-                continue
-            i = _local_index(glob, count, v)
-            if i == count:
-                glob[count] = v
-                count += 1
-            rows[p, r] = i
-    return glob[:count], rows, nrows
-
-
-@_jit
-def _narrowed_since(lo, hi, a):
-    """Whether the node's x, y or θ (``a[0:3]``) is narrower than its last shave found it (``a[3:6]``)
-    by more than the share ``lo[a[6]]`` of its width (a bounded variable whose copy is unbounded is)."""
-    again = 1.0 - lo[a[6]]
-    for i in range(3):
-        if hi[a[i]] - lo[a[i]] < again * (hi[a[3 + i]] - lo[a[3 + i]]):
-            return True
-    return False
-
-
-@_jit
-def _cells(cl, ch):
-    """The dyadic grid cutting ``[cl, ch]``: ``(w, k0, n)``, ``n`` cells from ``[k0 w, (k0 + 1) w]``
-    on, ``w = 2π / 2**j`` (``TWO_PI_LO`` scaled exactly) for the finest level ``j`` giving at most
-    :data:`SHAVE_SLICES` cells (at least the coarsest level). Cells of a level are unions of cells
-    of the finer ones: a narrower domain is cut into cells inside the cells of a wider one (the
-    shave is then monotone). Bounds too large for a reliable grid: one cell."""
-    w = TWO_PI_LO / 2.0**SHAVE_LEVEL0
-    if not (abs(cl) <= _GRID_MAX and abs(ch) <= _GRID_MAX):
-        return w, 0.0, 1
-    k0, k1 = np.floor(cl / w), np.floor(ch / w)
-    for _ in range(SHAVE_LEVEL0, SHAVE_LEVEL_MAX):
-        f0, f1 = np.floor(cl / (0.5 * w)), np.floor(ch / (0.5 * w))
-        if f1 - f0 + 1 > SHAVE_SLICES:
-            break
-        w, k0, k1 = 0.5 * w, f0, f1
-    return w, k0, int(k1 - k0) + 1
-
-
-@_jit
-def _split(cl, ch, w, k0, n, s):
-    """Split point ``s`` (``0 .. n``) of ``[cl, ch]`` cut by the grid: ``cl`` and ``ch`` exactly at
-    the ends, ``(k0 + s) w`` clamped into the domain between (nondecreasing in ``s``, since rounding
-    is monotone): the ``n`` slices between consecutive points cover the domain, whatever the
-    rounding of the grid."""
-    if s <= 0:
-        return cl
-    if s >= n:
-        return ch
-    return min(ch, max(cl, (k0 + s) * w))
-
-
-# inlined into its caller by numba (one layer fewer compiling pose_pair again: docs/engine.md, Compile cost)
-@njit(cache=True, error_model="numpy", inline="always")
-def _shave_slice(wlo, whi, rows, nrows):
-    """Contract local copies by the rows' pose_pair relations, :data:`SHAVE_ROUNDS` passes (a fixed
-    number: the shave stays monotone); False if empty."""
-    for _ in range(SHAVE_ROUNDS):
-        for p in range(nrows):
-            if not pose_pair(wlo, whi, rows[p]):
-                return False
-    return True
-
-
-@_jit
-def _turn_heading(tl, th, rl, rh):
-    """The heading of a node whose domain ``[tl, th]`` is a turn or wider, from the slices' results
-    ``rl, rh`` (in order around ``[-π, π]``, nan: empty): their smallest enclosing arc (the
-    circle minus the largest gap between them), moved inside the domain (:func:`_copy_inside`);
-    else the hull of the domain's members congruent to a result."""
-    first, last, gap, al, ah = -1, -1, -INF, math.nan, math.nan
-    for s in range(rl.shape[0]):
-        if rl[s] != rl[s]:
-            continue
-        if first < 0:
-            first = s
-        elif rl[s] - rh[last] > gap:
-            gap, al, ah = rl[s] - rh[last], rl[s], rh[last]
-        last = s
-    if first < 0:
-        return math.nan, math.nan
-    if (rl[first] + TWO_PI_LO) - rh[last] > gap:  # the largest gap is across ±π
-        al, ah = rl[first], rh[last]
-    else:
-        ah = A.add(ah, ah, TWO_PI_LO, TWO_PI_HI)[1]  # the arc runs through ±π
-    cl, ch = _copy_inside(tl, th, al, ah)
-    if cl == cl:
-        return cl, ch
-    ol, oh = math.nan, math.nan
-    for s in range(rl.shape[0]):
-        if rl[s] == rl[s]:
-            pl, ph = R.hull_in_periodic(tl, th, rl[s], rh[s])
-            ol, oh = A.join(ol, oh, pl, ph)
-    return ol, oh
-
-
-# inlined into its caller by numba (one layer fewer compiling pose_pair again: docs/engine.md, Compile cost)
-@njit(cache=True, error_model="numpy", inline="always")
-def _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi):
-    """Contract a copy of ``llo, lhi`` per cell of ``[cl, ch]`` (:func:`_cells`); the hull of the
-    non-empty cells' results into ``acc_lo, acc_hi``. Returns each cell's heading ``(rl, rh)`` in
-    order (nan: empty) and whether some cell is non-empty."""
-    m = llo.shape[0]
-    w, k0, n = _cells(cl, ch)
-    rl, rh = np.full(n, math.nan), np.full(n, math.nan)
-    wlo, whi = np.empty(m), np.empty(m)
-    any_ok = False
-    for s in range(n):
-        for i in range(m):  # not wlo[:] = llo: an array's slice assignment compiles numba's string formatting
-            wlo[i], whi[i] = llo[i], lhi[i]
-        wlo[2], whi[2] = _split(cl, ch, w, k0, n, s), _split(cl, ch, w, k0, n, s + 1)
-        if not _shave_slice(wlo, whi, rows, nrows):
-            continue
-        any_ok = True
-        rl[s], rh[s] = wlo[2], whi[2]
-        for i in range(m):
-            acc_lo[i] = min(acc_lo[i], wlo[i])
-            acc_hi[i] = max(acc_hi[i], whi[i])
-    return rl, rh, any_ok
-
-
-@njit(cache=True, error_model="numpy")
-def shave(lo, hi, a):
-    """3B shaving of a pose node by its measurements. ``a``: the node's ``x, y, θ``, their copies
-    as its last shave found them (the relation copy = pose: the kernel contracts them to it), a
-    tolerance (a variable of one value, read only), then up to :data:`SHAVE_ROWS` pose_pair rows,
-    padded with -1.
-
-    The heading domain is cut into at most :data:`SHAVE_SLICES` slices covering it exactly: the
-    cells of a dyadic grid of the turn (:func:`_cells`), the domain's own endpoints at its ends.
-    Each slice contracts local copies of every variable by the rows' pose_pair relations, and the
-    result is the hull over the non-empty slices, intersected with the domains. A heading a turn
-    wide or wider (every relation sees it modulo 2π) is sliced over one turn, ``[-π, π]`` outward,
-    and set by :func:`_turn_heading`. A node whose x, y and θ narrowed by less than the tolerance
-    (a share of their widths) since its last shave is left as it is: no contraction is always
-    sound, and shaving is the costly relation. False if every slice is empty.
-    """
-    if not _narrowed_since(lo, hi, a):
-        return True
-    glob, rows, nrows = _shave_gather(a)
-    m = glob.shape[0]
-    llo, lhi = np.empty(m), np.empty(m)
-    for i in range(m):
-        llo[i], lhi[i] = lo[glob[i]], hi[glob[i]]
-    tl, th = llo[2], lhi[2]
-    if tl != tl:
-        return False
-    turn = not (th - tl < TWO_PI_LO)  # (an unbounded heading too)
-    cl, ch = (-PI_HI, PI_HI) if turn else (tl, th)
-    acc_lo, acc_hi = np.full(m, INF), np.full(m, -INF)
-    rl, rh, any_ok = _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi)
-    if not any_ok:
-        return False
-    if turn:
-        acc_lo[2], acc_hi[2] = _turn_heading(tl, th, rl, rh)
-    for i in range(3):  # the pose shaved (a shave that narrows it much is done again on the result)
-        if not put(lo, hi, a[3 + i], llo[i], lhi[i]):
-            return False
-    for i in range(m):
-        if not put(lo, hi, glob[i], acc_lo[i], acc_hi[i]):
-            return False
-    return True
 
 
 # inlined into its callers' code by numba (no dispatcher of its own to compile and cache: docs/engine.md, Compile cost)
