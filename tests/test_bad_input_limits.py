@@ -37,7 +37,7 @@ SCENARIO = '{"format": "fuzzloc-scenario/1", "n": 2, "distance": [[null, {"tfn":
 
 
 @pytest.mark.parametrize("text, key", [
-    (SCENARIO.replace("DUP", '{"tfn": [9, 10, 11], "tfn": [1, 2, 3]}'), "tfn"),
+    (SCENARIO.replace("DUP", '{"tfn": [9, 10, 11], "tfn": [1, 2, 3]}'), r"distance\[1\]\[0\]\.tfn"),  # its entry named
     (SCENARIO.replace("DUP", "null").replace('"n": 2,', '"n": 2, "n": 3,'), "n"),
 ])
 def test_a_key_given_twice_is_refused_not_resolved_to_the_last(tmp_path, text, key):
@@ -45,13 +45,13 @@ def test_a_key_given_twice_is_refused_not_resolved_to_the_last(tmp_path, text, k
     p.write_text(text)
     with pytest.raises(fuzzloc.ScenarioError, match=f"{key}: given twice in one object"):
         fuzzloc.load_scenario(p)
-    _one_line_exit_2(_invoke("contract", p, "-q"), str(p), key, "given twice")
+    _one_line_exit_2(_invoke("contract", p, "-q"), str(p), key.replace("\\", ""), "given twice")
 
 
 def test_a_motion_key_given_twice_is_refused(tmp_path):
     p = tmp_path / "m.json"
     p.write_text(json.dumps(MOTION).replace('"v": 0.3', '"v": 0.3, "v": 30.0'))
-    with pytest.raises(fuzzloc.MotionError, match="v: given twice"):
+    with pytest.raises(fuzzloc.MotionError, match=r"odometry\[1\]\.v: given twice"):
         fuzzloc.load_motion(p)
 
 

@@ -73,7 +73,7 @@ def read_json(path, what: str = "a scenario file", error=None):
         # can reject them naming their entry.
         return json.loads(text, object_pairs_hook=_object_once, parse_int=_json_int), source
     except _DuplicateKey as exc:
-        raise error(source, exc.key, "given twice in one object (JSON would keep the last silently)") from None
+        raise error(source, _where_twice(text) or exc.key, "given twice in one object (JSON would keep the last silently)") from None
     except json.JSONDecodeError as exc:
         raise error(source, None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
     except RecursionError:
@@ -98,6 +98,40 @@ def _object_once(pairs):
         seen = set()
         raise _DuplicateKey(next(k for k, _ in pairs if k in seen or seen.add(k)))
     return d
+
+
+class _Twice(dict):
+    """A decoded JSON object that had a key given twice (``twice``: the first such key)."""
+
+    twice = None
+
+
+def _keep_twice(pairs):
+    d = _Twice(pairs)
+    if len(d) != len(pairs):
+        seen = set()
+        d.twice = next(k for k, _ in pairs if k in seen or seen.add(k))
+    return d
+
+
+def _where_twice(text: str):
+    """The entry of the first key given twice in the JSON ``text`` (``azimuth[0][1].gfn``), or None
+    (decoded again, leniently: only once a key was found twice)."""
+
+    def walk(v, at):
+        if isinstance(v, _Twice) and v.twice is not None:
+            return f"{at}.{v.twice}" if at else v.twice
+        items = v.items() if isinstance(v, dict) else enumerate(v) if isinstance(v, list) else ()
+        for k, sub in items:
+            found = walk(sub, f"{at}[{k}]" if isinstance(v, list) else f"{at}.{k}" if at else k)
+            if found:
+                return found
+        return None
+
+    try:
+        return walk(json.loads(text, object_pairs_hook=_keep_twice, parse_int=_json_int), "")
+    except (ValueError, RecursionError):
+        return None
 
 
 def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
