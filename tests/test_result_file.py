@@ -181,3 +181,11 @@ def test_what_every_run_writes_passes_the_checks(engine):
                 assert back.status == res.status
                 runs += 1
     assert runs == 12
+
+
+def test_headings_in_a_frame_of_distances_are_refused():
+    sc = fuzzloc.simulate(4, seed=3, measure=["bearing", "distance"], truth_level=0.5)
+    d = fuzzloc.localize(sc, levels=[0.2, 0.5]).to_dict()
+    assert "heading" in d["poses"] and parse_result(d, "r.json")
+    with pytest.raises(ResultError, match=r"r\.json: poses\.heading: a frame of distances alone holds no headings"):
+        parse_result(_set(d, ("poses", "frame"), "distances"), "r.json")

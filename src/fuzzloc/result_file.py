@@ -302,6 +302,8 @@ def _poses(p, L, n, ok, fail):
         fail("poses.reference", f"expected a robot in 0..{n - 1}, got {shown(ref)}")
     if p["frame"] not in FRAMES:
         fail("poses.frame", f"expected one of {', '.join(FRAMES)}, got {shown(p['frame'])}")
+    if p["frame"] == "distances" and "heading" in p:  # no angle measured: no heading is known
+        fail("poses.heading", "a frame of distances alone holds no headings")
     for k in POSE_KEYS:
         if k in p:
             _keys(p[k], {"lo", "hi"}, f"poses.{k}", fail)
