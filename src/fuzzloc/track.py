@@ -242,7 +242,6 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     check_positive(threads, "threads", allow_none=True)
     L = len(lv)
     dt = _checked_options(motion, dt, shave, restart)
-    _check_initial_time(motion)
     times = step_times(motion, dt)
     S = len(times)
     world, north, reference = _frame_and_reference(motion, lv, reference)
@@ -331,10 +330,12 @@ def _check_initial_time(motion):
 
 
 def _checked_options(motion, dt, shave, restart) -> float:
-    """The step ``dt`` (the motion's own by default), after the checks of the flags: a string such
-    as ``"no"`` would switch an option on, and ``"0.5"`` would be read as a step."""
+    """The step ``dt`` (the motion's own by default), after the checks of the flags (a string such
+    as ``"no"`` would switch an option on, and ``"0.5"`` would be read as a step) and of the initial
+    time."""
     check_flag(shave, "shave")
     check_flag(restart, "restart")
+    _check_initial_time(motion)
     if dt is not None and not is_real(dt):
         raise ValueError(f"dt must be a positive finite number, got {dt!r}")
     return float(dt if dt is not None else motion.meta.get("dt", DEFAULT_DT))
