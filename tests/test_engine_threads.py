@@ -49,3 +49,27 @@ def test_contract_on_two_threads_gives_the_doubles_of_one():
     for k in a.poses:
         assert np.array_equal(a.poses[k].cuts.lo, b.poses[k].cuts.lo, equal_nan=True)
         assert np.array_equal(a.poses[k].cuts.hi, b.poses[k].cuts.hi, equal_nan=True)
+
+
+def test_tickets_are_taken_once_each_by_threads_at_once():
+    """The atomic ticket the threads take their levels from: 4 threads drawing 200 000 tickets
+    each from one counter (compiled, without the GIL) get every value exactly once (a plain load
+    and store loses increments under contention)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from numba import njit
+
+    from fuzzloc.engine.atomics import take_ticket
+
+    @njit(nogil=True)
+    def draw(counter, out):
+        for k in range(out.shape[0]):
+            out[k] = take_ticket(counter)
+
+    counter, outs = np.zeros(1, np.int64), [np.empty(200_000, np.int64) for _ in range(4)]
+    draw(counter, np.empty(1, np.int64))  # compiled before the threads start
+    counter[0] = 0
+    with ThreadPoolExecutor(4) as pool:
+        list(pool.map(lambda out: draw(counter, out), outs))
+    got = np.sort(np.concatenate(outs))
+    assert counter[0] == got.size and np.array_equal(got, np.arange(got.size))

@@ -22,7 +22,6 @@ cut into rounds of a bounded number of contractions, with progress reported betw
 
 from __future__ import annotations
 
-import itertools
 import os
 import time
 from concurrent.futures import ThreadPoolExecutor, wait
@@ -31,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from .borrow import borrowed
+from .atomics import take_ticket
 from .kernel_calls import addresses, call
 from .kernels import MOTION, TRI, triangle_bounds
 from .problem import Problem
@@ -287,13 +287,20 @@ def _sweep_level(lo, hi, base_lo, base_hi, vstamp, sweep, state, queue, inq, blo
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
-                block_argbase, args, kernels, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides, vstamp, sweep):
-    """Contract the ``levels`` one after the other (without the GIL: threads run other levels),
-    each until its fixed point, an empty instance or ``budget`` more contractions: by sweeps
-    (:func:`_sweep_level`) while ``sweep[l, 3] == 0``, then by its queue (:func:`_run_level`).
-    The kernels are called at their addresses ``kernels`` (``kernel_calls``): not compiled in here."""
-    for idx in range(levels.shape[0]):
+                block_argbase, args, kernels, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides, vstamp, sweep,
+                ticket, worker, taken_by):
+    """Contract ``levels[ticket[0]]``, then the next one, ..., each until its fixed point, an empty
+    instance or ``budget`` more contractions: by sweeps (:func:`_sweep_level`) while
+    ``sweep[l, 3] == 0``, then by its queue (:func:`_run_level`). Threads sharing ``ticket`` (without
+    the GIL) take each level once (:func:`~fuzzloc.engine.atomics.take_ticket`); ``taken_by[l]``
+    records the ``worker`` that took level ``l``. The kernels are called at their addresses
+    ``kernels`` (``kernel_calls``): not compiled in here."""
+    while True:
+        idx = take_ticket(ticket)
+        if idx >= levels.shape[0]:
+            break
         l = levels[idx]
+        taken_by[l] = worker
         left = budget
         if state[l, 3] == RUNNING and sweep[l, 3] == 0:
             left -= _sweep_level(lo[l], hi[l], base_lo[l], base_hi[l], vstamp[l], sweep[l], state[l], queue[l],
@@ -401,10 +408,14 @@ class Propagation:
         start = self.state[:, 2].copy()
         kernels = addresses()
 
-        def run(levels, allowed):
+        taken_by = np.full(self.state.shape[0], -1, np.int64)  # the thread that took each level
+
+        def run(levels, allowed, ticket=None, worker=0):
+            ticket = np.zeros(1, np.int64) if ticket is None else ticket
             _run_levels(levels, self.lo, self.hi, self.base_lo, self.base_hi, self.queue, self.inq, self.state,
                         p.block_kind, p.block_start, p.block_arity, p.block_argbase, p.args, kernels, p.inc_ptr,
-                        p.inc_inst, self.rtol, int(allowed), self.inst_step, self.inc_sides, self.vstamp, self.sweep_state)
+                        p.inc_inst, self.rtol, int(allowed), self.inst_step, self.inc_sides, self.vstamp, self.sweep_state,
+                        ticket, worker, taken_by)
 
         rank = running % self.group if self.group > 0 else running
         order = running[np.argsort(-rank, kind="stable")]  # highest first
@@ -420,22 +431,14 @@ class Propagation:
                 run(order, budget)
             self.thread_contractions[0] += int((self.state[:, 2] - probed).sum())
         else:
-            ticket = itertools.count()  # next() on it is atomic under the GIL
-            taken = [[] for _ in range(threads)]  # the levels each thread contracted
-
-            def worker(k):
-                while (i := next(ticket)) < len(order):
-                    taken[k].append(order[i])
-                    run(order[i:i + 1], budget)
-
+            ticket = np.zeros(1, np.int64)  # each compiled call takes its next level from it, atomically
             # the calling thread is one of the workers: one thread fewer to wake and wait for
-            others = [_pool(threads - 1).submit(worker, k) for k in range(1, threads)]
+            others = [_pool(threads - 1).submit(run, order, budget, ticket, k) for k in range(1, threads)]
             try:
-                worker(0)
+                run(order, budget, ticket, 0)
             finally:
                 wait(others)  # they contract rows of the same arrays: never return before them
             for f in others:
                 f.result()
-            for k, levels in enumerate(taken):
-                self.thread_contractions[k] += int((self.state[levels, 2] - probed[levels]).sum())
+            np.add.at(self.thread_contractions, taken_by[order], self.state[order, 2] - probed[order])
         self.seconds += time.perf_counter() - t0
