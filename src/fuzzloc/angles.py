@@ -67,10 +67,10 @@ def in_arc(theta, lo, hi):
         return (np.mod(theta - lo + tol, 2 * np.pi) <= w + 2.0 * tol) | (w >= 2 * np.pi)
 
 
-def angle_too_large(v):
-    """Where the angles ``v`` exceed :data:`ANGLE_MAX` in magnitude (NaN: ``False``)."""
-    with np.errstate(invalid="ignore"):
-        return np.abs(np.asarray(v, float)) > ANGLE_MAX
+def angle_too_large(lo, hi=None):
+    """Where the cuts ``[lo, hi]`` (the angles ``lo`` without ``hi``) lie wholly beyond
+    :data:`ANGLE_MAX` in magnitude, on one side of 0 (NaN: ``False``)."""
+    return _beyond(lo, lo if hi is None else hi, ANGLE_MAX)
 
 
 def too_large_text(value) -> str:
@@ -83,9 +83,14 @@ def beyond_two_turns(lo, hi):
     """Where a cut ``[lo, hi]`` lies beyond two turns on both ends (``min(|lo|, |hi|) > 4π``, one
     sign): an angle given in degrees, most likely (90 for a quarter turn), since unwrapped angles
     (a bearing ``atan2 - heading`` spans ``(-2π, 2π)``) stay within two turns. NaN: ``False``."""
+    return _beyond(lo, hi, 4 * np.pi)
+
+
+def _beyond(lo, hi, bound):
+    """Where ``min(|lo|, |hi|) > bound`` with ``lo`` and ``hi`` of one sign (NaN: ``False``)."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     with np.errstate(invalid="ignore"):
-        return (np.minimum(np.abs(lo), np.abs(hi)) > 4 * np.pi) & (np.sign(lo) == np.sign(hi))
+        return (np.minimum(np.abs(lo), np.abs(hi)) > bound) & (np.sign(lo) == np.sign(hi))
 
 
 def wrap_once(theta):

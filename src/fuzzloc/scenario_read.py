@@ -95,9 +95,14 @@ def _object_once(pairs):
     """A JSON object as a dict, refusing a key given twice (``json`` keeps the last one)."""
     d = dict(pairs)
     if len(d) != len(pairs):
-        seen = set()
-        raise _DuplicateKey(next(k for k, _ in pairs if k in seen or seen.add(k)))
+        raise _DuplicateKey(_first_repeat(pairs))
     return d
+
+
+def _first_repeat(pairs):
+    """The first key of ``pairs`` given a second time."""
+    seen = set()
+    return next(k for k, _ in pairs if k in seen or seen.add(k))
 
 
 class _Twice(dict):
@@ -109,8 +114,7 @@ class _Twice(dict):
 def _keep_twice(pairs):
     d = _Twice(pairs)
     if len(d) != len(pairs):
-        seen = set()
-        d.twice = next(k for k, _ in pairs if k in seen or seen.add(k))
+        d.twice = _first_repeat(pairs)
     return d
 
 

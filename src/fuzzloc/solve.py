@@ -216,8 +216,7 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
 def _refuse_huge_angles(scenario, kinds, lo, hi, mask, pairs):
     """Refuse an angle entry whose cut at the top level lies wholly beyond :data:`~fuzzloc.angles.ANGLE_MAX`:
     its sines would be [-1, 1] (the entry would count for nothing, silently)."""
-    with np.errstate(invalid="ignore"):
-        huge = mask & angle_too_large(np.minimum(np.abs(lo), np.abs(hi))) & (np.sign(lo) == np.sign(hi))
+    huge = mask & angle_too_large(lo, hi)
     if huge.any():
         k, e = divmod(int(np.flatnonzero(huge)[0]), huge.shape[1])
         raise ScenarioError(scenario.source, f"{kinds[k]}[{int(pairs.ei[e])}][{int(pairs.ej[e])}]",

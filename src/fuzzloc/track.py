@@ -90,13 +90,13 @@ def _warn_degrees(motion, rows, levels):
     for kind in ("azimuth", "bearing"):
         idx, cuts = rows[kind]
         lo, hi = cuts.lo[-1], cuts.hi[-1]
-        with np.errstate(invalid="ignore"):
-            huge = angle_too_large(np.minimum(np.abs(lo), np.abs(hi))) & (np.sign(lo) == np.sign(hi))
+        huge = angle_too_large(lo, hi)
         if huge.any():  # its sines would be [-1, 1]: the measurement would count for nothing, silently
-            k = int(idx[np.argmax(huge)])
+            first = int(np.argmax(huge))
+            k = int(idx[first])
             raise ValueError(f"{motion.source}: the {kind} from robot {int(motion.meas_from[k])} to "
                              f"{motion._target_name(motion.meas_to[k])} at t = {float(motion.meas_t[k])!r}: "
-                             f"{too_large_text(float(lo[np.argmax(huge)]))}")
+                             f"{too_large_text(float(lo[first]))}")
         beyond = beyond_two_turns(lo, hi)
         if beyond.any():
             k = int(idx[np.argmax(beyond)])
