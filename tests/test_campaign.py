@@ -77,6 +77,10 @@ def test_spec_grid_and_stable_task_ids():
     ({"grid": {"noise": ["biased:1e308"]}}, "grid.noise[0]", "must be a number from 0 to 1e+06"),
     ({"grid": {"noise": ["outlier:0"]}}, "grid.noise[0]", "at least 1"),
     ({"grid": {"noise": ["biased"], "measure": ["azimuth"]}}, "grid.noise", "has none"),
+    # audit: K beyond every distance of the smallest group made every task an error row, exit 0
+    ({"grid": {"robots": [3, 10], "noise": ["bounded", "outlier:7"]}}, "grid.noise[1]",
+     "7 outliers asked for, but a group of 3 robots (grid.robots) measures at most 6 distances"),
+    ({"grid": {"robots": [4], "noise": "outlier:99999999999999999999"}}, "grid.noise", "at most 12 distances"),
     ({"grid": {"drop": [1.0]}}, "grid.drop[0]", "not in [0, 1)"),
     ({"grid": {"size": [1]}}, "grid.size", "unknown key"),
     ({"grid": 3}, "grid", "expected a table"),
@@ -90,6 +94,11 @@ def test_bad_spec_names_the_key_and_the_reason(change, key, needle):
         spec(**change)
     assert e.value.key == key and needle in e.value.reason
     assert str(e.value).startswith(f"spec.toml: {key}: ")
+
+
+def test_a_single_value_stands_for_a_list_of_one_and_outliers_may_fill_the_smallest_group():
+    s = spec(levels=0.5, methods="fuzzloc", grid={"robots": 3, "noise": "outlier:6", "drop": 0.0})
+    assert (s.levels, s.methods, s.robots, s.noise, s.drop) == ((0.5,), ("fuzzloc",), (3,), ("outlier:6",), (0.0,))
 
 
 def test_a_campaign_of_a_million_tasks_is_allowed():

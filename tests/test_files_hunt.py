@@ -76,7 +76,8 @@ def test_pair_form_matrices_may_list_their_pairs_in_different_orders():
 @pytest.mark.parametrize("name, amount", [("biased:1.2345678", 1.2345678), ("biased:0.9999999", 0.9999999),
                                           ("outlier:1000000", 1000000), ("biased:2", 2.0), ("biased:1e-7", 1e-7)])
 def test_a_campaigns_noise_amount_is_the_one_written(name, amount):
-    task = parse_spec({"groups": 1, "levels": [0.5], "grid": {"robots": [4], "noise": [name]}}, source="s.toml").tasks()[0]
+    grid = {"robots": [1001], "noise": [name]}  # a group of 1001 robots measures 1 001 000 distances
+    task = parse_spec({"groups": 1, "levels": [0.5], "grid": grid}, source="s.toml").tasks()[0]
     assert noise.parse(task["noise"]) == (name.partition(":")[0], amount)
 
 
@@ -127,3 +128,4 @@ def test_meta_a_file_cannot_hold_is_refused_not_dropped(tmp_path):
     ok = fuzzloc.Scenario(3, distance=D, meta={"meta": {"seed": 7}, "description": "kept"})
     fuzzloc.save_scenario(ok, tmp_path / "m.json")
     assert fuzzloc.load_scenario(tmp_path / "m.json").meta == ok.meta
+

@@ -128,6 +128,12 @@ def save_scenario(sc: Scenario, path, form: str = "auto") -> None:
     a matrix with no measured entry, and one with an entry on its diagonal (such as a distance
     ``0`` written there). The text is made whole before the file is opened: a value JSON cannot
     hold leaves an existing file as it was.
+
+    Raises
+    ------
+    OSError
+        Python's own, naming the path, where the file cannot be written (``IsADirectoryError``
+        for a folder, ``PermissionError``, a full disk): as ``open(path, "w")`` would.
     """
     d = scenario_to_dict(sc, form)
     items = d.pop("measurements", None)

@@ -154,6 +154,7 @@ def parse_spec(data: dict, source: str = "<spec>", default_name: str = "campaign
     sigmas = data.get("gtsam_sigmas")
     groups, robots = v.integer(data, "groups", 1, 10**7), v.integers(grid, "robots", 2, 5000, "grid.")
     drop = v.numbers(grid, "drop", lambda x: 0 <= x < 1, "in [0, 1)", "grid.")
+    _outliers_fit(v, grid, noise, robots)
     tasks = groups * len(robots) * len(measure) * len(noise) * len(drop)
     if tasks > MAX_TASKS:  # every task is listed (and its rows kept) before the first one runs
         raise SpecError(source, "groups", f"{groups:,} groups at each of the grid's {tasks // groups:,} points make "
@@ -180,6 +181,18 @@ def _unknown(table, known, source, prefix):
     for k in table:
         if k not in known:
             raise SpecError(source, prefix + k, f"unknown key (known: {', '.join(known)})")
+
+
+def _outliers_fit(v, grid, noise, robots):
+    """Refuse ``outlier:K`` where the grid's smallest group measures fewer than ``K`` distances
+    (``n (n - 1)``, both ways): every task of that point could only be an error row."""
+    n = min(robots)
+    for k, z in enumerate(noise):
+        kind, count = noise_models.parse(z)
+        if kind == "outlier" and count > n * (n - 1):
+            where = f"grid.noise[{k}]" if isinstance(grid.get("noise"), list) else "grid.noise"
+            v.fail(where, f"{z!r}: {count} outliers asked for, but a group of {n} robots (grid.robots) "
+                          f"measures at most {n * (n - 1)} distances")
 
 
 def _method(m):
