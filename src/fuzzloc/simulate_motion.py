@@ -27,9 +27,9 @@ import numpy as np
 from .arguments import check_flag, check_names, check_seed
 from .entries import CRISP, GFN, TFN
 from .io.motion import Motion, MotionTruth, build_motion, sequence
+from .random_poses import random_poses
 from .scenario import Truth
-from .simulate import (MEASUREMENTS, _check_fuzzy, _fuzzy_entries, _noisy_peak, entry_params, exact_at, finite_params,
-                       random_poses)
+from .simulate import MEASUREMENTS, _check_fuzzy, _fuzzy_entries, _noisy_peak, entry_params, exact_at, finite_params
 
 __all__ = ["simulate_motion", "arc"]
 
@@ -271,7 +271,7 @@ def simulate_motion(n, steps, dt, seed=0, landmarks=0, measure=("bearing", "dist
     silent : float
         Probability that a step (the interval between two step times) has no measurement.
     size : float
-        Side of the square the robots start in (:func:`fuzzloc.simulate.random_poses`).
+        Side of the square the robots start in (:func:`fuzzloc.random_poses.random_poses`).
 
     Returns
     -------
