@@ -133,6 +133,8 @@ def test_the_constraint_names_are_the_solver_s():
     (("matrices", "distance", "pairs", 0), [0, 99], ("pairs[0]", "distinct robots in 0..29")),
     (("matrices", "distance", "pairs"), "all", ("matrices.distance.pairs", "[i, j] pairs")),
     (("matrices", "distance", "n"), True, ("matrices.distance.n", "positive integer")),
+    # audit: another n was "not on the same pairs", which did not say n was wrong
+    (("matrices", "distance", "n"), 31, ("matrices.distance.n", "31 robots, where the matrices before it have 30")),
 ])
 def test_a_bad_pair_form_names_its_entry(sparse, path, value, needles):
     with pytest.raises(ResultError) as e:

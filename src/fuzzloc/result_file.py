@@ -124,7 +124,9 @@ def _matrices(matrices, L, ok, fail):
             fail(entry, "the matrices must all be full or all in pair form")
         if "pairs" in m:
             size, keys = _pairs(m, entry, fail)
-            if pairs is not None and (size != pairs[0] or not np.array_equal(np.sort(keys), np.sort(pairs[1]))):
+            if pairs is not None and size != pairs[0]:
+                fail(f"{entry}.n", f"{size} robots, where the matrices before it have {pairs[0]}")
+            if pairs is not None and not np.array_equal(np.sort(keys), np.sort(pairs[1])):
                 fail(entry, "the matrices must all be in pair form on the same pairs")
             pairs, shape = (size, keys), (L, len(keys))
         else:
