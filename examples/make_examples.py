@@ -2,7 +2,8 @@
 
 The paper does not print its 14-robot and 10-robot data; these are simulated groups of the
 same sizes, with the ground truth, so that every figure can mark the true positions.
-Peaks are the exact values (the paper's r = 1 cut is the crisp pose), and the spreads grow
+Peaks are the exact values rounded to doubles (the paper's r = 1 cut is the crisp pose; here the
+rounding leaves the r = 1 cuts inconsistent by a few ulps, and that level comes out empty), and the spreads grow
 with the distance: near robots are measured precisely, distant ones roughly, which is what
 the joint contraction exploits ("distant robots learn through near ones").
 

@@ -58,7 +58,8 @@ def warm_cmd():
 def examples_cmd(folder, force):
     """Copy the paper's example scenarios and the example campaign spec (shipped with the package)
     into FOLDER, to run ``fuzzloc localize FOLDER/paper-example-4.json`` and the like from anywhere.
-    A file of FOLDER that differs from the shipped one (an edited copy) is kept unless --force."""
+    A file of FOLDER that differs from the shipped one (an edited copy) stops the command before
+    anything is written (exit 2, naming it); --force overwrites it."""
     from importlib import resources
 
     data = resources.files("fuzzloc") / "data"
