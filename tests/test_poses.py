@@ -180,3 +180,23 @@ def test_the_distances_frame_takes_the_exact_side_of_its_gauge_robot():
              - (Fraction(y[a]) - Fraction(y[r])) * (Fraction(x[b]) - Fraction(x[r])))
     assert cross > 0 and res.truth_in_frame()["y"][b] < 0  # the rounded y of b on the other side
     assert res.truth_in_frame()["y"][2] > 0.02  # not mirrored
+
+
+def test_the_distances_frame_with_its_axis_robot_at_the_reference_keeps_b_above_the_axis():
+    """Regression (regions audit): with robot ``a`` at the reference's place the frame's rotation is
+    free and no rotation was made, so robot ``b`` below the axis was the truth read as lost
+    (``robots_outside``, ``truth_kept``, "TRUTH LOST" on the command line) where every box held its
+    mirror image. ``b``'s own offset now decides the mirror."""
+    from fuzzloc.scenario_read import parse_scenario
+
+    x, y = [0.0, 0.0, 10.0, 5.0], [0.0, 0.0, -3.0, 9.0]
+    pairs = [(i, j) for i in range(4) for j in range(4) if i != j]
+    d = {"format": "fuzzloc-scenario/1", "n": 4, "truth": {"x": x, "y": y},
+         "measurements": [{"from": i, "to": j, "distance": {"tfn": [max(h - 0.25, 0.0), h, h + 0.25]}}
+                          for i, j in pairs for h in [math.hypot(x[j] - x[i], y[j] - y[i])]]}
+    res = localize(parse_scenario(d), constraints=("dist",), levels=(0.0, 0.5), reference=0)
+    assert res.frame == "distances" and list(res.status) == ["ok", "ok"]
+    t = res.truth_in_frame()
+    assert t["y"][2] == 3.0 and t["y"][3] == -9.0  # b = 2 mirrored above the axis, and robot 3 with it
+    assert res.truth_kept().all() and all(len(res.robots_outside(level)) == 0 for level in range(2))
+    assert all(res.membership(i, t["x"][i], t["y"][i]) >= 0.5 for i in range(4))

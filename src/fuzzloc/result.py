@@ -141,9 +141,12 @@ class Result:
             th = np.arctan2(dy[a], dx[a]) if a is not None else 0.0
             c, s = np.cos(th), np.sin(th)
             px, py = c * dx + s * dy, -s * dx + c * dy
-            if b is not None and _exact_cross(t.x, t.y, r, a, b) < 0:
-                # the mirror image: the frame keeps the third robot on the y >= 0 side (decided
-                # exactly: a robot within rounding of the axis had its rounded y of the other sign)
+            # the mirror image where the frame keeps the third robot on the y >= 0 side (decided
+            # exactly: a robot within rounding of the axis had its rounded y of the other sign); with
+            # the axis robot at the reference's place the rotation is free (none is made), and b's
+            # own offset decides (the sign of a difference of doubles is exact)
+            axis_free = a is not None and dx[a] == 0.0 and dy[a] == 0.0
+            if b is not None and (dy[b] < 0.0 if axis_free else _exact_cross(t.x, t.y, r, a, b) < 0):
                 py = -py
             if a is not None:
                 py[a] = 0.0  # on the axis by definition (the rotation above rounds)
