@@ -352,7 +352,32 @@ def test_localization_figure_writes_a_png(tmp_path, depth):
     plt.close(fig)
 
 
-@pytest.mark.parametrize("case", ["paper-example-4", "bearings"])
+def test_a_figure_says_which_regions_it_cannot_draw():
+    """Regions audit: azimuths alone leave every region unbounded (a quadrant), and the figure drew
+    the true positions with no region and no word; it names those robots now."""
+    from fuzzloc import plot
+
+    res = localize(simulate(6, seed=0, measure=("azimuth",)), levels=(0.2, 0.5))
+    texts = [t.get_text() for t in plot.localization_frame(res).ax.texts]
+    assert "unbounded regions, not drawn: R2, R3, R4, R5, R6" in texts
+    bounded = localize(simulate(4, seed=2, measure=("azimuth", "distance"), truth_level=0.5), levels=(0.2,))
+    assert not any("unbounded" in t.get_text() for t in plot.localization_frame(bounded).ax.texts)
+
+
+def test_a_heading_of_a_robot_with_no_bound_draws_no_wedge_and_no_warning():
+    """Regions audit: ``0.5 * (-inf + inf)``, the centre of a box unbounded on every side, warned
+    (an error under the suite's filters)."""
+    from fuzzloc.plot import localization_frame
+
+    sc = simulate(16, seed=25, measure=("bearing", "distance"), truth_level=0.9, family="gfn",
+                  sensing_range=43.43163957922194, drop=0.2)
+    res = localize(sc, constraints=("br", "dist", "brdist", "brcos"), levels=(0.05, 0.45, 0.9))
+    X = res.poses["x"].cuts
+    assert (np.isinf(X.lo[0]) & np.isinf(X.hi[0])).any()  # the case: a robot bound nowhere
+    localization_frame(res)
+
+
+@pytest.mark.parametrize("case", ["paper-example-4", "bearings", "azimuths"])
 def test_localization_figure_keeps_its_texts_inside_and_the_colour_bar_beside(case):
     """The fixed layout: every label, tick label and the title lie inside the figure, and the
     colour bar stands right of the (equal-aspect) axes, as tall."""
@@ -364,8 +389,10 @@ def test_localization_figure_keeps_its_texts_inside_and_the_colour_bar_beside(ca
     if case == "paper-example-4":
         sc = load_scenario(pathlib.Path(__file__).resolve().parents[1] / "examples" / "paper-example-4.json")
         res = localize(sc, levels=(0.2, 0.6))
-    else:
+    elif case == "bearings":
         res = _group(5, 1, n=6, reference=0)
+    else:  # unbounded regions: the note under the title
+        res = localize(simulate(6, seed=0, measure=("azimuth",)), levels=(0.2, 0.5))
     fig = localization_figure(res, paving_depth=2)
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()

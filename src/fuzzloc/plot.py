@@ -150,6 +150,12 @@ def _legend_corner(xlim, ylim, x0, x1, y0, y1, entries):
 def localization_figure(result, levels=None, paving_depth: int = 0, title=None, heading_radius=None):
     """The group localized: each robot's nested regions shaded by r (the paper's Figs. 12-21).
 
+    The regions nest; their pavings, each level bisected from its own box, do up to the depth's
+    resolution (a cell of a higher level may reach past the lower level's cells, over positions
+    that neither rules out at that depth). A robot whose region is unbounded at a drawn level (a
+    box with an infinite bound, e.g. azimuths alone) has no shape to draw: a note under the title
+    names it.
+
     Parameters
     ----------
     result : Result
@@ -224,8 +230,31 @@ def localization_frame(result, levels=None, title=None, heading_radius=None) -> 
     pos = ax.get_position()
     cax.set_position((pos.x1 + _COLORBAR_RECT[0] - _AXES_RECT[0] - _AXES_RECT[2], pos.y0, _COLORBAR_RECT[2], pos.height))
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax, label="level r")
-    ax.set_title(title or f"Localization ({', '.join(result.constraints)})", fontsize=11)
+    note = _unbounded_note(X, Y, levels)
+    if note:  # said, not left to be guessed from a true position drawn without its region
+        ax.text(0.5, 1.01, note, transform=ax.transAxes, ha="center", va="bottom", fontsize=7, color="dimgray")
+    ax.set_title(title or f"Localization ({', '.join(result.constraints)})", fontsize=11, pad=14 if note else 6)
     return Frame(fig, ax, result, levels, truth, cmap=cmap, norm=norm)
+
+
+#: the robots a figure names at most in its note of unbounded regions
+_UNBOUNDED_NAMED = 8
+
+
+def _unbounded_note(X, Y, levels):
+    """The figure's note of the robots whose region is unbounded at a drawn level (a box with an
+    infinite bound: no shape to draw), or ``""``."""
+    lv = list(levels)
+    if not lv:
+        return ""
+    box = X.lo[lv], X.hi[lv], Y.lo[lv], Y.hi[lv]
+    unbounded = ~np.logical_and.reduce([np.isfinite(b) for b in box]) & ~np.isnan(box[0])
+    robots = np.flatnonzero(unbounded.any(axis=0))
+    if not len(robots):
+        return ""
+    names = ", ".join(f"R{i + 1}" for i in robots[:_UNBOUNDED_NAMED])
+    more = f" and {len(robots) - _UNBOUNDED_NAMED} more" if len(robots) > _UNBOUNDED_NAMED else ""
+    return f"unbounded region{'s' if len(robots) > 1 else ''}, not drawn: {names}{more}"
 
 
 def lay_out(frame: Frame, dpi):
@@ -318,7 +347,8 @@ def _heading_wedges(ax, result, levels, radius):
 
     X, Y, H = (result.poses[k].cuts for k in POSE_KEYS)
     l0 = min(levels, key=lambda l: result.levels[l]) if levels else 0
-    cx, cy = 0.5 * (X.lo[l0] + X.hi[l0]), 0.5 * (Y.lo[l0] + Y.hi[l0])
+    with np.errstate(invalid="ignore"):  # an unbounded box has no centre (nan: no wedge)
+        cx, cy = 0.5 * (X.lo[l0] + X.hi[l0]), 0.5 * (Y.lo[l0] + Y.hi[l0])
     t1, t2 = np.degrees(H.lo[l0]), np.degrees(H.hi[l0])
     shown = np.isfinite(cx) & np.isfinite(cy) & ~np.isnan(H.lo[l0]) & (t2 - t1 < 360)
     for k, i in enumerate(np.flatnonzero(shown)):
