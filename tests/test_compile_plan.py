@@ -73,9 +73,9 @@ def call_graphs(draw):
 
 
 @settings(max_examples=150, deadline=None)
-@given(call_graphs(), st.integers(1, 4))
-def test_a_schedule_deals_each_function_once_after_its_callees(functions, workers):
-    parts = compile_plan.schedule(functions, workers)
+@given(call_graphs(), st.integers(1, 4), st.sampled_from([0.0, compile_plan.HELPER_START_S, 2.5]))
+def test_a_schedule_deals_each_function_once_after_its_callees(functions, workers, helper_start):
+    parts = compile_plan.schedule(functions, workers, helper_start)
     dealt = [f for part in parts for f in part]
     assert sorted(dealt) == sorted(functions) and len(parts) <= workers
     # replayed on the planned costs: no function starts before its callees are done

@@ -113,11 +113,17 @@ def _well_formed(spec) -> bool:
             and all(isinstance(sig, list) and all(isinstance(t, str) for t in sig) for sig in spec["signatures"]))
 
 
-def schedule(functions: dict, workers: int) -> list:
+#: seconds a helper process takes to start compiling (a Python, numba and fuzzloc imported; measured
+#: 0.6 s here): the calling process takes the first functions meanwhile, not waits for a helper's
+HELPER_START_S = 0.6
+
+
+def schedule(functions: dict, workers: int, helper_start: float = HELPER_START_S) -> list:
     """The functions (name -> ``{"cost", "callees"}``) dealt to ``workers`` processes, each list
     in the order its process compiles them: a function once its callees are compiled, the one
     with the longest chain of callers above it first, on the process free soonest (list
-    scheduling over the measured costs). Callees outside ``functions`` are ignored."""
+    scheduling over the measured costs; the first list's process, the caller, free at once, the
+    others ``helper_start`` later). Callees outside ``functions`` are ignored."""
     callees = {f: [c for c in spec.get("callees", ()) if c in functions and c != f] for f, spec in functions.items()}
     callers = {f: [] for f in functions}
     for f, cs in callees.items():
@@ -129,7 +135,7 @@ def schedule(functions: dict, workers: int) -> list:
     waiting = {f: len(cs) for f, cs in callees.items()}
     ready = [(-above[f], f) for f, n in waiting.items() if n == 0]
     heapq.heapify(ready)
-    free_at, done_at, parts = [0.0] * workers, {}, [[] for _ in range(workers)]
+    free_at, done_at, parts = [0.0] + [helper_start] * (workers - 1), {}, [[] for _ in range(workers)]
     while ready:
         _, f = heapq.heappop(ready)
         w = min(range(workers), key=free_at.__getitem__)
