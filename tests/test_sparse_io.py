@@ -344,11 +344,11 @@ def test_simulated_entries_do_not_depend_on_how_the_pairs_are_found(monkeypatch)
     """The neighbour searches and the blocks of rows of the n x n matrices give the same group."""
     import importlib
 
-    sim = importlib.import_module("fuzzloc.simulate")
+    sim, poses = importlib.import_module("fuzzloc.simulate"), importlib.import_module("fuzzloc.random_poses")
     kw = dict(seed=5, sensing_range=15.0, drop=0.2, size=60.0, heading_separation=0.02)
     fast = sim.simulate(120, **kw)
-    monkeypatch.setattr(sim, "_MAX_CANDIDATES", 0)  # every search gives way to blocks of rows
-    monkeypatch.setattr(sim, "_BLOCK", 1000)
+    monkeypatch.setattr(poses, "_MAX_CANDIDATES", 0)  # every search gives way to blocks of rows
+    monkeypatch.setattr(poses, "BLOCK", 1000)
     slow = sim.simulate(120, **kw)
     assert np.array_equal(fast.truth.x, slow.truth.x) and np.array_equal(fast.truth.heading, slow.truth.heading)
     _same_entries(fast, slow)

@@ -13,7 +13,7 @@ import numpy as np
 
 from .scenario import Truth
 
-__all__ = ["random_poses", "pairs_near", "row_blocks", "as_rng", "check_n", "BLOCK"]
+__all__ = ["random_poses", "pairs_near", "row_blocks", "block_rows", "as_rng", "check_n", "BLOCK"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -35,9 +35,14 @@ def as_rng(rng):
 BLOCK = 2**22
 
 
+def block_rows(n):
+    """Rows per block of an ``n x n`` computation: :data:`BLOCK` elements at most (one row at least)."""
+    return max(1, BLOCK // max(n, 1))
+
+
 def row_blocks(n):
-    """``(r0, r1)`` blocks of the rows of an ``n x n`` computation, :data:`BLOCK` elements each at most."""
-    step = max(1, BLOCK // max(n, 1))
+    """``(r0, r1)`` blocks of the rows of an ``n x n`` computation (:func:`block_rows` rows each)."""
+    step = block_rows(n)
     return [(r0, min(n, r0 + step)) for r0 in range(0, n, step)]
 
 

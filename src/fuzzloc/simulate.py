@@ -35,7 +35,7 @@ from .angles import wrap_once as _wrap_once
 from .arguments import check_flag, check_names, check_seed
 from .entries import GFN, TFN, FuzzyEntries
 from .names import MEASUREMENT_KEYS
-from .random_poses import BLOCK as _BLOCK
+from .random_poses import block_rows as _block_rows
 from .random_poses import check_n as _check_n
 from .random_poses import pairs_near as _pairs_near
 from .random_poses import random_poses
@@ -350,7 +350,7 @@ def _measured_parts(truth, streams, measure, sensing_range, drop, asymmetry, fuz
     cols = np.arange(n)
     # The pairs in range, found without the n x n distances when the range is short.
     near = _pairs_near(x, y, sensing_range, strict=False) if sensing_range is not None else None
-    buf = np.empty(min(n, max(1, _BLOCK // n)) * n)  # one block of rows (see _row_blocks)
+    buf = np.empty(min(n, _block_rows(n)) * n)  # one block of rows (see _row_blocks)
     for r0, r1 in _row_blocks(n):
         if near is not None:
             a, b = np.searchsorted(near[0], [r0, r1])
