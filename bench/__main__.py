@@ -661,11 +661,13 @@ def targets(R) -> str:
     if bwn and c50:
         machine_note = (
             f"\n\nThe numpy engine's times for n >= 100 are cited from docs/benchmarks.md at {PREVIOUS['commit']}, not rerun. "
-            "That run saw a faster machine than this one: copy bandwidth "
-            f"{PREVIOUS['bandwidth_gb_s']} GB/s against {bwn:.1f} GB/s now, Codac at n = 50 {PREVIOUS['codac50_s']} s against "
-            f"{c50['codac_s']:.1f} s now, the numpy engine at n = 50 {PREVIOUS['reference50_s']} s against "
-            f"{c50['reference_s']:.1f} s now" + (f", GTSAM on dense n = 100 {PREVIOUS['gtsam100_s']} s against {gt:.2f} s now" if gt else "")
-            + ". The cited times would be longer here, and the ratios against Codac and GTSAM are those of this run.")
+            "That run and this one saw the host at other speeds (it runs in slow and fast spells, and the sections "
+            "here were measured at different times): copy bandwidth "
+            f"{PREVIOUS['bandwidth_gb_s']} GB/s then against {bwn:.1f} GB/s now, Codac at n = 50 {PREVIOUS['codac50_s']} s against "
+            f"{c50['codac_s']:.1f} s, the numpy engine at n = 50 {PREVIOUS['reference50_s']} s against "
+            f"{c50['reference_s']:.1f} s" + (f", GTSAM on dense n = 100 {PREVIOUS['gtsam100_s']} s against {gt:.2f} s" if gt else "")
+            + ". The cited times are not of this host's speed now; the ratios against Codac and GTSAM are those of this "
+            "run (each side measured in the same section).")
     loads = {k: v.get("load") for k, v in R.items() if isinstance(v, dict)}
     high = {k: l for k, l in loads.items() if l is not None and l > 1}
     note = ""
