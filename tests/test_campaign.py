@@ -448,15 +448,20 @@ def test_a_resume_of_rows_without_their_record_is_refused(tmp_path):
     its own settings over them (exit 0)."""
     from fuzzloc.campaign.run import CampaignError, _check_dir
 
+    def check(*args):  # the run's checks, its lock released at once
+        lock = _check_dir(*args)
+        if lock is not None:
+            lock.close()
+
     spec = parse_spec({"groups": 2, "levels": [0.2, 0.5], "grid": {"robots": [4]}}, "a.toml")
-    _check_dir(tmp_path, spec, False, Store(tmp_path))  # a first run records its settings, then writes rows
+    check(tmp_path, spec, False, Store(tmp_path))  # a first run records its settings, then writes rows
     Store(tmp_path).write([_row("a", "fuzzloc", 0.2)])
-    _check_dir(tmp_path, spec, True, Store(tmp_path))  # the record there: the resume can compare
+    check(tmp_path, spec, True, Store(tmp_path))  # the record there: the resume can compare
     (tmp_path / "campaign.json").unlink()
     with pytest.raises(CampaignError, match="campaign.json: missing, so the settings of the rows in .* are unknown"):
-        _check_dir(tmp_path, spec, True, Store(tmp_path))
+        check(tmp_path, spec, True, Store(tmp_path))
     assert not (tmp_path / "campaign.json").exists()
-    _check_dir(tmp_path / "new", spec, True, Store(tmp_path / "new"))  # a resume of nothing is a first run
+    check(tmp_path / "new", spec, True, Store(tmp_path / "new"))  # a resume of nothing is a first run
 
 
 def test_store_drops_the_rows_of_failed_tasks_in_place(tmp_path):

@@ -71,8 +71,11 @@ def run_campaign(spec, out, workers: int | None = None, scheduler: str | None = 
     SpecError
         A bad spec (one line: the spec, the key, the reason).
     CampaignError
-        A directory of another campaign, an unreachable scheduler, dask missing, a results
-        file that cannot be read or written.
+        A directory of another campaign (or of other files), one another run is writing into,
+        an unreachable scheduler, dask missing, a results or report file that cannot be read or
+        written.
+    TypeError, ValueError
+        An option of the wrong type or range (before anything starts).
     """
     from .run import execute  # dask and pyarrow: only now
 

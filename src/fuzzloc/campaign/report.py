@@ -38,7 +38,7 @@ def coverage_table(cols):
     inside = mean(np.where(ran, cols["robots_inside"], np.nan), index, n)
     errors = np.bincount(index, cols["status"] == "error", minlength=n)
     skipped = np.bincount(index, cols["status"] == "skipped", minlength=n)
-    return [[m, z, f"{float(r):g}", int(runs[k]), _pct(kept[k]), _pct(inside[k]), int(errors[k]), int(skipped[k])]
+    return [[m, z, _level(r), int(runs[k]), _pct(kept[k]), _pct(inside[k]), int(errors[k]), int(skipped[k])]
             for k, (m, z, r) in enumerate(values)]
 
 
@@ -51,7 +51,7 @@ def size_table(cols):
     secs = mean(cols["seconds"][ok], index, n)
     sweeps = median(cols["sweeps"][ok], index, n)
     count = np.bincount(index, minlength=n)
-    return [[m, ms, int(float(nr)), f"{float(r):g}", int(count[k]), f"{side[k]:.4g}", f"{secs[k]:.4f}", f"{sweeps[k]:g}"]
+    return [[m, ms, int(float(nr)), _level(r), int(count[k]), f"{side[k]:.4g}", f"{secs[k]:.4f}", f"{sweeps[k]:g}"]
             for k, (m, ms, nr, r) in enumerate(values)]
 
 
@@ -97,6 +97,16 @@ def _facts(cols):
     return len(np.unique(task)), len(keys) - len(np.unique(keys)), errors
 
 
+#: the (task, error) pairs a report lists at most
+ERRORS_LISTED = 50
+
+
+def _level(r) -> str:
+    """A level as written: ``0.5``, and ``0.5000001`` apart from it (the shortest digits that read back)."""
+    text = repr(float(r))
+    return text[:-2] if text.endswith(".0") else text
+
+
 def write_report(out, spec, table, progress: str | None = None, figures: bool = True):
     """Write ``summary.md`` and ``index.html`` (and, with ``figures``, the PNGs) into ``out``."""
     out = Path(out)
@@ -110,14 +120,16 @@ def write_report(out, spec, table, progress: str | None = None, figures: bool = 
         images = draw(out, cols)
     status = progress or f"{tasks} of {len(spec.points()) * spec.groups} tasks in the directory"
     intro = [f"# Campaign {spec.name}", "", f"{status}; {len(cols['task'])} rows "
-             f"(levels {', '.join(f'{r:g}' for r in spec.levels)}; methods {', '.join(spec.methods)})."]
+             f"(levels {', '.join(_level(r) for r in spec.levels)}; methods {', '.join(spec.methods)})."]
     if dup:
         intro.append(f"\n**{dup} rows repeat a (task, method, level)**: the directory holds two campaigns' rows.")
     md = intro + ["", "## Coverage per method and noise", "", _md(COVERAGE_HEADER, cov),
                   "", "## Box size and time against robots", "", _md(SIZE_HEADER, size)]
     md += [f"\n![{alt}]({name})" for name, alt in images]
+    failed_tasks = len({t for t, _ in errors})  # a task may fail with one error per method
+    listed = "" if len(errors) <= ERRORS_LISTED else f"; the first {ERRORS_LISTED} of {len(errors)} errors"
     if errors:
-        md += ["", f"## Failed tasks ({len(errors)})", ""] + [f"- `{t}`: {e}" for t, e in errors[:50]]
+        md += ["", f"## Failed tasks ({failed_tasks}{listed})", ""] + [f"- `{t}`: {e}" for t, e in errors[:ERRORS_LISTED]]
     (out / "summary.md").write_text("\n".join(md) + "\n")
     refresh = "<meta http-equiv='refresh' content='15'>" if progress else ""
     page = [f"<!doctype html><html><head><meta charset='utf-8'>{refresh}<title>{html.escape(spec.name)}</title>",
@@ -128,6 +140,6 @@ def write_report(out, spec, table, progress: str | None = None, figures: bool = 
             "<h2>Box size and time against robots</h2>", _html(SIZE_HEADER, size)]
     page += [f"<p><img src='{name}' alt='{html.escape(alt)}'></p>" for name, alt in images]
     if errors:
-        page += [f"<h2>Failed tasks ({len(errors)})</h2><ul>"]
-        page += [f"<li><code>{html.escape(t)}</code>: {html.escape(str(e))}</li>" for t, e in errors[:50]] + ["</ul>"]
+        page += [f"<h2>Failed tasks ({failed_tasks}{listed})</h2><ul>"]
+        page += [f"<li><code>{html.escape(t)}</code>: {html.escape(str(e))}</li>" for t, e in errors[:ERRORS_LISTED]] + ["</ul>"]
     (out / "index.html").write_text("\n".join(page + ["</body></html>"]) + "\n")

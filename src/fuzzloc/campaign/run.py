@@ -101,20 +101,56 @@ def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
     if resume and has_rows and not meta.exists():  # their settings unknown: a resume could not compare them
         raise CampaignError(f"{meta}: missing, so the settings of the rows in {store.path} are unknown; a resume needs "
                             "it (put it back, or choose another directory)")
+    if not meta.exists() and not has_rows and out.is_dir() and any(p.name != LOCK for p in out.iterdir()):
+        raise CampaignError(f"{out}: holds other files and no campaign (no campaign.json); its summary.md and "
+                            "index.html would be overwritten: choose a new or empty directory")
     if resume and meta.exists():
         try:
             old = json.loads(meta.read_text())["settings"]
         except (OSError, ValueError, KeyError, TypeError):
             raise CampaignError(f"{meta}: not a campaign record (expected {FORMAT})") from None
+        if not isinstance(old, dict):
+            raise CampaignError(f"{meta}: settings: expected an object, got {type(old).__name__} (not a campaign record)")
         for k, v in spec.settings().items():
             if _setting(k, old.get(k)) != _setting(k, v):
                 raise CampaignError(f"{spec.source}: {k}: {v!r} differs from {old.get(k)!r}, the setting of the campaign "
                                     f"in {out} (--resume needs the same {k})")
     try:
         out.mkdir(parents=True, exist_ok=True)
+        lock = _lock(out)
         meta.write_text(json.dumps({"format": FORMAT, "name": spec.name, "settings": spec.settings()}, indent=1) + "\n")
     except OSError as exc:
         raise CampaignError(f"{out}: cannot be a campaign directory ({exc.strerror})") from None
+    return lock
+
+
+#: the file a running campaign holds locked in its directory
+LOCK = ".lock"
+
+
+def _lock(out: Path):
+    """The open lock file of ``out``, locked for this process (released when it closes, or the process
+    ends however it ends); a :class:`CampaignError` where another run holds it: two runs at once
+    would each write every row. None where the system has no ``fcntl`` (no lock: one run at a time is
+    then the user's to keep)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        return None
+    fh = open(out / LOCK, "a+")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        fh.seek(0)
+        pid = fh.read().strip()
+        fh.close()
+        raise CampaignError(f"{out}: another run of a campaign is writing into it{f' (pid {pid})' if pid else ''}; "
+                            "wait for it to end, or choose another directory") from None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(str(os.getpid()))
+    fh.flush()
+    return fh
 
 
 def _connect(workers, scheduler, quiet=False):
@@ -192,9 +228,36 @@ def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, 
     if not isinstance(spec, (Spec, str, os.PathLike)):
         raise TypeError(f"spec: expected a spec file's path or a Spec (fuzzloc.campaign.parse_spec), got "
                         f"{type(spec).__name__}")
+    _check_options(out, resume, flush_seconds, report_seconds, report, scheduler, client)
     spec = spec if isinstance(spec, Spec) else load_spec(spec)
     out, store = Path(out), Store(out)
-    _check_dir(out, spec, resume, store)
+    lock = _check_dir(out, spec, resume, store)
+    try:
+        return _execute(spec, out, store, workers, scheduler, resume, quiet, threads, flush_seconds, report_seconds,
+                        report, client, groups_per_task)
+    finally:
+        if lock is not None:
+            lock.close()
+
+
+def _check_options(out, resume, flush_seconds, report_seconds, report, scheduler, client):
+    """The options :func:`execute` takes as they are, checked before anything starts."""
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise TypeError(f"scheduler: expected an address such as 'tcp://HOST:PORT', got {scheduler!r}")
+    if client is not None and not callable(getattr(client, "submit", None)):
+        raise TypeError(f"client: expected a dask.distributed.Client, got {type(client).__name__}")
+    if not isinstance(out, (str, os.PathLike)) or not os.fspath(out).strip():
+        raise CampaignError(f"out: expected the path of a directory, got {out!r}")
+    for name, value in (("resume", resume), ("report", report)):
+        if not isinstance(value, bool):
+            raise TypeError(f"{name}: expected True or False, got {value!r}")
+    for name, value in (("flush_seconds", flush_seconds), ("report_seconds", report_seconds)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < float("inf"):
+            raise ValueError(f"{name}: expected a positive number of seconds, got {value!r}")
+
+
+def _execute(spec, out, store, workers, scheduler, resume, quiet, threads, flush_seconds, report_seconds, report, client,
+             groups_per_task):
     tasks = spec.tasks(threads)
     ids = {t["task"] for t in tasks}
     retried = store.failed_tasks() & ids if resume else set()
@@ -215,12 +278,22 @@ def execute(spec, out, workers=None, scheduler=None, resume=False, quiet=False, 
     finally:  # also when interrupted: the report says what the directory holds, not "about 10 s left"
         summary["seconds"] = time.perf_counter() - progress.t0
         if report:
-            from .report import write_report
-
-            write_report(out, spec, store.read_tasks(ids))
+            _write_report(out, spec, store, ids)
         if summary["unfinished"]:
             progress.say(f"{spec.name}: {summary['unfinished']} tasks did not finish; run again with --resume")
     return summary
+
+
+def _write_report(out, spec, store, ids, **kw):
+    """The report of the rows in ``out`` (:func:`fuzzloc.campaign.report.write_report`); a file it
+    cannot write is a :class:`CampaignError` naming it (the rows are kept)."""
+    from .report import write_report
+
+    try:
+        write_report(out, spec, store.read_tasks(ids), **kw)
+    except OSError as exc:
+        raise CampaignError(f"{exc.filename or out}: cannot write the report ({exc.strerror}); the rows are kept in "
+                            f"{store.path}") from None
 
 
 class _Batches:
@@ -242,12 +315,9 @@ class _Batches:
         if now - self.flushed >= self.flush_seconds or len(self.values) >= self.MAX_ROWS:
             self.close()
         if self.report_seconds is not None and now - self.reported >= self.report_seconds:
-            from .report import write_report
-
             self.close()
             self.reported = now
-            write_report(self.out, self.spec, self.store.read_tasks(self.ids), progress=self.progress.line(),
-                         figures=False)
+            _write_report(self.out, self.spec, self.store, self.ids, progress=self.progress.line(), figures=False)
 
     def close(self):
         self.store.write_values(self.values)

@@ -105,12 +105,23 @@ def task_id(point: dict, seed: int) -> str:
     return f"n{point['robots']}-{point['measure'].replace(',', '+')}-{point['noise']}-drop{float(point['drop'])!r}-s{seed}"
 
 
+#: the largest spec file read (a spec is a few lines; a device or a huge file is no spec)
+MAX_SPEC_BYTES = 1 << 20
+
+
 def load_spec(path) -> Spec:
     """Read and validate a TOML spec file; raises :class:`SpecError`."""
     source = os.fspath(path)
     try:
+        if os.path.exists(source) and not os.path.isdir(source) and not os.path.isfile(source):
+            raise SpecError(source, None, "not a regular file (a device or a pipe), not a campaign spec")
         with open(source, "rb") as fh:
-            data = tomllib.load(fh)
+            raw = fh.read(MAX_SPEC_BYTES + 1)
+        if len(raw) > MAX_SPEC_BYTES:
+            raise SpecError(source, None, f"more than {MAX_SPEC_BYTES:,} bytes: not a campaign spec")
+        data = tomllib.loads(raw.decode("utf-8"))
+    except SpecError:
+        raise
     except FileNotFoundError:
         raise SpecError(source, None, "no such file") from None
     except IsADirectoryError:
@@ -143,6 +154,8 @@ def parse_spec(data: dict, source: str = "<spec>", default_name: str = "campaign
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name.strip():
         raise SpecError(source, "name", f"expected a non-empty string, got {name!r}")
+    if not name.isprintable():  # a newline splits the progress line and the report's heading
+        raise SpecError(source, "name", f"{name!r} holds a control character (a newline, a tab, ...)")
     truth_level = v.number(data, "truth_level", 0.5, lambda x: 0 < x <= 1, "in (0, 1]")
     levels = v.numbers(data, "levels", lambda x: 0 < x <= 1, "in (0, 1]")
     measure = v.strings(grid, "measure", _measure, "grid.")
