@@ -112,3 +112,23 @@ def test_a_huge_file_is_no_spec(tmp_path):
     p.write_text("# " + "x" * (1 << 20) + "\n")
     with pytest.raises(SpecError, match="more than 1,048,576 bytes"):
         load_spec(p)
+
+
+def test_gtsam_s_factor_at_two_robots_in_one_place_has_no_gradient_and_no_warning():
+    """An iterate putting both robots at one place divided 0 by 0 (a nan Jacobian, and numpy's
+    RuntimeWarning on the workers' stderr through -q)."""
+    import numpy as np
+
+    from fuzzloc.campaign.factor_graph import _azimuth_error
+
+    class Keys:
+        def keys(self):
+            return [0, 1]
+
+    class Values:
+        def atPoint2(self, k):
+            return np.array([2.0, 3.0])
+
+    H = [None, None]
+    e = _azimuth_error(0.5, 1.0)(Keys(), Values(), H)
+    assert np.array_equal(e, [0.0 - 0.5, -1.0]) and np.array_equal(H[1], np.zeros((2, 2))) and np.array_equal(H[0], -H[1])

@@ -91,8 +91,10 @@ def _azimuth_error(a, d):
         r = math.sqrt(r2)
         e = np.array([_wrap(math.atan2(dx, dy) - a) if a is not None else 0.0, r - d if d is not None else 0.0])[rows]
         if H is not None:
-            # d atan2(dx, dy) / d(dx, dy) = (dy, -dx) / r²; d r / d(dx, dy) = (dx, dy) / r
-            J = np.array([[dy / r2, -dx / r2], [dx / r, dy / r]])[rows]
+            # d atan2(dx, dy) / d(dx, dy) = (dy, -dx) / r²; d r / d(dx, dy) = (dx, dy) / r; at r = 0
+            # (an iterate putting both robots at one place) neither has a direction: no gradient, not
+            # 0 / 0 (a nan Jacobian, and numpy's warning on the workers' stderr)
+            J = np.array([[dy / r2, -dx / r2], [dx / r, dy / r]])[rows] if r2 > 0.0 else np.zeros((len(rows), 2))
             H[0] = -J
             H[1] = J
         return e
