@@ -147,7 +147,7 @@ def _distances(lo, hi, ok, entry, fail):
         negative = ok.reshape((-1,) + (1,) * (lo.ndim - 1)) & (lo < 0)
     if negative.any():
         where = np.argwhere(negative)[0].tolist()
-        fail(f"{entry}.lo{''.join(f'[{k}]' for k in where)}", f"a negative distance ({float(lo[tuple(where)])!r})")
+        fail(f"{entry}.lo{_index(where)}", f"a negative distance ({float(lo[tuple(where)])!r})")
     if lo.ndim == 3:
         d = np.arange(lo.shape[1])
         dl, dh = lo[:, d, d], hi[:, d, d]
@@ -167,8 +167,13 @@ def _nested(lo, hi, ok, entry, fail):
         out = (lo[above] < lo[below]) | (hi[above] > hi[below])
     if out.any():
         k, *where = np.argwhere(out)[0].tolist()
-        fail(f"{entry}[{above[k]}]{''.join(f'[{i}]' for i in where)}", f"the cut at level index {above[k]} is not inside "
+        fail(f"{entry}{_index([above[k], *where])}", f"the cut at level index {above[k]} is not inside "
              f"the one at level index {below[k]} (cuts of a result are nested)")
+
+
+def _index(where) -> str:
+    """``[i][j]...`` of an element's indices, as an entry names it."""
+    return "".join(f"[{int(k)}]" for k in where)
 
 
 def _levels(value, fail):
@@ -273,12 +278,12 @@ def _bounds(m, shape, ok, entry, fail):
     crossed = ok & ((lo > hi) | (lo == np.inf) | (hi == -np.inf))  # Infinity on the wrong side: empty too
     if crossed.any():
         where = np.argwhere(crossed)[0].tolist()
-        fail(f"{entry}{''.join(f'[{k}]' for k in where)}", f"an empty interval (lower bound {float(lo[tuple(where)])!r}, "
+        fail(f"{entry}{_index(where)}", f"an empty interval (lower bound {float(lo[tuple(where)])!r}, "
              f"upper bound {float(hi[tuple(where)])!r}) on a level reported ok")
     given = ~ok & ~(np.isnan(lo) & np.isnan(hi))
     if given.any():
         where = np.argwhere(given)[0].tolist()
-        fail(f"{entry}{''.join(f'[{k}]' for k in where)}", "a number on a level reported empty, which holds nothing (null)")
+        fail(f"{entry}{_index(where)}", "a number on a level reported empty, which holds nothing (null)")
     return lo, hi
 
 

@@ -525,7 +525,7 @@ def _parse_truth(t, n, source):
         vals[k] = np.array([_finite(_number(p, f"truth.{k}[{i}]", source), f"truth.{k}[{i}]", source) for i, p in enumerate(v)])
         if k != "heading":
             _check_truth_span(vals[k], f"truth.{k}", source)
-        elif angle_too_large(vals[k]).any():
-            i = int(np.argmax(angle_too_large(vals[k])))
+        elif (huge := angle_too_large(vals[k])).any():
+            i = int(np.argmax(huge))
             raise ScenarioError(source, f"truth.heading[{i}]", too_large_text(vals[k][i]))
     return Truth(vals["x"], vals["y"], vals.get("heading"))

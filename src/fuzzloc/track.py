@@ -82,26 +82,28 @@ def _check_levels(levels):
     return lv
 
 
-def _warn_degrees(motion, rows, levels):
-    """Warn (:class:`~fuzzloc.errors.AngleUnitWarning`) when an angle measurement's or an initial
-    heading's cut at the top level lies beyond two turns on both ends, as a scenario's angles are
+def _check_angles(motion, rows, levels):
+    """Refuse an angle measurement whose cut at the top level lies wholly beyond
+    :data:`~fuzzloc.angles.ANGLE_MAX` (its sines would be [-1, 1]: it would count for nothing,
+    silently); warn (:class:`~fuzzloc.errors.AngleUnitWarning`) when an angle measurement's or an
+    initial heading's cut there lies beyond two turns on both ends, as a scenario's angles are
     checked: angles are in radians, and one given in degrees would be read, silently, as radians."""
+
+    def measurement(kind, k):
+        return (f"the {kind} from robot {int(motion.meas_from[k])} to {motion._target_name(motion.meas_to[k])} "
+                f"at t = {float(motion.meas_t[k])!r}")
+
     found = []
     for kind in ("azimuth", "bearing"):
         idx, cuts = rows[kind]
         lo, hi = cuts.lo[-1], cuts.hi[-1]
         huge = angle_too_large(lo, hi)
-        if huge.any():  # its sines would be [-1, 1]: the measurement would count for nothing, silently
+        if huge.any():
             first = int(np.argmax(huge))
-            k = int(idx[first])
-            raise ValueError(f"{motion.source}: the {kind} from robot {int(motion.meas_from[k])} to "
-                             f"{motion._target_name(motion.meas_to[k])} at t = {float(motion.meas_t[k])!r}: "
-                             f"{too_large_text(float(lo[first]))}")
+            raise ValueError(f"{motion.source}: {measurement(kind, int(idx[first]))}: {too_large_text(float(lo[first]))}")
         beyond = beyond_two_turns(lo, hi)
         if beyond.any():
-            k = int(idx[np.argmax(beyond)])
-            found.append((int(beyond.sum()), f"the {kind} from robot {int(motion.meas_from[k])} to "
-                                             f"{motion._target_name(motion.meas_to[k])} at t = {float(motion.meas_t[k])!r}"))
+            found.append((int(beyond.sum()), measurement(kind, int(idx[np.argmax(beyond)]))))
     head = motion.initial_cuts(levels[-1:])["heading"]
     beyond = beyond_two_turns(head.lo[0], head.hi[0])
     if beyond.any():
@@ -258,7 +260,7 @@ def prepare(motion, levels, window, dt, reference, rtol, passes, threads, outlie
     v, w = motion.odometry_cuts(lv)
     Kn = len(motion.odo_t)
     rows = {kind: motion.measurement_cuts(kind, lv) for kind in KINDS}
-    _warn_degrees(motion, rows, lv)
+    _check_angles(motion, rows, lv)
     lx, ly = motion.landmark_cuts(lv) if motion.landmarks else (None, None)
     sizes = {"x": N, "y": N, "heading": N, "v": Kn + 1, "omega": Kn + 1, "h": len(seg_a)}
     sizes.update({kind: len(rows[kind][0]) for kind in KINDS})

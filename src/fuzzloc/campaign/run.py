@@ -115,11 +115,14 @@ def _check_dir(out: Path, spec: Spec, resume: bool, store: Store):
             if _setting(k, old.get(k)) != _setting(k, v):
                 raise CampaignError(f"{spec.source}: {k}: {v!r} differs from {old.get(k)!r}, the setting of the campaign "
                                     f"in {out} (--resume needs the same {k})")
+    lock = None
     try:
         out.mkdir(parents=True, exist_ok=True)
         lock = _lock(out)
         meta.write_text(json.dumps({"format": FORMAT, "name": spec.name, "settings": spec.settings()}, indent=1) + "\n")
     except OSError as exc:
+        if lock is not None:
+            lock.close()
         raise CampaignError(f"{out}: cannot be a campaign directory ({exc.strerror})") from None
     return lock
 

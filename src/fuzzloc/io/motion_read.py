@@ -325,8 +325,8 @@ def _parse_truth(tr, n, source) -> MotionTruth:
         poses[key] = _reals(flat, lambda k, key=key: f"truth.{key}[{k // n}][{k % n}]", source).reshape(T, n)
         if key != "heading":
             _check_truth_span(poses[key], f"truth.{key}", source, MotionError)
-        elif angle_too_large(poses[key]).any():
-            k, r = np.argwhere(angle_too_large(poses[key]))[0]
+        elif (huge := angle_too_large(poses[key])).any():
+            k, r = np.argwhere(huge)[0]
             raise MotionError(source, f"truth.heading[{k}][{r}]", too_large_text(poses[key][k, r]))
     return MotionTruth(t, poses["x"], poses["y"], poses["heading"])
 
