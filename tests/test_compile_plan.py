@@ -5,6 +5,8 @@ import os
 import subprocess
 import sys
 import textwrap
+import threading
+import time
 
 import pytest
 from hypothesis import given, settings
@@ -94,6 +96,15 @@ def test_a_schedule_deals_each_function_once_after_its_callees(functions, worker
         assert len(parts) == 1
 
 
+@settings(max_examples=150, deadline=None)
+@given(call_graphs(), st.integers(1, 4))
+def test_the_shared_order_holds_every_function_once_after_its_callees(functions, workers):
+    names = compile_plan.order(functions, workers)
+    assert sorted(names) == sorted(functions)
+    rank = {f: k for k, f in enumerate(names)}
+    assert all(rank[c] < rank[f] for f in functions for c in functions[f]["callees"] if c in functions)
+
+
 def test_a_stale_plan_compiles_what_it_can_and_raises_nothing():
     plan = {"functions": {"fuzzloc.engine.rounding:up": {"callees": [], "signatures": [["float64", "float64"], ["nonsense("]]},
                           "fuzzloc.engine.gone:away": {"callees": [], "signatures": [["float64"]]}}}
@@ -128,8 +139,6 @@ class _Never:
 
 
 def test_a_process_waits_in_vain_once_at_most(monkeypatch):
-    import time
-
     monkeypatch.setattr(jit_cache, "saved_signatures", lambda d: set())
     monkeypatch.setattr(parallel_warm, "_PATIENCE_S", 0.3)
     plan = {"functions": {"c": {"cost": 0.0, "callees": [], "signatures": [["float64"]]},
@@ -142,6 +151,64 @@ def test_a_process_waits_in_vain_once_at_most(monkeypatch):
     parallel_warm.compile_part(list("abde"), plan, registry, others_alive=lambda: False)
     assert time.monotonic() - t0 < 0.2  # nobody left to compile it: no wait
     assert parallel_warm.compile_part(list("abde"), plan, registry, go_on=lambda: False) == 0
+
+
+class _Shared:
+    """A compiled function whose machine code goes to a cache that every process (here: thread) sees."""
+
+    def __init__(self, name, cache, log, seconds=0.0):
+        self.name, self.cache, self.log, self.seconds, self.overloads = name, cache, log, seconds, {}
+
+    def compile(self, sig):
+        self.log.append((self.name, threading.get_ident()))
+        time.sleep(self.seconds)
+        self.overloads[sig] = True
+        self.cache.add(self.name)
+
+
+def _shared_registry(monkeypatch, names, seconds=0.0):
+    cache, log = set(), []
+    registry = {f: _Shared(f, cache, log, seconds) for f in names}
+    monkeypatch.setattr(jit_cache, "saved_signatures", lambda d: {(types.float64,)} if d.name in cache else set())
+    return registry, cache, log
+
+
+def test_processes_sharing_claims_compile_each_function_once_after_its_callees(monkeypatch, tmp_path):
+    """Two processes (threads here) go through one list with one folder of claims: every function
+    is compiled once, by one of them, after its callees; both take part."""
+    functions = {f"f{i}": {"cost": 0.01, "callees": [f"f{j}" for j in range(i) if (i * 7 + j) % 3 == 0],
+                           "signatures": [["float64"]]} for i in range(30)}
+    registry, cache, log = _shared_registry(monkeypatch, functions, seconds=0.005)
+    names = compile_plan.order(functions, 2)
+    counts = []
+    threads = [threading.Thread(target=lambda: counts.append(parallel_warm.compile_part(names, {"functions": functions}, registry,
+                                                                                        claims=str(tmp_path))))
+               for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    compiled = [f for f, _ in log]
+    assert sorted(compiled) == sorted(functions) and sum(counts) == 30
+    rank = {f: k for k, f in enumerate(compiled)}
+    assert all(rank[c] < rank[f] for f in functions for c in functions[f]["callees"])
+    assert len({who for _, who in log}) == 2, "one process compiled everything"
+
+
+def test_a_process_compiles_what_is_ready_while_another_compiles_a_callee(monkeypatch, tmp_path):
+    """``a`` waits for ``c``, which another process claimed and compiles; ``b`` is ready, so it is
+    compiled meanwhile, and ``a`` once ``c`` is in the cache."""
+    functions = {"c": {"cost": 0.1, "callees": [], "signatures": [["float64"]]},
+                 "a": {"cost": 0.1, "callees": ["c"], "signatures": [["float64"]]},
+                 "b": {"cost": 0.1, "callees": [], "signatures": [["float64"]]}}
+    registry, cache, log = _shared_registry(monkeypatch, functions)
+    (tmp_path / "c").touch()  # claimed by the other process
+    other = threading.Timer(0.3, lambda: cache.add("c"))
+    other.start()
+    t0 = time.monotonic()
+    assert parallel_warm.compile_part(["c", "a", "b"], {"functions": functions}, registry, claims=str(tmp_path)) == 2
+    other.join()
+    assert [f for f, _ in log] == ["b", "a"] and time.monotonic() - t0 >= 0.3
 
 
 def test_a_damaged_plan_keeps_its_well_formed_functions(tmp_path):
@@ -249,7 +316,8 @@ def test_helpers_compile_their_share_into_the_cache(tmp_path):
 
 
 def test_a_helper_that_cannot_start_leaves_its_share_to_the_caller(monkeypatch):
-    """The caller compiles what a helper that did not start was dealt, callees first."""
+    """The caller goes through every function, callees first: what a helper that did not start
+    would have taken is the caller's."""
     plan = {"functions": {"a": {"cost": 1.0, "callees": []}, "b": {"cost": 1.0, "callees": []},
                           "c": {"cost": 1.0, "callees": ["a", "b"]}}}
     compiled = []
@@ -257,8 +325,8 @@ def test_a_helper_that_cannot_start_leaves_its_share_to_the_caller(monkeypatch):
     monkeypatch.setattr(parallel_warm, "_planned", lambda stages, p: (p["functions"], {}))
     monkeypatch.setattr(parallel_warm.compile_plan, "stale", lambda p: False)
     monkeypatch.setattr(parallel_warm, "_can_start_helpers", lambda: True)
-    monkeypatch.setattr(parallel_warm, "_start_helper", lambda names, path: None)
-    monkeypatch.setattr(parallel_warm, "compile_part", lambda names, p, registry, *rest: compiled.extend(names))
+    monkeypatch.setattr(parallel_warm, "_start_helper", lambda names, path, claims: None)
+    monkeypatch.setattr(parallel_warm, "compile_part", lambda names, p, registry, *rest, **kw: compiled.extend(names))
     assert parallel_warm.compile_ahead(("engine",), workers=2) == 1
     assert sorted(compiled) == ["a", "b", "c"] and compiled[-1] == "c"
 
@@ -279,9 +347,9 @@ def test_no_helper_outlives_an_interrupted_caller(monkeypatch):
     monkeypatch.setattr(parallel_warm, "_planned", lambda stages, p: (p["functions"], {}))
     monkeypatch.setattr(parallel_warm.compile_plan, "stale", lambda p: False)
     monkeypatch.setattr(parallel_warm, "_can_start_helpers", lambda: True)
-    monkeypatch.setattr(parallel_warm, "_start_helper", lambda names, path: helper)
+    monkeypatch.setattr(parallel_warm, "_start_helper", lambda names, path, claims: helper)
 
-    def interrupted(names, p, registry, *rest):
+    def interrupted(names, p, registry, *rest, **kw):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(parallel_warm, "compile_part", interrupted)
@@ -327,7 +395,7 @@ def test_a_helper_that_fails_is_reported(monkeypatch, caplog, program, warned):
     monkeypatch.setattr(parallel_warm.compile_plan, "stale", lambda p: False)
     monkeypatch.setattr(parallel_warm, "_can_start_helpers", lambda: True)
     monkeypatch.setattr(parallel_warm, "_HELPER", program)
-    monkeypatch.setattr(parallel_warm, "compile_part", lambda *args: 0)
+    monkeypatch.setattr(parallel_warm, "compile_part", lambda *args, **kw: 0)
     with caplog.at_level("WARNING", logger="fuzzloc.engine.parallel_warm"):
         assert parallel_warm.compile_ahead(("engine",), workers=2) == 2
     messages = [r.getMessage() for r in caplog.records]

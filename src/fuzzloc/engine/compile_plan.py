@@ -30,7 +30,7 @@ from numba.core.dispatcher import Dispatcher
 
 from .. import jit_cache
 
-__all__ = ["PLAN_FILE", "encode_type", "decode_type", "dispatchers", "load", "current_stamp", "stale", "schedule"]
+__all__ = ["PLAN_FILE", "encode_type", "decode_type", "dispatchers", "load", "current_stamp", "stale", "schedule", "order"]
 
 PLAN_FILE = Path(__file__).with_name("compile_plan.json")
 
@@ -124,6 +124,20 @@ def schedule(functions: dict, workers: int, helper_start: float = HELPER_START_S
     with the longest chain of callers above it first, on the process free soonest (list
     scheduling over the measured costs; the first list's process, the caller, free at once, the
     others ``helper_start`` later). Callees outside ``functions`` are ignored."""
+    return _list_schedule(functions, workers, helper_start)[0]
+
+
+def order(functions: dict, workers: int, helper_start: float = HELPER_START_S) -> list:
+    """All the functions in the order :func:`schedule` starts them, on whichever process: every
+    function after its callees. The processes of a shared compile each take the next one ready
+    (``parallel_warm.compile_part``), so the real costs, not the plan's, deal them."""
+    parts, start = _list_schedule(functions, workers, helper_start)
+    dealt = [f for part in parts for f in part]
+    return sorted(dealt, key=start.__getitem__)
+
+
+def _list_schedule(functions, workers, helper_start):
+    """:func:`schedule`'s lists, and each function's start ``(time, rank in the order dealt)``."""
     callees = {f: [c for c in spec.get("callees", ()) if c in functions and c != f] for f, spec in functions.items()}
     callers = {f: [] for f in functions}
     for f, cs in callees.items():
@@ -135,18 +149,19 @@ def schedule(functions: dict, workers: int, helper_start: float = HELPER_START_S
     waiting = {f: len(cs) for f, cs in callees.items()}
     ready = [(-above[f], f) for f, n in waiting.items() if n == 0]
     heapq.heapify(ready)
-    free_at, done_at, parts = [0.0] + [helper_start] * (workers - 1), {}, [[] for _ in range(workers)]
+    free_at, done_at, parts, starts = [0.0] + [helper_start] * (workers - 1), {}, [[] for _ in range(workers)], {}
     while ready:
         _, f = heapq.heappop(ready)
         w = min(range(workers), key=free_at.__getitem__)
         start = max([free_at[w]] + [done_at[c] for c in callees[f]])
         free_at[w] = done_at[f] = start + functions[f].get("cost", 0.0)
+        starts[f] = (start, len(starts))
         parts[w].append(f)
         for p in callers[f]:
             waiting[p] -= 1
             if waiting[p] == 0:
                 heapq.heappush(ready, (-above[p], p))
-    return [part for part in parts if part]
+    return [part for part in parts if part], starts
 
 
 def _callers_first(callers: dict) -> list:

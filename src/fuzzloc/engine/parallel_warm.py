@@ -1,9 +1,10 @@
 """A cold compile shared among processes, one per core, by the plan of ``compile_plan``.
 
-:func:`compile_ahead` deals the planned functions of the asked stages to the calling process
-and to helper processes (:func:`_helper_main`, one Python each), which compile their
-share into numba's cache, each function once its callees are there (compiled by itself or
-loaded from what another saved). The caller then makes its usual calls, which load it all.
+:func:`compile_ahead` shares the planned functions of the asked stages between the calling process
+and helper processes (:func:`_helper_main`, one Python each): all of them go through one list,
+callees first, and each takes the next function whose callees are in numba's cache (compiled by
+itself or loaded from what another saved) and that no other took, so none idles while work is
+ready. The caller then makes its usual calls, which load it all.
 Nothing depends on the plan being right or the helpers succeeding: whatever is not in the
 cache by then is compiled by the call that needs it, as without them.
 
@@ -17,6 +18,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -96,37 +98,87 @@ def _in_cache(dispatcher, sigs) -> bool:
     return saved is None or all(sig in saved for sig in sigs)
 
 
-def compile_part(names, plan: dict, registry: dict, others_alive=lambda: True, go_on=lambda: True) -> int:
-    """Compile the planned functions ``names`` in order, each after its planned callees are in
-    numba's cache; returns how many compiled. A callee is waited for while ``others_alive()``
-    and for a little longer than it should take (:data:`_PATIENCE_S` plus three times its
-    planned cost); after one wait in vain (a process that died, a plan naming a signature no
-    call makes), this process waits no more and compiles what it needs itself. It stops before a
-    function once ``go_on()`` is false."""
-    functions, done, patient = plan["functions"], 0, True
-    for name in names:
-        dispatcher, spec = registry.get(name), functions.get(name, {})
-        if not go_on():
-            break
-        if dispatcher is None:
+def compile_part(names, plan: dict, registry: dict, others_alive=lambda: True, go_on=lambda: True, claims=None) -> int:
+    """Compile the planned functions ``names``, each once its planned callees are in numba's cache
+    (compiled here, or saved by another process); returns how many signatures compiled here.
+
+    The first function of ``names`` that is ready is compiled next, so a process never idles
+    while another compiles a callee it waits for and something else could be compiled. With
+    ``claims`` (a folder all the processes share), a function is compiled by the one process that
+    claims it first (a file created there), so the processes can all be given every function,
+    in one order: each takes the next one ready that no other took. Where nothing is ready, the
+    process waits while ``others_alive()`` and for a little longer than the awaited callee should
+    take (:data:`_PATIENCE_S` plus three times its planned cost); after one wait in vain (a process
+    that died, a plan naming a signature no call makes), it waits no more and compiles the rest in
+    order, each with what it needs. It stops before a function once ``go_on()`` is false."""
+    functions, todo, done, patient = plan["functions"], [n for n in names if registry.get(n) is not None], 0, True
+    ready, deadline = set(), {}  # callees seen in the cache; when the wait for each ends
+    while todo and go_on():
+        if claims is not None:
+            todo = [n for n in todo if not os.path.exists(_claim_path(claims, n))]
+        pick, awaited = _next_ready(todo, functions, registry, ready) if patient else (todo[0] if todo else None, None)
+        if pick is None:
+            if awaited is None:
+                break
+            limit = deadline.setdefault(awaited, time.monotonic() + _PATIENCE_S + 3.0 * functions[awaited].get("cost", 0.0))
+            if time.monotonic() < limit and others_alive():
+                time.sleep(_POLL_S)
+            else:
+                patient = False
             continue
-        for callee in spec.get("callees", ()) if patient else ():
-            other = registry.get(callee)
-            if other is not None and callee in functions:
-                limit = time.monotonic() + _PATIENCE_S + 3.0 * functions[callee].get("cost", 0.0)
-                sigs = _signatures(functions[callee])
-                while not _in_cache(other, sigs):
-                    if not (time.monotonic() < limit and others_alive()):
-                        patient = False
-                        break
-                    time.sleep(0.005)
-        for sig in _signatures(spec):
+        todo.remove(pick)
+        if claims is not None and not _claim(claims, pick):
+            continue
+        for sig in _signatures(functions.get(pick, {})):
             try:
-                dispatcher.compile(sig)
+                registry[pick].compile(sig)
                 done += 1
             except Exception:  # a stale plan: the call that needs this function compiles it
                 pass
+        ready.add(pick)
     return done
+
+
+#: how often a process that waits for a callee looks again (each look reads the awaited functions' cache indexes)
+_POLL_S = 0.01
+
+
+def _next_ready(todo, functions, registry, ready):
+    """The first of ``todo`` whose planned callees are all in ``ready`` or in numba's cache (those
+    found there join ``ready``), or None and the first callee still awaited (None: nothing to wait for)."""
+    awaited, looked = None, {}
+    for name in todo:
+        pending = None
+        for callee in functions.get(name, {}).get("callees", ()):
+            other = registry.get(callee)
+            if callee in ready or other is None or callee not in functions:
+                continue
+            if callee not in looked:
+                looked[callee] = _in_cache(other, _signatures(functions[callee]))
+                if looked[callee]:
+                    ready.add(callee)
+            if not looked[callee]:
+                pending = callee
+                break
+        if pending is None:
+            return name, None
+        awaited = awaited or pending
+    return None, awaited
+
+
+def _claim_path(claims, name) -> str:
+    return os.path.join(claims, name.replace(":", "--"))
+
+
+def _claim(claims, name) -> bool:
+    """Whether this process claimed ``name`` (no other had: the file is created atomically)."""
+    try:
+        os.close(os.open(_claim_path(claims, name), os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        return True
+    except FileExistsError:
+        return False
+    except OSError:  # a folder gone or unwritable: compile it here (at worst twice, never not at all)
+        return True
 
 
 def _planned(stages, plan):
@@ -157,19 +209,15 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
     chosen, registry = _planned(stages, plan)
     if not chosen:
         return 0
-    parts = compile_plan.schedule(chosen, workers)
-    started, mine, interrupted = [], parts[0], True
+    names = compile_plan.order(chosen, workers)  # every process takes the next one ready that none took
+    started, interrupted = [], True
+    claims = tempfile.mkdtemp(prefix="fuzzloc-compile-")
     try:
-        failed, can_start = [], _can_start_helpers()
-        for part in parts[1:]:  # each one counted as it starts: an interrupt kills those started
-            helper = _start_helper(part, plan_file) if can_start else None
-            if helper is None:
-                failed.append(part)
-            else:
+        for _ in range(workers - 1 if _can_start_helpers() else 0):  # each counted as it starts: an interrupt kills it
+            helper = _start_helper(names, plan_file, claims)
+            if helper is not None:
                 started.append(helper)
-        if failed:  # a helper did not start: its share too, callees first
-            mine = compile_plan.schedule({name: chosen[name] for name in set(mine).union(*failed)}, 1)[0]
-        compile_part(mine, plan, registry, lambda: any(h.poll() is None for h in started))
+        compile_part(names, plan, registry, lambda: any(h.poll() is None for h in started), claims=claims)
         interrupted = False
     except BaseException:  # Ctrl-C, or a failure of this process: no helper goes on without it
         for helper in started:
@@ -179,6 +227,7 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
         for helper in started:
             helper.wait()
         _ended(started, report=not interrupted)
+        shutil.rmtree(claims, ignore_errors=True)
     return 1 + len(started)
 
 
@@ -251,17 +300,19 @@ _HELPER = ("import sys\n"
            "sys.exit(_helper_main(sys.argv[2:]))\n")
 
 
-def _start_helper(names, plan_file):
-    """A helper process compiling ``names``, or None where it cannot start. It imports this very
-    fuzzloc, and saves to numba's cache where this process does (``numba.config.CACHE_DIR``, which
-    a program may have set itself, or the same environment)."""
+def _start_helper(names, plan_file, claims):
+    """A helper process compiling ``names`` (those it claims first in the folder ``claims``), or None
+    where it cannot start. It imports this very fuzzloc, and saves to numba's cache where this
+    process does (``numba.config.CACHE_DIR``, which a program may have set itself, or the same
+    environment)."""
     from numba.core import config
 
     root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ, NUMBA_CACHE_DIR=config.CACHE_DIR) if config.CACHE_DIR else None
     log = tempfile.TemporaryFile()  # its error output, read should it fail (a pipe could fill and stall it)
     try:
-        helper = subprocess.Popen([sys.executable, "-c", _HELPER, root, str(os.getpid()), str(plan_file), json.dumps(names)],
+        helper = subprocess.Popen([sys.executable, "-c", _HELPER, root, str(os.getpid()), str(plan_file), json.dumps(names),
+                                   claims],
                                   env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log)
     except OSError:
         log.close()
@@ -271,8 +322,9 @@ def _start_helper(names, plan_file):
 
 
 def _helper_main(argv) -> int:
-    """A helper: ``CALLER_PID PLAN_FILE NAMES`` (a JSON list), compiled in that order while the
-    process that started it lives (an orphan stops at its next function)."""
+    """A helper: ``CALLER_PID PLAN_FILE NAMES [CLAIMS]`` (a JSON list, and the folder of claims shared
+    with the caller: :func:`compile_part`), compiled while the process that started it lives (an
+    orphan stops at its next function)."""
     parent = int(argv[0])
     alive = lambda: os.getppid() == parent  # noqa: E731
     plan, names = compile_plan.load(argv[1]), json.loads(argv[2])
@@ -281,9 +333,9 @@ def _helper_main(argv) -> int:
     if plan is None:
         print(f"the compile plan {argv[1]} is missing or unreadable", file=sys.stderr)
         return 1
-    compile_part(names, plan, compile_plan.dispatchers(), alive, alive)
+    compile_part(names, plan, compile_plan.dispatchers(), alive, alive, claims=argv[3] if len(argv) > 3 else None)
     return 0
 
 
-if __name__ == "__main__":  # python -m fuzzloc.engine.parallel_warm CALLER_PID PLAN_FILE NAMES
+if __name__ == "__main__":  # python -m fuzzloc.engine.parallel_warm CALLER_PID PLAN_FILE NAMES [CLAIMS]
     sys.exit(_helper_main(sys.argv[1:]))
