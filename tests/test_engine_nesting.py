@@ -70,11 +70,48 @@ def test_settle_gives_the_canonical_form_of_intervalarray(special):
     assert np.array_equal(_bits(lo), _bits(want.lo)) and np.array_equal(_bits(hi), _bits(want.hi))
 
 
+def _dense_by_entries(lo, hi, pairs, d_lo, d_hi, m_lo, m_hi, empty):
+    """The full matrices ``(K, L, n, n)`` written entry by entry: missing, then the stored pairs,
+    then the diagonal; every entry nan on the ``empty`` levels ``(K, L)``."""
+    K, L, n = lo.shape[0], lo.shape[1], pairs.n
+    out = np.empty((2, K, L, n, n))
+    for k in range(K):
+        for l in range(L):
+            for b, (src, d, m) in enumerate(((lo, d_lo, m_lo), (hi, d_hi, m_hi))):
+                out[b, k, l] = m[k]
+                for e, (i, j) in enumerate(zip(pairs.ei, pairs.ej)):
+                    out[b, k, l, i, j] = src[k, l, e]
+                for i in range(n):
+                    out[b, k, l, i, i] = d[k, l if d.shape[1] > 1 else 0, i if d.shape[2] > 1 else 0]
+                if empty[k, l]:
+                    out[b, k, l] = np.nan
+    return out[0], out[1]
+
+
+@pytest.mark.parametrize("complete, per_level", [(True, False), (False, False), (False, True)])
+def test_dense_bounds_writes_the_pairs_the_missing_entries_and_the_diagonal(complete, per_level):
+    from fuzzloc.engine.dense import dense_bounds
+    from fuzzloc.pairs import Pairs
+
+    rng = np.random.default_rng(5)
+    pairs = Pairs(5) if complete else Pairs(5, [0, 1, 2, 4], [1, 2, 3, 0])
+    K, L, E, n = 3, 4, len(pairs), 5
+    lo, hi = _bounds(rng, K, L * E, 0.05)
+    lo, hi = lo.reshape(K, L, E), hi.reshape(K, L, E)
+    d_lo = rng.normal(size=(K, L, n)) if per_level else np.array([0.0, -1.0, 2.0]).reshape(K, 1, 1)
+    m_lo, m_hi = np.array([-3.0, 0.0, -np.inf]), np.array([3.0, 9.0, np.inf])
+    empty = rng.random((K, L)) < 0.3
+    got_lo, got_hi = dense_bounds(lo, hi, pairs.flat, n, complete, d_lo, d_lo + 1.0, m_lo, m_hi, empty)
+    want_lo, want_hi = _dense_by_entries(lo, hi, pairs, d_lo, d_lo + 1.0, m_lo, m_hi, empty)
+    assert np.array_equal(_bits(got_lo), _bits(want_lo.reshape(K, L, n * n)))
+    assert np.array_equal(_bits(got_hi), _bits(want_hi.reshape(K, L, n * n)))
+
+
 @pytest.mark.parametrize("complete", [True, False])
 def test_nested_dense_is_the_nesting_then_the_full_matrices(complete):
     """The result of a dense group in one pass: the same doubles as nesting the bounds, then writing
-    the contracted matrices (empty levels whole) and the initial ones out."""
-    from fuzzloc.engine.dense import dense_bounds, nested_dense
+    the contracted matrices (empty levels whole) and the initial ones out entry by entry."""
+    from fuzzloc.engine.dense import nested_dense
     from fuzzloc.pairs import Pairs
 
     rng = np.random.default_rng(3)
@@ -91,12 +128,11 @@ def test_nested_dense_is_the_nesting_then_the_full_matrices(complete):
     src = [np.concatenate([r, i]) for r, i in zip(res, (ini_lo, ini_hi))]
     gone = np.zeros((2 * K, L), dtype=bool)
     gone[:K] = empty
-    full_lo, full_hi = dense_bounds(*src, pairs.flat, n, complete, d, d, m, m + 9.0, gone)
+    full_lo, full_hi = _dense_by_entries(*src, pairs, d, d, m, m + 9.0, gone)
     got_lo, got_hi, got_empty = nested_dense(lo, hi, ini_lo, ini_hi, pairs.flat, n, complete, d, d, m, m + 9.0)
     assert np.array_equal(got_empty, empty)
     assert np.array_equal(_bits(lo), _bits(want_lo)) and np.array_equal(_bits(hi), _bits(want_hi))
-    assert np.array_equal(_bits(got_lo), _bits(full_lo.reshape(2 * K, L, n, n)))
-    assert np.array_equal(_bits(got_hi), _bits(full_hi.reshape(2 * K, L, n, n)))
+    assert np.array_equal(_bits(got_lo), _bits(full_lo)) and np.array_equal(_bits(got_hi), _bits(full_hi))
 
 
 def test_settle_run_is_settle_on_the_empty_levels_and_the_counts_of_the_state():
