@@ -217,6 +217,27 @@ def test_local_cluster(tmp_path):
     assert "Campaign cluster-test" in (out / "index.html").read_text()
 
 
+def test_a_terminals_ctrl_c_stops_a_local_campaign_with_one_line(tmp_path):
+    """A terminal's Ctrl-C reaches its whole process group, the local workers too (audit D4: each
+    printed Dask's tracebacks of its interrupted event loop, even with -q). The campaign's process
+    stops them: its one line, exit status 1, the rows kept, nothing from the workers."""
+    spec_path = _spec(tmp_path, groups=40, sleep=0.3, robots=(4,), noise=("bounded",))
+    out = tmp_path / "out"
+    run = _cli(spec_path, out, "--workers", "2", "--quiet", "--groups-per-task", "1")  # its own process group
+    try:
+        _until(lambda: Store(out).parts() or run.poll() is not None, "the first rows")
+        assert run.poll() is None, "the campaign ended before it could be interrupted"
+        os.killpg(run.pid, signal.SIGINT)
+        _, err = run.communicate(timeout=WAIT_S)
+    finally:
+        _kill(run)
+    assert run.returncode == 1, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert [line for line in err.splitlines() if not _DASK_LOG.match(line)] == [
+        f"fuzzloc: stopped; the rows so far are kept in {out} (run again with --resume for the rest)"], err
+    assert 0 < len(Store(out).done_tasks()) < 40
+
+
 #: a line of Dask's logging: "2026-12-16 21:50:00,123 - distributed.core - WARNING - ..."
 _DASK_LOG = re.compile(r"^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3} - (distributed|tornado|asyncio)[.\w]* - ")
 

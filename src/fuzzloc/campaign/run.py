@@ -203,19 +203,20 @@ def local_cluster(workers: int, quiet: bool = False):
     workers and the scheduler sent in batches every 50 ms instead of one or two tasks' at a time
     (:mod:`fuzzloc.campaign.batching`). Idle, a worker takes 5 ms of CPU per second instead of
     29, and the client, scheduler and nanny 10 instead of 50 (measured here). The dashboard
-    (with bokeh) is on a free port. ``quiet``: Dask's own warnings (a worker slow to close,
-    ...) are not shown, its errors are.
+    (with bokeh) is on a free port. The workers leave a terminal's Ctrl-C to the campaign's
+    process (:mod:`fuzzloc.campaign.interrupts`). ``quiet``: Dask's own warnings (a worker slow to
+    close, ...) are not shown, its errors are.
     """
     import logging
 
     import dask
     from dask.distributed import LocalCluster
 
-    from . import batching
+    from . import batching, interrupts
 
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {})) | WORKER_ENVIRON
     with dask.config.set({**SETTINGS, "distributed.nanny.pre-spawn-environ": environ,
-                          "distributed.worker.preload": batching.preload(dask.config)}):
+                          "distributed.worker.preload": [*batching.preload(dask.config), interrupts.__name__]}):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=WORKER_THREADS, processes=True,
                                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR if quiet else logging.WARNING)
     batching.tune(cluster)
