@@ -217,6 +217,38 @@ def test_local_cluster(tmp_path):
     assert "Campaign cluster-test" in (out / "index.html").read_text()
 
 
+def test_a_scheduler_that_goes_away_is_said_in_one_line(tmp_path):
+    """A --scheduler that goes away mid-run: the campaign says so, keeps the rows and exits 1,
+    without Dask's log of its client's reconnection cut short (audit D14: 36 lines, two tracebacks)."""
+    sf, log = tmp_path / "scheduler.json", open(tmp_path / "cluster.log", "w")
+    scheduler = _start(["scheduler", "--port", "0", "--scheduler-file", str(sf), "--no-dashboard"], log)
+    worker = None
+    try:
+        _until(lambda: sf.exists() and sf.stat().st_size > 0, "the scheduler file")
+        address = json.loads(sf.read_text())["address"]
+        worker = _start(["worker", "--scheduler-file", str(sf), "--nthreads", "1", "--no-dashboard"], log)
+        spec_path = _spec(tmp_path, groups=40, sleep=0.3, robots=(4,), noise=("bounded",))
+        out = tmp_path / "out"
+        run = _cli(spec_path, out, "--scheduler", address, "--groups-per-task", "1")
+        try:
+            _until(lambda: Store(out).parts() or run.poll() is not None, "the first rows")
+            assert run.poll() is None, "the campaign ended before its scheduler could go"
+            os.killpg(scheduler.pid, signal.SIGTERM)
+            _, err = run.communicate(timeout=WAIT_S)
+        finally:
+            _kill(run)
+    finally:
+        for proc in (worker, scheduler):
+            if proc is not None:
+                _kill(proc)
+        log.close()
+    assert run.returncode == 1, err
+    assert "Traceback" not in err and "distributed.client" not in err, err
+    assert f"cluster-test: lost the scheduler {address}" in err.splitlines(), err
+    assert "tasks did not finish; run again with --resume" in err
+    assert 0 < len(Store(out).done_tasks()) < 40
+
+
 def test_a_terminals_ctrl_c_stops_a_local_campaign_with_one_line(tmp_path):
     """A terminal's Ctrl-C reaches its whole process group, the local workers too (audit D4: each
     printed Dask's tracebacks of its interrupted event loop, even with -q). The campaign's process

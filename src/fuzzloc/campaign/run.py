@@ -394,7 +394,7 @@ def _run(spec, out, store, todo, connection, own_client, progress, summary, flus
     """The tasks ``todo`` on ``connection`` (a client and its local cluster or None), closed at
     the end but for a client of the caller's (``own_client`` False)."""
     client, cluster = connection
-    batches, told = _Batches(store, out, spec, progress, flush_seconds, report_seconds, ids), set()
+    batches, told, lost = _Batches(store, out, spec, progress, flush_seconds, report_seconds, ids), set(), False
     try:
         if importlib.util.find_spec("bokeh") is not None:  # Dask's dashboard needs bokeh
             progress.say(f"{spec.name}: Dask dashboard {client.dashboard_link}")
@@ -407,13 +407,31 @@ def _run(spec, out, store, todo, connection, own_client, progress, summary, flus
             for p, rows in zip(ps, computed):
                 if rows is not None:
                     _take(p, rows, summary, told, progress, batches)
+        lost = client.status != "running"  # its tasks were cancelled: say why they did not finish
     finally:
         batches.close()  # whatever finished survives an interruption
         progress.update(False, final=True)
+        if lost:
+            progress.say(f"{spec.name}: lost the scheduler {getattr(client.scheduler, 'address', '')}".rstrip())
         if own_client:  # a client given by the caller stays open
-            client.close()
+            _close_quietly(client)
         if cluster is not None:
             cluster.close()
+
+
+def _close_quietly(client):
+    """Close ``client`` without Dask's log of a reconnection cut short: a client whose scheduler
+    went away logs it as an error with two tracebacks (audit D14) as it closes, after the
+    campaign has said what it kept."""
+    import logging
+
+    log = logging.getLogger("distributed.client")
+    level = log.level
+    log.setLevel(logging.CRITICAL)
+    try:
+        client.close()
+    finally:
+        log.setLevel(level)
 
 
 def _take(p, rows, summary, told, progress, batches):
