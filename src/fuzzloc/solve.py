@@ -208,9 +208,13 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
             f"an angle entry wider than pi: its cut at r = {levels[0]:g} spans {w:.3g} rad "
             "(use a higher level, or narrower spreads)",
         )
+    top_lo, top_hi = lo[rows, -1], hi[rows, -1]
+    with np.errstate(invalid="ignore"):
+        if not (np.minimum(np.abs(top_lo), np.abs(top_hi)) > 4 * np.pi).any():
+            return  # no cut beyond two turns, so none beyond ANGLE_MAX: nothing to refuse or warn of (one test)
     kinds = [names[k] for k in rows]
-    _refuse_huge_angles(scenario, kinds, lo[rows, -1], hi[rows, -1], mask[rows], pairs)
-    _warn_degrees(scenario, kinds, lo[rows, -1], hi[rows, -1], mask[rows], pairs, levels[-1])
+    _refuse_huge_angles(scenario, kinds, top_lo, top_hi, mask[rows], pairs)
+    _warn_degrees(scenario, kinds, top_lo, top_hi, mask[rows], pairs, levels[-1])
 
 
 def _refuse_huge_angles(scenario, kinds, lo, hi, mask, pairs):
@@ -331,6 +335,8 @@ def _center_missing_azimuths(names, lo, hi, mask, pairs):
     if k < 0 or not len(pairs):
         return
     target = ~mask[k] & mask[k][pairs.rev]
+    if not target.any():  # every azimuth measured, or neither of a pair's
+        return
     rev = pairs.rev[target]
     with np.errstate(invalid="ignore", over="ignore"):
         centre = wrap_once(0.5 * lo[k, -1, rev] + 0.5 * hi[k, -1, rev] + np.pi)
