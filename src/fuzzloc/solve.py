@@ -198,7 +198,7 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
     rows = np.array([names.index(k) for k in ANGLE_KEYS if k in names], dtype=np.int64)
     if not len(rows):
         return
-    at = _engine().scatter.first_wide(lo, hi, mask, rows, PI_LO)
+    at, far = _engine().scatter.first_wide(lo, hi, mask, rows, PI_LO, 4 * np.pi)
     if at >= 0:
         k, e = divmod(at, len(pairs))
         i, j = int(pairs.ei[e]), int(pairs.ej[e])
@@ -208,10 +208,9 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
             f"an angle entry wider than pi: its cut at r = {levels[0]:g} spans {w:.3g} rad "
             "(use a higher level, or narrower spreads)",
         )
+    if not far:  # no top-level cut beyond two turns, so none beyond ANGLE_MAX: nothing to refuse or warn of
+        return
     top_lo, top_hi = lo[rows, -1], hi[rows, -1]
-    with np.errstate(invalid="ignore"):
-        if not (np.minimum(np.abs(top_lo), np.abs(top_hi)) > 4 * np.pi).any():
-            return  # no cut beyond two turns, so none beyond ANGLE_MAX: nothing to refuse or warn of (one test)
     kinds = [names[k] for k in rows]
     _refuse_huge_angles(scenario, kinds, top_lo, top_hi, mask[rows], pairs)
     _warn_degrees(scenario, kinds, top_lo, top_hi, mask[rows], pairs, levels[-1])

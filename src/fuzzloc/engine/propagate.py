@@ -361,10 +361,7 @@ class Propagation:
         else:
             self.sweep_state[:, 3] = 1
             self.vstamp = np.zeros((L, 0, 2), dtype=np.int32)
-        self.inst_step = np.zeros(N, dtype=np.int32)
-        # tables built without the sides (every instance woken by either bound)
-        self.inc_sides = problem.inc_sides if problem.inc_sides is not None else np.stack(
-            (problem.inc_ptr[:-1], problem.inc_ptr[1:]), axis=1)
+        self.inst_step, self.inc_sides = problem.still_tables()  # read only
         if N == 0:
             self.state[:, 3] = DONE
         self.seconds = 0.0

@@ -90,13 +90,17 @@ def _nonnegative(lo, hi, k):
 
 
 @njit(cache=True, error_model="numpy")
-def first_wide(lo, hi, measured, rows, limit):
+def first_wide(lo, hi, measured, rows, limit, far):
     """The first measured entry of the matrices ``rows`` (in their order, then by pair) whose cut at
     the first level is wider than ``limit`` (``hi - lo`` rounded to nearest, as numpy's): its index
-    ``k E + e`` in ``measured`` ``(K, E)``, or ``-1``."""
-    E = lo.shape[2]
+    ``k E + e`` in ``measured`` ``(K, E)``, or ``-1``; and whether some measured entry's cut at the
+    last level lies beyond ``far`` on both ends (``min(|lo|, |hi|) > far``; NaN: no)."""
+    E, top = lo.shape[2], lo.shape[1] - 1
+    beyond = False
     for k in rows:
         for e in range(E):
-            if measured[k, e] and hi[k, 0, e] - lo[k, 0, e] > limit:
-                return k * E + e
-    return -1
+            if measured[k, e]:
+                if hi[k, 0, e] - lo[k, 0, e] > limit:
+                    return k * E + e, beyond
+                beyond = beyond or min(abs(lo[k, top, e]), abs(hi[k, top, e])) > far
+    return -1, beyond
