@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import io
+import os
 import re
 import subprocess
 import sys
@@ -108,6 +109,9 @@ def main(argv) -> int:
         print(__doc__.split("\n\n")[1], file=sys.stderr)
         return 2
     revs = argv[:2]
+    # No compile helpers: their program and the compile plan name the package "fuzzloc", so a helper
+    # would compile the installed fuzzloc, not the exported revisions.
+    os.environ["FUZZLOC_COMPILE_WORKERS"] = "1"
     with tempfile.TemporaryDirectory() as tmp:
         mods = load(revs, Path(tmp))
         if argv[2:] in (["--bounds"], ["--poses"]):

@@ -75,3 +75,34 @@ def test_a_numba_without_those_internals_keeps_its_own_stamps(monkeypatch):
     with pytest.warns(UserWarning, match="cannot stamp numba's cache"):
         jit_cache.install()
     assert not any(c.__name__.startswith("Fuzzloc") for c in caching.CompileResultCacheImpl._locator_classes)
+
+
+def test_two_copies_of_the_package_in_one_process_each_keep_their_stamp(tmp_path, monkeypatch):
+    """A process may import two copies of the package (``bench.ab_trees`` imports two revisions): the
+    second's files once fell to numba's own locators, whose stamps (a file's time and size) then took
+    the place of the package's in that copy's cache, which every later process found stale."""
+    from numba.core import caching
+
+    copy = tmp_path / "fuzzloc"
+    shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    (copy / "engine" / "arith.py").write_text((copy / "engine" / "arith.py").read_text() + "\n# another revision\n")
+    impl = caching.CompileResultCacheImpl
+    monkeypatch.setattr(impl, "_locator_classes", list(impl._locator_classes))
+    before = len(impl._locator_classes)
+    jit_cache.install(copy)
+    added = impl._locator_classes[:len(impl._locator_classes) - before]
+    assert added and all(c.__name__.startswith("Fuzzloc") for c in added)
+    jit_cache.install(copy)  # once per copy
+    jit_cache.install()  # this package's are there already
+    assert len(impl._locator_classes) == before + len(added)
+
+    def f():
+        pass
+
+    for root in (ROOT, copy):
+        stamp = ("fuzzloc", jit_cache.package_stamp(jit_cache.compiled_sources(root), root))
+        path = str(root / "engine" / "rounding.py")
+        found = [loc for loc in (c.from_function(f, path) for c in impl._locator_classes) if loc is not None]
+        assert found[0].get_source_stamp() == stamp, root
+    assert jit_cache.package_stamp(jit_cache.compiled_sources(copy), copy) != jit_cache.package_stamp(
+        jit_cache.compiled_sources())

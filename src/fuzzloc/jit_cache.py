@@ -41,6 +41,8 @@ def _stamped(base, files: frozenset, stamp: bytes):
     fuzzloc's files only, with the package's stamp in place of the file's own."""
 
     class Locator(base):
+        fuzzloc_files = files  # the package copy it stamps
+
         def get_source_stamp(self):
             return ("fuzzloc", stamp)
 
@@ -54,24 +56,27 @@ def _stamped(base, files: frozenset, stamp: bytes):
     return Locator
 
 
-def install() -> None:
-    """Put the stamped locators first in numba's list (once per process). A numba whose cache
-    internals differ keeps its own stamps, with a warning: nothing else changes."""
+def install(root: Path = _ROOT) -> None:
+    """Put the stamped locators of the package at ``root`` first in numba's list (once per process
+    and copy of the package: a process may import several, as ``bench.ab_trees`` does, and each
+    keeps its own stamp; a copy without one fell to numba's locators, whose stamps, a file's time
+    and size, then took the place of the package's in its cache, which every later process found
+    stale). A numba whose cache internals differ keeps its own stamps, with a warning: nothing
+    else changes."""
+    files = compiled_sources(root)
+    names = frozenset(os.path.realpath(f) for f in files)
     try:
         impl = caching.CompileResultCacheImpl
-        if any(c.__name__.startswith("Fuzzloc") for c in impl._locator_classes):
+        if any(getattr(c, "fuzzloc_files", None) == names for c in impl._locator_classes):
             return
         mixin = caching._SourceFileBackedLocatorMixin
-        bases = [c for c in impl._locator_classes if issubclass(c, mixin)]
+        bases = [c for c in impl._locator_classes if issubclass(c, mixin) and not hasattr(c, "fuzzloc_files")]
     except AttributeError as exc:  # numba's internals, not a public API
         warnings.warn(f"fuzzloc cannot stamp numba's cache ({exc}): after an edit of one compiled module, "
                       "clear the __pycache__ folders of fuzzloc (or NUMBA_CACHE_DIR)", stacklevel=2)
         return
-    files = compiled_sources()
-    stamp = package_stamp(files)
-    names = frozenset(os.path.realpath(f) for f in files)
+    stamp = package_stamp(files, root)
     impl._locator_classes = [_stamped(b, names, stamp) for b in bases] + list(impl._locator_classes)
-
 
 install()
 
