@@ -217,6 +217,17 @@ def test_local_cluster(tmp_path):
     assert "Campaign cluster-test" in (out / "index.html").read_text()
 
 
+def _stopped_once_rows_are_in(run, out, stop, what):
+    """``stop()`` once the campaign ``run`` has written rows into ``out``; its error output."""
+    try:
+        _until(lambda: Store(out).parts() or run.poll() is not None, "the first rows")
+        assert run.poll() is None, f"the campaign ended before {what}"
+        stop()
+        return run.communicate(timeout=WAIT_S)[1]
+    finally:
+        _kill(run)
+
+
 def test_a_scheduler_that_goes_away_is_said_in_one_line(tmp_path):
     """A --scheduler that goes away mid-run: the campaign says so, keeps the rows and exits 1,
     without Dask's log of its client's reconnection cut short (audit D14: 36 lines, two tracebacks)."""
@@ -230,13 +241,7 @@ def test_a_scheduler_that_goes_away_is_said_in_one_line(tmp_path):
         spec_path = _spec(tmp_path, groups=40, sleep=0.3, robots=(4,), noise=("bounded",))
         out = tmp_path / "out"
         run = _cli(spec_path, out, "--scheduler", address, "--groups-per-task", "1")
-        try:
-            _until(lambda: Store(out).parts() or run.poll() is not None, "the first rows")
-            assert run.poll() is None, "the campaign ended before its scheduler could go"
-            os.killpg(scheduler.pid, signal.SIGTERM)
-            _, err = run.communicate(timeout=WAIT_S)
-        finally:
-            _kill(run)
+        err = _stopped_once_rows_are_in(run, out, lambda: os.killpg(scheduler.pid, signal.SIGTERM), "its scheduler could go")
     finally:
         for proc in (worker, scheduler):
             if proc is not None:
@@ -256,13 +261,7 @@ def test_a_terminals_ctrl_c_stops_a_local_campaign_with_one_line(tmp_path):
     spec_path = _spec(tmp_path, groups=40, sleep=0.3, robots=(4,), noise=("bounded",))
     out = tmp_path / "out"
     run = _cli(spec_path, out, "--workers", "2", "--quiet", "--groups-per-task", "1")  # its own process group
-    try:
-        _until(lambda: Store(out).parts() or run.poll() is not None, "the first rows")
-        assert run.poll() is None, "the campaign ended before it could be interrupted"
-        os.killpg(run.pid, signal.SIGINT)
-        _, err = run.communicate(timeout=WAIT_S)
-    finally:
-        _kill(run)
+    err = _stopped_once_rows_are_in(run, out, lambda: os.killpg(run.pid, signal.SIGINT), "it could be interrupted")
     assert run.returncode == 1, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert [line for line in err.splitlines() if not _DASK_LOG.match(line)] == [
