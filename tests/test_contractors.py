@@ -148,6 +148,26 @@ def test_lift_requires_common_levels():
         lift(Symmetric("a"))({"a": a, "b": b})
 
 
+def test_example2_table2_against_the_printed_table():
+    """The paper's Table 2 (alpha_13 by C_az), from the printed 2-decimal matrix: every bound within
+    0.0031 of the printed one (docs/paper-notes.md, D6: the paper computed from unrounded
+    parameters), the left bound raised by the contraction as printed, the right one kept, and r = 1
+    empty (the printed crisp azimuths are inconsistent: alpha_13 = 1.5, alpha_31 + pi = 1.5016)."""
+    import fuzzloc
+    from fuzzloc.demo import TABLE2_LEVELS, TABLE2_PRINTED, find_data
+
+    sc = fuzzloc.load_scenario(find_data("paper-examples-2-3.json"))
+    res = fuzzloc.contract(sc, constraints=("az",), levels=TABLE2_LEVELS)
+    before, after = res.initial["azimuth"].cuts[:, 0, 2], res.matrices["azimuth"].cuts[:, 0, 2]
+    bounds = lambda text: [float(x) for x in text.strip("[]").split(",")]  # noqa: E731
+    for l, (r, printed_before, printed_after) in enumerate(TABLE2_PRINTED[:-1]):
+        assert r == TABLE2_LEVELS[l]
+        for got, printed in ((before, printed_before), (after, printed_after)):
+            assert np.allclose([got.lo[l], got.hi[l]], bounds(printed), rtol=0, atol=0.0031), (r, got[l], printed)
+        assert after.lo[l] > before.lo[l] + 0.02 and after.hi[l] == before.hi[l]
+    assert res.status[:-1] == ["ok"] * 4 and res.status[-1] == "empty"
+
+
 def test_example1_table1_exact():
     """The paper's Table 1: S21 = tfn(-1,3,5) ∩ S12 = tfn(1,3,4), at r = 0, 0.2, ..., 1."""
     import fuzzloc

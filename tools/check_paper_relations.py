@@ -440,7 +440,9 @@ def check_degenerate():
     print("\n== collinear robots (R1, R2, R3 on a line): corrected azdist is blind, closure is not")
     c = Config([[1.0, 2.0], [3.0, 3.0], [7.0, 5.0]], [0.1, 0.7, -1.3])
     D = c.D.copy()
-    D[0, 2] = D[2, 0] = D[0, 2] + 1.0           # wrong d_13 (by +1)
+    # A wrong d_13 (by -1) that the triangle inequalities (eq. 35) let through: |d_12 - d_23| <= d_13 <= d_12 + d_23
+    # (a d_13 1 too long would break d_13 <= d_12 + d_23, which is tight on a line)
+    D[0, 2] = D[2, 0] = D[0, 2] - 1.0
     i, j, k = 0, 1, 2
     print(f"   positions (1, 2), (3, 3), (7, 5); exact d_13 = {fmt(c.D[0, 2])}, used d_13 = {fmt(D[0, 2])}")
     worst = 0.0
@@ -450,7 +452,9 @@ def check_degenerate():
         rhs = math.sin(c.A[cc, b_] - c.A[cc, a]) * D[cc, b_]
         worst = max(worst, abs(lhs - rhs))
     clos = np.linalg.norm(D[i, j] * u_az(c.A[i, j]) + D[j, k] * u_az(c.A[j, k]) + D[k, i] * u_az(c.A[k, i]))
+    tri = all(D[a, b_] <= D[a, cc] + D[cc, b_] for a, b_, cc in tuples(3, 3))
     print(f"   corrected azdist, all 6 ordered triples: max residual {worst:.1e} (satisfied)")
+    print(f"   eq. 35's triangle inequalities with the wrong d_13: {'all hold' if tri else 'one fails'}")
     print(f"   closure S4 on (1, 2, 3): residual {fmt(clos)} (violated)")
     w = {}
     for name, arity, kind, f in rel_printed()[:3] + rel_stronger()[:2]:

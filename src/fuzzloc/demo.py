@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 
+from .demo_fuzzy import section2
 from .demo_tracking import moving_group, mrclam_stretch
 from . import fuzzy
 from .names import STATUS_OK
@@ -296,14 +297,28 @@ def _group_example(out, n, file, angle, figs, title, caption, image_caption) -> 
     png, loc = _localization(out, joint_stem, sc, (short, "dist", mixed), [0.2, 0.4, 0.6, 0.8],
                              f"{joint_name}: {n} robots, C_{short}, C_dist, C_{mixed}")
     return {
-        "images": [(png_alone, f"The {angle}s contracted by C_{short} alone, localized with the measured distances "
-                    "(not contracted): wider regions than the joint fixed point's below."),
-                   (png, image_caption)],
+        "images": [(png_alone, _alone_caption(sc, short, angle)), (png, image_caption)],
         "title": title,
         "text": text + "\n\n" + loc_alone + "\n" + loc,
         "files": [f"{stem}.txt", f"{stem}.csv", png_alone, png],
         "caption": caption,
     }
+
+
+def _alone_caption(sc, short, angle) -> str:
+    """The caption of an angle contractor's figure alone: by how much it narrowed the angles (measured
+    here: on fully measured bearings C_br can narrow nothing, each term of its sum of six getting the
+    width of the other five), localized with the measured distances."""
+    res = contract(sc, (short,), levels=[0.2])
+    before, after = res.dense(angle, initial=True).cuts, res.dense(angle).cuts
+    with np.errstate(invalid="ignore"):
+        narrowed = float(np.nanmax((before.hi - before.lo) - (after.hi - after.lo), initial=0.0))
+    if narrowed > 0:
+        return (f"The {angle}s contracted by C_{short} alone (narrowed by up to {narrowed:.3g} rad at r = 0.2), "
+                "localized with the measured distances (not contracted): wider regions than the joint fixed point's below.")
+    return (f"C_{short} alone narrows none of these {angle}s (at r = 0.2 each term of its relation would get the width "
+            f"of the others, wider than its own): the measured {angle}s, localized with the measured distances; the "
+            "joint fixed point below narrows them with the distances.")
 
 
 def example4(out: pathlib.Path) -> dict:
@@ -361,7 +376,7 @@ def main(argv=None) -> int:
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     sections = []
-    for step in (example1, example2, example3, example4, example5):
+    for step in (section2, example1, example2, example3, example4, example5):
         s = step(out)
         print(f"== {s['title']}\n{s['text']}\n", flush=True)
         sections.append(s)

@@ -2,8 +2,9 @@
 
 Line 1, ``(β_ij − β_ik) + (β_jk − β_ji) + (β_ki − β_kj) ~ π``, holds: within one robot
 the heading cancels, and the three differences are the triangle's signed interior angles.
-Line 2 is false for bearings (it is eq. 31's line 3, which needs ``β_ji ~ β_ij + π``,
-true only when ``θ_i ~ θ_j``): it is dropped. See ``docs/paper-notes.md``.
+Line 2 is false for bearings (it is eq. 31's line 3 copied; with bearings its two sides differ
+by ``θ_k − θ_i``, so it holds only when ``θ_i ~ θ_k``): it is dropped. See ``docs/paper-notes.md``
+(D3).
 """
 
 from __future__ import annotations

@@ -69,7 +69,9 @@ class FuzzySet(abc.ABC):
         """The cuts at levels ``r`` (an array) already checked."""
 
     def cut(self, r) -> IntervalArray:
-        """The r-cut ``{x : mu(x) >= r}`` (eq. 10), enclosed with outward rounding.
+        """The r-cut ``{x : mu(x) >= r}`` (eq. 10) for ``r > 0``, and the closure of the support at
+        ``r = 0`` (eq. 11's ``[a, c]``, where eq. 10 would give the whole line), enclosed with
+        outward rounding.
 
         Parameters
         ----------
