@@ -331,6 +331,23 @@ def test_a_helper_that_cannot_start_leaves_its_share_to_the_caller(monkeypatch):
     assert sorted(compiled) == ["a", "b", "c"] and compiled[-1] == "c"
 
 
+def test_no_temporary_folder_means_no_shared_compile_and_no_error(monkeypatch):
+    """Where the temporary folder cannot be written, the claims cannot be shared: the first call
+    compiles alone, as without a plan, instead of failing."""
+    plan = {"functions": {"a": {"cost": 1.0, "callees": []}, "b": {"cost": 1.0, "callees": []}}}
+    monkeypatch.setattr(parallel_warm.compile_plan, "load", lambda path: plan)
+    monkeypatch.setattr(parallel_warm, "_planned", lambda stages, p: (p["functions"], {}))
+    monkeypatch.setattr(parallel_warm.compile_plan, "stale", lambda p: False)
+
+    def unwritable(*args, **kw):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(parallel_warm.tempfile, "mkdtemp", unwritable)
+    monkeypatch.setattr(parallel_warm.tempfile, "TemporaryFile", unwritable)
+    assert parallel_warm.compile_ahead(("engine",), workers=2) == 0
+    assert parallel_warm._start_helper(["a"], "plan.json", "claims") is None
+
+
 def test_no_helper_outlives_an_interrupted_caller(monkeypatch):
     class Helper:
         killed = waited = False

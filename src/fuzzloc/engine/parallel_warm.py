@@ -211,7 +211,10 @@ def compile_ahead(stages=("engine",), workers: int | None = None, plan_file=comp
         return 0
     names = compile_plan.order(chosen, workers)  # every process takes the next one ready that none took
     started, interrupted = [], True
-    claims = tempfile.mkdtemp(prefix="fuzzloc-compile-")
+    try:
+        claims = tempfile.mkdtemp(prefix="fuzzloc-compile-")
+    except OSError:  # no temporary folder to share the claims in: each call compiles what it needs, alone
+        return 0
     try:
         for _ in range(workers - 1 if _can_start_helpers() else 0):  # each counted as it starts: an interrupt kills it
             helper = _start_helper(names, plan_file, claims)
@@ -309,7 +312,10 @@ def _start_helper(names, plan_file, claims):
 
     root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ, NUMBA_CACHE_DIR=config.CACHE_DIR) if config.CACHE_DIR else None
-    log = tempfile.TemporaryFile()  # its error output, read should it fail (a pipe could fill and stall it)
+    try:
+        log = tempfile.TemporaryFile()  # its error output, read should it fail (a pipe could fill and stall it)
+    except OSError:
+        return None
     try:
         helper = subprocess.Popen([sys.executable, "-c", _HELPER, root, str(os.getpid()), str(plan_file), json.dumps(names),
                                    claims],
