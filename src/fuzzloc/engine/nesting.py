@@ -60,7 +60,7 @@ def settle_run(lo, hi, state, empty_code, running_code):
 def nest(lo, hi):
     """The levels nested and every level with an empty entry emptied; returns which are empty ``(L,)``."""
     L, V = lo.shape
-    empty = np.zeros(L, dtype=np.bool_)
+    empty = np.empty(L, dtype=np.bool_)  # every level set below (not np.zeros: it compiles numba's own code per type)
     for l in range(L):
         bad = False
         for v in range(V):

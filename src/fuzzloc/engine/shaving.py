@@ -54,7 +54,10 @@ def _shave_gather(a):
     for i in range(3):
         glob[i] = a[i]
     count = 3
-    rows = np.full((P, 8), -1, np.int32)
+    rows = np.empty((P, 8), np.int32)
+    for p in range(P):  # (np.empty and a loop: np.full compiles numba's own code per type)
+        for c in range(8):
+            rows[p, c] = -1
     nrows = 0
     for p in range(P):
         base = SHAVE_HEAD + 8 * p
@@ -168,7 +171,9 @@ def _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi):
     order (nan: empty) and whether some cell is non-empty."""
     m = llo.shape[0]
     w, k0, n = _cells(cl, ch)
-    rl, rh = np.full(n, math.nan), np.full(n, math.nan)
+    rl, rh = np.empty(n), np.empty(n)
+    for s in range(n):  # (np.empty and a loop: np.full compiles numba's own code per type)
+        rl[s], rh[s] = math.nan, math.nan
     wlo, whi = np.empty(m), np.empty(m)
     any_ok = False
     for s in range(n):
@@ -213,7 +218,9 @@ def shave(lo, hi, a):
         return False
     turn = not (th - tl < TWO_PI_LO)  # (an unbounded heading too)
     cl, ch = (-PI_HI, PI_HI) if turn else (tl, th)
-    acc_lo, acc_hi = np.full(m, INF), np.full(m, -INF)
+    acc_lo, acc_hi = np.empty(m), np.empty(m)
+    for i in range(m):  # (np.empty and a loop: np.full compiles numba's own code per type)
+        acc_lo[i], acc_hi[i] = INF, -INF
     rl, rh, any_ok = _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi)
     if not any_ok:
         return False

@@ -160,7 +160,9 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
     step (:func:`_restart`; ``seg_start``: the first step of each level's run)."""
     for idx in range(levels.shape[0]):
         l = levels[idx]
-        skip = np.zeros(queue.shape[1], np.uint8)  # the spans crossing the run's start, left out
+        skip = np.empty(queue.shape[1], np.uint8)  # the spans crossing the run's start, left out
+        for t in range(skip.shape[0]):  # (np.empty and a loop: np.zeros compiles numba's own code per type)
+            skip[t] = 0
         step_of = inst_step.copy() if rs[11].shape[0] else inst_step
         _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg_start[l])
         for k in range(k0, k1):
@@ -228,8 +230,11 @@ def _window_variables(insts, block_start, block_arity, block_argbase, args, mark
             v = args[base + r]
             if v >= 0 and mark[v] == 0:
                 mark[v] = 1
-                if count == out.shape[0]:
-                    out = np.concatenate((out, np.empty(out.shape[0], np.int64)))
+                if count == out.shape[0]:  # twice as long (a loop: np.concatenate compiles numba's own code)
+                    grown = np.empty(2 * out.shape[0], np.int64)
+                    for i in range(count):
+                        grown[i] = out[i]
+                    out = grown
                 out[count] = v
                 count += 1
     out = out[:count]
@@ -255,7 +260,9 @@ def _stable_order(g):
     """The stable ascending order of ``g``, as ``np.argsort(g, kind="mergesort")`` (a bottom-up merge
     sort: numba's own compiles its typed sort machinery for seconds, docs/engine.md, Compile cost)."""
     n = g.shape[0]
-    a, b = np.arange(n), np.empty(n, np.int64)
+    a, b = np.empty(n, np.int64), np.empty(n, np.int64)
+    for i in range(n):  # (not np.arange: it compiles numba's own code)
+        a[i] = i
     width = 1
     while width < n:
         for start in range(0, n, 2 * width):
@@ -315,9 +322,12 @@ def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, bloc
     m = ptr.shape[0] - 1
     qq = min(q, m)
     save_lo, save_hi = lo[wv], hi[wv]
-    acc_lo = np.full(wv.shape[0], np.inf)
-    acc_hi = np.full(wv.shape[0], -np.inf)
-    c = np.arange(qq)
+    acc_lo, acc_hi = np.empty(wv.shape[0]), np.empty(wv.shape[0])
+    for i in range(wv.shape[0]):  # (np.empty and loops: np.full and np.arange compile numba's own code per type)
+        acc_lo[i], acc_hi[i] = np.inf, -np.inf
+    c = np.empty(qq, np.int64)
+    for i in range(qq):
+        c[i] = i
     more, any_ok = True, False
     while more:
         _leave_out(skip, step_of, inst_step, meas, order, ptr, c, companion, True)
@@ -364,8 +374,11 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
         return
     for idx in range(levels.shape[0]):
         l = levels[idx]
-        skip = np.zeros(queue.shape[1], np.uint8)
-        mark = np.zeros(lo.shape[1], np.uint8)
+        skip, mark = np.empty(queue.shape[1], np.uint8), np.empty(lo.shape[1], np.uint8)
+        for t in range(skip.shape[0]):  # (np.empty and loops: np.zeros compiles numba's own code per type)
+            skip[t] = 0
+        for v in range(mark.shape[0]):
+            mark[v] = 0
         step_of = inst_step.copy()  # instances left out are moved out of every window
         _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg_start[l])
         for k in range(k0, k1):
@@ -401,10 +414,13 @@ def _step_tables(inc_ptr, inc_inst, inst_step, steps, held_last):
     node's: see :func:`_restart_tables`), and the CSR ``step -> variables its instances hold``,
     each once, in increasing order (a counting sort by step: one pass to count, one to fill)."""
     V = inc_ptr.shape[0] - 1
-    first = np.full(V, _NEVER, np.int64)
-    last = np.full(V, -1, np.int64)
-    seen = np.full(steps, -1, np.int64)  # the last variable counted at each step
-    ptr = np.zeros(steps + 1, np.int64)
+    first, last = np.empty(V, np.int64), np.empty(V, np.int64)
+    for v in range(V):  # (np.empty and loops: np.full and np.zeros compile numba's own code per type)
+        first[v], last[v] = _NEVER, -1
+    seen, ptr = np.empty(steps, np.int64), np.empty(steps + 1, np.int64)  # seen: the last variable counted at each step
+    for k in range(steps):
+        seen[k], ptr[k + 1] = -1, 0
+    ptr[0] = 0
     for v in range(V):
         for p in range(inc_ptr[v], inc_ptr[v + 1]):
             k = np.int64(inst_step[inc_inst[p]])  # min and max of int64 and int32 would compile two more

@@ -36,7 +36,9 @@ def triple_roles(pairs, keep: int) -> np.ndarray:
 @njit(cache=True, error_model="numpy")
 def _rows(ei, n):
     """Where each robot's pairs start in the pairs sorted by ``(i, j)`` (``n + 1`` entries)."""
-    row = np.zeros(n + 1, np.int64)
+    row = np.empty(n + 1, np.int64)
+    for i in range(n + 1):  # (np.empty and a loop: np.zeros compiles numba's own code per type)
+        row[i] = 0
     for e in range(ei.shape[0]):
         row[ei[e] + 1] += 1
     for i in range(n):
