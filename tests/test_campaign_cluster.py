@@ -296,3 +296,21 @@ def test_local_cluster_settings_reach_workers_and_scheduler():
         client.restart()  # a worker restarted (as after a death) is set up the same way
         assert list(client.run(_worker_view).values()) == [(WORKER_THREADS, "1", MESSAGE_SECONDS)]
         assert [b.interval for b in s.stream_comms.values()] == [MESSAGE_SECONDS]
+
+
+def test_a_local_workers_lost_connection_is_not_logged_and_other_errors_are():
+    """The filter a local worker's preload puts on Dask's worker log (campaign/interrupts.py): a record
+    of a lost connection (an OSError, as Dask's CommClosedError) is dropped, any other kept."""
+    import logging
+
+    from distributed.comm.core import CommClosedError
+
+    from fuzzloc.campaign.interrupts import QuietLostScheduler
+
+    def record(exc):
+        info = (type(exc), exc, None) if exc is not None else None
+        return logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, "msg", None, info)
+
+    f = QuietLostScheduler()
+    assert not f.filter(record(CommClosedError("in <TCP (closed)>: Stream is closed")))
+    assert f.filter(record(ValueError("a task's own error"))) and f.filter(record(None))
