@@ -43,6 +43,8 @@ ANGLE_SLACK = 1e-12
 #: it the compiled sines and cosines answer [-1, 1], and a check modulo 2π would be off by more than
 #: its slack, 2^-18 rad (a truth heading of 1e308 read as inside every arc)
 ANGLE_MAX = 2.0**30
+#: two turns, beyond which an angle is likely given in degrees (:func:`beyond_two_turns`)
+TWO_TURNS = 4 * np.pi
 
 
 def angle_slack(*angles):
@@ -83,7 +85,7 @@ def beyond_two_turns(lo, hi):
     """Where a cut ``[lo, hi]`` lies beyond two turns on both ends (``min(|lo|, |hi|) > 4π``, one
     sign): an angle given in degrees, most likely (90 for a quarter turn), since unwrapped angles
     (a bearing ``atan2 - heading`` spans ``(-2π, 2π)``) stay within two turns. NaN: ``False``."""
-    return _beyond(lo, hi, 4 * np.pi)
+    return _beyond(lo, hi, TWO_TURNS)
 
 
 def _beyond(lo, hi, bound):

@@ -10,7 +10,7 @@ from typing import Iterable
 import numpy as np
 
 from . import outliers as relax
-from .angles import angle_too_large, beyond_two_turns, too_large_text, turn_around, wrap_once
+from .angles import TWO_TURNS, angle_too_large, beyond_two_turns, too_large_text, turn_around, wrap_once
 from .arguments import (check_callback, check_count, check_flag, check_positive, check_robot, check_tolerance, level_values,
                         refuse_string)
 from .constraints import Azimuth, AzimuthLoop, Bearing, BearingCosines, Distance, LawOfSines, Symmetric
@@ -198,7 +198,7 @@ def _check_arcs(scenario, names, lo, hi, mask, pairs, levels):
     rows = np.array([names.index(k) for k in ANGLE_KEYS if k in names], dtype=np.int64)
     if not len(rows):
         return
-    at, far = _engine().scatter.first_wide(lo, hi, mask, rows, PI_LO, 4 * np.pi)
+    at, far = _engine().scatter.first_wide(lo, hi, mask, rows, PI_LO, TWO_TURNS)
     if at >= 0:
         k, e = divmod(at, len(pairs))
         i, j = int(pairs.ei[e]), int(pairs.ej[e])

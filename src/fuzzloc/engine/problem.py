@@ -61,7 +61,8 @@ class Problem:
     #: int64 (V, 2): where each variable's instances that its lower bound alone can narrow end and
     #: those that its upper bound alone can narrow start (see :func:`_incidence_by_side`)
     inc_sides: np.ndarray | None = None
-    _starts: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # L -> start templates, and "still"
+    _starts: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # L -> start templates
+    _still: tuple | None = field(default=None, init=False, repr=False, compare=False)  # see still_tables
 
     @property
     def instances(self) -> int:
@@ -89,12 +90,12 @@ class Problem:
         """What a still group's propagation reads and never writes: every instance's step (0) and the
         incidence's side runs (:attr:`inc_sides`; for tables built without sides, every instance woken
         by either bound). Remembered for small problems, made anew for large ones."""
-        t = self._starts.get("still")
-        if t is None:
-            sides = self.inc_sides if self.inc_sides is not None else np.stack((self.inc_ptr[:-1], self.inc_ptr[1:]), axis=1)
-            t = (np.zeros(self.instances, dtype=np.int32), sides)
-            if self.instances <= _START_CACHED:
-                self._starts["still"] = t
+        if self._still is not None:
+            return self._still
+        sides = self.inc_sides if self.inc_sides is not None else np.stack((self.inc_ptr[:-1], self.inc_ptr[1:]), axis=1)
+        t = (np.zeros(self.instances, dtype=np.int32), sides)
+        if self.instances <= _START_CACHED:
+            self._still = t
         return t
 
     @property

@@ -19,6 +19,8 @@ __all__ = ["shave", "SHAVE_ROWS", "SHAVE_HEAD", "SHAVE_SLICES", "SHAVE_LEVEL0", 
 
 INF = math.inf
 _jit = njit(cache=True, error_model="numpy")
+# Arrays are made by np.empty and filled in loops: np.zeros, np.full, np.arange and np.concatenate each
+# compile numba's own implementation per type they are called with (docs/engine.md, Compile cost).
 
 #: pose_pair rows a SHAVE instance holds at most (its arity is ``SHAVE_HEAD + 8 * rows``)
 SHAVE_ROWS = 6
@@ -55,7 +57,7 @@ def _shave_gather(a):
         glob[i] = a[i]
     count = 3
     rows = np.empty((P, 8), np.int32)
-    for p in range(P):  # (np.empty and a loop: np.full compiles numba's own code per type)
+    for p in range(P):
         for c in range(8):
             rows[p, c] = -1
     nrows = 0
@@ -172,7 +174,7 @@ def _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi):
     m = llo.shape[0]
     w, k0, n = _cells(cl, ch)
     rl, rh = np.empty(n), np.empty(n)
-    for s in range(n):  # (np.empty and a loop: np.full compiles numba's own code per type)
+    for s in range(n):
         rl[s], rh[s] = math.nan, math.nan
     wlo, whi = np.empty(m), np.empty(m)
     any_ok = False
@@ -219,7 +221,7 @@ def shave(lo, hi, a):
     turn = not (th - tl < TWO_PI_LO)  # (an unbounded heading too)
     cl, ch = (-PI_HI, PI_HI) if turn else (tl, th)
     acc_lo, acc_hi = np.empty(m), np.empty(m)
-    for i in range(m):  # (np.empty and a loop: np.full compiles numba's own code per type)
+    for i in range(m):
         acc_lo[i], acc_hi[i] = INF, -INF
     rl, rh, any_ok = _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi)
     if not any_ok:

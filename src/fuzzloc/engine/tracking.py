@@ -40,6 +40,10 @@ PARALLEL_INSTANCES = 2000
 _NEVER = np.iinfo(np.int64).max  # the first step of a variable no instance holds
 
 
+# Arrays are made by np.empty and filled in loops: np.zeros, np.full, np.arange and np.concatenate each
+# compile numba's own implementation per type they are called with (docs/engine.md, Compile cost).
+
+
 @njit(cache=True, error_model="numpy")
 def durations(ta, tb):
     """Bounds of the exact ``tb - ta`` for arrays of doubles (TwoSum, directed)."""
@@ -161,7 +165,7 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
     for idx in range(levels.shape[0]):
         l = levels[idx]
         skip = np.empty(queue.shape[1], np.uint8)  # the spans crossing the run's start, left out
-        for t in range(skip.shape[0]):  # (np.empty and a loop: np.zeros compiles numba's own code per type)
+        for t in range(skip.shape[0]):
             skip[t] = 0
         step_of = inst_step.copy() if rs[11].shape[0] else inst_step
         _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg_start[l])
@@ -230,7 +234,7 @@ def _window_variables(insts, block_start, block_arity, block_argbase, args, mark
             v = args[base + r]
             if v >= 0 and mark[v] == 0:
                 mark[v] = 1
-                if count == out.shape[0]:  # twice as long (a loop: np.concatenate compiles numba's own code)
+                if count == out.shape[0]:  # twice as long
                     grown = np.empty(2 * out.shape[0], np.int64)
                     for i in range(count):
                         grown[i] = out[i]
@@ -261,7 +265,7 @@ def _stable_order(g):
     sort: numba's own compiles its typed sort machinery for seconds, docs/engine.md, Compile cost)."""
     n = g.shape[0]
     a, b = np.empty(n, np.int64), np.empty(n, np.int64)
-    for i in range(n):  # (not np.arange: it compiles numba's own code)
+    for i in range(n):
         a[i] = i
     width = 1
     while width < n:
@@ -323,7 +327,7 @@ def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, bloc
     qq = min(q, m)
     save_lo, save_hi = lo[wv], hi[wv]
     acc_lo, acc_hi = np.empty(wv.shape[0]), np.empty(wv.shape[0])
-    for i in range(wv.shape[0]):  # (np.empty and loops: np.full and np.arange compile numba's own code per type)
+    for i in range(wv.shape[0]):
         acc_lo[i], acc_hi[i] = np.inf, -np.inf
     c = np.empty(qq, np.int64)
     for i in range(qq):
@@ -375,7 +379,7 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
     for idx in range(levels.shape[0]):
         l = levels[idx]
         skip, mark = np.empty(queue.shape[1], np.uint8), np.empty(lo.shape[1], np.uint8)
-        for t in range(skip.shape[0]):  # (np.empty and loops: np.zeros compiles numba's own code per type)
+        for t in range(skip.shape[0]):
             skip[t] = 0
         for v in range(mark.shape[0]):
             mark[v] = 0
@@ -415,7 +419,7 @@ def _step_tables(inc_ptr, inc_inst, inst_step, steps, held_last):
     each once, in increasing order (a counting sort by step: one pass to count, one to fill)."""
     V = inc_ptr.shape[0] - 1
     first, last = np.empty(V, np.int64), np.empty(V, np.int64)
-    for v in range(V):  # (np.empty and loops: np.full and np.zeros compile numba's own code per type)
+    for v in range(V):
         first[v], last[v] = _NEVER, -1
     seen, ptr = np.empty(steps, np.int64), np.empty(steps + 1, np.int64)  # seen: the last variable counted at each step
     for k in range(steps):
