@@ -8,7 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from fuzzloc.engine.tracking import _stable_order, _units
+from fuzzloc.engine import tracking
+from fuzzloc.jit_internal import python_entry
+
+_stable_order, _units = python_entry(tracking._stable_order), python_entry(tracking._units)
 
 
 @settings(max_examples=200, deadline=None)
@@ -28,7 +31,9 @@ def test_units_group_the_instances_of_each_id():
 
 
 def test_find_sorted_is_searchsorted_membership():
-    from fuzzloc.engine.search import find_sorted
+    from fuzzloc.engine import search
+
+    find_sorted = python_entry(search.find_sorted)
 
     rng = np.random.default_rng(3)
     for size in (0, 1, 2, 7, 40):

@@ -26,6 +26,12 @@ from hypothesis import strategies as st
 from fuzzloc.engine import arith as EA
 from fuzzloc.engine import reverse as ER
 from fuzzloc.engine import rounding as RO
+from fuzzloc.jit_internal import python_entries  # noqa: E402
+
+# the compiled primitives have no Python entry of their own (fuzzloc.jit_internal)
+EA = python_entries(EA)
+ER = python_entries(ER)
+RO = python_entries(RO)
 
 from _exact import periodic_hull, hull_of, points, ANGLES, generic_floats, unit_floats, INF, MAXF, MINNORM, MP, NAN, TINY, budget, hp, mpf, nudge, ordinal, rd, ru, ulps  # noqa: E402
 

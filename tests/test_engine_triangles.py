@@ -14,6 +14,10 @@ from fuzzloc.engine import kernels as K
 from fuzzloc.engine import triangles as T3
 from fuzzloc.intervals import IntervalArray
 from fuzzloc.pairs import Pairs, all_pairs
+from fuzzloc.jit_internal import python_entries
+
+# the compiled primitives have no Python entry of their own (fuzzloc.jit_internal)
+K = python_entries(K)
 
 CANONICAL = {
     T3.ALL: None,

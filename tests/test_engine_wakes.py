@@ -13,6 +13,10 @@ import fuzzloc.engine.problem as P
 from fuzzloc.engine.propagate import Propagation
 from fuzzloc.simulate import simulate
 from fuzzloc.solve import initial_box
+from fuzzloc.jit_internal import python_entries
+
+# the compiled primitives have no Python entry of their own (fuzzloc.jit_internal)
+K = python_entries(K)
 
 CONSTRAINTS = ("az", "dist", "azdist")
 

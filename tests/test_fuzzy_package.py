@@ -194,14 +194,15 @@ def test_the_compiled_gauss_cut_declines_out_of_its_range_and_the_expression_ans
 
 def test_the_gauss_kernels_steps_are_numpys_nextafter_on_every_kind_of_double():
     from fuzzloc.fuzzy import gauss_kernel
+    from fuzzloc.jit_internal import python_entry
 
     rng = np.random.default_rng(5)
     edges = [0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, -2.2250738585072014e-308, 1.0, -1.0,
              np.nextafter(1.0, 0.0), -np.nextafter(1.0, 0.0), 1.7976931348623157e308, -1.7976931348623157e308]
     spread = rng.standard_normal(4000) * 10.0 ** rng.integers(-320, 308, 4000)
     for x in np.concatenate([edges[:-2], spread[np.isfinite(spread)]]):
-        assert _bits(np.float64(gauss_kernel._next_up(x))) == _bits(np.nextafter(x, np.inf)), x
-        assert _bits(np.float64(gauss_kernel._next_down(x))) == _bits(np.nextafter(x, -np.inf)), x
+        assert _bits(np.float64(python_entry(gauss_kernel._next_up)(x))) == _bits(np.nextafter(x, np.inf)), x
+        assert _bits(np.float64(python_entry(gauss_kernel._next_down)(x))) == _bits(np.nextafter(x, -np.inf)), x
     # the largest finite doubles step outward to the infinities, inward to their neighbours
-    assert gauss_kernel._next_up(edges[-2]) == np.inf and gauss_kernel._next_down(edges[-1]) == -np.inf
-    assert gauss_kernel._next_down(edges[-2]) == np.nextafter(edges[-2], 0.0)
+    assert python_entry(gauss_kernel._next_up)(edges[-2]) == np.inf and python_entry(gauss_kernel._next_down)(edges[-1]) == -np.inf
+    assert python_entry(gauss_kernel._next_down)(edges[-2]) == np.nextafter(edges[-2], 0.0)

@@ -48,6 +48,12 @@ from fuzzloc import reverse as R  # noqa: E402
 from fuzzloc.engine import arith as EA  # noqa: E402
 from fuzzloc.engine import reverse as ER  # noqa: E402
 from fuzzloc.engine import rounding as RO  # noqa: E402
+from fuzzloc.jit_internal import python_entries  # noqa: E402
+
+# the compiled primitives have no Python entry of their own (fuzzloc.jit_internal)
+EA = python_entries(EA)
+ER = python_entries(ER)
+RO = python_entries(RO)
 
 INF, NAN = math.inf, math.nan
 ALL = parse_dir(ITF_DIR)

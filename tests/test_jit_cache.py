@@ -51,7 +51,8 @@ def test_an_edit_of_another_compiled_module_makes_the_cache_stale(tmp_path):
     shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns("__pycache__"))
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(tmp_path)}
     code = ("import fuzzloc, fuzzloc.engine.rounding as R; from fuzzloc.jit_cache import cached; "
-            "assert fuzzloc.__file__.startswith(%r); before = cached(R.up); R.up(1.0); print(before, cached(R.up))" % str(copy))
+            "from numba import float64; "
+            "assert fuzzloc.__file__.startswith(%r); before = cached(R.up); R.up.compile((float64,)); print(before, cached(R.up))" % str(copy))
 
     def run():
         p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)

@@ -21,6 +21,7 @@ from fuzzloc.engine.motion_kernels import motion_step, motion_step_mod
 from fuzzloc.engine.shaving import shave
 from fuzzloc.engine.kernel_calls import addresses, call
 from fuzzloc.engine.problem import build_problem
+from fuzzloc.jit_internal import python_entry
 from fuzzloc.simulate import simulate
 from fuzzloc.simulate_motion import simulate_motion
 from fuzzloc.solve import initial_box
@@ -28,7 +29,7 @@ from fuzzloc.solve import initial_box
 _DOUBLES = ctypes.POINTER(ctypes.c_double)
 _ENTRY = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, _DOUBLES, _DOUBLES, ctypes.POINTER(ctypes.c_int32),
                           ctypes.c_int64, ctypes.c_int64)
-_MOVING = {K.MOTION: motion_step, K.MOTION_MOD: motion_step_mod, K.SHAVE: shave}
+_MOVING = {K.MOTION: python_entry(motion_step), K.MOTION_MOD: python_entry(motion_step_mod), K.SHAVE: python_entry(shave)}
 
 
 def _through(entry, kind, lo, hi, a) -> bool:

@@ -8,6 +8,7 @@ from numba import njit
 from fuzzloc.engine import arith as A
 from fuzzloc.engine import kernels as K
 from fuzzloc.engine import reverse as R
+from fuzzloc.jit_internal import python_entry
 
 
 @njit(cache=False)
@@ -63,7 +64,7 @@ def test_law_of_sines_skips_only_what_changes_nothing(seed):
     for r in range(lo.shape[0]):
         l1, h1, l2, h2 = lo[r].copy(), hi[r].copy(), lo[r].copy(), hi[r].copy()
         for _ in range(4):  # from the initial bounds to near the instance's own fixed point
-            ok1, ok2 = K.law_of_sines(l1, h1, a), _full_law_of_sines(l2, h2, a)
+            ok1, ok2 = python_entry(K.law_of_sines)(l1, h1, a), _full_law_of_sines(l2, h2, a)
             assert ok1 == ok2
             if not ok1:
                 break

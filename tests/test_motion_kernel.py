@@ -17,6 +17,10 @@ from fuzzloc import intervals as I
 from fuzzloc.engine import motion_kernels as M
 from fuzzloc.engine.tracking import durations
 from fuzzloc.motion import predict
+from fuzzloc.jit_internal import python_entries
+
+# the compiled primitives have no Python entry of their own (fuzzloc.jit_internal)
+M = python_entries(M)
 
 mpmath.mp.dps = 60
 ARGS = np.arange(9, dtype=np.int32)  # xa ya θa xb yb θb v ω h

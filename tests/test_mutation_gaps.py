@@ -13,6 +13,12 @@ from fuzzloc.engine import arith as EA
 from fuzzloc.engine import kernels as K
 from fuzzloc.engine import rounding as RO
 from fuzzloc.intervals import IntervalArray, backend
+from fuzzloc.jit_internal import python_entries
+
+# the compiled primitives have no Python entry of their own (fuzzloc.jit_internal)
+EA = python_entries(EA)
+K = python_entries(K)
+RO = python_entries(RO)
 
 POINTS = [x for x in np.linspace(-1.4, 1.4, 201) if abs(x) > 1e-3]
 

@@ -24,6 +24,11 @@ from fuzzloc.io.motion import motion_to_dict
 from fuzzloc.io.motion_read import parse_motion
 from fuzzloc.simulate_motion import simulate_motion
 from fuzzloc.track import prepare, track
+from fuzzloc.jit_internal import python_entries  # noqa: E402
+
+# the compiled primitives have no Python entry of their own (fuzzloc.jit_internal)
+K = python_entries(K)
+SH = python_entries(SH)
 
 INF = math.inf
 TOLERANCE = 0.1  # the share a pose must narrow by to be shaved again

@@ -395,7 +395,11 @@ def test_variants_leave_out_whole_units_against_brute_force():
     ``_hull_of_variants`` calls them) against itertools: every way of choosing q of the window's
     units, each variant leaving out exactly the instances of its units and their companions, and
     everything put back after it."""
-    from fuzzloc.engine.tracking import _leave_out, _next_subset, _units
+    from fuzzloc.engine import tracking
+    from fuzzloc.engine.tracking import _leave_out
+    from fuzzloc.jit_internal import python_entry
+
+    _next_subset, _units = python_entry(tracking._next_subset), python_entry(tracking._units)
 
     rng = np.random.default_rng(5)
     for _ in range(60):

@@ -16,15 +16,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..jit_internal import njit_internal
 from .rounding import (ATAN2_ULPS, HALF_PI_HI, HALF_PI_LO, LIBM_ULPS, PI_HI, PI_LO, TRIG_SAFE_MAX, TWO_PI_LO,
                        add_down, add_up, down, down_n, up, up_n)
 
 NAN = math.nan
 INF = math.inf
 
-_jit = njit(cache=True, error_model="numpy")
+_jit = njit_internal(error_model="numpy")
 
 
 @_jit

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
+from ..jit_internal import njit_internal
 from . import arith as A
 from . import reverse as R
 from .rounding import TWO_PI_HI, TWO_PI_LO
@@ -14,7 +14,7 @@ from .rounding import TWO_PI_HI, TWO_PI_LO
 __all__ = ["turns", "copy_inside", "angle_meet"]
 
 INF = math.inf
-_jit = njit(cache=True, error_model="numpy")
+_jit = njit_internal(error_model="numpy")
 
 
 @_jit

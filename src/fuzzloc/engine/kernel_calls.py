@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 from llvmlite import ir
-from numba import carray, njit, types
+from numba import carray, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from ..jit_internal import njit_internal
 from .kernels import MOTION, MOTION_MOD, SHAVE, contract_still
 from .motion_kernels import motion_step, motion_step_mod
 from .shaving import shave
@@ -35,7 +36,7 @@ ENTRY_SIGNATURE = (types.int64, types.CPointer(types.float64), types.CPointer(ty
                    types.CPointer(types.int32), types.int64, types.int64)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy", no_cfunc_wrapper=False)
 def still_kernels(kind, lo, hi, a, nv, na):
     """1 if the instance ``a`` (``na`` variable indices) of relation ``kind`` (SYM to POSE),
     contracted in place in the bounds ``lo``, ``hi`` (``nv`` each), kept a solution; 0 if it
@@ -43,7 +44,7 @@ def still_kernels(kind, lo, hi, a, nv, na):
     return 1 if contract_still(kind, carray(lo, nv), carray(hi, nv), carray(a, na)) else 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy", no_cfunc_wrapper=False)
 def moving_kernels(kind, lo, hi, a, nv, na):
     """As :func:`still_kernels`, for the relations of a moving group: MOTION, MOTION_MOD, SHAVE (any
     other kind is left as it is, 1: the loops send the still relations to :func:`still_kernels`)."""

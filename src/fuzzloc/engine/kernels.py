@@ -21,12 +21,13 @@ import math
 
 from numba import njit
 
+from ..jit_internal import njit_internal
 from . import arith as A
 from . import reverse as R
 from .rounding import HALF_PI_HI, HALF_PI_LO, PI_HI, PI_LO
 
 INF = math.inf
-_jit = njit(cache=True, error_model="numpy")
+_jit = njit_internal(error_model="numpy")
 
 # Instance kinds (the order of the rows of the problem's tables).
 SYM, AZ, DSYM, TRI, LOS, BR, LOOP, COS, POSE, MOTION, SHAVE, MOTION_MOD = range(12)
@@ -64,14 +65,14 @@ def _bwd_cos_if(zl, zh, fl, fh, xl, xh):
     return xl, xh
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def symmetric(lo, hi, a):
     """``s_ij = s_ji`` (eq. 28): both entries to their intersection (exact)."""
     l, h = A.meet(lo[a[0]], hi[a[0]], lo[a[1]], hi[a[1]])
     return put(lo, hi, a[0], l, h) and put(lo, hi, a[1], l, h)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def antipodal(lo, hi, a):
     """``α_ji ~ α_ij + π`` (eq. 31): ``α_ij`` to the hull of ``{α_ij : ∃α_ji, α_ij ≡ α_ji + π}``, then ``α_ji``."""
     ij, ji = a[0], a[1]
@@ -84,7 +85,7 @@ def antipodal(lo, hi, a):
     return put(lo, hi, ji, l, h)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def distance_pair(lo, hi, a):
     """``d_ij = d_ji >= 0`` (eq. 35's pair part)."""
     l, h = A.meet(lo[a[0]], hi[a[0]], lo[a[1]], hi[a[1]])
@@ -101,7 +102,7 @@ def triangle_bounds(lo, hi, ij, ik, kj):
     return A.up(hi[ik] + hi[kj]), A.down(lo[ij] - hi[kj]), A.down(lo[ij] - hi[ik])
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def triangle(lo, hi, a):
     """``d_ij <= d_ik + d_kj`` (eq. 35): an upper bound of ``d_ij``, lower bounds of ``d_ik``, ``d_kj``."""
     ij, ik, kj = a[0], a[1], a[2]
@@ -152,7 +153,7 @@ def _los_side(lo, hi, ql, qh, fl, fh, sl, sh, va, vb, vd):
     return put(lo, hi, va, xl, xh) and put(lo, hi, vb, yl, yh)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def law_of_sines(lo, hi, a):
     """``sin(α_ik − α_ij) d_ij = sin(α_kj − α_ki) d_kj`` (eqs. 37 and 40, corrected).
 
@@ -175,7 +176,7 @@ def law_of_sines(lo, hi, a):
     return not _narrowed(ql, qh, p2l, p2h) or _los_side(lo, hi, ql, qh, f2l, f2h, s2l, s2h, akj, aki, dkj)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def angle_sum(lo, hi, a):
     """``(β_ij − β_ik) + (β_jk − β_ji) + (β_ki − β_kj) ~ π`` (eq. 39, line 1)."""
     e1l, e1h = A.sub(lo[a[0]], hi[a[0]], lo[a[1]], hi[a[1]])
@@ -210,7 +211,7 @@ def _sum_zero(al, ah, bl, bh, cl, ch):
     return al, ah, bl, bh, cl, ch
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def loop_closure(lo, hi, a):
     """``d_ij u(α_ij) + d_jk u(α_jk) + d_ki u(α_ki) = 0``, ``u(α) = (sin α, cos α)`` (azloop)."""
     s0l, s0h = A.sin(lo[a[0]], hi[a[0]])
@@ -243,7 +244,7 @@ def _loop_term(lo, hi, va, vd, exl, exh, nyl, nyh, sl, sh, cl, ch):
     return put(lo, hi, va, al, ah) and put(lo, hi, vd, dl, dh)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def law_of_cosines(lo, hi, a):
     """``d_jk² = d_ij² + d_ik² − 2 d_ij d_ik cos(β_ik − β_ij)`` at robot i (brcos)."""
     dij, dik, djk, bik, bij = a[0], a[1], a[2], a[3], a[4]
@@ -304,7 +305,7 @@ def _direction(fl, fh, sl, sh, al, ah, origin):
     return R.bwd_direction(fl, fh, sl, sh, al, ah)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def pose_pair(lo, hi, a):
     """The pair relations between poses and one measured pair (see :mod:`fuzzloc.poses`):
     ``(dx, dy) = d u``, the direction ``~ atan2`` (unless the robots coincide: :func:`_direction`),

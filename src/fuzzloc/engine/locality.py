@@ -18,12 +18,13 @@ variables, contracted in another order (``docs/engine.md``, Locality).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ..jit_internal import njit_entry, njit_internal
 
 __all__ = ["robot_order", "variable_order", "instance_order"]
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def _bfs(n, ptr, nbr):
     """The rank of every robot in breadth-first order over the CSR adjacency ``ptr``, ``nbr``
     (each component from its lowest robot, neighbours in index order)."""

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
+from ..jit_internal import njit_internal
 from . import arith as A
 from . import reverse as R
 from .headings import angle_meet
@@ -15,7 +15,7 @@ from .kernels import put
 
 __all__ = ["motion_step", "motion_step_mod"]
 
-_jit = njit(cache=True, error_model="numpy")
+_jit = njit_internal(error_model="numpy")
 
 
 @_jit
@@ -67,7 +67,7 @@ def _motion(lo, hi, a, modular):
     return put(lo, hi, ya, nl, nh)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def motion_step(lo, hi, a):
     """Eq. 1 over one step: every trajectory whose inputs stay in ``V`` and ``Ω`` at every instant
     of a duration ``h ∈ H`` (see :mod:`fuzzloc.motion`).
@@ -81,7 +81,7 @@ def motion_step(lo, hi, a):
     return _motion(lo, hi, a, False)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def motion_step_mod(lo, hi, a):
     """:func:`motion_step` with headings seen modulo 2π, as every other relation sees them:
     ``θb ~ θa + H Ω`` (:func:`angle_meet`), ``Φ`` the members of ``θa + [0, h] Ω`` congruent to

@@ -18,12 +18,12 @@ arrays, each costing more in the interpreter than in memory.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from ..jit_internal import njit_entry, njit_internal
 
 __all__ = ["settle", "settle_run", "nest"]
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def settle(lo, hi, empty):
     """Every entry of the ``empty`` levels ``(L,)`` emptied, and every other entry made canonical."""
     L, V = lo.shape
@@ -39,7 +39,7 @@ def settle(lo, hi, empty):
                 hi[l, v] = np.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def settle_run(lo, hi, state, empty_code, running_code):
     """:func:`settle` at the end of a propagation, whose state ``(L, 4)`` (contractions in column 2,
     status in column 3) tells the empty levels; returns ``(busiest, total, running)``: the contractions
@@ -56,7 +56,7 @@ def settle_run(lo, hi, state, empty_code, running_code):
     return busiest, total, running
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def nest(lo, hi):
     """The levels nested and every level with an empty entry emptied; returns which are empty ``(L,)``."""
     L, V = lo.shape

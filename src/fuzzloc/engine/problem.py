@@ -20,8 +20,8 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
+from ..jit_internal import njit_entry
 from ..names import POSE_KEYS
 from ..pairs import Pairs
 from . import kernels as K
@@ -315,7 +315,7 @@ def _incidence(V, block_start, arity, argbase, args):
     return ptr, inst
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def _incidence_by_side(V, kinds, block_start, arity, argbase, args, tri):
     """CSR ``variable -> instances`` (counting sort, one pass to count and one to fill), each
     variable's instances in three runs: those that only a rise of its lower bound can narrow, those

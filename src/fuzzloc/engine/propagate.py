@@ -29,6 +29,7 @@ from concurrent.futures import ThreadPoolExecutor, wait
 import numpy as np
 from numba import njit
 
+from ..jit_internal import njit_entry, njit_internal
 from .borrow import borrowed
 from .atomics import take_ticket
 from .kernel_calls import addresses, call
@@ -55,7 +56,7 @@ def _pool(workers: int) -> ThreadPoolExecutor:
     return _POOL
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _moved(lo0, hi0, lo1, hi1, rtol):
     """Whether ``[lo0, hi0]`` shrank to ``[lo1, hi1]`` by more than the tolerance (as
     :func:`fuzzloc.contractors.bounds_moved`): it decides what to recompute, never what to keep."""
@@ -285,7 +286,7 @@ def _sweep_level(lo, hi, base_lo, base_hi, vstamp, sweep, state, queue, inq, blo
     return done
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit_entry(nogil=True, error_model="numpy")
 def _run_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
                 block_argbase, args, kernels, inc_ptr, inc_inst, rtol, budget, inst_step, inc_sides, vstamp, sweep,
                 ticket, worker, taken_by):

@@ -12,12 +12,13 @@ import math
 import numpy as np
 from numba import njit
 
+from ..jit_internal import njit_internal
 from . import arith as A
 from .rounding import HALF_PI_HI, HALF_PI_LO, PI_HI, PI_LO, TWO_PI_LO, up
 
 NAN = math.nan
 INF = math.inf
-_jit = njit(cache=True, error_model="numpy")
+_jit = njit_internal(error_model="numpy")
 # Beyond this magnitude the period index of a bound is not computed reliably: no contraction.
 _PERIODIC_SAFE_MAX = 2.0**40
 # bwd_direction: a double below 3π (an arc inside (-3π, 3π) meets only the turns [-π, π] + 2kπ,

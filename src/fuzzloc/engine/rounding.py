@@ -21,7 +21,7 @@ after it: never ``c`` itself. The only select handles ``-inf`` (``-inf + inf``).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from ..jit_internal import njit_internal
 
 __all__ = ["up", "down", "up_n", "down_n", "LIBM_ULPS", "ATAN2_ULPS", "TRIG_SAFE_MAX",
            "PI_LO", "PI_HI", "HALF_PI_LO", "HALF_PI_HI", "TWO_PI_LO", "TWO_PI_HI", "MAX_DOUBLE"]
@@ -42,7 +42,7 @@ TWO_PI_LO = 2 * PI_LO
 TWO_PI_HI = 2 * PI_HI
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def up(x):
     """A double strictly above ``x`` (its successor or the next one); ``+inf`` and nan stay."""
     r = x + (_PHI * abs(x) + _ETA)
@@ -50,13 +50,13 @@ def up(x):
     return r if r == r else (x if x != x else -MAX_DOUBLE)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def down(x):
     """A double strictly below ``x`` (its predecessor or the one before); ``-inf`` and nan stay."""
     return -up(-x)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def up_n(x, n):
     """A double at least ``n`` doubles above ``x`` (at most about ``2 n + 1``), in one step;
     ``+inf`` and nan stay.
@@ -77,7 +77,7 @@ def up_n(x, n):
     return x + max(2.0 * n * _PHI * abs(x), n * _ETA)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def down_n(x, n):
     """A double at least ``n`` doubles below ``x`` (at most about ``2 n + 1``), in one step."""
     return -up_n(-x, n)
@@ -88,7 +88,7 @@ def down_n(x, n):
 _ONE_STEP_MIN = 2.0**-1020
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def add_down(a, b):
     """The largest double ``<= a + b`` (exact): TwoSum's error tells the side of the exact sum."""
     s = a + b
@@ -107,7 +107,7 @@ def add_down(a, b):
     return s
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def add_up(a, b):
     """The smallest double ``>= a + b`` (exact)."""
     return -add_down(-a, -b)

@@ -13,15 +13,15 @@ Gaussian numbers on the way, with the arithmetic of :mod:`fuzzloc.fuzzy.gauss_ke
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..jit_internal import njit_entry, njit_internal
 from ..fuzzy.gauss_kernel import entry_cut, in_range, level_splits
 from .search import find_sorted
 
 __all__ = ["scatter_entries", "scatter_gauss", "first_wide"]
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def scatter_entries(lo, hi, measured, c_lo, c_hi, starts, rows, ei, ej, n, flat, distance):
     """Write the cuts ``c_lo``, ``c_hi`` ``(L, M)`` of the entries ``(ei[m], ej[m])`` into ``lo``, ``hi``
     ``(K, L, E)`` and mark them in ``measured`` ``(K, E)``, in place.
@@ -44,7 +44,7 @@ def scatter_entries(lo, hi, measured, c_lo, c_hi, starts, rows, ei, ej, n, flat,
     _nonnegative(lo, hi, distance)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def scatter_gauss(lo, hi, measured, family, gfn, params, starts, rows, ei, ej, n, flat, distance, r, t_hi, tight):
     """:func:`scatter_entries` of Gaussian numbers ``gfn(*params[m, :3])``, their cuts at the levels ``r``
     computed on the way (:func:`fuzzloc.fuzzy.gauss_kernel.entry_cut`: the doubles of
@@ -72,7 +72,7 @@ def scatter_gauss(lo, hi, measured, family, gfn, params, starts, rows, ei, ej, n
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _nonnegative(lo, hi, k):
     """Matrix ``k`` (none if ``< 0``) of ``lo``, ``hi`` ``(K, L, E)`` intersected with ``[0, inf)``."""
     if k < 0:
@@ -89,7 +89,7 @@ def _nonnegative(lo, hi, k):
             lo[k, l, e], hi[k, l, e] = a, b
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def first_wide(lo, hi, measured, rows, limit, far):
     """The first measured entry of the matrices ``rows`` (in their order, then by pair) whose cut at
     the first level is wider than ``limit`` (``hi - lo`` rounded to nearest, as numpy's): its index

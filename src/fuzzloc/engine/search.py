@@ -7,12 +7,12 @@ a single small loop, shared by :mod:`.scatter` (an entry's pair among the pairs'
 
 from __future__ import annotations
 
-from numba import njit
+from ..jit_internal import njit_internal
 
 __all__ = ["find_sorted"]
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def find_sorted(a, start, end, key):
     """The index of ``key`` among the sorted ``a[start:end]`` (into ``a``), ``-1`` where absent."""
     lo, hi = start, end

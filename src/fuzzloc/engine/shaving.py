@@ -9,6 +9,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..jit_internal import njit_internal
 from . import arith as A
 from . import reverse as R
 from .headings import copy_inside
@@ -18,7 +19,7 @@ from .rounding import PI_HI, TWO_PI_HI, TWO_PI_LO
 __all__ = ["shave", "SHAVE_ROWS", "SHAVE_HEAD", "SHAVE_SLICES", "SHAVE_LEVEL0", "SHAVE_LEVEL_MAX", "SHAVE_ROUNDS"]
 
 INF = math.inf
-_jit = njit(cache=True, error_model="numpy")
+_jit = njit_internal(error_model="numpy")
 # Arrays are made by np.empty and filled in loops: np.zeros, np.full, np.arange and np.concatenate each
 # compile numba's own implementation per type they are called with (docs/engine.md, Compile cost).
 
@@ -192,7 +193,7 @@ def _shave_slices(llo, lhi, rows, nrows, cl, ch, acc_lo, acc_hi):
     return rl, rh, any_ok
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def shave(lo, hi, a):
     """3B shaving of a pose node by its measurements. ``a``: the node's ``x, y, θ``, their copies
     as its last shave found them (the relation copy = pose: the kernel contracts them to it), a

@@ -24,6 +24,7 @@ import time
 import numpy as np
 from numba import njit
 
+from ..jit_internal import njit_entry, njit_internal
 from .chains import run_chains
 from .kernel_calls import addresses
 from .problem import Problem
@@ -44,7 +45,7 @@ _NEVER = np.iinfo(np.int64).max  # the first step of a variable no instance hold
 # compile numba's own implementation per type they are called with (docs/engine.md, Compile cost).
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def durations(ta, tb):
     """Bounds of the exact ``tb - ta`` for arrays of doubles (TwoSum, directed)."""
     lo = np.empty(ta.shape[0])
@@ -55,7 +56,7 @@ def durations(ta, tb):
     return lo, hi
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _queued_from(queue, st, inst_step, first):
     """The earliest of ``first`` and the steps of the instances still in a level's queue (left by
     a step whose budget ran out: the next propagation contracts them, whatever its window)."""
@@ -67,7 +68,7 @@ def _queued_from(queue, st, inst_step, first):
     return first
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _snapshot(vs, lo, hi, base_lo, base_hi):
     """The bounds (and wake bases) of the variables ``vs`` (repeats allowed), for :func:`_restore`."""
     out = np.empty((4, vs.shape[0]))
@@ -77,14 +78,14 @@ def _snapshot(vs, lo, hi, base_lo, base_hi):
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _restore(vs, snap, lo, hi, base_lo, base_hi):
     for i in range(vs.shape[0]):
         v = vs[i]
         lo[v], hi[v], base_lo[v], base_hi[v] = snap[0, i], snap[1, i], snap[2, i], snap[3, i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _restart(lo, hi, base_lo, base_hi, rs, l, r):
     """Forget the steps before ``r`` at level ``l``: each variable shared by an instance of a step
     before ``r`` and one from ``r`` on (a robot's last node before ``r``, a landmark, an input) is
@@ -102,7 +103,7 @@ def _restart(lo, hi, base_lo, base_hi, rs, l, r):
         _forget(lo, hi, base_lo, base_hi, rs, l, cross[i])
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg):
     """Leave out of every window the spans of the run starting at step ``seg`` (after the empty
     step ``seg - 1``) whose start node is of a step before ``seg - 1`` (``rs[11]``: the spans'
@@ -121,7 +122,7 @@ def _leave_crossing_spans_out(skip, step_of, inst_step, rs, seg):
             step_of[t] = -1
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _forget(lo, hi, base_lo, base_hi, rs, l, v):
     """Variable ``v`` of level ``l`` back to its domain at a restart (see :func:`_restart`)."""
     if rs[2][v] == rs[2][v]:  # a pose variable (NaN: any other)
@@ -131,7 +132,7 @@ def _forget(lo, hi, base_lo, base_hi, rs, l, v):
     lo[v], hi[v], base_lo[v], base_hi[v] = a, b, a, b
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _propagate(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, block_start, block_arity, block_argbase, args,
                kernels, inc_ptr, inc_inst, rtol, passes, slow, active, step_of, first, k):
     """One level's queue contracted with the instances of steps ``first .. k`` awake (``active`` of
@@ -194,7 +195,7 @@ def _track_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kin
                 _leave_crossing_spans_out(skip, step_of, inst_step, rs, k + 1)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _next_subset(c, m):
     """The next ``len(c)``-subset of ``0 .. m-1`` after ``c`` in lexicographic order; False after the last."""
     q = c.shape[0]
@@ -209,7 +210,7 @@ def _next_subset(c, m):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _seed(queue, inq, st, insts, skip):
     """Put ``insts`` (but those marked in ``skip``) in a level's queue."""
     head, count = st[0], st[1]
@@ -220,7 +221,7 @@ def _seed(queue, inq, st, insts, skip):
     st[1] = count
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _window_variables(insts, block_start, block_arity, block_argbase, args, mark):
     """The variables the instances ``insts`` hold, each once (``mark`` is left all zero)."""
     out = np.empty(insts.shape[0] * 9, np.int64)
@@ -247,7 +248,7 @@ def _window_variables(insts, block_start, block_arity, block_argbase, args, mark
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _drain(queue, inq, st):
     """Empty a level's queue (an unfinished propagation stopped by its budget)."""
     N = queue.shape[0]
@@ -259,7 +260,7 @@ def _drain(queue, inq, st):
     st[0], st[1] = head, 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _stable_order(g):
     """The stable ascending order of ``g``, as ``np.argsort(g, kind="mergesort")`` (a bottom-up merge
     sort: numba's own compiles its typed sort machinery for seconds, docs/engine.md, Compile cost)."""
@@ -284,7 +285,7 @@ def _stable_order(g):
     return a
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _units(meas, group):
     """The window's measurement instances ``meas`` by unit: ``(order, ptr)``, unit ``u`` being
     ``meas[order[ptr[u]:ptr[u + 1]]]`` (the instances of one ``group`` id: one measurement, or one
@@ -355,7 +356,7 @@ def _hull_of_variants(lo, hi, base_lo, base_hi, queue, inq, st, block_kind, bloc
     return any_ok, save_lo, save_hi, acc_lo, acc_hi
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit_entry(nogil=True, error_model="numpy")
 def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_kind, block_start, block_arity,
                     block_argbase, args, kernels, inc_ptr, inc_inst, inst_step, step_ptr, step_inst, group, companion,
                     window, k0, k1, rtol, passes, q, empty_at, empty, seg_start, restart, rs, slow):
@@ -410,7 +411,7 @@ def _relaxed_levels(levels, lo, hi, base_lo, base_hi, queue, inq, state, block_k
                 _leave_crossing_spans_out(skip, step_of, inst_step, rs, k + 1)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def _step_tables(inc_ptr, inc_inst, inst_step, steps, held_last):
     """From the incidence (variable -> instances): the first and last step holding each variable
     (``int64`` max and -1 for none), an instance ``t`` counting at its own step for the first and

@@ -10,8 +10,8 @@ pairs times the degree. The reference engine keeps its own enumeration.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..jit_internal import njit_entry, njit_internal
 from .search import find_sorted
 
 __all__ = ["ROLES", "ALL", "I_LT_J", "I_LT_K", "I_LT_J_LT_K", "I_LT_J_AND_K", "triple_roles"]
@@ -33,7 +33,7 @@ def triple_roles(pairs, keep: int) -> np.ndarray:
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def _rows(ei, n):
     """Where each robot's pairs start in the pairs sorted by ``(i, j)`` (``n + 1`` entries)."""
     row = np.empty(n + 1, np.int64)
@@ -46,7 +46,7 @@ def _rows(ei, n):
     return row
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _kept(keep, i, j, k):
     if keep == I_LT_J:
         return i < j
@@ -59,7 +59,7 @@ def _kept(keep, i, j, k):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def _walk(ei, ej, rev, row, keep, out):
     """Count the kept triples, and with room in ``out`` write their roles' pair indices."""
     t = 0

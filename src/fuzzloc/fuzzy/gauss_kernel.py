@@ -23,11 +23,11 @@ signed zeros of numpy's ``minimum`` matters.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
-
-from .. import jit_cache  # noqa: F401 (numba's cache stamped before the njit below)
 from numba.core import types
 from numba.extending import intrinsic
+
+from .. import jit_cache  # noqa: F401 (numba's cache stamped before the njit below)
+from ..jit_internal import njit_entry, njit_internal
 
 __all__ = ["gauss_cuts", "gauss_table_cuts"]
 
@@ -53,7 +53,7 @@ def _float(typingctx, b):
     return types.float64(types.int64), codegen
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _next_up(x):
     """``numpy.nextafter(x, inf)`` of a finite ``x``, on its bits, without a branch: the bits of a
     double read as an int64 step up by one when it is positive, down when negative (``x + 0.0``
@@ -62,13 +62,13 @@ def _next_up(x):
     return _float(b + ((b >> 63) | 1))
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _next_down(x):
     """``numpy.nextafter(x, -inf)`` of a finite ``x``."""
     return -_next_up(-x)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _split(x):
     """Veltkamp's split ``x = h + l``, each half of 26 bits (no overflow)."""
     c = _SPLIT * x
@@ -80,7 +80,7 @@ def _split(x):
 # is data, and a branch on it mispredicts about every other entry (it doubled the kernel's time).
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _mul_up(x, xh, xl, y, yh, yl, tight):
     """The backend's upper bound of ``x y`` (``xh + xl``, ``yh + yl``: the splits of ``x``, ``y``):
     Dekker's exact error ``x y - p`` (no overflow, no underflow) tells whether to step."""
@@ -91,14 +91,14 @@ def _mul_up(x, xh, xl, y, yh, yl, tight):
     return p if ((xh * yh - p) + xh * yl + xl * yh) + xl * yl <= 0.0 else q
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _sum_error(a, b, s):
     """``a + b - s`` exactly, ``s`` the rounded sum (Knuth; no overflow)."""
     bb = s - a
     return (a - (s - bb)) + (b - bb)
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _add_down(a, b, tight):
     s = a + b
     d = _next_down(s)
@@ -108,7 +108,7 @@ def _add_down(a, b, tight):
     return r if s != 0.0 else 0.0  # an exact zero (no underflow in a sum): +0, as crival gives every zero
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def _add_up(a, b, tight):
     s = a + b
     u = _next_up(s)
@@ -118,7 +118,7 @@ def _add_up(a, b, tight):
     return r if s != 0.0 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def in_range(a, s1, s2, r, t_hi):
     """Whether every entry and level lies where the rounding above is exact (module docstring)."""
     for lv in range(r.shape[0]):
@@ -135,7 +135,7 @@ def in_range(a, s1, s2, r, t_hi):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def level_splits(t_hi):
     """Veltkamp's splits ``(high, low)`` of the factor ``t`` of every level, ``(L,)`` each."""
     L = t_hi.shape[0]
@@ -145,7 +145,7 @@ def level_splits(t_hi):
     return th, tl
 
 
-@njit(cache=True, error_model="numpy")
+@njit_internal(error_model="numpy")
 def entry_cut(a, s1, s2, rl, t, th, tl, tight):
     """The cut ``(lo, hi)`` of ``gfn(a, s1, s2)`` at the level ``rl`` (``t``: the upper bound of its
     factor, ``th``, ``tl``: the factor's split), inside the range :func:`in_range` checks."""
@@ -166,7 +166,7 @@ def entry_cut(a, s1, s2, rl, t, th, tl, tight):
     return lo, hi
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def _gauss_table(a_, s1_, s2_, r, t_hi, tight, lo, hi):
     """Fill ``lo``, ``hi`` ``(L, M)`` with the cuts of the entries ``(a_[m], s1_[m], s2_[m])`` at the
     levels ``r`` (``t_hi``: the upper bound of ``t`` per level); False, untouched, out of range."""
@@ -195,7 +195,7 @@ def gauss_cuts(a, s1, s2, r, t_hi, backend: str):
     return lo, hi
 
 
-@njit(cache=True, error_model="numpy")
+@njit_entry(error_model="numpy")
 def _gauss_param_table(params, r, t_hi, tight, lo, hi):
     """:func:`_gauss_table` of the parameter table ``params`` ``(M, >= 3)`` (columns ``a, s1, s2``)."""
     return _gauss_table(params[:, 0], params[:, 1], params[:, 2], r, t_hi, tight, lo, hi)
