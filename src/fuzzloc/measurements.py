@@ -143,7 +143,7 @@ def dense_stack(kinds, bounds, pairs, diagonals=None) -> list:
 
 def dense_of_stack(kinds, lo, hi, pairs, diagonals=None, empty=None) -> list:
     """:func:`dense_stack` of bounds stacked already, ``lo``, ``hi`` ``(K, L, E)`` (any strides): every
-    matrix written in one compiled pass (:mod:`fuzzloc.engine.dense`), every entry of the ``empty``
+    matrix written at once, a few numpy assignments over all of them (:mod:`fuzzloc.engine.dense`), every entry of the ``empty``
     levels (none by default; ``(L,)`` for every matrix, or ``(K, L)``) empty."""
     kinds = tuple(kinds)
     K, L = lo.shape[:2]
@@ -161,7 +161,7 @@ def dense_of_stack(kinds, lo, hi, pairs, diagonals=None, empty=None) -> list:
 
 
 def dense_result(kinds, lo, hi, initial, pairs, diagonals=None):
-    """The result of a dense group in one compiled pass (:func:`fuzzloc.engine.dense.nested_dense`):
+    """The result of a dense group at once (:func:`fuzzloc.engine.dense.nested_dense`):
     its bounds ``lo``, ``hi`` ``(L, V)`` (the matrices of ``kinds`` first, ``E`` pairs each) nested in
     place, and the full ``(L, n, n)`` matrices of the contracted matrices (empty on the empty levels)
     and of the initial cuts ``initial = (lo, hi)``, ``(K, L, E)``. Returns ``(matrices, initial, empty)``:

@@ -440,7 +440,7 @@ def _copied(lo, hi) -> IntervalArray:
 def _dense(plan, kinds, lo, hi):
     """The result's bounds ``lo``, ``hi`` (``(L, total)``, the matrices of ``kinds`` first) nested as
     :func:`_nested` does, and the full matrices of the contracted matrices and of the initial cuts,
-    all in one compiled pass: ``(matrices, initial, empty)``."""
+    all at once (:func:`fuzzloc.engine.dense.nested_dense`): ``(matrices, initial, empty)``."""
     assert tuple(kinds) == tuple(plan.initial), "the matrices in the order of the initial cuts"
     diagonal = {k: diagonal_cuts(plan.scenario, plan.levels, k) for k in kinds}
     full, full_initial, empty = dense_result(kinds, lo, hi, plan.initial_stack, plan.pairs, diagonal)

@@ -4,11 +4,12 @@ An interval is a pair of doubles ``(lo, hi)``; the empty interval is ``(nan, nan
 bounds may be infinite (never containing infinity itself), as in :mod:`fuzzloc.intervals`.
 Every function returns an enclosure of the exact real result set (its hull), with the
 outward steps of :mod:`fuzzloc.engine.rounding`; ``meet`` (intersection), ``join`` (hull),
-negation, ``min`` and ``max`` are exact. They are ``numba.njit`` functions: callable from
-Python one interval at a time (the tests do), and inlined into the relation kernels. Their
-bounds are floats: given Python integers, numba would compile a version for machine
-integers, whose arithmetic wraps around without a word (``mul(2**62, 2**62, 4, 4)`` is 0);
-the package passes floats only.
+negation, ``min`` and ``max`` are exact. They are compiled functions for compiled callers
+(:func:`fuzzloc.jit_internal.njit_internal`: no Python entry of their own), inlined into the
+relation kernels; from Python, ``python_entries(arith).mul(...)`` calls them one interval at a
+time (the tests do). Their bounds are floats: given Python integers, numba would compile a
+version for machine integers, whose arithmetic wraps around without a word
+(``mul(2**62, 2**62, 4, 4)`` is 0); the package passes floats only.
 """
 
 from __future__ import annotations
