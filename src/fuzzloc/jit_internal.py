@@ -1,17 +1,20 @@
-"""Compiled functions that only compiled code calls: no Python entry, and a clear error instead.
+"""Compiled functions without the wrappers nobody calls: no Python entry, and a clear error instead.
 
 numba compiles, beside every ``@njit`` function, a CPython wrapper that unboxes its arguments
-and boxes its result, so that Python can call it. The arithmetic, the kernels and the inner
-passes of the propagation are only ever called by other compiled functions, and those
-wrappers were a fifth of the machine code of a cold compile: 15 489 of 108 795 LLVM
-instructions over the final modules of ``fuzzloc warm`` (``docs/engine.md``, "Compile cost").
-:func:`njit_internal` compiles a function without it (numba's ``no_cpython_wrapper``).
+and boxes its result, so that Python can call it, and a C wrapper (``cfunc``), for a caller by
+address. The arithmetic, the kernels and the inner passes of the propagation are only ever
+called by other compiled functions, and nothing here calls a function by its C wrapper but the
+two entries of ``engine/kernel_calls.py``. The wrappers were a fifth of what LLVM optimised and
+emitted in a cold compile: 15 489 and 6 474 of 108 795 LLVM instructions over the final modules
+of ``fuzzloc warm`` (``docs/engine.md``, "No wrappers for compiled callers").
+:func:`njit_internal` compiles a function without either (numba's ``no_cpython_wrapper`` and
+``no_cfunc_wrapper``), :func:`njit_entry` one that Python calls without the C wrapper.
 
-numba would then crash the process (a segmentation fault) on a call from Python. A function
-made here raises ``TypeError`` instead, naming itself and the way to call it from Python:
-:func:`python_entry`, a small compiled function of the same parameters that calls it (the
-tests call the primitives this way, through :func:`python_entries` of their module; it is compiled
-in the calling process, not cached).
+numba alone crashes the process (a segmentation fault) on a call from Python of a function
+without its CPython wrapper. A function made by :func:`njit_internal` raises ``TypeError``
+instead, naming itself and the way to call it from Python: :func:`python_entry`, a small compiled
+function of the same parameters that calls it (the tests call the primitives this way, through
+:func:`python_entries` of their module; it is compiled in the calling process, not cached).
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ class InternalDispatcher(CPUDispatcher):
 
 
 def njit_internal(**options):
-    """``numba.njit(cache=True, no_cpython_wrapper=True, **options)``, as a decorator, made an
+    """``numba.njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, **options)`` as a
+    decorator (``no_cfunc_wrapper=False`` keeps the C wrapper, for a call by address), made an
     :class:`InternalDispatcher` (a call from Python raises ``TypeError``)."""
     def decorate(py_func):
         dispatcher = njit(cache=True, no_cpython_wrapper=True, **{"no_cfunc_wrapper": True, **options})(py_func)
@@ -58,8 +62,8 @@ def python_entry(dispatcher):
     and process; each signature it is called with compiles once."""
     if dispatcher not in _ENTRIES:
         params = list(inspect.signature(dispatcher.py_func).parameters)
-        text = f"def entry({', '.join(params)}):\n    return target({', '.join(params)})\n"
-        scope = {"target": dispatcher}
+        text = f"def entry({', '.join(params)}):\n    return _internal_target({', '.join(params)})\n"
+        scope = {"_internal_target": dispatcher}
         exec(text, scope)  # noqa: S102 (the text is built from parameter names only)
         entry = scope["entry"]
         entry.__defaults__ = dispatcher.py_func.__defaults__
