@@ -4,11 +4,17 @@ a call from Python raises a clear ``TypeError`` (not numba's segmentation fault)
 
 from __future__ import annotations
 
+import dis
+import importlib
+import importlib.util
+import inspect
 import math
 import os
+import pkgutil
 import subprocess
 import sys
 import textwrap
+import types
 
 import numpy as np
 import pytest
@@ -105,3 +111,101 @@ def test_njit_internal_keeps_numba_options():
         return divide(x, y)
 
     assert call(1.0, 0.0) == math.inf  # numpy's error model: no ZeroDivisionError
+
+
+
+def _python_reads_of_internal_functions(modules):
+    """(module, function, name) for each Python function of ``modules`` whose bytecode reads an
+    internal function: as a global, as an attribute of a module (``K.law_of_sines``, and
+    ``_engine().nesting.settle`` by the module's last name), or imported in its body."""
+    short = {m.__name__.rsplit(".", 1)[-1]: m for m in modules}
+    found = set()
+
+    def internal(module, name):
+        return isinstance(getattr(module, name, None), InternalDispatcher)
+
+    def codes(co):
+        yield co
+        for c in co.co_consts:
+            if isinstance(c, types.CodeType):
+                yield from codes(c)
+
+    for m in modules:
+        fns = [f for f in vars(m).values() if inspect.isfunction(f) and f.__module__ == m.__name__]
+        for cls in [c for c in vars(m).values() if inspect.isclass(c) and c.__module__ == m.__name__]:
+            fns += [v for v in vars(cls).values() if inspect.isfunction(v)]
+            fns += [v.fget for v in vars(cls).values() if isinstance(v, property) and v.fget]
+        package = m.__name__ if hasattr(m, "__path__") else m.__name__.rpartition(".")[0]
+        for f in fns:
+            for co in codes(f.__code__):
+                prev, consts, source = None, [], None
+                for ins in dis.get_instructions(co):
+                    name = ins.argval if isinstance(ins.argval, str) else None
+                    if ins.opname == "LOAD_GLOBAL" and isinstance(f.__globals__.get(name), InternalDispatcher):
+                        found.add((m.__name__, f.__qualname__, name))
+                    elif ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and prev:
+                        base = f.__globals__.get(prev)
+                        base = base if isinstance(base, types.ModuleType) else short.get(prev)
+                        if base is not None and internal(base, name):
+                            found.add((m.__name__, f.__qualname__, f"{prev}.{name}"))
+                    elif ins.opname == "IMPORT_NAME":  # after LOAD_CONST level, LOAD_CONST fromlist
+                        level = consts[-2] if len(consts) >= 2 and isinstance(consts[-2], int) else 0
+                        source = importlib.import_module(importlib.util.resolve_name("." * level + name, package)
+                                                         if level else name)
+                    elif ins.opname == "IMPORT_FROM" and source is not None and internal(source, name):
+                        found.add((m.__name__, f.__qualname__, f"from {source.__name__} import {name}"))
+                    consts = consts + [ins.argval] if ins.opname == "LOAD_CONST" else []
+                    prev = name if ins.opname in ("LOAD_GLOBAL", "LOAD_ATTR", "LOAD_METHOD", "LOAD_FAST") else None
+    return found
+
+
+def _package_modules():
+    import fuzzloc
+
+    names = [i.name for i in pkgutil.walk_packages(fuzzloc.__path__, "fuzzloc.")]
+    return [importlib.import_module(n) for n in names if not n.startswith("fuzzloc.campaign")] + \
+        ([importlib.import_module(n) for n in names if n.startswith("fuzzloc.campaign")]
+         if importlib.util.find_spec("distributed") else [])
+
+
+def test_no_python_function_of_the_package_reads_an_internal_function():
+    """A Python call of an internal function raises ``TypeError``; the package must make none,
+    including on paths the other tests do not walk. The two entries called by address are only
+    handed to ``kernel_calls._address``, which compiles them and takes their C wrapper."""
+    found = _python_reads_of_internal_functions(_package_modules())
+    allowed = {("fuzzloc.engine.kernel_calls", "addresses", "still_kernels"),
+               ("fuzzloc.engine.kernel_calls", "addresses", "moving_kernels")}
+    assert found - allowed == set()
+
+
+def test_the_reader_of_internal_functions_finds_each_way_of_reading_one(tmp_path, monkeypatch):
+    (tmp_path / "probe_reads.py").write_text(textwrap.dedent("""
+        import fuzzloc.engine.arith as A
+        from fuzzloc.engine.arith import sqrt
+        import fuzzloc.engine as E
+
+        def through_a_module(x):
+            return A.mul(x, x, x, x)
+
+        def a_global(x):
+            return sqrt(x, x)
+
+        def imported_here(x):
+            from fuzzloc.engine.arith import neg
+            return neg(x, x)
+
+        def by_the_module_s_last_name(x):
+            return E.arith.sqr(x, x)
+
+        def none_of_them(x):
+            return A.NAN, python_entry_free(x)
+
+        def python_entry_free(x):
+            return x
+    """))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    probe = importlib.import_module("probe_reads")
+    found = _python_reads_of_internal_functions([probe, A])
+    assert {(fn, what) for _, fn, what in found} == {("through_a_module", "A.mul"), ("a_global", "sqrt"),
+                                                     ("imported_here", "from fuzzloc.engine.arith import neg"),
+                                                     ("by_the_module_s_last_name", "arith.sqr")}
