@@ -277,9 +277,15 @@ def test_a_first_call_shares_a_cold_compile_once_and_says_so(monkeypatch, caplog
 
 
 HELPERS = textwrap.dedent("""
-    import json, sys
+    import json, os, sys, time
     from fuzzloc import jit_cache
     from fuzzloc.engine import compile_plan, parallel_warm
+    claim, t0 = parallel_warm._claim, time.monotonic()
+    def claim_after_the_helper(claims, name):  # this process only: it claims once the helper has claimed one
+        while not os.listdir(claims) and time.monotonic() - t0 < 120:
+            time.sleep(0.01)
+        return claim(claims, name)
+    parallel_warm._claim = claim_after_the_helper
     used = parallel_warm.compile_ahead(("engine",), workers=2, plan_file=sys.argv[1])
     registry = compile_plan.dispatchers()
     plan = compile_plan.load(sys.argv[1])
@@ -291,7 +297,10 @@ HELPERS = textwrap.dedent("""
 
 def test_helpers_compile_their_share_into_the_cache(tmp_path):
     """Two processes, a small plan, an empty cache: each planned function's machine code is saved,
-    some of it by the helper (not compiled in the calling process)."""
+    some of it by the helper (not compiled in the calling process). The small plan compiles in
+    about the time a helper takes to start, so the calling process makes its first claim once the
+    helper has made one: without that, a loaded machine let the caller take every function (a
+    fresh-clone CI run)."""
     full = compile_plan.load()["functions"]
     names, todo = set(), ["fuzzloc.engine.arith:add", "fuzzloc.engine.arith:mul", "fuzzloc.engine.rounding:down_n"]
     while todo:  # the small plan closed under calls
