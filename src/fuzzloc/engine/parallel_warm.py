@@ -277,7 +277,7 @@ def before_first_call(stages, probe) -> None:
             if _tell[0]:
                 what = " and ".join(_STAGE_WORDS.get(s, s) for s in stages)
                 _log.warning("fuzzloc: compiling %s for this machine into numba's cache: once after an install, "
-                             "15-60 s ('fuzzloc warm' does it ahead); later processes load it in about a second", what)
+                             "10-60 s ('fuzzloc warm' does it ahead); later processes load it in about a second", what)
             compile_ahead(stages)
 
 
