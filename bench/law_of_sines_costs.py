@@ -38,6 +38,7 @@ from fuzzloc.engine import arith as A
 from fuzzloc.engine import kernels as K
 from fuzzloc.engine import reverse as R
 from fuzzloc.engine.rounding import LIBM_ULPS, up_n
+from fuzzloc.jit_internal import python_entry
 
 
 def _group(n):
@@ -212,7 +213,7 @@ def repeats(n: int = 14) -> dict:
         if b == los:
             for s in range(2):
                 x, y = int(row[2 * s]), int(row[2 * s + 1])
-                diff = A.sub(run.lo[0, x], run.hi[0, x], run.lo[0, y], run.hi[0, y])
+                diff = python_entry(A.sub)(run.lo[0, x], run.hi[0, x], run.lo[0, y], run.hi[0, y])
                 sides += 1
                 # an angle is held by two laws of sines, one of them with its azimuths the other way
                 angle, held = ((x, y), diff) if x < y else ((y, x), (-diff[1], -diff[0]))

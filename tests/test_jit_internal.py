@@ -138,15 +138,18 @@ def _python_reads_of_internal_functions(modules):
         package = m.__name__ if hasattr(m, "__path__") else m.__name__.rpartition(".")[0]
         for f in fns:
             for co in codes(f.__code__):
-                prev, consts, source = None, [], None
+                prev, consts, source, seen = None, [], None, []
                 for ins in dis.get_instructions(co):
                     name = ins.argval if isinstance(ins.argval, str) else None
+                    # handed to python_entry (its argument, read right after it) is the way to call one
+                    entry = [i.argval for i in seen[-2:]].count("python_entry") > 0
                     if ins.opname == "LOAD_GLOBAL" and isinstance(f.__globals__.get(name), InternalDispatcher):
-                        found.add((m.__name__, f.__qualname__, name))
+                        if not entry:
+                            found.add((m.__name__, f.__qualname__, name))
                     elif ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and prev:
                         base = f.__globals__.get(prev)
                         base = base if isinstance(base, types.ModuleType) else short.get(prev)
-                        if base is not None and internal(base, name):
+                        if base is not None and internal(base, name) and not entry:
                             found.add((m.__name__, f.__qualname__, f"{prev}.{name}"))
                     elif ins.opname == "IMPORT_NAME":  # after LOAD_CONST level, LOAD_CONST fromlist
                         level = consts[-2] if len(consts) >= 2 and isinstance(consts[-2], int) else 0
@@ -154,6 +157,7 @@ def _python_reads_of_internal_functions(modules):
                                                          if level else name)
                     elif ins.opname == "IMPORT_FROM" and source is not None and internal(source, name):
                         found.add((m.__name__, f.__qualname__, f"from {source.__name__} import {name}"))
+                    seen.append(ins)
                     consts = consts + [ins.argval] if ins.opname == "LOAD_CONST" else []
                     prev = name if ins.opname in ("LOAD_GLOBAL", "LOAD_ATTR", "LOAD_METHOD", "LOAD_FAST") else None
     return found
@@ -183,6 +187,7 @@ def test_the_reader_of_internal_functions_finds_each_way_of_reading_one(tmp_path
         import fuzzloc.engine.arith as A
         from fuzzloc.engine.arith import sqrt
         import fuzzloc.engine as E
+        from fuzzloc.jit_internal import python_entry
 
         def through_a_module(x):
             return A.mul(x, x, x, x)
@@ -198,7 +203,7 @@ def test_the_reader_of_internal_functions_finds_each_way_of_reading_one(tmp_path
             return E.arith.sqr(x, x)
 
         def none_of_them(x):
-            return A.NAN, python_entry_free(x)
+            return A.NAN, python_entry_free(x), python_entry(A.mul)(x, x, x, x), python_entry(sqrt)(x, x)
 
         def python_entry_free(x):
             return x
@@ -209,3 +214,22 @@ def test_the_reader_of_internal_functions_finds_each_way_of_reading_one(tmp_path
     assert {(fn, what) for _, fn, what in found} == {("through_a_module", "A.mul"), ("a_global", "sqrt"),
                                                      ("imported_here", "from fuzzloc.engine.arith import neg"),
                                                      ("by_the_module_s_last_name", "arith.sqr")}
+
+
+def test_no_benchmark_reads_an_internal_function_from_python():
+    """The benchmarks call the primitives from Python too (``bench/law_of_sines_costs.py``): only
+    through ``python_entry``. Read in a subprocess: a benchmark module's imports stay out of this one."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    code = textwrap.dedent("""
+        import importlib, pkgutil, sys, warnings
+        sys.path[:0] = [sys.argv[1], sys.argv[1] + "/tests"]
+        warnings.simplefilter("ignore")
+        import bench
+        from test_jit_internal import _python_reads_of_internal_functions
+        mods = [importlib.import_module(i.name) for i in pkgutil.iter_modules(bench.__path__, "bench.")]
+        print(len(mods), sorted(_python_reads_of_internal_functions(mods)))
+    """)
+    p = subprocess.run([sys.executable, "-c", code, root], capture_output=True, text=True, timeout=300, cwd=root)
+    assert p.returncode == 0, p.stderr
+    count, found = p.stdout.strip().splitlines()[-1].split(" ", 1)
+    assert int(count) > 20 and found == "[]"
