@@ -153,14 +153,25 @@ def _python_reads_of_internal_functions(modules):
                             found.add((m.__name__, f.__qualname__, f"{prev}.{name}"))
                     elif ins.opname == "IMPORT_NAME":  # after LOAD_CONST level, LOAD_CONST fromlist
                         level = consts[-2] if len(consts) >= 2 and isinstance(consts[-2], int) else 0
-                        source = importlib.import_module(importlib.util.resolve_name("." * level + name, package)
-                                                         if level else name)
+                        target = importlib.util.resolve_name("." * level + name, package) if level else name
+                        source = _fuzzloc_module(target)
                     elif ins.opname == "IMPORT_FROM" and source is not None and internal(source, name):
                         found.add((m.__name__, f.__qualname__, f"from {source.__name__} import {name}"))
                     seen.append(ins)
                     consts = consts + [ins.argval] if ins.opname == "LOAD_CONST" else []
                     prev = name if ins.opname in ("LOAD_GLOBAL", "LOAD_ATTR", "LOAD_METHOD", "LOAD_FAST") else None
     return found
+
+
+def _fuzzloc_module(name):
+    """The fuzzloc module ``name`` (None for any other: the reader imports no third-party module, codac
+    least of all, and none a missing optional extra would refuse)."""
+    if name.split(".")[0] != "fuzzloc":
+        return None
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        return None
 
 
 def _package_modules():
