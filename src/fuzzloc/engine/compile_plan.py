@@ -131,9 +131,8 @@ def order(functions: dict, workers: int, helper_start: float = HELPER_START_S) -
     """All the functions in the order :func:`schedule` starts them, on whichever process: every
     function after its callees. The processes of a shared compile each take the next one ready
     (``parallel_warm.compile_part``), so the real costs, not the plan's, deal them."""
-    parts, start = _list_schedule(functions, workers, helper_start)
-    dealt = [f for part in parts for f in part]
-    return sorted(dealt, key=start.__getitem__)
+    start = _list_schedule(functions, workers, helper_start)[1]  # every function dealt, with its start
+    return sorted(start, key=start.__getitem__)
 
 
 def _list_schedule(functions, workers, helper_start):
